@@ -1,0 +1,234 @@
+"""One generic (E)SDIRK stepper that reads its method from a Butcher tableau.
+
+A step solves each implicit stage z = base + h a_ii f(z) for the shape (x12, x23) by
+Newton's method on the analytic Jacobian (the rates do not depend on x2, so x2 follows by
+quadrature), keeps every iterate inside the FENE domain by damping, and estimates the
+error with the tableau's embedded weights. `advance` drives steps to a target time under
+an integral step-size controller, lands on every kink of the field, and writes samples by
+cubic Hermite interpolation.
+"""
+
+import warp as wp
+
+from .field import FieldTable, Piece, find_piece, piece_value
+from .model import Design, in_domain, shape_rate, shape_rate_jacobian
+
+wp.set_module_options({"enable_backward": False})
+
+f64 = wp.float64
+MAX_STAGES = 8
+Stages = wp.types.matrix(shape=(MAX_STAGES, 3), dtype=wp.float64)
+
+# statuses (mirrored by swarm.status.Status)
+OK = wp.constant(0)
+MAX_STEPS = wp.constant(1)
+STEP_UNDERFLOW = wp.constant(2)
+NEWTON_FAILURE = wp.constant(3)
+LEFT_DOMAIN = wp.constant(4)
+NOT_PERIODIC = wp.constant(5)
+NONFINITE = wp.constant(6)
+
+
+@wp.struct
+class Tableau:
+    a: wp.array2d(dtype=wp.float64)  # stage matrix, diagonal included
+    pred: wp.array2d(dtype=wp.float64)  # stage predictors (strictly lower)
+    b: wp.array(dtype=wp.float64)  # solution weights
+    e: wp.array(dtype=wp.float64)  # error weights b - b_embedded
+    c: wp.array(dtype=wp.float64)  # stage times
+    stages: wp.int32
+    exponent: wp.float64  # 1 / (embedded order + 1)
+
+
+@wp.struct
+class Controls:
+    atol: wp.float64
+    rtol: wp.float64
+    safety: wp.float64
+    fac_min: wp.float64
+    fac_max: wp.float64
+    h_min: wp.float64
+    h_max: wp.float64
+    newton_tol: wp.float64
+    max_newton: wp.int32
+    max_steps: wp.int32
+    order: wp.int32  # hydrodynamic expansion order
+
+
+@wp.struct
+class Integrator:
+    t: wp.float64
+    h: wp.float64  # next step size to try
+    x: wp.vec3d  # (x12, x23, x2)
+    f: wp.vec3d  # rates at x (first stage of the next step)
+    steps: wp.int32
+    rejected: wp.int32
+    status: wp.int32
+    last_failure: wp.int32
+
+
+@wp.func
+def scaled_rms(v: wp.vec3d, x: wp.vec3d, y: wp.vec3d, ctl: Controls) -> f64:
+    s = f64(0.0)
+    for i in range(3):
+        w = ctl.atol + ctl.rtol * wp.max(wp.abs(x[i]), wp.abs(y[i]))
+        s = s + (v[i] / w) * (v[i] / w)
+    return wp.sqrt(s / f64(3.0))
+
+
+@wp.func
+def stage_sum(K: Stages, w: wp.array2d(dtype=wp.float64), i: int) -> wp.vec3d:
+    s = wp.vec3d()
+    for j in range(i):
+        s = s + w[i, j] * K[j]
+    return s
+
+
+@wp.func
+def solve_stage(base: wp.vec3d, z0: wp.vec3d, hg: f64, h2: f64, d: Design, ctl: Controls):
+    """Newton for z = base + hg f(z) on the shape; returns (code, rates at z)."""
+    z = wp.vec2d(z0[0], z0[1])
+    for it in range(ctl.max_newton):
+        rate, J = shape_rate_jacobian(z[0], z[1], h2, d, ctl.order)
+        G = z - wp.vec2d(base[0], base[1]) - hg * wp.vec2d(rate[0], rate[1])
+        A = wp.identity(2, dtype=wp.float64) - hg * J
+        dz = -(wp.inverse(A) * G)
+        lam = f64(1.0)
+        zn = z + dz
+        k = int(0)
+        while not in_domain(zn[0], zn[1], d) and k < 10:
+            lam = lam * f64(0.5)
+            zn = z + lam * dz
+            k = k + 1
+        if not in_domain(zn[0], zn[1], d):
+            return LEFT_DOMAIN, wp.vec3d()
+        z = zn
+        w0 = ctl.atol + ctl.rtol * wp.abs(z[0])
+        w1 = ctl.atol + ctl.rtol * wp.abs(z[1])
+        norm = wp.sqrt(f64(0.5) * ((dz[0] / w0) * (dz[0] / w0) + (dz[1] / w1) * (dz[1] / w1)))
+        if not wp.isfinite(norm):
+            return NEWTON_FAILURE, wp.vec3d()
+        if norm < ctl.newton_tol and lam == f64(1.0):
+            return OK, shape_rate(z[0], z[1], h2, d, ctl.order)
+    return NEWTON_FAILURE, wp.vec3d()
+
+
+@wp.func
+def attempt_step(it: Integrator, hs: f64, f: FieldTable, p: Piece, d: Design, tab: Tableau, ctl: Controls):
+    """One trial step of size hs; returns (code, x_new, rates at x_new, error norm)."""
+    K = Stages()
+    K[0] = it.f
+    for i in range(1, tab.stages):
+        base = it.x + hs * stage_sum(K, tab.a, i)
+        hv = piece_value(f, p, it.t + tab.c[i] * hs)
+        g = tab.a[i, i]
+        if g == f64(0.0):
+            if not in_domain(base[0], base[1], d):
+                return LEFT_DOMAIN, it.x, it.f, f64(0.0)
+            K[i] = shape_rate(base[0], base[1], hv * hv, d, ctl.order)
+        else:
+            z0 = it.x + hs * stage_sum(K, tab.pred, i)
+            code, rate = solve_stage(base, z0, hs * g, hv * hv, d, ctl)
+            if code != OK:
+                return code, it.x, it.f, f64(0.0)
+            K[i] = rate
+    dx = wp.vec3d()
+    err = wp.vec3d()
+    for i in range(tab.stages):
+        dx = dx + tab.b[i] * K[i]
+        err = err + tab.e[i] * K[i]
+    xn = it.x + hs * dx
+    if not in_domain(xn[0], xn[1], d):
+        return LEFT_DOMAIN, it.x, it.f, f64(0.0)
+    hn = piece_value(f, p, it.t + hs)
+    fn = shape_rate(xn[0], xn[1], hn * hn, d, ctl.order)
+    return OK, xn, fn, scaled_rms(hs * err, it.x, xn, ctl)
+
+
+@wp.func
+def hermite(x0: wp.vec3d, f0: wp.vec3d, x1: wp.vec3d, f1: wp.vec3d, h: f64, s: f64) -> wp.vec3d:
+    """Cubic Hermite interpolant at fraction s of a step of size h."""
+    s2 = s * s
+    s3 = s2 * s
+    return ((f64(2.0) * s3 - f64(3.0) * s2 + f64(1.0)) * x0 + (s3 - f64(2.0) * s2 + s) * h * f0
+            + (f64(3.0) * s2 - f64(2.0) * s3) * x1 + (s3 - s2) * h * f1)
+
+
+@wp.func
+def write_sample(out: wp.array3d(dtype=wp.float64), k: int, sw: int, x: wp.vec3d):
+    """Store (x12, x23, x2) as bead positions (x1, x2, x3)."""
+    out[k, sw, 0] = x[2] - x[0]
+    out[k, sw, 1] = x[2]
+    out[k, sw, 2] = x[2] + x[1]
+
+
+@wp.func
+def step_factor(en: f64, tab: Tableau, ctl: Controls) -> f64:
+    if en <= f64(0.0):
+        return ctl.fac_max
+    return wp.clamp(ctl.safety * wp.pow(en, -tab.exponent), ctl.fac_min, ctl.fac_max)
+
+
+@wp.func
+def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, ctl: Controls,
+            sample_t: wp.array(dtype=wp.float64), out: wp.array3d(dtype=wp.float64), k: int, sw: int):
+    """Integrate to t_end exactly (landing on every kink); samples k.. within reach are written."""
+    while it.t < t_end and it.status == OK:
+        if it.steps >= ctl.max_steps:
+            it.status = MAX_STEPS
+            break
+        p = find_piece(f, it.t)
+        t_stop = wp.min(t_end, p.end)
+        remaining = t_stop - it.t
+        hs = it.h
+        land = bool(False)
+        if hs >= remaining:
+            hs = remaining
+            land = True
+        code, xn, fn, en = attempt_step(it, hs, f, p, d, tab, ctl)
+        it.steps = it.steps + 1
+        if code == OK and en <= f64(1.0):
+            t_new = it.t + hs
+            if land:
+                t_new = t_stop
+            while k < sample_t.shape[0]:
+                if sample_t[k] > t_new:
+                    break
+                write_sample(out, k, sw, hermite(it.x, it.f, xn, fn, hs, (sample_t[k] - it.t) / hs))
+                k = k + 1
+            fac = step_factor(en, tab, ctl)
+            h_next = hs * fac
+            if land and fac >= f64(1.0):
+                h_next = wp.max(h_next, it.h)
+            it.t = t_new
+            it.x = xn
+            it.f = fn
+            it.h = wp.min(h_next, ctl.h_max)
+        else:
+            it.rejected = it.rejected + 1
+            fac = f64(0.25)
+            if code != OK:
+                it.last_failure = code
+            elif wp.isfinite(en):
+                it.last_failure = STEP_UNDERFLOW
+                fac = wp.min(step_factor(en, tab, ctl), f64(0.9))
+            else:
+                it.last_failure = NEWTON_FAILURE
+            it.h = hs * fac
+            if it.h < ctl.h_min:
+                it.status = it.last_failure
+    return it, k
+
+
+@wp.func
+def start(x: wp.vec3d, t: f64, h0: f64, f: FieldTable, d: Design, ctl: Controls) -> Integrator:
+    it = Integrator()
+    it.t = t
+    it.h = h0
+    it.x = x
+    hv = piece_value(f, find_piece(f, t), t)
+    it.f = shape_rate(x[0], x[1], hv * hv, d, ctl.order)
+    it.status = OK
+    if not in_domain(x[0], x[1], d):
+        it.status = LEFT_DOMAIN
+    return it

@@ -1,0 +1,166 @@
+"""Thin host side of the kernels: device choice, the structs the kernels read, and
+sharded launches from a thread pool (one Warp CPU launch runs on one core and releases
+the GIL, so shards in parallel use every core; a CUDA device gets the whole population)."""
+
+from __future__ import annotations
+
+import os
+import sys
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import warp as wp
+
+from .fields import Field
+from .population import PARAMS, Population
+from .solvers import Solver
+
+wp.config.quiet = True
+_initialized = False
+
+
+def init():
+    global _initialized
+    if not _initialized:
+        wp.init()
+        _initialized = True
+
+
+def resolve_device(device: str | None = None) -> str:
+    """'cpu' (default), 'cuda' / 'cuda:N' (error if absent) or 'auto' (CUDA when present)."""
+    init()
+    device = device or os.environ.get("SWARM_DEVICE") or "cpu"
+    if device == "auto":
+        return "cuda:0" if wp.is_cuda_available() else "cpu"
+    if device.startswith("cuda"):
+        if not wp.is_cuda_available():
+            raise RuntimeError(f"device {device!r}: no CUDA device is available here (use 'cpu' or 'auto')")
+        return "cuda:0" if device == "cuda" else device
+    if device != "cpu":
+        raise ValueError(f"device: must be 'cpu', 'cuda', 'cuda:N' or 'auto', got {device!r}")
+    return device
+
+
+def default_threads() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def field_struct(field: Field, device: str):
+    from .kernels.field import FieldTable
+
+    t = field.table
+    s = FieldTable()
+    s.knots = wp.array(t.knots, dtype=wp.float64, device=device)
+    s.kind = wp.array(t.kind.astype(np.int32), dtype=wp.int32, device=device)
+    s.coef = wp.array(t.coef, dtype=wp.vec4d, device=device)
+    s.n = t.n
+    s.period = float(t.period)
+    s.shift = float(t.shift)
+    return s
+
+
+def solver_structs(solver: Solver, device: str):
+    from .kernels.stepper import Controls, Tableau
+
+    m = solver.method
+    tab = Tableau()
+    tab.a = wp.array(m.a, dtype=wp.float64, device=device)
+    tab.pred = wp.array(m.pred, dtype=wp.float64, device=device)
+    tab.b = wp.array(np.asarray(m.b, float), dtype=wp.float64, device=device)
+    tab.e = wp.array(m.error_weights, dtype=wp.float64, device=device)
+    tab.c = wp.array(np.asarray(m.c, float), dtype=wp.float64, device=device)
+    tab.stages = m.stages
+    tab.exponent = 1.0 / (m.embedded_order + 1)
+    ctl = Controls()
+    for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "h_min", "newton_tol"):
+        setattr(ctl, name, float(getattr(solver, name)))
+    ctl.h_max = float(min(solver.h_max, 1e300))
+    ctl.max_newton = int(solver.max_newton)
+    ctl.max_steps = int(solver.max_steps)
+    ctl.order = int(solver.order)
+    return tab, ctl
+
+
+def shards(n: int, device: str, threads: int | None, shard_size: int | None = None) -> list[tuple[int, int]]:
+    """Contiguous [lo, hi) index ranges; several per thread so the pool balances load."""
+    if device != "cpu":
+        return [(0, n)]
+    threads = threads or default_threads()
+    size = shard_size or max(1, min(256, -(-n // (4 * threads))))
+    return [(lo, min(n, lo + size)) for lo in range(0, n, size)]
+
+
+class Progress:
+    """A progress bar on stderr (tqdm) counting swimmers; silent unless enabled."""
+
+    def __init__(self, total: int, desc: str, enabled: bool | None):
+        self.bar = None
+        if enabled is None:
+            enabled = sys.stderr.isatty()
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=desc, unit="swimmer", file=sys.stderr, dynamic_ncols=True)
+
+    def update(self, n: int):
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def launch_sharded(kernel, population: Population, field: Field, solver: Solver, scalars: list,
+                   per_swimmer_in: dict, outputs: dict, device: str, threads: int | None = None,
+                   progress: bool | None = None, desc: str = "swimmers", shard_size: int | None = None):
+    """Launch `kernel` over the population shard by shard.
+
+    Inputs are (design arrays, field, tableau, controls, *scalars-and-shared-arrays,
+    *per-swimmer inputs sliced per shard, *outputs). `outputs` maps a name to
+    (dtype, trailing shape, axis of the swimmer index); results come back as numpy arrays.
+    """
+    init()
+    n = population.size
+    fstruct = field_struct(field, device)
+    tab, ctl = solver_structs(solver, device)
+    shared = [wp.array(v, dtype=wp.float64, device=device) if isinstance(v, np.ndarray) else v for v in scalars]
+    results = {}
+    for name, (dtype, shape, axis) in outputs.items():
+        full = list(shape)
+        full.insert(axis, n)
+        results[name] = np.zeros(full, dtype=np.int32 if dtype is wp.int32 else np.float64)
+    design = population.arrays()
+
+    def run(span):
+        lo, hi = span
+        m = hi - lo
+        ins = [wp.array(design[k][lo:hi], dtype=wp.float64, device=device) for k in PARAMS]
+        ins += [fstruct, tab, ctl]
+        ins += shared
+        ins += [wp.array(np.ascontiguousarray(v[lo:hi]), dtype=wp.float64, device=device)
+                for v in per_swimmer_in.values()]
+        outs = {}
+        for name, (dtype, shape, axis) in outputs.items():
+            full = list(shape)
+            full.insert(axis, m)
+            outs[name] = wp.zeros(tuple(full), dtype=dtype, device=device)
+        wp.launch(kernel, dim=m, inputs=ins + list(outs.values()), device=device)
+        for name, (dtype, shape, axis) in outputs.items():
+            idx = [slice(None)] * (len(shape) + 1)
+            idx[axis] = slice(lo, hi)
+            results[name][tuple(idx)] = outs[name].numpy()
+        return m
+
+    spans = shards(n, device, threads, shard_size)
+    bar = Progress(n, desc, progress)
+    try:
+        if len(spans) == 1:
+            bar.update(run(spans[0]))
+        else:
+            with ThreadPoolExecutor(max_workers=threads or default_threads()) as pool:
+                for m in pool.map(run, spans):
+                    bar.update(m)
+    finally:
+        bar.close()
+    return results

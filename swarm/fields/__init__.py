@@ -1,0 +1,16 @@
+"""Driving fields h(t) shared by every swimmer (SPEC section 2).
+
+    Cosine(hmin, hmax, dbdt=None, omega=None, phi0=0.0)
+    Triangle(hi, lo, dbdt, phi0=0.0, clip=1.0)
+    Schedule(turning_points, dbdt, clip=1.0)  /  Schedule.from_segments([(hi, lo, periods), ...], dbdt)
+    Samples(t, h)
+
+Every field is encoded once as a PieceTable (swarm.fields.table) that the host and the
+Warp kernels evaluate alike; it knows the field's period, its kinks and its safety.
+"""
+
+from .table import H_LIMIT, SLEW_LIMIT, PieceTable
+from .waveforms import Cosine, Field, FieldError, Samples, Schedule, Triangle, UnsafeFieldError
+
+__all__ = ["Cosine", "Field", "FieldError", "H_LIMIT", "PieceTable", "SLEW_LIMIT", "Samples", "Schedule",
+           "Triangle", "UnsafeFieldError"]

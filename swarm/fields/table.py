@@ -1,0 +1,142 @@
+"""The piece table: the single encoding of a field, evaluated here on the host and by
+kernels/field.py on the device (same layout, same rules).
+
+Pieces live on a local time u in [knots[j], knots[j+1]). kind 0 is linear,
+h = c0 + c1 (u - knots[j]); kind 1 is a cosine, h = c0 + c1 cos(c2 u + c3). A periodic
+table spans u in [0, period) and is read at u = (t + shift) mod period; an aperiodic one
+is read at u = t, with first and last pieces reaching out to -/+ BIG.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+LINEAR, COSINE = 0, 1
+BIG = 1e300
+H_LIMIT = 1.0  # |h| <= 1       (Hmax = 1000 Oe)
+SLEW_LIMIT = 0.59  # |dh/dt| <= 0.59 (2.7e4 Oe/s)
+
+
+@dataclass(frozen=True)
+class PieceTable:
+    knots: np.ndarray  # (n + 1,)
+    kind: np.ndarray  # (n,) int32
+    coef: np.ndarray  # (n, 4)
+    period: float  # 0 for aperiodic
+    shift: float = 0.0
+
+    @property
+    def n(self) -> int:
+        return self.kind.size
+
+    # --- host evaluation (mirrors kernels/field.py) ----------------------------------
+
+    def local(self, t):
+        t = np.asarray(t, float)
+        if self.period > 0:
+            s = t + self.shift
+            origin = np.floor(s / self.period) * self.period - self.shift
+            return t - origin, origin
+        return t, np.zeros_like(t)
+
+    def piece_index(self, u):
+        return np.clip(np.searchsorted(self.knots, u, side="right") - 1, 0, self.n - 1)
+
+    def __call__(self, t):
+        """h(t), vectorized."""
+        u, _ = self.local(t)
+        j = self.piece_index(u)
+        c = self.coef[j]
+        lin = c[..., 0] + c[..., 1] * (u - self.knots[j])
+        cos = c[..., 0] + c[..., 1] * np.cos(c[..., 2] * u + c[..., 3])
+        return np.where(self.kind[j] == COSINE, cos, lin)
+
+    def slope(self, t):
+        """dh/dt(t) (right derivative at kinks), vectorized."""
+        u, _ = self.local(t)
+        j = self.piece_index(u)
+        c = self.coef[j]
+        return np.where(self.kind[j] == COSINE, -c[..., 1] * c[..., 2] * np.sin(c[..., 2] * u + c[..., 3]), c[..., 1])
+
+    def kinks(self, t0: float, t1: float) -> np.ndarray:
+        """All kink times in [t0, t1]: interior knots, repeated every period."""
+        inner = self.knots[1:-1] if self.period == 0 else self.knots[:-1]
+        if self.period == 0:
+            k = inner
+        else:
+            m0 = np.floor((t0 + self.shift) / self.period) - 1
+            m1 = np.ceil((t1 + self.shift) / self.period) + 1
+            cycles = np.arange(m0, m1 + 1) * self.period - self.shift
+            k = (cycles[:, None] + inner[None, :]).ravel()
+        k = np.unique(k[(k >= t0) & (k <= t1) & (np.abs(k) < BIG)])
+        if self.period > 0:  # knot 0 is a kink only if the field is not smooth there
+            u = (k + self.shift) % self.period
+            at_wrap = np.isclose(u, 0.0) | np.isclose(u, self.period)
+            if np.all(self.kind == COSINE):
+                k = k[~at_wrap]
+        return k
+
+    # --- safety (ICNIRP) -------------------------------------------------------------
+
+    def violations(self, h_limit: float = H_LIMIT, slew_limit: float = SLEW_LIMIT) -> list[str]:
+        """Human-readable list of every place the field exceeds |h| <= 1 or |dh/dt| <= 0.59."""
+        out = []
+        for j in range(self.n):
+            a, b = self.knots[j], self.knots[j + 1]
+            c = self.coef[j]
+            where = self._where(a, b)
+            if self.kind[j] == COSINE:
+                hmax, slew = abs(c[0]) + abs(c[1]), abs(c[1] * c[2])
+            else:
+                ends = [c[0]] if not np.isfinite(b - a) or abs(b - a) >= BIG else [c[0], c[0] + c[1] * (b - a)]
+                hmax, slew = max(abs(e) for e in ends), abs(c[1])
+            if hmax > h_limit * (1 + 1e-9):
+                out.append(f"{where}: |h| reaches {hmax:.6g} > {h_limit:g}")
+            if slew > slew_limit * (1 + 1e-9):
+                out.append(f"{where}: |dh/dt| = {slew:.6g} > {slew_limit:g}")
+        return out
+
+    def _where(self, a: float, b: float) -> str:
+        lo = -np.inf if a <= -BIG else a - self.shift
+        hi = np.inf if b >= BIG else b - self.shift
+        per = f" (every period {self.period:.6g})" if self.period > 0 else ""
+        return f"t in [{lo:.6g}, {hi:.6g}]{per}"
+
+
+def linear_table(t, h, period: float = 0.0, shift: float = 0.0, hold: bool = True) -> PieceTable:
+    """Pieces through the points (t_k, h_k). Aperiodic tables (`period` 0) hold the end
+    values before t_0 and after t_end (when `hold`)."""
+    t = np.asarray(t, float)
+    h = np.asarray(h, float)
+    slopes = np.diff(h) / np.diff(t)
+    coef = np.zeros((t.size - 1, 4))
+    coef[:, 0], coef[:, 1] = h[:-1], slopes
+    knots = t
+    if period == 0 and hold:
+        knots = np.concatenate([[-BIG], t, [BIG]])
+        coef = np.vstack([[h[0], 0, 0, 0], coef, [h[-1], 0, 0, 0]])
+    return PieceTable(knots, np.zeros(coef.shape[0], np.int32), coef, float(period), float(shift))
+
+
+def clip_polyline(t, h, lo: float, hi: float):
+    """Insert the points where a polyline crosses lo or hi, then clip it to [lo, hi]:
+    the result is piecewise linear again, its kinks exactly at the crossings."""
+    t = np.asarray(t, float)
+    h = np.asarray(h, float)
+    ts, hs = [t[0]], [h[0]]
+    for k in range(t.size - 1):
+        t0, t1, h0, h1 = t[k], t[k + 1], h[k], h[k + 1]
+        cross = []
+        for level in (lo, hi):
+            if (h0 - level) * (h1 - level) < 0:
+                cross.append(t0 + (level - h0) / (h1 - h0) * (t1 - t0))
+        for tc in sorted(cross):
+            ts.append(tc)
+            hs.append(h0 + (h1 - h0) * (tc - t0) / (t1 - t0))
+        ts.append(t1)
+        hs.append(h1)
+    ts, hs = np.array(ts), np.clip(np.array(hs), lo, hi)
+    keep = np.concatenate([[True], np.diff(ts) > 1e-14 * (1 + np.abs(ts[1:]))])
+    return ts[keep], hs[keep]

@@ -1,0 +1,240 @@
+"""The driving fields of SPEC section 2. Each builds its piece table once; the table is what
+host and kernels evaluate, what knows the kinks, and what the safety check reads."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .table import COSINE, PieceTable, clip_polyline, linear_table
+
+
+class UnsafeFieldError(ValueError):
+    """The field breaks |h| <= 1 or |dh/dt| <= 0.59; `violations` says where."""
+
+    def __init__(self, field, violations: list[str]):
+        self.violations = violations
+        lines = "\n  ".join(violations)
+        super().__init__(f"{field!r} exceeds the in-vivo safety limits (|h| <= 1, |dh/dt| <= 0.59):\n  {lines}\n"
+                         "pass allow_unsafe=True (scenario: field.allow_unsafe = true) to run it anyway")
+
+
+class FieldError(ValueError):
+    """A field that cannot be built; the message names the parameter."""
+
+
+def _finite(name: str, value) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise FieldError(f"{name}: must be a number, got {value!r}") from None
+    if not np.isfinite(v):
+        raise FieldError(f"{name}: must be finite, got {v!r}")
+    return v
+
+
+class Field:
+    """Base class: a field h(t) given by its piece table."""
+
+    kind = "field"
+    table: PieceTable
+
+    @property
+    def period(self) -> float | None:
+        return self.table.period if self.table.period > 0 else None
+
+    def __call__(self, t):
+        return self.table(t)
+
+    def slope(self, t):
+        return self.table.slope(t)
+
+    def kinks(self, t0: float, t1: float) -> np.ndarray:
+        return self.table.kinks(t0, t1)
+
+    def violations(self) -> list[str]:
+        return self.table.violations()
+
+    @property
+    def is_safe(self) -> bool:
+        return not self.violations()
+
+    def check_safety(self, allow_unsafe: bool = False) -> list[str]:
+        """Raise UnsafeFieldError unless the field is safe or `allow_unsafe`; returns violations."""
+        v = self.violations()
+        if v and not allow_unsafe:
+            raise UnsafeFieldError(self, v)
+        return v
+
+    def params(self) -> dict:
+        raise NotImplementedError
+
+    def describe(self) -> dict:
+        return {"kind": self.kind, "period": self.period, **self.params()}
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params().items() if not isinstance(v, list))
+        return f"{type(self).__name__}({args})"
+
+
+class Cosine(Field):
+    """h = (hmin + hmax)/2 + (hmax - hmin)/2 cos(omega t + phi0); give omega or the peak
+    slew rate dbdt (omega = 2 dbdt / (hmax - hmin))."""
+
+    kind = "cosine"
+
+    def __init__(self, hmin: float, hmax: float, dbdt: float | None = None, omega: float | None = None,
+                 phi0: float = 0.0):
+        self.hmin, self.hmax = _finite("hmin", hmin), _finite("hmax", hmax)
+        self.phi0 = _finite("phi0", phi0)
+        if self.hmax <= self.hmin:
+            raise FieldError(f"hmax: must exceed hmin ({self.hmax!r} <= {self.hmin!r})")
+        if (dbdt is None) == (omega is None):
+            raise FieldError("cosine: give exactly one of dbdt and omega")
+        if omega is None:
+            dbdt = _finite("dbdt", dbdt)
+            if dbdt <= 0:
+                raise FieldError(f"dbdt: must be positive, got {dbdt!r}")
+            omega = 2.0 * dbdt / (self.hmax - self.hmin)
+        self.omega = _finite("omega", omega)
+        if self.omega <= 0:
+            raise FieldError(f"omega: must be positive, got {self.omega!r}")
+        P = 2 * np.pi / self.omega
+        mid, amp = (self.hmin + self.hmax) / 2, (self.hmax - self.hmin) / 2
+        self.table = PieceTable(np.array([0.0, P]), np.array([COSINE], np.int32),
+                                np.array([[mid, amp, self.omega, self.phi0]]), P, 0.0)
+
+    @property
+    def dbdt(self) -> float:
+        return self.omega * (self.hmax - self.hmin) / 2
+
+    def params(self):
+        return {"hmin": self.hmin, "hmax": self.hmax, "omega": self.omega, "dbdt": self.dbdt, "phi0": self.phi0}
+
+
+class Triangle(Field):
+    """The clipped triangle ("bang-bang") field: from hi down to lo and back at slew rate
+    dbdt, period 2 |hi - lo| / dbdt, phase phi0 (in periods), clipped to [0, clip]."""
+
+    kind = "triangle"
+
+    def __init__(self, hi: float, lo: float, dbdt: float, phi0: float = 0.0, clip: float | None = 1.0):
+        self.hi, self.lo = _finite("hi", hi), _finite("lo", lo)
+        self.dbdt, self.phi0 = _finite("dbdt", dbdt), _finite("phi0", phi0)
+        self.clip = None if clip is None else _finite("clip", clip)
+        if self.hi == self.lo:
+            raise FieldError(f"hi: must differ from lo (both {self.hi!r})")
+        if self.dbdt <= 0:
+            raise FieldError(f"dbdt: must be positive, got {self.dbdt!r}")
+        if self.clip is not None and self.clip <= 0:
+            raise FieldError(f"clip: must be positive, got {self.clip!r}")
+        P = 2 * abs(self.hi - self.lo) / self.dbdt
+        t, h = np.array([0.0, P / 2, P]), np.array([self.hi, self.lo, self.hi])
+        if self.clip is not None:
+            t, h = clip_polyline(t, h, 0.0, self.clip)
+        self.table = linear_table(t, h, period=P, shift=(self.phi0 % 1.0) * P)
+
+    def params(self):
+        return {"hi": self.hi, "lo": self.lo, "dbdt": self.dbdt, "phi0": self.phi0, "clip": self.clip}
+
+
+class Schedule(Field):
+    """One continuous piecewise-linear field through a list of turning points, every ramp
+    at slew rate dbdt, clipped to [0, clip], starting at t = 0 on the first point.
+
+    periodic=True closes the loop with the ramp from the last point back to the first
+    (SPEC section 2); otherwise the field holds its end values outside [0, duration]."""
+
+    kind = "schedule"
+
+    def __init__(self, turning_points, dbdt: float, clip: float | None = 1.0, periodic: bool = True):
+        pts = np.asarray(turning_points, dtype=float).ravel()
+        if pts.size < 2:
+            raise FieldError("turning_points: need at least two")
+        for i, p in enumerate(pts):
+            _finite(f"turning_points[{i}]", p)
+        bad = np.flatnonzero(np.diff(pts) == 0)
+        if bad.size:
+            raise FieldError(f"turning_points[{bad[0] + 1}]: repeats the previous point {pts[bad[0]]!r}")
+        self.turning_points = pts
+        self.dbdt = _finite("dbdt", dbdt)
+        if self.dbdt <= 0:
+            raise FieldError(f"dbdt: must be positive, got {self.dbdt!r}")
+        self.clip = None if clip is None else _finite("clip", clip)
+        self.periodic = bool(periodic)
+        loop = np.append(pts, pts[0]) if self.periodic and pts[-1] != pts[0] else pts
+        t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(loop)) / self.dbdt)])
+        self.turn_times = t[: pts.size]
+        self.duration = float(t[-1])
+        h = loop
+        if self.clip is not None:
+            t, h = clip_polyline(t, h, 0.0, self.clip)
+        self.table = linear_table(t, h, period=self.duration if self.periodic else 0.0)
+        self.segments = None
+
+    @classmethod
+    def from_segments(cls, segments, dbdt: float, clip: float | None = 1.0, periodic: bool = True) -> Schedule:
+        """Triangle segments played back to back: each (hi, lo, periods) or a dict with
+        those keys contributes the turning points [hi, lo] repeated `periods` times."""
+        pts, spans = [], []
+        for i, seg in enumerate(segments):
+            if isinstance(seg, dict):
+                unknown = set(seg) - {"hi", "lo", "periods"}
+                if unknown:
+                    raise FieldError(f"segments[{i}]: unknown key {sorted(unknown)[0]!r}")
+                try:
+                    hi, lo, n = seg["hi"], seg["lo"], seg["periods"]
+                except KeyError as e:
+                    raise FieldError(f"segments[{i}].{e.args[0]}: missing") from None
+            else:
+                hi, lo, n = seg
+            if int(n) != n or n < 1:
+                raise FieldError(f"segments[{i}].periods: must be a whole number >= 1, got {n!r}")
+            _finite(f"segments[{i}].hi", hi), _finite(f"segments[{i}].lo", lo)
+            spans.append((len(pts), len(pts) + 2 * int(n)))
+            pts += [float(hi), float(lo)] * int(n)
+        if not pts:
+            raise FieldError("segments: need at least one")
+        s = cls(pts, dbdt, clip, periodic)
+        s.segments = [(float(pts[a]), float(pts[a + 1]), (b - a) // 2) for a, b in spans]
+        s.segment_starts = np.array([s.turn_times[a] for a, _ in spans])
+        return s
+
+    def params(self):
+        p = {"dbdt": self.dbdt, "clip": self.clip, "periodic": self.periodic, "duration": self.duration}
+        if self.segments is not None:
+            p["segments"] = [{"hi": hi, "lo": lo, "periods": n} for hi, lo, n in self.segments]
+        else:
+            p["turning_points"] = self.turning_points.tolist()
+        return p
+
+
+class Samples(Field):
+    """h given at times t (strictly increasing), linear in between; held constant outside
+    [t_0, t_end]. periodic=True repeats it with period t_end - t_0 (then h_0 must equal h_end)."""
+
+    kind = "samples"
+
+    def __init__(self, t, h, periodic: bool = False):
+        t = np.asarray(t, dtype=float).ravel()
+        h = np.asarray(h, dtype=float).ravel()
+        if t.size != h.size:
+            raise FieldError(f"samples: t has {t.size} values but h has {h.size}")
+        if t.size < 2:
+            raise FieldError("samples: need at least two points")
+        for name, a in (("t", t), ("h", h)):
+            bad = np.flatnonzero(~np.isfinite(a))
+            if bad.size:
+                raise FieldError(f"{name}[{bad[0]}]: must be finite, got {a[bad[0]]!r}")
+        bad = np.flatnonzero(np.diff(t) <= 0)
+        if bad.size:
+            raise FieldError(f"t[{bad[0] + 1}]: times must increase strictly ({t[bad[0] + 1]!r} after {t[bad[0]]!r})")
+        self.t, self.h, self.periodic = t, h, bool(periodic)
+        if self.periodic:
+            if not np.isclose(h[0], h[-1], rtol=0, atol=1e-12):
+                raise FieldError(f"h[{h.size - 1}]: a periodic samples field must end where it starts ({h[-1]!r} != {h[0]!r})")
+            self.table = linear_table(t - t[0], h, period=t[-1] - t[0], shift=-t[0])
+        else:
+            self.table = linear_table(t, h)
+
+    def params(self):
+        return {"t": self.t.tolist(), "h": self.h.tolist(), "periodic": self.periodic}

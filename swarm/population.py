@@ -1,0 +1,124 @@
+"""A population of swimmer designs as a structure of arrays (SPEC section 1)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+PARAMS = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
+PAPER_BOUNDS = {"l": (5.0, 50.0), "c": (1.0, 20.0), "lmin": 4.0}
+
+
+class DesignError(ValueError):
+    """A swimmer design outside the valid domain; names the swimmer and the parameter."""
+
+    def __init__(self, index: int, param: str, value: float, why: str, label: str | None = None):
+        who = label if label is not None else f"swimmer {index}"
+        super().__init__(f"{who}: {param} = {value!r} {why}")
+        self.index, self.param, self.value = index, param, value
+
+
+class Population:
+    """Swimmer designs: rest lengths l1, l2, stiffness parameters c1, c2 (k_i = c_i / l_i^5)
+    and maximal spring deviations lmax1, lmax2 (default l_i - lmin).
+
+    Every argument is a scalar or a 1-D array; scalars broadcast. A design is valid when
+    every number is finite, l_i > 0, c_i > 0, lmax_i > 0 and l_i - lmax_i > 2 (the beads,
+    of radius 1, never overlap). Invalid designs raise DesignError naming the swimmer.
+    `labels` (optional, one per swimmer) are used in messages instead of the index.
+    """
+
+    def __init__(self, l1, l2, c1, c2, lmax1=None, lmax2=None, lmin: float = 4.0, labels=None):
+        if not np.isfinite(lmin) or lmin <= 2.0:
+            raise DesignError(0, "lmin", lmin, "must be a finite number above 2 (bead overlap)", "population")
+        raw = {"l1": l1, "l2": l2, "c1": c1, "c2": c2}
+        arrays = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in raw.items()}
+        arrays["lmax1"] = arrays["l1"] - lmin if lmax1 is None else np.atleast_1d(np.asarray(lmax1, float))
+        arrays["lmax2"] = arrays["l2"] - lmin if lmax2 is None else np.atleast_1d(np.asarray(lmax2, float))
+        try:
+            n = np.broadcast_shapes(*(a.shape for a in arrays.values()))
+        except ValueError:
+            sizes = {k: a.size for k, a in arrays.items()}
+            raise ValueError(f"population: parameters have incompatible lengths {sizes}") from None
+        if len(n) != 1:
+            raise ValueError("population: parameters must be scalars or 1-D arrays")
+        for k in PARAMS:
+            setattr(self, k, np.ascontiguousarray(np.broadcast_to(arrays[k], n), dtype=np.float64))
+        self.labels = None if labels is None else list(labels)
+        if self.labels is not None and len(self.labels) != n[0]:
+            raise ValueError(f"population: {len(self.labels)} labels for {n[0]} swimmers")
+        self._validate()
+
+    def _label(self, i: int) -> str | None:
+        return None if self.labels is None else str(self.labels[i])
+
+    def _validate(self):
+        for k in PARAMS:
+            bad = np.flatnonzero(~np.isfinite(getattr(self, k)))
+            if bad.size:
+                i = int(bad[0])
+                raise DesignError(i, k, float(getattr(self, k)[i]), "is not finite", self._label(i))
+        for k in PARAMS:
+            bad = np.flatnonzero(getattr(self, k) <= 0)
+            if bad.size:
+                i = int(bad[0])
+                raise DesignError(i, k, float(getattr(self, k)[i]), "must be positive", self._label(i))
+        for s in ("1", "2"):
+            l, lmax = getattr(self, "l" + s), getattr(self, "lmax" + s)
+            bad = np.flatnonzero(l - lmax <= 2.0)
+            if bad.size:
+                i = int(bad[0])
+                raise DesignError(i, "lmax" + s, float(lmax[i]),
+                                  f"leaves l{s} - lmax{s} = {l[i] - lmax[i]:g} <= 2: the beads would overlap",
+                                  self._label(i))
+
+    # --- views -----------------------------------------------------------------------
+
+    def __len__(self) -> int:
+        return self.l1.size
+
+    @property
+    def size(self) -> int:
+        return self.l1.size
+
+    @property
+    def k1(self) -> np.ndarray:
+        return self.c1 / self.l1**5
+
+    @property
+    def k2(self) -> np.ndarray:
+        return self.c2 / self.l2**5
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The six design arrays by name (l1, l2, c1, c2, lmax1, lmax2)."""
+        return {k: getattr(self, k) for k in PARAMS}
+
+    def __getitem__(self, idx) -> Population:
+        idx = np.arange(self.size)[idx]
+        labels = None if self.labels is None else [self.labels[i] for i in np.atleast_1d(idx)]
+        return Population(**{k: getattr(self, k)[idx] for k in PARAMS}, labels=labels)
+
+    def swapped(self) -> Population:
+        """The mirror image: (l1, c1, lmax1) exchanged with (l2, c2, lmax2)."""
+        return Population(self.l2, self.l1, self.c2, self.c1, self.lmax2, self.lmax1, labels=self.labels)
+
+    def repeat(self, n: int) -> Population:
+        """Each swimmer n times in a row (for swimmers x waveforms batches)."""
+        labels = None if self.labels is None else [lab for lab in self.labels for _ in range(n)]
+        return Population(**{k: np.repeat(getattr(self, k), n) for k in PARAMS}, labels=labels)
+
+    @staticmethod
+    def concat(parts: list[Population]) -> Population:
+        if not parts:
+            raise ValueError("population: nothing to concatenate")
+        labels = None
+        if all(p.labels is not None for p in parts):
+            labels = [lab for p in parts for lab in p.labels]
+        return Population(**{k: np.concatenate([getattr(p, k) for p in parts]) for k in PARAMS}, labels=labels)
+
+    def to_records(self) -> list[dict[str, float]]:
+        return [{k: float(getattr(self, k)[i]) for k in PARAMS} for i in range(self.size)]
+
+    def __repr__(self) -> str:
+        if self.size == 1:
+            return "Population(" + ", ".join(f"{k}={getattr(self, k)[0]:g}" for k in PARAMS) + ")"
+        return f"Population({self.size} swimmers)"

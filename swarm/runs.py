@@ -1,0 +1,199 @@
+"""The two runs of the engine: `simulate` (trajectories over [t0, t1]) and `steady_state`
+(velocity of the periodic state, SPEC section 3). Both integrate every swimmer of a
+population under one shared field in one batch of kernel launches."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field as dc_field
+
+import numpy as np
+import warp as wp
+
+from . import engine
+from .fields import Field
+from .population import Population
+from .solvers import Solver
+from .status import Status, status_counts
+from .units import DEFAULT_UNITS, Units
+
+
+def _solver(solver: Solver | None, tol: float | None, order: int | None) -> Solver:
+    base = solver or Solver()
+    changes = {}
+    if tol is not None:
+        changes["atol"] = tol
+    if order is not None:
+        changes["order"] = order
+    if changes:
+        from dataclasses import replace
+
+        base = replace(base, **changes)
+    return base
+
+
+def _check_inputs(population, field, allow_unsafe):
+    if not isinstance(population, Population):
+        raise TypeError(f"population: expected swarm.Population, got {type(population).__name__}")
+    if not isinstance(field, Field):
+        raise TypeError(f"field: expected a swarm.fields field, got {type(field).__name__}")
+    field.check_safety(allow_unsafe)
+
+
+@dataclass
+class SteadyState:
+    """Per-swimmer results of a steady-state run (arrays of length N).
+
+    velocity: mean bead velocity over the last (periodic) cycle, units a / tau;
+    displacement: per cycle (velocity * period); cycles: cycles integrated after the
+    headstart; status: Status codes; final_t, final_x: end of the last cycle (bead
+    positions x1, x2, x3); steps: accepted and rejected steps taken."""
+
+    velocity: np.ndarray
+    displacement: np.ndarray
+    cycles: np.ndarray
+    status: np.ndarray
+    final_t: np.ndarray
+    final_x: np.ndarray
+    steps: np.ndarray
+    period: float
+    units: Units = dc_field(default=DEFAULT_UNITS)
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.status == Status.OK
+
+    @property
+    def velocity_um_s(self) -> np.ndarray:
+        return self.units.velocity_um_s(self.velocity)
+
+    @property
+    def displacement_um(self) -> np.ndarray:
+        return self.units.length_um(self.displacement)
+
+    def status_counts(self) -> dict[str, int]:
+        return status_counts(self.status)
+
+
+@dataclass
+class Trajectory:
+    """Samples of a simulation: t (T,), x (T, N, 3) bead positions, status (N,),
+    final_x (N, 3) at t1, steps (N,)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    status: np.ndarray
+    final_x: np.ndarray
+    steps: np.ndarray
+    units: Units = dc_field(default=DEFAULT_UNITS)
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.status == Status.OK
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """Mean bead displacement from the first sample to the last, per swimmer."""
+        return self.x[-1].mean(axis=1) - self.x[0].mean(axis=1)
+
+    @property
+    def t_seconds(self) -> np.ndarray:
+        return self.units.time_s(self.t)
+
+    def status_counts(self) -> dict[str, int]:
+        return status_counts(self.status)
+
+
+def steady_state(population: Population, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
+                 max_cycles: int = 20, *, cycle_tol: float | None = None, solver: Solver | None = None,
+                 device: str | None = None, threads: int | None = None, progress: bool | None = None,
+                 allow_unsafe: bool = False, units: Units = DEFAULT_UNITS) -> SteadyState:
+    """Steady-state velocity of every swimmer under a periodic field.
+
+    Each swimmer starts collapsed at t0 = -headstart * P, is integrated to t = 0 and then
+    cycle by cycle until the change of (x12, x23) over one period is below `cycle_tol`
+    (default `tol`), at most `max_cycles` cycles; all inside the kernel. `tol` is the
+    absolute local error tolerance; `order` the hydrodynamic order (0, 1, 3, 4, 6).
+    """
+    _check_inputs(population, field, allow_unsafe)
+    if field.period is None:
+        raise ValueError(f"field: steady_state needs a periodic field, {field!r} has no period")
+    if not np.isfinite(headstart) or headstart < 0:
+        raise ValueError(f"headstart: must be a non-negative number of periods, got {headstart!r}")
+    if int(max_cycles) != max_cycles or max_cycles < 1:
+        raise ValueError(f"max_cycles: must be a whole number >= 1, got {max_cycles!r}")
+    solver = _solver(solver, tol, order)
+    cycle_tol = solver.atol if cycle_tol is None else float(cycle_tol)
+    device = engine.resolve_device(device)
+    from .kernels.runs import steady_kernel
+
+    h0 = min(solver.h0, field.period / 10)
+    scalars = [float(headstart), int(max_cycles), cycle_tol, h0, np.zeros(0), np.zeros((1, 1, 3))]
+    outputs = {"velocity": (wp.float64, (), 0), "displacement": (wp.float64, (), 0), "cycles": (wp.int32, (), 0),
+               "final_t": (wp.float64, (), 0), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
+               "steps": (wp.int32, (), 0)}
+    r = engine.launch_sharded(steady_kernel, population, field, solver, scalars, {}, outputs, device, threads,
+                              progress, desc="steady state")
+    return SteadyState(period=float(field.period), units=units, **r)
+
+
+def sample_times(t0: float, t1: float, samples) -> np.ndarray:
+    """`samples` as an int (that many evenly spaced times from t0 to t1) or explicit times."""
+    if np.isscalar(samples):
+        if int(samples) != samples or samples < 1:
+            raise ValueError(f"samples: must be a whole number >= 1 or an array of times, got {samples!r}")
+        return np.linspace(t0, t1, int(samples)) if samples > 1 else np.array([t1])
+    t = np.asarray(samples, dtype=float).ravel()
+    if t.size and (np.any(~np.isfinite(t)) or np.any(np.diff(t) < 0)):
+        raise ValueError("samples: times must be finite and non-decreasing")
+    if t.size and (t[0] < t0 or t[-1] > t1):
+        raise ValueError(f"samples: times must lie in [t0, t1] = [{t0:g}, {t1:g}]")
+    return t
+
+
+def check_start(population: Population, x0) -> np.ndarray:
+    """Initial bead positions (N, 3) or (3,), checked to be ordered and inside the FENE domain."""
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape == (3,):
+        x0 = np.broadcast_to(x0, (population.size, 3))
+    if x0.shape != (population.size, 3):
+        raise ValueError(f"x0: expected shape ({population.size}, 3) or (3,), got {x0.shape}")
+    x12, x23 = x0[:, 1] - x0[:, 0], x0[:, 2] - x0[:, 1]
+    for i in range(population.size):
+        if not np.all(np.isfinite(x0[i])):
+            raise ValueError(f"x0[{i}]: positions must be finite, got {x0[i].tolist()}")
+        for name, x, l, lmax in (("x12", x12[i], population.l1[i], population.lmax1[i]),
+                                 ("x23", x23[i], population.l2[i], population.lmax2[i])):
+            if not abs(x - l) < lmax:
+                raise ValueError(f"x0[{i}]: {name} = {x:g} is outside the FENE domain "
+                                 f"({l - lmax:g}, {l + lmax:g}) of swimmer {i}")
+    return np.ascontiguousarray(x0)
+
+
+def simulate(population: Population, field: Field, t0: float, t1: float, samples=201, x0=None, order: int = 6, *,
+             tol: float | None = None, solver: Solver | None = None, device: str | None = None,
+             threads: int | None = None, progress: bool | None = None, allow_unsafe: bool = False,
+             units: Units = DEFAULT_UNITS) -> Trajectory:
+    """Integrate every swimmer from t0 to t1 under the shared field.
+
+    x0: bead positions (N, 3) or (3,); None starts each swimmer collapsed at t0 (SPEC
+    section 3). samples: a count of evenly spaced times or an array of times in [t0, t1];
+    values between steps come from cubic Hermite interpolation of the accepted steps.
+    Only the samples are stored: memory is O(T N)."""
+    _check_inputs(population, field, allow_unsafe)
+    t0, t1 = float(t0), float(t1)
+    if not (np.isfinite(t0) and np.isfinite(t1)) or t1 < t0:
+        raise ValueError(f"t1: must be finite and >= t0, got t0 = {t0!r}, t1 = {t1!r}")
+    ts = sample_times(t0, t1, samples)
+    collapsed = x0 is None
+    x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
+    solver = _solver(solver, tol, order)
+    device = engine.resolve_device(device)
+    from .kernels.runs import simulate_kernel
+
+    h0 = solver.h0 if field.period is None else min(solver.h0, field.period / 10)
+    scalars = [int(collapsed), t0, t1, h0, ts]
+    outputs = {"x": (wp.float64, (ts.size, 3), 1), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
+               "steps": (wp.int32, (), 0)}
+    r = engine.launch_sharded(simulate_kernel, population, field, solver, scalars, {"x0": x0}, outputs, device,
+                              threads, progress, desc="simulate")
+    return Trajectory(t=ts, units=units, **r)

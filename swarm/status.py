@@ -1,0 +1,30 @@
+"""How a swimmer's integration ended. The values are the ones the kernels write."""
+
+from enum import IntEnum
+
+import numpy as np
+
+
+class Status(IntEnum):
+    OK = 0
+    MAX_STEPS = 1  # the step budget ran out
+    STEP_UNDERFLOW = 2  # error control shrank the step below h_min
+    NEWTON_FAILURE = 3  # the stage equations did not converge even for tiny steps
+    LEFT_DOMAIN = 4  # every shrinking step still left the FENE domain
+    NOT_PERIODIC = 5  # steady state: no periodic state within max_cycles
+    NONFINITE = 6  # a non-finite number appeared where the integrator reported success
+
+    @property
+    def label(self) -> str:
+        return self.name.lower().replace("_", " ")
+
+
+def status_labels(codes) -> list[str]:
+    """Names of an array of status codes, e.g. ['ok', 'not periodic']."""
+    return [Status(int(c)).label for c in np.asarray(codes).ravel()]
+
+
+def status_counts(codes) -> dict[str, int]:
+    """How many swimmers ended in each status, only those that occur."""
+    codes = np.asarray(codes).ravel()
+    return {Status(int(c)).label: int(np.sum(codes == c)) for c in np.unique(codes)}
