@@ -1,0 +1,11 @@
+"""Errors that mean "the input is wrong" (the CLI exits with code 2 on these)."""
+
+from .fields.waveforms import FieldError, UnsafeFieldError
+from .population import DesignError
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario file; the message starts with the key path, e.g. `swimmers[1].c1`."""
+
+
+InputError = (ScenarioError, DesignError, FieldError, UnsafeFieldError)
