@@ -15,15 +15,34 @@ from .fields import Field
 from .population import PARAMS, Population
 from .solvers import Solver
 
-wp.config.quiet = True
+wp.config.log_level = wp.LOG_WARNING
 _initialized = False
+_NO_DRIVER = "Could not find or load the NVIDIA CUDA driver"
 
 
 def init():
+    """Initialize Warp once. On machines without a CUDA driver Warp's native library prints
+    a warning on stderr; that one line is dropped (CPU is the default device), every other
+    line is passed through."""
     global _initialized
-    if not _initialized:
-        wp.init()
-        _initialized = True
+    if _initialized:
+        return
+    import tempfile
+
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            wp.init()
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        tmp.seek(0)
+        for line in tmp.read().decode(errors="replace").splitlines():
+            if _NO_DRIVER not in line:
+                print(line, file=sys.stderr)
+    _initialized = True
 
 
 def resolve_device(device: str | None = None) -> str:

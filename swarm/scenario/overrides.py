@@ -1,0 +1,59 @@
+"""`--set KEY=VALUE` overrides: KEY is a dotted path with list indices
+(`solver.order`, `swimmers[0].c1`, `field.segments[1].periods`); VALUE is read as a
+TOML value (number, boolean, array, inline table, quoted string) or else a bare string."""
+
+from __future__ import annotations
+
+import copy
+import re
+import tomllib
+
+from ..errors import ScenarioError
+
+_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_-]*)((?:\[\d+\])*)$")
+
+
+def parse_value(text: str):
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def split_key(key: str) -> list:
+    parts = []
+    for piece in key.split("."):
+        m = _PART.match(piece)
+        if not m:
+            raise ScenarioError(f"--set {key}: malformed key (use e.g. solver.order or swimmers[0].c1)")
+        parts.append(m.group(1))
+        parts += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+    return parts
+
+
+def apply_overrides(raw: dict, overrides) -> dict:
+    out = copy.deepcopy(raw)
+    for item in overrides:
+        if "=" not in item:
+            raise ScenarioError(f"--set {item}: expected KEY=VALUE")
+        key, value = item.split("=", 1)
+        parts = split_key(key.strip())
+        node = out
+        for i, p in enumerate(parts[:-1]):
+            where = key.split("=")[0]
+            if isinstance(p, int):
+                if not isinstance(node, list) or p >= len(node):
+                    raise ScenarioError(f"--set {where}: index [{p}] does not exist")
+                node = node[p]
+            else:
+                if not isinstance(node, dict):
+                    raise ScenarioError(f"--set {where}: {p!r} is not inside a table")
+                node = node.setdefault(p, [] if isinstance(parts[i + 1], int) else {})
+        last = parts[-1]
+        if isinstance(last, int):
+            if not isinstance(node, list) or last >= len(node):
+                raise ScenarioError(f"--set {key}: index [{last}] does not exist")
+        elif not isinstance(node, dict):
+            raise ScenarioError(f"--set {key}: not inside a table")
+        node[last] = parse_value(value.strip())
+    return out

@@ -1,0 +1,88 @@
+"""Checked reading of TOML tables: every key is taken with its expected type, and whatever
+is left over is an unknown key. Every error names the full key path (`swimmers[1].c1`)."""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import ScenarioError
+
+NUMBER = (int, float)
+
+
+def type_name(v) -> str:
+    if isinstance(v, bool):
+        return "boolean"
+    if isinstance(v, (int, float)):
+        return "number"
+    if isinstance(v, str):
+        return "string"
+    if isinstance(v, list):
+        return "array"
+    if isinstance(v, dict):
+        return "table"
+    return type(v).__name__
+
+
+class Table:
+    """A TOML table being read: `take` each known key, then `done()` rejects the rest."""
+
+    def __init__(self, data, path: str):
+        if not isinstance(data, dict):
+            raise ScenarioError(f"{path}: expected a table, got {type_name(data)}")
+        self.data, self.path, self.seen = data, path, set()
+
+    def key(self, k: str) -> str:
+        return f"{self.path}.{k}" if self.path else k
+
+    def has(self, k: str) -> bool:
+        return k in self.data
+
+    def raw(self, k: str, default=None):
+        self.seen.add(k)
+        return self.data.get(k, default)
+
+    def take(self, k: str, kind, default=None, required: bool = False, choices=None, check=None, why: str = ""):
+        """The value of key k, checked against `kind` ("number", "int", "string", "bool",
+        "table", "array"), `choices` and `check` (a predicate; `why` explains it)."""
+        self.seen.add(k)
+        if k not in self.data:
+            if required:
+                raise ScenarioError(f"{self.key(k)}: missing (required)")
+            return default
+        v = self.data[k]
+        ok = {
+            "number": isinstance(v, NUMBER) and not isinstance(v, bool),
+            "int": isinstance(v, int) and not isinstance(v, bool),
+            "string": isinstance(v, str),
+            "bool": isinstance(v, bool),
+            "table": isinstance(v, dict),
+            "array": isinstance(v, list),
+        }[kind]
+        if kind == "int" and isinstance(v, float) and v.is_integer():
+            v, ok = int(v), True
+        if not ok:
+            raise ScenarioError(f"{self.key(k)}: expected {'a whole number' if kind == 'int' else 'a ' + kind}, "
+                                f"got {type_name(v)} {v!r}")
+        if kind == "number":
+            v = float(v)
+            if not math.isfinite(v):
+                raise ScenarioError(f"{self.key(k)}: must be finite, got {v!r}")
+        if choices is not None and v not in choices:
+            raise ScenarioError(f"{self.key(k)}: must be one of {', '.join(map(repr, choices))}, got {v!r}")
+        if check is not None and not check(v):
+            raise ScenarioError(f"{self.key(k)}: {why}, got {v!r}")
+        return v
+
+    def number(self, k: str, default=None, required=False, positive=False, nonneg=False):
+        if positive:
+            return self.take(k, "number", default, required, check=lambda x: x > 0, why="must be positive")
+        if nonneg:
+            return self.take(k, "number", default, required, check=lambda x: x >= 0, why="must be >= 0")
+        return self.take(k, "number", default, required)
+
+    def done(self, allowed_hint: str | None = None):
+        extra = [k for k in self.data if k not in self.seen]
+        if extra:
+            known = ", ".join(sorted(self.seen))
+            raise ScenarioError(f"{self.key(extra[0])}: unknown key (known keys here: {allowed_hint or known})")

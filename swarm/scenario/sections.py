@@ -1,0 +1,149 @@
+"""The [solver], [field], [run] and [output] sections of a scenario file."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import ScenarioError
+from ..fields import Cosine, FieldError, Samples, Schedule, Triangle
+from ..solvers import METHODS, Solver
+from .schema import Table
+
+FIELD_KINDS = ("triangle", "cosine", "schedule", "samples")
+DEVICES = ("cpu", "cuda", "auto")
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    solver: Solver
+    max_cycles: int
+    cycle_tol: float | None
+    device: str
+    threads: int | None
+
+
+def parse_solver(data) -> SolverSpec:
+    t = Table(data or {}, "solver")
+    tol = t.number("tol", 1e-6, positive=True)
+    rtol = t.number("rtol", 0.0, nonneg=True)
+    order = t.take("order", "int", 6, choices=(0, 1, 3, 4, 6))
+    method = t.take("method", "string", "kvaerno5", choices=tuple(METHODS))
+    max_cycles = t.take("max_cycles", "int", 20, check=lambda n: n >= 1, why="must be >= 1")
+    max_steps = t.take("max_steps", "int", 2_000_000, check=lambda n: n >= 1, why="must be >= 1")
+    cycle_tol = t.number("cycle_tol", None, positive=True)
+    device = t.take("device", "string", "cpu", choices=DEVICES)
+    threads = t.take("threads", "int", None, check=lambda n: n >= 1, why="must be >= 1")
+    t.done()
+    solver = Solver(method=method, atol=tol, rtol=rtol, order=order, max_steps=max_steps)
+    return SolverSpec(solver, max_cycles, cycle_tol, device, threads)
+
+
+def parse_field(data, path: str = "field"):
+    """A field from its table; returns (field, allow_unsafe). Safety is checked here."""
+    t = Table(data, path)
+    kind = t.take("kind", "string", required=True, choices=FIELD_KINDS)
+    allow_unsafe = t.take("allow_unsafe", "bool", False)
+    try:
+        if kind == "triangle":
+            f = Triangle(t.number("hi", required=True), t.number("lo", required=True),
+                         t.number("dbdt", required=True, positive=True), t.number("phi0", 0.0),
+                         t.number("clip", 1.0, positive=True))
+        elif kind == "cosine":
+            f = Cosine(t.number("hmin", required=True), t.number("hmax", required=True),
+                       dbdt=t.number("dbdt", None, positive=True), omega=t.number("omega", None, positive=True),
+                       phi0=t.number("phi0", 0.0))
+        elif kind == "schedule":
+            dbdt = t.number("dbdt", required=True, positive=True)
+            clip = t.number("clip", 1.0, positive=True)
+            periodic = t.take("periodic", "bool", True)
+            if t.has("segments") == t.has("turning_points"):
+                raise ScenarioError(f"{path}: give exactly one of segments and turning_points")
+            if t.has("segments"):
+                segs = t.take("segments", "array")
+                for i, s in enumerate(segs):
+                    st = Table(s, f"{path}.segments[{i}]")
+                    st.number("hi", required=True), st.number("lo", required=True)
+                    st.take("periods", "int", required=True, check=lambda n: n >= 1, why="must be >= 1")
+                    st.done()
+                f = Schedule.from_segments(segs, dbdt, clip, periodic)
+            else:
+                f = Schedule(t.take("turning_points", "array"), dbdt, clip, periodic)
+        else:
+            f = Samples(t.take("t", "array", required=True), t.take("h", "array", required=True),
+                        t.take("periodic", "bool", False))
+    except FieldError as e:
+        raise ScenarioError(f"{path}.{e}") from None
+    t.done()
+    v = f.violations()
+    if v and not allow_unsafe:
+        raise ScenarioError(f"{path}: exceeds the in-vivo safety limits (|h| <= 1, |dh/dt| <= 0.59): "
+                            + "; ".join(v) + f". Set {path}.allow_unsafe = true to run it anyway")
+    return f, allow_unsafe
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    mode: str  # "steady" or "simulate"
+    headstart: float
+    cycles: float | None  # simulate: field periods
+    duration: float | None  # simulate: time span instead of cycles
+    samples_per_period: int
+    samples: int | None  # simulate: total sample count (overrides samples_per_period)
+    start: str  # simulate: "collapsed" or "steady"
+    t0: float
+
+    def span(self, period: float | None) -> float:
+        if self.duration is not None:
+            return self.duration
+        if period is None:
+            raise ScenarioError("run.duration: required for a field without a period (run.cycles needs one)")
+        return self.cycles * period
+
+    def sample_count(self, period: float | None) -> int:
+        if self.samples is not None:
+            return self.samples
+        if period is None:
+            return 201
+        return max(2, int(round(self.samples_per_period * self.span(period) / period)) + 1)
+
+
+def parse_run(data) -> RunSpec:
+    t = Table(data or {}, "run")
+    mode = t.take("mode", "string", "steady", choices=("steady", "simulate"))
+    headstart = t.number("headstart", 0.3, nonneg=True)
+    cycles = t.number("cycles", None, positive=True)
+    duration = t.number("duration", None, positive=True)
+    if cycles is not None and duration is not None:
+        raise ScenarioError("run.duration: give run.cycles or run.duration, not both")
+    if cycles is None and duration is None:
+        cycles = 3.0
+    spp = t.take("samples_per_period", "int", 200, check=lambda n: n >= 2, why="must be >= 2")
+    samples = t.take("samples", "int", None, check=lambda n: n >= 2, why="must be >= 2")
+    start = t.take("start", "string", "collapsed", choices=("collapsed", "steady"))
+    t0 = t.number("t0", 0.0)
+    t.done()
+    return RunSpec(mode, headstart, cycles, duration, spp, samples, start, t0)
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    recording: str | None
+    table: str | None
+    figure: str | None
+    json: str | None
+    record_swimmers: int | None  # at most this many swimmers in the recording (None: default)
+    record_samples: int | None  # at most this many samples per swimmer in the recording
+
+
+def parse_output(data) -> OutputSpec:
+    t = Table(data or {}, "output")
+    spec = OutputSpec(
+        t.take("recording", "string", None, check=lambda s: s.endswith(".rrd"), why="must end in .rrd"),
+        t.take("table", "string", None, check=lambda s: s.endswith(".csv"), why="must end in .csv"),
+        t.take("figure", "string", None, check=lambda s: s.endswith(".png"), why="must end in .png"),
+        t.take("json", "string", None, check=lambda s: s.endswith(".json"), why="must end in .json"),
+        t.take("record_swimmers", "int", None, check=lambda n: n >= 1, why="must be >= 1"),
+        t.take("record_samples", "int", None, check=lambda n: n >= 2, why="must be >= 2"),
+    )
+    t.done()
+    return spec
