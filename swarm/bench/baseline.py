@@ -1,0 +1,212 @@
+"""The reference the engine is measured against: scipy's LSODA in a plain Python loop.
+
+This is what a careful user without the engine would write to get the steady-state
+velocity of a list of swimmers (SPEC section 3), one swimmer after the other:
+
+- the same model as the engine and as `swarm.model` (SPEC section 1), integrated in the
+  same variables (x12, x23, x2), with a hand-written scalar right-hand side on Python
+  floats (no numpy inside the RHS: on a 3-component system numpy's per-call overhead
+  would dominate). It is checked against `swarm.model.shape_rate` by the tests;
+- the same tolerance: ``atol = tol`` (1e-6) and ``rtol`` = the smallest value
+  ``solve_ivp`` accepts (100 machine epsilons; anything smaller is raised to it with a
+  warning). With pair distances of order 10 that rtol adds about 1e-13 to the tolerance,
+  so the control is purely absolute, like the engine's ``rtol = 0``. LSODA measures the
+  error in a max norm, the engine in an RMS norm over the three components: for the same
+  atol LSODA is therefore the (slightly, at most sqrt(3)) stricter of the two, which can
+  only make the baseline more accurate and a little slower, never less accurate;
+- the same algorithm: start collapsed at t0 = -headstart * P, integrate to t = 0, then
+  period by period until max(|dx12|, |dx23|) over one period is below ``tol`` (at most
+  ``max_cycles``); velocity = mean bead displacement over the last period / P;
+- the field's kinks are stepped onto by integrating piece by piece: every period is
+  split at the times of ``field.kinks`` and each piece is its own ``solve_ivp`` call
+  started from the end of the previous one, so LSODA never has to discover a corner by
+  rejecting steps. On a piece where the field is linear (every piece of a triangle) h(t)
+  is evaluated as ``a + b t`` from two host evaluations; otherwise the field is called.
+
+LSODA's Jacobian comes from its own finite differences (three extra RHS calls for a 3x3
+system, recomputed only when its Newton iteration slows down).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .. import model
+from ..fields import Field
+from ..population import Population
+
+#: smallest rtol that scipy.integrate.solve_ivp accepts without raising it
+RTOL_MIN = 100 * np.finfo(float).eps
+
+
+def make_rhs(design: dict, order: int = 6, h_of_t=None):
+    """Scalar right-hand side ``f(t, y) -> [dx12/dt, dx23/dt, dx2/dt]`` for one design.
+
+    ``design`` is a dict as from `swarm.model.design_of`; ``h_of_t`` maps t to the field
+    (a float). Returns a closure on Python floats: forces, mobility and 10^6 M F written
+    out term by term, only the terms of the requested hydrodynamic order."""
+    l1, l2 = design["l1"], design["l2"]
+    k1, k2 = design["k1"], design["k2"]
+    m1, m2 = 1.0 / design["lmax1"], 1.0 / design["lmax2"]
+    o1, o3, o4, o6 = order >= 1, order >= 3, order >= 4, order >= 6
+    scale = model.MOBILITY_SCALE
+
+    def rhs(t, y):
+        x12, x23, _ = y
+        h = h_of_t(t)
+        h2 = h * h
+        p, q = 1.0 / x12, 1.0 / x23
+        r = 1.0 / (x12 + x23)
+        p2, q2, r2 = p * p, q * q, r * r
+        p4, q4, r4 = p2 * p2, q2 * q2, r2 * r2
+        e1, e2 = x12 - l1, x23 - l2
+        u1, u2 = e1 * m1, e2 * m2
+        F12 = h2 * p4 + k1 * e1 / (1.0 - u1 * u1)
+        F23 = h2 * q4 + k2 * e2 / (1.0 - u2 * u2)
+        F13 = h2 * r4
+        F1, F2, F3 = F12 + F13, F23 - F12, -F23 - F13
+        M11 = M22 = M33 = 1.0
+        M12 = M23 = M13 = 0.0
+        if o1:
+            M12, M23, M13 = 1.5 * p, 1.5 * q, 1.5 * r
+        if o3:
+            M12 -= p2 * p
+            M23 -= q2 * q
+            M13 -= r2 * r
+        if o4:
+            M11 -= 3.75 * (p4 + r4)
+            M22 -= 3.75 * (p4 + q4)
+            M33 -= 3.75 * (r4 + q4)
+            M12 -= 3.75 * r2 * q2
+            M23 -= 3.75 * p2 * r2
+            M13 += 3.75 * p2 * q2
+        if o6:
+            p6, q6, r6 = p4 * p2, q4 * q2, r4 * r2
+            M11 += 5.5 * (p6 + r6)
+            M22 += 5.5 * (p6 + q6)
+            M33 += 5.5 * (r6 + q6)
+            M12 += 6.0 * r2 * q2 * (r2 + q2) - 6.5 * r2 * r * q2 * q
+            M23 += 6.0 * p2 * r2 * (p2 + r2) - 6.5 * p2 * p * r2 * r
+            M13 += -6.0 * p2 * q2 * (p2 + q2) - 6.5 * p2 * p * q2 * q
+        v1 = M11 * F1 + M12 * F2 + M13 * F3
+        v2 = M12 * F1 + M22 * F2 + M23 * F3
+        v3 = M13 * F1 + M23 * F2 + M33 * F3
+        return [scale * (v2 - v1), scale * (v3 - v2), scale * v2]
+
+    return rhs
+
+
+def field_pieces(field: Field, t0: float, t1: float) -> list[tuple[float, float, tuple | None]]:
+    """[(ta, tb, coef), ...] covering [t0, t1], split at the field's kinks.
+
+    On a piece where the field is linear (checked at its midpoint and quarter points)
+    ``coef = (a, b)`` with h = a + b t; on any other piece ``coef`` is None and the
+    field itself is called."""
+    k = np.asarray(field.kinks(t0, t1), dtype=float)
+    span = max(abs(t1 - t0), 1.0)
+    k = k[(k > t0 + 1e-12 * span) & (k < t1 - 1e-12 * span)]
+    edges = [t0, *k.tolist(), t1]
+    pieces = []
+    for ta, tb in zip(edges[:-1], edges[1:]):
+        ts = np.array([ta, 0.75 * ta + 0.25 * tb, 0.5 * (ta + tb), 0.25 * ta + 0.75 * tb, tb])
+        hs = np.asarray(field(ts), dtype=float)
+        b = (hs[-1] - hs[0]) / (tb - ta)
+        a = hs[0] - b * ta
+        linear = np.allclose(a + b * ts, hs, rtol=0.0, atol=1e-13)
+        pieces.append((float(ta), float(tb), (float(a), float(b)) if linear else None))
+    return pieces
+
+
+def _field_function(field: Field, coef, shift: float):
+    """h(t) on one piece shifted by ``shift`` (whole periods): closed form when linear."""
+    if coef is None:
+        return lambda t: float(field(t))
+    a, b = coef
+    a = a - b * shift
+    return lambda t: a + b * t
+
+
+@dataclass
+class BaselineResult:
+    """Per-swimmer results of the LSODA baseline (arrays of length n).
+
+    status: "ok", "not periodic" or "failed: <solver message>"; cycles: periods after the
+    headstart; nfev: right-hand-side calls; seconds: wall time of each swimmer."""
+
+    velocity: np.ndarray
+    displacement: np.ndarray
+    cycles: np.ndarray
+    status: list
+    nfev: np.ndarray
+    seconds: np.ndarray
+    period: float
+
+
+def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
+                     max_cycles: int = 20, rtol: float = RTOL_MIN):
+    """Steady state of one swimmer with LSODA: (velocity, displacement, cycles, status, nfev)."""
+    P = float(field.period)
+    t0 = -headstart * P
+    x = model.collapsed_state(float(field(t0)), **design)
+    y = np.array([x[1] - x[0], x[2] - x[1], x[1]])
+    # the field is periodic: one period's pieces, shifted, serve every cycle
+    head = field_pieces(field, t0, 0.0)
+    cycle = field_pieces(field, 0.0, P)
+    nfev = 0
+
+    def run(pieces, shift, y):
+        nonlocal nfev
+        for ta, tb, coef in pieces:
+            f = make_rhs(design, order, _field_function(field, coef, shift))
+            sol = solve_ivp(f, (ta + shift, tb + shift), y, method="LSODA", atol=tol, rtol=rtol)
+            nfev += sol.nfev
+            if not sol.success:
+                return None, f"failed: {sol.message}"
+            y = sol.y[:, -1]
+        return y, "ok"
+
+    y, status = run(head, 0.0, y)
+    n, disp, periodic = 0, math.nan, False
+    while status == "ok" and n < max_cycles and not periodic:
+        y_new, status = run(cycle, n * P, y)
+        if status != "ok":
+            break
+        n += 1
+        d = y_new - y
+        disp = d[2] + (d[1] - d[0]) / 3.0
+        periodic = max(abs(d[0]), abs(d[1])) < tol
+        y = y_new
+    if status == "ok" and not periodic:
+        status = "not periodic"
+    return disp / P, disp, n, status, nfev
+
+
+def steady_state(population: Population, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
+                 max_cycles: int = 20, rtol: float = RTOL_MIN, progress=None) -> BaselineResult:
+    """LSODA steady state of every swimmer of ``population``, one after the other.
+
+    ``progress``: optional callable ``progress(i, n)`` called after each swimmer."""
+    if field.period is None:
+        raise ValueError(f"field: the baseline needs a periodic field, {field!r} has no period")
+    n = population.size
+    out = {k: np.zeros(n) for k in ("velocity", "displacement", "seconds")}
+    cycles, nfev = np.zeros(n, dtype=np.int32), np.zeros(n, dtype=np.int64)
+    status = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # "rtol too small" if a caller goes below RTOL_MIN
+        for i in range(n):
+            start = time.perf_counter()
+            v, d, c, s, fe = steady_state_one(model.design_of(population, i), field, tol, order, headstart,
+                                              max_cycles, rtol)
+            out["seconds"][i] = time.perf_counter() - start
+            out["velocity"][i], out["displacement"][i], cycles[i], nfev[i] = v, d, c, fe
+            status.append(s)
+            if progress is not None:
+                progress(i + 1, n)
+    return BaselineResult(cycles=cycles, status=status, nfev=nfev, period=float(field.period), **out)

@@ -1,0 +1,219 @@
+"""The speed benchmark of the engine (issue 2, "Speed"): one run, one machine.
+
+1. A seeded population of heterogeneous designs around the triangle optimum
+   (l1 = 13.2, l2 = 17.0, c1 = 8.1, c2 = 9.8, each multiplied by 1 + U(-spread, spread))
+   under the optimum's clipped triangle field.
+2. Warm-up: the engine is run once on a few swimmers, on one core and on all, so that
+   Warp's kernel compilation (or the load from its kernel cache) is done before any
+   timing; the LSODA baseline is run once on one swimmer for the same reason (imports,
+   first-call overheads). The warm-up time is reported and excluded.
+3. Engine steady-state velocities of every size in ``sizes`` and of ``n`` on all cores,
+   and of ``n`` on one core (``threads=1``); each timing is the best of ``repeat`` runs.
+4. The LSODA baseline (swarm.bench.baseline) on the first ``subset`` swimmers of the same
+   population, also best of ``repeat``.
+5. Per-swimmer times, their ratio (the speedup), swimmer-cycles per second (cycles =
+   headstart + cycles integrated after it), the largest velocity difference between the
+   engine and LSODA on the subset, and, for scale, both errors against a tight reference
+   (the engine at ``tol * 1e-4``).
+
+`run_benchmark` returns the whole report as a plain dict (JSON-ready); `format_report`
+renders it as the table that `swarm bench` prints.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+from .. import engine
+from ..fields import Triangle
+from ..population import Population
+from ..runs import steady_state
+from ..status import Status, status_counts
+from . import baseline
+
+#: the clipped-triangle optimum of the paper (SPEC section 9)
+OPTIMUM = {"l1": 13.2, "l2": 17.0, "c1": 8.1, "c2": 9.8}
+OPTIMUM_FIELD = {"hi": 1.02, "lo": 0.55, "dbdt": 0.59, "phi0": 0.3}
+DEFAULT_SIZES = (100, 1000, 10000)
+VELOCITY_TARGET = 1e-4  # largest velocity difference to LSODA the engine may show
+SPEEDUP_TARGET = 50.0  # per swimmer, engine on all cores against LSODA
+REFERENCE_FACTOR = 1e-4  # the tight reference runs at tol * REFERENCE_FACTOR
+
+
+def make_population(n: int, spread: float = 0.02, seed: int = 0) -> Population:
+    """``n`` designs around the triangle optimum: each of l1, l2, c1, c2 times 1 + U(-spread, spread).
+
+    Seeded, and prefix-stable: the first m swimmers of make_population(n) are the same for
+    every n >= m, so the sizes of the scaling table and the LSODA subset are nested."""
+    if n < 1:
+        raise ValueError(f"n: need at least one swimmer, got {n}")
+    if not 0 <= spread < 0.5:
+        raise ValueError(f"spread: must be in [0, 0.5), got {spread}")
+    rng = np.random.default_rng(seed)
+    factors = 1.0 + spread * rng.uniform(-1.0, 1.0, size=(n, len(OPTIMUM)))
+    return Population(**{k: v * factors[:, j] for j, (k, v) in enumerate(OPTIMUM.items())})
+
+
+def optimum_field() -> Triangle:
+    """The triangle field of the optimum: hi 1.02, lo 0.55, dbdt 0.59, phi0 0.3 (clip 1)."""
+    return Triangle(**OPTIMUM_FIELD)
+
+
+def _stderr(msg: str):
+    print(f"bench: {msg}", file=sys.stderr, flush=True)
+
+
+def _quiet(msg: str):
+    pass
+
+
+def _engine_run(pop, field, threads, repeat, opts):
+    """Best wall time of ``repeat`` engine steady-state runs, and the result of the last."""
+    best, res = np.inf, None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        res = steady_state(pop, field, threads=threads, progress=False, **opts)
+        best = min(best, time.perf_counter() - start)
+    return best, res
+
+
+def _row(n, threads, seconds, cycles, headstart, statuses) -> dict:
+    """One line of the tables: per-swimmer time and swimmer-cycles per second."""
+    swimmer_cycles = float(np.sum(headstart + np.asarray(cycles, dtype=float)))
+    return {"swimmers": int(n), "threads": int(threads), "seconds": float(seconds),
+            "per_swimmer_s": float(seconds / n), "swimmer_cycles": swimmer_cycles,
+            "swimmer_cycles_per_s": float(swimmer_cycles / seconds) if seconds > 0 else float("inf"),
+            "mean_cycles": float(np.mean(cycles)), "status": statuses}
+
+
+def _engine_row(n, threads, seconds, res, headstart) -> dict:
+    row = _row(n, threads, seconds, res.cycles, headstart, status_counts(res.status))
+    row["mean_steps"] = float(np.mean(res.steps))
+    return row
+
+
+def _agreement(e_vel, e_status, b, ref) -> dict:
+    """Velocity differences engine - LSODA on the subset, and both against the reference."""
+    e_ok = np.asarray(e_status) == Status.OK
+    b_ok = np.array([s == "ok" for s in b.status])
+    both = e_ok & b_ok
+    diff = np.abs(e_vel - b.velocity)
+    worst = int(np.argmax(np.where(both, diff, -1.0))) if both.any() else -1
+    max_diff = float(diff[worst]) if worst >= 0 else float("nan")
+    mismatches = int(np.sum(e_ok != b_ok))
+    r_ok = ref.status == Status.OK
+    out = {"swimmers": int(diff.size), "compared": int(both.sum()), "status_mismatches": mismatches,
+           "max_abs_velocity_diff": max_diff, "worst_swimmer": worst,
+           "mean_abs_velocity_diff": float(np.mean(diff[both])) if both.any() else float("nan"),
+           "target": VELOCITY_TARGET,
+           "reference_tol_factor": REFERENCE_FACTOR,
+           "engine_max_error": float(np.max(np.abs(e_vel - ref.velocity)[both & r_ok], initial=0.0)),
+           "lsoda_max_error": float(np.max(np.abs(b.velocity - ref.velocity)[both & r_ok], initial=0.0))}
+    out["ok"] = bool(both.any() and mismatches == 0 and max_diff < VELOCITY_TARGET)
+    return out
+
+
+def machine_info(threads_all: int) -> dict:
+    """Cores, load, versions: what a reader needs to judge the timings."""
+    import scipy
+    import warp
+
+    return {"cores": int(engine.default_threads()), "threads_all": int(threads_all),
+            "cpu": platform.processor() or platform.machine(), "platform": platform.platform(),
+            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
+            "warp": warp.config.version, "loadavg_before": [round(x, 2) for x in os.getloadavg()]}
+
+
+def run_benchmark(n: int = 1000, subset: int = 30, sizes=DEFAULT_SIZES, threads: int | None = None,
+                  repeat: int = 3, spread: float = 0.02, seed: int = 0, tol: float = 1e-6, order: int = 6,
+                  headstart: float = 0.3, max_cycles: int = 20, log=_stderr) -> dict:
+    """Run the whole benchmark and return its report (see the module docstring).
+
+    ``n``: swimmers of the headline engine run (and of the one-core run); ``subset``: how
+    many of them the LSODA baseline integrates; ``sizes``: the scaling table; ``threads``:
+    the all-cores thread count (default every core); ``log``: progress sink (stderr)."""
+    sizes = sorted({int(s) for s in sizes} | {int(n)})
+    if subset < 1 or subset > n:
+        raise ValueError(f"subset: must be between 1 and n = {n}, got {subset}")
+    if repeat < 1:
+        raise ValueError(f"repeat: must be at least 1, got {repeat}")
+    threads_all = int(threads or engine.default_threads())
+    log = log or _quiet
+    opts = {"tol": tol, "order": order, "headstart": headstart, "max_cycles": max_cycles}
+    field = optimum_field()
+    pop = make_population(max(sizes), spread, seed)
+    report = {"benchmark": "steady-state velocity, engine vs scipy LSODA",
+              "config": {"n": int(n), "subset": int(subset), "sizes": sizes, "repeat": int(repeat),
+                         "spread": float(spread), "seed": int(seed), "tol": float(tol), "order": int(order),
+                         "headstart": float(headstart), "max_cycles": int(max_cycles),
+                         "field": {"kind": "triangle", **OPTIMUM_FIELD, "period": float(field.period)},
+                         "design_center": OPTIMUM, "lsoda_rtol": float(baseline.RTOL_MIN), "engine_rtol": 0.0},
+              "machine": machine_info(threads_all)}
+
+    log(f"warm-up (Warp kernel compile/load, first LSODA call; excluded from the timings), "
+        f"{threads_all} thread(s) available")
+    start = time.perf_counter()
+    for th in sorted({1, threads_all}):
+        steady_state(pop[:2 * th], field, threads=th, progress=False, **opts)
+    baseline.steady_state(pop[:1], field, **opts)
+    report["warmup_s"] = float(time.perf_counter() - start)
+
+    scaling = []
+    for m in sizes:
+        log(f"engine, {m} swimmers, {threads_all} thread(s), best of {repeat}")
+        secs, res = _engine_run(pop[:m], field, threads_all, repeat, opts)
+        scaling.append(_engine_row(m, threads_all, secs, res, headstart))
+        if m == n:
+            main_res = res
+        log(f"  {secs:.3f} s, {1e3 * secs / m:.4f} ms per swimmer")
+    report["scaling"] = scaling
+    report["engine"] = next(r for r in scaling if r["swimmers"] == n)
+
+    log(f"engine, {n} swimmers, 1 thread, best of {repeat}")
+    secs1, res1 = _engine_run(pop[:n], field, 1, repeat, opts)
+    report["engine_one_core"] = _engine_row(n, 1, secs1, res1, headstart)
+    log(f"  {secs1:.3f} s, {1e3 * secs1 / n:.4f} ms per swimmer")
+    report["parallel_speedup"] = float(secs1 / report["engine"]["seconds"])
+
+    sub = pop[:subset]
+    b_best, b = np.inf, None
+    for rep in range(repeat):
+        log(f"LSODA baseline, {subset} swimmers in a Python loop, run {rep + 1} of {repeat}")
+        start = time.perf_counter()
+        b = baseline.steady_state(sub, field, **opts)
+        b_best = min(b_best, time.perf_counter() - start)
+    row = _row(subset, 1, b_best, b.cycles, headstart, _label_counts(b.status))
+    row.update(mean_nfev=float(np.mean(b.nfev)), swimmer_s_min=float(np.min(b.seconds)),
+               swimmer_s_median=float(np.median(b.seconds)), swimmer_s_max=float(np.max(b.seconds)))
+    report["lsoda"] = row
+    log(f"  {b_best:.3f} s, {1e3 * b_best / subset:.3f} ms per swimmer")
+
+    log(f"tight reference: engine at tol {tol * REFERENCE_FACTOR:g} on the {subset} swimmers")
+    ref = steady_state(sub, field, threads=threads_all, progress=False,
+                       **{**opts, "tol": tol * REFERENCE_FACTOR, "max_cycles": max(max_cycles, 50)})
+    e_vel, e_status, e_cycles = main_res.velocity[:subset], main_res.status[:subset], main_res.cycles[:subset]
+    agree = _agreement(e_vel, e_status, b, ref)
+    agree["same_cycles"] = int(np.sum(e_cycles == b.cycles))
+    report["agreement"] = agree
+
+    eng, one, ls = report["engine"], report["engine_one_core"], report["lsoda"]
+    report["speedup"] = {
+        "per_swimmer": float(ls["per_swimmer_s"] / eng["per_swimmer_s"]),
+        "per_swimmer_one_core": float(ls["per_swimmer_s"] / one["per_swimmer_s"]),
+        "swimmer_cycles_per_s": float(eng["swimmer_cycles_per_s"] / ls["swimmer_cycles_per_s"]),
+        "target": SPEEDUP_TARGET}
+    report["speedup"]["meets_target"] = bool(report["speedup"]["per_swimmer"] >= SPEEDUP_TARGET)
+    report["machine"]["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
+    return report
+
+
+def _label_counts(labels) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for s in labels:
+        out[s] = out.get(s, 0) + 1
+    return out
