@@ -43,15 +43,16 @@ def simulate_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.arr
                     c2: wp.array(dtype=f64), lmax1: wp.array(dtype=f64), lmax2: wp.array(dtype=f64),
                     field: FieldTable, tab: Tableau, ctl: Controls,
                     collapsed: int, t0: f64, t1: f64, h0: f64, sample_t: wp.array(dtype=f64),
-                    x0: wp.array2d(dtype=f64), out: wp.array3d(dtype=f64),
+                    field_index: wp.array(dtype=wp.int32), x0: wp.array2d(dtype=f64), out: wp.array3d(dtype=f64),
                     final_x: wp.array2d(dtype=f64), status: wp.array(dtype=wp.int32),
                     steps: wp.array(dtype=wp.int32)):
     sw = wp.tid()
     d = load_design(sw, l1, l2, c1, c2, lmax1, lmax2)
+    fi = field_index[sw]
     x = wp.vec3d(x0[sw, 1] - x0[sw, 0], x0[sw, 2] - x0[sw, 1], x0[sw, 1])
     if collapsed != 0:
-        x = collapsed_state(field_value(field, t0), d)
-    it = start(x, t0, h0, field, d, ctl)
+        x = collapsed_state(field_value(field, fi, t0), d)
+    it = start(x, t0, h0, field, fi, d, ctl)
     k = int(0)
     while k < sample_t.shape[0]:
         if sample_t[k] > t0:
@@ -68,15 +69,16 @@ def steady_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.array
                   field: FieldTable, tab: Tableau, ctl: Controls,
                   headstart: f64, max_cycles: int, cycle_tol: f64, h0: f64,
                   no_t: wp.array(dtype=f64), no_out: wp.array3d(dtype=f64),
-                  velocity: wp.array(dtype=f64), displacement: wp.array(dtype=f64),
+                  field_index: wp.array(dtype=wp.int32), velocity: wp.array(dtype=f64), displacement: wp.array(dtype=f64),
                   cycles: wp.array(dtype=wp.int32), final_t: wp.array(dtype=f64),
                   final_x: wp.array2d(dtype=f64), status: wp.array(dtype=wp.int32),
                   steps: wp.array(dtype=wp.int32)):
     sw = wp.tid()
     d = load_design(sw, l1, l2, c1, c2, lmax1, lmax2)
-    P = field.period
+    fi = field_index[sw]
+    P = field.period[fi]
     t0 = -headstart * P
-    it = start(collapsed_state(field_value(field, t0), d), t0, h0, field, d, ctl)
+    it = start(collapsed_state(field_value(field, fi, t0), d), t0, h0, field, fi, d, ctl)
     it, k = advance(it, f64(0.0), field, d, tab, ctl, no_t, no_out, 0, sw)
     n = int(0)
     disp = f64(0.0)
@@ -121,6 +123,6 @@ def evaluate_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.arr
 
 
 @wp.kernel
-def field_kernel(field: FieldTable, t: wp.array(dtype=f64), h: wp.array(dtype=f64)):
+def field_kernel(field: FieldTable, fi: int, t: wp.array(dtype=f64), h: wp.array(dtype=f64)):
     i = wp.tid()
-    h[i] = field_value(field, t[i])
+    h[i] = field_value(field, fi, t[i])

@@ -10,7 +10,7 @@ cubic Hermite interpolation.
 
 import warp as wp
 
-from .field import FieldTable, Piece, find_piece, piece_value
+from .field import FieldTable, Piece, field_value, find_piece, piece_value
 from .model import Design, in_domain, shape_rate, shape_rate_jacobian
 
 wp.set_module_options({"enable_backward": False})
@@ -61,6 +61,7 @@ class Integrator:
     h: wp.float64  # next step size to try
     x: wp.vec3d  # (x12, x23, x2)
     f: wp.vec3d  # rates at x (first stage of the next step)
+    fi: wp.int32  # index of this swimmer's field in the field bank
     steps: wp.int32
     rejected: wp.int32
     status: wp.int32
@@ -177,7 +178,7 @@ def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, 
         if it.steps >= ctl.max_steps:
             it.status = MAX_STEPS
             break
-        p = find_piece(f, it.t)
+        p = find_piece(f, it.fi, it.t)
         t_stop = wp.min(t_end, p.end)
         remaining = t_stop - it.t
         hs = it.h
@@ -221,12 +222,13 @@ def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, 
 
 
 @wp.func
-def start(x: wp.vec3d, t: f64, h0: f64, f: FieldTable, d: Design, ctl: Controls) -> Integrator:
+def start(x: wp.vec3d, t: f64, h0: f64, f: FieldTable, fi: int, d: Design, ctl: Controls) -> Integrator:
     it = Integrator()
+    it.fi = fi
     it.t = t
     it.h = h0
     it.x = x
-    hv = piece_value(f, find_piece(f, t), t)
+    hv = field_value(f, fi, t)
     it.f = shape_rate(x[0], x[1], hv * hv, d, ctl.order)
     it.status = OK
     if not in_domain(x[0], x[1], d):

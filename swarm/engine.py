@@ -64,17 +64,22 @@ def default_threads() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def field_struct(field: Field, device: str):
+def field_struct(fields: list[Field], device: str):
+    """The field bank the kernels read: all fields' piece tables back to back."""
     from .kernels.field import FieldTable
 
-    t = field.table
+    tables = [f.table for f in fields]
     s = FieldTable()
-    s.knots = wp.array(t.knots, dtype=wp.float64, device=device)
-    s.kind = wp.array(t.kind.astype(np.int32), dtype=wp.int32, device=device)
-    s.coef = wp.array(t.coef, dtype=wp.vec4d, device=device)
-    s.n = t.n
-    s.period = float(t.period)
-    s.shift = float(t.shift)
+    f64 = wp.float64
+    s.start = wp.array(np.concatenate([t.knots[:-1] for t in tables]), dtype=f64, device=device)
+    s.stop = wp.array(np.concatenate([t.knots[1:] for t in tables]), dtype=f64, device=device)
+    s.kind = wp.array(np.concatenate([t.kind for t in tables]).astype(np.int32), dtype=wp.int32, device=device)
+    s.coef = wp.array(np.concatenate([t.coef for t in tables]), dtype=wp.vec4d, device=device)
+    n = np.array([t.n for t in tables], np.int32)
+    s.first = wp.array(np.concatenate([[0], np.cumsum(n)[:-1]]).astype(np.int32), dtype=wp.int32, device=device)
+    s.n = wp.array(n, dtype=wp.int32, device=device)
+    s.period = wp.array([float(t.period) for t in tables], dtype=f64, device=device)
+    s.shift = wp.array([float(t.shift) for t in tables], dtype=f64, device=device)
     return s
 
 
@@ -130,18 +135,19 @@ class Progress:
             self.bar.close()
 
 
-def launch_sharded(kernel, population: Population, field: Field, solver: Solver, scalars: list,
+def launch_sharded(kernel, population: Population, fields: list[Field], solver: Solver, scalars: list,
                    per_swimmer_in: dict, outputs: dict, device: str, threads: int | None = None,
                    progress: bool | None = None, desc: str = "swimmers", shard_size: int | None = None):
     """Launch `kernel` over the population shard by shard.
 
     Inputs are (design arrays, field, tableau, controls, *scalars-and-shared-arrays,
-    *per-swimmer inputs sliced per shard, *outputs). `outputs` maps a name to
+    *per-swimmer inputs sliced per shard, *outputs). Per-swimmer inputs keep their numpy
+    dtype (int32 or float64). `outputs` maps a name to
     (dtype, trailing shape, axis of the swimmer index); results come back as numpy arrays.
     """
     init()
     n = population.size
-    fstruct = field_struct(field, device)
+    fstruct = field_struct(fields, device)
     tab, ctl = solver_structs(solver, device)
     shared = [wp.array(v, dtype=wp.float64, device=device) if isinstance(v, np.ndarray) else v for v in scalars]
     results = {}
@@ -157,8 +163,8 @@ def launch_sharded(kernel, population: Population, field: Field, solver: Solver,
         ins = [wp.array(design[k][lo:hi], dtype=wp.float64, device=device) for k in PARAMS]
         ins += [fstruct, tab, ctl]
         ins += shared
-        ins += [wp.array(np.ascontiguousarray(v[lo:hi]), dtype=wp.float64, device=device)
-                for v in per_swimmer_in.values()]
+        ins += [wp.array(np.ascontiguousarray(v[lo:hi]), dtype=wp.int32 if v.dtype == np.int32 else wp.float64,
+                         device=device) for v in per_swimmer_in.values()]
         outs = {}
         for name, (dtype, shape, axis) in outputs.items():
             full = list(shape)

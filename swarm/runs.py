@@ -31,12 +31,29 @@ def _solver(solver: Solver | None, tol: float | None, order: int | None) -> Solv
     return base
 
 
-def _check_inputs(population, field, allow_unsafe):
+def _check_inputs(population, field, field_index, allow_unsafe):
+    """Normalize `field` to a list of fields and a per-swimmer field index (int32)."""
     if not isinstance(population, Population):
         raise TypeError(f"population: expected swarm.Population, got {type(population).__name__}")
-    if not isinstance(field, Field):
-        raise TypeError(f"field: expected a swarm.fields field, got {type(field).__name__}")
-    field.check_safety(allow_unsafe)
+    fields = [field] if isinstance(field, Field) else list(field)
+    if not fields:
+        raise ValueError("field: no field given")
+    for i, f in enumerate(fields):
+        if not isinstance(f, Field):
+            raise TypeError(f"field[{i}]: expected a swarm.fields field, got {type(f).__name__}")
+        f.check_safety(allow_unsafe)
+    n = population.size
+    if field_index is None:
+        if len(fields) not in (1, n):
+            raise ValueError(f"field_index: required when giving {len(fields)} fields for {n} swimmers")
+        field_index = np.zeros(n, np.int32) if len(fields) == 1 else np.arange(n, dtype=np.int32)
+    idx = np.asarray(field_index)
+    if idx.shape != (n,) or not np.issubdtype(idx.dtype, np.integer):
+        raise ValueError(f"field_index: expected {n} integers, got shape {idx.shape} of {idx.dtype}")
+    bad = np.flatnonzero((idx < 0) | (idx >= len(fields)))
+    if bad.size:
+        raise ValueError(f"field_index[{bad[0]}]: {idx[bad[0]]} is not an index into {len(fields)} fields")
+    return fields, idx.astype(np.int32)
 
 
 @dataclass
@@ -55,7 +72,7 @@ class SteadyState:
     final_t: np.ndarray
     final_x: np.ndarray
     steps: np.ndarray
-    period: float
+    period: float | np.ndarray  # per swimmer when fields differ
     units: Units = dc_field(default=DEFAULT_UNITS)
 
     @property
@@ -103,8 +120,8 @@ class Trajectory:
         return status_counts(self.status)
 
 
-def steady_state(population: Population, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
-                 max_cycles: int = 20, *, cycle_tol: float | None = None, solver: Solver | None = None,
+def steady_state(population: Population, field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
+                 max_cycles: int = 20, *, field_index=None, cycle_tol: float | None = None, solver: Solver | None = None,
                  device: str | None = None, threads: int | None = None, progress: bool | None = None,
                  allow_unsafe: bool = False, units: Units = DEFAULT_UNITS) -> SteadyState:
     """Steady-state velocity of every swimmer under a periodic field.
@@ -113,10 +130,15 @@ def steady_state(population: Population, field: Field, tol: float = 1e-6, order:
     cycle by cycle until the change of (x12, x23) over one period is below `cycle_tol`
     (default `tol`), at most `max_cycles` cycles; all inside the kernel. `tol` is the
     absolute local error tolerance; `order` the hydrodynamic order (0, 1, 3, 4, 6).
+
+    `field` is one field shared by all swimmers, or a list of fields with `field_index`
+    (swimmer i runs under fields[field_index[i]]; omitted: one field per swimmer) so that
+    swimmers x waveforms run as one batch.
     """
-    _check_inputs(population, field, allow_unsafe)
-    if field.period is None:
-        raise ValueError(f"field: steady_state needs a periodic field, {field!r} has no period")
+    fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
+    for i, f in enumerate(fields):
+        if f.period is None:
+            raise ValueError(f"field[{i}]: steady_state needs a periodic field, {f!r} has no period")
     if not np.isfinite(headstart) or headstart < 0:
         raise ValueError(f"headstart: must be a non-negative number of periods, got {headstart!r}")
     if int(max_cycles) != max_cycles or max_cycles < 1:
@@ -126,14 +148,16 @@ def steady_state(population: Population, field: Field, tol: float = 1e-6, order:
     device = engine.resolve_device(device)
     from .kernels.runs import steady_kernel
 
-    h0 = min(solver.h0, field.period / 10)
+    periods = np.array([f.period for f in fields])
+    h0 = min(solver.h0, periods.min() / 10)
     scalars = [float(headstart), int(max_cycles), cycle_tol, h0, np.zeros(0), np.zeros((1, 1, 3))]
     outputs = {"velocity": (wp.float64, (), 0), "displacement": (wp.float64, (), 0), "cycles": (wp.int32, (), 0),
                "final_t": (wp.float64, (), 0), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
                "steps": (wp.int32, (), 0)}
-    r = engine.launch_sharded(steady_kernel, population, field, solver, scalars, {}, outputs, device, threads,
-                              progress, desc="steady state")
-    return SteadyState(period=float(field.period), units=units, **r)
+    r = engine.launch_sharded(steady_kernel, population, fields, solver, scalars, {"field_index": fidx}, outputs,
+                              device, threads, progress, desc="steady state")
+    period = float(periods[0]) if len(fields) == 1 else periods[fidx]
+    return SteadyState(period=period, units=units, **r)
 
 
 def sample_times(t0: float, t1: float, samples) -> np.ndarray:
@@ -169,8 +193,8 @@ def check_start(population: Population, x0) -> np.ndarray:
     return np.ascontiguousarray(x0)
 
 
-def simulate(population: Population, field: Field, t0: float, t1: float, samples=201, x0=None, order: int = 6, *,
-             tol: float | None = None, solver: Solver | None = None, device: str | None = None,
+def simulate(population: Population, field, t0: float, t1: float, samples=201, x0=None, order: int = 6, *,
+             field_index=None, tol: float | None = None, solver: Solver | None = None, device: str | None = None,
              threads: int | None = None, progress: bool | None = None, allow_unsafe: bool = False,
              units: Units = DEFAULT_UNITS) -> Trajectory:
     """Integrate every swimmer from t0 to t1 under the shared field.
@@ -178,8 +202,9 @@ def simulate(population: Population, field: Field, t0: float, t1: float, samples
     x0: bead positions (N, 3) or (3,); None starts each swimmer collapsed at t0 (SPEC
     section 3). samples: a count of evenly spaced times or an array of times in [t0, t1];
     values between steps come from cubic Hermite interpolation of the accepted steps.
-    Only the samples are stored: memory is O(T N)."""
-    _check_inputs(population, field, allow_unsafe)
+    Only the samples are stored: memory is O(T N). `field` may be a list of fields with
+    `field_index`, as for steady_state."""
+    fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
     t0, t1 = float(t0), float(t1)
     if not (np.isfinite(t0) and np.isfinite(t1)) or t1 < t0:
         raise ValueError(f"t1: must be finite and >= t0, got t0 = {t0!r}, t1 = {t1!r}")
@@ -190,10 +215,11 @@ def simulate(population: Population, field: Field, t0: float, t1: float, samples
     device = engine.resolve_device(device)
     from .kernels.runs import simulate_kernel
 
-    h0 = solver.h0 if field.period is None else min(solver.h0, field.period / 10)
+    periods = [f.period for f in fields if f.period is not None]
+    h0 = min([solver.h0] + [p / 10 for p in periods])
     scalars = [int(collapsed), t0, t1, h0, ts]
     outputs = {"x": (wp.float64, (ts.size, 3), 1), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
                "steps": (wp.int32, (), 0)}
-    r = engine.launch_sharded(simulate_kernel, population, field, solver, scalars, {"x0": x0}, outputs, device,
-                              threads, progress, desc="simulate")
+    r = engine.launch_sharded(simulate_kernel, population, fields, solver, scalars, {"field_index": fidx, "x0": x0},
+                              outputs, device, threads, progress, desc="simulate")
     return Trajectory(t=ts, units=units, **r)
