@@ -1,6 +1,6 @@
 """Speed benchmark of the engine against scipy's LSODA (issue 2, "Speed").
 
-    swarm bench                 # N = 100, 1000, 10000; LSODA on 30 of the same swimmers
+    swarm bench                 # N = 100, 1000, 10000; LSODA on 50 of the same swimmers
     swarm bench --quick         # N up to 1000, a smaller LSODA subset, one repeat
     swarm bench --json          # one JSON object on stdout instead of the table
 

@@ -129,7 +129,7 @@ def machine_info(threads_all: int) -> dict:
             "warp": warp.config.version, "loadavg_before": [round(x, 2) for x in os.getloadavg()]}
 
 
-def run_benchmark(n: int = 1000, subset: int = 30, sizes=DEFAULT_SIZES, threads: int | None = None,
+def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads: int | None = None,
                   repeat: int = 3, spread: float = 0.02, seed: int = 0, tol: float = 1e-6, order: int = 6,
                   headstart: float = 0.3, max_cycles: int = 20, log=_stderr) -> dict:
     """Run the whole benchmark and return its report (see the module docstring).

@@ -42,12 +42,12 @@ def register(sub):
                        "in a Python loop on a subset of the same swimmers. Kernel compilation is done in a "
                        "warm-up and excluded. Table on stdout, progress on stderr.")
     p.add_argument("--n", type=_positive_int, default=1000, help="swimmers of the headline run (default 1000)")
-    p.add_argument("--subset", type=_positive_int, default=30,
-                   help="how many of them LSODA integrates (default 30)")
+    p.add_argument("--subset", type=_positive_int, default=None,
+                   help="how many of them LSODA integrates (default 50, --quick 10)")
     p.add_argument("--sizes", type=_sizes, default=None,
                    help="comma-separated N of the scaling table (default 100,1000,10000)")
     p.add_argument("--quick", action="store_true",
-                   help="a short run: sizes 100,1000, LSODA subset 10, one repeat (options given explicitly win)")
+                   help="a short run: sizes 100,1000, LSODA subset 10, one repeat (explicit options win)")
     p.add_argument("--threads", type=_positive_int, default=None, help="threads of the all-cores runs "
                    "(default: every core)")
     p.add_argument("--repeat", type=_positive_int, default=None, help="timings are the best of this many runs "
@@ -68,7 +68,7 @@ def func(args) -> int:
     from ..io import write_json
 
     sizes = args.sizes or ([100, 1000] if args.quick else list(DEFAULT_SIZES))
-    subset = args.subset if args.subset != 30 or not args.quick else 10
+    subset = args.subset or (10 if args.quick else 50)
     repeat = args.repeat or (1 if args.quick else 3)
     if subset > args.n:
         print(f"swarm bench: error: --subset {subset} is larger than --n {args.n}", file=sys.stderr)
