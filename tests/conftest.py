@@ -1,0 +1,46 @@
+"""Shared fixtures: the paper's designs and fields (SPEC section 9) and the reference CSVs."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import swarm
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def shared_dir() -> Path:
+    for cand in (ROOT.parent / "shared", ROOT / "shared"):
+        if (cand / "reference").is_dir():
+            return cand
+    pytest.skip("shared/reference not found beside the checkout")
+
+
+@pytest.fixture(scope="session")
+def reference():
+    """Loader of shared/reference/NAME.csv as columns t, x1, x2, x3, h."""
+    def load(name):
+        d = np.loadtxt(shared_dir() / "reference" / name, delimiter=",", skiprows=1)
+        return {k: d[:, i] for i, k in enumerate(("t", "x1", "x2", "x3", "h"))}
+    return load
+
+
+@pytest.fixture(scope="session")
+def triangle_optimum():
+    return swarm.Population(l1=13.2, l2=17.0, c1=8.1, c2=9.8)
+
+
+@pytest.fixture(scope="session")
+def swimmer_b():
+    return swarm.Population(l1=13.0, l2=17.0, c1=6.0, c2=6.9)
+
+
+@pytest.fixture(scope="session")
+def triangle_field():
+    return swarm.fields.Triangle(hi=1.02, lo=0.55, dbdt=0.59, phi0=0.3)
+
+
+@pytest.fixture(scope="session")
+def paper_schedule():
+    return swarm.fields.Schedule.from_segments([(1.02, 0.55, 15), (0.9, 0.45, 20)], dbdt=0.59, clip=1.0)
