@@ -40,15 +40,15 @@ def format_report(rep: dict) -> str:
     ]
     rows = [["engine, all cores", str(eng["swimmers"]), str(eng["threads"]), f"{eng['seconds']:.3f}",
              _ms(eng["per_swimmer_s"]), f"{eng['swimmer_cycles_per_s']:.4g}", f"{eng['mean_cycles'] + c['headstart']:.2f}",
-             _status(eng["status"])],
+             f"{eng['cores_used']:.2f}", _status(eng["status"])],
             ["engine, one core", str(one["swimmers"]), "1", f"{one['seconds']:.3f}", _ms(one["per_swimmer_s"]),
              f"{one['swimmer_cycles_per_s']:.4g}", f"{one['mean_cycles'] + c['headstart']:.2f}",
-             _status(one["status"])],
+             f"{one['cores_used']:.2f}", _status(one["status"])],
             ["LSODA, Python loop", str(ls["swimmers"]), "1", f"{ls['seconds']:.3f}", _ms(ls["per_swimmer_s"]),
              f"{ls['swimmer_cycles_per_s']:.4g}", f"{ls['mean_cycles'] + c['headstart']:.2f}",
-             _status(ls["status"])]]
+             f"{ls['cores_used']:.2f}", _status(ls["status"])]]
     lines += _table(["run", "swimmers", "threads", "wall s", "ms/swimmer", "swimmer-cycles/s", "cycles/swimmer",
-                     "status"], rows)
+                     "cores used", "status"], rows)
     verdict = "meets" if sp["meets_target"] else "MISSES"
     lines += [
         "",
@@ -69,6 +69,9 @@ def format_report(rep: dict) -> str:
         f"scaling with N (engine, {eng['threads']} threads):",
     ]
     rows = [[str(r["swimmers"]), f"{r['seconds']:.3f}", _ms(r["per_swimmer_s"]), f"{r['swimmer_cycles_per_s']:.4g}",
-             f"{ls['per_swimmer_s'] / r['per_swimmer_s']:.1f}x", _status(r["status"])] for r in rep["scaling"]]
-    lines += _table(["N", "wall s", "ms/swimmer", "swimmer-cycles/s", "vs LSODA", "status"], rows)
+             f"{ls['per_swimmer_s'] / r['per_swimmer_s']:.1f}x", f"{r['cores_used']:.2f}", _status(r["status"])]
+            for r in rep["scaling"]]
+    lines += _table(["N", "wall s", "ms/swimmer", "swimmer-cycles/s", "vs LSODA", "cores used", "status"], rows)
+    lines.append("cores used = process CPU time / wall time of the timed run; below the thread count, "
+                 "other processes were taking the cores")
     return "\n".join(lines) + "\n"

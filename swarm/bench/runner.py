@@ -72,27 +72,38 @@ def _quiet(msg: str):
     pass
 
 
-def _engine_run(pop, field, threads, repeat, opts):
-    """Best wall time of ``repeat`` engine steady-state runs, and the result of the last."""
-    best, res = np.inf, None
+def _timed(fn, repeat):
+    """Best of ``repeat`` calls of ``fn()``: (wall seconds, process CPU seconds of that call, last result).
+
+    CPU time is summed over the process's threads, so cpu / wall shows how many cores a
+    run really got: on a loaded machine it drops below the thread count."""
+    best, cpu, res = np.inf, np.nan, None
     for _ in range(repeat):
-        start = time.perf_counter()
-        res = steady_state(pop, field, threads=threads, progress=False, **opts)
-        best = min(best, time.perf_counter() - start)
-    return best, res
+        c0, w0 = time.process_time(), time.perf_counter()
+        res = fn()
+        wall, used = time.perf_counter() - w0, time.process_time() - c0
+        if wall < best:
+            best, cpu = wall, used
+    return best, cpu, res
 
 
-def _row(n, threads, seconds, cycles, headstart, statuses) -> dict:
-    """One line of the tables: per-swimmer time and swimmer-cycles per second."""
+def _engine_run(pop, field, threads, repeat, opts):
+    """Best of ``repeat`` engine steady-state runs: (wall, cpu, result)."""
+    return _timed(lambda: steady_state(pop, field, threads=threads, progress=False, **opts), repeat)
+
+
+def _row(n, threads, seconds, cycles, headstart, statuses, cpu=float("nan")) -> dict:
+    """One line of the tables: per-swimmer time, swimmer-cycles per second, cores used."""
     swimmer_cycles = float(np.sum(headstart + np.asarray(cycles, dtype=float)))
-    return {"swimmers": int(n), "threads": int(threads), "seconds": float(seconds),
+    return {"swimmers": int(n), "threads": int(threads), "seconds": float(seconds), "cpu_seconds": float(cpu),
+            "cores_used": float(cpu / seconds) if seconds > 0 else float("nan"),
             "per_swimmer_s": float(seconds / n), "swimmer_cycles": swimmer_cycles,
             "swimmer_cycles_per_s": float(swimmer_cycles / seconds) if seconds > 0 else float("inf"),
             "mean_cycles": float(np.mean(cycles)), "status": statuses}
 
 
-def _engine_row(n, threads, seconds, res, headstart) -> dict:
-    row = _row(n, threads, seconds, res.cycles, headstart, status_counts(res.status))
+def _engine_row(n, threads, seconds, cpu, res, headstart) -> dict:
+    row = _row(n, threads, seconds, res.cycles, headstart, status_counts(res.status), cpu)
     row["mean_steps"] = float(np.mean(res.steps))
     return row
 
@@ -166,8 +177,8 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     scaling = []
     for m in sizes:
         log(f"engine, {m} swimmers, {threads_all} thread(s), best of {repeat}")
-        secs, res = _engine_run(pop[:m], field, threads_all, repeat, opts)
-        scaling.append(_engine_row(m, threads_all, secs, res, headstart))
+        secs, cpu, res = _engine_run(pop[:m], field, threads_all, repeat, opts)
+        scaling.append(_engine_row(m, threads_all, secs, cpu, res, headstart))
         if m == n:
             main_res = res
         log(f"  {secs:.3f} s, {1e3 * secs / m:.4f} ms per swimmer")
@@ -175,19 +186,15 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     report["engine"] = next(r for r in scaling if r["swimmers"] == n)
 
     log(f"engine, {n} swimmers, 1 thread, best of {repeat}")
-    secs1, res1 = _engine_run(pop[:n], field, 1, repeat, opts)
-    report["engine_one_core"] = _engine_row(n, 1, secs1, res1, headstart)
+    secs1, cpu1, res1 = _engine_run(pop[:n], field, 1, repeat, opts)
+    report["engine_one_core"] = _engine_row(n, 1, secs1, cpu1, res1, headstart)
     log(f"  {secs1:.3f} s, {1e3 * secs1 / n:.4f} ms per swimmer")
     report["parallel_speedup"] = float(secs1 / report["engine"]["seconds"])
 
     sub = pop[:subset]
-    b_best, b = np.inf, None
-    for rep in range(repeat):
-        log(f"LSODA baseline, {subset} swimmers in a Python loop, run {rep + 1} of {repeat}")
-        start = time.perf_counter()
-        b = baseline.steady_state(sub, field, **opts)
-        b_best = min(b_best, time.perf_counter() - start)
-    row = _row(subset, 1, b_best, b.cycles, headstart, _label_counts(b.status))
+    log(f"LSODA baseline, {subset} swimmers in a Python loop, best of {repeat}")
+    b_best, b_cpu, b = _timed(lambda: baseline.steady_state(sub, field, **opts), repeat)
+    row = _row(subset, 1, b_best, b.cycles, headstart, _label_counts(b.status), b_cpu)
     row.update(mean_nfev=float(np.mean(b.nfev)), swimmer_s_min=float(np.min(b.seconds)),
                swimmer_s_median=float(np.median(b.seconds)), swimmer_s_max=float(np.max(b.seconds)))
     report["lsoda"] = row
