@@ -77,6 +77,7 @@ def test_tiny_run_structure(tiny):
     assert tiny["lsoda"]["swimmers"] == 4
     for row in [*tiny["scaling"], tiny["engine_one_core"], tiny["lsoda"]]:
         assert row["seconds"] > 0 and row["per_swimmer_s"] == pytest.approx(row["seconds"] / row["swimmers"])
+        assert row["cpu_seconds"] >= 0 and row["cores_used"] == pytest.approx(row["cpu_seconds"] / row["seconds"])
         # swimmer-cycles count the headstart too
         assert row["swimmer_cycles"] == pytest.approx(row["swimmers"] * (0.3 + row["mean_cycles"]))
         assert row["swimmer_cycles_per_s"] == pytest.approx(row["swimmer_cycles"] / row["seconds"])
