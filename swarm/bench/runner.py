@@ -7,10 +7,11 @@
    Warp's kernel compilation (or the load from its kernel cache) is done before any
    timing; the LSODA baseline is run once on one swimmer for the same reason (imports,
    first-call overheads). The warm-up time is reported and excluded.
-3. Engine steady-state velocities of every size in ``sizes`` and of ``n`` on all cores,
-   and of ``n`` on one core (``threads=1``); each timing is the best of ``repeat`` runs.
-4. The LSODA baseline (swarm.bench.baseline) on the first ``subset`` swimmers of the same
-   population, also best of ``repeat``.
+3. The headline comparison: engine steady-state velocities of ``n`` swimmers on all
+   cores and on one core (``threads=1``), and the LSODA baseline (swarm.bench.baseline)
+   on the first ``subset`` of the same swimmers; the three are interleaved run by run
+   (a burst of load on a shared machine hits them alike), each the best of ``repeat``.
+4. Scaling: the engine on all cores for every other size in ``sizes``, best of ``repeat``.
 5. Per-swimmer times, their ratio (the speedup), swimmer-cycles per second (cycles =
    headstart + cycles integrated after it), the largest velocity difference between the
    engine and LSODA on the subset, and, for scale, both errors against a tight reference
@@ -174,31 +175,41 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     baseline.steady_state(pop[:1], field, **opts)
     report["warmup_s"] = float(time.perf_counter() - start)
 
-    scaling = []
-    for m in sizes:
-        log(f"engine, {m} swimmers, {threads_all} thread(s), best of {repeat}")
-        secs, cpu, res = _engine_run(pop[:m], field, threads_all, repeat, opts)
-        scaling.append(_engine_row(m, threads_all, secs, cpu, res, headstart))
-        if m == n:
-            main_res = res
-        log(f"  {secs:.3f} s, {1e3 * secs / m:.4f} ms per swimmer")
-    report["scaling"] = scaling
-    report["engine"] = next(r for r in scaling if r["swimmers"] == n)
-
-    log(f"engine, {n} swimmers, 1 thread, best of {repeat}")
-    secs1, cpu1, res1 = _engine_run(pop[:n], field, 1, repeat, opts)
-    report["engine_one_core"] = _engine_row(n, 1, secs1, cpu1, res1, headstart)
-    log(f"  {secs1:.3f} s, {1e3 * secs1 / n:.4f} ms per swimmer")
-    report["parallel_speedup"] = float(secs1 / report["engine"]["seconds"])
-
+    # the headline comparison, interleaved run by run so that a burst of load on a shared
+    # machine hits the engine (all cores, one core) and LSODA alike; best of `repeat` each
+    best = {"all": (np.inf, np.nan, None), "one": (np.inf, np.nan, None), "lsoda": (np.inf, np.nan, None)}
     sub = pop[:subset]
-    log(f"LSODA baseline, {subset} swimmers in a Python loop, best of {repeat}")
-    b_best, b_cpu, b = _timed(lambda: baseline.steady_state(sub, field, **opts), repeat)
+    runs = {"all": lambda: steady_state(pop[:n], field, threads=threads_all, progress=False, **opts),
+            "one": lambda: steady_state(pop[:n], field, threads=1, progress=False, **opts),
+            "lsoda": lambda: baseline.steady_state(sub, field, **opts)}
+    what = {"all": f"engine, {n} swimmers, {threads_all} thread(s)", "one": f"engine, {n} swimmers, 1 thread",
+            "lsoda": f"LSODA baseline, {subset} swimmers in a Python loop"}
+    for rep in range(repeat):
+        for key, fn in runs.items():
+            log(f"{what[key]}, run {rep + 1} of {repeat}")
+            wall, cpu, res = _timed(fn, 1)
+            log(f"  {wall:.3f} s, {1e3 * wall / (subset if key == 'lsoda' else n):.4f} ms per swimmer")
+            if wall < best[key][0]:
+                best[key] = (wall, cpu, res)
+    (secs, cpu, main_res), (secs1, cpu1, res1), (b_best, b_cpu, b) = best["all"], best["one"], best["lsoda"]
+    report["engine"] = _engine_row(n, threads_all, secs, cpu, main_res, headstart)
+    report["engine_one_core"] = _engine_row(n, 1, secs1, cpu1, res1, headstart)
+    report["parallel_speedup"] = float(secs1 / secs)
     row = _row(subset, 1, b_best, b.cycles, headstart, _label_counts(b.status), b_cpu)
     row.update(mean_nfev=float(np.mean(b.nfev)), swimmer_s_min=float(np.min(b.seconds)),
                swimmer_s_median=float(np.median(b.seconds)), swimmer_s_max=float(np.max(b.seconds)))
     report["lsoda"] = row
-    log(f"  {b_best:.3f} s, {1e3 * b_best / subset:.3f} ms per swimmer")
+
+    scaling = []
+    for m in sizes:
+        if m == n:
+            scaling.append(report["engine"])
+            continue
+        log(f"engine, {m} swimmers, {threads_all} thread(s), best of {repeat}")
+        wall, cpu, res = _engine_run(pop[:m], field, threads_all, repeat, opts)
+        scaling.append(_engine_row(m, threads_all, wall, cpu, res, headstart))
+        log(f"  {wall:.3f} s, {1e3 * wall / m:.4f} ms per swimmer")
+    report["scaling"] = scaling
 
     log(f"tight reference: engine at tol {tol * REFERENCE_FACTOR:g} on the {subset} swimmers")
     ref = steady_state(sub, field, threads=threads_all, progress=False,
