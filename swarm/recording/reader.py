@@ -1,0 +1,179 @@
+"""Read a recording back (rerun.chunk.RrdReader): its entities, time span, the stored run
+information and swimmer tables, and the logged positions as numpy arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+NS = 1e-9
+
+
+@dataclass
+class Column:
+    """One temporal component of one entity: timeline values (seconds for durations) and the
+    per-row batches, flattened (`values`) with row boundaries (`offsets`)."""
+
+    times: dict[str, np.ndarray]
+    values: np.ndarray
+    offsets: np.ndarray
+
+    def rows(self) -> list[np.ndarray]:
+        return [self.values[a:b] for a, b in zip(self.offsets[:-1], self.offsets[1:])]
+
+    def stacked(self) -> np.ndarray:
+        """Rows of equal length as one array (rows, length, ...)."""
+        lengths = np.diff(self.offsets)
+        if lengths.size and np.any(lengths != lengths[0]):
+            raise ValueError("rows have different lengths")
+        n = int(lengths[0]) if lengths.size else 0
+        return self.values.reshape((lengths.size, n) + self.values.shape[1:])
+
+
+@dataclass
+class Recording:
+    """Everything in one .rrd file that swarm needs: static components by entity and
+    component name, temporal columns, the application and recording ids."""
+
+    path: Path
+    application_id: str
+    recording_id: str
+    has_blueprint: bool
+    static: dict[str, dict[str, list]] = field(default_factory=dict)
+    temporal: dict[str, dict[str, Column]] = field(default_factory=dict)
+
+    @property
+    def entities(self) -> list[str]:
+        return sorted((set(self.static) | set(self.temporal)) - {"/__properties"})
+
+    def info(self) -> dict:
+        """The run information written to /run/info (empty if it is not a swarm recording)."""
+        return {k: _scalar(v) for k, v in self.static.get("/run/info", {}).items()}
+
+    def swimmers(self, key: str) -> dict[str, np.ndarray]:
+        """The swimmer table of one group (/swimmers/<key>): index, l1..lmax2, status, lanes..."""
+        return {k: (v if k == "group" else np.asarray(v)) for k, v in self.static.get(f"/swimmers/{key}", {}).items()}
+
+    def time_span(self, timeline: str = "sim_time") -> tuple[float, float] | None:
+        values = [c.times[timeline] for comps in self.temporal.values() for c in comps.values()
+                  if timeline in c.times and c.times[timeline].size]
+        if not values:
+            return None
+        return float(min(v.min() for v in values)), float(max(v.max() for v in values))
+
+    def column(self, entity: str, component: str) -> Column:
+        try:
+            return self.temporal[entity][component]
+        except KeyError:
+            raise KeyError(f"{self.path}: no temporal {component!r} on {entity!r}") from None
+
+    def beads(self, key: str) -> tuple[np.ndarray, np.ndarray]:
+        """(t, x): logged times and bead positions x1, x2, x3 (T, n, 3) of one group, in the
+        simulation's coordinates (lane offsets removed)."""
+        col = self.column(f"/world/{key}/beads", "Points3D:positions")
+        tab = self.swimmers(key)
+        n = tab["index"].size
+        p = col.values.reshape(-1, n, 3, 3)
+        return col.times["sim_time"], p[..., 0].astype(float) - np.asarray(tab["lane_x"])[None, :, None]
+
+
+def _scalar(v):
+    return v[0] if isinstance(v, list) and len(v) == 1 else v
+
+
+def _values(arr: pa.Array) -> np.ndarray:
+    """Arrow values -> numpy: fixed-size lists become a trailing axis; variable lists of equal
+    length do too, otherwise they become an object array of arrays."""
+    if pa.types.is_fixed_size_list(arr.type):
+        width = arr.type.list_size
+        inner = _values(arr.flatten())
+        return inner.reshape((len(arr), width) + inner.shape[1:])
+    if pa.types.is_list(arr.type) or pa.types.is_large_list(arr.type):
+        offsets = arr.offsets.to_numpy()
+        inner = _values(arr.values)[offsets[0]:offsets[-1]]
+        lengths = np.diff(offsets)
+        if not lengths.size:
+            return inner.reshape((0, 0) + inner.shape[1:])
+        if np.all(lengths == lengths[0]):
+            return inner.reshape((lengths.size, int(lengths[0])) + inner.shape[1:])
+        out = np.empty(lengths.size, dtype=object)
+        out[:] = np.split(inner, np.cumsum(lengths)[:-1])
+        return out
+    if pa.types.is_string(arr.type) or pa.types.is_large_string(arr.type):
+        return np.asarray(arr.to_pylist(), dtype=object)
+    return arr.to_numpy(zero_copy_only=False)
+
+
+def _to_numpy(arr: pa.Array):
+    """A list array (one entry per row) -> (flat values, row offsets)."""
+    arr = arr.combine_chunks() if isinstance(arr, pa.ChunkedArray) else arr
+    offsets = arr.offsets.to_numpy()
+    values = _values(arr.values)[offsets[0]:offsets[-1]]
+    return values, offsets - offsets[0]
+
+
+def _times(rb: pa.RecordBatch, names: list[str]) -> dict[str, np.ndarray]:
+    out = {}
+    for name in names:
+        col = rb.column(name)
+        if pa.types.is_duration(col.type):
+            out[name] = col.cast(pa.int64()).to_numpy() * NS
+        else:
+            out[name] = col.to_numpy()
+    return out
+
+
+def _merge(a: Column, b: Column) -> Column:
+    times = {k: np.concatenate([a.times[k], b.times[k]]) for k in a.times if k in b.times}
+    return Column(times, np.concatenate([a.values, b.values]), np.concatenate([a.offsets, b.offsets[1:] + a.offsets[-1]]))
+
+
+def read_recording(path) -> Recording:
+    """Load a recording written by swarm (or any .rrd file with one recording store).
+
+    Raises FileNotFoundError for a missing file and ValueError for one rerun cannot read."""
+    from rerun.chunk import RrdReader
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such file")
+    try:
+        reader = RrdReader(path)
+        stores = reader.recordings()
+        if not stores:
+            raise ValueError(f"{path}: holds no recording")
+        rec = Recording(path, stores[0].application_id, stores[0].recording_id, bool(reader.blueprints()))
+        chunks = list(reader.stream(store=stores[0]))
+    except ValueError:
+        raise
+    except Exception as e:  # the reader raises assorted errors on a damaged or foreign file
+        raise ValueError(f"{path}: not a readable rerun recording ({e})") from None
+    for chunk in chunks:
+        rb = chunk.to_record_batch()
+        comps = [f.name for f in rb.schema if (f.metadata or {}).get(b"rerun:kind") == b"data"]
+        entity = chunk.entity_path
+        if chunk.is_static:
+            store = rec.static.setdefault(entity, {})
+            for name in comps:
+                store[name] = rb.column(name)[rb.num_rows - 1].as_py()
+            continue
+        times = _times(rb, chunk.timeline_names)
+        for name in comps:
+            values, offsets = _to_numpy(rb.column(name))
+            col = Column(times, values, offsets)
+            prev = rec.temporal.setdefault(entity, {}).get(name)
+            rec.temporal[entity][name] = col if prev is None else _merge(prev, col)
+    for comps in rec.temporal.values():  # chunks may arrive out of order: sort rows by sim_time
+        for name, col in comps.items():
+            key = "sim_time" if "sim_time" in col.times else next(iter(col.times), None)
+            if key is None or np.all(np.diff(col.times[key]) >= 0):
+                continue
+            perm = np.argsort(col.times[key], kind="stable")
+            rows = col.rows()
+            lengths = np.diff(col.offsets)[perm]
+            comps[name] = Column({k: v[perm] for k, v in col.times.items()},
+                                 np.concatenate([rows[i] for i in perm]), np.concatenate([[0], np.cumsum(lengths)]))
+    return rec

@@ -1,0 +1,296 @@
+"""Write a simulated swarm to a rerun recording (.rrd), column by column."""
+
+from __future__ import annotations
+
+import json
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import rerun as rr
+
+from ..io import atomic_path
+from ..status import Status, status_counts, status_labels
+from . import blueprint
+from .layout import (DEFAULT_MAX_SAMPLES, DEFAULT_MAX_SWIMMERS, SPRING_COLOR, clean_positions, group_color,
+                     lay_out, resolve_groups, select_samples, select_swimmers)
+
+SPRING_RADIUS = 0.35
+FAILED_COLOR = (110, 110, 110)
+FIELD_COLOR = (60, 60, 60)
+
+
+class _Writer:
+    """Static data first, then the columns: static components logged with `log` go through
+    rerun's batcher, columns do not, so the columns are held back until the statics are
+    flushed and a viewer opening the file finds colours, names and texts at once."""
+
+    def __init__(self, rec):
+        self.rec, self.pending = rec, []
+
+    def static(self, entity: str, data):
+        self.rec.log(entity, data, static=True)
+
+    def columns(self, entity: str, times, columns):
+        self.pending.append((entity, times, columns))
+
+    def send_pending(self):
+        self.rec.flush()
+        for entity, times, columns in self.pending:
+            self.rec.send_columns(entity, times, columns)
+        self.pending.clear()
+
+
+@dataclass
+class RecordingSummary:
+    """What write_recording wrote: the population indices of the logged swimmers (in lane
+    order), the indices of the logged samples, the decimation stride, size and time taken."""
+
+    path: Path
+    swimmers: np.ndarray
+    samples: np.ndarray
+    stride: int
+    bytes: int
+    elapsed_s: float
+
+    @property
+    def n_swimmers(self) -> int:
+        return int(self.swimmers.size)
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.samples.size)
+
+
+def write_recording(path, trajectory, population, field, *, groups=None, scenario_text: str | None = None,
+                    scenario_name: str | None = None, mode: str = "simulate", steady=None, swimmers=None,
+                    max_swimmers: int | None = DEFAULT_MAX_SWIMMERS, max_samples: int | None = DEFAULT_MAX_SAMPLES,
+                    decimate: int | None = None, app_id: str = "swarm", recording_id: str | None = None,
+                    ) -> RecordingSummary:
+    """Write `trajectory` (a swarm.Trajectory of `population` under `field`) to the .rrd file
+    `path`, atomically: on any error no file is left behind.
+
+    groups: [(name, slice or population indices)], default one group "swimmers".
+    scenario_text: the scenario file, stored verbatim (shown in the "Scenario" tab).
+    mode: "simulate" or "steady"; for a steady-state run pass the final periodic cycle as
+    `trajectory` and the SteadyState as `steady` (its velocities are stored per swimmer).
+    swimmers: population indices to log; otherwise at most `max_swimmers` (None: all),
+    shared among the groups in proportion to their size. Samples: every `decimate`-th, by
+    default the smallest stride that keeps at most `max_samples` (None: all); the last
+    sample is always logged.
+
+    Timelines: `sim_time` (dimensionless time, shown as if it were seconds) and
+    `physical_time` (seconds). Returns a RecordingSummary.
+    """
+    path = Path(path)
+    if path.suffix != ".rrd":
+        raise ValueError(f"recording: {str(path)!r} must end in .rrd")
+    if mode not in ("simulate", "steady"):
+        raise ValueError(f"mode: must be 'simulate' or 'steady', got {mode!r}")
+    x_all = np.asarray(trajectory.x)
+    if x_all.ndim != 3 or x_all.shape[1:] != (population.size, 3) or x_all.shape[0] != np.size(trajectory.t):
+        raise ValueError(f"trajectory: positions of shape {x_all.shape} do not match {np.size(trajectory.t)} "
+                         f"samples of {population.size} swimmers")
+    if x_all.shape[0] == 0:
+        raise ValueError("trajectory: has no samples")
+    start = time.perf_counter()
+    sel = select_swimmers(resolve_groups(groups, population.size), max_swimmers, swimmers)
+    order = np.concatenate([g.logged for g in sel])
+    si = select_samples(x_all.shape[0], max_samples, decimate)
+    x_clean, valid = clean_positions(x_all[:, order])
+    x, t = x_clean[si], np.asarray(trajectory.t, dtype=float)[si]
+    lanes = lay_out(x, [g.logged.size for g in sel])
+    units = trajectory.units
+    stride = int(si[1] - si[0]) if si.size > 1 else 1
+    status = np.asarray(trajectory.status if steady is None else steady.status)
+    with atomic_path(path) as tmp:
+        rid = recording_id or str(uuid.uuid4())
+        with rr.RecordingStream(app_id, recording_id=rid) as rec:
+            config_bounds = _config_bounds(x)
+            rec.save(tmp, default_blueprint=blueprint.build(
+                _world_bounds(lanes), config_bounds, order.size, scenario_text is not None, _field_range(field, t)))
+            if scenario_name:
+                rec.send_recording_name(scenario_name)
+            times = [rr.TimeColumn("sim_time", duration=t),
+                     rr.TimeColumn("physical_time", duration=units.time_s(t))]
+            w = _Writer(rec)
+            w.static("/world", rr.ViewCoordinates.RIGHT_HAND_Y_UP)
+            _log_field(w, field, t, lanes, units)
+            _log_axes(w, config_bounds)
+            k0 = 0
+            for gi, g in enumerate(sel):
+                k = slice(k0, k0 + g.logged.size)
+                k0 += g.logged.size
+                ok = status[g.logged] == Status.OK
+                _log_group(w, g, gi, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok)
+                w.static(f"/world/{g.key}/label", rr.Points3D(
+                    [[lanes.bounds[0], lanes.group_label_y[gi], 0.0]], radii=0.01,
+                    labels=[f"{g.name} ({g.logged.size} of {g.members.size})"], colors=[group_color(gi)],
+                    show_labels=True))
+                w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, x_all, status, steady, valid[k],
+                                                              lanes.lane_x[k], lanes.lane_y[k], units))
+            info = dict(mode=mode, scenario=scenario_name or "", population=population.size, logged=order.size,
+                        samples_total=x_all.shape[0], samples_logged=si.size, stride=stride,
+                        max_swimmers=-1 if max_swimmers is None else int(max_swimmers),
+                        max_samples=-1 if max_samples is None else int(max_samples),
+                        groups=[g.name for g in sel], group_keys=[g.key for g in sel],
+                        field=json.dumps(field.describe()), period=float(field.period or 0.0),
+                        tau_s=float(units.tau), t_start=float(t[0]), t_end=float(t[-1]), swarm_version=_version())
+            w.static("/run/info", rr.AnyValues(**info))
+            w.static("/run", rr.TextDocument(_run_text(info, sel, status, steady, units, field),
+                                            media_type=rr.MediaType.MARKDOWN))
+            if scenario_text is not None:
+                w.static("/scenario", rr.TextDocument(f"```toml\n{scenario_text.rstrip()}\n```\n",
+                                                     media_type=rr.MediaType.MARKDOWN))
+                w.static("/scenario/source", rr.AnyValues(text=scenario_text))
+            w.send_pending()
+        size = tmp.stat().st_size
+    return RecordingSummary(path, order, si, stride, size, time.perf_counter() - start)
+
+
+def _log_group(w, g, gi, x, lane_x, lane_y, times, ok):
+    """Beads, springs, displacement and configuration-space state of one group."""
+    ts, n = x.shape[0], x.shape[1]
+    p = np.empty((ts, n, 3, 3), dtype=np.float32)
+    p[..., 0] = x + lane_x[None, :, None]
+    p[..., 1] = lane_y[None, :, None]
+    p[..., 2] = 0.0
+    base = f"/world/{g.key}"
+    colors = np.where(ok[:, None], np.array(group_color(gi))[None, :], np.array(FAILED_COLOR)[None, :])
+    w.static(f"{base}/beads", rr.Points3D.from_fields(radii=1.0, colors=np.repeat(colors, 3, axis=0)))
+    w.columns(f"{base}/beads", times, rr.Points3D.columns(positions=p.reshape(-1, 3)).partition(
+        np.full(ts, 3 * n)))
+    # springs run from bead surface to bead surface: (x1 + 1 -> x2 - 1), (x2 + 1 -> x3 - 1)
+    s = np.empty((ts, n, 2, 2, 3), dtype=np.float32)
+    s[:, :, :, 0] = p[:, :, :2]
+    s[:, :, :, 1] = p[:, :, 1:]
+    s[:, :, :, 0, 0] += 1.0
+    s[:, :, :, 1, 0] -= 1.0
+    w.static(f"{base}/springs", rr.LineStrips3D.from_fields(radii=SPRING_RADIUS, colors=[SPRING_COLOR]))
+    w.columns(f"{base}/springs", times, rr.LineStrips3D.columns(strips=_strips(s.reshape(-1, 2, 3))).partition(
+        np.full(ts, 2 * n)))
+    # displacement of the mean bead position since the first sample
+    d = x.mean(axis=2) - x[0].mean(axis=1)[None, :]
+    color = group_color(gi)
+    shades = [tuple(int(c * (0.6 + 0.4 * (j % 5) / 4)) for c in color) for j in range(n)]
+    w.static(f"/plots/displacement/{g.key}", rr.SeriesLines(
+        names=[f"{g.name}[{int(i)}]" for i in g.logged], colors=shades, widths=1.0 if n > 20 else 1.5))
+    w.columns(f"/plots/displacement/{g.key}", times, rr.Scalars.columns(scalars=d.ravel()).partition(
+        np.full(ts, n)))
+    if n > 1:
+        w.static(f"/plots/displacement/{g.key}/mean", rr.SeriesLines(names=f"{g.name} mean", colors=[(0, 0, 0)],
+                                                                      widths=2.5))
+        w.columns(f"/plots/displacement/{g.key}/mean", times, rr.Scalars.columns(scalars=d.mean(axis=1)))
+    # configuration space: the whole loop (static) and the moving state
+    c = np.zeros((ts, n, 3), dtype=np.float32)
+    c[..., 0] = x[:, :, 1] - x[:, :, 0]
+    c[..., 1] = x[:, :, 2] - x[:, :, 1]
+    loop_color = tuple(int(0.55 * v + 0.45 * 255) for v in color)
+    w.static(f"/config/{g.key}/loop", rr.LineStrips3D(_strips(c.transpose(1, 0, 2)),
+                                                     radii=rr.components.Radius.ui_points(1.0),
+                                                     colors=[loop_color]))
+    w.static(f"/config/{g.key}/state", rr.Points3D.from_fields(radii=rr.components.Radius.ui_points(5.0),
+                                                              colors=[color]))
+    w.columns(f"/config/{g.key}/state", times, rr.Points3D.columns(positions=c.reshape(-1, 3)).partition(
+        np.full(ts, n)))
+
+
+def _strips(points: np.ndarray) -> pa.Array:
+    """(K, L, 3) points -> K line strips of L points as an arrow array (rerun's own conversion
+    loops over the strips in Python)."""
+    k, length = points.shape[:2]
+    inner = pa.FixedSizeListArray.from_arrays(pa.array(np.ascontiguousarray(points, dtype=np.float32).ravel()), 3)
+    dtype = rr.components.LineStrip3DBatch._ARROW_DATATYPE
+    inner = inner.cast(dtype.value_type)
+    return pa.ListArray.from_arrays(pa.array(np.arange(k + 1, dtype=np.int32) * length), inner, type=dtype)
+
+
+def _swimmer_values(g, population, x_all, status, steady, valid, lane_x, lane_y, units) -> rr.AnyValues:
+    idx = g.logged
+    values = {"group": g.name, "index": idx.astype(np.int64), "status": status_labels(status[idx]),
+              **{k: v[idx] for k, v in population.arrays().items()},
+              "valid_samples": valid.astype(np.int64), "lane_x": lane_x, "lane_y": lane_y,
+              "displacement": x_all[-1, idx].mean(axis=1) - x_all[0, idx].mean(axis=1)}
+    if steady is not None:
+        values.update(velocity=steady.velocity[idx], velocity_um_s=units.velocity_um_s(steady.velocity[idx]),
+                      displacement_per_cycle=steady.displacement[idx], cycles=steady.cycles[idx].astype(np.int64))
+    return rr.AnyValues(**values)
+
+
+def _log_field(w, field, t, lanes, units):
+    """h(t) as a time series, sampled at the logged times and at the field's kinks, and as an
+    arrow along the swimming axis above the lanes."""
+    kinks = np.asarray(field.kinks(float(t[0]), float(t[-1])), dtype=float)
+    tf = np.unique(np.concatenate([t, kinks[(kinks >= t[0]) & (kinks <= t[-1])]]))
+    tcols = [rr.TimeColumn("sim_time", duration=tf), rr.TimeColumn("physical_time", duration=units.time_s(tf))]
+    w.static("/plots/field", rr.SeriesLines(names="h", colors=[FIELD_COLOR], widths=2.0))
+    w.columns("/plots/field", tcols, rr.Scalars.columns(scalars=np.asarray(field(tf), dtype=float)))
+    xmin, xmax, _, ymax = lanes.bounds
+    scale = max(1.0, (xmax - xmin) / 60.0)
+    length = 0.3 * (xmax - xmin)
+    h = np.asarray(field(t), dtype=float)
+    vec = np.zeros((t.size, 3), dtype=np.float32)
+    vec[:, 0] = length * h
+    w.static("/world/field", rr.Arrows3D.from_fields(origins=[[xmin + 0.35 * (xmax - xmin), ymax + 3.0 * scale, 0.0]],
+                                                    colors=[FIELD_COLOR], radii=0.4 * scale, labels=["field h"],
+                                                    show_labels=True))
+    w.columns("/world/field", [rr.TimeColumn("sim_time", duration=t),
+                                      rr.TimeColumn("physical_time", duration=units.time_s(t))],
+                     rr.Arrows3D.columns(vectors=vec))
+
+
+def _log_axes(w, bounds):
+    xmin, xmax, ymin, ymax = bounds
+    o = [xmin, ymin, 0.0]
+    w.static("/config/axes", rr.Arrows3D(origins=[o, o], vectors=[[xmax - xmin, 0, 0], [0, ymax - ymin, 0]],
+                                        labels=["x12", "x23"], colors=[(90, 90, 90)], radii=0.03,
+                                        show_labels=True))
+
+
+def _config_bounds(x):
+    x12, x23 = x[:, :, 1] - x[:, :, 0], x[:, :, 2] - x[:, :, 1]
+    pad = 0.08 * max(float(np.ptp(x12)), float(np.ptp(x23)), 1.0)
+    return (float(x12.min()) - pad, float(x12.max()) + pad, float(x23.min()) - pad, float(x23.max()) + pad)
+
+
+def _world_bounds(lanes):
+    xmin, xmax, ymin, ymax = lanes.bounds
+    return (xmin, xmax, ymin, ymax + 4.0 * max(1.0, (xmax - xmin) / 60.0))
+
+
+def _field_range(field, t):
+    h = np.asarray(field(np.linspace(t[0], t[-1], 512)), dtype=float)
+    return (min(0.0, float(h.min())), max(1.05, 1.05 * float(h.max())))
+
+
+def _version() -> str:
+    from .. import __version__
+    return __version__
+
+
+def _run_text(info, sel, status, steady, units, field) -> str:
+    f = field.describe()
+    params = ", ".join(f"{k} = {v:g}" for k, v in f.items() if isinstance(v, (int, float)) and k != "period")
+    lines = [f"# {info['scenario'] or 'swarm recording'}", "",
+             f"**mode** {info['mode']} · **field** {f['kind']} ({params})"
+             + (f", period {field.period:.6g}" if field.period else ""),
+             "", f"**time** t = {info['t_start']:.6g} ... {info['t_end']:.6g} "
+             f"({info['t_start'] * units.tau:.4g} ... {info['t_end'] * units.tau:.4g} s; tau = {units.tau:.4g} s)",
+             "", f"**logged** {info['logged']} of {info['population']} swimmers, {info['samples_logged']} of "
+             f"{info['samples_total']} samples" + (f" (one in {info['stride']})" if info["stride"] > 1 else ""), "",
+             "| group | swimmers | logged | status |" + (" mean velocity (um/s) |" if steady is not None else ""),
+             "|---|---|---|---|" + ("---|" if steady is not None else "")]
+    for g in sel:
+        counts = ", ".join(f"{k}: {v}" for k, v in status_counts(status[g.members]).items())
+        row = f"| {g.name} | {g.members.size} | {g.logged.size} | {counts} |"
+        if steady is not None:
+            v = units.velocity_um_s(steady.velocity[g.members])
+            row += f" {float(np.nanmean(v)):.4g} |"
+        lines.append(row)
+    lines += ["", "Lanes: each swimmer is drawn as three beads (radius 1) and two springs; lanes are 4 apart "
+              "in y, columns shift whole lanes along x (see `lane_x`, `lane_y` in `/swimmers/<group>`). "
+              "Displacement: mean bead position minus its value at the first sample."]
+    return "\n".join(lines) + "\n"
