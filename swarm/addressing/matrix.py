@@ -1,0 +1,169 @@
+"""The addressing matrix: the steady-state velocity of every swimmer under every waveform
+of a library, computed as ONE batch on the engine (the population repeated once per
+waveform, each copy under its own field of a field bank: `steady_state(pop.repeat(W),
+fields, field_index=...)`), then reduced to group means and spreads.
+
+Selectivity metric (per group g and waveform w, with V the group-mean velocity):
+
+    speed   s_gw = |V_gw|
+    leak    l_gw = max over the other groups h of |V_hw|     (0 with a single group)
+    margin  m_gw = s_gw - l_gw                               (units of a / tau)
+    ratio   r_gw = l_gw / s_gw                               (leakage, lower is better)
+
+The selective waveform of g is the one with the largest margin: it moves g fastest while
+the others move least, in the sense that g outruns the fastest other group by m. With
+manufacturing spread the worst case replaces the means: the slowest member of g against
+the fastest member of any other group (`robust margin` and `robust ratio`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..population import Population
+from ..runs import steady_state
+from ..solvers import Solver
+from ..status import Status
+from .library import Library
+
+
+@dataclass
+class AddressingMatrix:
+    """Per-swimmer steady-state results under every waveform (arrays of shape (N, W)).
+
+    groups: names; slices: population slices of the groups; velocity in a / tau;
+    displacement per cycle (velocity * period); status: swarm.Status codes."""
+
+    groups: list[str]
+    slices: list[slice]
+    library: Library
+    velocity: np.ndarray
+    displacement: np.ndarray
+    status: np.ndarray
+    cycles: np.ndarray
+    elapsed_s: float
+
+    @property
+    def periods(self) -> np.ndarray:
+        return self.library.periods
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.status == Status.OK
+
+    def _reduce(self, values: np.ndarray, how) -> np.ndarray:
+        out = np.full((len(self.groups), values.shape[1]), np.nan)
+        for g, sl in enumerate(self.slices):
+            v, ok = values[sl], self.ok[sl]
+            for w in range(values.shape[1]):
+                if ok[:, w].any():
+                    out[g, w] = how(v[ok[:, w], w])
+        return out
+
+    def group_velocity(self) -> np.ndarray:
+        """(G, W) mean velocity over the swimmers of each group that reached a periodic state."""
+        return self._reduce(self.velocity, np.mean)
+
+    def group_displacement(self) -> np.ndarray:
+        """(G, W) mean displacement per cycle."""
+        return self._reduce(self.displacement, np.mean)
+
+    def group_spread(self) -> np.ndarray:
+        """(G, W) standard deviation of the velocity within each group."""
+        return self._reduce(self.velocity, np.std)
+
+    def group_extremes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(G, W) smallest and largest |velocity| within each group."""
+        a = np.abs(self.velocity)
+        return self._reduce(a, np.min), self._reduce(a, np.max)
+
+    def failures(self) -> dict[tuple[str, int], int]:
+        """(group, waveform) -> number of swimmers without a periodic state there."""
+        out = {}
+        for g, sl in zip(self.groups, self.slices):
+            bad = (~self.ok[sl]).sum(axis=0)
+            for w in np.flatnonzero(bad):
+                out[(g, int(w))] = int(bad[w])
+        return out
+
+    def to_json(self) -> dict:
+        """The `matrix` object of `swarm design --json`: groups, waveforms, group-mean velocity."""
+        v = self.group_velocity()
+        return {"groups": list(self.groups), "waveforms": self.library.describe(),
+                "velocity": [[None if not np.isfinite(x) else float(x) for x in row] for row in v]}
+
+
+def addressing_matrix(population: Population, groups, lib: Library, *, solver: Solver | None = None,
+                      headstart: float = 0.3, max_cycles: int = 20, cycle_tol: float | None = None,
+                      device: str | None = None, threads: int | None = None, progress: bool | None = None,
+                      allow_unsafe: bool = False) -> AddressingMatrix:
+    """Steady-state velocity of every swimmer of `population` under every waveform of `lib`.
+
+    groups: [(name, slice)] covering the population (None: one group "swimmers"). All
+    N x W runs go to the engine in one steady_state call over a field bank."""
+    if groups is None:
+        groups = [("swimmers", slice(0, population.size))]
+    names = [g[0] for g in groups]
+    slices = [g[1] if isinstance(g[1], slice) else slice(int(g[1][0]), int(g[1][-1]) + 1) for g in groups]
+    n, w = population.size, len(lib)
+    start = time.perf_counter()
+    fidx = np.tile(np.arange(w, dtype=np.int32), n)
+    r = steady_state(population.repeat(w), lib.fields, headstart=headstart, max_cycles=max_cycles,
+                     field_index=fidx, cycle_tol=cycle_tol, solver=solver or Solver(), device=device,
+                     threads=threads, progress=progress, allow_unsafe=allow_unsafe)
+    shape = (n, w)
+    return AddressingMatrix(names, slices, lib, r.velocity.reshape(shape), r.displacement.reshape(shape),
+                            r.status.reshape(shape), r.cycles.reshape(shape), time.perf_counter() - start)
+
+
+@dataclass(frozen=True)
+class Selectivity:
+    """The selective waveform of one group (see the module docstring for the metric)."""
+
+    group: str
+    waveform: int
+    speed: float
+    leak: float
+    margin: float
+    ratio: float
+    robust_margin: float
+    robust_ratio: float
+
+    def to_json(self) -> dict:
+        return {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in self.__dict__.items()}
+
+
+def margins(matrix: AddressingMatrix) -> tuple[np.ndarray, np.ndarray]:
+    """(G, W) nominal margin s - l from group means and the robust margin from the worst
+    members (slowest of the group against the fastest of all other groups). Groups
+    without a periodic state under a waveform count as still there (see failures())."""
+    s = np.abs(matrix.group_velocity())
+    lo, hi = matrix.group_extremes()
+    s0, hi0 = np.nan_to_num(s), np.nan_to_num(hi)
+    leak, rleak = np.zeros_like(s), np.zeros_like(s)
+    for i in range(s.shape[0]):
+        others = [j for j in range(s.shape[0]) if j != i]
+        if others:
+            leak[i], rleak[i] = s0[others].max(axis=0), hi0[others].max(axis=0)
+    return s - leak, lo - rleak
+
+
+def selectivity(matrix: AddressingMatrix) -> list[Selectivity]:
+    """For each group the waveform with the largest selectivity margin."""
+    s = np.abs(matrix.group_velocity())
+    lo, _ = matrix.group_extremes()
+    m, rm = margins(matrix)
+    rows = []
+    for i, name in enumerate(matrix.groups):
+        mi = np.where(np.isfinite(m[i]), m[i], -np.inf)
+        w = int(np.argmax(mi))
+        leak = s[i, w] - m[i, w]
+        rleak = lo[i, w] - rm[i, w]
+        ratio = leak / s[i, w] if s[i, w] > 0 else np.inf
+        rratio = rleak / lo[i, w] if lo[i, w] > 0 else np.inf
+        rows.append(Selectivity(name, w, float(s[i, w]), float(leak), float(m[i, w]), float(ratio),
+                                float(rm[i, w]), float(rratio)))
+    return rows

@@ -1,0 +1,207 @@
+"""Reports of an addressing study: the matrix and selectivity tables (text and CSV), the
+heatmap (PNG, matplotlib Agg), the design rounds, the per-family spread of achieved
+displacements, and the matrix logged into a rerun recording."""
+
+from __future__ import annotations
+
+import io
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..io import atomic_path, write_csv
+from .designer import DesignResult
+from .matrix import AddressingMatrix, margins, selectivity
+
+
+def _f(x: float, d: int = 4) -> str:
+    return "nan" if x is None or not np.isfinite(x) else f"{x:.{d}g}"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    w = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+    return ["  ".join(c.ljust(k) for c, k in zip(header, w))] + ["  ".join(c.ljust(k) for c, k in zip(r, w))
+                                                                 for r in rows]
+
+
+def matrix_text(m: AddressingMatrix) -> list[str]:
+    """Group-mean velocity (a / tau; +/- sd within the group) under every waveform."""
+    v, sd = m.group_velocity(), m.group_spread()
+    sizes = [sl.stop - sl.start for sl in m.slices]
+    rows = []
+    for j, w in enumerate(m.library):
+        rows.append([str(j), w.label, _f(w.period)] + [
+            _f(v[g, j]) + (f" ± {_f(sd[g, j], 2)}" if sizes[g] > 1 else "") for g in range(len(m.groups))])
+    out = ["addressing matrix: steady-state velocity (a/tau) per group (mean ± sd over the group)"]
+    out += _table(["#", "waveform", "period"] + list(m.groups), rows)
+    fails = m.failures()
+    if fails:
+        out.append("no periodic state: " + ", ".join(f"{g} under #{w}: {n}" for (g, w), n in fails.items()))
+    if m.library.dropped:
+        out.append(f"{len(m.library.dropped)} grid point(s) dropped: " + "; ".join(m.library.dropped[:3])
+                   + (" ..." if len(m.library.dropped) > 3 else ""))
+    return out
+
+
+def selectivity_text(m: AddressingMatrix) -> list[str]:
+    rows = [[s.group, f"#{s.waveform} {m.library[s.waveform].label}", _f(s.speed), _f(s.leak), _f(s.ratio, 3),
+             _f(s.margin), _f(s.robust_margin), _f(s.robust_ratio, 3)] for s in selectivity(m)]
+    out = ["selectivity: speed s = |v| of the group, leak l = fastest |v| of the other groups, ratio l/s, "
+           "margin s - l; robust: slowest member against the fastest non-member"]
+    return out + _table(["group", "best waveform", "speed", "leak", "ratio", "margin", "robust margin",
+                         "robust ratio"], rows)
+
+
+def rounds_text(r: DesignResult, lib) -> list[str]:
+    names = list(r.targets)
+    rows = []
+    for rd in r.rounds:
+        sched = " + ".join(f"{s.periods}x#{s.waveform}" for s in rd.segments)
+        rows.append([str(rd.index), rd.kind, sched, _f(rd.duration, 5)]
+                    + [f"{_f(rd.achieved[g])} ({100 * rd.error[g]:+.1f}%)" for g in names]
+                    + ["yes" if rd.within else "no"])
+    out = ["design rounds: achieved displacement by full simulation (error against the target)"]
+    out += _table(["round", "kind", "schedule", "duration"] + [f"{g} -> {_f(r.targets[g])}" for g in names]
+                  + ["within"], rows)
+    if r.outcome == "infeasible":
+        out.append("INFEASIBLE: no schedule from this library meets every target within tolerance:")
+        out += [f"  - {why}" for why in r.reasons]
+        fin = r.final
+        out.append("  closest reachable point (linear model; simulated): " + ", ".join(
+            f"{g} {_f(r.closest[g])}; {_f(fin.achieved[g])} (target {_f(r.targets[g])})" for g in names))
+    elif r.outcome == "missed":
+        out.append(f"MISSED: after {len(r.rounds)} round(s) the best schedule (round {r.final.index}) is still "
+                   "outside the tolerance; raise design.max_rounds or loosen design.tolerance")
+    else:
+        out.append(f"OK: round {r.final.index} meets every target within tolerance in time {_f(r.final.duration, 5)}")
+    return out
+
+
+def spread_stats(r: DesignResult, m: AddressingMatrix) -> dict:
+    """Per family: count, mean, sd, min, max of the achieved displacement, the worst miss
+    and the fraction of swimmers within the band (targeted families only for the last two)."""
+    out = {}
+    for name, sl in zip(m.groups, m.slices):
+        d = r.displacement[sl][np.asarray(r.status[sl]) == 0]
+        s = {"count": int(sl.stop - sl.start), "ok": int(d.size)}
+        if d.size:
+            s.update(mean=float(d.mean()), std=float(d.std()), min=float(d.min()), max=float(d.max()))
+            if name in r.targets:
+                miss = np.abs(d - r.targets[name])
+                s.update(worst=float(d[np.argmax(miss)]), within=float(np.mean(miss <= r.bands[name])))
+        out[name] = s
+    return out
+
+
+def spread_text(r: DesignResult, m: AddressingMatrix) -> list[str]:
+    if all(sl.stop - sl.start <= 1 for sl in m.slices):
+        return []
+    st = spread_stats(r, m)
+    rows = [[g, str(s["count"]), _f(s.get("mean")), _f(s.get("std"), 3), _f(s.get("min")), _f(s.get("max")),
+             _f(s.get("worst")), "-" if "within" not in s else f"{100 * s['within']:.0f}%"] for g, s in st.items()]
+    out = ["spread: achieved displacement per family under the chosen schedule"]
+    out += _table(["family", "n", "mean", "sd", "min", "max", "worst", "within band"], rows)
+    out.append("selectivity with spread: nominal margin (group means) -> robust margin (worst members)")
+    out += [f"  {s.group}: {_f(s.margin)} -> {_f(s.robust_margin)}, leak ratio {_f(s.ratio, 3)} -> "
+            f"{_f(s.robust_ratio, 3)}" for s in selectivity(m)]
+    return out
+
+
+def write_matrix_csv(path, m: AddressingMatrix):
+    """One row per (group, waveform): velocity statistics, displacement per cycle, margins."""
+    v, sd, disp = m.group_velocity(), m.group_spread(), m.group_displacement()
+    lo, hi = m.group_extremes()
+    mg, rmg = margins(m)
+    fails = m.failures()
+    header = ["group", "waveform", "label", "period", "velocity", "velocity_sd", "speed_min", "speed_max",
+              "displacement_per_cycle", "margin", "robust_margin", "no_periodic_state"]
+    rows = [[g, j, w.label.replace(",", ";"), w.period, v[i, j], sd[i, j], lo[i, j], hi[i, j], disp[i, j],
+             mg[i, j], rmg[i, j], fails.get((g, j), 0)]
+            for i, g in enumerate(m.groups) for j, w in enumerate(m.library)]
+    write_csv(path, header, [[float(x) if isinstance(x, (float, np.floating)) else x for x in r] for r in rows])
+
+
+def heatmap_png(m: AddressingMatrix, title: str = "") -> bytes:
+    """The heatmap (velocity and selectivity margin, best waveform per group starred) as PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    v = m.group_velocity()
+    mg, _ = margins(m)
+    G, W = v.shape
+    fig, axes = plt.subplots(1, 2, figsize=(max(7.0, 2.5 + 1.1 * W), 1.6 + 0.55 * G + 0.6), squeeze=False)
+    best = {s.group: s.waveform for s in selectivity(m)}
+    for ax, data, name, cmap in ((axes[0, 0], v, "velocity (a/tau)", "RdBu_r"),
+                                 (axes[0, 1], mg, "selectivity margin |v| - max other |v|", "PiYG")):
+        lim = float(np.nanmax(np.abs(data))) if np.isfinite(data).any() else 1.0
+        im = ax.imshow(np.ma.masked_invalid(data), cmap=cmap, vmin=-lim, vmax=lim, aspect="auto")
+        ax.set_xticks(range(W), [f"#{j}\n{w.label}" for j, w in enumerate(m.library)], rotation=90 if W > 6 else 0,
+                      fontsize=7)
+        ax.set_yticks(range(G), m.groups)
+        ax.set_title(name, fontsize=9)
+        fig.colorbar(im, ax=ax, fraction=0.05)
+        if G * W <= 80:
+            for i in range(G):
+                for j in range(W):
+                    star = "*" if best.get(m.groups[i]) == j else ""
+                    dark = np.isfinite(data[i, j]) and abs(data[i, j]) > 0.6 * lim
+                    ax.text(j, i, f"{_f(data[i, j], 2)}{star}", ha="center", va="center", fontsize=7,
+                            color="white" if dark else "black")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def write_heatmap(path, m: AddressingMatrix, title: str = "") -> bytes:
+    png = heatmap_png(m, title)
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(png)
+    return png
+
+
+def _rerun_cli() -> list[str] | None:
+    exe = shutil.which("rerun")
+    return [exe] if exe else [sys.executable, "-m", "rerun"]
+
+
+def add_to_recording(path, m: AddressingMatrix, report: str, png: bytes | None, recording_id: str,
+                     app_id: str = "swarm") -> bool:
+    """Merge the matrix (/design/velocity as a tensor, /design/margin, /design/heatmap as
+    an image, /design/report as markdown) into the recording at `path` with `rerun rrd
+    merge`. Returns False (recording left as it was) where the rerun CLI is unavailable."""
+    import rerun as rr
+
+    path = Path(path)
+    extra = path.with_name(f".{path.stem}.design.rrd")
+    try:
+        with rr.RecordingStream(app_id, recording_id=recording_id) as rec:
+            rec.save(extra)
+            v = m.group_velocity()
+            rec.log("/design/velocity", rr.Tensor(np.nan_to_num(v), dim_names=["group", "waveform"]), static=True)
+            rec.log("/design/margin", rr.Tensor(np.nan_to_num(margins(m)[0]), dim_names=["group", "waveform"]),
+                    static=True)
+            rec.log("/design/labels", rr.AnyValues(groups=list(m.groups), waveforms=[w.label for w in m.library]),
+                    static=True)
+            if png is not None:
+                rec.log("/design/heatmap", rr.EncodedImage(contents=png, media_type="image/png"), static=True)
+            rec.log("/design/report", rr.TextDocument(f"```\n{report}\n```\n", media_type=rr.MediaType.MARKDOWN),
+                    static=True)
+        with atomic_path(path) as tmp:
+            done = subprocess.run(_rerun_cli() + ["rrd", "merge", str(path), str(extra), "-o", str(tmp)],
+                                  capture_output=True, timeout=120)
+            if done.returncode != 0 or not tmp.exists() or tmp.stat().st_size == 0:
+                raise OSError(done.stderr.decode(errors="replace")[-300:])
+        return True
+    except (OSError, subprocess.SubprocessError):
+        return False
+    finally:
+        extra.unlink(missing_ok=True)

@@ -1,0 +1,182 @@
+"""The [design] section of a scenario file (parsed by the scenario loader through
+`parse_design`). Every error names its key path, e.g. `design.targets.A`.
+
+    [design]
+    waveforms = [ {kind = "triangle", hi = 1.02, lo = 0.55, dbdt = 0.59},
+                  {kind = "triangle", hi = 0.9,  lo = 0.45, dbdt = 0.59} ]
+    targets = { A = 10.0, B = 20.0 }      # per group
+    tolerance = 0.05                      # relative
+
+A waveform entry whose parameters are lists or {linspace = [a, b, n]} is a grid (the
+product of its axes; unsafe points and hi <= lo are dropped); `waveforms` may also be a
+single such table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..fields import FieldError
+from ..scenario.schema import Table, type_name
+from ..units import DEFAULT_UNITS
+from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
+
+CRITERIA = ("mean", "every")
+ORDERS = ("auto", "library")
+OUTPUT_KEYS = ("scenario_file", "recording", "heatmap", "table", "report")
+OUTPUT_SUFFIX = {"scenario_file": ".toml", "recording": ".rrd", "heatmap": ".png", "table": ".csv",
+                 "report": ".json"}
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """A parsed [design] section. Targets are in units of a (converted from um when
+    `units` is "um"); bands are absolute: tolerance * |target|, tolerance_abs for 0."""
+
+    library: Library
+    targets: dict[str, float]
+    units: str = "a"
+    tolerance: float = 0.05
+    tolerance_abs: float = 0.5
+    max_rounds: int = 3
+    max_periods: int = 500
+    max_segments: int | None = None
+    switch_cost: float | None = None
+    margin: float = 0.5
+    criterion: str = "mean"
+    order: str = "auto"
+    allow_unsafe: bool = False
+    headstart: float = 0.3
+    samples_per_period: int = 20
+    outputs: dict | None = None
+
+    def band(self, name: str) -> float:
+        """The accepted absolute deviation from the target of group `name`."""
+        t = self.targets[name]
+        return self.tolerance * abs(t) if t != 0 else self.tolerance_abs
+
+    def check_groups(self, names) -> None:
+        """Every target must name a swimmer group of the scenario."""
+        names = list(names)
+        for g in self.targets:
+            if g not in names:
+                raise ScenarioError(f"design.targets.{g}: no swimmer group named {g!r} (groups: {', '.join(names)})")
+
+
+def _axis(v, path: str):
+    """A parameter value: a number, a list of numbers or {linspace = [a, b, n]}; returns
+    (values, is_grid)."""
+    if isinstance(v, bool):
+        raise ScenarioError(f"{path}: expected a number, a list or {{linspace = [a, b, n]}}, got boolean")
+    if isinstance(v, (int, float)):
+        return float(v), False
+    if isinstance(v, list):
+        if not v or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            raise ScenarioError(f"{path}: a list must hold one or more numbers")
+        return [float(x) for x in v], True
+    if isinstance(v, dict):
+        if set(v) != {"linspace"}:
+            raise ScenarioError(f"{path}: the only distribution here is {{linspace = [a, b, n]}}, got {v!r}")
+        a = v["linspace"]
+        if (not isinstance(a, list) or len(a) != 3 or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                                for x in a)
+                or int(a[2]) != a[2] or a[2] < 1):
+            raise ScenarioError(f"{path}.linspace: expected [a, b, n] with a whole n >= 1, got {a!r}")
+        return list(np.linspace(float(a[0]), float(a[1]), int(a[2]))), True
+    raise ScenarioError(f"{path}: expected a number, a list or {{linspace = [a, b, n]}}, got {type_name(v)} {v!r}")
+
+
+def _entry(data, path: str):
+    t = Table(data, path)
+    kind = t.take("kind", "string", "triangle", choices=KINDS)
+    keys = TRIANGLE_KEYS if kind == "triangle" else COSINE_KEYS
+    required = ("hi", "lo", "dbdt") if kind == "triangle" else ("hmin", "hmax")
+    axes, is_grid = {}, False
+    for k in keys:
+        if t.has(k):
+            axes[k], g = _axis(t.raw(k), f"{path}.{k}")
+            is_grid |= g
+        elif k in required:
+            raise ScenarioError(f"{path}.{k}: missing (required)")
+    if kind == "cosine" and ("dbdt" in axes) == ("omega" in axes):
+        raise ScenarioError(f"{path}: a cosine needs exactly one of dbdt and omega")
+    t.done()
+    for k, v in axes.items():
+        if not all(x > 0 for x in np.atleast_1d(v)) and k in ("dbdt", "omega", "clip"):
+            raise ScenarioError(f"{path}.{k}: must be positive, got {v!r}")
+    if not is_grid:
+        try:
+            return make(kind, **axes)
+        except FieldError as e:
+            raise ScenarioError(f"{path}.{e}") from None
+    return kind, axes, False
+
+
+def parse_waveforms(data, allow_unsafe: bool, path: str = "design.waveforms") -> Library:
+    """The waveform library from `waveforms` (an array of entries, or one grid table)."""
+    items = [data] if isinstance(data, dict) else data
+    if not isinstance(items, list) or not items:
+        raise ScenarioError(f"{path}: expected an array of waveform tables or one grid table")
+    entries = [_entry(e, f"{path}[{i}]" if isinstance(data, list) else path) for i, e in enumerate(items)]
+    for i, e in enumerate(entries):
+        if not isinstance(e, tuple):
+            v = e.field.violations()
+            if v and not allow_unsafe:
+                raise ScenarioError(f"{path}[{i}]: exceeds the in-vivo safety limits (|h| <= 1, |dh/dt| <= 0.59): "
+                                    + "; ".join(v) + ". Set design.allow_unsafe = true to use it anyway")
+    try:
+        return library(entries, allow_unsafe)
+    except FieldError as e:
+        raise ScenarioError(f"{path}: {e}") from None
+
+
+def parse_targets(data, units: str) -> dict[str, float]:
+    if not isinstance(data, dict) or not data:
+        raise ScenarioError("design.targets: expected a table of group = displacement, e.g. { A = 10.0 }")
+    scale = 1.0 / float(DEFAULT_UNITS.length_um(1.0)) if units == "um" else 1.0
+    out = {}
+    for k, v in data.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            raise ScenarioError(f"design.targets.{k}: expected a finite number (units of {units}), "
+                                f"got {type_name(v)} {v!r}")
+        out[k] = float(v) * scale
+    return out
+
+
+def parse_design(data) -> DesignSpec:
+    """Parse and check a [design] table; raises ScenarioError naming the key path."""
+    t = Table(data, "design")
+    allow_unsafe = t.take("allow_unsafe", "bool", False)
+    if not t.has("waveforms"):
+        raise ScenarioError("design.waveforms: missing (required: a list of waveforms or a grid)")
+    lib = parse_waveforms(t.raw("waveforms"), allow_unsafe)
+    units = t.take("units", "string", "a", choices=("a", "um"))
+    if not t.has("targets"):
+        raise ScenarioError("design.targets: missing (required: e.g. targets = { A = 10.0, B = 20.0 })")
+    targets = parse_targets(t.raw("targets"), units)
+    pos = dict(check=lambda x: x > 0, why="must be positive")
+    spec = DesignSpec(
+        library=lib, targets=targets, units=units,
+        tolerance=t.take("tolerance", "number", 0.05, **pos),
+        tolerance_abs=t.take("tolerance_abs", "number", 0.5, **pos),
+        max_rounds=t.take("max_rounds", "int", 3, check=lambda n: n >= 1, why="must be >= 1"),
+        max_periods=t.take("max_periods", "int", 500, check=lambda n: n >= 1, why="must be >= 1"),
+        max_segments=t.take("max_segments", "int", None, check=lambda n: n >= 1, why="must be >= 1"),
+        switch_cost=t.take("switch_cost", "number", None, check=lambda x: x >= 0, why="must be >= 0"),
+        margin=t.take("margin", "number", 0.5, check=lambda x: 0 < x <= 1, why="must lie in (0, 1]"),
+        criterion=t.take("criterion", "string", "mean", choices=CRITERIA),
+        order=t.take("order", "string", "auto", choices=ORDERS),
+        allow_unsafe=allow_unsafe,
+        headstart=t.take("headstart", "number", 0.3, check=lambda x: x >= 0, why="must be >= 0"),
+        samples_per_period=t.take("samples_per_period", "int", 20, check=lambda n: n >= 2, why="must be >= 2"),
+        outputs={k: t.take(k, "string", None, check=lambda s, k=k: s.endswith(OUTPUT_SUFFIX[k]),
+                           why=f"must end in {OUTPUT_SUFFIX[k]}") for k in OUTPUT_KEYS},
+    )
+    t.done()
+    if not any(w.schedulable for w in lib):
+        raise ScenarioError("design.waveforms: schedule design needs at least one triangle waveform "
+                            "(cosines cannot be joined into a turning-point schedule)")
+    return spec

@@ -1,0 +1,176 @@
+"""`swarm design`: from a scenario with a [design] section to a verified schedule, a runnable
+scenario file holding it, a recording, the matrix table, heatmap and a report.
+
+The designed scenario (field kind "schedule", run mode "simulate", started collapsed at
+t = 0, run for exactly the schedule's duration) is written, read back and run the way
+`swarm run` runs it; its displacements must equal the verified ones (checked)."""
+
+from __future__ import annotations
+
+import copy
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..execute import recording_subset, run_scenario, subset_groups
+from ..io import write_json
+from ..scenario import Scenario, dumps, loads, write_scenario
+from .designer import DesignResult, design
+from .matrix import AddressingMatrix, addressing_matrix, selectivity
+from .report import (add_to_recording, matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
+                     write_heatmap, write_matrix_csv)
+from .spec import DesignSpec
+from .verify import schedule_json
+
+DEFAULT_NAMES = {"scenario_file": "{name}-designed.toml", "recording": "{name}-design.rrd",
+                 "heatmap": "{name}-matrix.png", "table": "{name}-matrix.csv", "report": "{name}-design.json"}
+
+
+@dataclass
+class DesignRun:
+    """Everything `swarm design` computed: the matrix, the design rounds, the designed
+    scenario (text and data), its reproduction by `swarm run`, and what was written."""
+
+    scenario: Scenario
+    spec: DesignSpec
+    matrix: AddressingMatrix
+    result: DesignResult
+    designed: dict
+    designed_text: str
+    reproduced: np.ndarray  # per swimmer displacement from running the designed scenario
+    elapsed_s: float
+    written: dict = field(default_factory=dict)
+
+    @property
+    def scenario_file(self) -> str:
+        return self.written.get("scenario_file", "")
+
+    def to_json(self) -> dict:
+        """The object `swarm design --json` prints (exactly the keys of the issue)."""
+        r = self.result
+        return {"matrix": self.matrix.to_json(),
+                "schedule": [s.to_json() for s in r.final.segments],
+                "targets": dict(r.targets),
+                "achieved": {g: r.final.achieved[g] for g in self.matrix.groups},
+                "duration": float(r.final.duration),
+                "rounds": len(r.rounds),
+                "scenario_file": self.scenario_file}
+
+    def report(self) -> dict:
+        """The detailed report (written to the report file): every round, selectivity,
+        spread, infeasibility, reproduction check, timings."""
+        r = self.result
+        return {**self.to_json(), "outcome": r.outcome, "bands": r.bands, "units": "a",
+                "rounds_detail": [rd.to_json() for rd in r.rounds], "best_round": r.final.index,
+                "selectivity": [s.to_json() for s in selectivity(self.matrix)],
+                "spread": spread_stats(r, self.matrix), "reasons": r.reasons, "closest": r.closest,
+                "reproduced_max_diff": float(np.nanmax(np.abs(self.reproduced - r.displacement))),
+                "dropped_waveforms": self.matrix.library.dropped, "matrix_elapsed_s": self.matrix.elapsed_s,
+                "elapsed_s": self.elapsed_s, "written": self.written}
+
+    def text(self) -> str:
+        lines = matrix_text(self.matrix) + [""] + selectivity_text(self.matrix) + [""]
+        lines += rounds_text(self.result, self.matrix.library)
+        spread = spread_text(self.result, self.matrix)
+        if spread:
+            lines += [""] + spread
+        return "\n".join(lines)
+
+
+def output_paths(sc: Scenario, spec: DesignSpec, out_dir: str | None) -> dict:
+    paths = {}
+    for k, pattern in DEFAULT_NAMES.items():
+        p = (spec.outputs or {}).get(k) or str(Path("out") / pattern.format(name=sc.name))
+        paths[k] = str(Path(out_dir) / Path(p).name) if out_dir is not None else p
+    return paths
+
+
+def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, out_name: str) -> dict:
+    """The runnable scenario of the chosen schedule: same swimmers and solver, field kind
+    "schedule", mode "simulate" from the collapsed state for exactly its duration."""
+    fin = run.final
+    total = sum(s.periods for s in fin.segments)
+    fld = schedule_json(lib, fin.segments)
+    if spec.allow_unsafe:
+        fld["allow_unsafe"] = True
+    data = {"scenario": {"name": out_name, "description": (
+        f"Designed by `swarm design` from {sc.name}: " + ", ".join(f"{g} {v:+.4g}" for g, v in fin.achieved.items())
+        + f" in time {fin.duration:.6g} (targets " + ", ".join(f"{g} {v:+.4g}" for g, v in run.targets.items()) + ")")}}
+    if "solver" in sc.raw:
+        data["solver"] = copy.deepcopy(sc.raw["solver"])
+    data["swimmers"] = copy.deepcopy(sc.raw["swimmers"])
+    data["field"] = fld
+    data["run"] = {"mode": "simulate", "duration": float(fin.duration), "start": "collapsed", "t0": 0.0,
+                   "samples": int(min(4001, max(201, spec.samples_per_period * total + 1)))}
+    data["output"] = {"recording": f"out/{out_name}.rrd", "table": f"out/{out_name}.csv"}
+    return data
+
+
+def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = None, progress: bool | None = None,
+               write: bool = True) -> DesignRun:
+    """Run the [design] section of `sc`: matrix, plan, verification rounds, designed
+    scenario; with `write`, the scenario file, recording, heatmap, table and report."""
+    spec = sc.sections.get("design")
+    if not isinstance(spec, DesignSpec):
+        raise ScenarioError("design: missing (a [design] section is required for swarm design)")
+    sc.require_swimmers()
+    spec.check_groups([g.name for g in sc.groups])
+    ss = sc.solver
+    common = dict(solver=ss.solver, device=device or ss.device, threads=ss.threads, allow_unsafe=spec.allow_unsafe)
+    start = time.perf_counter()
+    groups = [(g.name, g.slice) for g in sc.groups]
+    matrix = addressing_matrix(sc.population, groups, spec.library, headstart=spec.headstart,
+                               max_cycles=ss.max_cycles, cycle_tol=ss.cycle_tol, progress=progress, **common)
+    result = design(sc.population, matrix, spec, **common)
+    paths = output_paths(sc, spec, out_dir)
+    out_name = Path(paths["scenario_file"]).stem
+    data = designed_scenario(sc, spec, result, spec.library, out_name)
+    header = (f"# Designed by `swarm design {sc.path or sc.name}`: schedule "
+              + " + ".join(f"{s.periods} x waveform #{s.waveform}" for s in result.final.segments)
+              + f"\n# outcome: {result.outcome}; run it with `swarm run {Path(paths['scenario_file']).name} --json`")
+    text = header + "\n\n" + dumps(data)
+    designed_sc = loads(text)
+    if not all(np.array_equal(getattr(designed_sc.population, k), getattr(sc.population, k))
+               for k in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")):
+        raise RuntimeError("designed scenario: its swimmers do not reproduce the design population")
+    rr_ = run_scenario(designed_sc, device=common["device"], write=False, progress=False)
+    elapsed = time.perf_counter() - start
+    out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), elapsed)
+    if write:
+        out.written = write_outputs(out, rr_, paths, header)
+    return out
+
+
+def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
+    written = {}
+    write_scenario(paths["scenario_file"], d.designed, header=header)
+    written["scenario_file"] = paths["scenario_file"]
+    write_matrix_csv(paths["table"], d.matrix)
+    written["table"] = paths["table"]
+    png = write_heatmap(paths["heatmap"], d.matrix, title=f"{d.scenario.name}: addressing matrix")
+    written["heatmap"] = paths["heatmap"]
+    sc2 = rr_.scenario
+    traj = rr_.trajectory
+    idx = recording_subset(sc2.groups, sc2.output.record_swimmers or 200)
+    sub_groups = subset_groups(sc2.groups, idx)
+    from dataclasses import replace
+
+    from ..recording import write_recording
+
+    if idx.size < traj.x.shape[1]:
+        traj = replace(traj, x=traj.x[:, idx], status=traj.status[idx], final_x=traj.final_x[idx],
+                       steps=traj.steps[idx])
+    rid = str(uuid.uuid4())
+    write_recording(paths["recording"], traj, sc2.population[idx], sc2.field,
+                    groups=[(g.name, g.slice) for g in sub_groups], scenario_text=d.designed_text,
+                    scenario_name=sc2.name, mode="simulate", recording_id=rid)
+    written["recording"] = paths["recording"]
+    merged = add_to_recording(paths["recording"], d.matrix, d.text(), png, rid)
+    written["recording_has_matrix"] = merged
+    written["report"] = paths["report"]
+    write_json(paths["report"], {**d.report(), "written": written})
+    return written

@@ -1,0 +1,44 @@
+"""`swarm design SCENARIO`: design a field schedule that moves each swimmer group by its
+target ([design] section), verify it by simulation and write it as a runnable scenario."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+EXIT_MISSED = 1  # a schedule was found by the model, but simulation missed after every round
+EXIT_INFEASIBLE = 3  # no schedule from the library can meet the targets (see the report)
+
+
+def register(sub):
+    p = sub.add_parser("design", help="design a multi-swimmer field schedule (selective addressing)",
+                       description="Addressing matrix (steady-state velocity of every group under every waveform), "
+                       "selectivity report, minimum-time schedule (MILP) reaching every group's target, verified by "
+                       "full simulation and re-planned from the achieved state. Writes a runnable scenario file, "
+                       "a recording, the matrix heatmap and table, and a JSON report. Exit codes: 0 ok, 1 missed "
+                       "the tolerance after max_rounds, 2 invalid input, 3 infeasible targets.")
+    p.add_argument("scenario", help="scenario TOML file with a [design] section")
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", help="write the outputs into DIR (default: the paths of [design], or out/)")
+    p.add_argument("--device", choices=("cpu", "cuda", "auto"), help="override solver.device")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key, e.g. --set design.tolerance=0.02 (repeatable)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from ..addressing.workflow import run_design
+    from ..scenario import load
+
+    sc = load(args.scenario, args.overrides)
+    d = run_design(sc, device=args.device, out_dir=args.out, progress=False if args.no_progress else None)
+    text = d.text() + "\n" + "\n".join(f"wrote {k}: {v}" for k, v in d.written.items() if isinstance(v, str))
+    if args.json:
+        json.dump(d.to_json(), sys.stdout)
+        sys.stdout.write("\n")
+        if d.result.outcome != "ok":
+            print(text, file=sys.stderr)
+    else:
+        print(text)
+    return {"ok": 0, "missed": EXIT_MISSED, "infeasible": EXIT_INFEASIBLE}[d.result.outcome]
