@@ -1,0 +1,100 @@
+"""Fitness of a generation: every candidate's K x K (swimmer, waveform) runs in one engine
+launch, then the objective. Nothing per candidate in Python beyond building the arrays
+and the field objects."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..fields import Field
+from ..population import Population
+from ..runs import SteadyState, steady_state
+from ..solvers import Solver
+from ..status import Status
+from .contrast import contrast_score, pair_layout
+from .space import FAIL, Space
+
+OBJECTIVES = ("velocity", "contrast")
+
+
+@dataclass(frozen=True)
+class EngineSettings:
+    """How each steady-state velocity is computed (taken from the scenario's [solver] and
+    [run] sections, so that the written scenario reproduces the optimizer's numbers)."""
+
+    solver: Solver = Solver()
+    headstart: float = 0.3
+    max_cycles: int = 20
+    cycle_tol: float | None = None
+    device: str | None = None
+    threads: int | None = None
+
+
+def evaluate(pop: Population, fields: list[Field], field_index=None,
+             engine: EngineSettings = EngineSettings()) -> SteadyState:
+    """Steady state of swimmer i under fields[field_index[i]] for every i, in one launch.
+
+    field_index omitted: one field per swimmer. This is the engine's field bank
+    (`swarm.steady_state` with a list of fields)."""
+    return steady_state(pop, list(fields), field_index=field_index, max_cycles=engine.max_cycles,
+                        headstart=engine.headstart, cycle_tol=engine.cycle_tol, solver=engine.solver,
+                        device=engine.device, threads=engine.threads, progress=False)
+
+
+@dataclass
+class Evaluation:
+    """One generation's results, per candidate (n of them, K pairs each).
+
+    fitness: what the search maximizes (score minus penalties, FAIL - violation when
+    infeasible or failed); score: the objective at the repaired point (nan when not
+    feasible); matrix: V[c, i, j], swimmer j under waveform i (nan when not run);
+    feasible: built and every run ok; params: repaired parameters {name: (n, K)};
+    violation, outside: constraint violation and squared distance clipped (unit cube)."""
+
+    fitness: np.ndarray
+    score: np.ndarray
+    matrix: np.ndarray
+    feasible: np.ndarray
+    params: dict
+    violation: np.ndarray
+    outside: np.ndarray
+    runs: int
+
+
+def evaluate_candidates(space: Space, u, objective: str = "velocity", engine: EngineSettings = EngineSettings(),
+                        penalty: float = 1.0) -> Evaluation:
+    """Fitness of the points u (n, dim) of the unit cube (see swarm.optimize.space for the
+    constraint handling). objective "velocity" (K = 1): V[0, 0]; "contrast": the
+    selectivity score of swarm.optimize.contrast."""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective: must be one of {OBJECTIVES}, got {objective!r}")
+    uc, outside = space.clip(u)
+    n, k = uc.shape[0], space.k
+    p, viol = space.parameters(space.values(uc))
+    violation = viol.sum(axis=1)
+    built = violation == 0
+    matrix = np.full((n, k, k), np.nan)
+    ok = np.zeros(n, bool)
+    cand = np.flatnonzero(built)
+    runs = 0
+    if cand.size:
+        fields = [space.field(p, (c, i)) for c in cand for i in range(k)]  # field f = ci * k + i
+        sw, wf = pair_layout(k)
+        ci = np.repeat(np.arange(cand.size), k * k)
+        c_of = cand[ci]
+        j_of, i_of = np.tile(sw, cand.size), np.tile(wf, cand.size)
+        pop = Population(**{name: p[name][c_of, j_of] for name in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")})
+        res = evaluate(pop, fields, (ci * k + i_of).astype(np.int32), engine)
+        runs = pop.size
+        v = res.velocity.reshape(cand.size, k, k)
+        good = (res.status == Status.OK).reshape(cand.size, -1).all(axis=1) & np.isfinite(v).all(axis=(1, 2))
+        matrix[cand] = v
+        ok[cand] = good
+    score = np.full(n, np.nan)
+    if ok.any():
+        m = matrix[ok]
+        score[ok] = m[:, 0, 0] if objective == "velocity" else contrast_score(m)
+    fitness = np.where(ok, np.nan_to_num(score, nan=FAIL), FAIL - violation) - penalty * outside
+    return Evaluation(fitness, score, matrix, ok, p, violation, outside, runs)

@@ -1,0 +1,245 @@
+"""Running the [optimize] section of a scenario: the search, the best design and field as
+runnable scenario files, the history table, the recording, and the check that the
+written scenario reproduces the reported velocity."""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ScenarioError
+from ..scenario import Scenario, write_scenario
+from .cmaes import Generation, SearchResult, search
+from .objective import EngineSettings, Evaluation, evaluate_candidates
+from .spec import OptimizeSpec
+
+
+@dataclass
+class Best:
+    """The best candidate seen (highest objective score at a repaired, feasible point)."""
+
+    score: float = -np.inf
+    generation: int = -1
+    u: np.ndarray | None = None
+    pairs: list = field(default_factory=list)  # per pair {"swimmer": {...}, "field": {...}}
+    matrix: np.ndarray | None = None  # V[i, j], swimmer j under waveform i
+
+
+@dataclass
+class GenerationRecord:
+    """One row of the history: scores are objective values, nan where nothing was feasible."""
+
+    generation: int
+    evaluations: int
+    best: float  # best score so far
+    generation_best: float
+    mean: float  # mean score of the feasible candidates
+    sigma: float
+    feasible: float  # fraction of candidates that were feasible and ran ok
+    best_u: np.ndarray
+    u: np.ndarray  # the generation's candidates (unit cube, clipped)
+    score: np.ndarray
+
+
+@dataclass
+class OptimizeResult:
+    """Outcome of `optimize`: the best design/field, the search and its history."""
+
+    scenario: Scenario
+    spec: OptimizeSpec
+    engine: EngineSettings
+    best: Best
+    search: SearchResult
+    records: list[GenerationRecord]
+    elapsed_s: float
+    written: dict = field(default_factory=dict)
+    reproduced: np.ndarray | None = None  # V[i, j] from running the written scenario file(s)
+
+    @property
+    def generations(self) -> int:
+        return self.search.generations
+
+    @property
+    def evaluations(self) -> int:
+        return self.search.evaluations
+
+    def to_json(self) -> dict:
+        """The object `swarm optimize --json` prints."""
+        sp = self.spec
+        m = self.reproduced if self.reproduced is not None else self.best.matrix
+        if sp.objective == "velocity":
+            best = {"velocity": float(m[0, 0]), "search_velocity": float(self.best.matrix[0, 0]),
+                    "params": flat_params(self.best.pairs[0])}
+        else:
+            from .contrast import contrast_score, contrast_scores
+
+            best = {"score": float(contrast_score(m)), "search_score": float(self.best.score),
+                    "velocity": float(np.min(np.diagonal(m))), "contrasts": contrast_scores(m).tolist(),
+                    "matrix": m.tolist(), "params": [flat_params(p) for p in self.best.pairs]}
+        files = self.written.get("scenarios", [])
+        return {"best": best, "objective": sp.objective, "field_class": sp.field_class, "k": sp.k,
+                "generations": self.generations, "evaluations": self.evaluations,
+                "best_generation": self.best.generation, "stop": self.search.stop, "seed": sp.seed,
+                "strategy": sp.strategy, "elapsed_s": self.elapsed_s,
+                "scenario_file": files[0] if files else None, "scenario_files": files,
+                "history_file": self.written.get("history"), "recording_file": self.written.get("recording")}
+
+
+def flat_params(pair: dict) -> dict:
+    """{"swimmer": {...}, "field": {kind, ...}} as one flat dict (without the kind)."""
+    return {**pair["swimmer"], **{k: v for k, v in pair["field"].items() if k != "kind"}}
+
+
+def engine_settings(sc: Scenario, device: str | None = None) -> EngineSettings:
+    """The steady-state settings of a scenario ([solver], [run].headstart)."""
+    s = sc.solver
+    return EngineSettings(s.solver, sc.run.headstart, s.max_cycles, s.cycle_tol, device or s.device, s.threads)
+
+
+def _progress_bar(total: int, enabled: bool | None, label: str):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"optimize ({label})", unit="gen", file=sys.stderr, dynamic_ncols=True)
+
+
+def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None = None,
+             population: int | None = None, strategy: str | None = None, device: str | None = None,
+             progress: bool | None = None, callback=None) -> OptimizeResult:
+    """Run the scenario's [optimize] section (the keyword arguments override its keys).
+
+    Each generation is one engine launch over every candidate's K x K runs. Returns an
+    OptimizeResult; nothing is written (see `write_outputs`)."""
+    spec = sc.sections.get("optimize")
+    if not isinstance(spec, OptimizeSpec):
+        raise ScenarioError("optimize: missing (the scenario needs an [optimize] section)")
+    changes = {k: v for k, v in dict(generations=generations, seed=seed, population=population,
+                                     strategy=strategy).items() if v is not None}
+    if changes.get("generations", 1) < 1 or changes.get("population", 4) < 4 or changes.get("seed", 0) < 0:
+        raise ScenarioError("optimize: generations must be >= 1, population >= 4 and seed >= 0")
+    spec = replace(spec, **changes)
+    engine = engine_settings(sc, device)
+    space, best, records = spec.space, Best(), []
+    evals = [0]
+
+    def fitness(u):
+        ev = evaluate_candidates(space, u, spec.objective, engine, spec.penalty)
+        return ev.fitness, ev
+
+    label = "velocity" if spec.objective == "velocity" else "contrast"
+    bar = _progress_bar(spec.generations, progress, label)
+
+    def on_generation(g: Generation):
+        ev: Evaluation = g.info
+        evals[0] += g.u.shape[0]
+        ok = ev.feasible
+        if ok.any():
+            i = int(np.flatnonzero(ok)[np.argmax(ev.score[ok])])
+            if ev.score[i] > best.score:
+                best.score, best.generation = float(ev.score[i]), g.index
+                best.u = space.clip(g.u[i])[0][0]
+                best.pairs = space.describe(ev.params, i)
+                best.matrix = ev.matrix[i].copy()
+        gen_best = float(np.nanmax(ev.score)) if ok.any() else float("nan")
+        mean = float(np.nanmean(ev.score[ok])) if ok.any() else float("nan")
+        rec = GenerationRecord(g.index, evals[0], best.score if best.u is not None else float("nan"), gen_best,
+                               mean, g.sigma, float(ok.mean()),
+                               best.u if best.u is not None else space.clip(g.best_u)[0][0],
+                               space.clip(g.u)[0], ev.score.copy())
+        records.append(rec)
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix_str(f"best {label} {best.score:.5f}" if best.u is not None else "no feasible yet")
+        if callback is not None:
+            callback(rec)
+
+    t0 = time.perf_counter()
+    try:
+        result = search(fitness, space.x0, population=spec.population, generations=spec.generations,
+                        seed=spec.seed, strategy=spec.strategy, sigma=spec.sigma, patience=spec.patience,
+                        min_improvement=spec.min_improvement, callback=on_generation)
+    finally:
+        if bar is not None:
+            bar.close()
+    elapsed = time.perf_counter() - t0
+    if best.u is None:
+        raise RuntimeError("optimize: no feasible candidate in any generation (check the bounds and the start)")
+    return OptimizeResult(sc, spec, engine, best, result, records, elapsed)
+
+
+# --- the best design as runnable scenario files -----------------------------------------
+
+
+def _swimmer_table(name: str, sw: dict) -> dict:
+    return {"name": name, **{k: sw[k] for k in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")}}
+
+
+def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
+    """(file name, scenario data, header) of each scenario file to write: one for the
+    velocity objective; one per waveform for contrast, each with all K swimmers (running
+    file i gives row i of the addressing matrix)."""
+    sc, sp, best = result.scenario, result.spec, result.best
+    common = {}
+    if "solver" in sc.raw:
+        common["solver"] = dict(sc.raw["solver"])
+    run = {"mode": "steady", "headstart": result.engine.headstart}
+    header = (f"# written by `swarm optimize` from scenario {sc.name!r}: objective {sp.objective}, "
+              f"{sp.field_class} class, strategy {sp.strategy}, seed {sp.seed},\n"
+              f"# best found in generation {best.generation} of {result.generations} "
+              f"({result.evaluations} candidates evaluated)")
+    if sp.objective == "velocity":
+        pair = best.pairs[0]
+        data = {"scenario": {"name": f"{sc.name}-best",
+                             "description": f"Best design and {sp.field_class} field found by swarm optimize: "
+                                            f"v = {best.score:.5f} a/tau"},
+                **common, "swimmers": [_swimmer_table("best", pair["swimmer"])], "field": dict(pair["field"]),
+                "run": run}
+        return [(f"{sc.name}-best.toml", data, header)]
+    out = []
+    swimmers = [_swimmer_table(f"S{j + 1}", p["swimmer"]) for j, p in enumerate(best.pairs)]
+    for i, pair in enumerate(best.pairs):
+        data = {"scenario": {"name": f"{sc.name}-best-w{i + 1}",
+                             "description": f"Selective set found by swarm optimize (score {best.score:.5f}): "
+                                            f"waveform {i + 1} of {sp.k}, which should move S{i + 1} only"},
+                **common, "swimmers": swimmers, "field": dict(pair["field"]), "run": run}
+        out.append((f"{sc.name}-best-w{i + 1}.toml", data, header))
+    return out
+
+
+def reproduce(paths: list, device: str | None = None) -> np.ndarray:
+    """Run written scenario files as `swarm run` does; V[i, j] = velocity of swimmer j in file i."""
+    from ..execute import run_scenario
+    from ..scenario import load
+
+    rows = []
+    for p in paths:
+        res = run_scenario(load(p), device=device, progress=False, write=False)
+        rows.append(res.steady.velocity.copy())
+    return np.array(rows)
+
+
+def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verify: bool = True) -> dict:
+    """Write the best scenario file(s), the history CSV and the recording into out_dir
+    (atomically, each); then run the written scenario(s) and store the velocities in
+    `result.reproduced`. Returns {"scenarios": [...], "history": ..., "recording": ...}."""
+    from .record import write_history, write_recording
+
+    out = Path(out_dir)
+    name = result.scenario.name
+    written = {"scenarios": []}
+    for fname, data, header in best_scenarios(result):
+        written["scenarios"].append(str(write_scenario(out / fname, data, header)))
+    written["history"] = str(write_history(out / f"{name}-history.csv", result))
+    if recording:
+        written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))
+    result.written = written
+    if verify:
+        result.reproduced = reproduce(written["scenarios"], result.engine.device)
+    return written

@@ -1,0 +1,131 @@
+"""The [optimize] section of a scenario file. `parse_optimize` is called by the scenario
+loader (swarm.scenario) with the raw table and returns an OptimizeSpec; every error is a
+ScenarioError naming the key path (e.g. `optimize.vary.l1`).
+
+    [optimize]
+    field_class = "triangle"            # or "cosine"
+    vary = { l1 = [5, 50], l2 = [5, 50], c1 = [1, 20], c2 = [1, 20], hi = [0.5, 1.5], lo = [0.0, 1.0] }
+    fixed = { dbdt = 0.59 }
+    start = { l1 = 13.0, l2 = 19.8, c1 = 6.5, c2 = 7.6, hi = 1.2, lo = 0.5 }
+    objective = "velocity"              # or "contrast" (then start is a list of K tables, or k = K)
+    population = 32
+    generations = 150
+    seed = 0
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import ScenarioError
+from ..scenario.schema import Table, type_name
+from .cmaes import DEFAULT_STRATEGY
+from .objective import OBJECTIVES
+from .space import FIELD_CLASSES, Space
+
+PATH = "optimize"
+
+
+@dataclass(frozen=True)
+class OptimizeSpec:
+    """A parsed [optimize] section: the search space and the search settings."""
+
+    space: Space
+    objective: str
+    population: int
+    generations: int
+    seed: int
+    strategy: str
+    sigma: float  # initial step size, fraction of each parameter's range
+    patience: int  # generations without improvement before stopping
+    min_improvement: float
+    penalty: float  # weight of the squared distance clipped back into the bounds
+
+    @property
+    def field_class(self) -> str:
+        return self.space.field_class
+
+    @property
+    def k(self) -> int:
+        return self.space.k
+
+
+def _bounds(data) -> dict:
+    t = Table(data, f"{PATH}.vary")
+    out = {}
+    for name in list(data):
+        v = t.take(name, "array")
+        if len(v) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            raise ScenarioError(f"{PATH}.vary.{name}: expected [lower, upper], two numbers, got {v!r}")
+        out[name] = (float(v[0]), float(v[1]))
+    return out
+
+
+def _numbers(data, path: str) -> dict:
+    t = Table(data, path)
+    return {name: t.number(name, required=True) for name in list(data)}
+
+
+def _start(data):
+    if data is None:
+        return None
+    if isinstance(data, dict):
+        return _numbers(data, f"{PATH}.start")
+    if isinstance(data, list):
+        if not data:
+            raise ScenarioError(f"{PATH}.start: an empty list (give one table per pair)")
+        out = []
+        for i, item in enumerate(data):
+            if not isinstance(item, dict):
+                raise ScenarioError(f"{PATH}.start[{i}]: expected a table, got {type_name(item)}")
+            out.append(_numbers(item, f"{PATH}.start[{i}]"))
+        return out
+    raise ScenarioError(f"{PATH}.start: expected a table (or a list of tables for contrast), got {type_name(data)}")
+
+
+def _strategy(name: str) -> str:
+    if name != DEFAULT_STRATEGY:
+        from .cmaes import strategy_names
+
+        known = strategy_names()
+        if name not in known:
+            raise ScenarioError(f"{PATH}.strategy: unknown evosax strategy {name!r} (known: {', '.join(known)})")
+    return name
+
+
+def parse_optimize(data) -> OptimizeSpec:
+    """Validate the [optimize] table and build its OptimizeSpec (see the module docstring
+    and swarm.optimize.space for the keys, bounds and constraint handling)."""
+    t = Table(data, PATH)
+    field_class = t.take("field_class", "string", required=True, choices=FIELD_CLASSES)
+    objective = t.take("objective", "string", "velocity", choices=OBJECTIVES)
+    bounds = _bounds(t.take("vary", "table", required=True))
+    fixed = _numbers(t.take("fixed", "table", {}), f"{PATH}.fixed")
+    start = _start(t.raw("start"))
+    k = t.take("k", "int", None, check=lambda n: n >= 2, why="must be >= 2 (pairs of swimmers and waveforms)")
+    if objective == "velocity":
+        if k is not None:
+            raise ScenarioError(f"{PATH}.k: only for objective = 'contrast'")
+        if isinstance(start, list):
+            raise ScenarioError(f"{PATH}.start: one table for objective = 'velocity', got a list")
+        k = 1
+    else:
+        if isinstance(start, list):
+            if k is not None and k != len(start):
+                raise ScenarioError(f"{PATH}.k: {k} pairs but {PATH}.start holds {len(start)} tables")
+            if len(start) < 2:
+                raise ScenarioError(f"{PATH}.start: contrast needs at least two pairs, got {len(start)} table")
+            k = len(start)
+        k = 2 if k is None else k
+    population = t.take("population", "int", 32, check=lambda n: n >= 4, why="must be >= 4")
+    generations = t.take("generations", "int", 150, check=lambda n: n >= 1, why="must be >= 1")
+    seed = t.take("seed", "int", 0, check=lambda n: n >= 0, why="must be >= 0")
+    strategy = _strategy(t.take("strategy", "string", DEFAULT_STRATEGY))
+    sigma = t.take("sigma", "number", 0.1, check=lambda x: 0 < x <= 1, why="must be in (0, 1]")
+    patience = t.take("patience", "int", 30, check=lambda n: n >= 1, why="must be >= 1")
+    min_improvement = t.number("min_improvement", 1e-5, nonneg=True)
+    penalty = t.number("penalty", 1.0, nonneg=True)
+    t.done()
+    space = Space(field_class, bounds, fixed, start, k, PATH)
+    return OptimizeSpec(space, objective, population, generations, seed, strategy, sigma, patience,
+                        min_improvement, penalty)
