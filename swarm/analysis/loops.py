@@ -1,0 +1,160 @@
+"""Periodic cycles of swimmers: the steady state of each swimmer, then one field period
+sampled densely from it, as bead positions and as the loop (x12, x23) in configuration
+space. Shared by the phase diagram (its representative swimmers) and the curvature map."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..fields import Field, Triangle
+from ..population import Population
+from ..runs import simulate, steady_state
+from ..status import Status
+
+#: the quasi-static field of the paper's phase diagram: 0 -> 1 -> 0 at dh/dt = 1e-3
+QUASI_STATIC = dict(hi=1.0, lo=0.0, dbdt=1e-3)
+
+
+def quasi_static_field() -> Triangle:
+    """triangle(hi = 1, lo = 0, dbdt = 1e-3): period 2000, the swimmer stays close to equilibrium."""
+    return Triangle(**QUASI_STATIC)
+
+
+@dataclass
+class Cycles:
+    """One field period of the periodic state of each swimmer.
+
+    t (T,): times from 0 to the period; h (T,): the field; x (T, N, 3): bead positions;
+    displacement (N,): per cycle from the steady-state run; status (N,): the worse of the
+    steady-state and the sampling run (Status codes)."""
+
+    population: Population
+    field: Field
+    t: np.ndarray
+    h: np.ndarray
+    x: np.ndarray
+    displacement: np.ndarray
+    velocity: np.ndarray
+    status: np.ndarray
+
+    @property
+    def x12(self) -> np.ndarray:
+        return self.x[:, :, 1] - self.x[:, :, 0]
+
+    @property
+    def x23(self) -> np.ndarray:
+        return self.x[:, :, 2] - self.x[:, :, 1]
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.status == Status.OK
+
+    def loop(self, i: int) -> np.ndarray:
+        """(T, 2) loop of swimmer i in configuration space (x12, x23)."""
+        return np.stack([self.x12[:, i], self.x23[:, i]], axis=-1)
+
+
+def iter_cycles(population: Population, field: Field, samples: int = 4001, *, chunk: int | None = None,
+                tol: float = 1e-6, order: int = 6, headstart: float = 0.3, max_cycles: int = 20, device=None,
+                threads=None, progress=None, allow_unsafe: bool = False):
+    """Steady state of every swimmer (one batch), then one period sampled from each final
+    state, `chunk` swimmers at a time (memory is samples x chunk x 3 doubles).
+
+    Returns (steady, chunks): the SteadyState of the whole population and an iterator of
+    (slice, Cycles) for consecutive slices of it."""
+    if field.period is None:
+        raise ValueError(f"field: a periodic field is needed, {field!r} has none")
+    if int(samples) != samples or samples < 3:
+        raise ValueError(f"samples: need a whole number >= 3 per period, got {samples!r}")
+    ss = steady_state(population, field, tol=tol, order=order, headstart=headstart, max_cycles=max_cycles,
+                      device=device, threads=threads, progress=progress, allow_unsafe=allow_unsafe)
+    P, n = float(field.period), population.size
+    chunk = n if chunk is None else max(1, int(chunk))
+
+    def chunks():
+        for lo in range(0, n, chunk):
+            sl = slice(lo, min(n, lo + chunk))
+            tr = simulate(population[sl], field, 0.0, P, samples=int(samples), x0=ss.final_x[sl], order=order,
+                          tol=tol, device=device, threads=threads, progress=progress, allow_unsafe=allow_unsafe)
+            status = np.where(ss.status[sl] != Status.OK, ss.status[sl], tr.status)
+            yield sl, Cycles(population[sl], field, tr.t, np.asarray(field(tr.t), dtype=float), tr.x,
+                             ss.displacement[sl], ss.velocity[sl], status)
+
+    return ss, chunks()
+
+
+def periodic_cycles(population: Population, field: Field, samples: int = 4001, **options) -> Cycles:
+    """The periodic cycle of every swimmer, `samples` evenly spaced times per period (first
+    and last included); options as for `iter_cycles`."""
+    _, parts = iter_cycles(population, field, samples, **options)
+    parts = [c for _, c in parts]
+    first = parts[0]
+    return Cycles(population, field, first.t, first.h, np.concatenate([c.x for c in parts], axis=1),
+                  *(np.concatenate([getattr(c, k) for c in parts]) for k in ("displacement", "velocity", "status")))
+
+
+def cycle_events(cycles: Cycles) -> dict[str, np.ndarray]:
+    """When each spring separates and collapses during the cycle (arrays of length N).
+
+    A spring "separates" when its length rises through the middle of its range over the
+    cycle and "collapses" when it falls through it (linear interpolation between samples).
+    Times are measured from the time of the field maximum, so along a single up-down
+    field cycle separations come first. Returns t_ and h_ (field at the event) for
+    separate12, separate23, collapse12, collapse23, and range12, range23 (max - min)."""
+    t, P = cycles.t, float(cycles.field.period)
+    t_top = t[int(np.argmax(cycles.h))]
+    out = {}
+    for name, y in (("12", cycles.x12), ("23", cycles.x23)):
+        lo, hi = y.min(axis=0), y.max(axis=0)
+        mid = 0.5 * (lo + hi)
+        out["range" + name] = hi - lo
+        above = y > mid
+        for kind, edge in (("separate", ~above[:-1] & above[1:]), ("collapse", above[:-1] & ~above[1:])):
+            # several crossings (chatter at a jump): the first after the field maximum
+            i = np.arange(y.shape[1])
+            k = np.where(edge, np.arange(1, y.shape[0])[:, None], -1)
+            rel = np.where(k >= 0, (t[np.maximum(k, 0)] - t_top) % P, np.inf)
+            kk = np.where(np.isfinite(rel.min(axis=0)), k[np.argmin(rel, axis=0), i], 1)
+            y0, y1 = y[kk - 1, i], y[kk, i]
+            w = np.clip(np.divide(mid - y0, y1 - y0, out=np.zeros_like(mid), where=y1 != y0), 0.0, 1.0)
+            te = t[kk - 1] + w * (t[kk] - t[kk - 1])
+            found = np.isfinite(rel.min(axis=0))
+            out["t_" + kind + name] = np.where(found, (te - t_top) % P, np.nan)
+            out["h_" + kind + name] = np.where(found, cycles.field(te), np.nan)
+    return out
+
+
+def refine_cycles(cycles: Cycles, max_step: float = 0.05, rounds: int = 6, max_samples: int = 200_000, *,
+                  tol: float = 1e-6, order: int = 6, device=None, threads=None, allow_unsafe: bool = False) -> Cycles:
+    """Resample the cycles until consecutive points of every loop lie at most `max_step`
+    apart in (x12, x23): collapses and detachments take a tiny fraction of a slow period,
+    and a loop sampled evenly in time cuts straight across them. Each round adds evenly
+    spaced times inside the intervals that are too long and integrates again from the
+    same periodic start (the integration itself does not depend on the sample times)."""
+    pop, field, P = cycles.population, cycles.field, float(cycles.field.period)
+    t, x, status = cycles.t, cycles.x, cycles.status
+    for _ in range(int(rounds)):
+        d = np.hypot(np.diff(x[:, :, 1] - x[:, :, 0], axis=0), np.diff(x[:, :, 2] - x[:, :, 1], axis=0))
+        longest = np.max(np.where(np.isfinite(d), d, 0.0), axis=1)
+        add = np.minimum(np.ceil(longest / max_step).astype(int) - 1, 2000)
+        if not np.any(add > 0) or t.size + add.sum() > max_samples:
+            break
+        extra = [t[i] + (t[i + 1] - t[i]) * np.arange(1, k + 1) / (k + 1) for i, k in enumerate(add) if k > 0]
+        t = np.unique(np.concatenate([t, *extra]))
+        tr = simulate(pop, field, 0.0, P, samples=t, x0=x[0], order=order, tol=tol, device=device,
+                      threads=threads, progress=False, allow_unsafe=allow_unsafe)
+        x = tr.x
+        status = np.where(status != Status.OK, status, tr.status)
+    return Cycles(pop, field, t, np.asarray(field(t), dtype=float), x, cycles.displacement, cycles.velocity, status)
+
+
+#: one swimmer of each of the paper's three regimes under the quasi-static field (l2 = 25,
+#: c2 = 10; the markers of paper Fig. 3a): from the full loop, a softer first spring gives
+#: late detachment and a shorter one early collapse
+DEFAULT_LOOP_SWIMMERS = {
+    "full loop": dict(l1=18.75, l2=25.0, c1=7.5, c2=10.0),
+    "late detachment": dict(l1=18.75, l2=25.0, c1=3.5, c2=10.0),
+    "early collapse": dict(l1=11.25, l2=25.0, c1=9.0, c2=10.0),
+}
