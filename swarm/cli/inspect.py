@@ -49,7 +49,7 @@ def summarize(path) -> dict:
         "swimmers": sum(g["logged"] for g in groups), "population": info.get("population"),
         "groups": groups, "samples": info.get("samples_logged"), "samples_total": info.get("samples_total"),
         "time": {"sim_time": list(sim) if sim else None, "physical_time_s": list(phys) if phys else None},
-        "has_blueprint": rec.has_blueprint, "bytes": path.stat().st_size, "entities": rec.entities,
+        "has_blueprint": rec.has_blueprint, "views": rec.views, "bytes": path.stat().st_size, "entities": rec.entities,
     }
 
 
@@ -82,6 +82,8 @@ def run(args) -> int:
     print(f"sim_time    {_fmt_span(s['time']['sim_time'])}")
     print(f"physical    {_fmt_span(s['time']['physical_time_s'], ' s')}")
     print(f"blueprint   {'yes' if s['has_blueprint'] else 'no'}")
+    for v in s["views"]:
+        print(f"  {v.get('kind', '?'):<13} {v.get('origin', ''):<22} {v.get('name', '')}")
     print(f"entities    ({len(s['entities'])})")
     for e in s["entities"]:
         print(f"  {e}")

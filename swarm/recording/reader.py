@@ -44,6 +44,7 @@ class Recording:
     has_blueprint: bool
     static: dict[str, dict[str, list]] = field(default_factory=dict)
     temporal: dict[str, dict[str, Column]] = field(default_factory=dict)
+    views: list[dict[str, str]] = field(default_factory=list)  # the default blueprint's views
 
     @property
     def entities(self) -> list[str]:
@@ -131,6 +132,24 @@ def _merge(a: Column, b: Column) -> Column:
     return Column(times, np.concatenate([a.values, b.values]), np.concatenate([a.offsets, b.offsets[1:] + a.offsets[-1]]))
 
 
+def _views(chunks) -> list[dict[str, str]]:
+    """Kind ("3D", "TimeSeries", ...), name and origin of every view in a blueprint."""
+    fields = {"ViewBlueprint:class_identifier": "kind", "ViewBlueprint:display_name": "name",
+              "ViewBlueprint:space_origin": "origin"}
+    views = []
+    for chunk in chunks:
+        rb = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" not in rb.schema.names:
+            continue
+        view = {}
+        for col, key in fields.items():
+            if col in rb.schema.names:
+                v = rb.column(col)[rb.num_rows - 1].as_py()
+                view[key] = v[0] if isinstance(v, list) and v else v
+        views.append(view)
+    return sorted(views, key=lambda v: (str(v.get("origin")), str(v.get("name"))))
+
+
 def read_recording(path) -> Recording:
     """Load a recording written by swarm (or any .rrd file with one recording store).
 
@@ -147,6 +166,7 @@ def read_recording(path) -> Recording:
             raise ValueError(f"{path}: holds no recording")
         rec = Recording(path, stores[0].application_id, stores[0].recording_id, bool(reader.blueprints()))
         chunks = list(reader.stream(store=stores[0]))
+        blueprint_chunks = [c for b in reader.blueprints()[:1] for c in reader.stream(store=b)]
     except ValueError:
         raise
     except Exception as e:  # the reader raises assorted errors on a damaged or foreign file
@@ -166,6 +186,7 @@ def read_recording(path) -> Recording:
             col = Column(times, values, offsets)
             prev = rec.temporal.setdefault(entity, {}).get(name)
             rec.temporal[entity][name] = col if prev is None else _merge(prev, col)
+    rec.views = _views(blueprint_chunks)
     for comps in rec.temporal.values():  # chunks may arrive out of order: sort rows by sim_time
         for name, col in comps.items():
             key = "sim_time" if "sim_time" in col.times else next(iter(col.times), None)

@@ -97,7 +97,8 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     if x_all.shape[0] == 0:
         raise ValueError("trajectory: has no samples")
     start = time.perf_counter()
-    sel = select_swimmers(resolve_groups(groups, population.size), max_swimmers, swimmers)
+    every = select_swimmers(resolve_groups(groups, population.size), max_swimmers, swimmers)
+    sel = [g for g in every if g.logged.size]  # groups with at least one logged swimmer
     order = np.concatenate([g.logged for g in sel])
     si = select_samples(x_all.shape[0], max_samples, decimate)
     x_clean, valid = clean_positions(x_all[:, order])
@@ -140,7 +141,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                         field=json.dumps(field.describe()), period=float(field.period or 0.0),
                         tau_s=float(units.tau), t_start=float(t[0]), t_end=float(t[-1]), swarm_version=_version())
             w.static("/run/info", rr.AnyValues(**info))
-            w.static("/run", rr.TextDocument(_run_text(info, sel, status, steady, units, field),
+            w.static("/run", rr.TextDocument(_run_text(info, every, status, steady, units, field),
                                             media_type=rr.MediaType.MARKDOWN))
             if scenario_text is not None:
                 w.static("/scenario", rr.TextDocument(f"```toml\n{scenario_text.rstrip()}\n```\n",
@@ -271,7 +272,7 @@ def _version() -> str:
     return __version__
 
 
-def _run_text(info, sel, status, steady, units, field) -> str:
+def _run_text(info, every, status, steady, units, field) -> str:
     f = field.describe()
     params = ", ".join(f"{k} = {v:g}" for k, v in f.items() if isinstance(v, (int, float)) and k != "period")
     lines = [f"# {info['scenario'] or 'swarm recording'}", "",
@@ -283,7 +284,7 @@ def _run_text(info, sel, status, steady, units, field) -> str:
              f"{info['samples_total']} samples" + (f" (one in {info['stride']})" if info["stride"] > 1 else ""), "",
              "| group | swimmers | logged | status |" + (" mean velocity (um/s) |" if steady is not None else ""),
              "|---|---|---|---|" + ("---|" if steady is not None else "")]
-    for g in sel:
+    for g in every:
         counts = ", ".join(f"{k}: {v}" for k, v in status_counts(status[g.members]).items())
         row = f"| {g.name} | {g.members.size} | {g.logged.size} | {counts} |"
         if steady is not None:
