@@ -3,13 +3,16 @@ re-plan from the achieved state, up to max_rounds verification rounds.
 
 Round 1 plays the minimum-time plan; with order "auto" every order of its segments is
 simulated (on a few swimmers per group) and the most accurate one kept, since transients
-make the order matter. A round that misses its band is followed by two kinds of
-candidates, simulated together, the best kept:
+make the order matter. A round that misses its band is followed by candidates simulated
+together in one batch, the best kept (within tolerance and shortest, else closest):
 
-- "replan": the whole plan again with targets corrected by the transient offsets that the
-  round measured (achieved minus the linear model's prediction), same segment order;
-- "append": the round's schedule continued, from the state it reached, with a correction
-  planned for the remaining displacement (every order of the correction tried).
+- "adjust": the same segments in the same order with new counts, planned on what the
+  simulation measured (the achieved displacement and each segment's rate over a settled
+  cycle in context, which includes the swimmer's actual, possibly hysteretic, state);
+- "replan": the whole library again, targets corrected by the measured transient offsets
+  (achieved minus the steady-state model's prediction);
+- "append" (only when neither exists): the schedule continued from the state it reached
+  with a correction planned for the remaining displacement.
 """
 
 from __future__ import annotations
@@ -20,9 +23,9 @@ import numpy as np
 
 from ..status import Status
 from .matrix import AddressingMatrix
-from .planner import Plan, plan, scale
+from .planner import Plan, adjust, plan, scale
 from .spec import DesignSpec
-from .verify import Segment, build_schedule, evaluate, group_means, merge, orderings, subset
+from .verify import Outcome, Segment, evaluate, group_means, merge, orderings, playable, subset
 
 ORDER_SUBSET = 8  # swimmers per group simulated when searching segment orders
 
@@ -46,11 +49,12 @@ class Rows:
         self.weight = np.array([len(m) for m in self.members for _ in m], float)
         self.scale = scale(self.T, self.b)
 
-    def achieved(self, disp: np.ndarray, status: np.ndarray) -> np.ndarray:
+    def of(self, values: np.ndarray, status: np.ndarray) -> np.ndarray:
+        """Row values from per-swimmer values: group means over OK swimmers, or the swimmers."""
         if self.spec.criterion == "mean":
-            return group_means(disp, status, [self.slices[g] for g in self.targeted])
+            return group_means(values, status, [self.slices[g] for g in self.targeted])
         idx = np.concatenate(self.members)
-        return np.where(status[idx] == Status.OK, disp[idx], np.nan)
+        return np.where(status[idx] == Status.OK, values[idx], np.nan)
 
     def excess(self, a: np.ndarray) -> float:
         """Largest miss beyond the band, as a fraction of the target scale (<= 0: within)."""
@@ -63,10 +67,10 @@ class Round:
     """One verification round: the schedule simulated and what it achieved (group means)."""
 
     index: int
-    kind: str  # "plan", "replan" or "append"
+    kind: str  # "plan", "adjust", "replan" or "append"
     segments: list[Segment]
     duration: float
-    predicted: dict[str, float]
+    predicted: dict[str, float]  # steady-state model: sum of periods x displacement per cycle
     achieved: dict[str, float]
     error: dict[str, float]  # (achieved - target) / scale, per targeted group
     within: bool
@@ -93,6 +97,7 @@ class DesignResult:
     closest: dict[str, float] | None = None
     displacement: np.ndarray | None = None  # (N,) per swimmer in the chosen round
     status: np.ndarray | None = None
+    stopped: str = ""  # why re-planning ended early, if it did
 
     @property
     def final(self) -> Round:
@@ -118,80 +123,117 @@ def totals(segments: list[Segment], w: int) -> np.ndarray:
     return n
 
 
+class _Loop:
+    """State of one design: the rows, the model, the rounds simulated so far."""
+
+    def __init__(self, population, matrix: AddressingMatrix, spec: DesignSpec, run: dict):
+        self.pop, self.m, self.spec, self.run = population, matrix, spec, {"progress": False, **run}
+        self.lib = matrix.library
+        self.rows = Rows(matrix, spec)
+        self.keys = [(w.params["dbdt"], w.params["clip"]) if w.schedulable else None for w in self.lib]
+        self.gD = np.nan_to_num(matrix.group_displacement())
+        if spec.criterion == "mean":
+            self.D = matrix.group_displacement()[self.rows.targeted]
+        else:
+            self.D = np.where(matrix.ok, matrix.displacement, np.nan)[np.concatenate(self.rows.members)]
+        self.rounds: list[Round] = []
+        self.outcomes: list[Outcome] = []
+        self.scores: list[float] = []
+
+    def plan(self, T, allowed=None) -> Plan:
+        s = self.spec
+        return plan(self.D, T, self.rows.b, self.lib.periods, allowed or self.keys, self.rows.labels,
+                    max_periods=s.max_periods, max_segments=s.max_segments, switch_cost=s.switch_cost,
+                    margin=s.margin, row_weight=self.rows.weight)
+
+    def simulate(self, kinds: list[str], cands: list[list[Segment]], search: bool) -> None:
+        """Simulate the candidates (an order search on a subset first if `search`) and
+        record the best as the next round."""
+        sub = subset(self.m.slices, ORDER_SUBSET)
+        if search and len(cands) > 1 and sub.size < self.pop.size:
+            srows = Rows(self.m, self.spec, _sub_slices(self.m.slices, sub))
+            res = evaluate(self.pop[sub], self.lib, cands, **self.run)
+            k = int(np.argmin([srows.excess(srows.of(o.displacement, o.status)) for o in res]))
+            cands, kinds = [cands[k]], [kinds[k]]
+        res = evaluate(self.pop, self.lib, cands, **self.run)
+        scores = [self.rows.excess(self.rows.of(o.displacement, o.status)) for o in res]
+        within = [j for j in range(len(cands)) if scores[j] <= 0]
+        k = min(within, key=lambda j: res[j].duration) if within else int(np.argmin(scores))
+        o, names = res[k], self.m.groups
+        ach = group_means(o.displacement, o.status, self.m.slices)
+        pred = self.gD @ totals(o.segments, len(self.lib))
+        err = {n: float((ach[g] - self.spec.targets[n]) / self.rows.scale[self.rows.labels.index(n)])
+               for g, n in zip(self.rows.targeted, self.rows.names)}
+        self.rounds.append(Round(len(self.rounds) + 1, kinds[k], o.segments, o.duration,
+                                 {n: float(pred[g]) for g, n in enumerate(names)},
+                                 {n: float(ach[g]) for g, n in enumerate(names)}, err, bool(scores[k] <= 0),
+                                 len(cands), int(np.sum(o.status != Status.OK))))
+        self.outcomes.append(o)
+        self.scores.append(scores[k])
+
+    def candidates(self) -> tuple[list[str], list[list[Segment]], list[str]]:
+        """Re-planning candidates from the last round's simulated state (module docstring)."""
+        o, spec, rows = self.outcomes[-1], self.spec, self.rows
+        a = rows.of(o.displacement, o.status)
+        cands, kinds, why = [], [], []
+
+        def add(kind, segs):
+            if segs and segs not in cands and segs != o.segments and playable(self.lib, segs):
+                cands.append(segs)
+                kinds.append(kind)
+
+        rates = np.array([rows.of(r, o.status) for r in o.segment_rate]).T  # (R, K)
+        periods = np.array([self.lib[s.waveform].period for s in o.segments])
+        p = adjust(rates, a, [s.periods for s in o.segments], rows.T, rows.b, periods,
+                   max_periods=spec.max_periods, margin=spec.margin)
+        if p is not None:
+            add("adjust", merge([Segment(s.waveform, int(n)) for s, n in zip(o.segments, p.counts)]))
+        else:
+            why.append("adjust: no counts of the same segments meet every band in the measured model")
+        p1 = self.plan(rows.T - (a - np.nan_to_num(self.D) @ totals(o.segments, len(self.lib))))
+        if p1.feasible:
+            order = [s.waveform for s in o.segments if p1.counts[s.waveform] > 0]
+            order += [int(j) for j in p1.used if j not in order]
+            add("replan", merge([Segment(j, int(p1.counts[j])) for j in dict.fromkeys(order)]))
+        else:
+            why.append("replan: " + "; ".join(p1.reasons))
+        if not cands:
+            key = self.keys[o.segments[0].waveform]
+            p2 = self.plan(rows.T - a, [k if k == key else None for k in self.keys])
+            if p2.feasible:
+                for c in orderings(p2.counts, spec.order, prefix=o.segments, lib=self.lib):
+                    add("append", c)
+            else:
+                why.append("append: " + "; ".join(p2.reasons))
+        return kinds, cands, why
+
+
 def design(population, matrix: AddressingMatrix, spec: DesignSpec, **run) -> DesignResult:
     """Plan, verify and re-plan (module docstring). `run`: solver, device, threads, ...
     passed to the simulations."""
-    lib = matrix.library
-    rows = Rows(matrix, spec)
-    keys = [(w.params["dbdt"], w.params["clip"]) if w.schedulable else None for w in lib]
-    gD = matrix.group_displacement()
-    D = gD[rows.targeted] if spec.criterion == "mean" else np.where(matrix.ok, matrix.displacement, np.nan)[
-        np.concatenate(rows.members)]
-    opts = dict(max_periods=spec.max_periods, max_segments=spec.max_segments, switch_cost=spec.switch_cost,
-                margin=spec.margin, row_weight=rows.weight)
-
-    def make_plan(T, allowed=keys) -> Plan:
-        return plan(D, T, rows.b, lib.periods, allowed, rows.labels, **opts)
-
-    run = {"progress": False, **run}
-    p0 = make_plan(rows.T)
-    sub = subset(matrix.slices, ORDER_SUBSET)
-    rounds, results = [], []
-
-    def simulate_round(kinds: list[str], cands: list[list[Segment]], search: bool) -> None:
-        if search and len(cands) > 1 and sub.size < population.size:  # choose the order on a subset
-            srows = Rows(matrix, spec, _sub_slices(matrix.slices, sub))
-            d, st = evaluate(population[sub], lib, cands, **run)
-            k = int(np.argmin([srows.excess(srows.achieved(d[j], st[j])) for j in range(len(cands))]))
-            cands, kinds = [cands[k]], [kinds[k]]
-        d, st = evaluate(population, lib, cands, **run)
-        scores = [rows.excess(rows.achieved(d[j], st[j])) for j in range(len(cands))]
-        durs = [build_schedule(lib, c).duration for c in cands]
-        within = [j for j in range(len(cands)) if scores[j] <= 0]
-        k = min(within, key=lambda j: durs[j]) if within else int(np.argmin(scores))
-        n = totals(cands[k], len(lib))
-        ach = group_means(d[k], st[k], matrix.slices)
-        pred = gD0 @ n
-        err = {name: float((ach[g] - spec.targets[name]) / rows.scale[rows.labels.index(name)])
-               for g, name in zip(rows.targeted, rows.names)}
-        rounds.append(Round(len(rounds) + 1, kinds[k], cands[k], durs[k],
-                            {name: float(pred[g]) for g, name in enumerate(matrix.groups)},
-                            {name: float(ach[g]) for g, name in enumerate(matrix.groups)}, err,
-                            bool(scores[k] <= 0), len(cands), int(np.sum(st[k] != Status.OK))))
-        results.append((d[k], st[k], scores[k]))
-
-    gD0, D0 = np.nan_to_num(gD), np.nan_to_num(D)
-    first = orderings(p0.counts, spec.order)
-    simulate_round(["plan"] * len(first), first, search=True)
-    while not rounds[-1].within and len(rounds) < spec.max_rounds:
-        last = rounds[-1]
-        a = rows.achieved(*results[-1][:2])
-        cands, kinds = [], []
-        p1 = make_plan(rows.T - (a - D0 @ totals(last.segments, len(lib))))  # offsets measured by the last round
-        if p1.feasible:
-            order = [s.waveform for s in last.segments if p1.counts[s.waveform] > 0]
-            order += [int(j) for j in p1.used if j not in order]
-            cands.append(merge([Segment(j, int(p1.counts[j])) for j in dict.fromkeys(order)]))
-            kinds.append("replan")
-        key = keys[last.segments[0].waveform]
-        p2 = make_plan(rows.T - a, [k if k == key else None for k in keys])  # correction from the achieved state
-        if p2.feasible:
-            for c in orderings(p2.counts, spec.order, prefix=last.segments):
-                if c not in cands:
-                    cands.append(c)
-                    kinds.append("append")
-        keep = [j for j, c in enumerate(cands) if c != last.segments]
-        if not keep:
+    loop = _Loop(population, matrix, spec, run)
+    p0 = loop.plan(loop.rows.T)
+    first = orderings(p0.counts, spec.order, lib=loop.lib)
+    if not first:
+        raise ValueError("design: no order of the planned segments is playable (a segment's lo equals the next "
+                         "segment's hi); change the library")
+    loop.simulate(["plan"] * len(first), first, search=True)
+    stopped = ""
+    while not loop.rounds[-1].within and len(loop.rounds) < spec.max_rounds:
+        kinds, cands, why = loop.candidates()
+        if not cands:
+            stopped = "re-planning found no candidate: " + " | ".join(why)
             break
-        simulate_round([kinds[j] for j in keep], [cands[j] for j in keep], search=False)
-    best = next((i for i, r in enumerate(rounds) if r.within), None)
+        loop.simulate(kinds, cands, search=False)
+    best = next((i for i, r in enumerate(loop.rounds) if r.within), None)
     if best is None:
-        best = int(np.argmin([res[2] for res in results]))
-    out = DesignResult(dict(spec.targets), {k: spec.band(k) for k in spec.targets}, rounds, best, p0.feasible,
-                       displacement=results[best][0], status=results[best][1])
+        best = int(np.argmin(loop.scores))
+    o = loop.outcomes[best]
+    out = DesignResult(dict(spec.targets), {k: spec.band(k) for k in spec.targets}, loop.rounds, best,
+                       p0.feasible, displacement=o.displacement, status=o.status, stopped=stopped)
     if not p0.feasible:
         out.reasons = p0.reasons
-        pred = gD0 @ p0.counts
+        pred = loop.gD @ p0.counts
         out.closest = {name: float(pred[g]) for g, name in enumerate(matrix.groups)}
     return out
 

@@ -17,6 +17,14 @@ transients that verification finds; when that is infeasible mu = 1 is tried. A s
 played at one slew rate and clip, so the library is split by (dbdt, clip) and the fastest
 feasible plan wins; only triangle waveforms take part.
 
+Re-planning around a simulated schedule uses the same program on that schedule's segments
+k (in their order) instead of the library: D_rk is then the displacement of row r over a
+settled cycle of segment k *in context* (measured by the simulation; it also captures
+history-dependent, hysteretic states), the achieved displacement A_r enters as a constant,
+and n_k >= 1 keeps every segment:
+
+    T_r - mu b_r  <=  A_r + sum_k D_rk (n_k - n_k^old)  <=  T_r + mu b_r
+
 When no plan meets every band, the closest reachable point is found by a second MILP with
 slacks u_r, v_r >= 0 on the bands, minimizing the summed relative excess miss (plus a tiny
 multiple of the time):
@@ -65,17 +73,20 @@ def _link(w: int, nmax: np.ndarray, smax: int, extra: int = 0) -> list[LinearCon
 
 
 def solve(D, T, b, periods, usable, *, max_periods: int = 500, max_segments: int | None = None,
-          switch_cost: float = 0.0, margin: float = 1.0, time_limit: float = 30.0) -> Plan | None:
-    """The minimum-time plan meeting every row's band scaled by `margin`; None if infeasible."""
+          switch_cost: float = 0.0, margin: float = 1.0, min_periods=0, time_limit: float = 30.0) -> Plan | None:
+    """The minimum-time plan meeting every row's band scaled by `margin`; None if infeasible.
+    min_periods (a number or one per column) bounds n_j from below."""
     D, T, b, P = (np.asarray(a, float) for a in (D, T, b, periods))
     r, w = D.shape
     ok = np.asarray(usable, bool) & np.all(np.isfinite(D), axis=0)
     nmax = np.where(ok, max_periods, 0).astype(float)
+    nmin = np.minimum(np.broadcast_to(np.asarray(min_periods, float), (w,)), nmax)
     Dz = np.nan_to_num(D)
     c = np.concatenate([P, np.full(w, switch_cost)])
     cons = [LinearConstraint(np.hstack([Dz, np.zeros((r, w))]), T - margin * b, T + margin * b)]
     cons += _link(w, nmax, max_segments or w)
-    res = milp(c, integrality=np.ones(2 * w), bounds=Bounds(np.zeros(2 * w), np.concatenate([nmax, ok.astype(float)])),
+    lb = np.concatenate([nmin, (nmin > 0).astype(float)])
+    res = milp(c, integrality=np.ones(2 * w), bounds=Bounds(lb, np.concatenate([nmax, ok.astype(float)])),
                constraints=cons, options={"time_limit": time_limit})
     if res.x is None or res.status not in (0, 1):
         return None
@@ -164,6 +175,19 @@ def _granularity(labels, D, b) -> list[str]:
             out.append(f"{g}: one period of its most selective waveform moves it {abs(G[i, j]):.3g}, more than its "
                        f"band width {2 * band:.3g}; loosen design.tolerance or add a waveform that moves {g} slower")
     return out
+
+
+def adjust(rates, achieved, old, T, b, periods, *, max_periods: int = 500, margin: float = 0.5) -> Plan | None:
+    """Re-plan the counts of a simulated schedule's segments (module docstring): rates (R, K)
+    per settled cycle in context, achieved (R,), old counts (K,). None if infeasible."""
+    rates, old = np.asarray(rates, float), np.asarray(old, float)
+    T2 = np.asarray(T, float) - np.asarray(achieved, float) + np.nan_to_num(rates) @ old
+    for mu in dict.fromkeys((margin, 1.0)):
+        p = solve(rates, T2, b, periods, np.ones(rates.shape[1], bool), max_periods=max_periods, margin=mu,
+                  min_periods=1)
+        if p is not None:
+            return p
+    return None
 
 
 def plan(D, T, b, periods, keys, labels, *, max_periods: int = 500, max_segments: int | None = None,

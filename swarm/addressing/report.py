@@ -75,6 +75,8 @@ def rounds_text(r: DesignResult, lib) -> list[str]:
     elif r.outcome == "missed":
         out.append(f"MISSED: after {len(r.rounds)} round(s) the best schedule (round {r.final.index}) is still "
                    "outside the tolerance; raise design.max_rounds or loosen design.tolerance")
+        if r.stopped:
+            out.append("  " + r.stopped)
     else:
         out.append(f"OK: round {r.final.index} meets every target within tolerance in time {_f(r.final.duration, 5)}")
     return out

@@ -1,12 +1,13 @@
 """Verification of designed schedules by full simulation, and re-planning.
 
-A plan gives whole periods per waveform; played back to back as ONE continuous
+A plan gives whole periods per waveform; played back to back as ONE continuous periodic
 turning-point schedule (SPEC section 2: every ramp at the slew rate, joining ramps between
-segments, so h never jumps) it is simulated for every swimmer from the collapsed state at
-t = 0 to the schedule's end with the full dynamics: start-up transients and the transients
-at every switch are included. Several candidate schedules are simulated in one engine
-call (a field bank); each is read at its own end time, where the integrator lands on the
-schedule's last kink, so the numbers equal a standalone `swarm run` of that schedule.
+segments and a closing ramp back to the first point, so h never jumps) it is simulated for
+every swimmer from the collapsed state at t = 0 over one period of the schedule with the
+full dynamics: start-up transients and the transients at every switch are included.
+Several candidate schedules are simulated in one engine call (a field bank); each is read
+at its own cycle boundaries and end, kinks where the integrator lands exactly, so the
+numbers equal a standalone `swarm run` of that schedule.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from ..runs import simulate
 from ..status import Status
 from .library import Library
 
-MAX_PERMUTED = 5  # segments beyond this are played in library order instead of searched
+MAX_PERMUTED = 4  # plans with more segments are played from the highest field down, not searched
 
 
 @dataclass(frozen=True)
@@ -50,53 +51,93 @@ def merge(segments: list[Segment]) -> list[Segment]:
 
 
 def build_schedule(lib: Library, segments: list[Segment]) -> Schedule:
-    """The turning-point schedule [hi, lo] x periods per segment (not periodic: it holds
-    its last value after its end). All segments must share dbdt and clip."""
+    """The periodic turning-point schedule [hi, lo] x periods per segment, closed by the ramp
+    back to its first point: one period of it plays every segment's cycles in full, and
+    ends where it started. All segments must share dbdt and clip."""
     ws = [lib[s.waveform] for s in segments]
     keys = {(w.params["dbdt"], w.params["clip"]) for w in ws}
-    if any(not w.schedulable for w in ws) or len(keys) != 1:
-        raise ValueError("schedule: segments must be triangles sharing one dbdt and clip")
+    if not segments or any(not w.schedulable for w in ws) or len(keys) != 1:
+        raise ValueError("schedule: one or more segments, triangles sharing one dbdt and clip")
     dbdt, clip = keys.pop()
     return Schedule.from_segments([(w.params["hi"], w.params["lo"], s.periods) for w, s in zip(ws, segments)],
-                                  dbdt, clip, periodic=False)
+                                  dbdt, clip, periodic=True)
 
 
 def schedule_json(lib: Library, segments: list[Segment]) -> dict:
     """The [field] table of a scenario file playing these segments."""
     sched = build_schedule(lib, segments)
-    return {"kind": "schedule", "dbdt": sched.dbdt, "clip": sched.clip, "periodic": False,
+    return {"kind": "schedule", "dbdt": sched.dbdt, "clip": sched.clip,
             "segments": [{"hi": hi, "lo": lo, "periods": n} for hi, lo, n in sched.segments]}
 
 
-def evaluate(population: Population, lib: Library, candidates: list[list[Segment]], **run) -> tuple[np.ndarray, np.ndarray]:
-    """Displacement (K, N) of every swimmer over each candidate schedule, from the collapsed
-    state at t = 0 to the schedule's end, and the statuses (K, N); one simulate call."""
+def cycle_ends(sched: Schedule) -> np.ndarray:
+    """Start and end times of every cycle of the schedule: its turning points hi (every
+    second one) and the end of its period."""
+    return np.append(sched.turn_times[::2], sched.duration)
+
+
+@dataclass
+class Outcome:
+    """What one schedule did to every swimmer: total displacement over one period of the
+    schedule, statuses, and per segment the displacement and the in-context rate (the
+    displacement over a settled cycle: the second-to-last of the segment, which does not
+    contain the joining ramp; the only one for a one-period segment)."""
+
+    segments: list[Segment]
+    duration: float
+    displacement: np.ndarray  # (N,)
+    status: np.ndarray  # (N,)
+    segment_displacement: np.ndarray  # (K, N)
+    segment_rate: np.ndarray  # (K, N)
+
+
+def evaluate(population: Population, lib: Library, candidates: list[list[Segment]], **run) -> list[Outcome]:
+    """Simulate every candidate schedule for every swimmer, from the collapsed state at
+    t = 0 over one period of the schedule, in one simulate call; states are read at every
+    cycle boundary (kinks, where the integrator lands exactly)."""
     scheds = [build_schedule(lib, c) for c in candidates]
     n, k = population.size, len(scheds)
-    ends = np.array([s.duration for s in scheds])
-    times = np.unique(np.concatenate([[0.0], ends]))
+    ends = [cycle_ends(s) for s in scheds]
+    times = np.unique(np.concatenate([[0.0]] + ends))
     pop = Population.concat([population] * k) if k > 1 else population
-    tr = simulate(pop, scheds, 0.0, float(ends.max()), samples=times,
+    tr = simulate(pop, scheds, 0.0, float(max(s.duration for s in scheds)), samples=times,
                   field_index=np.repeat(np.arange(k, dtype=np.int32), n), **run)
-    x = tr.x.mean(axis=2)  # (T, K N) mean bead position
-    disp = np.empty((k, n))
-    for j in range(k):
-        cols = slice(j * n, (j + 1) * n)
-        disp[j] = x[np.searchsorted(times, ends[j]), cols] - x[0, cols]
-    return disp, tr.status.reshape(k, n)
+    xm = tr.x.mean(axis=2)  # (T, K N) mean bead position
+    out = []
+    for j, (c, sched) in enumerate(zip(candidates, scheds)):
+        x = xm[np.searchsorted(times, ends[j]), j * n:(j + 1) * n]  # (cycles + 1, N)
+        cyc = np.diff(x, axis=0)
+        bounds = np.concatenate([[0], np.cumsum([s.periods for s in c])])
+        seg_d = np.array([cyc[a:b].sum(axis=0) for a, b in zip(bounds[:-1], bounds[1:])])
+        seg_r = np.array([cyc[b - 2] if b - a >= 2 else cyc[a] for a, b in zip(bounds[:-1], bounds[1:])])
+        out.append(Outcome(c, float(sched.duration), x[-1] - x[0], tr.status[j * n:(j + 1) * n], seg_d, seg_r))
+    return out
 
 
-def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = ()) -> list[list[Segment]]:
-    """Candidate segment orders for the waveforms with counts > 0, after `prefix`:
-    every permutation ("auto", up to MAX_PERMUTED segments) or library order."""
+def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = (), lib: Library | None = None
+              ) -> list[list[Segment]]:
+    """Candidate segment orders for the waveforms with counts > 0, after `prefix`: every
+    permutation ("auto", up to MAX_PERMUTED segments; beyond, from the highest field down)
+    or library order ("library")."""
     used = [int(j) for j in np.flatnonzero(np.asarray(counts) > 0)]
-    perms = itertools.permutations(used) if policy == "auto" and len(used) <= MAX_PERMUTED else [used]
+    if policy == "auto" and len(used) <= MAX_PERMUTED:
+        perms = itertools.permutations(used)
+    elif policy == "auto" and lib is not None:
+        perms = [sorted(used, key=lambda j: (-lib[j].params["hi"], -lib[j].params["lo"]))]
+    else:
+        perms = [used]
     out = []
     for p in perms:
         segs = merge(list(prefix) + [Segment(j, int(counts[j])) for j in p])
-        if segs not in out:
+        if segs not in out and (lib is None or playable(lib, segs)):
             out.append(segs)
     return out
+
+
+def playable(lib: Library, segments: list[Segment]) -> bool:
+    """False where a segment's lo equals the next segment's hi (a repeated turning point)."""
+    w = [lib[s.waveform].params for s in segments]
+    return all(a["lo"] != b["hi"] for a, b in zip(w[:-1], w[1:]))
 
 
 def subset(groups: list[slice], per_group: int) -> np.ndarray:

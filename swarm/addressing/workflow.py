@@ -2,7 +2,7 @@
 scenario file holding it, a recording, the matrix table, heatmap and a report.
 
 The designed scenario (field kind "schedule", run mode "simulate", started collapsed at
-t = 0, run for exactly the schedule's duration) is written, read back and run the way
+t = 0, run for one period of the schedule: cycles = 1) is written, read back and run the way
 `swarm run` runs it; its displacements must equal the verified ones (checked)."""
 
 from __future__ import annotations
@@ -91,7 +91,7 @@ def output_paths(sc: Scenario, spec: DesignSpec, out_dir: str | None) -> dict:
 
 def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, out_name: str) -> dict:
     """The runnable scenario of the chosen schedule: same swimmers and solver, field kind
-    "schedule", mode "simulate" from the collapsed state for exactly its duration."""
+    "schedule" (periodic), mode "simulate" from the collapsed state for one period of it."""
     fin = run.final
     total = sum(s.periods for s in fin.segments)
     fld = schedule_json(lib, fin.segments)
@@ -104,7 +104,7 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, ou
         data["solver"] = copy.deepcopy(sc.raw["solver"])
     data["swimmers"] = copy.deepcopy(sc.raw["swimmers"])
     data["field"] = fld
-    data["run"] = {"mode": "simulate", "duration": float(fin.duration), "start": "collapsed", "t0": 0.0,
+    data["run"] = {"mode": "simulate", "cycles": 1, "start": "collapsed", "t0": 0.0,
                    "samples": int(min(4001, max(201, spec.samples_per_period * total + 1)))}
     data["output"] = {"recording": f"out/{out_name}.rrd", "table": f"out/{out_name}.csv"}
     return data
