@@ -138,6 +138,19 @@ def test_phase_diagram_from_a_scenario_grid(capsys, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["grid-test-phase-diagram.csv", "grid.toml"]
 
 
+def test_phase_diagram_from_an_analysis_section(capsys, tmp_path):
+    sc = tmp_path / "section.toml"
+    sc.write_text('[scenario]\nname = "section-test"\n\n[analysis]\nresolution = [3, 2]\nc_ratio = [0.5, 0.9]\n'
+                  'l_ratio = [0.6, 0.8]\nl2 = 20.0\n')
+    r = run_json(capsys, "analyze", "phase-diagram", str(sc), "--out", str(tmp_path), "--rrd", "-", "--png", "-")
+    assert r["grid"]["c_ratio"] == [0.5, 0.9, 3] and r["grid"]["l_ratio"] == [0.6, 0.8, 2]
+    assert r["field"]["period"] == pytest.approx(2000.0)  # no [field]: the quasi-static triangle
+    assert r["max"]["l2"] == 20.0 and r["max"]["l1"] in (pytest.approx(12.0), pytest.approx(16.0))
+    sc.write_text('[scenario]\nname = "bad"\n\n[analysis]\nresolution = 1\n')
+    assert main(["analyze", "phase-diagram", str(sc), "--out", str(tmp_path)]) == 2
+    assert "analysis.resolution" in capsys.readouterr().err
+
+
 def test_phase_diagram_invalid_input(capsys, tmp_path):
     for argv in (["--resolution", "1"], ["--resolution", "4,x"], ["--c-ratio", "2,1"], ["--l-ratio", "0.05,1"]):
         assert main(["analyze", "phase-diagram", *argv, "--out", str(tmp_path)]) == 2

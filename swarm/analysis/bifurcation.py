@@ -217,3 +217,17 @@ def spring_fields(l, c, lmax) -> tuple[float, float] | None:
     if not b.hysteretic:
         return None
     return b.collapse.beta * np.sqrt(c), b.detach.beta * np.sqrt(c)
+
+
+def report(eps: float, betas=(0.15, 0.25, 0.3), stiffness: float | None = None) -> dict:
+    """JSON-ready summary for one eps: {"eps", "collapse": {"r", "beta"} or None, "detach",
+    "hysteretic", "cusp", "equilibria": [{"beta", "points": [{"r", "stable", "energy"}]}]},
+    plus "field" (h_collapse, h_detach = beta sqrt(c)) for a spring of stiffness c."""
+    b = saddle_nodes(eps)
+    out = {**b.to_dict(), "hysteretic": b.hysteretic, "cusp": {"eps": CUSP_EPS, "r": CUSP_R, "beta": CUSP_BETA},
+           "equilibria": [{"beta": float(beta), "points": [{"r": e.r, "stable": e.stable, "energy": e.energy}
+                                                           for e in equilibria(eps, beta)]} for beta in betas]}
+    if stiffness is not None and b.hysteretic:
+        s = float(np.sqrt(stiffness))
+        out["field"] = {"c": float(stiffness), "h_collapse": b.collapse.beta * s, "h_detach": b.detach.beta * s}
+    return out

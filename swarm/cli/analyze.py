@@ -78,6 +78,19 @@ def _analysis_spec(sc):
     return parse_analysis(sec) if sec is not None else AnalysisSpec()
 
 
+def _device(device):
+    from ..engine import resolve_device
+
+    try:
+        return resolve_device(device)
+    except (RuntimeError, ValueError) as e:
+        raise ScenarioError(f"--device: {e}") from None
+
+
+def _headstart(sc) -> float:
+    return float(getattr(getattr(sc, "run", None), "headstart", 0.3))
+
+
 def _solver_of(sc):
     """(tol, order, max_cycles, device, threads) from a scenario's [solver], or the defaults."""
     spec = getattr(sc, "solver", None)
@@ -165,15 +178,8 @@ def bifurcation_main(args) -> int:
     png = _out_path(args.png, args.out, None, f"bifurcation-eps{args.eps:g}.png")
     csv = _out_path(args.csv, args.out, None, "bifurcation-locations.csv")
 
+    result = bif.report(args.eps, betas, args.stiffness)
     b = bif.saddle_nodes(args.eps)
-    result = {**b.to_dict(), "hysteretic": b.hysteretic,
-              "cusp": {"eps": bif.CUSP_EPS, "r": bif.CUSP_R, "beta": bif.CUSP_BETA},
-              "equilibria": [{"beta": beta, "points": [{"r": e.r, "stable": e.stable, "energy": e.energy}
-                                                       for e in bif.equilibria(args.eps, beta)]}
-                             for beta in betas]}
-    if args.stiffness is not None and b.hysteretic:
-        s = np.sqrt(args.stiffness)
-        result["field"] = {"c": args.stiffness, "h_collapse": b.collapse.beta * s, "h_detach": b.detach.beta * s}
     files = {}
     if csv is not None:
         loc = bif.bifurcation_locations(np.linspace(bif.CUSP_EPS, 0.999, 400)[1:])
@@ -227,7 +233,7 @@ def phase_main(args) -> int:
     field = getattr(sc, "field", None) or quasi_static_field()
     tol, order, max_cycles, device, threads = _solver_of(sc)
     population = None
-    grid_given = any(v is not None for v in (c_range, l_range, resolution, args.l2, args.c2))
+    grid_given = any(v is not None for v in (c_range, l_range, resolution, args.l2, args.c2, spec.l2, spec.c2))
     if sc is not None and sc.population is not None and not grid_given:
         try:
             phase.grid_of(sc.population)
@@ -240,6 +246,7 @@ def phase_main(args) -> int:
         phase.grid_population(np.linspace(*c_range, 2), np.linspace(*l_range, 2), **base)  # validate designs
     if field.period is None:
         raise ScenarioError("field: the phase diagram needs a periodic field")
+    device = _device(args.device or device)
     name = getattr(sc, "name", None) or "phase-diagram"
     stem = name if name.endswith("phase-diagram") else f"{name}-phase-diagram"
     png, csv, rrd = (_out_path(getattr(args, k), args.out, None, f"{stem}.{k}") for k in ("png", "csv", "rrd"))
@@ -248,7 +255,8 @@ def phase_main(args) -> int:
     _say(f"phase diagram: {n} swimmers, field {field.kind} (period {field.period:g}), order {order}, tol {tol:g}")
     pd = phase.phase_diagram(resolution or 64, c_range or phase.DEFAULT_C_RANGE, l_range or phase.DEFAULT_L_RANGE,
                              **base, population=population, field=field, samples=samples, tol=tol, order=order,
-                             device=args.device or device, threads=args.threads or threads, progress=None,
+                             max_cycles=max_cycles, headstart=_headstart(sc),
+                             device=device, threads=args.threads or threads, progress=None,
                              allow_unsafe=bool(getattr(sc, "allow_unsafe", False)))
     summary = pd.summary()
     files = {}
@@ -291,8 +299,8 @@ def _phase_text(s: dict) -> str:
     for kind in ("max", "min"):
         e = s[kind]
         lines.append(f"  {kind}: displacement {e['displacement']:.5g} a per cycle ({e['displacement_um']:.4g} um) at "
-                     f"c1/c2 = {e['c_ratio']:.4g}, l1/l2 = {e['l_ratio']:.4g} (l1 = {e['l1']:.4g}, c1 = {e['c1']:.4g}), "
-                     f"{e['regime']}")
+                     f"c1/c2 = {e['c_ratio']:.4g}, l1/l2 = {e['l_ratio']:.4g} "
+                     f"(l1 = {e['l1']:.4g}, c1 = {e['c1']:.4g}), {e['regime']}")
     for name, r in s["regimes"].items():
         lines.append(f"  regime {name!r}: e.g. c1/c2 = {r['c_ratio']:.4g}, l1/l2 = {r['l_ratio']:.4g}, "
                      f"displacement {r['displacement']:.4g}")
@@ -343,7 +351,9 @@ def curvature_main(args) -> int:
     png, csv, rrd = (_out_path(getattr(args, k), args.out, None, f"{stem}.{k}") for k in ("png", "csv", "rrd"))
 
     _say(f"curvature: loops of {pop.size} swimmers under {field.kind} (period {field.period:g}), order {order}")
-    cyc = periodic_cycles(pop, field, 2001, tol=tol, order=order, max_cycles=max_cycles, device=device,
+    device = _device(device)
+    cyc = periodic_cycles(pop, field, 2001, tol=tol, order=order, max_cycles=max_cycles, headstart=_headstart(sc),
+                          device=device,
                           threads=threads, progress=False, allow_unsafe=bool(getattr(sc, "allow_unsafe", False)))
     cyc = refine_cycles(cyc, tol=tol, order=order, device=device, threads=threads,
                         allow_unsafe=bool(getattr(sc, "allow_unsafe", False)))
