@@ -167,6 +167,8 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
                         min_improvement=spec.min_improvement, callback=on_generation)
     finally:
         if bar is not None:
+            bar.total = bar.n  # an early stop ends the bar where the search ended
+            bar.refresh()
             bar.close()
     elapsed = time.perf_counter() - t0
     if best.u is None:
