@@ -83,7 +83,8 @@ def solve(D, T, b, periods, usable, *, max_periods: int = 500, max_segments: int
     nmin = np.minimum(np.broadcast_to(np.asarray(min_periods, float), (w,)), nmax)
     Dz = np.nan_to_num(D)
     c = np.concatenate([P, np.full(w, switch_cost)])
-    cons = [LinearConstraint(np.hstack([Dz, np.zeros((r, w))]), T - margin * b, T + margin * b)]
+    slack = margin * b - 1e-9 * (1.0 + np.abs(T))  # strictly inside: a plan on the edge is no plan
+    cons = [LinearConstraint(np.hstack([Dz, np.zeros((r, w))]), T - slack, T + slack)]
     cons += _link(w, nmax, max_segments or w)
     lb = np.concatenate([nmin, (nmin > 0).astype(float)])
     res = milp(c, integrality=np.ones(2 * w), bounds=Bounds(lb, np.concatenate([nmax, ok.astype(float)])),
