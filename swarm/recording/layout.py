@@ -16,8 +16,8 @@ DEFAULT_MAX_SAMPLES = 1000
 
 LANE_SPACING = 4.0  # bead diameter 2 plus a gap of 2, in units of a
 COLUMN_MARGIN = 8.0  # gap between lane columns, in units of a
-GROUP_GAP_ROWS = 1  # empty lanes between two groups
-ASPECT = 1.6  # aimed width / height of the lane grid
+GROUP_GAP_ROWS = 2  # empty lanes above each group (room for its label)
+ASPECT = 1.9  # aimed width / height of the lane grid (that of the 3-D view)
 
 # group colours (sRGB); beads take the group colour, springs are silver-blue as in the paper
 PALETTE = [(214, 39, 40), (31, 119, 180), (44, 160, 44), (255, 127, 14), (148, 103, 189),
@@ -137,6 +137,7 @@ class Lanes:
     columns: int
     column_width: float
     group_label_y: list[float]
+    label_x: float  # above the middle of the first column
     bounds: tuple[float, float, float, float]  # xmin, xmax, ymin, ymax of all beads
 
 
@@ -146,7 +147,7 @@ def lay_out(x: np.ndarray, group_sizes: list[int]) -> Lanes:
     lo, hi = float(np.min(x[:, :, 0])) - 1.0, float(np.max(x[:, :, 2])) + 1.0
     width = hi - lo + COLUMN_MARGIN
     rows_needed = n + GROUP_GAP_ROWS * (len(group_sizes) - 1)
-    cols = max(1, min(n, round(math.sqrt(ASPECT * rows_needed * LANE_SPACING / width))))
+    cols = max(1, min(n, math.ceil(math.sqrt(ASPECT * rows_needed * LANE_SPACING / width) - 0.25)))
     # gaps between groups (room for the group's label) grow with the scene
     gap = max(GROUP_GAP_ROWS, round(rows_needed / cols / 25))
     lane_x, lane_y, label_y = np.zeros(n), np.zeros(n), []
@@ -159,4 +160,4 @@ def lay_out(x: np.ndarray, group_sizes: list[int]) -> Lanes:
             k += 1
         row += math.ceil(size / cols) + gap
     bounds = (lo, lo + (cols - 1) * width + (hi - lo), float(lane_y.min()) - 1.0, max(label_y) + 1.0)
-    return Lanes(lane_x, lane_y, cols, width, label_y, bounds)
+    return Lanes(lane_x, lane_y, cols, width, label_y, (lo + hi) / 2, bounds)

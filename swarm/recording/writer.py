@@ -128,7 +128,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                 ok = status[g.logged] == Status.OK
                 _log_group(w, g, gi, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok)
                 w.static(f"/world/{g.key}/label", rr.Points3D(
-                    [[lanes.bounds[0], lanes.group_label_y[gi], 0.0]], radii=0.01,
+                    [[lanes.label_x, lanes.group_label_y[gi], 0.0]], radii=0.01,
                     labels=[f"{g.name} ({g.logged.size} of {g.members.size})"], colors=[group_color(gi)],
                     show_labels=True))
                 w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, x_all, status, steady, valid[k],
@@ -274,7 +274,8 @@ def _version() -> str:
 
 def _run_text(info, every, status, steady, units, field) -> str:
     f = field.describe()
-    params = ", ".join(f"{k} = {v:g}" for k, v in f.items() if isinstance(v, (int, float)) and k != "period")
+    params = ", ".join(f"{k} = {v:g}" for k, v in f.items()
+                       if isinstance(v, (int, float)) and not isinstance(v, bool) and k != "period")
     lines = [f"# {info['scenario'] or 'swarm recording'}", "",
              f"**mode** {info['mode']} · **field** {f['kind']} ({params})"
              + (f", period {field.period:.6g}" if field.period else ""),
