@@ -167,5 +167,9 @@ def test_spread_families(tmp_path):
         s = rep["spread"][g]
         assert s["count"] == 100 and s["std"] > 0 and s["min"] <= s["mean"] <= s["max"]
         assert abs(s["mean"] - 10.0) <= 0.5 and 0.0 <= s["within"] <= 1.0
-    for s in rep["selectivity"]:
+    nominal = np.array(rep["nominal_velocity"])  # each family's mean design, no spread
+    population = np.array(rep["matrix"]["velocity"])
+    for i, s in enumerate(rep["selectivity"]):
         assert s["robust_margin"] < s["margin"]
+        assert abs(population[i, s["waveform"]]) < abs(nominal[i, s["waveform"]])  # spread slows the family
+    assert "nominal design -> population means -> worst members" in d.text()

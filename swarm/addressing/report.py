@@ -98,7 +98,9 @@ def spread_stats(r: DesignResult, m: AddressingMatrix) -> dict:
     return out
 
 
-def spread_text(r: DesignResult, m: AddressingMatrix) -> list[str]:
+def spread_text(r: DesignResult, m: AddressingMatrix, nominal: AddressingMatrix | None = None) -> list[str]:
+    """Per-family distribution of the achieved displacement, and the selectivity of the
+    family's nominal (mean) design against the population's means and worst members."""
     if all(sl.stop - sl.start <= 1 for sl in m.slices):
         return []
     st = spread_stats(r, m)
@@ -106,9 +108,16 @@ def spread_text(r: DesignResult, m: AddressingMatrix) -> list[str]:
              _f(s.get("worst")), "-" if "within" not in s else f"{100 * s['within']:.0f}%"] for g, s in st.items()]
     out = ["spread: achieved displacement per family under the chosen schedule"]
     out += _table(["family", "n", "mean", "sd", "min", "max", "worst", "within band"], rows)
-    out.append("selectivity with spread: nominal margin (group means) -> robust margin (worst members)")
-    out += [f"  {s.group}: {_f(s.margin)} -> {_f(s.robust_margin)}, leak ratio {_f(s.ratio, 3)} -> "
-            f"{_f(s.robust_ratio, 3)}" for s in selectivity(m)]
+    out.append("selectivity with spread, margin (leak ratio) of each family's selective waveform: "
+               + ("nominal design -> " if nominal is not None else "") + "population means -> worst members")
+    for i, s in enumerate(selectivity(m)):
+        head = ""
+        if nominal is not None:
+            v = np.abs(nominal.group_velocity()[:, s.waveform])
+            leak = np.delete(v, i).max() if v.size > 1 else 0.0
+            head = f"{_f(v[i] - leak)} ({_f(leak / v[i] if v[i] > 0 else np.inf, 3)}) -> "
+        out.append(f"  {s.group} #{s.waveform}: {head}{_f(s.margin)} ({_f(s.ratio, 3)}) -> "
+                   f"{_f(s.robust_margin)} ({_f(s.robust_ratio, 3)})")
     return out
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import ScenarioError
 from ..execute import recording_subset, run_scenario, subset_groups
 from ..io import write_json
+from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
 from .designer import DesignResult, design
 from .matrix import AddressingMatrix, addressing_matrix, selectivity
@@ -44,6 +45,7 @@ class DesignRun:
     reproduced: np.ndarray  # per swimmer displacement from running the designed scenario
     elapsed_s: float
     written: dict = field(default_factory=dict)
+    nominal: AddressingMatrix | None = None  # matrix of each group's mean design (groups with spread)
 
     @property
     def scenario_file(self) -> str:
@@ -67,6 +69,7 @@ class DesignRun:
         return {**self.to_json(), "outcome": r.outcome, "bands": r.bands, "units": "a",
                 "rounds_detail": [rd.to_json() for rd in r.rounds], "best_round": r.final.index,
                 "selectivity": [s.to_json() for s in selectivity(self.matrix)],
+                "nominal_velocity": None if self.nominal is None else self.nominal.to_json()["velocity"],
                 "spread": spread_stats(r, self.matrix), "reasons": r.reasons, "closest": r.closest,
                 "reproduced_max_diff": float(np.nanmax(np.abs(self.reproduced - r.displacement))),
                 "dropped_waveforms": self.matrix.library.dropped, "matrix_elapsed_s": self.matrix.elapsed_s,
@@ -75,7 +78,7 @@ class DesignRun:
     def text(self) -> str:
         lines = matrix_text(self.matrix) + [""] + selectivity_text(self.matrix) + [""]
         lines += rounds_text(self.result, self.matrix.library)
-        spread = spread_text(self.result, self.matrix)
+        spread = spread_text(self.result, self.matrix, self.nominal)
         if spread:
             lines += [""] + spread
         return "\n".join(lines)
@@ -125,6 +128,13 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     groups = [(g.name, g.slice) for g in sc.groups]
     matrix = addressing_matrix(sc.population, groups, spec.library, headstart=spec.headstart,
                                max_cycles=ss.max_cycles, cycle_tol=ss.cycle_tol, progress=progress, **common)
+    nominal = None
+    if any(g.count > 1 for g in sc.groups):  # spread: the same library for each group's mean design
+        pop = sc.population
+        centers = Population(*[[float(getattr(pop, k)[g.slice].mean()) for g in sc.groups] for k in PARAMS])
+        nominal = addressing_matrix(centers, [(g.name, slice(i, i + 1)) for i, g in enumerate(sc.groups)],
+                                    spec.library, headstart=spec.headstart, max_cycles=ss.max_cycles,
+                                    cycle_tol=ss.cycle_tol, progress=False, **common)
     result = design(sc.population, matrix, spec, **common)
     paths = output_paths(sc, spec, out_dir)
     out_name = Path(paths["scenario_file"]).stem
@@ -139,7 +149,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         raise RuntimeError("designed scenario: its swimmers do not reproduce the design population")
     rr_ = run_scenario(designed_sc, device=common["device"], write=False, progress=False)
     elapsed = time.perf_counter() - start
-    out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), elapsed)
+    out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), elapsed, nominal=nominal)
     if write:
         out.written = write_outputs(out, rr_, paths, header)
     return out
