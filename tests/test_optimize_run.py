@@ -46,6 +46,11 @@ def test_same_seed_repeats_exactly_other_seed_differs(triangle, short_run):
     assert np.array_equal(again.records[-1].u, short_run.records[-1].u)
     other = optimize(triangle, seed=1, generations=2, population=10, progress=False)
     assert not np.array_equal(other.records[0].u, short_run.records[0].u)
+    import jax
+
+    with jax.enable_x64(True):  # another module may turn 64-bit jax on: the search does not change
+        wide = optimize(triangle, seed=1, generations=2, population=10, progress=False)
+    assert np.array_equal(wide.records[-1].u, other.records[-1].u)
 
 
 def test_each_generation_is_one_engine_launch(monkeypatch):
@@ -123,6 +128,10 @@ def test_contrast_writes_one_scenario_per_waveform(tmp_path):
     info = r.to_json()
     assert info["best"]["score"] == pytest.approx(r.best.score, abs=1e-9) and len(info["best"]["params"]) == 2
     assert info["best"]["score"] > 0.4
+    from swarm.cli.optimize import summary_text
+
+    text = summary_text(r, info)
+    assert "reproduced by the written scenarios" in text and "waveform 2: S1" in text
 
 
 def test_invalid_optimize_section_exits_2_and_writes_nothing(tmp_path, capsys):

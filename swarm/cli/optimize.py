@@ -51,10 +51,14 @@ def summary_text(result, info: dict) -> str:
              f"{info['elapsed_s']:.1f} s; best in generation {info['best_generation']}"]
     b = info["best"]
     if sp.objective == "velocity":
-        lines.append(f"best velocity {b['velocity']:.6f} a/tau (written scenario reproduces it)")
+        same = abs(b["velocity"] - b["search_velocity"]) <= 1e-9
+        check = "reproduced by the written scenario" if same else f"the search gave {b['search_velocity']:.6f}"
+        lines.append(f"best velocity {b['velocity']:.6f} a/tau ({check})")
         lines.append("  " + ", ".join(f"{k} = {v:.6g}" for k, v in b["params"].items()))
     else:
-        lines.append(f"best contrast score {b['score']:.6f} (per waveform: "
+        same = abs(b["score"] - b["search_score"]) <= 1e-9
+        check = "reproduced by the written scenarios" if same else f"the search gave {b['search_score']:.6f}"
+        lines.append(f"best contrast score {b['score']:.6f} ({check}; per waveform: "
                      + ", ".join(f"{c:.4f}" for c in b["contrasts"]) + ")")
         for i, row in enumerate(b["matrix"]):
             lines.append(f"  waveform {i + 1}: " + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row)))

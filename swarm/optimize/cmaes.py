@@ -94,7 +94,18 @@ def search(fitness_fn: Callable, x0, *, population: int = 32, generations: int =
     `min_improvement` for `patience` generations ("stagnation"), or when the step size of
     a strategy that has one falls below `min_sigma` ("converged"). `callback(Generation)`
     is called after every generation.
+    The search runs in 32-bit jax types whatever the process-wide jax_enable_x64 setting
+    (another module may turn it on), so a seed gives the same run everywhere.
     """
+    import jax
+
+    with jax.enable_x64(False):
+        return _search(fitness_fn, x0, population, generations, seed, strategy, sigma, patience, min_improvement,
+                       min_sigma, callback)
+
+
+def _search(fitness_fn, x0, population, generations, seed, strategy, sigma, patience, min_improvement, min_sigma,
+            callback) -> SearchResult:
     import jax
     import jax.numpy as jnp
 
@@ -122,7 +133,7 @@ def search(fitness_fn: Callable, x0, *, population: int = 32, generations: int =
         state = es.init(k_init, jnp.asarray(x0, dtype=jnp.float32), params)
     else:
         k_pop, k_init = jax.random.split(k_init)
-        u0 = np.asarray(x0 + sigma * jax.random.normal(k_pop, (population, x0.size)), dtype=float)
+        u0 = np.array(x0 + sigma * jax.random.normal(k_pop, (population, x0.size)), dtype=float)
         u0[0] = x0
         f0, _ = score(u0, -1)
         state = es.init(k_init, jnp.asarray(u0, dtype=jnp.float32), jnp.asarray(-f0, dtype=jnp.float32), params)
