@@ -242,3 +242,35 @@ def test_thousand_swimmers_by_thousand_samples_in_seconds(tmp_path):
     _, x = rec.beads("B")
     np.testing.assert_allclose(x[::97], tr.x[::97, 500:], atol=1e-4)
     # (`rerun rrd verify` is checked on the small recordings: on this 70 MB file it takes minutes)
+
+
+def test_subset_of_a_larger_run_keeps_the_original_indices(traj, tmp_path):
+    sub = swarm.Trajectory(t=traj.t, x=traj.x[:, [1, 2]], status=traj.status[[1, 2]], final_x=traj.final_x[[1, 2]],
+                           steps=traj.steps[[1, 2]])
+    s = write_recording(tmp_path / "sub.rrd", sub, POP[[1, 2]], FIELD, population_index=[41, 97], population_size=120)
+    rec = read_recording(s.path)
+    assert rec.swimmers("swimmers")["index"].tolist() == [41, 97]
+    assert rec.info()["population"] == 120 and rec.info()["logged"] == 2
+    assert "2 of 120 swimmers" in rec.static["/run"]["TextDocument:text"][0]
+    assert rec.static["/plots/displacement/swimmers"]["SeriesLines:names"] == ["swimmers[41]", "swimmers[97]"]
+    with pytest.raises(ValueError, match="population_index"):
+        write_recording(tmp_path / "bad.rrd", sub, POP[[1, 2]], FIELD, population_index=[1])
+    with pytest.raises(ValueError, match="steady"):
+        ss = swarm.steady_state(POP, FIELD)
+        write_recording(tmp_path / "bad.rrd", sub, POP[[1, 2]], FIELD, mode="steady", steady=ss)
+
+
+def test_reader_merges_chunks_and_sorts_by_time(tmp_path):
+    import uuid
+
+    import rerun as rr
+
+    path = tmp_path / "two.rrd"
+    with rr.RecordingStream("swarm", recording_id=str(uuid.uuid4())) as rec:
+        rec.save(path)
+        rec.send_columns("/e", [rr.TimeColumn("sim_time", duration=[2.0, 3.0])], rr.Scalars.columns(scalars=[20., 30.]))
+        rec.send_columns("/e", [rr.TimeColumn("sim_time", duration=[0.0, 1.0])], rr.Scalars.columns(scalars=[0., 10.]))
+    r = read_recording(path)
+    c = r.column("/e", "Scalars:scalars")
+    assert c.times["sim_time"].tolist() == [0.0, 1.0, 2.0, 3.0] and c.values.tolist() == [0.0, 10.0, 20.0, 30.0]
+    assert r.info() == {} and not r.has_blueprint and r.entities == ["/e"]

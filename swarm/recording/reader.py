@@ -129,7 +129,8 @@ def _times(rb: pa.RecordBatch, names: list[str]) -> dict[str, np.ndarray]:
 
 def _merge(a: Column, b: Column) -> Column:
     times = {k: np.concatenate([a.times[k], b.times[k]]) for k in a.times if k in b.times}
-    return Column(times, np.concatenate([a.values, b.values]), np.concatenate([a.offsets, b.offsets[1:] + a.offsets[-1]]))
+    offsets = np.concatenate([a.offsets, b.offsets[1:] + a.offsets[-1]])
+    return Column(times, np.concatenate([a.values, b.values]), offsets)
 
 
 def _views(chunks) -> list[dict[str, str]]:

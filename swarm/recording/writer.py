@@ -69,7 +69,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                     scenario_name: str | None = None, mode: str = "simulate", steady=None, swimmers=None,
                     max_swimmers: int | None = DEFAULT_MAX_SWIMMERS, max_samples: int | None = DEFAULT_MAX_SAMPLES,
                     decimate: int | None = None, app_id: str = "swarm", recording_id: str | None = None,
-                    ) -> RecordingSummary:
+                    population_index=None, population_size: int | None = None) -> RecordingSummary:
     """Write `trajectory` (a swarm.Trajectory of `population` under `field`) to the .rrd file
     `path`, atomically: on any error no file is left behind.
 
@@ -81,6 +81,10 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     shared among the groups in proportion to their size. Samples: every `decimate`-th, by
     default the smallest stride that keeps at most `max_samples` (None: all); the last
     sample is always logged.
+
+    When `population` is already a subset of a larger run, `population_index` gives each
+    swimmer's index in the full population (stored as `index` in the swimmer tables) and
+    `population_size` the size of the full population (reported as "logged n of N").
 
     Timelines: `sim_time` (dimensionless time, shown as if it were seconds) and
     `physical_time` (seconds). Returns a RecordingSummary.
@@ -96,6 +100,13 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                          f"samples of {population.size} swimmers")
     if x_all.shape[0] == 0:
         raise ValueError("trajectory: has no samples")
+    if steady is not None and np.size(steady.velocity) != population.size:
+        raise ValueError(f"steady: holds {np.size(steady.velocity)} swimmers, the population {population.size}; "
+                         "pass the SteadyState of the recorded swimmers")
+    source = np.arange(population.size) if population_index is None else np.asarray(population_index, int).ravel()
+    if source.size != population.size:
+        raise ValueError(f"population_index: {source.size} indices for {population.size} swimmers")
+    total = population.size if population_size is None else int(population_size)
     start = time.perf_counter()
     every = select_swimmers(resolve_groups(groups, population.size), max_swimmers, swimmers)
     sel = [g for g in every if g.logged.size]  # groups with at least one logged swimmer
@@ -126,14 +137,14 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                 k = slice(k0, k0 + g.logged.size)
                 k0 += g.logged.size
                 ok = status[g.logged] == Status.OK
-                _log_group(w, g, gi, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok)
+                _log_group(w, g, gi, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok, source[g.logged])
                 w.static(f"/world/{g.key}/label", rr.Points3D(
                     [[lanes.label_x, lanes.group_label_y[gi], 0.0]], radii=0.01,
                     labels=[f"{g.name} ({g.logged.size} of {g.members.size})"], colors=[group_color(gi)],
                     show_labels=True))
-                w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, x_all, status, steady, valid[k],
+                w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, source, x_all, status, steady, valid[k],
                                                               lanes.lane_x[k], lanes.lane_y[k], units))
-            info = dict(mode=mode, scenario=scenario_name or "", population=population.size, logged=order.size,
+            info = dict(mode=mode, scenario=scenario_name or "", population=total, logged=order.size,
                         samples_total=x_all.shape[0], samples_logged=si.size, stride=stride,
                         max_swimmers=-1 if max_swimmers is None else int(max_swimmers),
                         max_samples=-1 if max_samples is None else int(max_samples),
@@ -152,7 +163,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     return RecordingSummary(path, order, si, stride, size, time.perf_counter() - start)
 
 
-def _log_group(w, g, gi, x, lane_x, lane_y, times, ok):
+def _log_group(w, g, gi, x, lane_x, lane_y, times, ok, labels):
     """Beads, springs, displacement and configuration-space state of one group."""
     ts, n = x.shape[0], x.shape[1]
     p = np.empty((ts, n, 3, 3), dtype=np.float32)
@@ -178,7 +189,7 @@ def _log_group(w, g, gi, x, lane_x, lane_y, times, ok):
     color = group_color(gi)
     shades = [tuple(int(c * (0.6 + 0.4 * (j % 5) / 4)) for c in color) for j in range(n)]
     w.static(f"/plots/displacement/{g.key}", rr.SeriesLines(
-        names=[f"{g.name}[{int(i)}]" for i in g.logged], colors=shades, widths=1.0 if n > 20 else 1.5))
+        names=[f"{g.name}[{int(i)}]" for i in labels], colors=shades, widths=1.0 if n > 20 else 1.5))
     w.columns(f"/plots/displacement/{g.key}", times, rr.Scalars.columns(scalars=d.ravel()).partition(
         np.full(ts, n)))
     if n > 1:
@@ -209,9 +220,9 @@ def _strips(points: np.ndarray) -> pa.Array:
     return pa.ListArray.from_arrays(pa.array(np.arange(k + 1, dtype=np.int32) * length), inner, type=dtype)
 
 
-def _swimmer_values(g, population, x_all, status, steady, valid, lane_x, lane_y, units) -> rr.AnyValues:
+def _swimmer_values(g, population, source, x_all, status, steady, valid, lane_x, lane_y, units) -> rr.AnyValues:
     idx = g.logged
-    values = {"group": g.name, "index": idx.astype(np.int64), "status": status_labels(status[idx]),
+    values = {"group": g.name, "index": source[idx].astype(np.int64), "status": status_labels(status[idx]),
               **{k: v[idx] for k, v in population.arrays().items()},
               "valid_samples": valid.astype(np.int64), "lane_x": lane_x, "lane_y": lane_y,
               "displacement": x_all[-1, idx].mean(axis=1) - x_all[0, idx].mean(axis=1)}
