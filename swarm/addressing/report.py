@@ -55,7 +55,7 @@ def selectivity_text(m: AddressingMatrix) -> list[str]:
                          "robust ratio"], rows)
 
 
-def rounds_text(r: DesignResult, lib) -> list[str]:
+def rounds_text(r: DesignResult) -> list[str]:
     names = list(r.targets)
     rows = []
     for rd in r.rounds:
@@ -145,14 +145,15 @@ def heatmap_png(m: AddressingMatrix, title: str = "") -> bytes:
     v = m.group_velocity()
     mg, _ = margins(m)
     G, W = v.shape
-    fig, axes = plt.subplots(1, 2, figsize=(max(7.0, 2.5 + 1.1 * W), 1.6 + 0.55 * G + 0.6), squeeze=False)
+    fig, axes = plt.subplots(1, 2, figsize=(min(24.0, max(7.0, 3.0 + 1.2 * W)), min(16.0, 3.0 + 0.55 * G)),
+                             squeeze=False)
     best = {s.group: s.waveform for s in selectivity(m)}
     for ax, data, name, cmap in ((axes[0, 0], v, "velocity (a/tau)", "RdBu_r"),
                                  (axes[0, 1], mg, "selectivity margin |v| - max other |v|", "PiYG")):
         lim = float(np.nanmax(np.abs(data))) if np.isfinite(data).any() else 1.0
         im = ax.imshow(np.ma.masked_invalid(data), cmap=cmap, vmin=-lim, vmax=lim, aspect="auto")
-        ax.set_xticks(range(W), [f"#{j}\n{w.label}" for j, w in enumerate(m.library)], rotation=90 if W > 6 else 0,
-                      fontsize=7)
+        ax.set_xticks(range(W), [f"#{j} {w.label}" for j, w in enumerate(m.library)], rotation=35 if W > 1 else 0,
+                      ha="right" if W > 1 else "center", fontsize=7)
         ax.set_yticks(range(G), m.groups)
         ax.set_title(name, fontsize=9)
         fig.colorbar(im, ax=ax, fraction=0.05)

@@ -23,7 +23,8 @@ from ..runs import simulate
 from ..status import Status
 from .library import Library
 
-MAX_PERMUTED = 4  # plans with more segments are played from the highest field down, not searched
+MAX_PERMUTED = 4  # up to this many segments every order is tried; beyond, MAX_ORDERS of them
+MAX_ORDERS = 24
 
 
 @dataclass(frozen=True)
@@ -116,14 +117,17 @@ def evaluate(population: Population, lib: Library, candidates: list[list[Segment
 
 def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = (), lib: Library | None = None
               ) -> list[list[Segment]]:
-    """Candidate segment orders for the waveforms with counts > 0, after `prefix`: every
-    permutation ("auto", up to MAX_PERMUTED segments; beyond, from the highest field down)
-    or library order ("library")."""
+    """Candidate segment orders for the waveforms with counts > 0, after `prefix`: with
+    "auto" every permutation up to MAX_PERMUTED segments, beyond that the order from the
+    highest field down and random others (seeded), MAX_ORDERS in all; "library": library
+    order."""
     used = [int(j) for j in np.flatnonzero(np.asarray(counts) > 0)]
     if policy == "auto" and len(used) <= MAX_PERMUTED:
-        perms = itertools.permutations(used)
-    elif policy == "auto" and lib is not None:
-        perms = [sorted(used, key=lambda j: (-lib[j].params["hi"], -lib[j].params["lo"]))]
+        perms = list(itertools.permutations(used))
+    elif policy == "auto":
+        rng = np.random.default_rng(0)
+        first = sorted(used, key=lambda j: (-lib[j].params["hi"], -lib[j].params["lo"])) if lib is not None else used
+        perms = [first] + [list(rng.permutation(used)) for _ in range(MAX_ORDERS - 1)]
     else:
         perms = [used]
     out = []

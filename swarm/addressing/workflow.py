@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 import time
 import uuid
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -77,7 +77,7 @@ class DesignRun:
 
     def text(self) -> str:
         lines = matrix_text(self.matrix) + [""] + selectivity_text(self.matrix) + [""]
-        lines += rounds_text(self.result, self.matrix.library)
+        lines += rounds_text(self.result)
         spread = spread_text(self.result, self.matrix, self.nominal)
         if spread:
             lines += [""] + spread
@@ -167,8 +167,6 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
     traj = rr_.trajectory
     idx = recording_subset(sc2.groups, sc2.output.record_swimmers or 200)
     sub_groups = subset_groups(sc2.groups, idx)
-    from dataclasses import replace
-
     from ..recording import write_recording
 
     if idx.size < traj.x.shape[1]:
