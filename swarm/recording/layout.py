@@ -129,35 +129,37 @@ def clean_positions(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass
 class Lanes:
-    """Offsets (per logged swimmer) that place the swimmers in a grid of lanes: lane_x shifts
-    a whole column along the swimming axis, lane_y is the lane's height."""
+    """Offsets (per logged swimmer) that place the swimmers in a grid of lanes: lane_x moves a
+    swimmer along the swimming axis (into its column, its middle bead starting at the
+    column's origin), lane_y is the lane's height."""
 
     lane_x: np.ndarray
     lane_y: np.ndarray
     columns: int
     column_width: float
     group_label_y: list[float]
-    label_x: float  # above the middle of the first column
+    label_x: float  # group labels sit in the empty lanes above each group, centred
     bounds: tuple[float, float, float, float]  # xmin, xmax, ymin, ymax of all beads
 
 
 def lay_out(x: np.ndarray, group_sizes: list[int]) -> Lanes:
     """Lanes for the logged swimmers (x: (T, n, 3) positions, in group order)."""
     n = x.shape[1]
-    lo, hi = float(np.min(x[:, :, 0])) - 1.0, float(np.max(x[:, :, 2])) + 1.0
+    shift = -x[0, :, 1]  # every lane starts with its middle bead at x = 0
+    lo, hi = float(np.min(x[:, :, 0] + shift)) - 1.0, float(np.max(x[:, :, 2] + shift)) + 1.0
     width = hi - lo + COLUMN_MARGIN
     rows_needed = n + GROUP_GAP_ROWS * (len(group_sizes) - 1)
     cols = max(1, min(n, math.ceil(math.sqrt(ASPECT * rows_needed * LANE_SPACING / width) - 0.25)))
     # gaps between groups (room for the group's label) grow with the scene
-    gap = max(GROUP_GAP_ROWS, round(rows_needed / cols / 25))
+    gap = max(GROUP_GAP_ROWS, math.ceil(0.1 * sum(math.ceil(s / cols) for s in group_sizes)))
     lane_x, lane_y, label_y = np.zeros(n), np.zeros(n), []
     row, k = 0, 0
     for size in group_sizes:
-        label_y.append(-(row - (gap + 1) / 2) * LANE_SPACING)
+        label_y.append(-(row - gap + 0.25) * LANE_SPACING)  # rerun draws a point label below the point
         for j in range(size):
-            lane_x[k] = (j % cols) * width
+            lane_x[k] = (j % cols) * width + shift[k]
             lane_y[k] = -(row + j // cols) * LANE_SPACING
             k += 1
         row += math.ceil(size / cols) + gap
     bounds = (lo, lo + (cols - 1) * width + (hi - lo), float(lane_y.min()) - 1.0, max(label_y) + 1.0)
-    return Lanes(lane_x, lane_y, cols, width, label_y, (lo + hi) / 2, bounds)
+    return Lanes(lane_x, lane_y, cols, width, label_y, (bounds[0] + bounds[1]) / 2, bounds)

@@ -246,7 +246,7 @@ def _log_field(w, field, t, lanes, units):
     h = np.asarray(field(t), dtype=float)
     vec = np.zeros((t.size, 3), dtype=np.float32)
     vec[:, 0] = length * h
-    w.static("/world/field", rr.Arrows3D.from_fields(origins=[[xmin + 0.35 * (xmax - xmin), ymax + 3.0 * scale, 0.0]],
+    w.static("/world/field", rr.Arrows3D.from_fields(origins=[[xmin, ymax + 3.0 * scale, 0.0]],
                                                     colors=[FIELD_COLOR], radii=0.4 * scale, labels=["field h"],
                                                     show_labels=True))
     w.columns("/world/field", [rr.TimeColumn("sim_time", duration=t),
@@ -304,6 +304,7 @@ def _run_text(info, every, status, steady, units, field) -> str:
             row += f" {float(np.nanmean(v)):.4g} |"
         lines.append(row)
     lines += ["", "Lanes: each swimmer is drawn as three beads (radius 1) and two springs; lanes are 4 apart "
-              "in y, columns shift whole lanes along x (see `lane_x`, `lane_y` in `/swimmers/<group>`). "
+              "in y and every lane starts with its middle bead at the origin of its column (the offsets are "
+              "`lane_x`, `lane_y` in `/swimmers/<group>`). "
               "Displacement: mean bead position minus its value at the first sample."]
     return "\n".join(lines) + "\n"
