@@ -19,12 +19,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
-jax.config.update("jax_enable_x64", True)
-import jax.numpy as jnp  # noqa: E402
-
-from .. import model  # noqa: E402
+from .. import model
 
 #: U^-1: x1 = x2 - x12, x2 = x2, x3 = x2 + x23 (columns: x12, x23, x2)
 U_INV = np.array([[-1.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 1.0, 1.0]])
@@ -64,6 +62,11 @@ _CHUNK = 1 << 14
 def _apply(fn, x12, x23):
     """Evaluate a vmapped function on broadcast arrays in chunks of one fixed length (the
     last padded): jit compiles once, whatever the shapes, and memory stays bounded."""
+    with jax.enable_x64(True):  # float64 here only, not for the whole process
+        return _apply_x64(fn, x12, x23)
+
+
+def _apply_x64(fn, x12, x23):
     x12, x23 = np.broadcast_arrays(np.asarray(x12, float), np.asarray(x23, float))
     n = x12.size
     a, b = np.full(-(-n // _CHUNK) * _CHUNK, 10.0), np.full(-(-n // _CHUNK) * _CHUNK, 10.0)

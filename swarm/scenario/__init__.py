@@ -49,13 +49,18 @@ class Scenario:
                 return g
         raise IndexError(i)
 
+    def _hint(self) -> str:
+        cmds = {"design": "swarm design", "optimize": "swarm optimize", "analysis": "swarm analyze"}
+        found = [cmds[k] for k in self.sections if k in cmds]
+        return f"; this scenario has a [{next(iter(self.sections))}] section: use {found[0]}" if found else ""
+
     def require_swimmers(self):
         if self.population is None:
-            raise ScenarioError("swimmers: missing (at least one [[swimmers]] group is required)")
+            raise ScenarioError("swimmers: missing (at least one [[swimmers]] group is required)" + self._hint())
 
     def require_field(self):
         if self.field is None:
-            raise ScenarioError("field: missing (a [field] table is required)")
+            raise ScenarioError("field: missing (a [field] table is required)" + self._hint())
 
 
 def _extra_section(name: str, data):
