@@ -1,9 +1,10 @@
 """Recordings: what write_recording puts in a .rrd is read back and compared with the simulation."""
 
+import importlib.util
 import json
 import os
-import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -19,8 +20,11 @@ POP = swarm.Population(l1=[13.2, 13.0, 17.0], l2=[17.0, 17.0, 13.2], c1=[8.1, 6.
 GROUPS = [("A", [0, 2]), ("B", [1])]
 
 
+RERUN_CLI = [sys.executable, "-m", "rerun_cli"]  # the `rerun` binary shipped with rerun-sdk
+
+
 def rerun_env():
-    """No analytics, no network for the rerun CLI."""
+    """No analytics for the rerun CLI (it turns them off where CI is set); nothing here needs the network."""
     return {**os.environ, "CI": "1"}
 
 
@@ -136,13 +140,13 @@ def test_blueprint_lays_out_the_views(written):
             ("TimeSeries", "/plots/displacement"), ("TextDocument", "/scenario")} <= views
 
 
-@pytest.mark.skipif(shutil.which("rerun") is None, reason="the rerun CLI is not installed")
+@pytest.mark.skipif(importlib.util.find_spec("rerun_cli") is None, reason="the rerun CLI is not installed")
 def test_rerun_cli_verifies_and_prints(written):
     path = written[0]
-    v = subprocess.run(["rerun", "rrd", "verify", str(path)], capture_output=True, text=True, env=rerun_env(),
+    v = subprocess.run(RERUN_CLI + ["rrd", "verify", str(path)], capture_output=True, text=True, env=rerun_env(),
                        timeout=120)
     assert v.returncode == 0, v.stderr
-    p = subprocess.run(["rerun", "rrd", "print", str(path)], capture_output=True, text=True, env=rerun_env(),
+    p = subprocess.run(RERUN_CLI + ["rrd", "print", str(path)], capture_output=True, text=True, env=rerun_env(),
                        timeout=120)
     assert p.returncode == 0 and "/world/A/beads" in p.stdout + p.stderr
 
