@@ -52,7 +52,7 @@ class Scenario:
     def _hint(self) -> str:
         cmds = {"design": "swarm design", "optimize": "swarm optimize", "analysis": "swarm analyze"}
         found = [cmds[k] for k in self.sections if k in cmds]
-        return f"; this scenario has a [{next(iter(self.sections))}] section: use {found[0]}" if found else ""
+        return f"; this scenario is meant for `{found[0]}`" if found else ""
 
     def require_swimmers(self):
         if self.population is None:
