@@ -2,6 +2,9 @@
 `swarm design` command and its outputs, populations with spread."""
 
 import json
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -83,6 +86,11 @@ def test_outputs_heatmap_table_recording_report(pair_design):
     assert "/world/A/beads" in rec.entities and "/plots/field" in rec.entities
     if w["recording_has_matrix"]:
         assert {"/design/velocity", "/design/heatmap", "/design/report"} <= set(rec.entities)
+        t = rec.static["/design/velocity"]["Tensor:data"][0]
+        assert t["shape"] == [2, 2] and np.allclose(t["buffer"], d.matrix.group_velocity().ravel())
+        v = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", w["recording"]], capture_output=True,
+                           text=True, timeout=120, env={**os.environ, "CI": "1"})
+        assert v.returncode == 0, v.stderr
     t0, t1 = rec.time_span()
     assert t0 == pytest.approx(0.0) and t1 == pytest.approx(d.result.final.duration)
 

@@ -4,7 +4,9 @@ displacements, and the matrix logged into a rerun recording."""
 
 from __future__ import annotations
 
+import importlib.util
 import io
+import os
 import shutil
 import subprocess
 import sys
@@ -180,9 +182,11 @@ def write_heatmap(path, m: AddressingMatrix, title: str = "") -> bytes:
     return png
 
 
-def _rerun_cli() -> list[str] | None:
-    exe = shutil.which("rerun")
-    return [exe] if exe else [sys.executable, "-m", "rerun"]
+def _rerun_cli() -> list[str]:
+    """The `rerun` binary shipped with rerun-sdk (module rerun_cli), else the one on PATH."""
+    if importlib.util.find_spec("rerun_cli") is not None:
+        return [sys.executable, "-m", "rerun_cli"]
+    return [shutil.which("rerun") or "rerun"]
 
 
 def add_to_recording(path, m: AddressingMatrix, report: str, png: bytes | None, recording_id: str,
@@ -209,7 +213,7 @@ def add_to_recording(path, m: AddressingMatrix, report: str, png: bytes | None, 
                     static=True)
         with atomic_path(path) as tmp:
             done = subprocess.run(_rerun_cli() + ["rrd", "merge", str(path), str(extra), "-o", str(tmp)],
-                                  capture_output=True, timeout=120)
+                                  capture_output=True, timeout=120, env={**os.environ, "CI": "1"})  # no analytics
             if done.returncode != 0 or not tmp.exists() or tmp.stat().st_size == 0:
                 raise OSError(done.stderr.decode(errors="replace")[-300:])
         return True
