@@ -194,16 +194,24 @@ def write_outputs(result: RunResult, paths: dict, limit: int) -> dict:
             traj = replace(traj, x=traj.x[:, idx], status=traj.status[idx], final_x=traj.final_x[idx],
                            steps=traj.steps[idx])
         sub = sc.population[idx]
+        named = [(g.name, g.slice) for g in groups]
         if "recording" in paths:
-            from .recording import write_recording
+            from .recording import DEFAULT_MAX_SAMPLES, write_recording
 
-            write_recording(paths["recording"], traj, sub, sc.field, groups=[(g.name, g.slice) for g in groups],
-                            scenario_text=sc.text, mode=result.mode, max_samples=sc.output.record_samples)
+            steady = None
+            if result.steady is not None:
+                st = result.steady
+                steady = replace(st, **{k: getattr(st, k)[idx] for k in
+                                        ("velocity", "displacement", "cycles", "status", "final_t", "final_x", "steps")},
+                                 period=st.period if np.isscalar(st.period) else st.period[idx])
+            write_recording(paths["recording"], traj, sub, sc.field, groups=named, scenario_text=sc.text,
+                            scenario_name=sc.name, mode=result.mode, steady=steady,
+                            max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
+                            population_index=idx, population_size=sc.population.size)
         if "figure" in paths:
             from .figures import write_figure
 
-            write_figure(paths["figure"], traj, sc.field, groups=[(g.name, g.slice) for g in groups],
-                         title=sc.name)
+            write_figure(paths["figure"], traj, sc.field, groups=named, population=sub, title=sc.name)
     if "json" in paths:
         write_json(paths["json"], result.to_json())
     return paths
