@@ -106,7 +106,7 @@ def test_engine_refuses_unsafe_fields_unless_allowed(triangle_optimum):
     (lambda: Triangle(0.5, 0.5, 0.59), "hi"),
     (lambda: Triangle(1.0, 0.5, -1), "dbdt"),
     (lambda: Schedule([0.5], 0.59), "turning_points"),
-    (lambda: Schedule([0.5, 0.5, 0.9], 0.59), r"turning_points\[1\]"),
+    (lambda: Schedule([0.5, 0.5, 0.5], 0.59), r"turning_points: all equal"),
     (lambda: Schedule.from_segments([(1.0, 0.5, 1.5)], 0.59), r"segments\[0\].periods"),
     (lambda: Samples([0, 2, 1], [0, 0, 0]), r"t\[2\]"),
     (lambda: Samples([0, 1], [0, float("inf")]), r"h\[1\]"),
@@ -114,6 +114,14 @@ def test_engine_refuses_unsafe_fields_unless_allowed(triangle_optimum):
 def test_bad_fields_name_the_parameter(make, match):
     with pytest.raises(FieldError, match=match):
         make()
+
+
+def test_repeated_turning_points_are_zero_length_ramps():
+    a = Schedule.from_segments([(1.0, 0.5, 2), (0.5, 0.3, 1)], 0.59)  # 0.5 repeated at the join
+    b = Schedule([1.0, 0.5, 1.0, 0.5, 0.3], 0.59)
+    assert a.period == pytest.approx(b.period)
+    t = np.linspace(0, a.period, 1001)
+    np.testing.assert_allclose(a(t), b(t), atol=1e-12)
 
 
 def test_aperiodic_samples_hold_end_values():

@@ -112,6 +112,21 @@ def test_write_scenario_round_trip(tmp_path):
     assert not (tmp_path / "bad.toml").exists()
 
 
+def test_writer_round_trips_every_scenario():
+    import tomllib
+
+    from swarm.scenario import dumps
+
+    nested = {"scenario": {"name": "n"}, "swimmers": [{"name": "A", "l1": {"normal": [13.0, 0.1]}, "l2": [1.0, 2.0]}],
+              "field": {"kind": "schedule", "segments": [{"hi": 1.0, "lo": 0.5, "periods": 2}]},
+              "design": {"waveforms": [{"kind": "triangle", "hi": 1.02}], "targets": {"A": 1.5}, "x y": "q\"uote"}}
+    for d in [nested] + [tomllib.loads(f.read_text()) for f in shipped_dir().glob("*.toml")]:
+        text = dumps(d)
+        assert tomllib.loads(text) == d
+        if "swimmers" in d:
+            assert text.count("[[swimmers]]") == len(d["swimmers"])
+
+
 def test_every_shipped_scenario_validates():
     files = sorted(shipped_dir().glob("*.toml"))
     assert len(files) >= 5

@@ -152,9 +152,8 @@ class Schedule(Field):
             raise FieldError("turning_points: need at least two")
         for i, p in enumerate(pts):
             _finite(f"turning_points[{i}]", p)
-        bad = np.flatnonzero(np.diff(pts) == 0)
-        if bad.size:
-            raise FieldError(f"turning_points[{bad[0] + 1}]: repeats the previous point {pts[bad[0]]!r}")
+        if np.all(pts == pts[0]):
+            raise FieldError(f"turning_points: all equal ({pts[0]!r}); a schedule needs ramps")
         self.turning_points = pts
         self.dbdt = _finite("dbdt", dbdt)
         if self.dbdt <= 0:
@@ -165,7 +164,8 @@ class Schedule(Field):
         t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(loop)) / self.dbdt)])
         self.turn_times = t[: pts.size]
         self.duration = float(t[-1])
-        h = loop
+        keep = np.concatenate([[True], np.diff(t) > 0])  # a repeated point is a ramp of length 0
+        t, h = t[keep], loop[keep]
         if self.clip is not None:
             t, h = clip_polyline(t, h, 0.0, self.clip)
         self.table = linear_table(t, h, period=self.duration if self.periodic else 0.0)

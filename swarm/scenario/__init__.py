@@ -9,8 +9,6 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import tomli_w
-
 from ..errors import ScenarioError
 from ..fields import Field
 from ..io import write_text
@@ -19,6 +17,7 @@ from .overrides import apply_overrides
 from .schema import Table
 from .sections import OutputSpec, RunSpec, SolverSpec, parse_field, parse_output, parse_run, parse_solver
 from .swimmers import Group, parse_swimmers
+from .writer import dumps as _dumps
 
 # extra sections parsed by the feature that owns them: name -> "module:function"
 SECTION_PARSERS = {"design": "swarm.addressing.spec:parse_design",
@@ -108,7 +107,7 @@ def loads(text: str, overrides=(), path: Path | None = None) -> Scenario:
         raise ScenarioError(f"{path or 'scenario'}: not valid TOML: {e}") from None
     if overrides:
         raw = apply_overrides(raw, overrides)
-        text = tomli_w.dumps(raw)
+        text = _dumps(raw)
     return from_dict(raw, text, path)
 
 
@@ -121,12 +120,13 @@ def load(path, overrides=()) -> Scenario:
 
 
 def dumps(data: dict) -> str:
-    return tomli_w.dumps(data)
+    """A scenario dict as readable TOML (see swarm.scenario.writer)."""
+    return _dumps(data)
 
 
 def write_scenario(path, data: dict, header: str = "") -> Path:
     """Validate `data` as a scenario and write it as TOML atomically; returns the path."""
-    text = (header.rstrip() + "\n\n" if header else "") + tomli_w.dumps(data)
+    text = (header.rstrip() + "\n\n" if header else "") + _dumps(data)
     from_dict(tomllib.loads(text), text)
     write_text(path, text)
     return Path(path)
