@@ -25,7 +25,7 @@ from ..status import Status
 from .matrix import AddressingMatrix
 from .planner import Plan, adjust, plan, scale
 from .spec import DesignSpec
-from .verify import Outcome, Segment, evaluate, group_means, merge, orderings, playable, subset
+from .verify import Outcome, Segment, evaluate, group_means, merge, orderings, subset
 
 ORDER_SUBSET = 8  # swimmers per group simulated when searching segment orders
 
@@ -178,7 +178,7 @@ class _Loop:
         cands, kinds, why = [], [], []
 
         def add(kind, segs):
-            if segs and segs not in cands and segs != o.segments and playable(self.lib, segs):
+            if segs and segs not in cands and segs != o.segments:
                 cands.append(segs)
                 kinds.append(kind)
 
@@ -201,7 +201,7 @@ class _Loop:
             key = self.keys[o.segments[0].waveform]
             p2 = self.plan(rows.T - a, [k if k == key else None for k in self.keys])
             if p2.feasible:
-                for c in orderings(p2.counts, spec.order, prefix=o.segments, lib=self.lib):
+                for c in orderings(p2.counts, spec.order, prefix=o.segments):
                     add("append", c)
             else:
                 why.append("append: " + "; ".join(p2.reasons))
@@ -213,10 +213,7 @@ def design(population, matrix: AddressingMatrix, spec: DesignSpec, **run) -> Des
     passed to the simulations."""
     loop = _Loop(population, matrix, spec, run)
     p0 = loop.plan(loop.rows.T)
-    first = orderings(p0.counts, spec.order, lib=loop.lib)
-    if not first:
-        raise ValueError("design: no order of the planned segments is playable (a segment's lo equals the next "
-                         "segment's hi); change the library")
+    first = orderings(p0.counts, spec.order)
     loop.simulate(["plan"] * len(first), first, search=True)
     stopped = ""
     while not loop.rounds[-1].within and len(loop.rounds) < spec.max_rounds:

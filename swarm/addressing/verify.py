@@ -115,8 +115,7 @@ def evaluate(population: Population, lib: Library, candidates: list[list[Segment
     return out
 
 
-def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = (), lib: Library | None = None
-              ) -> list[list[Segment]]:
+def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = ()) -> list[list[Segment]]:
     """Candidate segment orders for the waveforms with counts > 0, after `prefix`: with
     "auto" every permutation up to MAX_PERMUTED segments, beyond that the order from the
     highest field down and random others (seeded), MAX_ORDERS in all; "library": library
@@ -133,15 +132,9 @@ def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = (), lib: 
     out = []
     for p in perms:
         segs = merge(list(prefix) + [Segment(j, int(counts[j])) for j in p])
-        if segs not in out and (lib is None or playable(lib, segs)):
+        if segs not in out:
             out.append(segs)
     return out
-
-
-def playable(lib: Library, segments: list[Segment]) -> bool:
-    """False where a segment's lo equals the next segment's hi (a repeated turning point)."""
-    w = [lib[s.waveform].params for s in segments]
-    return all(a["lo"] != b["hi"] for a, b in zip(w[:-1], w[1:]))
 
 
 def subset(groups: list[slice], per_group: int) -> np.ndarray:
