@@ -50,6 +50,8 @@ class Controls:
     h_min: wp.float64
     h_max: wp.float64
     newton_tol: wp.float64
+    beta1: wp.float64  # PI control: h *= safety err^(-beta1/k) err_prev^(beta2/k), k = q + 1
+    beta2: wp.float64
     max_newton: wp.int32
     max_steps: wp.int32
     order: wp.int32  # hydrodynamic expansion order
@@ -62,6 +64,9 @@ class Integrator:
     x: wp.vec3d  # (x12, x23, x2)
     f: wp.vec3d  # rates at x (first stage of the next step)
     fi: wp.int32  # index of this swimmer's field in the field bank
+    err_prev: wp.float64  # error norm of the last accepted step (PI control)
+    rej_h: wp.float64  # size and error of the last rejected try at this t (0: none)
+    rej_err: wp.float64
     steps: wp.int32
     rejected: wp.int32
     status: wp.int32
@@ -86,14 +91,15 @@ def stage_sum(K: Stages, w: wp.array2d(dtype=wp.float64), i: int) -> wp.vec3d:
 
 
 @wp.func
-def solve_stage(base: wp.vec3d, z0: wp.vec3d, hg: f64, h2: f64, d: Design, ctl: Controls):
-    """Newton for z = base + hg f(z) on the shape; returns (code, rates at z)."""
+def solve_stage(base: wp.vec3d, z0: wp.vec3d, hg: f64, h2: f64, Ainv: wp.mat22d, d: Design, ctl: Controls):
+    """Simplified Newton for z = base + hg f(z) on the shape with the step's iteration
+    matrix Ainv = (I - hg J)^-1; returns (code, rates at z)."""
     z = wp.vec2d(z0[0], z0[1])
+    prev = f64(0.0)
     for it in range(ctl.max_newton):
-        rate, J = shape_rate_jacobian(z[0], z[1], h2, d, ctl.order)
+        rate = shape_rate(z[0], z[1], h2, d, ctl.order)
         G = z - wp.vec2d(base[0], base[1]) - hg * wp.vec2d(rate[0], rate[1])
-        A = wp.identity(2, dtype=wp.float64) - hg * J
-        dz = -(wp.inverse(A) * G)
+        dz = -(Ainv * G)
         lam = f64(1.0)
         zn = z + dz
         k = int(0)
@@ -109,8 +115,15 @@ def solve_stage(base: wp.vec3d, z0: wp.vec3d, hg: f64, h2: f64, d: Design, ctl: 
         norm = wp.sqrt(f64(0.5) * ((dz[0] / w0) * (dz[0] / w0) + (dz[1] / w1) * (dz[1] / w1)))
         if not wp.isfinite(norm):
             return NEWTON_FAILURE, wp.vec3d()
-        if norm < ctl.newton_tol and lam == f64(1.0):
+        eta = norm
+        if it > 0:
+            theta = norm / prev
+            if theta >= f64(0.99):
+                return NEWTON_FAILURE, wp.vec3d()
+            eta = theta / (f64(1.0) - theta) * norm
+        if (eta < ctl.newton_tol or norm < f64(1.0e-3) * ctl.newton_tol) and lam == f64(1.0):
             return OK, shape_rate(z[0], z[1], h2, d, ctl.order)
+        prev = norm
     return NEWTON_FAILURE, wp.vec3d()
 
 
@@ -119,6 +132,9 @@ def attempt_step(it: Integrator, hs: f64, f: FieldTable, p: Piece, d: Design, ta
     """One trial step of size hs; returns (code, x_new, rates at x_new, error norm)."""
     K = Stages()
     K[0] = it.f
+    h0v = piece_value(f, p, it.t)
+    f0, J0 = shape_rate_jacobian(it.x[0], it.x[1], h0v * h0v, d, ctl.order)  # f0 equals it.f
+    Ainv = wp.inverse(wp.identity(2, dtype=wp.float64) - hs * tab.a[1, 1] * J0)
     for i in range(1, tab.stages):
         base = it.x + hs * stage_sum(K, tab.a, i)
         hv = piece_value(f, p, it.t + tab.c[i] * hs)
@@ -129,7 +145,7 @@ def attempt_step(it: Integrator, hs: f64, f: FieldTable, p: Piece, d: Design, ta
             K[i] = shape_rate(base[0], base[1], hv * hv, d, ctl.order)
         else:
             z0 = it.x + hs * stage_sum(K, tab.pred, i)
-            code, rate = solve_stage(base, z0, hs * g, hv * hv, d, ctl)
+            code, rate = solve_stage(base, z0, hs * g, hv * hv, Ainv, d, ctl)
             if code != OK:
                 return code, it.x, it.f, f64(0.0)
             K[i] = rate
@@ -164,10 +180,27 @@ def write_sample(out: wp.array3d(dtype=wp.float64), k: int, sw: int, x: wp.vec3d
 
 
 @wp.func
-def step_factor(en: f64, tab: Tableau, ctl: Controls) -> f64:
+def accept_factor(en: f64, err_prev: f64, tab: Tableau, ctl: Controls) -> f64:
+    """PI step-size factor after an accepted step (integral only on the first step)."""
     if en <= f64(0.0):
         return ctl.fac_max
-    return wp.clamp(ctl.safety * wp.pow(en, -tab.exponent), ctl.fac_min, ctl.fac_max)
+    fac = ctl.safety * wp.pow(en, -ctl.beta1 * tab.exponent)
+    if err_prev > f64(0.0):
+        fac = fac * wp.pow(err_prev, ctl.beta2 * tab.exponent)
+    return wp.clamp(fac, ctl.fac_min, ctl.fac_max)
+
+
+@wp.func
+def reject_factor(en: f64, hs: f64, rej_h: f64, rej_err: f64, tab: Tableau, ctl: Controls) -> f64:
+    """Step-size factor after an error rejection. On a second rejection at the same time
+    the error's observed order in h, from the two tries, replaces the method's order, so a
+    fast transient where the error falls slowly with h costs two or three tries, not ten."""
+    q = f64(1.0) / tab.exponent
+    lo = ctl.fac_min
+    if rej_h > hs and rej_err > en:
+        q = wp.clamp(wp.log(rej_err / en) / wp.log(rej_h / hs), f64(0.2), q)
+        lo = f64(0.01)
+    return wp.clamp(ctl.safety * wp.pow(en, -f64(1.0) / q), lo, f64(0.9))
 
 
 @wp.func
@@ -197,7 +230,9 @@ def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, 
                     break
                 write_sample(out, k, sw, hermite(it.x, it.f, xn, fn, hs, (sample_t[k] - it.t) / hs))
                 k = k + 1
-            fac = step_factor(en, tab, ctl)
+            fac = accept_factor(en, it.err_prev, tab, ctl)
+            it.err_prev = wp.max(en, f64(1.0e-4))
+            it.rej_h = f64(0.0)
             h_next = hs * fac
             if land and fac >= f64(1.0):
                 h_next = wp.max(h_next, it.h)
@@ -212,7 +247,9 @@ def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, 
                 it.last_failure = code
             elif wp.isfinite(en):
                 it.last_failure = STEP_UNDERFLOW
-                fac = wp.min(step_factor(en, tab, ctl), f64(0.9))
+                fac = reject_factor(en, hs, it.rej_h, it.rej_err, tab, ctl)
+                it.rej_h = hs
+                it.rej_err = en
             else:
                 it.last_failure = NEWTON_FAILURE
             it.h = hs * fac

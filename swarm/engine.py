@@ -96,7 +96,7 @@ def solver_structs(solver: Solver, device: str):
     tab.stages = m.stages
     tab.exponent = 1.0 / (m.embedded_order + 1)
     ctl = Controls()
-    for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "h_min", "newton_tol"):
+    for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "h_min", "newton_tol", "beta1", "beta2"):
         setattr(ctl, name, float(getattr(solver, name)))
     ctl.h_max = float(min(solver.h_max, 1e300))
     ctl.max_newton = int(solver.max_newton)

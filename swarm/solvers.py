@@ -30,6 +30,10 @@ class ButcherTableau:
             raise ValueError(f"{self.name}: rows of a must sum to c")
         if not np.isclose(np.sum(self.b), 1.0) or not np.isclose(np.sum(self.b_embedded), 1.0):
             raise ValueError(f"{self.name}: weights must sum to one")
+        diag = np.diag(a)[np.diag(a) != 0]
+        if diag.size and not np.allclose(diag, diag[0], rtol=1e-14, atol=0):
+            raise ValueError(f"{self.name}: the implicit stages must share one diagonal value (SDIRK); "
+                             "the stepper reuses one iteration matrix per step")
         pred = self.pred
         if pred is None:  # trivial predictor: the new stage rate is the previous one
             pred = np.tril(a, -1) + np.diag(np.diag(a)[1:], -1)
@@ -95,7 +99,12 @@ class Solver:
 
     atol/rtol: local error tolerance on (x12, x23, x2) in an RMS norm (the paper: 1e-6, 0).
     order: hydrodynamic expansion order of the mobility (0, 1, 3, 4 or 6).
-    The step controller is integral: h *= clip(safety * err^(-1/(q+1)), fac_min, fac_max).
+    Step control is PI (Gustafsson): after an accepted step
+    h *= clip(safety * err^(-beta1/k) * err_prev^(beta2/k), fac_min, fac_max), k = q + 1
+    with q the embedded order; after a rejection h *= safety * err^(-1/k) (on a second
+    rejection at the same time, with the error's observed order in h instead of q).
+    Stages are solved by simplified Newton iterations, stopped when the estimated
+    remaining correction is below newton_tol (in units of the tolerance).
     """
 
     method: ButcherTableau = field(default=KVAERNO5)
@@ -108,7 +117,9 @@ class Solver:
     h_min: float = 1e-12
     h_max: float = np.inf
     h0: float = 1e-4
-    newton_tol: float = 1e-2
+    newton_tol: float = 0.03
+    beta1: float = 0.6
+    beta2: float = 0.2
     max_newton: int = 10
     max_steps: int = 2_000_000
 
