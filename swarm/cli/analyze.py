@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
+from .options import add_set
 
 
 def _numbers(text: str, n: int | tuple, option: str, kind=float) -> list:
@@ -103,8 +104,7 @@ def _solver_of(sc):
 
 def _common(p, scenario: bool, rrd: bool = True):
     if scenario:
-        p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                       help="override a scenario key (repeatable)")
+        add_set(p, "--set analysis.resolution=32")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", help="directory for the default output names (default: out)")
     p.add_argument("--png", metavar="FILE", help="figure path ('-' for none)")

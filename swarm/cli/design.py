@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 import sys
 
+from .options import add_scenario_run
+
 EXIT_MISSED = 1  # a schedule was found by the model, but simulation missed after every round
 EXIT_INFEASIBLE = 3  # no schedule from the library can meet the targets (see the report)
 
@@ -18,12 +20,8 @@ def register(sub):
                        "a recording, the matrix heatmap and table, and a JSON report. Exit codes: 0 ok, 1 missed "
                        "the tolerance after max_rounds, 2 invalid input, 3 infeasible targets.")
     p.add_argument("scenario", help="scenario TOML file with a [design] section")
-    p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write the outputs into DIR (default: the paths of [design], or out/)")
-    p.add_argument("--device", choices=("cpu", "cuda", "auto"), help="override solver.device")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario key, e.g. --set design.tolerance=0.02 (repeatable)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_scenario_run(p, "write the outputs into DIR (default: the paths of [design], or out/)",
+                     "--set design.tolerance=0.02")
     p.set_defaults(func=main)
 
 

@@ -7,6 +7,7 @@ import json
 import sys
 
 from ..errors import ScenarioError
+from .options import add_scenario_run
 
 
 def register(sub):
@@ -16,17 +17,12 @@ def register(sub):
                        "(DIR/NAME-best.toml), the history (DIR/NAME-history.csv) and a recording of the search "
                        "(DIR/NAME-optimize.rrd), then check that the written scenario reproduces the result.")
     p.add_argument("scenario", help="scenario TOML file with an [optimize] section")
-    p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", default="out", help="output folder (default: out)")
+    add_scenario_run(p, "output folder (default: out)", "--set optimize.sigma=0.2", out_default="out")
     p.add_argument("--generations", type=int, metavar="N", help="override optimize.generations")
     p.add_argument("--seed", type=int, metavar="S", help="override optimize.seed")
     p.add_argument("--population", type=int, metavar="N", help="override optimize.population")
     p.add_argument("--strategy", metavar="NAME", help="override optimize.strategy (an evosax strategy name)")
-    p.add_argument("--device", choices=("cpu", "cuda", "auto"), help="override solver.device")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario key, e.g. --set optimize.sigma=0.2 (repeatable)")
     p.add_argument("--no-recording", action="store_true", help="do not write the .rrd recording")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=main)
 
 

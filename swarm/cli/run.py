@@ -8,18 +8,14 @@ import sys
 
 from ..execute import run_scenario
 from ..scenario import load
+from .options import add_scenario_run
 
 
 def register(sub):
     p = sub.add_parser("run", help="run a scenario file", description="Run a scenario: steady-state velocities "
                        "or trajectories of every swimmer, then the outputs of its [output] section.")
     p.add_argument("scenario", help="scenario TOML file")
-    p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
-    p.add_argument("--out", metavar="DIR", help="write the outputs into DIR (default names if none are set)")
-    p.add_argument("--device", choices=("cpu", "cuda", "auto"), help="override solver.device")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario key, e.g. --set solver.order=4 --set swimmers[0].c1=7.5 (repeatable)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_scenario_run(p, "write the outputs into DIR (default names if none are set)")
     p.set_defaults(func=main)
 
 

@@ -1,13 +1,14 @@
 """`swarm validate SCENARIO`: check a scenario file without running it."""
 
 from ..scenario import load
+from .options import add_set
 
 
 def register(sub):
     p = sub.add_parser("validate", help="check a scenario file without running it",
                        description="Validate a scenario: keys, types, designs, field safety. Exit code 2 if invalid.")
     p.add_argument("scenario")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    add_set(p)
     p.set_defaults(func=main)
 
 

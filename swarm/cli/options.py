@@ -1,0 +1,18 @@
+"""Options shared by the commands that read a scenario."""
+
+DEVICES = ("cpu", "cuda", "auto")
+
+
+def add_set(p, example: str = "--set solver.order=4 --set swimmers[0].c1=7.5"):
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help=f"override a scenario key before validation, e.g. {example} (repeatable)")
+
+
+def add_scenario_run(p, out_help: str, set_example: str = "--set solver.order=4 --set swimmers[0].c1=7.5",
+                     out_default=None):
+    """--json, --out, --device, --set and --no-progress, as every scenario-running command has them."""
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
+    p.add_argument("--out", metavar="DIR", default=out_default, help=out_help)
+    p.add_argument("--device", choices=DEVICES, help="override solver.device")
+    add_set(p, set_example)
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
