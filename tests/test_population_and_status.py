@@ -76,3 +76,14 @@ def test_units_match_spec():
     assert u.energy == pytest.approx(6.0e-13, rel=0.01)
     assert u.spring == pytest.approx(0.60, abs=0.01)
     assert u.slew_t_per_s(0.59) == pytest.approx(2.7, abs=0.05)
+
+
+def test_progress_bar_on_stderr_results_untouched(capsys, triangle_field):
+    pop = Population([13.2] * 8, 17.0, 8.1, 9.8)
+    quiet = swarm.steady_state(pop, triangle_field, progress=False)
+    assert capsys.readouterr().err == ""
+    loud = swarm.steady_state(pop, triangle_field, progress=True)
+    err = capsys.readouterr()
+    assert "steady state" in err.err and "swimmer/s" in err.err and "8/8" in err.err
+    assert err.out == ""
+    np.testing.assert_array_equal(quiet.velocity, loud.velocity)
