@@ -84,13 +84,13 @@ def test_outputs_heatmap_table_recording_report(pair_design):
 
     rec = read_recording(w["recording"])
     assert "/world/A/beads" in rec.entities and "/plots/field" in rec.entities
-    if w["recording_has_matrix"]:
-        assert {"/design/velocity", "/design/heatmap", "/design/report"} <= set(rec.entities)
-        t = rec.static["/design/velocity"]["Tensor:data"][0]
-        assert t["shape"] == [2, 2] and np.allclose(t["buffer"], d.matrix.group_velocity().ravel())
-        v = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", w["recording"]], capture_output=True,
-                           text=True, timeout=120, env={**os.environ, "CI": "1"})
-        assert v.returncode == 0, v.stderr
+    assert {"/design/velocity", "/design/heatmap", "/design/report"} <= set(rec.entities)
+    t = rec.static["/design/velocity"]["Tensor:data"][0]
+    assert t["shape"] == [2, 2] and np.allclose(t["buffer"], d.matrix.group_velocity().ravel())
+    v = subprocess.run([sys.executable, "-m", "rerun_cli", "rrd", "verify", w["recording"]], capture_output=True,
+                       text=True, timeout=120, env={**os.environ, "CI": "1"})
+    assert v.returncode == 0, v.stderr
+    assert {"/design/velocity", "/design/heatmap", "/design/report"} <= {view.get("origin") for view in rec.views}
     t0, t1 = rec.time_span()
     assert t0 == pytest.approx(0.0) and t1 == pytest.approx(d.result.final.duration)
 

@@ -4,13 +4,7 @@ displacements, and the matrix logged into a rerun recording."""
 
 from __future__ import annotations
 
-import importlib.util
 import io
-import os
-import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -182,42 +176,26 @@ def write_heatmap(path, m: AddressingMatrix, title: str = "") -> bytes:
     return png
 
 
-def _rerun_cli() -> list[str]:
-    """The `rerun` binary shipped with rerun-sdk (module rerun_cli), else the one on PATH."""
-    if importlib.util.find_spec("rerun_cli") is not None:
-        return [sys.executable, "-m", "rerun_cli"]
-    return [shutil.which("rerun") or "rerun"]
+def design_views() -> list:
+    """Blueprint tabs for the addressing matrix in a design recording."""
+    import rerun.blueprint as rrb
+
+    return [rrb.TensorView(origin="/design/velocity", name="Matrix V (a/tau)"),
+            rrb.Spatial2DView(origin="/design/heatmap", name="Heatmap"),
+            rrb.TextDocumentView(origin="/design/report", name="Design")]
 
 
-def add_to_recording(path, m: AddressingMatrix, report: str, png: bytes | None, recording_id: str,
-                     app_id: str = "swarm") -> bool:
-    """Merge the matrix (/design/velocity as a tensor, /design/margin, /design/heatmap as
-    an image, /design/report as markdown) into the recording at `path` with `rerun rrd
-    merge`. Returns False (recording left as it was) where the rerun CLI is unavailable."""
+def log_design(rec, m: AddressingMatrix, report: str, png: bytes | None):
+    """Log the matrix (/design/velocity and /design/margin as tensors, the labels, the
+    heatmap image, the report as markdown) into an open recording stream."""
     import rerun as rr
 
-    path = Path(path)
-    extra = path.with_name(f".{path.stem}.design.rrd")
-    try:
-        with rr.RecordingStream(app_id, recording_id=recording_id) as rec:
-            rec.save(extra)
-            v = m.group_velocity()
-            rec.log("/design/velocity", rr.Tensor(np.nan_to_num(v), dim_names=["group", "waveform"]), static=True)
-            rec.log("/design/margin", rr.Tensor(np.nan_to_num(margins(m)[0]), dim_names=["group", "waveform"]),
-                    static=True)
-            rec.log("/design/labels", rr.AnyValues(groups=list(m.groups), waveforms=[w.label for w in m.library]),
-                    static=True)
-            if png is not None:
-                rec.log("/design/heatmap", rr.EncodedImage(contents=png, media_type="image/png"), static=True)
-            rec.log("/design/report", rr.TextDocument(f"```\n{report}\n```\n", media_type=rr.MediaType.MARKDOWN),
-                    static=True)
-        with atomic_path(path) as tmp:
-            done = subprocess.run(_rerun_cli() + ["rrd", "merge", str(path), str(extra), "-o", str(tmp)],
-                                  capture_output=True, timeout=120, env={**os.environ, "CI": "1"})  # no analytics
-            if done.returncode != 0 or not tmp.exists() or tmp.stat().st_size == 0:
-                raise OSError(done.stderr.decode(errors="replace")[-300:])
-        return True
-    except (OSError, subprocess.SubprocessError):
-        return False
-    finally:
-        extra.unlink(missing_ok=True)
+    v = m.group_velocity()
+    rec.log("/design/velocity", rr.Tensor(np.nan_to_num(v), dim_names=["group", "waveform"]), static=True)
+    rec.log("/design/margin", rr.Tensor(np.nan_to_num(margins(m)[0]), dim_names=["group", "waveform"]), static=True)
+    rec.log("/design/labels", rr.AnyValues(groups=list(m.groups), waveforms=[w.label for w in m.library]),
+            static=True)
+    if png is not None:
+        rec.log("/design/heatmap", rr.EncodedImage(contents=png, media_type="image/png"), static=True)
+    rec.log("/design/report", rr.TextDocument(f"```\n{report}\n```\n", media_type=rr.MediaType.MARKDOWN),
+            static=True)

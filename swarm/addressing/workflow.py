@@ -22,7 +22,7 @@ from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
 from .designer import DesignResult, design
 from .matrix import AddressingMatrix, addressing_matrix, selectivity
-from .report import (add_to_recording, matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
+from .report import (design_views, log_design, matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
                      write_heatmap, write_matrix_csv)
 from .spec import DesignSpec
 from .verify import schedule_json
@@ -172,13 +172,12 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
     if idx.size < traj.x.shape[1]:
         traj = replace(traj, x=traj.x[:, idx], status=traj.status[idx], final_x=traj.final_x[idx],
                        steps=traj.steps[idx])
-    rid = str(uuid.uuid4())
     write_recording(paths["recording"], traj, sc2.population[idx], sc2.field,
                     groups=[(g.name, g.slice) for g in sub_groups], scenario_text=d.designed_text,
-                    scenario_name=sc2.name, mode="simulate", recording_id=rid)
+                    scenario_name=sc2.name, mode="simulate", population_index=idx,
+                    population_size=sc2.population.size,
+                    extra_log=lambda rec: log_design(rec, d.matrix, d.text(), png), extra_views=design_views())
     written["recording"] = paths["recording"]
-    merged = add_to_recording(paths["recording"], d.matrix, d.text(), png, rid)
-    written["recording_has_matrix"] = merged
     written["report"] = paths["report"]
     write_json(paths["report"], {**d.report(), "written": written})
     return written

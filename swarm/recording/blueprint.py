@@ -22,7 +22,8 @@ def top_down_eye(xmin: float, xmax: float, ymin: float, ymax: float, aspect: flo
                              eye_up=(0.0, 1.0, 0.0))
 
 
-def build(world_bounds, config_bounds, n_logged: int, has_scenario: bool, field_range=None) -> rrb.Blueprint:
+def build(world_bounds, config_bounds, n_logged: int, has_scenario: bool, field_range=None,
+          extra_views=()) -> rrb.Blueprint:
     """The default blueprint; bounds are (xmin, xmax, ymin, ymax) of what each 3-D view shows."""
     world = rrb.Spatial3DView(
         origin="/world", name="Swimmers (lanes; x along the swimming axis)",
@@ -45,6 +46,7 @@ def build(world_bounds, config_bounds, n_logged: int, has_scenario: bool, field_
     texts = [rrb.TextDocumentView(origin="/run", name="Run")]
     if has_scenario:
         texts.append(rrb.TextDocumentView(origin="/scenario", name="Scenario"))
+    texts += list(extra_views)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(world, rrb.Horizontal(field_plot, disp_plot), row_shares=[3, 2]),

@@ -69,7 +69,8 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                     scenario_name: str | None = None, mode: str = "simulate", steady=None, swimmers=None,
                     max_swimmers: int | None = DEFAULT_MAX_SWIMMERS, max_samples: int | None = DEFAULT_MAX_SAMPLES,
                     decimate: int | None = None, app_id: str = "swarm", recording_id: str | None = None,
-                    population_index=None, population_size: int | None = None) -> RecordingSummary:
+                    population_index=None, population_size: int | None = None, extra_log=None,
+                    extra_views=()) -> RecordingSummary:
     """Write `trajectory` (a swarm.Trajectory of `population` under `field`) to the .rrd file
     `path`, atomically: on any error no file is left behind.
 
@@ -85,6 +86,10 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     When `population` is already a subset of a larger run, `population_index` gives each
     swimmer's index in the full population (stored as `index` in the swimmer tables) and
     `population_size` the size of the full population (reported as "logged n of N").
+
+    extra_log: a callable(rec) that logs more entities into the same stream (e.g. the
+    addressing matrix of `swarm design`); extra_views: blueprint views for them, added as
+    tabs beside Run and Scenario.
 
     Timelines: `sim_time` (dimensionless time, shown as if it were seconds) and
     `physical_time` (seconds). Returns a RecordingSummary.
@@ -123,7 +128,8 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
         with rr.RecordingStream(app_id, recording_id=rid) as rec:
             config_bounds = _config_bounds(x)
             rec.save(tmp, default_blueprint=blueprint.build(
-                _world_bounds(lanes), config_bounds, order.size, scenario_text is not None, _field_range(field, t)))
+                _world_bounds(lanes), config_bounds, order.size, scenario_text is not None, _field_range(field, t),
+                extra_views))
             if scenario_name:
                 rec.send_recording_name(scenario_name)
             times = [rr.TimeColumn("sim_time", duration=t),
@@ -158,6 +164,8 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                 w.static("/scenario", rr.TextDocument(f"```toml\n{scenario_text.rstrip()}\n```\n",
                                                      media_type=rr.MediaType.MARKDOWN))
                 w.static("/scenario/source", rr.AnyValues(text=scenario_text))
+            if extra_log is not None:
+                extra_log(rec)
             w.send_pending()
         size = tmp.stat().st_size
     return RecordingSummary(path, order, si, stride, size, time.perf_counter() - start)
