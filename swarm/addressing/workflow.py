@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import copy
 import time
-import uuid
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
