@@ -11,6 +11,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import warp as wp
 
+from .errors import DeviceError
 from .fields import Field
 from .population import PARAMS, Population
 from .solvers import Solver
@@ -46,17 +47,21 @@ def init():
 
 
 def resolve_device(device: str | None = None) -> str:
-    """'cpu' (default), 'cuda' / 'cuda:N' (error if absent) or 'auto' (CUDA when present)."""
+    """'cpu' (default), 'cuda' / 'cuda:N' (error if absent) or 'auto' (CUDA when present).
+    The environment variable SWARM_DEVICE sets the default."""
     init()
     device = device or os.environ.get("SWARM_DEVICE") or "cpu"
     if device == "auto":
         return "cuda:0" if wp.is_cuda_available() else "cpu"
     if device.startswith("cuda"):
         if not wp.is_cuda_available():
-            raise RuntimeError(f"device {device!r}: no CUDA device is available here (use 'cpu' or 'auto')")
+            raise DeviceError(f"device {device!r}: no CUDA device is available here (use 'cpu' or 'auto')")
+        if device != "cuda" and device not in {d.alias for d in wp.get_cuda_devices()}:
+            raise DeviceError(f"device {device!r}: no such CUDA device (have: "
+                              + ", ".join(d.alias for d in wp.get_cuda_devices()) + ")")
         return "cuda:0" if device == "cuda" else device
     if device != "cpu":
-        raise ValueError(f"device: must be 'cpu', 'cuda', 'cuda:N' or 'auto', got {device!r}")
+        raise DeviceError(f"device: must be 'cpu', 'cuda', 'cuda:N' or 'auto', got {device!r}")
     return device
 
 

@@ -8,4 +8,8 @@ class ScenarioError(ValueError):
     """An invalid scenario file; the message starts with the key path, e.g. `swimmers[1].c1`."""
 
 
-InputError = (ScenarioError, DesignError, FieldError, UnsafeFieldError)
+class DeviceError(ValueError):
+    """A device that is not available here or not understood."""
+
+
+InputError = (ScenarioError, DesignError, FieldError, UnsafeFieldError, DeviceError)

@@ -81,3 +81,12 @@ def test_failed_output_leaves_nothing_behind(tmp_path, monkeypatch):
               "--out", str(tmp_path), "--no-progress"])
     left = sorted(p.name for p in Path(tmp_path).iterdir())
     assert left == ["t.csv"]  # written completely before the failure; no temporary files remain
+
+
+def test_unavailable_device_is_an_input_error():
+    import warp as wp
+
+    if wp.is_cuda_available():
+        pytest.skip("a CUDA device is present")
+    r = run_cli("run", str(SC / "paper-triangle-optimum.toml"), "--device", "cuda", "--set", "output={}")
+    assert r.returncode == 2 and "no CUDA device" in r.stderr
