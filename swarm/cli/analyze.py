@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
+from ..engine import resolve_device
+from ..scenario import load
 from .options import add_set
 
 
@@ -64,42 +66,22 @@ def _out_path(explicit, out_dir, default_dir, name: str):
     return Path(out_dir or default_dir or "out") / name
 
 
-def _load(path, overrides):
-    from ..scenario import load
-
-    return load(path, overrides or ())
-
-
 def _analysis_spec(sc):
-    from ..analysis.spec import AnalysisSpec, parse_analysis
+    from ..analysis.spec import AnalysisSpec
 
-    if sc is None:
-        return AnalysisSpec()
-    sec = getattr(sc, "sections", {}).get("analysis")
-    return parse_analysis(sec) if sec is not None else AnalysisSpec()
-
-
-def _device(device):
-    from ..engine import resolve_device
-
-    try:
-        return resolve_device(device)
-    except (RuntimeError, ValueError) as e:
-        raise ScenarioError(f"--device: {e}") from None
+    return AnalysisSpec() if sc is None else sc.sections.get("analysis", AnalysisSpec())
 
 
 def _headstart(sc) -> float:
-    return float(getattr(getattr(sc, "run", None), "headstart", 0.3))
+    return 0.3 if sc is None else sc.run.headstart
 
 
 def _solver_of(sc):
     """(tol, order, max_cycles, device, threads) from a scenario's [solver], or the defaults."""
-    spec = getattr(sc, "solver", None)
-    solver = getattr(spec, "solver", spec)
-    if solver is None:
+    if sc is None:
         return 1e-6, 6, 20, None, None
-    return (float(solver.atol), int(solver.order), int(getattr(spec, "max_cycles", 20)),
-            getattr(spec, "device", None), getattr(spec, "threads", None))
+    spec = sc.solver
+    return spec.solver.atol, spec.solver.order, spec.max_cycles, spec.device, spec.threads
 
 
 def _common(p, scenario: bool, rrd: bool = True):
@@ -217,7 +199,7 @@ def phase_main(args) -> int:
     from ..analysis.loops import quasi_static_field
 
     t_start = time.perf_counter()
-    sc = _load(args.scenario, args.overrides) if args.scenario else None
+    sc = load(args.scenario, args.overrides) if args.scenario else None
     spec = _analysis_spec(sc)
     res = _numbers(args.resolution, (1, 2), "--resolution", int) if args.resolution else None
     if res is not None:
@@ -246,7 +228,7 @@ def phase_main(args) -> int:
         phase.grid_population(np.linspace(*c_range, 2), np.linspace(*l_range, 2), **base)  # validate designs
     if field.period is None:
         raise ScenarioError("field: the phase diagram needs a periodic field")
-    device = _device(args.device or device)
+    device = resolve_device(args.device or device)
     name = getattr(sc, "name", None) or "phase-diagram"
     stem = name if name.endswith("phase-diagram") else f"{name}-phase-diagram"
     png, csv, rrd = (_out_path(getattr(args, k), args.out, None, f"{stem}.{k}") for k in ("png", "csv", "rrd"))
@@ -318,7 +300,7 @@ def curvature_main(args) -> int:
     from ..population import Population
 
     t_start = time.perf_counter()
-    sc = _load(args.scenario, args.overrides) if args.scenario else None
+    sc = load(args.scenario, args.overrides) if args.scenario else None
     spec = _analysis_spec(sc)
     points = _positive_int(args.points, "--points") or spec.points or 200
     x12 = _range(args.x12, "--x12", 2.0) or spec.x12
@@ -351,7 +333,7 @@ def curvature_main(args) -> int:
     png, csv, rrd = (_out_path(getattr(args, k), args.out, None, f"{stem}.{k}") for k in ("png", "csv", "rrd"))
 
     _say(f"curvature: loops of {pop.size} swimmers under {field.kind} (period {field.period:g}), order {order}")
-    device = _device(device)
+    device = resolve_device(device)
     cyc = periodic_cycles(pop, field, 2001, tol=tol, order=order, max_cycles=max_cycles, headstart=_headstart(sc),
                           device=device,
                           threads=threads, progress=False, allow_unsafe=bool(getattr(sc, "allow_unsafe", False)))
