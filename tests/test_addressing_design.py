@@ -181,3 +181,16 @@ def test_spread_families(tmp_path):
         assert s["robust_margin"] < s["margin"]
         assert abs(population[i, s["waveform"]]) < abs(nominal[i, s["waveform"]])  # spread slows the family
     assert "nominal design -> population means -> worst members" in d.text()
+
+
+def test_grid_library_with_many_segments(tmp_path, capsys):
+    """A 2 % band on the 16-point grid needs more than four segments: the order search then
+    starts from the highest field down and tries seeded permutations."""
+    root = Path(__file__).resolve().parents[1]
+    rc = cli(["design", str(root / "scenarios" / "design-grid.toml"), "--json", "--out", str(tmp_path),
+              "--set", "design.tolerance=0.02", "--no-progress"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert len(out["schedule"]) > 4
+    for g, target in out["targets"].items():
+        assert abs(out["achieved"][g] - target) <= 0.02 * abs(target)

@@ -201,7 +201,7 @@ class _Loop:
             key = self.keys[o.segments[0].waveform]
             p2 = self.plan(rows.T - a, [k if k == key else None for k in self.keys])
             if p2.feasible:
-                for c in orderings(p2.counts, spec.order, prefix=o.segments):
+                for c in orderings(p2.counts, spec.order, prefix=o.segments, lib=self.lib):
                     add("append", c)
             else:
                 why.append("append: " + "; ".join(p2.reasons))
@@ -213,7 +213,7 @@ def design(population, matrix: AddressingMatrix, spec: DesignSpec, **run) -> Des
     passed to the simulations."""
     loop = _Loop(population, matrix, spec, run)
     p0 = loop.plan(loop.rows.T)
-    first = orderings(p0.counts, spec.order)
+    first = orderings(p0.counts, spec.order, lib=loop.lib)
     loop.simulate(["plan"] * len(first), first, search=True)
     stopped = ""
     while not loop.rounds[-1].within and len(loop.rounds) < spec.max_rounds:

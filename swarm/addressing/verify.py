@@ -115,7 +115,8 @@ def evaluate(population: Population, lib: Library, candidates: list[list[Segment
     return out
 
 
-def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = ()) -> list[list[Segment]]:
+def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = (), lib: Library | None = None
+              ) -> list[list[Segment]]:
     """Candidate segment orders for the waveforms with counts > 0, after `prefix`: with
     "auto" every permutation up to MAX_PERMUTED segments, beyond that the order from the
     highest field down and random others (seeded), MAX_ORDERS in all; "library": library
