@@ -182,7 +182,9 @@ def table_rows(result: RunResult):
     return header, rows
 
 
-def write_outputs(result: RunResult, paths: dict, limit: int) -> dict:
+def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=()) -> dict:
+    """Write the outputs named in `paths` (table, recording, figure, json). extra_log and
+    extra_views go to the recording (more entities and their blueprint tabs)."""
     sc = result.scenario
     if "table" in paths:
         write_csv(paths["table"], *table_rows(result))
@@ -207,7 +209,8 @@ def write_outputs(result: RunResult, paths: dict, limit: int) -> dict:
             write_recording(paths["recording"], traj, sub, sc.field, groups=named, scenario_text=sc.text,
                             scenario_name=sc.name, mode=result.mode, steady=steady,
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
-                            population_index=idx, population_size=sc.population.size)
+                            population_index=idx, population_size=sc.population.size,
+                            extra_log=extra_log, extra_views=extra_views)
         if "figure" in paths:
             from .figures import write_figure
 

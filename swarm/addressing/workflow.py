@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ScenarioError
-from ..execute import recording_subset, run_scenario, subset_groups
+from ..execute import DEFAULT_RECORD_SWIMMERS, run_scenario
+from ..execute import write_outputs as write_run_outputs
 from ..io import write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
@@ -162,20 +163,9 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
     written["table"] = paths["table"]
     png = write_heatmap(paths["heatmap"], d.matrix, title=f"{d.scenario.name}: addressing matrix")
     written["heatmap"] = paths["heatmap"]
-    sc2 = rr_.scenario
-    traj = rr_.trajectory
-    idx = recording_subset(sc2.groups, sc2.output.record_swimmers or 200)
-    sub_groups = subset_groups(sc2.groups, idx)
-    from ..recording import write_recording
-
-    if idx.size < traj.x.shape[1]:
-        traj = replace(traj, x=traj.x[:, idx], status=traj.status[idx], final_x=traj.final_x[idx],
-                       steps=traj.steps[idx])
-    write_recording(paths["recording"], traj, sc2.population[idx], sc2.field,
-                    groups=[(g.name, g.slice) for g in sub_groups], scenario_text=d.designed_text,
-                    scenario_name=sc2.name, mode="simulate", population_index=idx,
-                    population_size=sc2.population.size,
-                    extra_log=lambda rec: log_design(rec, d.matrix, d.text(), png), extra_views=design_views())
+    limit = rr_.scenario.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
+    write_run_outputs(rr_, {"recording": paths["recording"]}, limit,
+                      extra_log=lambda rec: log_design(rec, d.matrix, d.text(), png), extra_views=design_views())
     written["recording"] = paths["recording"]
     written["report"] = paths["report"]
     write_json(paths["report"], {**d.report(), "written": written})
