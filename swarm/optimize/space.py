@@ -26,7 +26,6 @@ Constraint handling, in this order:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
