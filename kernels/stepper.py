@@ -37,6 +37,7 @@ class Tableau:
     e: wp.array(dtype=wp.float64)  # error weights b - b_embedded
     c: wp.array(dtype=wp.float64)  # stage times
     stages: wp.int32
+    gamma: wp.float64  # the common diagonal of the implicit stages
     exponent: wp.float64  # 1 / (embedded order + 1)
 
 
@@ -134,7 +135,7 @@ def attempt_step(it: Integrator, hs: f64, f: FieldTable, p: Piece, d: Design, ta
     K[0] = it.f
     h0v = piece_value(f, p, it.t)
     f0, J0 = shape_rate_jacobian(it.x[0], it.x[1], h0v * h0v, d, ctl.order)  # f0 equals it.f
-    Ainv = wp.inverse(wp.identity(2, dtype=wp.float64) - hs * tab.a[1, 1] * J0)
+    Ainv = wp.inverse(wp.identity(2, dtype=wp.float64) - hs * tab.gamma * J0)
     for i in range(1, tab.stages):
         base = it.x + hs * stage_sum(K, tab.a, i)
         hv = piece_value(f, p, it.t + tab.c[i] * hs)

@@ -99,6 +99,7 @@ def solver_structs(solver: Solver, device: str):
     tab.e = wp.array(m.error_weights, dtype=wp.float64, device=device)
     tab.c = wp.array(np.asarray(m.c, float), dtype=wp.float64, device=device)
     tab.stages = m.stages
+    tab.gamma = m.gamma
     tab.exponent = 1.0 / (m.embedded_order + 1)
     ctl = Controls()
     for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "h_min", "newton_tol", "beta1", "beta2"):

@@ -45,6 +45,12 @@ class ButcherTableau:
         return self.a.shape[0]
 
     @property
+    def gamma(self) -> float:
+        """The diagonal shared by the implicit stages (0 for an explicit method)."""
+        d = np.diag(self.a)
+        return float(d[d != 0][0]) if np.any(d != 0) else 0.0
+
+    @property
     def error_weights(self) -> np.ndarray:
         return np.asarray(self.b, float) - np.asarray(self.b_embedded, float)
 
