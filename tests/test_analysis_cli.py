@@ -173,9 +173,10 @@ def test_curvature_from_a_scenario(capsys, tmp_path):
     assert r["map"]["x12"][2] == 40 and r["map"]["f_min"] > 0
     rrd = tmp_path / "loops-test-curvature.rrd"
     ents = chunks_by_entity(rrd)
-    assert {"/config/opt_0/loop", "/config/opt_0/state", "/plots/opt_0/x2", "/plots/field"} <= set(ents)
-    t, x2 = scalar_series(ents["/plots/opt_0/x2"])
-    # the recorded centre-bead path covers one period and ends one displacement per cycle away
+    assert {"/config/opt_0/loop", "/config/opt_0/state", "/plots/displacement/opt_0", "/plots/field",
+            "/analysis/summary"} <= set(ents)
+    t, x2 = scalar_series(ents["/plots/displacement/opt_0"])
+    # the recorded swimmer path covers one period and ends one displacement per cycle away
     assert t[0] == pytest.approx(0) and t[-1] == pytest.approx(r["field"]["period"], rel=1e-6)
     assert x2[-1] == pytest.approx(s["displacement"], rel=1e-3)
     rows = list(csv.DictReader((tmp_path / "loops-test-curvature.csv").open()))

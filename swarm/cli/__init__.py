@@ -44,6 +44,9 @@ def main(argv=None) -> int:
     except InputError as e:
         print(f"swarm {args.command}: error: {e}", file=sys.stderr)
         return EXIT_INVALID
+    except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         print(f"swarm {args.command}: interrupted; no partial output was written", file=sys.stderr)
         return 130
