@@ -9,8 +9,8 @@
 from . import fields
 from .fields import Cosine, Samples, Schedule, Triangle
 from .population import DesignError, Population
-from .runs import SteadyState, Trajectory, simulate, steady_state
-from .solvers import KVAERNO3, KVAERNO5, ButcherTableau, Solver
+from .engine import SteadyState, Trajectory, simulate, steady_state
+from .solve import KVAERNO3, KVAERNO5, ButcherTableau, Solver
 from .status import Status
 from .units import DEFAULT_UNITS, Units
 

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 import swarm
-from swarm.addressing import DesignSpec, addressing_matrix, design, library, run_design, triangle
+from swarm.addressing import DesignSpec, addressing_matrix, design, library, triangle
+from swarm.workflows.design import run_design
 from swarm.addressing import designer as designer_mod
 from swarm.addressing.verify import Outcome, build_schedule
 from swarm.cli import main as cli
@@ -80,7 +81,7 @@ def test_outputs_heatmap_table_recording_report(pair_design):
     rep = json.loads(Path(w["report"]).read_text())
     assert rep["outcome"] == "ok" and rep["reproduced_max_diff"] == 0.0
     assert [r["round"] for r in rep["rounds_detail"]] == list(range(1, len(d.result.rounds) + 1))
-    from swarm.recording import read_recording
+    from swarm.outputs.recording import read_recording
 
     rec = read_recording(w["recording"])
     assert "/world/A/beads" in rec.entities and "/plots/field" in rec.entities

@@ -70,7 +70,7 @@ def test_validate_list_version_help():
 
 def test_failed_output_leaves_nothing_behind(tmp_path, monkeypatch):
     """An error while writing outputs never leaves a partial file."""
-    import swarm.execute as ex
+    import swarm.workflows.run as ex
 
     def boom(*a, **k):
         raise RuntimeError("disk full")

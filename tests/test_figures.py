@@ -6,7 +6,7 @@ from matplotlib.figure import Figure
 from matplotlib.image import imread
 
 import swarm
-from swarm.figures import write_figure
+from swarm.outputs.run_figure import write_figure
 
 FIELD = swarm.Triangle(1.02, 0.55, 0.59, phi0=0.3)
 POP = swarm.Population(l1=[13.2, 13.0, 13.4], l2=17.0, c1=[8.1, 6.0, 8.0], c2=[9.8, 6.9, 9.0])

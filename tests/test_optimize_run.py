@@ -10,7 +10,8 @@ import pytest
 
 import swarm.optimize.objective as objective
 from swarm.cli import main
-from swarm.optimize import evaluate_candidates, optimize, search, write_outputs
+from swarm.optimize import evaluate_candidates, search
+from swarm.workflows.optimize import optimize, write_outputs
 from swarm.optimize.record import read_history
 from swarm.scenario import load, shipped_dir
 
@@ -104,7 +105,7 @@ def test_cli_writes_a_scenario_that_swarm_run_reproduces(tmp_path, capsys):
     assert np.all(np.diff(hist["best"]) >= 0) and hist["best"][-1] == pytest.approx(best["velocity"], abs=1e-9)
     assert np.all(hist["generation_best"] <= hist["best"] + 1e-15) and np.all(hist["sigma"] > 0)
 
-    from swarm.recording import read_recording
+    from swarm.outputs.recording import read_recording
 
     rec = read_recording(info["recording_file"])
     assert rec.application_id == "swarm-optimize" and rec.has_blueprint

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import swarm
-from swarm.recording import read_recording, write_recording
-from swarm.recording import writer as writer_module
+from swarm.outputs.recording import read_recording, write_recording
+from swarm.outputs.recording import writer as writer_module
 
 SCENARIO = '[scenario]\nname = "test-triangle"\n\n[field]\nkind = "triangle"\nhi = 1.02\n'
 FIELD = swarm.Triangle(1.02, 0.55, 0.59, phi0=0.3)

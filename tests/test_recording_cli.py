@@ -6,7 +6,7 @@ import pytest
 
 import swarm
 from swarm.cli import main
-from swarm.recording import write_recording
+from swarm.outputs.recording import write_recording
 
 FIELD = swarm.Triangle(1.02, 0.55, 0.59, phi0=0.3)
 

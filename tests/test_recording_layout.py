@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from swarm.recording.layout import (LANE_SPACING, clean_positions, entity_key, lay_out, resolve_groups,
+from swarm.outputs.recording.layout import (LANE_SPACING, clean_positions, entity_key, lay_out, resolve_groups,
                                     select_samples, select_swimmers, spread)
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from swarm.execute import run_scenario
+from swarm.workflows.run import run_scenario
 from swarm.scenario import load, shipped_dir
 from swarm.status import Status
 

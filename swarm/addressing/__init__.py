@@ -7,13 +7,13 @@ every group of a swarm by its own target with one shared field (paper Fig. 6).
     m.group_velocity()          # (groups, waveforms), one engine batch
     selectivity(m)              # the selective waveform of each group
 
-    from swarm.addressing import run_design
+    from swarm.workflows.design import run_design
     d = run_design(swarm.scenario.load("scenarios/design-paper-pair.toml"))
     d.to_json()                 # what `swarm design --json` prints
 
 Modules: library (waveforms, grids), matrix (matrix, selectivity metric), planner (the
 MILP), verify (schedules, batched simulation), designer (plan / verify / re-plan loop),
-report (tables, heatmap, recording), spec ([design] section), workflow (`swarm design`).
+report (tables, heatmap, recording), spec ([design] section).
 """
 
 from .designer import DesignResult, Round, design
@@ -22,8 +22,7 @@ from .matrix import AddressingMatrix, Selectivity, addressing_matrix, margins, s
 from .planner import Plan, plan
 from .spec import DesignSpec, parse_design
 from .verify import Segment, build_schedule, evaluate
-from .workflow import DesignRun, run_design
 
-__all__ = ["AddressingMatrix", "DesignResult", "DesignRun", "DesignSpec", "Library", "Plan", "Round", "Segment",
+__all__ = ["AddressingMatrix", "DesignResult", "DesignSpec", "Library", "Plan", "Round", "Segment",
            "Selectivity", "Waveform", "addressing_matrix", "build_schedule", "cosine", "design", "evaluate", "grid",
-           "library", "margins", "parse_design", "plan", "run_design", "selectivity", "triangle"]
+           "library", "margins", "parse_design", "plan", "selectivity", "triangle"]

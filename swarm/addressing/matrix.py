@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..population import Population
-from ..runs import steady_state
-from ..solvers import Solver
+from ..engine import steady_state
+from ..solve import Solver
 from ..status import Status
 from .library import Library
 

@@ -8,7 +8,7 @@ import io
 
 import numpy as np
 
-from ..io import atomic_path, write_csv
+from ..outputs.io import atomic_path, write_csv
 from .designer import DesignResult
 from .matrix import AddressingMatrix, margins, selectivity
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..fields import Schedule
 from ..population import Population
-from ..runs import simulate
+from ..engine import simulate
 from ..status import Status
 from .library import Library
 

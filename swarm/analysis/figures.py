@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..io import atomic_path
+from ..outputs.io import atomic_path
 from . import bifurcation as bif
 from .phase import MARKERS, REGIMES, PhaseDiagram
 

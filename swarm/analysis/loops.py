@@ -10,7 +10,7 @@ import numpy as np
 
 from ..fields import Field, Triangle
 from ..population import Population
-from ..runs import simulate, steady_state
+from ..engine import simulate, steady_state
 from ..status import Status
 
 #: the quasi-static field of the paper's phase diagram: 0 -> 1 -> 0 at dh/dt = 1e-3

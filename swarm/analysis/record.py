@@ -9,7 +9,7 @@ import json
 
 import numpy as np
 
-from ..runs import Trajectory
+from ..engine import Trajectory
 from ..units import DEFAULT_UNITS, Units
 from .loops import Cycles
 
@@ -22,7 +22,7 @@ def write_cycles_recording(path, cycles: Cycles, labels, *, summary: dict | None
     import rerun as rr
     import rerun.blueprint as rrb
 
-    from ..recording import write_recording
+    from ..outputs.recording import write_recording
 
     labels = [str(s) for s in labels]
     n = cycles.x.shape[1]

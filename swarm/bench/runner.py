@@ -33,7 +33,7 @@ import numpy as np
 from .. import engine
 from ..fields import Triangle
 from ..population import Population
-from ..runs import steady_state
+from ..engine import steady_state
 from ..status import Status, status_counts
 from . import baseline
 

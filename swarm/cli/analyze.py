@@ -148,7 +148,7 @@ def register(sub):
 
 def bifurcation_main(args) -> int:
     from ..analysis import bifurcation as bif
-    from ..io import write_csv
+    from ..outputs.io import write_csv
 
     if not (np.isfinite(args.eps) and 0 < args.eps < 1):
         raise ScenarioError(f"--eps: the extensibility lmax/l must lie in (0, 1), got {args.eps!r}")
@@ -243,7 +243,7 @@ def phase_main(args) -> int:
     summary = pd.summary()
     files = {}
     if csv is not None:
-        from ..io import write_csv
+        from ..outputs.io import write_csv
 
         write_csv(csv, pd.header, pd.rows())
         files["table"] = str(csv)
@@ -352,7 +352,7 @@ def curvature_main(args) -> int:
               "swimmers": swimmers}
     files = {}
     if csv is not None:
-        from ..io import write_csv
+        from ..outputs.io import write_csv
 
         X, Y = np.meshgrid(cmap.x12, cmap.x23, indexing="xy")
         write_csv(csv, ["x12", "x23", "f"], zip(X.ravel(), Y.ravel(), cmap.f.ravel()))

@@ -65,7 +65,7 @@ def register(sub):
 
 def func(args) -> int:
     from ..bench import DEFAULT_SIZES, format_report, run_benchmark
-    from ..io import write_json
+    from ..outputs.io import write_json
 
     sizes = args.sizes or ([100, 1000] if args.quick else list(DEFAULT_SIZES))
     subset = args.subset or (10 if args.quick else 50)

@@ -26,7 +26,7 @@ def register(sub):
 
 
 def main(args) -> int:
-    from ..addressing.workflow import run_design
+    from ..workflows.design import run_design
     from ..scenario import load
 
     sc = load(args.scenario, args.overrides)

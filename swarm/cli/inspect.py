@@ -20,7 +20,7 @@ def register(sub) -> None:
 def summarize(path) -> dict:
     """The summary `swarm inspect` prints, as a dict. Raises ScenarioError for a missing,
     misnamed or unreadable file."""
-    from ..recording import read_recording
+    from ..outputs.recording import read_recording
 
     path = Path(path)
     if path.suffix != ".rrd":

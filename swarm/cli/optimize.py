@@ -69,7 +69,7 @@ def summary_text(result, info: dict) -> str:
 
 
 def main(args) -> int:
-    from ..optimize import optimize, write_outputs
+    from ..workflows.optimize import optimize, write_outputs
     from ..scenario import load
 
     sc = load(args.scenario, args.overrides)

@@ -6,7 +6,7 @@ import json
 import math
 import sys
 
-from ..execute import run_scenario
+from ..workflows.run import run_scenario
 from ..scenario import load
 from .options import add_scenario_run
 

@@ -3,9 +3,9 @@
 
     import swarm.scenario, swarm.optimize
     sc = swarm.scenario.load("scenarios/optimize-triangle.toml")
-    result = swarm.optimize.optimize(sc, generations=40)
+    result = swarm.workflows.optimize.optimize(sc, generations=40)
     result.best.score, result.best.pairs[0]          # velocity, {"swimmer": ..., "field": ...}
-    swarm.optimize.write_outputs(result, "out")      # scenario file, history CSV, recording
+    swarm.workflows.optimize.write_outputs(result, "out")      # scenario file, history CSV, recording
 
 Objectives: "velocity" (the steady-state velocity of one swimmer under its field) and
 "contrast" (K swimmers x K waveforms, score min_i (V_ii - max_{j != i} |V_ij|), see
@@ -15,11 +15,9 @@ swarm.optimize.contrast). Constraint handling is described in swarm.optimize.spa
 from .cmaes import DEFAULT_STRATEGY, SearchResult, search, strategy_names
 from .contrast import contrast_score, contrast_scores
 from .objective import EngineSettings, Evaluation, evaluate, evaluate_candidates
-from .run import Best, OptimizeResult, best_scenarios, engine_settings, optimize, reproduce, write_outputs
 from .space import DOMAIN, FAIL, MIN_GAP, Space
 from .spec import OptimizeSpec, parse_optimize
 
-__all__ = ["Best", "DEFAULT_STRATEGY", "DOMAIN", "EngineSettings", "Evaluation", "FAIL", "MIN_GAP", "OptimizeResult",
-           "OptimizeSpec", "SearchResult", "Space", "best_scenarios", "contrast_score", "contrast_scores",
-           "engine_settings", "evaluate", "evaluate_candidates", "optimize", "parse_optimize", "reproduce", "search",
-           "strategy_names", "write_outputs"]
+__all__ = ["DEFAULT_STRATEGY", "DOMAIN", "EngineSettings", "Evaluation", "FAIL", "MIN_GAP", 
+           "OptimizeSpec", "SearchResult", "Space", "contrast_score", "contrast_scores",
+           "evaluate", "evaluate_candidates", "parse_optimize", "search", "strategy_names"]

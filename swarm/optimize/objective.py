@@ -10,8 +10,8 @@ import numpy as np
 
 from ..fields import Field
 from ..population import Population
-from ..runs import SteadyState, steady_state
-from ..solvers import Solver
+from ..engine import SteadyState, steady_state
+from ..solve import Solver
 from ..status import Status
 from .contrast import contrast_score, pair_layout
 from .space import FAIL, Space

@@ -17,7 +17,7 @@ import json
 
 import numpy as np
 
-from ..io import atomic_path, write_csv
+from ..outputs.io import atomic_path, write_csv
 
 
 def history_table(result) -> tuple[list[str], list[list]]:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ..errors import ScenarioError
 from ..fields import Field
-from ..io import write_text
+from ..outputs.io import write_text
 from ..population import Population
 from .overrides import apply_overrides
 from .schema import Table

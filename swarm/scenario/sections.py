@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from ..errors import ScenarioError
 from ..fields import Cosine, FieldError, Samples, Schedule, Triangle
-from ..solvers import METHODS, Solver
+from ..solve import METHODS, Solver
 from .schema import Table
 
 FIELD_KINDS = ("triangle", "cosine", "schedule", "samples")

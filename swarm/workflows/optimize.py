@@ -13,9 +13,9 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..scenario import Scenario, write_scenario
-from .cmaes import Generation, SearchResult, search
-from .objective import EngineSettings, Evaluation, evaluate_candidates
-from .spec import OptimizeSpec
+from ..optimize.cmaes import Generation, SearchResult, search
+from ..optimize.objective import EngineSettings, Evaluation, evaluate_candidates
+from ..optimize.spec import OptimizeSpec
 
 
 @dataclass
@@ -75,7 +75,7 @@ class OptimizeResult:
             best = {"velocity": float(m[0, 0]), "search_velocity": float(self.best.matrix[0, 0]),
                     "params": flat_params(self.best.pairs[0])}
         else:
-            from .contrast import contrast_score, contrast_scores
+            from ..optimize.contrast import contrast_score, contrast_scores
 
             best = {"score": float(contrast_score(m)), "search_score": float(self.best.score),
                     "velocity": float(np.min(np.diagonal(m))), "contrasts": contrast_scores(m).tolist(),
@@ -217,7 +217,7 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
 
 def reproduce(paths: list, device: str | None = None) -> np.ndarray:
     """Run written scenario files as `swarm run` does; V[i, j] = velocity of swimmer j in file i."""
-    from ..execute import run_scenario
+    from .run import run_scenario
     from ..scenario import load
 
     rows = []
@@ -231,7 +231,7 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
     """Write the best scenario file(s), the history CSV and the recording into out_dir
     (atomically, each); then run the written scenario(s) and store the velocities in
     `result.reproduced`. Returns {"scenarios": [...], "history": ..., "recording": ...}."""
-    from .record import write_history, write_recording
+    from ..optimize.record import write_history, write_recording
 
     out = Path(out_dir)
     name = result.scenario.name

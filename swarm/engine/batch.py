@@ -9,12 +9,12 @@ from dataclasses import dataclass, field as dc_field
 import numpy as np
 import warp as wp
 
-from . import engine
-from .fields import Field
-from .population import Population
-from .solvers import Solver
-from .status import Status, status_counts
-from .units import DEFAULT_UNITS, Units
+from . import launch as engine
+from ..fields import Field
+from ..population import Population
+from ..solve import Solver
+from ..status import Status, status_counts
+from ..units import DEFAULT_UNITS, Units
 
 
 def _solver(solver: Solver | None, tol: float | None, order: int | None) -> Solver:
@@ -146,7 +146,7 @@ def steady_state(population: Population, field, tol: float = 1e-6, order: int = 
     solver = _solver(solver, tol, order)
     cycle_tol = solver.atol if cycle_tol is None else float(cycle_tol)
     device = engine.resolve_device(device)
-    from .kernels.runs import steady_kernel
+    from ..kernels.runs import steady_kernel
 
     periods = np.array([f.period for f in fields])
     h0 = min(solver.h0, periods.min() / 10)
@@ -213,7 +213,7 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
     solver = _solver(solver, tol, order)
     device = engine.resolve_device(device)
-    from .kernels.runs import simulate_kernel
+    from ..kernels.runs import simulate_kernel
 
     periods = [f.period for f in fields if f.period is not None]
     h0 = min([solver.h0] + [p / 10 for p in periods])

@@ -1,6 +1,6 @@
 """Rerun recordings of swarm runs.
 
-    from swarm.recording import write_recording, read_recording
+    from swarm.outputs.recording import write_recording, read_recording
     summary = write_recording("out/run.rrd", trajectory, population, field, groups=[("A", slice(0, 3))])
     rec = read_recording("out/run.rrd")
     t, x = rec.beads("A")          # logged times and bead positions (T, n, 3)

@@ -15,17 +15,17 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from ..execute import DEFAULT_RECORD_SWIMMERS, run_scenario
-from ..execute import write_outputs as write_run_outputs
-from ..io import write_json
+from .run import DEFAULT_RECORD_SWIMMERS, run_scenario
+from .run import write_outputs as write_run_outputs
+from ..outputs.io import write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
-from .designer import DesignResult, design
-from .matrix import AddressingMatrix, addressing_matrix, selectivity
-from .report import (design_views, log_design, matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
+from ..addressing.designer import DesignResult, design
+from ..addressing.matrix import AddressingMatrix, addressing_matrix, selectivity
+from ..addressing.report import (design_views, log_design, matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
                      write_heatmap, write_matrix_csv)
-from .spec import DesignSpec
-from .verify import schedule_json
+from ..addressing.spec import DesignSpec
+from ..addressing.verify import schedule_json
 
 DEFAULT_NAMES = {"scenario_file": "{name}-designed.toml", "recording": "{name}-design.rrd",
                  "heatmap": "{name}-matrix.png", "table": "{name}-matrix.csv", "report": "{name}-design.json"}

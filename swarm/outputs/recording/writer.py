@@ -13,7 +13,7 @@ import pyarrow as pa
 import rerun as rr
 
 from ..io import atomic_path
-from ..status import Status, status_counts, status_labels
+from ...status import Status, status_counts, status_labels
 from . import blueprint
 from .layout import (DEFAULT_MAX_SAMPLES, DEFAULT_MAX_SWIMMERS, SPRING_COLOR, clean_positions, group_color,
                      lay_out, resolve_groups, select_samples, select_swimmers)
@@ -287,7 +287,7 @@ def _field_range(field, t):
 
 
 def _version() -> str:
-    from .. import __version__
+    from ... import __version__
     return __version__
 
 

@@ -11,10 +11,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import warp as wp
 
-from .errors import DeviceError
-from .fields import Field
-from .population import PARAMS, Population
-from .solvers import Solver
+from ..errors import DeviceError
+from ..fields import Field
+from ..population import PARAMS, Population
+from ..solve import Solver
 
 wp.config.log_level = wp.LOG_WARNING
 _initialized = False
@@ -71,7 +71,7 @@ def default_threads() -> int:
 
 def field_struct(fields: list[Field], device: str):
     """The field bank the kernels read: all fields' piece tables back to back."""
-    from .kernels.field import FieldTable
+    from ..kernels.field import FieldTable
 
     tables = [f.table for f in fields]
     s = FieldTable()
@@ -89,7 +89,7 @@ def field_struct(fields: list[Field], device: str):
 
 
 def solver_structs(solver: Solver, device: str):
-    from .kernels.stepper import Controls, Tableau
+    from ..kernels.stepper import Controls, Tableau
 
     m = solver.method
     tab = Tableau()

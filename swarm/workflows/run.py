@@ -9,11 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import write_csv, write_json
-from .population import PARAMS
-from .runs import SteadyState, Trajectory, simulate, steady_state
-from .scenario import Group, Scenario
-from .status import Status, status_counts, status_labels
+from ..outputs.io import write_csv, write_json
+from ..population import PARAMS
+from ..engine import SteadyState, Trajectory, simulate, steady_state
+from ..scenario import Group, Scenario
+from ..status import Status, status_counts, status_labels
 
 DEFAULT_RECORD_SWIMMERS = 200  # swimmers drawn in a recording unless output.record_swimmers says otherwise
 
@@ -198,7 +198,7 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
         sub = sc.population[idx]
         named = [(g.name, g.slice) for g in groups]
         if "recording" in paths:
-            from .recording import DEFAULT_MAX_SAMPLES, write_recording
+            from ..outputs.recording import DEFAULT_MAX_SAMPLES, write_recording
 
             steady = None
             if result.steady is not None:
@@ -212,7 +212,7 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
                             population_index=idx, population_size=sc.population.size,
                             extra_log=extra_log, extra_views=extra_views)
         if "figure" in paths:
-            from .figures import write_figure
+            from ..outputs.run_figure import write_figure
 
             write_figure(paths["figure"], traj, sc.field, groups=named, population=sub, title=sc.name)
     if "json" in paths:

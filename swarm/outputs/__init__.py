@@ -1,0 +1,1 @@
+"""What the commands write: atomic files (io), figures and rerun recordings."""
