@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import swarm
-from swarm import DesignError, Population, Solver, Status
+from swarm import DesignError, Population, Status
 
 
 @pytest.mark.parametrize("kwargs,match", [
@@ -35,11 +35,11 @@ def test_labels_appear_in_errors():
 
 
 def test_statuses_are_reported_never_nan(triangle_optimum, triangle_field):
-    r = swarm.steady_state(triangle_optimum, triangle_field, solver=Solver(max_steps=20))
+    r = swarm.steady_state(triangle_optimum, triangle_field, max_steps=20)
     assert r.status[0] == Status.MAX_STEPS
     r = swarm.steady_state(triangle_optimum, triangle_field, max_cycles=1, cycle_tol=1e-14)
     assert r.status[0] == Status.NOT_PERIODIC and r.cycles[0] == 1
-    r = swarm.steady_state(triangle_optimum, triangle_field, solver=Solver(h_min=0.5))
+    r = swarm.steady_state(triangle_optimum, triangle_field, dt_min=0.5)
     assert r.status[0] in (Status.STEP_UNDERFLOW, Status.NEWTON_FAILURE, Status.LEFT_DOMAIN)
     assert np.all(np.isfinite(r.final_x))
     assert r.status_counts() == {Status(r.status[0]).label: 1}
@@ -56,7 +56,7 @@ def test_simulate_start_validation(triangle_optimum, triangle_field):
 
 def test_method_is_data_kvaerno3_agrees(triangle_optimum, triangle_field):
     r5 = swarm.steady_state(triangle_optimum, triangle_field)
-    r3 = swarm.steady_state(triangle_optimum, triangle_field, solver=Solver(method="kvaerno3", atol=1e-8))
+    r3 = swarm.steady_state(triangle_optimum, triangle_field, method="kvaerno3", atol=1e-8)
     assert abs(r3.velocity[0] - r5.velocity[0]) < 1e-4
     assert r3.steps[0] > r5.steps[0]  # lower order, smaller steps
 

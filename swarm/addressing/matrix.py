@@ -25,7 +25,7 @@ import numpy as np
 
 from ..population import Population
 from ..engine import steady_state
-from ..solve import Solver
+from ..solve import Settings
 from ..status import Status
 from .library import Library
 
@@ -96,14 +96,13 @@ class AddressingMatrix:
                 "velocity": [[None if not np.isfinite(x) else float(x) for x in row] for row in v]}
 
 
-def addressing_matrix(population: Population, groups, lib: Library, *, solver: Solver | None = None,
-                      headstart: float = 0.3, max_cycles: int = 20, cycle_tol: float | None = None,
-                      device: str | None = None, threads: int | None = None, progress: bool | None = None,
-                      allow_unsafe: bool = False) -> AddressingMatrix:
+def addressing_matrix(population: Population, groups, lib: Library, settings: Settings | None = None, *,
+                      progress: bool | None = None, allow_unsafe: bool = False, **overrides) -> AddressingMatrix:
     """Steady-state velocity of every swimmer of `population` under every waveform of `lib`.
 
     groups: [(name, slice)] covering the population (None: one group "swimmers"). All
-    N x W runs go to the engine in one steady_state call over a field bank."""
+    N x W runs go to the engine in one steady_state call over a field bank, with `settings`
+    and keyword overrides as for swarm.steady_state."""
     if groups is None:
         groups = [("swimmers", slice(0, population.size))]
     names = [g[0] for g in groups]
@@ -111,9 +110,8 @@ def addressing_matrix(population: Population, groups, lib: Library, *, solver: S
     n, w = population.size, len(lib)
     start = time.perf_counter()
     fidx = np.tile(np.arange(w, dtype=np.int32), n)
-    r = steady_state(population.repeat(w), lib.fields, headstart=headstart, max_cycles=max_cycles,
-                     field_index=fidx, cycle_tol=cycle_tol, solver=solver or Solver(), device=device,
-                     threads=threads, progress=progress, allow_unsafe=allow_unsafe)
+    r = steady_state(population.repeat(w), lib.fields, settings=settings, field_index=fidx, progress=progress,
+                     allow_unsafe=allow_unsafe, **overrides)
     shape = (n, w)
     return AddressingMatrix(names, slices, lib, r.velocity.reshape(shape), r.displacement.reshape(shape),
                             r.status.reshape(shape), r.cycles.reshape(shape), time.perf_counter() - start)

@@ -80,8 +80,8 @@ def _solver_of(sc):
     """(tol, order, max_cycles, device, threads) from a scenario's [solver], or the defaults."""
     if sc is None:
         return 1e-6, 6, 20, None, None
-    spec = sc.solver
-    return spec.solver.atol, spec.solver.order, spec.max_cycles, spec.device, spec.threads
+    s = sc.settings
+    return s.atol, s.order, s.max_cycles, s.device, s.threads
 
 
 def _common(p, scenario: bool, rrd: bool = True):

@@ -12,23 +12,18 @@ import warp as wp
 from . import launch as engine
 from ..fields import Field
 from ..population import Population
-from ..solve import Solver
+from ..solve import DEFAULT_SETTINGS, Settings
 from ..status import Status, status_counts
 from ..units import DEFAULT_UNITS, Units
 
 
-def _solver(solver: Solver | None, tol: float | None, order: int | None) -> Solver:
-    base = solver or Solver()
-    changes = {}
-    if tol is not None:
-        changes["atol"] = tol
-    if order is not None:
-        changes["order"] = order
-    if changes:
-        from dataclasses import replace
-
-        base = replace(base, **changes)
-    return base
+def resolve_settings(settings: Settings | None, overrides: dict) -> Settings:
+    """The run's settings: `settings` (default Settings()) with keyword overrides applied
+    (tol, order, headstart, max_cycles, cycle_tol, device, threads, any controller key)."""
+    base = settings if settings is not None else DEFAULT_SETTINGS
+    if not isinstance(base, Settings):
+        raise TypeError(f"settings: expected swarm.Settings, got {type(base).__name__}")
+    return base.with_(**overrides)
 
 
 def _check_inputs(population, field, field_index, allow_unsafe):
@@ -120,42 +115,38 @@ class Trajectory:
         return status_counts(self.status)
 
 
-def steady_state(population: Population, field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
-                 max_cycles: int = 20, *, field_index=None, cycle_tol: float | None = None, solver: Solver | None = None,
-                 device: str | None = None, threads: int | None = None, progress: bool | None = None,
-                 allow_unsafe: bool = False, units: Units = DEFAULT_UNITS) -> SteadyState:
+def steady_state(population: Population, field, settings: Settings | None = None, *, field_index=None,
+                 progress: bool | None = None, allow_unsafe: bool = False, units: Units = DEFAULT_UNITS,
+                 **overrides) -> SteadyState:
     """Steady-state velocity of every swimmer under a periodic field.
 
     Each swimmer starts collapsed at t0 = -headstart * P, is integrated to t = 0 and then
-    cycle by cycle until the change of (x12, x23) over one period is below `cycle_tol`
-    (default `tol`), at most `max_cycles` cycles; all inside the kernel. `tol` is the
-    absolute local error tolerance; `order` the hydrodynamic order (0, 1, 3, 4, 6).
+    cycle by cycle until the change of (x12, x23) over one period is below the cycle
+    tolerance, at most max_cycles cycles; all inside the kernel. How it is integrated is
+    `settings` (swarm.Settings); keyword overrides change single settings, e.g. tol=1e-8
+    (absolute local error tolerance), order=4 (hydrodynamic order), max_cycles=50.
 
     `field` is one field shared by all swimmers, or a list of fields with `field_index`
     (swimmer i runs under fields[field_index[i]]; omitted: one field per swimmer) so that
     swimmers x waveforms run as one batch.
     """
+    settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
     for i, f in enumerate(fields):
         if f.period is None:
             raise ValueError(f"field[{i}]: steady_state needs a periodic field, {f!r} has no period")
-    if not np.isfinite(headstart) or headstart < 0:
-        raise ValueError(f"headstart: must be a non-negative number of periods, got {headstart!r}")
-    if int(max_cycles) != max_cycles or max_cycles < 1:
-        raise ValueError(f"max_cycles: must be a whole number >= 1, got {max_cycles!r}")
-    solver = _solver(solver, tol, order)
-    cycle_tol = solver.atol if cycle_tol is None else float(cycle_tol)
-    device = engine.resolve_device(device)
+    device = engine.resolve_device(settings.device)
     from ..kernels.runs import steady_kernel
 
     periods = np.array([f.period for f in fields])
-    h0 = min(solver.h0, periods.min() / 10)
-    scalars = [float(headstart), int(max_cycles), cycle_tol, h0, np.zeros(0), np.zeros((1, 1, 3))]
+    dt0 = min(settings.controller.dt0, periods.min() / 10)
+    scalars = [float(settings.headstart), int(settings.max_cycles), settings.periodic_tol, dt0, np.zeros(0),
+               np.zeros((1, 1, 3))]
     outputs = {"velocity": (wp.float64, (), 0), "displacement": (wp.float64, (), 0), "cycles": (wp.int32, (), 0),
                "final_t": (wp.float64, (), 0), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
                "steps": (wp.int32, (), 0)}
-    r = engine.launch_sharded(steady_kernel, population, fields, solver, scalars, {"field_index": fidx}, outputs,
-                              device, threads, progress, desc="steady state")
+    r = engine.launch_sharded(steady_kernel, population, fields, settings, scalars, {"field_index": fidx}, outputs,
+                              device, settings.threads, progress, desc="steady state")
     period = float(periods[0]) if len(fields) == 1 else periods[fidx]
     return SteadyState(period=period, units=units, **r)
 
@@ -193,17 +184,18 @@ def check_start(population: Population, x0) -> np.ndarray:
     return np.ascontiguousarray(x0)
 
 
-def simulate(population: Population, field, t0: float, t1: float, samples=201, x0=None, order: int = 6, *,
-             field_index=None, tol: float | None = None, solver: Solver | None = None, device: str | None = None,
-             threads: int | None = None, progress: bool | None = None, allow_unsafe: bool = False,
-             units: Units = DEFAULT_UNITS) -> Trajectory:
+def simulate(population: Population, field, t0: float, t1: float, samples=201, x0=None,
+             settings: Settings | None = None, *, field_index=None, progress: bool | None = None,
+             allow_unsafe: bool = False, units: Units = DEFAULT_UNITS, **overrides) -> Trajectory:
     """Integrate every swimmer from t0 to t1 under the shared field.
 
     x0: bead positions (N, 3) or (3,); None starts each swimmer collapsed at t0 (SPEC
     section 3). samples: a count of evenly spaced times or an array of times in [t0, t1];
     values between steps come from cubic Hermite interpolation of the accepted steps.
     Only the samples are stored: memory is O(T N). `field` may be a list of fields with
-    `field_index`, as for steady_state."""
+    `field_index`, as for steady_state; `settings` and keyword overrides as for
+    steady_state."""
+    settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
     t0, t1 = float(t0), float(t1)
     if not (np.isfinite(t0) and np.isfinite(t1)) or t1 < t0:
@@ -211,15 +203,14 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     ts = sample_times(t0, t1, samples)
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
-    solver = _solver(solver, tol, order)
-    device = engine.resolve_device(device)
+    device = engine.resolve_device(settings.device)
     from ..kernels.runs import simulate_kernel
 
     periods = [f.period for f in fields if f.period is not None]
-    h0 = min([solver.h0] + [p / 10 for p in periods])
-    scalars = [int(collapsed), t0, t1, h0, ts]
+    dt0 = min([settings.controller.dt0] + [p / 10 for p in periods])
+    scalars = [int(collapsed), t0, t1, dt0, ts]
     outputs = {"x": (wp.float64, (ts.size, 3), 1), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
                "steps": (wp.int32, (), 0)}
-    r = engine.launch_sharded(simulate_kernel, population, fields, solver, scalars, {"field_index": fidx, "x0": x0},
-                              outputs, device, threads, progress, desc="simulate")
+    r = engine.launch_sharded(simulate_kernel, population, fields, settings, scalars, {"field_index": fidx, "x0": x0},
+                              outputs, device, settings.threads, progress, desc="simulate")
     return Trajectory(t=ts, units=units, **r)

@@ -14,7 +14,7 @@ import warp as wp
 from ..errors import DeviceError
 from ..fields import Field
 from ..population import PARAMS, Population
-from ..solve import Solver
+from ..solve import Settings
 
 wp.config.log_level = wp.LOG_WARNING
 _initialized = False
@@ -88,10 +88,11 @@ def field_struct(fields: list[Field], device: str):
     return s
 
 
-def solver_structs(solver: Solver, device: str):
+def solver_structs(settings: Settings, device: str):
+    """The method (Tableau) and the controls (Controls) of a run as the kernels read them."""
     from ..kernels.stepper import Controls, Tableau
 
-    m = solver.method
+    m = settings.method
     tab = Tableau()
     tab.a = wp.array(m.a, dtype=wp.float64, device=device)
     tab.pred = wp.array(m.pred, dtype=wp.float64, device=device)
@@ -101,13 +102,16 @@ def solver_structs(solver: Solver, device: str):
     tab.stages = m.stages
     tab.gamma = m.gamma
     tab.exponent = 1.0 / (m.embedded_order + 1)
+    c = settings.controller
     ctl = Controls()
-    for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "h_min", "newton_tol", "beta1", "beta2"):
-        setattr(ctl, name, float(getattr(solver, name)))
-    ctl.h_max = float(min(solver.h_max, 1e300))
-    ctl.max_newton = int(solver.max_newton)
-    ctl.max_steps = int(solver.max_steps)
-    ctl.order = int(solver.order)
+    for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "beta1", "beta2"):
+        setattr(ctl, name, float(getattr(c, name)))
+    ctl.h_min = float(c.dt_min)
+    ctl.h_max = float(min(c.dt_max, 1e300))
+    ctl.newton_tol = float(settings.newton.tol)
+    ctl.max_newton = int(settings.newton.max_iter)
+    ctl.max_steps = int(c.max_steps)
+    ctl.order = int(settings.order)
     return tab, ctl
 
 
@@ -141,7 +145,7 @@ class Progress:
             self.bar.close()
 
 
-def launch_sharded(kernel, population: Population, fields: list[Field], solver: Solver, scalars: list,
+def launch_sharded(kernel, population: Population, fields: list[Field], settings: Settings, scalars: list,
                    per_swimmer_in: dict, outputs: dict, device: str, threads: int | None = None,
                    progress: bool | None = None, desc: str = "swimmers", shard_size: int | None = None):
     """Launch `kernel` over the population shard by shard.
@@ -154,7 +158,7 @@ def launch_sharded(kernel, population: Population, fields: list[Field], solver: 
     init()
     n = population.size
     fstruct = field_struct(fields, device)
-    tab, ctl = solver_structs(solver, device)
+    tab, ctl = solver_structs(settings, device)
     shared = [wp.array(v, dtype=wp.float64, device=device) if isinstance(v, np.ndarray) else v for v in scalars]
     results = {}
     for name, (dtype, shape, axis) in outputs.items():

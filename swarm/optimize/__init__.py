@@ -14,10 +14,10 @@ swarm.optimize.contrast). Constraint handling is described in swarm.optimize.spa
 
 from .cmaes import DEFAULT_STRATEGY, SearchResult, search, strategy_names
 from .contrast import contrast_score, contrast_scores
-from .objective import EngineSettings, Evaluation, evaluate, evaluate_candidates
+from .objective import Evaluation, evaluate, evaluate_candidates
 from .space import DOMAIN, FAIL, MIN_GAP, Space
 from .spec import OptimizeSpec, parse_optimize
 
-__all__ = ["DEFAULT_STRATEGY", "DOMAIN", "EngineSettings", "Evaluation", "FAIL", "MIN_GAP", 
+__all__ = ["DEFAULT_STRATEGY", "DOMAIN", "Evaluation", "FAIL", "MIN_GAP", 
            "OptimizeSpec", "SearchResult", "Space", "contrast_score", "contrast_scores",
            "evaluate", "evaluate_candidates", "parse_optimize", "search", "strategy_names"]

@@ -11,7 +11,7 @@ import numpy as np
 from ..fields import Field
 from ..population import Population
 from ..engine import SteadyState, steady_state
-from ..solve import Solver
+from ..solve import DEFAULT_SETTINGS, Settings
 from ..status import Status
 from .contrast import contrast_score, pair_layout
 from .space import FAIL, Space
@@ -19,28 +19,13 @@ from .space import FAIL, Space
 OBJECTIVES = ("velocity", "contrast")
 
 
-@dataclass(frozen=True)
-class EngineSettings:
-    """How each steady-state velocity is computed (taken from the scenario's [solver] and
-    [run] sections, so that the written scenario reproduces the optimizer's numbers)."""
-
-    solver: Solver = Solver()
-    headstart: float = 0.3
-    max_cycles: int = 20
-    cycle_tol: float | None = None
-    device: str | None = None
-    threads: int | None = None
-
-
 def evaluate(pop: Population, fields: list[Field], field_index=None,
-             engine: EngineSettings = EngineSettings()) -> SteadyState:
+             settings: Settings = DEFAULT_SETTINGS) -> SteadyState:
     """Steady state of swimmer i under fields[field_index[i]] for every i, in one launch.
 
     field_index omitted: one field per swimmer. This is the engine's field bank
     (`swarm.steady_state` with a list of fields)."""
-    return steady_state(pop, list(fields), field_index=field_index, max_cycles=engine.max_cycles,
-                        headstart=engine.headstart, cycle_tol=engine.cycle_tol, solver=engine.solver,
-                        device=engine.device, threads=engine.threads, progress=False)
+    return steady_state(pop, list(fields), settings=settings, field_index=field_index, progress=False)
 
 
 @dataclass
@@ -63,7 +48,7 @@ class Evaluation:
     runs: int
 
 
-def evaluate_candidates(space: Space, u, objective: str = "velocity", engine: EngineSettings = EngineSettings(),
+def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: Settings = DEFAULT_SETTINGS,
                         penalty: float = 1.0) -> Evaluation:
     """Fitness of the points u (n, dim) of the unit cube (see swarm.optimize.space for the
     constraint handling). objective "velocity" (K = 1): V[0, 0]; "contrast": the
@@ -86,7 +71,7 @@ def evaluate_candidates(space: Space, u, objective: str = "velocity", engine: En
         c_of = cand[ci]
         j_of, i_of = np.tile(sw, cand.size), np.tile(wf, cand.size)
         pop = Population(**{name: p[name][c_of, j_of] for name in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")})
-        res = evaluate(pop, fields, (ci * k + i_of).astype(np.int32), engine)
+        res = evaluate(pop, fields, (ci * k + i_of).astype(np.int32), settings)
         runs = pop.size
         v = res.velocity.reshape(cand.size, k, k)
         good = (res.status == Status.OK).reshape(cand.size, -1).all(axis=1) & np.isfinite(v).all(axis=(1, 2))

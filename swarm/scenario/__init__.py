@@ -15,7 +15,8 @@ from ..outputs.io import write_text
 from ..population import Population
 from .overrides import apply_overrides
 from .schema import Table
-from .sections import OutputSpec, RunSpec, SolverSpec, parse_field, parse_output, parse_run, parse_solver
+from ..solve import Settings
+from .sections import OutputSpec, RunSpec, parse_field, parse_output, parse_run, parse_solver
 from .swimmers import Group, parse_swimmers
 from .writer import dumps as _dumps
 
@@ -30,7 +31,7 @@ TOP_KEYS = ("scenario", "solver", "swimmers", "field", "run", "output", *SECTION
 class Scenario:
     name: str
     description: str
-    solver: SolverSpec
+    settings: Settings  # from [solver] (and the [run] headstart)
     population: Population | None
     groups: list[Group]
     field: Field | None
@@ -78,12 +79,12 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     name = meta.take("name", "string", required=True, check=lambda s: s.strip() != "", why="must not be empty")
     description = meta.take("description", "string", "")
     meta.done()
-    solver = parse_solver(top.take("solver", "table", {}))
     swimmers = top.raw("swimmers")
     population, groups = parse_swimmers(swimmers) if swimmers is not None else (None, [])
     fdata = top.take("field", "table", None)
     fld, allow_unsafe = parse_field(fdata) if fdata is not None else (None, False)
     run = parse_run(top.take("run", "table", {}))
+    settings = parse_solver(top.take("solver", "table", {}), run.headstart)
     output = parse_output(top.take("output", "table", {}))
     sections = {k: _extra_section(k, top.take(k, "table")) for k in SECTION_PARSERS if top.has(k)}
     top.done(", ".join(TOP_KEYS))
@@ -95,7 +96,7 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     if run.mode == "steady" and fld is not None and fld.period is None:
         raise ScenarioError(f"run.mode: 'steady' needs a periodic field; field.kind = {fld.kind!r} has no period "
                             "(use mode = 'simulate' or a periodic field)")
-    return Scenario(name, description, solver, population, groups, fld, allow_unsafe, run, output, raw, text,
+    return Scenario(name, description, settings, population, groups, fld, allow_unsafe, run, output, raw, text,
                     path, sections)
 
 
@@ -140,5 +141,5 @@ def shipped_dir() -> Path:
     return Path(importlib.import_module("swarm.scenarios").__path__[0])
 
 
-__all__ = ["Group", "OutputSpec", "RunSpec", "Scenario", "SolverSpec", "dumps", "from_dict", "load", "loads",
+__all__ = ["Group", "OutputSpec", "RunSpec", "Scenario", "dumps", "from_dict", "load", "loads",
            "shipped_dir", "write_scenario"]

@@ -6,23 +6,15 @@ from dataclasses import dataclass
 
 from ..errors import ScenarioError
 from ..fields import Cosine, FieldError, Samples, Schedule, Triangle
-from ..solve import METHODS, Solver
+from ..solve import METHODS, PIController, Settings
 from .schema import Table
 
 FIELD_KINDS = ("triangle", "cosine", "schedule", "samples")
 DEVICES = ("cpu", "cuda", "auto")
 
 
-@dataclass(frozen=True)
-class SolverSpec:
-    solver: Solver
-    max_cycles: int
-    cycle_tol: float | None
-    device: str
-    threads: int | None
-
-
-def parse_solver(data) -> SolverSpec:
+def parse_solver(data, headstart: float = 0.3) -> Settings:
+    """The run's Settings from the [solver] table (and the [run] headstart)."""
     t = Table(data or {}, "solver")
     tol = t.number("tol", 1e-6, positive=True)
     rtol = t.number("rtol", 0.0, nonneg=True)
@@ -34,8 +26,12 @@ def parse_solver(data) -> SolverSpec:
     device = t.take("device", "string", "cpu", choices=DEVICES)
     threads = t.take("threads", "int", None, check=lambda n: n >= 1, why="must be >= 1")
     t.done()
-    solver = Solver(method=method, atol=tol, rtol=rtol, order=order, max_steps=max_steps)
-    return SolverSpec(solver, max_cycles, cycle_tol, device, threads)
+    try:
+        return Settings(method=method, controller=PIController(atol=tol, rtol=rtol, max_steps=max_steps), order=order,
+                        headstart=headstart, max_cycles=max_cycles, cycle_tol=cycle_tol, device=device,
+                        threads=threads)
+    except ValueError as e:
+        raise ScenarioError(str(e)) from None
 
 
 def parse_field(data, path: str = "field"):

@@ -1,5 +1,8 @@
-"""How the engine integrates: methods as data (tableaux) and the solver settings."""
+"""How the engine integrates: methods as data (tableaux) and the one settings value of a
+run (method, step-size controller, root finder, hydrodynamic order, cycles, device)."""
 
-from .tableaux import KVAERNO3, KVAERNO5, METHODS, ButcherTableau, Solver
+from .settings import DEFAULT_SETTINGS, HYDRODYNAMIC_ORDERS, Newton, PIController, Settings
+from .tableaux import KVAERNO3, KVAERNO5, METHODS, ButcherTableau
 
-__all__ = ["ButcherTableau", "KVAERNO3", "KVAERNO5", "METHODS", "Solver"]
+__all__ = ["ButcherTableau", "DEFAULT_SETTINGS", "HYDRODYNAMIC_ORDERS", "KVAERNO3", "KVAERNO5", "METHODS", "Newton",
+           "PIController", "Settings"]

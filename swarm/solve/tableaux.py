@@ -1,5 +1,5 @@
 """Integration methods as data: a method is its Butcher tableau, read by the one generic
-stepper in kernels/stepper.py. Step-size control and Newton settings live beside it."""
+stepper in kernels/stepper.py. Step-size control and the root finder are in settings.py."""
 
 from dataclasses import dataclass, field
 
@@ -97,50 +97,3 @@ def _kvaerno3() -> ButcherTableau:
 KVAERNO5 = _kvaerno5()
 KVAERNO3 = _kvaerno3()
 METHODS = {t.name: t for t in (KVAERNO5, KVAERNO3)}
-
-
-@dataclass(frozen=True)
-class Solver:
-    """Accuracy and control settings of one run.
-
-    atol/rtol: local error tolerance on (x12, x23, x2) in an RMS norm (the paper: 1e-6, 0).
-    order: hydrodynamic expansion order of the mobility (0, 1, 3, 4 or 6).
-    Step control is PI (Gustafsson): after an accepted step
-    h *= clip(safety * err^(-beta1/k) * err_prev^(beta2/k), fac_min, fac_max), k = q + 1
-    with q the embedded order; after a rejection h *= safety * err^(-1/k) (on a second
-    rejection at the same time, with the error's observed order in h instead of q).
-    Stages are solved by simplified Newton iterations, stopped when the estimated
-    remaining correction is below newton_tol (in units of the tolerance).
-    """
-
-    method: ButcherTableau = field(default=KVAERNO5)
-    atol: float = 1e-6
-    rtol: float = 0.0
-    order: int = 6
-    safety: float = 0.9
-    fac_min: float = 0.2
-    fac_max: float = 10.0
-    h_min: float = 1e-12
-    h_max: float = np.inf
-    h0: float = 1e-4
-    newton_tol: float = 0.03
-    beta1: float = 0.6
-    beta2: float = 0.2
-    max_newton: int = 10
-    max_steps: int = 2_000_000
-
-    def __post_init__(self):
-        if isinstance(self.method, str):
-            if self.method not in METHODS:
-                raise ValueError(f"solver.method: unknown method {self.method!r}; choose from {sorted(METHODS)}")
-            object.__setattr__(self, "method", METHODS[self.method])
-        if self.order not in (0, 1, 3, 4, 6):
-            raise ValueError(f"solver.order: must be 0, 1, 3, 4 or 6, got {self.order!r}")
-        for name in ("atol", "rtol", "h_min", "h0", "newton_tol"):
-            v = getattr(self, name)
-            if not np.isfinite(v) or v < 0 or (name != "rtol" and v == 0):
-                raise ValueError(f"solver.{name}: must be a positive finite number, got {v!r}")
-        if self.atol == 0 and self.rtol == 0:
-            raise ValueError("solver: atol and rtol cannot both be zero")
-        if self.max_steps < 1 or self.max_newton < 1:
-            raise ValueError("solver: max_steps and max_newton must be at least 1")

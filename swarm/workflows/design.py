@@ -122,19 +122,17 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         raise ScenarioError("design: missing (a [design] section is required for swarm design)")
     sc.require_swimmers()
     spec.check_groups([g.name for g in sc.groups])
-    ss = sc.solver
-    common = dict(solver=ss.solver, device=device or ss.device, threads=ss.threads, allow_unsafe=spec.allow_unsafe)
+    settings = sc.settings.with_(device=device, headstart=spec.headstart)
+    common = dict(settings=settings, allow_unsafe=spec.allow_unsafe)
     start = time.perf_counter()
     groups = [(g.name, g.slice) for g in sc.groups]
-    matrix = addressing_matrix(sc.population, groups, spec.library, headstart=spec.headstart,
-                               max_cycles=ss.max_cycles, cycle_tol=ss.cycle_tol, progress=progress, **common)
+    matrix = addressing_matrix(sc.population, groups, spec.library, progress=progress, **common)
     nominal = None
     if any(g.count > 1 for g in sc.groups):  # spread: the same library for each group's mean design
         pop = sc.population
         centers = Population(*[[float(getattr(pop, k)[g.slice].mean()) for g in sc.groups] for k in PARAMS])
         nominal = addressing_matrix(centers, [(g.name, slice(i, i + 1)) for i, g in enumerate(sc.groups)],
-                                    spec.library, headstart=spec.headstart, max_cycles=ss.max_cycles,
-                                    cycle_tol=ss.cycle_tol, progress=False, **common)
+                                    spec.library, progress=False, **common)
     result = design(sc.population, matrix, spec, **common)
     paths = output_paths(sc, spec, out_dir)
     out_name = Path(paths["scenario_file"]).stem
@@ -147,7 +145,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     if not all(np.array_equal(getattr(designed_sc.population, k), getattr(sc.population, k))
                for k in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")):
         raise RuntimeError("designed scenario: its swimmers do not reproduce the design population")
-    rr_ = run_scenario(designed_sc, device=common["device"], write=False, progress=False)
+    rr_ = run_scenario(designed_sc, device=device, write=False, progress=False)
     elapsed = time.perf_counter() - start
     out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), elapsed, nominal=nominal)
     if write:

@@ -14,7 +14,8 @@ import numpy as np
 from ..errors import ScenarioError
 from ..scenario import Scenario, write_scenario
 from ..optimize.cmaes import Generation, SearchResult, search
-from ..optimize.objective import EngineSettings, Evaluation, evaluate_candidates
+from ..optimize.objective import Evaluation, evaluate_candidates
+from ..solve import Settings
 from ..optimize.spec import OptimizeSpec
 
 
@@ -51,7 +52,7 @@ class OptimizeResult:
 
     scenario: Scenario
     spec: OptimizeSpec
-    engine: EngineSettings
+    settings: Settings
     best: Best
     search: SearchResult
     records: list[GenerationRecord]
@@ -94,12 +95,6 @@ def flat_params(pair: dict) -> dict:
     return {**pair["swimmer"], **{k: v for k, v in pair["field"].items() if k != "kind"}}
 
 
-def engine_settings(sc: Scenario, device: str | None = None) -> EngineSettings:
-    """The steady-state settings of a scenario ([solver], [run].headstart)."""
-    s = sc.solver
-    return EngineSettings(s.solver, sc.run.headstart, s.max_cycles, s.cycle_tol, device or s.device, s.threads)
-
-
 def _progress_bar(total: int, enabled: bool | None, label: str):
     if enabled is None:
         enabled = sys.stderr.isatty()
@@ -125,12 +120,12 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     if changes.get("generations", 1) < 1 or changes.get("population", 4) < 4 or changes.get("seed", 0) < 0:
         raise ScenarioError("optimize: generations must be >= 1, population >= 4 and seed >= 0")
     spec = replace(spec, **changes)
-    engine = engine_settings(sc, device)
+    settings = sc.settings.with_(device=device)
     space, best, records = spec.space, Best(), []
     evals = [0]
 
     def fitness(u):
-        ev = evaluate_candidates(space, u, spec.objective, engine, spec.penalty)
+        ev = evaluate_candidates(space, u, spec.objective, settings, spec.penalty)
         return ev.fitness, ev
 
     label = "velocity" if spec.objective == "velocity" else "contrast"
@@ -173,7 +168,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     elapsed = time.perf_counter() - t0
     if best.u is None:
         raise RuntimeError("optimize: no feasible candidate in any generation (check the bounds and the start)")
-    return OptimizeResult(sc, spec, engine, best, result, records, elapsed)
+    return OptimizeResult(sc, spec, settings, best, result, records, elapsed)
 
 
 # --- the best design as runnable scenario files -----------------------------------------
@@ -191,7 +186,7 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
     common = {}
     if "solver" in sc.raw:
         common["solver"] = dict(sc.raw["solver"])
-    run = {"mode": "steady", "headstart": result.engine.headstart}
+    run = {"mode": "steady", "headstart": result.settings.headstart}
     header = (f"# written by `swarm optimize` from scenario {sc.name!r}: objective {sp.objective}, "
               f"{sp.field_class} class, strategy {sp.strategy}, seed {sp.seed},\n"
               f"# best found in generation {best.generation} of {result.generations} "
@@ -243,5 +238,5 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
         written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))
     result.written = written
     if verify:
-        result.reproduced = reproduce(written["scenarios"], result.engine.device)
+        result.reproduced = reproduce(written["scenarios"], result.settings.device)
     return written

@@ -130,18 +130,16 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
                  progress: bool | None = None, write: bool = True) -> RunResult:
     sc.require_swimmers()
     sc.require_field()
-    spec, run, pop, fld = sc.solver, sc.run, sc.population, sc.field
-    device = device or spec.device
-    common = dict(solver=spec.solver, device=device, threads=spec.threads, progress=progress,
-                  allow_unsafe=sc.allow_unsafe)
+    run, pop, fld = sc.run, sc.population, sc.field
+    settings = sc.settings.with_(device=device)
+    common = dict(settings=settings, progress=progress, allow_unsafe=sc.allow_unsafe)
     paths = output_paths(sc, out_dir) if write else {}
     want_traj = bool({"recording", "figure"} & set(paths))
     limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     t_start = time.perf_counter()
     steady, traj, recorded = None, None, np.arange(pop.size)
     if run.mode == "steady" or run.start == "steady":
-        steady = steady_state(pop, fld, headstart=run.headstart, max_cycles=spec.max_cycles,
-                              cycle_tol=spec.cycle_tol, **common)
+        steady = steady_state(pop, fld, **common)
     if run.mode == "simulate":
         span = run.span(fld.period)
         x0, t0 = None, run.t0
