@@ -12,4 +12,8 @@ class DeviceError(ValueError):
     """A device that is not available here or not understood."""
 
 
-InputError = (ScenarioError, DesignError, FieldError, UnsafeFieldError, DeviceError)
+class ClusterError(ValueError):
+    """A Dask scheduler that cannot be reached, has no workers, or whose workers cannot run swarm."""
+
+
+InputError = (ScenarioError, DesignError, FieldError, UnsafeFieldError, DeviceError, ClusterError)

@@ -8,7 +8,7 @@ import importlib
 import sys
 
 # subcommand modules, in the order `swarm --help` lists them
-COMMANDS = ["run", "validate", "list", "inspect", "design", "optimize", "analyze", "bench"]
+COMMANDS = ["run", "validate", "list", "inspect", "design", "optimize", "analyze", "cluster", "bench"]
 
 EXIT_INVALID = 2  # invalid input: nothing was run, nothing was written
 

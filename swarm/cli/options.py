@@ -10,9 +10,20 @@ def add_set(p, example: str = "--set solver.order=4 --set swimmers[0].c1=7.5"):
 
 def add_scenario_run(p, out_help: str, set_example: str = "--set solver.order=4 --set swimmers[0].c1=7.5",
                      out_default=None):
-    """--json, --out, --device, --set and --no-progress, as every scenario-running command has them."""
+    """--json, --out, --device, --set, --no-progress, --cluster and --resume, as every
+    scenario-running command has them."""
     p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", default=out_default, help=out_help)
     p.add_argument("--device", choices=DEVICES, help="override solver.device")
     add_set(p, set_example)
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    add_cluster(p)
+
+
+def add_cluster(p):
+    """--cluster and --resume: where the engine batches run, and reuse of finished chunks."""
+    p.add_argument("--cluster", metavar="ADDRESS", help="run the engine batches on a Dask cluster: a scheduler "
+                   "address (tcp://host:8786) or local:N (N worker processes on this machine); overrides "
+                   "[cluster].address. Results are the same as a local run")
+    p.add_argument("--resume", action="store_true", help="with a cluster: reuse the finished chunks in "
+                   "DIR/NAME.parts/ whose inputs match, compute only the rest")

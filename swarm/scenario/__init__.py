@@ -23,7 +23,8 @@ from .writer import dumps as _dumps
 # extra sections parsed by the feature that owns them: name -> "module:function"
 SECTION_PARSERS = {"design": "swarm.addressing.spec:parse_design",
                    "optimize": "swarm.optimize.spec:parse_optimize",
-                   "analysis": "swarm.analysis.spec:parse_analysis"}
+                   "analysis": "swarm.analysis.spec:parse_analysis",
+                   "cluster": "swarm.cluster.spec:parse_cluster"}
 TOP_KEYS = ("scenario", "solver", "swimmers", "field", "run", "output", *SECTION_PARSERS)
 
 
@@ -88,7 +89,7 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     output = parse_output(top.take("output", "table", {}))
     sections = {k: _extra_section(k, top.take(k, "table")) for k in SECTION_PARSERS if top.has(k)}
     top.done(", ".join(TOP_KEYS))
-    if not sections:
+    if not set(sections) - {"cluster"}:  # a plain run (a [cluster] section only says where it runs)
         if population is None:
             raise ScenarioError("swimmers: missing (at least one [[swimmers]] group is required)")
         if fld is None:

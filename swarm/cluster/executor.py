@@ -1,0 +1,120 @@
+"""The Dask executor of the engine's chunks: `map(fn, chunks)` submits one task per chunk,
+writes each finished chunk as a part (when a part store is set) the moment it arrives,
+counts finished swimmers as they arrive from any worker, and yields the results in chunk
+order. A chunk whose part is already on disk (resume) is not submitted. A worker that dies
+loses nothing: the scheduler reruns its chunks elsewhere (each swimmer is independent, so
+the result is the same)."""
+
+from __future__ import annotations
+
+import uuid
+
+from ..errors import ClusterError
+from .connect import Connection, connect
+from .parts import PartStore, chunk_key
+from .spec import DEFAULT_CHUNK
+
+
+class DaskExecutor:
+    """Runs chunks as Dask tasks on `client`. chunk: swimmers per task; parts: a PartStore
+    (checkpoints) or None; retries: extra attempts of a chunk that raised on a worker."""
+
+    kind = "dask"
+
+    def __init__(self, client, chunk: int = DEFAULT_CHUNK, parts: PartStore | None = None, retries: int = 2,
+                 connection: Connection | None = None):
+        self.client = client
+        self.chunk = int(chunk)
+        self.parts = parts
+        self.retries = int(retries)
+        self.connection = connection
+        self.submitted = 0  # chunks sent to workers by this executor (not counting reused parts)
+
+    def chunk_size(self, n: int) -> int:
+        """Swimmers per chunk for a batch of n."""
+        return max(1, min(self.chunk, n))
+
+    def map(self, fn, chunks, progress=None):
+        """fn(chunk) for every chunk on the cluster; results in chunk order. progress(m) is
+        called with the swimmer count of each chunk as it finishes (in any order)."""
+        from distributed import as_completed
+        from distributed.scheduler import KilledWorker
+
+        chunks = list(chunks)
+        results = [None] * len(chunks)
+        keys = [chunk_key((fn, c)) for c in chunks] if self.parts is not None else [None] * len(chunks)
+        pending = {}
+        token = uuid.uuid4().hex[:12]
+        for i, c in enumerate(chunks):
+            reused = self.parts.get(keys[i]) if self.parts is not None else None
+            if reused is not None:
+                results[i] = reused
+                if progress:
+                    progress(_count(reused))
+                continue
+            fut = self.client.submit(fn, c, key=f"swarm-chunk-{token}-{i}", pure=False, retries=self.retries)
+            pending[fut] = i
+        self.submitted += len(pending)
+        done = [r is not None for r in results]
+        nxt = 0
+        try:
+            for fut in as_completed(list(pending)):
+                i = pending.pop(fut)
+                try:
+                    r = fut.result()
+                except KilledWorker as e:
+                    raise ClusterError(f"cluster: chunk {i} killed the workers that ran it ({e}); "
+                                       "too little memory per worker?") from None
+                fut.release()
+                if self.parts is not None:
+                    self.parts.put(keys[i], r, i)
+                results[i], done[i] = r, True
+                if progress:
+                    progress(_count(r))
+                while nxt < len(chunks) and done[nxt]:
+                    yield results[nxt]
+                    results[nxt] = None
+                    nxt += 1
+            while nxt < len(chunks):
+                yield results[nxt]
+                nxt += 1
+        finally:
+            for fut in pending:
+                fut.cancel()
+
+    def close(self):
+        if self.connection is not None:
+            self.connection.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __repr__(self):
+        return f"DaskExecutor({self.client.scheduler.address}, chunk={self.chunk}, parts={self.parts})"
+
+
+def _count(result: dict) -> int:
+    """Swimmers in a chunk's result (the length of its per-swimmer status array)."""
+    return int(len(result["status"]))
+
+
+def executor(target, chunk: int | None = None, parts=None, resume: bool = False) -> DaskExecutor:
+    """A Dask executor for the engine from a distributed.Client, a scheduler address
+    ("tcp://host:8786"), "local:N" (a LocalCluster of N single-threaded worker processes,
+    closed with the executor) or a ClusterSpec. parts: a folder for checkpoints (one
+    Parquet file per finished chunk); resume: reuse the parts whose inputs match.
+
+        with swarm.cluster.executor("local:2") as ex:
+            res = swarm.steady_state(pop, field, executor=ex)
+    """
+    from .spec import ClusterSpec
+
+    conn = connect(target)
+    size = chunk if chunk is not None else (target.chunk if isinstance(target, ClusterSpec) else DEFAULT_CHUNK)
+    store = None
+    if parts is not None:
+        store = parts if isinstance(parts, PartStore) else PartStore(parts, resume=resume)
+    return DaskExecutor(conn.client, chunk=size, parts=store, connection=conn)

@@ -1,0 +1,148 @@
+"""Checkpoints of a distributed run: one Parquet file per finished chunk in `DIR/NAME.parts/`.
+
+A part is named by a hash of everything its chunk computes from (the kernel, the swimmers'
+designs, the field table, the settings and the run's scalars), so a resumed run reuses
+exactly the parts whose inputs match and recomputes the rest. Each part holds the chunk's
+result arrays (one list column per array, shape and dtype in the column metadata), is
+written to a temporary file and renamed into place: a part on disk is always complete."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "swarm-part-1"
+
+
+def chunk_key(chunk) -> str:
+    """A hex digest of a chunk's inputs: numpy arrays by dtype, shape and bytes; dataclasses,
+    mappings and sequences by their items; other values by repr (exact for floats)."""
+    h = hashlib.sha256(FORMAT.encode())
+    _feed(h, chunk)
+    return h.hexdigest()
+
+
+def _feed(h, v):
+    if isinstance(v, np.ndarray):
+        a = np.ascontiguousarray(v)
+        h.update(f"nd{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    elif dataclasses.is_dataclass(v) and not isinstance(v, type):
+        h.update(f"dc{type(v).__qualname__}(".encode())
+        for f in dataclasses.fields(v):
+            h.update(f.name.encode() + b"=")
+            _feed(h, getattr(v, f.name))
+        h.update(b")")
+    elif isinstance(v, dict):
+        h.update(b"{")
+        for k in sorted(v, key=repr):
+            _feed(h, k)
+            h.update(b":")
+            _feed(h, v[k])
+        h.update(b"}")
+    elif isinstance(v, (list, tuple)):
+        h.update(b"[" if isinstance(v, list) else b"(")
+        for x in v:
+            _feed(h, x)
+            h.update(b",")
+        h.update(b"]")
+    elif isinstance(v, (np.generic, int, float, str, bytes, bool, type(None))):
+        h.update(f"{type(v).__name__}:{v!r};".encode())
+    elif callable(v):
+        h.update(f"fn{getattr(v, '__module__', '')}.{getattr(v, '__qualname__', repr(v))};".encode())
+    else:
+        raise TypeError(f"chunk: cannot hash a {type(v).__name__} (chunks carry numpy arrays and plain values)")
+
+
+class PartStore:
+    """The folder of parts of one run. `get(key)` -> result dict or None; `put(key, result,
+    index)` writes atomically. `reused` and `written` count this session's parts."""
+
+    def __init__(self, folder, resume: bool = False):
+        self.folder = Path(folder)
+        self.resume = resume
+        self.reused = 0
+        self.written = 0
+
+    def path(self, key: str) -> Path:
+        return self.folder / f"{key[:32]}.parquet"
+
+    def get(self, key: str) -> dict | None:
+        if not self.resume:
+            return None
+        p = self.path(key)
+        if not p.is_file():
+            return None
+        try:
+            out = read_part(p, key)
+        except Exception:  # unreadable or from other inputs: recompute it
+            return None
+        if out is not None:
+            self.reused += 1
+        return out
+
+    def put(self, key: str, result: dict, index: int | None = None) -> Path:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        p = self.path(key)
+        write_part(p, key, result, index)
+        self.written += 1
+        return p
+
+    def __repr__(self):
+        return f"PartStore({str(self.folder)!r}, resume={self.resume})"
+
+
+def write_part(path: Path, key: str, result: dict, index: int | None = None):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    cols, fields = [], []
+    for name, a in result.items():
+        a = np.asarray(a)
+        if a.dtype not in (np.float64, np.int32, np.int64, np.bool_):
+            raise TypeError(f"part {name}: unsupported dtype {a.dtype}")
+        meta = {"shape": json.dumps(list(a.shape)), "dtype": a.dtype.str}
+        typ = pa.list_(pa.from_numpy_dtype(a.dtype))
+        fields.append(pa.field(name, typ, metadata=meta))
+        cols.append(pa.array([a.ravel()], type=typ))
+    schema = pa.schema(fields, metadata={"format": FORMAT, "key": key,
+                                         "index": "" if index is None else str(int(index))})
+    table = pa.Table.from_arrays(cols, schema=schema)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def read_part(path: Path, key: str | None = None) -> dict | None:
+    """The result dict of a part; None when it belongs to other inputs than `key`."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    meta = table.schema.metadata or {}
+    if meta.get(b"format") != FORMAT.encode() or (key is not None and meta.get(b"key") != key.encode()):
+        return None
+    out = {}
+    for f in table.schema:
+        shape = tuple(json.loads(f.metadata[b"shape"]))
+        dtype = np.dtype(f.metadata[b"dtype"].decode())
+        flat = table.column(f.name).combine_chunks().values.to_numpy(zero_copy_only=False)
+        out[f.name] = np.ascontiguousarray(flat.astype(dtype, copy=False).reshape(shape))
+    return out
+
+
+def parts_folder(out_dir, name: str) -> Path:
+    """Where a run named `name` keeps its parts: DIR/NAME.parts (DIR: the output folder, else .)."""
+    return Path(out_dir or ".") / f"{name}.parts"
