@@ -7,7 +7,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field as dc_field
 
 import numpy as np
-import warp as wp
 
 from . import launch as engine
 from ..fields import Field
@@ -117,7 +116,7 @@ class Trajectory:
 
 def steady_state(population: Population, field, settings: Settings | None = None, *, field_index=None,
                  progress: bool | None = None, allow_unsafe: bool = False, units: Units = DEFAULT_UNITS,
-                 **overrides) -> SteadyState:
+                 executor=None, **overrides) -> SteadyState:
     """Steady-state velocity of every swimmer under a periodic field.
 
     Each swimmer starts collapsed at t0 = -headstart * P, is integrated to t = 0 and then
@@ -128,7 +127,8 @@ def steady_state(population: Population, field, settings: Settings | None = None
 
     `field` is one field shared by all swimmers, or a list of fields with `field_index`
     (swimmer i runs under fields[field_index[i]]; omitted: one field per swimmer) so that
-    swimmers x waveforms run as one batch.
+    swimmers x waveforms run as one batch. `executor` runs the chunks of the batch (None:
+    threads of this process; see swarm.engine.launch for the interface).
     """
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
@@ -136,17 +136,12 @@ def steady_state(population: Population, field, settings: Settings | None = None
         if f.period is None:
             raise ValueError(f"field[{i}]: steady_state needs a periodic field, {f!r} has no period")
     device = engine.resolve_device(settings.device)
-    from ..kernels.runs import steady_kernel
-
     periods = np.array([f.period for f in fields])
     dt0 = min(settings.controller.dt0, periods.min() / 10)
-    scalars = [float(settings.headstart), int(settings.max_cycles), settings.periodic_tol, dt0, np.zeros(0),
-               np.zeros((1, 1, 3))]
-    outputs = {"velocity": (wp.float64, (), 0), "displacement": (wp.float64, (), 0), "cycles": (wp.int32, (), 0),
-               "final_t": (wp.float64, (), 0), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
-               "steps": (wp.int32, (), 0)}
-    r = engine.launch_sharded(steady_kernel, population, fields, settings, scalars, {"field_index": fidx}, outputs,
-                              device, settings.threads, progress, desc="steady state")
+    params = {"headstart": float(settings.headstart), "max_cycles": int(settings.max_cycles),
+              "cycle_tol": float(settings.periodic_tol), "dt0": float(dt0)}
+    r = engine.launch_sharded("steady", population, fields, settings, params, {"field_index": fidx}, device,
+                              progress, desc="steady state", executor=executor)
     period = float(periods[0]) if len(fields) == 1 else periods[fidx]
     return SteadyState(period=period, units=units, **r)
 
@@ -186,15 +181,15 @@ def check_start(population: Population, x0) -> np.ndarray:
 
 def simulate(population: Population, field, t0: float, t1: float, samples=201, x0=None,
              settings: Settings | None = None, *, field_index=None, progress: bool | None = None,
-             allow_unsafe: bool = False, units: Units = DEFAULT_UNITS, **overrides) -> Trajectory:
+             allow_unsafe: bool = False, units: Units = DEFAULT_UNITS, executor=None, **overrides) -> Trajectory:
     """Integrate every swimmer from t0 to t1 under the shared field.
 
     x0: bead positions (N, 3) or (3,); None starts each swimmer collapsed at t0 (SPEC
     section 3). samples: a count of evenly spaced times or an array of times in [t0, t1];
     values between steps come from cubic Hermite interpolation of the accepted steps.
     Only the samples are stored: memory is O(T N). `field` may be a list of fields with
-    `field_index`, as for steady_state; `settings` and keyword overrides as for
-    steady_state."""
+    `field_index`, as for steady_state; `settings`, `executor` and keyword overrides as
+    for steady_state."""
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
     t0, t1 = float(t0), float(t1)
@@ -204,13 +199,9 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
     device = engine.resolve_device(settings.device)
-    from ..kernels.runs import simulate_kernel
-
     periods = [f.period for f in fields if f.period is not None]
     dt0 = min([settings.controller.dt0] + [p / 10 for p in periods])
-    scalars = [int(collapsed), t0, t1, dt0, ts]
-    outputs = {"x": (wp.float64, (ts.size, 3), 1), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
-               "steps": (wp.int32, (), 0)}
-    r = engine.launch_sharded(simulate_kernel, population, fields, settings, scalars, {"field_index": fidx, "x0": x0},
-                              outputs, device, settings.threads, progress, desc="simulate")
+    params = {"collapsed": int(collapsed), "t0": t0, "t1": t1, "dt0": float(dt0), "sample_t": ts}
+    r = engine.launch_sharded("simulate", population, fields, settings, params, {"field_index": fidx, "x0": x0},
+                              device, progress, desc="simulate", executor=executor)
     return Trajectory(t=ts, units=units, **r)

@@ -1,6 +1,23 @@
-"""Thin host side of the kernels: device choice, the structs the kernels read, and
-sharded launches from a thread pool (one Warp CPU launch runs on one core and releases
-the GIL, so shards in parallel use every core; a CUDA device gets the whole population)."""
+"""Thin host side of the kernels: device choice and batches run as chunks by an executor.
+
+A batch (all swimmers of one steady_state or simulate call) is cut into chunks
+(swarm.engine.chunk.Chunk: numpy arrays and plain values only, picklable);
+`run_chunk(chunk) -> dict[str, np.ndarray]` is a pure function that integrates one chunk
+in the process that calls it. `launch_sharded` makes the chunks, hands them to an
+executor and assembles the results in swimmer order. Results are bit-identical whatever
+the chunking, the executor or the number of workers: every swimmer is independent.
+
+The executor interface (what `steady_state(..., executor=...)` and
+`simulate(..., executor=...)` accept):
+
+    executor.map(fn, chunks) -> iterable of fn(chunk), in the order of `chunks`
+    executor.chunk_size      -> optional attribute: swimmers per chunk (None: the default)
+
+`concurrent.futures` executors satisfy it as they are. The default, LocalExecutor, runs
+the chunks on a pool of `settings.threads` threads (one Warp CPU launch runs on one core
+and releases the GIL, so chunks in parallel use every core); a CUDA device gets the whole
+population as one chunk. Progress counts finished swimmers as the results come back.
+"""
 
 from __future__ import annotations
 
@@ -15,6 +32,7 @@ from ..errors import DeviceError
 from ..fields import Field
 from ..population import PARAMS, Population
 from ..solve import Settings
+from .chunk import SWIMMER_AXIS, Chunk, FieldBank, run_chunk
 
 wp.config.log_level = wp.LOG_WARNING
 _initialized = False
@@ -69,55 +87,11 @@ def default_threads() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def field_struct(fields: list[Field], device: str):
-    """The field bank the kernels read: all fields' piece tables back to back."""
-    from ..kernels.field import FieldTable
-
-    tables = [f.table for f in fields]
-    s = FieldTable()
-    f64 = wp.float64
-    s.start = wp.array(np.concatenate([t.knots[:-1] for t in tables]), dtype=f64, device=device)
-    s.stop = wp.array(np.concatenate([t.knots[1:] for t in tables]), dtype=f64, device=device)
-    s.kind = wp.array(np.concatenate([t.kind for t in tables]).astype(np.int32), dtype=wp.int32, device=device)
-    s.coef = wp.array(np.concatenate([t.coef for t in tables]), dtype=wp.vec4d, device=device)
-    n = np.array([t.n for t in tables], np.int32)
-    s.first = wp.array(np.concatenate([[0], np.cumsum(n)[:-1]]).astype(np.int32), dtype=wp.int32, device=device)
-    s.n = wp.array(n, dtype=wp.int32, device=device)
-    s.period = wp.array([float(t.period) for t in tables], dtype=f64, device=device)
-    s.shift = wp.array([float(t.shift) for t in tables], dtype=f64, device=device)
-    return s
-
-
-def solver_structs(settings: Settings, device: str):
-    """The method (Tableau) and the controls (Controls) of a run as the kernels read them."""
-    from ..kernels.stepper import Controls, Tableau
-
-    m = settings.method
-    tab = Tableau()
-    tab.a = wp.array(m.a, dtype=wp.float64, device=device)
-    tab.pred = wp.array(m.pred, dtype=wp.float64, device=device)
-    tab.b = wp.array(np.asarray(m.b, float), dtype=wp.float64, device=device)
-    tab.e = wp.array(m.error_weights, dtype=wp.float64, device=device)
-    tab.c = wp.array(np.asarray(m.c, float), dtype=wp.float64, device=device)
-    tab.stages = m.stages
-    tab.gamma = m.gamma
-    tab.exponent = 1.0 / (m.embedded_order + 1)
-    c = settings.controller
-    ctl = Controls()
-    for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "beta1", "beta2"):
-        setattr(ctl, name, float(getattr(c, name)))
-    ctl.h_min = float(c.dt_min)
-    ctl.h_max = float(min(c.dt_max, 1e300))
-    ctl.newton_tol = float(settings.newton.tol)
-    ctl.max_newton = int(settings.newton.max_iter)
-    ctl.max_steps = int(c.max_steps)
-    ctl.order = int(settings.order)
-    return tab, ctl
-
-
 def shards(n: int, device: str, threads: int | None, shard_size: int | None = None) -> list[tuple[int, int]]:
     """Contiguous [lo, hi) index ranges; several per thread so the pool balances load."""
-    if device != "cpu":
+    if n == 0:
+        return [(0, 0)]
+    if device != "cpu" and shard_size is None:
         return [(0, n)]
     threads = threads or default_threads()
     size = shard_size or max(1, min(256, -(-n // (4 * threads))))
@@ -145,57 +119,79 @@ class Progress:
             self.bar.close()
 
 
-def launch_sharded(kernel, population: Population, fields: list[Field], settings: Settings, scalars: list,
-                   per_swimmer_in: dict, outputs: dict, device: str, threads: int | None = None,
-                   progress: bool | None = None, desc: str = "swimmers", shard_size: int | None = None):
-    """Launch `kernel` over the population shard by shard.
+class LocalExecutor:
+    """Runs chunks in this process: on a pool of `threads` threads when there are several
+    (CPU), inline otherwise (one chunk, e.g. a CUDA launch of the whole population)."""
 
-    Inputs are (design arrays, field, tableau, controls, *scalars-and-shared-arrays,
-    *per-swimmer inputs sliced per shard, *outputs). Per-swimmer inputs keep their numpy
-    dtype (int32 or float64). `outputs` maps a name to
-    (dtype, trailing shape, axis of the swimmer index); results come back as numpy arrays.
-    """
+    chunk_size = None  # no preference: shards() decides
+
+    def __init__(self, threads: int | None = None):
+        self.threads = threads or default_threads()
+
+    def map(self, fn, chunks):
+        chunks = list(chunks)
+        if len(chunks) <= 1 or self.threads == 1:
+            yield from map(fn, chunks)
+            return
+        with ThreadPoolExecutor(max_workers=self.threads) as pool:
+            yield from pool.map(fn, chunks)
+
+
+def make_chunks(kind: str, population: Population, fields: list[Field], settings: Settings, device: str,
+                params: dict, inputs: dict, spans: list[tuple[int, int]]) -> list[Chunk]:
+    """One Chunk per [lo, hi) span. `inputs` are per-swimmer arrays (first axis the
+    swimmer); inputs["field_index"] indexes `fields`. Each chunk carries only the fields
+    its swimmers use, its field_index renumbered into them."""
+    tables = [f.table for f in fields]
+    design = population.arrays()
+    fidx = np.asarray(inputs["field_index"], np.int32)
+    chunks = []
+    for lo, hi in spans:
+        used, local = np.unique(fidx[lo:hi], return_inverse=True) if hi > lo else (np.zeros(1, int), fidx[:0])
+        ins = {k: np.ascontiguousarray(v[lo:hi]) for k, v in inputs.items()}
+        ins["field_index"] = local.astype(np.int32).reshape(-1)
+        chunks.append(Chunk(kind=kind, lo=lo, design={k: design[k][lo:hi] for k in PARAMS},
+                            bank=FieldBank.of([tables[i] for i in used]), settings=settings, device=device,
+                            params=params, inputs=ins))
+    return chunks
+
+
+def assemble(chunks: list[Chunk], results, n: int, on_chunk=None) -> dict[str, np.ndarray]:
+    """Chunk results (an iterable in chunk order) placed in swimmer order."""
+    out = {}
+    for chunk, r in zip(chunks, results):
+        for name, a in r.items():
+            axis = SWIMMER_AXIS.get(name, 0)
+            if name not in out:
+                shape = list(a.shape)
+                shape[axis] = n
+                out[name] = np.zeros(shape, a.dtype)
+            idx = [slice(None)] * a.ndim
+            idx[axis] = slice(chunk.lo, chunk.lo + chunk.size)
+            out[name][tuple(idx)] = a
+        if on_chunk is not None:
+            on_chunk(chunk.size)
+    return out
+
+
+def launch_sharded(kind: str, population: Population, fields: list[Field], settings: Settings, params: dict,
+                   inputs: dict, device: str, progress=None, desc: str = "swimmers", executor=None,
+                   shard_size: int | None = None) -> dict[str, np.ndarray]:
+    """Run a batch of kind 'steady' or 'simulate': make chunks, executor.map(run_chunk,
+    chunks), assemble the results in swimmer order. `progress`: True / False / None (a bar
+    on stderr when it is a terminal) or a callable given the number of swimmers of each
+    finished chunk. `executor`: None runs locally (LocalExecutor(settings.threads)); see the
+    module docstring for the interface."""
     init()
     n = population.size
-    fstruct = field_struct(fields, device)
-    tab, ctl = solver_structs(settings, device)
-    shared = [wp.array(v, dtype=wp.float64, device=device) if isinstance(v, np.ndarray) else v for v in scalars]
-    results = {}
-    for name, (dtype, shape, axis) in outputs.items():
-        full = list(shape)
-        full.insert(axis, n)
-        results[name] = np.zeros(full, dtype=np.int32 if dtype is wp.int32 else np.float64)
-    design = population.arrays()
-
-    def run(span):
-        lo, hi = span
-        m = hi - lo
-        ins = [wp.array(design[k][lo:hi], dtype=wp.float64, device=device) for k in PARAMS]
-        ins += [fstruct, tab, ctl]
-        ins += shared
-        ins += [wp.array(np.ascontiguousarray(v[lo:hi]), dtype=wp.int32 if v.dtype == np.int32 else wp.float64,
-                         device=device) for v in per_swimmer_in.values()]
-        outs = {}
-        for name, (dtype, shape, axis) in outputs.items():
-            full = list(shape)
-            full.insert(axis, m)
-            outs[name] = wp.zeros(tuple(full), dtype=dtype, device=device)
-        wp.launch(kernel, dim=m, inputs=ins + list(outs.values()), device=device)
-        for name, (dtype, shape, axis) in outputs.items():
-            idx = [slice(None)] * (len(shape) + 1)
-            idx[axis] = slice(lo, hi)
-            results[name][tuple(idx)] = outs[name].numpy()
-        return m
-
-    spans = shards(n, device, threads, shard_size)
-    bar = Progress(n, desc, progress)
+    if executor is None:
+        executor = LocalExecutor(settings.threads)
+    size = shard_size or getattr(executor, "chunk_size", None)
+    spans = shards(n, device, settings.threads, size)
+    chunks = make_chunks(kind, population, fields, settings, device, params, inputs, spans)
+    bar = None if callable(progress) else Progress(n, desc, progress)
     try:
-        if len(spans) == 1:
-            bar.update(run(spans[0]))
-        else:
-            with ThreadPoolExecutor(max_workers=threads or default_threads()) as pool:
-                for m in pool.map(run, spans):
-                    bar.update(m)
+        return assemble(chunks, executor.map(run_chunk, chunks), n, progress if bar is None else bar.update)
     finally:
-        bar.close()
-    return results
+        if bar is not None:
+            bar.close()

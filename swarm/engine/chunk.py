@@ -1,0 +1,155 @@
+"""A chunk: the unit of work of an engine batch, and the pure function that runs it.
+
+A `Chunk` holds only numpy arrays and plain values (the run kind, its swimmers' design
+arrays, the fields they use as a `FieldBank`, the Settings value, the run's parameters and
+the per-swimmer inputs), so it pickles and can run in another process or on another
+machine. `run_chunk(chunk)` builds the Warp arrays and structs inside the executing process
+(the kernels are compiled once, then loaded from the Warp kernel cache on first use) and
+returns the outputs as numpy arrays. Every swimmer is integrated independently, so a
+swimmer's result does not depend on which chunk it is in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..population import PARAMS
+from ..solve import Settings
+
+KINDS = ("steady", "simulate")
+
+
+@dataclass(frozen=True)
+class FieldBank:
+    """Piece tables of several fields back to back, as the kernels' FieldTable reads them:
+    field i owns pieces first[i] .. first[i] + n[i] - 1."""
+
+    start: np.ndarray
+    stop: np.ndarray
+    kind: np.ndarray
+    coef: np.ndarray
+    first: np.ndarray
+    n: np.ndarray
+    period: np.ndarray
+    shift: np.ndarray
+
+    @classmethod
+    def of(cls, tables) -> "FieldBank":
+        """The bank of a list of swarm.fields.PieceTable."""
+        n = np.array([t.n for t in tables], np.int32)
+        return cls(start=np.concatenate([t.knots[:-1] for t in tables]).astype(np.float64),
+                   stop=np.concatenate([t.knots[1:] for t in tables]).astype(np.float64),
+                   kind=np.concatenate([t.kind for t in tables]).astype(np.int32),
+                   coef=np.concatenate([t.coef for t in tables]).astype(np.float64).reshape(-1, 4),
+                   first=np.concatenate([[0], np.cumsum(n)[:-1]]).astype(np.int32), n=n,
+                   period=np.array([float(t.period) for t in tables]),
+                   shift=np.array([float(t.shift) for t in tables]))
+
+    def struct(self, device: str):
+        from ..kernels.field import FieldTable
+
+        return fill(FieldTable, self.__dict__, device)
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """Swimmers lo .. lo + size - 1 of a batch of kind 'steady' or 'simulate'.
+
+    design: the six design arrays (swarm.population.PARAMS) of these swimmers; bank: the
+    fields they use; settings: how to integrate; device: where ('cpu', 'cuda:0');
+    params: run-wide values (scalars and shared arrays such as the sample times);
+    inputs: per-swimmer arrays whose first axis is the swimmer (field_index into `bank`,
+    start positions x0)."""
+
+    kind: str
+    lo: int
+    design: dict
+    bank: FieldBank
+    settings: Settings
+    device: str
+    params: dict
+    inputs: dict
+
+    @property
+    def size(self) -> int:
+        return int(self.design[PARAMS[0]].size)
+
+
+def fill(struct_type, values: dict, device: str):
+    """A Warp struct of `struct_type` with every field taken from `values` by name; array
+    fields get Warp arrays of the declared dtype, scalars are cast."""
+    import warp as wp
+
+    s = struct_type()
+    for name, var in struct_type.vars.items():
+        v = values[name]
+        if wp.types.is_array(var.type):
+            v = wp.array(np.ascontiguousarray(v), dtype=var.type.dtype, device=device)
+        else:
+            v = var.type(v) if var.type in (wp.int32, wp.float64) else v
+        setattr(s, name, v)
+    return s
+
+
+def solver_structs(settings: Settings, device: str):
+    """The method (Tableau) and the controls (Controls) of a run as the kernels read them."""
+    from ..kernels.stepper import Controls, Tableau
+
+    m = settings.method
+    tab = fill(Tableau, {"a": m.a, "pred": m.pred, "b": np.asarray(m.b, float), "e": m.error_weights,
+                         "c": np.asarray(m.c, float), "stages": m.stages, "gamma": m.gamma,
+                         "exponent": 1.0 / (m.embedded_order + 1)}, device)
+    c = settings.controller
+    ctl = {name: float(getattr(c, name)) for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "beta1", "beta2")}
+    ctl.update(h_min=float(c.dt_min), h_max=float(min(c.dt_max, 1e300)), newton_tol=float(settings.newton.tol),
+               max_newton=int(settings.newton.max_iter), max_steps=int(c.max_steps), order=int(settings.order))
+    return tab, fill(Controls, ctl, device)
+
+
+def output_shapes(chunk: Chunk) -> dict:
+    """name -> (numpy dtype, shape) of the outputs of `chunk`; the swimmer axis is the one
+    of size chunk.size (axis 1 for the samples x, axis 0 otherwise)."""
+    m = chunk.size
+    common = {"final_x": (np.float64, (m, 3)), "status": (np.int32, (m,)), "steps": (np.int32, (m,))}
+    if chunk.kind == "steady":
+        return {"velocity": (np.float64, (m,)), "displacement": (np.float64, (m,)), "cycles": (np.int32, (m,)),
+                "final_t": (np.float64, (m,)), **common}
+    return {"x": (np.float64, (chunk.params["sample_t"].size, m, 3)), **common}
+
+
+SWIMMER_AXIS = {"x": 1}  # every other output has the swimmer first
+
+
+def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
+    """Integrate the swimmers of `chunk` in one kernel launch; outputs as numpy arrays."""
+    import warp as wp
+
+    from . import launch
+    from ..kernels import runs
+
+    launch.init()
+    if chunk.kind not in KINDS:
+        raise ValueError(f"chunk.kind: must be one of {KINDS}, got {chunk.kind!r}")
+    dev = chunk.device
+    arr = lambda v: wp.array(np.ascontiguousarray(v), dtype=wp.int32 if v.dtype == np.int32 else wp.float64,  # noqa: E731
+                             device=dev)
+    ins = [arr(chunk.design[k]) for k in PARAMS]
+    tab, ctl = solver_structs(chunk.settings, dev)
+    ins += [chunk.bank.struct(dev), tab, ctl]
+    p = chunk.params
+    if chunk.kind == "steady":
+        kernel = runs.steady_kernel
+        ins += [float(p["headstart"]), int(p["max_cycles"]), float(p["cycle_tol"]), float(p["dt0"]),
+                wp.zeros(0, dtype=wp.float64, device=dev), wp.zeros((1, 1, 3), dtype=wp.float64, device=dev),
+                arr(chunk.inputs["field_index"])]
+    else:
+        kernel = runs.simulate_kernel
+        ins += [int(p["collapsed"]), float(p["t0"]), float(p["t1"]), float(p["dt0"]), arr(p["sample_t"]),
+                arr(chunk.inputs["field_index"]), arr(chunk.inputs["x0"])]
+    shapes = output_shapes(chunk)
+    outs = {name: wp.zeros(shape, dtype=wp.int32 if dt is np.int32 else wp.float64, device=dev)
+            for name, (dt, shape) in shapes.items()}
+    wp.launch(kernel, dim=chunk.size, inputs=ins + list(outs.values()), device=dev)
+    return {name: o.numpy() for name, o in outs.items()}
