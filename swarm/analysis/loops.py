@@ -11,6 +11,7 @@ import numpy as np
 from ..fields import Field, Triangle
 from ..population import Population
 from ..engine import simulate, steady_state
+from ..solve import Settings
 from ..status import Status
 
 #: the quasi-static field of the paper's phase diagram: 0 -> 1 -> 0 at dh/dt = 1e-3
@@ -57,10 +58,11 @@ class Cycles:
 
 
 def iter_cycles(population: Population, field: Field, samples: int = 4001, *, chunk: int | None = None,
-                tol: float = 1e-6, order: int = 6, headstart: float = 0.3, max_cycles: int = 20, device=None,
-                threads=None, progress=None, allow_unsafe: bool = False):
+                settings: Settings | None = None, progress=None, allow_unsafe: bool = False, **overrides):
     """Steady state of every swimmer (one batch), then one period sampled from each final
-    state, `chunk` swimmers at a time (memory is samples x chunk x 3 doubles).
+    state, `chunk` swimmers at a time (memory is samples x chunk x 3 doubles). `settings`
+    (swarm.Settings, default Settings()) and keyword overrides (tol=, order=, ...) are
+    passed unchanged to both engine runs.
 
     Returns (steady, chunks): the SteadyState of the whole population and an iterator of
     (slice, Cycles) for consecutive slices of it."""
@@ -68,16 +70,16 @@ def iter_cycles(population: Population, field: Field, samples: int = 4001, *, ch
         raise ValueError(f"field: a periodic field is needed, {field!r} has none")
     if int(samples) != samples or samples < 3:
         raise ValueError(f"samples: need a whole number >= 3 per period, got {samples!r}")
-    ss = steady_state(population, field, tol=tol, order=order, headstart=headstart, max_cycles=max_cycles,
-                      device=device, threads=threads, progress=progress, allow_unsafe=allow_unsafe)
+    engine = dict(progress=progress, allow_unsafe=allow_unsafe, **overrides)
+    ss = steady_state(population, field, settings, **engine)
     P, n = float(field.period), population.size
     chunk = n if chunk is None else max(1, int(chunk))
 
     def chunks():
         for lo in range(0, n, chunk):
             sl = slice(lo, min(n, lo + chunk))
-            tr = simulate(population[sl], field, 0.0, P, samples=int(samples), x0=ss.final_x[sl], order=order,
-                          tol=tol, device=device, threads=threads, progress=progress, allow_unsafe=allow_unsafe)
+            tr = simulate(population[sl], field, 0.0, P, samples=int(samples), x0=ss.final_x[sl], settings=settings,
+                          **engine)
             status = np.where(ss.status[sl] != Status.OK, ss.status[sl], tr.status)
             yield sl, Cycles(population[sl], field, tr.t, np.asarray(field(tr.t), dtype=float), tr.x,
                              ss.displacement[sl], ss.velocity[sl], status)
@@ -127,12 +129,13 @@ def cycle_events(cycles: Cycles) -> dict[str, np.ndarray]:
 
 
 def refine_cycles(cycles: Cycles, max_step: float = 0.05, rounds: int = 6, max_samples: int = 200_000, *,
-                  tol: float = 1e-6, order: int = 6, device=None, threads=None, allow_unsafe: bool = False) -> Cycles:
+                  settings: Settings | None = None, allow_unsafe: bool = False, **overrides) -> Cycles:
     """Resample the cycles until consecutive points of every loop lie at most `max_step`
     apart in (x12, x23): collapses and detachments take a tiny fraction of a slow period,
     and a loop sampled evenly in time cuts straight across them. Each round adds evenly
     spaced times inside the intervals that are too long and integrates again from the
-    same periodic start (the integration itself does not depend on the sample times)."""
+    same periodic start (the integration itself does not depend on the sample times).
+    `settings` and keyword overrides as for `iter_cycles` (use the same as for the cycles)."""
     pop, field, P = cycles.population, cycles.field, float(cycles.field.period)
     t, x, status = cycles.t, cycles.x, cycles.status
     for _ in range(int(rounds)):
@@ -143,8 +146,8 @@ def refine_cycles(cycles: Cycles, max_step: float = 0.05, rounds: int = 6, max_s
             break
         extra = [t[i] + (t[i + 1] - t[i]) * np.arange(1, k + 1) / (k + 1) for i, k in enumerate(add) if k > 0]
         t = np.unique(np.concatenate([t, *extra]))
-        tr = simulate(pop, field, 0.0, P, samples=t, x0=x[0], order=order, tol=tol, device=device,
-                      threads=threads, progress=False, allow_unsafe=allow_unsafe)
+        tr = simulate(pop, field, 0.0, P, samples=t, x0=x[0], settings=settings, progress=False,
+                      allow_unsafe=allow_unsafe, **overrides)
         x = tr.x
         status = np.where(status != Status.OK, status, tr.status)
     return Cycles(pop, field, t, np.asarray(field(t), dtype=float), x, cycles.displacement, cycles.velocity, status)

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..fields import Field
 from ..population import Population
+from ..solve import Settings
 from ..status import Status, status_labels
 from ..units import DEFAULT_UNITS, Units
 from .loops import Cycles, cycle_events, iter_cycles, quasi_static_field
@@ -177,10 +178,9 @@ class PhaseDiagram:
 
 def phase_diagram(resolution: int | tuple[int, int] = 64, c_range=DEFAULT_C_RANGE, l_range=DEFAULT_L_RANGE, *,
                   l2: float = 25.0, c2: float = 10.0, lmin: float = 4.0, population: Population | None = None,
-                  field: Field | None = None, samples: int = 2001, tol: float = 1e-6, order: int = 6,
-                  max_cycles: int = 20, headstart: float = 0.3,
-                  keep_cycles: bool = False, chunk: int | None = None, device=None, threads=None, progress=None,
-                  allow_unsafe: bool = False, units: Units = DEFAULT_UNITS) -> PhaseDiagram:
+                  field: Field | None = None, samples: int = 2001, settings: Settings | None = None,
+                  keep_cycles: bool = False, chunk: int | None = None, progress=None,
+                  allow_unsafe: bool = False, units: Units = DEFAULT_UNITS, **overrides) -> PhaseDiagram:
     """Displacement per cycle and regime on a (c1/c2) x (l1/l2) grid.
 
     resolution: N (N x N) or (n_c, n_l); c_range, l_range: the ratio intervals (ends
@@ -188,7 +188,8 @@ def phase_diagram(resolution: int | tuple[int, int] = 64, c_range=DEFAULT_C_RANG
     see `grid_of`). field: default the quasi-static triangle(1, 0, 1e-3). `samples` per
     period are used to order the collapse events, `chunk` swimmers at a time (default: as
     many as fit in about 128 MB, samples x chunk x 3 doubles); `keep_cycles` keeps every
-    sampled cycle (samples x N x 3 doubles)."""
+    sampled cycle (samples x N x 3 doubles). How the swimmers are integrated is `settings`
+    (swarm.Settings, default Settings()) with keyword overrides (tol=, order=, ...)."""
     field = field or quasi_static_field()
     if population is None:
         n_c, n_l = (resolution, resolution) if np.isscalar(resolution) else resolution
@@ -201,9 +202,8 @@ def phase_diagram(resolution: int | tuple[int, int] = 64, c_range=DEFAULT_C_RANG
     else:
         c_ratio, l_ratio, index = grid_of(population)
     chunk = chunk or max(64, int(128e6 // (24 * samples)))
-    ss, parts = iter_cycles(population, field, samples, chunk=None if keep_cycles else chunk, tol=tol,
-                            order=order, max_cycles=max_cycles, headstart=headstart, device=device,
-                            threads=threads, progress=progress, allow_unsafe=allow_unsafe)
+    ss, parts = iter_cycles(population, field, samples, chunk=None if keep_cycles else chunk, settings=settings,
+                            progress=progress, allow_unsafe=allow_unsafe, **overrides)
     status = np.array(ss.status)
     ev, kept = {}, []
     for sl, cyc in parts:

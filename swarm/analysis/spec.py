@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import ScenarioError
+from ..scenario.ranges import counts, interval
 from ..scenario.schema import Table
 
 PATH = "analysis"
@@ -44,25 +44,12 @@ class AnalysisSpec:
 
 
 def _range(t: Table, key: str, low: float = 0.0):
-    v = t.take(key, "array", None)
-    if v is None:
-        return None
-    if len(v) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-        raise ScenarioError(f"{PATH}.{key}: expected [low, high], two numbers, got {v!r}")
-    a, b = float(v[0]), float(v[1])
-    if not (low < a < b):
-        raise ScenarioError(f"{PATH}.{key}: need {low:g} < low < high, got {v!r}")
-    return a, b
+    return interval(t.take(key, "array", None), f"{PATH}.{key}", low)
 
 
 def _resolution(t: Table):
     v = t.raw("resolution")
-    if v is None:
-        return None
-    items = v if isinstance(v, list) else [v, v]
-    if len(items) != 2 or not all(isinstance(x, int) and not isinstance(x, bool) and x >= 2 for x in items):
-        raise ScenarioError(f"{PATH}.resolution: expected a whole number >= 2 or [n_c, n_l], got {v!r}")
-    return int(items[0]), int(items[1])
+    return counts([v] if isinstance(v, str) else v, f"{PATH}.resolution")  # text only on the command line
 
 
 def parse_analysis(data) -> AnalysisSpec:

@@ -1,87 +1,20 @@
 """`swarm analyze`: the paper's analyses as commands that write data, figures and recordings.
 
     swarm analyze bifurcation --eps 0.75 [--json] [--png FILE] [--csv FILE]
-    swarm analyze phase-diagram [SCENARIO] [--resolution N] [--json] [--png FILE] [--csv FILE] [--rrd FILE]
+    swarm analyze phase-diagram [SCENARIO] [--resolution N|NC,NL] [--json] [--png FILE] [--csv FILE] [--rrd FILE]
     swarm analyze curvature [SCENARIO] [--swimmer l1,l2,c1,c2 ...] [--json] [--png FILE] [--rrd FILE]
 
-Results go to stdout (one JSON object with --json), progress to stderr."""
+The work is in swarm.workflows.analyze; results go to stdout (one JSON object with --json),
+progress to stderr."""
 
 from __future__ import annotations
 
-import json
 import sys
-import time
-from pathlib import Path
 
-import numpy as np
-
-from ..errors import ScenarioError
-from ..engine import resolve_device
 from ..scenario import load
-from .options import add_set
-
-
-def _numbers(text: str, n: int | tuple, option: str, kind=float) -> list:
-    try:
-        vals = [kind(v) for v in str(text).split(",") if v.strip() != ""]
-    except ValueError:
-        raise ScenarioError(f"{option}: expected comma-separated numbers, got {text!r}") from None
-    allowed = (n,) if isinstance(n, int) else n
-    if len(vals) not in allowed or not all(np.isfinite(vals)):
-        raise ScenarioError(f"{option}: expected {' or '.join(map(str, allowed))} finite numbers, got {text!r}")
-    return vals
-
-
-def _range(text, option: str, low: float = 0.0):
-    if text is None:
-        return None
-    a, b = _numbers(text, 2, option)
-    if not low < a < b:
-        raise ScenarioError(f"{option}: need {low:g} < low < high, got {text!r}")
-    return a, b
-
-
-def _positive_int(v, option: str, least: int = 2):
-    if v is not None and v < least:
-        raise ScenarioError(f"{option}: must be a whole number >= {least}, got {v!r}")
-    return v
-
-
-def _emit(args, obj: dict, text: str):
-    if args.json:
-        json.dump(obj, sys.stdout, default=float)
-        sys.stdout.write("\n")
-    else:
-        print(text)
-
-
-def _say(msg: str):
-    print(msg, file=sys.stderr, flush=True)
-
-
-def _out_path(explicit, out_dir, default_dir, name: str):
-    """--png / --csv / --rrd if given ('-' or 'none': do not write), else DIR/name."""
-    if explicit is not None:
-        return None if str(explicit).lower() in ("-", "none") else Path(explicit)
-    return Path(out_dir or default_dir or "out") / name
-
-
-def _analysis_spec(sc):
-    from ..analysis.spec import AnalysisSpec
-
-    return AnalysisSpec() if sc is None else sc.sections.get("analysis", AnalysisSpec())
-
-
-def _headstart(sc) -> float:
-    return 0.3 if sc is None else sc.run.headstart
-
-
-def _solver_of(sc):
-    """(tol, order, max_cycles, device, threads) from a scenario's [solver], or the defaults."""
-    if sc is None:
-        return 1e-6, 6, 20, None, None
-    s = sc.settings
-    return s.atol, s.order, s.max_cycles, s.device, s.threads
+from ..scenario.ranges import count, counts, interval, numbers
+from ..workflows import analyze as wf
+from .options import DEVICES, add_set, emit
 
 
 def _common(p, scenario: bool, rrd: bool = True):
@@ -123,7 +56,7 @@ def register(sub):
     ph.add_argument("--l2", type=float, help="rest length of spring 2 (default 25)")
     ph.add_argument("--c2", type=float, help="stiffness parameter of spring 2 (default 10)")
     ph.add_argument("--samples", type=int, help="samples per period to order the collapse events (default 2001)")
-    ph.add_argument("--device", choices=("cpu", "cuda", "auto"), help="where to integrate (default cpu)")
+    ph.add_argument("--device", choices=DEVICES, help="where to integrate (default: solver.device or cpu)")
     ph.add_argument("--threads", type=int, help="CPU threads")
     _common(ph, scenario=True)
     ph.set_defaults(func=phase_main)
@@ -144,246 +77,31 @@ def register(sub):
     cu.set_defaults(func=curvature_main)
 
 
-# --- bifurcation -----------------------------------------------------------------------
+def _scenario(args):
+    return load(args.scenario, args.overrides) if args.scenario else None
+
 
 def bifurcation_main(args) -> int:
-    from ..analysis import bifurcation as bif
-    from ..outputs.io import write_csv
+    a = wf.bifurcation(args.eps, numbers(args.beta, tuple(range(1, 9)), "--beta"), args.stiffness)
+    a.write(args.out, png=args.png, csv=args.csv)
+    return emit(args, a)
 
-    if not (np.isfinite(args.eps) and 0 < args.eps < 1):
-        raise ScenarioError(f"--eps: the extensibility lmax/l must lie in (0, 1), got {args.eps!r}")
-    betas = _numbers(args.beta, tuple(range(1, 9)), "--beta")
-    if any(b < 0 for b in betas):
-        raise ScenarioError(f"--beta: fields must be >= 0, got {args.beta!r}")
-    if args.stiffness is not None and not (np.isfinite(args.stiffness) and args.stiffness > 0):
-        raise ScenarioError(f"--stiffness: must be a positive number, got {args.stiffness!r}")
-    png = _out_path(args.png, args.out, None, f"bifurcation-eps{args.eps:g}.png")
-    csv = _out_path(args.csv, args.out, None, "bifurcation-locations.csv")
-
-    result = bif.report(args.eps, betas, args.stiffness)
-    b = bif.saddle_nodes(args.eps)
-    files = {}
-    if csv is not None:
-        loc = bif.bifurcation_locations(np.linspace(bif.CUSP_EPS, 0.999, 400)[1:])
-        write_csv(csv, loc.header, loc.rows())
-        files["table"] = str(csv)
-    if png is not None:
-        from ..analysis.figures import bifurcation_figure
-
-        bifurcation_figure(args.eps, betas, path=png)
-        files["figure"] = str(png)
-    result["files"] = files
-
-    lines = [f"two spheres, eps = {args.eps:g}"]
-    if b.hysteretic:
-        lines += [f"  collapse at r = {b.collapse.r:.6g}, beta = {b.collapse.beta:.6g} (field rising)",
-                  f"  detach   at r = {b.detach.r:.6g}, beta = {b.detach.beta:.6g} (field falling)"]
-    else:
-        lines.append(f"  no bifurcation: eps <= 1/sqrt(3) = {bif.CUSP_EPS:.6g}, no hysteresis")
-    for e in result["equilibria"]:
-        pts = ", ".join(f"r = {p['r']:.4g} ({'stable' if p['stable'] else 'unstable'})" for p in e["points"])
-        lines.append(f"  beta = {e['beta']:g}: {pts}")
-    if "field" in result:
-        f = result["field"]
-        lines.append(f"  spring with c = {f['c']:g}: collapses at h = {f['h_collapse']:.4g}, "
-                     f"detaches at h = {f['h_detach']:.4g} (units of Hmax)")
-    lines += [f"wrote {k}: {v}" for k, v in files.items()]
-    _emit(args, result, "\n".join(lines))
-    return 0
-
-
-# --- phase diagram ---------------------------------------------------------------------
 
 def phase_main(args) -> int:
-    from ..analysis import phase
-    from ..analysis.loops import quasi_static_field
+    sc = _scenario(args)
+    a = wf.phase_diagram(sc, resolution=counts(args.resolution, "--resolution"),
+                         c_ratio=interval(args.c_ratio, "--c-ratio"), l_ratio=interval(args.l_ratio, "--l-ratio"),
+                         l2=args.l2, c2=args.c2, samples=count(args.samples, "--samples", 3),
+                         device=args.device, threads=count(args.threads, "--threads", 1))
+    a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
+    return emit(args, a)
 
-    t_start = time.perf_counter()
-    sc = load(args.scenario, args.overrides) if args.scenario else None
-    spec = _analysis_spec(sc)
-    res = _numbers(args.resolution, (1, 2), "--resolution", int) if args.resolution else None
-    if res is not None:
-        res = [_positive_int(n, "--resolution") for n in (res * 2 if len(res) == 1 else res)]
-    c_range = _range(args.c_ratio, "--c-ratio") or spec.c_ratio
-    l_range = _range(args.l_ratio, "--l-ratio") or spec.l_ratio
-    resolution = tuple(res) if res else spec.resolution
-    samples = _positive_int(args.samples, "--samples", 3) or spec.samples or 2001
-    base = {k: getattr(args, k, None) or getattr(spec, k, None) or phase.PAPER_BASE[k] for k in ("l2", "c2", "lmin")}
-    for k in ("l2", "c2"):
-        if not base[k] > 0:
-            raise ScenarioError(f"--{k}: must be positive, got {base[k]!r}")
-    field = getattr(sc, "field", None) or quasi_static_field()
-    tol, order, max_cycles, device, threads = _solver_of(sc)
-    population = None
-    grid_given = any(v is not None for v in (c_range, l_range, resolution, args.l2, args.c2, spec.l2, spec.c2))
-    if sc is not None and sc.population is not None and not grid_given:
-        try:
-            phase.grid_of(sc.population)
-            population = sc.population
-        except ValueError as e:
-            raise ScenarioError(f"{e} (or give the grid with [analysis] / --resolution)") from None
-    else:
-        c_range, l_range = c_range or phase.DEFAULT_C_RANGE, l_range or phase.DEFAULT_L_RANGE
-        resolution = resolution or (64, 64)
-        phase.grid_population(np.linspace(*c_range, 2), np.linspace(*l_range, 2), **base)  # validate designs
-    if field.period is None:
-        raise ScenarioError("field: the phase diagram needs a periodic field")
-    device = resolve_device(args.device or device)
-    name = getattr(sc, "name", None) or "phase-diagram"
-    stem = name if name.endswith("phase-diagram") else f"{name}-phase-diagram"
-    png, csv, rrd = (_out_path(getattr(args, k), args.out, None, f"{stem}.{k}") for k in ("png", "csv", "rrd"))
-
-    n = population.size if population is not None else resolution[0] * resolution[1]
-    _say(f"phase diagram: {n} swimmers, field {field.kind} (period {field.period:g}), order {order}, tol {tol:g}")
-    pd = phase.phase_diagram(resolution or 64, c_range or phase.DEFAULT_C_RANGE, l_range or phase.DEFAULT_L_RANGE,
-                             **base, population=population, field=field, samples=samples, tol=tol, order=order,
-                             max_cycles=max_cycles, headstart=_headstart(sc),
-                             device=device, threads=args.threads or threads, progress=None,
-                             allow_unsafe=bool(getattr(sc, "allow_unsafe", False)))
-    summary = pd.summary()
-    files = {}
-    if csv is not None:
-        from ..outputs.io import write_csv
-
-        write_csv(csv, pd.header, pd.rows())
-        files["table"] = str(csv)
-    if png is not None:
-        from ..analysis.figures import phase_figure
-
-        phase_figure(pd, png)
-        files["figure"] = str(png)
-    if rrd is not None:
-        files["recording"] = _record_representatives(pd, rrd, summary, tol, order, device, threads)
-    summary.update({"scenario": name, "files": files, "elapsed_s": time.perf_counter() - t_start})
-    _emit(args, summary, _phase_text(summary))
-    return 0
-
-
-def _record_representatives(pd, rrd, summary, tol, order, device, threads) -> str:
-    """Record the periodic cycles of the regime representatives (the time-dependent part)."""
-    from ..analysis.loops import periodic_cycles, refine_cycles
-    from ..analysis.record import write_cycles_recording
-
-    reps = pd.representatives()
-    idx = [int(pd.index[r["il"], r["ic"]]) for r in reps.values()]
-    _say(f"recording the cycles of {len(idx)} representative swimmers")
-    cyc = refine_cycles(periodic_cycles(pd.population[idx], pd.field, 2001, tol=tol, order=order, device=device,
-                                        threads=threads, progress=False), tol=tol, order=order, device=device)
-    write_cycles_recording(rrd, cyc, list(reps), summary=summary)
-    return str(rrd)
-
-
-def _phase_text(s: dict) -> str:
-    g = s["grid"]
-    lines = [f"phase diagram {s['scenario']}: {g['swimmers']} swimmers, c1/c2 in [{g['c_ratio'][0]:g}, "
-             f"{g['c_ratio'][1]:g}] x {g['c_ratio'][2]}, l1/l2 in [{g['l_ratio'][0]:g}, {g['l_ratio'][1]:g}] x "
-             f"{g['l_ratio'][2]}; {s['elapsed_s']:.1f} s"]
-    for kind in ("max", "min"):
-        e = s[kind]
-        lines.append(f"  {kind}: displacement {e['displacement']:.5g} a per cycle ({e['displacement_um']:.4g} um) at "
-                     f"c1/c2 = {e['c_ratio']:.4g}, l1/l2 = {e['l_ratio']:.4g} "
-                     f"(l1 = {e['l1']:.4g}, c1 = {e['c1']:.4g}), {e['regime']}")
-    for name, r in s["regimes"].items():
-        lines.append(f"  regime {name!r}: e.g. c1/c2 = {r['c_ratio']:.4g}, l1/l2 = {r['l_ratio']:.4g}, "
-                     f"displacement {r['displacement']:.4g}")
-    lines.append("  cells per regime: " + ", ".join(f"{k} {v}" for k, v in s["regime_counts"].items()))
-    lines.append("  status: " + ", ".join(f"{k} {v}" for k, v in s["status"].items()))
-    lines += [f"wrote {k}: {v}" for k, v in s["files"].items()]
-    return "\n".join(lines)
-
-
-# --- curvature -------------------------------------------------------------------------
 
 def curvature_main(args) -> int:
-    from ..analysis import curvature as cv
-    from ..analysis.loops import DEFAULT_LOOP_SWIMMERS, periodic_cycles, quasi_static_field, refine_cycles
-    from ..population import Population
-
-    t_start = time.perf_counter()
-    sc = load(args.scenario, args.overrides) if args.scenario else None
-    spec = _analysis_spec(sc)
-    points = _positive_int(args.points, "--points") or spec.points or 200
-    x12 = _range(args.x12, "--x12", 2.0) or spec.x12
-    x23 = _range(args.x23, "--x23", 2.0) or spec.x23
-    max_loops = _positive_int(args.max_loops, "--max-loops", 1) or spec.max_loops or 8
-    tol, order, max_cycles, device, threads = _solver_of(sc)
-    order = args.order or order
-    if order not in (1, 3, 4, 6):
-        raise ScenarioError(f"solver.order: the curvature needs hydrodynamic interaction (1, 3, 4 or 6), got {order}")
-    designs, labels = [], []
-    for k, text in enumerate(args.swimmer):
-        v = _numbers(text, (4, 6), f"--swimmer[{k}]")
-        designs.append(v + [None, None] if len(v) == 4 else v)
-        labels.append("swimmer " + text)
-    if designs:
-        d = np.array([[np.nan if x is None else x for x in row] for row in designs], float)
-        lmax = [None if np.isnan(d[:, j]).any() else d[:, j] for j in (4, 5)]
-        pop = Population(d[:, 0], d[:, 1], d[:, 2], d[:, 3], *lmax, labels=labels)
-    elif sc is not None and sc.population is not None:
-        pop = sc.population[: max_loops]
-        labels = [f"{_group_name(sc, i)}[{i}]" for i in range(pop.size)]
-    else:
-        labels = list(DEFAULT_LOOP_SWIMMERS)
-        pop = Population(**{k: [d[k] for d in DEFAULT_LOOP_SWIMMERS.values()] for k in ("l1", "l2", "c1", "c2")})
-    field = getattr(sc, "field", None) or quasi_static_field()
-    if field.period is None:
-        raise ScenarioError("field: loops need a periodic field")
-    name = getattr(sc, "name", None) or "curvature"
-    stem = name if name.endswith("curvature") else f"{name}-curvature"
-    png, csv, rrd = (_out_path(getattr(args, k), args.out, None, f"{stem}.{k}") for k in ("png", "csv", "rrd"))
-
-    _say(f"curvature: loops of {pop.size} swimmers under {field.kind} (period {field.period:g}), order {order}")
-    device = resolve_device(device)
-    cyc = periodic_cycles(pop, field, 2001, tol=tol, order=order, max_cycles=max_cycles, headstart=_headstart(sc),
-                          device=device,
-                          threads=threads, progress=False, allow_unsafe=bool(getattr(sc, "allow_unsafe", False)))
-    cyc = refine_cycles(cyc, tol=tol, order=order, device=device, threads=threads,
-                        allow_unsafe=bool(getattr(sc, "allow_unsafe", False)))
-    swimmers = cv.loop_report(cyc, labels, order)
-    ok = cyc.ok
-    if x12 is None or x23 is None:
-        lo = min(cyc.x12[:, ok].min(), cyc.x23[:, ok].min()) if ok.any() else 4.0
-        hi = max(cyc.x12[:, ok].max(), cyc.x23[:, ok].max()) if ok.any() else 30.0
-        pad = 0.05 * (hi - lo) + 0.5
-        auto = (max(lo - pad, min(3.0, lo - 0.1)), hi + pad)  # f is not needed below the closest approach
-        x12, x23 = x12 or auto, x23 or auto
-    cmap = cv.curvature_map(x12, x23, points, order)
-    result = {"scenario": name, "field": field.describe(), "order": order, "map": cmap.summary(),
-              "swimmers": swimmers}
-    files = {}
-    if csv is not None:
-        from ..outputs.io import write_csv
-
-        X, Y = np.meshgrid(cmap.x12, cmap.x23, indexing="xy")
-        write_csv(csv, ["x12", "x23", "f"], zip(X.ravel(), Y.ravel(), cmap.f.ravel()))
-        files["table"] = str(csv)
-    if png is not None:
-        from ..analysis.figures import curvature_figure
-
-        loops = [(f"{s['label']}: $\\Delta x_2$ = {s['displacement']:.3g}", cyc.loop(i))
-                 for i, s in enumerate(swimmers) if cyc.ok[i]]
-        curvature_figure(cmap, loops, png)
-        files["figure"] = str(png)
-    if rrd is not None:
-        from ..analysis.record import write_cycles_recording
-
-        write_cycles_recording(rrd, cyc, labels, summary=result)
-        files["recording"] = str(rrd)
-    result.update({"files": files, "elapsed_s": time.perf_counter() - t_start})
-    lines = [f"curvature {name}: f on {points} x {points} over x12 in [{x12[0]:.3g}, {x12[1]:.3g}], x23 in "
-             f"[{x23[0]:.3g}, {x23[1]:.3g}]: f from {cmap.f.min():.3g} to {cmap.f.max():.3g} per a; "
-             f"{result['elapsed_s']:.1f} s"]
-    for s in swimmers:
-        extra = (f", area integral of f {s['area_integral']:.5g} ({100 * s['relative_difference']:+.2f} %), "
-                 f"loop area {s['loop_area']:.4g}" if "area_integral" in s else "")
-        lines.append(f"  {s['label']}: displacement {s['displacement']:.5g} per cycle{extra}")
-    lines += [f"wrote {k}: {v}" for k, v in files.items()]
-    _emit(args, result, "\n".join(lines))
-    return 0
-
-
-def _group_name(sc, i: int) -> str:
-    try:
-        return sc.group_of(i).name
-    except (AttributeError, IndexError):
-        return "swimmer"
+    sc = _scenario(args)
+    swimmers = [("swimmer " + text, numbers(text, (4, 6), f"--swimmer[{k}]")) for k, text in enumerate(args.swimmer)]
+    a = wf.curvature(sc, swimmers=swimmers, points=count(args.points, "--points"),
+                     x12=interval(args.x12, "--x12", 2.0), x23=interval(args.x23, "--x23", 2.0),
+                     max_loops=count(args.max_loops, "--max-loops", 1), order=args.order)
+    a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
+    return emit(args, a)

@@ -16,3 +16,16 @@ def add_scenario_run(p, out_help: str, set_example: str = "--set solver.order=4 
     p.add_argument("--device", choices=DEVICES, help="override solver.device")
     add_set(p, set_example)
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def emit(args, result, code: int = 0) -> int:
+    """Print a workflow result: one JSON object with --json, else its text; return `code`."""
+    import json
+    import sys
+
+    if getattr(args, "json", False):
+        json.dump(result.to_json(), sys.stdout, default=float)
+        sys.stdout.write("\n")
+    else:
+        print(result.text())
+    return code

@@ -1,0 +1,86 @@
+"""Ranges, axes and number lists: one reader for a scenario key and for a command-line flag.
+
+A scenario gives `x12 = [4.0, 30.0]` or `resolution = [3, 2]`; a flag gives `--x12 4,30` or
+`--resolution 3,2`. Both go through the functions here, so both accept the same values and
+fail with the same message, naming the key path or the flag:
+
+    interval([4.0, 30.0], "analysis.x12", low=2.0)  -> (4.0, 30.0)
+    interval("4,30", "--x12", low=2.0)              -> (4.0, 30.0)
+    counts(3, "analysis.resolution")                -> (3, 3)
+    numbers("18.75,25,7.5,10", (4, 6), "--swimmer[0]")
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import ScenarioError
+
+
+def _items(value) -> list:
+    """A TOML array, a tuple, a single value or comma-separated text as a list of items."""
+    if isinstance(value, str):
+        return [v.strip() for v in value.split(",") if v.strip() != ""]
+    if isinstance(value, (list, tuple)):
+        return list(value)
+    return [value]
+
+
+def _number(v, kind=float):
+    if isinstance(v, bool):
+        raise ValueError(v)
+    if isinstance(v, str):
+        return kind(v)
+    if kind is int:
+        if isinstance(v, float) or not isinstance(v, int):
+            raise ValueError(v)
+        return v
+    if not isinstance(v, (int, float)):
+        raise ValueError(v)
+    return float(v)
+
+
+def numbers(value, n: int | tuple[int, ...], path: str, kind=float) -> list:
+    """`n` (or one of the counts in `n`) finite numbers of `kind` from `value`."""
+    allowed = (n,) if isinstance(n, int) else tuple(n)
+    what = " or ".join(map(str, allowed))
+    try:
+        vals = [_number(v, kind) for v in _items(value)]
+    except (TypeError, ValueError):
+        raise ScenarioError(f"{path}: expected {what} {'whole ' if kind is int else ''}numbers, "
+                            f"got {value!r}") from None
+    if len(vals) not in allowed or not all(math.isfinite(v) for v in vals):
+        raise ScenarioError(f"{path}: expected {what} finite numbers, got {value!r}")
+    return vals
+
+
+def interval(value, path: str, low: float = 0.0) -> tuple[float, float] | None:
+    """[low, high] with `low` < low < high (None stays None)."""
+    if value is None:
+        return None
+    a, b = numbers(value, 2, path)
+    if not low < a < b:
+        raise ScenarioError(f"{path}: need {low:g} < low < high, got {value!r}")
+    return a, b
+
+
+def count(value, path: str, least: int = 2) -> int | None:
+    """A whole number >= `least` (None stays None)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise ScenarioError(f"{path}: must be a whole number >= {least}, got {value!r}")
+    return value
+
+
+def counts(value, path: str, least: int = 2) -> tuple[int, int] | None:
+    """Points per axis of a 2-D grid: N (N x N) or [n_1, n_2], each a whole number >= `least`."""
+    if value is None:
+        return None
+    try:
+        vals = numbers(value, (1, 2), path, int)
+    except ScenarioError:
+        vals = None
+    if vals is None or any(v < least for v in vals):
+        raise ScenarioError(f"{path}: expected a whole number >= {least} or [n_c, n_l], got {value!r}")
+    return (vals[0], vals[0]) if len(vals) == 1 else (vals[0], vals[1])
