@@ -27,3 +27,16 @@ def add_cluster(p):
                    "[cluster].address. Results are the same as a local run")
     p.add_argument("--resume", action="store_true", help="with a cluster: reuse the finished chunks in "
                    "DIR/NAME.parts/ whose inputs match, compute only the rest")
+
+
+def emit(args, result, code: int = 0) -> int:
+    """Print a workflow result: one JSON object with --json, else its text; return `code`."""
+    import json
+    import sys
+
+    if getattr(args, "json", False):
+        json.dump(result.to_json(), sys.stdout, default=float)
+        sys.stdout.write("\n")
+    else:
+        print(result.text())
+    return code
