@@ -61,8 +61,13 @@ def connect(target, connect_timeout: float = CONNECT_TIMEOUT_S,
         return _jobqueue(spec)
     n = spec.local_workers
     if n:
-        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=logging.ERROR)
+        try:
+            cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                               dashboard_address=None, silence_logs=logging.ERROR)
+        except Exception as e:
+            raise ClusterError(f"cluster: could not start {n} local worker process(es) ({type(e).__name__}: "
+                               f"{str(e)[:160]}); a script that uses local:N needs `if __name__ == "
+                               "'__main__':`") from None
         client = distributed.Client(cluster)
         conn = Connection(client, cluster, where=spec.address)
         try:

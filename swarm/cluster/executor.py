@@ -14,12 +14,15 @@ from .connect import Connection, connect
 from .parts import PartStore, chunk_key
 from .spec import DEFAULT_CHUNK
 
+MIN_TASKS = 32  # a batch is cut into at least this many tasks when it has that many swimmers
+
 
 class DaskExecutor:
     """Runs chunks as Dask tasks on `client`. chunk: swimmers per task; parts: a PartStore
     (checkpoints) or None; retries: extra attempts of a chunk that raised on a worker."""
 
     kind = "dask"
+    reports_progress = True  # map() counts finished swimmers itself, in the order they finish
 
     def __init__(self, client, chunk: int = DEFAULT_CHUNK, parts: PartStore | None = None, retries: int = 2,
                  connection: Connection | None = None):
@@ -31,8 +34,10 @@ class DaskExecutor:
         self.submitted = 0  # chunks sent to workers by this executor (not counting reused parts)
 
     def chunk_size(self, n: int) -> int:
-        """Swimmers per chunk for a batch of n."""
-        return max(1, min(self.chunk, n))
+        """Swimmers per chunk for a batch of n: `chunk`, smaller for a small batch so that it
+        still makes MIN_TASKS tasks. It depends on n and `chunk` only (not on the workers),
+        so a resumed run cuts the batch the same way."""
+        return max(1, min(self.chunk, -(-n // MIN_TASKS)))
 
     def map(self, fn, chunks, progress=None):
         """fn(chunk) for every chunk on the cluster; results in chunk order. progress(m) is
@@ -50,7 +55,7 @@ class DaskExecutor:
             if reused is not None:
                 results[i] = reused
                 if progress:
-                    progress(_count(reused))
+                    progress(c.size)
                 continue
             fut = self.client.submit(fn, c, key=f"swarm-chunk-{token}-{i}", pure=False, retries=self.retries)
             pending[fut] = i
@@ -70,7 +75,7 @@ class DaskExecutor:
                     self.parts.put(keys[i], r, i)
                 results[i], done[i] = r, True
                 if progress:
-                    progress(_count(r))
+                    progress(chunks[i].size)
                 while nxt < len(chunks) and done[nxt]:
                     yield results[nxt]
                     results[nxt] = None
@@ -94,11 +99,6 @@ class DaskExecutor:
 
     def __repr__(self):
         return f"DaskExecutor({self.client.scheduler.address}, chunk={self.chunk}, parts={self.parts})"
-
-
-def _count(result: dict) -> int:
-    """Swimmers in a chunk's result (the length of its per-swimmer status array)."""
-    return int(len(result["status"]))
 
 
 def executor(target, chunk: int | None = None, parts=None, resume: bool = False) -> DaskExecutor:

@@ -11,7 +11,14 @@ The executor interface (what `steady_state(..., executor=...)` and
 `simulate(..., executor=...)` accept):
 
     executor.map(fn, chunks) -> iterable of fn(chunk), in the order of `chunks`
-    executor.chunk_size      -> optional attribute: swimmers per chunk (None: the default)
+    executor.chunk_size      -> optional: swimmers per chunk (None: the default), or a
+                                function of the batch size n giving it
+    executor.reports_progress -> optional, True: map(fn, chunks, progress=f) calls f(m)
+                                itself as chunks of m swimmers finish, in any order
+
+`executing(executor)` makes an executor the default of every batch run inside the `with`
+block (how a workflow sends all of its batches to one cluster); an explicit `executor=`
+wins.
 
 `concurrent.futures` executors satisfy it as they are. The default, LocalExecutor, runs
 the chunks on a pool of `settings.threads` threads (one Warp CPU launch runs on one core
@@ -21,6 +28,8 @@ population as one chunk. Progress counts finished swimmers as the results come b
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -137,6 +146,27 @@ class LocalExecutor:
             yield from pool.map(fn, chunks)
 
 
+_EXECUTOR = contextvars.ContextVar("swarm_executor", default=None)
+
+
+@contextlib.contextmanager
+def executing(executor):
+    """Run the batches inside the block on `executor` (None: leave the current default)."""
+    if executor is None:
+        yield _EXECUTOR.get()
+        return
+    token = _EXECUTOR.set(executor)
+    try:
+        yield executor
+    finally:
+        _EXECUTOR.reset(token)
+
+
+def current_executor():
+    """The executor set by the innermost `executing` block, or None (local threads)."""
+    return _EXECUTOR.get()
+
+
 def make_chunks(kind: str, population: Population, fields: list[Field], settings: Settings, device: str,
                 params: dict, inputs: dict, spans: list[tuple[int, int]]) -> list[Chunk]:
     """One Chunk per [lo, hi) span. `inputs` are per-swimmer arrays (first axis the
@@ -185,13 +215,18 @@ def launch_sharded(kind: str, population: Population, fields: list[Field], setti
     init()
     n = population.size
     if executor is None:
-        executor = LocalExecutor(settings.threads)
+        executor = current_executor() or LocalExecutor(settings.threads)
     size = shard_size or getattr(executor, "chunk_size", None)
+    if callable(size):
+        size = size(n)
     spans = shards(n, device, settings.threads, size)
     chunks = make_chunks(kind, population, fields, settings, device, params, inputs, spans)
     bar = None if callable(progress) else Progress(n, desc, progress)
+    update = progress if bar is None else bar.update
     try:
-        return assemble(chunks, executor.map(run_chunk, chunks), n, progress if bar is None else bar.update)
+        if getattr(executor, "reports_progress", False):
+            return assemble(chunks, executor.map(run_chunk, chunks, progress=update), n)
+        return assemble(chunks, executor.map(run_chunk, chunks), n, update)
     finally:
         if bar is not None:
             bar.close()
