@@ -14,7 +14,8 @@ import sys
 from ..scenario import load
 from ..scenario.ranges import count, counts, interval, numbers
 from ..workflows import analyze as wf
-from .options import DEVICES, add_set, emit
+from ..cluster.session import execution
+from .options import DEVICES, add_cluster, add_set, emit
 
 
 def _common(p, scenario: bool, rrd: bool = True):
@@ -59,6 +60,7 @@ def register(sub):
     ph.add_argument("--device", choices=DEVICES, help="where to integrate (default: solver.device or cpu)")
     ph.add_argument("--threads", type=int, help="CPU threads")
     _common(ph, scenario=True)
+    add_cluster(ph)
     ph.set_defaults(func=phase_main)
 
     cu = asub.add_parser("curvature", help="configuration-space curvature f with swimmer loops",
@@ -74,7 +76,12 @@ def register(sub):
     cu.add_argument("--max-loops", type=int, help="draw at most this many swimmers of a scenario (default 8)")
     cu.add_argument("--order", type=int, choices=(1, 3, 4, 6), help="mobility order (default: scenario or 6)")
     _common(cu, scenario=True)
+    add_cluster(cu)
     cu.set_defaults(func=curvature_main)
+
+
+def _stem(sc, default: str) -> str:
+    return wf._stem(sc, default)[1]
 
 
 def _scenario(args):
@@ -89,19 +96,21 @@ def bifurcation_main(args) -> int:
 
 def phase_main(args) -> int:
     sc = _scenario(args)
-    a = wf.phase_diagram(sc, resolution=counts(args.resolution, "--resolution"),
-                         c_ratio=interval(args.c_ratio, "--c-ratio"), l_ratio=interval(args.l_ratio, "--l-ratio"),
-                         l2=args.l2, c2=args.c2, samples=count(args.samples, "--samples", 3),
-                         device=args.device, threads=count(args.threads, "--threads", 1))
-    a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
+    with execution(sc, args.cluster, args.out, args.resume, name=_stem(sc, "phase-diagram")) as ex:
+        a = wf.phase_diagram(sc, resolution=counts(args.resolution, "--resolution"),
+                             c_ratio=interval(args.c_ratio, "--c-ratio"), l_ratio=interval(args.l_ratio, "--l-ratio"),
+                             l2=args.l2, c2=args.c2, samples=count(args.samples, "--samples", 3),
+                             device=args.device, threads=count(args.threads, "--threads", 1), executor=ex)
+        a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
     return emit(args, a)
 
 
 def curvature_main(args) -> int:
     sc = _scenario(args)
     swimmers = [("swimmer " + text, numbers(text, (4, 6), f"--swimmer[{k}]")) for k, text in enumerate(args.swimmer)]
-    a = wf.curvature(sc, swimmers=swimmers, points=count(args.points, "--points"),
-                     x12=interval(args.x12, "--x12", 2.0), x23=interval(args.x23, "--x23", 2.0),
-                     max_loops=count(args.max_loops, "--max-loops", 1), order=args.order)
-    a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
+    with execution(sc, args.cluster, args.out, args.resume, name=_stem(sc, "curvature")) as ex:
+        a = wf.curvature(sc, swimmers=swimmers, points=count(args.points, "--points"),
+                         x12=interval(args.x12, "--x12", 2.0), x23=interval(args.x23, "--x23", 2.0),
+                         max_loops=count(args.max_loops, "--max-loops", 1), order=args.order, executor=ex)
+        a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
     return emit(args, a)

@@ -26,11 +26,14 @@ def register(sub):
 
 
 def main(args) -> int:
+    from ..cluster.session import execution
     from ..workflows.design import run_design
     from ..scenario import load
 
     sc = load(args.scenario, args.overrides)
-    d = run_design(sc, device=args.device, out_dir=args.out, progress=False if args.no_progress else None)
+    with execution(sc, args.cluster, args.out, args.resume) as ex:
+        d = run_design(sc, device=args.device, out_dir=args.out, progress=False if args.no_progress else None,
+                       executor=ex)
     text = d.text() + "\n" + "\n".join(f"wrote {k}: {v}" for k, v in d.written.items() if isinstance(v, str))
     if args.json:
         json.dump(d.to_json(), sys.stdout)

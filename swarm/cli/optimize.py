@@ -69,6 +69,7 @@ def summary_text(result, info: dict) -> str:
 
 
 def main(args) -> int:
+    from ..cluster.session import execution
     from ..workflows.optimize import optimize, write_outputs
     from ..scenario import load
 
@@ -76,9 +77,11 @@ def main(args) -> int:
     if "optimize" not in sc.sections:
         raise ScenarioError(f"{args.scenario}: no [optimize] section (nothing to optimize)")
     _check(args)
-    result = optimize(sc, generations=args.generations, seed=args.seed, population=args.population,
-                      strategy=args.strategy, device=args.device, progress=False if args.no_progress else None)
-    write_outputs(result, args.out, recording=not args.no_recording)
+    with execution(sc, args.cluster, args.out, args.resume) as ex:
+        result = optimize(sc, generations=args.generations, seed=args.seed, population=args.population,
+                          strategy=args.strategy, device=args.device, progress=False if args.no_progress else None,
+                          executor=ex)
+        write_outputs(result, args.out, recording=not args.no_recording)
     info = result.to_json()
     if args.json:
         json.dump(info, sys.stdout)

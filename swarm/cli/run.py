@@ -7,6 +7,7 @@ import math
 import sys
 
 from ..workflows.run import run_scenario
+from ..cluster.session import execution
 from ..scenario import load
 from .options import add_scenario_run
 
@@ -58,7 +59,9 @@ def summary_text(result) -> str:
 
 def main(args) -> int:
     sc = load(args.scenario, args.overrides)
-    result = run_scenario(sc, device=args.device, out_dir=args.out, progress=False if args.no_progress else None)
+    with execution(sc, args.cluster, args.out, args.resume) as ex:
+        result = run_scenario(sc, device=args.device, out_dir=args.out, progress=False if args.no_progress else None,
+                              executor=ex)
     if args.json:
         json.dump(result.to_json(), sys.stdout)
         sys.stdout.write("\n")

@@ -87,6 +87,10 @@ class DaskExecutor:
             for fut in pending:
                 fut.cancel()
 
+    def workers(self) -> int:
+        """Worker threads the scheduler has now."""
+        return int(sum(self.client.nthreads().values()))
+
     def close(self):
         if self.connection is not None:
             self.connection.close()

@@ -7,7 +7,7 @@ executor and the sharded launches (its docstring describes the executor interfac
 from .batch import SteadyState, Trajectory, check_start, sample_times, simulate, steady_state
 from .chunk import Chunk, FieldBank, run_chunk, solver_structs
 from .launch import (LocalExecutor, Progress, current_executor, default_threads, executing, init, launch_sharded,
-                     make_chunks, resolve_device, shards)
+                     make_chunks, resolve_device, shards, takes_executor)
 
 
 def field_struct(fields, device: str):
@@ -17,4 +17,4 @@ def field_struct(fields, device: str):
 
 __all__ = ["Chunk", "FieldBank", "LocalExecutor", "Progress", "SteadyState", "Trajectory", "check_start",
            "current_executor", "default_threads", "executing", "field_struct", "init", "launch_sharded", "make_chunks", "resolve_device", "run_chunk",
-           "sample_times", "shards", "simulate", "solver_structs", "steady_state"]
+           "sample_times", "shards", "simulate", "solver_structs", "steady_state", "takes_executor"]

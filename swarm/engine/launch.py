@@ -162,6 +162,19 @@ def executing(executor):
         _EXECUTOR.reset(token)
 
 
+def takes_executor(fn):
+    """Decorator: `fn(..., executor=None)` runs every engine batch of its call on `executor`
+    (how a workflow passes its execution option beside its Settings)."""
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args, executor=None, **kwargs):
+        with executing(executor):
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
 def current_executor():
     """The executor set by the innermost `executing` block, or None (local threads)."""
     return _EXECUTOR.get()

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..engine import takes_executor
 from ..errors import ScenarioError
 from ..solve import DEFAULT_SETTINGS, Settings
 
@@ -213,6 +214,7 @@ class PhaseDiagramAnalysis:
         return "\n".join(lines + _wrote(self.files))
 
 
+@takes_executor
 def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio=None, l_ratio=None,
                   l2: float | None = None, c2: float | None = None, samples: int | None = None,
                   device: str | None = None, threads: int | None = None, progress=None,
@@ -328,6 +330,7 @@ class CurvatureAnalysis:
         return "\n".join(lines + _wrote(self.files))
 
 
+@takes_executor
 def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x23=None,
               max_loops: int | None = None, order: int | None = None, log=_say) -> CurvatureAnalysis:
     """The configuration-space curvature f over (x12, x23) and the loops of the swimmers:

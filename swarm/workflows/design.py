@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..engine import takes_executor
 from ..errors import ScenarioError
 from .run import DEFAULT_RECORD_SWIMMERS, run_scenario
 from .run import write_outputs as write_run_outputs
@@ -113,6 +114,7 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, ou
     return data
 
 
+@takes_executor
 def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = None, progress: bool | None = None,
                write: bool = True) -> DesignRun:
     """Run the [design] section of `sc`: matrix, plan, verification rounds, designed

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..engine import takes_executor
 from ..errors import ScenarioError
 from ..scenario import Scenario, write_scenario
 from ..optimize.cmaes import Generation, SearchResult, search
@@ -105,6 +106,7 @@ def _progress_bar(total: int, enabled: bool | None, label: str):
     return tqdm(total=total, desc=f"optimize ({label})", unit="gen", file=sys.stderr, dynamic_ncols=True)
 
 
+@takes_executor
 def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None = None,
              population: int | None = None, strategy: str | None = None, device: str | None = None,
              progress: bool | None = None, callback=None) -> OptimizeResult:

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..outputs.io import write_csv, write_json
 from ..population import PARAMS
-from ..engine import SteadyState, Trajectory, simulate, steady_state
+from ..engine import SteadyState, Trajectory, simulate, steady_state, takes_executor
 from ..scenario import Group, Scenario
 from ..status import Status, status_counts, status_labels
 
@@ -126,6 +126,7 @@ def output_paths(sc: Scenario, out_dir: str | None) -> dict:
     return paths
 
 
+@takes_executor
 def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = None,
                  progress: bool | None = None, write: bool = True) -> RunResult:
     sc.require_swimmers()

@@ -1,0 +1,54 @@
+"""The cluster of one command: from --cluster / --resume and the scenario's [cluster]
+section to an executor (None: local threads), its part folder, and what it says on stderr."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+
+from ..errors import ScenarioError
+from .parts import parts_folder
+from .spec import ClusterSpec
+
+DEFAULT_OUT = "out"
+
+
+def cluster_spec(sc, address: str | None = None) -> ClusterSpec | None:
+    """The scenario's [cluster] section with --cluster applied; None: run locally."""
+    spec = sc.sections.get("cluster") if sc is not None else None
+    if address is not None:
+        spec = (spec or ClusterSpec()).with_address(address)
+    if spec is None or (spec.address is None and spec.kind is None):
+        return None
+    return spec
+
+
+@contextlib.contextmanager
+def execution(sc, address: str | None = None, out_dir=None, resume: bool = False, name: str | None = None,
+              log=None):
+    """Yield the executor of a command (None when it runs locally) and make it the default
+    of every engine batch inside the block. A distributed run keeps each finished chunk in
+    OUT/NAME.parts/ (OUT: out_dir, default out); `resume` reuses the matching ones."""
+    from ..engine import executing
+
+    log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    spec = cluster_spec(sc, address)
+    if spec is None:
+        if resume:
+            raise ScenarioError("--resume: needs a cluster (--cluster ADDRESS or local:N, or a [cluster] section); "
+                                "only distributed runs keep their finished chunks")
+        yield None
+        return
+    from .executor import executor
+
+    name = name or sc.name
+    folder = parts_folder(out_dir or DEFAULT_OUT, name)
+    ex = executor(spec, parts=folder, resume=resume)
+    try:
+        log(f"cluster: {spec.describe()}, {ex.workers()} worker thread(s), at most {ex.chunk} swimmers per task; "
+            f"finished chunks kept in {folder}")
+        with executing(ex):
+            yield ex
+        log(f"cluster: {ex.submitted} chunk(s) computed, {ex.parts.reused} reused from {folder}")
+    finally:
+        ex.close()
