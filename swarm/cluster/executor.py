@@ -63,7 +63,7 @@ class DaskExecutor:
         done = [r is not None for r in results]
         nxt = 0
         try:
-            for fut in as_completed(list(pending)):
+            for fut in as_completed(list(pending), loop=self.client.loop):
                 i = pending.pop(fut)
                 try:
                     r = fut.result()
