@@ -18,6 +18,7 @@ import pytest
 pytest.importorskip("distributed")
 
 import swarm  # noqa: E402
+from swarm.cli import main  # noqa: E402
 from swarm.cluster import PartStore, executor, parse_cluster, parts_folder  # noqa: E402
 from swarm.errors import ClusterError, ScenarioError  # noqa: E402
 from swarm.fields import Cosine, Schedule, Triangle  # noqa: E402
@@ -202,14 +203,14 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_unreachable_scheduler_fails_with_exit_2(tmp_path):
+def test_unreachable_scheduler_fails_with_exit_2(tmp_path, capsys):
     sc = ROOT / "scenarios" / "paper-triangle-optimum.toml"
     r = cli("run", str(sc), "--cluster", f"tcp://127.0.0.1:{free_port()}", "--out", str(tmp_path), timeout=60)
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0 and "cannot reach a Dask scheduler" in r.stderr
     assert not list(tmp_path.iterdir())  # nothing written
-    r = cli("run", str(sc), "--cluster", "local:zero")
-    assert r.returncode == 2 and "--cluster" in r.stderr
+    assert main(["run", str(sc), "--cluster", "local:zero"]) == 2
+    assert "--cluster: expected local:N" in capsys.readouterr().err
 
 
 def test_workers_without_swarm_are_reported(tmp_path):
@@ -275,7 +276,7 @@ account = "lab"
 """
 
 
-def test_job_scripts_carry_the_requested_resources(tmp_path):
+def test_job_scripts_carry_the_requested_resources(tmp_path, capsys):
     path = tmp_path / "slurm.toml"
     path.write_text(JOB)
     r = cli("cluster", "job-script", str(path))
@@ -286,8 +287,8 @@ def test_job_scripts_carry_the_requested_resources(tmp_path):
                  "#SBATCH -A lab"):
         assert want in lines, want
     assert "--nthreads 12" in r.stdout and "dask_worker" in r.stdout
-    r = cli("cluster", "job-script", str(path), "--set", 'cluster.kind="pbs"', "--set", "cluster.cores=8")
-    assert r.returncode == 0, r.stderr
-    assert "#PBS -l select=1:ncpus=8:mem=24GB" in r.stdout and "#PBS -l walltime=03:30:00" in r.stdout
-    r = cli("cluster", "job-script", str(ROOT / "scenarios" / "paper-triangle-optimum.toml"))
-    assert r.returncode == 2 and "cluster.kind" in r.stderr
+    assert main(["cluster", "job-script", str(path), "--set", 'cluster.kind="pbs"', "--set", "cluster.cores=8"]) == 0
+    out = capsys.readouterr().out
+    assert "#PBS -l select=1:ncpus=8:mem=24GB" in out and "#PBS -l walltime=03:30:00" in out
+    assert main(["cluster", "job-script", str(ROOT / "scenarios" / "paper-triangle-optimum.toml")]) == 2
+    assert "cluster.kind" in capsys.readouterr().err

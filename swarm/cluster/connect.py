@@ -62,8 +62,8 @@ def connect(target, connect_timeout: float = CONNECT_TIMEOUT_S,
     n = spec.local_workers
     if n:
         try:
-            cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                               dashboard_address=None, silence_logs=logging.ERROR)
+            cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                               dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
         except Exception as e:
             raise ClusterError(f"cluster: could not start {n} local worker process(es) ({type(e).__name__}: "
                                f"{str(e)[:160]}); a script that uses local:N needs `if __name__ == "
