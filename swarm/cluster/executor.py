@@ -14,7 +14,7 @@ from .connect import Connection, connect
 from .parts import PartStore, chunk_key
 from .spec import DEFAULT_CHUNK
 
-MIN_TASKS = 32  # a batch is cut into at least this many tasks when it has that many swimmers
+MIN_TASKS = 16  # a batch is cut into at least this many tasks when it has that many swimmers
 
 
 class DaskExecutor:

@@ -2,7 +2,7 @@
 
     [cluster]
     address = "tcp://head:8786"   # an existing Dask scheduler, or "local:4" (4 worker processes here)
-    chunk = 2000                  # swimmers per task
+    chunk = 1000                  # at most this many swimmers per task
 
     [cluster]                     # or: a batch scheduler, through dask-jobqueue
     kind = "slurm"                # or "pbs"
@@ -24,7 +24,7 @@ from ..errors import ScenarioError
 from ..scenario.schema import Table
 
 KINDS = ("slurm", "pbs")
-DEFAULT_CHUNK = 2000  # swimmers per task; see README "Running on a cluster" for the measurement
+DEFAULT_CHUNK = 1000  # swimmers per task; see README "Running on a cluster" for the measurement
 _LOCAL = re.compile(r"^local:(\d+)$")
 _WALLTIME = re.compile(r"^(\d+-)?\d{1,3}(:\d\d){0,2}$")
 _MEMORY = re.compile(r"^\d+(\.\d+)?\s*([kKmMgGtT]i?[bB]?|[bB])$")
