@@ -9,7 +9,9 @@
 3. The steady state of all swimmers on `workers` local threads and on the cluster,
    interleaved run by run in the order local, cluster, cluster, local, ... (a drift in the
    load of a shared machine hits both alike); the totals over `repeat` rounds are compared,
-   and the results must be bit-identical.
+   and the results must be bit-identical. CPU seconds (this process and every worker) are
+   counted too: their ratio shows the cost of the cluster path apart from the share of
+   the cores a loaded machine gives each run.
 4. Per-task overhead: `tasks` one-swimmer chunks sent one at a time (submit, wait for the
    result) against the same chunks run inline here: overhead = (wall_cluster -
    wall_inline) / tasks, the latency a task adds (pickling, scheduling, two localhost
@@ -27,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
@@ -59,15 +62,21 @@ def run(swimmers: int = 100_000, workers: int = 2, chunk: int = DEFAULT_CHUNK, r
         warm = time.perf_counter() - t0
         _say(f"{workers} workers started in {startup:.1f} s, kernels loaded in {warm:.1f} s")
         best = {"local": 0.0, "cluster": 0.0}
+        cpu = {"local": 0.0, "cluster": 0.0}
+
+        def cpu_now():  # CPU seconds of this process (threads, client, scheduler) and of the workers
+            return time.process_time() + sum(ex.client.run(time.process_time).values())
+
         res = {}
         ways = [("local", {"threads": workers}), ("cluster", {"executor": ex})]
         for k in range(repeat):  # local, cluster, cluster, local, ...: a drift in load hits both alike
             for name, kw in (ways if k % 2 == 0 else ways[::-1]):
-                c0 = time.perf_counter()
+                u0, c0 = cpu_now(), time.perf_counter()
                 res[name] = swarm.steady_state(pop, field, progress=False, **kw)
                 wall = time.perf_counter() - c0
                 best[name] += wall / repeat
-                _say(f"run {k + 1}/{repeat}: {name} {wall:.2f} s")
+                cpu[name] += (cpu_now() - u0) / repeat
+                _say(f"run {k + 1}/{repeat}: {name} {wall:.2f} s, load {os.getloadavg()[0]:.1f}")
         identical = all(np.array_equal(getattr(res["local"], a), getattr(res["cluster"], a))
                         for a in ("velocity", "displacement", "cycles", "status", "final_t", "final_x", "steps"))
         # per-task overhead: one-swimmer chunks, inline here against through the cluster
@@ -91,7 +100,8 @@ def run(swimmers: int = 100_000, workers: int = 2, chunk: int = DEFAULT_CHUNK, r
     n_chunks = -(-swimmers // ex.chunk_size(swimmers))
     return {"swimmers": swimmers, "workers": workers, "chunk": ex.chunk_size(swimmers), "chunks": n_chunks,
             "spread": spread, "local_threads_s": best["local"], "cluster_s": best["cluster"], "repeat": repeat,
-            "load_average": list(__import__("os").getloadavg()),
+            "local_cpu_s": cpu["local"], "cluster_cpu_s": cpu["cluster"],
+            "cpu_ratio": cpu["local"] / cpu["cluster"], "load_average": list(os.getloadavg()),
             "speed_ratio": best["local"] / best["cluster"], "identical": bool(identical),
             "per_swimmer_ms_one_core": 1e3 * best["local"] * workers / swimmers,
             "cluster_startup_s": startup, "kernel_load_s": warm,
