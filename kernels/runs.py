@@ -1,13 +1,14 @@
 """Kernels, one thread per swimmer: a simulation over [t0, t1] with samples, a steady-state
 velocity (headstart, then cycle by cycle until periodic, all on the device), and a plain
-evaluation of the model for tests and analyses."""
+evaluation of the model for tests and analyses. Inputs and outputs are the named structs
+of kernels/structs.py."""
 
 import warp as wp
 
 from .field import FieldTable, field_value
 from .model import Design, bead_forces, collapsed_state, make_design, mobility, shape_rate_jacobian
-from .stepper import (NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, start,
-                      write_sample)
+from .stepper import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, start, write_sample
+from .structs import Designs, Samples, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
 wp.set_module_options({"enable_backward": False})
 
@@ -15,9 +16,8 @@ f64 = wp.float64
 
 
 @wp.func
-def load_design(i: int, l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.array(dtype=f64),
-                c2: wp.array(dtype=f64), lmax1: wp.array(dtype=f64), lmax2: wp.array(dtype=f64)) -> Design:
-    return make_design(l1[i], l2[i], c1[i], c2[i], lmax1[i], lmax2[i])
+def load_design(ds: Designs, i: int) -> Design:
+    return make_design(ds.l1[i], ds.l2[i], ds.c1[i], ds.c2[i], ds.lmax1[i], ds.lmax2[i])
 
 
 @wp.func
@@ -28,6 +28,8 @@ def bead_positions(x: wp.vec3d) -> wp.vec3d:
 @wp.func
 def finish(it: Integrator, sw: int, final_x: wp.array2d(dtype=f64), status: wp.array(dtype=wp.int32),
            steps: wp.array(dtype=wp.int32)):
+    """Final bead positions, status (NONFINITE if success was reported with a non-finite
+    state) and step count of swimmer sw."""
     xb = bead_positions(it.x)
     s = it.status
     if s == OK and not (wp.isfinite(xb[0]) and wp.isfinite(xb[1]) and wp.isfinite(xb[2])):
@@ -39,76 +41,63 @@ def finish(it: Integrator, sw: int, final_x: wp.array2d(dtype=f64), status: wp.a
 
 
 @wp.kernel
-def simulate_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.array(dtype=f64),
-                    c2: wp.array(dtype=f64), lmax1: wp.array(dtype=f64), lmax2: wp.array(dtype=f64),
-                    field: FieldTable, tab: Tableau, ctl: Controls,
-                    collapsed: int, t0: f64, t1: f64, h0: f64, sample_t: wp.array(dtype=f64),
-                    field_index: wp.array(dtype=wp.int32), x0: wp.array2d(dtype=f64), out: wp.array3d(dtype=f64),
-                    final_x: wp.array2d(dtype=f64), status: wp.array(dtype=wp.int32),
-                    steps: wp.array(dtype=wp.int32)):
+def simulate_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Controls, run: SimulateRun,
+                    out: SimulateOut):
     sw = wp.tid()
-    d = load_design(sw, l1, l2, c1, c2, lmax1, lmax2)
-    fi = field_index[sw]
-    x = wp.vec3d(x0[sw, 1] - x0[sw, 0], x0[sw, 2] - x0[sw, 1], x0[sw, 1])
-    if collapsed != 0:
-        x = collapsed_state(field_value(field, fi, t0), d)
-    it = start(x, t0, h0, field, fi, d, ctl)
+    d = load_design(designs, sw)
+    fi = run.field_index[sw]
+    x = wp.vec3d(run.x0[sw, 1] - run.x0[sw, 0], run.x0[sw, 2] - run.x0[sw, 1], run.x0[sw, 1])
+    if run.collapsed != 0:
+        x = collapsed_state(field_value(field, fi, run.t0), d)
+    it = start(x, run.t0, field, fi, d, ctl)
     k = int(0)
-    while k < sample_t.shape[0]:
-        if sample_t[k] > t0:
+    while k < out.samples.t.shape[0]:
+        if out.samples.t[k] > run.t0:
             break
-        write_sample(out, k, sw, x)
+        write_sample(out.samples, k, sw, x)
         k = k + 1
-    it, k = advance(it, t1, field, d, tab, ctl, sample_t, out, k, sw)
-    finish(it, sw, final_x, status, steps)
+    it, k = advance(it, run.t1, field, d, tab, ctl, out.samples, k, sw)
+    finish(it, sw, out.final_x, out.status, out.steps)
 
 
 @wp.kernel
-def steady_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.array(dtype=f64),
-                  c2: wp.array(dtype=f64), lmax1: wp.array(dtype=f64), lmax2: wp.array(dtype=f64),
-                  field: FieldTable, tab: Tableau, ctl: Controls,
-                  headstart: f64, max_cycles: int, cycle_tol: f64, h0: f64,
-                  no_t: wp.array(dtype=f64), no_out: wp.array3d(dtype=f64),
-                  field_index: wp.array(dtype=wp.int32), velocity: wp.array(dtype=f64), displacement: wp.array(dtype=f64),
-                  cycles: wp.array(dtype=wp.int32), final_t: wp.array(dtype=f64),
-                  final_x: wp.array2d(dtype=f64), status: wp.array(dtype=wp.int32),
-                  steps: wp.array(dtype=wp.int32)):
+def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Controls, run: SteadyRun,
+                  out: SteadyOut):
     sw = wp.tid()
-    d = load_design(sw, l1, l2, c1, c2, lmax1, lmax2)
-    fi = field_index[sw]
+    d = load_design(designs, sw)
+    fi = run.field_index[sw]
     P = field.period[fi]
-    t0 = -headstart * P
-    it = start(collapsed_state(field_value(field, fi, t0), d), t0, h0, field, fi, d, ctl)
-    it, k = advance(it, f64(0.0), field, d, tab, ctl, no_t, no_out, 0, sw)
+    t0 = -run.headstart * P
+    none = Samples()
+    it = start(collapsed_state(field_value(field, fi, t0), d), t0, field, fi, d, ctl)
+    it, k = advance(it, f64(0.0), field, d, tab, ctl, none, 0, sw)
     n = int(0)
     disp = f64(0.0)
     periodic = bool(False)
-    while n < max_cycles and it.status == OK and not periodic:
+    while n < run.max_cycles and it.status == OK and not periodic:
         xs = it.x
-        it, k = advance(it, f64(n + 1) * P, field, d, tab, ctl, no_t, no_out, 0, sw)
+        it, k = advance(it, f64(n + 1) * P, field, d, tab, ctl, none, 0, sw)
         n = n + 1
         dx = it.x - xs
         # mean bead displacement: x2 + (x23 - x12)/3
         disp = dx[2] + (dx[1] - dx[0]) / f64(3.0)
-        periodic = wp.max(wp.abs(dx[0]), wp.abs(dx[1])) < cycle_tol
+        periodic = wp.max(wp.abs(dx[0]), wp.abs(dx[1])) < run.cycle_tol
     if it.status == OK and not periodic:
         it.status = NOT_PERIODIC
-    finish(it, sw, final_x, status, steps)
-    velocity[sw] = disp / P
-    displacement[sw] = disp
-    cycles[sw] = n
-    final_t[sw] = it.t
+    finish(it, sw, out.final_x, out.status, out.steps)
+    out.velocity[sw] = disp / P
+    out.displacement[sw] = disp
+    out.cycles[sw] = n
+    out.final_t[sw] = it.t
 
 
 @wp.kernel
-def evaluate_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.array(dtype=f64),
-                    c2: wp.array(dtype=f64), lmax1: wp.array(dtype=f64), lmax2: wp.array(dtype=f64),
-                    x12: wp.array(dtype=f64), x23: wp.array(dtype=f64), h: wp.array(dtype=f64), order: int,
-                    forces: wp.array2d(dtype=f64), mob: wp.array3d(dtype=f64),
+def evaluate_kernel(designs: Designs, x12: wp.array(dtype=f64), x23: wp.array(dtype=f64), h: wp.array(dtype=f64),
+                    order: int, forces: wp.array2d(dtype=f64), mob: wp.array3d(dtype=f64),
                     rates: wp.array2d(dtype=f64), jac: wp.array3d(dtype=f64)):
     """Forces, mobility, rates and Jacobian at given states: exposes the device model to tests."""
     i = wp.tid()
-    d = load_design(i, l1, l2, c1, c2, lmax1, lmax2)
+    d = load_design(designs, i)
     F = bead_forces(x12[i], x23[i], h[i] * h[i], d)
     M = mobility(x12[i], x23[i], order)
     r, J = shape_rate_jacobian(x12[i], x23[i], h[i] * h[i], d, order)

@@ -1,17 +1,20 @@
 """One generic (E)SDIRK stepper that reads its method from a Butcher tableau.
 
-A step solves each implicit stage z = base + h a_ii f(z) for the shape (x12, x23) by
-Newton's method on the analytic Jacobian (the rates do not depend on x2, so x2 follows by
-quadrature), keeps every iterate inside the FENE domain by damping, and estimates the
-error with the tableau's embedded weights. `advance` drives steps to a target time under
-an integral step-size controller, lands on every kink of the field, and writes samples by
-cubic Hermite interpolation.
+A step of size dt solves each implicit stage z = base + dt a_ii f(z) for the shape
+(x12, x23) by simplified Newton: one iteration matrix (I - dt gamma J)^-1 per step from the
+analytic Jacobian J at the step's start (the rates do not depend on x2, so x2 follows by
+quadrature), every iterate kept inside the FENE domain by damping, stopped by the
+estimated remaining correction. The error is estimated with the tableau's embedded
+weights. `advance` drives steps to a target time under a PI step-size controller
+(Gustafsson), lands on every kink of the field, and writes samples by cubic Hermite
+interpolation. Every loop is bounded (max_steps steps, max_newton iterations).
 """
 
 import warp as wp
 
 from .field import FieldTable, Piece, field_value, find_piece, piece_value
 from .model import Design, in_domain, shape_rate, shape_rate_jacobian
+from .structs import Samples
 
 wp.set_module_options({"enable_backward": False})
 
@@ -48,10 +51,11 @@ class Controls:
     safety: wp.float64
     fac_min: wp.float64
     fac_max: wp.float64
-    h_min: wp.float64
-    h_max: wp.float64
+    dt0: wp.float64  # first step (at most a tenth of the swimmer's field period)
+    dt_min: wp.float64
+    dt_max: wp.float64
     newton_tol: wp.float64
-    beta1: wp.float64  # PI control: h *= safety err^(-beta1/k) err_prev^(beta2/k), k = q + 1
+    beta1: wp.float64  # PI control: dt *= safety err^(-beta1/k) err_prev^(beta2/k), k = q + 1
     beta2: wp.float64
     max_newton: wp.int32
     max_steps: wp.int32
@@ -61,12 +65,12 @@ class Controls:
 @wp.struct
 class Integrator:
     t: wp.float64
-    h: wp.float64  # next step size to try
+    dt: wp.float64  # next step size to try
     x: wp.vec3d  # (x12, x23, x2)
     f: wp.vec3d  # rates at x (first stage of the next step)
     fi: wp.int32  # index of this swimmer's field in the field bank
     err_prev: wp.float64  # error norm of the last accepted step (PI control)
-    rej_h: wp.float64  # size and error of the last rejected try at this t (0: none)
+    rej_dt: wp.float64  # size and error of the last rejected try at this t (0: none)
     rej_err: wp.float64
     steps: wp.int32
     rejected: wp.int32
@@ -92,14 +96,14 @@ def stage_sum(K: Stages, w: wp.array2d(dtype=wp.float64), i: int) -> wp.vec3d:
 
 
 @wp.func
-def solve_stage(base: wp.vec3d, z0: wp.vec3d, hg: f64, h2: f64, Ainv: wp.mat22d, d: Design, ctl: Controls):
-    """Simplified Newton for z = base + hg f(z) on the shape with the step's iteration
-    matrix Ainv = (I - hg J)^-1; returns (code, rates at z)."""
+def solve_stage(base: wp.vec3d, z0: wp.vec3d, dtg: f64, h2: f64, Ainv: wp.mat22d, d: Design, ctl: Controls):
+    """Simplified Newton for z = base + dtg f(z) on the shape with the step's iteration
+    matrix Ainv = (I - dtg J)^-1 (h2: the field squared at the stage); returns (code, rates at z)."""
     z = wp.vec2d(z0[0], z0[1])
     prev = f64(0.0)
     for it in range(ctl.max_newton):
         rate = shape_rate(z[0], z[1], h2, d, ctl.order)
-        G = z - wp.vec2d(base[0], base[1]) - hg * wp.vec2d(rate[0], rate[1])
+        G = z - wp.vec2d(base[0], base[1]) - dtg * wp.vec2d(rate[0], rate[1])
         dz = -(Ainv * G)
         lam = f64(1.0)
         zn = z + dz
@@ -129,24 +133,24 @@ def solve_stage(base: wp.vec3d, z0: wp.vec3d, hg: f64, h2: f64, Ainv: wp.mat22d,
 
 
 @wp.func
-def attempt_step(it: Integrator, hs: f64, f: FieldTable, p: Piece, d: Design, tab: Tableau, ctl: Controls):
-    """One trial step of size hs; returns (code, x_new, rates at x_new, error norm)."""
+def attempt_step(it: Integrator, dt: f64, f: FieldTable, p: Piece, d: Design, tab: Tableau, ctl: Controls):
+    """One trial step of size dt; returns (code, x_new, rates at x_new, error norm)."""
     K = Stages()
     K[0] = it.f
-    h0v = piece_value(f, p, it.t)
-    f0, J0 = shape_rate_jacobian(it.x[0], it.x[1], h0v * h0v, d, ctl.order)  # f0 equals it.f
-    Ainv = wp.inverse(wp.identity(2, dtype=wp.float64) - hs * tab.gamma * J0)
+    hv0 = piece_value(f, p, it.t)
+    f0, J0 = shape_rate_jacobian(it.x[0], it.x[1], hv0 * hv0, d, ctl.order)  # f0 equals it.f
+    Ainv = wp.inverse(wp.identity(2, dtype=wp.float64) - dt * tab.gamma * J0)
     for i in range(1, tab.stages):
-        base = it.x + hs * stage_sum(K, tab.a, i)
-        hv = piece_value(f, p, it.t + tab.c[i] * hs)
+        base = it.x + dt * stage_sum(K, tab.a, i)
+        hv = piece_value(f, p, it.t + tab.c[i] * dt)
         g = tab.a[i, i]
         if g == f64(0.0):
             if not in_domain(base[0], base[1], d):
                 return LEFT_DOMAIN, it.x, it.f, f64(0.0)
             K[i] = shape_rate(base[0], base[1], hv * hv, d, ctl.order)
         else:
-            z0 = it.x + hs * stage_sum(K, tab.pred, i)
-            code, rate = solve_stage(base, z0, hs * g, hv * hv, Ainv, d, ctl)
+            z0 = it.x + dt * stage_sum(K, tab.pred, i)
+            code, rate = solve_stage(base, z0, dt * g, hv * hv, Ainv, d, ctl)
             if code != OK:
                 return code, it.x, it.f, f64(0.0)
             K[i] = rate
@@ -155,29 +159,29 @@ def attempt_step(it: Integrator, hs: f64, f: FieldTable, p: Piece, d: Design, ta
     for i in range(tab.stages):
         dx = dx + tab.b[i] * K[i]
         err = err + tab.e[i] * K[i]
-    xn = it.x + hs * dx
+    xn = it.x + dt * dx
     if not in_domain(xn[0], xn[1], d):
         return LEFT_DOMAIN, it.x, it.f, f64(0.0)
-    hn = piece_value(f, p, it.t + hs)
+    hn = piece_value(f, p, it.t + dt)
     fn = shape_rate(xn[0], xn[1], hn * hn, d, ctl.order)
-    return OK, xn, fn, scaled_rms(hs * err, it.x, xn, ctl)
+    return OK, xn, fn, scaled_rms(dt * err, it.x, xn, ctl)
 
 
 @wp.func
-def hermite(x0: wp.vec3d, f0: wp.vec3d, x1: wp.vec3d, f1: wp.vec3d, h: f64, s: f64) -> wp.vec3d:
-    """Cubic Hermite interpolant at fraction s of a step of size h."""
+def hermite(x0: wp.vec3d, f0: wp.vec3d, x1: wp.vec3d, f1: wp.vec3d, dt: f64, s: f64) -> wp.vec3d:
+    """Cubic Hermite interpolant at fraction s of a step of size dt."""
     s2 = s * s
     s3 = s2 * s
-    return ((f64(2.0) * s3 - f64(3.0) * s2 + f64(1.0)) * x0 + (s3 - f64(2.0) * s2 + s) * h * f0
-            + (f64(3.0) * s2 - f64(2.0) * s3) * x1 + (s3 - s2) * h * f1)
+    return ((f64(2.0) * s3 - f64(3.0) * s2 + f64(1.0)) * x0 + (s3 - f64(2.0) * s2 + s) * dt * f0
+            + (f64(3.0) * s2 - f64(2.0) * s3) * x1 + (s3 - s2) * dt * f1)
 
 
 @wp.func
-def write_sample(out: wp.array3d(dtype=wp.float64), k: int, sw: int, x: wp.vec3d):
-    """Store (x12, x23, x2) as bead positions (x1, x2, x3)."""
-    out[k, sw, 0] = x[2] - x[0]
-    out[k, sw, 1] = x[2]
-    out[k, sw, 2] = x[2] + x[1]
+def write_sample(samples: Samples, k: int, sw: int, x: wp.vec3d):
+    """Store (x12, x23, x2) as bead positions (x1, x2, x3) in sample k of swimmer sw."""
+    samples.x[k, sw, 0] = x[2] - x[0]
+    samples.x[k, sw, 1] = x[2]
+    samples.x[k, sw, 2] = x[2] + x[1]
 
 
 @wp.func
@@ -192,21 +196,21 @@ def accept_factor(en: f64, err_prev: f64, tab: Tableau, ctl: Controls) -> f64:
 
 
 @wp.func
-def reject_factor(en: f64, hs: f64, rej_h: f64, rej_err: f64, tab: Tableau, ctl: Controls) -> f64:
+def reject_factor(en: f64, dt: f64, rej_dt: f64, rej_err: f64, tab: Tableau, ctl: Controls) -> f64:
     """Step-size factor after an error rejection. On a second rejection at the same time
-    the error's observed order in h, from the two tries, replaces the method's order, so a
-    fast transient where the error falls slowly with h costs two or three tries, not ten."""
+    the error's observed order in dt, from the two tries, replaces the method's order, so a
+    fast transient where the error falls slowly with dt costs two or three tries, not ten."""
     q = f64(1.0) / tab.exponent
     lo = ctl.fac_min
-    if rej_h > hs and rej_err > en:
-        q = wp.clamp(wp.log(rej_err / en) / wp.log(rej_h / hs), f64(0.2), q)
+    if rej_dt > dt and rej_err > en:
+        q = wp.clamp(wp.log(rej_err / en) / wp.log(rej_dt / dt), f64(0.2), q)
         lo = f64(0.01)
     return wp.clamp(ctl.safety * wp.pow(en, -f64(1.0) / q), lo, f64(0.9))
 
 
 @wp.func
 def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, ctl: Controls,
-            sample_t: wp.array(dtype=wp.float64), out: wp.array3d(dtype=wp.float64), k: int, sw: int):
+            samples: Samples, k: int, sw: int):
     """Integrate to t_end exactly (landing on every kink); samples k.. within reach are written."""
     while it.t < t_end and it.status == OK:
         if it.steps >= ctl.max_steps:
@@ -215,32 +219,32 @@ def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, 
         p = find_piece(f, it.fi, it.t)
         t_stop = wp.min(t_end, p.end)
         remaining = t_stop - it.t
-        hs = it.h
+        dt = it.dt
         land = bool(False)
-        if hs >= remaining:
-            hs = remaining
+        if dt >= remaining:
+            dt = remaining
             land = True
-        code, xn, fn, en = attempt_step(it, hs, f, p, d, tab, ctl)
+        code, xn, fn, en = attempt_step(it, dt, f, p, d, tab, ctl)
         it.steps = it.steps + 1
         if code == OK and en <= f64(1.0):
-            t_new = it.t + hs
+            t_new = it.t + dt
             if land:
                 t_new = t_stop
-            while k < sample_t.shape[0]:
-                if sample_t[k] > t_new:
+            while k < samples.t.shape[0]:
+                if samples.t[k] > t_new:
                     break
-                write_sample(out, k, sw, hermite(it.x, it.f, xn, fn, hs, (sample_t[k] - it.t) / hs))
+                write_sample(samples, k, sw, hermite(it.x, it.f, xn, fn, dt, (samples.t[k] - it.t) / dt))
                 k = k + 1
             fac = accept_factor(en, it.err_prev, tab, ctl)
             it.err_prev = wp.max(en, f64(1.0e-4))
-            it.rej_h = f64(0.0)
-            h_next = hs * fac
+            it.rej_dt = f64(0.0)
+            dt_next = dt * fac
             if land and fac >= f64(1.0):
-                h_next = wp.max(h_next, it.h)
+                dt_next = wp.max(dt_next, it.dt)
             it.t = t_new
             it.x = xn
             it.f = fn
-            it.h = wp.min(h_next, ctl.h_max)
+            it.dt = wp.min(dt_next, ctl.dt_max)
         else:
             it.rejected = it.rejected + 1
             fac = f64(0.25)
@@ -248,23 +252,27 @@ def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, 
                 it.last_failure = code
             elif wp.isfinite(en):
                 it.last_failure = STEP_UNDERFLOW
-                fac = reject_factor(en, hs, it.rej_h, it.rej_err, tab, ctl)
-                it.rej_h = hs
+                fac = reject_factor(en, dt, it.rej_dt, it.rej_err, tab, ctl)
+                it.rej_dt = dt
                 it.rej_err = en
             else:
                 it.last_failure = NEWTON_FAILURE
-            it.h = hs * fac
-            if it.h < ctl.h_min:
+            it.dt = dt * fac
+            if it.dt < ctl.dt_min:
                 it.status = it.last_failure
     return it, k
 
 
 @wp.func
-def start(x: wp.vec3d, t: f64, h0: f64, f: FieldTable, fi: int, d: Design, ctl: Controls) -> Integrator:
+def start(x: wp.vec3d, t: f64, f: FieldTable, fi: int, d: Design, ctl: Controls) -> Integrator:
+    """An integrator at (t, x) on field fi. The first step is ctl.dt0, at most a tenth of
+    the field's own period, so that it depends on this swimmer's field only."""
     it = Integrator()
     it.fi = fi
     it.t = t
-    it.h = h0
+    it.dt = ctl.dt0
+    if f.period[fi] > f64(0.0):
+        it.dt = wp.min(it.dt, f.period[fi] / f64(10.0))
     it.x = x
     hv = field_value(f, fi, t)
     it.f = shape_rate(x[0], x[1], hv * hv, d, ctl.order)

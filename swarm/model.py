@@ -2,8 +2,10 @@
 
 The kernels in kernels/model.py are the engine; this module is the same set of equations
 written once for numpy *and* jax.numpy (pass `xp=jax.numpy`), used where the host needs
-the model: the LSODA baseline of the benchmark, the configuration-space curvature
-(jax autodiff) and the tests that check the device model against it.
+the model: the configuration-space curvature (jax autodiff), the tests that check the
+device model against it, and the collapsed start and design dicts of the LSODA baseline
+(swarm/bench/baseline.py writes its own scalar right-hand side, tested against
+`shape_rate`).
 """
 
 from __future__ import annotations

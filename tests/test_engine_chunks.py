@@ -61,7 +61,7 @@ def test_chunks_carry_only_numpy_and_their_own_fields(batch):
     pop, fields, fidx = batch
     fidx = np.zeros(pop.size, np.int32)
     fidx[10:] = 2
-    params = {"headstart": 0.3, "max_cycles": 20, "cycle_tol": 1e-6, "dt0": 1e-4}
+    params = {"headstart": 0.3, "max_cycles": 20, "cycle_tol": 1e-6}
     chunks = engine.make_chunks("steady", pop, fields, swarm.Settings(), "cpu", params, {"field_index": fidx},
                                 [(0, 10), (10, 23)])
     assert [c.bank.n.size for c in chunks] == [1, 1]  # each chunk holds only the field it uses

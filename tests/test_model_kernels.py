@@ -10,15 +10,16 @@ from swarm import engine, model
 
 
 def evaluate(pop, x12, x23, h, order):
+    from swarm.engine.chunk import fill
     from swarm.kernels.runs import evaluate_kernel
+    from swarm.kernels.structs import Designs
 
     engine.init()
     n = pop.size
     arr = lambda a: wp.array(np.asarray(a, float), dtype=wp.float64, device="cpu")  # noqa: E731
     outs = [wp.zeros((n, 3), dtype=wp.float64), wp.zeros((n, 3, 3), dtype=wp.float64),
             wp.zeros((n, 3), dtype=wp.float64), wp.zeros((n, 2, 2), dtype=wp.float64)]
-    ins = [arr(pop.l1), arr(pop.l2), arr(pop.c1), arr(pop.c2), arr(pop.lmax1), arr(pop.lmax2),
-           arr(x12), arr(x23), arr(h), order]
+    ins = [fill(Designs, pop.arrays(), "cpu"), arr(x12), arr(x23), arr(h), order]
     wp.launch(evaluate_kernel, dim=n, inputs=ins + outs, device="cpu")
     return [o.numpy() for o in outs]
 

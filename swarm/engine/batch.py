@@ -137,9 +137,8 @@ def steady_state(population: Population, field, settings: Settings | None = None
             raise ValueError(f"field[{i}]: steady_state needs a periodic field, {f!r} has no period")
     device = engine.resolve_device(settings.device)
     periods = np.array([f.period for f in fields])
-    dt0 = min(settings.controller.dt0, periods.min() / 10)
     params = {"headstart": float(settings.headstart), "max_cycles": int(settings.max_cycles),
-              "cycle_tol": float(settings.periodic_tol), "dt0": float(dt0)}
+              "cycle_tol": float(settings.periodic_tol)}
     r = engine.launch_sharded("steady", population, fields, settings, params, {"field_index": fidx}, device,
                               progress, desc="steady state", executor=executor)
     period = float(periods[0]) if len(fields) == 1 else periods[fidx]
@@ -199,9 +198,7 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
     device = engine.resolve_device(settings.device)
-    periods = [f.period for f in fields if f.period is not None]
-    dt0 = min([settings.controller.dt0] + [p / 10 for p in periods])
-    params = {"collapsed": int(collapsed), "t0": t0, "t1": t1, "dt0": float(dt0), "sample_t": ts}
+    params = {"collapsed": int(collapsed), "t0": t0, "t1": t1, "sample_t": ts}
     r = engine.launch_sharded("simulate", population, fields, settings, params, {"field_index": fidx, "x0": x0},
                               device, progress, desc="simulate", executor=executor)
     return Trajectory(t=ts, units=units, **r)

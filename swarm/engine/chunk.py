@@ -85,7 +85,7 @@ def fill(struct_type, values: dict, device: str):
     s = struct_type()
     for name, var in struct_type.vars.items():
         v = values[name]
-        if wp.types.is_array(var.type):
+        if wp.types.is_array(var.type) and not isinstance(v, wp.array):
             v = wp.array(np.ascontiguousarray(v), dtype=var.type.dtype, device=device)
         else:
             v = var.type(v) if var.type in (wp.int32, wp.float64) else v
@@ -103,7 +103,8 @@ def solver_structs(settings: Settings, device: str):
                          "exponent": 1.0 / (m.embedded_order + 1)}, device)
     c = settings.controller
     ctl = {name: float(getattr(c, name)) for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "beta1", "beta2")}
-    ctl.update(h_min=float(c.dt_min), h_max=float(min(c.dt_max, 1e300)), newton_tol=float(settings.newton.tol),
+    ctl.update(dt0=float(c.dt0), dt_min=float(c.dt_min), dt_max=float(min(c.dt_max, 1e300)),
+               newton_tol=float(settings.newton.tol),
                max_newton=int(settings.newton.max_iter), max_steps=int(c.max_steps), order=int(settings.order))
     return tab, fill(Controls, ctl, device)
 
@@ -127,29 +128,22 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     import warp as wp
 
     from . import launch
-    from ..kernels import runs
+    from ..kernels import runs, structs
 
     launch.init()
     if chunk.kind not in KINDS:
         raise ValueError(f"chunk.kind: must be one of {KINDS}, got {chunk.kind!r}")
     dev = chunk.device
-    arr = lambda v: wp.array(np.ascontiguousarray(v), dtype=wp.int32 if v.dtype == np.int32 else wp.float64,  # noqa: E731
-                             device=dev)
-    ins = [arr(chunk.design[k]) for k in PARAMS]
     tab, ctl = solver_structs(chunk.settings, dev)
-    ins += [chunk.bank.struct(dev), tab, ctl]
-    p = chunk.params
-    if chunk.kind == "steady":
-        kernel = runs.steady_kernel
-        ins += [float(p["headstart"]), int(p["max_cycles"]), float(p["cycle_tol"]), float(p["dt0"]),
-                wp.zeros(0, dtype=wp.float64, device=dev), wp.zeros((1, 1, 3), dtype=wp.float64, device=dev),
-                arr(chunk.inputs["field_index"])]
-    else:
-        kernel = runs.simulate_kernel
-        ins += [int(p["collapsed"]), float(p["t0"]), float(p["t1"]), float(p["dt0"]), arr(p["sample_t"]),
-                arr(chunk.inputs["field_index"]), arr(chunk.inputs["x0"])]
-    shapes = output_shapes(chunk)
     outs = {name: wp.zeros(shape, dtype=wp.int32 if dt is np.int32 else wp.float64, device=dev)
-            for name, (dt, shape) in shapes.items()}
-    wp.launch(kernel, dim=chunk.size, inputs=ins + list(outs.values()), device=dev)
+            for name, (dt, shape) in output_shapes(chunk).items()}
+    values = {**chunk.params, **chunk.inputs}
+    if chunk.kind == "steady":
+        kernel, run, out = runs.steady_kernel, fill(structs.SteadyRun, values, dev), fill(structs.SteadyOut, outs, dev)
+    else:
+        samples = fill(structs.Samples, {"t": chunk.params["sample_t"], "x": outs["x"]}, dev)
+        kernel, run = runs.simulate_kernel, fill(structs.SimulateRun, values, dev)
+        out = fill(structs.SimulateOut, {**outs, "samples": samples}, dev)
+    wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev), tab,
+                                              ctl, run, out], device=dev)
     return {name: o.numpy() for name, o in outs.items()}
