@@ -4,7 +4,11 @@ The table is the one encoding of a field, read by the host and by the kernels al
 pieces on a local time u between knots start[j] and stop[j], each linear
 (h = c0 + c1 (u - start[j])) or a cosine (h = c0 + c1 cos(c2 u + c3)). A periodic field
 maps t to u = (t + shift) mod period; an aperiodic one uses u = t and its first and last
-pieces reach out to -/+ 1e300 holding the end values. Knots are the field's kinks.
+pieces reach out to -/+ 1e300 holding the end values. Knots are the field's kinks, except
+the wrap of a seamless table (one periodic piece smooth across it: a cosine or a
+constant). The host guarantees every field at least one piece, finite coefficients, and
+pieces long against the resolution of the run's times; the search below is bounded
+whatever it is given (at most n + 1 steps past knots) and never leaves the field's pieces.
 """
 
 import warp as wp
@@ -14,6 +18,7 @@ wp.set_module_options({"enable_backward": False})
 f64 = wp.float64
 LINEAR = wp.constant(0)
 COSINE = wp.constant(1)
+BIG = wp.constant(wp.float64(1.0e300))
 
 
 @wp.struct
@@ -51,37 +56,48 @@ def local_time(f: FieldTable, fi: int, t: f64) -> wp.vec2d:
 
 
 @wp.func
+def seamless(f: FieldTable, fi: int) -> bool:
+    """One periodic piece, smooth across the wrap: no kink at period boundaries."""
+    j = f.first[fi]
+    return f.period[fi] > f64(0.0) and f.n[fi] == 1 and (f.kind[j] == COSINE or f.coef[j][1] == f64(0.0))
+
+
+@wp.func
 def find_piece(f: FieldTable, fi: int, t: f64) -> Piece:
     """The piece of field fi that holds [t, t + dt) for small dt > 0 (a knot at t belongs
-    to the piece on its right)."""
+    to the piece on its right); p.end is the next kink (BIG for a seamless field)."""
     lt = local_time(f, fi, t)
     u = lt[0]
     origin = lt[1]
     j0 = f.first[fi]
-    last = j0 + f.n[fi] - 1
+    last = j0 + wp.max(f.n[fi], 1) - 1
     lo = j0
     hi = last
-    while lo < hi:  # largest j with start[j] <= u
+    while lo < hi:  # largest j with start[j] <= u (halves [lo, hi] each pass)
         mid = (lo + hi + 1) // 2
         if f.start[mid] <= u:
             lo = mid
         else:
             hi = mid - 1
     j = lo
-    eps = f64(1.0e-12) * (f64(1.0) + wp.abs(t))
-    while origin + f.stop[j] - t <= eps:  # step past a knot that t sits on up to rounding
-        j = j + 1
-        if j > last:
-            if f.period[fi] > f64(0.0):
-                j = j0
-                origin = origin + f.period[fi]
-            else:
-                j = last
-                break
+    tol = f64(1.0e-12) * (f64(1.0) + wp.abs(t))
+    for _ in range(f.n[fi] + 1):  # step past a knot that t sits on up to rounding
+        eps = wp.min(tol, f64(0.25) * (f.stop[j] - f.start[j]))  # never more than a piece
+        if origin + f.stop[j] - t > eps:
+            break
+        if j < last:
+            j = j + 1
+        elif f.period[fi] > f64(0.0):
+            j = j0
+            origin = origin + f.period[fi]
+        else:
+            break
     p = Piece()
     p.j = j
     p.origin = origin
     p.end = origin + f.stop[j]
+    if seamless(f, fi):
+        p.end = BIG
     return p
 
 

@@ -224,6 +224,9 @@ def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, 
         if dt >= remaining:
             dt = remaining
             land = True
+        if not (it.t + dt > it.t):  # the step is below the resolution of t: cannot advance
+            it.status = STEP_UNDERFLOW
+            break
         code, xn, fn, en = attempt_step(it, dt, f, p, d, tab, ctl)
         it.steps = it.steps + 1
         if code == OK and en <= f64(1.0):

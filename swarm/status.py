@@ -8,7 +8,7 @@ import numpy as np
 class Status(IntEnum):
     OK = 0
     MAX_STEPS = 1  # the step budget ran out
-    STEP_UNDERFLOW = 2  # error control shrank the step below dt_min
+    STEP_UNDERFLOW = 2  # the step fell below dt_min (error control) or below the resolution of t
     NEWTON_FAILURE = 3  # the stage equations did not converge even for tiny steps
     LEFT_DOMAIN = 4  # every shrinking step still left the FENE domain
     NOT_PERIODIC = 5  # steady state: no periodic state within max_cycles

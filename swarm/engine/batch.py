@@ -25,6 +25,27 @@ def resolve_settings(settings: Settings | None, overrides: dict) -> Settings:
     return base.with_(**overrides)
 
 
+RESOLUTION = 4096  # float64 steps of t that the shortest piece of a field must span
+
+
+def check_resolution(fields: dict, t0: float, t1: float, key: str, value: float):
+    """Refuse a run over [t0, t1] where float64 time is too coarse for a field: its
+    shortest piece must span RESOLUTION steps of t at the largest |t| (else the knot
+    search and the steps would lose the period in rounding). `key` and `value` name the
+    setting that put the run at such times; `fields` maps field indices to fields."""
+    tmax = max(abs(t0), abs(t1))
+    ulp = float(np.spacing(tmax))
+    for i, f in fields.items():
+        short = f.table.shortest_piece(t0, t1)
+        if f.table.period > 0 and tmax > 1e300 * f.table.period:
+            short = 0.0
+        if short < RESOLUTION * ulp:
+            raise ValueError(f"{key} = {value:.6g}: at |t| = {tmax:.3g} float64 resolves time only to {ulp:.3g} tau, "
+                             f"too coarse for field[{i}] {f!r}, whose shortest piece lasts {short:.3g} tau "
+                             f"(need {RESOLUTION} steps of t per piece); move the run closer to t = 0 or use a "
+                             "slower field")
+
+
 def _check_inputs(population, field, field_index, allow_unsafe):
     """Normalize `field` to a list of fields and a per-swimmer field index (int32)."""
     if not isinstance(population, Population):
@@ -135,8 +156,12 @@ def steady_state(population: Population, field, settings: Settings | None = None
     for i, f in enumerate(fields):
         if f.period is None:
             raise ValueError(f"field[{i}]: steady_state needs a periodic field, {f!r} has no period")
-    device = engine.resolve_device(settings.device)
     periods = np.array([f.period for f in fields])
+    key, value = max(("headstart", settings.headstart), ("max_cycles", settings.max_cycles), key=lambda kv: kv[1])
+    for i in np.unique(fidx):
+        f = fields[i]
+        check_resolution({int(i): f}, -settings.headstart * f.period, settings.max_cycles * f.period, key, value)
+    device = engine.resolve_device(settings.device)
     params = {"headstart": float(settings.headstart), "max_cycles": int(settings.max_cycles),
               "cycle_tol": float(settings.periodic_tol)}
     r = engine.launch_sharded("steady", population, fields, settings, params, {"field_index": fidx}, device,
@@ -194,6 +219,7 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     t0, t1 = float(t0), float(t1)
     if not (np.isfinite(t0) and np.isfinite(t1)) or t1 < t0:
         raise ValueError(f"t1: must be finite and >= t0, got t0 = {t0!r}, t1 = {t1!r}")
+    check_resolution({int(i): fields[i] for i in np.unique(fidx)}, t0, t1, *max((("t0", t0), ("t1", t1)), key=lambda kv: abs(kv[1])))
     ts = sample_times(t0, t1, samples)
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)

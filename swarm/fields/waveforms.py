@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .table import COSINE, PieceTable, clip_polyline, linear_table
+from .table import COSINE, FieldError, PieceTable, clip_polyline, linear_table
 
 
 class UnsafeFieldError(ValueError):
@@ -16,10 +16,6 @@ class UnsafeFieldError(ValueError):
         lines = "\n  ".join(violations)
         super().__init__(f"{field!r} exceeds the in-vivo safety limits (|h| <= 1, |dh/dt| <= 0.59):\n  {lines}\n"
                          "pass allow_unsafe=True (scenario: field.allow_unsafe = true) to run it anyway")
-
-
-class FieldError(ValueError):
-    """A field that cannot be built; the message names the parameter."""
 
 
 def _finite(name: str, value) -> float:
