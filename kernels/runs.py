@@ -7,8 +7,8 @@ import warp as wp
 
 from .field import FieldTable, field_value
 from .model import Design, bead_forces, collapsed_state, make_design, mobility, shape_rate_jacobian
-from .stepper import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, start, write_sample
-from .structs import Designs, Samples, SimulateOut, SimulateRun, SteadyOut, SteadyRun
+from .stepper import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, integrate_to, start, write_sample
+from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
 wp.set_module_options({"enable_backward": False})
 
@@ -68,15 +68,14 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
     fi = run.field_index[sw]
     P = field.period[fi]
     t0 = -run.headstart * P
-    none = Samples()
     it = start(collapsed_state(field_value(field, fi, t0), d), t0, field, fi, d, ctl)
-    it, k = advance(it, f64(0.0), field, d, tab, ctl, none, 0, sw)
+    it = integrate_to(it, f64(0.0), field, d, tab, ctl)
     n = int(0)
     disp = f64(0.0)
     periodic = bool(False)
     while n < run.max_cycles and it.status == OK and not periodic:
         xs = it.x
-        it, k = advance(it, f64(n + 1) * P, field, d, tab, ctl, none, 0, sw)
+        it = integrate_to(it, f64(n + 1) * P, field, d, tab, ctl)
         n = n + 1
         dx = it.x - xs
         # mean bead displacement: x2 + (x23 - x12)/3

@@ -5,9 +5,10 @@ A step of size dt solves each implicit stage z = base + dt a_ii f(z) for the sha
 analytic Jacobian J at the step's start (the rates do not depend on x2, so x2 follows by
 quadrature), every iterate kept inside the FENE domain by damping, stopped by the
 estimated remaining correction. The error is estimated with the tableau's embedded
-weights. `advance` drives steps to a target time under a PI step-size controller
-(Gustafsson), lands on every kink of the field, and writes samples by cubic Hermite
-interpolation. Every loop is bounded (max_steps steps, max_newton iterations).
+weights. `integrate_to` drives steps to a target time under a PI step-size controller
+(Gustafsson) and lands on every kink of the field; `advance` does the same and writes
+samples, each integrated to by controlled steps of its own from the start of the step
+that holds it. Every loop is bounded (max_steps steps, max_newton iterations).
 """
 
 import warp as wp
@@ -168,15 +169,6 @@ def attempt_step(it: Integrator, dt: f64, f: FieldTable, p: Piece, d: Design, ta
 
 
 @wp.func
-def hermite(x0: wp.vec3d, f0: wp.vec3d, x1: wp.vec3d, f1: wp.vec3d, dt: f64, s: f64) -> wp.vec3d:
-    """Cubic Hermite interpolant at fraction s of a step of size dt."""
-    s2 = s * s
-    s3 = s2 * s
-    return ((f64(2.0) * s3 - f64(3.0) * s2 + f64(1.0)) * x0 + (s3 - f64(2.0) * s2 + s) * dt * f0
-            + (f64(3.0) * s2 - f64(2.0) * s3) * x1 + (s3 - s2) * dt * f1)
-
-
-@wp.func
 def write_sample(samples: Samples, k: int, sw: int, x: wp.vec3d):
     """Store (x12, x23, x2) as bead positions (x1, x2, x3) in sample k of swimmer sw."""
     samples.x[k, sw, 0] = x[2] - x[0]
@@ -209,60 +201,93 @@ def reject_factor(en: f64, dt: f64, rej_dt: f64, rej_err: f64, tab: Tableau, ctl
 
 
 @wp.func
+def try_step(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, ctl: Controls) -> Integrator:
+    """One try towards t_end (never past it, nor past the next kink): accepted, it moves
+    the integrator on and proposes the next dt by PI control; rejected, it shrinks dt (and
+    gives up with a status below dt_min). Counts one step either way."""
+    if it.steps >= ctl.max_steps:
+        it.status = MAX_STEPS
+        return it
+    p = find_piece(f, it.fi, it.t)
+    t_stop = wp.min(t_end, p.end)
+    remaining = t_stop - it.t
+    dt = it.dt
+    land = bool(False)
+    if dt >= remaining:
+        dt = remaining
+        land = True
+    if not (it.t + dt > it.t):  # the step is below the resolution of t: cannot advance
+        it.status = STEP_UNDERFLOW
+        return it
+    code, xn, fn, en = attempt_step(it, dt, f, p, d, tab, ctl)
+    it.steps = it.steps + 1
+    if code == OK and en <= f64(1.0):
+        fac = accept_factor(en, it.err_prev, tab, ctl)
+        it.err_prev = wp.max(en, f64(1.0e-4))
+        it.rej_dt = f64(0.0)
+        dt_next = dt * fac
+        if land and fac >= f64(1.0):  # a step cut short to land keeps the proposed dt
+            dt_next = wp.max(dt_next, it.dt)
+        it.t = it.t + dt
+        if land:
+            it.t = t_stop
+        it.x = xn
+        it.f = fn
+        it.dt = wp.min(dt_next, ctl.dt_max)
+    else:
+        it.rejected = it.rejected + 1
+        fac = f64(0.25)
+        if code != OK:
+            it.last_failure = code
+        elif wp.isfinite(en):
+            it.last_failure = STEP_UNDERFLOW
+            fac = reject_factor(en, dt, it.rej_dt, it.rej_err, tab, ctl)
+            it.rej_dt = dt
+            it.rej_err = en
+        else:
+            it.last_failure = NEWTON_FAILURE
+        it.dt = dt * fac
+        if it.dt < ctl.dt_min:
+            it.status = it.last_failure
+    return it
+
+
+@wp.func
+def integrate_to(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, ctl: Controls) -> Integrator:
+    """Integrate to t_end exactly, landing on every kink of the field (at most max_steps
+    steps in all)."""
+    while it.t < t_end and it.status == OK:
+        it = try_step(it, t_end, f, d, tab, ctl)
+    return it
+
+
+@wp.func
 def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, ctl: Controls,
             samples: Samples, k: int, sw: int):
-    """Integrate to t_end exactly (landing on every kink); samples k.. within reach are written."""
+    """integrate_to(t_end), writing samples k.. on the way. A sample inside an accepted
+    step is integrated to from the step's start by controlled steps of its own (counted in
+    it.steps): it is what integrate_to(sample time) gives, as accurate as a step, and the
+    trajectory and its step sizes are the same whatever the samples."""
     while it.t < t_end and it.status == OK:
-        if it.steps >= ctl.max_steps:
-            it.status = MAX_STEPS
-            break
-        p = find_piece(f, it.fi, it.t)
-        t_stop = wp.min(t_end, p.end)
-        remaining = t_stop - it.t
-        dt = it.dt
-        land = bool(False)
-        if dt >= remaining:
-            dt = remaining
-            land = True
-        if not (it.t + dt > it.t):  # the step is below the resolution of t: cannot advance
-            it.status = STEP_UNDERFLOW
-            break
-        code, xn, fn, en = attempt_step(it, dt, f, p, d, tab, ctl)
-        it.steps = it.steps + 1
-        if code == OK and en <= f64(1.0):
-            t_new = it.t + dt
-            if land:
-                t_new = t_stop
-            while k < samples.t.shape[0]:
-                if samples.t[k] > t_new:
+        before = it
+        it = try_step(it, t_end, f, d, tab, ctl)
+        while it.t > before.t and k < samples.t.shape[0]:
+            ts = samples.t[k]
+            if ts > it.t:
+                break
+            x = it.x
+            if ts < it.t:
+                side = before
+                side.steps = it.steps
+                side.dt = ts - before.t
+                side = integrate_to(side, ts, f, d, tab, ctl)
+                it.steps = side.steps
+                if side.status != OK:
+                    it.status = side.status
                     break
-                write_sample(samples, k, sw, hermite(it.x, it.f, xn, fn, dt, (samples.t[k] - it.t) / dt))
-                k = k + 1
-            fac = accept_factor(en, it.err_prev, tab, ctl)
-            it.err_prev = wp.max(en, f64(1.0e-4))
-            it.rej_dt = f64(0.0)
-            dt_next = dt * fac
-            if land and fac >= f64(1.0):
-                dt_next = wp.max(dt_next, it.dt)
-            it.t = t_new
-            it.x = xn
-            it.f = fn
-            it.dt = wp.min(dt_next, ctl.dt_max)
-        else:
-            it.rejected = it.rejected + 1
-            fac = f64(0.25)
-            if code != OK:
-                it.last_failure = code
-            elif wp.isfinite(en):
-                it.last_failure = STEP_UNDERFLOW
-                fac = reject_factor(en, dt, it.rej_dt, it.rej_err, tab, ctl)
-                it.rej_dt = dt
-                it.rej_err = en
-            else:
-                it.last_failure = NEWTON_FAILURE
-            it.dt = dt * fac
-            if it.dt < ctl.dt_min:
-                it.status = it.last_failure
+                x = side.x
+            write_sample(samples, k, sw, x)
+            k = k + 1
     return it, k
 
 
