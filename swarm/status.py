@@ -24,6 +24,12 @@ def status_labels(codes) -> list[str]:
     return [Status(int(c)).label for c in np.asarray(codes).ravel()]
 
 
+def status_names(codes) -> np.ndarray:
+    """Names of an array of status codes as an array of the same shape."""
+    codes = np.asarray(codes)
+    return np.array(status_labels(codes), dtype=object).reshape(codes.shape).astype(str)
+
+
 def status_counts(codes) -> dict[str, int]:
     """How many swimmers ended in each status, only those that occur."""
     codes = np.asarray(codes).ravel()

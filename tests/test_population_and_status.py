@@ -87,3 +87,16 @@ def test_progress_bar_on_stderr_results_untouched(capsys, triangle_field):
     assert "steady state" in err.err and "swimmer/s" in err.err and "8/8" in err.err
     assert err.out == ""
     np.testing.assert_array_equal(quiet.velocity, loud.velocity)
+
+
+def test_results_show_status_names_and_keep_int_codes(triangle_optimum, triangle_field):
+    pop = swarm.Population.concat([triangle_optimum, triangle_optimum])
+    r = swarm.steady_state(pop, triangle_field, max_steps=300)
+    assert r.status.dtype == np.int32 and r.status.tolist() == [Status.MAX_STEPS] * 2
+    assert r.status_names.tolist() == ["max steps", "max steps"]
+    text = repr(r)
+    assert text.startswith("SteadyState(2 swimmers: max steps 2; status=['max steps', 'max steps']")
+    assert "velocity=" in text and "final_x=<array 2x3>" in text
+    tr = swarm.simulate(pop, triangle_field, 0.0, 1.0, samples=5)
+    assert tr.status_names.tolist() == ["ok", "ok"] and tr.ok.all()
+    assert "Trajectory(2 swimmers: ok 2; status=['ok', 'ok']" in repr(tr) and "x=<array 5x2x3>" in repr(tr)

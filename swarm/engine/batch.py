@@ -12,7 +12,7 @@ from . import launch as engine
 from ..fields import Field
 from ..population import Population
 from ..solve import DEFAULT_SETTINGS, Settings
-from ..status import Status, status_counts
+from ..status import Status, status_counts, status_names
 from ..units import DEFAULT_UNITS, Units
 
 
@@ -71,8 +71,42 @@ def _check_inputs(population, field, field_index, allow_unsafe):
     return fields, idx.astype(np.int32)
 
 
-@dataclass
-class SteadyState:
+class _Results:
+    """What steady-state and simulate results share: statuses as codes (`status`, int32,
+    what tables and JSON use) and as names, and a repr that shows the names."""
+
+    status: np.ndarray
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.status == Status.OK
+
+    @property
+    def status_names(self) -> np.ndarray:
+        """The status of every swimmer by name, e.g. array(['ok', 'max steps'])."""
+        return status_names(self.status)
+
+    def status_counts(self) -> dict[str, int]:
+        return status_counts(self.status)
+
+    def __repr__(self) -> str:
+        def short(v):
+            if isinstance(v, np.ndarray) and v.ndim > 1:
+                return f"<array {'x'.join(map(str, v.shape))}>"
+            if isinstance(v, np.ndarray):
+                return np.array2string(v, threshold=6, edgeitems=2, precision=6, separator=", ")
+            return repr(v)
+
+        n = int(np.size(self.status))
+        counts = ", ".join(f"{k} {v}" for k, v in self.status_counts().items())
+        fields = [f"{name}={short(getattr(self, name))}" for name in self.__dataclass_fields__
+                  if name not in ("status", "units")]
+        return (f"{type(self).__name__}({n} swimmers: {counts}; status={short(self.status_names)}, "
+                + ", ".join(fields) + ")")
+
+
+@dataclass(repr=False)
+class SteadyState(_Results):
     """Per-swimmer results of a steady-state run (arrays of length N).
 
     velocity: mean bead velocity over the last (periodic) cycle, units a / tau;
@@ -91,10 +125,6 @@ class SteadyState:
     units: Units = dc_field(default=DEFAULT_UNITS)
 
     @property
-    def ok(self) -> np.ndarray:
-        return self.status == Status.OK
-
-    @property
     def velocity_um_s(self) -> np.ndarray:
         return self.units.velocity_um_s(self.velocity)
 
@@ -102,12 +132,9 @@ class SteadyState:
     def displacement_um(self) -> np.ndarray:
         return self.units.length_um(self.displacement)
 
-    def status_counts(self) -> dict[str, int]:
-        return status_counts(self.status)
 
-
-@dataclass
-class Trajectory:
+@dataclass(repr=False)
+class Trajectory(_Results):
     """Samples of a simulation: t (T,), x (T, N, 3) bead positions, status (N,),
     final_x (N, 3) at t1, steps (N,)."""
 
@@ -119,10 +146,6 @@ class Trajectory:
     units: Units = dc_field(default=DEFAULT_UNITS)
 
     @property
-    def ok(self) -> np.ndarray:
-        return self.status == Status.OK
-
-    @property
     def displacement(self) -> np.ndarray:
         """Mean bead displacement from the first sample to the last, per swimmer."""
         return self.x[-1].mean(axis=1) - self.x[0].mean(axis=1)
@@ -130,9 +153,6 @@ class Trajectory:
     @property
     def t_seconds(self) -> np.ndarray:
         return self.units.time_s(self.t)
-
-    def status_counts(self) -> dict[str, int]:
-        return status_counts(self.status)
 
 
 def steady_state(population: Population, field, settings: Settings | None = None, *, field_index=None,
