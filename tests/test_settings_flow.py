@@ -1,0 +1,121 @@
+"""Every [solver] key of a scenario reaches every engine launch of every command.
+
+The scenario sets each [solver] key to a value other than its default; each command is run
+through the CLI with the real engine, and a spy on the engine's launch records the Settings
+that each kernel launch received. They must all equal the Settings built from [solver]."""
+
+import pytest
+
+from swarm.cli import main
+from swarm.engine import launch
+from swarm.solve import PIController, Settings
+
+SOLVER = """
+[solver]
+tol = 2e-7
+rtol = 1e-9
+order = 4
+method = "kvaerno3"
+max_cycles = 31
+max_steps = 500000
+cycle_tol = 3e-7
+device = "cpu"
+threads = 1
+"""
+
+EXPECTED = Settings(method="kvaerno3", controller=PIController(atol=2e-7, rtol=1e-9, max_steps=500000), order=4,
+                    max_cycles=31, cycle_tol=3e-7, device="cpu", threads=1)
+
+SWIMMERS = """
+[[swimmers]]
+name = "A"
+l1 = 13.2
+l2 = 17.0
+c1 = 8.1
+c2 = 9.8
+
+[[swimmers]]
+name = "B"
+l1 = 13.0
+l2 = 17.0
+c1 = 6.0
+c2 = 6.9
+"""
+
+FIELD = """
+[field]
+kind = "triangle"
+hi = 1.02
+lo = 0.55
+dbdt = 0.59
+"""
+
+SCENARIOS = {
+    "run": SWIMMERS + FIELD,
+    "design": SWIMMERS + """
+[design]
+waveforms = [ {kind = "triangle", hi = 1.02, lo = 0.55, dbdt = 0.59},
+              {kind = "triangle", hi = 0.9,  lo = 0.45, dbdt = 0.59} ]
+targets = { A = 10.0, B = 20.0 }
+tolerance = 0.05
+max_rounds = 2
+""",
+    "optimize": """
+[optimize]
+field_class = "triangle"
+objective = "velocity"
+vary = { l1 = [5, 50], c1 = [1, 20] }
+fixed = { l2 = 17.0, c2 = 9.8, hi = 1.02, lo = 0.55, dbdt = 0.59 }
+start = { l1 = 13.2, c1 = 8.1 }
+population = 4
+generations = 1
+seed = 0
+""",
+    "phase-diagram": FIELD + "\n[analysis]\nresolution = 2\nc_ratio = [0.7, 0.9]\nl_ratio = [0.7, 0.8]\nl2 = 17.0\n",
+    "curvature": SWIMMERS + FIELD + "\n[analysis]\npoints = 8\n",
+}
+
+COMMANDS = {
+    "run": ["run"],
+    "design": ["design"],
+    "optimize": ["optimize", "--no-recording"],
+    "phase-diagram": ["analyze", "phase-diagram"],
+    "curvature": ["analyze", "curvature"],
+}
+
+
+@pytest.fixture
+def launches(monkeypatch):
+    """(kernel key, Settings) of every engine launch; the real launch runs underneath."""
+    seen = []
+    real = launch.launch_sharded
+
+    def spy(kernel, *args, **kwargs):
+        found = [a for a in (*args, *kwargs.values()) if isinstance(a, Settings)]
+        seen.append((getattr(kernel, "key", str(kernel)), found))
+        return real(kernel, *args, **kwargs)
+
+    monkeypatch.setattr(launch, "launch_sharded", spy)
+    return seen
+
+
+@pytest.mark.parametrize("command", list(COMMANDS))
+def test_every_solver_key_reaches_every_engine_launch(command, launches, tmp_path, capsys):
+    path = tmp_path / f"{command}.toml"
+    path.write_text(f'[scenario]\nname = "settings-{command}"\n' + SOLVER + SCENARIOS[command])
+    extra = ["--out", str(tmp_path / "out")]
+    if command in ("phase-diagram", "curvature"):
+        extra += ["--png", "-", "--rrd", str(tmp_path / "out" / "a.rrd")]  # the recording runs the engine again
+    code = main([*COMMANDS[command], str(path), "--json", *extra])
+    assert code in (0, 1), capsys.readouterr().err  # design: 1 = missed after max_rounds, still ran
+    assert launches, "the command launched no engine run"
+    for kernel, found in launches:
+        assert found == [EXPECTED], f"{command}: launch of {kernel} got {found}"
+
+
+def test_expected_settings_differ_from_the_defaults_in_every_solver_key():
+    d, e = Settings(), EXPECTED
+    assert e.method != d.method and e.order != d.order and e.max_cycles != d.max_cycles
+    assert e.cycle_tol != d.cycle_tol and e.threads != d.threads and e.device != d.device
+    for k in ("atol", "rtol", "max_steps"):
+        assert getattr(e.controller, k) != getattr(d.controller, k)
