@@ -77,10 +77,16 @@ def bead_velocities(x12, x23, h, design, order: int = 6, xp=np):
     return MOBILITY_SCALE * xp.einsum("...ij,...j->...i", M, F)
 
 
+def shape(x):
+    """Bead positions (..., 3) -> the shape (x12, x23) = (x2 - x1, x3 - x2); of velocities,
+    the shape rate. The one place the host turns beads into a shape."""
+    return x[..., 1] - x[..., 0], x[..., 2] - x[..., 1]
+
+
 def shape_rate(x12, x23, h, design, order: int = 6, xp=np):
     """(dx12/dt, dx23/dt, dx2/dt)."""
     v = bead_velocities(x12, x23, h, design, order, xp)
-    return v[..., 1] - v[..., 0], v[..., 2] - v[..., 1], v[..., 1]
+    return (*shape(v), v[..., 1])
 
 
 def design_of(population, i: int) -> dict:

@@ -115,8 +115,12 @@ class Population:
             labels = [lab for p in parts for lab in p.labels]
         return Population(**{k: np.concatenate([getattr(p, k) for p in parts]) for k in PARAMS}, labels=labels)
 
+    def design(self, i: int) -> dict[str, float]:
+        """Swimmer i's design as {l1, l2, c1, c2, lmax1, lmax2} (floats)."""
+        return {k: float(getattr(self, k)[i]) for k in PARAMS}
+
     def to_records(self) -> list[dict[str, float]]:
-        return [{k: float(getattr(self, k)[i]) for k in PARAMS} for i in range(self.size)]
+        return [self.design(i) for i in range(self.size)]
 
     def __repr__(self) -> str:
         if self.size == 1:

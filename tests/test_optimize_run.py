@@ -129,9 +129,7 @@ def test_contrast_writes_one_scenario_per_waveform(tmp_path):
     info = r.to_json()
     assert info["best"]["score"] == pytest.approx(r.best.score, abs=1e-9) and len(info["best"]["params"]) == 2
     assert info["best"]["score"] > 0.4
-    from swarm.cli.optimize import summary_text
-
-    text = summary_text(r, info)
+    text = r.text()
     assert "reproduced by the written scenarios" in text and "waveform 2: S1" in text
 
 

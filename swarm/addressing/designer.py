@@ -25,7 +25,8 @@ from ..status import Status
 from .matrix import AddressingMatrix
 from .planner import Plan, adjust, plan, scale
 from .spec import DesignSpec
-from .verify import Outcome, Segment, evaluate, group_means, merge, orderings, subset
+from ..groups import group_means, per_group
+from .verify import Outcome, Segment, evaluate, merge, orderings
 
 ORDER_SUBSET = 8  # swimmers per group simulated when searching segment orders
 
@@ -149,7 +150,7 @@ class _Loop:
     def simulate(self, kinds: list[str], cands: list[list[Segment]], search: bool) -> None:
         """Simulate the candidates (an order search on a subset first if `search`) and
         record the best as the next round."""
-        sub = subset(self.m.slices, ORDER_SUBSET)
+        sub = per_group(self.m.slices, ORDER_SUBSET)
         if search and len(cands) > 1 and sub.size < self.pop.size:
             srows = Rows(self.m, self.spec, _sub_slices(self.m.slices, sub))
             res = evaluate(self.pop[sub], self.lib, cands, **self.run)

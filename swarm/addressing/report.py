@@ -8,19 +8,14 @@ import io
 
 import numpy as np
 
-from ..outputs.io import atomic_path, write_csv
+from ..outputs.io import atomic_path
+from ..outputs.tables import text_table, write_csv
 from .designer import DesignResult
 from .matrix import AddressingMatrix, margins, selectivity
 
 
 def _f(x: float, d: int = 4) -> str:
     return "nan" if x is None or not np.isfinite(x) else f"{x:.{d}g}"
-
-
-def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    w = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
-    return ["  ".join(c.ljust(k) for c, k in zip(header, w))] + ["  ".join(c.ljust(k) for c, k in zip(r, w))
-                                                                 for r in rows]
 
 
 def matrix_text(m: AddressingMatrix) -> list[str]:
@@ -32,7 +27,7 @@ def matrix_text(m: AddressingMatrix) -> list[str]:
         rows.append([str(j), w.label, _f(w.period)] + [
             _f(v[g, j]) + (f" ± {_f(sd[g, j], 2)}" if sizes[g] > 1 else "") for g in range(len(m.groups))])
     out = ["addressing matrix: steady-state velocity (a/tau) per group (mean ± sd over the group)"]
-    out += _table(["#", "waveform", "period"] + list(m.groups), rows)
+    out += text_table(["#", "waveform", "period"] + list(m.groups), rows)
     fails = m.failures()
     if fails:
         out.append("no periodic state: " + ", ".join(f"{g} under #{w}: {n}" for (g, w), n in fails.items()))
@@ -47,7 +42,7 @@ def selectivity_text(m: AddressingMatrix) -> list[str]:
              _f(s.margin), _f(s.robust_margin), _f(s.robust_ratio, 3)] for s in selectivity(m)]
     out = ["selectivity: speed s = |v| of the group, leak l = fastest |v| of the other groups, ratio l/s, "
            "margin s - l; robust: slowest member against the fastest non-member"]
-    return out + _table(["group", "best waveform", "speed", "leak", "ratio", "margin", "robust margin",
+    return out + text_table(["group", "best waveform", "speed", "leak", "ratio", "margin", "robust margin",
                          "robust ratio"], rows)
 
 
@@ -60,7 +55,7 @@ def rounds_text(r: DesignResult) -> list[str]:
                     + [f"{_f(rd.achieved[g])} ({100 * rd.error[g]:+.1f}%)" for g in names]
                     + ["yes" if rd.within else "no"])
     out = ["design rounds: achieved displacement by full simulation (error against the target)"]
-    out += _table(["round", "kind", "schedule", "duration"] + [f"{g} -> {_f(r.targets[g])}" for g in names]
+    out += text_table(["round", "kind", "schedule", "duration"] + [f"{g} -> {_f(r.targets[g])}" for g in names]
                   + ["within"], rows)
     if r.outcome == "infeasible":
         out.append("INFEASIBLE: no schedule from this library meets every target within tolerance:")
@@ -103,7 +98,7 @@ def spread_text(r: DesignResult, m: AddressingMatrix, nominal: AddressingMatrix 
     rows = [[g, str(s["count"]), _f(s.get("mean")), _f(s.get("std"), 3), _f(s.get("min")), _f(s.get("max")),
              _f(s.get("worst")), "-" if "within" not in s else f"{100 * s['within']:.0f}%"] for g, s in st.items()]
     out = ["spread: achieved displacement per family under the chosen schedule"]
-    out += _table(["family", "n", "mean", "sd", "min", "max", "worst", "within band"], rows)
+    out += text_table(["family", "n", "mean", "sd", "min", "max", "worst", "within band"], rows)
     out.append("selectivity with spread, margin (leak ratio) of each family's selective waveform: "
                + ("nominal design -> " if nominal is not None else "") + "population means -> worst members")
     for i, s in enumerate(selectivity(m)):

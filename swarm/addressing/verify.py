@@ -20,7 +20,6 @@ import numpy as np
 from ..fields import Schedule
 from ..population import Population
 from ..engine import simulate
-from ..status import Status
 from .library import Library
 
 MAX_PERMUTED = 4  # up to this many segments every order is tried; beyond, MAX_ORDERS of them
@@ -135,23 +134,4 @@ def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = (), lib: 
         segs = merge(list(prefix) + [Segment(j, int(counts[j])) for j in p])
         if segs not in out:
             out.append(segs)
-    return out
-
-
-def subset(groups: list[slice], per_group: int) -> np.ndarray:
-    """At most `per_group` evenly spread swimmer indices per group (for order searches)."""
-    idx = []
-    for sl in groups:
-        m = sl.stop - sl.start
-        idx.append(np.unique(np.linspace(sl.start, sl.stop - 1, min(m, per_group)).round().astype(int)))
-    return np.concatenate(idx)
-
-
-def group_means(values: np.ndarray, status: np.ndarray, slices: list[slice]) -> np.ndarray:
-    """Per group mean over swimmers that finished OK (NaN if none)."""
-    out = np.full(len(slices), np.nan)
-    for g, sl in enumerate(slices):
-        ok = status[sl] == Status.OK
-        if ok.any():
-            out[g] = values[sl][ok].mean()
     return out

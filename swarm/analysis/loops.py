@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..fields import Field, Triangle
+from ..model import shape
 from ..population import Population
 from ..engine import simulate, steady_state
 from ..solve import Settings
@@ -42,11 +43,11 @@ class Cycles:
 
     @property
     def x12(self) -> np.ndarray:
-        return self.x[:, :, 1] - self.x[:, :, 0]
+        return shape(self.x)[0]
 
     @property
     def x23(self) -> np.ndarray:
-        return self.x[:, :, 2] - self.x[:, :, 1]
+        return shape(self.x)[1]
 
     @property
     def ok(self) -> np.ndarray:
@@ -139,7 +140,7 @@ def refine_cycles(cycles: Cycles, max_step: float = 0.05, rounds: int = 6, max_s
     pop, field, P = cycles.population, cycles.field, float(cycles.field.period)
     t, x, status = cycles.t, cycles.x, cycles.status
     for _ in range(int(rounds)):
-        d = np.hypot(np.diff(x[:, :, 1] - x[:, :, 0], axis=0), np.diff(x[:, :, 2] - x[:, :, 1], axis=0))
+        d = np.hypot(*(np.diff(s, axis=0) for s in shape(x)))
         longest = np.max(np.where(np.isfinite(d), d, 0.0), axis=1)
         add = np.minimum(np.ceil(longest / max_step).astype(int) - 1, 2000)
         if not np.any(add > 0) or t.size + add.sum() > max_samples:

@@ -154,7 +154,7 @@ def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int =
     P = float(field.period)
     t0 = -headstart * P
     x = model.collapsed_state(float(field(t0)), **design)
-    y = np.array([x[1] - x[0], x[2] - x[1], x[1]])
+    y = np.array([*model.shape(x), x[1]])
     # the field is periodic: one period's pieces, shifted, serve every cycle
     head = field_pieces(field, t0, 0.0)
     cycle = field_pieces(field, 0.0, P)

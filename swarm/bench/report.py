@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ..outputs.tables import text_table
+
 
 def _status(counts: dict) -> str:
     return ", ".join(f"{v} {k}" for k, v in counts.items())
@@ -12,10 +14,8 @@ def _ms(seconds: float) -> str:
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    """Columns right-aligned except the first."""
-    width = [max(len(r[j]) for r in [header, *rows]) for j in range(len(header))]
-    fmt = lambda r: "  ".join(c.ljust(w) if j == 0 else c.rjust(w) for j, (c, w) in enumerate(zip(r, width)))  # noqa: E731
-    return [fmt(header), "  ".join("-" * w for w in width), *(fmt(r) for r in rows)]
+    """Columns right-aligned except the first, a rule under the header."""
+    return text_table(header, rows, right=True, rule=True)
 
 
 def format_report(rep: dict) -> str:

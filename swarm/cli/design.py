@@ -1,15 +1,16 @@
 """`swarm design SCENARIO`: design a field schedule that moves each swimmer group by its
-target ([design] section), verify it by simulation and write it as a runnable scenario."""
+target ([design] section), verify it by simulation and write it as a runnable scenario
+(the work is in swarm.workflows.design)."""
 
 from __future__ import annotations
 
-import json
 import sys
 
-from .options import add_scenario_run
+from .options import add_scenario_run, emit
 
 EXIT_MISSED = 1  # a schedule was found by the model, but simulation missed after every round
 EXIT_INFEASIBLE = 3  # no schedule from the library can meet the targets (see the report)
+EXIT = {"ok": 0, "missed": EXIT_MISSED, "infeasible": EXIT_INFEASIBLE}
 
 
 def register(sub):
@@ -26,17 +27,11 @@ def register(sub):
 
 
 def main(args) -> int:
-    from ..workflows.design import run_design
     from ..scenario import load
+    from ..workflows.design import run_design
 
-    sc = load(args.scenario, args.overrides)
-    d = run_design(sc, device=args.device, out_dir=args.out, progress=False if args.no_progress else None)
-    text = d.text() + "\n" + "\n".join(f"wrote {k}: {v}" for k, v in d.written.items() if isinstance(v, str))
-    if args.json:
-        json.dump(d.to_json(), sys.stdout)
-        sys.stdout.write("\n")
-        if d.result.outcome != "ok":
-            print(text, file=sys.stderr)
-    else:
-        print(text)
-    return {"ok": 0, "missed": EXIT_MISSED, "infeasible": EXIT_INFEASIBLE}[d.result.outcome]
+    d = run_design(load(args.scenario, args.overrides), device=args.device, out_dir=args.out,
+                   progress=False if args.no_progress else None)
+    if args.json and d.result.outcome != "ok":
+        print(d.text(), file=sys.stderr)  # why it missed, beside the JSON on stdout
+    return emit(args, d, EXIT[d.result.outcome])

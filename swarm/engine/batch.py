@@ -11,6 +11,7 @@ import warp as wp
 
 from . import launch as engine
 from ..fields import Field
+from ..model import shape
 from ..population import Population
 from ..solve import DEFAULT_SETTINGS, Settings
 from ..status import Status, status_counts
@@ -172,7 +173,7 @@ def check_start(population: Population, x0) -> np.ndarray:
         x0 = np.broadcast_to(x0, (population.size, 3))
     if x0.shape != (population.size, 3):
         raise ValueError(f"x0: expected shape ({population.size}, 3) or (3,), got {x0.shape}")
-    x12, x23 = x0[:, 1] - x0[:, 0], x0[:, 2] - x0[:, 1]
+    x12, x23 = shape(x0)
     for i in range(population.size):
         if not np.all(np.isfinite(x0[i])):
             raise ValueError(f"x0[{i}]: positions must be finite, got {x0[i].tolist()}")

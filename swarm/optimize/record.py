@@ -17,7 +17,8 @@ import json
 
 import numpy as np
 
-from ..outputs.io import atomic_path, write_csv
+from ..outputs.io import atomic_path
+from ..outputs.tables import write_csv
 
 
 def history_table(result) -> tuple[list[str], list[list]]:

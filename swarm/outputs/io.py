@@ -38,10 +38,4 @@ def write_json(path, obj):
     write_text(path, json.dumps(obj, indent=2) + "\n")
 
 
-def write_csv(path, header: list[str], rows):
-    """Rows of numbers/strings as CSV (numbers with full precision)."""
-    def fmt(v):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-
-    lines = [",".join(header)] + [",".join(fmt(v) for v in row) for row in rows]
-    write_text(path, "\n".join(lines) + "\n")
+from .tables import write_csv  # noqa: E402,F401  (CSV lives with the other tables; importable from here too)

@@ -5,32 +5,15 @@ element) is repeated `count` times, and distributions draw one value per swimmer
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ScenarioError
+from ..groups import Group
 from ..population import DesignError, Population
 from .schema import Table, type_name
 
 DESIGN_KEYS = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
-
-
-@dataclass(frozen=True)
-class Group:
-    """A named group of swimmers: population[start:stop]."""
-
-    name: str
-    start: int
-    stop: int
-
-    @property
-    def slice(self) -> slice:
-        return slice(self.start, self.stop)
-
-    @property
-    def count(self) -> int:
-        return self.stop - self.start
 
 
 def _form(v, path: str):

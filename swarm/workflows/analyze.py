@@ -86,7 +86,7 @@ class BifurcationAnalysis:
         """The figure (OUT/bifurcation-eps<eps>.png) and the bifurcation locations against eps
         (OUT/bifurcation-locations.csv); png/csv: explicit paths, '-' for none."""
         from ..analysis import bifurcation as bif
-        from ..outputs.io import write_csv
+        from ..outputs.tables import write_csv
 
         csv = output_path(csv, out_dir, "bifurcation-locations.csv")
         png = output_path(png, out_dir, f"bifurcation-eps{self.eps:g}.png")
@@ -167,7 +167,7 @@ class PhaseDiagramAnalysis:
         png, csv, rrd = (output_path(p, out_dir, f"{self.stem}.{k}") for k, p in
                          (("png", png), ("csv", csv), ("rrd", rrd)))
         if csv is not None:
-            from ..outputs.io import write_csv
+            from ..outputs.tables import write_csv
 
             write_csv(csv, pd.header, pd.rows())
             files["table"] = str(csv)
@@ -295,7 +295,7 @@ class CurvatureAnalysis:
         png, csv, rrd = (output_path(p, out_dir, f"{self.stem}.{k}") for k, p in
                          (("png", png), ("csv", csv), ("rrd", rrd)))
         if csv is not None:
-            from ..outputs.io import write_csv
+            from ..outputs.tables import write_csv
 
             X, Y = np.meshgrid(cmap.x12, cmap.x23, indexing="xy")
             write_csv(csv, ["x12", "x23", "f"], zip(X.ravel(), Y.ravel(), cmap.f.ravel()))

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from .run import DEFAULT_RECORD_SWIMMERS, run_scenario
+from ..groups import named_slices
+from .run import DEFAULT_RECORD_SWIMMERS, RunResult, run_scenario
 from .run import write_outputs as write_run_outputs
 from ..outputs.io import write_json
 from ..population import PARAMS, Population
@@ -46,6 +47,8 @@ class DesignRun:
     elapsed_s: float
     written: dict = field(default_factory=dict)
     nominal: AddressingMatrix | None = None  # matrix of each group's mean design (groups with spread)
+    reproduction: RunResult | None = None  # the designed scenario run as `swarm run` runs it
+    header: str = ""  # the comment block of the designed scenario file
 
     @property
     def scenario_file(self) -> str:
@@ -76,12 +79,21 @@ class DesignRun:
                 "elapsed_s": self.elapsed_s, "written": self.written}
 
     def text(self) -> str:
+        """Matrix, selectivity, rounds and spread tables, then the files written."""
         lines = matrix_text(self.matrix) + [""] + selectivity_text(self.matrix) + [""]
         lines += rounds_text(self.result)
         spread = spread_text(self.result, self.matrix, self.nominal)
         if spread:
             lines += [""] + spread
+        lines += [f"wrote {k}: {v}" for k, v in self.written.items() if isinstance(v, str)]
         return "\n".join(lines)
+
+    def write(self, out_dir: str | None = None) -> dict:
+        """The designed scenario file, the matrix table and heatmap, the recording of the
+        designed run and the report (into out_dir, else the [design] paths or out/)."""
+        self.written = write_outputs(self, self.reproduction, output_paths(self.scenario, self.spec, out_dir),
+                                     self.header)
+        return self.written
 
 
 def output_paths(sc: Scenario, spec: DesignSpec, out_dir: str | None) -> dict:
@@ -125,7 +137,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     settings = sc.settings.with_(device=device, headstart=spec.headstart)
     common = dict(settings=settings, allow_unsafe=spec.allow_unsafe)
     start = time.perf_counter()
-    groups = [(g.name, g.slice) for g in sc.groups]
+    groups = named_slices(sc.groups)
     matrix = addressing_matrix(sc.population, groups, spec.library, progress=progress, **common)
     nominal = None
     if any(g.count > 1 for g in sc.groups):  # spread: the same library for each group's mean design
@@ -142,14 +154,14 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
               + f"\n# outcome: {result.outcome}; run it with `swarm run {Path(paths['scenario_file']).name} --json`")
     text = header + "\n\n" + dumps(data)
     designed_sc = loads(text)
-    if not all(np.array_equal(getattr(designed_sc.population, k), getattr(sc.population, k))
-               for k in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")):
+    if not all(np.array_equal(getattr(designed_sc.population, k), getattr(sc.population, k)) for k in PARAMS):
         raise RuntimeError("designed scenario: its swimmers do not reproduce the design population")
     rr_ = run_scenario(designed_sc, device=device, write=False, progress=False)
     elapsed = time.perf_counter() - start
-    out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), elapsed, nominal=nominal)
+    out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), elapsed, nominal=nominal,
+                    reproduction=rr_, header=header)
     if write:
-        out.written = write_outputs(out, rr_, paths, header)
+        out.write(out_dir)
     return out
 
 

@@ -89,6 +89,39 @@ class OptimizeResult:
                 "scenario_file": files[0] if files else None, "scenario_files": files,
                 "history_file": self.written.get("history"), "recording_file": self.written.get("recording")}
 
+    def write(self, out_dir, recording: bool = True, verify: bool = True) -> dict:
+        """The best scenario file(s), the history and the recording (see `write_outputs`)."""
+        return write_outputs(self, out_dir, recording=recording, verify=verify)
+
+    def text(self) -> str:
+        """The summary `swarm optimize` prints: the search, the best design and field, the files."""
+        sp, info = self.spec, self.to_json()
+        lines = [f"optimize {self.scenario.name}: {sp.objective}, {sp.field_class} class, K = {sp.k}, "
+                 f"{sp.strategy} population {sp.population}, seed {sp.seed}",
+                 f"{info['generations']} generations ({info['stop']}), {info['evaluations']} candidates, "
+                 f"{info['elapsed_s']:.1f} s; best in generation {info['best_generation']}"]
+        b = info["best"]
+        if sp.objective == "velocity":
+            same = abs(b["velocity"] - b["search_velocity"]) <= 1e-9
+            check = "reproduced by the written scenario" if same else f"the search gave {b['search_velocity']:.6f}"
+            lines.append(f"best velocity {b['velocity']:.6f} a/tau ({check})")
+            lines.append("  " + ", ".join(f"{k} = {v:.6g}" for k, v in b["params"].items()))
+        else:
+            same = abs(b["score"] - b["search_score"]) <= 1e-9
+            check = "reproduced by the written scenarios" if same else f"the search gave {b['search_score']:.6f}"
+            lines.append(f"best contrast score {b['score']:.6f} ({check}; per waveform: "
+                         + ", ".join(f"{c:.4f}" for c in b["contrasts"]) + ")")
+            for i, row in enumerate(b["matrix"]):
+                lines.append(f"  waveform {i + 1}: " + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row)))
+            for i, p in enumerate(b["params"]):
+                lines.append(f"  pair {i + 1}: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()))
+        for k in ("scenario_files", "history_file", "recording_file"):
+            v = info.get(k)
+            if v:
+                lines.append(f"wrote {k.replace('_file', '').replace('_files', '')}: "
+                             f"{', '.join(v) if isinstance(v, list) else v}")
+        return "\n".join(lines)
+
 
 def flat_params(pair: dict) -> dict:
     """{"swimmer": {...}, "field": {kind, ...}} as one flat dict (without the kind)."""
@@ -105,6 +138,20 @@ def _progress_bar(total: int, enabled: bool | None, label: str):
     return tqdm(total=total, desc=f"optimize ({label})", unit="gen", file=sys.stderr, dynamic_ncols=True)
 
 
+def check_overrides(changes: dict):
+    """generations >= 1, population >= 4, seed >= 0, strategy an evosax strategy name."""
+    for name, low in (("generations", 1), ("population", 4), ("seed", 0)):
+        v = changes.get(name)
+        if v is not None and v < low:
+            raise ScenarioError(f"--{name}: must be >= {low}, got {v}")
+    if changes.get("strategy") is not None:
+        from ..optimize import strategy_names
+
+        if changes["strategy"] not in strategy_names():
+            raise ScenarioError(f"--strategy: unknown evosax strategy {changes['strategy']!r} "
+                                f"(known: {', '.join(strategy_names())})")
+
+
 def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None = None,
              population: int | None = None, strategy: str | None = None, device: str | None = None,
              progress: bool | None = None, callback=None) -> OptimizeResult:
@@ -114,11 +161,10 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     OptimizeResult; nothing is written (see `write_outputs`)."""
     spec = sc.sections.get("optimize")
     if not isinstance(spec, OptimizeSpec):
-        raise ScenarioError("optimize: missing (the scenario needs an [optimize] section)")
+        raise ScenarioError(f"{sc.path or sc.name}: no [optimize] section (nothing to optimize)")
     changes = {k: v for k, v in dict(generations=generations, seed=seed, population=population,
                                      strategy=strategy).items() if v is not None}
-    if changes.get("generations", 1) < 1 or changes.get("population", 4) < 4 or changes.get("seed", 0) < 0:
-        raise ScenarioError("optimize: generations must be >= 1, population >= 4 and seed >= 0")
+    check_overrides(changes)
     spec = replace(spec, **changes)
     settings = sc.settings.with_(device=device)
     space, best, records = spec.space, Best(), []

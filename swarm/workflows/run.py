@@ -1,18 +1,27 @@
-"""Running a scenario: the engine call its [run] section asks for, then the outputs of its
-[output] section (table, recording, figure, JSON), each written atomically at the end."""
+"""`swarm run`: the engine run a scenario's [run] section asks for (steady state or
+simulation of every swimmer), then the outputs of its [output] section (table, recording,
+figure, JSON), each written atomically at the end.
+
+    result = run_scenario(load("scenarios/swarm-1000.toml"), write=False)
+    result.write("out"); print(result.text())
+"""
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from ..outputs.io import write_csv, write_json
-from ..population import PARAMS
 from ..engine import SteadyState, Trajectory, simulate, steady_state
-from ..scenario import Group, Scenario
+from ..groups import named_slices, proportional, regroup
+from ..outputs.io import write_json
+from ..outputs.tables import text_table, write_csv
+from ..population import PARAMS
+from ..scenario import Scenario
+from ..solve import Settings
 from ..status import Status, status_counts, status_labels
 
 DEFAULT_RECORD_SWIMMERS = 200  # swimmers drawn in a recording unless output.record_swimmers says otherwise
@@ -26,6 +35,7 @@ class RunResult:
     recorded: np.ndarray  # indices of the swimmers in `trajectory`
     elapsed_s: float
     written: dict
+    settings: Settings | None = None
 
     @property
     def mode(self) -> str:
@@ -49,23 +59,41 @@ class RunResult:
         n = 0 if period is None else int(round(self.scenario.run.span(period) / period))
         return np.full(self.scenario.population.size, n)
 
-    def to_json(self) -> dict:
+    def swimmer_rows(self):
+        """One dict per swimmer in group order: group, index, design, status, (velocity,)
+        displacement, cycles, final position; what the JSON and the CSV table hold."""
         sc, pop = self.scenario, self.scenario.population
         labels, disp, pos, cyc = status_labels(self.status()), self.displacement(), self.final_position(), self.cycles()
-        swimmers = []
         for g in sc.groups:
             for i in range(g.start, g.stop):
-                s = {"group": g.name, "index": i, **{k: float(getattr(pop, k)[i]) for k in PARAMS},
-                     "status": labels[i]}
+                s = {"group": g.name, "index": i, **pop.design(i), "status": labels[i]}
                 if self.steady is not None:
                     s["velocity"] = float(self.steady.velocity[i])
                 s["displacement"] = float(disp[i])
                 s["cycles"] = int(cyc[i])
                 s["final_position"] = [float(v) for v in pos[i]]
-                swimmers.append(s)
+                yield s
+
+    def to_json(self) -> dict:
+        sc = self.scenario
         return {"scenario": sc.name, "mode": self.mode,
                 "field": {"kind": sc.field.kind, "period": sc.field.period},
-                "swimmers": swimmers, "elapsed_s": self.elapsed_s}
+                "swimmers": list(self.swimmer_rows()), "elapsed_s": self.elapsed_s}
+
+    def text(self) -> str:
+        """The per-group summary `swarm run` prints, then the files written."""
+        return summary_text(self)
+
+    def write(self, out_dir: str | None = None) -> dict:
+        """The outputs of the scenario's [output] section (into out_dir: default names if it
+        names none); the last cycle of the recorded swimmers is simulated here if needed."""
+        sc = self.scenario
+        paths = output_paths(sc, out_dir)
+        limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
+        if self.trajectory is None and self.steady is not None and {"recording", "figure"} & set(paths):
+            record_last_cycle(self, self.settings, limit)
+        self.written = write_outputs(self, paths, limit)
+        return self.written
 
     def group_summary(self) -> list[dict]:
         """Per group: count, velocity / displacement mean and spread, statuses."""
@@ -94,26 +122,17 @@ def _stats(a) -> dict:
     return {"mean": float(a.mean()), "std": float(a.std()), "min": float(a.min()), "max": float(a.max())}
 
 
-def recording_subset(groups: list[Group], limit: int) -> np.ndarray:
-    """At most `limit` swimmer indices, evenly spread over each group (at least one per group)."""
-    total = sum(g.count for g in groups)
-    if total <= limit:
-        return np.arange(total)
-    idx = []
-    for g in groups:
-        k = max(1, int(round(limit * g.count / total)))
-        idx.append(np.unique(np.linspace(g.start, g.stop - 1, min(k, g.count)).round().astype(int)))
-    return np.concatenate(idx)
-
-
-def subset_groups(groups: list[Group], idx: np.ndarray) -> list[Group]:
-    out, start = [], 0
-    for g in groups:
-        n = int(np.sum((idx >= g.start) & (idx < g.stop)))
-        if n:
-            out.append(Group(g.name, start, start + n))
-            start += n
-    return out
+def record_last_cycle(result: RunResult, settings: Settings, limit: int):
+    """Simulate one period from the periodic state of the swimmers a recording shows
+    (an even spread of each group, at most about `limit`, finite final states only)."""
+    sc, steady = result.scenario, result.steady
+    recorded = proportional(sc.groups, limit)
+    recorded = recorded[np.all(np.isfinite(steady.final_x[recorded]), axis=1)]
+    result.recorded = recorded
+    if recorded.size:
+        result.trajectory = simulate(sc.population[recorded], sc.field, 0.0, sc.field.period,
+                                     samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded],
+                                     settings=settings, progress=False, allow_unsafe=sc.allow_unsafe)
 
 
 def output_paths(sc: Scenario, out_dir: str | None) -> dict:
@@ -137,7 +156,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     want_traj = bool({"recording", "figure"} & set(paths))
     limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     t_start = time.perf_counter()
-    steady, traj, recorded = None, None, np.arange(pop.size)
+    steady, traj = None, None
     if run.mode == "steady" or run.start == "steady":
         steady = steady_state(pop, fld, **common)
     if run.mode == "simulate":
@@ -147,37 +166,64 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
             x0, t0 = steady.final_x, 0.0
         traj = simulate(pop, fld, t0, t0 + span, samples=run.sample_count(fld.period), x0=x0, **common)
         steady = None
-    elif want_traj:
-        recorded = recording_subset(sc.groups, limit)
-        recorded = recorded[np.all(np.isfinite(steady.final_x[recorded]), axis=1)]
-        if recorded.size:
-            traj = simulate(pop[recorded], fld, 0.0, fld.period, samples=sc.run.samples_per_period + 1,
-                            x0=steady.final_x[recorded], **{**common, "progress": False})
-    elapsed = time.perf_counter() - t_start
-    result = RunResult(sc, steady, traj, recorded, elapsed, {})
+    result = RunResult(sc, steady, traj, np.arange(pop.size), 0.0, {}, settings)
+    if want_traj and steady is not None:
+        record_last_cycle(result, settings, limit)
+    result.elapsed_s = time.perf_counter() - t_start
     if write:
-        result.written = write_outputs(result, paths, limit)
+        result.write(out_dir)
     return result
 
 
 def table_rows(result: RunResult):
-    sc, pop = result.scenario, result.scenario.population
+    """(header, rows) of the CSV table: the swimmer rows, with um and um/s beside a and a/tau."""
     u = (result.steady or result.trajectory).units
-    labels, disp, pos, cyc = status_labels(result.status()), result.displacement(), result.final_position(), result.cycles()
     header = ["group", "index", *PARAMS, "status"]
     if result.steady is not None:
         header += ["velocity", "velocity_um_s"]
     header += ["displacement", "displacement_um", "cycles", "x1", "x2", "x3"]
     rows = []
-    for g in sc.groups:
-        for i in range(g.start, g.stop):
-            row = [g.name, i, *[float(getattr(pop, k)[i]) for k in PARAMS], labels[i].replace(" ", "_")]
-            if result.steady is not None:
-                v = float(result.steady.velocity[i])
-                row += [v, float(u.velocity_um_s(v))]
-            row += [float(disp[i]), float(u.length_um(disp[i])), int(cyc[i]), *map(float, pos[i])]
-            rows.append(row)
+    for s in result.swimmer_rows():
+        row = [s["group"], s["index"], *[s[k] for k in PARAMS], s["status"].replace(" ", "_")]
+        if result.steady is not None:
+            row += [s["velocity"], float(u.velocity_um_s(s["velocity"]))]
+        row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"], *s["final_position"]]
+        rows.append(row)
     return header, rows
+
+
+def _fmt(x: float, digits: int = 5) -> str:
+    return "nan" if not math.isfinite(x) else f"{x:.{digits}g}"
+
+
+def summary_text(result: RunResult) -> str:
+    """Header line, the per-group table (mean ± sd over ok swimmers), units, files written."""
+    sc = result.scenario
+    period = sc.field.period
+    units = (result.steady or result.trajectory).units
+    head = f"scenario {sc.name}: {result.mode}, field {sc.field.kind}"
+    if period:
+        head += f", period {_fmt(period)} ({_fmt(float(units.frequency_hz(period)), 4)} Hz)"
+    out = [head + f", {sc.population.size} swimmers, {result.elapsed_s:.2f} s"]
+    steady = result.steady is not None
+    cols = ["group", "count"] + (["velocity", "um/s"] if steady else []) + ["displacement", "um", "statuses"]
+    table = []
+    for r in result.group_summary():
+        line = [r["group"], str(r["count"])]
+        if steady:
+            v, vu = r["velocity"], r["velocity_um_s"]
+            line += [_fmt(v["mean"]) + (f" ± {_fmt(v['std'], 2)}" if r["count"] > 1 else ""), _fmt(vu["mean"], 4)]
+        d, du = r["displacement"], r["displacement_um"]
+        line += [_fmt(d["mean"]) + (f" ± {_fmt(d['std'], 2)}" if r["count"] > 1 else ""), _fmt(du["mean"], 4),
+                 ", ".join(f"{k}: {n}" for k, n in r["statuses"].items())]
+        table.append(line)
+    out += text_table(cols, table)
+    if steady:
+        out.append("velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers)")
+    else:
+        out.append("displacement over the run in a and um (mean ± sd over ok swimmers)")
+    out += [f"wrote {k}: {v}" for k, v in result.written.items()]
+    return "\n".join(out)
 
 
 def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=()) -> dict:
@@ -188,13 +234,13 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
         write_csv(paths["table"], *table_rows(result))
     traj = result.trajectory
     if traj is not None and {"recording", "figure"} & set(paths):
-        idx = result.recorded if result.steady is not None else recording_subset(sc.groups, limit)
-        groups = subset_groups(sc.groups, idx)
+        idx = result.recorded if result.steady is not None else proportional(sc.groups, limit)
+        groups = regroup(sc.groups, idx)
         if result.steady is None and idx.size < traj.x.shape[1]:
             traj = replace(traj, x=traj.x[:, idx], status=traj.status[idx], final_x=traj.final_x[idx],
                            steps=traj.steps[idx])
         sub = sc.population[idx]
-        named = [(g.name, g.slice) for g in groups]
+        named = named_slices(groups)
         if "recording" in paths:
             from ..outputs.recording import DEFAULT_MAX_SAMPLES, write_recording
 

@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...groups import evenly
+
 # Defaults for large swarms: at most this many swimmers (spread evenly over the groups,
 # at least one per group) and this many samples (every k-th sample, the last one kept).
 DEFAULT_MAX_SWIMMERS = 1000
@@ -71,7 +73,7 @@ def spread(idx: np.ndarray, m: int) -> np.ndarray:
     """m members of idx, evenly spaced, first and last included."""
     if m >= idx.size:
         return idx
-    return idx[np.unique(np.round(np.linspace(0, idx.size - 1, m)).astype(int))]
+    return idx[evenly(0, idx.size, m)]
 
 
 def select_swimmers(groups: list[tuple[str, np.ndarray]], max_swimmers: int | None,

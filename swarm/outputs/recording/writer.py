@@ -13,6 +13,7 @@ import pyarrow as pa
 import rerun as rr
 
 from ..io import atomic_path
+from ...model import shape
 from ...status import Status, status_counts, status_labels
 from . import blueprint
 from .layout import (DEFAULT_MAX_SAMPLES, DEFAULT_MAX_SWIMMERS, SPRING_COLOR, clean_positions, group_color,
@@ -206,8 +207,7 @@ def _log_group(w, g, gi, x, lane_x, lane_y, times, ok, labels):
         w.columns(f"/plots/displacement/{g.key}/mean", times, rr.Scalars.columns(scalars=d.mean(axis=1)))
     # configuration space: the whole loop (static) and the moving state
     c = np.zeros((ts, n, 3), dtype=np.float32)
-    c[..., 0] = x[:, :, 1] - x[:, :, 0]
-    c[..., 1] = x[:, :, 2] - x[:, :, 1]
+    c[..., 0], c[..., 1] = shape(x)
     loop_color = tuple(int(0.55 * v + 0.45 * 255) for v in color)
     w.static(f"/config/{g.key}/loop", rr.LineStrips3D(_strips(c.transpose(1, 0, 2)),
                                                      radii=rr.components.Radius.ui_points(1.0),
@@ -271,7 +271,7 @@ def _log_axes(w, bounds):
 
 
 def _config_bounds(x):
-    x12, x23 = x[:, :, 1] - x[:, :, 0], x[:, :, 2] - x[:, :, 1]
+    x12, x23 = shape(x)
     pad = 0.08 * max(float(np.ptp(x12)), float(np.ptp(x23)), 1.0)
     return (float(x12.min()) - pad, float(x12.max()) + pad, float(x23.min()) - pad, float(x23.max()) + pad)
 

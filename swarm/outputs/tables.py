@@ -1,0 +1,37 @@
+"""Tables: aligned text for the terminal and CSV files, one implementation of each.
+
+    text_table(["group", "count"], [["A", "2"], ["B", "10"]])
+    write_csv("out/run.csv", ["group", "velocity"], [["A", 0.48]])
+
+Text cells are strings (format numbers before); columns are two spaces apart and as wide as
+their widest cell. CSV numbers keep full precision (repr of the float)."""
+
+from __future__ import annotations
+
+
+def text_table(header: list[str], rows: list[list[str]], *, right: bool = False, rule: bool = False) -> list[str]:
+    """Lines of an aligned table: every column left-aligned, or with `right` every column
+    but the first right-aligned (numbers); `rule` draws a dashed line under the header."""
+    width = [max([len(h), *(len(r[j]) for r in rows)]) for j, h in enumerate(header)]
+
+    def line(r):
+        return "  ".join(c.rjust(w) if right and j else c.ljust(w) for j, (c, w) in enumerate(zip(r, width)))
+
+    return [line(header), *(["  ".join("-" * w for w in width)] if rule else []), *(line(r) for r in rows)]
+
+
+def csv_cell(v) -> str:
+    return repr(float(v)) if isinstance(v, float) else str(v)
+
+
+def csv_text(header: list[str], rows) -> str:
+    """Rows of numbers/strings as CSV text (numbers with full precision)."""
+    lines = [",".join(header)] + [",".join(csv_cell(v) for v in row) for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path, header: list[str], rows):
+    """`csv_text` written atomically to `path`."""
+    from .io import write_text
+
+    write_text(path, csv_text(header, rows))
