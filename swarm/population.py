@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-PARAMS = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
+PARAMS = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")  # the design parameters, in this order everywhere
+REQUIRED_PARAMS = PARAMS[:4]  # lmax1, lmax2 default to l - lmin
 PAPER_BOUNDS = {"l": (5.0, 50.0), "c": (1.0, 20.0), "lmin": 4.0}
 
 

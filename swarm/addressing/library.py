@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..fields import Cosine, Field, FieldError, Triangle
+from ..fields.safety import unsafe_message
 
 TRIANGLE_KEYS = ("hi", "lo", "dbdt", "clip")
 COSINE_KEYS = ("hmin", "hmax", "dbdt", "omega")
@@ -137,8 +138,7 @@ def library(entries, allow_unsafe: bool = False) -> Library:
             v = w.field.violations()
             if v and not allow_unsafe:
                 if explicit:
-                    raise FieldError(f"{w.label}: exceeds the in-vivo safety limits (|h| <= 1, |dh/dt| <= 0.59): "
-                                     + "; ".join(v))
+                    raise FieldError(unsafe_message(w.label, v))
                 dropped.append(f"{w.label}: unsafe ({v[0]})")
                 continue
             key = (w.kind, tuple(sorted(w.params.items())))

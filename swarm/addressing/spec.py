@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..fields import FieldError
+from ..fields.safety import unsafe_message
 from ..scenario.schema import Table, type_name
 from ..units import DEFAULT_UNITS
 from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
@@ -125,8 +126,7 @@ def parse_waveforms(data, allow_unsafe: bool, path: str = "design.waveforms") ->
         if not isinstance(e, tuple):
             v = e.field.violations()
             if v and not allow_unsafe:
-                raise ScenarioError(f"{path}[{i}]: exceeds the in-vivo safety limits (|h| <= 1, |dh/dt| <= 0.59): "
-                                    + "; ".join(v) + ". Set design.allow_unsafe = true to use it anyway")
+                raise ScenarioError(unsafe_message(f"{path}[{i}]", v, "Set design.allow_unsafe = true to use it anyway"))
     try:
         return library(entries, allow_unsafe)
     except FieldError as e:

@@ -205,7 +205,7 @@ def loop_report(cycles, labels, order: int = 6) -> list[dict]:
     rows = []
     for i, label in enumerate(labels):
         p = cycles.population
-        row = {"label": str(label), **{k: float(getattr(p, k)[i]) for k in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")},
+        row = {"label": str(label), **p.design(i),
                "status": Status(int(cycles.status[i])).label, "displacement": float(cycles.displacement[i])}
         if cycles.ok[i]:
             loop = cycles.loop(i)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field as dc_field
 import numpy as np
 
 from ..fields import Field
-from ..population import Population
+from ..population import PARAMS, Population
 from ..solve import Settings
 from ..status import Status, status_labels
 from ..units import DEFAULT_UNITS, Units
@@ -159,7 +159,7 @@ class PhaseDiagram:
                 "regimes": {k: strip(v) for k, v in self.representatives().items()},
                 "regime_counts": self.regime_counts(), "status": self.status_counts()}
 
-    header = ["c_ratio", "l_ratio", "l1", "l2", "c1", "c2", "lmax1", "lmax2", "displacement", "velocity",
+    header = ["c_ratio", "l_ratio", *PARAMS, "displacement", "velocity",
               "velocity_um_s", "status", "regime", *EVENT_KEYS]
 
     def rows(self):
@@ -169,8 +169,7 @@ class PhaseDiagram:
         for il in range(self.l_ratio.size):
             for ic in range(self.c_ratio.size):
                 i = int(self.index[il, ic])
-                yield [float(self.c_ratio[ic]), float(self.l_ratio[il]), float(p.l1[i]), float(p.l2[i]),
-                       float(p.c1[i]), float(p.c2[i]), float(p.lmax1[i]), float(p.lmax2[i]),
+                yield [float(self.c_ratio[ic]), float(self.l_ratio[il]), *p.design(i).values(),
                        float(self.displacement[il, ic]), float(self.velocity[il, ic]),
                        float(self.units.velocity_um_s(self.velocity[il, ic])), labels[il * self.c_ratio.size + ic],
                        REGIMES[int(self.regime[il, ic])], *(float(self.events[k][il, ic]) for k in EVENT_KEYS)]

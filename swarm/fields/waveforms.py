@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .safety import unsafe_message
 from .table import COSINE, PieceTable, clip_polyline, linear_table
 
 
@@ -13,9 +14,8 @@ class UnsafeFieldError(ValueError):
 
     def __init__(self, field, violations: list[str]):
         self.violations = violations
-        lines = "\n  ".join(violations)
-        super().__init__(f"{field!r} exceeds the in-vivo safety limits (|h| <= 1, |dh/dt| <= 0.59):\n  {lines}\n"
-                         "pass allow_unsafe=True (scenario: field.allow_unsafe = true) to run it anyway")
+        super().__init__(unsafe_message(repr(field), violations, "Pass allow_unsafe=True (scenario: "
+                                        "field.allow_unsafe = true) to run it anyway"))
 
 
 class FieldError(ValueError):

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..fields import Field
-from ..population import Population
+from ..population import PARAMS, Population
 from ..engine import SteadyState, steady_state
 from ..solve import DEFAULT_SETTINGS, Settings
 from ..status import Status
@@ -70,7 +70,7 @@ def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: 
         ci = np.repeat(np.arange(cand.size), k * k)
         c_of = cand[ci]
         j_of, i_of = np.tile(sw, cand.size), np.tile(wf, cand.size)
-        pop = Population(**{name: p[name][c_of, j_of] for name in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")})
+        pop = Population(**{name: p[name][c_of, j_of] for name in PARAMS})
         res = evaluate(pop, fields, (ci * k + i_of).astype(np.int32), settings)
         runs = pop.size
         v = res.velocity.reshape(cand.size, k, k)

@@ -32,12 +32,13 @@ import numpy as np
 from ..errors import ScenarioError
 from ..fields import Cosine, Triangle
 from ..fields.table import H_LIMIT, SLEW_LIMIT
+from ..population import PARAMS, REQUIRED_PARAMS
 
 FIELD_CLASSES = ("triangle", "cosine")
-SWIMMER_PARAMS = ("l1", "l2", "c1", "c2", "lmin", "lmax1", "lmax2")
+SWIMMER_PARAMS = (*REQUIRED_PARAMS, "lmin", *PARAMS[4:])
 FIELD_PARAMS = {"triangle": ("hi", "lo", "dbdt", "phi0", "clip"),
                 "cosine": ("hmin", "hmax", "dbdt", "omega", "phi0")}
-REQUIRED = {"triangle": ("l1", "l2", "c1", "c2", "hi", "lo"), "cosine": ("l1", "l2", "c1", "c2", "hmin", "hmax")}
+REQUIRED = {"triangle": (*REQUIRED_PARAMS, "hi", "lo"), "cosine": (*REQUIRED_PARAMS, "hmin", "hmax")}
 DEFAULTS = {"lmin": 4.0, "dbdt": SLEW_LIMIT, "phi0": 0.0, "clip": 1.0}
 LMIN = 4.0  # l - lmax >= LMIN (surfaces one diameter apart)
 MIN_GAP = 0.01  # smallest |hi - lo| (triangle) or hmax - hmin (cosine) a candidate may have
@@ -214,7 +215,7 @@ class Space:
         """Plain dicts of candidate c, one per pair: {"swimmer": {...}, "field": {kind, ...}}."""
         out = []
         for i in range(self.k):
-            sw = {n: float(p[n][c, i]) for n in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")}
+            sw = {n: float(p[n][c, i]) for n in PARAMS}
             fld = {"kind": self.field_class}
             fld.update({n: float(p[n][c, i]) for n in FIELD_PARAMS[self.field_class] if n in p})
             out.append({"swimmer": sw, "field": fld})

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from ..errors import ScenarioError
 from ..fields import Cosine, FieldError, Samples, Schedule, Triangle
+from ..fields.safety import unsafe_message
 from ..solve import METHODS, PIController, Settings
 from .schema import Table
 
@@ -72,8 +73,7 @@ def parse_field(data, path: str = "field"):
     t.done()
     v = f.violations()
     if v and not allow_unsafe:
-        raise ScenarioError(f"{path}: exceeds the in-vivo safety limits (|h| <= 1, |dh/dt| <= 0.59): "
-                            + "; ".join(v) + f". Set {path}.allow_unsafe = true to run it anyway")
+        raise ScenarioError(unsafe_message(path, v, f"Set {path}.allow_unsafe = true to run it anyway"))
     return f, allow_unsafe
 
 

@@ -10,10 +10,10 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..groups import Group
-from ..population import DesignError, Population
+from ..population import PARAMS, REQUIRED_PARAMS, DesignError, Population
 from .schema import Table, type_name
 
-DESIGN_KEYS = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
+DESIGN_KEYS = PARAMS  # the design keys of a [[swimmers]] table
 
 
 def _form(v, path: str):
@@ -61,7 +61,7 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
     for k in DESIGN_KEYS:
         if t.has(k):
             forms[k] = _form(t.raw(k), f"{path}.{k}")
-        elif k in ("l1", "l2", "c1", "c2"):
+        elif k in REQUIRED_PARAMS:
             raise ScenarioError(f"{path}.{k}: missing (required)")
     t.done()
     grids = {k: v for k, (f, v) in forms.items() if f == "grid"}

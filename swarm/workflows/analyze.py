@@ -336,7 +336,7 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
     covers x12 / x23 (default: around the loops). order overrides solver.order."""
     from ..analysis import curvature as cv
     from ..analysis.loops import DEFAULT_LOOP_SWIMMERS, periodic_cycles, quasi_static_field, refine_cycles
-    from ..population import Population
+    from ..population import REQUIRED_PARAMS, Population
 
     t_start = time.perf_counter()
     spec = analysis_spec(sc)
@@ -357,7 +357,7 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
         labels = [f"{_group_name(sc, i)}[{i}]" for i in range(pop.size)]
     else:
         labels = list(DEFAULT_LOOP_SWIMMERS)
-        pop = Population(**{k: [d[k] for d in DEFAULT_LOOP_SWIMMERS.values()] for k in ("l1", "l2", "c1", "c2")})
+        pop = Population(**{k: [d[k] for d in DEFAULT_LOOP_SWIMMERS.values()] for k in REQUIRED_PARAMS})
     field = getattr(sc, "field", None) or quasi_static_field()
     if field.period is None:
         raise ScenarioError("field: loops need a periodic field")

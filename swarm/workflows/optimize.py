@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
+from ..population import PARAMS
 from ..scenario import Scenario, write_scenario
 from ..optimize.cmaes import Generation, SearchResult, search
 from ..optimize.objective import Evaluation, evaluate_candidates
@@ -221,7 +222,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
 
 
 def _swimmer_table(name: str, sw: dict) -> dict:
-    return {"name": name, **{k: sw[k] for k in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")}}
+    return {"name": name, **{k: sw[k] for k in PARAMS}}
 
 
 def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
