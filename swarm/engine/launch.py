@@ -14,6 +14,7 @@ import warp as wp
 from ..errors import DeviceError
 from ..fields import Field
 from ..population import PARAMS, Population
+from ..progress import Progress  # the one progress bar (counts swimmers here)
 from ..solve import Settings
 
 wp.config.log_level = wp.LOG_WARNING
@@ -122,27 +123,6 @@ def shards(n: int, device: str, threads: int | None, shard_size: int | None = No
     threads = threads or default_threads()
     size = shard_size or max(1, min(256, -(-n // (4 * threads))))
     return [(lo, min(n, lo + size)) for lo in range(0, n, size)]
-
-
-class Progress:
-    """A progress bar on stderr (tqdm) counting swimmers; silent unless enabled."""
-
-    def __init__(self, total: int, desc: str, enabled: bool | None):
-        self.bar = None
-        if enabled is None:
-            enabled = sys.stderr.isatty()
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, desc=desc, unit="swimmer", file=sys.stderr, dynamic_ncols=True)
-
-    def update(self, n: int):
-        if self.bar is not None:
-            self.bar.update(n)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
 
 
 def launch_sharded(kernel, population: Population, fields: list[Field], settings: Settings, scalars: list,

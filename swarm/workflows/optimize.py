@@ -4,7 +4,6 @@ written scenario reproduces the reported velocity."""
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -18,6 +17,7 @@ from ..optimize.cmaes import Generation, SearchResult, search
 from ..optimize.objective import Evaluation, evaluate_candidates
 from ..solve import Settings
 from ..optimize.spec import OptimizeSpec
+from ..progress import Progress
 
 
 @dataclass
@@ -129,16 +129,6 @@ def flat_params(pair: dict) -> dict:
     return {**pair["swimmer"], **{k: v for k, v in pair["field"].items() if k != "kind"}}
 
 
-def _progress_bar(total: int, enabled: bool | None, label: str):
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=f"optimize ({label})", unit="gen", file=sys.stderr, dynamic_ncols=True)
-
-
 def check_overrides(changes: dict):
     """generations >= 1, population >= 4, seed >= 0, strategy an evosax strategy name."""
     for name, low in (("generations", 1), ("population", 4), ("seed", 0)):
@@ -176,7 +166,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
         return ev.fitness, ev
 
     label = "velocity" if spec.objective == "velocity" else "contrast"
-    bar = _progress_bar(spec.generations, progress, label)
+    bar = Progress(spec.generations, f"optimize ({label})", progress, unit="gen")
 
     def on_generation(g: Generation):
         ev: Evaluation = g.info
@@ -196,9 +186,8 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
                                best.u if best.u is not None else space.clip(g.best_u)[0][0],
                                space.clip(g.u)[0], ev.score.copy())
         records.append(rec)
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix_str(f"best {label} {best.score:.5f}" if best.u is not None else "no feasible yet")
+        bar.update(1)
+        bar.note(f"best {label} {best.score:.5f}" if best.u is not None else "no feasible yet")
         if callback is not None:
             callback(rec)
 
@@ -208,10 +197,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
                         seed=spec.seed, strategy=spec.strategy, sigma=spec.sigma, patience=spec.patience,
                         min_improvement=spec.min_improvement, callback=on_generation)
     finally:
-        if bar is not None:
-            bar.total = bar.n  # an early stop ends the bar where the search ended
-            bar.refresh()
-            bar.close()
+        bar.close(stopped_early=True)  # an early stop ends the bar where the search ended
     elapsed = time.perf_counter() - t0
     if best.u is None:
         raise RuntimeError("optimize: no feasible candidate in any generation (check the bounds and the start)")
