@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..population import Population
+from ..selectivity import margin
 from ..engine import steady_state
 from ..solve import Settings
 from ..status import Status
@@ -140,13 +141,7 @@ def margins(matrix: AddressingMatrix) -> tuple[np.ndarray, np.ndarray]:
     without a periodic state under a waveform count as still there (see failures())."""
     s = np.abs(matrix.group_velocity())
     lo, hi = matrix.group_extremes()
-    s0, hi0 = np.nan_to_num(s), np.nan_to_num(hi)
-    leak, rleak = np.zeros_like(s), np.zeros_like(s)
-    for i in range(s.shape[0]):
-        others = [j for j in range(s.shape[0]) if j != i]
-        if others:
-            leak[i], rleak[i] = s0[others].max(axis=0), hi0[others].max(axis=0)
-    return s - leak, lo - rleak
+    return margin(s, s), margin(lo, hi)
 
 
 def selectivity(matrix: AddressingMatrix) -> list[Selectivity]:

@@ -12,11 +12,17 @@ A score s > 0 means: under every waveform, its swimmer advances at least s faste
 other swimmer drifts. The paper's hand-made pair (SPEC section 9: A under triangle(1.02,
 0.55), B under triangle(0.9, 0.45), dbdt = 0.59) has V = [[0.4827, -0.0135], [0.0039,
 0.4705]] and scores min(0.4827 - 0.0135, 0.4705 - 0.0039) = 0.4666.
+
+The contrast is the selectivity margin of swarm.selectivity (the quantity swarm design
+reports per group) with the swimmer's own velocity signed: contrast_i = margin[i, i] of
+V transposed (V keeps its waveform-row layout here: it is the `matrix` of the JSON output).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from ..selectivity import margin
 
 
 def contrast_scores(V) -> np.ndarray:
@@ -27,13 +33,9 @@ def contrast_scores(V) -> np.ndarray:
     k = V.shape[-1]
     if V.shape[-2] != k:
         raise ValueError(f"addressing matrix: expected square (..., K, K), got shape {V.shape}")
-    diag = np.diagonal(V, axis1=-2, axis2=-1)
-    if k == 1:
-        return diag.copy()
-    off = np.abs(V).copy()
-    idx = np.arange(k)
-    off[..., idx, idx] = -np.inf
-    return diag - off.max(axis=-1)
+    by_swimmer = np.swapaxes(V, -1, -2)  # rows swimmers, columns waveforms: the orientation of swarm.selectivity
+    m = margin(by_swimmer, np.abs(by_swimmer), missing=np.nan)  # signed own velocity: forward only
+    return np.diagonal(m, axis1=-2, axis2=-1).copy()
 
 
 def contrast_score(V) -> np.ndarray | float:
