@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import ScenarioError
 from ..fields import FieldError
 from ..fields.safety import unsafe_message
+from ..scenario.ranges import axis
 from ..scenario.schema import Table, type_name
 from ..units import DEFAULT_UNITS
 from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
@@ -70,24 +71,8 @@ class DesignSpec:
 def _axis(v, path: str):
     """A parameter value: a number, a list of numbers or {linspace = [a, b, n]}; returns
     (values, is_grid)."""
-    if isinstance(v, bool):
-        raise ScenarioError(f"{path}: expected a number, a list or {{linspace = [a, b, n]}}, got boolean")
-    if isinstance(v, (int, float)):
-        return float(v), False
-    if isinstance(v, list):
-        if not v or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            raise ScenarioError(f"{path}: a list must hold one or more numbers")
-        return [float(x) for x in v], True
-    if isinstance(v, dict):
-        if set(v) != {"linspace"}:
-            raise ScenarioError(f"{path}: the only distribution here is {{linspace = [a, b, n]}}, got {v!r}")
-        a = v["linspace"]
-        if (not isinstance(a, list) or len(a) != 3 or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                                                for x in a)
-                or int(a[2]) != a[2] or a[2] < 1):
-            raise ScenarioError(f"{path}.linspace: expected [a, b, n] with a whole n >= 1, got {a!r}")
-        return list(np.linspace(float(a[0]), float(a[1]), int(a[2]))), True
-    raise ScenarioError(f"{path}: expected a number, a list or {{linspace = [a, b, n]}}, got {type_name(v)} {v!r}")
+    form, value = axis(v, path, kinds=("linspace",))
+    return (value, False) if form == "number" else ([float(x) for x in value], True)
 
 
 def _entry(data, path: str):

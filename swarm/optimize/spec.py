@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import ScenarioError
+from ..scenario.ranges import pair
 from ..scenario.schema import Table, type_name
 from .cmaes import DEFAULT_STRATEGY
 from .objective import OBJECTIVES
@@ -54,10 +55,7 @@ def _bounds(data) -> dict:
     t = Table(data, f"{PATH}.vary")
     out = {}
     for name in list(data):
-        v = t.take(name, "array")
-        if len(v) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            raise ScenarioError(f"{PATH}.vary.{name}: expected [lower, upper], two numbers, got {v!r}")
-        out[name] = (float(v[0]), float(v[1]))
+        out[name] = pair(t.take(name, "array"), f"{PATH}.vary.{name}")
     return out
 
 

@@ -1,5 +1,10 @@
 """Ranges, axes and number lists: one reader for a scenario key and for a command-line flag.
 
+The kinds: `interval` [lower, upper]; `count` / `counts` (points per axis); `numbers` (a
+fixed count of numbers); `axis`, a parameter value that is a number, a list of numbers or
+a distribution table {linspace = [a, b, n]} (swimmers also {uniform = [lo, hi]} and
+{normal = [mean, sd]}): the [[swimmers]] keys and the [design] waveform axes.
+
 A scenario gives `x12 = [4.0, 30.0]` or `resolution = [3, 2]`; a flag gives `--x12 4,30` or
 `--resolution 3,2`. Both go through the functions here, so both accept the same values and
 fail with the same message, naming the key path or the flag:
@@ -14,7 +19,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..errors import ScenarioError
+from .schema import type_name
 
 
 def _items(value) -> list:
@@ -54,11 +62,20 @@ def numbers(value, n: int | tuple[int, ...], path: str, kind=float) -> list:
     return vals
 
 
+def pair(value, path: str) -> tuple[float, float]:
+    """[lower, upper]: two finite numbers (in any order)."""
+    try:
+        a, b = numbers(value, 2, path)
+    except ScenarioError:
+        raise ScenarioError(f"{path}: expected [lower, upper], two numbers, got {value!r}") from None
+    return a, b
+
+
 def interval(value, path: str, low: float = 0.0) -> tuple[float, float] | None:
-    """[low, high] with `low` < low < high (None stays None)."""
+    """[lower, upper] with `low` < lower < upper (None stays None)."""
     if value is None:
         return None
-    a, b = numbers(value, 2, path)
+    a, b = pair(value, path)
     if not low < a < b:
         raise ScenarioError(f"{path}: need {low:g} < low < high, got {value!r}")
     return a, b
@@ -84,3 +101,43 @@ def counts(value, path: str, least: int = 2) -> tuple[int, int] | None:
     if vals is None or any(v < least for v in vals):
         raise ScenarioError(f"{path}: expected a whole number >= {least} or [n_c, n_l], got {value!r}")
     return (vals[0], vals[0]) if len(vals) == 1 else (vals[0], vals[1])
+
+
+DISTRIBUTIONS = {"uniform": "lo, hi", "normal": "mean, sd", "linspace": "a, b, n"}  # name: its numbers
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+
+def axis(value, path: str, kinds=tuple(DISTRIBUTIONS)):
+    """A parameter value: ('number', x), ('list', array), ('grid', array) for {linspace =
+    [a, b, n]} (n whole, >= 1), or ('draw', (kind, a, b)) for {uniform = [lo, hi]} (lo < hi)
+    and {normal = [mean, sd]} (sd >= 0); `kinds` are the distribution tables allowed."""
+    tables = ", ".join(f"{{{k} = [{DISTRIBUTIONS[k]}]}}" for k in kinds)
+    if isinstance(value, bool) or not isinstance(value, (int, float, list, dict)):
+        raise ScenarioError(f"{path}: expected a number, a list or a distribution table ({tables}), "
+                            f"got {type_name(value)} {value!r}")
+    if isinstance(value, (int, float)):
+        return "number", float(value)
+    if isinstance(value, list):
+        if not value or not all(_is_number(x) for x in value):
+            raise ScenarioError(f"{path}: a list must hold one or more numbers")
+        return "list", np.array(value, float)
+    if len(value) != 1 or next(iter(value)) not in kinds:
+        raise ScenarioError(f"{path}: a distribution table is one of {tables}, got {value!r}")
+    (kind, args), = value.items()
+    want = len(DISTRIBUTIONS[kind].split(","))
+    if not isinstance(args, list) or len(args) != want or not all(_is_number(x) for x in args):
+        raise ScenarioError(f"{path}.{kind}: expected {want} numbers, got {args!r}")
+    a, b = float(args[0]), float(args[1])
+    if kind == "uniform" and not a < b:
+        raise ScenarioError(f"{path}.uniform: lower bound must be below upper bound, got {args!r}")
+    if kind == "normal" and b < 0:
+        raise ScenarioError(f"{path}.normal: standard deviation must be >= 0, got {b!r}")
+    if kind == "linspace":
+        n = args[2]
+        if int(n) != n or n < 1:
+            raise ScenarioError(f"{path}.linspace: the count must be a whole number >= 1, got {n!r}")
+        return "grid", np.linspace(a, b, int(n))
+    return "draw", (kind, a, b)

@@ -11,41 +11,15 @@ import numpy as np
 from ..errors import ScenarioError
 from ..groups import Group
 from ..population import PARAMS, REQUIRED_PARAMS, DesignError, Population
-from .schema import Table, type_name
+from .ranges import axis
+from .schema import Table
 
 DESIGN_KEYS = PARAMS  # the design keys of a [[swimmers]] table
 
 
 def _form(v, path: str):
     """Classify a parameter value: ('number', x) | ('list', arr) | ('grid', arr) | ('draw', (kind, a, b))."""
-    if isinstance(v, bool) or not isinstance(v, (int, float, list, dict)):
-        raise ScenarioError(f"{path}: expected a number, a list or a distribution table, got {type_name(v)} {v!r}")
-    if isinstance(v, (int, float)):
-        return "number", float(v)
-    if isinstance(v, list):
-        if not v or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            raise ScenarioError(f"{path}: a list must hold one or more numbers")
-        return "list", np.array(v, float)
-    if len(v) != 1:
-        raise ScenarioError(f"{path}: a distribution has exactly one key: uniform, normal or linspace")
-    (kind, args), = v.items()
-    if kind not in ("uniform", "normal", "linspace"):
-        raise ScenarioError(f"{path}.{kind}: unknown distribution (use uniform, normal or linspace)")
-    want = 3 if kind == "linspace" else 2
-    if not isinstance(args, list) or len(args) != want or not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) for x in args):
-        raise ScenarioError(f"{path}.{kind}: expected {want} numbers, got {args!r}")
-    a, b = float(args[0]), float(args[1])
-    if kind == "uniform" and not a < b:
-        raise ScenarioError(f"{path}.uniform: lower bound must be below upper bound, got {args!r}")
-    if kind == "normal" and b < 0:
-        raise ScenarioError(f"{path}.normal: standard deviation must be >= 0, got {b!r}")
-    if kind == "linspace":
-        n = args[2]
-        if int(n) != n or n < 1:
-            raise ScenarioError(f"{path}.linspace: the count must be a whole number >= 1, got {n!r}")
-        return "grid", np.linspace(a, b, int(n))
-    return "draw", (kind, a, b)
+    return axis(v, path)
 
 
 def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
