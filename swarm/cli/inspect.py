@@ -1,11 +1,9 @@
-"""`swarm inspect RECORDING.rrd [--json]`: what a recording holds (swimmers, time span, entities)."""
+"""`swarm inspect RECORDING.rrd [--json]`: what a recording holds (swimmers, time span, entities)
+(the work is in swarm.workflows.inspect)."""
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
-from ..errors import ScenarioError
+from .options import emit
 
 
 def register(sub) -> None:
@@ -17,74 +15,7 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def summarize(path) -> dict:
-    """The summary `swarm inspect` prints, as a dict. Raises ScenarioError for a missing,
-    misnamed or unreadable file."""
-    from ..outputs.recording import read_recording
-
-    path = Path(path)
-    if path.suffix != ".rrd":
-        raise ScenarioError(f"recording: {str(path)!r} is not a .rrd file")
-    if not path.is_file():
-        raise ScenarioError(f"recording: {str(path)!r}: no such file")
-    try:
-        rec = read_recording(path)
-    except (ValueError, OSError) as e:
-        raise ScenarioError(f"recording: {e}") from None
-    info = rec.info()
-    keys = info.get("group_keys", [])
-    keys = [keys] if isinstance(keys, str) else list(keys)
-    names = info.get("groups", keys)
-    names = [names] if isinstance(names, str) else list(names)
-    groups = []
-    for name, key in zip(names, keys):
-        tab = rec.swimmers(key)
-        idx = tab.get("index")
-        groups.append({"name": name, "logged": 0 if idx is None else int(idx.size),
-                       "status": _counts(tab.get("status"))})
-    sim, phys = rec.time_span("sim_time"), rec.time_span("physical_time")
-    return {
-        "path": str(path), "application_id": rec.application_id, "recording_id": rec.recording_id,
-        "scenario": info.get("scenario") or None, "mode": info.get("mode"),
-        "swimmers": sum(g["logged"] for g in groups), "population": info.get("population"),
-        "groups": groups, "samples": info.get("samples_logged"), "samples_total": info.get("samples_total"),
-        "time": {"sim_time": list(sim) if sim else None, "physical_time_s": list(phys) if phys else None},
-        "has_blueprint": rec.has_blueprint, "views": rec.views, "bytes": path.stat().st_size, "entities": rec.entities,
-    }
-
-
-def _counts(labels) -> dict[str, int]:
-    out: dict[str, int] = {}
-    for s in [] if labels is None else list(labels):
-        out[str(s)] = out.get(str(s), 0) + 1
-    return out
-
-
-def _fmt_span(span, unit="") -> str:
-    return "-" if not span else f"{span[0]:.6g} ... {span[1]:.6g}{unit}"
-
-
 def run(args) -> int:
-    s = summarize(args.recording)
-    if args.json:
-        print(json.dumps(s))
-        return 0
-    print(f"recording   {s['path']} ({s['bytes'] / 1e6:.1f} MB, app {s['application_id']})")
-    if s["scenario"]:
-        print(f"scenario    {s['scenario']} ({s['mode']})")
-    pop = f" of {s['population']}" if s["population"] is not None else ""
-    print(f"swimmers    {s['swimmers']}{pop} logged")
-    for g in s["groups"]:
-        status = ", ".join(f"{k}: {v}" for k, v in g["status"].items())
-        print(f"  {g['name']:<18} {g['logged']:>6}   {status}")
-    if s["samples"] is not None:
-        print(f"samples     {s['samples']} of {s['samples_total']}")
-    print(f"sim_time    {_fmt_span(s['time']['sim_time'])}")
-    print(f"physical    {_fmt_span(s['time']['physical_time_s'], ' s')}")
-    print(f"blueprint   {'yes' if s['has_blueprint'] else 'no'}")
-    for v in s["views"]:
-        print(f"  {v.get('kind', '?'):<13} {v.get('origin', ''):<22} {v.get('name', '')}")
-    print(f"entities    ({len(s['entities'])})")
-    for e in s["entities"]:
-        print(f"  {e}")
-    return 0
+    from ..workflows.inspect import inspect_recording
+
+    return emit(args, inspect_recording(args.recording))

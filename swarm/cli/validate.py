@@ -13,11 +13,7 @@ def register(sub):
 
 
 def main(args) -> int:
-    sc = load(args.scenario, args.overrides)
-    n = 0 if sc.population is None else sc.population.size
-    groups = ", ".join(f"{g.name} ({g.count})" for g in sc.groups) or "none"
-    fld = "none" if sc.field is None else f"{sc.field.kind}, period {sc.field.period}"
-    extra = (", sections: " + ", ".join(sc.sections)) if sc.sections else ""
-    print(f"{args.scenario}: ok: scenario {sc.name!r}, {n} swimmers in groups {groups}; field {fld}; "
-          f"mode {sc.run.mode}{extra}")
+    from ..workflows.scenarios import validation_text
+
+    print(validation_text(load(args.scenario, args.overrides), args.scenario))
     return 0

@@ -4,7 +4,7 @@
     write_csv("out/run.csv", ["group", "velocity"], [["A", 0.48]])
 
 Text cells are strings (format numbers before); columns are two spaces apart and as wide as
-their widest cell. CSV numbers keep full precision (repr of the float)."""
+their widest cell; lines carry no trailing blanks. CSV numbers keep full precision (repr of the float)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ def text_table(header: list[str], rows: list[list[str]], *, right: bool = False,
     width = [max([len(h), *(len(r[j]) for r in rows)]) for j, h in enumerate(header)]
 
     def line(r):
-        return "  ".join(c.rjust(w) if right and j else c.ljust(w) for j, (c, w) in enumerate(zip(r, width)))
+        return "  ".join(c.rjust(w) if right and j else c.ljust(w) for j, (c, w) in enumerate(zip(r, width))).rstrip()
 
     return [line(header), *(["  ".join("-" * w for w in width)] if rule else []), *(line(r) for r in rows)]
 
