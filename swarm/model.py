@@ -2,8 +2,10 @@
 
 The kernels in kernels/model.py are the engine; this module is the same set of equations
 written once for numpy *and* jax.numpy (pass `xp=jax.numpy`), used where the host needs
-the model: the LSODA baseline of the benchmark, the configuration-space curvature
-(jax autodiff) and the tests that check the device model against it.
+the model: the configuration-space curvature (jax autodiff), the tests that check the
+device model against it, and the LSODA baseline of the benchmark (its collapsed start and
+constants; its right-hand side is written out for speed and tested against `shape_rate`).
+`shape` turns bead positions into the shape (x12, x23) wherever the host needs it.
 """
 
 from __future__ import annotations
