@@ -81,3 +81,23 @@ def test_process_pool_gives_the_local_result(batch):
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
         r = swarm.steady_state(pop, fields, field_index=fidx, executor=Sized(pool, 8))
     assert_same(r, ref, STEADY)
+
+
+class Reversed:
+    """An executor that hands results back as they finish, here last chunk first."""
+
+    chunk_size = 4
+
+    def map_unordered(self, fn, chunks):
+        chunks = list(chunks)
+        for i in reversed(range(len(chunks))):
+            yield i, fn(chunks[i])
+
+
+def test_results_finished_out_of_order_are_placed_in_swimmer_order(batch):
+    pop, fields, fidx = batch
+    ref = swarm.simulate(pop, fields, 0.0, 3.0, samples=7, field_index=fidx)
+    seen = []
+    r = swarm.simulate(pop, fields, 0.0, 3.0, samples=7, field_index=fidx, executor=Reversed(), progress=seen.append)
+    assert_same(r, ref, SIM)
+    assert seen[0] == pop.size % 4 and sum(seen) == pop.size

@@ -12,11 +12,14 @@ The executor interface (what `steady_state(..., executor=...)` and
 
     executor.map(fn, chunks) -> iterable of fn(chunk), in the order of `chunks`
     executor.chunk_size      -> optional attribute: swimmers per chunk (None: the default)
+    executor.map_unordered(fn, chunks) -> optional, used instead of map when present:
+                                iterable of (index into chunks, fn(chunk)) as they finish
 
 `concurrent.futures` executors satisfy it as they are. The default, LocalExecutor, runs
 the chunks on a pool of `settings.threads` threads (one Warp CPU launch runs on one core
 and releases the GIL, so chunks in parallel use every core); a CUDA device gets the whole
-population as one chunk. Progress counts finished swimmers as the results come back.
+population as one chunk. Progress counts finished swimmers as the results come back (as
+they finish, with map_unordered).
 """
 
 from __future__ import annotations
@@ -137,9 +140,11 @@ def make_chunks(kind: str, population: Population, fields: list[Field], settings
 
 
 def assemble(chunks: list[Chunk], results, n: int, on_chunk=None) -> dict[str, np.ndarray]:
-    """Chunk results (an iterable in chunk order) placed in swimmer order."""
+    """Chunk results, an iterable of (chunk index, result) in any order, placed in swimmer
+    order; on_chunk(swimmers) after each."""
     out = {}
-    for chunk, r in zip(chunks, results):
+    for i, r in results:
+        chunk = chunks[i]
         for name, a in r.items():
             axis = SWIMMER_AXIS.get(name, 0)
             if name not in out:
@@ -171,7 +176,11 @@ def launch_sharded(kind: str, population: Population, fields: list[Field], setti
     chunks = make_chunks(kind, population, fields, settings, device, params, inputs, spans)
     bar = None if callable(progress) else Progress(n, desc, progress)
     try:
-        return assemble(chunks, executor.map(run_chunk, chunks), n, progress if bar is None else bar.update)
+        if hasattr(executor, "map_unordered"):
+            results = executor.map_unordered(run_chunk, chunks)
+        else:
+            results = enumerate(executor.map(run_chunk, chunks))
+        return assemble(chunks, results, n, progress if bar is None else bar.update)
     finally:
         if bar is not None:
             bar.close()
