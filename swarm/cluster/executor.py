@@ -1,7 +1,7 @@
-"""The Dask executor of the engine's chunks: `map(fn, chunks)` submits one task per chunk,
-writes each finished chunk as a part (when a part store is set) the moment it arrives,
-counts finished swimmers as they arrive from any worker, and yields the results in chunk
-order. A chunk whose part is already on disk (resume) is not submitted. A worker that dies
+"""The Dask executor of the engine's chunks: `map_unordered(fn, chunks)` submits one task
+per chunk, writes each finished chunk as a part (when a part store is set) the moment it
+arrives and hands it back at once, so the engine's progress counts finished swimmers from
+any worker; the engine puts the results in swimmer order. A chunk whose part is already on disk (resume) is not submitted. A worker that dies
 loses nothing: the scheduler reruns its chunks elsewhere (each swimmer is independent, so
 the result is the same)."""
 
@@ -22,7 +22,6 @@ class DaskExecutor:
     (checkpoints) or None; retries: extra attempts of a chunk that raised on a worker."""
 
     kind = "dask"
-    reports_progress = True  # map() counts finished swimmers itself, in the order they finish
 
     def __init__(self, client, chunk: int = DEFAULT_CHUNK, parts: PartStore | None = None, retries: int = 2,
                  connection: Connection | None = None):
@@ -39,30 +38,25 @@ class DaskExecutor:
         so a resumed run cuts the batch the same way."""
         return max(1, min(self.chunk, -(-n // MIN_TASKS)))
 
-    def map(self, fn, chunks, progress=None):
-        """fn(chunk) for every chunk on the cluster; results in chunk order. progress(m) is
-        called with the swimmer count of each chunk as it finishes (in any order)."""
+    def map_unordered(self, fn, chunks):
+        """(index, fn(chunk)) for every chunk, as chunks finish on any worker (reused parts
+        first); each finished chunk is written as a part before it is handed back."""
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
         chunks = list(chunks)
-        results = [None] * len(chunks)
         keys = [chunk_key((fn, c)) for c in chunks] if self.parts is not None else [None] * len(chunks)
-        pending = {}
+        pending, reused = {}, []
         token = uuid.uuid4().hex[:12]
         for i, c in enumerate(chunks):
-            reused = self.parts.get(keys[i]) if self.parts is not None else None
-            if reused is not None:
-                results[i] = reused
-                if progress:
-                    progress(c.size)
+            r = self.parts.get(keys[i]) if self.parts is not None else None
+            if r is not None:
+                reused.append((i, r))
                 continue
-            fut = self.client.submit(fn, c, key=f"swarm-chunk-{token}-{i}", pure=False, retries=self.retries)
-            pending[fut] = i
+            pending[self.client.submit(fn, c, key=f"swarm-chunk-{token}-{i}", pure=False, retries=self.retries)] = i
         self.submitted += len(pending)
-        done = [r is not None for r in results]
-        nxt = 0
         try:
+            yield from reused
             for fut in as_completed(list(pending), loop=self.client.loop):
                 i = pending.pop(fut)
                 try:
@@ -73,19 +67,16 @@ class DaskExecutor:
                 fut.release()
                 if self.parts is not None:
                     self.parts.put(keys[i], r, i)
-                results[i], done[i] = r, True
-                if progress:
-                    progress(chunks[i].size)
-                while nxt < len(chunks) and done[nxt]:
-                    yield results[nxt]
-                    results[nxt] = None
-                    nxt += 1
-            while nxt < len(chunks):
-                yield results[nxt]
-                nxt += 1
+                yield i, r
         finally:
             for fut in pending:
                 fut.cancel()
+
+    def map(self, fn, chunks):
+        """fn(chunk) for every chunk, in chunk order."""
+        chunks = list(chunks)
+        out = dict(self.map_unordered(fn, chunks))
+        return [out[i] for i in range(len(chunks))]
 
     def workers(self) -> int:
         """Worker threads the scheduler has now."""

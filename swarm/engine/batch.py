@@ -10,9 +10,10 @@ import numpy as np
 
 from . import launch as engine
 from ..fields import Field
+from ..model import shape
 from ..population import Population
 from ..solve import DEFAULT_SETTINGS, Settings
-from ..status import Status, status_counts
+from ..status import Status, status_counts, status_names
 from ..units import DEFAULT_UNITS, Units
 
 
@@ -23,6 +24,27 @@ def resolve_settings(settings: Settings | None, overrides: dict) -> Settings:
     if not isinstance(base, Settings):
         raise TypeError(f"settings: expected swarm.Settings, got {type(base).__name__}")
     return base.with_(**overrides)
+
+
+RESOLUTION = 4096  # float64 steps of t that the shortest piece of a field must span
+
+
+def check_resolution(fields: dict, t0: float, t1: float, key: str, value: float):
+    """Refuse a run over [t0, t1] where float64 time is too coarse for a field: its
+    shortest piece must span RESOLUTION steps of t at the largest |t| (else the knot
+    search and the steps would lose the period in rounding). `key` and `value` name the
+    setting that put the run at such times; `fields` maps field indices to fields."""
+    tmax = max(abs(t0), abs(t1))
+    ulp = float(np.spacing(tmax))
+    for i, f in fields.items():
+        short = f.table.shortest_piece(t0, t1)
+        if f.table.period > 0 and tmax > 1e300 * f.table.period:
+            short = 0.0
+        if short < RESOLUTION * ulp:
+            raise ValueError(f"{key} = {value:.6g}: at |t| = {tmax:.3g} float64 resolves time only to {ulp:.3g} tau, "
+                             f"too coarse for field[{i}] {f!r}, whose shortest piece lasts {short:.3g} tau "
+                             f"(need {RESOLUTION} steps of t per piece); move the run closer to t = 0 or use a "
+                             "slower field")
 
 
 def _check_inputs(population, field, field_index, allow_unsafe):
@@ -50,8 +72,42 @@ def _check_inputs(population, field, field_index, allow_unsafe):
     return fields, idx.astype(np.int32)
 
 
-@dataclass
-class SteadyState:
+class _Results:
+    """What steady-state and simulate results share: statuses as codes (`status`, int32,
+    what tables and JSON use) and as names, and a repr that shows the names."""
+
+    status: np.ndarray
+
+    @property
+    def ok(self) -> np.ndarray:
+        return self.status == Status.OK
+
+    @property
+    def status_names(self) -> np.ndarray:
+        """The status of every swimmer by name, e.g. array(['ok', 'max steps'])."""
+        return status_names(self.status)
+
+    def status_counts(self) -> dict[str, int]:
+        return status_counts(self.status)
+
+    def __repr__(self) -> str:
+        def short(v):
+            if isinstance(v, np.ndarray) and v.ndim > 1:
+                return f"<array {'x'.join(map(str, v.shape))}>"
+            if isinstance(v, np.ndarray):
+                return np.array2string(v, threshold=6, edgeitems=2, precision=6, separator=", ")
+            return repr(v)
+
+        n = int(np.size(self.status))
+        counts = ", ".join(f"{k} {v}" for k, v in self.status_counts().items())
+        fields = [f"{name}={short(getattr(self, name))}" for name in self.__dataclass_fields__
+                  if name not in ("status", "units")]
+        return (f"{type(self).__name__}({n} swimmers: {counts}; status={short(self.status_names)}, "
+                + ", ".join(fields) + ")")
+
+
+@dataclass(repr=False)
+class SteadyState(_Results):
     """Per-swimmer results of a steady-state run (arrays of length N).
 
     velocity: mean bead velocity over the last (periodic) cycle, units a / tau;
@@ -70,10 +126,6 @@ class SteadyState:
     units: Units = dc_field(default=DEFAULT_UNITS)
 
     @property
-    def ok(self) -> np.ndarray:
-        return self.status == Status.OK
-
-    @property
     def velocity_um_s(self) -> np.ndarray:
         return self.units.velocity_um_s(self.velocity)
 
@@ -81,12 +133,9 @@ class SteadyState:
     def displacement_um(self) -> np.ndarray:
         return self.units.length_um(self.displacement)
 
-    def status_counts(self) -> dict[str, int]:
-        return status_counts(self.status)
 
-
-@dataclass
-class Trajectory:
+@dataclass(repr=False)
+class Trajectory(_Results):
     """Samples of a simulation: t (T,), x (T, N, 3) bead positions, status (N,),
     final_x (N, 3) at t1, steps (N,)."""
 
@@ -98,10 +147,6 @@ class Trajectory:
     units: Units = dc_field(default=DEFAULT_UNITS)
 
     @property
-    def ok(self) -> np.ndarray:
-        return self.status == Status.OK
-
-    @property
     def displacement(self) -> np.ndarray:
         """Mean bead displacement from the first sample to the last, per swimmer."""
         return self.x[-1].mean(axis=1) - self.x[0].mean(axis=1)
@@ -109,9 +154,6 @@ class Trajectory:
     @property
     def t_seconds(self) -> np.ndarray:
         return self.units.time_s(self.t)
-
-    def status_counts(self) -> dict[str, int]:
-        return status_counts(self.status)
 
 
 def steady_state(population: Population, field, settings: Settings | None = None, *, field_index=None,
@@ -135,11 +177,14 @@ def steady_state(population: Population, field, settings: Settings | None = None
     for i, f in enumerate(fields):
         if f.period is None:
             raise ValueError(f"field[{i}]: steady_state needs a periodic field, {f!r} has no period")
-    device = engine.resolve_device(settings.device)
     periods = np.array([f.period for f in fields])
-    dt0 = min(settings.controller.dt0, periods.min() / 10)
+    key, value = max(("headstart", settings.headstart), ("max_cycles", settings.max_cycles), key=lambda kv: kv[1])
+    for i in np.unique(fidx):
+        f = fields[i]
+        check_resolution({int(i): f}, -settings.headstart * f.period, settings.max_cycles * f.period, key, value)
+    device = engine.resolve_device(settings.device)
     params = {"headstart": float(settings.headstart), "max_cycles": int(settings.max_cycles),
-              "cycle_tol": float(settings.periodic_tol), "dt0": float(dt0)}
+              "cycle_tol": float(settings.periodic_tol)}
     r = engine.launch_sharded("steady", population, fields, settings, params, {"field_index": fidx}, device,
                               progress, desc="steady state", executor=executor)
     period = float(periods[0]) if len(fields) == 1 else periods[fidx]
@@ -167,7 +212,7 @@ def check_start(population: Population, x0) -> np.ndarray:
         x0 = np.broadcast_to(x0, (population.size, 3))
     if x0.shape != (population.size, 3):
         raise ValueError(f"x0: expected shape ({population.size}, 3) or (3,), got {x0.shape}")
-    x12, x23 = x0[:, 1] - x0[:, 0], x0[:, 2] - x0[:, 1]
+    x12, x23 = shape(x0)
     for i in range(population.size):
         if not np.all(np.isfinite(x0[i])):
             raise ValueError(f"x0[{i}]: positions must be finite, got {x0[i].tolist()}")
@@ -195,13 +240,12 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     t0, t1 = float(t0), float(t1)
     if not (np.isfinite(t0) and np.isfinite(t1)) or t1 < t0:
         raise ValueError(f"t1: must be finite and >= t0, got t0 = {t0!r}, t1 = {t1!r}")
+    check_resolution({int(i): fields[i] for i in np.unique(fidx)}, t0, t1, *max((("t0", t0), ("t1", t1)), key=lambda kv: abs(kv[1])))
     ts = sample_times(t0, t1, samples)
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
     device = engine.resolve_device(settings.device)
-    periods = [f.period for f in fields if f.period is not None]
-    dt0 = min([settings.controller.dt0] + [p / 10 for p in periods])
-    params = {"collapsed": int(collapsed), "t0": t0, "t1": t1, "dt0": float(dt0), "sample_t": ts}
+    params = {"collapsed": int(collapsed), "t0": t0, "t1": t1, "sample_t": ts}
     r = engine.launch_sharded("simulate", population, fields, settings, params, {"field_index": fidx, "x0": x0},
                               device, progress, desc="simulate", executor=executor)
     return Trajectory(t=ts, units=units, **r)

@@ -13,8 +13,8 @@ The executor interface (what `steady_state(..., executor=...)` and
     executor.map(fn, chunks) -> iterable of fn(chunk), in the order of `chunks`
     executor.chunk_size      -> optional: swimmers per chunk (None: the default), or a
                                 function of the batch size n giving it
-    executor.reports_progress -> optional, True: map(fn, chunks, progress=f) calls f(m)
-                                itself as chunks of m swimmers finish, in any order
+    executor.map_unordered(fn, chunks) -> optional, used instead of map when present:
+                                iterable of (index into chunks, fn(chunk)) as they finish
 
 `executing(executor)` makes an executor the default of every batch run inside the `with`
 block (how a workflow sends all of its batches to one cluster); an explicit `executor=`
@@ -23,7 +23,8 @@ wins.
 `concurrent.futures` executors satisfy it as they are. The default, LocalExecutor, runs
 the chunks on a pool of `settings.threads` threads (one Warp CPU launch runs on one core
 and releases the GIL, so chunks in parallel use every core); a CUDA device gets the whole
-population as one chunk. Progress counts finished swimmers as the results come back.
+population as one chunk. Progress counts finished swimmers as the results come back (as
+they finish, with map_unordered).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ import warp as wp
 from ..errors import DeviceError
 from ..fields import Field
 from ..population import PARAMS, Population
+from ..progress import Progress  # the one progress bar (counts swimmers here)
 from ..solve import Settings
 from .chunk import SWIMMER_AXIS, Chunk, FieldBank, run_chunk
 
@@ -105,27 +107,6 @@ def shards(n: int, device: str, threads: int | None, shard_size: int | None = No
     threads = threads or default_threads()
     size = shard_size or max(1, min(256, -(-n // (4 * threads))))
     return [(lo, min(n, lo + size)) for lo in range(0, n, size)]
-
-
-class Progress:
-    """A progress bar on stderr (tqdm) counting swimmers; silent unless enabled."""
-
-    def __init__(self, total: int, desc: str, enabled: bool | None):
-        self.bar = None
-        if enabled is None:
-            enabled = sys.stderr.isatty()
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, desc=desc, unit="swimmer", file=sys.stderr, dynamic_ncols=True)
-
-    def update(self, n: int):
-        if self.bar is not None:
-            self.bar.update(n)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
 
 
 class LocalExecutor:
@@ -200,9 +181,11 @@ def make_chunks(kind: str, population: Population, fields: list[Field], settings
 
 
 def assemble(chunks: list[Chunk], results, n: int, on_chunk=None) -> dict[str, np.ndarray]:
-    """Chunk results (an iterable in chunk order) placed in swimmer order."""
+    """Chunk results, an iterable of (chunk index, result) in any order, placed in swimmer
+    order; on_chunk(swimmers) after each."""
     out = {}
-    for chunk, r in zip(chunks, results):
+    for i, r in results:
+        chunk = chunks[i]
         for name, a in r.items():
             axis = SWIMMER_AXIS.get(name, 0)
             if name not in out:
@@ -237,9 +220,11 @@ def launch_sharded(kind: str, population: Population, fields: list[Field], setti
     bar = None if callable(progress) else Progress(n, desc, progress)
     update = progress if bar is None else bar.update
     try:
-        if getattr(executor, "reports_progress", False):
-            return assemble(chunks, executor.map(run_chunk, chunks, progress=update), n)
-        return assemble(chunks, executor.map(run_chunk, chunks), n, update)
+        if hasattr(executor, "map_unordered"):
+            results = executor.map_unordered(run_chunk, chunks)
+        else:
+            results = enumerate(executor.map(run_chunk, chunks))
+        return assemble(chunks, results, n, update)
     finally:
         if bar is not None:
             bar.close()

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .table import COSINE, PieceTable, clip_polyline, linear_table
+from .safety import unsafe_message
+from .table import COSINE, FieldError, PieceTable, clip_polyline, linear_table
 
 
 class UnsafeFieldError(ValueError):
@@ -13,13 +14,8 @@ class UnsafeFieldError(ValueError):
 
     def __init__(self, field, violations: list[str]):
         self.violations = violations
-        lines = "\n  ".join(violations)
-        super().__init__(f"{field!r} exceeds the in-vivo safety limits (|h| <= 1, |dh/dt| <= 0.59):\n  {lines}\n"
-                         "pass allow_unsafe=True (scenario: field.allow_unsafe = true) to run it anyway")
-
-
-class FieldError(ValueError):
-    """A field that cannot be built; the message names the parameter."""
+        super().__init__(unsafe_message(repr(field), violations, "Pass allow_unsafe=True (scenario: "
+                                        "field.allow_unsafe = true) to run it anyway"))
 
 
 def _finite(name: str, value) -> float:

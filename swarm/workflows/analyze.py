@@ -87,7 +87,7 @@ class BifurcationAnalysis:
         """The figure (OUT/bifurcation-eps<eps>.png) and the bifurcation locations against eps
         (OUT/bifurcation-locations.csv); png/csv: explicit paths, '-' for none."""
         from ..analysis import bifurcation as bif
-        from ..outputs.io import write_csv
+        from ..outputs.tables import write_csv
 
         csv = output_path(csv, out_dir, "bifurcation-locations.csv")
         png = output_path(png, out_dir, f"bifurcation-eps{self.eps:g}.png")
@@ -168,7 +168,7 @@ class PhaseDiagramAnalysis:
         png, csv, rrd = (output_path(p, out_dir, f"{self.stem}.{k}") for k, p in
                          (("png", png), ("csv", csv), ("rrd", rrd)))
         if csv is not None:
-            from ..outputs.io import write_csv
+            from ..outputs.tables import write_csv
 
             write_csv(csv, pd.header, pd.rows())
             files["table"] = str(csv)
@@ -297,7 +297,7 @@ class CurvatureAnalysis:
         png, csv, rrd = (output_path(p, out_dir, f"{self.stem}.{k}") for k, p in
                          (("png", png), ("csv", csv), ("rrd", rrd)))
         if csv is not None:
-            from ..outputs.io import write_csv
+            from ..outputs.tables import write_csv
 
             X, Y = np.meshgrid(cmap.x12, cmap.x23, indexing="xy")
             write_csv(csv, ["x12", "x23", "f"], zip(X.ravel(), Y.ravel(), cmap.f.ravel()))
@@ -339,7 +339,7 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
     covers x12 / x23 (default: around the loops). order overrides solver.order."""
     from ..analysis import curvature as cv
     from ..analysis.loops import DEFAULT_LOOP_SWIMMERS, periodic_cycles, quasi_static_field, refine_cycles
-    from ..population import Population
+    from ..population import REQUIRED_PARAMS, Population
 
     t_start = time.perf_counter()
     spec = analysis_spec(sc)
@@ -360,7 +360,7 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
         labels = [f"{_group_name(sc, i)}[{i}]" for i in range(pop.size)]
     else:
         labels = list(DEFAULT_LOOP_SWIMMERS)
-        pop = Population(**{k: [d[k] for d in DEFAULT_LOOP_SWIMMERS.values()] for k in ("l1", "l2", "c1", "c2")})
+        pop = Population(**{k: [d[k] for d in DEFAULT_LOOP_SWIMMERS.values()] for k in REQUIRED_PARAMS})
     field = getattr(sc, "field", None) or quasi_static_field()
     if field.period is None:
         raise ScenarioError("field: loops need a periodic field")
