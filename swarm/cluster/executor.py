@@ -1,9 +1,9 @@
 """The Dask executor of the engine's chunks: `map_unordered(fn, chunks)` submits one task
 per chunk, writes each finished chunk as a part (when a part store is set) the moment it
 arrives and hands it back at once, so the engine's progress counts finished swimmers from
-any worker; the engine puts the results in swimmer order. A chunk whose part is already on disk (resume) is not submitted. A worker that dies
-loses nothing: the scheduler reruns its chunks elsewhere (each swimmer is independent, so
-the result is the same)."""
+any worker; the engine puts the results in swimmer order. A chunk whose part is already
+on disk (resume) is not submitted. A worker that dies loses nothing: the scheduler reruns
+its chunks elsewhere (each swimmer is independent, so the result is the same)."""
 
 from __future__ import annotations
 
