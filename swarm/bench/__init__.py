@@ -1,17 +1,22 @@
-"""Speed benchmark of the engine against scipy's LSODA (issue 2, "Speed").
+"""Benchmarks of the engine.
 
-    swarm bench                 # N = 100, 1000, 10000; LSODA on 50 of the same swimmers
-    swarm bench --quick         # N up to 1000, a smaller LSODA subset, one repeat
-    swarm bench --json          # one JSON object on stdout instead of the table
+    swarm bench                        # the engine against scipy's LSODA (runner, baseline)
+    swarm bench --device cuda|cpu|auto # sizes 10^3 to 10^6 on one device, side by side with the CPU (device)
+    swarm bench --method kvaerno5,...  # one row per integration method against a tight reference (methods)
 
 Modules: `baseline` (the LSODA reference implementation of the steady-state velocity),
-`runner` (the benchmark: populations, warm-up, timings, agreement) and `report` (the table).
+`runner` (the LSODA benchmark: populations, warm-up, timings, agreement), `device` (the
+device benchmark), `methods` (the method table), `anchor` (the optional diffrax Kvaerno5
+baseline) and `report` (the tables).
 """
 
 from .baseline import BaselineResult
 from .baseline import steady_state as lsoda_steady_state
-from .report import format_report
-from .runner import DEFAULT_SIZES, make_population, optimum_field, run_benchmark
+from .device import DEVICE_SIZES, run_device_benchmark
+from .methods import run_method_benchmark
+from .report import format_device_report, format_method_report, format_report
+from .runner import DEFAULT_SIZES, make_box_population, make_population, optimum_field, run_benchmark
 
-__all__ = ["BaselineResult", "DEFAULT_SIZES", "format_report", "lsoda_steady_state", "make_population",
-           "optimum_field", "run_benchmark"]
+__all__ = ["BaselineResult", "DEFAULT_SIZES", "DEVICE_SIZES", "format_device_report", "format_method_report",
+           "format_report", "lsoda_steady_state", "make_box_population", "make_population", "optimum_field",
+           "run_benchmark", "run_device_benchmark", "run_method_benchmark"]

@@ -137,7 +137,8 @@ class BaselineResult:
     """Per-swimmer results of the LSODA baseline (arrays of length n).
 
     status: "ok", "not periodic" or "failed: <solver message>"; cycles: periods after the
-    headstart; nfev: right-hand-side calls; seconds: wall time of each swimmer."""
+    headstart; nfev: right-hand-side calls; njev: Jacobian evaluations; steps: accepted
+    steps; seconds: wall time of each swimmer."""
 
     velocity: np.ndarray
     displacement: np.ndarray
@@ -146,11 +147,14 @@ class BaselineResult:
     nfev: np.ndarray
     seconds: np.ndarray
     period: float
+    njev: np.ndarray | None = None
+    steps: np.ndarray | None = None
 
 
 def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
-                     max_cycles: int = 20, rtol: float = RTOL_MIN):
-    """Steady state of one swimmer with LSODA: (velocity, displacement, cycles, status, nfev)."""
+                     max_cycles: int = 20, rtol: float = RTOL_MIN, method: str = "LSODA", counts: dict | None = None):
+    """Steady state of one swimmer with LSODA (or another ``solve_ivp`` method, e.g. "Radau"):
+    (velocity, displacement, cycles, status, nfev); ``counts`` (a dict) receives nfev, njev, steps."""
     P = float(field.period)
     t0 = -headstart * P
     x = model.collapsed_state(float(field(t0)), **design)
@@ -158,14 +162,16 @@ def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int =
     # the field is periodic: one period's pieces, shifted, serve every cycle
     head = field_pieces(field, t0, 0.0)
     cycle = field_pieces(field, 0.0, P)
-    nfev = 0
+    n_ = counts if counts is not None else {}
+    n_.update(nfev=0, njev=0, steps=0)
 
     def run(pieces, shift, y):
-        nonlocal nfev
         for ta, tb, coef in pieces:
             f = make_rhs(design, order, _field_function(field, coef, shift))
-            sol = solve_ivp(f, (ta + shift, tb + shift), y, method="LSODA", atol=tol, rtol=rtol)
-            nfev += sol.nfev
+            sol = solve_ivp(f, (ta + shift, tb + shift), y, method=method, atol=tol, rtol=rtol)
+            n_["nfev"] += sol.nfev
+            n_["njev"] += sol.njev
+            n_["steps"] += sol.t.size - 1
             if not sol.success:
                 return None, f"failed: {sol.message}"
             y = sol.y[:, -1]
@@ -184,29 +190,33 @@ def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int =
         y = y_new
     if status == "ok" and not periodic:
         status = "not periodic"
-    return disp / P, disp, n, status, nfev
+    return disp / P, disp, n, status, n_["nfev"]
 
 
 def steady_state(population: Population, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
-                 max_cycles: int = 20, rtol: float = RTOL_MIN, progress=None) -> BaselineResult:
-    """LSODA steady state of every swimmer of ``population``, one after the other.
+                 max_cycles: int = 20, rtol: float = RTOL_MIN, progress=None, method: str = "LSODA") -> BaselineResult:
+    """LSODA (or ``method``) steady state of every swimmer of ``population``, one after the other.
 
     ``progress``: optional callable ``progress(i, n)`` called after each swimmer."""
     if field.period is None:
         raise ValueError(f"field: the baseline needs a periodic field, {field!r} has no period")
     n = population.size
     out = {k: np.zeros(n) for k in ("velocity", "displacement", "seconds")}
-    cycles, nfev = np.zeros(n, dtype=np.int32), np.zeros(n, dtype=np.int64)
+    cycles = np.zeros(n, dtype=np.int32)
+    nfev, njev, steps = (np.zeros(n, dtype=np.int64) for _ in range(3))
     status = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # "rtol too small" if a caller goes below RTOL_MIN
         for i in range(n):
             start = time.perf_counter()
+            counts = {}
             v, d, c, s, fe = steady_state_one(model.design_of(population, i), field, tol, order, headstart,
-                                              max_cycles, rtol)
+                                              max_cycles, rtol, method, counts)
             out["seconds"][i] = time.perf_counter() - start
-            out["velocity"][i], out["displacement"][i], cycles[i], nfev[i] = v, d, c, fe
+            out["velocity"][i], out["displacement"][i], cycles[i] = v, d, c
+            nfev[i], njev[i], steps[i] = counts["nfev"], counts["njev"], counts["steps"]
             status.append(s)
             if progress is not None:
                 progress(i + 1, n)
-    return BaselineResult(cycles=cycles, status=status, nfev=nfev, period=float(field.period), **out)
+    return BaselineResult(cycles=cycles, status=status, nfev=nfev, njev=njev, steps=steps, period=float(field.period),
+                          **out)

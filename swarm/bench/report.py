@@ -49,19 +49,18 @@ def format_report(rep: dict) -> str:
              f"{ls['cores_used']:.2f}", _status(ls["status"])]]
     lines += _table(["run", "swimmers", "threads", "wall s", "ms/swimmer", "swimmer-cycles/s", "cycles/swimmer",
                      "cores used", "status"], rows)
-    verdict = "meets" if sp["meets_target"] else "MISSES"
     lines += [
         "",
         f"LSODA per swimmer: {_ms(ls['swimmer_s_min'])} / {_ms(ls['swimmer_s_median'])} / "
         f"{_ms(ls['swimmer_s_max'])} ms (min / median / max), {ls['mean_nfev']:.0f} RHS calls on average; "
         f"engine {eng['mean_steps']:.0f} steps on average",
-        f"speedup per swimmer: {sp['per_swimmer']:.1f}x on all cores ({eng['threads']} threads; {verdict} the "
-        f"{sp['target']:g}x target), {sp['per_swimmer_one_core']:.1f}x on one core against LSODA on one core",
+        f"speedup per swimmer: {sp['per_swimmer']:.1f}x on all cores ({eng['threads']} threads), "
+        f"{sp['per_swimmer_one_core']:.1f}x on one core against LSODA on one core",
         f"speedup in swimmer-cycles/s: {sp['swimmer_cycles_per_s']:.1f}x on all cores",
         f"all cores vs one core: {rep['parallel_speedup']:.2f}x with {eng['threads']} threads",
         f"agreement on the {ag['swimmers']} LSODA swimmers: max |v_engine - v_LSODA| = "
-        f"{ag['max_abs_velocity_diff']:.2e} (swimmer {ag['worst_swimmer']}; target < {ag['target']:g}: "
-        f"{'ok' if ag['ok'] else 'FAILED'}), mean {ag['mean_abs_velocity_diff']:.2e}, "
+        f"{ag['max_abs_velocity_diff']:.2e} (swimmer {ag['worst_swimmer']}; "
+        f"{'agree' if ag['ok'] else 'DISAGREE'} within {ag['agreement_tol']:g}), mean {ag['mean_abs_velocity_diff']:.2e}, "
         f"{ag['status_mismatches']} status mismatches, same cycle count on {ag['same_cycles']}",
         f"error against a tight reference (engine at tol x {ag['reference_tol_factor']:g}): engine "
         f"{ag['engine_max_error']:.2e}, LSODA {ag['lsoda_max_error']:.2e} (max over the subset)",
@@ -74,4 +73,80 @@ def format_report(rep: dict) -> str:
     lines += _table(["N", "wall s", "ms/swimmer", "swimmer-cycles/s", "vs LSODA", "cores used", "status"], rows)
     lines.append("cores used = process CPU time / wall time of the timed run; below the thread count, "
                  "other processes were taking the cores")
+    return "\n".join(lines) + "\n"
+
+
+def _opt(v, fmt: str, none: str = "n/a") -> str:
+    return none if v is None else format(v, fmt)
+
+
+def _bytes(v) -> str:
+    if v is None:
+        return "n/a"
+    for unit, size in (("GiB", 1024**3), ("MiB", 1024**2), ("KiB", 1024)):
+        if v >= size:
+            return f"{v / size:.3g} {unit}"
+    return f"{v:.0f} B"
+
+
+def _header(rep: dict) -> list[str]:
+    c, m = rep["config"], rep["machine"]
+    f = c["field"]
+    designs = (f"the paper's box (l1, l2 in [5, 50], c1, c2 in [1, 20], lmax = l - 4), seed {c['seed']}"
+               if c.get("designs") == "box" else
+               f"around the triangle optimum, each of l1, l2, c1, c2 x (1 + U(-{c['spread']:g}, {c['spread']:g})), "
+               f"seed {c['seed']}")
+    return [f"designs   {designs}",
+            f"field     triangle hi={f['hi']} lo={f['lo']} dbdt={f['dbdt']} phi0={f['phi0']} (period {f['period']:.4f} tau)",
+            f"accuracy  atol {c['tol']:g}, order {c['order']}, headstart {c['headstart']:g} P, at most "
+            f"{c['max_cycles']} cycles, float64",
+            f"machine   {m['cores']} CPU cores, load average {m['loadavg_before']} before, {m.get('loadavg_after')} "
+            f"after; python {m['python']}, warp {m['warp']}, numpy {m['numpy']}"
+            + (f"; GPU {m['gpu']} ({_bytes(m['gpu_memory_bytes'])})" if m.get("gpu") else ""),
+            f"timings   warm-up (kernel compile/load) {rep['warmup_s']:.2f} s, excluded", ""]
+
+
+def format_device_report(rep: dict) -> str:
+    """The table of `swarm bench --device`."""
+    c, b = rep["config"], rep["block"]
+    lines = [f"swarm bench --device {c['requested_device']}: steady-state velocity on {c['device']}", *_header(rep)]
+    lines.insert(-1, "block     " + (f"{b['block_dim']} threads per block ({b['source']})" if b["block_dim"]
+                                     else b["source"]))
+    rows = [[str(r["swimmers"]), f"{r['seconds']:.3f}", f"{1e6 * r['per_swimmer_s']:.4g}",
+             f"{r['swimmer_cycles_per_s']:.4g}", f"{r['mean_cycles'] + c['headstart']:.2f}",
+             f"{r['steps_per_cycle']:.1f}", _bytes(r["bytes_per_swimmer"]), _status(r["status"])] for r in rep["sizes"]]
+    lines += _table(["N", "wall s", "us/swimmer", "swimmer-cycles/s", "cycles/swimmer", "steps/cycle",
+                     "memory/swimmer", "status"], rows)
+    lines.append("memory/swimmer = peak device memory Warp allocated in the run / N (n/a on the CPU, where runs "
+                 "are sharded); kernel stack memory reserved by the driver is not included")
+    s = rep.get("side_by_side")
+    if s:
+        dv = s["max_abs_velocity_diff"]
+        lines += ["", f"side by side on the first {s['swimmers']} swimmers: {s['device']} against {s['other']}",
+                  f"  max |v({s['device']}) - v({s['other']})| = {_opt(dv, '.2e')} over the {s['compared']} swimmers both call "
+                  f"ok (swimmer {s['worst_swimmer']}); {s['status_mismatches']} status mismatches"
+                  + (f" (first: {s['first_status_mismatches']})" if s["status_mismatches"] else "")
+                  + f", {s['cycle_mismatches']} cycle-count mismatches",
+                  f"  {1e6 * s['per_swimmer_s']:.4g} us per swimmer on {s['device']}, {1e6 * s['other_per_swimmer_s']:.4g} "
+                  f"us on {s['other']}: {s['device']} is {s['ratio']:.3g}x the speed of {s['other']}"]
+    return "\n".join(lines) + "\n"
+
+
+def format_method_report(rep: dict) -> str:
+    """The table of `swarm bench --method`."""
+    c = rep["config"]
+    ref = (f"engine {c['default_method']} at tol {c['reference_tol']:g}" if c["reference"] == "engine"
+           else f"scipy Radau at tol {c['reference_tol']:g}")
+    lines = [f"swarm bench --method: steady-state velocity of {c['n']} swimmers per engine method "
+             f"({c['device']}); LSODA and other host baselines on the first {c['subset']}", *_header(rep)]
+    lines.insert(-1, f"reference {ref} on the first {c['subset']} swimmers ({_status(rep['reference_status'])}); "
+                     f"best of {c['repeat']}")
+    rows = [[r["method"], str(r["swimmers"]), _ms(r["per_swimmer_s"]), _opt(r["vs_lsoda"], ".1f") + "x",
+             f"{r['mean_cycles'] + c['headstart']:.2f}", _opt(r["steps_per_cycle"], ".1f"),
+             _opt(r["rhs_evals_per_cycle"], ".0f"), _opt(r["jac_evals_per_cycle"], ".1f"),
+             _opt(r["max_error"], ".2e"), _status(r["status"])] for r in rep["rows"]]
+    lines += _table(["method", "swimmers", "ms/swimmer", "vs LSODA", "cycles/swimmer", "steps/cycle", "RHS/cycle",
+                     "Jacobians/cycle", "max error", "status"], rows)
+    lines.append("n/a: not reported by that run; max error = largest |v - v_reference| on the reference swimmers")
+    lines += [f"note: {n}" for n in rep.get("notes", [])]
     return "\n".join(lines) + "\n"

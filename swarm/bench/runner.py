@@ -1,4 +1,4 @@
-"""The speed benchmark of the engine (issue 2, "Speed"): one run, one machine.
+"""The speed benchmark of the engine against scipy's LSODA: one run, one machine.
 
 1. A seeded population of heterogeneous designs around the triangle optimum
    (l1 = 13.2, l2 = 17.0, c1 = 8.1, c2 = 9.8, each multiplied by 1 + U(-spread, spread))
@@ -41,8 +41,9 @@ from . import baseline
 OPTIMUM = {"l1": 13.2, "l2": 17.0, "c1": 8.1, "c2": 9.8}
 OPTIMUM_FIELD = {"hi": 1.02, "lo": 0.55, "dbdt": 0.59, "phi0": 0.3}
 DEFAULT_SIZES = (100, 1000, 10000)
-VELOCITY_TARGET = 1e-4  # largest velocity difference to LSODA the engine may show
-SPEEDUP_TARGET = 50.0  # per swimmer, engine on all cores against LSODA
+AGREEMENT_TOL = 1e-4  # engine and LSODA agree when their velocities differ by less (exit code 1 otherwise)
+#: the paper's design box: l1, l2 in [5, 50], c1, c2 in [1, 20], lmax = l - 4
+BOX = {"l1": (5.0, 50.0), "l2": (5.0, 50.0), "c1": (1.0, 20.0), "c2": (1.0, 20.0)}
 REFERENCE_FACTOR = 1e-4  # the tight reference runs at tol * REFERENCE_FACTOR
 
 
@@ -58,6 +59,18 @@ def make_population(n: int, spread: float = 0.02, seed: int = 0) -> Population:
     rng = np.random.default_rng(seed)
     factors = 1.0 + spread * rng.uniform(-1.0, 1.0, size=(n, len(OPTIMUM)))
     return Population(**{k: v * factors[:, j] for j, (k, v) in enumerate(OPTIMUM.items())})
+
+
+def make_box_population(n: int, seed: int = 0) -> Population:
+    """``n`` designs drawn uniformly from the paper's box (BOX), lmax = l - 4; seeded and prefix-stable.
+
+    Far more heterogeneous than `make_population`: some swimmers need many cycles, some
+    end "not periodic" at the default max_cycles."""
+    if n < 1:
+        raise ValueError(f"n: need at least one swimmer, got {n}")
+    rng = np.random.default_rng(seed)
+    u = rng.uniform(0.0, 1.0, size=(n, len(BOX)))
+    return Population(**{k: lo + (hi - lo) * u[:, j] for j, (k, (lo, hi)) in enumerate(BOX.items())})
 
 
 def optimum_field() -> Triangle:
@@ -122,11 +135,11 @@ def _agreement(e_vel, e_status, b, ref) -> dict:
     out = {"swimmers": int(diff.size), "compared": int(both.sum()), "status_mismatches": mismatches,
            "max_abs_velocity_diff": max_diff, "worst_swimmer": worst,
            "mean_abs_velocity_diff": float(np.mean(diff[both])) if both.any() else float("nan"),
-           "target": VELOCITY_TARGET,
+           "agreement_tol": AGREEMENT_TOL,
            "reference_tol_factor": REFERENCE_FACTOR,
            "engine_max_error": float(np.max(np.abs(e_vel - ref.velocity)[both & r_ok], initial=0.0)),
            "lsoda_max_error": float(np.max(np.abs(b.velocity - ref.velocity)[both & r_ok], initial=0.0))}
-    out["ok"] = bool(both.any() and mismatches == 0 and max_diff < VELOCITY_TARGET)
+    out["ok"] = bool(both.any() and mismatches == 0 and max_diff < AGREEMENT_TOL)
     return out
 
 
@@ -223,9 +236,7 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     report["speedup"] = {
         "per_swimmer": float(ls["per_swimmer_s"] / eng["per_swimmer_s"]),
         "per_swimmer_one_core": float(ls["per_swimmer_s"] / one["per_swimmer_s"]),
-        "swimmer_cycles_per_s": float(eng["swimmer_cycles_per_s"] / ls["swimmer_cycles_per_s"]),
-        "target": SPEEDUP_TARGET}
-    report["speedup"]["meets_target"] = bool(report["speedup"]["per_swimmer"] >= SPEEDUP_TARGET)
+        "swimmer_cycles_per_s": float(eng["swimmer_cycles_per_s"] / ls["swimmer_cycles_per_s"])}
     report["machine"]["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
     return report
 

@@ -1,0 +1,204 @@
+"""The device benchmark: the engine on one device (CUDA or CPU) from 10^3 to 10^6 swimmers,
+and the same swimmers on a second run side by side.
+
+1. A seeded, prefix-stable population (`runner.make_population`, or the paper's box with
+   ``designs="box"``) under the optimum's triangle field, float64 throughout.
+2. Warm-up on a few swimmers on every device used (Warp kernel compilation or the load
+   from its kernel cache), excluded from the timings.
+3. For every size, smallest first: wall time (best of ``repeat``), time per swimmer,
+   swimmer-cycles per second, steps per cycle, and the device memory Warp allocated
+   during the run (peak of Warp's allocation tracker, and on CUDA the rise of the
+   memory pool's high-water mark), per swimmer. On the CPU the per-swimmer memory is
+   reported as n/a: CPU runs are sharded, so their peak follows the shards in flight,
+   not the population.
+4. Side by side on the first ``compare`` swimmers: on CUDA the same swimmers on the CPU
+   (all cores); on the CPU the same swimmers on one thread (a run that shares no launch
+   with the first). Largest velocity difference over the swimmers both runs call ok,
+   status and cycle-count mismatches, and both per-swimmer times with their ratio.
+
+The CUDA block size is Warp's launch default (the engine passes none); it is reported.
+`run_device_benchmark` returns a JSON-ready dict; `report.format_device_report` prints it.
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+import re
+import time
+
+import numpy as np
+import warp as wp
+
+from .. import engine
+from ..engine import steady_state
+from ..status import Status, status_counts
+from .runner import OPTIMUM_FIELD, _quiet, _stderr, _timed, machine_info, make_box_population, make_population, \
+    optimum_field
+
+#: sizes of the device table when none are given
+DEVICE_SIZES = {"cuda": (1_000, 10_000, 100_000, 1_000_000), "cpu": (1_000, 10_000)}
+#: Warp's default CUDA block size (threads per block) when a launch does not set one
+WARP_CUDA_BLOCK_DIM = 256
+
+_UNITS = {"B": 1, "KB": 1024, "MB": 1024**2, "GB": 1024**3, "TB": 1024**4}
+
+
+def _peak_from_report(text: str, device: str) -> int | None:
+    """Peak bytes of ``device`` from the text of Warp's allocation tracker report."""
+    m = re.search(r"Peak usage:\s*\n((?:[ \t]+\S+[ \t]+[\d.]+ \w+\s*\n?)+)", text)
+    if not m:
+        return None
+    for line in m.group(1).splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0] == device and parts[2] in _UNITS:
+            return int(float(parts[1]) * _UNITS[parts[2]])
+    return None
+
+
+class MemoryProbe:
+    """Device memory Warp allocates during one run: the allocation tracker's peak (every
+    device) and, on CUDA with a memory pool, the rise of the pool's high-water mark."""
+
+    def __init__(self, device: str):
+        self.device = device
+        self.cuda = device.startswith("cuda")
+        self.pool = self.cuda and wp.get_device(device).is_mempool_supported and wp.is_mempool_enabled(device)
+        self.text: list[str] = []
+
+    def __enter__(self):
+        self.current0 = wp.get_mempool_used_mem_current(self.device) if self.pool else None
+        self.high0 = wp.get_mempool_used_mem_high(self.device) if self.pool else None
+        self.tracker = wp.ScopedMemoryTracker("bench", print=False, report_func=self.text.append)
+        self.tracker.__enter__()
+        self.tracker.clear()
+        return self
+
+    def __exit__(self, *exc):
+        self.tracker.report()
+        self.tracker.__exit__(*exc)
+        high1 = wp.get_mempool_used_mem_high(self.device) if self.pool else None
+        self.tracked_peak = _peak_from_report(self.text[-1] if self.text else "", self.device)
+        # the pool's mark only rises: a run below an earlier peak leaves it where it was
+        self.pool_peak = int(high1 - self.current0) if self.pool and high1 > self.high0 else None
+        return False
+
+    def result(self, n: int) -> dict:
+        peak = self.tracked_peak if self.tracked_peak is not None else self.pool_peak
+        return {"tracked_peak_bytes": self.tracked_peak, "mempool_peak_bytes": self.pool_peak,
+                "bytes_per_swimmer": float(peak / n) if self.cuda and peak is not None else None}
+
+
+def block_size(device: str) -> dict:
+    """The CUDA block size the launches use (None on the CPU, which has no blocks)."""
+    if not device.startswith("cuda"):
+        return {"block_dim": None, "source": "CPU launches loop over swimmers; no blocks"}
+    default = inspect.signature(wp.launch).parameters["block_dim"].default
+    return {"block_dim": WARP_CUDA_BLOCK_DIM,
+            "source": "Warp's launch default (the engine sets none)" if default is None else f"wp.launch default {default}"}
+
+
+def _steps_per_cycle(res, headstart: float) -> float:
+    return float(np.mean(res.steps / (headstart + res.cycles)))
+
+
+def _per_cycle(res, name: str, headstart: float) -> float | None:
+    """Mean of a per-swimmer counter (rhs_evals, jac_evals) per cycle, if the engine reports it."""
+    v = getattr(res, name, None)
+    return None if v is None else float(np.mean(np.asarray(v, float) / (headstart + res.cycles)))
+
+
+def size_row(n: int, seconds: float, cpu: float, res, headstart: float, memory: dict) -> dict:
+    cyc = float(np.sum(headstart + np.asarray(res.cycles, float)))
+    return {"swimmers": int(n), "seconds": float(seconds), "cpu_seconds": float(cpu),
+            "per_swimmer_s": float(seconds / n), "swimmer_cycles": cyc,
+            "swimmer_cycles_per_s": float(cyc / seconds) if seconds > 0 else float("inf"),
+            "mean_cycles": float(np.mean(res.cycles)), "steps_per_cycle": _steps_per_cycle(res, headstart),
+            "rhs_evals_per_cycle": _per_cycle(res, "rhs_evals", headstart),
+            "jac_evals_per_cycle": _per_cycle(res, "jac_evals", headstart),
+            "status": status_counts(res.status), **memory}
+
+
+def side_by_side(a, b) -> dict:
+    """Velocity differences and status / cycle mismatches of two runs on the same swimmers."""
+    sa, sb = np.asarray(a.status), np.asarray(b.status)
+    both = (sa == Status.OK) & (sb == Status.OK)
+    diff = np.abs(np.asarray(a.velocity) - np.asarray(b.velocity))
+    worst = int(np.argmax(np.where(both, diff, -1.0))) if both.any() else -1
+    mism = np.flatnonzero(sa != sb)
+    return {"swimmers": int(sa.size), "compared": int(both.sum()),
+            "max_abs_velocity_diff": float(diff[worst]) if worst >= 0 else None, "worst_swimmer": worst,
+            "status_mismatches": int(mism.size), "first_status_mismatches": mism[:10].tolist(),
+            "cycle_mismatches": int(np.sum(np.asarray(a.cycles) != np.asarray(b.cycles)))}
+
+
+def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000, repeat: int = 1,
+                         designs: str = "optimum", spread: float = 0.02, seed: int = 0, tol: float = 1e-6,
+                         order: int = 6, headstart: float = 0.3, max_cycles: int = 20, threads: int | None = None,
+                         log=_stderr) -> dict:
+    """The device benchmark (see the module docstring); ``compare = 0`` skips the side-by-side run."""
+    log = log or _quiet
+    dev = engine.resolve_device(device)
+    kind = "cuda" if dev.startswith("cuda") else "cpu"
+    sizes = sorted({int(s) for s in (sizes or DEVICE_SIZES[kind])})
+    if repeat < 1:
+        raise ValueError(f"repeat: must be at least 1, got {repeat}")
+    if compare < 0:
+        raise ValueError(f"compare: must be 0 or more, got {compare}")
+    threads_all = int(threads or engine.default_threads())
+    opts = {"tol": tol, "order": order, "headstart": headstart, "max_cycles": max_cycles}
+    field = optimum_field()
+    n_max = max(sizes + [compare])
+    pop = make_box_population(n_max, seed) if designs == "box" else make_population(n_max, spread, seed)
+    other = {"device": "cpu", "threads": threads_all} if kind == "cuda" else {"device": "cpu", "threads": 1}
+    info = machine_info(threads_all)
+    if kind == "cuda":
+        d = wp.get_device(dev)
+        info.update(gpu=d.name, gpu_arch=getattr(d, "arch", None), gpu_memory_bytes=int(d.total_memory),
+                    mempool=bool(d.is_mempool_supported and wp.is_mempool_enabled(dev)))
+    report = {"benchmark": f"steady-state velocity on {dev}, sizes {sizes}",
+              "config": {"device": dev, "requested_device": device, "sizes": sizes, "compare": int(compare),
+                         "repeat": int(repeat), "designs": designs, "spread": float(spread), "seed": int(seed),
+                         "tol": float(tol), "order": int(order), "headstart": float(headstart),
+                         "max_cycles": int(max_cycles), "threads": threads_all if kind == "cpu" else None,
+                         "dtype": "float64", "field": {"kind": "triangle", **OPTIMUM_FIELD,
+                                                       "period": float(field.period)}},
+              "machine": info, "block": block_size(dev)}
+
+    log(f"warm-up on {dev}" + (" and cpu" if compare and kind == "cuda" else "")
+        + " (Warp kernel compile/load; excluded from the timings)")
+    start = time.perf_counter()
+    steady_state(pop[:64], field, device=dev, threads=threads_all, progress=False, **opts)
+    if compare and kind == "cuda":
+        steady_state(pop[:64], field, progress=False, **other, **opts)
+    report["warmup_s"] = float(time.perf_counter() - start)
+
+    rows, kept = [], None
+    for m in sizes:
+        log(f"{m} swimmers on {dev}" + (f", best of {repeat}" if repeat > 1 else ""))
+        with MemoryProbe(dev) as probe:
+            wall, cpu, res = _timed(lambda: steady_state(pop[:m], field, device=dev, threads=threads_all,
+                                                         progress=False, **opts), repeat)
+        rows.append(size_row(m, wall, cpu, res, headstart, probe.result(m)))
+        log(f"  {wall:.3f} s, {1e6 * wall / m:.3f} us per swimmer")
+        if m == compare:
+            kept = (wall, res)  # the side-by-side run reuses this one
+        del res
+    report["sizes"] = rows
+
+    if compare:
+        what = f"cpu, {other['threads']} thread(s)"
+        log(f"side by side: the first {compare} swimmers on {what}")
+        if kept is None:
+            wall, _, res = _timed(lambda: steady_state(pop[:compare], field, device=dev, threads=threads_all,
+                                                       progress=False, **opts), 1)
+        else:
+            wall, res = kept
+        wall_o, _, res_o = _timed(lambda: steady_state(pop[:compare], field, progress=False, **other, **opts), 1)
+        sbs = side_by_side(res, res_o)
+        sbs.update(device=dev, other=what, per_swimmer_s=float(wall / compare),
+                   other_per_swimmer_s=float(wall_o / compare), ratio=float(wall_o / wall))
+        report["side_by_side"] = sbs
+    report["machine"]["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
+    return report
+
