@@ -1,8 +1,11 @@
-"""`swarm bench`: time the engine against scipy's LSODA (see swarm.bench).
+"""`swarm bench`: time the engine (see swarm.bench).
 
-The table (or with --json one JSON object) goes to stdout, progress to stderr. The exit
-code is 1 when the engine and LSODA disagree (a velocity difference of 1e-4 or more, or a
-different status) and 0 otherwise; the speed target is reported, never enforced."""
+Three tables: the engine against scipy's LSODA (default); with --device, the engine on one
+device from 10^3 to 10^6 swimmers, side by side with the CPU; with --method, one row per
+integration method against a tight reference. The table (or with --json one JSON object)
+goes to stdout, progress to stderr. The exit code is 1 when two runs that must agree do
+not (engine and LSODA differ by 1e-4 or more, or a status differs; with --device, a
+status differs between the two devices) and 0 otherwise; timings are reported, never judged."""
 
 from __future__ import annotations
 
@@ -35,17 +38,46 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def _methods(text: str) -> list[str]:
+    from ..solve import METHODS
+
+    names = [s.strip() for s in text.split(",") if s.strip()]
+    if names == ["all"]:
+        return sorted(METHODS)
+    bad = [m for m in names if m not in METHODS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"unknown method {(bad or [text])[0]!r}; choose from {', '.join(sorted(METHODS))}")
+    return names
+
+
 def register(sub):
-    p = sub.add_parser("bench", help="time the engine against scipy LSODA (steady-state velocities)",
-                       description="Steady-state velocities of N heterogeneous swimmers around the triangle "
-                       "optimum: the engine on all cores and on one core, scaling with N, against scipy's LSODA "
-                       "in a Python loop on a subset of the same swimmers. Kernel compilation is done in a "
-                       "warm-up and excluded. Table on stdout, progress on stderr.")
+    p = sub.add_parser("bench", help="time the engine: against scipy LSODA, per device, per method",
+                       description="Steady-state velocities of heterogeneous swimmers around the triangle "
+                       "optimum. Default: the engine on all cores and on one core, scaling with N, against scipy's "
+                       "LSODA in a Python loop on a subset of the same swimmers. --device: the engine on one device "
+                       "(cuda, cpu, auto) for sizes 10^3 to 10^6 (--sizes), time and memory per swimmer, and the "
+                       "first --compare swimmers side by side with the CPU. --method: one row per integration "
+                       "method (and LSODA, and diffrax's Kvaerno5 when installed) against a tight reference. "
+                       "Kernel compilation is done in a warm-up and excluded. Table on stdout, progress on stderr.")
+    p.add_argument("--device", choices=("cuda", "cpu", "auto"), default=None,
+                   help="the device table on this device (auto: CUDA when present, else the CPU)")
+    p.add_argument("--method", type=_methods, action="append", default=None, metavar="NAME",
+                   help="the method table for these methods (repeatable or comma-separated; --method all: every "
+                   "method)")
+    p.add_argument("--compare", type=int, default=None,
+                   help="--device: swimmers run side by side on the CPU (default 10000, at most the largest "
+                   "size; 0 skips it)")
+    p.add_argument("--designs", choices=("optimum", "box"), default="optimum",
+                   help="--device: designs around the optimum (default) or drawn from the paper's box")
+    p.add_argument("--reference", choices=("engine", "radau"), default="engine",
+                   help="--method: the tight reference, the engine's default method or scipy's Radau at tol 1e-10")
+    p.add_argument("--no-lsoda", action="store_true", help="--method: leave out the LSODA row")
     p.add_argument("--n", type=_positive_int, default=1000, help="swimmers of the headline run (default 1000)")
     p.add_argument("--subset", type=_positive_int, default=None,
                    help="how many of them LSODA integrates (default 50, --quick 10)")
     p.add_argument("--sizes", type=_sizes, default=None,
-                   help="comma-separated N of the scaling table (default 100,1000,10000)")
+                   help="comma-separated N of the scaling table (default 100,1000,10000; with --device "
+                   "1000,10000,100000,1000000 on CUDA, 1000,10000 on the CPU)")
     p.add_argument("--quick", action="store_true",
                    help="a short run: sizes 100,1000, LSODA subset 10, one repeat (explicit options win)")
     p.add_argument("--threads", type=_positive_int, default=None, help="threads of the all-cores runs "
@@ -63,29 +95,77 @@ def register(sub):
     return p
 
 
-def func(args) -> int:
-    from ..bench import DEFAULT_SIZES, format_report, run_benchmark
+def _emit(args, report, text: str):
     from ..outputs.io import write_json
 
-    sizes = args.sizes or ([100, 1000] if args.quick else list(DEFAULT_SIZES))
-    subset = args.subset or (10 if args.quick else 50)
-    repeat = args.repeat or (1 if args.quick else 3)
-    if subset > args.n:
-        print(f"swarm bench: error: --subset {subset} is larger than --n {args.n}", file=sys.stderr)
-        return 2
-    if not 0 <= args.spread < 0.5:
-        print(f"swarm bench: error: --spread must be in [0, 0.5), got {args.spread}", file=sys.stderr)
-        return 2
-    report = run_benchmark(n=args.n, subset=subset, sizes=sizes, threads=args.threads, repeat=repeat,
-                           spread=args.spread, seed=args.seed, tol=args.tol, order=args.order,
-                           log=None if args.quiet else _log)
     if args.save:
         write_json(args.save, report)
     if args.json:
         print(json.dumps(report, indent=2))
     else:
-        print(format_report(report), end="")
+        print(text, end="")
+
+
+def _error(msg: str) -> int:
+    print(f"swarm bench: error: {msg}", file=sys.stderr)
+    return 2
+
+
+def func(args) -> int:
+    from ..bench import DEFAULT_SIZES, format_report, run_benchmark
+
+    if not 0 <= args.spread < 0.5:
+        return _error(f"--spread must be in [0, 0.5), got {args.spread}")
+    if args.method and args.device:
+        return _error("--method and --device are two different tables; give one (the method table runs on the "
+                      "CPU unless SWARM_DEVICE says otherwise)")
+    log = None if args.quiet else _log
+    if args.method:
+        return _method_table(args, log)
+    if args.device:
+        return _device_table(args, log)
+
+    sizes = args.sizes or ([100, 1000] if args.quick else list(DEFAULT_SIZES))
+    subset = args.subset or (10 if args.quick else 50)
+    repeat = args.repeat or (1 if args.quick else 3)
+    if subset > args.n:
+        return _error(f"--subset {subset} is larger than --n {args.n}")
+    report = run_benchmark(n=args.n, subset=subset, sizes=sizes, threads=args.threads, repeat=repeat,
+                           spread=args.spread, seed=args.seed, tol=args.tol, order=args.order, log=log)
+    _emit(args, report, format_report(report))
     return 0 if report["agreement"]["ok"] else 1
+
+
+def _device_table(args, log) -> int:
+    from ..bench import DEVICE_SIZES, format_device_report, run_device_benchmark
+    from ..engine import resolve_device
+
+    kind = "cuda" if resolve_device(args.device).startswith("cuda") else "cpu"  # DeviceError: exit 2
+    sizes = args.sizes or list(DEVICE_SIZES[kind])
+    compare = min(10_000, max(sizes)) if args.compare is None else args.compare
+    if compare < 0 or compare > max(sizes):
+        return _error(f"--compare must be from 0 to the largest size {max(sizes)}, got {compare}")
+    report = run_device_benchmark(device=args.device, sizes=sizes, compare=compare, repeat=args.repeat or 1,
+                                  designs=args.designs, spread=args.spread, seed=args.seed, tol=args.tol,
+                                  order=args.order, threads=args.threads, log=log)
+    _emit(args, report, format_device_report(report))
+    side = report.get("side_by_side")
+    return 1 if side and side["status_mismatches"] else 0
+
+
+def _method_table(args, log) -> int:
+    from ..bench import format_method_report, run_method_benchmark
+
+    names = [m for group in args.method for m in group]
+    subset = args.subset or (5 if args.quick else 20)
+    n = args.n if args.n != 1000 or not args.quick else 200
+    if subset > n:
+        return _error(f"--subset {subset} is larger than --n {n}")
+    report = run_method_benchmark(methods=names, n=n, subset=subset, repeat=args.repeat or (1 if args.quick else 3),
+                                  reference=args.reference, lsoda=not args.no_lsoda, threads=args.threads,
+                                  spread=args.spread, seed=args.seed, tol=args.tol, order=args.order, log=log)
+    _emit(args, report, format_method_report(report))
+    return 0
 
 
 def _log(msg: str):
