@@ -1,16 +1,30 @@
 """The benchmark (swarm.bench): its LSODA baseline is the same model and algorithm as the
-engine, and a tiny run has the documented structure with velocities that agree within 1e-4.
-No timing is asserted: speed is what the benchmark prints, not what the tests check."""
+engine, and a tiny run has the documented structure with velocities that agree within 1e-4;
+the device table, the method table and benchmarks/gpu.sh (dry-run on the CPU) produce what
+they document. No timing is asserted: speed is what the benchmark prints, not what the
+tests check."""
 
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import swarm
 from swarm import model
-from swarm.bench import baseline, format_report, make_population, optimum_field, run_benchmark
+import warp as wp
+
+from swarm.bench import (anchor, baseline, format_device_report, format_method_report, format_report,
+                         make_box_population, make_population, optimum_field, run_benchmark, run_device_benchmark,
+                         run_method_benchmark)
+from swarm.bench.device import _peak_from_report
 from swarm.cli import main
+from swarm.solve import METHODS
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.parametrize("order", [0, 1, 3, 4, 6])
@@ -98,6 +112,13 @@ def test_tiny_run_table(tiny):
     for needle in ("engine, all cores", "engine, one core", "LSODA, Python loop", "speedup per swimmer",
                    "max |v_engine - v_LSODA|", "scaling with N", "excluded"):
         assert needle in text
+    _plain_wording(text)
+
+
+def _plain_wording(text: str):
+    """Reports state measurements; they do not grade them."""
+    for word in ("target", "MISSES", "meets", "acceptance", "issue"):
+        assert word not in text, word
 
 
 def test_cli_json_and_save(capsys, tmp_path):
@@ -117,3 +138,124 @@ def test_cli_rejects_bad_arguments(capsys):
     with pytest.raises(SystemExit) as e:
         main(["bench", "--n", "0"])
     assert e.value.code == 2
+
+
+def test_box_population_is_seeded_prefix_stable_and_inside_the_box():
+    a, b = make_box_population(300, seed=1), make_box_population(40, seed=1)
+    np.testing.assert_array_equal(a.c1[:40], b.c1)
+    assert a.l1.min() >= 5 and a.l2.max() <= 50 and a.c2.min() >= 1 and a.c1.max() <= 20
+    np.testing.assert_allclose(a.lmax1, a.l1 - 4)
+
+
+def test_peak_parsed_from_the_tracker_report():
+    text = ("Allocation Tracking Report\n  Total allocations:\n    cpu              126 (110.55 KB)\n"
+            "  Peak usage:\n    cpu              28.52 KB\n    cuda:0           1.50 MB\n  Live allocations:\n"
+            "    (none)\n")
+    assert _peak_from_report(text, "cpu") == int(28.52 * 1024)
+    assert _peak_from_report(text, "cuda:0") == int(1.5 * 1024**2)
+    assert _peak_from_report(text, "cuda:1") is None and _peak_from_report("", "cpu") is None
+
+
+@pytest.fixture(scope="module")
+def device_cpu():
+    return run_device_benchmark("cpu", sizes=(12, 30), compare=12, log=None)
+
+
+def test_device_table_on_the_cpu(device_cpu):
+    rep = device_cpu
+    assert rep["config"]["device"] == "cpu" and rep["block"]["block_dim"] is None
+    assert [r["swimmers"] for r in rep["sizes"]] == [12, 30]
+    for r in rep["sizes"]:
+        assert r["per_swimmer_s"] == pytest.approx(r["seconds"] / r["swimmers"])
+        assert r["swimmer_cycles_per_s"] == pytest.approx(r["swimmer_cycles"] / r["seconds"])
+        assert r["steps_per_cycle"] > 10 and sum(r["status"].values()) == r["swimmers"]
+        assert r["bytes_per_swimmer"] is None  # n/a on the CPU
+        assert r["tracked_peak_bytes"] > 0  # Warp's tracker saw the run's arrays
+    s = rep["side_by_side"]
+    # the other run is the CPU on one thread: results never depend on the thread count
+    assert s["swimmers"] == 12 and s["other"].startswith("cpu, 1 thread")
+    assert s["max_abs_velocity_diff"] == 0.0 and s["status_mismatches"] == 0 and s["cycle_mismatches"] == 0
+    text = format_device_report(rep)
+    for needle in ("us/swimmer", "swimmer-cycles/s", "memory/swimmer", "side by side", "n/a"):
+        assert needle in text
+    _plain_wording(text)
+    json.dumps(rep, allow_nan=False)
+
+
+def test_method_table():
+    rep = run_method_benchmark(n=8, subset=3, repeat=1, log=None)
+    rows = {r["method"]: r for r in rep["rows"]}
+    assert set(METHODS) | {"LSODA"} <= set(rows)
+    for name in METHODS:
+        r = rows[name]
+        assert r["swimmers"] == 8 and r["steps_per_cycle"] > 10
+        assert r["max_error"] is not None and r["max_error"] < 1e-5  # against the engine at tol 1e-10
+    ls = rows["LSODA"]
+    assert ls["swimmers"] == 3 and ls["rhs_evals_per_cycle"] > ls["steps_per_cycle"] > 10
+    assert ls["jac_evals_per_cycle"] > 0 and ls["vs_lsoda"] == 1.0 and ls["max_error"] < 1e-5
+    if not anchor.available():
+        assert any("diffrax" in n for n in rep["notes"])
+    text = format_method_report(rep)
+    assert "RHS/cycle" in text and "max error" in text
+    _plain_wording(text)
+    json.dumps(rep, allow_nan=False)
+
+
+@pytest.mark.skipif(not anchor.available(), reason="diffrax is not installed (an optional baseline)")
+def test_diffrax_anchor_agrees_with_lsoda():
+    pop, field = make_population(3), optimum_field()
+    a = anchor.Kvaerno5Anchor(pop, field)
+    r, b = a.run(), baseline.steady_state(pop, field)
+    assert r.status == b.status == ["ok"] * 3
+    assert np.max(np.abs(r.velocity - b.velocity)) < 1e-4
+
+
+def test_radau_reference_agrees_with_the_engine():
+    pop, field = make_population(2), optimum_field()
+    r = baseline.steady_state(pop, field, tol=1e-9, method="Radau")
+    e = swarm.steady_state(pop, field, tol=1e-9, cycle_tol=1e-9, max_cycles=100, progress=False)
+    assert r.status == ["ok", "ok"] and np.all(e.ok)
+    assert np.max(np.abs(r.velocity - e.velocity)) < 1e-7
+
+
+def test_cli_device_and_method_tables(capsys):
+    assert main(["bench", "--device", "cpu", "--sizes", "10", "--compare", "10", "--json", "--quiet"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["side_by_side"]["status_mismatches"] == 0 and rep["sizes"][0]["swimmers"] == 10
+    assert main(["bench", "--method", "kvaerno5", "--n", "6", "--subset", "2", "--repeat", "1", "--no-lsoda",
+                 "--quiet"]) == 0
+    out = capsys.readouterr().out
+    rows = [line.split()[0] for line in out.splitlines() if line[:1].isalpha()]
+    assert "kvaerno5" in rows and "LSODA" not in rows
+
+
+def test_cli_device_and_method_errors(capsys):
+    assert main(["bench", "--device", "cpu", "--sizes", "10", "--compare", "11", "--quiet"]) == 2
+    assert "--compare" in capsys.readouterr().err
+    assert main(["bench", "--device", "cpu", "--method", "kvaerno5"]) == 2
+    with pytest.raises(SystemExit) as e:
+        main(["bench", "--method", "no-such-method"])
+    assert e.value.code == 2
+    assert "no-such-method" in capsys.readouterr().err
+    if not wp.is_cuda_available():
+        assert main(["bench", "--device", "cuda", "--quiet"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "no CUDA device" in err[0]
+
+
+def test_gpu_script_dry_run_on_the_cpu(tmp_path):
+    env = {**os.environ, "OUT": str(tmp_path), "PYTHONPATH": str(ROOT), "PYTHON": sys.executable}
+    p = subprocess.run(["bash", str(ROOT / "benchmarks" / "gpu.sh"), "--device", "cpu", "--sizes", "16,32",
+                        "--compare", "16", "--box-sizes", "8", "--no-install"], cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr + p.stdout
+    rep = json.loads((tmp_path / "gpu-report.json").read_text())
+    assert rep["complete"] and rep["device"] == "cpu"
+    assert [s["step"] for s in rep["steps"]] == ["import", "test_cuda", "bench-16", "bench-32", "compare-16", "box-8"]
+    assert all(s["exit_code"] == 0 for s in rep["steps"])
+    assert [r["swimmers"] for r in rep["sizes"]] == [16, 32] and rep["box"][0]["swimmers"] == 8
+    assert rep["largest"]["swimmers"] == 32
+    s = rep["side_by_side"]
+    assert s["velocities_within_1e-9"] and s["statuses_equal"] and s["swimmers"] == 16
+    assert rep["test_cuda"]["exit_code"] == 0  # skipped here: no CUDA device
+    assert "gpu.sh: bench-16" in p.stderr

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import inspect
 import os
-import re
 import time
 
 import numpy as np
@@ -45,14 +44,22 @@ _UNITS = {"B": 1, "KB": 1024, "MB": 1024**2, "GB": 1024**3, "TB": 1024**4}
 
 
 def _peak_from_report(text: str, device: str) -> int | None:
-    """Peak bytes of ``device`` from the text of Warp's allocation tracker report."""
-    m = re.search(r"Peak usage:\s*\n((?:[ \t]+\S+[ \t]+[\d.]+ \w+\s*\n?)+)", text)
-    if not m:
+    """Peak bytes of ``device`` from the text of Warp's allocation tracker report
+    ("  Peak usage:" followed by lines "    DEVICE   SIZE UNIT")."""
+    lines = text.splitlines()
+    try:
+        start = next(i for i, line in enumerate(lines) if line.strip() == "Peak usage:")
+    except StopIteration:
         return None
-    for line in m.group(1).splitlines():
+    for line in lines[start + 1:]:
         parts = line.split()
-        if len(parts) == 3 and parts[0] == device and parts[2] in _UNITS:
-            return int(float(parts[1]) * _UNITS[parts[2]])
+        if len(parts) != 3 or parts[2] not in _UNITS:
+            break
+        if parts[0] == device:
+            try:
+                return int(float(parts[1]) * _UNITS[parts[2]])
+            except ValueError:
+                return None
     return None
 
 
