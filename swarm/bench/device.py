@@ -139,6 +139,10 @@ def side_by_side(a, b) -> dict:
             "cycle_mismatches": int(np.sum(np.asarray(a.cycles) != np.asarray(b.cycles)))}
 
 
+def _cpu_label(threads: int) -> str:
+    return f"cpu, {threads} thread" + ("s" if threads != 1 else "")
+
+
 def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000, repeat: int = 1,
                          designs: str = "optimum", spread: float = 0.02, seed: int = 0, tol: float = 1e-6,
                          order: int = 6, headstart: float = 0.3, max_cycles: int = 20, threads: int | None = None,
@@ -194,7 +198,8 @@ def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000
     report["sizes"] = rows
 
     if compare:
-        what = f"cpu, {other['threads']} thread(s)"
+        what = _cpu_label(other["threads"])
+        label = dev if kind == "cuda" else _cpu_label(threads_all)
         log(f"side by side: the first {compare} swimmers on {what}")
         if kept is None:
             wall, _, res = _timed(lambda: steady_state(pop[:compare], field, device=dev, threads=threads_all,
@@ -203,7 +208,7 @@ def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000
             wall, res = kept
         wall_o, _, res_o = _timed(lambda: steady_state(pop[:compare], field, progress=False, **other, **opts), 1)
         sbs = side_by_side(res, res_o)
-        sbs.update(device=dev, other=what, per_swimmer_s=float(wall / compare),
+        sbs.update(device=dev, label=label, other=what, per_swimmer_s=float(wall / compare),
                    other_per_swimmer_s=float(wall_o / compare), ratio=float(wall_o / wall))
         report["side_by_side"] = sbs
     report["machine"]["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]

@@ -122,13 +122,14 @@ def format_device_report(rep: dict) -> str:
     s = rep.get("side_by_side")
     if s:
         dv = s["max_abs_velocity_diff"]
-        lines += ["", f"side by side on the first {s['swimmers']} swimmers: {s['device']} against {s['other']}",
-                  f"  max |v({s['device']}) - v({s['other']})| = {_opt(dv, '.2e')} over the {s['compared']} swimmers both call "
+        a = s.get("label", s["device"])
+        lines += ["", f"side by side on the first {s['swimmers']} swimmers: {a} against {s['other']}",
+                  f"  max |v({a}) - v({s['other']})| = {_opt(dv, '.2e')} over the {s['compared']} swimmers both call "
                   f"ok (swimmer {s['worst_swimmer']}); {s['status_mismatches']} status mismatches"
                   + (f" (first: {s['first_status_mismatches']})" if s["status_mismatches"] else "")
                   + f", {s['cycle_mismatches']} cycle-count mismatches",
-                  f"  {1e6 * s['per_swimmer_s']:.4g} us per swimmer on {s['device']}, {1e6 * s['other_per_swimmer_s']:.4g} "
-                  f"us on {s['other']}: {s['device']} is {s['ratio']:.3g}x the speed of {s['other']}"]
+                  f"  {1e6 * s['per_swimmer_s']:.4g} us per swimmer on {a}, {1e6 * s['other_per_swimmer_s']:.4g} "
+                  f"us on {s['other']}: ratio {s['ratio']:.3g} ({s['other']} time / {a} time)"]
     return "\n".join(lines) + "\n"
 
 
