@@ -73,7 +73,7 @@ run() {
 if [ "$INSTALL" = 1 ]; then
     PIPOPTS="--disable-pip-version-check --retries 1 --timeout 10"
     if [ -n "${WHEELHOUSE:-}" ]; then PIPOPTS="$PIPOPTS --no-index --find-links $WHEELHOUSE"; fi
-    run install 90 "$OUT/install.log" $PYTHON -m pip install $PIPOPTS -e ".[test]" \
+    run install 60 "$OUT/install.log" $PYTHON -m pip install $PIPOPTS -e ".[test]" \
         || run install-no-deps 45 "$OUT/install-no-deps.log" \
             $PYTHON -m pip install $PIPOPTS --no-deps --no-build-isolation -e . \
         || log "install failed; using the source tree"
@@ -84,7 +84,7 @@ if ! $PYTHON -c "import swarm.kernels, swarm.scenarios" > /dev/null 2>&1; then
     [ -e swarm/scenarios ] || ln -s ../scenarios swarm/scenarios
     export PYTHONPATH="$PWD${PYTHONPATH:+:$PYTHONPATH}"
 fi
-run import 60 "$OUT/import.log" $PYTHON -c "import swarm, warp, scipy, pytest; print(swarm.__file__, warp.config.version)" \
+run import 60 "$OUT/import.log" $PYTHON -c "import swarm, swarm.engine as e, warp; e.init(); print(swarm.__file__, warp.config.version, [d.alias for d in warp.get_devices()])" \
     || log "the project cannot be imported (see $OUT/import.log); the report says so"
 command -v nvidia-smi > /dev/null && nvidia-smi > "$OUT/nvidia-smi.txt" 2>&1
 
