@@ -22,7 +22,6 @@ The CUDA block size is Warp's launch default (the engine passes none); it is rep
 
 from __future__ import annotations
 
-import inspect
 import os
 import time
 
@@ -76,14 +75,17 @@ class MemoryProbe:
     def __enter__(self):
         self.current0 = wp.get_mempool_used_mem_current(self.device) if self.pool else None
         self.high0 = wp.get_mempool_used_mem_high(self.device) if self.pool else None
-        self.tracker = wp.ScopedMemoryTracker("bench", print=False, report_func=self.text.append)
-        self.tracker.__enter__()
-        self.tracker.clear()
+        self.tracker = None
+        if hasattr(wp, "ScopedMemoryTracker"):  # not in older Warp releases: the pool mark alone then
+            self.tracker = wp.ScopedMemoryTracker("bench", print=False, report_func=self.text.append)
+            self.tracker.__enter__()
+            self.tracker.clear()
         return self
 
     def __exit__(self, *exc):
-        self.tracker.report()
-        self.tracker.__exit__(*exc)
+        if self.tracker is not None:
+            self.tracker.report()
+            self.tracker.__exit__(*exc)
         high1 = wp.get_mempool_used_mem_high(self.device) if self.pool else None
         self.tracked_peak = _peak_from_report(self.text[-1] if self.text else "", self.device)
         # the pool's mark only rises: a run below an earlier peak leaves it where it was
@@ -100,9 +102,7 @@ def block_size(device: str) -> dict:
     """The CUDA block size the launches use (None on the CPU, which has no blocks)."""
     if not device.startswith("cuda"):
         return {"block_dim": None, "source": "CPU launches loop over swimmers; no blocks"}
-    default = inspect.signature(wp.launch).parameters["block_dim"].default
-    return {"block_dim": WARP_CUDA_BLOCK_DIM,
-            "source": "Warp's launch default (the engine sets none)" if default is None else f"wp.launch default {default}"}
+    return {"block_dim": WARP_CUDA_BLOCK_DIM, "source": "Warp's launch default; the engine passes no block_dim"}
 
 
 def _steps_per_cycle(res, headstart: float) -> float:
