@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from ..outputs.tables import text_table
 
+from ..outputs.tables import text_table
+
 
 def _status(counts: dict) -> str:
     return ", ".join(f"{v} {k}" for k, v in counts.items())
