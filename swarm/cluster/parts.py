@@ -1,14 +1,16 @@
 """Checkpoints of a distributed run: one Parquet file per finished chunk in `DIR/NAME.parts/`.
 
-A part is named by a hash of everything its chunk computes from (the kernel, the swimmers'
-designs, the field table, the settings and the run's scalars), so a resumed run reuses
-exactly the parts whose inputs match and recomputes the rest. Each part holds the chunk's
-result arrays (one list column per array, shape and dtype in the column metadata), is
-written to a temporary file and renamed into place: a part on disk is always complete."""
+A part is named by a hash of everything its chunk computes from (the kernel sources and
+swarm version, the swimmers' designs, the field table, the settings and the run's
+scalars), so a resumed run reuses exactly the parts whose inputs match and recomputes the
+rest. Each part holds the chunk's result arrays (one list column per array, shape and
+dtype in the column metadata), is written to a temporary file and renamed into place: a
+part on disk is always complete."""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import os
@@ -22,10 +24,27 @@ FORMAT = "swarm-part-1"
 
 def chunk_key(chunk) -> str:
     """A hex digest of a chunk's inputs: numpy arrays by dtype, shape and bytes; dataclasses,
-    mappings and sequences by their items; other values by repr (exact for floats)."""
+    mappings and sequences by their items; other values by repr (exact for floats); and
+    the code that computes it (`code_token`), so parts of another swarm are not reused."""
     h = hashlib.sha256(FORMAT.encode())
+    h.update(code_token().encode())
     _feed(h, chunk)
     return h.hexdigest()
+
+
+@functools.lru_cache(maxsize=1)
+def code_token() -> str:
+    """The swarm version and a hash of the kernel sources and the chunk runner."""
+    from .. import __version__
+    from ..engine import chunk as chunk_module
+    from .. import kernels
+
+    h = hashlib.sha256(__version__.encode())
+    files = sorted(Path(kernels.__file__).parent.glob("*.py")) + [Path(chunk_module.__file__)]
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def _feed(h, v):
