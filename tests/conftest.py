@@ -1,4 +1,6 @@
-"""Shared fixtures: the paper's designs and fields (SPEC section 9) and the reference CSVs."""
+"""Shared fixtures: the paper's designs and fields (SPEC section 9) and the reference CSVs.
+
+The published reference trajectories ship in tests/data/, so a fresh clone checks them."""
 
 from pathlib import Path
 
@@ -8,20 +10,14 @@ import pytest
 import swarm
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def shared_dir() -> Path:
-    for cand in (ROOT.parent / "shared", ROOT / "shared"):
-        if (cand / "reference").is_dir():
-            return cand
-    pytest.skip("shared/reference not found beside the checkout")
+DATA = ROOT / "tests" / "data"
 
 
 @pytest.fixture(scope="session")
 def reference():
-    """Loader of shared/reference/NAME.csv as columns t, x1, x2, x3, h."""
+    """Loader of tests/data/NAME.csv (the paper's published trajectories) as columns t, x1, x2, x3, h."""
     def load(name):
-        d = np.loadtxt(shared_dir() / "reference" / name, delimiter=",", skiprows=1)
+        d = np.loadtxt(DATA / name, delimiter=",", skiprows=1)
         return {k: d[:, i] for i, k in enumerate(("t", "x1", "x2", "x3", "h"))}
     return load
 

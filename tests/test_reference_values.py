@@ -70,3 +70,16 @@ def test_paper_pair_selectivity(triangle_optimum, swimmer_b, triangle_field):
     vA1, vA2, vB1, vB2 = v
     assert vA1 > 0.45 and abs(vA2) < 0.02
     assert vB2 > 0.45 and abs(vB1) < 0.03
+
+
+def test_reference_trajectories_ship_inside_the_checkout():
+    """The README's test command checks the accuracy table in a fresh clone: the published
+    trajectories live in tests/data/ (not beside the checkout), so none of the tests above skip."""
+    from pathlib import Path
+
+    data = Path(__file__).resolve().parent / "data"
+    for name in ("trajectory_bang_bang_opt.csv", "trajectory_individual_control_1.csv",
+                 "trajectory_individual_control_2.csv"):
+        d = np.loadtxt(data / name, delimiter=",", skiprows=1)
+        assert d.ndim == 2 and d.shape[1] == 5 and d.shape[0] > 100, name
+        assert np.all(np.diff(d[:, 0]) > 0), name  # t increases
