@@ -1,12 +1,15 @@
-"""PNG figures of the analyses (matplotlib, Agg backend), in the paper's symbols.
+"""PNG figures of the analyses in the paper's symbols, drawn in the one figure style
+(swarm.outputs.figure_style) with the one palette (swarm.outputs.palette).
 
 Every figure is written atomically (temporary file, then rename)."""
 
 from __future__ import annotations
 
 import numpy as np
+from matplotlib import colormaps
 
-from ..outputs.io import atomic_path
+from ..outputs import figure_style as style
+from ..outputs import palette
 from . import bifurcation as bif
 from .phase import MARKERS, REGIMES, PhaseDiagram
 
@@ -15,21 +18,13 @@ COLLAPSE_STYLE = dict(color="tab:blue", ls="-.", lw=2)
 DETACH_STYLE = dict(color="tab:green", ls="--", lw=2)
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+def save(fig, path, dpi: int = style.DPI):
+    """Write `fig` to `path` as PNG atomically."""
+    style.save_png(fig, path, dpi)
 
 
-def save(fig, path, dpi: int = 150):
-    """Write `fig` to `path` as PNG atomically and close it."""
-    plt = _pyplot()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
+def regime_color(code: int) -> str:
+    return palette.hex_color(palette.REGIMES[REGIMES[code]])
 
 
 # --- two spheres -----------------------------------------------------------------------
@@ -44,12 +39,11 @@ def bifurcation_figure(eps: float, betas=(0.15, 0.25, 0.3), eps_marks=(0.65, 0.7
     """Paper Figs. 2 and 3: (a) U2(r) for the fields `betas` with their minima, (b) the
     bifurcation diagram for `eps`, (c) diagrams for `eps_marks` and the locus of all
     bifurcations, (d) r and (e) beta at the bifurcations against eps. Returns the figure."""
-    plt = _pyplot()
-    fig = plt.figure(figsize=(15, 9), layout="constrained")
+    fig = style.figure(15, 9)
     top, bottom = fig.subfigures(2, 1)
     ax_u, ax_b = top.subplots(1, 2)
     ax_c, ax_r, ax_beta = bottom.subplots(1, 3)
-    colors = plt.cm.viridis(np.linspace(0.1, 0.85, len(betas)))
+    colors = colormaps["viridis"](np.linspace(0.1, 0.85, len(betas)))
     diagram = bif.bifurcation_diagram(eps)
     b = diagram.bifurcations
 
@@ -82,7 +76,7 @@ def bifurcation_figure(eps: float, betas=(0.15, 0.25, 0.3), eps_marks=(0.65, 0.7
 
     eps_scan = np.linspace(bif.CUSP_EPS + 1e-6, 0.995, 400)
     loc = bif.bifurcation_locations(eps_scan)
-    mark_colors = plt.cm.plasma(np.linspace(0.2, 0.8, len(eps_marks)))
+    mark_colors = colormaps["plasma"](np.linspace(0.2, 0.8, len(eps_marks)))
     for e, col in zip(eps_marks, mark_colors):
         _branch(ax_c, bif.bifurcation_diagram(e, beta_max=0.6), col, rf"$\epsilon = {e:g}$")
         for ax in (ax_r, ax_beta):
@@ -114,13 +108,13 @@ def bifurcation_figure(eps: float, betas=(0.15, 0.25, 0.3), eps_marks=(0.65, 0.7
 def phase_figure(pd: PhaseDiagram, path=None, title: str | None = None):
     """Heat map of the displacement per cycle over (c1/c2, l1/l2) with the regime borders,
     the paper's three markers, and the maximum and minimum. Returns the figure."""
-    plt = _pyplot()
     from matplotlib.colors import TwoSlopeNorm
 
-    fig, ax = plt.subplots(figsize=(8.5, 7.5), layout="constrained")
+    fig = style.figure(8.5, 7.5)
+    ax = fig.subplots()
     d = np.where(np.isfinite(pd.displacement), pd.displacement, np.nan)
     vmax, vmin = max(np.nanmax(d), 1e-9), min(np.nanmin(d), -1e-9)
-    m = ax.pcolormesh(pd.c_ratio, pd.l_ratio, d, cmap="RdBu_r", norm=TwoSlopeNorm(0.0, vmin, vmax),
+    m = ax.pcolormesh(pd.c_ratio, pd.l_ratio, d, cmap=palette.DISPLACEMENT_CMAP, norm=TwoSlopeNorm(0.0, vmin, vmax),
                       shading="nearest")
     um = pd.units.length_um(1.0)
     fig.colorbar(m, ax=ax, label=rf"net displacement $\Delta x_2$ per cycle (units of $a$ = {um:g} µm)")
@@ -128,10 +122,10 @@ def phase_figure(pd: PhaseDiagram, path=None, title: str | None = None):
         ax.contour(pd.c_ratio, pd.l_ratio, (pd.regime == code).astype(float), levels=[0.5], colors="k",
                    linewidths=0.8)
     reps = pd.representatives()
-    for code, (marker, color, shape) in MARKERS.items():
+    for code, (marker, _, shape) in MARKERS.items():
         rep = reps.get(REGIMES[code])
         if rep:
-            ax.plot(rep["c_ratio"], rep["l_ratio"], marker, ms=12, mfc=color, mec="k", mew=1.2, ls="none",
+            ax.plot(rep["c_ratio"], rep["l_ratio"], marker, ms=12, mfc=regime_color(code), mec="k", mew=1.2, ls="none",
                     label=f"{REGIMES[code]}: $\\Delta x_2$ = {rep['displacement']:.3g}")
     for kind, marker in (("max", "*"), ("min", "X")):
         e = pd.extremum(kind)
@@ -142,7 +136,8 @@ def phase_figure(pd: PhaseDiagram, path=None, title: str | None = None):
         if cells.size:
             il, ic = cells[np.argmin(np.sum((cells - cells.mean(axis=0)) ** 2, axis=1))]
             ax.text(pd.c_ratio[ic], pd.l_ratio[il], name, ha="center", va="center", fontsize=8,
-                    bbox=dict(boxstyle="round", fc="white", alpha=0.7, lw=0))
+                    color=regime_color(code), fontweight="bold",
+                    bbox=dict(boxstyle="round", fc="white", alpha=0.8, lw=0))
     p = pd.population
     ax.set(xlabel=r"stiffness ratio $c_1/c_2$", ylabel=r"rest-length ratio $\ell_1/\ell_2$",
            title=title or (rf"$\ell_2 = {p.l2[0]:g}$, $c_2 = {p.c2[0]:g}$, $\ell_i - \ell_{{i,max}} = "
@@ -164,15 +159,15 @@ def _field_text(field) -> str:
 def curvature_figure(cmap, loops, path=None, title: str | None = None):
     """ln f over configuration space with loops drawn over it. `loops`: list of
     (label, points (T, 2)); arrows mark the direction of travel. Returns the figure."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8, 7), layout="constrained")
+    fig = style.figure(8, 7)
+    ax = fig.subplots()
     with np.errstate(divide="ignore", invalid="ignore"):
         lf = np.log(np.where(cmap.f > 0, cmap.f, np.nan))
-    m = ax.pcolormesh(cmap.x12, cmap.x23, lf, cmap="magma", shading="nearest")
+    m = ax.pcolormesh(cmap.x12, cmap.x23, lf, cmap=palette.CURVATURE_CMAP, shading="nearest")
     fig.colorbar(m, ax=ax, label=r"$\ln f$, $f$ = displacement per configuration-space area (1/$a$)")
     if np.any(cmap.f <= 0):
         ax.contour(cmap.x12, cmap.x23, cmap.f, levels=[0.0], colors="w", linewidths=1, linestyles=":")
-    colors = plt.cm.tab10(np.arange(max(1, len(loops))) % 10)
+    colors = [palette.hex_color(palette.group_color(i, str(label).split(":")[0])) for i, (label, _) in enumerate(loops)]
     for (label, pts), col in zip(loops, colors):
         pts = np.asarray(pts)
         ax.plot(pts[:, 0], pts[:, 1], color=col, lw=2, label=label)

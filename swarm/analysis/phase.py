@@ -29,9 +29,9 @@ from .loops import Cycles, cycle_events, iter_cycles, quasi_static_field
 
 REGIMES = ("full loop", "late detachment", "early collapse", "reversed loop", "incomplete")
 FULL_LOOP, LATE_DETACHMENT, EARLY_COLLAPSE, REVERSED_LOOP, INCOMPLETE = range(5)
-#: the paper's markers for its three regimes
-MARKERS = {FULL_LOOP: ("D", "tab:red", "diamond"), LATE_DETACHMENT: ("o", "tab:orange", "circle"),
-           EARLY_COLLAPSE: ("^", "tab:pink", "triangle")}
+#: the paper's markers for its three regimes (colours: swarm.outputs.palette.REGIMES)
+MARKERS = {FULL_LOOP: ("D", "red", "diamond"), LATE_DETACHMENT: ("o", "orange", "circle"),
+           EARLY_COLLAPSE: ("^", "pink", "triangle")}
 PAPER_BASE = {"l2": 25.0, "c2": 10.0, "lmin": 4.0}
 DEFAULT_C_RANGE = (0.1, 2.0)  # c1 from 1 to 20 (the paper's design bounds)
 DEFAULT_L_RANGE = (0.2, 1.0)  # l1 from 5 to l2

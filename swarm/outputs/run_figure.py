@@ -6,19 +6,17 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
-
-from .io import atomic_path
+from . import figure_style as style
+from . import palette
 from .recording.layout import clean_positions, resolve_groups, spread
 
-BEAD_COLOR = "#c8102e"  # the paper draws the spheres red ...
-SPRING_COLOR = "#8fa8c8"  # ... and the springs silver-blue
-SWIMMER_COLORS = ["#c8102e", "#1f77b4", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf"]
+BEAD_COLOR = palette.hex_color(palette.BEAD)  # the paper draws the spheres red ...
+SPRING_COLOR = palette.hex_color(palette.SPRING)  # ... and the springs silver-blue
 MAX_GROUPS = 6
 
 
 def _group_title(name, idx, shown, population, x, t, units) -> str:
-    parts = [f"{name}"]
+    parts = [style.short(name)]
     if population is not None and idx.size == 1:
         i = int(idx[0])
         parts.append(f"l1 = {population.l1[i]:g}, l2 = {population.l2[i]:g}, c1 = {population.c1[i]:g}, "
@@ -63,8 +61,7 @@ def write_figure(path, trajectory, field, *, groups=None, population=None, max_p
     through the group; a group of one swimmer is drawn to scale like the paper's figures.
     The bottom panel is h(t), with the physical time (s) on the top axis of the figure.
     `population` (optional) puts the design parameters in the panel titles."""
-    path = Path(path)
-    if path.suffix.lower() != ".png":
+    if Path(path).suffix.lower() != ".png":
         raise ValueError(f"figure: {str(path)!r} must end in .png")
     t = np.asarray(trajectory.t, dtype=float)
     x_raw = np.asarray(trajectory.x, dtype=float)
@@ -79,14 +76,14 @@ def write_figure(path, trajectory, field, *, groups=None, population=None, max_p
     sel = sel[:MAX_GROUPS]
 
     heights = [2.4] * len(sel) + [1.3]
-    fig = Figure(figsize=(width_in, sum(heights) * 0.95 + 0.6), dpi=dpi, layout="constrained")
+    fig = style.figure(width_in, sum(heights) * 0.95 + 0.6, dpi=dpi)
     axes = fig.subplots(len(sel) + 1, 1, sharex=True, gridspec_kw={"height_ratios": heights})
     for ax, (name, idx) in zip(axes, sel):
         shown = spread(idx, max(1, max_per_group))
         single = shown.size == 1
         for c, i in enumerate(shown):
-            label = None if single else f"{name}[{int(i)}]"
-            _draw_swimmer(ax, t, x[:, i], BEAD_COLOR if single else SWIMMER_COLORS[c % len(SWIMMER_COLORS)],
+            label = None if single else f"{style.short(name)}[{int(i)}]"
+            _draw_swimmer(ax, t, x[:, i], BEAD_COLOR if single else palette.hex_color(palette.group_color(c)),
                           single, label)
         ax.set_ylabel("bead positions $x_1, x_2, x_3$")
         ax.set_title(_group_title(name, idx, shown, population, x, t, units), fontsize=9, loc="left")
@@ -94,21 +91,15 @@ def write_figure(path, trajectory, field, *, groups=None, population=None, max_p
             ax.legend(fontsize=7, loc="upper left", ncols=min(4, shown.size), frameon=False)
         ax.grid(alpha=0.25)
     ax_h = axes[-1]
-    tf = np.linspace(t[0], t[-1], 2000)
-    kinks = np.asarray(field.kinks(float(t[0]), float(t[-1])), dtype=float)
-    tf = np.unique(np.concatenate([tf, kinks[(kinks >= t[0]) & (kinks <= t[-1])]]))
-    ax_h.plot(tf, field(tf), color="#333333", lw=1.3)
+    tf = style.field_times(field, t)
+    ax_h.plot(tf, field(tf), color=palette.hex_color(palette.FIELD), lw=1.3)
     ax_h.set_ylabel("field $h(t)$")
-    ax_h.set_xlabel(f"time t (units of τ = {units.tau:.3g} s)")
+    ax_h.set_xlabel(style.tau_label(units))
     ax_h.set_xlim(t[0], t[-1] if t[-1] > t[0] else t[0] + 1)
     ax_h.grid(alpha=0.25)
-    top = axes[0].secondary_xaxis("top", functions=(lambda s: s * units.tau, lambda s: s / units.tau))
-    top.set_xlabel("physical time (s)", fontsize=8)
-    top.tick_params(labelsize=7)
-    head = title or _field_title(field)
+    style.physical_time_axis(axes[0], units)
+    head = style.short(title, 120) if title else _field_title(field)
     if dropped:
         head += f" ({dropped} more groups not shown)"
     fig.suptitle(head, fontsize=10)
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=dpi)
-    return path
+    return style.save_png(fig, path, dpi=dpi)
