@@ -30,8 +30,10 @@ def test_select_swimmers_shares_the_budget_among_groups():
     assert [g.logged.size for g in select_swimmers(groups, None, None)] == [900, 100, 1]
     picked = select_swimmers(groups, 50, [5, 950])
     assert [g.logged.tolist() for g in picked] == [[5], [950], []]
+    few = select_swimmers(groups, 2, None)  # fewer swimmers than groups: one from each of 2 groups
+    assert [g.logged.size for g in few] == [1, 0, 1]
     with pytest.raises(ValueError, match="max_swimmers"):
-        select_swimmers(groups, 2, None)
+        select_swimmers(groups, 0, None)
 
 
 def test_groups_and_keys():

@@ -4,8 +4,6 @@ displacements, and the matrix logged into a rerun recording."""
 
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
 from ..outputs.io import atomic_path, write_csv
@@ -133,24 +131,22 @@ def write_matrix_csv(path, m: AddressingMatrix):
 
 def heatmap_png(m: AddressingMatrix, title: str = "") -> bytes:
     """The heatmap (velocity and selectivity margin, best waveform per group starred) as PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..outputs import figure_style as style
+    from ..outputs import palette
 
     v = m.group_velocity()
     mg, _ = margins(m)
     G, W = v.shape
-    fig, axes = plt.subplots(1, 2, figsize=(min(24.0, max(7.0, 3.0 + 1.2 * W)), min(16.0, 3.0 + 0.55 * G)),
-                             squeeze=False)
+    fig = style.figure(min(24.0, max(7.0, 3.0 + 1.2 * W)), min(16.0, 3.0 + 0.55 * G), dpi=110)
+    axes = fig.subplots(1, 2, squeeze=False)
     best = {s.group: s.waveform for s in selectivity(m)}
-    for ax, data, name, cmap in ((axes[0, 0], v, "velocity (a/tau)", "RdBu_r"),
+    for ax, data, name, cmap in ((axes[0, 0], v, "velocity (a/τ)", palette.DISPLACEMENT_CMAP),
                                  (axes[0, 1], mg, "selectivity margin |v| - max other |v|", "PiYG")):
         lim = float(np.nanmax(np.abs(data))) if np.isfinite(data).any() else 1.0
         im = ax.imshow(np.ma.masked_invalid(data), cmap=cmap, vmin=-lim, vmax=lim, aspect="auto")
-        ax.set_xticks(range(W), [f"#{j} {w.label}" for j, w in enumerate(m.library)], rotation=35 if W > 1 else 0,
+        ax.set_xticks(range(W), [style.short(f"#{j} {w.label}") for j, w in enumerate(m.library)], rotation=35 if W > 1 else 0,
                       ha="right" if W > 1 else "center", fontsize=7)
-        ax.set_yticks(range(G), m.groups)
+        ax.set_yticks(range(G), [style.short(g) for g in m.groups])
         ax.set_title(name, fontsize=9)
         fig.colorbar(im, ax=ax, fraction=0.05)
         if G * W <= 80:
@@ -161,12 +157,8 @@ def heatmap_png(m: AddressingMatrix, title: str = "") -> bytes:
                     ax.text(j, i, f"{_f(data[i, j], 2)}{star}", ha="center", va="center", fontsize=7,
                             color="white" if dark else "black")
     if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    return buf.getvalue()
+        fig.suptitle(style.short(title, 120), fontsize=10)
+    return style.png_bytes(fig, dpi=110)
 
 
 def write_heatmap(path, m: AddressingMatrix, title: str = "") -> bytes:

@@ -1,5 +1,8 @@
 """The layout a recording opens in: the swimmers in their lanes (3-D), the field h(t) and the
-displacements over time, the configuration-space loops, and the run and scenario texts."""
+displacements over time, the configuration-space loops, and the run and scenario texts.
+Commands add their own views: beside the configuration space (the phase diagram) or as tabs
+beside Run and Scenario (the addressing matrix, an analysis summary). Time plots open on the
+whole run, on the dimensionless timeline."""
 
 from __future__ import annotations
 
@@ -8,7 +11,9 @@ import math
 import rerun as rr
 import rerun.blueprint as rrb
 
-TIMELINE = "sim_time"  # the timeline the time panel shows first
+from .timelines import DEFAULT_SCALE, tau_name
+
+TIMELINE = tau_name(DEFAULT_SCALE)  # the timeline the time panel shows first (unless told otherwise)
 FOV_Y = math.radians(55.0)  # vertical field of view of rerun's 3-D camera (approximately)
 
 
@@ -22,9 +27,17 @@ def top_down_eye(xmin: float, xmax: float, ymin: float, ymax: float, aspect: flo
                              eye_up=(0.0, 1.0, 0.0))
 
 
+def whole_run() -> rrb.TimeAxis:
+    """A time axis that shows the whole run, whatever the timeline and the time cursor."""
+    inf = rrb.TimeRangeBoundary.infinite()
+    return rrb.TimeAxis(view_range=rr.encodings.TimeRange(start=inf, end=inf))
+
+
 def build(world_bounds, config_bounds, n_logged: int, has_scenario: bool, field_range=None,
-          extra_views=()) -> rrb.Blueprint:
-    """The default blueprint; bounds are (xmin, xmax, ymin, ymax) of what each 3-D view shows."""
+          extra_views=(), side_views=(), timeline: str = TIMELINE) -> rrb.Blueprint:
+    """The default blueprint; bounds are (xmin, xmax, ymin, ymax) of what each 3-D view shows.
+    side_views open as tabs in front of the configuration space (the first one shown),
+    extra_views as tabs after Run and Scenario."""
     world = rrb.Spatial3DView(
         origin="/world", name="Swimmers (lanes; x along the swimming axis)",
         eye_controls=top_down_eye(*world_bounds, aspect=1.9),
@@ -39,9 +52,9 @@ def build(world_bounds, config_bounds, n_logged: int, has_scenario: bool, field_
         background=[250, 250, 250],
     )
     axis_y = None if field_range is None else rrb.ScalarAxis(range=field_range)
-    field_plot = rrb.TimeSeriesView(origin="/plots/field", name="Field h(t)", axis_y=axis_y,
+    field_plot = rrb.TimeSeriesView(origin="/plots/field", name="Field h(t)", axis_y=axis_y, axis_x=whole_run(),
                                     plot_legend=rrb.PlotLegend(visible=False))
-    disp_plot = rrb.TimeSeriesView(origin="/plots/displacement", name="Displacement (a)",
+    disp_plot = rrb.TimeSeriesView(origin="/plots/displacement", name="Displacement (a)", axis_x=whole_run(),
                                    plot_legend=rrb.PlotLegend(visible=n_logged <= 8))
     texts = [rrb.TextDocumentView(origin="/run", name="Run")]
     if has_scenario:
@@ -50,10 +63,11 @@ def build(world_bounds, config_bounds, n_logged: int, has_scenario: bool, field_
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(world, rrb.Horizontal(field_plot, disp_plot), row_shares=[3, 2]),
-            rrb.Vertical(config, rrb.Tabs(*texts), row_shares=[3, 2]),
+            rrb.Vertical(rrb.Tabs(*side_views, config, active_tab=0) if side_views else config, rrb.Tabs(*texts),
+                         row_shares=[3, 2]),
             column_shares=[3, 2],
         ),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(timeline=TIMELINE, state="collapsed", play_state="playing", loop_mode="all"),
+        rrb.TimePanel(timeline=timeline, state="collapsed", play_state="playing", loop_mode="all"),
     )

@@ -10,7 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 
 # Defaults for large swarms: at most this many swimmers (spread evenly over the groups,
-# at least one per group) and this many samples (every k-th sample, the last one kept).
+# at least one per group while there are fewer groups than that, else one swimmer from each of
+# this many groups spread evenly over them) and this many samples (every k-th sample, the last
+# one kept).
 DEFAULT_MAX_SWIMMERS = 1000
 DEFAULT_MAX_SAMPLES = 1000
 
@@ -18,15 +20,6 @@ LANE_SPACING = 4.0  # bead diameter 2 plus a gap of 2, in units of a
 COLUMN_MARGIN = 8.0  # gap between lane columns, in units of a
 GROUP_GAP_ROWS = 2  # empty lanes above each group (room for its label)
 ASPECT = 1.9  # aimed width / height of the lane grid (that of the 3-D view)
-
-# group colours (sRGB); beads take the group colour, springs are silver-blue as in the paper
-PALETTE = [(214, 39, 40), (31, 119, 180), (44, 160, 44), (255, 127, 14), (148, 103, 189),
-           (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
-SPRING_COLOR = (150, 170, 200)
-
-
-def group_color(g: int) -> tuple[int, int, int]:
-    return PALETTE[g % len(PALETTE)]
 
 
 @dataclass
@@ -80,7 +73,8 @@ def select_swimmers(groups: list[tuple[str, np.ndarray]], max_swimmers: int | No
 
     `swimmers` (population indices) picks them explicitly; otherwise at most `max_swimmers`
     in all, shared among the groups in proportion to their size (at least one each) and
-    spread evenly through each group."""
+    spread evenly through each group; with more groups than `max_swimmers`, one swimmer of
+    each of `max_swimmers` groups spread evenly over them (the others are counted, not drawn)."""
     taken: set[str] = set()
     sizes = np.array([idx.size for _, idx in groups])
     if swimmers is not None:
@@ -91,12 +85,16 @@ def select_swimmers(groups: list[tuple[str, np.ndarray]], max_swimmers: int | No
     elif max_swimmers is None or sizes.sum() <= max_swimmers:
         picks = [idx for _, idx in groups]
     else:
+        if max_swimmers < 1:
+            raise ValueError(f"max_swimmers: must be at least 1, got {max_swimmers}")
         if max_swimmers < len(groups):
-            raise ValueError(f"max_swimmers: {max_swimmers} is fewer than the {len(groups)} groups")
-        quota = np.maximum(1, np.floor(max_swimmers * sizes / sizes.sum()).astype(int))
-        while quota.sum() > max_swimmers:  # the minimum of one per group overshot
-            quota[np.argmax(quota)] -= 1
-        picks = [spread(idx, int(q)) for (_, idx), q in zip(groups, quota)]
+            quota = np.zeros(len(groups), dtype=int)
+            quota[spread(np.arange(len(groups)), max_swimmers)] = 1
+        else:
+            quota = np.maximum(1, np.floor(max_swimmers * sizes / sizes.sum()).astype(int))
+            while quota.sum() > max_swimmers:  # the minimum of one per group overshot
+                quota[np.argmax(quota)] -= 1
+        picks = [spread(idx, int(q)) if q else idx[:0] for (_, idx), q in zip(groups, quota)]
     return [Group(name, entity_key(name, taken), idx, pick) for (name, idx), pick in zip(groups, picks)]
 
 

@@ -58,7 +58,15 @@ class Recording:
         """The swimmer table of one group (/swimmers/<key>): index, l1..lmax2, status, lanes..."""
         return {k: (v if k == "group" else np.asarray(v)) for k, v in self.static.get(f"/swimmers/{key}", {}).items()}
 
+    def times(self) -> np.ndarray | None:
+        """The logged sample times t (units of tau, exact), if the recording stores them."""
+        col = self.temporal.get("/run/time", {}).get("Scalars:scalars")
+        return None if col is None else col.values.astype(float).ravel()
+
     def time_span(self, timeline: str = "sim_time") -> tuple[float, float] | None:
+        exact = self.times() if timeline == "sim_time" else None
+        if exact is not None and exact.size:
+            return float(exact.min()), float(exact.max())
         values = [c.times[timeline] for comps in self.temporal.values() for c in comps.values()
                   if timeline in c.times and c.times[timeline].size]
         if not values:
@@ -78,7 +86,9 @@ class Recording:
         tab = self.swimmers(key)
         n = tab["index"].size
         p = col.values.reshape(-1, n, 3, 3)
-        return col.times["sim_time"], p[..., 0].astype(float) - np.asarray(tab["lane_x"])[None, :, None]
+        exact = self.times()
+        t = exact if exact is not None and exact.size == p.shape[0] else col.times["sim_time"]
+        return t, p[..., 0].astype(float) - np.asarray(tab["lane_x"])[None, :, None]
 
 
 def _scalar(v):
@@ -117,10 +127,17 @@ def _to_numpy(arr: pa.Array):
 
 
 def _times(rb: pa.RecordBatch, names: list[str]) -> dict[str, np.ndarray]:
+    """Timeline values by name; the dimensionless timeline (`t [tau/N]`, a sequence of ticks)
+    is returned as `sim_time` in units of tau, durations in seconds."""
+    from .timelines import SIM, tau_scale
+
     out = {}
     for name in names:
         col = rb.column(name)
-        if pa.types.is_duration(col.type):
+        scale = tau_scale(name)
+        if scale is not None:
+            out[SIM] = col.to_numpy().astype(float) / scale
+        elif pa.types.is_duration(col.type):
             out[name] = col.cast(pa.int64()).to_numpy() * NS
         else:
             out[name] = col.to_numpy()

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import time
-import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -12,15 +11,17 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
-from ..io import atomic_path
 from ...status import Status, status_counts, status_labels
+from .. import figure_style, palette
 from . import blueprint
-from .layout import (DEFAULT_MAX_SAMPLES, DEFAULT_MAX_SWIMMERS, SPRING_COLOR, clean_positions, group_color,
-                     lay_out, resolve_groups, select_samples, select_swimmers)
+from .layout import (DEFAULT_MAX_SAMPLES, DEFAULT_MAX_SWIMMERS, clean_positions, lay_out, resolve_groups,
+                     select_samples, select_swimmers)
+from .stream import markdown, open_stream, scenario_document, title as recording_title
+from .timelines import Timelines
 
 SPRING_RADIUS = 0.35
-FAILED_COLOR = (110, 110, 110)
-FIELD_COLOR = (60, 60, 60)
+TIME_ENTITY = "/run/time"
+RUN_TABLE_ROWS = 50  # groups listed in the Run tab (the rest are counted)
 
 
 class _Writer:
@@ -70,7 +71,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                     max_swimmers: int | None = DEFAULT_MAX_SWIMMERS, max_samples: int | None = DEFAULT_MAX_SAMPLES,
                     decimate: int | None = None, app_id: str = "swarm", recording_id: str | None = None,
                     population_index=None, population_size: int | None = None, extra_log=None,
-                    extra_views=()) -> RecordingSummary:
+                    extra_views=(), side_views=(), command: str = "run") -> RecordingSummary:
     """Write `trajectory` (a swarm.Trajectory of `population` under `field`) to the .rrd file
     `path`, atomically: on any error no file is left behind.
 
@@ -89,10 +90,13 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
 
     extra_log: a callable(rec) that logs more entities into the same stream (e.g. the
     addressing matrix of `swarm design`); extra_views: blueprint views for them, added as
-    tabs beside Run and Scenario.
+    tabs beside Run and Scenario; side_views: views opened in front of the configuration
+    space (the phase diagram of `swarm analyze phase-diagram`). command: the command that
+    wrote the recording ("run", "design", "analyze curvature"); with the scenario name it
+    titles the recording.
 
-    Timelines: `sim_time` (dimensionless time, shown as if it were seconds) and
-    `physical_time` (seconds). Returns a RecordingSummary.
+    Timelines: `t [tau/1000]` (dimensionless time as a sequence of ticks; see
+    recording.timelines) and `physical_time` (seconds). Returns a RecordingSummary.
     """
     path = Path(path)
     if path.suffix != ".rrd":
@@ -123,55 +127,52 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     units = trajectory.units
     stride = int(si[1] - si[0]) if si.size > 1 else 1
     status = np.asarray(trajectory.status if steady is None else steady.status)
-    with atomic_path(path) as tmp:
-        rid = recording_id or str(uuid.uuid4())
-        with rr.RecordingStream(app_id, recording_id=rid) as rec:
-            config_bounds = _config_bounds(x)
-            rec.save(tmp, default_blueprint=blueprint.build(
-                _world_bounds(lanes), config_bounds, order.size, scenario_text is not None, _field_range(field, t),
-                extra_views))
-            if scenario_name:
-                rec.send_recording_name(scenario_name)
-            times = [rr.TimeColumn("sim_time", duration=t),
-                     rr.TimeColumn("physical_time", duration=units.time_s(t))]
-            w = _Writer(rec)
-            w.static("/world", rr.ViewCoordinates.RIGHT_HAND_Y_UP)
-            _log_field(w, field, t, lanes, units)
-            _log_axes(w, config_bounds)
-            k0 = 0
-            for gi, g in enumerate(sel):
-                k = slice(k0, k0 + g.logged.size)
-                k0 += g.logged.size
-                ok = status[g.logged] == Status.OK
-                _log_group(w, g, gi, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok, source[g.logged])
-                w.static(f"/world/{g.key}/label", rr.Points3D(
-                    [[lanes.label_x, lanes.group_label_y[gi], 0.0]], radii=0.01,
-                    labels=[f"{g.name} ({g.logged.size} of {g.members.size})"], colors=[group_color(gi)],
-                    show_labels=True))
-                w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, source, x_all, status, steady, valid[k],
-                                                              lanes.lane_x[k], lanes.lane_y[k], units))
-            info = dict(mode=mode, scenario=scenario_name or "", population=total, logged=order.size,
-                        samples_total=x_all.shape[0], samples_logged=si.size, stride=stride,
-                        max_swimmers=-1 if max_swimmers is None else int(max_swimmers),
-                        max_samples=-1 if max_samples is None else int(max_samples),
-                        groups=[g.name for g in sel], group_keys=[g.key for g in sel],
-                        field=json.dumps(field.describe()), period=float(field.period or 0.0),
-                        tau_s=float(units.tau), t_start=float(t[0]), t_end=float(t[-1]), swarm_version=_version())
-            w.static("/run/info", rr.AnyValues(**info))
-            w.static("/run", rr.TextDocument(_run_text(info, every, status, steady, units, field),
-                                            media_type=rr.MediaType.MARKDOWN))
-            if scenario_text is not None:
-                w.static("/scenario", rr.TextDocument(f"```toml\n{scenario_text.rstrip()}\n```\n",
-                                                     media_type=rr.MediaType.MARKDOWN))
-                w.static("/scenario/source", rr.AnyValues(text=scenario_text))
-            if extra_log is not None:
-                extra_log(rec)
-            w.send_pending()
-        size = tmp.stat().st_size
+    tl = Timelines(t, units)
+    name = recording_title(command, scenario_name)
+    config_bounds = _config_bounds(x)
+    bp = blueprint.build(_world_bounds(lanes), config_bounds, order.size, scenario_text is not None,
+                         _field_range(field, t), extra_views, side_views, timeline=tl.name)
+    with open_stream(path, name, bp, app_id=app_id, recording_id=recording_id) as rec:
+        times = tl.columns(t)
+        w = _Writer(rec)
+        w.static("/world", rr.ViewCoordinates.RIGHT_HAND_Y_UP)
+        w.columns(TIME_ENTITY, times, rr.Scalars.columns(scalars=t))  # the exact logged times t (units of tau)
+        _log_field(w, field, t, lanes, tl)
+        _log_axes(w, config_bounds)
+        k0 = 0
+        for gi, g in enumerate(sel):
+            k = slice(k0, k0 + g.logged.size)
+            k0 += g.logged.size
+            ok = status[g.logged] == Status.OK
+            color = palette.group_color(gi, g.name)
+            _log_group(w, g, color, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok, source[g.logged])
+            w.static(f"/world/{g.key}/label", rr.Points3D(
+                [[lanes.label_x, lanes.group_label_y[gi], 0.0]], radii=0.01,
+                labels=[f"{figure_style.short(g.name)} ({g.logged.size} of {g.members.size})"], colors=[color],
+                show_labels=True))
+            w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, source, x_all, status, steady, valid[k],
+                                                          lanes.lane_x[k], lanes.lane_y[k], units))
+        info = dict(mode=mode, command=command, title=name, scenario=scenario_name or "", population=total,
+                    logged=order.size, groups_total=len(every), samples_total=x_all.shape[0], samples_logged=si.size,
+                    stride=stride, max_swimmers=-1 if max_swimmers is None else int(max_swimmers),
+                    max_samples=-1 if max_samples is None else int(max_samples),
+                    groups=[g.name for g in sel], group_keys=[g.key for g in sel],
+                    field=json.dumps(field.describe()), period=float(field.period or 0.0),
+                    tau_s=float(units.tau), t_start=float(t[0]), t_end=float(t[-1]), timeline=tl.name,
+                    timeline_scale=tl.scale, swarm_version=_version())
+        w.static("/run/info", rr.AnyValues(**info))
+        w.static("/run", markdown(_run_text(info, every, status, steady, units, field)))
+        if scenario_text is not None:
+            w.static("/scenario", scenario_document(scenario_text))
+            w.static("/scenario/source", rr.AnyValues(text=scenario_text))
+        if extra_log is not None:
+            extra_log(rec)
+        w.send_pending()
+    size = path.stat().st_size
     return RecordingSummary(path, order, si, stride, size, time.perf_counter() - start)
 
 
-def _log_group(w, g, gi, x, lane_x, lane_y, times, ok, labels):
+def _log_group(w, g, color, x, lane_x, lane_y, times, ok, labels):
     """Beads, springs, displacement and configuration-space state of one group."""
     ts, n = x.shape[0], x.shape[1]
     p = np.empty((ts, n, 3, 3), dtype=np.float32)
@@ -179,7 +180,7 @@ def _log_group(w, g, gi, x, lane_x, lane_y, times, ok, labels):
     p[..., 1] = lane_y[None, :, None]
     p[..., 2] = 0.0
     base = f"/world/{g.key}"
-    colors = np.where(ok[:, None], np.array(group_color(gi))[None, :], np.array(FAILED_COLOR)[None, :])
+    colors = np.where(ok[:, None], np.array(color)[None, :], np.array(palette.FAILED)[None, :])
     w.static(f"{base}/beads", rr.Points3D.from_fields(radii=1.0, colors=np.repeat(colors, 3, axis=0)))
     w.columns(f"{base}/beads", times, rr.Points3D.columns(positions=p.reshape(-1, 3)).partition(
         np.full(ts, 3 * n)))
@@ -189,19 +190,19 @@ def _log_group(w, g, gi, x, lane_x, lane_y, times, ok, labels):
     s[:, :, :, 1] = p[:, :, 1:]
     s[:, :, :, 0, 0] += 1.0
     s[:, :, :, 1, 0] -= 1.0
-    w.static(f"{base}/springs", rr.LineStrips3D.from_fields(radii=SPRING_RADIUS, colors=[SPRING_COLOR]))
+    w.static(f"{base}/springs", rr.LineStrips3D.from_fields(radii=SPRING_RADIUS, colors=[palette.SPRING]))
     w.columns(f"{base}/springs", times, rr.LineStrips3D.columns(strips=_strips(s.reshape(-1, 2, 3))).partition(
         np.full(ts, 2 * n)))
     # displacement of the mean bead position since the first sample
     d = x.mean(axis=2) - x[0].mean(axis=1)[None, :]
-    color = group_color(gi)
     shades = [tuple(int(c * (0.6 + 0.4 * (j % 5) / 4)) for c in color) for j in range(n)]
+    label = figure_style.short(g.name)
     w.static(f"/plots/displacement/{g.key}", rr.SeriesLines(
-        names=[f"{g.name}[{int(i)}]" for i in labels], colors=shades, widths=1.0 if n > 20 else 1.5))
+        names=[f"{label}[{int(i)}]" for i in labels], colors=shades, widths=1.0 if n > 20 else 1.5))
     w.columns(f"/plots/displacement/{g.key}", times, rr.Scalars.columns(scalars=d.ravel()).partition(
         np.full(ts, n)))
     if n > 1:
-        w.static(f"/plots/displacement/{g.key}/mean", rr.SeriesLines(names=f"{g.name} mean", colors=[(0, 0, 0)],
+        w.static(f"/plots/displacement/{g.key}/mean", rr.SeriesLines(names=f"{label} mean", colors=[(235, 235, 235)],
                                                                       widths=2.5))
         w.columns(f"/plots/displacement/{g.key}/mean", times, rr.Scalars.columns(scalars=d.mean(axis=1)))
     # configuration space: the whole loop (static) and the moving state
@@ -240,14 +241,13 @@ def _swimmer_values(g, population, source, x_all, status, steady, valid, lane_x,
     return rr.AnyValues(**values)
 
 
-def _log_field(w, field, t, lanes, units):
-    """h(t) as a time series, sampled at the logged times and at the field's kinks, and as an
-    arrow along the swimming axis above the lanes."""
-    kinks = np.asarray(field.kinks(float(t[0]), float(t[-1])), dtype=float)
-    tf = np.unique(np.concatenate([t, kinks[(kinks >= t[0]) & (kinks <= t[-1])]]))
-    tcols = [rr.TimeColumn("sim_time", duration=tf), rr.TimeColumn("physical_time", duration=units.time_s(tf))]
-    w.static("/plots/field", rr.SeriesLines(names="h", colors=[FIELD_COLOR], widths=2.0))
-    w.columns("/plots/field", tcols, rr.Scalars.columns(scalars=np.asarray(field(tf), dtype=float)))
+def _log_field(w, field, t, lanes, tl):
+    """h(t) as a time series, sampled at the logged times and at the field's corners (as long
+    as there are few enough of them: a recording's size follows its samples, not the number
+    of cycles), and as an arrow along the swimming axis above the lanes."""
+    tf = figure_style.field_times(field, t, extra=0, max_kinks=max(2 * t.size, 4000))
+    w.static("/plots/field", rr.SeriesLines(names="h", colors=[palette.FIELD], widths=2.0))
+    w.columns("/plots/field", tl.columns(tf), rr.Scalars.columns(scalars=np.asarray(field(tf), dtype=float)))
     xmin, xmax, _, ymax = lanes.bounds
     scale = max(1.0, (xmax - xmin) / 60.0)
     length = 0.3 * (xmax - xmin)
@@ -255,18 +255,16 @@ def _log_field(w, field, t, lanes, units):
     vec = np.zeros((t.size, 3), dtype=np.float32)
     vec[:, 0] = length * h
     w.static("/world/field", rr.Arrows3D.from_fields(origins=[[xmin, ymax + 3.0 * scale, 0.0]],
-                                                    colors=[FIELD_COLOR], radii=0.4 * scale, labels=["field h"],
+                                                    colors=[palette.FIELD], radii=0.4 * scale, labels=["field h"],
                                                     show_labels=True))
-    w.columns("/world/field", [rr.TimeColumn("sim_time", duration=t),
-                                      rr.TimeColumn("physical_time", duration=units.time_s(t))],
-                     rr.Arrows3D.columns(vectors=vec))
+    w.columns("/world/field", tl.columns(t), rr.Arrows3D.columns(vectors=vec))
 
 
 def _log_axes(w, bounds):
     xmin, xmax, ymin, ymax = bounds
     o = [xmin, ymin, 0.0]
     w.static("/config/axes", rr.Arrows3D(origins=[o, o], vectors=[[xmax - xmin, 0, 0], [0, ymax - ymin, 0]],
-                                        labels=["x12", "x23"], colors=[(90, 90, 90)], radii=0.03,
+                                        labels=["x12", "x23"], colors=[palette.AXES], radii=0.03,
                                         show_labels=True))
 
 
@@ -291,28 +289,38 @@ def _version() -> str:
     return __version__
 
 
+def _count(n: int, what: str) -> str:
+    return f"{n} {what}" if n == 1 else f"{n} {what}s"
+
+
 def _run_text(info, every, status, steady, units, field) -> str:
     f = field.describe()
     params = ", ".join(f"{k} = {v:g}" for k, v in f.items()
                        if isinstance(v, (int, float)) and not isinstance(v, bool) and k != "period")
-    lines = [f"# {info['scenario'] or 'swarm recording'}", "",
+    logged_groups = sum(1 for g in every if g.logged.size)
+    lines = [f"# {figure_style.short(info['title'], 120)}", "",
              f"**mode** {info['mode']} · **field** {f['kind']} ({params})"
-             + (f", period {field.period:.6g}" if field.period else ""),
-             "", f"**time** t = {info['t_start']:.6g} ... {info['t_end']:.6g} "
-             f"({info['t_start'] * units.tau:.4g} ... {info['t_end'] * units.tau:.4g} s; tau = {units.tau:.4g} s)",
-             "", f"**logged** {info['logged']} of {info['population']} swimmers, {info['samples_logged']} of "
-             f"{info['samples_total']} samples" + (f" (one in {info['stride']})" if info["stride"] > 1 else ""), "",
-             "| group | swimmers | logged | status |" + (" mean velocity (um/s) |" if steady is not None else ""),
+             + (f", period {field.period:.6g} τ" if field.period else ""),
+             "", f"**time** t = {info['t_start']:.6g} ... {info['t_end']:.6g} τ (dimensionless; timeline "
+             f"`{info['timeline']}`), {info['t_start'] * units.tau:.4g} ... {info['t_end'] * units.tau:.4g} s "
+             f"(timeline `physical_time`); τ = {units.tau:.4g} s",
+             "", f"**logged** {info['logged']} of {_count(info['population'], 'swimmer')}"
+             + (f" ({logged_groups} of {len(every)} groups)" if logged_groups < len(every) else "")
+             + f", {info['samples_logged']} of {_count(info['samples_total'], 'sample')}"
+             + (f" (one in {info['stride']})" if info["stride"] > 1 else ""), "",
+             "| group | swimmers | logged | status |" + (" mean velocity (µm/s) |" if steady is not None else ""),
              "|---|---|---|---|" + ("---|" if steady is not None else "")]
-    for g in every:
+    for g in every[:RUN_TABLE_ROWS]:
         counts = ", ".join(f"{k}: {v}" for k, v in status_counts(status[g.members]).items())
-        row = f"| {g.name} | {g.members.size} | {g.logged.size} | {counts} |"
+        row = f"| {figure_style.short(g.name)} | {g.members.size} | {g.logged.size} | {counts} |"
         if steady is not None:
             v = units.velocity_um_s(steady.velocity[g.members])
             row += f" {float(np.nanmean(v)):.4g} |"
         lines.append(row)
+    if len(every) > RUN_TABLE_ROWS:
+        lines.append(f"| … {len(every) - RUN_TABLE_ROWS} more groups | | | |" + (" |" if steady is not None else ""))
     lines += ["", "Lanes: each swimmer is drawn as three beads (radius 1) and two springs; lanes are 4 apart "
               "in y and every lane starts with its middle bead at the origin of its column (the offsets are "
               "`lane_x`, `lane_y` in `/swimmers/<group>`). "
-              "Displacement: mean bead position minus its value at the first sample."]
+              "Displacement: mean bead position minus its value at the first sample (units of a)."]
     return "\n".join(lines) + "\n"
