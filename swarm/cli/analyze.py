@@ -253,23 +253,24 @@ def phase_main(args) -> int:
         phase_figure(pd, png)
         files["figure"] = str(png)
     if rrd is not None:
-        files["recording"] = _record_representatives(pd, rrd, summary, tol, order, device, threads)
+        files["recording"] = _record_representatives(pd, rrd, summary, tol, order, device, threads,
+                                                     getattr(sc, "name", None))
     summary.update({"scenario": name, "files": files, "elapsed_s": time.perf_counter() - t_start})
     _emit(args, summary, _phase_text(summary))
     return 0
 
 
-def _record_representatives(pd, rrd, summary, tol, order, device, threads) -> str:
-    """Record the periodic cycles of the regime representatives (the time-dependent part)."""
+def _record_representatives(pd, rrd, summary, tol, order, device, threads, scenario_name=None) -> str:
+    """Record the diagram and the periodic cycles of the regime representatives."""
     from ..analysis.loops import periodic_cycles, refine_cycles
-    from ..analysis.record import write_cycles_recording
+    from ..analysis.record import write_phase_recording
 
     reps = pd.representatives()
     idx = [int(pd.index[r["il"], r["ic"]]) for r in reps.values()]
     _say(f"recording the cycles of {len(idx)} representative swimmers")
     cyc = refine_cycles(periodic_cycles(pd.population[idx], pd.field, 2001, tol=tol, order=order, device=device,
                                         threads=threads, progress=False), tol=tol, order=order, device=device)
-    write_cycles_recording(rrd, cyc, list(reps), summary=summary)
+    write_phase_recording(rrd, pd, cyc, list(reps), summary=summary, scenario_name=scenario_name)
     return str(rrd)
 
 
@@ -367,7 +368,8 @@ def curvature_main(args) -> int:
     if rrd is not None:
         from ..analysis.record import write_cycles_recording
 
-        write_cycles_recording(rrd, cyc, labels, summary=result)
+        write_cycles_recording(rrd, cyc, labels, summary=result, command="analyze curvature",
+                               scenario_name=getattr(sc, "name", None), curvature=cmap)
         files["recording"] = str(rrd)
     result.update({"files": files, "elapsed_s": time.perf_counter() - t_start})
     lines = [f"curvature {name}: f on {points} x {points} over x12 in [{x12[0]:.3g}, {x12[1]:.3g}], x23 in "

@@ -27,7 +27,7 @@ AXES: RGB = (90, 90, 90)
 #: colour maps (matplotlib names) of the two maps: displacement per cycle (diverging about 0)
 #: and ln f of the configuration-space curvature
 DISPLACEMENT_CMAP = "RdBu_r"
-CURVATURE_CMAP = "magma"
+CURVATURE_CMAP = "viridis"  # the regime colours of the loops drawn over it stand out
 
 
 def regime_color(name: str) -> RGB | None:

@@ -65,7 +65,7 @@ def build(world_bounds, config_bounds, n_logged: int, has_scenario: bool, field_
             rrb.Vertical(world, rrb.Horizontal(field_plot, disp_plot), row_shares=[3, 2]),
             rrb.Vertical(rrb.Tabs(*side_views, config, active_tab=0) if side_views else config, rrb.Tabs(*texts),
                          row_shares=[3, 2]),
-            column_shares=[3, 2],
+            column_shares=[1, 1] if side_views else [3, 2],
         ),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),

@@ -1,9 +1,11 @@
 """The two timelines of a recording.
 
-- `t [tau/1000]` (the name gives the scale): dimensionless time as a *sequence* of ticks,
-  t = tick / 1000 in units of tau. A sequence, not a duration, so that the viewer does not
-  print it in seconds; the scale is 1000 unless the logged samples lie closer than 1/1000 tau,
-  then the next power of ten that gives every sample its own tick.
+- `t [tau/N]` (the name gives the scale N): dimensionless time as a *sequence* of ticks,
+  t = tick / N in units of tau. A sequence, not a duration, so that the viewer does not print
+  it in seconds. N is the smallest power of ten (at least 1) under which the typical (median)
+  spacing of the logged samples is at least one tick: `t [tau/1000]` for a run of a few periods
+  of a fast field, `t [tau/10]` for a cycle of the quasi-static field (period 2000). The exact
+  times are stored too (/run/time).
 - `physical_time`: seconds (t x tau), a duration; the viewer prints it as such.
 
 When reading a recording back, the dimensionless timeline is returned as `sim_time` (floats,
@@ -18,7 +20,7 @@ import rerun as rr
 
 PHYSICAL = "physical_time"
 SIM = "sim_time"  # what the reader calls dimensionless time
-DEFAULT_SCALE = 1000
+DEFAULT_SCALE = 1000  # the timeline a blueprint names when it is not told the recording's
 MAX_SCALE = 10 ** 9
 _NAME = re.compile(r"^t \[tau(?:/(\d+))?\]$")
 
@@ -34,10 +36,11 @@ def tau_scale(name: str) -> int | None:
 
 
 def choose_scale(t: np.ndarray) -> int:
-    """DEFAULT_SCALE, or a larger power of ten under which the distinct times of `t` stay distinct."""
-    t = np.unique(np.asarray(t, dtype=float))
-    scale = DEFAULT_SCALE
-    while scale < MAX_SCALE and t.size > 1 and np.unique(np.round(t * scale)).size < t.size:
+    """The smallest power of ten under which the median spacing of `t` is at least one tick."""
+    gaps = np.diff(np.unique(np.asarray(t, dtype=float)))
+    gap = float(np.median(gaps)) if gaps.size else 1.0
+    scale = 1
+    while scale < MAX_SCALE and gap * scale < 1.0:
         scale *= 10
     return scale
 

@@ -209,10 +209,9 @@ def _log_group(w, g, color, x, lane_x, lane_y, times, ok, labels):
     c = np.zeros((ts, n, 3), dtype=np.float32)
     c[..., 0] = x[:, :, 1] - x[:, :, 0]
     c[..., 1] = x[:, :, 2] - x[:, :, 1]
-    loop_color = tuple(int(0.55 * v + 0.45 * 255) for v in color)
     w.static(f"/config/{g.key}/loop", rr.LineStrips3D(_strips(c.transpose(1, 0, 2)),
-                                                     radii=rr.components.Radius.ui_points(1.0),
-                                                     colors=[loop_color]))
+                                                     radii=rr.components.Radius.ui_points(1.5),
+                                                     colors=[color]))
     w.static(f"/config/{g.key}/state", rr.Points3D.from_fields(radii=rr.components.Radius.ui_points(5.0),
                                                               colors=[color]))
     w.columns(f"/config/{g.key}/state", times, rr.Points3D.columns(positions=c.reshape(-1, 3)).partition(
