@@ -17,7 +17,7 @@ import json
 
 import numpy as np
 
-from ..outputs.io import atomic_path, write_csv
+from ..outputs.io import write_csv
 
 
 def history_table(result) -> tuple[list[str], list[list]]:
@@ -69,17 +69,25 @@ def _colors(score: np.ndarray) -> np.ndarray:
 def _blueprint():
     import rerun.blueprint as rrb
 
+    from ..outputs.recording.blueprint import whole_run
+
     return rrb.Blueprint(rrb.Horizontal(
-        rrb.Vertical(rrb.TimeSeriesView(origin="/fitness", name="Fitness"),
-                     rrb.TimeSeriesView(origin="/search", name="Search")),
+        rrb.Vertical(rrb.TimeSeriesView(origin="/fitness", name="Fitness", axis_x=whole_run()),
+                     rrb.TimeSeriesView(origin="/search", name="Search", axis_x=whole_run())),
         rrb.Spatial3DView(origin="/population", name="Population (unit cube)"),
-        rrb.Vertical(rrb.TimeSeriesView(origin="/params", name="Best parameters"),
-                     rrb.TextDocumentView(origin="/optimize", name="Summary"))), collapse_panels=True)
+        rrb.Vertical(rrb.TimeSeriesView(origin="/params", name="Best parameters", axis_x=whole_run()),
+                     rrb.Tabs(rrb.TextDocumentView(origin="/optimize", name="Summary"),
+                              rrb.TextDocumentView(origin="/scenario", name="Scenario")))),
+        rrb.TimePanel(timeline="generation", state="collapsed", play_state="playing", loop_mode="all"),
+        collapse_panels=True)
 
 
 def write_recording(path, result, app_id: str = "swarm-optimize"):
-    """The optimization as a rerun recording (layout in the module docstring), atomically."""
+    """The optimization as a rerun recording (layout in the module docstring), atomically,
+    through the one recording stream of swarm.outputs.recording."""
     import rerun as rr
+
+    from ..outputs.recording.stream import markdown, open_stream, scenario_document, title
 
     space, records = result.spec.space, result.records
     gens = np.array([r.generation for r in records], dtype=np.int64)
@@ -89,35 +97,30 @@ def write_recording(path, result, app_id: str = "swarm-optimize"):
     col = {h: table[:, i] for i, h in enumerate(header)}
     axes = _axes(space)
     labels = space.labels()
-    with atomic_path(path) as tmp:
-        with rr.RecordingStream(app_id) as rec:
-            rec.save(tmp, default_blueprint=_blueprint())
-            rec.send_recording_name(f"optimize {result.scenario.name}")
-            for name, entity in (("best", "/fitness/best"), ("generation_best", "/fitness/generation_best"),
-                                 ("mean", "/fitness/mean"), ("sigma", "/search/sigma"),
-                                 ("feasible", "/search/feasible")):
-                rec.send_columns(entity, times, rr.Scalars.columns(scalars=col[name]))
-            for lab in labels:
-                rec.send_columns(f"/params/{lab}", times, rr.Scalars.columns(scalars=col[lab]))
-            names = [labels[a] if a >= 0 else "-" for a in axes]
-            rec.log("/population/axes", rr.TextDocument(
-                "Axes (unit cube, 0 = lower bound, 1 = upper bound): " + ", ".join(
-                    f"{x} = {n}" for x, n in zip("xyz", names))), static=True)
-            rec.log("/population/box", rr.Boxes3D(centers=[[0.5, 0.5, 0.5]], half_sizes=[[0.5, 0.5, 0.5]],
-                                                  colors=[[200, 200, 200, 255]]), static=True)
-            for r in records:
-                rec.set_time("generation", sequence=int(r.generation))
-                pts = np.stack([r.u[:, a] if a >= 0 else np.zeros(r.u.shape[0]) for a in axes], axis=1)
-                rec.log("/population", rr.Points3D(pts, radii=0.008, colors=_colors(r.score)))
-                b = np.array([[r.best_u[a] if a >= 0 else 0.0 for a in axes]])
-                rec.log("/population/best", rr.Points3D(b, radii=0.02, colors=[[230, 30, 30, 255]]))
-            info = result.to_json()
-            rec.log("/optimize/info", rr.AnyValues(summary=json.dumps(info)), static=True)
-            rec.log("/optimize", rr.TextDocument(_summary(result, info), media_type=rr.MediaType.MARKDOWN),
-                    static=True)
-            if result.scenario.text:
-                rec.log("/scenario", rr.TextDocument(f"```toml\n{result.scenario.text.rstrip()}\n```\n",
-                                                     media_type=rr.MediaType.MARKDOWN), static=True)
+    with open_stream(path, title("optimize", result.scenario.name), _blueprint(), app_id=app_id) as rec:
+        for name, entity in (("best", "/fitness/best"), ("generation_best", "/fitness/generation_best"),
+                             ("mean", "/fitness/mean"), ("sigma", "/search/sigma"),
+                             ("feasible", "/search/feasible")):
+            rec.send_columns(entity, times, rr.Scalars.columns(scalars=col[name]))
+        for lab in labels:
+            rec.send_columns(f"/params/{lab}", times, rr.Scalars.columns(scalars=col[lab]))
+        names = [labels[a] if a >= 0 else "-" for a in axes]
+        rec.log("/population/axes", rr.TextDocument(
+            "Axes (unit cube, 0 = lower bound, 1 = upper bound): " + ", ".join(
+                f"{x} = {n}" for x, n in zip("xyz", names))), static=True)
+        rec.log("/population/box", rr.Boxes3D(centers=[[0.5, 0.5, 0.5]], half_sizes=[[0.5, 0.5, 0.5]],
+                                              colors=[[200, 200, 200, 255]]), static=True)
+        for r in records:
+            rec.set_time("generation", sequence=int(r.generation))
+            pts = np.stack([r.u[:, a] if a >= 0 else np.zeros(r.u.shape[0]) for a in axes], axis=1)
+            rec.log("/population", rr.Points3D(pts, radii=0.008, colors=_colors(r.score)))
+            b = np.array([[r.best_u[a] if a >= 0 else 0.0 for a in axes]])
+            rec.log("/population/best", rr.Points3D(b, radii=0.02, colors=[[230, 30, 30, 255]]))
+        info = result.to_json()
+        rec.log("/optimize/info", rr.AnyValues(summary=json.dumps(info)), static=True)
+        rec.log("/optimize", markdown(_summary(result, info)), static=True)
+        if result.scenario.text:
+            rec.log("/scenario", scenario_document(result.scenario.text), static=True)
     return path
 
 

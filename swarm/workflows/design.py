@@ -163,7 +163,8 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
     written["heatmap"] = paths["heatmap"]
     limit = rr_.scenario.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     write_run_outputs(rr_, {"recording": paths["recording"]}, limit,
-                      extra_log=lambda rec: log_design(rec, d.matrix, d.text(), png), extra_views=design_views())
+                      extra_log=lambda rec: log_design(rec, d.matrix, d.text(), png), extra_views=design_views(),
+                      command="design")
     written["recording"] = paths["recording"]
     written["report"] = paths["report"]
     write_json(paths["report"], {**d.report(), "written": written})

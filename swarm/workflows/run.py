@@ -180,9 +180,11 @@ def table_rows(result: RunResult):
     return header, rows
 
 
-def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=()) -> dict:
+def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=(),
+                  command: str = "run") -> dict:
     """Write the outputs named in `paths` (table, recording, figure, json). extra_log and
-    extra_views go to the recording (more entities and their blueprint tabs)."""
+    extra_views go to the recording (more entities and their blueprint tabs); `command`
+    titles it ("swarm run NAME")."""
     sc = result.scenario
     if "table" in paths:
         write_csv(paths["table"], *table_rows(result))
@@ -208,7 +210,7 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
                             scenario_name=sc.name, mode=result.mode, steady=steady,
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
                             population_index=idx, population_size=sc.population.size,
-                            extra_log=extra_log, extra_views=extra_views)
+                            extra_log=extra_log, extra_views=extra_views, command=command)
         if "figure" in paths:
             from ..outputs.run_figure import write_figure
 
