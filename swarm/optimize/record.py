@@ -74,7 +74,9 @@ def _blueprint():
     return rrb.Blueprint(rrb.Horizontal(
         rrb.Vertical(rrb.TimeSeriesView(origin="/fitness", name="Fitness", axis_x=whole_run()),
                      rrb.TimeSeriesView(origin="/search", name="Search", axis_x=whole_run())),
-        rrb.Spatial3DView(origin="/population", name="Population (unit cube)"),
+        rrb.Spatial3DView(origin="/population", name="Population (unit cube)",
+                          eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=(2.3, 1.9, 1.7),
+                                                         look_target=(0.5, 0.5, 0.5), eye_up=(0.0, 0.0, 1.0))),
         rrb.Vertical(rrb.TimeSeriesView(origin="/params", name="Best parameters", axis_x=whole_run()),
                      rrb.Tabs(rrb.TextDocumentView(origin="/optimize", name="Summary"),
                               rrb.TextDocumentView(origin="/scenario", name="Scenario")))),
