@@ -17,7 +17,7 @@ import json
 
 import numpy as np
 
-from ..outputs.io import write_csv
+from ..outputs.tables import write_csv
 
 
 def history_table(result) -> tuple[list[str], list[list]]:
