@@ -74,7 +74,10 @@ def scalar_series(chunks):
         if not ch.is_static:
             rb = ch.to_record_batch()
             col = [n for n in rb.schema.names if n.endswith(":scalars")][0]
-            t = np.asarray(rb.column("sim_time").cast("int64").to_numpy()) / 1e9
+            from swarm.outputs.recording.timelines import tau_scale
+
+            name = next(n for n in ch.timeline_names if tau_scale(n))  # dimensionless time, ticks of 1/N tau
+            t = np.asarray(rb.column(name).to_numpy(), dtype=float) / tau_scale(name)
             v = np.array([x[0] for x in rb.column(col).to_pylist()])
             return t, v
     raise AssertionError("no temporal data")
@@ -177,7 +180,7 @@ def test_curvature_from_a_scenario(capsys, tmp_path):
             "/analysis/summary"} <= set(ents)
     t, x2 = scalar_series(ents["/plots/displacement/opt_0"])
     # the recorded swimmer path covers one period and ends one displacement per cycle away
-    assert t[0] == pytest.approx(0) and t[-1] == pytest.approx(r["field"]["period"], rel=1e-6)
+    assert t[0] == pytest.approx(0) and t[-1] == pytest.approx(r["field"]["period"], abs=1e-3)
     assert x2[-1] == pytest.approx(s["displacement"], rel=1e-3)
     rows = list(csv.DictReader((tmp_path / "loops-test-curvature.csv").open()))
     assert len(rows) == 40 * 40 and all(float(x["f"]) > 0 for x in rows[:50])

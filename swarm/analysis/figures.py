@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib import colormaps
 
-from ..outputs import figure_style as style
+from ..outputs import figure_style as fstyle
 from ..outputs import palette
 from . import bifurcation as bif
 from .phase import MARKERS, REGIMES, PhaseDiagram
@@ -18,9 +18,9 @@ COLLAPSE_STYLE = dict(color="tab:blue", ls="-.", lw=2)
 DETACH_STYLE = dict(color="tab:green", ls="--", lw=2)
 
 
-def save(fig, path, dpi: int = style.DPI):
+def save(fig, path, dpi: int = fstyle.DPI):
     """Write `fig` to `path` as PNG atomically."""
-    style.save_png(fig, path, dpi)
+    fstyle.save_png(fig, path, dpi)
 
 
 def regime_color(code: int) -> str:
@@ -39,7 +39,7 @@ def bifurcation_figure(eps: float, betas=(0.15, 0.25, 0.3), eps_marks=(0.65, 0.7
     """Paper Figs. 2 and 3: (a) U2(r) for the fields `betas` with their minima, (b) the
     bifurcation diagram for `eps`, (c) diagrams for `eps_marks` and the locus of all
     bifurcations, (d) r and (e) beta at the bifurcations against eps. Returns the figure."""
-    fig = style.figure(15, 9)
+    fig = fstyle.figure(15, 9)
     top, bottom = fig.subfigures(2, 1)
     ax_u, ax_b = top.subplots(1, 2)
     ax_c, ax_r, ax_beta = bottom.subplots(1, 3)
@@ -110,7 +110,7 @@ def phase_figure(pd: PhaseDiagram, path=None, title: str | None = None):
     the paper's three markers, and the maximum and minimum. Returns the figure."""
     from matplotlib.colors import TwoSlopeNorm
 
-    fig = style.figure(8.5, 7.5)
+    fig = fstyle.figure(8.5, 7.5)
     ax = fig.subplots()
     d = np.where(np.isfinite(pd.displacement), pd.displacement, np.nan)
     vmax, vmin = max(np.nanmax(d), 1e-9), min(np.nanmin(d), -1e-9)
@@ -159,7 +159,7 @@ def _field_text(field) -> str:
 def curvature_figure(cmap, loops, path=None, title: str | None = None):
     """ln f over configuration space with loops drawn over it. `loops`: list of
     (label, points (T, 2)); arrows mark the direction of travel. Returns the figure."""
-    fig = style.figure(8, 7)
+    fig = fstyle.figure(8, 7)
     ax = fig.subplots()
     with np.errstate(divide="ignore", invalid="ignore"):
         lf = np.log(np.where(cmap.f > 0, cmap.f, np.nan))
