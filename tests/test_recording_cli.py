@@ -38,7 +38,7 @@ def test_inspect_json(rrd, capsys):
 def test_inspect_text(rrd, capsys):
     assert main(["inspect", str(rrd)]) == 0
     out = capsys.readouterr().out
-    assert "3 of 4 logged" in out and "/plots/field" in out and "sim_time" in out and "fast" in out
+    assert "3 of 4 logged" in out and "/plots/field" in out and "units of tau" in out and "fast" in out
 
 
 @pytest.mark.parametrize("name, content, message", [

@@ -20,6 +20,8 @@ class RecordingSummary:
     def text(self) -> str:
         s = self.data
         out = [f"recording   {s['path']} ({s['bytes'] / 1e6:.1f} MB, app {s['application_id']})"]
+        if s.get("title"):
+            out.append(f"title       {s['title']}")
         if s["scenario"]:
             out.append(f"scenario    {s['scenario']} ({s['mode']})")
         pop = f" of {s['population']}" if s["population"] is not None else ""
@@ -29,7 +31,9 @@ class RecordingSummary:
             out.append(f"  {g['name']:<18} {g['logged']:>6}   {status}")
         if s["samples"] is not None:
             out.append(f"samples     {s['samples']} of {s['samples_total']}")
-        out.append(f"sim_time    {_fmt_span(s['time']['sim_time'])}")
+        tau = next((n for n, kind in s.get("timelines", {}).items() if kind == "sequence" and n.startswith("t [")), None)
+        out.append(f"time        {_fmt_span(s['time']['sim_time'])} (units of tau"
+                   + (f"; timeline {tau})" if tau else ")"))
         out.append(f"physical    {_fmt_span(s['time']['physical_time_s'], ' s')}")
         out.append(f"blueprint   {'yes' if s['has_blueprint'] else 'no'}")
         for v in s["views"]:
@@ -67,6 +71,7 @@ def summarize(path) -> dict:
     sim, phys = rec.time_span("sim_time"), rec.time_span("physical_time")
     return {
         "path": str(path), "application_id": rec.application_id, "recording_id": rec.recording_id,
+        "title": rec.title, "timelines": rec.timelines,
         "scenario": info.get("scenario") or None, "mode": info.get("mode"),
         "swimmers": sum(g["logged"] for g in groups), "population": info.get("population"),
         "groups": groups, "samples": info.get("samples_logged"), "samples_total": info.get("samples_total"),

@@ -36,8 +36,9 @@ class Group:
 
 
 def entity_key(name: str, taken: set[str]) -> str:
-    """A name usable as one entity-path part: letters, digits, '-' and '_' only, unique."""
-    key = re.sub(r"[^A-Za-z0-9_-]+", "_", str(name)).strip("_") or "group"
+    """A name usable as one entity-path part: letters, digits, '-' and '_' only, at most 48
+    characters, unique."""
+    key = re.sub(r"[^A-Za-z0-9_-]+", "_", str(name)[:200]).strip("_")[:48] or "group"
     base, n = key, 2
     while key in taken:
         key, n = f"{base}_{n}", n + 1

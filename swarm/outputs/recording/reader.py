@@ -45,6 +45,14 @@ class Recording:
     static: dict[str, dict[str, list]] = field(default_factory=dict)
     temporal: dict[str, dict[str, Column]] = field(default_factory=dict)
     views: list[dict[str, str]] = field(default_factory=list)  # the default blueprint's views
+    timelines: dict[str, str] = field(default_factory=dict)  # timeline name -> "sequence" | "duration" | ...
+    time_panel: dict = field(default_factory=dict)  # the blueprint's time panel (timeline, play state, ...)
+
+    @property
+    def title(self) -> str | None:
+        """The recording's name as the viewer shows it."""
+        v = self.static.get("/__properties", {}).get("RecordingInfo:name")
+        return _scalar(v) if v is not None else None
 
     @property
     def entities(self) -> list[str]:
@@ -150,22 +158,32 @@ def _merge(a: Column, b: Column) -> Column:
     return Column(times, np.concatenate([a.values, b.values]), offsets)
 
 
-def _views(chunks) -> list[dict[str, str]]:
-    """Kind ("3D", "TimeSeries", ...), name and origin of every view in a blueprint."""
+def _views(chunks) -> tuple[list[dict], dict]:
+    """Kind ("3D", "TimeSeries", ...), name, origin and time axis (`time_range`: the view range
+    of a time series, {"start": None, "end": None} when it shows the whole timeline) of every
+    view in a blueprint, and the time panel's settings."""
     fields = {"ViewBlueprint:class_identifier": "kind", "ViewBlueprint:display_name": "name",
               "ViewBlueprint:space_origin": "origin"}
-    views = []
+    by_path: dict[str, dict] = {}
     for chunk in chunks:
         rb = chunk.to_record_batch()
-        if "ViewBlueprint:class_identifier" not in rb.schema.names:
-            continue
-        view = {}
-        for col, key in fields.items():
-            if col in rb.schema.names:
+        store = by_path.setdefault(chunk.entity_path, {})
+        for col in rb.schema.names:
+            if ":" in col:
                 v = rb.column(col)[rb.num_rows - 1].as_py()
-                view[key] = v[0] if isinstance(v, list) and v else v
+                store[col] = v[0] if isinstance(v, list) and len(v) == 1 else v
+    views = []
+    for path, comps in by_path.items():
+        if "ViewBlueprint:class_identifier" not in comps:
+            continue
+        view = {key: comps[col] for col, key in fields.items() if col in comps}
+        axis = by_path.get(f"{path}/TimeAxis", {})
+        if "TimeAxis:view_range" in axis:
+            view["time_range"] = axis["TimeAxis:view_range"]
         views.append(view)
-    return sorted(views, key=lambda v: (str(v.get("origin")), str(v.get("name"))))
+    panel = {k.split(":", 1)[1]: v for k, v in by_path.get("/time_panel", {}).items()
+             if k.startswith("TimePanelBlueprint:")}
+    return sorted(views, key=lambda v: (str(v.get("origin")), str(v.get("name")))), panel
 
 
 def read_recording(path) -> Recording:
@@ -198,13 +216,17 @@ def read_recording(path) -> Recording:
             for name in comps:
                 store[name] = rb.column(name)[rb.num_rows - 1].as_py()
             continue
+        for name in chunk.timeline_names:
+            typ = rb.column(name).type
+            rec.timelines[name] = ("duration" if pa.types.is_duration(typ) else
+                                   "timestamp" if pa.types.is_timestamp(typ) else "sequence")
         times = _times(rb, chunk.timeline_names)
         for name in comps:
             values, offsets = _to_numpy(rb.column(name))
             col = Column(times, values, offsets)
             prev = rec.temporal.setdefault(entity, {}).get(name)
             rec.temporal[entity][name] = col if prev is None else _merge(prev, col)
-    rec.views = _views(blueprint_chunks)
+    rec.views, rec.time_panel = _views(blueprint_chunks)
     for comps in rec.temporal.values():  # chunks may arrive out of order: sort rows by sim_time
         for name, col in comps.items():
             key = "sim_time" if "sim_time" in col.times else next(iter(col.times), None)
