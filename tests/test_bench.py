@@ -3,6 +3,7 @@ engine, and a tiny run has the documented structure with velocities that agree w
 No timing is asserted: speed is what the benchmark prints, not what the tests check."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -98,6 +99,8 @@ def test_tiny_run_table(tiny):
     for needle in ("engine, all cores", "engine, one core", "LSODA, Python loop", "speedup per swimmer",
                    "max |v_engine - v_LSODA|", "scaling with N", "excluded"):
         assert needle in text
+    # the report speaks to a user: no acceptance wording
+    assert not re.search(r"\btarget\b|MISSES|acceptance", text), text
 
 
 def test_cli_json_and_save(capsys, tmp_path):

@@ -60,9 +60,13 @@ def test_invalid_scenario_exits_2_before_any_work(tmp_path):
 def test_validate_list_version_help():
     r = run_cli("validate", str(SC / "swarm-1000.toml"))
     assert r.returncode == 0 and "1000 swimmers" in r.stdout
+    r = run_cli("validate", str(SC / "paper-triangle-optimum.toml"))
+    assert r.returncode == 0 and "1 swimmer in" in r.stdout  # not "1 swimmers"
     r = run_cli("list")
-    assert r.returncode == 0 and "scenarios/paper-triangle-optimum.toml" in r.stdout
-    assert len(r.stdout.strip().splitlines()) == len(list(SC.glob("*.toml")))
+    assert r.returncode == 0 and len(r.stdout.strip().splitlines()) == len(list(SC.glob("*.toml")))
+    assert "swarm run NAME" in r.stderr
+    names = [line.split()[0] for line in r.stdout.strip().splitlines()]
+    assert sorted(names) == sorted(f.stem for f in SC.glob("*.toml"))
     assert run_cli("--version").stdout.startswith("swarm ")
     for cmd in ("run", "validate", "list"):
         assert run_cli(cmd, "--help").returncode == 0

@@ -49,19 +49,19 @@ def format_report(rep: dict) -> str:
              f"{ls['cores_used']:.2f}", _status(ls["status"])]]
     lines += _table(["run", "swimmers", "threads", "wall s", "ms/swimmer", "swimmer-cycles/s", "cycles/swimmer",
                      "cores used", "status"], rows)
-    verdict = "meets" if sp["meets_target"] else "MISSES"
     lines += [
         "",
         f"LSODA per swimmer: {_ms(ls['swimmer_s_min'])} / {_ms(ls['swimmer_s_median'])} / "
         f"{_ms(ls['swimmer_s_max'])} ms (min / median / max), {ls['mean_nfev']:.0f} RHS calls on average; "
         f"engine {eng['mean_steps']:.0f} steps on average",
-        f"speedup per swimmer: {sp['per_swimmer']:.1f}x on all cores ({eng['threads']} threads; {verdict} the "
-        f"{sp['target']:g}x target), {sp['per_swimmer_one_core']:.1f}x on one core against LSODA on one core",
+        f"speedup per swimmer: {sp['per_swimmer']:.1f}x on all cores ({eng['threads']} threads; "
+        f"{'at least' if sp['meets_target'] else 'below'} {sp['target']:g}x), "
+        f"{sp['per_swimmer_one_core']:.1f}x on one core against LSODA on one core",
         f"speedup in swimmer-cycles/s: {sp['swimmer_cycles_per_s']:.1f}x on all cores",
         f"all cores vs one core: {rep['parallel_speedup']:.2f}x with {eng['threads']} threads",
         f"agreement on the {ag['swimmers']} LSODA swimmers: max |v_engine - v_LSODA| = "
-        f"{ag['max_abs_velocity_diff']:.2e} (swimmer {ag['worst_swimmer']}; target < {ag['target']:g}: "
-        f"{'ok' if ag['ok'] else 'FAILED'}), mean {ag['mean_abs_velocity_diff']:.2e}, "
+        f"{ag['max_abs_velocity_diff']:.2e} (swimmer {ag['worst_swimmer']}; "
+        f"{'within' if ag['ok'] else 'NOT within'} {ag['target']:g}), mean {ag['mean_abs_velocity_diff']:.2e}, "
         f"{ag['status_mismatches']} status mismatches, same cycle count on {ag['same_cycles']}",
         f"error against a tight reference (engine at tol x {ag['reference_tol_factor']:g}): engine "
         f"{ag['engine_max_error']:.2e}, LSODA {ag['lsoda_max_error']:.2e} (max over the subset)",

@@ -21,6 +21,7 @@ def _common(p, scenario: bool, rrd: bool = True):
     if scenario:
         add_set(p, "--set analysis.resolution=32")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
+    p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
     p.add_argument("--out", metavar="DIR", help="directory for the default output names (default: out)")
     p.add_argument("--png", metavar="FILE", help="figure path ('-' for none)")
     p.add_argument("--csv", metavar="FILE", help="table path ('-' for none)")
@@ -31,7 +32,7 @@ def _common(p, scenario: bool, rrd: bool = True):
 def register(sub):
     p = sub.add_parser("analyze", help="bifurcations, phase diagrams and configuration-space curvature",
                        description="The paper's analyses: two-sphere bifurcations (Figs. 2, 3), the phase diagram "
-                       "of the displacement per cycle and the configuration-space curvature (Fig. 4).")
+                       "of the displacement per cycle and the configuration-space curvature (Fig. 3b).")
     asub = p.add_subparsers(dest="analysis", metavar="ANALYSIS")
     p.set_defaults(func=lambda args: (p.print_help(sys.stderr), 2)[1])
 
@@ -77,6 +78,14 @@ def register(sub):
     cu.set_defaults(func=curvature_main)
 
 
+def _quiet(msg: str):
+    pass
+
+
+def _log(args):
+    return _quiet if args.no_progress else wf._say
+
+
 def _scenario(args):
     return load(args.scenario, args.overrides) if args.scenario else None
 
@@ -92,8 +101,9 @@ def phase_main(args) -> int:
     a = wf.phase_diagram(sc, resolution=counts(args.resolution, "--resolution"),
                          c_ratio=interval(args.c_ratio, "--c-ratio"), l_ratio=interval(args.l_ratio, "--l-ratio"),
                          l2=args.l2, c2=args.c2, samples=count(args.samples, "--samples", 3),
-                         device=args.device, threads=count(args.threads, "--threads", 1))
-    a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
+                         device=args.device, threads=count(args.threads, "--threads", 1),
+                         progress=False if args.no_progress else None, log=_log(args))
+    a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd, log=_log(args))
     return emit(args, a)
 
 
@@ -102,6 +112,6 @@ def curvature_main(args) -> int:
     swimmers = [("swimmer " + text, numbers(text, (4, 6), f"--swimmer[{k}]")) for k, text in enumerate(args.swimmer)]
     a = wf.curvature(sc, swimmers=swimmers, points=count(args.points, "--points"),
                      x12=interval(args.x12, "--x12", 2.0), x23=interval(args.x23, "--x23", 2.0),
-                     max_loops=count(args.max_loops, "--max-loops", 1), order=args.order)
+                     max_loops=count(args.max_loops, "--max-loops", 1), order=args.order, log=_log(args))
     a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
     return emit(args, a)

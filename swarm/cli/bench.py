@@ -2,7 +2,7 @@
 
 The table (or with --json one JSON object) goes to stdout, progress to stderr. The exit
 code is 1 when the engine and LSODA disagree (a velocity difference of 1e-4 or more, or a
-different status) and 0 otherwise; the speed target is reported, never enforced."""
+different status) and 0 otherwise; the speed-up is reported, never enforced."""
 
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def register(sub):
     p.add_argument("--order", type=int, choices=(0, 1, 3, 4, 6), default=6, help="hydrodynamic order (default 6)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--save", metavar="PATH", help="also write the JSON report to PATH (atomically)")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--no-progress", "--quiet", dest="quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=func)
     return p
 

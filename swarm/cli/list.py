@@ -2,13 +2,16 @@
 
 
 def register(sub):
-    p = sub.add_parser("list", help="list the shipped scenarios", description="List the scenarios shipped in "
-                       "scenarios/ with their one-line descriptions.")
+    p = sub.add_parser("list", help="list the shipped scenarios", description="List the shipped scenarios "
+                       "with their one-line descriptions; run one by name from any directory: swarm run NAME.")
     p.set_defaults(func=main)
 
 
 def main(args) -> int:
-    from ..workflows.scenarios import shipped_text
+    import sys
+
+    from ..workflows.scenarios import shipped_hint, shipped_text
 
     print(shipped_text())
+    print(shipped_hint(), file=sys.stderr)
     return 0

@@ -9,6 +9,11 @@ their widest cell; lines carry no trailing blanks. CSV numbers keep full precisi
 from __future__ import annotations
 
 
+def plural(n: int, noun: str) -> str:
+    """'1 swimmer', '2 swimmers'."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def text_table(header: list[str], rows: list[list[str]], *, right: bool = False, rule: bool = False) -> list[str]:
     """Lines of an aligned table: every column left-aligned, or with `right` every column
     but the first right-aligned (numbers); `rule` draws a dashed line under the header."""

@@ -113,8 +113,11 @@ def loads(text: str, overrides=(), path: Path | None = None) -> Scenario:
 
 
 def load(path, overrides=()) -> Scenario:
-    """Read and validate a scenario file."""
+    """Read and validate a scenario file (a path, or the name of a shipped scenario:
+    `paper-triangle-optimum` or `paper-triangle-optimum.toml`, as `swarm list` shows them)."""
     p = Path(path)
+    if not p.exists():
+        p = shipped_path(str(path)) or p
     if not p.is_file():
         raise ScenarioError(f"{path}: no such scenario file")
     return loads(p.read_text(), overrides, p)
@@ -133,6 +136,14 @@ def write_scenario(path, data: dict, header: str = "") -> Path:
     return Path(path)
 
 
+def shipped_path(name: str) -> Path | None:
+    """The shipped scenario called `name` (with or without .toml), if there is one."""
+    if not name or "/" in name or "\\" in name:
+        return None
+    f = shipped_dir() / (name if name.endswith(".toml") else f"{name}.toml")
+    return f if f.is_file() else None
+
+
 def shipped_dir() -> Path:
     """Where the shipped scenarios live (the repository's scenarios/ or the installed copy)."""
     here = Path(__file__).resolve().parents[2] / "scenarios"
@@ -141,5 +152,5 @@ def shipped_dir() -> Path:
     return Path(importlib.import_module("swarm.scenarios").__path__[0])
 
 
-__all__ = ["Group", "OutputSpec", "RunSpec", "Scenario", "dumps", "from_dict", "load", "loads",
+__all__ = ["Group", "OutputSpec", "RunSpec", "Scenario", "dumps", "from_dict", "load", "loads", "shipped_path",
            "shipped_dir", "write_scenario"]

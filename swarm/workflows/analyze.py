@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
+from ..outputs.tables import plural
 from ..solve import DEFAULT_SETTINGS, Settings
 
 DEFAULT_BETAS = (0.15, 0.25, 0.3)
@@ -198,7 +199,8 @@ class PhaseDiagramAnalysis:
     def text(self) -> str:
         s = self.to_json()
         g = s["grid"]
-        lines = [f"phase diagram {s['scenario']}: {g['swimmers']} swimmers, c1/c2 in [{g['c_ratio'][0]:g}, "
+        of = "" if s["scenario"] == "phase-diagram" else f" of {s['scenario']}"
+        lines = [f"phase diagram{of}: {plural(g['swimmers'], 'swimmer')}, c1/c2 in [{g['c_ratio'][0]:g}, "
                  f"{g['c_ratio'][1]:g}] x {g['c_ratio'][2]}, l1/l2 in [{g['l_ratio'][0]:g}, {g['l_ratio'][1]:g}] x "
                  f"{g['l_ratio'][2]}; {s['elapsed_s']:.1f} s"]
         for kind in ("max", "min"):
@@ -257,7 +259,7 @@ def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio
     resolve_device(settings.device)  # a missing device fails before any work
     name, stem = _stem(sc, "phase-diagram")
     n = population.size if population is not None else resolution[0] * resolution[1]
-    log(f"phase diagram: {n} swimmers, field {field.kind} (period {field.period:g}), order {settings.order}, "
+    log(f"phase diagram: {plural(n, 'swimmer')}, field {field.kind} (period {field.period:g}), order {settings.order}, "
         f"tol {settings.atol:g}")
     pd = phase.phase_diagram(resolution or 64, c_range or phase.DEFAULT_C_RANGE, l_range or phase.DEFAULT_L_RANGE,
                              **base, population=population, field=field, samples=samples, settings=settings,
@@ -320,7 +322,8 @@ class CurvatureAnalysis:
     def text(self) -> str:
         c = self.cmap
         x12, x23 = (float(c.x12[0]), float(c.x12[-1])), (float(c.x23[0]), float(c.x23[-1]))
-        lines = [f"curvature {self.name}: f on {c.x12.size} x {c.x23.size} over x12 in [{x12[0]:.3g}, {x12[1]:.3g}], "
+        of = "" if self.name == "curvature" else f" of {self.name}"
+        lines = [f"curvature{of}: f on {c.x12.size} x {c.x23.size} over x12 in [{x12[0]:.3g}, {x12[1]:.3g}], "
                  f"x23 in [{x23[0]:.3g}, {x23[1]:.3g}]: f from {c.f.min():.3g} to {c.f.max():.3g} per a; "
                  f"{self.elapsed_s:.1f} s"]
         for s in self.swimmers:
@@ -364,7 +367,7 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
     if field.period is None:
         raise ScenarioError("field: loops need a periodic field")
     name, stem = _stem(sc, "curvature")
-    log(f"curvature: loops of {pop.size} swimmers under {field.kind} (period {field.period:g}), "
+    log(f"curvature: loops of {plural(pop.size, 'swimmer')} under {field.kind} (period {field.period:g}), "
         f"order {settings.order}")
     unsafe = bool(getattr(sc, "allow_unsafe", False))
     cyc = periodic_cycles(pop, field, 2001, settings=settings, progress=False, allow_unsafe=unsafe)

@@ -18,7 +18,7 @@ import numpy as np
 from ..engine import SteadyState, Trajectory, simulate, steady_state
 from ..groups import named_slices, proportional, regroup
 from ..outputs.io import write_json
-from ..outputs.tables import text_table, write_csv
+from ..outputs.tables import plural, text_table, write_csv
 from ..population import PARAMS
 from ..scenario import Scenario
 from ..solve import Settings
@@ -204,7 +204,7 @@ def summary_text(result: RunResult) -> str:
     head = f"scenario {sc.name}: {result.mode}, field {sc.field.kind}"
     if period:
         head += f", period {_fmt(period)} ({_fmt(float(units.frequency_hz(period)), 4)} Hz)"
-    out = [head + f", {sc.population.size} swimmers, {result.elapsed_s:.2f} s"]
+    out = [head + f", {plural(sc.population.size, 'swimmer')}, {result.elapsed_s:.2f} s"]
     steady = result.steady is not None
     cols = ["group", "count"] + (["velocity", "um/s"] if steady else []) + ["displacement", "um", "statuses"]
     table = []

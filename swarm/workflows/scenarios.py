@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import tomllib
 
-from ..outputs.tables import text_table
+from ..outputs.tables import plural, text_table
 
 
 def shipped_scenarios() -> list[tuple[str, str]]:
-    """(scenarios/NAME.toml, first line of its description) of every shipped scenario."""
+    """(NAME, first line of its description) of every shipped scenario: `swarm run NAME` (or
+    validate, design, ...) finds it from any directory."""
     from ..scenario import shipped_dir
 
     rows = []
@@ -18,7 +19,7 @@ def shipped_scenarios() -> list[tuple[str, str]]:
             meta = tomllib.loads(f.read_text()).get("scenario", {})
         except tomllib.TOMLDecodeError:
             meta = {"description": "(not valid TOML)"}
-        rows.append((f"scenarios/{f.name}", meta.get("description", "").split("\n")[0]))
+        rows.append((f.stem, meta.get("description", "").split("\n")[0]))
     return rows
 
 
@@ -27,10 +28,17 @@ def shipped_text() -> str:
     return "\n".join(text_table(["scenario", "description"], rows)[1:])  # no header line, as before
 
 
+def shipped_hint() -> str:
+    """Where the shipped scenarios are and how to run one (for stderr, beside the list)."""
+    from ..scenario import shipped_dir
+
+    return f"run one by name from any directory: swarm run NAME (files in {shipped_dir()})"
+
+
 def validation_text(sc, path) -> str:
     """One line: the scenario checked, its swimmers and groups, field, run mode and sections."""
     n = 0 if sc.population is None else sc.population.size
     groups = ", ".join(f"{g.name} ({g.count})" for g in sc.groups) or "none"
     fld = "none" if sc.field is None else f"{sc.field.kind}, period {sc.field.period}"
     extra = (", sections: " + ", ".join(sc.sections)) if sc.sections else ""
-    return f"{path}: ok: scenario {sc.name!r}, {n} swimmers in groups {groups}; field {fld}; mode {sc.run.mode}{extra}"
+    return f"{path}: ok: scenario {sc.name!r}, {plural(n, 'swimmer')} in groups {groups}; field {fld}; mode {sc.run.mode}{extra}"

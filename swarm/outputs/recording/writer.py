@@ -14,6 +14,7 @@ import rerun as rr
 from ...model import shape
 from ...status import Status, status_counts, status_labels
 from .. import figure_style, palette
+from ..tables import plural
 from . import blueprint
 from .layout import (DEFAULT_MAX_SAMPLES, DEFAULT_MAX_SWIMMERS, clean_positions, lay_out, resolve_groups,
                      select_samples, select_swimmers)
@@ -288,10 +289,6 @@ def _version() -> str:
     return __version__
 
 
-def _count(n: int, what: str) -> str:
-    return f"{n} {what}" if n == 1 else f"{n} {what}s"
-
-
 def _run_text(info, every, status, steady, units, field) -> str:
     f = field.describe()
     params = ", ".join(f"{k} = {v:g}" for k, v in f.items()
@@ -303,9 +300,9 @@ def _run_text(info, every, status, steady, units, field) -> str:
              "", f"**time** t = {info['t_start']:.6g} ... {info['t_end']:.6g} τ (dimensionless; timeline "
              f"`{info['timeline']}`), {info['t_start'] * units.tau:.4g} ... {info['t_end'] * units.tau:.4g} s "
              f"(timeline `physical_time`); τ = {units.tau:.4g} s",
-             "", f"**logged** {info['logged']} of {_count(info['population'], 'swimmer')}"
+             "", f"**logged** {info['logged']} of {plural(info['population'], 'swimmer')}"
              + (f" ({logged_groups} of {len(every)} groups)" if logged_groups < len(every) else "")
-             + f", {info['samples_logged']} of {_count(info['samples_total'], 'sample')}"
+             + f", {info['samples_logged']} of {plural(info['samples_total'], 'sample')}"
              + (f" (one in {info['stride']})" if info["stride"] > 1 else ""), "",
              "| group | swimmers | logged | status |" + (" mean velocity (µm/s) |" if steady is not None else ""),
              "|---|---|---|---|" + ("---|" if steady is not None else "")]

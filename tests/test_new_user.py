@@ -1,0 +1,75 @@
+"""What a new user meets on the command line and in the README: shipped scenarios by name from
+any directory, --no-progress on every command, plain wording, and a README API session that
+prints what it says."""
+
+import contextlib
+import doctest
+import io
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from swarm.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def swarm_in(cwd, *args):
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.run([sys.executable, "-m", "swarm", *args], cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=600)
+
+
+def call(*argv) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = main(list(argv))
+        except SystemExit as e:  # --help
+            rc = e.code
+    return rc, out.getvalue(), err.getvalue()
+
+
+def test_shipped_scenarios_by_name_from_any_directory(tmp_path):
+    r = swarm_in(tmp_path, "list")
+    assert r.returncode == 0
+    names = [line.split()[0] for line in r.stdout.strip().splitlines()]
+    assert "paper-triangle-optimum" in names and not any("/" in n for n in names)
+    r = swarm_in(tmp_path, "validate", "paper-triangle-optimum")
+    assert r.returncode == 0 and "1 swimmer in groups" in r.stdout, r.stderr
+    r = swarm_in(tmp_path, "run", "paper-triangle-optimum", "--no-progress", "--out", str(tmp_path / "o"), "--json")
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "o" / "paper-triangle-optimum.rrd").is_file()
+
+
+@pytest.mark.parametrize("command", [["run"], ["design"], ["optimize"], ["analyze", "phase-diagram"],
+                                     ["analyze", "curvature"], ["analyze", "bifurcation"], ["bench"]])
+def test_every_command_takes_no_progress(command):
+    rc, out, _ = call(*command, "--help")
+    assert rc == 0 and "--no-progress" in out
+
+
+def test_analyze_words(tmp_path):
+    rc, out, err = call("analyze", "phase-diagram", "--resolution", "3", "--no-progress", "--out", str(tmp_path),
+                        "--png", "-", "--rrd", "-")
+    assert rc == 0
+    assert out.startswith("phase diagram: 9 swimmers, ") and "phase diagram phase-diagram" not in out
+    assert err == ""  # --no-progress: nothing on stderr
+    rc, out, _ = call("analyze", "--help")
+    assert "Fig. 3b" in out and "Fig. 4" not in out  # the README's figure numbers
+
+
+def test_readme_api_session_prints_what_it_says():
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
+    block = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    assert block.lstrip().startswith(">>> ")
+    test = doctest.DocTestParser().get_doctest(block, {}, "README Python API", "README.md", 0)
+    assert len(test.examples) >= 10 and sum(bool(e.want) for e in test.examples) >= 6
+    runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
+    result = runner.run(test, out=lambda s: None)
+    assert result.failed == 0, f"{result.failed} of {result.attempted} README examples differ"
