@@ -73,3 +73,31 @@ def test_readme_api_session_prints_what_it_says():
     runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
     result = runner.run(test, out=lambda s: None)
     assert result.failed == 0, f"{result.failed} of {result.attempted} README examples differ"
+
+
+def test_first_run_says_it_compiles(tmp_path, capfd):
+    """The first run waits for Warp to compile the kernels: one line says so, later runs say nothing."""
+    import warp as wp
+
+    import swarm
+    from swarm.engine import launch
+    from swarm.kernels import runs
+
+    swarm.steady_state(swarm.Population(l1=13.2, l2=17.0, c1=8.1, c2=9.8), swarm.Triangle(1.02, 0.55, 0.59),
+                       progress=False)  # now in Warp's cache
+    kernel = next(getattr(runs, n) for n in dir(runs) if isinstance(getattr(runs, n), wp.Kernel))
+    capfd.readouterr()
+    saved_cache, saved_seen = wp.config.kernel_cache_dir, set(launch._announced)
+    try:
+        launch._announced.clear()
+        assert not launch.announce_compile(kernel, "cpu")  # cached: silent
+        wp.config.kernel_cache_dir = str(tmp_path)  # a fresh install: nothing cached
+        launch._announced.clear()
+        assert launch.announce_compile(kernel, "cpu")
+        assert not launch.announce_compile(kernel, "cpu")  # once
+    finally:
+        wp.config.kernel_cache_dir = saved_cache
+        launch._announced.clear()
+        launch._announced.update(saved_seen)
+    err = capfd.readouterr().err
+    assert err.count("compiling kernels (first run only") == 1

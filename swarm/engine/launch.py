@@ -19,6 +19,7 @@ from ..solve import Settings
 
 wp.config.log_level = wp.LOG_WARNING
 _initialized = False
+_announced: set = set()
 _NO_DRIVER = "Could not find or load the NVIDIA CUDA driver"
 
 
@@ -45,6 +46,23 @@ def init():
             if _NO_DRIVER not in line:
                 print(line, file=sys.stderr)
     _initialized = True
+
+
+def announce_compile(kernel, device: str = "cpu") -> bool:
+    """Say once, on stderr, why the first launch waits: Warp compiles a kernel module whose
+    binary is not in its cache yet (after installing or changing swarm). True if it said so."""
+    try:
+        block = 1 if str(device).startswith("cpu") else kernel.module.options.get("block_dim")  # as wp.launch
+        ident = kernel.module.get_module_identifier(block)
+    except Exception:  # an unknown Warp version: say nothing rather than fail
+        return False
+    if ident in _announced:
+        return False
+    _announced.add(ident)
+    if os.path.isdir(os.path.join(wp.config.kernel_cache_dir, ident)):
+        return False
+    print("compiling kernels (first run only; later runs load them from Warp's cache)", file=sys.stderr, flush=True)
+    return True
 
 
 def resolve_device(device: str | None = None) -> str:
@@ -167,6 +185,8 @@ def launch_sharded(kernel, population: Population, fields: list[Field], settings
             results[name][tuple(idx)] = outs[name].numpy()
         return m
 
+    if progress is not False:
+        announce_compile(kernel, device)
     spans = shards(n, device, threads, shard_size)
     bar = Progress(n, desc, progress)
     try:
