@@ -101,3 +101,14 @@ def test_first_run_says_it_compiles(tmp_path, capfd):
         launch._announced.update(saved_seen)
     err = capfd.readouterr().err
     assert err.count("compiling kernels (first run only") == 1
+
+
+def test_design_says_each_verification_round_and_which_criterion_was_met(tmp_path):
+    rc, out, err = call("design", str(ROOT / "scenarios" / "design-paper-pair.toml"), "--out", str(tmp_path))
+    assert rc == 0
+    assert re.search(r"verification round 1 of at most \d+: simulating \d+ candidate schedule\(s\) on 2 swimmer", err)
+    assert "verification round 1: within tolerance (group means)" in err
+    assert "OK (group means): in round 1 the mean displacement of every targeted group is within tolerance" in out
+    rc, out, err = call("design", str(ROOT / "scenarios" / "design-paper-pair.toml"), "--out", str(tmp_path),
+                        "--no-progress")
+    assert rc == 0 and "verification round" not in err

@@ -99,6 +99,7 @@ class DesignResult:
     displacement: np.ndarray | None = None  # (N,) per swimmer in the chosen round
     status: np.ndarray | None = None
     stopped: str = ""  # why re-planning ended early, if it did
+    criterion: str = "mean"  # what "within tolerance" was judged on: group means, or every swimmer
 
     @property
     def final(self) -> Round:
@@ -209,26 +210,38 @@ class _Loop:
         return kinds, cands, why
 
 
-def design(population, matrix: AddressingMatrix, spec: DesignSpec, **run) -> DesignResult:
+def design(population, matrix: AddressingMatrix, spec: DesignSpec, log=None, **run) -> DesignResult:
     """Plan, verify and re-plan (module docstring). `run`: solver, device, threads, ...
-    passed to the simulations."""
+    passed to the simulations; `log(message)` hears of every verification round."""
+    say = log or (lambda msg: None)
     loop = _Loop(population, matrix, spec, run)
     p0 = loop.plan(loop.rows.T)
     first = orderings(p0.counts, spec.order, lib=loop.lib)
-    loop.simulate(["plan"] * len(first), first, search=True)
+
+    def verify(kinds, cands, search):
+        n = len(loop.rounds) + 1
+        say(f"verification round {n} of at most {spec.max_rounds}: simulating {len(cands)} candidate "
+            f"schedule(s) on {population.size} swimmer(s)")
+        loop.simulate(kinds, cands, search=search)
+        r = loop.rounds[-1]
+        say(f"verification round {n}: {'within' if r.within else 'outside'} tolerance "
+            f"({'group means' if spec.criterion == 'mean' else 'every swimmer'})")
+
+    verify(["plan"] * len(first), first, True)
     stopped = ""
     while not loop.rounds[-1].within and len(loop.rounds) < spec.max_rounds:
         kinds, cands, why = loop.candidates()
         if not cands:
             stopped = "re-planning found no candidate: " + " | ".join(why)
             break
-        loop.simulate(kinds, cands, search=False)
+        verify(kinds, cands, False)
     best = next((i for i, r in enumerate(loop.rounds) if r.within), None)
     if best is None:
         best = int(np.argmin(loop.scores))
     o = loop.outcomes[best]
     out = DesignResult(dict(spec.targets), {k: spec.band(k) for k in spec.targets}, loop.rounds, best,
-                       p0.feasible, displacement=o.displacement, status=o.status, stopped=stopped)
+                       p0.feasible, displacement=o.displacement, status=o.status, stopped=stopped,
+                       criterion=spec.criterion)
     if not p0.feasible:
         out.reasons = p0.reasons
         pred = loop.gD @ p0.counts

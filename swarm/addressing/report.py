@@ -67,7 +67,13 @@ def rounds_text(r: DesignResult) -> list[str]:
         if r.stopped:
             out.append("  " + r.stopped)
     else:
-        out.append(f"OK: round {r.final.index} meets every target within tolerance in time {_f(r.final.duration, 5)}")
+        if r.criterion == "mean":
+            out.append(f"OK (group means): in round {r.final.index} the mean displacement of every targeted group "
+                       f"is within tolerance, in time {_f(r.final.duration, 5)}; single swimmers may lie outside "
+                       "their band (criterion = \"every\" asks it of each swimmer)")
+        else:
+            out.append(f"OK (every swimmer): in round {r.final.index} every swimmer of every targeted group is "
+                       f"within tolerance, in time {_f(r.final.duration, 5)}")
     return out
 
 

@@ -8,6 +8,7 @@ t = 0, run for one period of the schedule: cycles = 1) is written, read back and
 from __future__ import annotations
 
 import copy
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -125,6 +126,10 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, ou
     return data
 
 
+def _say(msg: str):
+    print(f"swarm design: {msg}", file=sys.stderr, flush=True)
+
+
 def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = None, progress: bool | None = None,
                write: bool = True) -> DesignRun:
     """Run the [design] section of `sc`: matrix, plan, verification rounds, designed
@@ -145,7 +150,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         centers = Population(*[[float(getattr(pop, k)[g.slice].mean()) for g in sc.groups] for k in PARAMS])
         nominal = addressing_matrix(centers, [(g.name, slice(i, i + 1)) for i, g in enumerate(sc.groups)],
                                     spec.library, progress=False, **common)
-    result = design(sc.population, matrix, spec, **common)
+    result = design(sc.population, matrix, spec, log=None if progress is False else _say, **common)
     paths = output_paths(sc, spec, out_dir)
     out_name = Path(paths["scenario_file"]).stem
     data = designed_scenario(sc, spec, result, spec.library, out_name)
