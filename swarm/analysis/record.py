@@ -80,7 +80,7 @@ def diagram_geometry(pd) -> tuple[float, tuple[float, float, float, float]]:
     lw = float(pd.l_ratio[-1] - pd.l_ratio[0]) or 1.0
     sy = cw / lw
     y0, y1 = pd.l_ratio[0] * sy, pd.l_ratio[-1] * sy
-    return sy, (pd.c_ratio[0] - 0.12 * cw, pd.c_ratio[-1] + 0.22 * cw, y0 - 0.12 * cw, y1 + 0.1 * cw)
+    return sy, (pd.c_ratio[0] - 0.12 * cw, pd.c_ratio[-1] + 0.22 * cw, y0 - 0.24 * cw, y1 + 0.1 * cw)
 
 
 def log_phase_diagram(rec, pd):
@@ -106,10 +106,14 @@ def log_phase_diagram(rec, pd):
                       "Δx2 per cycle (a)", x=xe[-1] + 0.05 * cw, y0=ye[0] * sy, y1=ye[-1] * sy, width=0.04 * cw)
     reps = pd.representatives()
     names = list(reps)
-    if names:
+    if names:  # the representatives (their cycles play in the other views), named in a legend below
+        colors = [palette.REGIMES.get(k, palette.AXES) for k in names]
         maps.log_markers(rec, f"{DIAGRAM}/regimes", [(reps[k]["c_ratio"], reps[k]["l_ratio"] * sy) for k in names],
-                         [palette.REGIMES.get(k, palette.AXES) for k in names],
-                         names, radius=0.018 * cw, z=0.002)
+                         colors, [f"{k}: Δx2 = {reps[k]['displacement']:.3g}" for k in names], radius=0.018 * cw,
+                         z=0.002, show_labels=False)
+        below = ye[0] * sy - 0.18 * cw  # under the c1/c2 axis name
+        maps.log_markers(rec, f"{DIAGRAM}/legend", [(xe[0] + (0.05 + 0.42 * i) * cw, below) for i in range(len(names))],
+                         colors, names, radius=0.018 * cw, z=0.002)
 
 
 def diagram_view(pd):

@@ -50,7 +50,7 @@ def log_frame(rec, entity: str, xlim, ylim, xlabel: str, ylabel: str, *, z: floa
     text = [f"{v:.3g}" for v in xt] + [f"{v:.3g}" for v in yt]
     rec.log(f"{entity}/ticks", rr.Points3D(pts, radii=LABEL_RADIUS, labels=text, colors=[palette.AXES],
                                            show_labels=True), static=True)
-    rec.log(f"{entity}/names", rr.Points3D([[(x0 + x1) / 2, y0 - 0.09 * span, z], [x0 - 0.06 * span, y1 + 0.05 * span, z]],
+    rec.log(f"{entity}/names", rr.Points3D([[(x0 + x1) / 2, y0 - 0.1 * span, z], [x0 - 0.06 * span, y1 + 0.05 * span, z]],
                                            radii=LABEL_RADIUS, labels=[xlabel, ylabel], colors=[palette.AXES],
                                            show_labels=True), static=True)
 
@@ -73,6 +73,7 @@ def log_colorbar(rec, entity: str, cmap: str, values, norm, label: str, *, x: fl
                                           colors=[palette.AXES], show_labels=True), static=True)
 
 
-def log_markers(rec, entity: str, points, colors, labels, *, radius: float, z: float = 0.0):
+def log_markers(rec, entity: str, points, colors, labels, *, radius: float, z: float = 0.0,
+                show_labels: bool = True):
     rec.log(entity, rr.Points3D([[px, py, z] for px, py in points], radii=radius, colors=colors, labels=labels,
-                                show_labels=True), static=True)
+                                show_labels=show_labels), static=True)
