@@ -40,7 +40,7 @@ def test_analysis_results_have_the_uniform_interface(tmp_path):
     assert files == {"table": str(tmp_path / "curvature.csv")}
     js = json.loads(json.dumps(cu.to_json(), default=float))
     assert js["swimmers"][0]["label"] == "full" and js["files"] == files
-    assert cu.text().startswith("curvature curvature: f on 12 x 12")
+    assert cu.text().startswith("curvature: f on 12 x 12")  # the default name is not repeated
 
 
 def test_analysis_options_fill_what_the_scenario_leaves_open(tmp_path):
