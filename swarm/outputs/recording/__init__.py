@@ -5,11 +5,15 @@
     rec = read_recording("out/run.rrd")
     t, x = rec.beads("A")          # logged times and bead positions (T, n, 3)
 
-A recording holds two timelines (`sim_time`, dimensionless; `physical_time`, seconds), each
+A recording is titled by its command and scenario and holds two timelines (`t [tau/N]`,
+dimensionless time as a sequence of ticks of 1/N tau; `physical_time`, seconds: see
+recording.timelines), the exact sample times (/run/time; read back as `sim_time`), each
 logged swimmer as three beads and two springs in lanes (/world), the field h(t)
 (/plots/field), displacements (/plots/displacement), configuration-space loops (/config),
 swimmer tables (/swimmers/<group>), run information (/run, /run/info) and the scenario text
-(/scenario), plus a default blueprint that lays these out.
+(/scenario), plus a default blueprint that lays these out. Every .rrd of swarm is opened by
+recording.stream.open_stream; commands add their own entities and views (design: the matrix;
+analyze: the phase diagram, the curvature map; optimize: its generations).
 """
 
 from .layout import DEFAULT_MAX_SAMPLES, DEFAULT_MAX_SWIMMERS
