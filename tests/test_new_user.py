@@ -109,6 +109,9 @@ def test_design_says_each_verification_round_and_which_criterion_was_met(tmp_pat
     assert re.search(r"verification round 1 of at most \d+: simulating \d+ candidate schedule\(s\) on 2 swimmer", err)
     assert "verification round 1: within tolerance (group means)" in err
     assert "OK (group means): in round 1 the mean displacement of every targeted group is within tolerance" in out
+    from swarm.outputs.recording import read_recording
+
+    assert read_recording(tmp_path / "design-paper-pair-design.rrd").title == "swarm design design-paper-pair"
     rc, out, err = call("design", str(ROOT / "scenarios" / "design-paper-pair.toml"), "--out", str(tmp_path),
                         "--no-progress")
     assert rc == 0 and "verification round" not in err

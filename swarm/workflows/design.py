@@ -181,7 +181,7 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
     limit = rr_.scenario.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     write_run_outputs(rr_, {"recording": paths["recording"]}, limit,
                       extra_log=lambda rec: log_design(rec, d.matrix, d.text(), png), extra_views=design_views(),
-                      command="design")
+                      command="design", title_name=d.scenario.name)
     written["recording"] = paths["recording"]
     written["report"] = paths["report"]
     write_json(paths["report"], {**d.report(), "written": written})

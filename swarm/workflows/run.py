@@ -227,10 +227,10 @@ def summary_text(result: RunResult) -> str:
 
 
 def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=(),
-                  command: str = "run") -> dict:
+                  command: str = "run", title_name: str | None = None) -> dict:
     """Write the outputs named in `paths` (table, recording, figure, json). extra_log and
-    extra_views go to the recording (more entities and their blueprint tabs); `command`
-    titles it ("swarm run NAME")."""
+    extra_views go to the recording (more entities and their blueprint tabs); `command` and
+    `title_name` (default: the scenario's name) title it ("swarm run NAME")."""
     sc = result.scenario
     if "table" in paths:
         write_csv(paths["table"], *table_rows(result))
@@ -253,7 +253,7 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
                                         ("velocity", "displacement", "cycles", "status", "final_t", "final_x", "steps")},
                                  period=st.period if np.isscalar(st.period) else st.period[idx])
             write_recording(paths["recording"], traj, sub, sc.field, groups=named, scenario_text=sc.text,
-                            scenario_name=sc.name, mode=result.mode, steady=steady,
+                            scenario_name=title_name or sc.name, mode=result.mode, steady=steady,
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
                             population_index=idx, population_size=sc.population.size,
                             extra_log=extra_log, extra_views=extra_views, command=command)
