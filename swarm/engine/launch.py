@@ -47,6 +47,7 @@ from .chunk import SWIMMER_AXIS, Chunk, FieldBank, run_chunk
 
 wp.config.log_level = wp.LOG_WARNING
 _initialized = False
+_announced: set = set()
 _NO_DRIVER = "Could not find or load the NVIDIA CUDA driver"
 
 
@@ -73,6 +74,23 @@ def init():
             if _NO_DRIVER not in line:
                 print(line, file=sys.stderr)
     _initialized = True
+
+
+def announce_compile(kernel, device: str = "cpu") -> bool:
+    """Say once, on stderr, why the first launch waits: Warp compiles a kernel module whose
+    binary is not in its cache yet (after installing or changing swarm). True if it said so."""
+    try:
+        block = 1 if str(device).startswith("cpu") else kernel.module.options.get("block_dim")  # as wp.launch
+        ident = kernel.module.get_module_identifier(block)
+    except Exception:  # an unknown Warp version: say nothing rather than fail
+        return False
+    if ident in _announced:
+        return False
+    _announced.add(ident)
+    if os.path.isdir(os.path.join(wp.config.kernel_cache_dir, ident)):
+        return False
+    print("compiling kernels (first run only; later runs load them from Warp's cache)", file=sys.stderr, flush=True)
+    return True
 
 
 def resolve_device(device: str | None = None) -> str:
@@ -217,6 +235,10 @@ def launch_sharded(kind: str, population: Population, fields: list[Field], setti
         size = size(n)
     spans = shards(n, device, settings.threads, size)
     chunks = make_chunks(kind, population, fields, settings, device, params, inputs, spans)
+    if progress is not False:
+        from ..kernels import runs
+
+        announce_compile(runs.steady_kernel if kind == "steady" else runs.simulate_kernel, device)
     bar = None if callable(progress) else Progress(n, desc, progress)
     update = progress if bar is None else bar.update
     try:
