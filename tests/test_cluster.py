@@ -248,38 +248,13 @@ def test_cluster_section_errors_name_the_key():
         parse_cluster({"address": "local:x"})
 
 
-JOB = """
-[scenario]
-name = "on-slurm"
-
-[[swimmers]]
-name = "A"
-l1 = 13.2
-l2 = 17.0
-c1 = 8.1
-c2 = 9.8
-
-[field]
-kind = "triangle"
-hi = 1.02
-lo = 0.55
-dbdt = 0.59
-
-[cluster]
-kind = "slurm"
-cores = 12
-memory = "24GiB"
-walltime = "03:30:00"
-jobs = 4
-queue = "short"
-account = "lab"
-"""
+JOB = ["--set", 'cluster={kind = "slurm", cores = 12, memory = "24GiB", walltime = "03:30:00", jobs = 4, '
+       'queue = "short", account = "lab"}']
 
 
-def test_job_scripts_carry_the_requested_resources(tmp_path, capsys):
-    path = tmp_path / "slurm.toml"
-    path.write_text(JOB)
-    r = cli("cluster", "job-script", str(path))
+def test_job_scripts_carry_the_requested_resources(capsys):
+    path = ROOT / "scenarios" / "paper-triangle-optimum.toml"
+    r = cli("cluster", "job-script", str(path), *JOB)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert lines[0].startswith("#!")
@@ -287,7 +262,8 @@ def test_job_scripts_carry_the_requested_resources(tmp_path, capsys):
                  "#SBATCH -A lab"):
         assert want in lines, want
     assert "--nthreads 12" in r.stdout and "dask_worker" in r.stdout
-    assert main(["cluster", "job-script", str(path), "--set", 'cluster.kind="pbs"', "--set", "cluster.cores=8"]) == 0
+    assert main(["cluster", "job-script", str(path), *JOB, "--set", 'cluster.kind="pbs"', "--set",
+                 "cluster.cores=8"]) == 0
     out = capsys.readouterr().out
     assert "#PBS -l select=1:ncpus=8:mem=24GB" in out and "#PBS -l walltime=03:30:00" in out
     assert main(["cluster", "job-script", str(ROOT / "scenarios" / "paper-triangle-optimum.toml")]) == 2
