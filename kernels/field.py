@@ -96,5 +96,14 @@ def piece_value(f: FieldTable, p: Piece, t: f64) -> f64:
 
 
 @wp.func
+def piece_rate(f: FieldTable, p: Piece, t: f64) -> f64:
+    """dh/dt by the formula of piece p (the non-autonomous term of a Rosenbrock step)."""
+    c = f.coef[p.j]
+    if f.kind[p.j] == COSINE:
+        return -c[1] * c[2] * wp.sin(c[2] * (t - p.origin) + c[3])
+    return c[1]
+
+
+@wp.func
 def field_value(f: FieldTable, fi: int, t: f64) -> f64:
     return piece_value(f, find_piece(f, fi, t), t)

@@ -201,8 +201,10 @@ def shape_rate(x12: f64, x23: f64, h2: f64, d: Design, order: int) -> wp.vec3d:
 
 
 @wp.func
-def shape_rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
-    """Shape rates and their 2x2 Jacobian with respect to (x12, x23)."""
+def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
+    """Rates (dx12/dt, dx23/dt, dx2/dt), their 3x3 Jacobian in (x12, x23, x2) (the last
+    column is zero: nothing depends on x2) and their derivative in h^2 (the rates are affine
+    in h^2 through the dipole forces)."""
     M, dM12, dM23 = mobility_gradient(x12, x23, order)
     F = bead_forces(x12, x23, h2, d)
     s12 = dipole_stiffness(x12, h2) + fene_stiffness(x12, d.l1, d.k1, d.lmax1)
@@ -214,8 +216,20 @@ def shape_rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
     w12 = MOBILITY_SCALE * (dM12 * F + M * dF12)
     w23 = MOBILITY_SCALE * (dM23 * F + M * dF23)
     rate = wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
-    J = wp.mat22d(w12[1] - w12[0], w23[1] - w23[0], w12[2] - w12[1], w23[2] - w23[1])
-    return rate, J
+    z = f64(0.0)
+    J = wp.mat33d(w12[1] - w12[0], w23[1] - w23[0], z, w12[2] - w12[1], w23[2] - w23[1], z, w12[1], w23[1], z)
+    D12 = dipole_force(x12, f64(1.0))
+    D23 = dipole_force(x23, f64(1.0))
+    D13 = dipole_force(x12 + x23, f64(1.0))
+    g = MOBILITY_SCALE * (M * wp.vec3d(D12 + D13, D23 - D12, -D23 - D13))
+    return rate, J, wp.vec3d(g[1] - g[0], g[2] - g[1], g[1])
+
+
+@wp.func
+def shape_rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
+    """Shape rates and their 2x2 Jacobian with respect to (x12, x23)."""
+    rate, J, g = rate_jacobian(x12, x23, h2, d, order)
+    return rate, wp.mat22d(J[0, 0], J[0, 1], J[1, 0], J[1, 1])
 
 
 @wp.func

@@ -28,6 +28,10 @@ LEFT_DOMAIN = wp.constant(4)
 NOT_PERIODIC = wp.constant(5)
 NONFINITE = wp.constant(6)
 
+# method kinds (Tableau.kind)
+ESDIRK = wp.constant(0)
+ROSENBROCK = wp.constant(1)
+
 
 @wp.struct
 class Tableau:
@@ -39,6 +43,9 @@ class Tableau:
     stages: wp.int32
     gamma: wp.float64  # the common diagonal of the implicit stages
     exponent: wp.float64  # 1 / (embedded order + 1)
+    kind: wp.int32  # ESDIRK or ROSENBROCK: which step function reads this tableau
+    C: wp.array2d(dtype=wp.float64)  # Rosenbrock only: stage couplings (transformed form)
+    d: wp.array(dtype=wp.float64)  # Rosenbrock only: weights of the time derivative
 
 
 @wp.struct
@@ -72,6 +79,8 @@ class Integrator:
     rejected: wp.int32
     status: wp.int32
     last_failure: wp.int32
+    rhs_evals: wp.int32  # right-hand side evaluations (a Jacobian evaluation counts separately)
+    jac_evals: wp.int32
 
 
 @wp.func
@@ -94,7 +103,7 @@ def stage_sum(K: Stages, w: wp.array2d(dtype=wp.float64), i: int) -> wp.vec3d:
 @wp.func
 def solve_stage(base: wp.vec3d, z0: wp.vec3d, hg: f64, h2: f64, Ainv: wp.mat22d, d: Design, ctl: Controls):
     """Simplified Newton for z = base + hg f(z) on the shape with the step's iteration
-    matrix Ainv = (I - hg J)^-1; returns (code, rates at z)."""
+    matrix Ainv = (I - hg J)^-1; returns (code, rates at z, right-hand side evaluations)."""
     z = wp.vec2d(z0[0], z0[1])
     prev = f64(0.0)
     for it in range(ctl.max_newton):
@@ -109,46 +118,50 @@ def solve_stage(base: wp.vec3d, z0: wp.vec3d, hg: f64, h2: f64, Ainv: wp.mat22d,
             zn = z + lam * dz
             k = k + 1
         if not in_domain(zn[0], zn[1], d):
-            return LEFT_DOMAIN, wp.vec3d()
+            return LEFT_DOMAIN, wp.vec3d(), it + 1
         z = zn
         w0 = ctl.atol + ctl.rtol * wp.abs(z[0])
         w1 = ctl.atol + ctl.rtol * wp.abs(z[1])
         norm = wp.sqrt(f64(0.5) * ((dz[0] / w0) * (dz[0] / w0) + (dz[1] / w1) * (dz[1] / w1)))
         if not wp.isfinite(norm):
-            return NEWTON_FAILURE, wp.vec3d()
+            return NEWTON_FAILURE, wp.vec3d(), it + 1
         eta = norm
         if it > 0:
             theta = norm / prev
             if theta >= f64(0.99):
-                return NEWTON_FAILURE, wp.vec3d()
+                return NEWTON_FAILURE, wp.vec3d(), it + 1
             eta = theta / (f64(1.0) - theta) * norm
         if (eta < ctl.newton_tol or norm < f64(1.0e-3) * ctl.newton_tol) and lam == f64(1.0):
-            return OK, shape_rate(z[0], z[1], h2, d, ctl.order)
+            return OK, shape_rate(z[0], z[1], h2, d, ctl.order), it + 2
         prev = norm
-    return NEWTON_FAILURE, wp.vec3d()
+    return NEWTON_FAILURE, wp.vec3d(), ctl.max_newton
 
 
 @wp.func
 def attempt_step(it: Integrator, hs: f64, f: FieldTable, p: Piece, d: Design, tab: Tableau, ctl: Controls):
-    """One trial step of size hs; returns (code, x_new, rates at x_new, error norm)."""
+    """One trial ESDIRK step of size hs; returns (code, x_new, rates at x_new, error norm,
+    right-hand side evaluations). One Jacobian evaluation."""
     K = Stages()
     K[0] = it.f
     h0v = piece_value(f, p, it.t)
     f0, J0 = shape_rate_jacobian(it.x[0], it.x[1], h0v * h0v, d, ctl.order)  # f0 equals it.f
     Ainv = wp.inverse(wp.identity(2, dtype=wp.float64) - hs * tab.gamma * J0)
+    nf = int(0)
     for i in range(1, tab.stages):
         base = it.x + hs * stage_sum(K, tab.a, i)
         hv = piece_value(f, p, it.t + tab.c[i] * hs)
         g = tab.a[i, i]
         if g == f64(0.0):
             if not in_domain(base[0], base[1], d):
-                return LEFT_DOMAIN, it.x, it.f, f64(0.0)
+                return LEFT_DOMAIN, it.x, it.f, f64(0.0), nf
             K[i] = shape_rate(base[0], base[1], hv * hv, d, ctl.order)
+            nf = nf + 1
         else:
             z0 = it.x + hs * stage_sum(K, tab.pred, i)
-            code, rate = solve_stage(base, z0, hs * g, hv * hv, Ainv, d, ctl)
+            code, rate, n_it = solve_stage(base, z0, hs * g, hv * hv, Ainv, d, ctl)
+            nf = nf + n_it
             if code != OK:
-                return code, it.x, it.f, f64(0.0)
+                return code, it.x, it.f, f64(0.0), nf
             K[i] = rate
     dx = wp.vec3d()
     err = wp.vec3d()
@@ -157,10 +170,10 @@ def attempt_step(it: Integrator, hs: f64, f: FieldTable, p: Piece, d: Design, ta
         err = err + tab.e[i] * K[i]
     xn = it.x + hs * dx
     if not in_domain(xn[0], xn[1], d):
-        return LEFT_DOMAIN, it.x, it.f, f64(0.0)
+        return LEFT_DOMAIN, it.x, it.f, f64(0.0), nf
     hn = piece_value(f, p, it.t + hs)
     fn = shape_rate(xn[0], xn[1], hn * hn, d, ctl.order)
-    return OK, xn, fn, scaled_rms(hs * err, it.x, xn, ctl)
+    return OK, xn, fn, scaled_rms(hs * err, it.x, xn, ctl), nf + 1
 
 
 @wp.func
@@ -220,8 +233,18 @@ def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, 
         if hs >= remaining:
             hs = remaining
             land = True
-        code, xn, fn, en = attempt_step(it, hs, f, p, d, tab, ctl)
+        code = int(OK)
+        xn = wp.vec3d()
+        fn = wp.vec3d()
+        en = f64(0.0)
+        nf = int(0)
+        if tab.kind == ROSENBROCK:
+            code, xn, fn, en, nf = rosenbrock_step(it, hs, f, p, d, tab, ctl)
+        else:
+            code, xn, fn, en, nf = attempt_step(it, hs, f, p, d, tab, ctl)
         it.steps = it.steps + 1
+        it.rhs_evals = it.rhs_evals + nf
+        it.jac_evals = it.jac_evals + 1
         if code == OK and en <= f64(1.0):
             t_new = it.t + hs
             if land:
@@ -268,7 +291,11 @@ def start(x: wp.vec3d, t: f64, h0: f64, f: FieldTable, fi: int, d: Design, ctl: 
     it.x = x
     hv = field_value(f, fi, t)
     it.f = shape_rate(x[0], x[1], hv * hv, d, ctl.order)
+    it.rhs_evals = 1
     it.status = OK
     if not in_domain(x[0], x[1], d):
         it.status = LEFT_DOMAIN
     return it
+
+
+from .rosenbrock import rosenbrock_step  # noqa: E402  (reads the structs above)

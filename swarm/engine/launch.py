@@ -102,6 +102,10 @@ def solver_structs(settings: Settings, device: str):
     tab.stages = m.stages
     tab.gamma = m.gamma
     tab.exponent = 1.0 / (m.embedded_order + 1)
+    rosenbrock = m.kind == "rosenbrock"
+    tab.kind = int(rosenbrock)
+    tab.C = wp.array(m.C if rosenbrock else np.zeros((1, 1)), dtype=wp.float64, device=device)
+    tab.d = wp.array(m.d if rosenbrock else np.zeros(1), dtype=wp.float64, device=device)
     c = settings.controller
     ctl = Controls()
     for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "beta1", "beta2"):

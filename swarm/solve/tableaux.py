@@ -1,5 +1,5 @@
-"""Integration methods as data: a method is its Butcher tableau, read by the one generic
-stepper in kernels/stepper.py. Step-size control and the root finder are in settings.py."""
+"""Integration methods as data: a method is its tableau, read by the one generic stepper in
+kernels/stepper.py (ESDIRK Butcher tableaux here, Rosenbrock tableaux in rosenbrock.py). Step-size control and the root finder are in settings.py."""
 
 from dataclasses import dataclass, field
 
@@ -20,6 +20,8 @@ class ButcherTableau:
     order: int
     embedded_order: int
     pred: np.ndarray = None
+
+    kind = "esdirk"
 
     def __post_init__(self):
         a = np.asarray(self.a, float)
@@ -96,4 +98,6 @@ def _kvaerno3() -> ButcherTableau:
 
 KVAERNO5 = _kvaerno5()
 KVAERNO3 = _kvaerno3()
-METHODS = {t.name: t for t in (KVAERNO5, KVAERNO3)}
+from .rosenbrock import RODAS4, RODAS5P  # noqa: E402  (Rosenbrock methods: their own data)
+
+METHODS = {t.name: t for t in (KVAERNO5, KVAERNO3, RODAS4, RODAS5P)}

@@ -1,0 +1,53 @@
+"""The Rosenbrock step read from a Rosenbrock tableau (swarm/solve/rosenbrock.py).
+
+Beside the ESDIRK step of stepper.py: instead of Newton iterations each stage solves one
+linear system with the step's matrix I - dt gamma J, J the analytic 3x3 Jacobian of the
+rates at the step's start (exact: a Rosenbrock, not a W-method), and the field's time
+derivative enters through dh/dt of the step's own piece. A stage outside the FENE domain
+rejects the step, as in the ESDIRK step.
+"""
+
+import warp as wp
+
+from .field import FieldTable, Piece, piece_rate, piece_value
+from .model import Design, in_domain, rate_jacobian, shape_rate
+from .stepper import LEFT_DOMAIN, OK, Controls, Integrator, Stages, Tableau, scaled_rms, stage_sum
+
+wp.set_module_options({"enable_backward": False})
+
+f64 = wp.float64
+
+
+@wp.func
+def rosenbrock_step(it: Integrator, hs: f64, f: FieldTable, p: Piece, d: Design, tab: Tableau, ctl: Controls):
+    """One trial step of size hs; returns (code, x_new, rates at x_new, error norm,
+    right-hand side evaluations). One Jacobian evaluation."""
+    U = Stages()
+    h0 = piece_value(f, p, it.t)
+    r0, J, rate_h2 = rate_jacobian(it.x[0], it.x[1], h0 * h0, d, ctl.order)
+    ft = rate_h2 * (f64(2.0) * h0 * piece_rate(f, p, it.t))  # d(rates)/dt at fixed shape
+    hg = hs * tab.gamma
+    Minv = wp.inverse(wp.identity(3, dtype=wp.float64) - hg * J)
+    nf = int(0)
+    for i in range(tab.stages):
+        fi = it.f
+        if i > 0:
+            xi = it.x + stage_sum(U, tab.a, i)
+            if not in_domain(xi[0], xi[1], d):
+                return LEFT_DOMAIN, it.x, it.f, f64(0.0), nf
+            hv = piece_value(f, p, it.t + tab.c[i] * hs)
+            fi = shape_rate(xi[0], xi[1], hv * hv, d, ctl.order)
+            nf = nf + 1
+        rhs = fi + stage_sum(U, tab.C, i) / hs + (hs * tab.d[i]) * ft
+        U[i] = hg * (Minv * rhs)
+    dx = wp.vec3d()
+    err = wp.vec3d()
+    for i in range(tab.stages):
+        dx = dx + tab.b[i] * U[i]
+        err = err + tab.e[i] * U[i]
+    xn = it.x + dx
+    if not in_domain(xn[0], xn[1], d):
+        return LEFT_DOMAIN, it.x, it.f, f64(0.0), nf
+    hn = piece_value(f, p, it.t + hs)
+    fn = shape_rate(xn[0], xn[1], hn * hn, d, ctl.order)
+    return OK, xn, fn, scaled_rms(err, it.x, xn, ctl), nf + 1
