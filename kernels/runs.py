@@ -5,7 +5,9 @@ evaluation of the model for tests and analyses."""
 import warp as wp
 
 from .field import FieldTable, field_value
-from .model import Design, bead_forces, collapsed_state, make_design, mobility, shape_rate_jacobian
+from .model import Design, bead_forces, collapsed_state, in_domain, make_design, mobility, shape_rate, shape_rate_jacobian
+from .periodic import (HISTORY, NOISE_LEVEL, NOISE_REFINEMENTS, Orbit, extrapolate, orbit_push, orbit_restart,
+                       stationary, window_change)
 from .stepper import (NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, start,
                       write_sample)
 
@@ -27,7 +29,7 @@ def bead_positions(x: wp.vec3d) -> wp.vec3d:
 
 @wp.func
 def finish(it: Integrator, sw: int, final_x: wp.array2d(dtype=f64), status: wp.array(dtype=wp.int32),
-           steps: wp.array(dtype=wp.int32)):
+           steps: wp.array(dtype=wp.int32), rhs_evals: wp.array(dtype=wp.int32), jac_evals: wp.array(dtype=wp.int32)):
     xb = bead_positions(it.x)
     s = it.status
     if s == OK and not (wp.isfinite(xb[0]) and wp.isfinite(xb[1]) and wp.isfinite(xb[2])):
@@ -36,6 +38,18 @@ def finish(it: Integrator, sw: int, final_x: wp.array2d(dtype=f64), status: wp.a
         final_x[sw, c] = xb[c]
     status[sw] = s
     steps[sw] = it.steps
+    rhs_evals[sw] = it.rhs_evals
+    jac_evals[sw] = it.jac_evals
+
+
+@wp.func
+def jump(it: Integrator, xstar: wp.vec2d, f: FieldTable, d: Design, ctl: Controls) -> Integrator:
+    """Move the shape to the extrapolated fixed point (x2 is kept: it does not feed back)."""
+    it.x = wp.vec3d(xstar[0], xstar[1], it.x[2])
+    hv = field_value(f, it.fi, it.t)
+    it.f = shape_rate(it.x[0], it.x[1], hv * hv, d, ctl.order)
+    it.rhs_evals = it.rhs_evals + 1
+    return it
 
 
 @wp.kernel
@@ -45,7 +59,8 @@ def simulate_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.arr
                     collapsed: int, t0: f64, t1: f64, h0: f64, sample_t: wp.array(dtype=f64),
                     field_index: wp.array(dtype=wp.int32), x0: wp.array2d(dtype=f64), out: wp.array3d(dtype=f64),
                     final_x: wp.array2d(dtype=f64), status: wp.array(dtype=wp.int32),
-                    steps: wp.array(dtype=wp.int32)):
+                    steps: wp.array(dtype=wp.int32), rhs_evals: wp.array(dtype=wp.int32),
+                    jac_evals: wp.array(dtype=wp.int32)):
     sw = wp.tid()
     d = load_design(sw, l1, l2, c1, c2, lmax1, lmax2)
     fi = field_index[sw]
@@ -60,19 +75,21 @@ def simulate_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.arr
         write_sample(out, k, sw, x)
         k = k + 1
     it, k = advance(it, t1, field, d, tab, ctl, sample_t, out, k, sw)
-    finish(it, sw, final_x, status, steps)
+    finish(it, sw, final_x, status, steps, rhs_evals, jac_evals)
 
 
 @wp.kernel
 def steady_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.array(dtype=f64),
                   c2: wp.array(dtype=f64), lmax1: wp.array(dtype=f64), lmax2: wp.array(dtype=f64),
                   field: FieldTable, tab: Tableau, ctl: Controls,
-                  headstart: f64, max_cycles: int, cycle_tol: f64, h0: f64,
+                  headstart: f64, max_cycles: int, cycle_tol: f64, h0: f64, accelerate: int,
                   no_t: wp.array(dtype=f64), no_out: wp.array3d(dtype=f64),
                   field_index: wp.array(dtype=wp.int32), velocity: wp.array(dtype=f64), displacement: wp.array(dtype=f64),
                   cycles: wp.array(dtype=wp.int32), final_t: wp.array(dtype=f64),
                   final_x: wp.array2d(dtype=f64), status: wp.array(dtype=wp.int32),
-                  steps: wp.array(dtype=wp.int32)):
+                  steps: wp.array(dtype=wp.int32), rhs_evals: wp.array(dtype=wp.int32),
+                  jac_evals: wp.array(dtype=wp.int32), accelerated: wp.array(dtype=wp.int32),
+                  refined: wp.array(dtype=wp.int32)):
     sw = wp.tid()
     d = load_design(sw, l1, l2, c1, c2, lmax1, lmax2)
     fi = field_index[sw]
@@ -83,17 +100,48 @@ def steady_kernel(l1: wp.array(dtype=f64), l2: wp.array(dtype=f64), c1: wp.array
     n = int(0)
     disp = f64(0.0)
     periodic = bool(False)
+    orbit = orbit_restart(Orbit(), it.x)
+    h_cycle = it.h
+    e_cycle = it.err_prev
+    cc = ctl  # the swimmer's own controls: a noisy period map tightens its tolerance
+    tightened = int(0)
     while n < max_cycles and it.status == OK and not periodic:
         xs = it.x
-        it, k = advance(it, f64(n + 1) * P, field, d, tab, ctl, no_t, no_out, 0, sw)
+        # every cycle starts with the same controller state, so the period map is a function
+        # of the shape alone (no memory of the last cycle's step sequence)
+        it.h = h_cycle
+        it.err_prev = e_cycle
+        it.rej_h = f64(0.0)
+        it, k = advance(it, f64(n + 1) * P, field, d, tab, cc, no_t, no_out, 0, sw)
         n = n + 1
         dx = it.x - xs
         # mean bead displacement: x2 + (x23 - x12)/3
         disp = dx[2] + (dx[1] - dx[0]) / f64(3.0)
         periodic = wp.max(wp.abs(dx[0]), wp.abs(dx[1])) < cycle_tol
+        orbit = orbit_push(orbit, it.x)
+        if accelerate != 0 and not periodic and it.status == OK and orbit.n == HISTORY:
+            linear, xstar, rho = extrapolate(orbit)
+            if linear and stationary(orbit, rho) and in_domain(xstar[0], xstar[1], d):
+                it = jump(it, xstar, field, d, cc)
+                orbit = orbit_restart(orbit, it.x)
+                orbit.rho_prev = rho  # same orbit, same contraction: the next window may jump at once
+                orbit.jumps = orbit.jumps + 1
+            elif not linear and tightened < NOISE_REFINEMENTS and window_change(orbit) < NOISE_LEVEL * cycle_tol:
+                cc.atol = cc.atol * f64(0.1)
+                cc.rtol = cc.rtol * f64(0.1)
+                tightened = tightened + 1
+                orbit = orbit_restart(orbit, it.x)
+            elif linear:
+                orbit.rho_prev = rho
+            else:
+                orbit.rho_prev = f64(-1.0)
     if it.status == OK and not periodic:
         it.status = NOT_PERIODIC
-    finish(it, sw, final_x, status, steps)
+    finish(it, sw, final_x, status, steps, rhs_evals, jac_evals)
+    accelerated[sw] = 0
+    if orbit.jumps > 0:
+        accelerated[sw] = 1
+    refined[sw] = tightened
     velocity[sw] = disp / P
     displacement[sw] = disp
     cycles[sw] = n

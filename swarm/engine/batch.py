@@ -57,8 +57,13 @@ class SteadyState:
 
     velocity: mean bead velocity over the last (periodic) cycle, units a / tau;
     displacement: per cycle (velocity * period); cycles: cycles integrated after the
-    headstart; status: Status codes; final_t, final_x: end of the last cycle (bead
-    positions x1, x2, x3); steps: accepted and rejected steps taken."""
+    headstart (plain cycles, the last one verifying an accelerated result); accelerated:
+    True where the period map was extrapolated to its fixed point (Settings.accelerate);
+    refined: how many times (0-2) the tolerance was tightened tenfold because the period map
+    was noisier than the cycle tolerance (Settings.accelerate);
+    status: Status codes; final_t, final_x: end of the last cycle (bead positions x1, x2,
+    x3); steps: accepted and rejected steps taken; rhs_evals, jac_evals: evaluations of the
+    rates and of their Jacobian."""
 
     velocity: np.ndarray
     displacement: np.ndarray
@@ -67,6 +72,10 @@ class SteadyState:
     final_t: np.ndarray
     final_x: np.ndarray
     steps: np.ndarray
+    rhs_evals: np.ndarray
+    jac_evals: np.ndarray
+    accelerated: np.ndarray
+    refined: np.ndarray
     period: float | np.ndarray  # per swimmer when fields differ
     units: Units = dc_field(default=DEFAULT_UNITS)
 
@@ -89,13 +98,16 @@ class SteadyState:
 @dataclass
 class Trajectory:
     """Samples of a simulation: t (T,), x (T, N, 3) bead positions, status (N,),
-    final_x (N, 3) at t1, steps (N,)."""
+    final_x (N, 3) at t1, steps (N,), rhs_evals and jac_evals (N,): evaluations of the rates
+    and of their Jacobian."""
 
     t: np.ndarray
     x: np.ndarray
     status: np.ndarray
     final_x: np.ndarray
     steps: np.ndarray
+    rhs_evals: np.ndarray
+    jac_evals: np.ndarray
     units: Units = dc_field(default=DEFAULT_UNITS)
 
     @property
@@ -122,7 +134,9 @@ def steady_state(population: Population, field, settings: Settings | None = None
 
     Each swimmer starts collapsed at t0 = -headstart * P, is integrated to t = 0 and then
     cycle by cycle until the change of (x12, x23) over one period is below the cycle
-    tolerance, at most max_cycles cycles; all inside the kernel. How it is integrated is
+    tolerance, at most max_cycles cycles; all inside the kernel. With settings.accelerate
+    (default), a slowly converging swimmer's period map is extrapolated to its fixed point
+    (kernels/periodic.py) and the result is verified by one more plain cycle. How it is integrated is
     `settings` (swarm.Settings); keyword overrides change single settings, e.g. tol=1e-8
     (absolute local error tolerance), order=4 (hydrodynamic order), max_cycles=50.
 
@@ -140,14 +154,16 @@ def steady_state(population: Population, field, settings: Settings | None = None
 
     periods = np.array([f.period for f in fields])
     dt0 = min(settings.controller.dt0, periods.min() / 10)
-    scalars = [float(settings.headstart), int(settings.max_cycles), settings.periodic_tol, dt0, np.zeros(0),
-               np.zeros((1, 1, 3))]
+    scalars = [float(settings.headstart), int(settings.max_cycles), settings.periodic_tol, dt0,
+               int(settings.accelerate), np.zeros(0), np.zeros((1, 1, 3))]
     outputs = {"velocity": (wp.float64, (), 0), "displacement": (wp.float64, (), 0), "cycles": (wp.int32, (), 0),
                "final_t": (wp.float64, (), 0), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
-               "steps": (wp.int32, (), 0)}
+               "steps": (wp.int32, (), 0), "rhs_evals": (wp.int32, (), 0), "jac_evals": (wp.int32, (), 0),
+               "accelerated": (wp.int32, (), 0), "refined": (wp.int32, (), 0)}
     r = engine.launch_sharded(steady_kernel, population, fields, settings, scalars, {"field_index": fidx}, outputs,
                               device, settings.threads, progress, desc="steady state")
     period = float(periods[0]) if len(fields) == 1 else periods[fidx]
+    r["accelerated"] = r["accelerated"].astype(bool)
     return SteadyState(period=period, units=units, **r)
 
 
@@ -210,7 +226,7 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     dt0 = min([settings.controller.dt0] + [p / 10 for p in periods])
     scalars = [int(collapsed), t0, t1, dt0, ts]
     outputs = {"x": (wp.float64, (ts.size, 3), 1), "final_x": (wp.float64, (3,), 0), "status": (wp.int32, (), 0),
-               "steps": (wp.int32, (), 0)}
+               "steps": (wp.int32, (), 0), "rhs_evals": (wp.int32, (), 0), "jac_evals": (wp.int32, (), 0)}
     r = engine.launch_sharded(simulate_kernel, population, fields, settings, scalars, {"field_index": fidx, "x0": x0},
                               outputs, device, settings.threads, progress, desc="simulate")
     return Trajectory(t=ts, units=units, **r)

@@ -20,15 +20,17 @@ def parse_solver(data, headstart: float = 0.3) -> Settings:
     rtol = t.number("rtol", 0.0, nonneg=True)
     order = t.take("order", "int", 6, choices=(0, 1, 3, 4, 6))
     method = t.take("method", "string", "kvaerno5", choices=tuple(METHODS))
-    max_cycles = t.take("max_cycles", "int", 20, check=lambda n: n >= 1, why="must be >= 1")
+    max_cycles = t.take("max_cycles", "int", 50, check=lambda n: n >= 1, why="must be >= 1")
     max_steps = t.take("max_steps", "int", 2_000_000, check=lambda n: n >= 1, why="must be >= 1")
     cycle_tol = t.number("cycle_tol", None, positive=True)
+    accelerate = t.take("accelerate", "bool", True)
     device = t.take("device", "string", "cpu", choices=DEVICES)
     threads = t.take("threads", "int", None, check=lambda n: n >= 1, why="must be >= 1")
     t.done()
     try:
         return Settings(method=method, controller=PIController(atol=tol, rtol=rtol, max_steps=max_steps), order=order,
-                        headstart=headstart, max_cycles=max_cycles, cycle_tol=cycle_tol, device=device,
+                        headstart=headstart, max_cycles=max_cycles, cycle_tol=cycle_tol, accelerate=accelerate,
+                        device=device,
                         threads=threads)
     except ValueError as e:
         raise ScenarioError(str(e)) from None

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, replace
 
+from .rosenbrock import RosenbrockTableau
 from .tableaux import METHODS, KVAERNO5, ButcherTableau
 
 HYDRODYNAMIC_ORDERS = (0, 1, 3, 4, 6)
@@ -101,16 +102,19 @@ class Settings:
     newton: the stage root finder; order: hydrodynamic order of the mobility (0, 1, 3, 4, 6);
     headstart: periods integrated before t = 0 in a steady state; max_cycles, cycle_tol:
     a steady state is periodic when (x12, x23) change by less than cycle_tol (default: the
-    controller's atol) over one period, within max_cycles periods; device: 'cpu', 'cuda',
+    controller's atol) over one period, within max_cycles periods; accelerate: extrapolate a
+    slowly converging period map to its fixed point (accepted only when stable and verified
+    by a plain cycle; False: plain cycle iteration only); device: 'cpu', 'cuda',
     'cuda:N' or 'auto' (None: $SWARM_DEVICE or cpu); threads: CPU threads (None: all cores)."""
 
-    method: ButcherTableau = KVAERNO5
+    method: ButcherTableau | RosenbrockTableau = KVAERNO5
     controller: PIController = field(default_factory=PIController)
     newton: Newton = field(default_factory=Newton)
     order: int = 6
     headstart: float = 0.3
-    max_cycles: int = 20
+    max_cycles: int = 50
     cycle_tol: float | None = None
+    accelerate: bool = True
     device: str | None = None
     threads: int | None = None
 
@@ -129,6 +133,8 @@ class Settings:
         object.__setattr__(self, "max_cycles", _count("solver", "max_cycles", self.max_cycles, 1, 1_000_000))
         if self.cycle_tol is not None:
             object.__setattr__(self, "cycle_tol", _positive("solver", "cycle_tol", self.cycle_tol))
+        if not isinstance(self.accelerate, bool):
+            raise ValueError(f"solver.accelerate: must be true or false, got {self.accelerate!r}")
         if self.threads is not None:
             object.__setattr__(self, "threads", _count("solver", "threads", self.threads, 1, 4096))
 
