@@ -10,12 +10,12 @@ from . import fields
 from .fields import Cosine, Samples, Schedule, Triangle
 from .population import DesignError, Population
 from .engine import SteadyState, Trajectory, simulate, steady_state
-from .solve import KVAERNO3, KVAERNO5, ButcherTableau, Newton, PIController, Settings
+from .solve import KVAERNO3, KVAERNO5, RODAS4, RODAS5P, ButcherTableau, Newton, PIController, RosenbrockTableau, Settings
 from .status import Status
 from .units import DEFAULT_UNITS, Units
 
 __version__ = "0.1.0"
 
 __all__ = ["ButcherTableau", "Cosine", "DEFAULT_UNITS", "DesignError", "KVAERNO3", "KVAERNO5", "Population",
-           "Newton", "PIController", "Samples", "Schedule", "Settings", "Status", "SteadyState", "Trajectory", "Triangle", "Units", "fields",
+           "Newton", "PIController", "RODAS4", "RODAS5P", "RosenbrockTableau", "Samples", "Schedule", "Settings", "Status", "SteadyState", "Trajectory", "Triangle", "Units", "fields",
            "simulate", "steady_state", "__version__"]

@@ -19,7 +19,7 @@ def parse_solver(data, headstart: float = 0.3) -> Settings:
     tol = t.number("tol", 1e-6, positive=True)
     rtol = t.number("rtol", 0.0, nonneg=True)
     order = t.take("order", "int", 6, choices=(0, 1, 3, 4, 6))
-    method = t.take("method", "string", "kvaerno5", choices=tuple(METHODS))
+    method = t.take("method", "string", "rodas5p", choices=tuple(METHODS))
     max_cycles = t.take("max_cycles", "int", 50, check=lambda n: n >= 1, why="must be >= 1")
     max_steps = t.take("max_steps", "int", 2_000_000, check=lambda n: n >= 1, why="must be >= 1")
     cycle_tol = t.number("cycle_tol", None, positive=True)

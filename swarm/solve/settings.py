@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, replace
 
-from .rosenbrock import RosenbrockTableau
-from .tableaux import METHODS, KVAERNO5, ButcherTableau
+from .rosenbrock import RODAS5P, RosenbrockTableau
+from .tableaux import METHODS, ButcherTableau
 
 HYDRODYNAMIC_ORDERS = (0, 1, 3, 4, 6)
 INT32_MAX = 2**31 - 1
@@ -107,7 +107,7 @@ class Settings:
     by a plain cycle; False: plain cycle iteration only); device: 'cpu', 'cuda',
     'cuda:N' or 'auto' (None: $SWARM_DEVICE or cpu); threads: CPU threads (None: all cores)."""
 
-    method: ButcherTableau | RosenbrockTableau = KVAERNO5
+    method: ButcherTableau | RosenbrockTableau = RODAS5P
     controller: PIController = field(default_factory=PIController)
     newton: Newton = field(default_factory=Newton)
     order: int = 6

@@ -1,0 +1,164 @@
+"""Engine speed: the accelerated steady state and the integration methods, measured.
+
+    PYTHONPATH=$PWD python benchmarks/engine_speed.py acceleration   # the 4,000-design paper box
+    PYTHONPATH=$PWD python benchmarks/engine_speed.py methods        # every method at equal accuracy
+    PYTHONPATH=$PWD python benchmarks/engine_speed.py all --json out.json
+
+Designs: l1, l2 ~ U(5, 50), c1, c2 ~ U(1, 20), lmax = l - 4 (seed 0), under the cosine field
+hmin 0, hmax 1, dbdt 0.59 (P = 5.32 tau). Times are wall-clock seconds of steady_state on all
+cores, best of --repeat, runs of one table interleaved (a burst of load on the shared machine
+hits them alike); Warp compilation is done in a warm-up. Progress on stderr, tables on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+import swarm
+
+FIELD = dict(hmin=0.0, hmax=1.0, dbdt=0.59)
+METHODS = ("kvaerno5", "kvaerno3", "rodas4", "rodas5p")
+TOLS = (1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)
+
+
+def paper_box(n: int, seed: int = 0) -> swarm.Population:
+    rng = np.random.default_rng(seed)
+    l1, l2 = rng.uniform(5, 50, n), rng.uniform(5, 50, n)
+    c1, c2 = rng.uniform(1, 20, n), rng.uniform(1, 20, n)
+    return swarm.Population(l1, l2, c1, c2)
+
+
+def log(msg: str):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def timed(runs: dict, repeat: int) -> tuple[dict, dict]:
+    """Best wall time and last result of each named run, interleaved repeat by repeat."""
+    best, out = {k: np.inf for k in runs}, {}
+    for _ in range(repeat):
+        for k, fn in runs.items():
+            t = time.perf_counter()
+            out[k] = fn()
+            best[k] = min(best[k], time.perf_counter() - t)
+    return best, out
+
+
+def acceleration(n: int, repeat: int) -> dict:
+    pop, field = paper_box(n), swarm.fields.Cosine(**FIELD)
+    swarm.steady_state(paper_box(4), field)  # warm-up (compilation)
+    log(f"reference: plain iteration, tol 1e-9, cycle_tol 1e-8, {n} designs ...")
+    ref = swarm.steady_state(pop, field, tol=1e-9, cycle_tol=1e-8, max_cycles=5000, accelerate=False)
+    default = swarm.Settings()
+    plain20 = swarm.steady_state(pop, field, accelerate=False, max_cycles=20)
+    # plain iteration with the cycle limit raised until every swimmer is periodic
+    mc = 20
+    while True:
+        plain = swarm.steady_state(pop, field, accelerate=False, max_cycles=mc)
+        if np.all(plain.status != swarm.Status.NOT_PERIODIC) or mc >= 100_000:
+            break
+        mc *= 2
+    log(f"plain iteration needs max_cycles = {mc}; timing ...")
+    t, r = timed({"accelerated": lambda: swarm.steady_state(pop, field),
+                  "plain": lambda: swarm.steady_state(pop, field, accelerate=False, max_cycles=mc)}, repeat)
+    rows = {}
+    for name, res in (("accelerated", r["accelerated"]), ("plain", r["plain"]), ("plain20", plain20)):
+        ok = res.ok & ref.ok
+        err = np.abs(res.velocity - ref.velocity)[ok]
+        rows[name] = {"statuses": res.status_counts(), "cycles_mean": float(res.cycles.mean()),
+                      "cycles_max": int(res.cycles.max()), "max_err": float(err.max()),
+                      "n_err_above_1e-5": int((err > 1e-5).sum()), "seconds": t.get(name),
+                      "accelerated": int(getattr(res, "accelerated", np.zeros(1)).sum()),
+                      "refined": int((getattr(res, "refined", np.zeros(1)) > 0).sum())}
+    return {"n": n, "method": default.method.name, "tol": default.atol, "max_cycles_default": default.max_cycles,
+            "plain_max_cycles": mc, "reference_statuses": ref.status_counts(), "rows": rows,
+            "speedup": t["plain"] / t["accelerated"]}
+
+
+def methods(n: int, repeat: int) -> dict:
+    pop, field = paper_box(n), swarm.fields.Cosine(**FIELD)
+    for m in METHODS:
+        swarm.steady_state(paper_box(4), field, method=m)
+    log("reference: kvaerno5 at tol 1e-10, cycle_tol 1e-9 ...")
+    ref = swarm.steady_state(pop, field, method="kvaerno5", tol=1e-10, cycle_tol=1e-9, max_cycles=5000,
+                             accelerate=False)
+    out = {"n": n, "rows": []}
+    base = None
+    for tol in TOLS:
+        # cycle_tol stays 1e-6 (the default's): only the integration tolerance changes
+        runs = {m: (lambda m=m: swarm.steady_state(pop, field, method=m, tol=tol, cycle_tol=1e-6)) for m in METHODS}
+        t, r = timed(runs, repeat)
+        for m in METHODS:
+            res = r[m]
+            ok = res.ok & ref.ok
+            err = np.abs(res.velocity - ref.velocity)[ok]
+            cyc = float(res.cycles.sum() + n * swarm.Settings().headstart)
+            row = {"method": m, "tol": tol, "ms_per_swimmer": 1e3 * t[m] / n, "max_err": float(err.max()),
+                   "p99_err": float(np.quantile(err, 0.99)), "statuses": res.status_counts(),
+                   "steps_per_cycle": float(res.steps.sum() / cyc), "rhs_per_cycle": float(res.rhs_evals.sum() / cyc),
+                   "jac_per_cycle": float(res.jac_evals.sum() / cyc)}
+            out["rows"].append(row)
+            log(f"{m:9s} tol {tol:7.0e}  {row['ms_per_swimmer']:.3f} ms/swimmer  max err {row['max_err']:.1e}")
+    base = next(r for r in out["rows"] if r["method"] == "kvaerno5" and r["tol"] == 1e-6)
+    out["equal_accuracy"] = []
+    for m in METHODS:  # the loosest tolerance at which m is at least as accurate as kvaerno5 at 1e-6
+        rows = [r for r in out["rows"] if r["method"] == m and r["max_err"] <= base["max_err"]]
+        if rows:
+            best = max(rows, key=lambda r: r["tol"])
+            out["equal_accuracy"].append(dict(best, speedup=base["ms_per_swimmer"] / best["ms_per_swimmer"]))
+    return out
+
+
+def print_acceleration(a: dict):
+    print(f"\nSteady state of {a['n']} paper-box designs under cosine(0, 1, dbdt 0.59), {a['method']}, tol {a['tol']:g}")
+    print(f"reference: plain iteration at tol 1e-9, cycle_tol 1e-8: {a['reference_statuses']}")
+    print("| run | statuses | cycles mean / max | accelerated | refined | max abs v error | s |")
+    print("|---|---|---:|---:|---:|---:|---:|")
+    names = {"accelerated": f"accelerated (default, max_cycles {a['max_cycles_default']})",
+             "plain": f"plain, max_cycles {a['plain_max_cycles']}", "plain20": "plain, max_cycles 20"}
+    for k, r in a["rows"].items():
+        s = f"{r['seconds']:.2f}" if r["seconds"] is not None else "-"
+        print(f"| {names[k]} | {r['statuses']} | {r['cycles_mean']:.2f} / {r['cycles_max']} | {r['accelerated']} | "
+              f"{r['refined']} | {r['max_err']:.1e} | {s} |")
+    print(f"accelerated vs plain (all periodic): {a['speedup']:.2f}x")
+
+
+def print_methods(m: dict):
+    print(f"\nMethods on {m['n']} paper-box designs (cycle_tol 1e-6; error: max |v - v_ref|, "
+          "reference kvaerno5 at tol 1e-10)")
+    print("| method | tol | ms/swimmer | steps/cycle | RHS/cycle | Jacobians/cycle | max error | 99 % error |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for r in m["rows"]:
+        print(f"| {r['method']} | {r['tol']:.0e} | {r['ms_per_swimmer']:.3f} | {r['steps_per_cycle']:.0f} | "
+              f"{r['rhs_per_cycle']:.0f} | {r['jac_per_cycle']:.0f} | {r['max_err']:.1e} | {r['p99_err']:.1e} |")
+    print("\nAt the accuracy of kvaerno5 at tol 1e-6 (loosest tolerance at least as accurate):")
+    for r in m["equal_accuracy"]:
+        print(f"  {r['method']:9s} tol {r['tol']:.0e}: {r['ms_per_swimmer']:.3f} ms/swimmer, {r['speedup']:.2f}x "
+              f"kvaerno5, max error {r['max_err']:.1e}")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("what", choices=("acceleration", "methods", "all"))
+    p.add_argument("--n", type=int, default=None, help="designs (default 4000 acceleration, 1000 methods)")
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--json", default=None, help="also write the numbers to this file")
+    a = p.parse_args(argv)
+    rep = {}
+    if a.what in ("acceleration", "all"):
+        rep["acceleration"] = acceleration(a.n or 4000, a.repeat)
+        print_acceleration(rep["acceleration"])
+    if a.what in ("methods", "all"):
+        rep["methods"] = methods(a.n or 1000, a.repeat)
+        print_methods(rep["methods"])
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(rep, f, indent=1, default=str)
+
+
+if __name__ == "__main__":
+    main()
