@@ -8,7 +8,7 @@ import numpy as np
 class Status(IntEnum):
     OK = 0
     MAX_STEPS = 1  # the step budget ran out
-    STEP_UNDERFLOW = 2  # error control shrank the step below h_min
+    STEP_UNDERFLOW = 2  # the step fell below dt_min (error control) or below the resolution of t
     NEWTON_FAILURE = 3  # the stage equations did not converge even for tiny steps
     LEFT_DOMAIN = 4  # every shrinking step still left the FENE domain
     NOT_PERIODIC = 5  # steady state: no periodic state within max_cycles
@@ -22,6 +22,12 @@ class Status(IntEnum):
 def status_labels(codes) -> list[str]:
     """Names of an array of status codes, e.g. ['ok', 'not periodic']."""
     return [Status(int(c)).label for c in np.asarray(codes).ravel()]
+
+
+def status_names(codes) -> np.ndarray:
+    """Names of an array of status codes as an array of the same shape."""
+    codes = np.asarray(codes)
+    return np.array(status_labels(codes), dtype=object).reshape(codes.shape).astype(str)
 
 
 def status_counts(codes) -> dict[str, int]:
