@@ -63,10 +63,13 @@ def acceleration(n: int, repeat: int) -> dict:
             break
         mc *= 2
     log(f"plain iteration needs max_cycles = {mc}; timing ...")
+    previous = swarm.Settings(method="kvaerno5", accelerate=False, max_cycles=20)  # the default before
     t, r = timed({"accelerated": lambda: swarm.steady_state(pop, field),
-                  "plain": lambda: swarm.steady_state(pop, field, accelerate=False, max_cycles=mc)}, repeat)
+                  "plain": lambda: swarm.steady_state(pop, field, accelerate=False, max_cycles=mc),
+                  "previous": lambda: swarm.steady_state(pop, field, previous)}, repeat)
     rows = {}
-    for name, res in (("accelerated", r["accelerated"]), ("plain", r["plain"]), ("plain20", plain20)):
+    for name, res in (("accelerated", r["accelerated"]), ("plain", r["plain"]), ("plain20", plain20),
+                      ("previous", r["previous"])):
         ok = res.ok & ref.ok
         err = np.abs(res.velocity - ref.velocity)[ok]
         rows[name] = {"statuses": res.status_counts(), "cycles_mean": float(res.cycles.mean()),
@@ -76,7 +79,7 @@ def acceleration(n: int, repeat: int) -> dict:
                       "refined": int((getattr(res, "refined", np.zeros(1)) > 0).sum())}
     return {"n": n, "method": default.method.name, "tol": default.atol, "max_cycles_default": default.max_cycles,
             "plain_max_cycles": mc, "reference_statuses": ref.status_counts(), "rows": rows,
-            "speedup": t["plain"] / t["accelerated"]}
+            "speedup": t["plain"] / t["accelerated"], "speedup_vs_previous": t["previous"] / t["accelerated"]}
 
 
 def methods(n: int, repeat: int) -> dict:
@@ -119,12 +122,14 @@ def print_acceleration(a: dict):
     print("| run | statuses | cycles mean / max | accelerated | refined | max abs v error | s |")
     print("|---|---|---:|---:|---:|---:|---:|")
     names = {"accelerated": f"accelerated (default, max_cycles {a['max_cycles_default']})",
-             "plain": f"plain, max_cycles {a['plain_max_cycles']}", "plain20": "plain, max_cycles 20"}
+             "plain": f"plain, max_cycles {a['plain_max_cycles']}", "plain20": "plain, max_cycles 20",
+             "previous": "previous default: kvaerno5, plain, max_cycles 20"}
     for k, r in a["rows"].items():
         s = f"{r['seconds']:.2f}" if r["seconds"] is not None else "-"
         print(f"| {names[k]} | {r['statuses']} | {r['cycles_mean']:.2f} / {r['cycles_max']} | {r['accelerated']} | "
               f"{r['refined']} | {r['max_err']:.1e} | {s} |")
-    print(f"accelerated vs plain (all periodic): {a['speedup']:.2f}x")
+    print(f"accelerated vs plain (all periodic): {a['speedup']:.2f}x; "
+          f"vs the previous default: {a['speedup_vs_previous']:.2f}x")
 
 
 def print_methods(m: dict):

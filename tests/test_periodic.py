@@ -17,6 +17,11 @@ SLOW = [(41.713409935468945, 8.64115157050394, 13.99345652541385, 2.637487005571
 GHOST = [(45.35605545, 39.20999704, 14.54421276, 13.41010024),
          (34.60920774, 42.86128737, 7.89418097, 15.6999164)]
 
+# designs whose period map at tol 1e-6 is noisier than the cycle tolerance (fast collapses)
+NOISY = [(49.13759024493035, 32.08368982642745, 19.794934774518886, 5.671917320481809),
+         (26.99822960750589, 39.99266454777693, 5.800442681857588, 12.987178112070202),
+         (19.21745954154651, 47.09297299533276, 8.192605123569336, 18.06540532015858)]
+
 
 def population(designs):
     return swarm.Population(*np.array(designs).T)
@@ -41,6 +46,14 @@ def test_iterates_passing_an_unstable_orbit_end_on_the_orbit_plain_iteration_rea
     assert np.all(plain.cycles > 20)  # the passage near the unstable orbit is long
     assert np.max(np.abs(acc.velocity - plain.velocity)) < 1e-7
     np.testing.assert_allclose(np.diff(acc.final_x, axis=1), np.diff(plain.final_x, axis=1), atol=1e-6)
+
+
+def test_noisy_period_maps_are_refined_and_accurate():
+    pop, field = population(NOISY), swarm.fields.Cosine(**PAPER_BOX_FIELD)
+    acc = swarm.steady_state(pop, field)
+    ref = swarm.steady_state(pop, field, accelerate=False, max_cycles=1000, tol=1e-9, cycle_tol=1e-8)
+    assert np.all(acc.ok) and np.all(acc.refined > 0) and np.all(ref.ok)
+    assert np.max(np.abs(acc.velocity - ref.velocity)) < 1e-6
 
 
 @pytest.mark.parametrize("hmin", [0.6, 0.65])
@@ -68,11 +81,12 @@ def test_fast_designs_are_not_extrapolated(triangle_optimum, triangle_field):
 
 
 def test_results_do_not_depend_on_what_shares_the_launch():
-    pop = population(SLOW + GHOST)
+    designs = SLOW + GHOST + NOISY
     field = swarm.fields.Cosine(**PAPER_BOX_FIELD)
-    together = swarm.steady_state(pop, field)
-    for i in range(pop.size):
-        alone = swarm.steady_state(population([(SLOW + GHOST)[i]]), field)
+    together = swarm.steady_state(population(designs), field)
+    assert np.any(together.refined > 0) and np.any(together.accelerated)
+    for i in range(len(designs)):
+        alone = swarm.steady_state(population([designs[i]]), field)
         assert alone.velocity[0] == together.velocity[i] and alone.cycles[0] == together.cycles[i]
         assert alone.refined[0] == together.refined[i]
 
