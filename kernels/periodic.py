@@ -14,7 +14,9 @@ iterates are in the linear regime of the orbit they approach, so the jump stays 
 orbit: no hysteresis branch is skipped), the fitted monodromy M is contracting (all
 eigenvalues inside the unit circle: a stable orbit) and x* lies in the FENE domain. The
 kernel accepts the result only after a plain cycle from x* changes the shape by less than
-the cycle tolerance; otherwise the iterates from x* start a new history.
+the cycle tolerance; otherwise the change of that cycle gives the next jump with the same M
+(a chord step, while the changes shrink; at most CHORD_JUMPS), and failing that the iterates
+from x* start a new history.
 
 At a loose tolerance the period map of a swimmer with fast collapses can be noisier than the
 cycle tolerance: its changes stay small but follow no linear model (the integration error
@@ -34,6 +36,7 @@ RHO_MAX = wp.constant(wp.float64(0.9999))  # largest spectral radius of M for a 
 RHO_DRIFT = wp.constant(wp.float64(0.02))  # largest change of the spectral radius between windows
 NOISE_LEVEL = wp.constant(wp.float64(1.0e3))  # changes below this many cycle tolerances without a linear model: noise
 NOISE_REFINEMENTS = wp.constant(2)
+CHORD_JUMPS = wp.constant(3)  # jumps with a fitted M after one verification cycle each
 
 
 @wp.struct
@@ -42,6 +45,10 @@ class Orbit:
     n: wp.int32  # how many rows of xs are filled
     jumps: wp.int32
     rho_prev: wp.float64  # spectral radius fitted on the previous window (-1: none)
+    M: wp.mat22d  # the monodromy fitted for the last window jump, and its spectral radius
+    rho_M: wp.float64
+    chord: wp.int32  # chord jumps left with M (0: none)
+    r_prev: wp.float64  # size of the change that led to the last jump
 
 
 @wp.func
@@ -66,6 +73,21 @@ def orbit_restart(o: Orbit, x: wp.vec3d) -> Orbit:
     o.n = 0
     o.rho_prev = f64(-1.0)
     return orbit_push(o, x)
+
+
+@wp.func
+def jumped(o: Orbit, x: wp.vec3d, rho: f64, M: wp.mat22d, chord: int, r_prev: f64) -> Orbit:
+    """The history after a jump to x: x is its first point; the orbit and its contraction
+    are the same, so the next window may jump at once, and the next cycle may make a chord
+    step with M."""
+    o = orbit_restart(o, x)
+    o.rho_prev = rho
+    o.rho_M = rho
+    o.M = M
+    o.chord = chord
+    o.r_prev = r_prev
+    o.jumps = o.jumps + 1
+    return o
 
 
 @wp.func
@@ -105,10 +127,28 @@ def extrapolate(o: Orbit):
         fit = fit + wp.dot(res, res)
         ref = ref + wp.dot(rn, rn)
     rho = spectral_radius(M)
-    last = difference(xs, HISTORY - 2)
-    xstar = wp.vec2d(xs[HISTORY - 1, 0], xs[HISTORY - 1, 1]) + wp.inverse(wp.identity(2, dtype=wp.float64) - M) * (M * last)
+    xstar = fixed_point(M, wp.vec2d(xs[HISTORY - 1, 0], xs[HISTORY - 1, 1]), difference(xs, HISTORY - 2))
     linear = fit <= FIT_TOL * ref and rho < RHO_MAX and wp.isfinite(xstar[0]) and wp.isfinite(xstar[1])
-    return linear, xstar, rho
+    return linear, xstar, rho, M
+
+
+@wp.func
+def fixed_point(M: wp.mat22d, x: wp.vec2d, r: wp.vec2d) -> wp.vec2d:
+    """x* of the linear model x_{k+1} - x* = M (x_k - x*) from x = x_{k+1}, r = x_{k+1} - x_k."""
+    return x + wp.inverse(wp.identity(2, dtype=wp.float64) - M) * (M * r)
+
+
+@wp.func
+def chord_step(o: Orbit):
+    """(ok, x*) after one verification cycle that missed: the change of that cycle with the
+    last fitted M (a chord step: Newton on the period map with a frozen monodromy), ok while
+    jumps are left and the changes shrink at least twofold from jump to jump."""
+    r = difference(o.xs, 0)
+    size = wp.max(wp.abs(r[0]), wp.abs(r[1]))
+    x = wp.vec2d(o.xs[1, 0], o.xs[1, 1])
+    xstar = fixed_point(o.M, x, r)
+    ok = o.chord > 0 and size < f64(0.5) * o.r_prev and wp.isfinite(xstar[0]) and wp.isfinite(xstar[1])
+    return ok, xstar, size
 
 
 @wp.func

@@ -7,8 +7,8 @@ import warp as wp
 
 from .field import FieldTable, field_value
 from .model import Design, bead_forces, collapsed_state, in_domain, make_design, mobility, shape_rate, shape_rate_jacobian
-from .periodic import (HISTORY, NOISE_LEVEL, NOISE_REFINEMENTS, Orbit, extrapolate, orbit_push, orbit_restart,
-                       stationary, window_change)
+from .periodic import (CHORD_JUMPS, HISTORY, NOISE_LEVEL, NOISE_REFINEMENTS, Orbit, chord_step, extrapolate, jumped,
+                       orbit_push, orbit_restart, stationary, window_change)
 from .stepper import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, integrate_to, start, write_sample
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
@@ -106,13 +106,18 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
         disp = dx[2] + (dx[1] - dx[0]) / f64(3.0)
         periodic = wp.max(wp.abs(dx[0]), wp.abs(dx[1])) < run.cycle_tol
         orbit = orbit_push(orbit, it.x)
-        if run.accelerate != 0 and not periodic and it.status == OK and orbit.n == HISTORY:
-            linear, xstar, rho = extrapolate(orbit)
+        if run.accelerate != 0 and not periodic and it.status == OK and orbit.n == 2 and orbit.chord > 0:
+            ok, xstar, size = chord_step(orbit)
+            left = orbit.chord - 1
+            orbit.chord = 0  # missed: back to windows
+            if ok and in_domain(xstar[0], xstar[1], d):
+                it = jump(it, xstar, field, d, cc)
+                orbit = jumped(orbit, it.x, orbit.rho_M, orbit.M, left, size)
+        elif run.accelerate != 0 and not periodic and it.status == OK and orbit.n == HISTORY:
+            linear, xstar, rho, M = extrapolate(orbit)
             if linear and stationary(orbit, rho) and in_domain(xstar[0], xstar[1], d):
                 it = jump(it, xstar, field, d, cc)
-                orbit = orbit_restart(orbit, it.x)
-                orbit.rho_prev = rho  # same orbit, same contraction: the next window may jump at once
-                orbit.jumps = orbit.jumps + 1
+                orbit = jumped(orbit, it.x, rho, M, CHORD_JUMPS, wp.max(wp.abs(dx[0]), wp.abs(dx[1])))
             elif not linear and tightened < NOISE_REFINEMENTS and window_change(orbit) < NOISE_LEVEL * run.cycle_tol:
                 cc.atol = cc.atol * f64(0.1)
                 cc.rtol = cc.rtol * f64(0.1)
