@@ -2,6 +2,7 @@
 
     PYTHONPATH=$PWD python benchmarks/engine_speed.py acceleration   # the 4,000-design paper box
     PYTHONPATH=$PWD python benchmarks/engine_speed.py methods        # every method at equal accuracy
+    PYTHONPATH=$PWD python benchmarks/engine_speed.py compare        # previous default vs the new one
     PYTHONPATH=$PWD python benchmarks/engine_speed.py all --json out.json
 
 Designs: l1, l2 ~ U(5, 50), c1, c2 ~ U(1, 20), lmax = l - 4 (seed 0), under the cosine field
@@ -37,15 +38,51 @@ def log(msg: str):
     print(msg, file=sys.stderr, flush=True)
 
 
+CPU = {}  # best process CPU time of each named run of the last `timed` call (less sensitive to load)
+
+
 def timed(runs: dict, repeat: int) -> tuple[dict, dict]:
     """Best wall time and last result of each named run, interleaved repeat by repeat."""
     best, out = {k: np.inf for k in runs}, {}
+    CPU.clear()
     for _ in range(repeat):
         for k, fn in runs.items():
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             out[k] = fn()
             best[k] = min(best[k], time.perf_counter() - t)
+            CPU[k] = min(CPU.get(k, np.inf), time.process_time() - c)
     return best, out
+
+
+def compare(n: int, repeat: int) -> dict:
+    """Head to head on n paper-box designs: the previous default, Kvaerno5 with acceleration,
+    and Rodas5P (the default) at tol 1e-6 and at the accuracy of Kvaerno5 at tol 1e-6."""
+    pop, field = paper_box(n), swarm.fields.Cosine(**FIELD)
+    ref = swarm.steady_state(pop, field, method="kvaerno5", tol=1e-10, cycle_tol=1e-9, max_cycles=5000,
+                             accelerate=False)
+    runs = {"kvaerno5, plain, max_cycles 20 (previous default)":
+            lambda: swarm.steady_state(pop, field, method="kvaerno5", accelerate=False, max_cycles=20),
+            "kvaerno5, accelerated": lambda: swarm.steady_state(pop, field, method="kvaerno5"),
+            "rodas5p, accelerated (default)": lambda: swarm.steady_state(pop, field),
+            "rodas5p, accelerated, tol 3e-7": lambda: swarm.steady_state(pop, field, tol=3e-7, cycle_tol=1e-6)}
+    t, r = timed(runs, repeat)
+    rows = []
+    for k, res in r.items():
+        ok = res.ok & ref.ok
+        err = np.abs(res.velocity - ref.velocity)[ok]
+        rows.append({"run": k, "wall_ms": 1e3 * t[k] / n, "cpu_ms": 1e3 * CPU[k] / n, "statuses": res.status_counts(),
+                     "max_err": float(err.max()), "p99_err": float(np.quantile(err, 0.99))})
+    return {"n": n, "rows": rows}
+
+
+def print_compare(c: dict):
+    print(f"\nHead to head on {c['n']} paper-box designs (error against kvaerno5 at tol 1e-10)")
+    print("| run | wall ms/swimmer | CPU ms/swimmer | statuses | max error | 99 % error |")
+    print("|---|---:|---:|---|---:|---:|")
+    base = c["rows"][0]
+    for r in c["rows"]:
+        print(f"| {r['run']} | {r['wall_ms']:.3f} ({base['wall_ms'] / r['wall_ms']:.2f}x) | {r['cpu_ms']:.3f} "
+              f"({base['cpu_ms'] / r['cpu_ms']:.2f}x) | {r['statuses']} | {r['max_err']:.1e} | {r['p99_err']:.1e} |")
 
 
 def acceleration(n: int, repeat: int) -> dict:
@@ -76,10 +113,12 @@ def acceleration(n: int, repeat: int) -> dict:
                       "cycles_max": int(res.cycles.max()), "max_err": float(err.max()),
                       "n_err_above_1e-5": int((err > 1e-5).sum()), "seconds": t.get(name),
                       "accelerated": int(getattr(res, "accelerated", np.zeros(1)).sum()),
-                      "refined": int((getattr(res, "refined", np.zeros(1)) > 0).sum())}
+                      "refined": int((getattr(res, "refined", np.zeros(1)) > 0).sum()),
+                      "cpu_seconds": CPU.get(name)}
     return {"n": n, "method": default.method.name, "tol": default.atol, "max_cycles_default": default.max_cycles,
             "plain_max_cycles": mc, "reference_statuses": ref.status_counts(), "rows": rows,
-            "speedup": t["plain"] / t["accelerated"], "speedup_vs_previous": t["previous"] / t["accelerated"]}
+            "speedup": t["plain"] / t["accelerated"], "speedup_vs_previous": t["previous"] / t["accelerated"],
+            "cpu_speedup": CPU["plain"] / CPU["accelerated"], "cpu_speedup_vs_previous": CPU["previous"] / CPU["accelerated"]}
 
 
 def methods(n: int, repeat: int) -> dict:
@@ -128,8 +167,8 @@ def print_acceleration(a: dict):
         s = f"{r['seconds']:.2f}" if r["seconds"] is not None else "-"
         print(f"| {names[k]} | {r['statuses']} | {r['cycles_mean']:.2f} / {r['cycles_max']} | {r['accelerated']} | "
               f"{r['refined']} | {r['max_err']:.1e} | {s} |")
-    print(f"accelerated vs plain (all periodic): {a['speedup']:.2f}x; "
-          f"vs the previous default: {a['speedup_vs_previous']:.2f}x")
+    print(f"accelerated vs plain (all periodic): {a['speedup']:.2f}x wall, {a['cpu_speedup']:.2f}x CPU; "
+          f"vs the previous default: {a['speedup_vs_previous']:.2f}x wall, {a['cpu_speedup_vs_previous']:.2f}x CPU")
 
 
 def print_methods(m: dict):
@@ -148,7 +187,7 @@ def print_methods(m: dict):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=("acceleration", "methods", "all"))
+    p.add_argument("what", choices=("acceleration", "methods", "compare", "all"))
     p.add_argument("--n", type=int, default=None, help="designs (default 4000 acceleration, 1000 methods)")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--json", default=None, help="also write the numbers to this file")
@@ -157,6 +196,9 @@ def main(argv=None):
     if a.what in ("acceleration", "all"):
         rep["acceleration"] = acceleration(a.n or 4000, a.repeat)
         print_acceleration(rep["acceleration"])
+    if a.what in ("compare", "all"):
+        rep["compare"] = compare(a.n or 1000, a.repeat)
+        print_compare(rep["compare"])
     if a.what in ("methods", "all"):
         rep["methods"] = methods(a.n or 1000, a.repeat)
         print_methods(rep["methods"])
