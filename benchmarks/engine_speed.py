@@ -3,6 +3,7 @@
     PYTHONPATH=$PWD python benchmarks/engine_speed.py acceleration   # the 4,000-design paper box
     PYTHONPATH=$PWD python benchmarks/engine_speed.py methods        # every method at equal accuracy
     PYTHONPATH=$PWD python benchmarks/engine_speed.py compare        # previous default vs the new one
+    PYTHONPATH=$PWD python benchmarks/engine_speed.py lsoda          # core for core against LSODA
     PYTHONPATH=$PWD python benchmarks/engine_speed.py all --json out.json
 
 Designs: l1, l2 ~ U(5, 50), c1, c2 ~ U(1, 20), lmax = l - 4 (seed 0), under the cosine field
@@ -73,6 +74,35 @@ def compare(n: int, repeat: int) -> dict:
         rows.append({"run": k, "wall_ms": 1e3 * t[k] / n, "cpu_ms": 1e3 * CPU[k] / n, "statuses": res.status_counts(),
                      "max_err": float(err.max()), "p99_err": float(np.quantile(err, 0.99))})
     return {"n": n, "rows": rows}
+
+
+def lsoda(n: int, repeat: int, subset: int = 20) -> dict:
+    """Core for core against the LSODA baseline of `swarm bench` (its swimmers and field): CPU
+    time per swimmer of the engine on one thread (default settings and the previous default)
+    and of LSODA on the first `subset` swimmers, same tol 1e-6, order 6, headstart 0.3."""
+    from swarm.bench import baseline
+    from swarm.bench.runner import make_population, optimum_field
+
+    pop, field = make_population(n), optimum_field()
+    opts = dict(tol=1e-6, order=6, headstart=0.3, max_cycles=20)
+    sub = pop[:subset]
+    baseline.steady_state(sub, field, **opts)  # warm-up
+    runs = {"engine (default)": lambda: swarm.steady_state(pop, field, threads=1, **opts),
+            "engine (previous default)": lambda: swarm.steady_state(pop, field, threads=1, method="kvaerno5",
+                                                                    accelerate=False, **opts),
+            "lsoda": lambda: baseline.steady_state(sub, field, **opts)}
+    t, r = timed(runs, repeat)
+    per = {k: CPU[k] / (subset if k == "lsoda" else n) for k in runs}
+    return {"n": n, "subset": subset, "cpu_ms": {k: 1e3 * v for k, v in per.items()},
+            "ratio": {k: per["lsoda"] / per[k] for k in runs if k != "lsoda"}}
+
+
+def print_lsoda(x: dict):
+    print(f"\nCore for core against LSODA (swarm bench swimmers; engine on one thread, {x['n']} swimmers; "
+          f"LSODA on {x['subset']}): CPU ms per swimmer")
+    for k, v in x["cpu_ms"].items():
+        extra = f"  ({x['ratio'][k]:.0f}x LSODA)" if k in x["ratio"] else ""
+        print(f"  {k:28s} {v:8.3f}{extra}")
 
 
 def print_compare(c: dict):
@@ -187,7 +217,7 @@ def print_methods(m: dict):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("what", choices=("acceleration", "methods", "compare", "all"))
+    p.add_argument("what", choices=("acceleration", "methods", "compare", "lsoda", "all"))
     p.add_argument("--n", type=int, default=None, help="designs (default 4000 acceleration, 1000 methods)")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--json", default=None, help="also write the numbers to this file")
@@ -199,6 +229,9 @@ def main(argv=None):
     if a.what in ("compare", "all"):
         rep["compare"] = compare(a.n or 1000, a.repeat)
         print_compare(rep["compare"])
+    if a.what in ("lsoda", "all"):
+        rep["lsoda"] = lsoda(a.n or 1000, a.repeat)
+        print_lsoda(rep["lsoda"])
     if a.what in ("methods", "all"):
         rep["methods"] = methods(a.n or 1000, a.repeat)
         print_methods(rep["methods"])
