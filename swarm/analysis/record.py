@@ -29,8 +29,7 @@ def write_cycles_recording(path, cycles: Cycles, labels, *, summary: dict | None
     if len(labels) != n:
         raise ValueError(f"labels: {len(labels)} labels for {n} swimmers")
     traj = Trajectory(t=cycles.t, x=cycles.x, status=cycles.status, final_x=cycles.x[-1],
-                      steps=np.zeros(n, np.int32), rhs_evals=np.zeros(n, np.int32), jac_evals=np.zeros(n, np.int32),
-                      units=units)
+                      steps=np.zeros(n, np.int32), units=units)
     extra_log, extra_views = None, ()
     if summary is not None:
         text = json.dumps(summary, indent=2, default=float)

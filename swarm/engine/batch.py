@@ -146,16 +146,16 @@ class SteadyState(_Results):
 class Trajectory(_Results):
     """Samples of a simulation: t (T,), x (T, N, 3) bead positions, status (N,),
     final_x (N, 3) at t1, steps (N,), rhs_evals and jac_evals (N,): evaluations of the rates
-    and of their Jacobian."""
+    and of their Jacobian (None in a trajectory built by hand)."""
 
     t: np.ndarray
     x: np.ndarray
     status: np.ndarray
     final_x: np.ndarray
     steps: np.ndarray
-    rhs_evals: np.ndarray
-    jac_evals: np.ndarray
     units: Units = dc_field(default=DEFAULT_UNITS)
+    rhs_evals: np.ndarray | None = None
+    jac_evals: np.ndarray | None = None
 
     @property
     def displacement(self) -> np.ndarray:
