@@ -35,6 +35,7 @@ class SteadyRun:
     headstart: wp.float64  # periods integrated before t = 0
     max_cycles: wp.int32
     cycle_tol: wp.float64
+    accelerate: wp.int32  # 1: extrapolate the period map (kernels/periodic.py)
     field_index: wp.array(dtype=wp.int32)  # per swimmer, into the field bank
 
 
@@ -47,6 +48,10 @@ class SteadyOut:
     final_x: wp.array2d(dtype=wp.float64)
     status: wp.array(dtype=wp.int32)
     steps: wp.array(dtype=wp.int32)
+    rhs_evals: wp.array(dtype=wp.int32)
+    jac_evals: wp.array(dtype=wp.int32)
+    accelerated: wp.array(dtype=wp.int32)  # 1: the period map was extrapolated
+    refined: wp.array(dtype=wp.int32)  # times the tolerance was tightened tenfold (noisy period map)
 
 
 @wp.struct
@@ -64,3 +69,5 @@ class SimulateOut:
     final_x: wp.array2d(dtype=wp.float64)
     status: wp.array(dtype=wp.int32)
     steps: wp.array(dtype=wp.int32)
+    rhs_evals: wp.array(dtype=wp.int32)
+    jac_evals: wp.array(dtype=wp.int32)
