@@ -46,8 +46,6 @@ def run(swimmers: int = 100_000, workers: int = 2, chunk: int = DEFAULT_CHUNK, r
         tasks: int = 400, seed: int = 0) -> dict:
     import swarm
     from swarm.bench.runner import make_population, optimum_field
-    from swarm.engine import make_chunks, run_chunk, resolve_device
-    from swarm.solve import Settings
 
     from .executor import executor
 
@@ -79,19 +77,23 @@ def run(swimmers: int = 100_000, workers: int = 2, chunk: int = DEFAULT_CHUNK, r
                 _say(f"run {k + 1}/{repeat}: {name} {wall:.2f} s, load {os.getloadavg()[0]:.1f}")
         identical = all(np.array_equal(getattr(res["local"], a), getattr(res["cluster"], a))
                         for a in ("velocity", "displacement", "cycles", "status", "final_t", "final_x", "steps"))
-        # per-task overhead: one-swimmer chunks, inline here against through the cluster
-        sub = pop[:tasks]
-        s = Settings()
-        params = {"headstart": float(s.headstart), "max_cycles": int(s.max_cycles), "cycle_tol": float(s.periodic_tol),
-                  "dt0": float(min(s.controller.dt0, field.period / 10))}
-        chunks = make_chunks("steady", sub, [field], s, resolve_device("cpu"), params,
-                             {"field_index": np.zeros(tasks, np.int32)}, [(i, i + 1) for i in range(tasks)])
+        # per-task overhead: one-swimmer chunks (made by the engine itself), inline here against
+        # through the cluster one at a time
+        from swarm.engine import run_chunk
+
+        class Inline:  # runs the engine's chunks here and keeps them
+            chunk_size = 1
+
+            def map(self, fn, chunks):
+                self.chunks = list(chunks)
+                return [fn(c) for c in self.chunks]
+
+        inline_ex = Inline()
         c0 = time.perf_counter()
-        for c in chunks:
-            run_chunk(c)
+        swarm.steady_state(pop[:tasks], field, progress=False, executor=inline_ex)
         inline = time.perf_counter() - c0
         c0 = time.perf_counter()
-        for c in chunks:
+        for c in inline_ex.chunks:
             ex.client.submit(run_chunk, c, pure=False).result()
         through = time.perf_counter() - c0
         overhead = (through - inline) / tasks
