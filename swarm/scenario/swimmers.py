@@ -1,7 +1,14 @@
 """[[swimmers]] groups: each design parameter is a number, a list (one swimmer per
 element), or a distribution {uniform = [lo, hi]}, {normal = [mean, sd]},
 {linspace = [a, b, n]}. Linspace keys form a product grid; each grid point (or list
-element) is repeated `count` times, and distributions draw one value per swimmer."""
+element) is repeated `count` times, and distributions draw one value per swimmer.
+
+Manufacturing spread around a nominal design: `spread = { l = 0.01, c = 0.03 }` gives
+relative standard deviations (normal, seeded by the group's `seed`): every swimmer's
+l1, l2 are multiplied by 1 + s_l z and c1, c2 by 1 + s_c z with independent standard
+normal z (keys l1, l2, c1, c2 set one parameter, l and c both of a kind; lmax_i follows
+l_i - lmin unless given). The draws come from their own stream, so the same seed and
+count give the same members whatever else the group holds."""
 
 from __future__ import annotations
 
@@ -14,6 +21,8 @@ from ..population import DesignError, Population
 from .schema import Table, type_name
 
 DESIGN_KEYS = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
+SPREAD_KEYS = {"l": ("l1", "l2"), "c": ("c1", "c2"), "l1": ("l1",), "l2": ("l2",), "c1": ("c1",), "c2": ("c2",)}
+SPREAD_STREAM = 721  # second seed word of the spread's random stream (independent of the distributions')
 
 
 @dataclass(frozen=True)
@@ -74,6 +83,7 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
     count = t.take("count", "int", 1, check=lambda n: n >= 1, why="must be >= 1")
     seed = t.take("seed", "int", 0)
     lmin = t.take("lmin", "number", 4.0, check=lambda x: x > 2, why="must exceed 2 (beads of radius 1 overlap)")
+    spread = parse_spread(t.raw("spread"), f"{path}.spread") if t.has("spread") else {}
     forms = {}
     for k in DESIGN_KEYS:
         if t.has(k):
@@ -109,6 +119,7 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
         else:
             kind, a, b = v
             values[k] = rng.uniform(a, b, n) if kind == "uniform" else rng.normal(a, b, n)
+    values = apply_spread(values, spread, seed, n)
     labels = [f"{path} ({name}) swimmer {j}" for j in range(n)]
     try:
         pop = Population(values["l1"], values["l2"], values["c1"], values["c2"], values.get("lmax1"),
@@ -116,6 +127,32 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
     except DesignError as e:
         raise ScenarioError(f"{path}.{e.param}: {e}") from None
     return name, pop
+
+
+def parse_spread(data, path: str) -> dict[str, float]:
+    """{parameter: relative sd} from a `spread` table (keys l, c, l1, l2, c1, c2)."""
+    t = Table(data, path)
+    out = {}
+    for k in list(data):
+        if k not in SPREAD_KEYS:
+            raise ScenarioError(f"{path}.{k}: unknown key (use l, c, l1, l2, c1 or c2: relative standard deviations)")
+        sd = t.take(k, "number", check=lambda x: 0 <= x < 0.5, why="must be a relative standard deviation in [0, 0.5)")
+        for p in SPREAD_KEYS[k]:
+            if p in out:
+                raise ScenarioError(f"{path}.{k}: {p} is already given by another key of the spread")
+            out[p] = float(sd)
+    t.done()
+    return out
+
+
+def apply_spread(values: dict, spread: dict, seed: int, n: int) -> dict:
+    """Multiply each spread parameter by 1 + sd z (z standard normal, one per swimmer and
+    parameter, from the stream (seed, SPREAD_STREAM), drawn in the order l1, l2, c1, c2)."""
+    if not spread:
+        return values
+    rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, SPREAD_STREAM])
+    z = {k: rng.standard_normal(n) for k in ("l1", "l2", "c1", "c2")}
+    return {k: v * (1.0 + spread[k] * z[k]) if k in spread else v for k, v in values.items()}
 
 
 def parse_swimmers(data) -> tuple[Population, list[Group]]:
