@@ -23,6 +23,7 @@ import numpy as np
 
 from ..status import Status
 from .matrix import AddressingMatrix
+from .fraction import family_index, fractions_of, plan_fraction, solve_fraction
 from .planner import Plan, adjust, plan, scale
 from .spec import DesignSpec
 from .verify import Outcome, Segment, evaluate, group_means, merge, orderings, subset
@@ -32,7 +33,7 @@ ORDER_SUBSET = 8  # swimmers per group simulated when searching segment orders
 
 class Rows:
     """The constrained rows of the MILP: one per targeted group ("mean") or one per swimmer
-    of a targeted group ("every"), with targets, bands, labels and weights."""
+    of a targeted group ("every", "fraction"), with targets, bands, labels and weights."""
 
     def __init__(self, matrix: AddressingMatrix, spec: DesignSpec, slices: list[slice] | None = None):
         self.spec = spec
@@ -48,6 +49,11 @@ class Rows:
         self.b = np.array([spec.band(lab) for lab in self.labels])
         self.weight = np.array([len(m) for m in self.members for _ in m], float)
         self.scale = scale(self.T, self.b)
+        self.family = family_index(self.labels)[1]
+
+    def fractions(self, a: np.ndarray) -> dict[str, float]:
+        """Share of each targeted family's rows inside the band (criterion "fraction")."""
+        return dict(zip(self.names, map(float, fractions_of(a, self.T, self.b, self.family, len(self.names)))))
 
     def of(self, values: np.ndarray, status: np.ndarray) -> np.ndarray:
         """Row values from per-swimmer values: group means over OK swimmers, or the swimmers."""
@@ -57,7 +63,10 @@ class Rows:
         return np.where(status[idx] == Status.OK, values[idx], np.nan)
 
     def excess(self, a: np.ndarray) -> float:
-        """Largest miss beyond the band, as a fraction of the target scale (<= 0: within)."""
+        """Largest miss beyond the band, as a fraction of the target scale (<= 0: within);
+        for "fraction": the requested share minus the smallest family share inside."""
+        if self.spec.criterion == "fraction":
+            return float(self.spec.fraction - min(self.fractions(a).values()))
         e = (np.abs(a - self.T) - self.b) / self.scale
         return float(np.max(np.where(np.isfinite(e), e, np.inf)))
 
@@ -76,11 +85,13 @@ class Round:
     within: bool
     candidates: int
     failed: int = 0  # swimmers whose simulation did not finish OK
+    fractions: dict | None = None  # criterion "fraction": share of each family inside its band
 
     def to_json(self) -> dict:
         return {"round": self.index, "kind": self.kind, "schedule": [s.to_json() for s in self.segments],
                 "duration": self.duration, "predicted": self.predicted, "achieved": self.achieved,
-                "error": self.error, "within": self.within, "candidates": self.candidates, "failed": self.failed}
+                "error": self.error, "within": self.within, "candidates": self.candidates, "failed": self.failed,
+                **({"fractions": self.fractions} if self.fractions is not None else {})}
 
 
 @dataclass
@@ -95,6 +106,7 @@ class DesignResult:
     feasible: bool  # the linear model found a plan meeting every band
     reasons: list[str] = field(default_factory=list)
     closest: dict[str, float] | None = None
+    closest_fractions: dict[str, float] | None = None  # criterion "fraction": the model's best shares
     displacement: np.ndarray | None = None  # (N,) per swimmer in the chosen round
     status: np.ndarray | None = None
     stopped: str = ""  # why re-planning ended early, if it did
@@ -142,6 +154,10 @@ class _Loop:
 
     def plan(self, T, allowed=None) -> Plan:
         s = self.spec
+        if s.criterion == "fraction":
+            return plan_fraction(self.D, T, self.rows.b, self.lib.periods, allowed or self.keys, self.rows.labels,
+                                 s.fraction, max_periods=s.max_periods, max_segments=s.max_segments,
+                                 switch_cost=s.switch_cost, margin=s.margin)
         return plan(self.D, T, self.rows.b, self.lib.periods, allowed or self.keys, self.rows.labels,
                     max_periods=s.max_periods, max_segments=s.max_segments, switch_cost=s.switch_cost,
                     margin=s.margin, row_weight=self.rows.weight)
@@ -167,7 +183,9 @@ class _Loop:
         self.rounds.append(Round(len(self.rounds) + 1, kinds[k], o.segments, o.duration,
                                  {n: float(pred[g]) for g, n in enumerate(names)},
                                  {n: float(ach[g]) for g, n in enumerate(names)}, err, bool(scores[k] <= 0),
-                                 len(cands), int(np.sum(o.status != Status.OK))))
+                                 len(cands), int(np.sum(o.status != Status.OK)),
+                                 self.rows.fractions(self.rows.of(o.displacement, o.status))
+                                 if self.spec.criterion == "fraction" else None))
         self.outcomes.append(o)
         self.scores.append(scores[k])
 
@@ -184,14 +202,22 @@ class _Loop:
 
         rates = np.array([rows.of(r, o.status) for r in o.segment_rate]).T  # (R, K)
         periods = np.array([self.lib[s.waveform].period for s in o.segments])
-        p = adjust(rates, a, [s.periods for s in o.segments], rows.T, rows.b, periods,
-                   max_periods=spec.max_periods, margin=spec.margin)
+        old = [s.periods for s in o.segments]
+        if spec.criterion == "fraction":
+            p = solve_fraction(rates, rows.T - a + np.nan_to_num(rates) @ old, rows.b, periods,
+                               np.ones(len(old), bool), rows.labels, max_periods=spec.max_periods,
+                               margin=spec.margin, min_periods=1)
+            if p is not None and min(rows.fractions(a + np.nan_to_num(rates) @ (p.counts - old)).values()) \
+                    <= min(rows.fractions(a).values()):
+                p = None  # no better than what was simulated
+        else:
+            p = adjust(rates, a, old, rows.T, rows.b, periods, max_periods=spec.max_periods, margin=spec.margin)
         if p is not None:
             add("adjust", merge([Segment(s.waveform, int(n)) for s, n in zip(o.segments, p.counts)]))
         else:
             why.append("adjust: no counts of the same segments meet every band in the measured model")
-        p1 = self.plan(rows.T - (a - np.nan_to_num(self.D) @ totals(o.segments, len(self.lib))))
-        if p1.feasible:
+        p1 = self.plan(rows.T - np.nan_to_num(a - np.nan_to_num(self.D) @ totals(o.segments, len(self.lib))))
+        if p1.feasible or (spec.criterion == "fraction" and p1.used.size):
             order = [s.waveform for s in o.segments if p1.counts[s.waveform] > 0]
             order += [int(j) for j in p1.used if j not in order]
             add("replan", merge([Segment(j, int(p1.counts[j])) for j in dict.fromkeys(order)]))
@@ -199,8 +225,8 @@ class _Loop:
             why.append("replan: " + "; ".join(p1.reasons))
         if not cands:
             key = self.keys[o.segments[0].waveform]
-            p2 = self.plan(rows.T - a, [k if k == key else None for k in self.keys])
-            if p2.feasible:
+            p2 = self.plan(rows.T - np.nan_to_num(a), [k if k == key else None for k in self.keys])
+            if p2.feasible and p2.used.size:
                 for c in orderings(p2.counts, spec.order, prefix=o.segments, lib=self.lib):
                     add("append", c)
             else:
@@ -232,6 +258,11 @@ def design(population, matrix: AddressingMatrix, spec: DesignSpec, **run) -> Des
         out.reasons = p0.reasons
         pred = loop.gD @ p0.counts
         out.closest = {name: float(pred[g]) for g, name in enumerate(matrix.groups)}
+        if spec.criterion == "fraction":
+            out.closest_fractions = dict(p0.fractions)
+            out.reasons = [f"the steady-state model of this library puts at most " + ", ".join(
+                f"{100 * v:.0f}% of {g}" for g, v in p0.fractions.items()) + f" inside the band at once "
+                f"(requested {100 * spec.fraction:.0f}%)"]
     return out
 
 

@@ -58,6 +58,7 @@ class Plan:
     miss: np.ndarray | None = None
     reasons: list[str] = field(default_factory=list)
     optimal: bool = True
+    fractions: dict | None = None  # fraction criterion: model share of each family inside its band
 
     @property
     def used(self) -> np.ndarray:

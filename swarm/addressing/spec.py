@@ -14,7 +14,7 @@ single such table.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -24,11 +24,11 @@ from ..scenario.schema import Table, type_name
 from ..units import DEFAULT_UNITS
 from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
 
-CRITERIA = ("mean", "every")
+CRITERIA = ("mean", "every", "fraction")
 ORDERS = ("auto", "library")
-OUTPUT_KEYS = ("scenario_file", "recording", "heatmap", "table", "report")
+OUTPUT_KEYS = ("scenario_file", "recording", "heatmap", "table", "report", "histogram")
 OUTPUT_SUFFIX = {"scenario_file": ".toml", "recording": ".rrd", "heatmap": ".png", "table": ".csv",
-                 "report": ".json"}
+                 "report": ".json", "histogram": ".png"}
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,12 @@ class DesignSpec:
     headstart: float = 0.3
     samples_per_period: int = 20
     outputs: dict | None = None
+    fraction: float = 0.9  # criterion "fraction": share of every targeted family inside its band
+    validate: bool = False  # simulate the chosen schedule on fresh members (default: with "fraction")
+    validation_count: int = 1000  # fresh members per group
+    validation_seed: int = 1000  # group i is drawn with seed validation_seed + i
+    bound: bool = True  # criterion "fraction": check the feasibility bound before planning
+    bound_members: int = 64  # members per family in the feasibility bound
 
     def band(self, name: str) -> float:
         """The accepted absolute deviation from the target of group `name`."""
@@ -172,10 +178,20 @@ def parse_design(data) -> DesignSpec:
         allow_unsafe=allow_unsafe,
         headstart=t.take("headstart", "number", 0.3, check=lambda x: x >= 0, why="must be >= 0"),
         samples_per_period=t.take("samples_per_period", "int", 20, check=lambda n: n >= 2, why="must be >= 2"),
+        fraction=t.take("fraction", "number", 0.9, check=lambda x: 0 < x <= 1, why="must lie in (0, 1]"),
+        validate=t.take("validate", "bool", None),
+        validation_count=t.take("validation_count", "int", 1000, check=lambda n: n >= 1, why="must be >= 1"),
+        validation_seed=t.take("validation_seed", "int", 1000, check=lambda n: n >= 0, why="must be >= 0"),
+        bound=t.take("bound", "bool", True),
+        bound_members=t.take("bound_members", "int", 64, check=lambda n: n >= 2, why="must be >= 2"),
         outputs={k: t.take(k, "string", None, check=lambda s, k=k: s.endswith(OUTPUT_SUFFIX[k]),
                            why=f"must end in {OUTPUT_SUFFIX[k]}") for k in OUTPUT_KEYS},
     )
     t.done()
+    if spec.validate is None:
+        spec = replace(spec, validate=spec.criterion == "fraction")
+    if "fraction" in data and spec.criterion != "fraction":
+        raise ScenarioError("design.fraction: only with criterion = \"fraction\"")
     if not any(w.schedulable for w in lib):
         raise ScenarioError("design.waveforms: schedule design needs at least one triangle waveform "
                             "(cosines cannot be joined into a turning-point schedule)")

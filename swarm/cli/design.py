@@ -35,8 +35,8 @@ def main(args) -> int:
     if args.json:
         json.dump(d.to_json(), sys.stdout)
         sys.stdout.write("\n")
-        if d.result.outcome != "ok":
+        if d.outcome != "ok":
             print(text, file=sys.stderr)
     else:
         print(text)
-    return {"ok": 0, "missed": EXIT_MISSED, "infeasible": EXIT_INFEASIBLE}[d.result.outcome]
+    return {"ok": 0, "missed": EXIT_MISSED, "infeasible": EXIT_INFEASIBLE}[d.outcome]

@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import ScenarioError
 from .run import DEFAULT_RECORD_SWIMMERS, run_scenario
 from .run import write_outputs as write_run_outputs
-from ..outputs.io import write_json
+from ..outputs.io import atomic_path, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
 from ..addressing.designer import DesignResult, design
@@ -26,9 +26,13 @@ from ..addressing.report import (design_views, log_design, matrix_text, rounds_t
                      write_heatmap, write_matrix_csv)
 from ..addressing.spec import DesignSpec
 from ..addressing.verify import schedule_json
+from ..addressing.bound import Bound, feasibility_bound
+from ..addressing.validate import Validation, validate
+from ..addressing.histogram import histogram_png, histogram_views, log_histogram
 
 DEFAULT_NAMES = {"scenario_file": "{name}-designed.toml", "recording": "{name}-design.rrd",
-                 "heatmap": "{name}-matrix.png", "table": "{name}-matrix.csv", "report": "{name}-design.json"}
+                 "heatmap": "{name}-matrix.png", "table": "{name}-matrix.csv", "report": "{name}-design.json",
+                 "histogram": "{name}-fraction.png"}
 
 
 @dataclass
@@ -46,6 +50,27 @@ class DesignRun:
     elapsed_s: float
     written: dict = field(default_factory=dict)
     nominal: AddressingMatrix | None = None  # matrix of each group's mean design (groups with spread)
+    bound: Bound | None = None  # criterion "fraction": the feasibility bound computed before planning
+    validation: Validation | None = None  # the chosen schedule on fresh members
+
+    @property
+    def outcome(self) -> str:
+        """The design's outcome; a fraction request beyond the feasibility bound that the
+        simulation does not meet either is "infeasible"."""
+        out = self.result.outcome
+        if out == "missed" and self.bound is not None and self.bound.short(self.spec.fraction):
+            return "infeasible"
+        return out
+
+    def in_sample(self) -> dict[str, float]:
+        """Share of each targeted group's design members inside the band under the chosen schedule."""
+        r, out = self.result, {}
+        for name, sl in zip(self.matrix.groups, self.matrix.slices):
+            if name in r.targets:
+                d = r.displacement[sl]
+                out[name] = float(np.mean((np.asarray(r.status[sl]) == 0) & (np.abs(d - r.targets[name])
+                                                                              <= r.bands[name])))
+        return out
 
     @property
     def scenario_file(self) -> str:
@@ -54,19 +79,25 @@ class DesignRun:
     def to_json(self) -> dict:
         """The object `swarm design --json` prints (exactly the keys of the issue)."""
         r = self.result
-        return {"matrix": self.matrix.to_json(),
-                "schedule": [s.to_json() for s in r.final.segments],
-                "targets": dict(r.targets),
-                "achieved": {g: r.final.achieved[g] for g in self.matrix.groups},
-                "duration": float(r.final.duration),
-                "rounds": len(r.rounds),
-                "scenario_file": self.scenario_file}
+        out = {"matrix": self.matrix.to_json(),
+               "schedule": [s.to_json() for s in r.final.segments],
+               "targets": dict(r.targets),
+               "achieved": {g: r.final.achieved[g] for g in self.matrix.groups},
+               "duration": float(r.final.duration),
+               "rounds": len(r.rounds),
+               "scenario_file": self.scenario_file}
+        if self.validation is not None:
+            out["fraction"] = self.validation.fractions_json()
+        return out
 
     def report(self) -> dict:
         """The detailed report (written to the report file): every round, selectivity,
         spread, infeasibility, reproduction check, timings."""
         r = self.result
-        return {**self.to_json(), "outcome": r.outcome, "bands": r.bands, "units": "a",
+        return {**self.to_json(), "outcome": self.outcome, "bands": r.bands, "units": "a",
+                "criterion": self.spec.criterion, "bound": None if self.bound is None else self.bound.to_json(),
+                "closest_fractions": r.closest_fractions,
+                "validation": None if self.validation is None else self.validation.to_json(),
                 "rounds_detail": [rd.to_json() for rd in r.rounds], "best_round": r.final.index,
                 "selectivity": [s.to_json() for s in selectivity(self.matrix)],
                 "nominal_velocity": None if self.nominal is None else self.nominal.to_json()["velocity"],
@@ -77,10 +108,20 @@ class DesignRun:
 
     def text(self) -> str:
         lines = matrix_text(self.matrix) + [""] + selectivity_text(self.matrix) + [""]
+        if self.bound is not None:
+            lines += self.bound.text(self.spec.fraction) + [""]
         lines += rounds_text(self.result)
         spread = spread_text(self.result, self.matrix, self.nominal)
         if spread:
             lines += [""] + spread
+        if self.validation is not None:
+            lines += [""] + self.validation.text()
+            if self.written.get("scenario_file"):
+                lines.append("  replay: " + self.validation.replay(self.written["scenario_file"]))
+        if self.outcome == "infeasible" and self.bound is not None and self.bound.short(self.spec.fraction):
+            lines.append(f"INFEASIBLE: {100 * self.spec.fraction:.0f}% of every family is out of reach "
+                         "(feasibility bound above); closest reachable shares: " + ", ".join(
+                             f"{g} {100 * v:.0f}%" for g, v in self.bound.selective.items()))
         return "\n".join(lines)
 
 
@@ -133,6 +174,10 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         centers = Population(*[[float(getattr(pop, k)[g.slice].mean()) for g in sc.groups] for k in PARAMS])
         nominal = addressing_matrix(centers, [(g.name, slice(i, i + 1)) for i, g in enumerate(sc.groups)],
                                     spec.library, progress=False, **common)
+    bound = None
+    if spec.criterion == "fraction" and spec.bound:
+        bound = feasibility_bound(sc.population, groups, spec.targets, {g: spec.band(g) for g in spec.targets},
+                                  spec.library, members=spec.bound_members, **common)
     result = design(sc.population, matrix, spec, **common)
     paths = output_paths(sc, spec, out_dir)
     out_name = Path(paths["scenario_file"]).stem
@@ -146,8 +191,12 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
                for k in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")):
         raise RuntimeError("designed scenario: its swimmers do not reproduce the design population")
     rr_ = run_scenario(designed_sc, device=device, write=False, progress=False)
-    elapsed = time.perf_counter() - start
-    out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), elapsed, nominal=nominal)
+    out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), 0.0, nominal=nominal, bound=bound)
+    if spec.validate:
+        out.validation = validate(sc.raw["swimmers"], spec.library, result.final.segments, result.targets,
+                                  result.bands, out.in_sample(), count=spec.validation_count,
+                                  seed=spec.validation_seed, **common)
+    out.elapsed_s = time.perf_counter() - start
     if write:
         out.written = write_outputs(out, rr_, paths, header)
     return out
@@ -161,9 +210,21 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
     written["table"] = paths["table"]
     png = write_heatmap(paths["heatmap"], d.matrix, title=f"{d.scenario.name}: addressing matrix")
     written["heatmap"] = paths["heatmap"]
+    hist = None
+    if d.validation is not None:
+        hist = histogram_png(d.validation, title=f"{d.scenario.name}: final displacement on fresh members")
+        with atomic_path(paths["histogram"]) as tmp:
+            tmp.write_bytes(hist)
+        written["histogram"] = paths["histogram"]
+
+    def extra(rec):
+        log_design(rec, d.matrix, d.text(), png)
+        if hist is not None:
+            log_histogram(rec, d.validation, hist)
+
     limit = rr_.scenario.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
-    write_run_outputs(rr_, {"recording": paths["recording"]}, limit,
-                      extra_log=lambda rec: log_design(rec, d.matrix, d.text(), png), extra_views=design_views())
+    write_run_outputs(rr_, {"recording": paths["recording"]}, limit, extra_log=extra,
+                      extra_views=design_views() + (histogram_views() if hist is not None else []))
     written["recording"] = paths["recording"]
     written["report"] = paths["report"]
     write_json(paths["report"], {**d.report(), "written": written})
