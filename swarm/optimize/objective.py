@@ -16,7 +16,7 @@ from ..status import Status
 from .contrast import contrast_score, pair_layout
 from .space import FAIL, Space
 
-OBJECTIVES = ("velocity", "contrast")
+OBJECTIVES = ("velocity", "contrast", "robust_contrast")
 
 
 def evaluate(pop: Population, fields: list[Field], field_index=None,
@@ -46,15 +46,19 @@ class Evaluation:
     violation: np.ndarray
     outside: np.ndarray
     runs: int
+    fractions: np.ndarray | None = None  # robust_contrast: (n, K) share of each family's members that behave
 
 
 def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: Settings = DEFAULT_SETTINGS,
-                        penalty: float = 1.0) -> Evaluation:
+                        penalty: float = 1.0, spread=None) -> Evaluation:
     """Fitness of the points u (n, dim) of the unit cube (see swarm.optimize.space for the
     constraint handling). objective "velocity" (K = 1): V[0, 0]; "contrast": the
-    selectivity score of swarm.optimize.contrast."""
+    selectivity score of swarm.optimize.contrast; "robust_contrast": the score of
+    swarm.optimize.robust on the members of `spread` (a SpreadSpec)."""
     if objective not in OBJECTIVES:
         raise ValueError(f"objective: must be one of {OBJECTIVES}, got {objective!r}")
+    if objective == "robust_contrast":
+        return _robust(space, u, settings, penalty, spread)
     uc, outside = space.clip(u)
     n, k = uc.shape[0], space.k
     p, viol = space.parameters(space.values(uc))
@@ -83,3 +87,40 @@ def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: 
         score[ok] = m[:, 0, 0] if objective == "velocity" else contrast_score(m)
     fitness = np.where(ok, np.nan_to_num(score, nan=FAIL), FAIL - violation) - penalty * outside
     return Evaluation(fitness, score, matrix, ok, p, violation, outside, runs)
+
+
+def _robust(space: Space, u, settings: Settings, penalty: float, spread) -> Evaluation:
+    """robust_contrast: every candidate's K waveforms x K families x M members in one launch."""
+    from .robust import SpreadSpec, family_fractions, member_params, robust_scores
+
+    spread = spread or SpreadSpec()
+    uc, outside = space.clip(u)
+    n, k, mm = uc.shape[0], space.k, spread.members
+    p, viol = space.parameters(space.values(uc))
+    violation = viol.sum(axis=1)
+    cand = np.flatnonzero(violation == 0)
+    matrix = np.full((n, k, k), np.nan)
+    fractions = np.full((n, k), np.nan)
+    score = np.full(n, np.nan)
+    ok = np.zeros(n, bool)
+    runs = 0
+    if cand.size:
+        mp = member_params({name: a[cand] for name, a in p.items()}, spread.draws(k), spread)
+        fields = [space.field(p, (c, i)) for c in cand for i in range(k)]
+        # run order (candidate, waveform i, family j, member m)
+        c_of, i_of, j_of, m_of = (a.ravel() for a in np.meshgrid(np.arange(cand.size), np.arange(k), np.arange(k),
+                                                                 np.arange(mm), indexing="ij"))
+        names = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
+        pop = Population(**{name: mp[name][c_of, j_of, m_of] for name in names})
+        res = evaluate(pop, fields, (c_of * k + i_of).astype(np.int32), settings)
+        runs = pop.size
+        shape = (cand.size, k, k, mm)
+        V = res.velocity.reshape(shape)
+        good = (res.status == Status.OK).reshape(shape) & np.isfinite(V)
+        s, _ = robust_scores(np.nan_to_num(V), good, spread.quantile)
+        score[cand] = s
+        matrix[cand] = np.nanmedian(np.where(good, V, np.nan), axis=-1)
+        fractions[cand] = family_fractions(V, good, spread.band)
+        ok[cand] = True
+    fitness = np.where(ok, np.nan_to_num(score, nan=FAIL), FAIL - violation) - penalty * outside
+    return Evaluation(fitness, score, matrix, ok, p, violation, outside, runs, fractions)

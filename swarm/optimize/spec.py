@@ -21,6 +21,7 @@ from ..errors import ScenarioError
 from ..scenario.schema import Table, type_name
 from .cmaes import DEFAULT_STRATEGY
 from .objective import OBJECTIVES
+from .robust import SpreadSpec
 from .space import FIELD_CLASSES, Space
 
 PATH = "optimize"
@@ -40,6 +41,7 @@ class OptimizeSpec:
     patience: int  # generations without improvement before stopping
     min_improvement: float
     penalty: float  # weight of the squared distance clipped back into the bounds
+    spread: SpreadSpec | None = None  # robust_contrast: [optimize.spread]
 
     @property
     def field_class(self) -> str:
@@ -93,6 +95,27 @@ def _strategy(name: str) -> str:
     return name
 
 
+def _spread(data, seed: int) -> SpreadSpec:
+    """[optimize.spread] of objective robust_contrast."""
+    path = f"{PATH}.spread"
+    t = Table(data, path)
+    sd = dict(check=lambda x: 0 <= x < 0.5, why="must be a relative standard deviation in [0, 0.5)")
+    out = SpreadSpec(
+        l=t.take("l", "number", 0.01, **sd), c=t.take("c", "number", 0.03, **sd),
+        members=t.take("members", "int", 32, check=lambda n: n >= 4, why="must be >= 4"),
+        quantile=t.take("quantile", "number", 0.05, check=lambda x: 0 <= x < 0.5, why="must lie in [0, 0.5)"),
+        band=t.take("band", "number", 0.1, check=lambda x: 0 < x < 1, why="must lie in (0, 1)"),
+        seed=t.take("seed", "int", seed, check=lambda n: n >= 0, why="must be >= 0"),
+        count=t.take("count", "int", 100, check=lambda n: n >= 1, why="must be >= 1"),
+        fraction=t.take("fraction", "number", 0.9, check=lambda x: 0 < x <= 1, why="must lie in (0, 1]"),
+        targets=tuple(float(x) for x in t.take(
+            "targets", "array", [], check=lambda a: all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                        and x != 0 for x in a),
+            why="must hold nonzero numbers (one design target per pair, units of a)")))
+    t.done()
+    return out
+
+
 def parse_optimize(data) -> OptimizeSpec:
     """Validate the [optimize] table and build its OptimizeSpec (see the module docstring
     and swarm.optimize.space for the keys, bounds and constraint handling)."""
@@ -103,9 +126,12 @@ def parse_optimize(data) -> OptimizeSpec:
     fixed = _numbers(t.take("fixed", "table", {}), f"{PATH}.fixed")
     start = _start(t.raw("start"))
     k = t.take("k", "int", None, check=lambda n: n >= 2, why="must be >= 2 (pairs of swimmers and waveforms)")
+    spread_data = t.take("spread", "table", None)
+    if spread_data is not None and objective != "robust_contrast":
+        raise ScenarioError(f"{PATH}.spread: only for objective = 'robust_contrast'")
     if objective == "velocity":
         if k is not None:
-            raise ScenarioError(f"{PATH}.k: only for objective = 'contrast'")
+            raise ScenarioError(f"{PATH}.k: only for objective = 'contrast' or 'robust_contrast'")
         if isinstance(start, list):
             raise ScenarioError(f"{PATH}.start: one table for objective = 'velocity', got a list")
         k = 1
@@ -127,5 +153,10 @@ def parse_optimize(data) -> OptimizeSpec:
     penalty = t.number("penalty", 1.0, nonneg=True)
     t.done()
     space = Space(field_class, bounds, fixed, start, k, PATH)
+    spread = _spread(spread_data or {}, seed) if objective == "robust_contrast" else None
+    if spread is not None and spread.targets and len(spread.targets) != k:
+        raise ScenarioError(f"{PATH}.spread.targets: {len(spread.targets)} targets for {k} pairs")
+    if spread is not None and field_class != "triangle":
+        raise ScenarioError(f"{PATH}.field_class: robust_contrast writes a design scenario, which needs triangles")
     return OptimizeSpec(space, objective, population, generations, seed, strategy, sigma, patience,
-                        min_improvement, penalty)
+                        min_improvement, penalty, spread)

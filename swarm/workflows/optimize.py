@@ -27,7 +27,8 @@ class Best:
     generation: int = -1
     u: np.ndarray | None = None
     pairs: list = field(default_factory=list)  # per pair {"swimmer": {...}, "field": {...}}
-    matrix: np.ndarray | None = None  # V[i, j], swimmer j under waveform i
+    matrix: np.ndarray | None = None  # V[i, j], swimmer j under waveform i (robust: median over members)
+    fractions: np.ndarray | None = None  # robust_contrast: share of each family's members that behave
 
 
 @dataclass
@@ -81,12 +82,21 @@ class OptimizeResult:
             best = {"score": float(contrast_score(m)), "search_score": float(self.best.score),
                     "velocity": float(np.min(np.diagonal(m))), "contrasts": contrast_scores(m).tolist(),
                     "matrix": m.tolist(), "params": [flat_params(p) for p in self.best.pairs]}
+            if sp.objective == "robust_contrast":
+                # score/matrix: the nominal designs as the written files run them; the search's
+                # robust score and the member fractions beside them
+                best.update(search_score=float(contrast_score(self.best.matrix)), robust_score=float(self.best.score),
+                            search_matrix=self.best.matrix.tolist(),
+                            fractions={f"S{j + 1}": float(x) for j, x in enumerate(self.best.fractions)},
+                            spread={"l": sp.spread.l, "c": sp.spread.c, "members": sp.spread.members,
+                                    "quantile": sp.spread.quantile, "band": sp.spread.band,
+                                    "seed": sp.spread.seed})
         files = self.written.get("scenarios", [])
         return {"best": best, "objective": sp.objective, "field_class": sp.field_class, "k": sp.k,
                 "generations": self.generations, "evaluations": self.evaluations,
                 "best_generation": self.best.generation, "stop": self.search.stop, "seed": sp.seed,
                 "strategy": sp.strategy, "elapsed_s": self.elapsed_s,
-                "scenario_file": files[0] if files else None, "scenario_files": files,
+                "scenario_file": self.written.get("design", files[0] if files else None), "scenario_files": files,
                 "history_file": self.written.get("history"), "recording_file": self.written.get("recording")}
 
 
@@ -125,10 +135,10 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     evals = [0]
 
     def fitness(u):
-        ev = evaluate_candidates(space, u, spec.objective, settings, spec.penalty)
+        ev = evaluate_candidates(space, u, spec.objective, settings, spec.penalty, spec.spread)
         return ev.fitness, ev
 
-    label = "velocity" if spec.objective == "velocity" else "contrast"
+    label = {"velocity": "velocity", "contrast": "contrast", "robust_contrast": "robust contrast"}[spec.objective]
     bar = _progress_bar(spec.generations, progress, label)
 
     def on_generation(g: Generation):
@@ -142,6 +152,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
                 best.u = space.clip(g.u[i])[0][0]
                 best.pairs = space.describe(ev.params, i)
                 best.matrix = ev.matrix[i].copy()
+                best.fractions = None if ev.fractions is None else ev.fractions[i].copy()
         gen_best = float(np.nanmax(ev.score)) if ok.any() else float("nan")
         mean = float(np.nanmean(ev.score[ok])) if ok.any() else float("nan")
         rec = GenerationRecord(g.index, evals[0], best.score if best.u is not None else float("nan"), gen_best,
@@ -210,6 +221,45 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
     return out
 
 
+def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
+    """robust_contrast: the best set as a runnable design scenario. One group per family
+    with the nominal design and the spread (count and seed from [optimize.spread]), its
+    waveform as the [field] of a steady run, and a [design] section with the K waveforms,
+    the targets and criterion = "fraction", so `swarm design` and `swarm run` take it as is."""
+    sc, sp, best = result.scenario, result.spec, result.best
+    spread = sp.spread
+    groups = []
+    for j, p in enumerate(best.pairs):
+        sw = p["swimmer"]
+        g = {"name": f"S{j + 1}", **{k: sw[k] for k in ("l1", "l2", "c1", "c2")}}
+        gap1, gap2 = sw["l1"] - sw["lmax1"], sw["l2"] - sw["lmax2"]
+        if abs(gap1 - gap2) < 1e-12:
+            if abs(gap1 - 4.0) > 1e-12:
+                g["lmin"] = gap1
+        else:  # members keep the bead gap l_i - lmax_i of the optimizer only with equal gaps
+            g.update(lmax1=sw["lmax1"], lmax2=sw["lmax2"])
+        g.update(spread={"l": spread.l, "c": spread.c}, count=spread.count, seed=spread.seed + j)
+        groups.append(g)
+    waves = [{"kind": "triangle", **{k: p["field"][k] for k in ("hi", "lo", "dbdt")},
+              **({"clip": p["field"]["clip"]} if p["field"].get("clip", 1.0) != 1.0 else {})} for p in best.pairs]
+    targets = spread.design_targets(sp.k)
+    data = {"scenario": {"name": f"{sc.name}-design",
+                         "description": f"Robust selective set found by swarm optimize (robust score {best.score:.4f} "
+                                        f"at {100 * spread.c:g} % c / {100 * spread.l:g} % l spread): family Si is "
+                                        f"moved by waveform i; `swarm design` plans the schedule"}}
+    if "solver" in sc.raw:
+        data["solver"] = dict(sc.raw["solver"])
+    data["swimmers"] = groups
+    data["field"] = dict(waves[0])
+    data["run"] = {"mode": "steady", "headstart": result.settings.headstart}
+    data["design"] = {"waveforms": waves, "targets": {f"S{j + 1}": t for j, t in enumerate(targets)},
+                      "tolerance": spread.band, "criterion": "fraction", "fraction": spread.fraction}
+    header = (f"# written by `swarm optimize` from scenario {sc.name!r}: objective robust_contrast, seed {sp.seed};\n"
+              f"# `swarm design {sc.name}-design.toml` plans and validates a schedule; `swarm run` gives the members' "
+              "velocities under waveform 1")
+    return f"{sc.name}-design.toml", data, header
+
+
 def reproduce(paths: list, device: str | None = None) -> np.ndarray:
     """Run written scenario files as `swarm run` does; V[i, j] = velocity of swimmer j in file i."""
     from .run import run_scenario
@@ -233,6 +283,9 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
     written = {"scenarios": []}
     for fname, data, header in best_scenarios(result):
         written["scenarios"].append(str(write_scenario(out / fname, data, header)))
+    if result.spec.objective == "robust_contrast":
+        fname, data, header = design_scenario(result)
+        written["design"] = str(write_scenario(out / fname, data, header))
     written["history"] = str(write_history(out / f"{name}-history.csv", result))
     if recording:
         written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))
