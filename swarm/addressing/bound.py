@@ -10,8 +10,8 @@ with target T_g and band b_g, under waveform w (period P_w):
 - moves:     member m moves when sign(T_g) v_m(w) >= MOVE_SPEED (0.05 a/tau, a tenth of the
              fastest swimmer's speed; a member that does not collapse drifts ~0.001-0.01);
              moved_g = max_w (share of g's members that move).
-- coherent:  c_g(w) = the largest share of g's members whose velocities lie within the
-             band's relative width of one common value v* (they can land inside the band
+- coherent:  c_g(w) = the largest share of g's moving members whose velocities lie within
+             the band's relative width of one common value v* (they can land inside the band
              together: n = T_g / (v* P_w) periods bring them all within b_g);
 - still:     during those n periods another family h drifts by less than its own band
              when |v_h(w)| n P_w <= b_h; q_h(w) is the share of h's members that do;
@@ -125,7 +125,7 @@ def feasibility_bound(population, groups, targets: dict, bands: dict, lib: Libra
             if T == 0:
                 cnt, n = float(np.sum(np.abs(vg[:, w]) * P[w] <= b)), 1.0
             else:
-                cnt, vstar = coherent_share(vg[:, w], rel)
+                cnt, vstar = coherent_share(np.where(vg[:, w] >= MOVE_SPEED, vg[:, w], np.nan), rel)
                 n = abs(T) / (vstar * P[w]) if np.isfinite(vstar) else np.inf
             share = cnt / max(1, vg.shape[0])
             for hi, h in enumerate(names):

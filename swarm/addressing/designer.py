@@ -189,6 +189,12 @@ class _Loop:
         self.outcomes.append(o)
         self.scores.append(scores[k])
 
+    def centred(self, i: int) -> float:
+        """Smallest family share of round i's members inside margin * band (fraction)."""
+        o, rows = self.outcomes[i], self.rows
+        a = rows.of(o.displacement, o.status)
+        return float(min(fractions_of(a, rows.T, self.spec.margin * rows.b, rows.family, len(rows.names))))
+
     def candidates(self) -> tuple[list[str], list[list[Segment]], list[str]]:
         """Re-planning candidates from the last round's simulated state (module docstring)."""
         o, spec, rows = self.outcomes[-1], self.spec, self.rows
@@ -207,9 +213,6 @@ class _Loop:
             p = solve_fraction(rates, rows.T - a + np.nan_to_num(rates) @ old, rows.b, periods,
                                np.ones(len(old), bool), rows.labels, max_periods=spec.max_periods,
                                margin=spec.margin, min_periods=1)
-            if p is not None and min(rows.fractions(a + np.nan_to_num(rates) @ (p.counts - old)).values()) \
-                    <= min(rows.fractions(a).values()):
-                p = None  # no better than what was simulated
         else:
             p = adjust(rates, a, old, rows.T, rows.b, periods, max_periods=spec.max_periods, margin=spec.margin)
         if p is not None:
@@ -242,13 +245,22 @@ def design(population, matrix: AddressingMatrix, spec: DesignSpec, **run) -> Des
     first = orderings(p0.counts, spec.order, lib=loop.lib)
     loop.simulate(["plan"] * len(first), first, search=True)
     stopped = ""
-    while not loop.rounds[-1].within and len(loop.rounds) < spec.max_rounds:
+    fraction = spec.criterion == "fraction"
+    refined = False
+    while (not loop.rounds[-1].within or (fraction and not refined)) and len(loop.rounds) < spec.max_rounds:
+        # fraction: one more round after the first one within, re-planned on the members'
+        # simulated rates, centres the members in the band (what validation on fresh ones needs)
+        refined = refined or loop.rounds[-1].within
         kinds, cands, why = loop.candidates()
         if not cands:
-            stopped = "re-planning found no candidate: " + " | ".join(why)
+            stopped = "" if loop.rounds[-1].within else "re-planning found no candidate: " + " | ".join(why)
             break
         loop.simulate(kinds, cands, search=False)
-    best = next((i for i, r in enumerate(loop.rounds) if r.within), None)
+    if fraction:
+        key = [(-loop.scores[i], loop.centred(i), -r.duration) for i, r in enumerate(loop.rounds)]
+        best = max(range(len(key)), key=key.__getitem__)
+    else:
+        best = next((i for i, r in enumerate(loop.rounds) if r.within), None)
     if best is None:
         best = int(np.argmin(loop.scores))
     o = loop.outcomes[best]

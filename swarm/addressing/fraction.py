@@ -81,6 +81,8 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
     c1 = eps * time_c
     c1[-1] = -1.0
     opts = {"time_limit": time_limit}
+    # members exactly on a band edge are degenerate for the solver's tolerances; the data
+    # of real designs (simulated displacements) are not
     res = milp(c1, integrality=integ, bounds=Bounds(lb, ub), constraints=cons, options=opts)
     if res.x is None:
         return None
@@ -108,8 +110,12 @@ def plan_fraction(D, T, b, periods, keys, labels, fraction: float, *, max_period
     fraction wins, then the shortest. `feasible` when every family reaches `fraction`."""
     P = np.asarray(periods, float)
     parts = sorted({k for k in keys if k is not None})
+    fam = family_index(labels)[1]
     best, best_key = None, None
     for mu in dict.fromkeys((margin, 1.0)):
+        # the narrower band first: its plan centres the members; it is kept when it meets
+        # the requested share of the full band
+        best, best_key = None, None
         for key in parts:
             m = np.array([k == key for k in keys])
             sc = float(np.mean(P[m]) / 2) if switch_cost is None else switch_cost
@@ -117,8 +123,7 @@ def plan_fraction(D, T, b, periods, keys, labels, fraction: float, *, max_period
                                switch_cost=sc, margin=mu, min_periods=min_periods)
             if p is None:
                 continue
-            p.fractions = dict(zip(p.fractions, fractions_of(p.predicted, T, b, family_index(labels)[1],
-                                                             len(p.fractions))))
+            p.fractions = dict(zip(p.fractions, fractions_of(p.predicted, T, b, fam, len(p.fractions))))
             score = (min(p.fractions.values()), -(p.model_time + sc * p.used.size))
             if best is None or score > best_key:
                 best, best_key = p, score

@@ -52,7 +52,7 @@ class DesignSpec:
     headstart: float = 0.3
     samples_per_period: int = 20
     outputs: dict | None = None
-    fraction: float = 0.9  # criterion "fraction": share of every targeted family inside its band
+    fraction: float = 0.9  # criterion "fraction": share of every targeted family inside its band (else unused)
     validate: bool = False  # simulate the chosen schedule on fresh members (default: with "fraction")
     validation_count: int = 1000  # fresh members per group
     validation_seed: int = 1000  # group i is drawn with seed validation_seed + i
@@ -190,8 +190,6 @@ def parse_design(data) -> DesignSpec:
     t.done()
     if spec.validate is None:
         spec = replace(spec, validate=spec.criterion == "fraction")
-    if "fraction" in data and spec.criterion != "fraction":
-        raise ScenarioError("design.fraction: only with criterion = \"fraction\"")
     if not any(w.schedulable for w in lib):
         raise ScenarioError("design.waveforms: schedule design needs at least one triangle waveform "
                             "(cosines cannot be joined into a turning-point schedule)")

@@ -1,0 +1,285 @@
+"""Robust selective addressing: manufacturing spread as data, the fraction criterion (MILP
+over the members), the feasibility bound, validation on fresh members (Wilson intervals),
+the written scenario replaying the validation members, and the robust_contrast objective."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from swarm.addressing.bound import coherent_share, feasibility_bound
+from swarm.addressing.fraction import plan_fraction, solve_fraction
+from swarm.addressing.library import library, triangle
+from swarm.addressing.validate import fresh_members, wilson
+from swarm.errors import ScenarioError
+from swarm.optimize.objective import evaluate_candidates
+from swarm.optimize.robust import SpreadSpec, robust_scores
+from swarm.scenario import load, loads
+from swarm.workflows.design import run_design
+
+ROOT = Path(__file__).resolve().parents[1]
+
+GROUP = """
+[[swimmers]]
+name = "{name}"
+l1 = {l1}
+l2 = {l2}
+c1 = {c1}
+c2 = {c2}
+spread = {{ l = 0.01, c = 0.03 }}
+count = {count}
+seed = {seed}
+"""
+
+# the issue's robust pair: the paper's A with c x 0.8 and the paper's B with c x 0.4
+PAIR = ("[scenario]\nname = \"robust-pair\"\n"
+        + GROUP.format(name="A", l1=13.2, l2=17.0, c1=6.48, c2=7.84, count=24, seed=1)
+        + GROUP.format(name="B", l1=13.0, l2=17.0, c1=2.4, c2=2.76, count=24, seed=2) + """
+[design]
+waveforms = [ {kind = "triangle", hi = 1.0, lo = 0.45, dbdt = 0.59},
+              {kind = "triangle", hi = 0.75, lo = 0.10, dbdt = 0.59} ]
+targets = { A = 10.0, B = 20.0 }
+tolerance = 0.1
+criterion = "fraction"
+fraction = 0.9
+validation_count = 60
+validation_seed = 500
+bound_members = 6
+""")
+
+
+# --- spread as data ------------------------------------------------------------------
+
+
+def test_spread_draws_relative_normal_members_around_the_nominal_design():
+    sc = loads("[scenario]\nname = \"s\"\n" + GROUP.format(name="A", l1=13.2, l2=17.0, c1=8.1, c2=9.8,
+                                                           count=4000, seed=3)
+               + "[field]\nkind = \"triangle\"\nhi = 1.0\nlo = 0.5\ndbdt = 0.59\n")
+    p = sc.population
+    for k, nominal, sd in (("l1", 13.2, 0.01), ("l2", 17.0, 0.01), ("c1", 8.1, 0.03), ("c2", 9.8, 0.03)):
+        x = getattr(p, k) / nominal - 1.0
+        assert abs(x.mean()) < 4 * sd / np.sqrt(x.size)
+        assert x.std() == pytest.approx(sd, rel=0.05)
+    assert np.allclose(p.l1 - p.lmax1, 4.0)  # lmax follows l - lmin
+    # the four parameters are drawn independently
+    assert abs(np.corrcoef(p.c1, p.c2)[0, 1]) < 0.1
+    again = loads(sc.text).population
+    assert np.array_equal(again.c1, p.c1)
+    other = loads(sc.text, ["swimmers[0].seed=4"]).population
+    assert not np.allclose(other.c1, p.c1)
+
+
+@pytest.mark.parametrize("spread, msg", [("{ q = 0.1 }", "swimmers[0].spread.q: unknown key"),
+                                         ("{ c = 0.7 }", "swimmers[0].spread.c: must be a relative"),
+                                         ("{ l = 0.01, l1 = 0.02 }", "swimmers[0].spread.l1: l1 is already"),
+                                         ("0.03", "swimmers[0].spread: expected a table")])
+def test_spread_errors_name_the_key(spread, msg):
+    text = ("[scenario]\nname = \"s\"\n[[swimmers]]\nname = \"A\"\nl1 = 13.0\nl2 = 17.0\nc1 = 6.0\nc2 = 6.9\n"
+            f"spread = {spread}\n[field]\nkind = \"triangle\"\nhi = 1.0\nlo = 0.5\ndbdt = 0.59\n")
+    with pytest.raises(ScenarioError, match=msg.replace("[", r"\[").replace("]", r"\]")):
+        loads(text)
+
+
+# --- the fraction MILP ------------------------------------------------------------------
+
+
+def test_fraction_milp_hand_checkable_optimum():
+    # one family, four members moving 1.0, 1.0, 1.1 and 2.0 per period, target 10 +/- 0.5:
+    # n = 10 puts the two slow ones at 10 (the 1.1 one at 11, outside), n = 9 only the 1.1
+    # one (9.9), n = 5 only the fast one: the optimum is 2 of 4 at n = 10
+    p = solve_fraction([[1.0], [1.0], [1.1], [2.0]], [10.0] * 4, [0.5] * 4, [1.0], [True], ["A"] * 4)
+    assert p.counts.tolist() == [10] and p.fractions == {"A": 0.5}
+
+
+def test_fraction_milp_maximizes_the_smallest_family_then_minimizes_time():
+    # waveform 0 moves A (members 1.0 and 1.04 per period), waveform 1 moves B (2.0, 2.01)
+    D = [[1.0, 0.0], [1.04, 0.0], [0.0, 2.0], [0.0, 2.01]]
+    T, labels = [10.0, 10.0, 20.0, 20.0], ["A", "A", "B", "B"]
+    p = solve_fraction(D, T, [0.5, 0.5, 1.0, 1.0], [1.0, 1.0], [True, True], labels)
+    assert p.counts.tolist() == [10, 10] and p.fractions == {"A": 1.0, "B": 1.0}
+    # a wider band admits 9, 10 and 11 periods for A (9: 9.0 and 9.36 inside 10 +/- 1.5) and
+    # only 10 for B (9: 18.0 and 18.09, outside 20 +/- 1.5): the shortest plan wins
+    p = solve_fraction(D, T, [1.5, 1.5, 1.5, 1.5], [1.0, 1.0], [True, True], labels)
+    assert p.counts.tolist() == [9, 10] and p.fractions == {"A": 1.0, "B": 1.0}
+    # the plan at margin 0.5 centres the members, and meets the requested share of the full band
+    q = plan_fraction(D, T, [1.5, 1.5, 1.5, 1.5], [1.0, 1.0], [(0.59, 1.0)] * 2, labels, 0.9, margin=0.5,
+                      switch_cost=0.0)
+    assert q.feasible and q.counts.tolist() == [10, 10]
+
+
+def test_fraction_plan_reports_an_unreachable_share():
+    # members moving 1.0 and 1.5 per period can never share a 10 +/- 0.5 band
+    p = plan_fraction([[1.0], [1.5]], [10.0, 10.0], [0.5, 0.5], [1.0], [(0.59, 1.0)], ["A", "A"], 0.9)
+    assert not p.feasible and p.fractions == {"A": 0.5}
+
+
+# --- Wilson interval, coherent share ------------------------------------------------------
+
+
+def test_wilson_interval_known_values():
+    lo, hi = wilson(81, 263)  # Newcombe (1998), Stat. Med. 17, 857, example 81/263, method 3
+    assert lo == pytest.approx(0.2553, abs=5e-5) and hi == pytest.approx(0.3662, abs=5e-5)
+    lo, hi = wilson(0, 100)  # upper bound z^2 / (n + z^2)
+    assert lo == 0.0 and hi == pytest.approx(1.959964 ** 2 / (100 + 1.959964 ** 2), rel=1e-6)
+    assert wilson(1000, 1000)[1] == 1.0
+
+
+def test_coherent_share_finds_the_largest_window():
+    v = np.array([0.9, 1.0, 1.05, 1.1, 2.0, -0.1])
+    n, x = coherent_share(v, 0.1)  # [x 0.9, x 1.1] holds 0.9 ... 1.1 for x = 1.0
+    assert n == 4 and x == pytest.approx(1.0)
+
+
+# --- feasibility bound ------------------------------------------------------------------
+
+
+def test_bound_of_a_family_whose_thresholds_lie_beyond_the_field_limit():
+    # c = 20: the collapse field ~0.3 sqrt(c) = 1.3 lies beyond |h| = 1, so no allowed field
+    # moves any member; the paper's A (c = 8.1) next to it is moved by some waveform
+    sc = loads("[scenario]\nname = \"b\"\n" + GROUP.format(name="S", l1=13.0, l2=17.0, c1=20.0, c2=20.0,
+                                                           count=6, seed=1)
+               + GROUP.format(name="A", l1=13.2, l2=17.0, c1=8.1, c2=9.8, count=6, seed=2)
+               + "[field]\nkind = \"triangle\"\nhi = 1.0\nlo = 0.5\ndbdt = 0.59\n")
+    lib = library([triangle(1.0, 0.5, 0.59)])
+    b = feasibility_bound(sc.population, [(g.name, g.slice) for g in sc.groups], {"S": 10.0, "A": 10.0},
+                          {"S": 1.0, "A": 1.0}, lib, sc.settings, members=6)
+    assert b.moved["S"] == 0.0 and b.selective["S"] == 0.0
+    assert b.moved["A"] == 1.0
+    assert b.short(0.9) == ["S"]
+    text = "\n".join(b.text(0.9))
+    assert "at most 0% of S move under any allowed field: 90% is out of reach" in text
+    assert "robust_contrast" in text
+
+
+# --- design with the fraction criterion, validation, replay -------------------------------
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    out = tmp_path_factory.mktemp("robust")
+    path = out / "robust-pair.toml"
+    path.write_text(PAIR)
+    return run_design(load(path), out_dir=str(out), progress=False), out
+
+
+def test_fraction_design_validates_on_fresh_members(pair):
+    d, out = pair
+    assert d.outcome == "ok"
+    js = json.loads(json.dumps(d.to_json()))
+    assert set(js["fraction"]) == {"A", "B"}
+    for g, f in js["fraction"].items():
+        assert set(f) == {"in_sample", "validated", "ci95"}
+        lo, hi = f["ci95"]
+        assert lo <= f["validated"] <= hi
+        assert f["in_sample"] >= 0.9 and f["validated"] >= 0.9
+    v = d.validation
+    assert [g.members for g in v.groups] == [60, 60]
+    # the validation members are fresh: drawn with seeds 500 and 501, not the design's 1 and 2
+    pop, _ = fresh_members(d.scenario.raw["swimmers"], 60, 500)
+    assert not np.isin(pop.c1, d.scenario.population.c1).any()
+    assert (out / "robust-pair-fraction.png").stat().st_size > 0
+    assert d.bound is not None and min(d.bound.selective.values()) >= 0.9
+
+
+def test_fraction_design_is_reproducible(pair, tmp_path):
+    d, out = pair
+    again = run_design(load(out / "robust-pair.toml"), write=False, progress=False)
+    assert again.result.final.segments == d.result.final.segments
+    assert np.array_equal(again.validation.displacement, d.validation.displacement)
+
+
+def test_written_scenario_replays_the_validation_members(pair, tmp_path):
+    d, out = pair
+    v = d.validation
+    cmd = [sys.executable, "-m", "swarm", "run", d.scenario_file, "--json", "--no-progress", "--set", "output={}"]
+    for i in range(2):
+        cmd += ["--set", f"swimmers[{i}].seed={v.seed + i}", "--set", f"swimmers[{i}].count={v.count}"]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, check=True)
+    sw = json.loads(r.stdout)["swimmers"]
+    for g in v.groups:
+        disp = np.array([s["displacement"] for s in sw if s["group"] == g.name])
+        assert np.allclose(disp, v.displacement[[i for i, s in enumerate(sw) if s["group"] == g.name]], atol=1e-9)
+        assert np.sum(np.abs(disp - g.target) <= g.band) == g.inside
+
+
+def test_unreachable_fraction_exits_3_with_the_bound(tmp_path):
+    text = PAIR.replace("c1 = 6.48", "c1 = 20.0").replace("c2 = 7.84", "c2 = 20.0").replace(
+        "validation_count = 60", "validation_count = 10")
+    path = tmp_path / "stiff.toml"
+    path.write_text(text)
+    r = subprocess.run([sys.executable, "-m", "swarm", "design", str(path), "--out", str(tmp_path), "--no-progress"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 3, r.stderr
+    assert "at most 0% of A move under any allowed field: 90% is out of reach" in r.stdout
+    assert "INFEASIBLE" in r.stdout
+
+
+# --- robust_contrast ----------------------------------------------------------------------
+
+OPT = """[scenario]
+name = "rc"
+[optimize]
+field_class = "triangle"
+objective = "robust_contrast"
+vary = { c1 = [1, 20], c2 = [1, 20], hi = [0.3, 1.5], lo = [0.0, 1.0] }
+fixed = { dbdt = 0.59, l1 = 13.0, l2 = 17.0 }
+start = [ { c1 = 6.48, c2 = 7.84, hi = 1.0, lo = 0.45 }, { c1 = 2.4, c2 = 2.76, hi = 0.75, lo = 0.10 } ]
+population = 4
+generations = 1
+[optimize.spread]
+members = 8
+targets = [10.0, 20.0]
+"""
+
+
+def test_robust_scores_by_hand():
+    # two families, four members: V[i, j, m]
+    V = np.zeros((1, 2, 2, 4))
+    V[0, 0, 0] = [0.40, 0.42, 0.44, 0.46]
+    V[0, 0, 1] = [0.01, -0.02, 0.0, 0.0]
+    V[0, 1, 1] = [0.30, 0.31, 0.32, 0.33]
+    V[0, 1, 0] = [0.0, 0.0, 0.0, 0.05]
+    s, c = robust_scores(V, np.ones_like(V, bool), 0.0)  # q = 0: slowest member, largest leak
+    assert c[0].tolist() == pytest.approx([0.40 - 0.02, 0.30 - 0.05]) and s[0] == pytest.approx(0.25)
+    ok = np.ones_like(V, bool)
+    ok[0, 1, 1, 0] = False  # a failed own run counts as a member that does not move
+    assert robust_scores(V, ok, 0.0)[0][0] == pytest.approx(-0.05)
+
+
+def test_robust_contrast_uses_common_random_numbers(tmp_path):
+    sc = loads(OPT)
+    sp = sc.sections["optimize"]
+    x0 = sp.space.x0
+    one = evaluate_candidates(sp.space, x0[None], sp.objective, sc.settings, spread=sp.spread)
+    two = evaluate_candidates(sp.space, np.stack([x0 + 0.01, x0]), sp.objective, sc.settings, spread=sp.spread)
+    assert one.score[0] == two.score[1]  # same members for every candidate, whatever shares the launch
+    assert one.score[0] > 0.3 and np.all(one.fractions[0] >= 0.75)
+    assert one.runs == 2 * 2 * 8
+
+
+def test_robust_contrast_writes_a_design_scenario(tmp_path):
+    from swarm.workflows.optimize import optimize, write_outputs
+
+    sc = loads(OPT)
+    res = optimize(sc, progress=False)
+    write_outputs(res, tmp_path, recording=False)
+    js = res.to_json()
+    assert {"robust_score", "fractions", "params", "matrix", "score"} <= set(js["best"])
+    assert len(js["best"]["params"]) == 2 and {"l1", "c1", "hi", "lo", "dbdt"} <= set(js["best"]["params"][0])
+    d = load(js["scenario_file"])
+    assert [g["spread"] for g in d.raw["swimmers"]] == [{"l": 0.01, "c": 0.03}] * 2
+    spec = d.sections["design"]
+    assert spec.criterion == "fraction" and spec.targets == {"S1": 10.0, "S2": 20.0}
+    assert d.population.size == 200 and d.field is not None
+
+
+def test_robust_spec_errors():
+    with pytest.raises(ScenarioError, match=r"optimize.spread: only for objective = 'robust_contrast'"):
+        loads(OPT.replace("robust_contrast", "contrast"))
+    with pytest.raises(ScenarioError, match=r"optimize.spread.targets: 1 targets for 2 pairs"):
+        loads(OPT.replace("targets = [10.0, 20.0]", "targets = [10.0]"))
+    with pytest.raises(ScenarioError, match=r"optimize.spread.quantile: must lie in"):
+        loads(OPT.replace("members = 8", "members = 8\nquantile = 0.7"))
