@@ -32,7 +32,7 @@ import numpy as np
 from ..fields.table import H_LIMIT, SLEW_LIMIT
 from .library import Library, library, triangle
 from .matrix import addressing_matrix
-from .verify import subset
+from ..groups import per_group
 
 MOVE_SPEED = 0.05  # a / tau: a member moving slower under a waveform does not count as moved
 HI = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5)
@@ -100,10 +100,10 @@ def feasibility_bound(population, groups, targets: dict, bands: dict, lib: Libra
                       members: int = 64, **run) -> Bound:
     """The bound of the module docstring for the targeted families of `groups` [(name, slice)]."""
     blib = bound_library(lib)
-    sub = subset([sl for _, sl in groups], members)
+    sub = per_group([sl for _, sl in groups], members)
     pop = population[sub]
     slices, start = [], 0
-    for _, sl in groups:
+    for _, sl in groups:  # each group keeps at least one member, so the slices line up with the names
         m = int(np.sum((sub >= sl.start) & (sub < sl.stop)))
         slices.append(slice(start, start + m))
         start += m
