@@ -17,7 +17,10 @@ M_r = sum_j |D_rj| N_j + |T_r| + b_r (N_j = max_periods), so that z_r = 0 frees 
     stage 2   minimize  sum_j P_j n_j + sigma sum_j y_j
               subject to  the same, with sum_{r in G} z_r >= ceil(f* |G|) for every family
 
-Stage 1 also charges a tiny multiple of the time (too small to trade one member for it).
+Stage 1 also charges a tiny multiple of the time. When not one member of some family fits
+(f* = 0), stage 1 maximizes the summed family shares instead, so that an unreachable
+request still ends at the best point for the other families (and stage 2 keeps those
+counts).
 Re-planning on simulated members uses the same program on the segments of the simulated
 schedule with their measured in-context rates and the achieved displacement A_r (see
 planner.adjust): T_r is replaced by T_r - A_r + sum_k D_rk n_k^old and n_k >= 1.
@@ -25,7 +28,6 @@ planner.adjust): T_r is replaced by T_r - A_r + sum_k D_rk n_k^old and n_k >= 1.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from scipy.optimize import Bounds, LinearConstraint, milp
@@ -86,11 +88,18 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
     res = milp(c1, integrality=integ, bounds=Bounds(lb, ub), constraints=cons, options=opts)
     if res.x is None:
         return None
+    keep = res.x[-1] < 0.5 / size.max()
+    if keep:
+        # no member of some family fits: then the summed shares of the others decide
+        c1[2 * w:2 * w + r] = -1.0 / size[fam]
+        c1[-1] = 0.0
+        res = milp(c1, integrality=integ, bounds=Bounds(lb, ub), constraints=cons, options=opts)
     z = np.round(res.x[2 * w:2 * w + r])
-    fstar = float(np.min(np.bincount(fam, weights=z, minlength=k) / size))
     floor = np.zeros((k, nv))
     floor[fam, 2 * w + np.arange(r)] = 1.0
-    need = np.array([math.ceil(fstar * s - 1e-9) for s in size])
+    count = np.bincount(fam, weights=z, minlength=k)
+    fstar = float(np.min(count / size))
+    need = count if keep else np.ceil(fstar * size - 1e-9)
     res2 = milp(time_c, integrality=integ, bounds=Bounds(lb, ub),
                 constraints=cons + [LinearConstraint(floor, need, np.inf)], options=opts)
     x = res2.x if res2.x is not None else res.x

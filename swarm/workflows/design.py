@@ -123,9 +123,11 @@ class DesignRun:
             if self.written.get("scenario_file"):
                 lines.append("  replay: " + self.validation.replay(self.written["scenario_file"]))
         if self.outcome == "infeasible" and self.bound is not None and self.bound.short(self.spec.fraction):
-            lines.append(f"INFEASIBLE: {100 * self.spec.fraction:.0f}% of every family is out of reach "
-                         "(feasibility bound above); closest reachable shares: " + ", ".join(
-                             f"{g} {100 * v:.0f}%" for g, v in self.bound.selective.items()))
+            lines.append(f"INFEASIBLE: {100 * self.spec.fraction:.0f}% of every family inside its band is out of "
+                         "reach; the feasibility bound allows at most " + ", ".join(
+                             f"{g} {100 * v:.0f}%" for g, v in self.bound.selective.items())
+                         + "; closest reachable with this library (model): " + ", ".join(
+                             f"{g} {100 * v:.0f}%" for g, v in (self.result.closest_fractions or {}).items()))
         lines += [f"wrote {k}: {v}" for k, v in self.written.items() if isinstance(v, str)]
         return "\n".join(lines)
 
