@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from swarm.addressing.bound import coherent_share, feasibility_bound
+from swarm.addressing.bound import feasibility_bound
 from swarm.addressing.fraction import plan_fraction, solve_fraction
 from swarm.addressing.library import library, triangle
 from swarm.addressing.validate import fresh_members, wilson
@@ -116,7 +116,7 @@ def test_fraction_plan_reports_an_unreachable_share():
     assert not p.feasible and p.fractions == {"A": 0.5}
 
 
-# --- Wilson interval, coherent share ------------------------------------------------------
+# --- Wilson interval -----------------------------------------------------------------------
 
 
 def test_wilson_interval_known_values():
@@ -125,12 +125,6 @@ def test_wilson_interval_known_values():
     lo, hi = wilson(0, 100)  # upper bound z^2 / (n + z^2)
     assert lo == 0.0 and hi == pytest.approx(1.959964 ** 2 / (100 + 1.959964 ** 2), rel=1e-6)
     assert wilson(1000, 1000)[1] == 1.0
-
-
-def test_coherent_share_finds_the_largest_window():
-    v = np.array([0.9, 1.0, 1.05, 1.1, 2.0, -0.1])
-    n, x = coherent_share(v, 0.1)  # [x 0.9, x 1.1] holds 0.9 ... 1.1 for x = 1.0
-    assert n == 4 and x == pytest.approx(1.0)
 
 
 # --- feasibility bound ------------------------------------------------------------------
@@ -146,7 +140,7 @@ def test_bound_of_a_family_whose_thresholds_lie_beyond_the_field_limit():
     lib = library([triangle(1.0, 0.5, 0.59)])
     b = feasibility_bound(sc.population, [(g.name, g.slice) for g in sc.groups], {"S": 10.0, "A": 10.0},
                           {"S": 1.0, "A": 1.0}, lib, sc.settings, members=6)
-    assert b.moved["S"] == 0.0 and b.selective["S"] == 0.0
+    assert b.moved["S"] == 0.0 and b.reach["S"] == 0.0 and b.upper < 0.5 / 6
     assert b.moved["A"] == 1.0
     assert b.short(0.9) == ["S"]
     text = "\n".join(b.text(0.9))
@@ -181,7 +175,7 @@ def test_fraction_design_validates_on_fresh_members(pair):
     pop, _ = fresh_members(d.scenario.raw["swimmers"], 60, 500)
     assert not np.isin(pop.c1, d.scenario.population.c1).any()
     assert (out / "robust-pair-fraction.png").stat().st_size > 0
-    assert d.bound is not None and min(d.bound.selective.values()) >= 0.9
+    assert d.bound is not None and min(d.bound.reach.values()) >= 0.9 and d.bound.upper >= 0.9
 
 
 def test_fraction_design_is_reproducible(pair, tmp_path):
@@ -283,3 +277,4 @@ def test_robust_spec_errors():
         loads(OPT.replace("targets = [10.0, 20.0]", "targets = [10.0]"))
     with pytest.raises(ScenarioError, match=r"optimize.spread.quantile: must lie in"):
         loads(OPT.replace("members = 8", "members = 8\nquantile = 0.7"))
+

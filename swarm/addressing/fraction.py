@@ -17,7 +17,8 @@ M_r = sum_j |D_rj| N_j + |T_r| + b_r (N_j = max_periods), so that z_r = 0 frees 
     stage 2   minimize  sum_j P_j n_j + sigma sum_j y_j
               subject to  the same, with sum_{r in G} z_r >= ceil(f* |G|) for every family
 
-Stage 1 also charges a tiny multiple of the time. When not one member of some family fits
+Stage 1 also charges a tiny multiple of the time; its dual bound gives a proven upper bound
+of f (Plan.upper), also when the solver stops at its time limit. When not one member of some family fits
 (f* = 0), stage 1 maximizes the summed family shares instead, so that an unreachable
 request still ends at the best point for the other families (and stage 2 keeps those
 counts).
@@ -88,6 +89,9 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
     res = milp(c1, integrality=integ, bounds=Bounds(lb, ub), constraints=cons, options=opts)
     if res.x is None:
         return None
+    # a proven upper bound of f: objective eps time - f >= the solver's dual bound
+    dual = getattr(res, "mip_dual_bound", None)
+    upper = 1.0 if dual is None or not np.isfinite(dual) else float(min(1.0, 0.25 / size.max() - dual))
     keep = res.x[-1] < 0.5 / size.max()
     if keep:
         # no member of some family fits: then the summed shares of the others decide
@@ -108,6 +112,7 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
     frac = fractions_of(pred, T, margin * b, fam, k)
     plan = Plan(n, pred, True, float(P @ n), margin, optimal=res.status == 0 and res2.status == 0)
     plan.fractions = dict(zip(names, map(float, frac)))
+    plan.upper = upper
     return plan
 
 

@@ -59,6 +59,7 @@ class Plan:
     reasons: list[str] = field(default_factory=list)
     optimal: bool = True
     fractions: dict | None = None  # fraction criterion: model share of each family inside its band
+    upper: float = 1.0  # fraction criterion: proven upper bound of the smallest family share (margin band)
 
     @property
     def used(self) -> np.ndarray:

@@ -125,9 +125,14 @@ class DesignRun:
         if self.outcome == "infeasible" and self.bound is not None and self.bound.short(self.spec.fraction):
             lines.append(f"INFEASIBLE: {100 * self.spec.fraction:.0f}% of every family inside its band is out of "
                          "reach; the feasibility bound allows at most " + ", ".join(
-                             f"{g} {100 * v:.0f}%" for g, v in self.bound.selective.items())
+                             f"{g} {100 * v:.0f}%" for g, v in self.bound.reach.items())
                          + "; closest reachable with this library (model): " + ", ".join(
                              f"{g} {100 * v:.0f}%" for g, v in (self.result.closest_fractions or {}).items()))
+        elif self.outcome != "ok" and self.bound is not None and self.bound.waveforms:
+            lines.append("the allowed field range reaches more than this library: in the steady-state model "
+                         + " + ".join(self.bound.waveforms) + " puts " + ", ".join(
+                             f"{100 * v:.0f}% of {g}" for g, v in self.bound.reach.items())
+                         + " inside the band; add these waveforms to design.waveforms")
         lines += [f"wrote {k}: {v}" for k, v in self.written.items() if isinstance(v, str)]
         return "\n".join(lines)
 
@@ -191,7 +196,8 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     bound = None
     if spec.criterion == "fraction" and spec.bound:
         bound = feasibility_bound(sc.population, groups, spec.targets, {g: spec.band(g) for g in spec.targets},
-                                  spec.library, members=spec.bound_members, **common)
+                                  spec.library, members=spec.bound_members, max_periods=spec.max_periods,
+                                  max_segments=spec.max_segments, **common)
     result = design(sc.population, matrix, spec, **common)
     paths = output_paths(sc, spec, out_dir)
     out_name = Path(paths["scenario_file"]).stem
