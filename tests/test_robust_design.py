@@ -278,3 +278,33 @@ def test_robust_spec_errors():
     with pytest.raises(ScenarioError, match=r"optimize.spread.quantile: must lie in"):
         loads(OPT.replace("members = 8", "members = 8\nquantile = 0.7"))
 
+
+
+# --- long runs (python -m pytest -m slow tests/test_robust_design.py) ------------------------
+
+
+@pytest.mark.slow
+def test_shipped_robust_pair_keeps_95_percent_of_1000_fresh_members(tmp_path):
+    d = run_design(load(ROOT / "scenarios" / "design-robust-2.toml"), out_dir=str(tmp_path), progress=False)
+    assert d.outcome == "ok"
+    for g in d.validation.groups:
+        assert g.members == 1000 and g.fraction >= 0.95, (g.name, g.fraction)
+
+
+@pytest.mark.slow
+def test_shipped_paper_pair_at_spread_is_reported_infeasible(tmp_path):
+    d = run_design(load(ROOT / "scenarios" / "design-paper-spread.toml"), out_dir=str(tmp_path), progress=False)
+    assert d.outcome == "infeasible"
+    assert min(d.result.closest_fractions.values()) < 0.95
+    assert "add these waveforms to design.waveforms" in d.text()
+
+
+@pytest.mark.slow
+def test_robust_search_improves_on_its_start(tmp_path):
+    from swarm.workflows.optimize import optimize
+
+    sc = load(ROOT / "scenarios" / "optimize-robust-2.toml")
+    res = optimize(sc, generations=6, progress=False)
+    sp = sc.sections["optimize"]
+    start = evaluate_candidates(sp.space, sp.space.x0[None], sp.objective, sc.settings, spread=sp.spread)
+    assert res.best.score > start.score[0] > 0.3
