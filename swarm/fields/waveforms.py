@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .safety import unsafe_message
-from .table import COSINE, PieceTable, clip_polyline, linear_table
+from .table import COSINE, FieldError, PieceTable, clip_polyline, linear_table
 
 
 class UnsafeFieldError(ValueError):
@@ -16,10 +16,6 @@ class UnsafeFieldError(ValueError):
         self.violations = violations
         super().__init__(unsafe_message(repr(field), violations, "Pass allow_unsafe=True (scenario: "
                                         "field.allow_unsafe = true) to run it anyway"))
-
-
-class FieldError(ValueError):
-    """A field that cannot be built; the message names the parameter."""
 
 
 def _finite(name: str, value) -> float:

@@ -8,6 +8,7 @@ t = 0, run for one period of the schedule: cycles = 1) is written, read back and
 from __future__ import annotations
 
 import copy
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -173,6 +174,10 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, ou
     return data
 
 
+def _say(msg: str):
+    print(f"swarm design: {msg}", file=sys.stderr, flush=True)
+
+
 def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = None, progress: bool | None = None,
                write: bool = True) -> DesignRun:
     """Run the [design] section of `sc`: matrix, plan, verification rounds, designed
@@ -198,7 +203,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         bound = feasibility_bound(sc.population, groups, spec.targets, {g: spec.band(g) for g in spec.targets},
                                   spec.library, members=spec.bound_members, max_periods=spec.max_periods,
                                   max_segments=spec.max_segments, **common)
-    result = design(sc.population, matrix, spec, **common)
+    result = design(sc.population, matrix, spec, log=None if progress is False else _say, **common)
     paths = output_paths(sc, spec, out_dir)
     out_name = Path(paths["scenario_file"]).stem
     data = designed_scenario(sc, spec, result, spec.library, out_name)
@@ -244,7 +249,8 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
 
     limit = rr_.scenario.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     write_run_outputs(rr_, {"recording": paths["recording"]}, limit, extra_log=extra,
-                      extra_views=design_views() + (histogram_views() if hist is not None else []))
+                      extra_views=design_views() + (histogram_views() if hist is not None else []),
+                      command="design", title_name=d.scenario.name)
     written["recording"] = paths["recording"]
     written["report"] = paths["report"]
     write_json(paths["report"], {**d.report(), "written": written})
