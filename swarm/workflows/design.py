@@ -198,8 +198,10 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         centers = Population(*[[float(getattr(pop, k)[g.slice].mean()) for g in sc.groups] for k in PARAMS])
         nominal = addressing_matrix(centers, [(g.name, slice(i, i + 1)) for i, g in enumerate(sc.groups)],
                                     spec.library, progress=False, **common)
+    say = (lambda m: None) if progress is False else _say
     bound = None
     if spec.criterion == "fraction" and spec.bound:
+        say(f"feasibility bound: {spec.bound_members} members per family under every allowed waveform of a grid")
         bound = feasibility_bound(sc.population, groups, spec.targets, {g: spec.band(g) for g in spec.targets},
                                   spec.library, members=spec.bound_members, max_periods=spec.max_periods,
                                   max_segments=spec.max_segments, **common)
@@ -218,6 +220,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), 0.0, nominal=nominal,
                     reproduction=rr_, header=header, bound=bound)
     if spec.validate:
+        say(f"validation: {spec.validation_count} fresh members per group over the whole schedule")
         out.validation = validate(sc.raw["swimmers"], spec.library, result.final.segments, result.targets,
                                   result.bands, out.in_sample(), count=spec.validation_count,
                                   seed=spec.validation_seed, **common)
