@@ -110,6 +110,14 @@ def test_fraction_milp_maximizes_the_smallest_family_then_minimizes_time():
     assert q.feasible and q.counts.tolist() == [10, 10]
 
 
+def test_a_member_without_periodic_state_costs_itself_not_the_waveform():
+    # A's second member has no periodic state under waveform 1 (NaN): it cannot count once
+    # waveform 1 is used, but B still needs waveform 1, so the optimum keeps it
+    D = [[1.01, 0.0], [0.99, np.nan], [0.0, 2.01]]
+    p = solve_fraction(D, [10.0, 10.0, 20.0], [0.5, 0.5, 1.0], [1.0, 1.0], [True, True], ["A", "A", "B"])
+    assert p.counts.tolist() == [10, 10] and p.fractions == {"A": 0.5, "B": 1.0}
+
+
 def test_fraction_plan_reports_an_unreachable_share():
     # members moving 1.0 and 1.5 per period can never share a 10 +/- 0.5 band
     p = plan_fraction([[1.0], [1.5]], [10.0, 10.0], [0.5, 0.5], [1.0], [(0.59, 1.0)], ["A", "A"], 0.9)

@@ -122,7 +122,7 @@ def feasibility_bound(population, groups, targets: dict, bands: dict, lib: Libra
         labels += [g] * (slices[gi].stop - slices[gi].start)
     T = np.array([targets[g] for g in labels])
     b = np.array([bands[g] for g in labels])
-    usable = np.all(np.isfinite(D[rows]), axis=0)
+    usable = np.any(np.isfinite(D[rows]), axis=0)
     p = solve_fraction(D[rows], T, b, blib.periods, usable, labels, max_periods=max_periods,
                        max_segments=max_segments or SEGMENTS, switch_cost=float(np.mean(blib.periods) / 2))
     if p is None:

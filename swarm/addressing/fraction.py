@@ -58,7 +58,9 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
     r, w = D.shape
     names, fam = family_index(labels)
     k = len(names)
-    ok = np.asarray(usable, bool) & np.all(np.isfinite(D), axis=0)
+    # a member without a periodic state under waveform j (NaN) cannot count once j is used:
+    # z_r + y_j <= 1 for those pairs; a waveform is unusable only if no member has a value
+    ok = np.asarray(usable, bool) & np.any(np.isfinite(D), axis=0)
     if not ok.any():
         return None
     nmax = np.where(ok, max_periods, 0).astype(float)
@@ -76,6 +78,12 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
     share[fam, np.arange(r)] = -1.0 / size[fam]
     cons.append(LinearConstraint(np.hstack([np.zeros((k, 2 * w)), share, np.ones((k, 1))]), -np.inf, 0.0))
     cons += _link(w, nmax, max_segments or w, extra=r + 1)
+    bad_r, bad_j = np.nonzero(~np.isfinite(D) & ok[None, :])
+    if bad_r.size:
+        A = np.zeros((bad_r.size, nv))
+        A[np.arange(bad_r.size), w + bad_j] = 1.0
+        A[np.arange(bad_r.size), 2 * w + bad_r] = 1.0
+        cons.append(LinearConstraint(A, -np.inf, 1.0))
     integ = np.concatenate([np.ones(2 * w + r), [0.0]])
     lb = np.concatenate([nmin, (nmin > 0).astype(float), np.zeros(r + 1)])
     ub = np.concatenate([nmax, ok.astype(float), np.ones(r + 1)])
@@ -89,6 +97,13 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
     res = milp(c1, integrality=integ, bounds=Bounds(lb, ub), constraints=cons, options=opts)
     if res.x is None:
         return None
+    # HiGHS's presolve can declare a wrong optimum on these big-M programs (seen on small
+    # and on nearly diagonal cases): when the plan for the family means does better, solve
+    # again without it
+    hint = _means_plan(Dz, T, b, P, ok, fam, k, nmax, nmin, max_segments or w)
+    if hint is not None and min(fractions_of(Dz @ hint, T, band, fam, k)) > res.x[-1] + 1e-9:
+        res = milp(c1, integrality=integ, bounds=Bounds(lb, ub), constraints=cons,
+                   options={**opts, "presolve": False})
     # a proven upper bound of f: objective eps time - f >= the solver's dual bound
     dual = getattr(res, "mip_dual_bound", None)
     upper = 1.0 if dual is None or not np.isfinite(dual) else float(min(1.0, 0.25 / size.max() - dual))
@@ -114,6 +129,18 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
     plan.fractions = dict(zip(names, map(float, frac)))
     plan.upper = upper
     return plan
+
+
+def _means_plan(D, T, b, P, ok, fam, k, nmax, nmin, smax) -> np.ndarray | None:
+    """Periods that bring every family's mean displacement inside its band (a check on the
+    solver, see solve_fraction), or None."""
+    from .planner import solve
+
+    G = np.array([D[fam == g].mean(axis=0) for g in range(k)])
+    Tg = np.array([T[fam == g][0] for g in range(k)])
+    bg = np.array([b[fam == g][0] for g in range(k)])
+    p = solve(G, Tg, bg, P, ok, max_periods=int(max(nmax.max(), 1)), max_segments=smax, min_periods=nmin)
+    return None if p is None else p.counts
 
 
 def plan_fraction(D, T, b, periods, keys, labels, fraction: float, *, max_periods: int = 500,
