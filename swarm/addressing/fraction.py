@@ -123,7 +123,7 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
                 constraints=cons + [LinearConstraint(floor, need, np.inf)], options=opts)
     x = res2.x if res2.x is not None else res.x
     n = np.round(x[:w]).astype(int)
-    pred = Dz @ n
+    pred = np.where(np.any(~np.isfinite(D[:, n > 0]), axis=1), np.nan, Dz @ n)  # NaN: no periodic state
     frac = fractions_of(pred, T, margin * b, fam, k)
     plan = Plan(n, pred, True, float(P @ n), margin, optimal=res.status == 0 and res2.status == 0)
     plan.fractions = dict(zip(names, map(float, frac)))
