@@ -71,6 +71,10 @@ def rounds_text(r: DesignResult) -> list[str]:
             out.append(f"OK (group means): in round {r.final.index} the mean displacement of every targeted group "
                        f"is within tolerance, in time {_f(r.final.duration, 5)}; single swimmers may lie outside "
                        "their band (criterion = \"every\" asks it of each swimmer)")
+        elif r.criterion == "fraction" and r.final.fractions is not None:
+            out.append(f"OK (fraction): in round {r.final.index} " + ", ".join(
+                f"{100 * v:.0f}% of {g}" for g, v in r.final.fractions.items()) + " of the design members are inside "
+                f"their band, in time {_f(r.final.duration, 5)}; validation on fresh members below")
         else:
             out.append(f"OK (every swimmer): in round {r.final.index} every swimmer of every targeted group is "
                        f"within tolerance, in time {_f(r.final.duration, 5)}")
