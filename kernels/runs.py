@@ -6,7 +6,9 @@ of kernels/structs.py."""
 import warp as wp
 
 from .field import FieldTable, field_value
-from .model import Design, bead_forces, collapsed_state, make_design, mobility, shape_rate_jacobian
+from .model import Design, bead_forces, collapsed_state, in_domain, make_design, mobility, shape_rate, shape_rate_jacobian
+from .periodic import (CHORD_JUMPS, HISTORY, NOISE_LEVEL, NOISE_REFINEMENTS, Orbit, chord_step, extrapolate, jumped,
+                       orbit_push, orbit_restart, stationary, window_change)
 from .stepper import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, integrate_to, start, write_sample
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
@@ -27,9 +29,9 @@ def bead_positions(x: wp.vec3d) -> wp.vec3d:
 
 @wp.func
 def finish(it: Integrator, sw: int, final_x: wp.array2d(dtype=f64), status: wp.array(dtype=wp.int32),
-           steps: wp.array(dtype=wp.int32)):
+           steps: wp.array(dtype=wp.int32), rhs_evals: wp.array(dtype=wp.int32), jac_evals: wp.array(dtype=wp.int32)):
     """Final bead positions, status (NONFINITE if success was reported with a non-finite
-    state) and step count of swimmer sw."""
+    state), step and evaluation counts of swimmer sw."""
     xb = bead_positions(it.x)
     s = it.status
     if s == OK and not (wp.isfinite(xb[0]) and wp.isfinite(xb[1]) and wp.isfinite(xb[2])):
@@ -38,6 +40,18 @@ def finish(it: Integrator, sw: int, final_x: wp.array2d(dtype=f64), status: wp.a
         final_x[sw, c] = xb[c]
     status[sw] = s
     steps[sw] = it.steps
+    rhs_evals[sw] = it.rhs_evals
+    jac_evals[sw] = it.jac_evals
+
+
+@wp.func
+def jump(it: Integrator, xstar: wp.vec2d, f: FieldTable, d: Design, ctl: Controls) -> Integrator:
+    """Move the shape to the extrapolated fixed point (x2 is kept: it does not feed back)."""
+    it.x = wp.vec3d(xstar[0], xstar[1], it.x[2])
+    hv = field_value(f, it.fi, it.t)
+    it.f = shape_rate(it.x[0], it.x[1], hv * hv, d, ctl.order)
+    it.rhs_evals = it.rhs_evals + 1
+    return it
 
 
 @wp.kernel
@@ -57,7 +71,7 @@ def simulate_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Cont
         write_sample(out.samples, k, sw, x)
         k = k + 1
     it, k = advance(it, run.t1, field, d, tab, ctl, out.samples, k, sw)
-    finish(it, sw, out.final_x, out.status, out.steps)
+    finish(it, sw, out.final_x, out.status, out.steps, out.rhs_evals, out.jac_evals)
 
 
 @wp.kernel
@@ -73,17 +87,53 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
     n = int(0)
     disp = f64(0.0)
     periodic = bool(False)
+    orbit = orbit_restart(Orbit(), it.x)
+    dt_cycle = it.dt
+    e_cycle = it.err_prev
+    cc = ctl  # the swimmer's own controls: a noisy period map tightens its tolerance
+    tightened = int(0)
     while n < run.max_cycles and it.status == OK and not periodic:
         xs = it.x
-        it = integrate_to(it, f64(n + 1) * P, field, d, tab, ctl)
+        # every cycle starts with the same controller state, so the period map is a function
+        # of the shape alone (no memory of the last cycle's step sequence)
+        it.dt = dt_cycle
+        it.err_prev = e_cycle
+        it.rej_dt = f64(0.0)
+        it = integrate_to(it, f64(n + 1) * P, field, d, tab, cc)
         n = n + 1
         dx = it.x - xs
         # mean bead displacement: x2 + (x23 - x12)/3
         disp = dx[2] + (dx[1] - dx[0]) / f64(3.0)
         periodic = wp.max(wp.abs(dx[0]), wp.abs(dx[1])) < run.cycle_tol
+        orbit = orbit_push(orbit, it.x)
+        if run.accelerate != 0 and not periodic and it.status == OK and orbit.n == 2 and orbit.chord > 0:
+            ok, xstar, size = chord_step(orbit)
+            left = orbit.chord - 1
+            orbit.chord = 0  # missed: back to windows
+            if ok and in_domain(xstar[0], xstar[1], d):
+                it = jump(it, xstar, field, d, cc)
+                orbit = jumped(orbit, it.x, orbit.rho_M, orbit.M, left, size)
+        elif run.accelerate != 0 and not periodic and it.status == OK and orbit.n == HISTORY:
+            linear, xstar, rho, M = extrapolate(orbit)
+            if linear and stationary(orbit, rho) and in_domain(xstar[0], xstar[1], d):
+                it = jump(it, xstar, field, d, cc)
+                orbit = jumped(orbit, it.x, rho, M, CHORD_JUMPS, wp.max(wp.abs(dx[0]), wp.abs(dx[1])))
+            elif not linear and tightened < NOISE_REFINEMENTS and window_change(orbit) < NOISE_LEVEL * run.cycle_tol:
+                cc.atol = cc.atol * f64(0.1)
+                cc.rtol = cc.rtol * f64(0.1)
+                tightened = tightened + 1
+                orbit = orbit_restart(orbit, it.x)
+            elif linear:
+                orbit.rho_prev = rho
+            else:
+                orbit.rho_prev = f64(-1.0)
     if it.status == OK and not periodic:
         it.status = NOT_PERIODIC
-    finish(it, sw, out.final_x, out.status, out.steps)
+    finish(it, sw, out.final_x, out.status, out.steps, out.rhs_evals, out.jac_evals)
+    out.accelerated[sw] = 0
+    if orbit.jumps > 0:
+        out.accelerated[sw] = 1
+    out.refined[sw] = tightened
     out.velocity[sw] = disp / P
     out.displacement[sw] = disp
     out.cycles[sw] = n

@@ -61,14 +61,15 @@ def test_chunks_carry_only_numpy_and_their_own_fields(batch):
     pop, fields, fidx = batch
     fidx = np.zeros(pop.size, np.int32)
     fidx[10:] = 2
-    params = {"headstart": 0.3, "max_cycles": 20, "cycle_tol": 1e-6}
+    params = {"headstart": 0.3, "max_cycles": 20, "cycle_tol": 1e-6, "accelerate": 1}
     chunks = engine.make_chunks("steady", pop, fields, swarm.Settings(), "cpu", params, {"field_index": fidx},
                                 [(0, 10), (10, 23)])
     assert [c.bank.n.size for c in chunks] == [1, 1]  # each chunk holds only the field it uses
     np.testing.assert_array_equal(chunks[1].bank.coef, fields[2].table.coef)
     copy = pickle.loads(pickle.dumps(chunks[1]))
     a, b = engine.run_chunk(chunks[1]), engine.run_chunk(copy)
-    assert set(a) == {"velocity", "displacement", "cycles", "final_t", "final_x", "status", "steps"}
+    assert set(a) == {"velocity", "displacement", "cycles", "final_t", "final_x", "status", "steps",
+                      "rhs_evals", "jac_evals", "accelerated", "refined"}
     for k in a:
         assert isinstance(a[k], np.ndarray)
         np.testing.assert_array_equal(a[k], b[k])

@@ -112,8 +112,12 @@ class SteadyState(_Results):
 
     velocity: mean bead velocity over the last (periodic) cycle, units a / tau;
     displacement: per cycle (velocity * period); cycles: cycles integrated after the
-    headstart; status: Status codes; final_t, final_x: end of the last cycle (bead
-    positions x1, x2, x3); steps: accepted and rejected steps taken."""
+    headstart (plain cycles, the last one verifying an accelerated result); status: Status
+    codes; final_t, final_x: end of the last cycle (bead positions x1, x2, x3); steps:
+    accepted and rejected steps taken; rhs_evals, jac_evals: evaluations of the rates and of
+    their Jacobian; accelerated: True where the period map was extrapolated to its fixed
+    point (Settings.accelerate); refined: how many times (0-2) the tolerance was tightened
+    tenfold because the period map was noisier than the cycle tolerance."""
 
     velocity: np.ndarray
     displacement: np.ndarray
@@ -122,6 +126,10 @@ class SteadyState(_Results):
     final_t: np.ndarray
     final_x: np.ndarray
     steps: np.ndarray
+    rhs_evals: np.ndarray
+    jac_evals: np.ndarray
+    accelerated: np.ndarray
+    refined: np.ndarray
     period: float | np.ndarray  # per swimmer when fields differ
     units: Units = dc_field(default=DEFAULT_UNITS)
 
@@ -137,7 +145,8 @@ class SteadyState(_Results):
 @dataclass(repr=False)
 class Trajectory(_Results):
     """Samples of a simulation: t (T,), x (T, N, 3) bead positions, status (N,),
-    final_x (N, 3) at t1, steps (N,)."""
+    final_x (N, 3) at t1, steps (N,), rhs_evals and jac_evals (N,): evaluations of the rates
+    and of their Jacobian (None in a trajectory built by hand)."""
 
     t: np.ndarray
     x: np.ndarray
@@ -145,6 +154,8 @@ class Trajectory(_Results):
     final_x: np.ndarray
     steps: np.ndarray
     units: Units = dc_field(default=DEFAULT_UNITS)
+    rhs_evals: np.ndarray | None = None
+    jac_evals: np.ndarray | None = None
 
     @property
     def displacement(self) -> np.ndarray:
@@ -163,7 +174,9 @@ def steady_state(population: Population, field, settings: Settings | None = None
 
     Each swimmer starts collapsed at t0 = -headstart * P, is integrated to t = 0 and then
     cycle by cycle until the change of (x12, x23) over one period is below the cycle
-    tolerance, at most max_cycles cycles; all inside the kernel. How it is integrated is
+    tolerance, at most max_cycles cycles; all inside the kernel. With settings.accelerate
+    (default) a slowly converging swimmer's period map is extrapolated to its fixed point
+    (kernels/periodic.py), verified by one more plain cycle. How it is integrated is
     `settings` (swarm.Settings); keyword overrides change single settings, e.g. tol=1e-8
     (absolute local error tolerance), order=4 (hydrodynamic order), max_cycles=50.
 
@@ -184,10 +197,11 @@ def steady_state(population: Population, field, settings: Settings | None = None
         check_resolution({int(i): f}, -settings.headstart * f.period, settings.max_cycles * f.period, key, value)
     device = engine.resolve_device(settings.device)
     params = {"headstart": float(settings.headstart), "max_cycles": int(settings.max_cycles),
-              "cycle_tol": float(settings.periodic_tol)}
+              "cycle_tol": float(settings.periodic_tol), "accelerate": int(settings.accelerate)}
     r = engine.launch_sharded("steady", population, fields, settings, params, {"field_index": fidx}, device,
                               progress, desc="steady state", executor=executor)
     period = float(periods[0]) if len(fields) == 1 else periods[fidx]
+    r["accelerated"] = r["accelerated"].astype(bool)
     return SteadyState(period=period, units=units, **r)
 
 

@@ -100,7 +100,8 @@ def solver_structs(settings: Settings, device: str):
     m = settings.method
     tab = fill(Tableau, {"a": m.a, "pred": m.pred, "b": np.asarray(m.b, float), "e": m.error_weights,
                          "c": np.asarray(m.c, float), "stages": m.stages, "gamma": m.gamma,
-                         "exponent": 1.0 / (m.embedded_order + 1)}, device)
+                         "exponent": 1.0 / (m.embedded_order + 1), "kind": int(m.kind == "rosenbrock"),
+                         "C": getattr(m, "C", np.zeros((1, 1))), "d": getattr(m, "d", np.zeros(1))}, device)
     c = settings.controller
     ctl = {name: float(getattr(c, name)) for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "beta1", "beta2")}
     ctl.update(dt0=float(c.dt0), dt_min=float(c.dt_min), dt_max=float(min(c.dt_max, 1e300)),
@@ -113,10 +114,12 @@ def output_shapes(chunk: Chunk) -> dict:
     """name -> (numpy dtype, shape) of the outputs of `chunk`; the swimmer axis is the one
     of size chunk.size (axis 1 for the samples x, axis 0 otherwise)."""
     m = chunk.size
-    common = {"final_x": (np.float64, (m, 3)), "status": (np.int32, (m,)), "steps": (np.int32, (m,))}
+    common = {"final_x": (np.float64, (m, 3)), "status": (np.int32, (m,)), "steps": (np.int32, (m,)),
+              "rhs_evals": (np.int32, (m,)), "jac_evals": (np.int32, (m,))}
     if chunk.kind == "steady":
         return {"velocity": (np.float64, (m,)), "displacement": (np.float64, (m,)), "cycles": (np.int32, (m,)),
-                "final_t": (np.float64, (m,)), **common}
+                "final_t": (np.float64, (m,)), "accelerated": (np.int32, (m,)), "refined": (np.int32, (m,)),
+                **common}
     return {"x": (np.float64, (chunk.params["sample_t"].size, m, 3)), **common}
 
 
