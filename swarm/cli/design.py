@@ -35,6 +35,6 @@ def main(args) -> int:
     with execution(sc, args.cluster, args.out, args.resume) as ex:
         d = run_design(sc, device=args.device, out_dir=args.out, progress=False if args.no_progress else None,
                        executor=ex)
-    if args.json and d.result.outcome != "ok":
+    if args.json and d.outcome != "ok":
         print(d.text(), file=sys.stderr)  # why it missed, beside the JSON on stdout
-    return emit(args, d, EXIT[d.result.outcome])
+    return emit(args, d, EXIT[d.outcome])
