@@ -82,7 +82,7 @@ class DesignRun:
         return self.written.get("scenario_file", "")
 
     def to_json(self) -> dict:
-        """The object `swarm design --json` prints (exactly the keys of the issue)."""
+        """The object `swarm design --json` prints (a fixed set of keys)."""
         r = self.result
         out = {"matrix": self.matrix.to_json(),
                "schedule": [s.to_json() for s in r.final.segments],
