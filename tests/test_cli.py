@@ -21,7 +21,7 @@ def test_run_json_triangle_optimum(capsys, tmp_path):
     assert main(["run", str(SC / "paper-triangle-optimum.toml"), "--json", "--out", str(tmp_path),
                  "--set", "run.headstart=0.3", "--no-progress"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"scenario", "mode", "field", "swimmers", "elapsed_s"}
+    assert set(out) == {"scenario", "mode", "field", "swimmers", "not_recorded", "elapsed_s"}
     assert out["mode"] == "steady" and out["field"]["kind"] == "triangle"
     assert abs(out["field"]["period"] - 1.59322) < 1e-4
     (s,) = out["swimmers"]
@@ -69,7 +69,8 @@ def test_validate_list_version_help():
 
 
 def test_failed_output_leaves_nothing_behind(tmp_path, monkeypatch):
-    """An error while writing outputs never leaves a partial file."""
+    """An error while writing outputs leaves none of them: the table written before the
+    failure is not renamed into place either."""
     import swarm.workflows.run as ex
 
     def boom(*a, **k):
@@ -80,7 +81,7 @@ def test_failed_output_leaves_nothing_behind(tmp_path, monkeypatch):
         main(["run", str(SC / "paper-triangle-optimum.toml"), "--set", "output={json='x.json', table='t.csv'}",
               "--out", str(tmp_path), "--no-progress"])
     left = sorted(p.name for p in Path(tmp_path).iterdir())
-    assert left == ["t.csv"]  # written completely before the failure; no temporary files remain
+    assert left == []  # no table without its JSON, and no temporary files
 
 
 def test_unavailable_device_is_an_input_error():

@@ -31,25 +31,82 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv=None) -> int:
+class Terminated(BaseException):
+    """SIGTERM, raised like KeyboardInterrupt so that every open output is rolled back."""
+
+
+EXIT_INTERRUPTED = {"SIGINT": 130, "SIGTERM": 143}
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _install_signals():
+    import signal
+
+    signal.signal(signal.SIGTERM, _on_sigterm)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    if hasattr(signal, "SIGXFSZ"):  # a file-size limit is a write error (EFBIG), not a kill
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+
+
+def parse(parser: argparse.ArgumentParser, argv):
+    """Parse argv; an error in a subcommand's arguments prints that subcommand's usage."""
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        sub = _subparser(parser, getattr(args, "command", None))
+        (sub or parser).error(f"unrecognized arguments: {' '.join(extra)}")
+    return args
+
+
+def _subparser(parser, name):
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction) and name in action.choices:
+            return action.choices[name]
+    return None
+
+
+def error_line(e: BaseException) -> str | None:
+    """The one-line message of an error that means bad input or an environment that cannot
+    hold the result (exit 2); None for anything else (a defect: it keeps its traceback)."""
     from ..errors import InputError
 
+    if isinstance(e, InputError):
+        return str(e)
+    if isinstance(e, MemoryError):
+        return "not enough memory for this request (make it smaller: fewer swimmers, samples or grid points)"
+    if isinstance(e, OSError) and not isinstance(e, BrokenPipeError):
+        where = e.filename if e.filename is not None else "output"
+        return f"{where}: {e.strerror or e}"
+    return None
+
+
+def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parse(parser, argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_INVALID
+    _install_signals()
+    name = f"swarm {args.command}"
     try:
         return int(args.func(args) or 0)
-    except InputError as e:
-        print(f"swarm {args.command}: error: {e}", file=sys.stderr)
-        return EXIT_INVALID
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
         sys.stderr.close()
         return 0
     except KeyboardInterrupt:
-        print(f"swarm {args.command}: interrupted; no partial output was written", file=sys.stderr)
-        return 130
+        print(f"{name}: interrupted; no partial output was written", file=sys.stderr)
+        return EXIT_INTERRUPTED["SIGINT"]
+    except Terminated:
+        print(f"{name}: terminated; no partial output was written", file=sys.stderr)
+        return EXIT_INTERRUPTED["SIGTERM"]
+    except Exception as e:  # noqa: BLE001 - mapped to one line if it is an input error, re-raised if not
+        line = error_line(e)
+        if line is None:
+            raise
+        print(f"{name}: error: {line}", file=sys.stderr)
+        return EXIT_INVALID
 
 
 if __name__ == "__main__":

@@ -51,6 +51,8 @@ def summary_text(result) -> str:
         out.append("velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers)")
     else:
         out.append("displacement over the run in a and um (mean ± sd over ok swimmers)")
+    if result.not_recorded_text():
+        out.append(result.not_recorded_text())
     for k, v in result.written.items():
         out.append(f"wrote {k}: {v}")
     return "\n".join(out)

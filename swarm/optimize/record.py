@@ -17,7 +17,8 @@ import json
 
 import numpy as np
 
-from ..outputs.io import atomic_path, write_csv
+from ..outputs.io import write_csv
+from ..outputs.rrd import RrdFile
 
 
 def history_table(result) -> tuple[list[str], list[list]]:
@@ -89,35 +90,33 @@ def write_recording(path, result, app_id: str = "swarm-optimize"):
     col = {h: table[:, i] for i, h in enumerate(header)}
     axes = _axes(space)
     labels = space.labels()
-    with atomic_path(path) as tmp:
-        with rr.RecordingStream(app_id) as rec:
-            rec.save(tmp, default_blueprint=_blueprint())
-            rec.send_recording_name(f"optimize {result.scenario.name}")
-            for name, entity in (("best", "/fitness/best"), ("generation_best", "/fitness/generation_best"),
-                                 ("mean", "/fitness/mean"), ("sigma", "/search/sigma"),
-                                 ("feasible", "/search/feasible")):
-                rec.send_columns(entity, times, rr.Scalars.columns(scalars=col[name]))
-            for lab in labels:
-                rec.send_columns(f"/params/{lab}", times, rr.Scalars.columns(scalars=col[lab]))
-            names = [labels[a] if a >= 0 else "-" for a in axes]
-            rec.log("/population/axes", rr.TextDocument(
-                "Axes (unit cube, 0 = lower bound, 1 = upper bound): " + ", ".join(
-                    f"{x} = {n}" for x, n in zip("xyz", names))), static=True)
-            rec.log("/population/box", rr.Boxes3D(centers=[[0.5, 0.5, 0.5]], half_sizes=[[0.5, 0.5, 0.5]],
-                                                  colors=[[200, 200, 200, 255]]), static=True)
-            for r in records:
-                rec.set_time("generation", sequence=int(r.generation))
-                pts = np.stack([r.u[:, a] if a >= 0 else np.zeros(r.u.shape[0]) for a in axes], axis=1)
-                rec.log("/population", rr.Points3D(pts, radii=0.008, colors=_colors(r.score)))
-                b = np.array([[r.best_u[a] if a >= 0 else 0.0 for a in axes]])
-                rec.log("/population/best", rr.Points3D(b, radii=0.02, colors=[[230, 30, 30, 255]]))
-            info = result.to_json()
-            rec.log("/optimize/info", rr.AnyValues(summary=json.dumps(info)), static=True)
-            rec.log("/optimize", rr.TextDocument(_summary(result, info), media_type=rr.MediaType.MARKDOWN),
-                    static=True)
-            if result.scenario.text:
-                rec.log("/scenario", rr.TextDocument(f"```toml\n{result.scenario.text.rstrip()}\n```\n",
-                                                     media_type=rr.MediaType.MARKDOWN), static=True)
+    with RrdFile(path, app_id, _blueprint()) as rec:
+        rec.send_recording_name(f"optimize {result.scenario.name}")
+        for name, entity in (("best", "/fitness/best"), ("generation_best", "/fitness/generation_best"),
+                             ("mean", "/fitness/mean"), ("sigma", "/search/sigma"),
+                             ("feasible", "/search/feasible")):
+            rec.send_columns(entity, times, rr.Scalars.columns(scalars=col[name]))
+        for lab in labels:
+            rec.send_columns(f"/params/{lab}", times, rr.Scalars.columns(scalars=col[lab]))
+        names = [labels[a] if a >= 0 else "-" for a in axes]
+        rec.log("/population/axes", rr.TextDocument(
+            "Axes (unit cube, 0 = lower bound, 1 = upper bound): " + ", ".join(
+                f"{x} = {n}" for x, n in zip("xyz", names))), static=True)
+        rec.log("/population/box", rr.Boxes3D(centers=[[0.5, 0.5, 0.5]], half_sizes=[[0.5, 0.5, 0.5]],
+                                              colors=[[200, 200, 200, 255]]), static=True)
+        for r in records:
+            rec.set_time("generation", sequence=int(r.generation))
+            pts = np.stack([r.u[:, a] if a >= 0 else np.zeros(r.u.shape[0]) for a in axes], axis=1)
+            rec.log("/population", rr.Points3D(pts, radii=0.008, colors=_colors(r.score)))
+            b = np.array([[r.best_u[a] if a >= 0 else 0.0 for a in axes]])
+            rec.log("/population/best", rr.Points3D(b, radii=0.02, colors=[[230, 30, 30, 255]]))
+        info = result.to_json()
+        rec.log("/optimize/info", rr.AnyValues(summary=json.dumps(info)), static=True)
+        rec.log("/optimize", rr.TextDocument(_summary(result, info), media_type=rr.MediaType.MARKDOWN),
+                static=True)
+        if result.scenario.text:
+            rec.log("/scenario", rr.TextDocument(f"```toml\n{result.scenario.text.rstrip()}\n```\n",
+                                                 media_type=rr.MediaType.MARKDOWN), static=True)
     return path
 
 

@@ -1,31 +1,275 @@
-"""Atomic output: every file is written to a temporary sibling and renamed into place, so
-an interrupted or failed run never leaves a truncated table, recording or figure behind."""
+"""All-or-nothing output.
+
+Every output path of a command is checked before any work is done (`Outputs(paths)`):
+its folder exists or can be created and is writable, it is not a folder itself, not in a
+virtual file system like /proc, and its name fits the file system. Inside `with outputs:`
+every file is written to a unique temporary beside its target (`.NAME.PID-XXXX.tmp.SUFFIX`)
+and the temporaries are renamed onto their targets together when the block ends, under a
+lock on the target folders, so two runs on the same outputs never mix their files; on an
+error or an interrupt every temporary (and every folder made for them) is removed and the
+old files stay as they were. Temporaries left by a killed run are removed by the next run
+on the same target.
+
+Writers need not know about the transaction: `atomic_path(path)` yields the transaction's
+temporary for `path` when one is open, and otherwise writes that one file atomically."""
 
 from __future__ import annotations
 
 import contextlib
+import contextvars
+import fcntl
 import json
 import os
+import re
+import secrets
+import signal
+import stat
 import tempfile
 from pathlib import Path
+
+VIRTUAL_ROOTS = ("/proc", "/sys", "/dev")
+_NAME_KEEP = 100  # characters of the target's name kept in its temporary's name
+_current: contextvars.ContextVar["Outputs | None"] = contextvars.ContextVar("swarm_outputs", default=None)
+
+
+class OutputError(ValueError):
+    """An output path that cannot be written; the message starts with the path."""
+
+
+def _err(path, why: str) -> OutputError:
+    return OutputError(f"{os.fspath(path)}: {why}")
+
+
+def _existing_ancestor(p: Path) -> Path:
+    a = p
+    while not os.path.lexists(a):
+        a = a.parent
+    return a
+
+
+def _limit(folder: Path, name: str, default: int) -> int:
+    try:
+        return os.pathconf(folder, name)
+    except (OSError, ValueError):
+        return default
+
+
+def check_path(path) -> Path:
+    """`path` as an absolute Path if a file can be written there; OutputError otherwise."""
+    s = os.fspath(path)
+    if not s or "\0" in s:
+        raise _err(repr(s), "not a valid file name")
+    try:
+        os.fsencode(s)
+    except UnicodeEncodeError:
+        raise _err(repr(s), "not a valid file name on this system") from None
+    p = Path(os.path.abspath(s))
+    if s.endswith(("/", os.sep)) or Path(s).name in ("", ".", ".."):
+        raise _err(s, "names a folder; give a file name")
+    real = os.path.realpath(p)
+    for root in VIRTUAL_ROOTS:
+        if real == root or real.startswith(root + "/"):
+            raise _err(s, f"is under {root}, which is not a place for files; choose a normal folder")
+    ancestor = _existing_ancestor(p.parent)
+    if not ancestor.is_dir():
+        raise _err(s, f"{ancestor} is a file, not a folder")
+    name_max = _limit(ancestor, "PC_NAME_MAX", 255)
+    for part in p.parts[1:]:
+        n = len(os.fsencode(part))
+        if n > name_max:
+            raise _err(s, f"the name {part[:24]}... is {n} bytes long; this file system allows {name_max}")
+    path_max = _limit(ancestor, "PC_PATH_MAX", 4096)
+    if len(os.fsencode(str(p))) >= path_max:
+        raise _err(s, f"the path is {len(os.fsencode(str(p)))} bytes long; this system allows {path_max - 1}")
+    if os.path.lexists(p):
+        st = os.stat(p) if p.exists() else os.lstat(p)
+        if stat.S_ISDIR(st.st_mode):
+            raise _err(s, "is a folder; give a file name")
+        if not stat.S_ISREG(st.st_mode) and not stat.S_ISLNK(os.lstat(p).st_mode):
+            raise _err(s, "exists and is not a regular file")
+        if not st.st_mode & stat.S_IWUSR:
+            raise _err(s, "exists and is read-only (make it writable or choose another path)")
+    try:  # the real test: can a file be made in the folder that will hold the temporary?
+        fd, probe = tempfile.mkstemp(prefix=".swarm-probe.", dir=ancestor)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise _err(s, f"cannot write in {ancestor}: {e.strerror or e}") from None
+    return p
+
+
+_TMP = re.compile(r"^(?:(?P<pid>\d+)-[0-9a-f]+|[A-Za-z0-9_]{8})$")  # ours, or mkstemp's of older versions
+
+
+def _temp_name(target: Path) -> tuple[str, str]:
+    return f".{target.name[:_NAME_KEEP]}.", ".tmp" + target.suffix
+
+
+def remove_stale(target: Path) -> list[Path]:
+    """Remove temporaries of `target` left by runs that are no longer alive; returns them."""
+    prefix, suffix = _temp_name(target)
+    removed = []
+    if not target.parent.is_dir():
+        return removed
+    for f in target.parent.iterdir():
+        n = f.name
+        if not (n.startswith(prefix) and n.endswith(suffix)) or len(n) <= len(prefix) + len(suffix):
+            continue
+        m = _TMP.match(n[len(prefix):-len(suffix)])
+        if m is None or (m["pid"] is not None and _alive(int(m["pid"]))):
+            continue
+        with contextlib.suppress(OSError):
+            if f.is_dir() and not f.is_symlink():
+                continue
+            f.unlink()
+            removed.append(f)
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class Outputs:
+    """The outputs of one command: `Outputs(paths)` checks every path (OutputError naming
+    the first that cannot be written); `with outputs:` collects the files written inside it
+    and renames them onto their targets together at the end, or removes them all."""
+
+    def __init__(self, paths=()):
+        items = paths.values() if isinstance(paths, dict) else paths
+        self.targets: dict[Path, Path | None] = {}  # target -> its temporary, once asked for
+        for p in items:
+            self.add(p)
+        self._made: list[Path] = []
+        self._token = None
+        self.committed = False
+
+    def add(self, path) -> Path:
+        p = check_path(path)
+        if p in self.targets:
+            if self._token is None:
+                raise _err(path, "is named twice among this command's outputs")
+            return p
+        self.targets[p] = None
+        return p
+
+    def temp(self, path) -> Path:
+        """The temporary that stands for `path` until the commit (made on first use)."""
+        p = Path(os.path.abspath(os.fspath(path)))
+        if p not in self.targets:
+            p = self.add(path)
+        if self.targets[p] is None:
+            self._mkdirs(p.parent)
+            prefix, suffix = _temp_name(p)
+            tmp = p.parent / f"{prefix}{os.getpid()}-{secrets.token_hex(4)}{suffix}"
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # mode from the umask
+            os.close(fd)
+            self.targets[p] = tmp
+        return self.targets[p]
+
+    def _mkdirs(self, folder: Path):
+        missing = []
+        a = folder
+        while not a.exists():
+            missing.append(a)
+            a = a.parent
+        for d in reversed(missing):
+            try:
+                d.mkdir()
+            except FileExistsError:
+                continue
+            self._made.append(d)
+
+    def __enter__(self):
+        outer = _current.get()
+        if outer is not None:  # nested: the outer transaction collects everything
+            for p in self.targets:
+                outer.targets.setdefault(p, None)
+            self._token = False
+            return outer
+        for p in self.targets:
+            remove_stale(p)
+        self._token = _current.set(self)
+        return self
+
+    def __exit__(self, kind, value, tb):
+        if self._token is False:
+            return False
+        _current.reset(self._token)
+        if kind is None:
+            try:
+                self.commit()
+            except BaseException:
+                if not self.committed:
+                    self.rollback()
+                raise
+        else:
+            self.rollback()
+        return False
+
+    def commit(self):
+        """Rename every temporary onto its target, with SIGINT/SIGTERM held back meanwhile
+        and the target folders locked against a concurrent commit."""
+        ready = [(t, p) for p, t in self.targets.items() if t is not None]
+        blocked = {signal.SIGINT, signal.SIGTERM}
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+        try:
+            with _locked({p.parent for _, p in ready}):
+                for tmp, p in ready:
+                    os.replace(tmp, p)
+            self.committed = True
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+    def rollback(self):
+        for p, t in self.targets.items():
+            if t is not None:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(t)
+                self.targets[p] = None
+        for d in reversed(self._made):
+            with contextlib.suppress(OSError):
+                d.rmdir()  # only if empty: a concurrent run may have put files there
+        self._made.clear()
+
+
+@contextlib.contextmanager
+def _locked(folders):
+    fds = []
+    try:
+        for d in sorted(map(str, folders)):  # one order for every run: no deadlock
+            fd = os.open(d, os.O_RDONLY)
+            fds.append(fd)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        for fd in fds:
+            os.close(fd)  # closing releases the lock
 
 
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike):
-    """Yield a temporary path next to `path`; on success it replaces `path`, on error it is removed."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=path.parent)
-    os.close(fd)
+    """Yield the path to write `path`'s new content to. Inside an open `Outputs` it is that
+    transaction's temporary (renamed at its end); otherwise a temporary renamed onto `path`
+    when the block ends, or removed on an error."""
+    tx = _current.get()
     try:
-        yield Path(tmp)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600 files; give the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        if tx is not None:
+            yield tx.temp(path)
+            return
+        with Outputs([path]) as own:
+            yield own.temp(path)
+    except OSError as e:
+        if e.filename is None:  # a failed write() names no file: name the output
+            raise OSError(e.errno, e.strerror, os.fspath(path)) from None
         raise
 
 

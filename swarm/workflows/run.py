@@ -4,12 +4,12 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from ..outputs.io import write_csv, write_json
+from ..outputs.io import Outputs, write_csv, write_json
 from ..population import PARAMS
 from ..engine import SteadyState, Trajectory, simulate, steady_state
 from ..scenario import Group, Scenario
@@ -26,6 +26,7 @@ class RunResult:
     recorded: np.ndarray  # indices of the swimmers in `trajectory`
     elapsed_s: float
     written: dict
+    not_recorded: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # final state not a valid start
 
     @property
     def mode(self) -> str:
@@ -65,7 +66,19 @@ class RunResult:
                 swimmers.append(s)
         return {"scenario": sc.name, "mode": self.mode,
                 "field": {"kind": sc.field.kind, "period": sc.field.period},
-                "swimmers": swimmers, "elapsed_s": self.elapsed_s}
+                "swimmers": swimmers, "not_recorded": [int(i) for i in self.not_recorded],
+                "elapsed_s": self.elapsed_s}
+
+    def not_recorded_text(self) -> str | None:
+        """Which swimmers the recording leaves out, and why (None when it leaves none out)."""
+        n = self.not_recorded.size
+        if not n:
+            return None
+        labels = status_labels(self.status()[self.not_recorded])
+        shown = ", ".join(f"{i} ({lab})" for i, lab in zip(self.not_recorded[:5], labels[:5]))
+        more = f" and {n - 5} more" if n > 5 else ""
+        return (f"not in the recording: {n} swimmer{'s' if n != 1 else ''} whose final state is not a valid "
+                f"start for a simulation: {shown}{more}")
 
     def group_summary(self) -> list[dict]:
         """Per group: count, velocity / displacement mean and spread, statuses."""
@@ -134,10 +147,11 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     settings = sc.settings.with_(device=device)
     common = dict(settings=settings, progress=progress, allow_unsafe=sc.allow_unsafe)
     paths = output_paths(sc, out_dir) if write else {}
+    outputs = Outputs(paths)  # every path checked before the work starts
     want_traj = bool({"recording", "figure"} & set(paths))
     limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     t_start = time.perf_counter()
-    steady, traj, recorded = None, None, np.arange(pop.size)
+    steady, traj, recorded, skipped = None, None, np.arange(pop.size), np.zeros(0, int)
     if run.mode == "steady" or run.start == "steady":
         steady = steady_state(pop, fld, **common)
     if run.mode == "simulate":
@@ -149,15 +163,27 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
         steady = None
     elif want_traj:
         recorded = recording_subset(sc.groups, limit)
-        recorded = recorded[np.all(np.isfinite(steady.final_x[recorded]), axis=1)]
+        ok = restartable(pop[recorded], steady.final_x[recorded])
+        skipped, recorded = recorded[~ok], recorded[ok]
         if recorded.size:
             traj = simulate(pop[recorded], fld, 0.0, fld.period, samples=sc.run.samples_per_period + 1,
                             x0=steady.final_x[recorded], **{**common, "progress": False})
     elapsed = time.perf_counter() - t_start
-    result = RunResult(sc, steady, traj, recorded, elapsed, {})
+    result = RunResult(sc, steady, traj, recorded, elapsed, {}, skipped)
     if write:
-        result.written = write_outputs(result, paths, limit)
+        with outputs:
+            result.written = write_outputs(result, paths, limit)
     return result
+
+
+def restartable(pop, x: np.ndarray) -> np.ndarray:
+    """Which bead positions are a valid start for `simulate` (finite, strictly inside the
+    FENE domain): a swimmer whose final state is not cannot be re-simulated for a recording."""
+    x = np.asarray(x, float)
+    with np.errstate(invalid="ignore"):
+        x12, x23 = x[:, 1] - x[:, 0], x[:, 2] - x[:, 1]
+        return (np.all(np.isfinite(x), axis=1) & (np.abs(x12 - pop.l1) < pop.lmax1)
+                & (np.abs(x23 - pop.l2) < pop.lmax2))
 
 
 def table_rows(result: RunResult):
@@ -184,8 +210,10 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
     """Write the outputs named in `paths` (table, recording, figure, json). extra_log and
     extra_views go to the recording (more entities and their blueprint tabs)."""
     sc = result.scenario
+    written = {}
     if "table" in paths:
         write_csv(paths["table"], *table_rows(result))
+        written["table"] = paths["table"]
     traj = result.trajectory
     if traj is not None and {"recording", "figure"} & set(paths):
         idx = result.recorded if result.steady is not None else recording_subset(sc.groups, limit)
@@ -209,10 +237,13 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
                             population_index=idx, population_size=sc.population.size,
                             extra_log=extra_log, extra_views=extra_views)
+            written["recording"] = paths["recording"]
         if "figure" in paths:
             from ..outputs.run_figure import write_figure
 
             write_figure(paths["figure"], traj, sc.field, groups=named, population=sub, title=sc.name)
+            written["figure"] = paths["figure"]
     if "json" in paths:
         write_json(paths["json"], result.to_json())
-    return paths
+        written["json"] = paths["json"]
+    return written

@@ -12,7 +12,7 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
-from ..io import atomic_path
+from ..rrd import RrdFile
 from ...status import Status, status_counts, status_labels
 from . import blueprint
 from .layout import (DEFAULT_MAX_SAMPLES, DEFAULT_MAX_SWIMMERS, SPRING_COLOR, clean_positions, group_color,
@@ -123,52 +123,49 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     units = trajectory.units
     stride = int(si[1] - si[0]) if si.size > 1 else 1
     status = np.asarray(trajectory.status if steady is None else steady.status)
-    with atomic_path(path) as tmp:
-        rid = recording_id or str(uuid.uuid4())
-        with rr.RecordingStream(app_id, recording_id=rid) as rec:
-            config_bounds = _config_bounds(x)
-            rec.save(tmp, default_blueprint=blueprint.build(
-                _world_bounds(lanes), config_bounds, order.size, scenario_text is not None, _field_range(field, t),
-                extra_views))
-            if scenario_name:
-                rec.send_recording_name(scenario_name)
-            times = [rr.TimeColumn("sim_time", duration=t),
-                     rr.TimeColumn("physical_time", duration=units.time_s(t))]
-            w = _Writer(rec)
-            w.static("/world", rr.ViewCoordinates.RIGHT_HAND_Y_UP)
-            _log_field(w, field, t, lanes, units)
-            _log_axes(w, config_bounds)
-            k0 = 0
-            for gi, g in enumerate(sel):
-                k = slice(k0, k0 + g.logged.size)
-                k0 += g.logged.size
-                ok = status[g.logged] == Status.OK
-                _log_group(w, g, gi, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok, source[g.logged])
-                w.static(f"/world/{g.key}/label", rr.Points3D(
-                    [[lanes.label_x, lanes.group_label_y[gi], 0.0]], radii=0.01,
-                    labels=[f"{g.name} ({g.logged.size} of {g.members.size})"], colors=[group_color(gi)],
-                    show_labels=True))
-                w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, source, x_all, status, steady, valid[k],
-                                                              lanes.lane_x[k], lanes.lane_y[k], units))
-            info = dict(mode=mode, scenario=scenario_name or "", population=total, logged=order.size,
-                        samples_total=x_all.shape[0], samples_logged=si.size, stride=stride,
-                        max_swimmers=-1 if max_swimmers is None else int(max_swimmers),
-                        max_samples=-1 if max_samples is None else int(max_samples),
-                        groups=[g.name for g in sel], group_keys=[g.key for g in sel],
-                        field=json.dumps(field.describe()), period=float(field.period or 0.0),
-                        tau_s=float(units.tau), t_start=float(t[0]), t_end=float(t[-1]), swarm_version=_version())
-            w.static("/run/info", rr.AnyValues(**info))
-            w.static("/run", rr.TextDocument(_run_text(info, every, status, steady, units, field),
-                                            media_type=rr.MediaType.MARKDOWN))
-            if scenario_text is not None:
-                w.static("/scenario", rr.TextDocument(f"```toml\n{scenario_text.rstrip()}\n```\n",
-                                                     media_type=rr.MediaType.MARKDOWN))
-                w.static("/scenario/source", rr.AnyValues(text=scenario_text))
-            if extra_log is not None:
-                extra_log(rec)
-            w.send_pending()
-        size = tmp.stat().st_size
-    return RecordingSummary(path, order, si, stride, size, time.perf_counter() - start)
+    config_bounds = _config_bounds(x)
+    bp = blueprint.build(_world_bounds(lanes), config_bounds, order.size, scenario_text is not None,
+                         _field_range(field, t), extra_views)
+    out = RrdFile(path, app_id, bp, recording_id or str(uuid.uuid4()))
+    with out as rec:
+        if scenario_name:
+            rec.send_recording_name(scenario_name)
+        times = [rr.TimeColumn("sim_time", duration=t),
+                 rr.TimeColumn("physical_time", duration=units.time_s(t))]
+        w = _Writer(rec)
+        w.static("/world", rr.ViewCoordinates.RIGHT_HAND_Y_UP)
+        _log_field(w, field, t, lanes, units)
+        _log_axes(w, config_bounds)
+        k0 = 0
+        for gi, g in enumerate(sel):
+            k = slice(k0, k0 + g.logged.size)
+            k0 += g.logged.size
+            ok = status[g.logged] == Status.OK
+            _log_group(w, g, gi, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok, source[g.logged])
+            w.static(f"/world/{g.key}/label", rr.Points3D(
+                [[lanes.label_x, lanes.group_label_y[gi], 0.0]], radii=0.01,
+                labels=[f"{g.name} ({g.logged.size} of {g.members.size})"], colors=[group_color(gi)],
+                show_labels=True))
+            w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, source, x_all, status, steady, valid[k],
+                                                          lanes.lane_x[k], lanes.lane_y[k], units))
+        info = dict(mode=mode, scenario=scenario_name or "", population=total, logged=order.size,
+                    samples_total=x_all.shape[0], samples_logged=si.size, stride=stride,
+                    max_swimmers=-1 if max_swimmers is None else int(max_swimmers),
+                    max_samples=-1 if max_samples is None else int(max_samples),
+                    groups=[g.name for g in sel], group_keys=[g.key for g in sel],
+                    field=json.dumps(field.describe()), period=float(field.period or 0.0),
+                    tau_s=float(units.tau), t_start=float(t[0]), t_end=float(t[-1]), swarm_version=_version())
+        w.static("/run/info", rr.AnyValues(**info))
+        w.static("/run", rr.TextDocument(_run_text(info, every, status, steady, units, field),
+                                        media_type=rr.MediaType.MARKDOWN))
+        if scenario_text is not None:
+            w.static("/scenario", rr.TextDocument(f"```toml\n{scenario_text.rstrip()}\n```\n",
+                                                 media_type=rr.MediaType.MARKDOWN))
+            w.static("/scenario/source", rr.AnyValues(text=scenario_text))
+        if extra_log is not None:
+            extra_log(rec)
+        w.send_pending()
+    return RecordingSummary(path, order, si, stride, out.size, time.perf_counter() - start)
 
 
 def _log_group(w, g, gi, x, lane_x, lane_y, times, ok, labels):
