@@ -1,6 +1,7 @@
 """Errors that mean "the input is wrong" (the CLI exits with code 2 on these)."""
 
 from .fields.waveforms import FieldError, UnsafeFieldError
+from .limits import TooLargeError
 from .outputs.io import OutputError
 from .population import DesignError
 
@@ -13,4 +14,4 @@ class DeviceError(ValueError):
     """A device that is not available here or not understood."""
 
 
-InputError = (ScenarioError, DesignError, FieldError, UnsafeFieldError, DeviceError, OutputError)
+InputError = (ScenarioError, DesignError, FieldError, UnsafeFieldError, DeviceError, OutputError, TooLargeError)

@@ -28,12 +28,14 @@ class Population:
     """
 
     def __init__(self, l1, l2, c1, c2, lmax1=None, lmax2=None, lmin: float = 4.0, labels=None):
-        if not np.isfinite(lmin) or lmin <= 2.0:
+        if not isinstance(lmin, (int, float, np.floating, np.integer)) or not np.isfinite(lmin) or lmin <= 2.0:
             raise DesignError(0, "lmin", lmin, "must be a finite number above 2 (bead overlap)", "population")
         raw = {"l1": l1, "l2": l2, "c1": c1, "c2": c2}
         arrays = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in raw.items()}
         arrays["lmax1"] = arrays["l1"] - lmin if lmax1 is None else np.atleast_1d(np.asarray(lmax1, float))
         arrays["lmax2"] = arrays["l2"] - lmin if lmax2 is None else np.atleast_1d(np.asarray(lmax2, float))
+        self._lmin = float(lmin)
+        self._default_lmax = {"1": lmax1 is None, "2": lmax2 is None}  # lmax_i = l_i - lmin
         try:
             n = np.broadcast_shapes(*(a.shape for a in arrays.values()))
         except ValueError:
@@ -57,19 +59,31 @@ class Population:
             if bad.size:
                 i = int(bad[0])
                 raise DesignError(i, k, float(getattr(self, k)[i]), "is not finite", self._label(i))
-        for k in PARAMS:
+        for k in ("l1", "l2", "c1", "c2"):
             bad = np.flatnonzero(getattr(self, k) <= 0)
             if bad.size:
                 i = int(bad[0])
                 raise DesignError(i, k, float(getattr(self, k)[i]), "must be positive", self._label(i))
         for s in ("1", "2"):
             l, lmax = getattr(self, "l" + s), getattr(self, "lmax" + s)
+            default = self._default_lmax[s]
+            bad = np.flatnonzero(lmax <= 0)
+            if bad.size and default:  # the user gave l_i and lmin, not lmax_i: speak of those
+                i = int(bad[0])
+                raise DesignError(i, "l" + s, float(l[i]),
+                                  f"is not above lmin = {self._lmin:g}, so the default lmax{s} = l{s} - lmin "
+                                  f"leaves no room to stretch: make l{s} larger than {self._lmin:g}, lower lmin "
+                                  f"(above 2), or give lmax{s} (0 < lmax{s} < l{s} - 2)", self._label(i))
+            if bad.size:
+                i = int(bad[0])
+                raise DesignError(i, "lmax" + s, float(lmax[i]), f"must be positive (0 < lmax{s} < l{s} - 2 "
+                                  f"= {l[i] - 2:g})", self._label(i))
             bad = np.flatnonzero(l - lmax <= 2.0)
             if bad.size:
                 i = int(bad[0])
                 raise DesignError(i, "lmax" + s, float(lmax[i]),
-                                  f"leaves l{s} - lmax{s} = {l[i] - lmax[i]:g} <= 2: the beads would overlap",
-                                  self._label(i))
+                                  f"leaves l{s} - lmax{s} = {l[i] - lmax[i]:g} <= 2: the beads would overlap; "
+                                  f"give lmax{s} below l{s} - 2 = {l[i] - 2:g}", self._label(i))
 
     # --- views -----------------------------------------------------------------------
 

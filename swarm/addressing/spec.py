@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..fields import FieldError
-from ..scenario.schema import Table, type_name
+from ..scenario.schema import Table, suggest, type_name
 from ..units import DEFAULT_UNITS
 from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
 
@@ -63,7 +63,8 @@ class DesignSpec:
         names = list(names)
         for g in self.targets:
             if g not in names:
-                raise ScenarioError(f"design.targets.{g}: no swimmer group named {g!r} (groups: {', '.join(names)})")
+                raise ScenarioError(f"design.targets.{g}: no swimmer group named {g!r}{suggest(g, names)} "
+                                    f"(groups: {', '.join(names)})")
 
 
 def _axis(v, path: str):

@@ -42,6 +42,16 @@ def _on_sigterm(signum, frame):
     raise Terminated()
 
 
+def _install_warnings(name: str):
+    """Warnings as one line each on stderr: `swarm run: warning: ...`."""
+    import warnings
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"{name}: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = show
+
+
 def _install_signals():
     import signal
 
@@ -90,6 +100,7 @@ def main(argv=None) -> int:
         return EXIT_INVALID
     _install_signals()
     name = f"swarm {args.command}"
+    _install_warnings(name)
     try:
         return int(args.func(args) or 0)
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error

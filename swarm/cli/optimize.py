@@ -69,13 +69,14 @@ def summary_text(result, info: dict) -> str:
 
 
 def main(args) -> int:
-    from ..workflows.optimize import optimize, write_outputs
+    from ..workflows.optimize import optimize, output_paths, write_outputs
     from ..scenario import load
 
     sc = load(args.scenario, args.overrides)
     if "optimize" not in sc.sections:
         raise ScenarioError(f"{args.scenario}: no [optimize] section (nothing to optimize)")
     _check(args)
+    output_paths(sc, args.out, recording=not args.no_recording)  # checked before the search
     result = optimize(sc, generations=args.generations, seed=args.seed, population=args.population,
                       strategy=args.strategy, device=args.device, progress=False if args.no_progress else None)
     write_outputs(result, args.out, recording=not args.no_recording)

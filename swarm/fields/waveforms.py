@@ -22,6 +22,25 @@ class FieldError(ValueError):
     """A field that cannot be built; the message names the parameter."""
 
 
+class ConstantFieldWarning(UserWarning):
+    """A field that, clipped, never changes: the swimmers it drives do not move."""
+
+
+MAX_TURNING_POINTS = 20_000_000  # in one schedule (each becomes up to two pieces of its table)
+
+
+def _warn_if_constant(field, h):
+    h = np.asarray(h, float)
+    if h.size and np.all(h == h[0]):
+        import warnings
+
+        clip = getattr(field, "clip", None)
+        how = f"clipped to [0, {clip:g}]" if clip is not None else "as given"
+        warnings.warn(ConstantFieldWarning(
+            f"{field!r}: {how} it is constant (h = {h[0]:g}), so the swimmers will not move; "
+            "choose hi and lo so that part of the cycle lies inside the clip range"), stacklevel=3)
+
+
 def _finite(name: str, value) -> float:
     try:
         v = float(value)
@@ -131,6 +150,7 @@ class Triangle(Field):
         t, h = np.array([0.0, P / 2, P]), np.array([self.hi, self.lo, self.hi])
         if self.clip is not None:
             t, h = clip_polyline(t, h, 0.0, self.clip)
+        _warn_if_constant(self, h)
         self.table = linear_table(t, h, period=P, shift=(self.phi0 % 1.0) * P)
 
     def params(self):
@@ -147,7 +167,12 @@ class Schedule(Field):
     kind = "schedule"
 
     def __init__(self, turning_points, dbdt: float, clip: float | None = 1.0, periodic: bool = True):
-        pts = np.asarray(turning_points, dtype=float).ravel()
+        try:
+            pts = np.asarray(turning_points, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise FieldError("turning_points: must be a list of numbers") from None
+        if pts.size > MAX_TURNING_POINTS:
+            raise FieldError(f"turning_points: {pts.size} points; a schedule holds at most {MAX_TURNING_POINTS}")
         if pts.size < 2:
             raise FieldError("turning_points: need at least two")
         for i, p in enumerate(pts):
@@ -160,6 +185,7 @@ class Schedule(Field):
             raise FieldError(f"dbdt: must be positive, got {self.dbdt!r}")
         self.clip = None if clip is None else _finite("clip", clip)
         self.periodic = bool(periodic)
+        self.segments = None
         loop = np.append(pts, pts[0]) if self.periodic and pts[-1] != pts[0] else pts
         t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(loop)) / self.dbdt)])
         self.turn_times = t[: pts.size]
@@ -168,8 +194,8 @@ class Schedule(Field):
         t, h = t[keep], loop[keep]
         if self.clip is not None:
             t, h = clip_polyline(t, h, 0.0, self.clip)
+        _warn_if_constant(self, h)
         self.table = linear_table(t, h, period=self.duration if self.periodic else 0.0)
-        self.segments = None
 
     @classmethod
     def from_segments(cls, segments, dbdt: float, clip: float | None = 1.0, periodic: bool = True) -> Schedule:
@@ -187,8 +213,12 @@ class Schedule(Field):
                     raise FieldError(f"segments[{i}].{e.args[0]}: missing") from None
             else:
                 hi, lo, n = seg
-            if int(n) != n or n < 1:
+            if isinstance(n, bool) or not isinstance(n, (int, float, np.integer, np.floating)) \
+                    or not np.isfinite(n) or int(n) != n or n < 1:
                 raise FieldError(f"segments[{i}].periods: must be a whole number >= 1, got {n!r}")
+            if len(pts) + 2 * int(n) > MAX_TURNING_POINTS:
+                raise FieldError(f"segments[{i}].periods: {int(n):g} periods make the schedule longer than "
+                                 f"{MAX_TURNING_POINTS // 2} periods; split the run or use fewer periods")
             _finite(f"segments[{i}].hi", hi), _finite(f"segments[{i}].lo", lo)
             spans.append((len(pts), len(pts) + 2 * int(n)))
             pts += [float(hi), float(lo)] * int(n)
@@ -229,6 +259,7 @@ class Samples(Field):
         if bad.size:
             raise FieldError(f"t[{bad[0] + 1}]: times must increase strictly ({t[bad[0] + 1]!r} after {t[bad[0]]!r})")
         self.t, self.h, self.periodic = t, h, bool(periodic)
+        _warn_if_constant(self, h)
         if self.periodic:
             if not np.isclose(h[0], h[-1], rtol=0, atol=1e-12):
                 raise FieldError(f"h[{h.size - 1}]: a periodic samples field must end where it starts ({h[-1]!r} != {h[0]!r})")

@@ -5,18 +5,21 @@ key path. `write_scenario` writes a runnable scenario atomically."""
 from __future__ import annotations
 
 import importlib
+import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import ScenarioError
+from ..limits import TooLargeError, check_swimmers
 from ..fields import Field
 from ..outputs.io import write_text
 from ..population import Population
 from .overrides import apply_overrides
 from .schema import Table
 from ..solve import Settings
-from .sections import OutputSpec, RunSpec, parse_field, parse_output, parse_run, parse_solver
+from .sections import MAX_SAMPLES, OutputSpec, RunSpec, parse_field, parse_output, parse_run, parse_solver
 from .swimmers import Group, parse_swimmers
 from .writer import dumps as _dumps
 
@@ -76,7 +79,7 @@ def _extra_section(name: str, data):
 def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     top = Table(raw, "")
     meta = Table(top.take("scenario", "table", required=True), "scenario")
-    name = meta.take("name", "string", required=True, check=lambda s: s.strip() != "", why="must not be empty")
+    name = meta.name("name")
     description = meta.take("description", "string", "")
     meta.done()
     swimmers = top.raw("swimmers")
@@ -87,12 +90,18 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     settings = parse_solver(top.take("solver", "table", {}), run.headstart)
     output = parse_output(top.take("output", "table", {}))
     sections = {k: _extra_section(k, top.take(k, "table")) for k in SECTION_PARSERS if top.has(k)}
-    top.done(", ".join(TOP_KEYS))
+    top.done(TOP_KEYS)
+    for spec in sections.values():  # sections that name swimmer groups must name existing ones
+        check = getattr(spec, "check_groups", None)
+        if check is not None and groups:
+            check([g.name for g in groups])
     if not sections:
         if population is None:
             raise ScenarioError("swimmers: missing (at least one [[swimmers]] group is required)")
         if fld is None:
             raise ScenarioError("field: missing (a [field] table is required)")
+    if run.mode == "simulate" and fld is not None and population is not None:
+        check_samples(run, fld, population.size)
     if run.mode == "steady" and fld is not None and fld.period is None:
         raise ScenarioError(f"run.mode: 'steady' needs a periodic field; field.kind = {fld.kind!r} has no period "
                             "(use mode = 'simulate' or a periodic field)")
@@ -100,24 +109,98 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
                     path, sections)
 
 
-def loads(text: str, overrides=(), path: Path | None = None) -> Scenario:
-    """Parse scenario text; `overrides` are KEY=VALUE strings applied before validation."""
+MAX_DEPTH = 16  # tables and arrays nested deeper than this are no scenario
+MAX_BYTES = 64 * 2**20
+
+
+def _depth_error(raw, where: str = "", depth: int = 0) -> str | None:
+    """The key path of the first value nested deeper than MAX_DEPTH, or None."""
+    if depth > MAX_DEPTH:
+        return where or "the top level"
+    items = raw.items() if isinstance(raw, dict) else enumerate(raw) if isinstance(raw, list) else ()
+    for k, v in items:
+        if isinstance(v, (dict, list)):
+            sub = f"{where}[{k}]" if isinstance(k, int) else (f"{where}.{k}" if where else str(k))
+            found = _depth_error(v, sub, depth + 1)
+            if found:
+                return found
+    return None
+
+
+def parse_toml(text: str, source) -> dict:
+    """TOML text as a dict; every failure is one ScenarioError naming the source and position."""
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise ScenarioError(f"{path or 'scenario'}: not valid TOML: {e}") from None
+        msg = str(e)
+        m = re.match(r"(.*?) \(at (line \d+, column \d+|end of document)\)$", msg)
+        where, why = (m.group(2), m.group(1)) if m else ("", msg)
+        raise ScenarioError(f"{source}: {where + ': ' if where else ''}not valid TOML: {why}") from None
+    except RecursionError:
+        raise ScenarioError(f"{source}: arrays or tables nested too deeply (at most {MAX_DEPTH} levels)") from None
+    deep = _depth_error(raw)
+    if deep:
+        raise ScenarioError(f"{source}: {deep}: nested deeper than {MAX_DEPTH} levels")
+    return raw
+
+
+def check_samples(run: RunSpec, fld: Field, n: int):
+    """The sample times a simulate run stores must be countable and fit in memory."""
+    span = run.span(fld.period)
+    if run.samples is not None:
+        samples, key = float(run.samples), "run.samples"
+    else:
+        samples = run.samples_per_period * span / fld.period + 1 if fld.period else 201.0
+        key = "run.cycles" if run.duration is None else "run.duration"
+    if not math.isfinite(samples) or samples > MAX_SAMPLES:
+        raise ScenarioError(f"{key}: the run would store {samples:.3g} samples per swimmer (at most {MAX_SAMPLES}); "
+                            "shorten it, lower run.samples_per_period or set run.samples")
+    try:
+        check_swimmers(n, f"{n} swimmers x {int(samples)} samples", samples)
+    except TooLargeError as e:
+        raise ScenarioError(f"{key}: {e}") from None
+
+
+def loads(text: str, overrides=(), path: Path | None = None) -> Scenario:
+    """Parse scenario text; `overrides` are KEY=VALUE strings applied before validation."""
+    raw = parse_toml(text, path or "scenario")
     if overrides:
         raw = apply_overrides(raw, overrides)
+        deep = _depth_error(raw)
+        if deep:
+            raise ScenarioError(f"--set: {deep}: nested deeper than {MAX_DEPTH} levels")
         text = _dumps(raw)
     return from_dict(raw, text, path)
 
 
+def read_text(path) -> str:
+    """A scenario file's text: ScenarioError (one line) for a folder, a missing or unreadable
+    file, one too large, or bytes that are not UTF-8."""
+    p = Path(path)
+    if p.is_dir():
+        raise ScenarioError(f"{path}: is a folder, not a scenario file (give a .toml file inside it)")
+    if not p.exists():
+        raise ScenarioError(f"{path}: no such scenario file")
+    try:
+        size = p.stat().st_size
+        if size > MAX_BYTES:
+            raise ScenarioError(f"{path}: {size / 2**20:.0f} MiB is too large for a scenario file "
+                                f"(at most {MAX_BYTES // 2**20} MiB)")
+        data = p.read_bytes()
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read it: {e.strerror or e}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        raise ScenarioError(f"{path}: line {line}, column {col}: byte 0x{data[e.start]:02x} is not UTF-8 text "
+                            "(save the file as UTF-8)") from None
+
+
 def load(path, overrides=()) -> Scenario:
     """Read and validate a scenario file."""
-    p = Path(path)
-    if not p.is_file():
-        raise ScenarioError(f"{path}: no such scenario file")
-    return loads(p.read_text(), overrides, p)
+    return loads(read_text(path), overrides, Path(path))
 
 
 def dumps(data: dict) -> str:
@@ -128,7 +211,7 @@ def dumps(data: dict) -> str:
 def write_scenario(path, data: dict, header: str = "") -> Path:
     """Validate `data` as a scenario and write it as TOML atomically; returns the path."""
     text = (header.rstrip() + "\n\n" if header else "") + _dumps(data)
-    from_dict(tomllib.loads(text), text)
+    from_dict(parse_toml(text, path), text)
     write_text(path, text)
     return Path(path)
 

@@ -18,6 +18,8 @@ def parse_value(text: str):
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text
+    except RecursionError:
+        raise ScenarioError(f"--set: the value {text[:40]}... is nested too deeply") from None
 
 
 def split_key(key: str) -> list:

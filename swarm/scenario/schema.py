@@ -3,11 +3,15 @@ is left over is an unknown key. Every error names the full key path (`swimmers[1
 
 from __future__ import annotations
 
+import difflib
 import math
 
 from ..errors import ScenarioError
+from ..limits import INT32_MAX
 
 NUMBER = (int, float)
+MAX_STRING = 100_000  # characters in any string value
+MAX_NAME = 200  # characters in a scenario or group name
 
 
 def type_name(v) -> str:
@@ -68,10 +72,26 @@ class Table:
             v = float(v)
             if not math.isfinite(v):
                 raise ScenarioError(f"{self.key(k)}: must be finite, got {v!r}")
+        if kind == "string" and len(v) > MAX_STRING:
+            raise ScenarioError(f"{self.key(k)}: a string of {len(v)} characters is too long (at most {MAX_STRING})")
         if choices is not None and v not in choices:
             raise ScenarioError(f"{self.key(k)}: must be one of {', '.join(map(repr, choices))}, got {v!r}")
         if check is not None and not check(v):
             raise ScenarioError(f"{self.key(k)}: {why}, got {v!r}")
+        return v
+
+    def count(self, k: str, default=None, least: int = 1, most: int = INT32_MAX, required: bool = False,
+              why: str = ""):
+        """A whole number in [least, most] (`why` says what the upper limit is for)."""
+        v = self.take(k, "int", default, required, check=lambda n: n >= least, why=f"must be >= {least}")
+        if v is not None and v > most:
+            raise ScenarioError(f"{self.key(k)}: must be <= {most}{' (' + why + ')' if why else ''}, got {v!r}")
+        return v
+
+    def name(self, k: str, required: bool = True) -> str:
+        v = self.take(k, "string", None, required, check=lambda s: s.strip() != "", why="must not be empty")
+        if v is not None and len(v) > MAX_NAME:
+            raise ScenarioError(f"{self.key(k)}: a name of {len(v)} characters is too long (at most {MAX_NAME})")
         return v
 
     def number(self, k: str, default=None, required=False, positive=False, nonneg=False):
@@ -81,8 +101,18 @@ class Table:
             return self.take(k, "number", default, required, check=lambda x: x >= 0, why="must be >= 0")
         return self.take(k, "number", default, required)
 
-    def done(self, allowed_hint: str | None = None):
+    def done(self, known=None):
+        """Reject the keys nobody took; a misspelt key gets the nearest known one suggested."""
         extra = [k for k in self.data if k not in self.seen]
         if extra:
-            known = ", ".join(sorted(self.seen))
-            raise ScenarioError(f"{self.key(extra[0])}: unknown key (known keys here: {allowed_hint or known})")
+            names = list(known) if known is not None else sorted(self.seen)
+            raise ScenarioError(f"{self.key(extra[0])}: unknown key{suggest(extra[0], names)} "
+                                f"(known keys here: {', '.join(names)})")
+
+
+def suggest(word: str, names) -> str:
+    """"; did you mean 'x'?" for the known name nearest to a misspelt one, else ""."""
+    near = difflib.get_close_matches(str(word), [str(n) for n in names], n=1, cutoff=0.6)
+    if not near:
+        near = [n for n in names if str(n).lower() == str(word).lower()]
+    return f"; did you mean {near[0]!r}?" if near else ""

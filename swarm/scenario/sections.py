@@ -6,10 +6,13 @@ from dataclasses import dataclass
 
 from ..errors import ScenarioError
 from ..fields import Cosine, FieldError, Samples, Schedule, Triangle
+from ..fields.waveforms import MAX_TURNING_POINTS
 from ..solve import METHODS, PIController, Settings
 from .schema import Table
 
 FIELD_KINDS = ("triangle", "cosine", "schedule", "samples")
+MAX_PERIODS = MAX_TURNING_POINTS // 2  # periods in one schedule segment
+MAX_SAMPLES = 2**31 - 1  # sample times (the memory they need is checked with the swimmer count)
 DEVICES = ("cpu", "cuda", "auto")
 
 
@@ -20,11 +23,11 @@ def parse_solver(data, headstart: float = 0.3) -> Settings:
     rtol = t.number("rtol", 0.0, nonneg=True)
     order = t.take("order", "int", 6, choices=(0, 1, 3, 4, 6))
     method = t.take("method", "string", "kvaerno5", choices=tuple(METHODS))
-    max_cycles = t.take("max_cycles", "int", 20, check=lambda n: n >= 1, why="must be >= 1")
-    max_steps = t.take("max_steps", "int", 2_000_000, check=lambda n: n >= 1, why="must be >= 1")
+    max_cycles = t.count("max_cycles", 20, why="the kernels count cycles in 32 bits")
+    max_steps = t.count("max_steps", 2_000_000, why="the kernels count steps in 32 bits")
     cycle_tol = t.number("cycle_tol", None, positive=True)
     device = t.take("device", "string", "cpu", choices=DEVICES)
-    threads = t.take("threads", "int", None, check=lambda n: n >= 1, why="must be >= 1")
+    threads = t.count("threads", None, most=4096)
     t.done()
     try:
         return Settings(method=method, controller=PIController(atol=tol, rtol=rtol, max_steps=max_steps), order=order,
@@ -59,7 +62,7 @@ def parse_field(data, path: str = "field"):
                 for i, s in enumerate(segs):
                     st = Table(s, f"{path}.segments[{i}]")
                     st.number("hi", required=True), st.number("lo", required=True)
-                    st.take("periods", "int", required=True, check=lambda n: n >= 1, why="must be >= 1")
+                    st.count("periods", required=True, most=MAX_PERIODS, why="periods of one schedule")
                     st.done()
                 f = Schedule.from_segments(segs, dbdt, clip, periodic)
             else:
@@ -113,8 +116,8 @@ def parse_run(data) -> RunSpec:
         raise ScenarioError("run.duration: give run.cycles or run.duration, not both")
     if cycles is None and duration is None:
         cycles = 3.0
-    spp = t.take("samples_per_period", "int", 200, check=lambda n: n >= 2, why="must be >= 2")
-    samples = t.take("samples", "int", None, check=lambda n: n >= 2, why="must be >= 2")
+    spp = t.count("samples_per_period", 200, least=2, most=MAX_SAMPLES)
+    samples = t.count("samples", None, least=2, most=MAX_SAMPLES)
     start = t.take("start", "string", "collapsed", choices=("collapsed", "steady"))
     t0 = t.number("t0", 0.0)
     t.done()
@@ -138,8 +141,8 @@ def parse_output(data) -> OutputSpec:
         t.take("table", "string", None, check=lambda s: s.endswith(".csv"), why="must end in .csv"),
         t.take("figure", "string", None, check=lambda s: s.endswith(".png"), why="must end in .png"),
         t.take("json", "string", None, check=lambda s: s.endswith(".json"), why="must end in .json"),
-        t.take("record_swimmers", "int", None, check=lambda n: n >= 1, why="must be >= 1"),
-        t.take("record_samples", "int", None, check=lambda n: n >= 2, why="must be >= 2"),
+        t.count("record_swimmers", None),
+        t.count("record_samples", None, least=2),
     )
     t.done()
     return spec

@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import ScenarioError
 from .run import DEFAULT_RECORD_SWIMMERS, run_scenario
 from .run import write_outputs as write_run_outputs
-from ..outputs.io import write_json
+from ..outputs.io import Outputs, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
 from ..addressing.designer import DesignResult, design
@@ -124,6 +124,8 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     spec.check_groups([g.name for g in sc.groups])
     settings = sc.settings.with_(device=device, headstart=spec.headstart)
     common = dict(settings=settings, allow_unsafe=spec.allow_unsafe)
+    paths = output_paths(sc, spec, out_dir)
+    outputs = Outputs(paths) if write else None  # every path checked before the work starts
     start = time.perf_counter()
     groups = [(g.name, g.slice) for g in sc.groups]
     matrix = addressing_matrix(sc.population, groups, spec.library, progress=progress, **common)
@@ -134,7 +136,6 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         nominal = addressing_matrix(centers, [(g.name, slice(i, i + 1)) for i, g in enumerate(sc.groups)],
                                     spec.library, progress=False, **common)
     result = design(sc.population, matrix, spec, **common)
-    paths = output_paths(sc, spec, out_dir)
     out_name = Path(paths["scenario_file"]).stem
     data = designed_scenario(sc, spec, result, spec.library, out_name)
     header = (f"# Designed by `swarm design {sc.path or sc.name}`: schedule "
@@ -149,7 +150,8 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     elapsed = time.perf_counter() - start
     out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), elapsed, nominal=nominal)
     if write:
-        out.written = write_outputs(out, rr_, paths, header)
+        with outputs:
+            out.written = write_outputs(out, rr_, paths, header)
     return out
 
 

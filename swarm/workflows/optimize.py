@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
+from ..outputs.io import Outputs
 from ..scenario import Scenario, write_scenario
 from ..optimize.cmaes import Generation, SearchResult, search
 from ..optimize.objective import Evaluation, evaluate_candidates
@@ -222,20 +223,34 @@ def reproduce(paths: list, device: str | None = None) -> np.ndarray:
     return np.array(rows)
 
 
+def output_paths(sc: Scenario, out_dir, recording: bool = True) -> Outputs:
+    """The files `write_outputs` will write into out_dir, checked now (before the search):
+    OutputError names the first that cannot be written."""
+    sp = sc.sections["optimize"]
+    out, name = Path(out_dir), sc.name
+    files = [f"{name}-best.toml"] if sp.objective == "velocity" else \
+        [f"{name}-best-w{i + 1}.toml" for i in range(sp.k)]
+    files.append(f"{name}-history.csv")
+    if recording:
+        files.append(f"{name}-optimize.rrd")
+    return Outputs([out / f for f in files])
+
+
 def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verify: bool = True) -> dict:
     """Write the best scenario file(s), the history CSV and the recording into out_dir
-    (atomically, each); then run the written scenario(s) and store the velocities in
+    (all or none of them); then run the written scenario(s) and store the velocities in
     `result.reproduced`. Returns {"scenarios": [...], "history": ..., "recording": ...}."""
     from ..optimize.record import write_history, write_recording
 
     out = Path(out_dir)
     name = result.scenario.name
     written = {"scenarios": []}
-    for fname, data, header in best_scenarios(result):
-        written["scenarios"].append(str(write_scenario(out / fname, data, header)))
-    written["history"] = str(write_history(out / f"{name}-history.csv", result))
-    if recording:
-        written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))
+    with output_paths(result.scenario, out_dir, recording):
+        for fname, data, header in best_scenarios(result):
+            written["scenarios"].append(str(write_scenario(out / fname, data, header)))
+        written["history"] = str(write_history(out / f"{name}-history.csv", result))
+        if recording:
+            written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))
     result.written = written
     if verify:
         result.reproduced = reproduce(written["scenarios"], result.settings.device)
