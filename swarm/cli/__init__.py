@@ -77,6 +77,23 @@ def _subparser(parser, name):
     return None
 
 
+FILE_OPTIONS = ("png", "csv", "rrd", "save")  # options that name one output file ('-' or 'none': no file)
+
+
+def check_output_options(args):
+    """Every output file or folder named on the command line, checked before any work:
+    OutputError (exit 2) names the first that cannot be written."""
+    from ..outputs.io import check_folder, check_path
+
+    for k in FILE_OPTIONS:
+        v = getattr(args, k, None)
+        if v is not None and str(v).lower() not in ("-", "none"):
+            check_path(v)
+    out = getattr(args, "out", None)
+    if out is not None:
+        check_folder(out)
+
+
 def error_line(e: BaseException) -> str | None:
     """The one-line message of an error that means bad input or an environment that cannot
     hold the result (exit 2); None for anything else (a defect: it keeps its traceback)."""
@@ -102,6 +119,7 @@ def main(argv=None) -> int:
     name = f"swarm {args.command}"
     _install_warnings(name)
     try:
+        check_output_options(args)
         return int(args.func(args) or 0)
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
         sys.stderr.close()

@@ -98,6 +98,20 @@ def check_path(path) -> Path:
     return p
 
 
+def check_folder(path) -> Path:
+    """`path` as an absolute Path if output files can be written into it (it exists or can
+    be made, and is writable); OutputError otherwise."""
+    s = os.fspath(path)
+    if os.path.exists(s) and not os.path.isdir(s):
+        raise _err(s, "is a file, not a folder")
+    probe = os.path.join(s, "swarm-output")
+    try:
+        check_path(probe)
+    except OutputError as e:
+        raise OutputError(str(e).replace(f"{probe}: ", f"{s}: ", 1)) from None
+    return Path(os.path.abspath(s))
+
+
 _TMP = re.compile(r"^(?:(?P<pid>\d+)-[0-9a-f]+|[A-Za-z0-9_]{8})$")  # ours, or mkstemp's of older versions
 
 
@@ -282,10 +296,4 @@ def write_json(path, obj):
     write_text(path, json.dumps(obj, indent=2) + "\n")
 
 
-def write_csv(path, header: list[str], rows):
-    """Rows of numbers/strings as CSV (numbers with full precision)."""
-    def fmt(v):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-
-    lines = [",".join(header)] + [",".join(fmt(v) for v in row) for row in rows]
-    write_text(path, "\n".join(lines) + "\n")
+from .tables import write_csv  # noqa: E402,F401  (CSV lives with the other tables; importable from here too)

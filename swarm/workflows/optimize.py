@@ -4,7 +4,6 @@ written scenario reproduces the reported velocity."""
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -13,11 +12,13 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..outputs.io import Outputs
+from ..population import PARAMS
 from ..scenario import Scenario, write_scenario
 from ..optimize.cmaes import Generation, SearchResult, search
 from ..optimize.objective import Evaluation, evaluate_candidates
 from ..solve import Settings
 from ..optimize.spec import OptimizeSpec
+from ..progress import Progress
 
 
 @dataclass
@@ -90,36 +91,75 @@ class OptimizeResult:
                 "scenario_file": files[0] if files else None, "scenario_files": files,
                 "history_file": self.written.get("history"), "recording_file": self.written.get("recording")}
 
+    def write(self, out_dir, recording: bool = True, verify: bool = True) -> dict:
+        """The best scenario file(s), the history and the recording (see `write_outputs`)."""
+        return write_outputs(self, out_dir, recording=recording, verify=verify)
+
+    def text(self) -> str:
+        """The summary `swarm optimize` prints: the search, the best design and field, the files."""
+        sp, info = self.spec, self.to_json()
+        lines = [f"optimize {self.scenario.name}: {sp.objective}, {sp.field_class} class, K = {sp.k}, "
+                 f"{sp.strategy} population {sp.population}, seed {sp.seed}",
+                 f"{info['generations']} generations ({info['stop']}), {info['evaluations']} candidates, "
+                 f"{info['elapsed_s']:.1f} s; best in generation {info['best_generation']}"]
+        b = info["best"]
+        if sp.objective == "velocity":
+            same = abs(b["velocity"] - b["search_velocity"]) <= 1e-9
+            check = "reproduced by the written scenario" if same else f"the search gave {b['search_velocity']:.6f}"
+            lines.append(f"best velocity {b['velocity']:.6f} a/tau ({check})")
+            lines.append("  " + ", ".join(f"{k} = {v:.6g}" for k, v in b["params"].items()))
+        else:
+            same = abs(b["score"] - b["search_score"]) <= 1e-9
+            check = "reproduced by the written scenarios" if same else f"the search gave {b['search_score']:.6f}"
+            lines.append(f"best contrast score {b['score']:.6f} ({check}; per waveform: "
+                         + ", ".join(f"{c:.4f}" for c in b["contrasts"]) + ")")
+            for i, row in enumerate(b["matrix"]):
+                lines.append(f"  waveform {i + 1}: " + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row)))
+            for i, p in enumerate(b["params"]):
+                lines.append(f"  pair {i + 1}: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()))
+        for k in ("scenario_files", "history_file", "recording_file"):
+            v = info.get(k)
+            if v:
+                lines.append(f"wrote {k.replace('_file', '').replace('_files', '')}: "
+                             f"{', '.join(v) if isinstance(v, list) else v}")
+        return "\n".join(lines)
+
 
 def flat_params(pair: dict) -> dict:
     """{"swimmer": {...}, "field": {kind, ...}} as one flat dict (without the kind)."""
     return {**pair["swimmer"], **{k: v for k, v in pair["field"].items() if k != "kind"}}
 
 
-def _progress_bar(total: int, enabled: bool | None, label: str):
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    from tqdm import tqdm
+def check_overrides(changes: dict):
+    """generations >= 1, population >= 4, seed >= 0, strategy an evosax strategy name."""
+    for name, low in (("generations", 1), ("population", 4), ("seed", 0)):
+        v = changes.get(name)
+        if v is not None and v < low:
+            raise ScenarioError(f"--{name}: must be >= {low}, got {v}")
+    if changes.get("strategy") is not None:
+        from ..optimize import strategy_names
 
-    return tqdm(total=total, desc=f"optimize ({label})", unit="gen", file=sys.stderr, dynamic_ncols=True)
+        if changes["strategy"] not in strategy_names():
+            raise ScenarioError(f"--strategy: unknown evosax strategy {changes['strategy']!r} "
+                                f"(known: {', '.join(strategy_names())})")
 
 
 def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None = None,
              population: int | None = None, strategy: str | None = None, device: str | None = None,
-             progress: bool | None = None, callback=None) -> OptimizeResult:
+             progress: bool | None = None, callback=None, out_dir=None, recording: bool = True) -> OptimizeResult:
     """Run the scenario's [optimize] section (the keyword arguments override its keys).
 
     Each generation is one engine launch over every candidate's K x K runs. Returns an
-    OptimizeResult; nothing is written (see `write_outputs`)."""
+    OptimizeResult; nothing is written (see `write_outputs`), but with `out_dir` the files
+    `write_outputs(result, out_dir, recording)` will write are checked before the search."""
     spec = sc.sections.get("optimize")
     if not isinstance(spec, OptimizeSpec):
-        raise ScenarioError("optimize: missing (the scenario needs an [optimize] section)")
+        raise ScenarioError(f"{sc.path or sc.name}: no [optimize] section (nothing to optimize)")
+    if out_dir is not None:
+        output_paths(sc, out_dir, recording)
     changes = {k: v for k, v in dict(generations=generations, seed=seed, population=population,
                                      strategy=strategy).items() if v is not None}
-    if changes.get("generations", 1) < 1 or changes.get("population", 4) < 4 or changes.get("seed", 0) < 0:
-        raise ScenarioError("optimize: generations must be >= 1, population >= 4 and seed >= 0")
+    check_overrides(changes)
     spec = replace(spec, **changes)
     settings = sc.settings.with_(device=device)
     space, best, records = spec.space, Best(), []
@@ -130,7 +170,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
         return ev.fitness, ev
 
     label = "velocity" if spec.objective == "velocity" else "contrast"
-    bar = _progress_bar(spec.generations, progress, label)
+    bar = Progress(spec.generations, f"optimize ({label})", progress, unit="gen")
 
     def on_generation(g: Generation):
         ev: Evaluation = g.info
@@ -150,9 +190,8 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
                                best.u if best.u is not None else space.clip(g.best_u)[0][0],
                                space.clip(g.u)[0], ev.score.copy())
         records.append(rec)
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix_str(f"best {label} {best.score:.5f}" if best.u is not None else "no feasible yet")
+        bar.update(1)
+        bar.note(f"best {label} {best.score:.5f}" if best.u is not None else "no feasible yet")
         if callback is not None:
             callback(rec)
 
@@ -162,10 +201,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
                         seed=spec.seed, strategy=spec.strategy, sigma=spec.sigma, patience=spec.patience,
                         min_improvement=spec.min_improvement, callback=on_generation)
     finally:
-        if bar is not None:
-            bar.total = bar.n  # an early stop ends the bar where the search ended
-            bar.refresh()
-            bar.close()
+        bar.close(stopped_early=True)  # an early stop ends the bar where the search ended
     elapsed = time.perf_counter() - t0
     if best.u is None:
         raise RuntimeError("optimize: no feasible candidate in any generation (check the bounds and the start)")
@@ -176,7 +212,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
 
 
 def _swimmer_table(name: str, sw: dict) -> dict:
-    return {"name": name, **{k: sw[k] for k in ("l1", "l2", "c1", "c2", "lmax1", "lmax2")}}
+    return {"name": name, **{k: sw[k] for k in PARAMS}}
 
 
 def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
