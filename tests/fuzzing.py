@@ -1,0 +1,315 @@
+"""Fuzzing the command line: mutated scenario files and random designs, run by `swarm
+validate` and (when the work is small) `swarm run` in a child process, which reports one
+outcome per case. A case passes when the command exits 0 or with a clean exit 2 (one
+`error:` line on stderr, warnings aside) and never with a traceback, a signal or a time-out.
+
+Mutations are data (so hypothesis can draw and shrink them, and a plain random.Random can
+draw many): ("set", i, v) sets the i-th leaf (mod the number of leaves) to EXTREMES[v];
+("delete", i), ("misspell", i), ("wrap", i, v) (a distribution table around the leaf);
+text mutations ("truncate", i), ("bytes", i, v), ("nest", d), ("duplicate", i).
+
+    python tests/fuzzing.py --cases 1000 --seed 1      # the README figure
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BASES = ["paper-triangle-optimum.toml", "paper-cosine-optimum.toml", "paper-independent-control.toml",
+         "design-paper-pair.toml", "quasi-static-sweep.toml"]
+EXTREMES = [0, -1, 1, 2, 3, 0.5, 1.2, -0.0, 1e-320, 5e-324, 3e-20, 1e-15, 1e17, 9.2e18, 1e308, -1e308,
+            float("inf"), float("-inf"), float("nan"), 2**31, 2**31 - 1, 2**32, 2**63 - 1, -2**63, 1e9,
+            "", "x", "é☃\u202e", "y" * 100_000, True, False, [], [1.0, 2.0], [1.0, float("nan")], {},
+            {"uniform": [1.0, 2.0]}, {"normal": [8.0, -0.0]}, {"linspace": [10.0, 14.0, 1e9]},
+            {"linspace": [5.0, 20.0, 3]}, [[[[1]]]]]
+TEXT_OPS = ("truncate", "bytes", "nest", "duplicate")
+TEXT_BYTES = [b"\xff", b"\x00", b"\xc3\x28", b"\x1b[2J", b"\r", b"'''", b"[[", b"= = ="]
+OPS = ("scale", "set", "delete", "misspell", "wrap", "truncate", "bytes", "nest", "duplicate")
+WEIGHTS = (35, 25, 8, 6, 6, 5, 5, 4, 6)  # random_ops: most mutants stay close to a valid scenario
+FACTORS = (0.0, 0.5, 0.9, 0.99, 1.01, 1.1, 2.0, 10.0, 1e3, -1.0)
+
+# `swarm run` only where the work is small enough for a fuzz budget (validate always runs)
+RUN_MAX_SWIMMERS = 16
+RUN_MAX_SAMPLES = 200_000
+RUN_MAX_STEPS = 2_000_000
+RUN_MAX_CYCLES = 200
+CASE_TIMEOUT_S = 120
+
+
+# --- mutations ----------------------------------------------------------------------
+
+def _leaves(node, path=()):
+    """(path, value) of every scalar or list of scalars, in a fixed order."""
+    if isinstance(node, dict):
+        for k in node:
+            yield from _leaves(node[k], path + (k,))
+    elif isinstance(node, list) and node and all(isinstance(x, dict) for x in node):
+        for i, x in enumerate(node):
+            yield from _leaves(x, path + (i,))
+    else:
+        yield path, node
+
+
+def _parent(raw, path):
+    node = raw
+    for p in path[:-1]:
+        node = node[p]
+    return node, path[-1]
+
+
+def mutate(base_text: str, ops) -> bytes:
+    """The base scenario with the mutations `ops` applied, as file bytes."""
+    raw = tomllib.loads(base_text)
+    text_ops = []
+    for op in ops:
+        kind = op[0]
+        if kind in TEXT_OPS:
+            text_ops.append(op)
+            continue
+        leaves = list(_leaves(raw))
+        if not leaves:
+            continue
+        path, value = leaves[op[1] % len(leaves)]
+        if not path:
+            continue
+        parent, key = _parent(raw, path)
+        if kind == "set":
+            parent[key] = EXTREMES[op[2] % len(EXTREMES)]
+        elif kind == "scale":
+            f = FACTORS[op[2] % len(FACTORS)]
+            if isinstance(value, bool) or not isinstance(value, (int, float, list)):
+                continue
+            scaled = lambda x: type(x)(x * f) if isinstance(x, (int, float)) and not isinstance(x, bool) else x  # noqa: E731
+            parent[key] = [scaled(x) for x in value] if isinstance(value, list) else scaled(value)
+        elif kind == "delete":
+            del parent[key]
+        elif kind == "misspell" and isinstance(key, str):
+            parent[key[:-1] + ("x" if not key.endswith("x") else "y")] = parent.pop(key)
+        elif kind == "wrap":
+            forms = ({"uniform": [value, value]}, {"normal": [value, value]}, {"linspace": [value, value, value]},
+                     [value] * 3, {"uniform": value})
+            parent[key] = forms[op[2] % len(forms)]
+    from swarm.scenario import dumps
+
+    try:
+        data = dumps(raw).encode()
+    except Exception:  # noqa: BLE001 - a value the TOML writer cannot write: keep the text as it was
+        data = base_text.encode()
+    for op in text_ops:
+        kind = op[0]
+        at = op[1] % (len(data) + 1)
+        if kind == "truncate":
+            data = data[:at]
+        elif kind == "bytes":
+            data = data[:at] + TEXT_BYTES[op[2] % len(TEXT_BYTES)] + data[at:]
+        elif kind == "nest":
+            d = 1 + op[1] % 3000
+            data += b"\nnested = " + b"[" * d + b"1" + b"]" * d + b"\n"
+        elif kind == "duplicate":
+            lines = data.split(b"\n")
+            i = op[1] % max(1, len(lines))
+            data = b"\n".join(lines[: i + 1] + lines[i:])
+    return data
+
+
+def random_ops(rng: random.Random, n: int | None = None) -> list:
+    ops = []
+    for _ in range(n if n is not None else rng.choices((1, 2, 3), (6, 3, 1))[0]):
+        kind = rng.choices(OPS, WEIGHTS)[0]
+        ops.append((kind, rng.randrange(10**6), rng.randrange(10**6)))
+    return ops
+
+
+DESIGN_KEYS = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
+
+
+def design_scenario(values: dict, field: dict) -> bytes:
+    """One swimmer group with the given design values (some keys may be missing) and field."""
+    from swarm.scenario import dumps
+
+    sw = {"name": "fuzz", **values}
+    raw = {"scenario": {"name": "fuzz-design"}, "swimmers": [sw], "field": field,
+           "solver": {"max_cycles": 8}}
+    try:
+        return dumps(raw).encode()
+    except Exception:  # noqa: BLE001
+        return b"[scenario]\nname = 'fuzz-design'\n"
+
+
+FIELDS = [{"kind": "triangle", "hi": 1.02, "lo": 0.55, "dbdt": 0.59, "phi0": 0.3},
+          {"kind": "cosine", "hmin": 0.1, "hmax": 1.0, "dbdt": 0.59},
+          {"kind": "triangle", "hi": 1.2, "lo": 1.02, "dbdt": 0.59},
+          {"kind": "triangle", "hi": 1.0, "lo": 1.0 - 1e-15, "dbdt": 0.59},
+          {"kind": "schedule", "turning_points": [1.0, 0.5, 0.5 + 1e-13, 0.2], "dbdt": 0.59}]
+
+
+# --- the child: runs cases in one interpreter, one JSON line per case -----------------
+
+def _small(sc) -> bool:
+    if sc.population is None or sc.field is None or sc.sections:
+        return False
+    s, r = sc.settings, sc.run
+    if sc.population.size > RUN_MAX_SWIMMERS or s.max_cycles > RUN_MAX_CYCLES:
+        return False
+    if s.controller.max_steps > RUN_MAX_STEPS:
+        return False
+    if r.mode == "simulate":
+        try:
+            if r.sample_count(sc.field.period) > RUN_MAX_SAMPLES:
+                return False
+        except Exception:  # noqa: BLE001
+            return False
+    return True
+
+
+def child(timeout: float):
+    import contextlib
+    import io
+    import traceback
+
+    from swarm.cli import main
+    from swarm.scenario import load
+
+    cases = json.load(sys.stdin)
+    work = Path(tempfile.mkdtemp(prefix="swarm-fuzz-"))
+    for case in cases:
+        path = work / "case.toml"
+        path.write_bytes(bytes.fromhex(case["data"]))
+        for cmd in ("validate", "run"):
+            if cmd == "run":
+                try:
+                    if not _small(load(path)):
+                        continue
+                except Exception:  # noqa: BLE001 - validate already judged this file
+                    continue
+            argv = [cmd, str(path)] + (["--out", str(work / "out"), "--no-progress", "--json"] if cmd == "run" else [])
+            print(json.dumps({"start": case["id"], "cmd": cmd}), flush=True)
+            err, out = io.StringIO(), io.StringIO()
+            signal.setitimer(signal.ITIMER_REAL, timeout)  # SIGALRM kills the child: a hang
+            tb = None
+            try:
+                with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+                    rc = main(argv)
+            except SystemExit as e:
+                rc = e.code if isinstance(e.code, int) else 2
+            except BaseException:  # noqa: BLE001 - any escape from main is a defect
+                rc, tb = None, traceback.format_exc(limit=8)
+            finally:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+            print(json.dumps({"done": case["id"], "cmd": cmd, "rc": rc, "stderr": err.getvalue()[-2000:],
+                              "traceback": tb}), flush=True)
+
+
+# --- the parent -------------------------------------------------------------------------
+
+def judge(rc, stderr: str, tb) -> str | None:
+    """None if the outcome is clean, else what was wrong."""
+    if tb is not None:
+        return "traceback"
+    if "Traceback (most recent call last)" in stderr:
+        return "traceback"
+    if rc == 0:
+        return None
+    if rc != 2:
+        return f"exit {rc}"
+    lines = [ln for ln in stderr.strip().splitlines() if ln.strip() and ": warning: " not in ln]
+    usage = any(ln.startswith("usage:") for ln in lines)
+    errors = [ln for ln in lines if ": error: " in ln]
+    if len(errors) != 1 or (len(lines) != 1 and not usage):
+        return "unclean exit 2"
+    return None
+
+
+def run_cases(cases: list[tuple[str, bytes]], timeout: float = CASE_TIMEOUT_S) -> list[dict]:
+    """Run (id, file bytes) cases through the child; one outcome per command run."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    todo = list(cases)
+    outcomes = []
+    while todo:
+        payload = json.dumps([{"id": cid, "data": data.hex()} for cid, data in todo])
+        p = subprocess.Popen([sys.executable, __file__, "--child", str(timeout)], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env, cwd=ROOT)
+        p.stdin.write(payload)
+        p.stdin.close()
+        current, finished = None, set()
+        for line in p.stdout:
+            msg = json.loads(line)
+            if "start" in msg:
+                current = (msg["start"], msg["cmd"])
+            else:
+                current = None
+                finished.add(msg["done"])
+                outcomes.append({"id": msg["done"], "cmd": msg["cmd"], "rc": msg["rc"],
+                                 "problem": judge(msg["rc"], msg["stderr"], msg["traceback"]),
+                                 "stderr": msg["stderr"], "traceback": msg["traceback"]})
+        rc = p.wait()
+        if current is not None:  # the child died inside this case
+            sig = -rc if rc < 0 else None
+            what = "hang" if sig == signal.SIGALRM else (f"signal {signal.Signals(sig).name}" if sig else f"child exit {rc}")
+            outcomes.append({"id": current[0], "cmd": current[1], "rc": rc, "problem": what, "stderr": "",
+                             "traceback": None})
+            finished.add(current[0])
+        ids = [cid for cid, _ in todo]
+        if current is None and rc != 0:
+            raise RuntimeError(f"fuzz child failed outside a case (exit {rc})")
+        last = max((ids.index(f) for f in finished), default=-1)
+        todo = todo[last + 1:]
+    return outcomes
+
+
+def summary(outcomes: list[dict], n_cases: int, elapsed: float) -> dict:
+    probs = [o for o in outcomes if o["problem"]]
+    count = lambda pred: sum(1 for o in probs if pred(o["problem"]))  # noqa: E731
+    return {"cases": n_cases, "validate": sum(o["cmd"] == "validate" for o in outcomes),
+            "run": sum(o["cmd"] == "run" for o in outcomes),
+            "exit_0": sum(o["rc"] == 0 for o in outcomes), "exit_2": sum(o["rc"] == 2 for o in outcomes),
+            "tracebacks": count(lambda p: p == "traceback"), "hangs": count(lambda p: p == "hang"),
+            "crashes": count(lambda p: p.startswith(("signal", "child exit"))),
+            "unclean": count(lambda p: p.startswith(("unclean", "exit"))), "elapsed_s": round(elapsed, 1),
+            "problems": [{k: o[k] for k in ("id", "cmd", "problem", "rc")} | {"detail": (o["traceback"] or o["stderr"])[-600:]}
+                         for o in probs]}
+
+
+def scenario_cases(n: int, seed: int) -> list[tuple[str, bytes]]:
+    rng = random.Random(seed)
+    texts = {b: (ROOT / "scenarios" / b).read_text() for b in BASES}
+    out = []
+    for i in range(n):
+        base = rng.choice(BASES)
+        ops = random_ops(rng)
+        out.append((f"{i}:{base}:{ops}", mutate(texts[base], ops)))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description="fuzz swarm validate / swarm run with mutated scenarios")
+    ap.add_argument("--cases", type=int, default=1000)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--timeout", type=float, default=CASE_TIMEOUT_S)
+    ap.add_argument("--json", metavar="FILE", help="also write the summary here")
+    a = ap.parse_args()
+    t0 = time.perf_counter()
+    cases = scenario_cases(a.cases, a.seed)
+    s = summary(run_cases(cases, a.timeout), len(cases), time.perf_counter() - t0)
+    text = json.dumps(s, indent=1)
+    if a.json:
+        Path(a.json).write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 2 and sys.argv[1] == "--child":
+        child(float(sys.argv[2]))
+    else:
+        main()
