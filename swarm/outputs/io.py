@@ -160,11 +160,11 @@ class Outputs:
     def __init__(self, paths=()):
         items = paths.values() if isinstance(paths, dict) else paths
         self.targets: dict[Path, Path | None] = {}  # target -> its temporary, once asked for
-        for p in items:
-            self.add(p)
         self._made: list[Path] = []
         self._token = None
         self.committed = False
+        for p in items:
+            self.add(p)
 
     def add(self, path) -> Path:
         p = check_path(path)
