@@ -1,0 +1,93 @@
+"""Property tests of the command line (hypothesis): mutated scenario files and random
+designs never give a traceback, a signal or a time-out; every command exits 0 or with a
+clean exit 2. The commands run in a child process (tests/fuzzing.py) with a time-out per
+case. The fast profile runs in the default suite; the long one is marked slow."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import fuzzing  # noqa: E402
+
+TEXTS = {b: (fuzzing.ROOT / "scenarios" / b).read_text() for b in fuzzing.BASES}
+
+op = st.one_of(
+    st.tuples(st.sampled_from(("scale", "set", "delete", "misspell", "wrap")), st.integers(0, 10**6),
+              st.integers(0, 10**6)),
+    st.tuples(st.sampled_from(fuzzing.TEXT_OPS), st.integers(0, 10**6), st.integers(0, 10**6)))
+mutant = st.tuples(st.sampled_from(fuzzing.BASES), st.lists(op, min_size=1, max_size=3))
+
+number = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(0.01, 60.0), st.integers(-3, 60))
+design = st.fixed_dictionaries({k: number for k in ("l1", "l2", "c1", "c2")},
+                               optional={k: number for k in ("lmax1", "lmax2")})
+
+
+def check(cases):
+    outcomes = fuzzing.run_cases(cases)
+    bad = [o for o in outcomes if o["problem"]]
+    assert not bad, json.dumps(fuzzing.summary(outcomes, len(cases), 0.0)["problems"], indent=1)
+    return outcomes
+
+
+def scenario_batch(batch):
+    return [(f"{i}:{base}:{ops}", fuzzing.mutate(TEXTS[base], ops)) for i, (base, ops) in enumerate(batch)]
+
+
+def design_batch(batch):
+    return [(f"{i}:{d}:{f}", fuzzing.design_scenario(d, fuzzing.FIELDS[f])) for i, (d, f) in enumerate(batch)]
+
+
+FAST = settings(max_examples=2, deadline=None, suppress_health_check=list(HealthCheck), database=None)
+LONG = settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck), database=None)
+
+
+@FAST
+@given(st.lists(mutant, min_size=8, max_size=8))
+def test_mutated_scenarios_exit_cleanly(batch):
+    check(scenario_batch(batch))
+
+
+@FAST
+@given(st.lists(st.tuples(design, st.integers(0, len(fuzzing.FIELDS) - 1)), min_size=6, max_size=6))
+def test_random_designs_exit_cleanly(batch):
+    outcomes = check(design_batch(batch))
+    assert all(o["rc"] in (0, 2) for o in outcomes)
+
+
+@pytest.mark.slow
+@LONG
+@given(st.lists(mutant, min_size=25, max_size=25))
+def test_mutated_scenarios_exit_cleanly_long(batch):
+    check(scenario_batch(batch))
+
+
+@pytest.mark.slow
+@LONG
+@given(st.lists(st.tuples(design, st.integers(0, len(fuzzing.FIELDS) - 1)), min_size=20, max_size=20))
+def test_random_designs_exit_cleanly_long(batch):
+    check(design_batch(batch))
+
+
+def test_judge_tells_clean_from_unclean():
+    assert fuzzing.judge(0, "", None) is None
+    assert fuzzing.judge(2, "swarm run: error: x: bad\n", None) is None
+    assert fuzzing.judge(2, "swarm run: warning: w\nswarm run: error: x\n", None) is None
+    assert fuzzing.judge(2, "line one\nswarm run: error: x\n", None) == "unclean exit 2"
+    assert fuzzing.judge(1, "Traceback (most recent call last):\n", None) == "traceback"
+    assert fuzzing.judge(None, "", "Traceback ...") == "traceback"
+    assert fuzzing.judge(1, "", None) == "exit 1"
+
+
+def test_child_reports_a_hang_and_goes_on():
+    """A case that never ends is reported as a hang (the per-case alarm) and the next case
+    still runs: the harness can see what it is meant to see."""
+    hang = b"[scenario]\nname = 'hang'\n"  # validate is fast; the alarm is set far below it
+    outcomes = fuzzing.run_cases([("a", hang), ("b", hang)], timeout=1e-6)
+    assert [o["problem"] for o in outcomes] == ["hang", "hang"]
