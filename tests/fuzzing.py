@@ -45,6 +45,7 @@ RUN_MAX_SAMPLES = 200_000
 RUN_MAX_STEPS = 2_000_000
 RUN_MAX_CYCLES = 200
 CASE_TIMEOUT_S = 120
+MAX_MESSAGE = 2000  # characters in one error line
 
 
 # --- mutations ----------------------------------------------------------------------
@@ -207,8 +208,10 @@ def child(timeout: float):
                 rc, tb = None, traceback.format_exc(limit=8)
             finally:
                 signal.setitimer(signal.ITIMER_REAL, 0)
+            problem = judge(rc, err.getvalue(), tb)
             print(json.dumps({"done": case["id"], "cmd": cmd, "rc": rc, "stderr": err.getvalue()[-2000:],
-                              "traceback": tb}), flush=True)
+                              "traceback": tb, "problem": problem, "stderr_chars": len(err.getvalue())}),
+                  flush=True)
 
 
 # --- the parent -------------------------------------------------------------------------
@@ -228,6 +231,8 @@ def judge(rc, stderr: str, tb) -> str | None:
     errors = [ln for ln in lines if ": error: " in ln]
     if len(errors) != 1 or (len(lines) != 1 and not usage):
         return "unclean exit 2"
+    if len(errors[0]) > MAX_MESSAGE:
+        return "message too long"
     return None
 
 
@@ -251,7 +256,7 @@ def run_cases(cases: list[tuple[str, bytes]], timeout: float = CASE_TIMEOUT_S) -
                 current = None
                 finished.add(msg["done"])
                 outcomes.append({"id": msg["done"], "cmd": msg["cmd"], "rc": msg["rc"],
-                                 "problem": judge(msg["rc"], msg["stderr"], msg["traceback"]),
+                                 "problem": msg["problem"],
                                  "stderr": msg["stderr"], "traceback": msg["traceback"]})
         rc = p.wait()
         if current is not None:  # the child died inside this case
@@ -276,7 +281,7 @@ def summary(outcomes: list[dict], n_cases: int, elapsed: float) -> dict:
             "exit_0": sum(o["rc"] == 0 for o in outcomes), "exit_2": sum(o["rc"] == 2 for o in outcomes),
             "tracebacks": count(lambda p: p == "traceback"), "hangs": count(lambda p: p == "hang"),
             "crashes": count(lambda p: p.startswith(("signal", "child exit"))),
-            "unclean": count(lambda p: p.startswith(("unclean", "exit"))), "elapsed_s": round(elapsed, 1),
+            "unclean": count(lambda p: p.startswith(("unclean", "exit", "message"))), "elapsed_s": round(elapsed, 1),
             "problems": [{k: o[k] for k in ("id", "cmd", "problem", "rc")} | {"detail": (o["traceback"] or o["stderr"])[-600:]}
                          for o in probs]}
 

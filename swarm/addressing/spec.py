@@ -22,7 +22,7 @@ from ..errors import ScenarioError
 from ..fields import FieldError
 from ..fields.safety import unsafe_message
 from ..scenario.ranges import axis
-from ..scenario.schema import Table, suggest, type_name
+from ..scenario.schema import Table, shown, suggest, type_name
 from ..units import DEFAULT_UNITS
 from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
 
@@ -65,7 +65,7 @@ class DesignSpec:
         names = list(names)
         for g in self.targets:
             if g not in names:
-                raise ScenarioError(f"design.targets.{g}: no swimmer group named {g!r}{suggest(g, names)} "
+                raise ScenarioError(f"design.targets.{g}: no swimmer group named {shown(g)}{suggest(g, names)} "
                                     f"(groups: {', '.join(names)})")
 
 
@@ -93,7 +93,7 @@ def _entry(data, path: str):
     t.done()
     for k, v in axes.items():
         if not all(x > 0 for x in np.atleast_1d(v)) and k in ("dbdt", "omega", "clip"):
-            raise ScenarioError(f"{path}.{k}: must be positive, got {v!r}")
+            raise ScenarioError(f"{path}.{k}: must be positive, got {shown(v)}")
     if not is_grid:
         try:
             return make(kind, **axes)
@@ -127,7 +127,7 @@ def parse_targets(data, units: str) -> dict[str, float]:
     for k, v in data.items():
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
             raise ScenarioError(f"design.targets.{k}: expected a finite number (units of {units}), "
-                                f"got {type_name(v)} {v!r}")
+                                f"got {type_name(v)} {shown(v)}")
         out[k] = float(v) * scale
     return out
 

@@ -33,6 +33,7 @@ from ..errors import ScenarioError
 from ..fields import Cosine, Triangle
 from ..fields.table import H_LIMIT, SLEW_LIMIT
 from ..population import PARAMS, REQUIRED_PARAMS
+from ..scenario.schema import shown
 
 FIELD_CLASSES = ("triangle", "cosine")
 SWIMMER_PARAMS = (*REQUIRED_PARAMS, "lmin", *PARAMS[4:])
@@ -75,7 +76,7 @@ class Space:
                  path: str = "optimize"):
         if field_class not in FIELD_CLASSES:
             raise ScenarioError(f"{path}.field_class: must be one of {', '.join(map(repr, FIELD_CLASSES))}, "
-                                f"got {field_class!r}")
+                                f"got {shown(field_class)}")
         self.field_class, self.k = field_class, int(k)
         allowed = SWIMMER_PARAMS + FIELD_PARAMS[field_class]
         fixed = dict(fixed or {})
@@ -103,7 +104,7 @@ class Space:
         self.lower, self.upper = np.array(lower), np.array(upper)
         for n, v in fixed.items():
             if not _in_domain(n, float(v)):
-                raise ScenarioError(f"{path}.fixed.{n}: {v!r} is outside the allowed domain {_domain_text(n)}")
+                raise ScenarioError(f"{path}.fixed.{n}: {shown(v)} is outside the allowed domain {_domain_text(n)}")
         if field_class == "cosine":
             given = [n for n in ("dbdt", "omega") if n in bounds or n in fixed]
             if len(given) == 2:
@@ -133,7 +134,7 @@ class Space:
                     raise ScenarioError(f"{where}.{n}: not a varied parameter (only {path}.vary keys start)")
                 j = self.names.index(n)
                 if not self.lower[j] <= float(v) <= self.upper[j]:
-                    raise ScenarioError(f"{where}.{n}: {v!r} is outside {path}.vary.{n} = "
+                    raise ScenarioError(f"{where}.{n}: {shown(v)} is outside {path}.vary.{n} = "
                                         f"[{self.lower[j]:g}, {self.upper[j]:g}]")
                 u[j] = (float(v) - self.lower[j]) / (self.upper[j] - self.lower[j])
             blocks.append(u)

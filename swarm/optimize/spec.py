@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from ..errors import ScenarioError
 from ..scenario.ranges import pair
-from ..scenario.schema import Table, type_name
+from ..scenario.schema import Table, shown, type_name
 from .cmaes import DEFAULT_STRATEGY
 from .objective import OBJECTIVES
 from .space import FIELD_CLASSES, Space
@@ -87,7 +87,7 @@ def _strategy(name: str) -> str:
 
         known = strategy_names()
         if name not in known:
-            raise ScenarioError(f"{PATH}.strategy: unknown evosax strategy {name!r} (known: {', '.join(known)})")
+            raise ScenarioError(f"{PATH}.strategy: unknown evosax strategy {shown(name)} (known: {', '.join(known)})")
     return name
 
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 from ..limits import TooLargeError, check_swimmers
-from .schema import type_name
+from .schema import shown, type_name
 
 
 def _items(value) -> list:
@@ -57,9 +57,9 @@ def numbers(value, n: int | tuple[int, ...], path: str, kind=float) -> list:
         vals = [_number(v, kind) for v in _items(value)]
     except (TypeError, ValueError):
         raise ScenarioError(f"{path}: expected {what} {'whole ' if kind is int else ''}numbers, "
-                            f"got {value!r}") from None
+                            f"got {shown(value)}") from None
     if len(vals) not in allowed or not all(math.isfinite(v) for v in vals):
-        raise ScenarioError(f"{path}: expected {what} finite numbers, got {value!r}")
+        raise ScenarioError(f"{path}: expected {what} finite numbers, got {shown(value)}")
     return vals
 
 
@@ -68,7 +68,7 @@ def pair(value, path: str) -> tuple[float, float]:
     try:
         a, b = numbers(value, 2, path)
     except ScenarioError:
-        raise ScenarioError(f"{path}: expected [lower, upper], two numbers, got {value!r}") from None
+        raise ScenarioError(f"{path}: expected [lower, upper], two numbers, got {shown(value)}") from None
     return a, b
 
 
@@ -78,7 +78,7 @@ def interval(value, path: str, low: float = 0.0) -> tuple[float, float] | None:
         return None
     a, b = pair(value, path)
     if not low < a < b:
-        raise ScenarioError(f"{path}: need {low:g} < low < high, got {value!r}")
+        raise ScenarioError(f"{path}: need {low:g} < low < high, got {shown(value)}")
     return a, b
 
 
@@ -87,7 +87,7 @@ def count(value, path: str, least: int = 2) -> int | None:
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, int) or value < least:
-        raise ScenarioError(f"{path}: must be a whole number >= {least}, got {value!r}")
+        raise ScenarioError(f"{path}: must be a whole number >= {least}, got {shown(value)}")
     return value
 
 
@@ -100,7 +100,7 @@ def counts(value, path: str, least: int = 2) -> tuple[int, int] | None:
     except ScenarioError:
         vals = None
     if vals is None or any(v < least for v in vals):
-        raise ScenarioError(f"{path}: expected a whole number >= {least} or [n_c, n_l], got {value!r}")
+        raise ScenarioError(f"{path}: expected a whole number >= {least} or [n_c, n_l], got {shown(value)}")
     return (vals[0], vals[0]) if len(vals) == 1 else (vals[0], vals[1])
 
 
@@ -118,7 +118,7 @@ def axis(value, path: str, kinds=tuple(DISTRIBUTIONS)):
     tables = ", ".join(f"{{{k} = [{DISTRIBUTIONS[k]}]}}" for k in kinds)
     if isinstance(value, bool) or not isinstance(value, (int, float, list, dict)):
         raise ScenarioError(f"{path}: expected a number, a list or a distribution table ({tables}), "
-                            f"got {type_name(value)} {value!r}")
+                            f"got {type_name(value)} {shown(value)}")
     if isinstance(value, (int, float)):
         return "number", float(value)
     if isinstance(value, list):
@@ -126,26 +126,26 @@ def axis(value, path: str, kinds=tuple(DISTRIBUTIONS)):
             raise ScenarioError(f"{path}: a list must hold one or more numbers")
         bad = [i for i, x in enumerate(value) if not math.isfinite(x)]
         if bad:
-            raise ScenarioError(f"{path}[{bad[0]}]: must be finite, got {value[bad[0]]!r}")
+            raise ScenarioError(f"{path}[{bad[0]}]: must be finite, got {shown(value[bad[0]])}")
         return "list", np.array(value, float)
     if len(value) != 1 or next(iter(value)) not in kinds:
-        raise ScenarioError(f"{path}: a distribution table is one of {tables}, got {value!r}")
+        raise ScenarioError(f"{path}: a distribution table is one of {tables}, got {shown(value)}")
     (kind, args), = value.items()
     want = len(DISTRIBUTIONS[kind].split(","))
     if not isinstance(args, list) or len(args) != want or not all(_is_number(x) for x in args):
-        raise ScenarioError(f"{path}.{kind}: expected {want} numbers, got {args!r}")
+        raise ScenarioError(f"{path}.{kind}: expected {want} numbers, got {shown(args)}")
     bad = [i for i, x in enumerate(args) if not math.isfinite(x)]
     if bad:
-        raise ScenarioError(f"{path}.{kind}[{bad[0]}]: must be finite, got {args[bad[0]]!r}")
+        raise ScenarioError(f"{path}.{kind}[{bad[0]}]: must be finite, got {shown(args[bad[0]])}")
     a, b = float(args[0]), float(args[1])
     if kind == "uniform" and not a < b:
-        raise ScenarioError(f"{path}.uniform: lower bound must be below upper bound, got {args!r}")
+        raise ScenarioError(f"{path}.uniform: lower bound must be below upper bound, got {shown(args)}")
     if kind == "normal" and b < 0:
-        raise ScenarioError(f"{path}.normal: standard deviation must be >= 0, got {b!r}")
+        raise ScenarioError(f"{path}.normal: standard deviation must be >= 0, got {shown(b)}")
     if kind == "linspace":
         n = args[2]
         if int(n) != n or n < 1:
-            raise ScenarioError(f"{path}.linspace: the count must be a whole number >= 1, got {n!r}")
+            raise ScenarioError(f"{path}.linspace: the count must be a whole number >= 1, got {shown(n)}")
         try:
             check_swimmers(n, f"{int(n)} points")
         except TooLargeError as e:

@@ -14,6 +14,15 @@ MAX_STRING = 100_000  # characters in any string value
 MAX_NAME = 200  # characters in a scenario or group name
 
 
+def shown(v, limit: int = 80) -> str:
+    """repr(v), shortened for a message: a 100,000-character value is not echoed back."""
+    r = repr(v)
+    if len(r) <= limit:
+        return r
+    size = f"{len(v)} characters" if isinstance(v, str) else f"{len(r)} characters written"
+    return f"{r[:limit - 20]}... ({size})"
+
+
 def type_name(v) -> str:
     if isinstance(v, bool):
         return "boolean"
@@ -67,17 +76,17 @@ class Table:
             v, ok = int(v), True
         if not ok:
             raise ScenarioError(f"{self.key(k)}: expected {'a whole number' if kind == 'int' else 'a ' + kind}, "
-                                f"got {type_name(v)} {v!r}")
+                                f"got {type_name(v)} {shown(v)}")
         if kind == "number":
             v = float(v)
             if not math.isfinite(v):
-                raise ScenarioError(f"{self.key(k)}: must be finite, got {v!r}")
+                raise ScenarioError(f"{self.key(k)}: must be finite, got {shown(v)}")
         if kind == "string" and len(v) > MAX_STRING:
             raise ScenarioError(f"{self.key(k)}: a string of {len(v)} characters is too long (at most {MAX_STRING})")
         if choices is not None and v not in choices:
-            raise ScenarioError(f"{self.key(k)}: must be one of {', '.join(map(repr, choices))}, got {v!r}")
+            raise ScenarioError(f"{self.key(k)}: must be one of {', '.join(map(repr, choices))}, got {shown(v)}")
         if check is not None and not check(v):
-            raise ScenarioError(f"{self.key(k)}: {why}, got {v!r}")
+            raise ScenarioError(f"{self.key(k)}: {why}, got {shown(v)}")
         return v
 
     def count(self, k: str, default=None, least: int = 1, most: int = INT32_MAX, required: bool = False,
@@ -85,7 +94,7 @@ class Table:
         """A whole number in [least, most] (`why` says what the upper limit is for)."""
         v = self.take(k, "int", default, required, check=lambda n: n >= least, why=f"must be >= {least}")
         if v is not None and v > most:
-            raise ScenarioError(f"{self.key(k)}: must be <= {most}{' (' + why + ')' if why else ''}, got {v!r}")
+            raise ScenarioError(f"{self.key(k)}: must be <= {most}{' (' + why + ')' if why else ''}, got {shown(v)}")
         return v
 
     def name(self, k: str, required: bool = True) -> str:

@@ -14,7 +14,7 @@ from ..limits import INT32_MAX, TooLargeError, check_swimmers
 from ..groups import Group
 from ..population import PARAMS, REQUIRED_PARAMS, DesignError, Population
 from .ranges import axis
-from .schema import Table
+from .schema import Table, shown
 
 DESIGN_KEYS = PARAMS  # the design keys of a [[swimmers]] table
 
@@ -29,7 +29,7 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
     t = Table(data, path)
     name = t.name("name")
     if name in names:
-        raise ScenarioError(f"{path}.name: {name!r} is already used by another group")
+        raise ScenarioError(f"{path}.name: {shown(name)} is already used by another group")
     count = t.count("count", 1)
     seed = t.take("seed", "int", 0, check=lambda n: 0 <= n < 2**128, why="must be a whole number >= 0")
     lmin = t.take("lmin", "number", 4.0, check=lambda x: x > 2, why="must exceed 2 (beads of radius 1 overlap)")
