@@ -8,6 +8,8 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
+from ..limits import BYTES_PER_SAMPLE, check_fits
+
 from . import launch as engine
 from ..fields import Field
 from ..model import shape
@@ -194,7 +196,8 @@ def steady_state(population: Population, field, settings: Settings | None = None
 def sample_times(t0: float, t1: float, samples) -> np.ndarray:
     """`samples` as an int (that many evenly spaced times from t0 to t1) or explicit times."""
     if np.isscalar(samples):
-        if int(samples) != samples or samples < 1:
+        if isinstance(samples, (bool, np.bool_)) or not isinstance(samples, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(samples) or int(samples) != samples or samples < 1:
             raise ValueError(f"samples: must be a whole number >= 1 or an array of times, got {samples!r}")
         return np.linspace(t0, t1, int(samples)) if samples > 1 else np.array([t1])
     t = np.asarray(samples, dtype=float).ravel()
@@ -241,6 +244,9 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     if not (np.isfinite(t0) and np.isfinite(t1)) or t1 < t0:
         raise ValueError(f"t1: must be finite and >= t0, got t0 = {t0!r}, t1 = {t1!r}")
     check_resolution({int(i): fields[i] for i in np.unique(fidx)}, t0, t1, *max((("t0", t0), ("t1", t1)), key=lambda kv: abs(kv[1])))
+    if np.isscalar(samples) and isinstance(samples, (int, float, np.integer, np.floating)) and np.isfinite(samples):
+        check_fits(float(samples) * (8 + population.size * BYTES_PER_SAMPLE), f"{int(samples)} samples of "
+                   f"{population.size} swimmers", "fewer samples")  # refused before any array is made
     ts = sample_times(t0, t1, samples)
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
