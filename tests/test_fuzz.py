@@ -91,3 +91,14 @@ def test_child_reports_a_hang_and_goes_on():
     hang = b"[scenario]\nname = 'hang'\n"  # validate is fast; the alarm is set far below it
     outcomes = fuzzing.run_cases([("a", hang), ("b", hang)], timeout=1e-6)
     assert [o["problem"] for o in outcomes] == ["hang", "hang"]
+
+
+FOUND = [  # mutations the 1,000-case fuzz run found (tests/fuzzing.py --cases 1000 --seed 1), now clean
+    ("paper-independent-control.toml", [("set", 52158, 176741)]),  # run.cycles = 2^32: engine traceback
+    ("design-paper-pair.toml", [("set", 794558, 820268)]),  # a 100,000-character value echoed back
+    ("paper-independent-control.toml", [("scale", 517593, 907535)]),  # every ramp listed as unsafe
+]
+
+
+def test_fuzz_findings_stay_fixed():
+    check(scenario_batch(FOUND))

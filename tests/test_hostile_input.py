@@ -180,3 +180,17 @@ def test_api_simulate_refuses_samples_beyond_memory_before_making_arrays():
         swarm.simulate(pop, fld, 0.0, 1.0, samples=2**31)
     with pytest.raises(ValueError, match="samples: must be a whole number"):
         swarm.simulate(pop, fld, 0.0, 1.0, samples=float("inf"))
+
+
+@pytest.mark.parametrize("scenario, sets, key", [
+    ("paper-independent-control.toml", ["run.cycles=4.3e9"], "run.cycles"),
+    ("paper-triangle-optimum.toml", ["run.headstart=9.2e18"], "run.headstart"),
+    ("paper-triangle-optimum.toml", ["run.mode='simulate'", "run.t0=1e17"], "run.t0"),
+])
+def test_times_float64_cannot_resolve_are_refused_at_validate(scenario, sets, key):
+    """Found by the fuzzer: a run whose times lose the field's pieces in rounding was a
+    traceback from the engine under `swarm run`; now `validate` names the key."""
+    msg = error_of(SC / scenario, *sets)
+    assert msg.startswith(f"{key}: ") and "float64 resolves time only" in msg
+    r = swarm_cli("run", SC / scenario, "--no-progress", *[a for s in sets for a in ("--set", s)])
+    assert r.returncode == 2 and r.stderr.startswith(f"swarm run: error: {key}: ") and "Traceback" not in r.stderr

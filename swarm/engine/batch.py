@@ -11,7 +11,7 @@ import numpy as np
 from ..limits import BYTES_PER_SAMPLE, check_fits
 
 from . import launch as engine
-from ..fields import Field
+from ..fields import Field, FieldError
 from ..model import shape
 from ..population import Population
 from ..solve import DEFAULT_SETTINGS, Settings
@@ -43,7 +43,7 @@ def check_resolution(fields: dict, t0: float, t1: float, key: str, value: float)
         if f.table.period > 0 and tmax > 1e300 * f.table.period:
             short = 0.0
         if short < RESOLUTION * ulp:
-            raise ValueError(f"{key} = {value:.6g}: at |t| = {tmax:.3g} float64 resolves time only to {ulp:.3g} tau, "
+            raise FieldError(f"{key} = {value:.6g}: at |t| = {tmax:.3g} float64 resolves time only to {ulp:.3g} tau, "
                              f"too coarse for field[{i}] {f!r}, whose shortest piece lasts {short:.3g} tau "
                              f"(need {RESOLUTION} steps of t per piece); move the run closer to t = 0 or use a "
                              "slower field")

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ..errors import ScenarioError
 from ..limits import TooLargeError, check_swimmers
-from ..fields import Field
+from ..fields import Field, FieldError
 from ..outputs.io import write_text
 from ..population import Population
 from .overrides import apply_overrides
@@ -102,6 +102,8 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
             raise ScenarioError("field: missing (a [field] table is required)")
     if run.mode == "simulate" and fld is not None and population is not None:
         check_samples(run, fld, population.size)
+    if fld is not None:
+        check_times(run, settings, fld)
     if run.mode == "steady" and fld is not None and fld.period is None:
         raise ScenarioError(f"run.mode: 'steady' needs a periodic field; field.kind = {fld.kind!r} has no period "
                             "(use mode = 'simulate' or a periodic field)")
@@ -142,6 +144,28 @@ def parse_toml(text: str, source) -> dict:
     if deep:
         raise ScenarioError(f"{source}: {deep}: nested deeper than {MAX_DEPTH} levels")
     return raw
+
+
+def check_times(run: RunSpec, settings: Settings, fld: Field):
+    """The run's times must be ones float64 resolves finely enough for the field (the
+    engine's own check, here so that `swarm validate` names the key)."""
+    from ..engine.batch import check_resolution
+
+    if run.mode == "simulate":
+        span = run.span(fld.period)
+        t0, t1 = (0.0, span) if run.start == "steady" else (run.t0, run.t0 + span)
+        key = "run.t0" if abs(run.t0) >= abs(t1 - run.t0) else ("run.cycles" if run.duration is None else "run.duration")
+        where = [(t0, t1, key)]
+    else:
+        where = []
+    if (run.mode == "steady" or run.start == "steady") and fld.period:
+        where.append((-settings.headstart * fld.period, settings.max_cycles * fld.period,
+                      "run.headstart" if settings.headstart >= settings.max_cycles else "solver.max_cycles"))
+    for t0, t1, key in where:
+        try:
+            check_resolution({0: fld}, t0, t1, "t", max(abs(t0), abs(t1)))
+        except FieldError as e:
+            raise ScenarioError(f"{key}: {e}".replace("field[0] ", "the field ")) from None
 
 
 def check_samples(run: RunSpec, fld: Field, n: int):
