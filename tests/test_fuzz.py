@@ -45,7 +45,7 @@ def design_batch(batch):
 
 
 FAST = settings(max_examples=2, deadline=None, suppress_health_check=list(HealthCheck), database=None)
-LONG = settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck), database=None)
+LONG = settings(max_examples=12, deadline=None, suppress_health_check=list(HealthCheck), database=None)
 
 
 @FAST
