@@ -176,7 +176,9 @@ def test_api_simulate_refuses_samples_beyond_memory_before_making_arrays():
 
     pop = Population(l1=13.2, l2=17.0, c1=8.1, c2=9.8)
     fld = Triangle(hi=1.02, lo=0.55, dbdt=0.59)
-    with pytest.raises(TooLargeError, match=r"2147483648 samples of 1 swimmers would need .* of memory"):
+    with pytest.raises(TooLargeError, match=r"2147483647 samples of 1 swimmers would need .* of memory"):
+        swarm.simulate(pop, fld, 0.0, 1.0, samples=2**31 - 1)
+    with pytest.raises(ValueError, match=r"samples: at most 2147483647 sample times"):
         swarm.simulate(pop, fld, 0.0, 1.0, samples=2**31)
     with pytest.raises(ValueError, match="samples: must be a whole number"):
         swarm.simulate(pop, fld, 0.0, 1.0, samples=float("inf"))

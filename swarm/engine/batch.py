@@ -8,7 +8,7 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
-from ..limits import BYTES_PER_SAMPLE, check_fits
+from ..limits import BYTES_PER_SAMPLE, INT32_MAX, check_fits
 
 from . import launch as engine
 from ..fields import Field, FieldError
@@ -245,6 +245,8 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
         raise ValueError(f"t1: must be finite and >= t0, got t0 = {t0!r}, t1 = {t1!r}")
     check_resolution({int(i): fields[i] for i in np.unique(fidx)}, t0, t1, *max((("t0", t0), ("t1", t1)), key=lambda kv: abs(kv[1])))
     if np.isscalar(samples) and isinstance(samples, (int, float, np.integer, np.floating)) and np.isfinite(samples):
+        if samples > INT32_MAX:
+            raise ValueError(f"samples: at most {INT32_MAX} sample times, got {samples!r}")
         check_fits(float(samples) * (8 + population.size * BYTES_PER_SAMPLE), f"{int(samples)} samples of "
                    f"{population.size} swimmers", "fewer samples")  # refused before any array is made
     ts = sample_times(t0, t1, samples)
