@@ -17,7 +17,6 @@ import json
 
 import numpy as np
 
-from ..outputs.rrd import RrdFile
 from ..outputs.tables import write_csv
 
 
@@ -70,17 +69,27 @@ def _colors(score: np.ndarray) -> np.ndarray:
 def _blueprint():
     import rerun.blueprint as rrb
 
+    from ..outputs.recording.blueprint import whole_run
+
     return rrb.Blueprint(rrb.Horizontal(
-        rrb.Vertical(rrb.TimeSeriesView(origin="/fitness", name="Fitness"),
-                     rrb.TimeSeriesView(origin="/search", name="Search")),
-        rrb.Spatial3DView(origin="/population", name="Population (unit cube)"),
-        rrb.Vertical(rrb.TimeSeriesView(origin="/params", name="Best parameters"),
-                     rrb.TextDocumentView(origin="/optimize", name="Summary"))), collapse_panels=True)
+        rrb.Vertical(rrb.TimeSeriesView(origin="/fitness", name="Fitness", axis_x=whole_run()),
+                     rrb.TimeSeriesView(origin="/search", name="Search", axis_x=whole_run())),
+        rrb.Spatial3DView(origin="/population", name="Population (unit cube)",
+                          eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=(2.3, 1.9, 1.7),
+                                                         look_target=(0.5, 0.5, 0.5), eye_up=(0.0, 0.0, 1.0))),
+        rrb.Vertical(rrb.TimeSeriesView(origin="/params", name="Best parameters", axis_x=whole_run()),
+                     rrb.Tabs(rrb.TextDocumentView(origin="/optimize", name="Summary"),
+                              rrb.TextDocumentView(origin="/scenario", name="Scenario")))),
+        rrb.TimePanel(timeline="generation", state="collapsed", play_state="playing", loop_mode="all"),
+        collapse_panels=True)
 
 
 def write_recording(path, result, app_id: str = "swarm-optimize"):
-    """The optimization as a rerun recording (layout in the module docstring), atomically."""
+    """The optimization as a rerun recording (layout in the module docstring), atomically,
+    through the one recording stream of swarm.outputs.recording."""
     import rerun as rr
+
+    from ..outputs.recording.stream import markdown, open_stream, scenario_document, title
 
     space, records = result.spec.space, result.records
     gens = np.array([r.generation for r in records], dtype=np.int64)
@@ -90,8 +99,7 @@ def write_recording(path, result, app_id: str = "swarm-optimize"):
     col = {h: table[:, i] for i, h in enumerate(header)}
     axes = _axes(space)
     labels = space.labels()
-    with RrdFile(path, app_id, _blueprint()) as rec:
-        rec.send_recording_name(f"optimize {result.scenario.name}")
+    with open_stream(path, title("optimize", result.scenario.name), _blueprint(), app_id=app_id) as rec:
         for name, entity in (("best", "/fitness/best"), ("generation_best", "/fitness/generation_best"),
                              ("mean", "/fitness/mean"), ("sigma", "/search/sigma"),
                              ("feasible", "/search/feasible")):
@@ -112,11 +120,9 @@ def write_recording(path, result, app_id: str = "swarm-optimize"):
             rec.log("/population/best", rr.Points3D(b, radii=0.02, colors=[[230, 30, 30, 255]]))
         info = result.to_json()
         rec.log("/optimize/info", rr.AnyValues(summary=json.dumps(info)), static=True)
-        rec.log("/optimize", rr.TextDocument(_summary(result, info), media_type=rr.MediaType.MARKDOWN),
-                static=True)
+        rec.log("/optimize", markdown(_summary(result, info)), static=True)
         if result.scenario.text:
-            rec.log("/scenario", rr.TextDocument(f"```toml\n{result.scenario.text.rstrip()}\n```\n",
-                                                 media_type=rr.MediaType.MARKDOWN), static=True)
+            rec.log("/scenario", scenario_document(result.scenario.text), static=True)
     return path
 
 

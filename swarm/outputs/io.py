@@ -184,9 +184,9 @@ class Outputs:
             self._mkdirs(p.parent)
             prefix, suffix = _temp_name(p)
             tmp = p.parent / f"{prefix}{os.getpid()}-{secrets.token_hex(4)}{suffix}"
+            self.targets[p] = tmp  # known before it exists: an interrupt right after creating it removes it
             fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # mode from the umask
             os.close(fd)
-            self.targets[p] = tmp
         return self.targets[p]
 
     def _mkdirs(self, folder: Path):
@@ -196,11 +196,11 @@ class Outputs:
             missing.append(a)
             a = a.parent
         for d in reversed(missing):
+            self._made.append(d)  # before it exists, as for the temporaries
             try:
                 d.mkdir()
             except FileExistsError:
-                continue
-            self._made.append(d)
+                self._made.pop()
 
     def __enter__(self):
         outer = _current.get()
@@ -285,6 +285,16 @@ def atomic_path(path: str | os.PathLike):
         if e.filename is None:  # a failed write() names no file: name the output
             raise OSError(e.errno, e.strerror, os.fspath(path)) from None
         raise
+
+
+def written_file(path) -> Path:
+    """Where the content just written for `path` is now: the open transaction's temporary
+    (until its commit), else `path` itself."""
+    tx = _current.get()
+    p = Path(os.path.abspath(os.fspath(path)))
+    if tx is not None and tx.targets.get(p) is not None:
+        return tx.targets[p]
+    return Path(path)
 
 
 def write_text(path, text: str):

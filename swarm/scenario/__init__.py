@@ -223,8 +223,12 @@ def read_text(path) -> str:
 
 
 def load(path, overrides=()) -> Scenario:
-    """Read and validate a scenario file."""
-    return loads(read_text(path), overrides, Path(path))
+    """Read and validate a scenario file (a path, or the name of a shipped scenario:
+    `paper-triangle-optimum` or `paper-triangle-optimum.toml`, as `swarm list` shows them)."""
+    p = Path(path)
+    if not p.exists():
+        p = shipped_path(str(path)) or p
+    return loads(read_text(p if p.exists() else path), overrides, p)
 
 
 def dumps(data: dict) -> str:
@@ -240,6 +244,14 @@ def write_scenario(path, data: dict, header: str = "") -> Path:
     return Path(path)
 
 
+def shipped_path(name: str) -> Path | None:
+    """The shipped scenario called `name` (with or without .toml), if there is one."""
+    if not name or "/" in name or "\\" in name:
+        return None
+    f = shipped_dir() / (name if name.endswith(".toml") else f"{name}.toml")
+    return f if f.is_file() else None
+
+
 def shipped_dir() -> Path:
     """Where the shipped scenarios live (the repository's scenarios/ or the installed copy)."""
     here = Path(__file__).resolve().parents[2] / "scenarios"
@@ -248,5 +260,5 @@ def shipped_dir() -> Path:
     return Path(importlib.import_module("swarm.scenarios").__path__[0])
 
 
-__all__ = ["Group", "OutputSpec", "RunSpec", "Scenario", "dumps", "from_dict", "load", "loads",
+__all__ = ["Group", "OutputSpec", "RunSpec", "Scenario", "dumps", "from_dict", "load", "loads", "shipped_path",
            "shipped_dir", "write_scenario"]

@@ -18,7 +18,7 @@ import numpy as np
 from ..engine import SteadyState, Trajectory, simulate, steady_state
 from ..groups import named_slices, proportional, regroup
 from ..outputs.io import Outputs, write_json
-from ..outputs.tables import text_table, write_csv
+from ..outputs.tables import plural, text_table, write_csv
 from ..population import PARAMS
 from ..scenario import Scenario
 from ..solve import Settings
@@ -230,7 +230,7 @@ def summary_text(result: RunResult) -> str:
     head = f"scenario {sc.name}: {result.mode}, field {sc.field.kind}"
     if period:
         head += f", period {_fmt(period)} ({_fmt(float(units.frequency_hz(period)), 4)} Hz)"
-    out = [head + f", {sc.population.size} swimmers, {result.elapsed_s:.2f} s"]
+    out = [head + f", {plural(sc.population.size, 'swimmer')}, {result.elapsed_s:.2f} s"]
     steady = result.steady is not None
     cols = ["group", "count"] + (["velocity", "um/s"] if steady else []) + ["displacement", "um", "statuses"]
     table = []
@@ -254,9 +254,11 @@ def summary_text(result: RunResult) -> str:
     return "\n".join(out)
 
 
-def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=()) -> dict:
+def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=(),
+                  command: str = "run", title_name: str | None = None) -> dict:
     """Write the outputs named in `paths` (table, recording, figure, json). extra_log and
-    extra_views go to the recording (more entities and their blueprint tabs)."""
+    extra_views go to the recording (more entities and their blueprint tabs); `command` and
+    `title_name` (default: the scenario's name) title it ("swarm run NAME")."""
     sc = result.scenario
     written = {}
     if "table" in paths:
@@ -281,10 +283,10 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
                                         ("velocity", "displacement", "cycles", "status", "final_t", "final_x", "steps")},
                                  period=st.period if np.isscalar(st.period) else st.period[idx])
             write_recording(paths["recording"], traj, sub, sc.field, groups=named, scenario_text=sc.text,
-                            scenario_name=sc.name, mode=result.mode, steady=steady,
+                            scenario_name=title_name or sc.name, mode=result.mode, steady=steady,
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
                             population_index=idx, population_size=sc.population.size,
-                            extra_log=extra_log, extra_views=extra_views)
+                            extra_log=extra_log, extra_views=extra_views, command=command)
             written["recording"] = paths["recording"]
         if "figure" in paths:
             from ..outputs.run_figure import write_figure
