@@ -23,16 +23,18 @@ def parse_solver(data, headstart: float = 0.3) -> Settings:
     tol = t.number("tol", 1e-6, positive=True)
     rtol = t.number("rtol", 0.0, nonneg=True)
     order = t.take("order", "int", 6, choices=(0, 1, 3, 4, 6))
-    method = t.take("method", "string", "kvaerno5", choices=tuple(METHODS))
-    max_cycles = t.count("max_cycles", 20, why="the kernels count cycles in 32 bits")
+    method = t.take("method", "string", "rodas5p", choices=tuple(METHODS))
+    max_cycles = t.count("max_cycles", 50, why="the kernels count cycles in 32 bits")
     max_steps = t.count("max_steps", 2_000_000, why="the kernels count steps in 32 bits")
     cycle_tol = t.number("cycle_tol", None, positive=True)
+    accelerate = t.take("accelerate", "bool", True)
     device = t.take("device", "string", "cpu", choices=DEVICES)
     threads = t.count("threads", None, most=4096)
     t.done()
     try:
         return Settings(method=method, controller=PIController(atol=tol, rtol=rtol, max_steps=max_steps), order=order,
-                        headstart=headstart, max_cycles=max_cycles, cycle_tol=cycle_tol, device=device,
+                        headstart=headstart, max_cycles=max_cycles, cycle_tol=cycle_tol, accelerate=accelerate,
+                        device=device,
                         threads=threads)
     except ValueError as e:
         raise ScenarioError(str(e)) from None
