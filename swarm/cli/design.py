@@ -32,6 +32,6 @@ def main(args) -> int:
 
     d = run_design(load(args.scenario, args.overrides), device=args.device, out_dir=args.out,
                    progress=False if args.no_progress else None)
-    if args.json and d.result.outcome != "ok":
+    if args.json and d.outcome != "ok":
         print(d.text(), file=sys.stderr)  # why it missed, beside the JSON on stdout
-    return emit(args, d, EXIT[d.result.outcome])
+    return emit(args, d, EXIT[d.outcome])
