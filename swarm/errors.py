@@ -1,6 +1,8 @@
 """Errors that mean "the input is wrong" (the CLI exits with code 2 on these)."""
 
 from .fields.waveforms import FieldError, UnsafeFieldError
+from .limits import TooLargeError
+from .outputs.io import OutputError
 from .population import DesignError
 
 
@@ -16,4 +18,5 @@ class ClusterError(ValueError):
     """A Dask scheduler that cannot be reached, has no workers, or whose workers cannot run swarm."""
 
 
-InputError = (ScenarioError, DesignError, FieldError, UnsafeFieldError, DeviceError, ClusterError)
+InputError = (ScenarioError, DesignError, FieldError, UnsafeFieldError, DeviceError, ClusterError, OutputError,
+              TooLargeError)

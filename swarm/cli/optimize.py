@@ -32,6 +32,6 @@ def main(args) -> int:
     with execution(sc, args.cluster, args.out, args.resume) as ex:
         result = optimize(sc, generations=args.generations, seed=args.seed, population=args.population,
                           strategy=args.strategy, device=args.device, progress=False if args.no_progress else None,
-                          executor=ex)
+                          out_dir=args.out, recording=not args.no_recording, executor=ex)
         result.write(args.out, recording=not args.no_recording)
     return emit(args, result)

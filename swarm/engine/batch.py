@@ -8,8 +8,10 @@ from dataclasses import dataclass, field as dc_field
 
 import numpy as np
 
+from ..limits import BYTES_PER_SAMPLE, INT32_MAX, check_fits
+
 from . import launch as engine
-from ..fields import Field
+from ..fields import Field, FieldError
 from ..model import shape
 from ..population import Population
 from ..solve import DEFAULT_SETTINGS, Settings
@@ -41,7 +43,7 @@ def check_resolution(fields: dict, t0: float, t1: float, key: str, value: float)
         if f.table.period > 0 and tmax > 1e300 * f.table.period:
             short = 0.0
         if short < RESOLUTION * ulp:
-            raise ValueError(f"{key} = {value:.6g}: at |t| = {tmax:.3g} float64 resolves time only to {ulp:.3g} tau, "
+            raise FieldError(f"{key} = {value:.6g}: at |t| = {tmax:.3g} float64 resolves time only to {ulp:.3g} tau, "
                              f"too coarse for field[{i}] {f!r}, whose shortest piece lasts {short:.3g} tau "
                              f"(need {RESOLUTION} steps of t per piece); move the run closer to t = 0 or use a "
                              "slower field")
@@ -208,7 +210,8 @@ def steady_state(population: Population, field, settings: Settings | None = None
 def sample_times(t0: float, t1: float, samples) -> np.ndarray:
     """`samples` as an int (that many evenly spaced times from t0 to t1) or explicit times."""
     if np.isscalar(samples):
-        if int(samples) != samples or samples < 1:
+        if isinstance(samples, (bool, np.bool_)) or not isinstance(samples, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(samples) or int(samples) != samples or samples < 1:
             raise ValueError(f"samples: must be a whole number >= 1 or an array of times, got {samples!r}")
         return np.linspace(t0, t1, int(samples)) if samples > 1 else np.array([t1])
     t = np.asarray(samples, dtype=float).ravel()
@@ -255,6 +258,11 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     if not (np.isfinite(t0) and np.isfinite(t1)) or t1 < t0:
         raise ValueError(f"t1: must be finite and >= t0, got t0 = {t0!r}, t1 = {t1!r}")
     check_resolution({int(i): fields[i] for i in np.unique(fidx)}, t0, t1, *max((("t0", t0), ("t1", t1)), key=lambda kv: abs(kv[1])))
+    if np.isscalar(samples) and isinstance(samples, (int, float, np.integer, np.floating)) and np.isfinite(samples):
+        if samples > INT32_MAX:
+            raise ValueError(f"samples: at most {INT32_MAX} sample times, got {samples!r}")
+        check_fits(float(samples) * (8 + population.size * BYTES_PER_SAMPLE), f"{int(samples)} samples of "
+                   f"{population.size} swimmers", "fewer samples")  # refused before any array is made
     ts = sample_times(t0, t1, samples)
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)

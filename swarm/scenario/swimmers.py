@@ -12,14 +12,16 @@ count give the same members whatever else the group holds."""
 
 from __future__ import annotations
 
+import math
 
 import numpy as np
 
 from ..errors import ScenarioError
+from ..limits import INT32_MAX, TooLargeError, check_swimmers
 from ..groups import Group
 from ..population import PARAMS, REQUIRED_PARAMS, DesignError, Population
 from .ranges import axis
-from .schema import Table
+from .schema import Table, shown
 
 DESIGN_KEYS = PARAMS  # the design keys of a [[swimmers]] table
 SPREAD_KEYS = {"l": ("l1", "l2"), "c": ("c1", "c2"), "l1": ("l1",), "l2": ("l2",), "c1": ("c1",), "c2": ("c2",)}
@@ -34,11 +36,11 @@ def _form(v, path: str):
 def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
     path = f"swimmers[{gi}]"
     t = Table(data, path)
-    name = t.take("name", "string", required=True, check=lambda s: s.strip() != "", why="must not be empty")
+    name = t.name("name")
     if name in names:
-        raise ScenarioError(f"{path}.name: {name!r} is already used by another group")
-    count = t.take("count", "int", 1, check=lambda n: n >= 1, why="must be >= 1")
-    seed = t.take("seed", "int", 0)
+        raise ScenarioError(f"{path}.name: {shown(name)} is already used by another group")
+    count = t.count("count", 1)
+    seed = t.take("seed", "int", 0, check=lambda n: 0 <= n < 2**128, why="must be a whole number >= 0")
     lmin = t.take("lmin", "number", 4.0, check=lambda x: x > 2, why="must exceed 2 (beads of radius 1 overlap)")
     spread = parse_spread(t.raw("spread"), f"{path}.spread") if t.has("spread") else {}
     forms = {}
@@ -47,7 +49,7 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
             forms[k] = _form(t.raw(k), f"{path}.{k}")
         elif k in REQUIRED_PARAMS:
             raise ScenarioError(f"{path}.{k}: missing (required)")
-    t.done()
+    t.done(("name", "count", "seed", "lmin", *DESIGN_KEYS))
     grids = {k: v for k, (f, v) in forms.items() if f == "grid"}
     lists = {k: v for k, (f, v) in forms.items() if f == "list"}
     lengths = {v.size for v in lists.values()}
@@ -56,6 +58,14 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
         raise ScenarioError(f"{path}: lists must have equal lengths ({sizes})")
     if grids and lists:
         raise ScenarioError(f"{path}: use lists or linspace grids, not both ({sorted(lists)[0]}, {sorted(grids)[0]})")
+    nbase = math.prod(g.size for g in grids.values()) if grids else next(iter(lists.values())).size if lists else 1
+    what = f"{path}: {nbase * count} swimmers" + (f" ({nbase} grid points x count {count})" if nbase > 1 else "")
+    try:
+        check_swimmers(nbase * count, what)
+    except TooLargeError as e:
+        raise ScenarioError(str(e)) from None
+    if nbase * count > INT32_MAX:
+        raise ScenarioError(f"{what}: at most {INT32_MAX} swimmers can be launched")
     values = {}
     if grids:
         mesh = np.meshgrid(*grids.values(), indexing="ij")

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..engine import takes_executor
 from ..errors import ScenarioError
+from ..outputs.io import Outputs
 from ..outputs.tables import plural
 from ..solve import DEFAULT_SETTINGS, Settings
 
@@ -87,11 +88,16 @@ class BifurcationAnalysis:
     def write(self, out_dir=None, *, png=None, csv=None) -> dict:
         """The figure (OUT/bifurcation-eps<eps>.png) and the bifurcation locations against eps
         (OUT/bifurcation-locations.csv); png/csv: explicit paths, '-' for none."""
+        csv = output_path(csv, out_dir, "bifurcation-locations.csv")
+        png = output_path(png, out_dir, f"bifurcation-eps{self.eps:g}.png")
+        with Outputs([p for p in (csv, png) if p is not None]):  # all of them or none
+            self._write(csv, png)
+        return self.files
+
+    def _write(self, csv, png):
         from ..analysis import bifurcation as bif
         from ..outputs.tables import write_csv
 
-        csv = output_path(csv, out_dir, "bifurcation-locations.csv")
-        png = output_path(png, out_dir, f"bifurcation-eps{self.eps:g}.png")
         if csv is not None:
             loc = bif.bifurcation_locations(np.linspace(bif.CUSP_EPS, 0.999, 400)[1:])
             write_csv(csv, loc.header, loc.rows())
@@ -168,18 +174,19 @@ class PhaseDiagramAnalysis:
         pd, files = self.diagram, self.files
         png, csv, rrd = (output_path(p, out_dir, f"{self.stem}.{k}") for k, p in
                          (("png", png), ("csv", csv), ("rrd", rrd)))
-        if csv is not None:
-            from ..outputs.tables import write_csv
+        with Outputs([p for p in (png, csv, rrd) if p is not None]):  # all of them or none
+            if csv is not None:
+                from ..outputs.tables import write_csv
 
-            write_csv(csv, pd.header, pd.rows())
-            files["table"] = str(csv)
-        if png is not None:
-            from ..analysis.figures import phase_figure
+                write_csv(csv, pd.header, pd.rows())
+                files["table"] = str(csv)
+            if png is not None:
+                from ..analysis.figures import phase_figure
 
-            phase_figure(pd, png)
-            files["figure"] = str(png)
-        if rrd is not None:
-            files["recording"] = self._record_representatives(rrd, log)
+                phase_figure(pd, png)
+                files["figure"] = str(png)
+            if rrd is not None:
+                files["recording"] = self._record_representatives(rrd, log)
         self.elapsed_s += time.perf_counter() - t0
         return files
 
@@ -299,25 +306,26 @@ class CurvatureAnalysis:
         cmap, cyc, files = self.cmap, self.cycles, self.files
         png, csv, rrd = (output_path(p, out_dir, f"{self.stem}.{k}") for k, p in
                          (("png", png), ("csv", csv), ("rrd", rrd)))
-        if csv is not None:
-            from ..outputs.tables import write_csv
+        with Outputs([p for p in (png, csv, rrd) if p is not None]):  # all of them or none
+            if csv is not None:
+                from ..outputs.tables import write_csv
 
-            X, Y = np.meshgrid(cmap.x12, cmap.x23, indexing="xy")
-            write_csv(csv, ["x12", "x23", "f"], zip(X.ravel(), Y.ravel(), cmap.f.ravel()))
-            files["table"] = str(csv)
-        if png is not None:
-            from ..analysis.figures import curvature_figure
+                X, Y = np.meshgrid(cmap.x12, cmap.x23, indexing="xy")
+                write_csv(csv, ["x12", "x23", "f"], zip(X.ravel(), Y.ravel(), cmap.f.ravel()))
+                files["table"] = str(csv)
+            if png is not None:
+                from ..analysis.figures import curvature_figure
 
-            loops = [(f"{s['label']}: $\\Delta x_2$ = {s['displacement']:.3g}", cyc.loop(i))
-                     for i, s in enumerate(self.swimmers) if cyc.ok[i]]
-            curvature_figure(cmap, loops, png)
-            files["figure"] = str(png)
-        if rrd is not None:
-            from ..analysis.record import write_cycles_recording
+                loops = [(f"{s['label']}: $\\Delta x_2$ = {s['displacement']:.3g}", cyc.loop(i))
+                         for i, s in enumerate(self.swimmers) if cyc.ok[i]]
+                curvature_figure(cmap, loops, png)
+                files["figure"] = str(png)
+            if rrd is not None:
+                from ..analysis.record import write_cycles_recording
 
-            write_cycles_recording(rrd, cyc, self.labels, summary=self.summary(), command="analyze curvature",
-                                   scenario_name=None if self.name == "curvature" else self.name, curvature=cmap)
-            files["recording"] = str(rrd)
+                write_cycles_recording(rrd, cyc, self.labels, summary=self.summary(), command="analyze curvature",
+                                       scenario_name=None if self.name == "curvature" else self.name, curvature=cmap)
+                files["recording"] = str(rrd)
         self.elapsed_s += time.perf_counter() - t0
         return files
 

@@ -20,7 +20,7 @@ from ..errors import ScenarioError
 from ..groups import named_slices
 from .run import DEFAULT_RECORD_SWIMMERS, RunResult, run_scenario
 from .run import write_outputs as write_run_outputs
-from ..outputs.io import atomic_path, write_json
+from ..outputs.io import Outputs, atomic_path, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
 from ..addressing.designer import DesignResult, design
@@ -141,8 +141,9 @@ class DesignRun:
     def write(self, out_dir: str | None = None) -> dict:
         """The designed scenario file, the matrix table and heatmap, the recording of the
         designed run and the report (into out_dir, else the [design] paths or out/)."""
-        self.written = write_outputs(self, self.reproduction, output_paths(self.scenario, self.spec, out_dir),
-                                     self.header)
+        paths = output_paths(self.scenario, self.spec, out_dir)
+        with Outputs(paths):  # all of them or none
+            self.written = write_outputs(self, self.reproduction, paths, self.header)
         return self.written
 
 
@@ -191,6 +192,9 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     spec.check_groups([g.name for g in sc.groups])
     settings = sc.settings.with_(device=device, headstart=spec.headstart)
     common = dict(settings=settings, allow_unsafe=spec.allow_unsafe)
+    paths = output_paths(sc, spec, out_dir)
+    if write:
+        Outputs(paths)  # every path checked before the work starts
     start = time.perf_counter()
     groups = named_slices(sc.groups)
     matrix = addressing_matrix(sc.population, groups, spec.library, progress=progress, **common)
@@ -208,7 +212,6 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
                                   spec.library, members=spec.bound_members, max_periods=spec.max_periods,
                                   max_segments=spec.max_segments, **common)
     result = design(sc.population, matrix, spec, log=None if progress is False else _say, **common)
-    paths = output_paths(sc, spec, out_dir)
     out_name = Path(paths["scenario_file"]).stem
     data = designed_scenario(sc, spec, result, spec.library, out_name)
     header = (f"# Designed by `swarm design {sc.path or sc.name}`: schedule "

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..engine import takes_executor
 from ..errors import ScenarioError
+from ..outputs.io import Outputs
 from ..population import PARAMS
 from ..scenario import Scenario, write_scenario
 from ..optimize.cmaes import Generation, SearchResult, search
@@ -169,14 +170,17 @@ def check_overrides(changes: dict):
 @takes_executor
 def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None = None,
              population: int | None = None, strategy: str | None = None, device: str | None = None,
-             progress: bool | None = None, callback=None) -> OptimizeResult:
+             progress: bool | None = None, callback=None, out_dir=None, recording: bool = True) -> OptimizeResult:
     """Run the scenario's [optimize] section (the keyword arguments override its keys).
 
     Each generation is one engine launch over every candidate's K x K runs. Returns an
-    OptimizeResult; nothing is written (see `write_outputs`)."""
+    OptimizeResult; nothing is written (see `write_outputs`), but with `out_dir` the files
+    `write_outputs(result, out_dir, recording)` will write are checked before the search."""
     spec = sc.sections.get("optimize")
     if not isinstance(spec, OptimizeSpec):
         raise ScenarioError(f"{sc.path or sc.name}: no [optimize] section (nothing to optimize)")
+    if out_dir is not None:
+        output_paths(sc, out_dir, recording)
     changes = {k: v for k, v in dict(generations=generations, seed=seed, population=population,
                                      strategy=strategy).items() if v is not None}
     check_overrides(changes)
@@ -319,23 +323,39 @@ def reproduce(paths: list, device: str | None = None) -> np.ndarray:
     return np.array(rows)
 
 
+def output_paths(sc: Scenario, out_dir, recording: bool = True) -> Outputs:
+    """The files `write_outputs` will write into out_dir, checked now (before the search):
+    OutputError names the first that cannot be written."""
+    sp = sc.sections["optimize"]
+    out, name = Path(out_dir), sc.name
+    files = [f"{name}-best.toml"] if sp.objective == "velocity" else \
+        [f"{name}-best-w{i + 1}.toml" for i in range(sp.k)]
+    if sp.objective == "robust_contrast":
+        files.append(f"{name}-design.toml")
+    files.append(f"{name}-history.csv")
+    if recording:
+        files.append(f"{name}-optimize.rrd")
+    return Outputs([out / f for f in files])
+
+
 def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verify: bool = True) -> dict:
     """Write the best scenario file(s), the history CSV and the recording into out_dir
-    (atomically, each); then run the written scenario(s) and store the velocities in
+    (all or none of them); then run the written scenario(s) and store the velocities in
     `result.reproduced`. Returns {"scenarios": [...], "history": ..., "recording": ...}."""
     from ..optimize.record import write_history, write_recording
 
     out = Path(out_dir)
     name = result.scenario.name
     written = {"scenarios": []}
-    for fname, data, header in best_scenarios(result):
-        written["scenarios"].append(str(write_scenario(out / fname, data, header)))
-    if result.spec.objective == "robust_contrast":
-        fname, data, header = design_scenario(result)
-        written["design"] = str(write_scenario(out / fname, data, header))
-    written["history"] = str(write_history(out / f"{name}-history.csv", result))
-    if recording:
-        written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))
+    with output_paths(result.scenario, out_dir, recording):
+        for fname, data, header in best_scenarios(result):
+            written["scenarios"].append(str(write_scenario(out / fname, data, header)))
+        if result.spec.objective == "robust_contrast":
+            fname, data, header = design_scenario(result)
+            written["design"] = str(write_scenario(out / fname, data, header))
+        written["history"] = str(write_history(out / f"{name}-history.csv", result))
+        if recording:
+            written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))
     result.written = written
     if verify:
         result.reproduced = reproduce(written["scenarios"], result.settings.device)

@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from ..engine import SteadyState, Trajectory, simulate, steady_state, takes_executor
 from ..groups import named_slices, proportional, regroup
-from ..outputs.io import write_json
+from ..outputs.io import Outputs, write_json
 from ..outputs.tables import plural, text_table, write_csv
 from ..population import PARAMS
 from ..scenario import Scenario
@@ -36,6 +36,7 @@ class RunResult:
     elapsed_s: float
     written: dict
     settings: Settings | None = None
+    not_recorded: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # final state not a valid start
 
     @property
     def mode(self) -> str:
@@ -78,7 +79,19 @@ class RunResult:
         sc = self.scenario
         return {"scenario": sc.name, "mode": self.mode,
                 "field": {"kind": sc.field.kind, "period": sc.field.period},
-                "swimmers": list(self.swimmer_rows()), "elapsed_s": self.elapsed_s}
+                "swimmers": list(self.swimmer_rows()), "not_recorded": [int(i) for i in self.not_recorded],
+                "elapsed_s": self.elapsed_s}
+
+    def not_recorded_text(self) -> str | None:
+        """Which swimmers the recording leaves out, and why (None when it leaves none out)."""
+        n = self.not_recorded.size
+        if not n:
+            return None
+        labels = status_labels(self.status()[self.not_recorded])
+        shown = ", ".join(f"{i} ({lab})" for i, lab in zip(self.not_recorded[:5], labels[:5]))
+        more = f" and {n - 5} more" if n > 5 else ""
+        return (f"not in the recording: {n} swimmer{'s' if n != 1 else ''} whose final state is not a valid "
+                f"start for a simulation: {shown}{more}")
 
     def text(self) -> str:
         """The per-group summary `swarm run` prints, then the files written."""
@@ -92,7 +105,8 @@ class RunResult:
         limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
         if self.trajectory is None and self.steady is not None and {"recording", "figure"} & set(paths):
             record_last_cycle(self, self.settings, limit)
-        self.written = write_outputs(self, paths, limit)
+        with Outputs(paths):  # all of them or none
+            self.written = write_outputs(self, paths, limit)
         return self.written
 
     def group_summary(self) -> list[dict]:
@@ -127,12 +141,23 @@ def record_last_cycle(result: RunResult, settings: Settings, limit: int):
     (an even spread of each group, at most about `limit`, finite final states only)."""
     sc, steady = result.scenario, result.steady
     recorded = proportional(sc.groups, limit)
-    recorded = recorded[np.all(np.isfinite(steady.final_x[recorded]), axis=1)]
-    result.recorded = recorded
+    ok = restartable(sc.population[recorded], steady.final_x[recorded])
+    result.recorded, result.not_recorded = recorded[ok], recorded[~ok]
+    recorded = result.recorded
     if recorded.size:
         result.trajectory = simulate(sc.population[recorded], sc.field, 0.0, sc.field.period,
                                      samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded],
                                      settings=settings, progress=False, allow_unsafe=sc.allow_unsafe)
+
+
+def restartable(pop, x: np.ndarray) -> np.ndarray:
+    """Which bead positions are a valid start for `simulate` (finite, strictly inside the
+    FENE domain): a swimmer whose final state is not cannot be re-simulated for a recording."""
+    x = np.asarray(x, float)
+    with np.errstate(invalid="ignore"):
+        x12, x23 = x[:, 1] - x[:, 0], x[:, 2] - x[:, 1]
+        return (np.all(np.isfinite(x), axis=1) & (np.abs(x12 - pop.l1) < pop.lmax1)
+                & (np.abs(x23 - pop.l2) < pop.lmax2))
 
 
 def output_paths(sc: Scenario, out_dir: str | None) -> dict:
@@ -154,6 +179,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     settings = sc.settings.with_(device=device)
     common = dict(settings=settings, progress=progress, allow_unsafe=sc.allow_unsafe)
     paths = output_paths(sc, out_dir) if write else {}
+    Outputs(paths)  # every path checked before the work starts
     want_traj = bool({"recording", "figure"} & set(paths))
     limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     t_start = time.perf_counter()
@@ -223,6 +249,8 @@ def summary_text(result: RunResult) -> str:
         out.append("velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers)")
     else:
         out.append("displacement over the run in a and um (mean ± sd over ok swimmers)")
+    if result.not_recorded_text():
+        out.append(result.not_recorded_text())
     out += [f"wrote {k}: {v}" for k, v in result.written.items()]
     return "\n".join(out)
 
@@ -233,8 +261,10 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
     extra_views go to the recording (more entities and their blueprint tabs); `command` and
     `title_name` (default: the scenario's name) title it ("swarm run NAME")."""
     sc = result.scenario
+    written = {}
     if "table" in paths:
         write_csv(paths["table"], *table_rows(result))
+        written["table"] = paths["table"]
     traj = result.trajectory
     if traj is not None and {"recording", "figure"} & set(paths):
         idx = result.recorded if result.steady is not None else proportional(sc.groups, limit)
@@ -258,10 +288,13 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
                             population_index=idx, population_size=sc.population.size,
                             extra_log=extra_log, extra_views=extra_views, command=command)
+            written["recording"] = paths["recording"]
         if "figure" in paths:
             from ..outputs.run_figure import write_figure
 
             write_figure(paths["figure"], traj, sc.field, groups=named, population=sub, title=sc.name)
+            written["figure"] = paths["figure"]
     if "json" in paths:
         write_json(paths["json"], result.to_json())
-    return paths
+        written["json"] = paths["json"]
+    return written

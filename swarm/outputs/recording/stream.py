@@ -11,7 +11,7 @@ from pathlib import Path
 
 import rerun as rr
 
-from ..io import atomic_path
+from ..rrd import RrdFile
 
 
 def title(command: str, scenario: str | None = None) -> str:
@@ -25,11 +25,9 @@ def open_stream(path, name: str, blueprint, app_id: str = "swarm", recording_id:
     path = Path(path)
     if path.suffix != ".rrd":
         raise ValueError(f"recording: {str(path)!r} must end in .rrd")
-    with atomic_path(path) as tmp:
-        with rr.RecordingStream(app_id, recording_id=recording_id or str(uuid.uuid4())) as rec:
-            rec.save(tmp, default_blueprint=blueprint)
-            rec.send_recording_name(name)
-            yield rec
+    with RrdFile(path, app_id, blueprint, recording_id or str(uuid.uuid4())) as rec:  # a full disk: an error
+        rec.send_recording_name(name)
+        yield rec
 
 
 def markdown(text: str) -> rr.TextDocument:

@@ -11,6 +11,7 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
+from ..io import written_file
 from ...model import shape
 from ...status import Status, status_counts, status_labels
 from .. import figure_style, palette
@@ -170,7 +171,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
         if extra_log is not None:
             extra_log(rec)
         w.send_pending()
-    size = path.stat().st_size
+    size = written_file(path).stat().st_size
     return RecordingSummary(path, order, si, stride, size, time.perf_counter() - start)
 
 
