@@ -103,5 +103,5 @@ def parse_cluster(data) -> ClusterSpec:
         for k in ("cores", "memory", "walltime", "jobs", "queue", "account"):
             if t.has(k):
                 raise ScenarioError(f"cluster.{k}: only meaningful with cluster.kind = \"slurm\" or \"pbs\"")
-    t.done("address, chunk, kind, cores, memory, walltime, jobs, queue, account")
+    t.done(("address", "chunk", "kind", "cores", "memory", "walltime", "jobs", "queue", "account"))
     return ClusterSpec(address=address, chunk=chunk, kind=kind, **job)
