@@ -12,6 +12,19 @@ from .periodic import (CHORD_JUMPS, HISTORY, NOISE_LEVEL, NOISE_REFINEMENTS, Orb
 from .stepper import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, integrate_to, start, write_sample
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
+# The shortest cycle of a steady state, in units of tau. A field period shorter than this is far
+# below the swimmer's relaxation times: a change of the shape below cycle_tol over one such period
+# says nothing about periodicity. The cycle is then the smallest whole number of field periods
+# lasting MIN_CYCLE (still a period of the field, so a periodic state is the same orbit).
+MIN_CYCLE = wp.constant(wp.float64(1.0))
+
+
+@wp.func
+def cycle_length(P: wp.float64) -> wp.float64:
+    if P >= MIN_CYCLE:
+        return P
+    return wp.ceil(MIN_CYCLE / P) * P
+
 wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
@@ -80,8 +93,9 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
     sw = wp.tid()
     d = load_design(designs, sw)
     fi = run.field_index[sw]
-    P = field.period[fi]
-    t0 = -run.headstart * P
+    Pf = field.period[fi]
+    P = cycle_length(Pf)
+    t0 = -run.headstart * Pf
     it = start(collapsed_state(field_value(field, fi, t0), d), t0, field, fi, d, ctl)
     it = integrate_to(it, f64(0.0), field, d, tab, ctl)
     n = int(0)
@@ -135,7 +149,7 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
         out.accelerated[sw] = 1
     out.refined[sw] = tightened
     out.velocity[sw] = disp / P
-    out.displacement[sw] = disp
+    out.displacement[sw] = disp * (Pf / P)  # per field period
     out.cycles[sw] = n
     out.final_t[sw] = it.t
 

@@ -135,3 +135,25 @@ def test_out_of_range_settings_are_refused(kwargs, match):
     if set(kwargs) <= {"max_steps", "dt_max", "dt0"}:
         with pytest.raises(ValueError, match=match):
             PIController(**kwargs)
+
+
+def test_fast_fields_reach_their_real_steady_state():
+    """A field period far below the swimmer's relaxation times used to pass the periodicity test
+    trivially (the shape changes little over one tiny period), reporting the collapsed start's
+    drift as 'ok'. The cycle is now a whole number of periods lasting at least one tau."""
+    import warnings
+
+    pop = swarm.Population(l1=13.2, l2=17.0, c1=8.1, c2=9.8)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        near_constant = swarm.fields.Triangle(hi=0.500000000000002, lo=0.5, dbdt=0.59)
+        r = swarm.steady_state(pop, near_constant)
+    assert r.status_names == ["ok"] and abs(r.velocity[0]) < 1e-8  # at rest under a constant field
+    fast = swarm.fields.Triangle(hi=0.6, lo=0.5, dbdt=0.59)  # period 0.339 tau
+    ss = swarm.steady_state(pop, fast, tol=1e-9)
+    assert ss.status_names == ["ok"]
+    m = 30
+    tr = swarm.simulate(pop, fast, float(ss.final_t[0]), float(ss.final_t[0]) + m * fast.period, samples=2,
+                        x0=ss.final_x, tol=1e-9)
+    assert abs(tr.displacement[0] / (m * fast.period) - ss.velocity[0]) < 1e-7
+    assert abs(ss.displacement[0] - ss.velocity[0] * fast.period) < 1e-12  # per field period

@@ -176,7 +176,10 @@ def steady_state(population: Population, field, settings: Settings | None = None
 
     Each swimmer starts collapsed at t0 = -headstart * P, is integrated to t = 0 and then
     cycle by cycle until the change of (x12, x23) over one period is below the cycle
-    tolerance, at most max_cycles cycles; all inside the kernel. With settings.accelerate
+    tolerance, at most max_cycles cycles; all inside the kernel. A field period shorter than
+    1 tau (far below the swimmer's relaxation times) is checked over the smallest whole number
+    of periods lasting 1 tau instead, so a fast or nearly constant field is not declared
+    periodic before the swimmer has relaxed; displacement stays per field period. With settings.accelerate
     (default) a slowly converging swimmer's period map is extrapolated to its fixed point
     (kernels/periodic.py), verified by one more plain cycle. How it is integrated is
     `settings` (swarm.Settings); keyword overrides change single settings, e.g. tol=1e-8
