@@ -282,3 +282,16 @@ def test_atomic_path_names_the_file_of_a_failed_write(tmp_path):
         with atomic_path(target):
             raise OSError(28, "No space left on device")
     assert e.value.filename == str(target) and listing(tmp_path) == []
+
+
+def test_analyze_checks_its_default_out_folder_before_the_work(tmp_path):
+    """Without --out, swarm analyze writes to out/: a file standing there is refused up front."""
+    import subprocess
+    import sys
+
+    (tmp_path / "out").write_text("not a folder")
+    r = subprocess.run([sys.executable, "-m", "swarm", "analyze", "bifurcation", "--eps", "0.75"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "out" in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert (tmp_path / "out").read_text() == "not a folder"

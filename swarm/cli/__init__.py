@@ -90,6 +90,9 @@ def check_output_options(args):
         if v is not None and str(v).lower() not in ("-", "none"):
             check_path(v)
     out = getattr(args, "out", None)
+    if out is None and hasattr(args, "out") and any(hasattr(args, k) and getattr(args, k) is None
+                                                    for k in FILE_OPTIONS):
+        out = "out"  # files named by default go to out/ (swarm analyze)
     if out is not None:
         check_folder(out)
 
