@@ -223,18 +223,12 @@ def main(argv=None):
     p.add_argument("--json", default=None, help="also write the numbers to this file")
     a = p.parse_args(argv)
     rep = {}
-    if a.what in ("acceleration", "all"):
-        rep["acceleration"] = acceleration(a.n or 4000, a.repeat)
-        print_acceleration(rep["acceleration"])
-    if a.what in ("compare", "all"):
-        rep["compare"] = compare(a.n or 1000, a.repeat)
-        print_compare(rep["compare"])
-    if a.what in ("lsoda", "all"):
-        rep["lsoda"] = lsoda(a.n or 1000, a.repeat)
-        print_lsoda(rep["lsoda"])
-    if a.what in ("methods", "all"):
-        rep["methods"] = methods(a.n or 1000, a.repeat)
-        print_methods(rep["methods"])
+    parts = {"acceleration": (acceleration, print_acceleration, 4000), "compare": (compare, print_compare, 1000),
+             "lsoda": (lsoda, print_lsoda, 1000), "methods": (methods, print_methods, 1000)}
+    for what, (measure, show, n) in parts.items():
+        if a.what in (what, "all"):
+            rep[what] = measure(a.n or n, a.repeat)
+            show(rep[what])
     if a.json:
         with open(a.json, "w") as f:
             json.dump(rep, f, indent=1, default=str)

@@ -40,3 +40,19 @@ def triangle_field():
 @pytest.fixture(scope="session")
 def paper_schedule():
     return swarm.fields.Schedule.from_segments([(1.02, 0.55, 15), (0.9, 0.45, 20)], dbdt=0.59, clip=1.0)
+
+
+@pytest.fixture(scope="session")
+def mixed_batch():
+    """Factory of a heterogeneous batch: (population, three fields of different kinds and
+    periods, a random field index per swimmer), seeded."""
+    from swarm.fields import Cosine, Schedule, Triangle
+
+    def make(seed: int, n: int):
+        rng = np.random.default_rng(seed)
+        pop = swarm.Population(rng.uniform(8, 30, n), rng.uniform(8, 30, n), rng.uniform(1, 20, n),
+                               rng.uniform(1, 20, n))
+        fields = [Triangle(1.02, 0.55, 0.59, phi0=0.3), Cosine(0.5, 0.9, dbdt=0.59),
+                  Schedule([1.0, 0.5, 0.9, 0.45], dbdt=0.59)]
+        return pop, fields, rng.integers(0, 3, n).astype(np.int32)
+    return make

@@ -21,7 +21,7 @@ import swarm  # noqa: E402
 from swarm.cli import main  # noqa: E402
 from swarm.cluster import PartStore, executor, parse_cluster, parts_folder  # noqa: E402
 from swarm.errors import ClusterError, ScenarioError  # noqa: E402
-from swarm.fields import Cosine, Schedule, Triangle  # noqa: E402
+from swarm.fields import Triangle  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 STEADY = ("velocity", "displacement", "cycles", "status", "final_t", "final_x", "steps")
@@ -48,13 +48,8 @@ def dask2():
 
 
 @pytest.fixture(scope="module")
-def batch():
-    rng = np.random.default_rng(5)
-    n = 90
-    pop = swarm.Population(rng.uniform(8, 30, n), rng.uniform(8, 30, n), rng.uniform(1, 20, n), rng.uniform(1, 20, n))
-    fields = [Triangle(1.02, 0.55, 0.59, phi0=0.3), Cosine(0.5, 0.9, dbdt=0.59),
-              Schedule([1.0, 0.5, 0.9, 0.45], dbdt=0.59)]
-    return pop, fields, rng.integers(0, 3, n).astype(np.int32)
+def batch(mixed_batch):
+    return mixed_batch(5, 90)
 
 
 @pytest.mark.parametrize("chunk", [1, 7, 5000])

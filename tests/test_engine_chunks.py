@@ -10,17 +10,11 @@ import pytest
 
 import swarm
 from swarm import engine
-from swarm.fields import Cosine, Schedule, Triangle
 
 
 @pytest.fixture(scope="module")
-def batch():
-    rng = np.random.default_rng(11)
-    n = 23
-    pop = swarm.Population(rng.uniform(8, 30, n), rng.uniform(8, 30, n), rng.uniform(1, 20, n), rng.uniform(1, 20, n))
-    fields = [Triangle(1.02, 0.55, 0.59, phi0=0.3), Cosine(0.5, 0.9, dbdt=0.59),
-              Schedule([1.0, 0.5, 0.9, 0.45], dbdt=0.59)]
-    return pop, fields, rng.integers(0, 3, n).astype(np.int32)
+def batch(mixed_batch):
+    return mixed_batch(11, 23)
 
 
 class Sized:
