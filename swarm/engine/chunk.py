@@ -77,6 +77,16 @@ class Chunk:
         return int(self.design[PARAMS[0]].size)
 
 
+def warp_array(a, dtype, device: str):
+    """`a` as a Warp array of `dtype` on `device`; on the CPU it references the numpy memory
+    (no copy: the Warp array keeps `a` alive), elsewhere it is copied to the device."""
+    import warp as wp
+
+    scalar = getattr(dtype, "_wp_scalar_type_", dtype)
+    a = np.ascontiguousarray(a, dtype=wp.dtype_to_numpy(scalar))
+    return wp.array(a, dtype=dtype, device=device, copy=not str(device).startswith("cpu"))
+
+
 def fill(struct_type, values: dict, device: str):
     """A Warp struct of `struct_type` with every field taken from `values` by name; array
     fields get Warp arrays of the declared dtype, scalars are cast."""
@@ -86,15 +96,31 @@ def fill(struct_type, values: dict, device: str):
     for name, var in struct_type.vars.items():
         v = values[name]
         if wp.types.is_array(var.type) and not isinstance(v, wp.array):
-            v = wp.array(np.ascontiguousarray(v), dtype=var.type.dtype, device=device)
+            v = warp_array(v, var.type.dtype, device)
         else:
             v = var.type(v) if var.type in (wp.int32, wp.float64) else v
         setattr(s, name, v)
     return s
 
 
+_SOLVER_STRUCTS: dict = {}  # (id(settings), device) -> (settings, tableau, controls): reused by the chunks of a batch
+
+
 def solver_structs(settings: Settings, device: str):
-    """The method (Tableau) and the controls (Controls) of a run as the kernels read them."""
+    """The method (Tableau) and the controls (Controls) of a run as the kernels read them
+    (built once per Settings value and device; the kernels only read them)."""
+    key = (id(settings), device)
+    hit = _SOLVER_STRUCTS.get(key)
+    if hit is not None and hit[0] is settings:
+        return hit[1], hit[2]
+    tab, ctl = _solver_structs(settings, device)
+    if len(_SOLVER_STRUCTS) >= 64:
+        _SOLVER_STRUCTS.clear()
+    _SOLVER_STRUCTS[key] = (settings, tab, ctl)
+    return tab, ctl
+
+
+def _solver_structs(settings: Settings, device: str):
     from ..kernels.stepper import Controls, Tableau
 
     m = settings.method
@@ -138,8 +164,8 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
         raise ValueError(f"chunk.kind: must be one of {KINDS}, got {chunk.kind!r}")
     dev = chunk.device
     tab, ctl = solver_structs(chunk.settings, dev)
-    outs = {name: wp.zeros(shape, dtype=wp.int32 if dt is np.int32 else wp.float64, device=dev)
-            for name, (dt, shape) in output_shapes(chunk).items()}
+    host = {name: np.zeros(shape, dt) for name, (dt, shape) in output_shapes(chunk).items()}
+    outs = {name: warp_array(a, wp.int32 if a.dtype == np.int32 else wp.float64, dev) for name, a in host.items()}
     values = {**chunk.params, **chunk.inputs}
     if chunk.kind == "steady":
         kernel, run, out = runs.steady_kernel, fill(structs.SteadyRun, values, dev), fill(structs.SteadyOut, outs, dev)
@@ -149,4 +175,6 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
         out = fill(structs.SimulateOut, {**outs, "samples": samples}, dev)
     wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev), tab,
                                               ctl, run, out], device=dev)
+    if str(dev).startswith("cpu"):
+        return host  # the kernel wrote into them
     return {name: o.numpy() for name, o in outs.items()}
