@@ -1,98 +1,97 @@
-"""Acceleration of the steady state: extrapolation of the period map to its fixed point.
+"""Acceleration of the steady state: Newton on the period map.
 
 The steady state is the fixed point x* = Phi(x*) of the period map Phi: (x12, x23) at t ->
-at t + P. Plain cycles converge like x_n - x* ~ M^n (x_0 - x*), M the monodromy matrix, so
-a slowly contracting orbit (spectral radius of M near 1) needs hundreds of cycles. From
-five iterates the four differences r_k = x_{k+1} - x_k give M by least squares
-(r_{k+1} = M r_k; a direction the differences do not span gets no update), and
+at t + P. Plain cycles converge like x_k - x* ~ M^k (x_0 - x*), M the monodromy matrix
+dPhi/dx, so a slowly contracting orbit (spectral radius of M near 1) needs hundreds of
+cycles. Every accelerated cycle integrates the variational equation Y' = J Y (Y = I at the
+cycle's start, J the 2 x 2 shape Jacobian the steps already evaluate) beside the shape,
+which gives M_k = Y at the cycle's end, and a Newton step on x - Phi(x) = 0 from x_k:
 
-    x* = x_4 + (I - M)^-1 M r_3
+    x_new = x_k + (I - M_k)^-1 r_k,   r_k = x_{k+1} - x_k.
 
-(vector Aitken / reduced-rank extrapolation). A jump is taken only when the linear model
-fits the differences and two successive windows give the same contraction rate (the
-iterates are in the linear regime of the orbit they approach, so the jump stays on that
-orbit: no hysteresis branch is skipped), the fitted monodromy M is contracting (all
-eigenvalues inside the unit circle: a stable orbit) and x* lies in the FENE domain. The
-kernel accepts the result only after a plain cycle from x* changes the shape by less than
-the cycle tolerance; otherwise the change of that cycle gives the next jump with the same M
-(a chord step, while the changes shrink; at most CHORD_JUMPS), and failing that the iterates
-from x* start a new history.
+A first Newton step is taken only when the iterates are in the linear regime of the orbit
+they approach (so that no hysteresis branch is skipped): the change of the cycle is the
+one the previous cycle's monodromy predicts (r_k = M_{k-1} r_{k-1} within LINEAR_TOL), the
+monodromy did not drift between the two cycles, it contracts (all eigenvalues inside
+the unit circle: a stable orbit) and x_new lies in the FENE domain. Near an unstable orbit
+or a ghost the prediction fails or the spectral radius is not below 1, and plain cycles go
+on. After a step, the next cycle's own monodromy gives the next Newton step while the
+changes shrink at least twofold; the kernel accepts a state only after a plain cycle from
+it changes the shape by less than the cycle tolerance.
 
 At a loose tolerance the period map of a swimmer with fast collapses can be noisier than the
 cycle tolerance: its changes stay small but follow no linear model (the integration error
-of a cycle, not a slow orbit). Such a swimmer is integrated on at a tolerance ten times
-tighter (at most NOISE_REFINEMENTS times), which lowers the noise below the cycle tolerance.
+of a cycle, not a slow orbit). A swimmer whose changes stay below NOISE_LEVEL cycle
+tolerances without a linear model for NOISE_CYCLES cycles is integrated on at a tolerance
+ten times tighter (at most NOISE_REFINEMENTS times), which lowers the noise below the
+cycle tolerance.
 """
 
 import warp as wp
 
+from .model import Design, in_domain
+
 wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
-HISTORY = 5
-History = wp.types.matrix(shape=(HISTORY, 2), dtype=wp.float64)
-FIT_TOL = wp.constant(wp.float64(1.0e-4))  # largest squared relative residual of the linear fit
-RHO_MAX = wp.constant(wp.float64(0.9999))  # largest spectral radius of M for a jump
-RHO_DRIFT = wp.constant(wp.float64(0.02))  # largest change of the spectral radius between windows
+LINEAR_TOL = wp.constant(wp.float64(0.1))  # largest relative miss of the predicted change r_k = M_{k-1} r_{k-1}
+LINEAR_CYCLES = wp.constant(2)  # predicted changes in a row before a first Newton step
+TRUST = wp.constant(wp.float64(2.0))  # a step moves x12 (x23) by at most TRUST |its changes| / (1 - rho)
+RHO_MAX = wp.constant(wp.float64(0.9999))  # largest spectral radius of M for a Newton step
 NOISE_LEVEL = wp.constant(wp.float64(1.0e3))  # changes below this many cycle tolerances without a linear model: noise
+NOISE_CYCLES = wp.constant(2)  # that many cycles in a row before the tolerance is tightened
 NOISE_REFINEMENTS = wp.constant(2)
-CHORD_JUMPS = wp.constant(3)  # jumps with a fitted M after one verification cycle each
+SDIRK_GAMMA = wp.constant(wp.float64(0.29289321881345254))  # 1 - 1/sqrt(2)
 
 
 @wp.struct
 class Orbit:
-    xs: History  # shapes at the cycle ends since the last jump (oldest first)
-    n: wp.int32  # how many rows of xs are filled
+    r: wp.vec2d  # change of the shape over the last cycle
+    M: wp.mat22d  # monodromy of the last cycle, and its spectral radius
+    rho: wp.float64
+    known: wp.int32  # 1: r, M belong to the cycle just before (no jump since)
+    linear: wp.int32  # cycles in a row whose change the previous cycle predicted
+    newton: wp.int32  # 1: the last cycle started from a Newton step
+    r_jump: wp.float64  # size of the change that led to the last Newton step
     jumps: wp.int32
-    rho_prev: wp.float64  # spectral radius fitted on the previous window (-1: none)
-    M: wp.mat22d  # the monodromy fitted for the last window jump, and its spectral radius
-    rho_M: wp.float64
-    chord: wp.int32  # chord jumps left with M (0: none)
-    r_prev: wp.float64  # size of the change that led to the last jump
+    quiet: wp.int32  # cycles in a row with small changes and no linear model
 
 
 @wp.func
-def orbit_push(o: Orbit, x: wp.vec3d) -> Orbit:
-    """Record the shape at a cycle end, dropping the oldest when the history is full."""
-    xs = o.xs
-    n = o.n
-    if n == HISTORY:
-        for k in range(HISTORY - 1):
-            xs[k, 0] = xs[k + 1, 0]
-            xs[k, 1] = xs[k + 1, 1]
-        n = HISTORY - 1
-    xs[n, 0] = x[0]
-    xs[n, 1] = x[1]
-    o.xs = xs
-    o.n = n + 1
-    return o
+def expm2(A: wp.mat22d) -> wp.mat22d:
+    """The matrix exponential of a 2 x 2 matrix in closed form: A = s I + B with B traceless,
+    B^2 = q I, exp(A) = e^s (cosh(sqrt q) I + sinh(sqrt q) / sqrt q B) (cos and sin for q < 0),
+    written with the eigenvalues s +- sqrt q so that a stiff one underflows to 0 cleanly."""
+    s = f64(0.5) * (A[0, 0] + A[1, 1])
+    I = wp.identity(2, dtype=wp.float64)
+    B = A - s * I
+    q = B[0, 0] * B[0, 0] + B[0, 1] * B[1, 0]
+    c = f64(0.0)
+    g = f64(0.0)  # exp(A) = c I + g B
+    if q > f64(1.0e-12):
+        w = wp.sqrt(q)
+        ep = wp.exp(s + w)
+        em = wp.exp(s - w)
+        c = f64(0.5) * (ep + em)
+        g = f64(0.5) * (ep - em) / w
+    elif q < f64(-1.0e-12):
+        w = wp.sqrt(-q)
+        es = wp.exp(s)
+        c = es * wp.cos(w)
+        g = es * wp.sin(w) / w
+    else:
+        es = wp.exp(s)
+        c = es * (f64(1.0) + f64(0.5) * q)
+        g = es * (f64(1.0) + q / f64(6.0))
+    return c * I + g * B
 
 
 @wp.func
-def orbit_restart(o: Orbit, x: wp.vec3d) -> Orbit:
-    o.n = 0
-    o.rho_prev = f64(-1.0)
-    return orbit_push(o, x)
-
-
-@wp.func
-def jumped(o: Orbit, x: wp.vec3d, rho: f64, M: wp.mat22d, chord: int, r_prev: f64) -> Orbit:
-    """The history after a jump to x: x is its first point; the orbit and its contraction
-    are the same, so the next window may jump at once, and the next cycle may make a chord
-    step with M."""
-    o = orbit_restart(o, x)
-    o.rho_prev = rho
-    o.rho_M = rho
-    o.M = M
-    o.chord = chord
-    o.r_prev = r_prev
-    o.jumps = o.jumps + 1
-    return o
-
-
-@wp.func
-def difference(xs: History, k: int) -> wp.vec2d:
-    return wp.vec2d(xs[k + 1, 0] - xs[k, 0], xs[k + 1, 1] - xs[k, 1])
+def step_sensitivity(dt: f64, J0: wp.mat22d, J1: wp.mat22d) -> wp.mat22d:
+    """d x_{n+1} / d x_n over one step of size dt of the variational equation Y' = J Y, with
+    J0 and J1 the shape Jacobians at the step's two ends: exp(dt (J0 + J1) / 2), second
+    order in dt, exact in stiff and in unstable directions alike."""
+    return expm2((f64(0.5) * dt) * (J0 + J1))
 
 
 @wp.func
@@ -103,66 +102,88 @@ def spectral_radius(M: wp.mat22d) -> f64:
     if disc >= f64(0.0):
         s = wp.sqrt(disc)
         return wp.max(wp.abs(half_tr + s), wp.abs(half_tr - s))
-    return wp.sqrt(det)
+    return wp.sqrt(wp.abs(det))
 
 
 @wp.func
-def extrapolate(o: Orbit):
-    """(linear, x*, spectral radius of the fitted M) from a full history: linear when the
-    model fits the differences and contracts."""
-    xs = o.xs
-    S = wp.mat22d()
-    T = wp.mat22d()
-    for k in range(HISTORY - 2):
-        r = difference(xs, k)
-        S = S + wp.outer(r, r)
-        T = T + wp.outer(difference(xs, k + 1), r)
-    S = S + (f64(1.0e-8) * (S[0, 0] + S[1, 1])) * wp.identity(2, dtype=wp.float64)
-    M = T * wp.inverse(S)
-    fit = f64(0.0)
-    ref = f64(0.0)
-    for k in range(HISTORY - 2):
-        rn = difference(xs, k + 1)
-        res = rn - M * difference(xs, k)
-        fit = fit + wp.dot(res, res)
-        ref = ref + wp.dot(rn, rn)
+def size(r: wp.vec2d) -> f64:
+    return wp.max(wp.abs(r[0]), wp.abs(r[1]))
+
+
+@wp.func
+def newton_step(M: wp.mat22d, x: wp.vec2d, r: wp.vec2d) -> wp.vec2d:
+    """The Newton step x_k + (I - M)^-1 r_k on x - Phi(x) from x = x_{k+1} = x_k + r_k."""
+    return x - r + wp.inverse(wp.identity(2, dtype=wp.float64) - M) * r
+
+
+@wp.func
+def trusted(o: Orbit, x: wp.vec2d, xn: wp.vec2d, r: wp.vec2d, rho: f64) -> bool:
+    """The step moves each of x12, x23 by no more than a geometric series of its own changes
+    could (TRUST |r_i| / (1 - rho), r_i the larger of its last two changes): a component
+    that hardly changed, such as a collapsed pair, is not thrown across a hysteresis switch
+    by its coupling to the other one."""
+    ok = bool(True)
+    for i in range(2):
+        ri = wp.abs(r[i])
+        if o.known != 0:
+            ri = wp.max(ri, wp.abs(o.r[i]))
+        if wp.abs(xn[i] - x[i]) > TRUST * ri / (f64(1.0) - rho):
+            ok = False
+    return ok
+
+
+@wp.func
+def linear_regime(o: Orbit, r: wp.vec2d, M: wp.mat22d) -> bool:
+    """The change r of this cycle is the one the monodromies of this and the last cycle
+    predict from the last change (r_k = (M_{k-1} + M_k) / 2 r_{k-1}, the secant of the
+    period map to second order): the iterates are in the linear regime of one orbit (on
+    an approach to a saddle or a ghost the prediction misses)."""
+    if o.known == 0:
+        return False
+    miss = r - (f64(0.5) * (o.M + M)) * o.r
+    return size(miss) <= LINEAR_TOL * size(r)
+
+
+@wp.func
+def next_state(o: Orbit, x: wp.vec2d, r: wp.vec2d, M: wp.mat22d, cycle_tol: f64, d: Design):
+    """(action, x_new, orbit) after a cycle that ended at x with change r and monodromy M,
+    not yet periodic: action 1 is a Newton step to x_new, 2 a tolerance tightening (noise),
+    0 a plain cycle."""
     rho = spectral_radius(M)
-    xstar = fixed_point(M, wp.vec2d(xs[HISTORY - 1, 0], xs[HISTORY - 1, 1]), difference(xs, HISTORY - 2))
-    linear = fit <= FIT_TOL * ref and rho < RHO_MAX and wp.isfinite(xstar[0]) and wp.isfinite(xstar[1])
-    return linear, xstar, rho, M
-
-
-@wp.func
-def fixed_point(M: wp.mat22d, x: wp.vec2d, r: wp.vec2d) -> wp.vec2d:
-    """x* of the linear model x_{k+1} - x* = M (x_k - x*) from x = x_{k+1}, r = x_{k+1} - x_k."""
-    return x + wp.inverse(wp.identity(2, dtype=wp.float64) - M) * (M * r)
-
-
-@wp.func
-def chord_step(o: Orbit):
-    """(ok, x*) after one verification cycle that missed: the change of that cycle with the
-    last fitted M (a chord step: Newton on the period map with a frozen monodromy), ok while
-    jumps are left and the changes shrink at least twofold from jump to jump."""
-    r = difference(o.xs, 0)
-    size = wp.max(wp.abs(r[0]), wp.abs(r[1]))
-    x = wp.vec2d(o.xs[1, 0], o.xs[1, 1])
-    xstar = fixed_point(o.M, x, r)
-    ok = o.chord > 0 and size < f64(0.5) * o.r_prev and wp.isfinite(xstar[0]) and wp.isfinite(xstar[1])
-    return ok, xstar, size
-
-
-@wp.func
-def stationary(o: Orbit, rho: f64) -> bool:
-    """The previous window gave the same contraction rate: the iterates are in the linear
-    regime of one orbit (an approach to a saddle or a ghost, where the rate drifts, is not)."""
-    return o.rho_prev >= f64(0.0) and wp.abs(rho - o.rho_prev) <= RHO_DRIFT
-
-
-@wp.func
-def window_change(o: Orbit) -> f64:
-    """Largest change of x12 or x23 over one cycle within the history."""
-    m = f64(0.0)
-    for k in range(HISTORY - 1):
-        r = difference(o.xs, k)
-        m = wp.max(m, wp.max(wp.abs(r[0]), wp.abs(r[1])))
-    return m
+    s = size(r)
+    xn = newton_step(M, x, r)
+    finite = wp.isfinite(xn[0]) and wp.isfinite(xn[1])
+    stable = rho < RHO_MAX and finite and in_domain(xn[0], xn[1], d) and trusted(o, x, xn, r, rho)
+    action = int(0)
+    if o.newton != 0:
+        if stable and s < f64(0.5) * o.r_jump:  # Newton goes on while the changes shrink
+            action = 1
+    elif linear_regime(o, r, M):
+        o.quiet = 0
+        o.linear = o.linear + 1
+        if stable and o.linear >= LINEAR_CYCLES:
+            action = 1
+    elif s < NOISE_LEVEL * cycle_tol:
+        o.linear = 0
+        o.quiet = o.quiet + 1
+        if o.quiet >= NOISE_CYCLES:
+            action = 2
+    else:
+        o.linear = 0
+        o.quiet = 0
+    o.r = r
+    o.M = M
+    o.rho = rho
+    o.known = 1
+    o.newton = 0
+    if action == 1:
+        o.linear = 0
+        o.newton = 1
+        o.r_jump = s
+        o.known = 0
+        o.jumps = o.jumps + 1
+    if action == 2:
+        o.linear = 0
+        o.quiet = 0
+        o.known = 0
+    return action, xn, o

@@ -7,9 +7,9 @@ import warp as wp
 
 from .field import FieldTable, field_value
 from .model import Design, bead_forces, collapsed_state, in_domain, make_design, mobility, shape_rate, shape_rate_jacobian
-from .periodic import (CHORD_JUMPS, HISTORY, NOISE_LEVEL, NOISE_REFINEMENTS, Orbit, chord_step, extrapolate, jumped,
-                       orbit_push, orbit_restart, stationary, window_change)
-from .stepper import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, integrate_to, start, write_sample
+from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius
+from .stepper import (NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, integrate_to, start,
+                      tracked_monodromy, write_sample)
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
 # The shortest cycle of a steady state, in units of tau. A field period shorter than this is far
@@ -59,7 +59,7 @@ def finish(it: Integrator, sw: int, final_x: wp.array2d(dtype=f64), status: wp.a
 
 @wp.func
 def jump(it: Integrator, xstar: wp.vec2d, f: FieldTable, d: Design, ctl: Controls) -> Integrator:
-    """Move the shape to the extrapolated fixed point (x2 is kept: it does not feed back)."""
+    """Move the shape to a Newton step's fixed-point estimate (x2 is kept: it does not feed back)."""
     it.x = wp.vec3d(xstar[0], xstar[1], it.x[2])
     hv = field_value(f, it.fi, it.t)
     it.f = shape_rate(it.x[0], it.x[1], hv * hv, d, ctl.order)
@@ -101,11 +101,12 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
     n = int(0)
     disp = f64(0.0)
     periodic = bool(False)
-    orbit = orbit_restart(Orbit(), it.x)
+    orbit = Orbit()
     dt_cycle = it.dt
     e_cycle = it.err_prev
     cc = ctl  # the swimmer's own controls: a noisy period map tightens its tolerance
     tightened = int(0)
+    it.track = run.accelerate
     while n < run.max_cycles and it.status == OK and not periodic:
         xs = it.x
         # every cycle starts with the same controller state, so the period map is a function
@@ -113,34 +114,24 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
         it.dt = dt_cycle
         it.err_prev = e_cycle
         it.rej_dt = f64(0.0)
+        it.Y = wp.identity(2, dtype=wp.float64)
+        it.dtp = f64(0.0)
         it = integrate_to(it, f64(n + 1) * P, field, d, tab, cc)
+        it = tracked_monodromy(it, field, d, cc)
         n = n + 1
         dx = it.x - xs
         # mean bead displacement: x2 + (x23 - x12)/3
         disp = dx[2] + (dx[1] - dx[0]) / f64(3.0)
         periodic = wp.max(wp.abs(dx[0]), wp.abs(dx[1])) < run.cycle_tol
-        orbit = orbit_push(orbit, it.x)
-        if run.accelerate != 0 and not periodic and it.status == OK and orbit.n == 2 and orbit.chord > 0:
-            ok, xstar, size = chord_step(orbit)
-            left = orbit.chord - 1
-            orbit.chord = 0  # missed: back to windows
-            if ok and in_domain(xstar[0], xstar[1], d):
-                it = jump(it, xstar, field, d, cc)
-                orbit = jumped(orbit, it.x, orbit.rho_M, orbit.M, left, size)
-        elif run.accelerate != 0 and not periodic and it.status == OK and orbit.n == HISTORY:
-            linear, xstar, rho, M = extrapolate(orbit)
-            if linear and stationary(orbit, rho) and in_domain(xstar[0], xstar[1], d):
-                it = jump(it, xstar, field, d, cc)
-                orbit = jumped(orbit, it.x, rho, M, CHORD_JUMPS, wp.max(wp.abs(dx[0]), wp.abs(dx[1])))
-            elif not linear and tightened < NOISE_REFINEMENTS and window_change(orbit) < NOISE_LEVEL * run.cycle_tol:
+        if run.accelerate != 0 and not periodic and it.status == OK:
+            action, xn, orbit = next_state(orbit, wp.vec2d(it.x[0], it.x[1]), wp.vec2d(dx[0], dx[1]), it.Y,
+                                           run.cycle_tol, d)
+            if action == 1:
+                it = jump(it, xn, field, d, cc)
+            elif action == 2 and tightened < NOISE_REFINEMENTS:
                 cc.atol = cc.atol * f64(0.1)
                 cc.rtol = cc.rtol * f64(0.1)
                 tightened = tightened + 1
-                orbit = orbit_restart(orbit, it.x)
-            elif linear:
-                orbit.rho_prev = rho
-            else:
-                orbit.rho_prev = f64(-1.0)
     if it.status == OK and not periodic:
         it.status = NOT_PERIODIC
     finish(it, sw, out.final_x, out.status, out.steps, out.rhs_evals, out.jac_evals)
@@ -148,6 +139,9 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
     if orbit.jumps > 0:
         out.accelerated[sw] = 1
     out.refined[sw] = tightened
+    out.multiplier[sw] = f64(wp.nan)
+    if run.accelerate != 0 and n > 0:
+        out.multiplier[sw] = spectral_radius(it.Y)
     out.velocity[sw] = disp / P
     out.displacement[sw] = disp * (Pf / P)  # per field period
     out.cycles[sw] = n

@@ -17,6 +17,7 @@ import warp as wp
 
 from .field import FieldTable, Piece, field_value, find_piece, piece_value
 from .model import Design, in_domain, shape_rate, shape_rate_jacobian
+from .periodic import step_sensitivity
 from .structs import Samples
 
 wp.set_module_options({"enable_backward": False})
@@ -88,6 +89,10 @@ class Integrator:
     last_failure: wp.int32
     rhs_evals: wp.int32  # evaluations of the rates (Jacobian evaluations count separately)
     jac_evals: wp.int32
+    track: wp.int32  # 1: accepted steps update Y, the variational matrix of the shape
+    Y: wp.mat22d  # d(x12, x23) / d(x12, x23) at the last reset (kernels/periodic.py)
+    Jp: wp.mat22d  # shape Jacobian at the start of the last accepted step, and its size,
+    dtp: wp.float64  # not yet in Y (0: none): it enters with the Jacobian at the step's end
 
 
 @wp.func
@@ -148,7 +153,7 @@ def solve_stage(base: wp.vec3d, z0: wp.vec3d, dtg: f64, h2: f64, Ainv: wp.mat22d
 @wp.func
 def attempt_step(it: Integrator, dt: f64, f: FieldTable, p: Piece, d: Design, tab: Tableau, ctl: Controls):
     """One trial ESDIRK step of size dt; returns (code, x_new, rates at x_new, error norm,
-    rate evaluations). One Jacobian evaluation."""
+    rate evaluations, shape Jacobian at the start). One Jacobian evaluation."""
     K = Stages()
     K[0] = it.f
     hv0 = piece_value(f, p, it.t)
@@ -161,7 +166,7 @@ def attempt_step(it: Integrator, dt: f64, f: FieldTable, p: Piece, d: Design, ta
         g = tab.a[i, i]
         if g == f64(0.0):
             if not in_domain(base[0], base[1], d):
-                return LEFT_DOMAIN, it.x, it.f, f64(0.0), nf
+                return LEFT_DOMAIN, it.x, it.f, f64(0.0), nf, J0
             K[i] = shape_rate(base[0], base[1], hv * hv, d, ctl.order)
             nf = nf + 1
         else:
@@ -169,7 +174,7 @@ def attempt_step(it: Integrator, dt: f64, f: FieldTable, p: Piece, d: Design, ta
             code, rate, n_it = solve_stage(base, z0, dt * g, hv * hv, Ainv, d, ctl)
             nf = nf + n_it
             if code != OK:
-                return code, it.x, it.f, f64(0.0), nf
+                return code, it.x, it.f, f64(0.0), nf, J0
             K[i] = rate
     dx = wp.vec3d()
     err = wp.vec3d()
@@ -178,10 +183,10 @@ def attempt_step(it: Integrator, dt: f64, f: FieldTable, p: Piece, d: Design, ta
         err = err + tab.e[i] * K[i]
     xn = it.x + dt * dx
     if not in_domain(xn[0], xn[1], d):
-        return LEFT_DOMAIN, it.x, it.f, f64(0.0), nf
+        return LEFT_DOMAIN, it.x, it.f, f64(0.0), nf, J0
     hn = piece_value(f, p, it.t + dt)
     fn = shape_rate(xn[0], xn[1], hn * hn, d, ctl.order)
-    return OK, xn, fn, scaled_rms(dt * err, it.x, xn, ctl), nf + 1
+    return OK, xn, fn, scaled_rms(dt * err, it.x, xn, ctl), nf + 1, J0
 
 
 @wp.func
@@ -217,6 +222,26 @@ def reject_factor(en: f64, dt: f64, rej_dt: f64, rej_err: f64, tab: Tableau, ctl
 
 
 @wp.func
+def track_step(it: Integrator, J: wp.mat22d) -> Integrator:
+    """Bring the last accepted step into Y, given the shape Jacobian J at its end."""
+    if it.dtp > f64(0.0):
+        it.Y = step_sensitivity(it.dtp, it.Jp, J) * it.Y
+        it.dtp = f64(0.0)
+    return it
+
+
+@wp.func
+def tracked_monodromy(it: Integrator, f: FieldTable, d: Design, ctl: Controls) -> Integrator:
+    """Y complete at it.t: the last step enters with the Jacobian at it.t (one evaluation)."""
+    if it.dtp > f64(0.0):
+        hv = field_value(f, it.fi, it.t)
+        r, J = shape_rate_jacobian(it.x[0], it.x[1], hv * hv, d, ctl.order)
+        it.jac_evals = it.jac_evals + 1
+        it = track_step(it, J)
+    return it
+
+
+@wp.func
 def try_step(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, ctl: Controls) -> Integrator:
     """One try towards t_end (never past it, nor past the next kink): accepted, it moves
     the integrator on and proposes the next dt by PI control; rejected, it shrinks dt (and
@@ -240,13 +265,16 @@ def try_step(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau,
     fn = wp.vec3d()
     en = f64(0.0)
     nf = int(0)
+    J = wp.mat22d()
     if tab.kind == ROSENBROCK:
-        code, xn, fn, en, nf = rosenbrock_step(it, dt, f, p, d, tab, ctl)
+        code, xn, fn, en, nf, J = rosenbrock_step(it, dt, f, p, d, tab, ctl)
     else:
-        code, xn, fn, en, nf = attempt_step(it, dt, f, p, d, tab, ctl)
+        code, xn, fn, en, nf, J = attempt_step(it, dt, f, p, d, tab, ctl)
     it.steps = it.steps + 1
     it.rhs_evals = it.rhs_evals + nf
     it.jac_evals = it.jac_evals + 1
+    if it.track != 0:
+        it = track_step(it, J)  # J at it.t is the end of the last accepted step
     if code == OK and en <= f64(1.0):
         fac = accept_factor(en, it.err_prev, tab, ctl)
         it.err_prev = wp.max(en, f64(1.0e-4))
@@ -260,6 +288,9 @@ def try_step(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau,
         it.x = xn
         it.f = fn
         it.dt = wp.min(dt_next, ctl.dt_max)
+        if it.track != 0:
+            it.Jp = J
+            it.dtp = dt
     else:
         it.rejected = it.rejected + 1
         fac = f64(0.25)
@@ -336,6 +367,7 @@ def start(x: wp.vec3d, t: f64, f: FieldTable, fi: int, d: Design, ctl: Controls)
     it.f = shape_rate(x[0], x[1], hv * hv, d, ctl.order)
     it.rhs_evals = 1
     it.status = OK
+    it.Y = wp.identity(2, dtype=wp.float64)
     if not in_domain(x[0], x[1], d):
         it.status = LEFT_DOMAIN
     return it

@@ -35,7 +35,7 @@ class SteadyRun:
     headstart: wp.float64  # periods integrated before t = 0
     max_cycles: wp.int32
     cycle_tol: wp.float64
-    accelerate: wp.int32  # 1: extrapolate the period map (kernels/periodic.py)
+    accelerate: wp.int32  # 1: Newton on the period map (kernels/periodic.py)
     field_index: wp.array(dtype=wp.int32)  # per swimmer, into the field bank
 
 
@@ -50,8 +50,9 @@ class SteadyOut:
     steps: wp.array(dtype=wp.int32)
     rhs_evals: wp.array(dtype=wp.int32)
     jac_evals: wp.array(dtype=wp.int32)
-    accelerated: wp.array(dtype=wp.int32)  # 1: the period map was extrapolated
+    accelerated: wp.array(dtype=wp.int32)  # 1: a Newton step on the period map was taken
     refined: wp.array(dtype=wp.int32)  # times the tolerance was tightened tenfold (noisy period map)
+    multiplier: wp.array(dtype=wp.float64)  # spectral radius of the last cycle's monodromy (NaN: not tracked)
 
 
 @wp.struct

@@ -63,7 +63,7 @@ def test_chunks_carry_only_numpy_and_their_own_fields(batch):
     copy = pickle.loads(pickle.dumps(chunks[1]))
     a, b = engine.run_chunk(chunks[1]), engine.run_chunk(copy)
     assert set(a) == {"velocity", "displacement", "cycles", "final_t", "final_x", "status", "steps",
-                      "rhs_evals", "jac_evals", "accelerated", "refined"}
+                      "rhs_evals", "jac_evals", "accelerated", "refined", "multiplier"}
     for k in a:
         assert isinstance(a[k], np.ndarray)
         np.testing.assert_array_equal(a[k], b[k])

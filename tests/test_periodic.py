@@ -91,6 +91,32 @@ def test_results_do_not_depend_on_what_shares_the_launch():
         assert alone.refined[0] == together.refined[i]
 
 
+def test_multiplier_is_the_floquet_multiplier_of_the_orbit():
+    # the monodromy from the variational equations against central differences of the
+    # period map from the periodic state (one period of a tight simulation per column)
+    field = swarm.fields.Cosine(**PAPER_BOX_FIELD)
+    pop = population([SLOW[0], GHOST[0]])
+    r = swarm.steady_state(pop, field, tol=1e-9, cycle_tol=1e-9)
+    assert np.all(r.ok) and np.all(r.accelerated)
+    eps = 1e-5
+    for k in range(pop.size):
+        cols = []
+        for move in ((0, -1.0), (2, 1.0)):  # x12 up (x1 down), x23 up (x3 up)
+            ends = []
+            for sign in (1.0, -1.0):
+                x0 = r.final_x[k].copy()
+                x0[move[0]] += sign * eps * move[1]
+                tr = swarm.simulate(pop[[k]], field, r.final_t[k], r.final_t[k] + field.period, samples=2, x0=x0,
+                                    tol=1e-11)
+                ends.append(np.diff(tr.final_x[0]))
+            cols.append((ends[0] - ends[1]) / (2 * eps))
+        rho = np.max(np.abs(np.linalg.eigvals(np.array(cols).T)))
+        assert 0.3 < rho < 1.0
+        assert r.multiplier[k] == pytest.approx(rho, rel=1e-4)
+    plain = swarm.steady_state(pop, field, accelerate=False)
+    assert np.all(np.isnan(plain.multiplier))
+
+
 def test_setting_switches_it():
     assert swarm.Settings().accelerate is True
     assert swarm.Settings(accelerate=False).with_(accelerate=True).accelerate is True

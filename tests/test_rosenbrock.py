@@ -81,8 +81,11 @@ def test_fene_guard_rejects_steps_and_keeps_statuses(triangle_optimum, triangle_
 def test_evaluation_counters(triangle_optimum, triangle_field):
     rb = swarm.steady_state(triangle_optimum, triangle_field, method="rodas5p")
     ek = swarm.steady_state(triangle_optimum, triangle_field, method="kvaerno5")
-    # Rosenbrock: one Jacobian and one rate evaluation per stage per step (plus the start)
-    assert rb.jac_evals[0] == rb.steps[0]
+    # Rosenbrock: one Jacobian and one rate evaluation per stage per step (plus the start);
+    # the accelerated steady state evaluates one more Jacobian per cycle (its monodromy)
+    assert rb.jac_evals[0] == rb.steps[0] + rb.cycles[0]
+    plain = swarm.steady_state(triangle_optimum, triangle_field, method="rodas5p", accelerate=False)
+    assert plain.jac_evals[0] == plain.steps[0]
     assert rb.rhs_evals[0] <= RODAS5P.stages * rb.steps[0] + 1 + rb.cycles[0]
     # ESDIRK: Newton iterations make rate evaluations several per implicit stage
     assert ek.rhs_evals[0] > ek.steps[0] * (swarm.KVAERNO5.stages - 1)

@@ -117,9 +117,13 @@ class SteadyState(_Results):
     headstart (plain cycles, the last one verifying an accelerated result); status: Status
     codes; final_t, final_x: end of the last cycle (bead positions x1, x2, x3); steps:
     accepted and rejected steps taken; rhs_evals, jac_evals: evaluations of the rates and of
-    their Jacobian; accelerated: True where the period map was extrapolated to its fixed
-    point (Settings.accelerate); refined: how many times (0-2) the tolerance was tightened
-    tenfold because the period map was noisier than the cycle tolerance."""
+    their Jacobian; accelerated: True where a Newton step on the period map was taken
+    (Settings.accelerate); refined: how many times (0-2) the tolerance was tightened
+    tenfold because the period map was noisier than the cycle tolerance; multiplier: the
+    spectral radius of the monodromy matrix of the last cycle (the largest Floquet multiplier
+    of the periodic orbit, below 1 on a stable one; a perturbation of the shape shrinks by
+    this factor per cycle), from the variational equations integrated with an accelerated
+    steady state (NaN with accelerate = false)."""
 
     velocity: np.ndarray
     displacement: np.ndarray
@@ -132,6 +136,7 @@ class SteadyState(_Results):
     jac_evals: np.ndarray
     accelerated: np.ndarray
     refined: np.ndarray
+    multiplier: np.ndarray
     period: float | np.ndarray  # per swimmer when fields differ
     units: Units = dc_field(default=DEFAULT_UNITS)
 
@@ -180,8 +185,9 @@ def steady_state(population: Population, field, settings: Settings | None = None
     1 tau (far below the swimmer's relaxation times) is checked over the smallest whole number
     of periods lasting 1 tau instead, so a fast or nearly constant field is not declared
     periodic before the swimmer has relaxed; displacement stays per field period. With settings.accelerate
-    (default) a slowly converging swimmer's period map is extrapolated to its fixed point
-    (kernels/periodic.py), verified by one more plain cycle. How it is integrated is
+    (default) a slowly converging swimmer takes Newton steps on its period map once its
+    iterates are in the linear regime of the orbit (kernels/periodic.py), each result
+    verified by one more plain cycle. How it is integrated is
     `settings` (swarm.Settings); keyword overrides change single settings, e.g. tol=1e-8
     (absolute local error tolerance), order=4 (hydrodynamic order), max_cycles=50.
 

@@ -145,6 +145,7 @@ def output_shapes(chunk: Chunk) -> dict:
     if chunk.kind == "steady":
         return {"velocity": (np.float64, (m,)), "displacement": (np.float64, (m,)), "cycles": (np.int32, (m,)),
                 "final_t": (np.float64, (m,)), "accelerated": (np.int32, (m,)), "refined": (np.int32, (m,)),
+                "multiplier": (np.float64, (m,)),
                 **common}
     return {"x": (np.float64, (chunk.params["sample_t"].size, m, 3)), **common}
 
