@@ -100,6 +100,18 @@ def test_tiny_run_structure(tiny):
     json.dumps(tiny, allow_nan=False)  # plain JSON, no numpy types
 
 
+def test_tiny_run_compares_at_equal_accuracy(tiny):
+    eq, tol = tiny["equal_accuracy"], tiny["config"]["tol"]
+    tried = [t["tol"] for t in eq["tried"]]
+    assert tried[0] == tol and tried == sorted(tried) and eq["tol"] in tried
+    if eq["tol"] > tol:  # a looser tolerance is used only where it is as accurate as LSODA
+        assert eq["engine_max_error"] <= eq["lsoda_max_error"]
+    chosen = tried.index(eq["tol"])
+    assert all(t["max_error"] <= eq["lsoda_max_error"] and t["all_ok"] for t in eq["tried"][1:chosen + 1])
+    assert eq["engine"]["swimmers"] == 24 and sum(eq["engine"]["status"].values()) == 24
+    assert eq["speedup_per_swimmer"] == pytest.approx(tiny["lsoda"]["per_swimmer_s"] / eq["engine"]["per_swimmer_s"])
+
+
 def test_tiny_run_velocities_agree(tiny):
     ag = tiny["agreement"]
     assert ag["compared"] == 4 and ag["status_mismatches"] == 0
@@ -110,7 +122,7 @@ def test_tiny_run_velocities_agree(tiny):
 def test_tiny_run_table(tiny):
     text = format_report(tiny)
     for needle in ("engine, all cores", "engine, one core", "LSODA, Python loop", "speedup per swimmer",
-                   "max |v_engine - v_LSODA|", "scaling with N", "excluded"):
+                   "max |v_engine - v_LSODA|", "scaling with N", "excluded", "at equal accuracy"):
         assert needle in text
     _plain_wording(text)
 
@@ -170,7 +182,7 @@ def test_device_table_on_the_cpu(device_cpu):
         assert r["swimmer_cycles_per_s"] == pytest.approx(r["swimmer_cycles"] / r["seconds"])
         assert r["steps_per_cycle"] > 10 and sum(r["status"].values()) == r["swimmers"]
         assert r["bytes_per_swimmer"] is None  # n/a on the CPU
-        assert r["tracked_peak_bytes"] > 0  # Warp's tracker saw the run's arrays
+        assert not r["tracked_peak_bytes"]  # on the CPU Warp's arrays reference numpy memory: nothing allocated
     s = rep["side_by_side"]
     # the other run is the CPU on one thread: results never depend on the thread count
     assert s["swimmers"] == 12 and s["other"].startswith("cpu, 1 thread")

@@ -9,8 +9,8 @@ and the same swimmers on a second run side by side.
    swimmer-cycles per second, steps per cycle, and the device memory Warp allocated
    during the run (peak of Warp's allocation tracker, and on CUDA the rise of the
    memory pool's high-water mark), per swimmer. On the CPU the per-swimmer memory is
-   reported as n/a: CPU runs are sharded, so their peak follows the shards in flight,
-   not the population.
+   reported as n/a: CPU launches read and write numpy arrays in place (Warp allocates
+   nothing), and their memory follows the shards in flight, not the population.
 4. Side by side on the first ``compare`` swimmers: on CUDA the same swimmers on the CPU
    (all cores); on the CPU the same swimmers on one thread (a run that shares no launch
    with the first). Largest velocity difference over the swimmers both runs call ok,

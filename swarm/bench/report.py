@@ -49,6 +49,12 @@ def format_report(rep: dict) -> str:
             ["LSODA, Python loop", str(ls["swimmers"]), "1", f"{ls['seconds']:.3f}", _ms(ls["per_swimmer_s"]),
              f"{ls['swimmer_cycles_per_s']:.4g}", f"{ls['mean_cycles'] + c['headstart']:.2f}",
              f"{ls['cores_used']:.2f}", _status(ls["status"])]]
+    eq = rep.get("equal_accuracy")
+    if eq is not None:
+        e = eq["engine"]
+        rows.insert(2, [f"engine, tol {eq['tol']:g}", str(e["swimmers"]), str(e["threads"]), f"{e['seconds']:.3f}",
+                        _ms(e["per_swimmer_s"]), f"{e['swimmer_cycles_per_s']:.4g}",
+                        f"{e['mean_cycles'] + c['headstart']:.2f}", f"{e['cores_used']:.2f}", _status(e["status"])])
     lines += _table(["run", "swimmers", "threads", "wall s", "ms/swimmer", "swimmer-cycles/s", "cycles/swimmer",
                      "cores used", "status"], rows)
     lines += [
@@ -66,6 +72,13 @@ def format_report(rep: dict) -> str:
         f"{ag['status_mismatches']} status mismatches, same cycle count on {ag['same_cycles']}",
         f"error against a tight reference (engine at tol x {ag['reference_tol_factor']:g}): engine "
         f"{ag['engine_max_error']:.2e}, LSODA {ag['lsoda_max_error']:.2e} (max over the subset)",
+    ]
+    if eq is not None:
+        lines.append(
+            f"at equal accuracy: the engine at tol {eq['tol']:g} (error {eq['engine_max_error']:.2e}, LSODA "
+            f"{eq['lsoda_max_error']:.2e}; tried " + ", ".join(f"{t['tol']:g}: {t['max_error']:.1e}" for t in eq["tried"])
+            + f"): {eq['speedup_per_swimmer']:.1f}x per swimmer on all cores ({eq['engine']['threads']} threads)")
+    lines += [
         "",
         f"scaling with N (engine, {eng['threads']} threads):",
     ]

@@ -16,6 +16,12 @@
    headstart + cycles integrated after it), the largest velocity difference between the
    engine and LSODA on the subset, and, for scale, both errors against a tight reference
    (the engine at ``tol * 1e-4``).
+6. At equal accuracy: before the timings, LSODA's largest velocity error on the subset
+   against the tight reference is measured, and the engine's at tol times each of
+   EQUAL_ACCURACY_FACTORS in turn; the loosest of them up to the first whose error exceeds
+   LSODA's (all swimmers ok) is timed on all cores in the interleaved runs of 3, so the
+   engine and LSODA are compared at the same measured accuracy as well as at the same
+   tolerance setting.
 
 `run_benchmark` returns the whole report as a plain dict (JSON-ready); `format_report`
 renders it as the table that `swarm bench` prints.
@@ -45,6 +51,8 @@ AGREEMENT_TOL = 1e-4  # engine and LSODA agree when their velocities differ by l
 #: the paper's design box: l1, l2 in [5, 50], c1, c2 in [1, 20], lmax = l - 4
 BOX = {"l1": (5.0, 50.0), "l2": (5.0, 50.0), "c1": (1.0, 20.0), "c2": (1.0, 20.0)}
 REFERENCE_FACTOR = 1e-4  # the tight reference runs at tol * REFERENCE_FACTOR
+#: engine tolerances tried for the comparison at equal accuracy: tol times these factors
+EQUAL_ACCURACY_FACTORS = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
 
 
 def make_population(n: int, spread: float = 0.02, seed: int = 0) -> Population:
@@ -188,15 +196,26 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     baseline.steady_state(pop[:1], field, **opts)
     report["warmup_s"] = float(time.perf_counter() - start)
 
+    # the tolerance at which the engine is as accurate as LSODA, measured on the subset
+    sub = pop[:subset]
+    log(f"accuracy: tight reference (engine at tol {tol * REFERENCE_FACTOR:g}), LSODA and the engine at looser "
+        f"tolerances on the {subset} swimmers")
+    ref = steady_state(sub, field, threads=threads_all, progress=False,
+                       **{**opts, "tol": tol * REFERENCE_FACTOR, "max_cycles": max(max_cycles, 50)})
+    report["equal_accuracy"] = equal = _equal_accuracy(sub, field, ref, threads_all, opts)
+
     # the headline comparison, interleaved run by run so that a burst of load on a shared
     # machine hits the engine (all cores, one core) and LSODA alike; best of `repeat` each
     best = {"all": (np.inf, np.nan, None), "one": (np.inf, np.nan, None), "lsoda": (np.inf, np.nan, None)}
-    sub = pop[:subset]
     runs = {"all": lambda: steady_state(pop[:n], field, threads=threads_all, progress=False, **opts),
             "one": lambda: steady_state(pop[:n], field, threads=1, progress=False, **opts),
-            "lsoda": lambda: baseline.steady_state(sub, field, **opts)}
+            "lsoda": lambda: baseline.steady_state(sub, field, **opts),
+            "equal": lambda: steady_state(pop[:n], field, threads=threads_all, progress=False,
+                                          **{**opts, "tol": equal["tol"]})}
     what = {"all": f"engine, {n} swimmers, {threads_all} thread(s)", "one": f"engine, {n} swimmers, 1 thread",
-            "lsoda": f"LSODA baseline, {subset} swimmers in a Python loop"}
+            "lsoda": f"LSODA baseline, {subset} swimmers in a Python loop",
+            "equal": f"engine at tol {equal['tol']:g} (as accurate as LSODA), {n} swimmers, {threads_all} thread(s)"}
+    best["equal"] = (np.inf, np.nan, None)
     for rep in range(repeat):
         for key, fn in runs.items():
             log(f"{what[key]}, run {rep + 1} of {repeat}")
@@ -212,6 +231,9 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     row.update(mean_nfev=float(np.mean(b.nfev)), swimmer_s_min=float(np.min(b.seconds)),
                swimmer_s_median=float(np.median(b.seconds)), swimmer_s_max=float(np.max(b.seconds)))
     report["lsoda"] = row
+    we, ce, re_ = best["equal"]
+    equal["engine"] = _engine_row(n, threads_all, we, ce, re_, headstart)
+    equal["speedup_per_swimmer"] = float(row["per_swimmer_s"] / equal["engine"]["per_swimmer_s"])
 
     scaling = []
     for m in sizes:
@@ -224,9 +246,6 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
         log(f"  {wall:.3f} s, {1e3 * wall / m:.4f} ms per swimmer")
     report["scaling"] = scaling
 
-    log(f"tight reference: engine at tol {tol * REFERENCE_FACTOR:g} on the {subset} swimmers")
-    ref = steady_state(sub, field, threads=threads_all, progress=False,
-                       **{**opts, "tol": tol * REFERENCE_FACTOR, "max_cycles": max(max_cycles, 50)})
     e_vel, e_status, e_cycles = main_res.velocity[:subset], main_res.status[:subset], main_res.cycles[:subset]
     agree = _agreement(e_vel, e_status, b, ref)
     agree["same_cycles"] = int(np.sum(e_cycles == b.cycles))
@@ -239,6 +258,33 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
         "swimmer_cycles_per_s": float(eng["swimmer_cycles_per_s"] / ls["swimmer_cycles_per_s"])}
     report["machine"]["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
     return report
+
+
+def _max_error(velocity, ok, ref) -> float:
+    both = np.asarray(ok) & (ref.status == Status.OK)
+    return float(np.max(np.abs(np.asarray(velocity) - ref.velocity)[both], initial=0.0))
+
+
+def _equal_accuracy(sub, field, ref, threads, opts) -> dict:
+    """The loosest engine tolerance (tol times EQUAL_ACCURACY_FACTORS, in order, up to the
+    first that fails) whose largest velocity error on `sub` is at most LSODA's, every swimmer
+    ok; both errors against `ref`."""
+    b = baseline.steady_state(sub, field, **opts)
+    lsoda_error = _max_error(b.velocity, [s == "ok" for s in b.status], ref)
+    tried, chosen = [], None
+    for factor in EQUAL_ACCURACY_FACTORS:
+        tol = opts["tol"] * factor
+        r = steady_state(sub, field, threads=threads, progress=False, **{**opts, "tol": tol})
+        err = _max_error(r.velocity, r.status == Status.OK, ref)
+        ok = bool(np.all(r.status == Status.OK)) and err <= lsoda_error
+        tried.append({"tol": float(tol), "max_error": err, "all_ok": bool(np.all(r.status == Status.OK))})
+        if not ok:
+            break
+        chosen = tried[-1]
+    if chosen is None:  # even the requested tolerance is less accurate than LSODA: compare there
+        chosen = tried[0]
+    return {"tol": chosen["tol"], "engine_max_error": chosen["max_error"], "lsoda_max_error": lsoda_error,
+            "tried": tried}
 
 
 def _label_counts(labels) -> dict[str, int]:

@@ -102,9 +102,10 @@ class Settings:
     newton: the stage root finder; order: hydrodynamic order of the mobility (0, 1, 3, 4, 6);
     headstart: periods integrated before t = 0 in a steady state; max_cycles, cycle_tol:
     a steady state is periodic when (x12, x23) change by less than cycle_tol (default: the
-    controller's atol) over one period, within max_cycles periods; accelerate: extrapolate a
-    slowly converging period map to its fixed point (accepted only when stable and verified
-    by a plain cycle; False: plain cycle iteration only); device: 'cpu', 'cuda',
+    controller's atol) over one period, within max_cycles periods; accelerate: Newton steps
+    on the period map, with its monodromy from the variational equations, once a slowly
+    converging swimmer's iterates are in the linear regime of a stable orbit (each result
+    verified by a plain cycle; False: plain cycle iteration only); device: 'cpu', 'cuda',
     'cuda:N' or 'auto' (None: $SWARM_DEVICE or cpu); threads: CPU threads (None: all cores)."""
 
     method: ButcherTableau | RosenbrockTableau = RODAS5P
