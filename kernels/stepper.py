@@ -35,6 +35,8 @@ LEFT_DOMAIN = wp.constant(4)
 NOT_PERIODIC = wp.constant(5)
 NONFINITE = wp.constant(6)
 
+FAC_LAYER = wp.constant(wp.float64(0.01))  # step-size cut on a second rejection whose error did not fall
+
 # method kinds (Tableau.kind)
 ESDIRK = wp.constant(0)
 ROSENBROCK = wp.constant(1)
@@ -212,12 +214,16 @@ def accept_factor(en: f64, err_prev: f64, tab: Tableau, ctl: Controls) -> f64:
 def reject_factor(en: f64, dt: f64, rej_dt: f64, rej_err: f64, tab: Tableau, ctl: Controls) -> f64:
     """Step-size factor after an error rejection. On a second rejection at the same time
     the error's observed order in dt, from the two tries, replaces the method's order, so a
-    fast transient where the error falls slowly with dt costs two or three tries, not ten."""
+    fast transient where the error falls slowly with dt costs two or three tries, not ten;
+    an error that did not fall at all (a boundary layer far shorter than the tries, such as
+    the fast relaxation that follows a kink of the field) cuts dt a hundredfold."""
     q = f64(1.0) / tab.exponent
     lo = ctl.fac_min
-    if rej_dt > dt and rej_err > en:
+    if rej_dt > dt:
+        lo = FAC_LAYER
+        if en >= rej_err:
+            return FAC_LAYER
         q = wp.clamp(wp.log(rej_err / en) / wp.log(rej_dt / dt), f64(0.2), q)
-        lo = f64(0.01)
     return wp.clamp(ctl.safety * wp.pow(en, -f64(1.0) / q), lo, f64(0.9))
 
 
