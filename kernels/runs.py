@@ -113,6 +113,7 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
         # of the shape alone (no memory of the last cycle's step sequence)
         it.dt = dt_cycle
         it.err_prev = e_cycle
+        it.dt_acc = f64(0.0)
         it.rej_dt = f64(0.0)
         it.Y = wp.identity(2, dtype=wp.float64)
         it.dtp = f64(0.0)

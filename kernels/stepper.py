@@ -83,6 +83,7 @@ class Integrator:
     f: wp.vec3d  # rates at x (first stage of the next step)
     fi: wp.int32  # index of this swimmer's field in the field bank
     err_prev: wp.float64  # error norm of the last accepted step (PI control)
+    dt_acc: wp.float64  # its size when it was a full (not a landing) step, else 0 (predictive control)
     rej_dt: wp.float64  # size and error of the last rejected try at this t (0: none)
     rej_err: wp.float64
     steps: wp.int32
@@ -200,13 +201,18 @@ def write_sample(samples: Samples, k: int, sw: int, x: wp.vec3d):
 
 
 @wp.func
-def accept_factor(en: f64, err_prev: f64, tab: Tableau, ctl: Controls) -> f64:
-    """PI step-size factor after an accepted step (integral only on the first step)."""
+def accept_factor(en: f64, err_prev: f64, dt: f64, dt_acc: f64, tab: Tableau, ctl: Controls) -> f64:
+    """Step-size factor after an accepted step: PI control (integral only on the first
+    step), and after two full steps in a row at most the predictive factor of Gustafsson
+    (safety (dt / dt_acc) (err_prev / en^2)^(1/k)), which extrapolates a growing error:
+    where the dynamics speed up step by step (a collapse) it shrinks dt before a rejection."""
     if en <= f64(0.0):
         return ctl.fac_max
     fac = ctl.safety * wp.pow(en, -ctl.beta1 * tab.exponent)
     if err_prev > f64(0.0):
         fac = fac * wp.pow(err_prev, ctl.beta2 * tab.exponent)
+        if dt_acc > f64(0.0):
+            fac = wp.min(fac, ctl.safety * (dt / dt_acc) * wp.pow(err_prev / (en * en), tab.exponent))
     return wp.clamp(fac, ctl.fac_min, ctl.fac_max)
 
 
@@ -282,8 +288,11 @@ def try_step(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau,
     if it.track != 0:
         it = track_step(it, J)  # J at it.t is the end of the last accepted step
     if code == OK and en <= f64(1.0):
-        fac = accept_factor(en, it.err_prev, tab, ctl)
+        fac = accept_factor(en, it.err_prev, dt, it.dt_acc, tab, ctl)
         it.err_prev = wp.max(en, f64(1.0e-4))
+        it.dt_acc = dt
+        if land:
+            it.dt_acc = f64(0.0)
         it.rej_dt = f64(0.0)
         dt_next = dt * fac
         if land and fac >= f64(1.0):  # a step cut short to land keeps the proposed dt

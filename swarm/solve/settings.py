@@ -46,9 +46,12 @@ class PIController:
 
     atol/rtol: local error tolerance on (x12, x23, x2) in an RMS norm (the paper: 1e-6, 0).
     After an accepted step dt *= clip(safety * err^(-beta1/k) * err_prev^(beta2/k), fac_min,
-    fac_max), k = q + 1 with q the embedded order; after a rejection dt *= safety * err^(-1/k)
-    (on a second rejection at the same time, with the error's observed order in dt instead
-    of q). dt0 is the first step, dt_min the smallest step before a swimmer is given up
+    fac_max), k = q + 1 with q the embedded order, and after two full steps in a row at most
+    Gustafsson's predictive factor safety * (dt / dt_prev) * (err_prev / err^2)^(1/k) (a
+    growing error, as in a collapse, shrinks dt before it causes a rejection); after a
+    rejection dt *= safety * err^(-1/k) (on a second rejection at the same time, with the
+    error's observed order in dt instead of q, and a hundredfold cut where the error did not
+    fall: a boundary layer after a kink of the field). dt0 is the first step, dt_min the smallest step before a swimmer is given up
     (status step underflow), dt_max the largest, max_steps the step budget per swimmer."""
 
     atol: float = 1e-6
