@@ -122,21 +122,18 @@ def acceleration(n: int, repeat: int) -> dict:
     ref = swarm.steady_state(pop, field, tol=1e-9, cycle_tol=1e-8, max_cycles=5000, accelerate=False)
     default = swarm.Settings()
     plain20 = swarm.steady_state(pop, field, accelerate=False, max_cycles=20)
-    # plain iteration with the cycle limit raised until every swimmer is periodic
-    mc = 20
-    while True:
-        plain = swarm.steady_state(pop, field, accelerate=False, max_cycles=mc)
-        if np.all(plain.status != swarm.Status.NOT_PERIODIC) or mc >= 100_000:
-            break
-        mc *= 2
-    log(f"plain iteration needs max_cycles = {mc}; timing ...")
+    mc = raised_cycles(pop, field)  # plain iteration with the cycle limit raised until every swimmer is periodic
     previous = swarm.Settings(method="kvaerno5", accelerate=False, max_cycles=20)  # the default before
+    mc_previous = raised_cycles(pop, field, method="kvaerno5")
+    log(f"plain iteration needs max_cycles = {mc} (rodas5p), {mc_previous} (kvaerno5); timing ...")
     t, r = timed({"accelerated": lambda: swarm.steady_state(pop, field),
                   "plain": lambda: swarm.steady_state(pop, field, accelerate=False, max_cycles=mc),
-                  "previous": lambda: swarm.steady_state(pop, field, previous)}, repeat)
+                  "previous": lambda: swarm.steady_state(pop, field, previous),
+                  "previous_raised": lambda: swarm.steady_state(pop, field, previous.with_(max_cycles=mc_previous))},
+                 repeat)
     rows = {}
     for name, res in (("accelerated", r["accelerated"]), ("plain", r["plain"]), ("plain20", plain20),
-                      ("previous", r["previous"])):
+                      ("previous", r["previous"]), ("previous_raised", r["previous_raised"])):
         ok = res.ok & ref.ok
         err = np.abs(res.velocity - ref.velocity)[ok]
         rows[name] = {"statuses": res.status_counts(), "cycles_mean": float(res.cycles.mean()),
@@ -146,9 +143,32 @@ def acceleration(n: int, repeat: int) -> dict:
                       "refined": int((getattr(res, "refined", np.zeros(1)) > 0).sum()),
                       "cpu_seconds": CPU.get(name)}
     return {"n": n, "method": default.method.name, "tol": default.atol, "max_cycles_default": default.max_cycles,
-            "plain_max_cycles": mc, "reference_statuses": ref.status_counts(), "rows": rows,
-            "speedup": t["plain"] / t["accelerated"], "speedup_vs_previous": t["previous"] / t["accelerated"],
-            "cpu_speedup": CPU["plain"] / CPU["accelerated"], "cpu_speedup_vs_previous": CPU["previous"] / CPU["accelerated"]}
+            "bound": {k: cycle_bound(r["plain"], k, default.headstart) for k in (1, 2, 3)},
+            "plain_max_cycles": mc, "previous_max_cycles": mc_previous, "reference_statuses": ref.status_counts(),
+            "rows": rows, "speedup": t["plain"] / t["accelerated"], "speedup_vs_previous": t["previous"] / t["accelerated"],
+            "speedup_vs_previous_raised": t["previous_raised"] / t["accelerated"],
+            "cpu_speedup": CPU["plain"] / CPU["accelerated"], "cpu_speedup_vs_previous": CPU["previous"] / CPU["accelerated"],
+            "cpu_speedup_vs_previous_raised": CPU["previous_raised"] / CPU["accelerated"]}
+
+
+def cycle_bound(plain, k: int, headstart: float) -> float:
+    """The largest step-count gain over `plain` any acceleration of the same method could
+    have if every swimmer that plain iteration needs more than k cycles for took k (at its own
+    steps per cycle), the others unchanged: the swimmers periodic within a few cycles bound it."""
+    steps, cycles = plain.steps.astype(float), plain.cycles
+    slow = cycles > k
+    best = steps[~slow].sum() + (steps[slow] / (cycles[slow] + headstart) * (k + headstart)).sum()
+    return float(steps.sum() / best)
+
+
+def raised_cycles(pop, field, **kw) -> int:
+    """The cycle limit, doubled from 20, at which plain iteration leaves no swimmer not periodic."""
+    mc = 20
+    while True:
+        res = swarm.steady_state(pop, field, accelerate=False, max_cycles=mc, **kw)
+        if np.all(res.status != swarm.Status.NOT_PERIODIC) or mc >= 100_000:
+            return mc
+        mc *= 2
 
 
 def methods(n: int, repeat: int) -> dict:
@@ -192,13 +212,18 @@ def print_acceleration(a: dict):
     print("|---|---|---:|---:|---:|---:|---:|")
     names = {"accelerated": f"accelerated (default, max_cycles {a['max_cycles_default']})",
              "plain": f"plain, max_cycles {a['plain_max_cycles']}", "plain20": "plain, max_cycles 20",
-             "previous": "previous default: kvaerno5, plain, max_cycles 20"}
+             "previous": "previous default: kvaerno5, plain, max_cycles 20",
+             "previous_raised": f"kvaerno5, plain, max_cycles {a['previous_max_cycles']}"}
     for k, r in a["rows"].items():
         s = f"{r['seconds']:.2f}" if r["seconds"] is not None else "-"
         print(f"| {names[k]} | {r['statuses']} | {r['cycles_mean']:.2f} / {r['cycles_max']} | {r['accelerated']} | "
               f"{r['refined']} | {r['max_err']:.1e} | {s} |")
     print(f"accelerated vs plain (all periodic): {a['speedup']:.2f}x wall, {a['cpu_speedup']:.2f}x CPU; "
-          f"vs the previous default: {a['speedup_vs_previous']:.2f}x wall, {a['cpu_speedup_vs_previous']:.2f}x CPU")
+          f"vs the previous default: {a['speedup_vs_previous']:.2f}x wall, {a['cpu_speedup_vs_previous']:.2f}x CPU; "
+          f"vs the previous default's plain iteration with the cycle limit raised until all are periodic: "
+          f"{a['speedup_vs_previous_raised']:.2f}x wall, {a['cpu_speedup_vs_previous_raised']:.2f}x CPU")
+    print("largest gain in steps over plain iteration of the same method if every slower swimmer took k cycles: "
+          + ", ".join(f"k = {k}: {v:.2f}x" for k, v in a["bound"].items()))
 
 
 def print_methods(m: dict):

@@ -103,13 +103,14 @@ def test_tiny_run_structure(tiny):
 def test_tiny_run_compares_at_equal_accuracy(tiny):
     eq, tol = tiny["equal_accuracy"], tiny["config"]["tol"]
     tried = [t["tol"] for t in eq["tried"]]
-    assert tried[0] == tol and tried == sorted(tried) and eq["tol"] in tried
-    if eq["tol"] > tol:  # a looser tolerance is used only where it is as accurate as LSODA
-        assert eq["engine_max_error"] <= eq["lsoda_max_error"]
-    chosen = tried.index(eq["tol"])
-    assert all(t["max_error"] <= eq["lsoda_max_error"] and t["all_ok"] for t in eq["tried"][1:chosen + 1])
-    assert eq["engine"]["swimmers"] == 24 and sum(eq["engine"]["status"].values()) == 24
-    assert eq["speedup_per_swimmer"] == pytest.approx(tiny["lsoda"]["per_swimmer_s"] / eq["engine"]["per_swimmer_s"])
+    assert tried[0] == tol and tried == sorted(tried, reverse=True) and eq["lsoda_tol"] in tried
+    chosen = tried.index(eq["lsoda_tol"])
+    # LSODA is tightened only until it is as accurate as the engine, and no further
+    assert all(not (t["all_ok"] and t["max_error"] <= eq["engine_max_error"]) for t in eq["tried"][:chosen])
+    if eq["reached"]:
+        assert eq["lsoda_max_error"] <= eq["engine_max_error"] and chosen == len(tried) - 1
+    assert eq["lsoda"]["swimmers"] == 4 and sum(eq["lsoda"]["status"].values()) == 4
+    assert eq["speedup_per_swimmer"] == pytest.approx(eq["lsoda"]["per_swimmer_s"] / tiny["engine"]["per_swimmer_s"])
 
 
 def test_tiny_run_velocities_agree(tiny):

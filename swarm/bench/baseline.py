@@ -152,9 +152,12 @@ class BaselineResult:
 
 
 def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
-                     max_cycles: int = 20, rtol: float = RTOL_MIN, method: str = "LSODA", counts: dict | None = None):
+                     max_cycles: int = 20, rtol: float = RTOL_MIN, method: str = "LSODA", counts: dict | None = None,
+                     cycle_tol: float | None = None):
     """Steady state of one swimmer with LSODA (or another ``solve_ivp`` method, e.g. "Radau"):
-    (velocity, displacement, cycles, status, nfev); ``counts`` (a dict) receives nfev, njev, steps."""
+    (velocity, displacement, cycles, status, nfev); ``counts`` (a dict) receives nfev, njev, steps.
+    ``cycle_tol``: the periodicity test (None: ``tol``, as in the engine)."""
+    cycle_tol = tol if cycle_tol is None else cycle_tol
     P = float(field.period)
     t0 = -headstart * P
     x = model.collapsed_state(float(field(t0)), **design)
@@ -186,7 +189,7 @@ def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int =
         n += 1
         d = y_new - y
         disp = d[2] + (d[1] - d[0]) / 3.0
-        periodic = max(abs(d[0]), abs(d[1])) < tol
+        periodic = max(abs(d[0]), abs(d[1])) < cycle_tol
         y = y_new
     if status == "ok" and not periodic:
         status = "not periodic"
@@ -194,10 +197,12 @@ def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int =
 
 
 def steady_state(population: Population, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
-                 max_cycles: int = 20, rtol: float = RTOL_MIN, progress=None, method: str = "LSODA") -> BaselineResult:
+                 max_cycles: int = 20, rtol: float = RTOL_MIN, progress=None, method: str = "LSODA",
+                 cycle_tol: float | None = None) -> BaselineResult:
     """LSODA (or ``method``) steady state of every swimmer of ``population``, one after the other.
 
-    ``progress``: optional callable ``progress(i, n)`` called after each swimmer."""
+    ``progress``: optional callable ``progress(i, n)`` called after each swimmer; ``cycle_tol``:
+    the periodicity test (None: ``tol``)."""
     if field.period is None:
         raise ValueError(f"field: the baseline needs a periodic field, {field!r} has no period")
     n = population.size
@@ -211,7 +216,7 @@ def steady_state(population: Population, field: Field, tol: float = 1e-6, order:
             start = time.perf_counter()
             counts = {}
             v, d, c, s, fe = steady_state_one(model.design_of(population, i), field, tol, order, headstart,
-                                              max_cycles, rtol, method, counts)
+                                              max_cycles, rtol, method, counts, cycle_tol)
             out["seconds"][i] = time.perf_counter() - start
             out["velocity"][i], out["displacement"][i], cycles[i] = v, d, c
             nfev[i], njev[i], steps[i] = counts["nfev"], counts["njev"], counts["steps"]

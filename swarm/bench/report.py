@@ -51,10 +51,10 @@ def format_report(rep: dict) -> str:
              f"{ls['cores_used']:.2f}", _status(ls["status"])]]
     eq = rep.get("equal_accuracy")
     if eq is not None:
-        e = eq["engine"]
-        rows.insert(2, [f"engine, tol {eq['tol']:g}", str(e["swimmers"]), str(e["threads"]), f"{e['seconds']:.3f}",
-                        _ms(e["per_swimmer_s"]), f"{e['swimmer_cycles_per_s']:.4g}",
-                        f"{e['mean_cycles'] + c['headstart']:.2f}", f"{e['cores_used']:.2f}", _status(e["status"])])
+        e = eq["lsoda"]
+        rows.append([f"LSODA, tol {eq['lsoda_tol']:g}", str(e["swimmers"]), "1", f"{e['seconds']:.3f}",
+                     _ms(e["per_swimmer_s"]), f"{e['swimmer_cycles_per_s']:.4g}",
+                     f"{e['mean_cycles'] + c['headstart']:.2f}", f"{e['cores_used']:.2f}", _status(e["status"])])
     lines += _table(["run", "swimmers", "threads", "wall s", "ms/swimmer", "swimmer-cycles/s", "cycles/swimmer",
                      "cores used", "status"], rows)
     lines += [
@@ -75,17 +75,24 @@ def format_report(rep: dict) -> str:
     ]
     if eq is not None:
         lines.append(
-            f"at equal accuracy: the engine at tol {eq['tol']:g} (error {eq['engine_max_error']:.2e}, LSODA "
-            f"{eq['lsoda_max_error']:.2e}; tried " + ", ".join(f"{t['tol']:g}: {t['max_error']:.1e}" for t in eq["tried"])
-            + f"): {eq['speedup_per_swimmer']:.1f}x per swimmer on all cores ({eq['engine']['threads']} threads)")
+            f"at equal accuracy: LSODA at tol {eq['lsoda_tol']:g} (error {eq['lsoda_max_error']:.2e}, engine at tol "
+            f"{c['tol']:g} {eq['engine_max_error']:.2e}; LSODA tried "
+            + ", ".join(f"{t['tol']:g}: {t['max_error']:.1e}" for t in eq["tried"])
+            + ("" if eq["reached"] else "; never as accurate as the engine, compared at the tightest")
+            + f"): the engine is {eq['speedup_per_swimmer']:.1f}x faster per swimmer on all cores "
+              f"({eng['threads']} threads)")
     lines += [
         "",
         f"scaling with N (engine, {eng['threads']} threads):",
     ]
+    eq_ls = rep["equal_accuracy"]["lsoda"]["per_swimmer_s"] if eq is not None else None
     rows = [[str(r["swimmers"]), f"{r['seconds']:.3f}", _ms(r["per_swimmer_s"]), f"{r['swimmer_cycles_per_s']:.4g}",
-             f"{ls['per_swimmer_s'] / r['per_swimmer_s']:.1f}x", f"{r['cores_used']:.2f}", _status(r["status"])]
+             f"{ls['per_swimmer_s'] / r['per_swimmer_s']:.1f}x",
+             *([f"{eq_ls / r['per_swimmer_s']:.1f}x"] if eq is not None else []),
+             f"{r['cores_used']:.2f}", _status(r["status"])]
             for r in rep["scaling"]]
-    lines += _table(["N", "wall s", "ms/swimmer", "swimmer-cycles/s", "vs LSODA", "cores used", "status"], rows)
+    lines += _table(["N", "wall s", "ms/swimmer", "swimmer-cycles/s", "vs LSODA",
+                     *(["vs LSODA, equal accuracy"] if eq is not None else []), "cores used", "status"], rows)
     lines.append("cores used = process CPU time / wall time of the timed run; below the thread count, "
                  "other processes were taking the cores")
     return "\n".join(lines) + "\n"

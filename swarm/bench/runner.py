@@ -16,12 +16,12 @@
    headstart + cycles integrated after it), the largest velocity difference between the
    engine and LSODA on the subset, and, for scale, both errors against a tight reference
    (the engine at ``tol * 1e-4``).
-6. At equal accuracy: before the timings, LSODA's largest velocity error on the subset
-   against the tight reference is measured, and the engine's at tol times each of
-   EQUAL_ACCURACY_FACTORS in turn; the loosest of them up to the first whose error exceeds
-   LSODA's (all swimmers ok) is timed on all cores in the interleaved runs of 3, so the
-   engine and LSODA are compared at the same measured accuracy as well as at the same
-   tolerance setting.
+6. At equal accuracy: before the timings, the engine's largest velocity error on the
+   subset against the tight reference is measured, and LSODA's at tol times each of
+   EQUAL_ACCURACY_FACTORS in turn (the periodicity test stays at tol); the first, loosest,
+   at which LSODA is at least as accurate as the engine (all swimmers ok) is timed on the
+   subset in the interleaved runs of 3, so the engine and LSODA are compared at the same
+   measured accuracy as well as at the same tolerance setting.
 
 `run_benchmark` returns the whole report as a plain dict (JSON-ready); `format_report`
 renders it as the table that `swarm bench` prints.
@@ -51,8 +51,8 @@ AGREEMENT_TOL = 1e-4  # engine and LSODA agree when their velocities differ by l
 #: the paper's design box: l1, l2 in [5, 50], c1, c2 in [1, 20], lmax = l - 4
 BOX = {"l1": (5.0, 50.0), "l2": (5.0, 50.0), "c1": (1.0, 20.0), "c2": (1.0, 20.0)}
 REFERENCE_FACTOR = 1e-4  # the tight reference runs at tol * REFERENCE_FACTOR
-#: engine tolerances tried for the comparison at equal accuracy: tol times these factors
-EQUAL_ACCURACY_FACTORS = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0)
+#: LSODA tolerances tried for the comparison at equal accuracy: tol times these factors
+EQUAL_ACCURACY_FACTORS = (1.0, 0.5, 0.2, 0.1, 0.05, 0.02, 0.01)
 
 
 def make_population(n: int, spread: float = 0.02, seed: int = 0) -> Population:
@@ -198,8 +198,8 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
 
     # the tolerance at which the engine is as accurate as LSODA, measured on the subset
     sub = pop[:subset]
-    log(f"accuracy: tight reference (engine at tol {tol * REFERENCE_FACTOR:g}), LSODA and the engine at looser "
-        f"tolerances on the {subset} swimmers")
+    log(f"accuracy: tight reference (engine at tol {tol * REFERENCE_FACTOR:g}), the engine, and LSODA at "
+        f"tighter tolerances on the {subset} swimmers")
     ref = steady_state(sub, field, threads=threads_all, progress=False,
                        **{**opts, "tol": tol * REFERENCE_FACTOR, "max_cycles": max(max_cycles, 50)})
     report["equal_accuracy"] = equal = _equal_accuracy(sub, field, ref, threads_all, opts)
@@ -210,17 +210,16 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     runs = {"all": lambda: steady_state(pop[:n], field, threads=threads_all, progress=False, **opts),
             "one": lambda: steady_state(pop[:n], field, threads=1, progress=False, **opts),
             "lsoda": lambda: baseline.steady_state(sub, field, **opts),
-            "equal": lambda: steady_state(pop[:n], field, threads=threads_all, progress=False,
-                                          **{**opts, "tol": equal["tol"]})}
+            "equal": lambda: baseline.steady_state(sub, field, **{**opts, "tol": equal["lsoda_tol"]}, cycle_tol=tol)}
     what = {"all": f"engine, {n} swimmers, {threads_all} thread(s)", "one": f"engine, {n} swimmers, 1 thread",
             "lsoda": f"LSODA baseline, {subset} swimmers in a Python loop",
-            "equal": f"engine at tol {equal['tol']:g} (as accurate as LSODA), {n} swimmers, {threads_all} thread(s)"}
+            "equal": f"LSODA at tol {equal['lsoda_tol']:g} (as accurate as the engine), {subset} swimmers"}
     best["equal"] = (np.inf, np.nan, None)
     for rep in range(repeat):
         for key, fn in runs.items():
             log(f"{what[key]}, run {rep + 1} of {repeat}")
             wall, cpu, res = _timed(fn, 1)
-            log(f"  {wall:.3f} s, {1e3 * wall / (subset if key == 'lsoda' else n):.4f} ms per swimmer")
+            log(f"  {wall:.3f} s, {1e3 * wall / (subset if key in ('lsoda', 'equal') else n):.4f} ms per swimmer")
             if wall < best[key][0]:
                 best[key] = (wall, cpu, res)
     (secs, cpu, main_res), (secs1, cpu1, res1), (b_best, b_cpu, b) = best["all"], best["one"], best["lsoda"]
@@ -231,9 +230,9 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     row.update(mean_nfev=float(np.mean(b.nfev)), swimmer_s_min=float(np.min(b.seconds)),
                swimmer_s_median=float(np.median(b.seconds)), swimmer_s_max=float(np.max(b.seconds)))
     report["lsoda"] = row
-    we, ce, re_ = best["equal"]
-    equal["engine"] = _engine_row(n, threads_all, we, ce, re_, headstart)
-    equal["speedup_per_swimmer"] = float(row["per_swimmer_s"] / equal["engine"]["per_swimmer_s"])
+    we, ce, be = best["equal"]
+    equal["lsoda"] = _row(subset, 1, we, be.cycles, headstart, _label_counts(be.status), ce)
+    equal["speedup_per_swimmer"] = float(equal["lsoda"]["per_swimmer_s"] / report["engine"]["per_swimmer_s"])
 
     scaling = []
     for m in sizes:
@@ -266,25 +265,25 @@ def _max_error(velocity, ok, ref) -> float:
 
 
 def _equal_accuracy(sub, field, ref, threads, opts) -> dict:
-    """The loosest engine tolerance (tol times EQUAL_ACCURACY_FACTORS, in order, up to the
-    first that fails) whose largest velocity error on `sub` is at most LSODA's, every swimmer
-    ok; both errors against `ref`."""
-    b = baseline.steady_state(sub, field, **opts)
-    lsoda_error = _max_error(b.velocity, [s == "ok" for s in b.status], ref)
+    """The loosest LSODA tolerance (tol times EQUAL_ACCURACY_FACTORS, in order, cycle test
+    unchanged) whose largest velocity error on `sub` is at most the engine's at tol, every
+    swimmer ok; both errors against `ref`."""
+    e = steady_state(sub, field, threads=threads, progress=False, **opts)
+    engine_error = _max_error(e.velocity, e.status == Status.OK, ref)
     tried, chosen = [], None
     for factor in EQUAL_ACCURACY_FACTORS:
         tol = opts["tol"] * factor
-        r = steady_state(sub, field, threads=threads, progress=False, **{**opts, "tol": tol})
-        err = _max_error(r.velocity, r.status == Status.OK, ref)
-        ok = bool(np.all(r.status == Status.OK)) and err <= lsoda_error
-        tried.append({"tol": float(tol), "max_error": err, "all_ok": bool(np.all(r.status == Status.OK))})
-        if not ok:
+        b = baseline.steady_state(sub, field, **{**opts, "tol": tol}, cycle_tol=opts["tol"])
+        ok = [s == "ok" for s in b.status]
+        err = _max_error(b.velocity, ok, ref)
+        tried.append({"tol": float(tol), "max_error": err, "all_ok": bool(all(ok))})
+        if all(ok) and err <= engine_error:
+            chosen = tried[-1]
             break
-        chosen = tried[-1]
-    if chosen is None:  # even the requested tolerance is less accurate than LSODA: compare there
-        chosen = tried[0]
-    return {"tol": chosen["tol"], "engine_max_error": chosen["max_error"], "lsoda_max_error": lsoda_error,
-            "tried": tried}
+    reached = chosen is not None
+    chosen = chosen or tried[-1]  # LSODA never got as accurate: compare at the tightest tried
+    return {"lsoda_tol": chosen["tol"], "lsoda_max_error": chosen["max_error"], "engine_max_error": engine_error,
+            "reached": reached, "tried": tried}
 
 
 def _label_counts(labels) -> dict[str, int]:
