@@ -208,11 +208,13 @@ def accept_factor(en: f64, err_prev: f64, dt: f64, dt_acc: f64, tab: Tableau, ct
     where the dynamics speed up step by step (a collapse) it shrinks dt before a rejection."""
     if en <= f64(0.0):
         return ctl.fac_max
-    fac = ctl.safety * wp.pow(en, -ctl.beta1 * tab.exponent)
-    if err_prev > f64(0.0):
-        fac = fac * wp.pow(err_prev, ctl.beta2 * tab.exponent)
-        if dt_acc > f64(0.0):
-            fac = wp.min(fac, ctl.safety * (dt / dt_acc) * wp.pow(err_prev / (en * en), tab.exponent))
+    le = wp.log(en)
+    if err_prev <= f64(0.0):
+        return wp.clamp(ctl.safety * wp.exp(-ctl.beta1 * tab.exponent * le), ctl.fac_min, ctl.fac_max)
+    lp = wp.log(err_prev)
+    fac = ctl.safety * wp.exp(tab.exponent * (ctl.beta2 * lp - ctl.beta1 * le))
+    if dt_acc > f64(0.0):
+        fac = wp.min(fac, ctl.safety * (dt / dt_acc) * wp.exp(tab.exponent * (lp - f64(2.0) * le)))
     return wp.clamp(fac, ctl.fac_min, ctl.fac_max)
 
 
