@@ -27,8 +27,11 @@ def test_run_json_triangle_optimum(capsys, tmp_path):
     (s,) = out["swimmers"]
     assert s["group"] == "A" and s["status"] == "ok" and abs(s["velocity"] - 0.48274) < 1e-4
     assert set(s) >= {"index", "l1", "l2", "c1", "c2", "lmax1", "lmax2", "displacement", "cycles", "final_position"}
+    assert 0.0 <= s["multiplier"] < 1.0  # a stable periodic orbit
     table = (tmp_path / "paper-triangle-optimum.csv").read_text().splitlines()
     assert table[0].startswith("group,index,l1") and len(table) == 2
+    row = dict(zip(table[0].split(","), table[1].split(",")))
+    assert float(row["multiplier"]) == pytest.approx(s["multiplier"], rel=1e-4)
 
 
 def test_run_summary_and_simulate_mode(capsys):

@@ -43,6 +43,10 @@ def test_order_zero_does_not_swim(ds):
 
 def test_translation_changes_nothing_else(triangle_optimum, triangle_field):
     x0 = swarm.model.collapsed_state(1.0, **swarm.model.design_of(triangle_optimum, 0))
+    # on a grid of 2^-40 the shift by 123.25 is exact, so both runs start from the same shape
+    # (otherwise the roundoff of x2 - x1 perturbs it by 1e-14, and an accept / reject decision
+    # near the tolerance can turn on that)
+    x0 = np.round(np.asarray(x0) * 2.0**40) / 2.0**40
     a = swarm.simulate(triangle_optimum, triangle_field, 0.0, 2 * triangle_field.period, samples=101, x0=x0)
     b = swarm.simulate(triangle_optimum, triangle_field, 0.0, 2 * triangle_field.period, samples=101,
                        x0=x0 + 123.25)

@@ -62,7 +62,8 @@ class RunResult:
 
     def swimmer_rows(self):
         """One dict per swimmer in group order: group, index, design, status, (velocity,)
-        displacement, cycles, final position; what the JSON and the CSV table hold."""
+        displacement, cycles, (multiplier: the periodic orbit's largest Floquet multiplier,
+        None where it was not computed,) final position; what the JSON and the CSV table hold."""
         sc, pop = self.scenario, self.scenario.population
         labels, disp, pos, cyc = status_labels(self.status()), self.displacement(), self.final_position(), self.cycles()
         for g in sc.groups:
@@ -72,6 +73,9 @@ class RunResult:
                     s["velocity"] = float(self.steady.velocity[i])
                 s["displacement"] = float(disp[i])
                 s["cycles"] = int(cyc[i])
+                if self.steady is not None:
+                    m = float(self.steady.multiplier[i])
+                    s["multiplier"] = m if math.isfinite(m) else None
                 s["final_position"] = [float(v) for v in pos[i]]
                 yield s
 
@@ -208,13 +212,19 @@ def table_rows(result: RunResult):
     header = ["group", "index", *PARAMS, "status"]
     if result.steady is not None:
         header += ["velocity", "velocity_um_s"]
-    header += ["displacement", "displacement_um", "cycles", "x1", "x2", "x3"]
+    header += ["displacement", "displacement_um", "cycles"]
+    if result.steady is not None:
+        header += ["multiplier"]
+    header += ["x1", "x2", "x3"]
     rows = []
     for s in result.swimmer_rows():
         row = [s["group"], s["index"], *[s[k] for k in PARAMS], s["status"].replace(" ", "_")]
         if result.steady is not None:
             row += [s["velocity"], float(u.velocity_um_s(s["velocity"]))]
-        row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"], *s["final_position"]]
+        row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"]]
+        if result.steady is not None:
+            row += [math.nan if s["multiplier"] is None else s["multiplier"]]
+        row += [*s["final_position"]]
         rows.append(row)
     return header, rows
 
