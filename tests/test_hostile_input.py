@@ -129,8 +129,16 @@ def test_l1_below_lmin_speaks_of_l1_and_lmin():
 
 
 def test_constant_clipped_field_warns():
-    with pytest.warns(ConstantFieldWarning, match="constant"):
+    with pytest.warns(ConstantFieldWarning, match=r"constant.*inside the clip range \[0, 1\]"):
         Triangle(hi=1.02, lo=1.2, dbdt=0.59)
+    # the advice names what to change in each kind of field
+    from swarm.fields import Samples, Schedule
+    with pytest.warns(ConstantFieldWarning, match="choose hi and lo that differ by more than float64"):
+        Triangle(0.5 + 2e-15, 0.5, 0.59)
+    with pytest.warns(ConstantFieldWarning, match="choose turning points so that part of the cycle"):
+        Schedule([1.2, 1.5], dbdt=0.59)
+    with pytest.warns(ConstantFieldWarning, match="give samples h that change"):
+        Samples([0.0, 1.0], [0.5, 0.5])
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         Triangle(hi=1.02, lo=0.55, dbdt=0.59)  # the paper's field does not warn

@@ -25,7 +25,9 @@ class ConstantFieldWarning(UserWarning):
 MAX_TURNING_POINTS = 20_000_000  # in one schedule (each becomes up to two pieces of its table)
 
 
-def _warn_if_constant(field, h):
+def _warn_if_constant(field, h, advice: str):
+    """Warn (ConstantFieldWarning) when the field's values h are all equal; `advice` says
+    what to change, in the field's own keys."""
     h = np.asarray(h, float)
     if h.size and np.all(h == h[0]):
         import warnings
@@ -33,8 +35,17 @@ def _warn_if_constant(field, h):
         clip = getattr(field, "clip", None)
         how = f"clipped to [0, {clip:g}]" if clip is not None else "as given"
         warnings.warn(ConstantFieldWarning(
-            f"{field!r}: {how} it is constant (h = {h[0]:g}), so the swimmers will not move; "
-            "choose hi and lo so that part of the cycle lies inside the clip range"), stacklevel=3)
+            f"{field!r}: {how} it is constant (h = {h[0]:g}), so the swimmers will not move; {advice}"),
+            stacklevel=3)
+
+
+def _clip_advice(raw, clip, what: str) -> str:
+    """The advice for a constant polyline: its own values were equal (up to float64 over the
+    period), or the clip range cut every variation away."""
+    raw = np.asarray(raw, float)
+    if clip is not None and not np.any((raw > 0.0) & (raw < clip)):
+        return f"choose {what} so that part of the cycle lies inside the clip range [0, {clip:g}]"
+    return f"choose {what} that differ by more than float64 resolves over the period"
 
 
 def _finite(name: str, value) -> float:
@@ -144,9 +155,10 @@ class Triangle(Field):
             raise FieldError(f"clip: must be positive, got {self.clip!r}")
         P = 2 * abs(self.hi - self.lo) / self.dbdt
         t, h = np.array([0.0, P / 2, P]), np.array([self.hi, self.lo, self.hi])
+        raw = h
         if self.clip is not None:
             t, h = clip_polyline(t, h, 0.0, self.clip)
-        _warn_if_constant(self, h)
+        _warn_if_constant(self, h, _clip_advice(raw, self.clip, "hi and lo"))
         self.table = linear_table(t, h, period=P, shift=(self.phi0 % 1.0) * P)
 
     def params(self):
@@ -188,9 +200,10 @@ class Schedule(Field):
         self.duration = float(t[-1])
         keep = np.concatenate([[True], np.diff(t) > 0])  # a repeated point is a ramp of length 0
         t, h = t[keep], loop[keep]
+        raw = h
         if self.clip is not None:
             t, h = clip_polyline(t, h, 0.0, self.clip)
-        _warn_if_constant(self, h)
+        _warn_if_constant(self, h, _clip_advice(raw, self.clip, "turning points"))
         self.table = linear_table(t, h, period=self.duration if self.periodic else 0.0)
 
     @classmethod
@@ -255,7 +268,7 @@ class Samples(Field):
         if bad.size:
             raise FieldError(f"t[{bad[0] + 1}]: times must increase strictly ({t[bad[0] + 1]!r} after {t[bad[0]]!r})")
         self.t, self.h, self.periodic = t, h, bool(periodic)
-        _warn_if_constant(self, h)
+        _warn_if_constant(self, h, "give samples h that change")
         if self.periodic:
             if not np.isclose(h[0], h[-1], rtol=0, atol=1e-12):
                 raise FieldError(f"h[{h.size - 1}]: a periodic samples field must end where it starts ({h[-1]!r} != {h[0]!r})")
