@@ -7,7 +7,8 @@ every file is written to a unique temporary beside its target (`.NAME.PID-XXXX.t
 and the temporaries are renamed onto their targets together when the block ends, under a
 lock on the target folders, so two runs on the same outputs never mix their files; on an
 error or an interrupt every temporary (and every folder made for them) is removed and the
-old files stay as they were. Temporaries left by a killed run are removed by the next run
+old files stay as they were, and a rename that fails during the final commit puts back the
+files it had already replaced. Temporaries left by a killed run are removed by the next run
 on the same target.
 
 Writers need not know about the transaction: `atomic_path(path)` yields the transaction's
@@ -231,14 +232,34 @@ class Outputs:
 
     def commit(self):
         """Rename every temporary onto its target, with SIGINT/SIGTERM held back meanwhile
-        and the target folders locked against a concurrent commit."""
+        and the target folders locked against a concurrent commit. All or nothing: each old
+        file is kept under a hard link until every rename is done, and a rename that fails
+        puts the files already replaced back (a target that was new is removed again)."""
         ready = [(t, p) for p, t in self.targets.items() if t is not None]
         blocked = {signal.SIGINT, signal.SIGTERM}
         old = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
         try:
             with _locked({p.parent for _, p in ready}):
-                for tmp, p in ready:
-                    os.replace(tmp, p)
+                done = []  # (target, hard link to its old file or None)
+                try:
+                    for tmp, p in ready:
+                        keep = _keep_old(p)
+                        try:
+                            os.replace(tmp, p)
+                        except BaseException:
+                            _discard(keep)
+                            raise
+                        done.append((p, keep))
+                except BaseException:
+                    for p, keep in reversed(done):
+                        with contextlib.suppress(OSError):
+                            if keep is not None:
+                                os.replace(keep, p)
+                            else:
+                                os.unlink(p)
+                    raise
+                for _, keep in done:
+                    _discard(keep)
             self.committed = True
         finally:
             signal.pthread_sigmask(signal.SIG_SETMASK, old)
@@ -253,6 +274,26 @@ class Outputs:
             with contextlib.suppress(OSError):
                 d.rmdir()  # only if empty: a concurrent run may have put files there
         self._made.clear()
+
+
+def _keep_old(target: Path) -> Path | None:
+    """A hard link to the file at `target` under a temporary's name (None: no regular file
+    there, or the file system has no hard links)."""
+    if not target.is_file() or target.is_symlink():
+        return None
+    prefix, suffix = _temp_name(target)
+    link = target.parent / f"{prefix}{os.getpid()}-{secrets.token_hex(4)}{suffix}"
+    try:
+        os.link(target, link)
+    except OSError:
+        return None
+    return link
+
+
+def _discard(link: Path | None):
+    if link is not None:
+        with contextlib.suppress(OSError):
+            os.unlink(link)
 
 
 @contextlib.contextmanager
