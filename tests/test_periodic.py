@@ -124,3 +124,19 @@ def test_setting_switches_it():
         swarm.Settings(accelerate="yes")
     from swarm.scenario.sections import parse_solver
     assert parse_solver({"accelerate": False}).accelerate is False
+
+
+def test_a_random_sample_of_the_paper_box_matches_converged_plain_iteration():
+    # 300 designs of the paper's box (another seed than the benchmark's): Newton on the
+    # period map at the defaults, against plain iteration at tol 1e-9 run to cycle_tol 1e-8
+    rng = np.random.default_rng(11)
+    pop = swarm.Population(rng.uniform(5, 50, 300), rng.uniform(5, 50, 300), rng.uniform(1, 20, 300),
+                           rng.uniform(1, 20, 300))
+    field = swarm.fields.Cosine(**PAPER_BOX_FIELD)
+    acc = swarm.steady_state(pop, field)
+    ref = swarm.steady_state(pop, field, tol=1e-9, cycle_tol=1e-8, max_cycles=5000, accelerate=False)
+    assert np.all(acc.ok) and np.all(ref.ok)
+    assert np.max(np.abs(acc.velocity - ref.velocity)) < 1e-5
+    assert np.any(acc.accelerated) and np.all(acc.multiplier < 1.0)
+    # the same orbit, not only the same speed: the final shapes agree to the tolerances
+    np.testing.assert_allclose(np.diff(acc.final_x, axis=1), np.diff(ref.final_x, axis=1), atol=1e-4)
