@@ -9,13 +9,16 @@ which gives M_k = Y at the cycle's end, and a Newton step on x - Phi(x) = 0 from
 
     x_new = x_k + (I - M_k)^-1 r_k,   r_k = x_{k+1} - x_k.
 
-A first Newton step is taken only when the iterates are in the linear regime of the orbit
-they approach (so that no hysteresis branch is skipped): the change of the cycle is the
-one the previous cycle's monodromy predicts (r_k = M_{k-1} r_{k-1} within LINEAR_TOL), the
-monodromy did not drift between the two cycles, it contracts (all eigenvalues inside
-the unit circle: a stable orbit) and x_new lies in the FENE domain. Near an unstable orbit
-or a ghost the prediction fails or the spectral radius is not below 1, and plain cycles go
-on. After a step, the next cycle's own monodromy gives the next Newton step while the
+Y advances per accepted step by exp(dt (J0 + J1) / 2), J0 and J1 the Jacobians at the
+step's ends (the one at its end is the next step's own, so tracking costs one Jacobian
+per cycle and a 2 x 2 exponential per step). A first Newton step is taken only when the
+iterates are in the linear regime of the orbit they approach (so that no hysteresis
+branch is skipped): for LINEAR_CYCLES cycles in a row the change was the one the secant
+of the last two monodromies predicts (r_k = (M_{k-1} + M_k) / 2 r_{k-1} within
+LINEAR_TOL), M_k contracts (all eigenvalues inside the unit circle: a stable orbit),
+x_new lies in the FENE domain and each of x12, x23 moves by no more than a geometric
+series of its own changes could (TRUST). Near an unstable orbit or a ghost the prediction
+fails or the spectral radius is not below 1, and plain cycles go on. After a step, the next cycle's own monodromy gives the next Newton step while the
 changes shrink at least twofold; the kernel accepts a state only after a plain cycle from
 it changes the shape by less than the cycle tolerance.
 
@@ -34,14 +37,13 @@ from .model import Design, in_domain
 wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
-LINEAR_TOL = wp.constant(wp.float64(0.1))  # largest relative miss of the predicted change r_k = M_{k-1} r_{k-1}
+LINEAR_TOL = wp.constant(wp.float64(0.1))  # largest relative miss of the change the secant predicts (linear_regime)
 LINEAR_CYCLES = wp.constant(2)  # predicted changes in a row before a first Newton step
 TRUST = wp.constant(wp.float64(2.0))  # a step moves x12 (x23) by at most TRUST |its changes| / (1 - rho)
 RHO_MAX = wp.constant(wp.float64(0.9999))  # largest spectral radius of M for a Newton step
 NOISE_LEVEL = wp.constant(wp.float64(1.0e3))  # changes below this many cycle tolerances without a linear model: noise
 NOISE_CYCLES = wp.constant(2)  # that many cycles in a row before the tolerance is tightened
 NOISE_REFINEMENTS = wp.constant(2)
-SDIRK_GAMMA = wp.constant(wp.float64(0.29289321881345254))  # 1 - 1/sqrt(2)
 
 
 @wp.struct
