@@ -89,6 +89,31 @@ def test_every_batch_of_a_workflow_runs_on_the_cluster(dask2):
     assert dask2.submitted > before  # the batches did go to the workers
 
 
+def test_phase_diagram_parts_hold_cycle_events_not_samples(dask2, tmp_path):
+    """The sampled cycles of a phase diagram are reduced to their events on the workers:
+    the parts (and what travels back) are a few numbers per swimmer, and the diagram is the
+    local one."""
+    from swarm.analysis import phase
+    from swarm.cluster.executor import DaskExecutor
+    from swarm.cluster.parts import read_part
+    from swarm.engine import executing
+
+    ex = DaskExecutor(dask2.client, chunk=4, parts=PartStore(tmp_path / "pd.parts"))
+    with executing(ex):
+        pd = phase.phase_diagram(4, samples=501, progress=False)
+    local = phase.phase_diagram(4, samples=501, progress=False)
+    for k in pd.events:
+        np.testing.assert_array_equal(pd.events[k], local.events[k], err_msg=k)
+    np.testing.assert_array_equal(pd.regime, local.regime)
+    parts = [read_part(f) for f in sorted((tmp_path / "pd.parts").glob("*.parquet"))]
+    sampled = [r for r in parts if "t_collapse12" in r]
+    assert sampled and len(parts) > len(sampled)  # steady-state parts and sampled-cycle parts
+    for r in sampled:
+        assert "x" not in r
+        m = r["status"].shape[0]
+        assert all(a.shape[0] == m and a.size <= 3 * m for a in r.values())  # per swimmer, no sample axis
+
+
 def test_a_killed_worker_loses_nothing():
     rng = np.random.default_rng(8)
     n = 160

@@ -11,7 +11,7 @@ import numpy as np
 from ..fields import Field, Triangle
 from ..model import shape
 from ..population import Population
-from ..engine import simulate, steady_state
+from ..engine import simulate, simulate_reduced, steady_state
 from ..solve import Settings
 from ..status import Status
 
@@ -106,10 +106,17 @@ def cycle_events(cycles: Cycles) -> dict[str, np.ndarray]:
     Times are measured from the time of the field maximum, so along a single up-down
     field cycle separations come first. Returns t_ and h_ (field at the event) for
     separate12, separate23, collapse12, collapse23, and range12, range23 (max - min)."""
-    t, P = cycles.t, float(cycles.field.period)
-    t_top = t[int(np.argmax(cycles.h))]
+    return sampled_events(cycles.t, cycles.h, cycles.x, cycles.field.table, float(cycles.field.period))
+
+
+def sampled_events(t, h, x, table, P: float) -> dict[str, np.ndarray]:
+    """`cycle_events` of sampled bead positions x (T x N x 3) at times t with field values
+    h, `table` the field's piece table (evaluated at the event times) and P its period.
+    Every swimmer's events come from its own column alone."""
+    t_top = t[int(np.argmax(h))]
+    x12, x23 = shape(x)
     out = {}
-    for name, y in (("12", cycles.x12), ("23", cycles.x23)):
+    for name, y in (("12", x12), ("23", x23)):
         lo, hi = y.min(axis=0), y.max(axis=0)
         mid = 0.5 * (lo + hi)
         out["range" + name] = hi - lo
@@ -125,8 +132,46 @@ def cycle_events(cycles: Cycles) -> dict[str, np.ndarray]:
             te = t[kk - 1] + w * (t[kk] - t[kk - 1])
             found = np.isfinite(rel.min(axis=0))
             out["t_" + kind + name] = np.where(found, (te - t_top) % P, np.nan)
-            out["h_" + kind + name] = np.where(found, cycles.field(te), np.nan)
+            out["h_" + kind + name] = np.where(found, table(te), np.nan)
     return out
+
+
+def events_reducer(chunk, outputs: dict) -> dict:
+    """The `simulate_reduced` reduction of one sampled period: its cycle events in place of
+    the samples (chunk.params: sample_t, sample_h, events_table, period), beside the
+    status, final state and counters of the chunk's swimmers."""
+    p = chunk.params
+    events = sampled_events(p["sample_t"], p["sample_h"], outputs["x"], p["events_table"], float(p["period"]))
+    return {**{k: v for k, v in outputs.items() if k != "x"}, **events}
+
+
+def iter_cycle_events(population: Population, field: Field, samples: int = 4001, *, chunk: int | None = None,
+                      settings: Settings | None = None, progress=None, allow_unsafe: bool = False, **overrides):
+    """Steady state of every swimmer, then one period sampled from each final state and
+    reduced to its cycle events where it is integrated (a cluster worker keeps and returns
+    only those), `chunk` swimmers per sampling batch (memory: samples x chunk x 3 doubles
+    in flight at most): (steady, events dict, status: the worse of the two runs). The
+    events equal `cycle_events` of `iter_cycles`' cycles, swimmer by swimmer."""
+    if field.period is None:
+        raise ValueError(f"field: a periodic field is needed, {field!r} has none")
+    if int(samples) != samples or samples < 3:
+        raise ValueError(f"samples: need a whole number >= 3 per period, got {samples!r}")
+    engine = dict(progress=progress, allow_unsafe=allow_unsafe, **overrides)
+    ss = steady_state(population, field, settings, **engine)
+    P, n = float(field.period), population.size
+    t = np.linspace(0.0, P, int(samples))
+    extra = {"sample_h": np.asarray(field(t), dtype=float), "events_table": field.table, "period": P}
+    step = n if chunk is None else max(1, int(chunk))
+    status, events = np.array(ss.status), {}
+    for lo in range(0, n, step):
+        sl = slice(lo, min(n, lo + step))
+        r = simulate_reduced(population[sl], field, 0.0, P, t, ss.final_x[sl], events_reducer, extra, settings,
+                             **engine)
+        status[sl] = np.where(ss.status[sl] != Status.OK, ss.status[sl], r["status"])
+        for k in r:
+            if k.startswith(("t_", "h_", "range")):
+                events.setdefault(k, np.full(n, np.nan))[sl] = r[k]
+    return ss, events, status
 
 
 def refine_cycles(cycles: Cycles, max_step: float = 0.05, rounds: int = 6, max_samples: int = 200_000, *,

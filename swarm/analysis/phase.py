@@ -26,7 +26,7 @@ from ..population import PARAMS, Population
 from ..solve import Settings
 from ..status import Status, status_labels
 from ..units import DEFAULT_UNITS, Units
-from .loops import Cycles, cycle_events, iter_cycles, quasi_static_field
+from .loops import Cycles, cycle_events, iter_cycle_events, iter_cycles, quasi_static_field
 
 REGIMES = ("full loop", "late detachment", "early collapse", "reversed loop", "incomplete")
 FULL_LOOP, LATE_DETACHMENT, EARLY_COLLAPSE, REVERSED_LOOP, INCOMPLETE = range(5)
@@ -201,16 +201,15 @@ def phase_diagram(resolution: int | tuple[int, int] = 64, c_range=DEFAULT_C_RANG
     else:
         c_ratio, l_ratio, index = grid_of(population)
     chunk = chunk or max(64, int(128e6 // (24 * samples)))
-    ss, parts = iter_cycles(population, field, samples, chunk=None if keep_cycles else chunk, settings=settings,
-                            progress=progress, allow_unsafe=allow_unsafe, **overrides)
-    status = np.array(ss.status)
-    ev, kept = {}, []
-    for sl, cyc in parts:
-        status[sl] = cyc.status
-        for k, v in cycle_events(cyc).items():
-            ev.setdefault(k, np.full(population.size, np.nan))[sl] = v
-        if keep_cycles:
-            kept.append(cyc)
+    engine = dict(settings=settings, progress=progress, allow_unsafe=allow_unsafe, **overrides)
+    kept = []
+    if keep_cycles:
+        ss, parts = iter_cycles(population, field, samples, **engine)
+        (_, cyc), = parts
+        status, ev = np.array(cyc.status), cycle_events(cyc)
+        kept.append(cyc)
+    else:  # the samples are reduced to events where they are integrated (on a cluster: on the workers)
+        ss, ev, status = iter_cycle_events(population, field, samples, chunk=chunk, **engine)
     regime = classify(ev, population.lmax1, population.lmax2)
     grid = lambda a: np.asarray(a)[index]  # noqa: E731
     return PhaseDiagram(c_ratio, l_ratio, grid(ss.displacement), grid(ss.velocity), grid(status), grid(regime),

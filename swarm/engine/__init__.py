@@ -1,10 +1,11 @@
 """The engine: batches of swimmers integrated by the Warp kernels under one field.
 
-`steady_state` and `simulate` (batch.py) are the public runs; chunk.py holds the unit of
+`steady_state` and `simulate` (batch.py) are the public runs (`simulate_reduced`: a simulation
+whose samples are reduced where each chunk runs); chunk.py holds the unit of
 work (Chunk, run_chunk) that an executor runs; launch.py the device choice, the local
 executor and the sharded launches (its docstring describes the executor interface)."""
 
-from .batch import SteadyState, Trajectory, check_start, sample_times, simulate, steady_state
+from .batch import SteadyState, Trajectory, check_start, sample_times, simulate, simulate_reduced, steady_state
 from .chunk import Chunk, FieldBank, run_chunk, solver_structs
 from .launch import (LocalExecutor, Progress, current_executor, default_threads, executing, init, launch_sharded,
                      make_chunks, resolve_device, shards, takes_executor)
@@ -17,4 +18,4 @@ def field_struct(fields, device: str):
 
 __all__ = ["Chunk", "FieldBank", "LocalExecutor", "Progress", "SteadyState", "Trajectory", "check_start",
            "current_executor", "default_threads", "executing", "field_struct", "init", "launch_sharded", "make_chunks", "resolve_device", "run_chunk",
-           "sample_times", "shards", "simulate", "solver_structs", "steady_state", "takes_executor"]
+           "sample_times", "shards", "simulate", "simulate_reduced", "solver_structs", "steady_state", "takes_executor"]

@@ -250,17 +250,9 @@ def check_start(population: Population, x0) -> np.ndarray:
     return np.ascontiguousarray(x0)
 
 
-def simulate(population: Population, field, t0: float, t1: float, samples=201, x0=None,
-             settings: Settings | None = None, *, field_index=None, progress: bool | None = None,
-             allow_unsafe: bool = False, units: Units = DEFAULT_UNITS, executor=None, **overrides) -> Trajectory:
-    """Integrate every swimmer from t0 to t1 under the shared field.
-
-    x0: bead positions (N, 3) or (3,); None starts each swimmer collapsed at t0 (SPEC
-    section 3). samples: a count of evenly spaced times or an array of times in [t0, t1];
-    values between steps come from cubic Hermite interpolation of the accepted steps.
-    Only the samples are stored: memory is O(T N). `field` may be a list of fields with
-    `field_index`, as for steady_state; `settings`, `executor` and keyword overrides as
-    for steady_state."""
+def _simulate_batch(population, field, t0, t1, samples, x0, settings, field_index, progress, allow_unsafe,
+                    executor, overrides, reduce=None, reduce_params=None):
+    """Check a simulation's inputs and run it: (sample times, assembled chunk outputs)."""
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
     t0, t1 = float(t0), float(t1)
@@ -276,7 +268,37 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
     device = engine.resolve_device(settings.device)
-    params = {"collapsed": int(collapsed), "t0": t0, "t1": t1, "sample_t": ts}
+    params = {"collapsed": int(collapsed), "t0": t0, "t1": t1, "sample_t": ts, **(reduce_params or {})}
     r = engine.launch_sharded("simulate", population, fields, settings, params, {"field_index": fidx, "x0": x0},
-                              device, progress, desc="simulate", executor=executor)
+                              device, progress, desc="simulate", executor=executor, reduce=reduce)
+    return ts, r
+
+
+def simulate(population: Population, field, t0: float, t1: float, samples=201, x0=None,
+             settings: Settings | None = None, *, field_index=None, progress: bool | None = None,
+             allow_unsafe: bool = False, units: Units = DEFAULT_UNITS, executor=None, **overrides) -> Trajectory:
+    """Integrate every swimmer from t0 to t1 under the shared field.
+
+    x0: bead positions (N, 3) or (3,); None starts each swimmer collapsed at t0 (SPEC
+    section 3). samples: a count of evenly spaced times or an array of times in [t0, t1];
+    each is integrated to exactly (controlled steps from the start of the step that holds
+    it). Only the samples are stored: memory is O(T N). `field` may be a list of fields with
+    `field_index`, as for steady_state; `settings`, `executor` and keyword overrides as
+    for steady_state."""
+    ts, r = _simulate_batch(population, field, t0, t1, samples, x0, settings, field_index, progress, allow_unsafe,
+                            executor, overrides)
     return Trajectory(t=ts, units=units, **r)
+
+
+def simulate_reduced(population: Population, field, t0: float, t1: float, samples, x0, reduce, reduce_params: dict,
+                     settings: Settings | None = None, *, field_index=None, progress: bool | None = None,
+                     allow_unsafe: bool = False, executor=None, **overrides) -> dict[str, np.ndarray]:
+    """A simulation whose samples are reduced where each chunk runs: `reduce(chunk, outputs)`
+    (a module-level function; chunk.params holds the run's values and `reduce_params`)
+    turns a chunk's outputs (x: T x m x 3 samples, status, final_x, ...) into per-swimmer
+    arrays, and only those are assembled (and kept as parts on a cluster). Inputs as for
+    `simulate`; returns the assembled arrays by name."""
+    if reduce is None:
+        raise ValueError("reduce: a function (chunk, outputs) -> outputs is needed")
+    return _simulate_batch(population, field, t0, t1, samples, x0, settings, field_index, progress, allow_unsafe,
+                           executor, overrides, reduce, reduce_params)[1]

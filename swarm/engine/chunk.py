@@ -61,7 +61,9 @@ class Chunk:
     fields they use; settings: how to integrate; device: where ('cpu', 'cuda:0');
     params: run-wide values (scalars and shared arrays such as the sample times);
     inputs: per-swimmer arrays whose first axis is the swimmer (field_index into `bank`,
-    start positions x0)."""
+    start positions x0); reduce: None, or a module-level function `reduce(chunk, outputs)
+    -> outputs` applied where the chunk runs (on a cluster worker: only its results travel
+    back and are kept as parts), every output with the swimmer on its first axis."""
 
     kind: str
     lo: int
@@ -71,6 +73,7 @@ class Chunk:
     device: str
     params: dict
     inputs: dict
+    reduce: object = None
 
     @property
     def size(self) -> int:
@@ -176,6 +179,5 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
         out = fill(structs.SimulateOut, {**outs, "samples": samples}, dev)
     wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev), tab,
                                               ctl, run, out], device=dev)
-    if str(dev).startswith("cpu"):
-        return host  # the kernel wrote into them
-    return {name: o.numpy() for name, o in outs.items()}
+    result = host if str(dev).startswith("cpu") else {name: o.numpy() for name, o in outs.items()}  # CPU: written in place
+    return result if chunk.reduce is None else chunk.reduce(chunk, result)

@@ -180,10 +180,10 @@ def current_executor():
 
 
 def make_chunks(kind: str, population: Population, fields: list[Field], settings: Settings, device: str,
-                params: dict, inputs: dict, spans: list[tuple[int, int]]) -> list[Chunk]:
+                params: dict, inputs: dict, spans: list[tuple[int, int]], reduce=None) -> list[Chunk]:
     """One Chunk per [lo, hi) span. `inputs` are per-swimmer arrays (first axis the
     swimmer); inputs["field_index"] indexes `fields`. Each chunk carries only the fields
-    its swimmers use, its field_index renumbered into them."""
+    its swimmers use, its field_index renumbered into them, and `reduce` (see Chunk)."""
     tables = [f.table for f in fields]
     design = population.arrays()
     fidx = np.asarray(inputs["field_index"], np.int32)
@@ -194,7 +194,7 @@ def make_chunks(kind: str, population: Population, fields: list[Field], settings
         ins["field_index"] = local.astype(np.int32).reshape(-1)
         chunks.append(Chunk(kind=kind, lo=lo, design={k: design[k][lo:hi] for k in PARAMS},
                             bank=FieldBank.of([tables[i] for i in used]), settings=settings, device=device,
-                            params=params, inputs=ins))
+                            params=params, inputs=ins, reduce=reduce))
     return chunks
 
 
@@ -220,12 +220,13 @@ def assemble(chunks: list[Chunk], results, n: int, on_chunk=None) -> dict[str, n
 
 def launch_sharded(kind: str, population: Population, fields: list[Field], settings: Settings, params: dict,
                    inputs: dict, device: str, progress=None, desc: str = "swimmers", executor=None,
-                   shard_size: int | None = None) -> dict[str, np.ndarray]:
+                   shard_size: int | None = None, reduce=None) -> dict[str, np.ndarray]:
     """Run a batch of kind 'steady' or 'simulate': make chunks, executor.map(run_chunk,
     chunks), assemble the results in swimmer order. `progress`: True / False / None (a bar
     on stderr when it is a terminal) or a callable given the number of swimmers of each
     finished chunk. `executor`: None runs locally (LocalExecutor(settings.threads)); see the
-    module docstring for the interface."""
+    module docstring for the interface. `reduce`: applied to each chunk's outputs where it
+    runs (see Chunk); the assembled result is then the reduced outputs."""
     init()
     n = population.size
     if executor is None:
@@ -234,7 +235,7 @@ def launch_sharded(kind: str, population: Population, fields: list[Field], setti
     if callable(size):
         size = size(n)
     spans = shards(n, device, settings.threads, size)
-    chunks = make_chunks(kind, population, fields, settings, device, params, inputs, spans)
+    chunks = make_chunks(kind, population, fields, settings, device, params, inputs, spans, reduce)
     if progress is not False:
         from ..kernels import runs
 
