@@ -114,3 +114,17 @@ def test_default_resolution_paper_grid():
     assert pd.displacement.shape == (64, 64)
     assert pd.extremum("max")["regime"] == "full loop"
     assert set(pd.representatives()) == {"full loop", "late detachment", "early collapse"}
+
+
+def test_events_reduced_where_integrated_equal_those_of_the_kept_cycles():
+    # the default path reduces each sampled cycle to its events inside the chunk that
+    # integrates it; keeping the cycles computes them on the host: the same numbers
+    a = phase.phase_diagram(5, samples=801, progress=False)
+    b = phase.phase_diagram(5, samples=801, progress=False, keep_cycles=True)
+    assert b.cycles is not None and a.cycles is None
+    for k in a.events:
+        np.testing.assert_array_equal(a.events[k], b.events[k], err_msg=k)
+    np.testing.assert_array_equal(a.regime, b.regime)
+    np.testing.assert_array_equal(a.status, b.status)
+    with pytest.raises(ValueError, match="reduce"):
+        swarm.engine.simulate_reduced(a.population, a.field, 0.0, 1.0, 3, None, None, {})
