@@ -58,6 +58,13 @@ class Cycles:
         return np.stack([self.x12[:, i], self.x23[:, i]], axis=-1)
 
 
+def _check_cycle_inputs(field: Field, samples):
+    if field.period is None:
+        raise ValueError(f"field: a periodic field is needed, {field!r} has none")
+    if int(samples) != samples or samples < 3:
+        raise ValueError(f"samples: need a whole number >= 3 per period, got {samples!r}")
+
+
 def iter_cycles(population: Population, field: Field, samples: int = 4001, *, chunk: int | None = None,
                 settings: Settings | None = None, progress=None, allow_unsafe: bool = False, **overrides):
     """Steady state of every swimmer (one batch), then one period sampled from each final
@@ -67,10 +74,7 @@ def iter_cycles(population: Population, field: Field, samples: int = 4001, *, ch
 
     Returns (steady, chunks): the SteadyState of the whole population and an iterator of
     (slice, Cycles) for consecutive slices of it."""
-    if field.period is None:
-        raise ValueError(f"field: a periodic field is needed, {field!r} has none")
-    if int(samples) != samples or samples < 3:
-        raise ValueError(f"samples: need a whole number >= 3 per period, got {samples!r}")
+    _check_cycle_inputs(field, samples)
     engine = dict(progress=progress, allow_unsafe=allow_unsafe, **overrides)
     ss = steady_state(population, field, settings, **engine)
     P, n = float(field.period), population.size
@@ -152,10 +156,7 @@ def iter_cycle_events(population: Population, field: Field, samples: int = 4001,
     only those), `chunk` swimmers per sampling batch (memory: samples x chunk x 3 doubles
     in flight at most): (steady, events dict, status: the worse of the two runs). The
     events equal `cycle_events` of `iter_cycles`' cycles, swimmer by swimmer."""
-    if field.period is None:
-        raise ValueError(f"field: a periodic field is needed, {field!r} has none")
-    if int(samples) != samples or samples < 3:
-        raise ValueError(f"samples: need a whole number >= 3 per period, got {samples!r}")
+    _check_cycle_inputs(field, samples)
     engine = dict(progress=progress, allow_unsafe=allow_unsafe, **overrides)
     ss = steady_state(population, field, settings, **engine)
     P, n = float(field.period), population.size
