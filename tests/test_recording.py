@@ -281,3 +281,21 @@ def test_reader_merges_chunks_and_sorts_by_time(tmp_path):
     c = r.column("/e", "Scalars:scalars")
     assert c.times["sim_time"].tolist() == [0.0, 1.0, 2.0, 3.0] and c.values.tolist() == [0.0, 10.0, 20.0, 30.0]
     assert r.info() == {} and not r.has_blueprint and r.entities == ["/e"]
+
+
+def test_text_labels_are_dark_on_the_light_views(written):
+    # the viewer draws a label in its entity's colour on a grey box: names are logged in
+    # near-black ink (the gold field arrow carries no label of its own)
+    _, _, rec = written
+
+    def rgb(packed):
+        return [(packed >> s) & 0xFF for s in (24, 16, 8)]
+
+    label = rec.static["/world/field_label"]
+    assert label["Points3D:labels"] == ["field h"] and max(rgb(label["Points3D:colors"][0])) < 60
+    assert "Arrows3D:labels" not in rec.static["/world/field"]
+    axes = rec.static["/config/axes"]
+    assert axes["Arrows3D:labels"] == ["x12", "x23"] and max(rgb(axes["Arrows3D:colors"][0])) < 60
+    names = [v for k, v in rec.static.items() if k.startswith("/world/") and k.endswith("/label")]
+    assert [v["Points3D:labels"][0].split(" (")[0] for v in names] == ["A", "B"]
+    assert all(max(rgb(v["Points3D:colors"][0])) < 60 for v in names)  # the group's colour is its beads'

@@ -75,5 +75,11 @@ def log_colorbar(rec, entity: str, cmap: str, values, norm, label: str, *, x: fl
 
 def log_markers(rec, entity: str, points, colors, labels, *, radius: float, z: float = 0.0,
                 show_labels: bool = True):
-    rec.log(entity, rr.Points3D([[px, py, z] for px, py in points], radii=radius, colors=colors, labels=labels,
-                                show_labels=show_labels), static=True)
+    """Coloured dots with their labels (shown on hover); with show_labels, the labels are
+    also written beside them in dark ink at ENTITY/names (the viewer draws a label in its
+    entity's colour on a grey box, where a light colour is faint)."""
+    pts = [[px, py, z] for px, py in points]
+    rec.log(entity, rr.Points3D(pts, radii=radius, colors=colors, labels=labels, show_labels=False), static=True)
+    if show_labels:
+        rec.log(f"{entity}/names", rr.Points3D(pts, radii=0.05 * radius, colors=[palette.INK], labels=labels,
+                                               show_labels=True), static=True)

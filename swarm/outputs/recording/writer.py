@@ -151,8 +151,8 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
             _log_group(w, g, color, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok, source[g.logged])
             w.static(f"/world/{g.key}/label", rr.Points3D(
                 [[lanes.label_x, lanes.group_label_y[gi], 0.0]], radii=0.01,
-                labels=[f"{figure_style.short(g.name)} ({g.logged.size} of {g.members.size})"], colors=[color],
-                show_labels=True))
+                labels=[f"{figure_style.short(g.name)} ({g.logged.size} of {g.members.size})"], colors=[palette.INK],
+                show_labels=True))  # the name in ink: the group's colour is its beads
             w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, source, x_all, status, steady, valid[k],
                                                           lanes.lane_x[k], lanes.lane_y[k], units))
         info = dict(mode=mode, command=command, title=name, scenario=scenario_name or "", population=total,
@@ -256,8 +256,10 @@ def _log_field(w, field, t, lanes, tl):
     vec = np.zeros((t.size, 3), dtype=np.float32)
     vec[:, 0] = length * h
     w.static("/world/field", rr.Arrows3D.from_fields(origins=[[xmin, ymax + 3.0 * scale, 0.0]],
-                                                    colors=[palette.FIELD], radii=0.4 * scale, labels=["field h"],
-                                                    show_labels=True))
+                                                    colors=[palette.FIELD], radii=0.4 * scale))
+    # the name in dark ink below the arrow (a label in the arrow's gold would be faint)
+    w.static("/world/field_label", rr.Points3D([[xmin, ymax + 1.2 * scale, 0.0]], radii=0.01, labels=["field h"],
+                                               colors=[palette.INK], show_labels=True))
     w.columns("/world/field", tl.columns(t), rr.Arrows3D.columns(vectors=vec))
 
 
