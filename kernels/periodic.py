@@ -49,8 +49,7 @@ NOISE_REFINEMENTS = wp.constant(2)
 @wp.struct
 class Orbit:
     r: wp.vec2d  # change of the shape over the last cycle
-    M: wp.mat22d  # monodromy of the last cycle, and its spectral radius
-    rho: wp.float64
+    M: wp.mat22d  # monodromy of the last cycle
     known: wp.int32  # 1: r, M belong to the cycle just before (no jump since)
     linear: wp.int32  # cycles in a row whose change the previous cycle predicted
     newton: wp.int32  # 1: the last cycle started from a Newton step
@@ -155,15 +154,15 @@ def next_state(o: Orbit, x: wp.vec2d, r: wp.vec2d, M: wp.mat22d, cycle_tol: f64,
     s = size(r)
     xn = newton_step(M, x, r)
     finite = wp.isfinite(xn[0]) and wp.isfinite(xn[1])
-    stable = rho < RHO_MAX and finite and in_domain(xn[0], xn[1], d) and trusted(o, x, xn, r, rho)
+    allowed = rho < RHO_MAX and finite and in_domain(xn[0], xn[1], d) and trusted(o, x, xn, r, rho)
     action = int(0)
     if o.newton != 0:
-        if stable and s < f64(0.5) * o.r_jump:  # Newton goes on while the changes shrink
+        if allowed and s < f64(0.5) * o.r_jump:  # Newton goes on while the changes shrink
             action = 1
     elif linear_regime(o, r, M):
         o.quiet = 0
         o.linear = o.linear + 1
-        if stable and o.linear >= LINEAR_CYCLES:
+        if allowed and o.linear >= LINEAR_CYCLES:
             action = 1
     elif s < NOISE_LEVEL * cycle_tol:
         o.linear = 0
@@ -175,7 +174,6 @@ def next_state(o: Orbit, x: wp.vec2d, r: wp.vec2d, M: wp.mat22d, cycle_tol: f64,
         o.quiet = 0
     o.r = r
     o.M = M
-    o.rho = rho
     o.known = 1
     o.newton = 0
     if action == 1:

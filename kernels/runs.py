@@ -6,7 +6,7 @@ of kernels/structs.py."""
 import warp as wp
 
 from .field import FieldTable, field_value
-from .model import Design, bead_forces, collapsed_state, in_domain, make_design, mobility, shape_rate, shape_rate_jacobian
+from .model import Design, bead_forces, collapsed_state, make_design, mobility, shape_rate, shape_rate_jacobian
 from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius
 from .stepper import (NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, integrate_to, start,
                       tracked_monodromy, write_sample)
@@ -115,8 +115,7 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
         it.err_prev = e_cycle
         it.dt_acc = f64(0.0)
         it.rej_dt = f64(0.0)
-        it.Y = wp.identity(2, dtype=wp.float64)
-        it.dtp = f64(0.0)
+        it.Y = wp.identity(2, dtype=wp.float64)  # tracked_monodromy left no step pending
         it = integrate_to(it, f64(n + 1) * P, field, d, tab, cc)
         it = tracked_monodromy(it, field, d, cc)
         n = n + 1

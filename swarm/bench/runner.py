@@ -139,14 +139,12 @@ def _agreement(e_vel, e_status, b, ref) -> dict:
     worst = int(np.argmax(np.where(both, diff, -1.0))) if both.any() else -1
     max_diff = float(diff[worst]) if worst >= 0 else float("nan")
     mismatches = int(np.sum(e_ok != b_ok))
-    r_ok = ref.status == Status.OK
     out = {"swimmers": int(diff.size), "compared": int(both.sum()), "status_mismatches": mismatches,
            "max_abs_velocity_diff": max_diff, "worst_swimmer": worst,
            "mean_abs_velocity_diff": float(np.mean(diff[both])) if both.any() else float("nan"),
            "agreement_tol": AGREEMENT_TOL,
            "reference_tol_factor": REFERENCE_FACTOR,
-           "engine_max_error": float(np.max(np.abs(e_vel - ref.velocity)[both & r_ok], initial=0.0)),
-           "lsoda_max_error": float(np.max(np.abs(b.velocity - ref.velocity)[both & r_ok], initial=0.0))}
+           "engine_max_error": _max_error(e_vel, both, ref), "lsoda_max_error": _max_error(b.velocity, both, ref)}
     out["ok"] = bool(both.any() and mismatches == 0 and max_diff < AGREEMENT_TOL)
     return out
 

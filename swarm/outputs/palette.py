@@ -23,8 +23,8 @@ BEAD: RGB = (200, 16, 46)  # the paper draws the spheres red ...
 SPRING: RGB = (150, 170, 200)  # ... and the springs silver-blue
 FAILED: RGB = (110, 110, 110)
 FIELD: RGB = (235, 172, 0)  # gold: visible on the viewer's black plots and on white paper
-AXES: RGB = (20, 20, 20)  # near black: axes, ticks and labels read clearly on the views' light backgrounds
-INK: RGB = (20, 20, 20)  # text labels that name something drawn in another colour
+INK: RGB = (20, 20, 20)  # near black: names read clearly on the viewer's grey label boxes
+AXES: RGB = INK  # axes, ticks and their labels
 #: colour maps (matplotlib names) of the two maps: displacement per cycle (diverging about 0)
 #: and ln f of the configuration-space curvature
 DISPLACEMENT_CMAP = "RdBu_r"
