@@ -70,6 +70,7 @@ def _blueprint():
     import rerun.blueprint as rrb
 
     from ..outputs.recording.blueprint import whole_run
+    from ..outputs.recording.compat import time_panel
 
     return rrb.Blueprint(rrb.Horizontal(
         rrb.Vertical(rrb.TimeSeriesView(origin="/fitness", name="Fitness", axis_x=whole_run()),
@@ -80,7 +81,7 @@ def _blueprint():
         rrb.Vertical(rrb.TimeSeriesView(origin="/params", name="Best parameters", axis_x=whole_run()),
                      rrb.Tabs(rrb.TextDocumentView(origin="/optimize", name="Summary"),
                               rrb.TextDocumentView(origin="/scenario", name="Scenario")))),
-        rrb.TimePanel(timeline="generation", state="collapsed", play_state="playing", loop_mode="all"),
+        time_panel("generation"),
         collapse_panels=True)
 
 

@@ -11,6 +11,7 @@ import math
 import rerun as rr
 import rerun.blueprint as rrb
 
+from .compat import time_panel
 from .timelines import DEFAULT_SCALE, tau_name
 
 TIMELINE = tau_name(DEFAULT_SCALE)  # the timeline the time panel shows first (unless told otherwise)
@@ -69,5 +70,5 @@ def build(world_bounds, config_bounds, n_logged: int, has_scenario: bool, field_
         ),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
-        rrb.TimePanel(timeline=timeline, state="collapsed", play_state="playing", loop_mode="all"),
+        time_panel(timeline),
     )
