@@ -20,7 +20,7 @@ import warp as wp
 from swarm.bench import (anchor, baseline, format_device_report, format_method_report, format_report,
                          make_box_population, make_population, optimum_field, run_benchmark, run_device_benchmark,
                          run_method_benchmark)
-from swarm.bench.device import _peak_from_report
+from swarm.engine.memory import peak_from_report as _peak_from_report
 from swarm.cli import main
 from swarm.solve import METHODS
 

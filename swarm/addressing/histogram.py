@@ -44,22 +44,3 @@ def histogram_png(v: Validation, title: str = "") -> bytes:
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
     return buf.getvalue()
-
-
-def histogram_views() -> list:
-    import rerun.blueprint as rrb
-
-    return [rrb.Spatial2DView(origin="/design/fraction/histogram", name="Fraction")]
-
-
-def log_histogram(rec, v: Validation, png: bytes):
-    """/design/fraction/histogram (the PNG) and per family the validated share, its
-    interval and the displacements of the fresh members."""
-    import rerun as rr
-
-    rec.log("/design/fraction/histogram", rr.EncodedImage(contents=png, media_type="image/png"), static=True)
-    for g, (_, sl) in zip(v.groups, v.slices):
-        lo, hi = g.ci95
-        rec.log(f"/design/fraction/{g.name}", rr.AnyValues(validated=g.fraction, ci95_lo=lo, ci95_hi=hi,
-                                                          in_sample=np.nan if g.in_sample is None else g.in_sample,
-                                                          displacement=v.displacement[sl]), static=True)

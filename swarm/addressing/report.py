@@ -1,6 +1,6 @@
 """Reports of an addressing study: the matrix and selectivity tables (text and CSV), the
 heatmap (PNG, matplotlib Agg), the design rounds, the per-family spread of achieved
-displacements, and the matrix logged into a rerun recording."""
+displacements; the recording tabs are swarm.outputs.recording.design."""
 
 from __future__ import annotations
 
@@ -171,28 +171,3 @@ def write_heatmap(path, m: AddressingMatrix, title: str = "") -> bytes:
     with atomic_path(path) as tmp:
         tmp.write_bytes(png)
     return png
-
-
-def design_views() -> list:
-    """Blueprint tabs for the addressing matrix in a design recording."""
-    import rerun.blueprint as rrb
-
-    return [rrb.TensorView(origin="/design/velocity", name="Matrix V (a/tau)"),
-            rrb.Spatial2DView(origin="/design/heatmap", name="Heatmap"),
-            rrb.TextDocumentView(origin="/design/report", name="Design")]
-
-
-def log_design(rec, m: AddressingMatrix, report: str, png: bytes | None):
-    """Log the matrix (/design/velocity and /design/margin as tensors, the labels, the
-    heatmap image, the report as markdown) into an open recording stream."""
-    import rerun as rr
-
-    v = m.group_velocity()
-    rec.log("/design/velocity", rr.Tensor(np.nan_to_num(v), dim_names=["group", "waveform"]), static=True)
-    rec.log("/design/margin", rr.Tensor(np.nan_to_num(margins(m)[0]), dim_names=["group", "waveform"]), static=True)
-    rec.log("/design/labels", rr.AnyValues(groups=list(m.groups), waveforms=[w.label for w in m.library]),
-            static=True)
-    if png is not None:
-        rec.log("/design/heatmap", rr.EncodedImage(contents=png, media_type="image/png"), static=True)
-    rec.log("/design/report", rr.TextDocument(f"```\n{report}\n```\n", media_type=rr.MediaType.MARKDOWN),
-            static=True)

@@ -7,6 +7,11 @@ from ..outputs.tables import text_table
 from ..outputs.tables import text_table
 
 
+def _versions(m: dict) -> str:
+    """The versions a report was measured with (swarm and its dependencies)."""
+    return ", ".join(f"{k} {v}" for k, v in m.get("versions", {}).items() if k != "python" and v)
+
+
 def _status(counts: dict) -> str:
     return ", ".join(f"{v} {k}" for k, v in counts.items())
 
@@ -35,7 +40,7 @@ def format_report(rep: dict) -> str:
         f"accuracy  atol {c['tol']:g} (engine rtol 0, RMS norm; LSODA rtol {c['lsoda_rtol']:.1e}, max norm), "
         f"order {c['order']}, headstart {c['headstart']:g} P, at most {c['max_cycles']} cycles",
         f"machine   {m['cores']} cores, load average {m['loadavg_before']} before, {m.get('loadavg_after')} after; "
-        f"python {m['python']}, warp {m['warp']} (cpu), scipy {m['scipy']}, numpy {m['numpy']}",
+        f"python {m['python']}, {_versions(m)}",
         f"timings   best of {c['repeat']}; warm-up (Warp kernel compile/load, first LSODA call) "
         f"{rep['warmup_s']:.2f} s, excluded",
         "",
@@ -123,7 +128,7 @@ def _header(rep: dict) -> list[str]:
             f"accuracy  atol {c['tol']:g}, order {c['order']}, headstart {c['headstart']:g} P, at most "
             f"{c['max_cycles']} cycles, float64",
             f"machine   {m['cores']} CPU cores, load average {m['loadavg_before']} before, {m.get('loadavg_after')} "
-            f"after; python {m['python']}, warp {m['warp']}, numpy {m['numpy']}"
+            f"after; python {m['python']}, {_versions(m)}"
             + (f"; GPU {m['gpu']} ({_bytes(m['gpu_memory_bytes'])})" if m.get("gpu") else ""),
             f"timings   warm-up (kernel compile/load) {rep['warmup_s']:.2f} s, excluded", ""]
 

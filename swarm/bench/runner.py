@@ -151,13 +151,11 @@ def _agreement(e_vel, e_status, b, ref) -> dict:
 
 def machine_info(threads_all: int) -> dict:
     """Cores, load, versions: what a reader needs to judge the timings."""
-    import scipy
-    import warp
+    from ..versions import versions
 
     return {"cores": int(engine.default_threads()), "threads_all": int(threads_all),
             "cpu": platform.processor() or platform.machine(), "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__, "scipy": scipy.__version__,
-            "warp": warp.config.version, "loadavg_before": [round(x, 2) for x in os.getloadavg()]}
+            "python": platform.python_version(), "versions": versions(), "loadavg_before": [round(x, 2) for x in os.getloadavg()]}
 
 
 def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads: int | None = None,

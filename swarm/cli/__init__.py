@@ -13,12 +13,24 @@ COMMANDS = ["run", "validate", "list", "inspect", "design", "optimize", "analyze
 EXIT_INVALID = 2  # invalid input: nothing was run, nothing was written
 
 
+class _Version(argparse.Action):
+    """--version: one line, unwrapped (argparse's own version action rewraps it)."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from ..versions import version_line
+
+        print(version_line())
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
-    from .. import __version__
 
     p = argparse.ArgumentParser(prog="swarm", description="Simulate and design magnetically driven elastic "
                                 "three-sphere microswimmers. Results go to stdout, progress to stderr.")
-    p.add_argument("--version", action="version", version=f"swarm {__version__}")
+    p.add_argument("--version", action=_Version, help="print the versions of swarm and its main dependencies")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         try:

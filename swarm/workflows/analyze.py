@@ -192,7 +192,7 @@ class PhaseDiagramAnalysis:
 
     def _record_representatives(self, rrd, log) -> str:
         from ..analysis.loops import periodic_cycles, refine_cycles
-        from ..analysis.record import write_phase_recording
+        from ..outputs.recording.analysis import write_phase_recording
 
         pd = self.diagram
         reps = pd.representatives()
@@ -321,7 +321,7 @@ class CurvatureAnalysis:
                 curvature_figure(cmap, loops, png)
                 files["figure"] = str(png)
             if rrd is not None:
-                from ..analysis.record import write_cycles_recording
+                from ..outputs.recording.analysis import write_cycles_recording
 
                 write_cycles_recording(rrd, cyc, self.labels, summary=self.summary(), command="analyze curvature",
                                        scenario_name=None if self.name == "curvature" else self.name, curvature=cmap)

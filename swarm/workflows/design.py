@@ -24,14 +24,15 @@ from ..outputs.io import Outputs, atomic_path, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
 from ..addressing.designer import DesignResult, design
-from ..addressing.matrix import AddressingMatrix, addressing_matrix, selectivity
-from ..addressing.report import (design_views, log_design, matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
+from ..addressing.matrix import AddressingMatrix, addressing_matrix, margins, selectivity
+from ..addressing.report import (matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
                      write_heatmap, write_matrix_csv)
 from ..addressing.spec import DesignSpec
 from ..addressing.verify import schedule_json
 from ..addressing.bound import Bound, feasibility_bound
 from ..addressing.validate import Validation, validate
-from ..addressing.histogram import histogram_png, histogram_views, log_histogram
+from ..addressing.histogram import histogram_png
+from ..outputs.recording.design import design_views, log_design, log_fraction
 
 DEFAULT_NAMES = {"scenario_file": "{name}-designed.toml", "recording": "{name}-design.rrd",
                  "heatmap": "{name}-matrix.png", "table": "{name}-matrix.csv", "report": "{name}-design.json",
@@ -251,13 +252,16 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
         written["histogram"] = paths["histogram"]
 
     def extra(rec):
-        log_design(rec, d.matrix, d.text(), png)
+        m = d.matrix
+        log_design(rec, m.group_velocity(), margins(m)[0], m.groups, [w.label for w in m.library], d.text(), png)
         if hist is not None:
-            log_histogram(rec, d.validation, hist)
+            v = d.validation
+            log_fraction(rec, hist, [(g.name, g.fraction, g.ci95, g.in_sample, v.displacement[sl])
+                                     for g, (_, sl) in zip(v.groups, v.slices)])
 
     limit = rr_.scenario.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     write_run_outputs(rr_, {"recording": paths["recording"]}, limit, extra_log=extra,
-                      extra_views=design_views() + (histogram_views() if hist is not None else []),
+                      extra_views=design_views(fraction=hist is not None),
                       command="design", title_name=d.scenario.name)
     written["recording"] = paths["recording"]
     written["report"] = paths["report"]

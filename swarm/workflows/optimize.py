@@ -342,7 +342,8 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
     """Write the best scenario file(s), the history CSV and the recording into out_dir
     (all or none of them); then run the written scenario(s) and store the velocities in
     `result.reproduced`. Returns {"scenarios": [...], "history": ..., "recording": ...}."""
-    from ..optimize.record import write_history, write_recording
+    from ..optimize.record import write_history
+    from ..outputs.recording.optimize import write_recording
 
     out = Path(out_dir)
     name = result.scenario.name

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import rerun as rr
 
-from ..rrd import RrdFile
+from .rrd import RrdFile
 
 
 def title(command: str, scenario: str | None = None) -> str:

@@ -10,7 +10,7 @@ import signal
 
 import rerun as rr
 
-from .io import atomic_path
+from ..io import atomic_path
 
 
 class RrdFile:

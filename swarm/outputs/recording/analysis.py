@@ -16,16 +16,15 @@ import json
 
 import numpy as np
 
-from ..engine import Trajectory
-from ..outputs import palette
-from ..units import DEFAULT_UNITS, Units
-from .loops import Cycles
+from ...engine import Trajectory
+from ...units import DEFAULT_UNITS, Units
+from .. import palette
 
 DIAGRAM = "/diagram"
 CURVATURE = "/config/curvature"
 
 
-def write_cycles_recording(path, cycles: Cycles, labels, *, summary: dict | None = None,
+def write_cycles_recording(path, cycles, labels, *, summary: dict | None = None,
                            max_samples: int = 20_000, units: Units = DEFAULT_UNITS,
                            command: str = "analyze", scenario_name: str | None = None,
                            curvature=None, extra_log=None, side_views=()) -> dict:
@@ -35,8 +34,8 @@ def write_cycles_recording(path, cycles: Cycles, labels, *, summary: dict | None
     side_views add more. Returns {"path", "swimmers", "samples"}."""
     import rerun.blueprint as rrb
 
-    from ..outputs.recording import write_recording
-    from ..outputs.recording.stream import markdown
+    from . import write_recording
+    from .stream import markdown
 
     labels = [str(s) for s in labels]
     n = cycles.x.shape[1]
@@ -85,8 +84,8 @@ def diagram_geometry(pd) -> tuple[float, tuple[float, float, float, float]]:
 
 def log_phase_diagram(rec, pd):
     """The diagram under /diagram (see the module docstring)."""
-    from . import phase
-    from ..outputs.recording import maps
+    from ...analysis import phase
+    from . import maps
 
     d = np.where(np.isfinite(pd.displacement), pd.displacement, np.nan)
     lo, hi = float(np.nanmin(d)), float(np.nanmax(d))
@@ -119,7 +118,7 @@ def log_phase_diagram(rec, pd):
 def diagram_view(pd):
     import rerun.blueprint as rrb
 
-    from ..outputs.recording.blueprint import top_down_eye
+    from .blueprint import top_down_eye
 
     _, bounds = diagram_geometry(pd)
     return rrb.Spatial3DView(origin=DIAGRAM, name="Phase diagram: Δx2 per cycle over (c1/c2, l1/l2)",
@@ -127,7 +126,7 @@ def diagram_view(pd):
                              line_grid=rrb.LineGrid3D(visible=False))
 
 
-def write_phase_recording(path, pd, cycles: Cycles, labels, *, summary: dict | None = None,
+def write_phase_recording(path, pd, cycles, labels, *, summary: dict | None = None,
                           scenario_name: str | None = None) -> dict:
     """The phase diagram (in front) and the cycles of its representative swimmers."""
     return write_cycles_recording(path, cycles, labels, summary=summary, units=pd.units,
@@ -139,7 +138,7 @@ def write_phase_recording(path, pd, cycles: Cycles, labels, *, summary: dict | N
 
 def log_curvature(rec, cmap, z: float = -0.02):
     """ln f of a CurvatureMap as cells under the configuration-space loops."""
-    from ..outputs.recording import maps
+    from . import maps
 
     with np.errstate(divide="ignore", invalid="ignore"):
         lf = np.log(np.where(cmap.f > 0, cmap.f, np.nan))

@@ -1,0 +1,113 @@
+"""The rerun recording of an optimization (`swarm optimize`): fitness and search over the
+generations, the population in the unit cube of the search space, the best parameters, the
+summary and the scenario.
+
+Recording layout (timeline `generation`):
+  /fitness/best, /fitness/generation_best, /fitness/mean   objective scores (Scalars)
+  /search/sigma, /search/feasible                           step size, feasible fraction
+  /params/<name>                                            best parameters so far (physical)
+  /population                                               candidates in the unit cube (Points3D)
+  /population/best                                          the best point so far
+  /population/axes                                          which parameters the 3 axes show
+  /optimize (text), /optimize/info, /scenario               summary and the scenario text
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .blueprint import whole_run
+from .compat import time_panel
+from .stream import markdown, open_stream, scenario_document, title
+
+
+def _axes(space) -> list[int]:
+    """Three search coordinates to draw: the first three of the first pair (padded)."""
+    idx = list(range(min(3, space.dim)))
+    return idx + [-1] * (3 - len(idx))
+
+
+def _colors(score: np.ndarray) -> np.ndarray:
+    """Blue (worst) to yellow (best) by rank within the generation; grey when infeasible."""
+    c = np.tile(np.array([128, 128, 128, 255], np.uint8), (score.size, 1))
+    ok = np.isfinite(score)
+    if ok.sum() >= 1:
+        r = np.argsort(np.argsort(score[ok])) / max(1, ok.sum() - 1)
+        c[ok, 0] = (40 + 215 * r).astype(np.uint8)
+        c[ok, 1] = (60 + 170 * r).astype(np.uint8)
+        c[ok, 2] = (200 - 170 * r).astype(np.uint8)
+    return c
+
+
+def _blueprint():
+    return rrb.Blueprint(rrb.Horizontal(
+        rrb.Vertical(rrb.TimeSeriesView(origin="/fitness", name="Fitness", axis_x=whole_run()),
+                     rrb.TimeSeriesView(origin="/search", name="Search", axis_x=whole_run())),
+        rrb.Spatial3DView(origin="/population", name="Population (unit cube)",
+                          eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=(2.3, 1.9, 1.7),
+                                                         look_target=(0.5, 0.5, 0.5), eye_up=(0.0, 0.0, 1.0))),
+        rrb.Vertical(rrb.TimeSeriesView(origin="/params", name="Best parameters", axis_x=whole_run()),
+                     rrb.Tabs(rrb.TextDocumentView(origin="/optimize", name="Summary"),
+                              rrb.TextDocumentView(origin="/scenario", name="Scenario")))),
+        time_panel("generation"),
+        collapse_panels=True)
+
+
+def write_recording(path, result, app_id: str = "swarm-optimize"):
+    """The optimization as a rerun recording (layout in the module docstring), atomically,
+    through the one recording stream of swarm.outputs.recording."""
+    from ...optimize.record import history_table
+
+    space, records = result.spec.space, result.records
+    gens = np.array([r.generation for r in records], dtype=np.int64)
+    times = [rr.TimeColumn("generation", sequence=gens)]
+    header, rows = history_table(result)
+    table = np.array(rows, dtype=float).reshape(len(rows), len(header))
+    col = {h: table[:, i] for i, h in enumerate(header)}
+    axes = _axes(space)
+    labels = space.labels()
+    with open_stream(path, title("optimize", result.scenario.name), _blueprint(), app_id=app_id) as rec:
+        for name, entity in (("best", "/fitness/best"), ("generation_best", "/fitness/generation_best"),
+                             ("mean", "/fitness/mean"), ("sigma", "/search/sigma"),
+                             ("feasible", "/search/feasible")):
+            rec.send_columns(entity, times, rr.Scalars.columns(scalars=col[name]))
+        for lab in labels:
+            rec.send_columns(f"/params/{lab}", times, rr.Scalars.columns(scalars=col[lab]))
+        names = [labels[a] if a >= 0 else "-" for a in axes]
+        rec.log("/population/axes", rr.TextDocument(
+            "Axes (unit cube, 0 = lower bound, 1 = upper bound): " + ", ".join(
+                f"{x} = {n}" for x, n in zip("xyz", names))), static=True)
+        rec.log("/population/box", rr.Boxes3D(centers=[[0.5, 0.5, 0.5]], half_sizes=[[0.5, 0.5, 0.5]],
+                                              colors=[[200, 200, 200, 255]]), static=True)
+        for r in records:
+            rec.set_time("generation", sequence=int(r.generation))
+            pts = np.stack([r.u[:, a] if a >= 0 else np.zeros(r.u.shape[0]) for a in axes], axis=1)
+            rec.log("/population", rr.Points3D(pts, radii=0.008, colors=_colors(r.score)))
+            b = np.array([[r.best_u[a] if a >= 0 else 0.0 for a in axes]])
+            rec.log("/population/best", rr.Points3D(b, radii=0.02, colors=[[230, 30, 30, 255]]))
+        info = result.to_json()
+        rec.log("/optimize/info", rr.AnyValues(summary=json.dumps(info)), static=True)
+        rec.log("/optimize", markdown(_summary(result, info)), static=True)
+        if result.scenario.text:
+            rec.log("/scenario", scenario_document(result.scenario.text), static=True)
+    return path
+
+
+def _summary(result, info: dict) -> str:
+    sp = result.spec
+    what = "velocity" if sp.objective == "velocity" else "contrast score"
+    value = info["best"]["velocity" if sp.objective == "velocity" else "score"]
+    lines = [f"# swarm optimize {result.scenario.name}", "",
+             f"- objective: {sp.objective} ({sp.field_class} class, K = {sp.k})",
+             f"- best {what}: {value:.6g} (generation {result.best.generation})",
+             f"- generations: {result.generations} ({result.search.stop}), evaluations: {result.evaluations}",
+             f"- strategy: {sp.strategy}, population {sp.population}, seed {sp.seed}, sigma {sp.sigma:g}",
+             f"- elapsed: {result.elapsed_s:.2f} s", "", "| pair | parameter | value |", "|---|---|---|"]
+    for i, pair in enumerate(result.best.pairs):
+        for k, v in {**pair["swimmer"], **pair["field"]}.items():
+            lines.append(f"| {i} | {k} | {v if isinstance(v, str) else f'{v:.6g}'} |")
+    return "\n".join(lines) + "\n"
