@@ -47,9 +47,9 @@ def test_same_seed_repeats_exactly_other_seed_differs(triangle, short_run):
     assert np.array_equal(again.records[-1].u, short_run.records[-1].u)
     other = optimize(triangle, seed=1, generations=2, population=10, progress=False)
     assert not np.array_equal(other.records[0].u, short_run.records[0].u)
-    import jax
+    from swarm.x64 import enable_x64
 
-    with jax.enable_x64(True):  # another module may turn 64-bit jax on: the search does not change
+    with enable_x64(True):  # another module may turn 64-bit jax on: the search does not change
         wide = optimize(triangle, seed=1, generations=2, population=10, progress=False)
     assert np.array_equal(wide.records[-1].u, other.records[-1].u)
 

@@ -23,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import model
+from ..x64 import enable_x64
 
 #: U^-1: x1 = x2 - x12, x2 = x2, x3 = x2 + x23 (columns: x12, x23, x2)
 U_INV = np.array([[-1.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 1.0, 1.0]])
@@ -62,7 +63,7 @@ _CHUNK = 1 << 14
 def _apply(fn, x12, x23):
     """Evaluate a vmapped function on broadcast arrays in chunks of one fixed length (the
     last padded): jit compiles once, whatever the shapes, and memory stays bounded."""
-    with jax.enable_x64(True):  # float64 here only, not for the whole process
+    with enable_x64(True):  # float64 here only, not for the whole process
         return _apply_x64(fn, x12, x23)
 
 

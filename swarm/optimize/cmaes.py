@@ -97,9 +97,9 @@ def search(fitness_fn: Callable, x0, *, population: int = 32, generations: int =
     The search runs in 32-bit jax types whatever the process-wide jax_enable_x64 setting
     (another module may turn it on), so a seed gives the same run everywhere.
     """
-    import jax
+    from ..x64 import enable_x64
 
-    with jax.enable_x64(False):
+    with enable_x64(False):
         return _search(fitness_fn, x0, population, generations, seed, strategy, sigma, patience, min_improvement,
                        min_sigma, callback)
 

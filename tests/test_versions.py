@@ -1,0 +1,82 @@
+"""Version ranges are honest: every lower bound in pyproject.toml is a pin of .ci/oldest.txt
+(the environment CI tests it in), no dependency has an upper bound, .ci/tested.txt pins every
+direct dependency exactly, and `swarm --version` names what is installed."""
+
+import os
+import re
+import subprocess
+import sys
+import tomllib
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+from swarm import versions
+
+ROOT = Path(__file__).resolve().parents[1]
+PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+
+
+def norm(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def pins(name: str) -> dict[str, str]:
+    out = {}
+    for line in (ROOT / ".ci" / name).read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            pkg, _, ver = line.partition("==")
+            assert ver, f".ci/{name}: {line!r} is not an exact pin"
+            out[norm(pkg.strip())] = ver.strip()
+    return out
+
+
+def declared() -> list[str]:
+    extras = PYPROJECT["optional-dependencies"]
+    return PYPROJECT["dependencies"] + [r for k in ("cluster", "test") for r in extras[k]
+                                        if not r.startswith("swarm-swimmers")]
+
+
+def split(req: str) -> tuple[str, str, str]:
+    m = re.fullmatch(r"([A-Za-z0-9][A-Za-z0-9._-]*)(\[[^\]]*\])?\s*(.*)", req.strip())
+    return norm(m.group(1)), m.group(2) or "", m.group(3)
+
+
+def test_every_lower_bound_is_an_oldest_pin():
+    oldest = pins("oldest.txt")
+    for req in declared():
+        name, _, spec = split(req)
+        m = re.fullmatch(r">=\s*([0-9][0-9A-Za-z.]*)", spec)
+        assert m, f"pyproject.toml: {req!r} has no single lower bound (or has an upper bound)"
+        assert oldest.get(name) == m.group(1), f"{name}: pyproject says >={m.group(1)}, .ci/oldest.txt {oldest.get(name)}"
+
+
+def test_tested_pins_every_direct_dependency():
+    tested = pins("tested.txt")
+    for req in declared():
+        name = split(req)[0]
+        assert name in tested, f".ci/tested.txt does not pin {name}"
+
+
+@pytest.mark.skipif(not os.environ.get("SWARM_EXPECT_PINS"), reason="only where CI installed a constraints file")
+def test_installed_versions_are_the_pins():
+    expected = pins(os.environ["SWARM_EXPECT_PINS"])
+    for name, ver in expected.items():
+        assert metadata.version(name) == ver, f"{name}: installed {metadata.version(name)}, pinned {ver}"
+
+
+def test_version_line_names_the_installed_dependencies():
+    p = subprocess.run([sys.executable, "-m", "swarm", "--version"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    line = p.stdout.strip()
+    assert "\n" not in line and line.startswith("swarm ")
+    for name in versions.HEADLINE:
+        assert f"{name} {metadata.version(name)}" in line, (name, line)
+
+
+def test_dependency_names_come_from_the_package_metadata():
+    names = set(versions.dependencies())
+    assert names == {split(r)[0] for r in PYPROJECT["dependencies"]}
+    assert set(versions.HEADLINE) <= names
