@@ -1,2 +1,7 @@
-"""Warp device code of swarm (installed as swarm.kernels): the model, the field table,
-the generic ESDIRK stepper and the per-swimmer run kernels. All arithmetic is float64."""
+"""Warp device code of swarm (installed as swarm.kernels). All arithmetic is float64.
+
+Modules, each importing only those above it: model (the swimmer), field (the field table),
+structs (the run kernels' inputs and the one declaration of their outputs), integrator
+(method, controls, integration state, status codes, step-size controller, norms), esdirk
+and rosenbrock (one step of each kind of method), periodic (variational tracking and Newton
+on the period map), driver (steps to a target time, samples), runs (the kernels)."""

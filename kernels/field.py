@@ -13,12 +13,17 @@ whatever it is given (at most n + 1 steps past knots) and never leaves the field
 
 import warp as wp
 
+from ..fields.table import BIG as _BIG
+from ..fields.table import COSINE as _COSINE
+from ..fields.table import LINEAR as _LINEAR
+
 wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
-LINEAR = wp.constant(0)
-COSINE = wp.constant(1)
-BIG = wp.constant(wp.float64(1.0e300))
+# the piece kinds and the reach of an aperiodic table's end pieces: swarm.fields.table's values
+LINEAR = wp.constant(int(_LINEAR))
+COSINE = wp.constant(int(_COSINE))
+BIG = wp.constant(wp.float64(_BIG))
 
 
 @wp.struct

@@ -8,10 +8,12 @@ inverse distances, the bead velocities, and the shape rates with their Jacobian.
 
 import warp as wp
 
+from ..model import MOBILITY_SCALE as _MOBILITY_SCALE
+
 wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
-MOBILITY_SCALE = wp.constant(wp.float64(1.0e6))  # single-sphere mobility in time units
+MOBILITY_SCALE = wp.constant(wp.float64(_MOBILITY_SCALE))  # single-sphere mobility in time units (swarm.model's)
 
 
 @wp.struct

@@ -32,7 +32,9 @@ cycle tolerance.
 
 import warp as wp
 
-from .model import Design, in_domain
+from .field import FieldTable, field_value
+from .integrator import Controls, Integrator
+from .model import Design, in_domain, shape_rate_jacobian
 
 wp.set_module_options({"enable_backward": False})
 
@@ -187,3 +189,23 @@ def next_state(o: Orbit, x: wp.vec2d, r: wp.vec2d, M: wp.mat22d, cycle_tol: f64,
         o.quiet = 0
         o.known = 0
     return action, xn, o
+
+
+@wp.func
+def track_step(it: Integrator, J: wp.mat22d) -> Integrator:
+    """Bring the last accepted step into Y, given the shape Jacobian J at its end."""
+    if it.dtp > f64(0.0):
+        it.Y = step_sensitivity(it.dtp, it.Jp, J) * it.Y
+        it.dtp = f64(0.0)
+    return it
+
+
+@wp.func
+def tracked_monodromy(it: Integrator, f: FieldTable, d: Design, ctl: Controls) -> Integrator:
+    """Y complete at it.t: the last step enters with the Jacobian at it.t (one evaluation)."""
+    if it.dtp > f64(0.0):
+        hv = field_value(f, it.fi, it.t)
+        r, J = shape_rate_jacobian(it.x[0], it.x[1], hv * hv, d, ctl.order)
+        it.jac_evals = it.jac_evals + 1
+        it = track_step(it, J)
+    return it

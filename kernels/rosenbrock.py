@@ -1,6 +1,6 @@
 """The Rosenbrock step read from a Rosenbrock tableau (swarm/solve/rosenbrock.py).
 
-Beside the ESDIRK step of stepper.py: instead of Newton iterations each stage solves one
+Beside the ESDIRK step of esdirk.py: instead of Newton iterations each stage solves one
 linear system with the step's matrix I - dt gamma J, J the analytic 3x3 Jacobian of the
 rates at the step's start (exact: a Rosenbrock, not a W-method), and the field's time
 derivative enters through dh/dt of the step's own piece. A stage outside the FENE domain
@@ -11,7 +11,7 @@ import warp as wp
 
 from .field import FieldTable, Piece, piece_rate, piece_value
 from .model import Design, in_domain, rate_jacobian, shape_rate
-from .stepper import LEFT_DOMAIN, OK, Controls, Integrator, Stages, Tableau, scaled_rms, stage_sum
+from .integrator import LEFT_DOMAIN, OK, Controls, Integrator, Stages, Tableau, scaled_rms, stage_sum
 
 wp.set_module_options({"enable_backward": False})
 

@@ -7,9 +7,9 @@ import warp as wp
 
 from .field import FieldTable, field_value
 from .model import Design, bead_forces, collapsed_state, make_design, mobility, shape_rate, shape_rate_jacobian
-from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius
-from .stepper import (NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, advance, integrate_to, start,
-                      tracked_monodromy, write_sample)
+from .driver import advance, integrate_to, start, write_sample
+from .integrator import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, restart_controller
+from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius, tracked_monodromy
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
 # The shortest cycle of a steady state, in units of tau. A field period shorter than this is far
@@ -78,12 +78,12 @@ def simulate_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Cont
         x = collapsed_state(field_value(field, fi, run.t0), d)
     it = start(x, run.t0, field, fi, d, ctl)
     k = int(0)
-    while k < out.samples.t.shape[0]:
-        if out.samples.t[k] > run.t0:
+    while k < run.sample_t.shape[0]:
+        if run.sample_t[k] > run.t0:
             break
-        write_sample(out.samples, k, sw, x)
+        write_sample(out.x, k, sw, x)
         k = k + 1
-    it, k = advance(it, run.t1, field, d, tab, ctl, out.samples, k, sw)
+    it, k = advance(it, run.t1, field, d, tab, ctl, run.sample_t, out.x, k, sw)
     finish(it, sw, out.final_x, out.status, out.steps, out.rhs_evals, out.jac_evals)
 
 
@@ -111,10 +111,7 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
         xs = it.x
         # every cycle starts with the same controller state, so the period map is a function
         # of the shape alone (no memory of the last cycle's step sequence)
-        it.dt = dt_cycle
-        it.err_prev = e_cycle
-        it.dt_acc = f64(0.0)
-        it.rej_dt = f64(0.0)
+        it = restart_controller(it, dt_cycle, e_cycle)
         it.Y = wp.identity(2, dtype=wp.float64)  # tracked_monodromy left no step pending
         it = integrate_to(it, f64(n + 1) * P, field, d, tab, cc)
         it = tracked_monodromy(it, field, d, cc)

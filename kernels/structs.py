@@ -1,12 +1,110 @@
 """The named inputs and outputs of the run kernels (kernels/runs.py), filled by name on the
 host (swarm/engine/chunk.py): the designs of a launch, the settings of a steady-state or
-simulate run, their outputs, and the samples a simulation writes."""
+simulate run, and their outputs.
 
+The outputs are declared once, as `Output` rows (STEADY_OUTPUTS, SIMULATE_OUTPUTS): the
+kernels' out structs (SteadyOut, SimulateOut), the host's arrays of a chunk
+(swarm.engine.chunk.output_shapes), the swimmer axis the chunks are assembled along and the
+fields, documentation and `subset` of the results (swarm.engine.SteadyState, Trajectory) all
+come from these rows. A new per-swimmer output is one row here and the line of kernel code
+that writes it (docs/kernels.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
 import warp as wp
 
 wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
+
+# axes of an output and their sizes in a chunk of m swimmers: the swimmer, the three beads
+# (x1, x2, x3), the sample times of a simulation
+SWIMMER, BEAD, SAMPLE = "swimmer", "bead", "sample"
+BEADS = 3
+
+
+@dataclass(frozen=True)
+class Output:
+    """One output of a run kernel: its name (the field of the out struct, of the chunk's
+    outputs and of the host's result), its dtype in the kernel (wp.float64 or wp.int32),
+    what it means (the result's documentation), its axes (one of them the swimmer) and
+    `flag`: written 0/1 by the kernel, bool on the host."""
+
+    name: str
+    dtype: type
+    doc: str
+    axes: tuple = (SWIMMER,)
+    flag: bool = False
+
+    @property
+    def swimmer_axis(self) -> int:
+        return self.axes.index(SWIMMER)
+
+    @property
+    def array_type(self):
+        """The Warp array type of the out struct's field."""
+        return wp.array(dtype=self.dtype, ndim=len(self.axes))
+
+    @property
+    def numpy_dtype(self):
+        return np.dtype(wp.dtype_to_numpy(self.dtype))
+
+    def shape(self, swimmers: int, samples: int = 0) -> tuple:
+        sizes = {SWIMMER: swimmers, BEAD: BEADS, SAMPLE: samples}
+        return tuple(sizes[a] for a in self.axes)
+
+
+def out_struct(name: str, outputs, doc: str = "") -> type:
+    """The Warp struct `name` with one array field per output, in their order."""
+    cls = type(name, (), {"__annotations__": {o.name: o.array_type for o in outputs}, "__module__": __name__,
+                          "__qualname__": name, "__doc__": doc})
+    return wp.struct(cls)
+
+
+# the outputs every run writes when its swimmer is done (runs.finish)
+FINAL_X = Output("final_x", f64, "bead positions (x1, x2, x3) at the end of the run", (SWIMMER, BEAD))
+STATUS = Output("status", wp.int32, "how the integration ended (swarm.Status codes)")
+STEPS = Output("steps", wp.int32, "steps taken, accepted and rejected")
+RHS_EVALS = Output("rhs_evals", wp.int32, "evaluations of the rates")
+JAC_EVALS = Output("jac_evals", wp.int32, "evaluations of their Jacobian")
+
+STEADY_OUTPUTS = (
+    Output("velocity", f64, "mean bead velocity over the last (periodic) cycle, units a / tau"),
+    Output("displacement", f64, "mean bead displacement per field period (velocity * period)"),
+    Output("cycles", wp.int32, "cycles integrated after the headstart (plain cycles, the last one verifying an "
+           "accelerated result)"),
+    STATUS,
+    Output("final_t", f64, "time at the end of the last cycle"),
+    replace(FINAL_X, doc="bead positions (x1, x2, x3) at the end of the last cycle"),
+    STEPS,
+    RHS_EVALS,
+    JAC_EVALS,
+    Output("accelerated", wp.int32, "True where a Newton step on the period map was taken (Settings.accelerate)",
+           flag=True),
+    Output("refined", wp.int32, "how many times (0-2) the tolerance was tightened tenfold because the period map "
+           "was noisier than the cycle tolerance"),
+    Output("multiplier", f64, "spectral radius of the monodromy matrix of the last cycle: the largest Floquet "
+           "multiplier of the periodic orbit, below 1 on a stable one (a perturbation of the shape shrinks by this "
+           "factor per cycle), from the variational equations of an accelerated steady state (NaN with "
+           "accelerate = false)"),
+)
+
+SIMULATE_OUTPUTS = (
+    Output("x", f64, "bead positions (x1, x2, x3) at the sample times", (SAMPLE, SWIMMER, BEAD)),
+    STATUS,
+    replace(FINAL_X, doc="bead positions (x1, x2, x3) at t1"),
+    STEPS,
+    RHS_EVALS,
+    JAC_EVALS,
+)
+
+OUTPUTS = {"steady": STEADY_OUTPUTS, "simulate": SIMULATE_OUTPUTS}
+
+SteadyOut = out_struct("SteadyOut", STEADY_OUTPUTS, "The outputs of steady_kernel (STEADY_OUTPUTS).")
+SimulateOut = out_struct("SimulateOut", SIMULATE_OUTPUTS, "The outputs of simulate_kernel (SIMULATE_OUTPUTS).")
 
 
 @wp.struct
@@ -22,15 +120,6 @@ class Designs:
 
 
 @wp.struct
-class Samples:
-    """Sample times t (T,) and the bead positions x (T, N, 3) written at them; empty
-    arrays when a run stores no samples."""
-
-    t: wp.array(dtype=wp.float64)
-    x: wp.array3d(dtype=wp.float64)
-
-
-@wp.struct
 class SteadyRun:
     headstart: wp.float64  # periods integrated before t = 0
     max_cycles: wp.int32
@@ -40,35 +129,10 @@ class SteadyRun:
 
 
 @wp.struct
-class SteadyOut:
-    velocity: wp.array(dtype=wp.float64)
-    displacement: wp.array(dtype=wp.float64)
-    cycles: wp.array(dtype=wp.int32)
-    final_t: wp.array(dtype=wp.float64)
-    final_x: wp.array2d(dtype=wp.float64)
-    status: wp.array(dtype=wp.int32)
-    steps: wp.array(dtype=wp.int32)
-    rhs_evals: wp.array(dtype=wp.int32)
-    jac_evals: wp.array(dtype=wp.int32)
-    accelerated: wp.array(dtype=wp.int32)  # 1: a Newton step on the period map was taken
-    refined: wp.array(dtype=wp.int32)  # times the tolerance was tightened tenfold (noisy period map)
-    multiplier: wp.array(dtype=wp.float64)  # spectral radius of the last cycle's monodromy (NaN: not tracked)
-
-
-@wp.struct
 class SimulateRun:
     collapsed: wp.int32  # 1: start collapsed at t0 (SPEC section 3); 0: start at x0
     t0: wp.float64
     t1: wp.float64
+    sample_t: wp.array(dtype=wp.float64)  # (T,) sample times; empty when a run stores no samples
     field_index: wp.array(dtype=wp.int32)
     x0: wp.array2d(dtype=wp.float64)  # (N, 3) bead positions at t0
-
-
-@wp.struct
-class SimulateOut:
-    samples: Samples
-    final_x: wp.array2d(dtype=wp.float64)
-    status: wp.array(dtype=wp.int32)
-    steps: wp.array(dtype=wp.int32)
-    rhs_evals: wp.array(dtype=wp.int32)
-    jac_evals: wp.array(dtype=wp.int32)

@@ -4,7 +4,7 @@ population under one shared field in one batch of kernel launches."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field as dc_field
+from dataclasses import dataclass, field as dc_field, replace
 
 import numpy as np
 
@@ -12,6 +12,7 @@ from ..limits import BYTES_PER_SAMPLE, INT32_MAX, check_fits
 
 from . import launch as engine
 from ..fields import Field, FieldError
+from ..kernels.structs import SIMULATE_OUTPUTS, STEADY_OUTPUTS
 from ..model import shape
 from ..population import Population
 from ..solve import DEFAULT_SETTINGS, Settings
@@ -74,11 +75,26 @@ def _check_inputs(population, field, field_index, allow_unsafe):
     return fields, idx.astype(np.int32)
 
 
+def output_fields(outputs) -> dict:
+    """The dataclass annotations of a result's per-swimmer outputs (kernels/structs.py)."""
+    return {o.name: "np.ndarray" for o in outputs}
+
+
+def results_doc(summary: str, outputs, more: str = "") -> str:
+    """A result's docstring: `summary`, then each output and its meaning, then `more`."""
+    lines = [summary, ""] + [f"{o.name}: {o.doc};" for o in outputs]
+    return "\n".join(lines)[:-1] + "." + (f"\n\n{more}" if more else "")
+
+
 class _Results:
     """What steady-state and simulate results share: statuses as codes (`status`, int32,
-    what tables and JSON use) and as names, and a repr that shows the names."""
+    what tables and JSON use) and as names, a repr that shows the names, and `subset`.
+    A subclass names its outputs (`_outputs`, kernels/structs.py) and any other per-swimmer
+    field (`_per_swimmer`, swimmer on the first axis where it is an array)."""
 
     status: np.ndarray
+    _outputs: tuple = ()
+    _per_swimmer: tuple = ()
 
     @property
     def ok(self) -> np.ndarray:
@@ -91,6 +107,24 @@ class _Results:
 
     def status_counts(self) -> dict[str, int]:
         return status_counts(self.status)
+
+    def subset(self, index):
+        """The results of the swimmers `index` (indices, a slice or a boolean mask), in that
+        order: every per-swimmer field taken along its swimmer axis, the rest kept."""
+        if not isinstance(index, slice):
+            index = np.asarray(index)
+            if index.ndim == 0:
+                index = index.reshape(1)
+        changes = {}
+        for o in self._outputs:
+            v = getattr(self, o.name)
+            if v is not None:
+                changes[o.name] = np.asarray(v)[(slice(None),) * o.swimmer_axis + (index,)]
+        for name in self._per_swimmer:
+            v = getattr(self, name)
+            if isinstance(v, np.ndarray):
+                changes[name] = v[index]
+        return replace(self, **changes)
 
     def __repr__(self) -> str:
         def short(v):
@@ -108,37 +142,24 @@ class _Results:
                 + ", ".join(fields) + ")")
 
 
-@dataclass(repr=False)
+@dataclass(repr=False, kw_only=True)
 class SteadyState(_Results):
-    """Per-swimmer results of a steady-state run (arrays of length N).
-
-    velocity: mean bead velocity over the last (periodic) cycle, units a / tau;
-    displacement: per cycle (velocity * period); cycles: cycles integrated after the
-    headstart (plain cycles, the last one verifying an accelerated result); status: Status
-    codes; final_t, final_x: end of the last cycle (bead positions x1, x2, x3); steps:
-    accepted and rejected steps taken; rhs_evals, jac_evals: evaluations of the rates and of
-    their Jacobian; accelerated: True where a Newton step on the period map was taken
-    (Settings.accelerate); refined: how many times (0-2) the tolerance was tightened
-    tenfold because the period map was noisier than the cycle tolerance; multiplier: the
-    spectral radius of the monodromy matrix of the last cycle (the largest Floquet multiplier
-    of the periodic orbit, below 1 on a stable one; a perturbation of the shape shrinks by
-    this factor per cycle), from the variational equations integrated with an accelerated
-    steady state (NaN with accelerate = false)."""
-
-    velocity: np.ndarray
-    displacement: np.ndarray
-    cycles: np.ndarray
-    status: np.ndarray
-    final_t: np.ndarray
-    final_x: np.ndarray
-    steps: np.ndarray
-    rhs_evals: np.ndarray
-    jac_evals: np.ndarray
-    accelerated: np.ndarray
-    refined: np.ndarray
-    multiplier: np.ndarray
+    __doc__ = results_doc(
+        "Per-swimmer results of a steady-state run (arrays of length N, final_x N x 3).", STEADY_OUTPUTS,
+        "period: the field period (per swimmer when fields differ); units: the physical units of "
+        "velocity_um_s and displacement_um.")
+    __annotations__ = output_fields(STEADY_OUTPUTS)
     period: float | np.ndarray  # per swimmer when fields differ
     units: Units = dc_field(default=DEFAULT_UNITS)
+
+    _outputs = STEADY_OUTPUTS
+    _per_swimmer = ("period",)
+
+    @classmethod
+    def from_outputs(cls, outputs: dict, **rest) -> "SteadyState":
+        """The result of a steady-state batch's assembled outputs (flags as bool)."""
+        return cls(**{o.name: outputs[o.name].astype(bool) if o.flag else outputs[o.name] for o in cls._outputs},
+                   **rest)
 
     @property
     def velocity_um_s(self) -> np.ndarray:
@@ -149,20 +170,17 @@ class SteadyState(_Results):
         return self.units.length_um(self.displacement)
 
 
-@dataclass(repr=False)
+@dataclass(repr=False, kw_only=True)
 class Trajectory(_Results):
-    """Samples of a simulation: t (T,), x (T, N, 3) bead positions, status (N,),
-    final_x (N, 3) at t1, steps (N,), rhs_evals and jac_evals (N,): evaluations of the rates
-    and of their Jacobian (None in a trajectory built by hand)."""
-
+    __doc__ = results_doc("Samples of a simulation at the sample times t (T,); N swimmers.", SIMULATE_OUTPUTS,
+                          "rhs_evals and jac_evals are None in a trajectory built by hand.")
     t: np.ndarray
-    x: np.ndarray
-    status: np.ndarray
-    final_x: np.ndarray
-    steps: np.ndarray
-    units: Units = dc_field(default=DEFAULT_UNITS)
+    __annotations__.update(output_fields(SIMULATE_OUTPUTS))
     rhs_evals: np.ndarray | None = None
     jac_evals: np.ndarray | None = None
+    units: Units = dc_field(default=DEFAULT_UNITS)
+
+    _outputs = SIMULATE_OUTPUTS
 
     @property
     def displacement(self) -> np.ndarray:
@@ -212,8 +230,7 @@ def steady_state(population: Population, field, settings: Settings | None = None
     r = engine.launch_sharded("steady", population, fields, settings, params, {"field_index": fidx}, device,
                               progress, desc="steady state", executor=executor)
     period = float(periods[0]) if len(fields) == 1 else periods[fidx]
-    r["accelerated"] = r["accelerated"].astype(bool)
-    return SteadyState(period=period, units=units, **r)
+    return SteadyState.from_outputs(r, period=period, units=units)
 
 
 def sample_times(t0: float, t1: float, samples) -> np.ndarray:

@@ -15,10 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kernels.structs import OUTPUTS
 from ..population import PARAMS
 from ..solve import Settings
 
-KINDS = ("steady", "simulate")
+KINDS = tuple(OUTPUTS)  # "steady", "simulate"
 
 
 @dataclass(frozen=True)
@@ -124,12 +125,13 @@ def solver_structs(settings: Settings, device: str):
 
 
 def _solver_structs(settings: Settings, device: str):
-    from ..kernels.stepper import Controls, Tableau
+    from ..kernels.integrator import Controls, Tableau
+    from ..solve.tableaux import METHOD_KINDS
 
     m = settings.method
     tab = fill(Tableau, {"a": m.a, "pred": m.pred, "b": np.asarray(m.b, float), "e": m.error_weights,
                          "c": np.asarray(m.c, float), "stages": m.stages, "gamma": m.gamma,
-                         "exponent": 1.0 / (m.embedded_order + 1), "kind": int(m.kind == "rosenbrock"),
+                         "exponent": 1.0 / (m.embedded_order + 1), "kind": METHOD_KINDS.index(m.kind),
                          "C": getattr(m, "C", np.zeros((1, 1))), "d": getattr(m, "d", np.zeros(1))}, device)
     c = settings.controller
     ctl = {name: float(getattr(c, name)) for name in ("atol", "rtol", "safety", "fac_min", "fac_max", "beta1", "beta2")}
@@ -140,20 +142,13 @@ def _solver_structs(settings: Settings, device: str):
 
 
 def output_shapes(chunk: Chunk) -> dict:
-    """name -> (numpy dtype, shape) of the outputs of `chunk`; the swimmer axis is the one
-    of size chunk.size (axis 1 for the samples x, axis 0 otherwise)."""
-    m = chunk.size
-    common = {"final_x": (np.float64, (m, 3)), "status": (np.int32, (m,)), "steps": (np.int32, (m,)),
-              "rhs_evals": (np.int32, (m,)), "jac_evals": (np.int32, (m,))}
-    if chunk.kind == "steady":
-        return {"velocity": (np.float64, (m,)), "displacement": (np.float64, (m,)), "cycles": (np.int32, (m,)),
-                "final_t": (np.float64, (m,)), "accelerated": (np.int32, (m,)), "refined": (np.int32, (m,)),
-                "multiplier": (np.float64, (m,)),
-                **common}
-    return {"x": (np.float64, (chunk.params["sample_t"].size, m, 3)), **common}
+    """name -> (numpy dtype, shape) of the outputs of `chunk`, as kernels/structs.py declares
+    them (OUTPUTS); the swimmer axis is the one of size chunk.size (SWIMMER_AXIS)."""
+    samples = chunk.params["sample_t"].size if chunk.kind == "simulate" else 0
+    return {o.name: (o.numpy_dtype, o.shape(chunk.size, samples)) for o in OUTPUTS[chunk.kind]}
 
 
-SWIMMER_AXIS = {"x": 1}  # every other output has the swimmer first
+SWIMMER_AXIS = {o.name: o.swimmer_axis for outputs in OUTPUTS.values() for o in outputs}
 
 
 def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
@@ -174,9 +169,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     if chunk.kind == "steady":
         kernel, run, out = runs.steady_kernel, fill(structs.SteadyRun, values, dev), fill(structs.SteadyOut, outs, dev)
     else:
-        samples = fill(structs.Samples, {"t": chunk.params["sample_t"], "x": outs["x"]}, dev)
-        kernel, run = runs.simulate_kernel, fill(structs.SimulateRun, values, dev)
-        out = fill(structs.SimulateOut, {**outs, "samples": samples}, dev)
+        kernel, run, out = runs.simulate_kernel, fill(structs.SimulateRun, values, dev), fill(structs.SimulateOut, outs, dev)
     wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev), tab,
                                               ctl, run, out], device=dev)
     result = host if str(dev).startswith("cpu") else {name: o.numpy() for name, o in outs.items()}  # CPU: written in place

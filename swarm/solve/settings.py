@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field, fields, replace
 
 from .rosenbrock import RODAS5P, RosenbrockTableau
-from .tableaux import METHODS, ButcherTableau
+from .tableaux import MAX_STAGES, METHOD_KINDS, METHODS, ButcherTableau
 
 HYDRODYNAMIC_ORDERS = (0, 1, 3, 4, 6)
 INT32_MAX = 2**31 - 1
@@ -97,6 +97,17 @@ class Newton:
         object.__setattr__(self, "max_iter", _count("solver", "max_newton", self.max_iter, 1, 1000))
 
 
+def check_method(m):
+    """Refuse a method the kernels cannot step with: an unknown kind, or more stages than a
+    kernel step holds (MAX_STAGES)."""
+    kind, name = getattr(m, "kind", None), getattr(m, "name", type(m).__name__)
+    if kind not in METHOD_KINDS:
+        raise ValueError(f"solver.method: {name!r} is of kind {kind!r}; the kernels step with "
+                         + " or ".join(METHOD_KINDS) + " tableaux (swarm.solve.ButcherTableau, RosenbrockTableau)")
+    if m.stages > MAX_STAGES:
+        raise ValueError(f"solver.method: {name!r} has {m.stages} stages; the kernels hold at most {MAX_STAGES}")
+
+
 @dataclass(frozen=True)
 class Settings:
     """Everything that decides how a run is integrated.
@@ -127,6 +138,7 @@ class Settings:
             if self.method not in METHODS:
                 raise ValueError(f"solver.method: unknown method {self.method!r}; choose from {sorted(METHODS)}")
             object.__setattr__(self, "method", METHODS[self.method])
+        check_method(self.method)
         if not isinstance(self.controller, PIController):
             raise TypeError(f"controller: expected PIController, got {type(self.controller).__name__}")
         if not isinstance(self.newton, Newton):

@@ -1,9 +1,16 @@
-"""Integration methods as data: a method is its tableau, read by the one generic stepper in
-kernels/stepper.py (ESDIRK Butcher tableaux here, Rosenbrock tableaux in rosenbrock.py). Step-size control and the root finder are in settings.py."""
+"""Integration methods as data: a method is its tableau, read by the step of its kind in the
+kernels (ESDIRK Butcher tableaux here, read by kernels/esdirk.py; Rosenbrock tableaux in
+rosenbrock.py, read by kernels/rosenbrock.py). Step-size control and the root finder are in
+settings.py."""
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+
+# The kinds of method the kernels step with; a tableau's kind is its index here (Tableau.kind).
+METHOD_KINDS = ("esdirk", "rosenbrock")
+# The most stages a kernel step holds (kernels/integrator.py: Stages); Settings refuses more.
+MAX_STAGES = 8
 
 
 @dataclass(frozen=True)

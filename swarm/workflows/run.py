@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -280,19 +280,13 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
         idx = result.recorded if result.steady is not None else proportional(sc.groups, limit)
         groups = regroup(sc.groups, idx)
         if result.steady is None and idx.size < traj.x.shape[1]:
-            traj = replace(traj, x=traj.x[:, idx], status=traj.status[idx], final_x=traj.final_x[idx],
-                           steps=traj.steps[idx])
+            traj = traj.subset(idx)
         sub = sc.population[idx]
         named = named_slices(groups)
         if "recording" in paths:
             from ..outputs.recording import DEFAULT_MAX_SAMPLES, write_recording
 
-            steady = None
-            if result.steady is not None:
-                st = result.steady
-                steady = replace(st, **{k: getattr(st, k)[idx] for k in
-                                        ("velocity", "displacement", "cycles", "status", "final_t", "final_x", "steps")},
-                                 period=st.period if np.isscalar(st.period) else st.period[idx])
+            steady = None if result.steady is None else result.steady.subset(idx)
             write_recording(paths["recording"], traj, sub, sc.field, groups=named, scenario_text=sc.text,
                             scenario_name=title_name or sc.name, mode=result.mode, steady=steady,
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
