@@ -4,9 +4,11 @@ parameters, each a periodic field of swarm.fields, kept inside the safety limits
     lib = library([triangle(1.02, 0.55, 0.59), triangle(0.9, 0.45, 0.59)])
     lib = grid("triangle", hi=[0.8, 0.9, 1.02], lo=np.linspace(0.35, 0.55, 3), dbdt=0.59)
 
-Triangle waveforms (hi, lo, dbdt, clip) can be joined into a turning-point schedule
-(SPEC section 2) and so take part in schedule design; cosine waveforms (hmin, hmax,
-dbdt or omega) appear in the addressing matrix only.
+Every field kind registered for the library (swarm.fields.registry, docs/fields.md) can be
+an entry, with the kind's library parameters. Schedulable kinds (triangles: hi, lo, dbdt,
+clip) can be joined into a turning-point schedule (SPEC section 2) and so take part in
+schedule design; the others (cosines: hmin, hmax, dbdt or omega) appear in the
+addressing matrix only.
 """
 
 from __future__ import annotations
@@ -16,12 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..fields import Cosine, Field, FieldError, Triangle
+from ..fields import Field, FieldError, registry
+from ..fields.registry import LIBRARY
 from ..fields.safety import unsafe_message
-
-TRIANGLE_KEYS = ("hi", "lo", "dbdt", "clip")
-COSINE_KEYS = ("hmin", "hmax", "dbdt", "omega")
-KINDS = ("triangle", "cosine")
 
 
 @dataclass(frozen=True)
@@ -38,16 +37,12 @@ class Waveform:
 
     @property
     def schedulable(self) -> bool:
-        """True for triangles: only they join into a turning-point schedule."""
-        return self.kind == "triangle"
+        """True for the kinds that join into a turning-point schedule (triangles)."""
+        return type(self.field).schedulable
 
     @property
     def label(self) -> str:
-        p = self.params
-        if self.kind == "triangle":
-            clip = "" if p["clip"] == 1.0 else f", clip {p['clip']:g}"
-            return f"tri {p['hi']:g}/{p['lo']:g} @{p['dbdt']:g}{clip}"
-        return f"cos {p['hmin']:g}-{p['hmax']:g} w{p['omega']:.3g}"
+        return type(self.field).label(self.params)
 
     def describe(self) -> dict:
         """JSON form: kind, parameters and period."""
@@ -56,25 +51,19 @@ class Waveform:
 
 def triangle(hi: float, lo: float, dbdt: float, clip: float = 1.0) -> Waveform:
     """A clipped triangle from hi down to lo and back at slew rate dbdt (hi > lo)."""
-    hi, lo, dbdt, clip = float(hi), float(lo), float(dbdt), float(clip)
-    if not hi > lo:
-        raise FieldError(f"lo: must be below hi ({lo!r} >= {hi!r})")
-    return Waveform("triangle", {"hi": hi, "lo": lo, "dbdt": dbdt, "clip": clip}, Triangle(hi, lo, dbdt, 0.0, clip))
+    return make("triangle", hi=hi, lo=lo, dbdt=dbdt, clip=clip)
 
 
 def cosine(hmin: float, hmax: float, dbdt: float | None = None, omega: float | None = None) -> Waveform:
     """A cosine between hmin and hmax; give the peak slew rate dbdt or omega."""
-    f = Cosine(hmin, hmax, dbdt=dbdt, omega=omega)
-    return Waveform("cosine", {"hmin": f.hmin, "hmax": f.hmax, "dbdt": f.dbdt, "omega": f.omega}, f)
+    return make("cosine", hmin=hmin, hmax=hmax, dbdt=dbdt, omega=omega)
 
 
 def make(kind: str, **params) -> Waveform:
-    """A waveform from its kind and parameters (the keys of TRIANGLE_KEYS / COSINE_KEYS)."""
-    if kind == "triangle":
-        return triangle(params["hi"], params["lo"], params["dbdt"], params.get("clip", 1.0))
-    if kind == "cosine":
-        return cosine(params["hmin"], params["hmax"], params.get("dbdt"), params.get("omega"))
-    raise FieldError(f"kind: must be one of {', '.join(map(repr, KINDS))}, got {kind!r}")
+    """A waveform from its kind and its library parameters (docs/fields.md)."""
+    cls = registry.get(kind, LIBRARY)
+    f = registry.build(cls, params, LIBRARY)
+    return Waveform(kind, f.library_params(), f)
 
 
 @dataclass

@@ -19,12 +19,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import ScenarioError
-from ..fields import FieldError
+from ..fields import FieldError, registry
+from ..fields.registry import LIBRARY
 from ..fields.safety import unsafe_message
 from ..scenario.ranges import axis
 from ..scenario.schema import Table, shown, suggest, type_name
+from ..scenario.sections import read_params, take_param
 from ..units import DEFAULT_UNITS
-from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
+from .library import Library, library, make
 
 CRITERIA = ("mean", "every", "fraction")
 ORDERS = ("auto", "library")
@@ -82,25 +84,23 @@ def _axis(v, path: str):
     return (value, False) if form == "number" else ([float(x) for x in value], True)
 
 
+def _grid_value(t: Table, p):
+    """A library parameter: a number or, for a grid, its values (numbers checked as declared)."""
+    if p.type != "number":
+        return take_param(t, p)
+    key = t.key(p.name)
+    value, _ = _axis(t.raw(p.name), key)
+    if p.positive and not all(x > 0 for x in np.atleast_1d(value)):
+        raise ScenarioError(f"{key}: must be positive, got {shown(value)}")
+    return value
+
+
 def _entry(data, path: str):
     t = Table(data, path)
-    kind = t.take("kind", "string", "triangle", choices=KINDS)
-    keys = TRIANGLE_KEYS if kind == "triangle" else COSINE_KEYS
-    required = ("hi", "lo", "dbdt") if kind == "triangle" else ("hmin", "hmax")
-    axes, is_grid = {}, False
-    for k in keys:
-        if t.has(k):
-            axes[k], g = _axis(t.raw(k), f"{path}.{k}")
-            is_grid |= g
-        elif k in required:
-            raise ScenarioError(f"{path}.{k}: missing (required)")
-    if kind == "cosine" and ("dbdt" in axes) == ("omega" in axes):
-        raise ScenarioError(f"{path}: a cosine needs exactly one of dbdt and omega")
+    kind = t.take("kind", "string", "triangle", choices=registry.kinds(LIBRARY))
+    axes = read_params(t, registry.get(kind), LIBRARY, read=_grid_value)
     t.done()
-    for k, v in axes.items():
-        if not all(x > 0 for x in np.atleast_1d(v)) and k in ("dbdt", "omega", "clip"):
-            raise ScenarioError(f"{path}.{k}: must be positive, got {shown(v)}")
-    if not is_grid:
+    if not any(isinstance(v, list) for v in axes.values()):
         try:
             return make(kind, **axes)
         except FieldError as e:
@@ -177,6 +177,7 @@ def parse_design(data) -> DesignSpec:
     if spec.validate is None:
         spec = replace(spec, validate=spec.criterion == "fraction")
     if not any(w.schedulable for w in lib):
-        raise ScenarioError("design.waveforms: schedule design needs at least one triangle waveform "
-                            "(cosines cannot be joined into a turning-point schedule)")
+        raise ScenarioError("design.waveforms: schedule design needs at least one schedulable waveform, a "
+                            f"{' or '.join(k for k in registry.kinds(LIBRARY) if registry.get(k).schedulable)} "
+                            "(the others cannot be joined into a turning-point schedule)")
     return spec

@@ -7,10 +7,14 @@
 
 Every field is encoded once as a PieceTable (swarm.fields.table) that the host and the
 Warp kernels evaluate alike; it knows the field's period, its kinks and its safety.
+Every kind is registered in swarm.fields.registry with its parameters and uses; scenario
+files, design libraries and optimization spaces read them from there (docs/fields.md).
 """
 
+from . import registry
+from .registry import LIBRARY, SCENARIO, SPACE, Param, register, unregister
 from .table import H_LIMIT, SLEW_LIMIT, PieceTable
 from .waveforms import Cosine, Field, FieldError, Samples, Schedule, Triangle, UnsafeFieldError
 
-__all__ = ["Cosine", "Field", "FieldError", "H_LIMIT", "PieceTable", "SLEW_LIMIT", "Samples", "Schedule",
-           "Triangle", "UnsafeFieldError"]
+__all__ = ["Cosine", "Field", "FieldError", "H_LIMIT", "LIBRARY", "Param", "PieceTable", "SCENARIO", "SLEW_LIMIT",
+           "SPACE", "Samples", "Schedule", "Triangle", "UnsafeFieldError", "register", "registry", "unregister"]

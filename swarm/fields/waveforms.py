@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .registry import (LIBRARY, MIN_GAP, SCENARIO, SPACE, Param, gap_violation, one_of_problem, params_for,
+                       register)
 from .safety import unsafe_message
-from .table import COSINE, FieldError, PieceTable, clip_polyline, linear_table
+from .table import COSINE, H_LIMIT, SLEW_LIMIT, FieldError, PieceTable, clip_polyline, linear_table
 
 
 class UnsafeFieldError(ValueError):
@@ -23,6 +25,7 @@ class ConstantFieldWarning(UserWarning):
 
 
 MAX_TURNING_POINTS = 20_000_000  # in one schedule (each becomes up to two pieces of its table)
+MAX_PERIODS = MAX_TURNING_POINTS // 2  # periods in one schedule segment
 
 
 def _warn_if_constant(field, h, advice: str):
@@ -59,10 +62,43 @@ def _finite(name: str, value) -> float:
 
 
 class Field:
-    """Base class: a field h(t) given by its piece table."""
+    """Base class: a field h(t) given by its piece table.
+
+    A field kind (swarm.fields.registry) declares on its class: `kind`, its parameters
+    `PARAMS`, the groups `ONE_OF` of which exactly one parameter is given, its `USES`
+    (scenario [field], design library, optimization space), whether it is `schedulable`
+    (joins a turning-point schedule in schedule design), and the class methods below."""
 
     kind = "field"
+    PARAMS: tuple[Param, ...] = ()
+    ONE_OF: tuple[tuple[str, ...], ...] = ()
+    USES: tuple[str, ...] = (SCENARIO,)
+    schedulable = False
     table: PieceTable
+
+    @classmethod
+    def from_params(cls, values: dict) -> "Field":
+        """The field from all its parameters (absent optional ones are None)."""
+        return cls(**values)
+
+    @classmethod
+    def check(cls, values: dict, use: str) -> None:
+        """Checks of one use beyond the constructor's (FieldError '<key>: ...')."""
+
+    @classmethod
+    def label(cls, params: dict) -> str:
+        """A short name of a library waveform, e.g. 'tri 1.02/0.55 @0.59'."""
+        return f"{cls.kind} " + " ".join(f"{k} {v:g}" for k, v in params.items())
+
+    @classmethod
+    def search_violation(cls, p: dict) -> np.ndarray:
+        """Optimization space: repair the (n, K) parameter arrays `p` in place where a
+        candidate can be repaired; return how far each is from buildable (0: it is)."""
+        return np.zeros(np.shape(next(iter(p.values()))))
+
+    def library_params(self) -> dict:
+        """The parameters a design library records of this field (its library parameters)."""
+        return {p.name: float(getattr(self, p.name)) for p in params_for(type(self), LIBRARY)}
 
     @property
     def period(self) -> float | None:
@@ -102,11 +138,24 @@ class Field:
         return f"{type(self).__name__}({args})"
 
 
+_SLEW = (0.0, SLEW_LIMIT, True)  # a slew rate in an optimization space: (0, 0.59]
+
+
 class Cosine(Field):
     """h = (hmin + hmax)/2 + (hmax - hmin)/2 cos(omega t + phi0); give omega or the peak
     slew rate dbdt (omega = 2 dbdt / (hmax - hmin))."""
 
     kind = "cosine"
+    PARAMS = (
+        Param("hmin", bounds=(0.0, H_LIMIT, False), doc="lowest field value"),
+        Param("hmax", bounds=(0.0, H_LIMIT, False), doc="highest field value (above hmin)"),
+        Param("dbdt", None, positive=True, bounds=_SLEW, search_default=SLEW_LIMIT,
+              doc="peak slew rate; omega = 2 dbdt / (hmax - hmin)"),
+        Param("omega", None, positive=True, bounds=(0.0, 1000.0, True), doc="angular frequency"),
+        Param("phi0", 0.0, bounds=(-100.0, 100.0, False), uses=(SCENARIO, SPACE), doc="phase (radians)"),
+    )
+    ONE_OF = (("dbdt", "omega"),)
+    USES = (SCENARIO, LIBRARY, SPACE)
 
     def __init__(self, hmin: float, hmax: float, dbdt: float | None = None, omega: float | None = None,
                  phi0: float = 0.0):
@@ -114,8 +163,9 @@ class Cosine(Field):
         self.phi0 = _finite("phi0", phi0)
         if self.hmax <= self.hmin:
             raise FieldError(f"hmax: must exceed hmin ({self.hmax!r} <= {self.hmin!r})")
-        if (dbdt is None) == (omega is None):
-            raise FieldError("cosine: give exactly one of dbdt and omega")
+        problem = one_of_problem(Cosine, {k for k, v in (("dbdt", dbdt), ("omega", omega)) if v is not None})
+        if problem:
+            raise FieldError(f"{problem[0] or 'cosine'}: {problem[1]}")
         if omega is None:
             dbdt = _finite("dbdt", dbdt)
             if dbdt <= 0:
@@ -136,12 +186,34 @@ class Cosine(Field):
     def params(self):
         return {"hmin": self.hmin, "hmax": self.hmax, "omega": self.omega, "dbdt": self.dbdt, "phi0": self.phi0}
 
+    @classmethod
+    def label(cls, params: dict) -> str:
+        return f"cos {params['hmin']:g}-{params['hmax']:g} w{params['omega']:.3g}"
+
+    @classmethod
+    def search_violation(cls, p: dict) -> np.ndarray:
+        """hmax - hmin below MIN_GAP cannot be built; an omega whose peak slew omega (hmax -
+        hmin) / 2 exceeds the slew limit is lowered to it (repair)."""
+        gap = p["hmax"] - p["hmin"]
+        if "omega" in p:
+            p["omega"] = np.minimum(p["omega"], 2 * SLEW_LIMIT / np.maximum(gap, MIN_GAP))
+        return gap_violation(gap)
+
 
 class Triangle(Field):
     """The clipped triangle ("bang-bang") field: from hi down to lo and back at slew rate
     dbdt, period 2 |hi - lo| / dbdt, phase phi0 (in periods), clipped to [0, clip]."""
 
     kind = "triangle"
+    PARAMS = (
+        Param("hi", bounds=(0.0, 3.0, False), doc="upper turning point (may exceed clip)"),
+        Param("lo", bounds=(0.0, 1.0, False), doc="lower turning point (design library: below hi)"),
+        Param("dbdt", positive=True, bounds=_SLEW, search_default=SLEW_LIMIT, doc="slew rate of every ramp"),
+        Param("phi0", 0.0, bounds=(-100.0, 100.0, False), uses=(SCENARIO, SPACE), doc="phase (periods)"),
+        Param("clip", 1.0, positive=True, bounds=(0.0, H_LIMIT, True), doc="the field is clipped to [0, clip]"),
+    )
+    USES = (SCENARIO, LIBRARY, SPACE)
+    schedulable = True
 
     def __init__(self, hi: float, lo: float, dbdt: float, phi0: float = 0.0, clip: float | None = 1.0):
         self.hi, self.lo = _finite("hi", hi), _finite("lo", lo)
@@ -164,6 +236,24 @@ class Triangle(Field):
     def params(self):
         return {"hi": self.hi, "lo": self.lo, "dbdt": self.dbdt, "phi0": self.phi0, "clip": self.clip}
 
+    @classmethod
+    def check(cls, values: dict, use: str) -> None:
+        """A library triangle starts at its upper turning point: hi > lo."""
+        if use == LIBRARY:
+            hi, lo = float(values["hi"]), float(values["lo"])
+            if not hi > lo:
+                raise FieldError(f"lo: must be below hi ({lo!r} >= {hi!r})")
+
+    @classmethod
+    def label(cls, params: dict) -> str:
+        clip = "" if params["clip"] == 1.0 else f", clip {params['clip']:g}"
+        return f"tri {params['hi']:g}/{params['lo']:g} @{params['dbdt']:g}{clip}"
+
+    @classmethod
+    def search_violation(cls, p: dict) -> np.ndarray:
+        """|hi - lo| below MIN_GAP cannot be built."""
+        return gap_violation(np.abs(p["hi"] - p["lo"]))
+
 
 class Schedule(Field):
     """One continuous piecewise-linear field through a list of turning points, every ramp
@@ -173,6 +263,16 @@ class Schedule(Field):
     (SPEC section 2); otherwise the field holds its end values outside [0, duration]."""
 
     kind = "schedule"
+    PARAMS = (
+        Param("dbdt", positive=True, doc="slew rate of every ramp"),
+        Param("clip", 1.0, positive=True, doc="the field is clipped to [0, clip]"),
+        Param("periodic", True, type="bool", doc="close the loop from the last point back to the first"),
+        Param("segments", None, type="array", doc="triangle segments played back to back, each "
+              "{hi, lo, periods}", items=(Param("hi"), Param("lo"), Param(
+                  "periods", type="count", most=MAX_PERIODS, why="periods of one schedule"))),
+        Param("turning_points", None, type="array", doc="the turning points h_0, h_1, ..."),
+    )
+    ONE_OF = (("segments", "turning_points"),)
 
     def __init__(self, turning_points, dbdt: float, clip: float | None = 1.0, periodic: bool = True):
         try:
@@ -205,6 +305,12 @@ class Schedule(Field):
             t, h = clip_polyline(t, h, 0.0, self.clip)
         _warn_if_constant(self, h, _clip_advice(raw, self.clip, "turning points"))
         self.table = linear_table(t, h, period=self.duration if self.periodic else 0.0)
+
+    @classmethod
+    def from_params(cls, values: dict) -> Schedule:
+        if values["segments"] is not None:
+            return cls.from_segments(values["segments"], values["dbdt"], values["clip"], values["periodic"])
+        return cls(values["turning_points"], values["dbdt"], values["clip"], values["periodic"])
 
     @classmethod
     def from_segments(cls, segments, dbdt: float, clip: float | None = 1.0, periodic: bool = True) -> Schedule:
@@ -252,6 +358,11 @@ class Samples(Field):
     [t_0, t_end]. periodic=True repeats it with period t_end - t_0 (then h_0 must equal h_end)."""
 
     kind = "samples"
+    PARAMS = (
+        Param("t", type="array", doc="sample times, strictly increasing"),
+        Param("h", type="array", doc="field values at the times t"),
+        Param("periodic", False, type="bool", doc="repeat with period t_end - t_0 (h must end where it starts)"),
+    )
 
     def __init__(self, t, h, periodic: bool = False):
         t = np.asarray(t, dtype=float).ravel()
@@ -278,3 +389,7 @@ class Samples(Field):
 
     def params(self):
         return {"t": self.t.tolist(), "h": self.h.tolist(), "periodic": self.periodic}
+
+
+for _kind in (Triangle, Cosine, Schedule, Samples):  # in this order in every list of kinds
+    register(_kind)

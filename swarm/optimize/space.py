@@ -8,7 +8,8 @@ varied parameters, one block per pair (K = 1 for the velocity objective).
 
 Constraint handling, in this order:
 
-1. Box (the `vary` bounds, which must lie inside the paper's domain, `DOMAIN`): a candidate
+1. Box (the `vary` bounds, which must lie inside the paper's domain: `DOMAIN` for the swimmer
+   parameters, the field kind's declared bounds for its parameters, docs/fields.md): a candidate
    outside the unit cube is clipped onto it (repair) and evaluated there; its fitness
    loses `penalty * d^2`, d the Euclidean distance it was moved (in unit-cube coordinates),
    so the search distribution is pulled back inside instead of piling up on the faces.
@@ -17,9 +18,10 @@ Constraint handling, in this order:
 3. Safety (SPEC section 2, |h| <= 1 after clipping, |dh/dt| <= 0.59): the domain keeps
    triangle dbdt <= 0.59 and clip <= 1, and cosine hmin, hmax in [0, 1] and dbdt <= 0.59.
    A cosine given by omega whose peak slew omega (hmax - hmin) / 2 exceeds 0.59 gets omega
-   lowered to the slew limit (repair).
+   lowered to the slew limit (repair). A slew rate neither varied nor fixed is the slew
+   limit 0.59 (the parameter's `search_default`).
 4. What cannot be repaired is infeasible and not simulated: a triangle with |hi - lo| <
-   MIN_GAP, a cosine with hmax - hmin < MIN_GAP, lmax <= 0. Such a candidate gets the
+   MIN_GAP, a cosine with hmax - hmin < MIN_GAP (each kind's `search_violation`), lmax <= 0. Such a candidate gets the
    fitness FAIL - violation (FAIL = -10, below every real score), graded by how far it
    is from feasible; so does a candidate whose integration fails (any status but ok).
 """
@@ -30,43 +32,37 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ScenarioError
-from ..fields import Cosine, Triangle
-from ..fields.table import H_LIMIT, SLEW_LIMIT
+from ..fields import Field, registry
+from ..fields.registry import MIN_GAP, SPACE, params_for
 from ..population import PARAMS, REQUIRED_PARAMS
 from ..scenario.schema import shown
 
-FIELD_CLASSES = ("triangle", "cosine")
 SWIMMER_PARAMS = (*REQUIRED_PARAMS, "lmin", *PARAMS[4:])
-FIELD_PARAMS = {"triangle": ("hi", "lo", "dbdt", "phi0", "clip"),
-                "cosine": ("hmin", "hmax", "dbdt", "omega", "phi0")}
-REQUIRED = {"triangle": (*REQUIRED_PARAMS, "hi", "lo"), "cosine": (*REQUIRED_PARAMS, "hmin", "hmax")}
-DEFAULTS = {"lmin": 4.0, "dbdt": SLEW_LIMIT, "phi0": 0.0, "clip": 1.0}
 LMIN = 4.0  # l - lmax >= LMIN (surfaces one diameter apart)
-MIN_GAP = 0.01  # smallest |hi - lo| (triangle) or hmax - hmin (cosine) a candidate may have
 FAIL = -10.0  # fitness of an infeasible or failed candidate (minus its violation)
+__all__ = ["DOMAIN", "FAIL", "LMIN", "MIN_GAP", "SWIMMER_PARAMS", "Space"]
 
-# hard limits of every parameter: (lower, upper, lower bound excluded)
+# hard limits of every swimmer parameter: (lower, upper, lower bound excluded); a field
+# parameter's are declared by its kind (Param.bounds)
 DOMAIN = {"l1": (5.0, 50.0, False), "l2": (5.0, 50.0, False), "c1": (1.0, 20.0, False), "c2": (1.0, 20.0, False),
-          "lmin": (LMIN, 50.0, False), "lmax1": (0.0, 50.0 - LMIN, True), "lmax2": (0.0, 50.0 - LMIN, True),
-          "hi": (0.0, 3.0, False), "lo": (0.0, 1.0, False), "dbdt": (0.0, SLEW_LIMIT, True),
-          "phi0": (-100.0, 100.0, False), "clip": (0.0, H_LIMIT, True),
-          "hmin": (0.0, H_LIMIT, False), "hmax": (0.0, H_LIMIT, False), "omega": (0.0, 1000.0, True)}
+          "lmin": (LMIN, 50.0, False), "lmax1": (0.0, 50.0 - LMIN, True), "lmax2": (0.0, 50.0 - LMIN, True)}
 
 
-def _in_domain(name: str, v: float) -> bool:
-    lo, hi, open_lo = DOMAIN[name]
+def _in_domain(bounds, v: float) -> bool:
+    lo, hi, open_lo = bounds
     return (v > lo if open_lo else v >= lo) and v <= hi
 
 
-def _domain_text(name: str) -> str:
-    lo, hi, open_lo = DOMAIN[name]
+def _domain_text(bounds) -> str:
+    lo, hi, open_lo = bounds
     return f"{'(' if open_lo else '['}{lo:g}, {hi:g}]"
 
 
 class Space:
     """Bounds, fixed values and start of an optimization over K swimmer/waveform pairs.
 
-    field_class: "triangle" or "cosine"; bounds: {name: (lo, hi)} of the varied parameters;
+    field_class: a field kind registered for optimization spaces ("triangle", "cosine");
+    its parameters and their bounds come from the kind (swarm.fields.registry); bounds: {name: (lo, hi)} of the varied parameters;
     fixed: {name: value}; start: {name: value} (used for every pair) or a list of K such
     tables, missing names starting mid-range; k: number of pairs. Invalid input raises
     ScenarioError naming the key path under `path` (e.g. "optimize.vary.l1").
@@ -74,11 +70,15 @@ class Space:
 
     def __init__(self, field_class: str, bounds: dict, fixed: dict | None = None, start=None, k: int = 1,
                  path: str = "optimize"):
-        if field_class not in FIELD_CLASSES:
-            raise ScenarioError(f"{path}.field_class: must be one of {', '.join(map(repr, FIELD_CLASSES))}, "
+        if field_class not in registry.kinds(SPACE):
+            raise ScenarioError(f"{path}.field_class: must be one of {', '.join(map(repr, registry.kinds(SPACE)))}, "
                                 f"got {shown(field_class)}")
         self.field_class, self.k = field_class, int(k)
-        allowed = SWIMMER_PARAMS + FIELD_PARAMS[field_class]
+        self.field_kind = cls = registry.get(field_class)
+        fparams = params_for(cls, SPACE)
+        self.field_params = tuple(p.name for p in fparams)
+        self.domain = {**DOMAIN, **{p.name: p.bounds for p in fparams}}
+        allowed = SWIMMER_PARAMS + self.field_params
         fixed = dict(fixed or {})
         if not bounds:
             raise ScenarioError(f"{path}.vary: give at least one parameter to vary")
@@ -96,27 +96,35 @@ class Space:
             lo, hi = (float(v) for v in bounds[n])
             if not lo < hi:
                 raise ScenarioError(f"{path}.vary.{n}: lower bound must be below upper bound, got [{lo:g}, {hi:g}]")
-            if not (_in_domain(n, lo) and _in_domain(n, hi)):
+            if not (_in_domain(self.domain[n], lo) and _in_domain(self.domain[n], hi)):
                 raise ScenarioError(f"{path}.vary.{n}: bounds [{lo:g}, {hi:g}] leave the allowed domain "
-                                    f"{_domain_text(n)}")
+                                    f"{_domain_text(self.domain[n])}")
             lower.append(lo)
             upper.append(hi)
         self.lower, self.upper = np.array(lower), np.array(upper)
         for n, v in fixed.items():
-            if not _in_domain(n, float(v)):
-                raise ScenarioError(f"{path}.fixed.{n}: {shown(v)} is outside the allowed domain {_domain_text(n)}")
-        if field_class == "cosine":
-            given = [n for n in ("dbdt", "omega") if n in bounds or n in fixed]
-            if len(given) == 2:
-                raise ScenarioError(f"{path}.fixed.omega: give one of dbdt and omega for a cosine, not both")
-            if not given:
-                fixed["dbdt"] = DEFAULTS["dbdt"]
-        for n in REQUIRED[field_class]:
+            if not _in_domain(self.domain[n], float(v)):
+                raise ScenarioError(f"{path}.fixed.{n}: {shown(v)} is outside the allowed domain "
+                                    f"{_domain_text(self.domain[n])}")
+        problem = registry.one_of_problem(cls, {n for n in self.field_params if n in bounds or n in fixed}, SPACE)
+        if problem:
+            key, message = problem
+            where = "fixed" if key in fixed else "vary"
+            raise ScenarioError(f"{path}.{where}.{key}: {message}" if key else f"{path}: {message}")
+        grouped = {n for group in cls.ONE_OF for n in group}
+        for group in cls.ONE_OF:  # none of a group given: its first member's search default
+            if not any(n in bounds or n in fixed for n in group):
+                fixed[group[0]] = next(p.search_default for p in fparams if p.name == group[0])
+        needed = (*REQUIRED_PARAMS, *(p.name for p in fparams if p.required and p.search_default is None
+                                      and p.name not in grouped))
+        for n in needed:
             if n not in bounds and n not in fixed:
                 raise ScenarioError(f"{path}.vary.{n}: missing (the {field_class} class needs {n} in "
                                     f"{path}.vary or {path}.fixed)")
-        for n, v in DEFAULTS.items():
-            if n in allowed and n not in bounds and n not in fixed and not (n == "dbdt" and field_class == "cosine"):
+        defaults = {"lmin": LMIN, **{p.name: p.search_default if p.required else p.default for p in fparams
+                                     if p.name not in grouped}}
+        for n, v in defaults.items():
+            if v is not None and n not in bounds and n not in fixed:
                 fixed[n] = v
         self.fixed = {n: float(v) for n, v in fixed.items()}
         self.x0 = self._start(start, path)
@@ -194,23 +202,12 @@ class Space:
             violation += np.where(lmax > 0, 0.0, 1e-3 - lmax)
             p["lmax" + s] = lmax
         p.pop("lmin", None)
-        if self.field_class == "triangle":
-            gap = np.abs(p["hi"] - p["lo"])
-        else:
-            gap = p["hmax"] - p["hmin"]
-            if "omega" in p:
-                p["omega"] = np.minimum(p["omega"], 2 * SLEW_LIMIT / np.maximum(gap, MIN_GAP))
-        violation += np.where(gap >= MIN_GAP, 0.0, MIN_GAP - gap)
+        violation += self.field_kind.search_violation(p)
         return p, violation
 
-    def field(self, p: dict, idx) -> Triangle | Cosine:
+    def field(self, p: dict, idx) -> Field:
         """The field of pair `idx` (an index into the (n, K) arrays of `parameters`)."""
-        g = {n: float(a[idx]) for n, a in p.items()}
-        if self.field_class == "triangle":
-            return Triangle(g["hi"], g["lo"], g["dbdt"], g["phi0"], g["clip"])
-        if "omega" in g:
-            return Cosine(g["hmin"], g["hmax"], omega=g["omega"], phi0=g["phi0"])
-        return Cosine(g["hmin"], g["hmax"], dbdt=g["dbdt"], phi0=g["phi0"])
+        return registry.build(self.field_kind, {n: float(p[n][idx]) for n in self.field_params if n in p}, SPACE)
 
     def describe(self, p: dict, c: int = 0) -> list[dict]:
         """Plain dicts of candidate c, one per pair: {"swimmer": {...}, "field": {kind, ...}}."""
@@ -218,7 +215,7 @@ class Space:
         for i in range(self.k):
             sw = {n: float(p[n][c, i]) for n in PARAMS}
             fld = {"kind": self.field_class}
-            fld.update({n: float(p[n][c, i]) for n in FIELD_PARAMS[self.field_class] if n in p})
+            fld.update({n: float(p[n][c, i]) for n in self.field_params if n in p})
             out.append({"swimmer": sw, "field": fld})
         return out
 

@@ -3,7 +3,7 @@ loader (swarm.scenario) with the raw table and returns an OptimizeSpec; every er
 ScenarioError naming the key path (e.g. `optimize.vary.l1`).
 
     [optimize]
-    field_class = "triangle"            # or "cosine"
+    field_class = "triangle"            # or "cosine": a field kind for optimization spaces (docs/fields.md)
     vary = { l1 = [5, 50], l2 = [5, 50], c1 = [1, 20], c2 = [1, 20], hi = [0.5, 1.5], lo = [0.0, 1.0] }
     fixed = { dbdt = 0.59 }
     start = { l1 = 13.0, l2 = 19.8, c1 = 6.5, c2 = 7.6, hi = 1.2, lo = 0.5 }
@@ -23,7 +23,9 @@ from ..scenario.schema import Table, shown, type_name
 from .cmaes import DEFAULT_STRATEGY
 from .objective import OBJECTIVES
 from .robust import SpreadSpec
-from .space import FIELD_CLASSES, Space
+from ..fields import registry
+from ..fields.registry import LIBRARY, SPACE
+from .space import Space
 
 PATH = "optimize"
 
@@ -118,7 +120,7 @@ def parse_optimize(data) -> OptimizeSpec:
     """Validate the [optimize] table and build its OptimizeSpec (see the module docstring
     and swarm.optimize.space for the keys, bounds and constraint handling)."""
     t = Table(data, PATH)
-    field_class = t.take("field_class", "string", required=True, choices=FIELD_CLASSES)
+    field_class = t.take("field_class", "string", required=True, choices=registry.kinds(SPACE))
     objective = t.take("objective", "string", "velocity", choices=OBJECTIVES)
     bounds = _bounds(t.take("vary", "table", required=True))
     fixed = _numbers(t.take("fixed", "table", {}), f"{PATH}.fixed")
@@ -154,7 +156,8 @@ def parse_optimize(data) -> OptimizeSpec:
     spread = _spread(spread_data or {}, seed) if objective == "robust_contrast" else None
     if spread is not None and spread.targets and len(spread.targets) != k:
         raise ScenarioError(f"{PATH}.spread.targets: {len(spread.targets)} targets for {k} pairs")
-    if spread is not None and field_class != "triangle":
-        raise ScenarioError(f"{PATH}.field_class: robust_contrast writes a design scenario, which needs triangles")
+    if spread is not None and not (field_class in registry.kinds(LIBRARY) and registry.get(field_class).schedulable):
+        raise ScenarioError(f"{PATH}.field_class: robust_contrast writes a design scenario, which needs a schedulable "
+                            f"kind ({', '.join(k for k in registry.kinds(LIBRARY) if registry.get(k).schedulable)})")
     return OptimizeSpec(space, objective, population, generations, seed, strategy, sigma, patience,
                         min_improvement, penalty, spread)

@@ -5,14 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import ScenarioError
-from ..fields import Cosine, FieldError, Samples, Schedule, Triangle
-from ..fields.waveforms import MAX_TURNING_POINTS
+from ..fields import FieldError, registry
+from ..fields.registry import SCENARIO, Param, params_for
 from ..fields.safety import unsafe_message
+from ..limits import INT32_MAX
 from ..solve import METHODS, PIController, Settings
 from .schema import Table
 
-FIELD_KINDS = ("triangle", "cosine", "schedule", "samples")
-MAX_PERIODS = MAX_TURNING_POINTS // 2  # periods in one schedule segment
 MAX_SAMPLES = 2**31 - 1  # sample times (the memory they need is checked with the swimmer count)
 DEVICES = ("cpu", "cuda", "auto")
 
@@ -40,39 +39,54 @@ def parse_solver(data, headstart: float = 0.3) -> Settings:
         raise ScenarioError(str(e)) from None
 
 
+def take_param(t: Table, p: Param):
+    """The value of parameter `p` from table `t`, checked against its declared type; an
+    array of tables has each item's keys checked (the raw array is returned)."""
+    if p.type == "number":
+        return t.number(p.name, positive=p.positive)
+    if p.type == "count":
+        return t.count(p.name, most=p.most or INT32_MAX, why=p.why)
+    if p.type == "bool":
+        return t.take(p.name, "bool")
+    value = t.take(p.name, "array")
+    if p.items:
+        for i, item in enumerate(value):
+            it = Table(item, f"{t.key(p.name)}[{i}]")
+            for q in p.items:
+                if not it.has(q.name) and q.required:
+                    raise ScenarioError(f"{it.key(q.name)}: missing (required)")
+                if it.has(q.name):
+                    take_param(it, q)
+            it.done()
+    return value
+
+
+def read_params(t: Table, cls, use: str, read=take_param) -> dict:
+    """The parameters of field class `cls` that table `t` gives, for `use` (a kind's groups
+    of which exactly one is given are checked first, then every key in declaration order;
+    `read(t, param)` reads one value). Absent optional parameters are left out."""
+    problem = registry.one_of_problem(cls, {p.name for p in params_for(cls, use) if t.has(p.name)}, use)
+    if problem:
+        key, message = problem
+        raise ScenarioError(f"{t.key(key) if key else t.path}: {message}")
+    values = {}
+    for p in params_for(cls, use):
+        if t.has(p.name):
+            values[p.name] = read(t, p)
+        elif p.required:
+            raise ScenarioError(f"{t.key(p.name)}: missing (required)")
+    return values
+
+
 def parse_field(data, path: str = "field"):
     """A field from its table; returns (field, allow_unsafe). Safety is checked here."""
     t = Table(data, path)
-    kind = t.take("kind", "string", required=True, choices=FIELD_KINDS)
+    kind = t.take("kind", "string", required=True, choices=registry.kinds(SCENARIO))
     allow_unsafe = t.take("allow_unsafe", "bool", False)
+    cls = registry.get(kind)
+    values = read_params(t, cls, SCENARIO)
     try:
-        if kind == "triangle":
-            f = Triangle(t.number("hi", required=True), t.number("lo", required=True),
-                         t.number("dbdt", required=True, positive=True), t.number("phi0", 0.0),
-                         t.number("clip", 1.0, positive=True))
-        elif kind == "cosine":
-            f = Cosine(t.number("hmin", required=True), t.number("hmax", required=True),
-                       dbdt=t.number("dbdt", None, positive=True), omega=t.number("omega", None, positive=True),
-                       phi0=t.number("phi0", 0.0))
-        elif kind == "schedule":
-            dbdt = t.number("dbdt", required=True, positive=True)
-            clip = t.number("clip", 1.0, positive=True)
-            periodic = t.take("periodic", "bool", True)
-            if t.has("segments") == t.has("turning_points"):
-                raise ScenarioError(f"{path}: give exactly one of segments and turning_points")
-            if t.has("segments"):
-                segs = t.take("segments", "array")
-                for i, s in enumerate(segs):
-                    st = Table(s, f"{path}.segments[{i}]")
-                    st.number("hi", required=True), st.number("lo", required=True)
-                    st.count("periods", required=True, most=MAX_PERIODS, why="periods of one schedule")
-                    st.done()
-                f = Schedule.from_segments(segs, dbdt, clip, periodic)
-            else:
-                f = Schedule(t.take("turning_points", "array"), dbdt, clip, periodic)
-        else:
-            f = Samples(t.take("t", "array", required=True), t.take("h", "array", required=True),
-                        t.take("periodic", "bool", False))
+        f = registry.build(cls, values, SCENARIO)
     except FieldError as e:
         raise ScenarioError(f"{path}.{e}") from None
     t.done()

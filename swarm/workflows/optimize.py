@@ -12,6 +12,7 @@ import numpy as np
 
 from ..engine import takes_executor
 from ..errors import ScenarioError
+from ..fields.registry import library_entry
 from ..outputs.io import Outputs
 from ..population import PARAMS
 from ..scenario import Scenario, write_scenario
@@ -291,8 +292,7 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
             g.update(lmax1=sw["lmax1"], lmax2=sw["lmax2"])
         g.update(spread={"l": spread.l, "c": spread.c}, count=spread.count, seed=spread.seed + j)
         groups.append(g)
-    waves = [{"kind": "triangle", **{k: p["field"][k] for k in ("hi", "lo", "dbdt")},
-              **({"clip": p["field"]["clip"]} if p["field"].get("clip", 1.0) != 1.0 else {})} for p in best.pairs]
+    waves = [library_entry(sp.field_class, p["field"]) for p in best.pairs]
     targets = spread.design_targets(sp.k)
     data = {"scenario": {"name": f"{sc.name}-design",
                          "description": f"Robust selective set found by swarm optimize (robust score {best.score:.4f} "
