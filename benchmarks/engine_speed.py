@@ -84,7 +84,7 @@ def lsoda(n: int, repeat: int, subset: int = 20) -> dict:
     from swarm.bench.runner import make_population, optimum_field
 
     pop, field = make_population(n), optimum_field()
-    opts = dict(tol=1e-6, order=6, headstart=0.3, max_cycles=20)
+    opts = dict(tol=1e-6, hydro_order=6, headstart=0.3, max_cycles=20)
     sub = pop[:subset]
     baseline.steady_state(sub, field, **opts)  # warm-up
     runs = {"engine (default)": lambda: swarm.steady_state(pop, field, threads=1, **opts),

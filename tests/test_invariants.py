@@ -36,7 +36,7 @@ def test_symmetric_design_does_not_swim(ds):
 @given(st.lists(designs, min_size=1, max_size=6))
 def test_order_zero_does_not_swim(ds):
     l1, l2, c1, c2 = map(np.array, zip(*ds))
-    r = swarm.steady_state(swarm.Population(l1, l2, c1, c2), FIELD, order=0)
+    r = swarm.steady_state(swarm.Population(l1, l2, c1, c2), FIELD, hydro_order=0)
     assert np.all(r.status == 0)
     assert np.max(np.abs(r.displacement)) < 1e-9
 

@@ -7,7 +7,7 @@ import swarm
 
 
 def test_triangle_optimum_order6(triangle_optimum, triangle_field):
-    r = swarm.steady_state(triangle_optimum, triangle_field, order=6)
+    r = swarm.steady_state(triangle_optimum, triangle_field, hydro_order=6)
     assert r.status[0] == swarm.Status.OK
     assert abs(r.velocity[0] - 0.48274) < 1e-4
     assert abs(r.displacement[0] - 0.7691) < 2e-4
@@ -15,7 +15,7 @@ def test_triangle_optimum_order6(triangle_optimum, triangle_field):
 
 
 def test_triangle_optimum_order4(triangle_optimum, triangle_field):
-    r = swarm.steady_state(triangle_optimum, triangle_field, order=4)
+    r = swarm.steady_state(triangle_optimum, triangle_field, hydro_order=4)
     assert abs(r.velocity[0] - 0.48007) < 1e-4
 
 

@@ -80,7 +80,7 @@ def test_distributions_lists_and_grids():
 
 def test_overrides_apply_before_validation():
     sc = loads(BASE, overrides=["solver.order=4", "swimmers[0].c1=7.5", "field.hi=1.0", "run.mode='steady'"])
-    assert sc.settings.order == 4 and sc.population.c1[0] == 7.5 and sc.field.hi == 1.0
+    assert sc.settings.hydro_order == 4 and sc.population.c1[0] == 7.5 and sc.field.hi == 1.0
     with pytest.raises(ScenarioError, match=r"swimmers\[0\].c1: expected a number"):
         loads(BASE, overrides=["swimmers[0].c1=abc"])
     with pytest.raises(ScenarioError, match="index"):

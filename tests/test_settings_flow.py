@@ -23,7 +23,7 @@ device = "cpu"
 threads = 1
 """
 
-EXPECTED = Settings(method="kvaerno3", controller=PIController(atol=2e-7, rtol=1e-9, max_steps=500000), order=4,
+EXPECTED = Settings(method="kvaerno3", controller=PIController(atol=2e-7, rtol=1e-9, max_steps=500000), hydro_order=4,
                     max_cycles=31, cycle_tol=3e-7, device="cpu", threads=1)
 
 SWIMMERS = """
@@ -115,7 +115,33 @@ def test_every_solver_key_reaches_every_engine_launch(command, launches, tmp_pat
 
 def test_expected_settings_differ_from_the_defaults_in_every_solver_key():
     d, e = Settings(), EXPECTED
-    assert e.method != d.method and e.order != d.order and e.max_cycles != d.max_cycles
+    assert e.method != d.method and e.hydro_order != d.hydro_order and e.max_cycles != d.max_cycles
     assert e.cycle_tol != d.cycle_tol and e.threads != d.threads and e.device != d.device
     for k in ("atol", "rtol", "max_steps"):
         assert getattr(e.controller, k) != getattr(d.controller, k)
+
+
+@pytest.mark.parametrize("solver, flag, runs", [
+    ("", [], False),  # no solver.device: SWARM_DEVICE decides (here a CUDA device no machine has)
+    ('[solver]\ndevice = "cpu"\n', [], True),  # the scenario's key beats the environment
+    ("", ["--device", "cpu"], True),  # the option beats both
+    ('[solver]\ndevice = "cuda"\n', ["--device", "cpu"], True),
+])
+def test_swarm_device_is_honoured_when_the_scenario_sets_no_device(solver, flag, runs, tmp_path, capsys,
+                                                                    monkeypatch):
+    monkeypatch.setenv("SWARM_DEVICE", "cuda:99")
+    path = tmp_path / "device.toml"
+    path.write_text('[scenario]\nname = "device"\n' + solver + SWIMMERS + FIELD)
+    code = main(["run", str(path), "--json", "--out", str(tmp_path / "out"), *flag])
+    err = capsys.readouterr().err
+    if runs:
+        assert code == 0, err
+    else:
+        assert code == 2 and "cuda:99" in err, err
+
+
+def test_a_scenario_without_device_leaves_it_to_the_environment():
+    from swarm.scenario import loads
+
+    sc = loads('[scenario]\nname = "d"\n' + SWIMMERS + FIELD)
+    assert sc.settings.device is None and sc.settings == Settings(headstart=sc.settings.headstart)

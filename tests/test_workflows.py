@@ -49,10 +49,10 @@ def test_analysis_options_fill_what_the_scenario_leaves_open(tmp_path):
     sc = load(sc_file)
     cu = analyze.curvature(sc, swimmers=[("s", [18.75, 25.0, 7.5, 10.0])], x12=(5.0, 30.0), x23=(5.0, 30.0),
                            log=lambda m: None)
-    assert cu.settings.order == 4 and cu.to_json()["order"] == 4  # the scenario's solver
+    assert cu.settings.hydro_order == 4 and cu.to_json()["order"] == 4  # the scenario's solver
     assert cu.cmap.x12.size == 9 and cu.cmap.x12[0] == 5.0  # [analysis] points, the option's range
-    assert analyze.curvature(sc, swimmers=[("s", [18.75, 25.0, 7.5, 10.0])], order=6, points=5,
-                             log=lambda m: None).settings.order == 6  # the option wins
+    assert analyze.curvature(sc, swimmers=[("s", [18.75, 25.0, 7.5, 10.0])], hydro_order=6, points=5,
+                             log=lambda m: None).settings.hydro_order == 6  # the option wins
     no_hydrodynamics = tmp_path / "order0.toml"
     no_hydrodynamics.write_text('[scenario]\nname = "order0"\n\n[solver]\norder = 0\n\n[analysis]\npoints = 5\n')
     with pytest.raises(ScenarioError, match="solver.order: the curvature needs hydrodynamic interaction"):

@@ -69,7 +69,7 @@ def iter_cycles(population: Population, field: Field, samples: int = 4001, *, ch
                 settings: Settings | None = None, progress=None, allow_unsafe: bool = False, **overrides):
     """Steady state of every swimmer (one batch), then one period sampled from each final
     state, `chunk` swimmers at a time (memory is samples x chunk x 3 doubles). `settings`
-    (swarm.Settings, default Settings()) and keyword overrides (tol=, order=, ...) are
+    (swarm.Settings, default Settings()) and keyword overrides (tol=, hydro_order=, ...) are
     passed unchanged to both engine runs.
 
     Returns (steady, chunks): the SteadyState of the whole population and an iterator of

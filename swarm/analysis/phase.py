@@ -188,7 +188,7 @@ def phase_diagram(resolution: int | tuple[int, int] = 64, c_range=DEFAULT_C_RANG
     period are used to order the collapse events, `chunk` swimmers at a time (default: as
     many as fit in about 128 MB, samples x chunk x 3 doubles); `keep_cycles` keeps every
     sampled cycle (samples x N x 3 doubles). How the swimmers are integrated is `settings`
-    (swarm.Settings, default Settings()) with keyword overrides (tol=, order=, ...)."""
+    (swarm.Settings, default Settings()) with keyword overrides (tol=, hydro_order=, ...)."""
     field = field or quasi_static_field()
     if population is None:
         n_c, n_l = (resolution, resolution) if np.isscalar(resolution) else resolution

@@ -151,7 +151,7 @@ class BaselineResult:
     steps: np.ndarray | None = None
 
 
-def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
+def steady_state_one(design: dict, field: Field, tol: float = 1e-6, hydro_order: int = 6, headstart: float = 0.3,
                      max_cycles: int = 20, rtol: float = RTOL_MIN, method: str = "LSODA", counts: dict | None = None,
                      cycle_tol: float | None = None):
     """Steady state of one swimmer with LSODA (or another ``solve_ivp`` method, e.g. "Radau"):
@@ -170,7 +170,7 @@ def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int =
 
     def run(pieces, shift, y):
         for ta, tb, coef in pieces:
-            f = make_rhs(design, order, _field_function(field, coef, shift))
+            f = make_rhs(design, hydro_order, _field_function(field, coef, shift))
             sol = solve_ivp(f, (ta + shift, tb + shift), y, method=method, atol=tol, rtol=rtol)
             n_["nfev"] += sol.nfev
             n_["njev"] += sol.njev
@@ -196,7 +196,7 @@ def steady_state_one(design: dict, field: Field, tol: float = 1e-6, order: int =
     return disp / P, disp, n, status, n_["nfev"]
 
 
-def steady_state(population: Population, field: Field, tol: float = 1e-6, order: int = 6, headstart: float = 0.3,
+def steady_state(population: Population, field: Field, tol: float = 1e-6, hydro_order: int = 6, headstart: float = 0.3,
                  max_cycles: int = 20, rtol: float = RTOL_MIN, progress=None, method: str = "LSODA",
                  cycle_tol: float | None = None) -> BaselineResult:
     """LSODA (or ``method``) steady state of every swimmer of ``population``, one after the other.
@@ -215,7 +215,7 @@ def steady_state(population: Population, field: Field, tol: float = 1e-6, order:
         for i in range(n):
             start = time.perf_counter()
             counts = {}
-            v, d, c, s, fe = steady_state_one(model.design_of(population, i), field, tol, order, headstart,
+            v, d, c, s, fe = steady_state_one(model.design_of(population, i), field, tol, hydro_order, headstart,
                                               max_cycles, rtol, method, counts, cycle_tol)
             out["seconds"][i] = time.perf_counter() - start
             out["velocity"][i], out["displacement"][i], cycles[i] = v, d, c

@@ -145,7 +145,7 @@ def _cpu_label(threads: int) -> str:
 
 def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000, repeat: int = 1,
                          designs: str = "optimum", spread: float = 0.02, seed: int = 0, tol: float = 1e-6,
-                         order: int = 6, headstart: float = 0.3, max_cycles: int = 20, threads: int | None = None,
+                         hydro_order: int = 6, headstart: float = 0.3, max_cycles: int = 20, threads: int | None = None,
                          log=_stderr) -> dict:
     """The device benchmark (see the module docstring); ``compare = 0`` skips the side-by-side run."""
     log = log or _quiet
@@ -157,7 +157,7 @@ def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000
     if compare < 0:
         raise ValueError(f"compare: must be 0 or more, got {compare}")
     threads_all = int(threads or engine.default_threads())
-    opts = {"tol": tol, "order": order, "headstart": headstart, "max_cycles": max_cycles}
+    opts = {"tol": tol, "hydro_order": hydro_order, "headstart": headstart, "max_cycles": max_cycles}
     field = optimum_field()
     n_max = max(sizes + [compare])
     pop = make_box_population(n_max, seed) if designs == "box" else make_population(n_max, spread, seed)
@@ -170,7 +170,7 @@ def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000
     report = {"benchmark": f"steady-state velocity on {dev}, sizes {sizes}",
               "config": {"device": dev, "requested_device": device, "sizes": sizes, "compare": int(compare),
                          "repeat": int(repeat), "designs": designs, "spread": float(spread), "seed": int(seed),
-                         "tol": float(tol), "order": int(order), "headstart": float(headstart),
+                         "tol": float(tol), "order": int(hydro_order), "headstart": float(headstart),
                          "max_cycles": int(max_cycles), "threads": threads_all if kind == "cpu" else None,
                          "dtype": "float64", "field": {"kind": "triangle", **OPTIMUM_FIELD,
                                                        "period": float(field.period)}},

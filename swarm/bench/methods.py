@@ -78,7 +78,7 @@ def _host_row(name, kind, wall, b, headstart, ref) -> dict:
 def run_method_benchmark(methods=None, n: int = 1000, subset: int = 20, repeat: int = 3, reference: str = "engine",
                          lsoda: bool = True, diffrax: bool = True, device: str | None = None,
                          threads: int | None = None, spread: float = 0.02, seed: int = 0, tol: float = 1e-6,
-                         order: int = 6, headstart: float = 0.3, max_cycles: int = 20, log=_stderr) -> dict:
+                         hydro_order: int = 6, headstart: float = 0.3, max_cycles: int = 20, log=_stderr) -> dict:
     """The method table (see the module docstring) as a JSON-ready dict."""
     log = log or _quiet
     names = resolve_methods(methods)
@@ -90,7 +90,7 @@ def run_method_benchmark(methods=None, n: int = 1000, subset: int = 20, repeat: 
         raise ValueError(f"repeat: must be at least 1, got {repeat}")
     dev = engine.resolve_device(device)
     threads_all = int(threads or engine.default_threads())
-    opts = {"tol": tol, "order": order, "headstart": headstart, "max_cycles": max_cycles, "device": dev,
+    opts = {"tol": tol, "hydro_order": hydro_order, "headstart": headstart, "max_cycles": max_cycles, "device": dev,
             "threads": threads_all}
     field = optimum_field()
     pop = make_population(n, spread, seed)
@@ -100,7 +100,7 @@ def run_method_benchmark(methods=None, n: int = 1000, subset: int = 20, repeat: 
               "config": {"methods": names, "n": int(n), "subset": int(subset), "repeat": int(repeat),
                          "reference": reference, "reference_tol": REFERENCE_TOL, "default_method": default,
                          "device": dev, "spread": float(spread), "seed": int(seed), "tol": float(tol),
-                         "order": int(order), "headstart": float(headstart), "max_cycles": int(max_cycles),
+                         "order": int(hydro_order), "headstart": float(headstart), "max_cycles": int(max_cycles),
                          "field": {"kind": "triangle", **OPTIMUM_FIELD, "period": float(field.period)}},
               "machine": machine_info(threads_all), "notes": []}
 
@@ -111,7 +111,7 @@ def run_method_benchmark(methods=None, n: int = 1000, subset: int = 20, repeat: 
                                                          "max_cycles": max(200, max_cycles), "method": default})
         ref = {"velocity": r.velocity, "ok": r.status == Status.OK}
     else:
-        r = baseline.steady_state(sub, field, tol=REFERENCE_TOL, order=order, headstart=headstart,
+        r = baseline.steady_state(sub, field, tol=REFERENCE_TOL, hydro_order=hydro_order, headstart=headstart,
                                   max_cycles=max(200, max_cycles), method="Radau")
         ref = {"velocity": r.velocity, "ok": np.array([s == "ok" for s in r.status])}
     report["reference_status"] = status_counts(r.status) if reference == "engine" else _label_counts(r.status)
@@ -123,11 +123,11 @@ def run_method_benchmark(methods=None, n: int = 1000, subset: int = 20, repeat: 
     runs = {name: (lambda name=name: steady_state(pop, field, progress=False, **{**opts, "method": name}))
             for name in names}
     if lsoda:
-        baseline.steady_state(pop[:1], field, tol=tol, order=order, headstart=headstart, max_cycles=max_cycles)
-        runs["LSODA"] = lambda: baseline.steady_state(sub, field, tol=tol, order=order, headstart=headstart,
+        baseline.steady_state(pop[:1], field, tol=tol, hydro_order=hydro_order, headstart=headstart, max_cycles=max_cycles)
+        runs["LSODA"] = lambda: baseline.steady_state(sub, field, tol=tol, hydro_order=hydro_order, headstart=headstart,
                                                       max_cycles=max_cycles)
     if diffrax and anchor.available():
-        a = anchor.Kvaerno5Anchor(sub, field, tol=tol, order=order, headstart=headstart)
+        a = anchor.Kvaerno5Anchor(sub, field, tol=tol, order=hydro_order, headstart=headstart)
         a.compile()
         runs["diffrax Kvaerno5"] = lambda: a.run(max_cycles)
     elif diffrax:

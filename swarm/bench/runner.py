@@ -161,7 +161,7 @@ def machine_info(threads_all: int) -> dict:
 
 
 def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads: int | None = None,
-                  repeat: int = 3, spread: float = 0.02, seed: int = 0, tol: float = 1e-6, order: int = 6,
+                  repeat: int = 3, spread: float = 0.02, seed: int = 0, tol: float = 1e-6, hydro_order: int = 6,
                   headstart: float = 0.3, max_cycles: int = 20, log=_stderr) -> dict:
     """Run the whole benchmark and return its report (see the module docstring).
 
@@ -175,12 +175,12 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
         raise ValueError(f"repeat: must be at least 1, got {repeat}")
     threads_all = int(threads or engine.default_threads())
     log = log or _quiet
-    opts = {"tol": tol, "order": order, "headstart": headstart, "max_cycles": max_cycles}
+    opts = {"tol": tol, "hydro_order": hydro_order, "headstart": headstart, "max_cycles": max_cycles}
     field = optimum_field()
     pop = make_population(max(sizes), spread, seed)
     report = {"benchmark": "steady-state velocity, engine vs scipy LSODA",
               "config": {"n": int(n), "subset": int(subset), "sizes": sizes, "repeat": int(repeat),
-                         "spread": float(spread), "seed": int(seed), "tol": float(tol), "order": int(order),
+                         "spread": float(spread), "seed": int(seed), "tol": float(tol), "order": int(hydro_order),
                          "headstart": float(headstart), "max_cycles": int(max_cycles),
                          "field": {"kind": "triangle", **OPTIMUM_FIELD, "period": float(field.period)},
                          "design_center": OPTIMUM, "lsoda_rtol": float(baseline.RTOL_MIN), "engine_rtol": 0.0},

@@ -121,7 +121,7 @@ def curvature_main(args) -> int:
     with execution(sc, args.cluster, args.out, args.resume, name=_stem(sc, "curvature")) as ex:
         a = wf.curvature(sc, swimmers=swimmers, points=count(args.points, "--points"),
                          x12=interval(args.x12, "--x12", 2.0), x23=interval(args.x23, "--x23", 2.0),
-                         max_loops=count(args.max_loops, "--max-loops", 1), order=args.order, log=_log(args),
+                         max_loops=count(args.max_loops, "--max-loops", 1), hydro_order=args.order, log=_log(args),
                          executor=ex)
         a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
     return emit(args, a)

@@ -131,7 +131,7 @@ def func(args) -> int:
     if subset > args.n:
         return _error(f"--subset {subset} is larger than --n {args.n}")
     report = run_benchmark(n=args.n, subset=subset, sizes=sizes, threads=args.threads, repeat=repeat,
-                           spread=args.spread, seed=args.seed, tol=args.tol, order=args.order, log=log)
+                           spread=args.spread, seed=args.seed, tol=args.tol, hydro_order=args.order, log=log)
     _emit(args, report, format_report(report))
     return 0 if report["agreement"]["ok"] else 1
 
@@ -147,7 +147,7 @@ def _device_table(args, log) -> int:
         return _error(f"--compare must be from 0 to the largest size {max(sizes)}, got {compare}")
     report = run_device_benchmark(device=args.device, sizes=sizes, compare=compare, repeat=args.repeat or 1,
                                   designs=args.designs, spread=args.spread, seed=args.seed, tol=args.tol,
-                                  order=args.order, threads=args.threads, log=log)
+                                  hydro_order=args.order, threads=args.threads, log=log)
     _emit(args, report, format_device_report(report))
     side = report.get("side_by_side")
     return 1 if side and side["status_mismatches"] else 0
@@ -163,7 +163,7 @@ def _method_table(args, log) -> int:
         return _error(f"--subset {subset} is larger than --n {n}")
     report = run_method_benchmark(methods=names, n=n, subset=subset, repeat=args.repeat or (1 if args.quick else 3),
                                   reference=args.reference, lsoda=not args.no_lsoda, threads=args.threads,
-                                  spread=args.spread, seed=args.seed, tol=args.tol, order=args.order, log=log)
+                                  spread=args.spread, seed=args.seed, tol=args.tol, hydro_order=args.order, log=log)
     _emit(args, report, format_method_report(report))
     return 0
 

@@ -9,32 +9,33 @@ from ..fields import FieldError, registry
 from ..fields.registry import SCENARIO, Param, params_for
 from ..fields.safety import unsafe_message
 from ..limits import INT32_MAX
-from ..solve import METHODS, PIController, Settings
+from ..solve import DEFAULT_SETTINGS, HYDRODYNAMIC_ORDERS, METHODS, PIController, Settings
 from .schema import Table
 
 MAX_SAMPLES = 2**31 - 1  # sample times (the memory they need is checked with the swimmer count)
 DEVICES = ("cpu", "cuda", "auto")
 
 
-def parse_solver(data, headstart: float = 0.3) -> Settings:
-    """The run's Settings from the [solver] table (and the [run] headstart)."""
+def parse_solver(data, headstart: float = DEFAULT_SETTINGS.headstart) -> Settings:
+    """The run's Settings from the [solver] table (and the [run] headstart); every key left
+    out keeps the Settings default. device left out is None: $SWARM_DEVICE, else cpu."""
+    d, c = DEFAULT_SETTINGS, DEFAULT_SETTINGS.controller
     t = Table(data or {}, "solver")
-    tol = t.number("tol", 1e-6, positive=True)
-    rtol = t.number("rtol", 0.0, nonneg=True)
-    order = t.take("order", "int", 6, choices=(0, 1, 3, 4, 6))
-    method = t.take("method", "string", "rodas5p", choices=tuple(METHODS))
-    max_cycles = t.count("max_cycles", 50, why="the kernels count cycles in 32 bits")
-    max_steps = t.count("max_steps", 2_000_000, why="the kernels count steps in 32 bits")
-    cycle_tol = t.number("cycle_tol", None, positive=True)
-    accelerate = t.take("accelerate", "bool", True)
-    device = t.take("device", "string", "cpu", choices=DEVICES)
-    threads = t.count("threads", None, most=4096)
+    tol = t.number("tol", c.atol, positive=True)
+    rtol = t.number("rtol", c.rtol, nonneg=True)
+    hydro_order = t.take("order", "int", d.hydro_order, choices=HYDRODYNAMIC_ORDERS)
+    method = t.take("method", "string", d.method.name, choices=tuple(METHODS))
+    max_cycles = t.count("max_cycles", d.max_cycles, why="the kernels count cycles in 32 bits")
+    max_steps = t.count("max_steps", c.max_steps, why="the kernels count steps in 32 bits")
+    cycle_tol = t.number("cycle_tol", d.cycle_tol, positive=True)
+    accelerate = t.take("accelerate", "bool", d.accelerate)
+    device = t.take("device", "string", d.device, choices=DEVICES)
+    threads = t.count("threads", d.threads, most=4096)
     t.done()
     try:
-        return Settings(method=method, controller=PIController(atol=tol, rtol=rtol, max_steps=max_steps), order=order,
-                        headstart=headstart, max_cycles=max_cycles, cycle_tol=cycle_tol, accelerate=accelerate,
-                        device=device,
-                        threads=threads)
+        return Settings(method=method, controller=PIController(atol=tol, rtol=rtol, max_steps=max_steps),
+                        hydro_order=hydro_order, headstart=headstart, max_cycles=max_cycles, cycle_tol=cycle_tol,
+                        accelerate=accelerate, device=device, threads=threads)
     except ValueError as e:
         raise ScenarioError(str(e)) from None
 
@@ -125,7 +126,7 @@ class RunSpec:
 def parse_run(data) -> RunSpec:
     t = Table(data or {}, "run")
     mode = t.take("mode", "string", "steady", choices=("steady", "simulate"))
-    headstart = t.number("headstart", 0.3, nonneg=True)
+    headstart = t.number("headstart", DEFAULT_SETTINGS.headstart, nonneg=True)
     cycles = t.number("cycles", None, positive=True)
     duration = t.number("duration", None, positive=True)
     if cycles is not None and duration is not None:

@@ -7,7 +7,7 @@ say when a steady state is periodic; device and threads say where it runs (resul
 depend on them).
 
     from swarm.solve import Settings, PIController
-    s = Settings(method="kvaerno5", controller=PIController(atol=1e-8), order=6)
+    s = Settings(method="kvaerno5", controller=PIController(atol=1e-8), hydro_order=6)
     swarm.steady_state(pop, field, settings=s)
 """
 
@@ -102,19 +102,22 @@ class Settings:
     """Everything that decides how a run is integrated.
 
     method: a tableau or its name (see swarm.solve.METHODS); controller: step-size control;
-    newton: the stage root finder; order: hydrodynamic order of the mobility (0, 1, 3, 4, 6);
+    newton: the stage root finder; hydro_order: hydrodynamic order of the mobility (0, 1, 3,
+    4, 6; the scenario key solver.order; not the method's order of accuracy, method.order);
     headstart: periods integrated before t = 0 in a steady state; max_cycles, cycle_tol:
     a steady state is periodic when (x12, x23) change by less than cycle_tol (default: the
     controller's atol) over one period, within max_cycles periods; accelerate: Newton steps
     on the period map, with its monodromy from the variational equations, once a slowly
     converging swimmer's iterates are in the linear regime of a stable orbit (each result
     verified by a plain cycle; False: plain cycle iteration only); device: 'cpu', 'cuda',
-    'cuda:N' or 'auto' (None: $SWARM_DEVICE or cpu); threads: CPU threads (None: all cores)."""
+    'cuda:N' or 'auto' (None: $SWARM_DEVICE or cpu); threads: CPU threads (None: all cores).
+
+    These defaults are the only home of the defaults of a scenario's [solver] section."""
 
     method: ButcherTableau | RosenbrockTableau = RODAS5P
     controller: PIController = field(default_factory=PIController)
     newton: Newton = field(default_factory=Newton)
-    order: int = 6
+    hydro_order: int = 6
     headstart: float = 0.3
     max_cycles: int = 50
     cycle_tol: float | None = None
@@ -131,8 +134,8 @@ class Settings:
             raise TypeError(f"controller: expected PIController, got {type(self.controller).__name__}")
         if not isinstance(self.newton, Newton):
             raise TypeError(f"newton: expected Newton, got {type(self.newton).__name__}")
-        if isinstance(self.order, bool) or self.order not in HYDRODYNAMIC_ORDERS:
-            raise ValueError(f"solver.order: must be 0, 1, 3, 4 or 6, got {self.order!r}")
+        if isinstance(self.hydro_order, bool) or self.hydro_order not in HYDRODYNAMIC_ORDERS:
+            raise ValueError(f"solver.order: must be 0, 1, 3, 4 or 6, got {self.hydro_order!r}")
         object.__setattr__(self, "headstart", _positive("run", "headstart", self.headstart, allow_zero=True))
         object.__setattr__(self, "max_cycles", _count("solver", "max_cycles", self.max_cycles, 1, 1_000_000))
         if self.cycle_tol is not None:
@@ -141,6 +144,11 @@ class Settings:
             raise ValueError(f"solver.accelerate: must be true or false, got {self.accelerate!r}")
         if self.threads is not None:
             object.__setattr__(self, "threads", _count("solver", "threads", self.threads, 1, 4096))
+
+    @property
+    def order(self) -> int:
+        """Read-only alias of hydro_order (the engine's chunk builder reads it by this name)."""
+        return self.hydro_order
 
     @property
     def atol(self) -> float:
@@ -153,11 +161,14 @@ class Settings:
 
     def with_(self, **changes) -> "Settings":
         """A copy with some settings changed. Keys are Settings fields, controller fields
-        (atol, rtol, dt0, max_steps, ...), `tol` (= atol) and newton_tol / max_newton;
+        (atol, rtol, dt0, max_steps, ...), `tol` (= atol), `order` (= hydro_order, the
+        scenario key's name) and newton_tol / max_newton;
         None values are ignored, so optional keyword arguments can be passed straight on."""
         changes = {k: v for k, v in changes.items() if v is not None}
         if "tol" in changes:
             changes["atol"] = changes.pop("tol")
+        if "order" in changes:
+            changes["hydro_order"] = changes.pop("order")
         ctl = {k: changes.pop(k) for k in list(changes) if k in _CONTROLLER_KEYS}
         newton = {}
         if "newton_tol" in changes:

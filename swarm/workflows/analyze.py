@@ -268,7 +268,7 @@ def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio
     resolve_device(settings.device)  # a missing device fails before any work
     name, stem = _stem(sc, "phase-diagram")
     n = population.size if population is not None else resolution[0] * resolution[1]
-    log(f"phase diagram: {plural(n, 'swimmer')}, field {field.kind} (period {field.period:g}), order {settings.order}, "
+    log(f"phase diagram: {plural(n, 'swimmer')}, field {field.kind} (period {field.period:g}), order {settings.hydro_order}, "
         f"tol {settings.atol:g}")
     pd = phase.phase_diagram(resolution or 64, c_range or phase.DEFAULT_C_RANGE, l_range or phase.DEFAULT_L_RANGE,
                              **base, population=population, field=field, samples=samples, settings=settings,
@@ -293,7 +293,7 @@ class CurvatureAnalysis:
     files: dict = dc_field(default_factory=dict)
 
     def summary(self) -> dict:
-        return {"scenario": self.name, "field": self.cycles.field.describe(), "order": self.settings.order,
+        return {"scenario": self.name, "field": self.cycles.field.describe(), "order": self.settings.hydro_order,
                 "map": self.cmap.summary(), "swimmers": self.swimmers}
 
     def to_json(self) -> dict:
@@ -345,11 +345,11 @@ class CurvatureAnalysis:
 
 @takes_executor
 def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x23=None,
-              max_loops: int | None = None, order: int | None = None, log=_say) -> CurvatureAnalysis:
+              max_loops: int | None = None, hydro_order: int | None = None, log=_say) -> CurvatureAnalysis:
     """The configuration-space curvature f over (x12, x23) and the loops of the swimmers:
     `swimmers` [(label, [l1, l2, c1, c2(, lmax1, lmax2)]), ...], else the scenario's first
     `max_loops` swimmers, else one swimmer of each of the paper's three regimes. The map
-    covers x12 / x23 (default: around the loops). order overrides solver.order."""
+    covers x12 / x23 (default: around the loops). hydro_order overrides solver.order."""
     from ..analysis import curvature as cv
     from ..analysis.loops import DEFAULT_LOOP_SWIMMERS, periodic_cycles, quasi_static_field, refine_cycles
     from ..population import REQUIRED_PARAMS, Population
@@ -359,10 +359,10 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
     points = points or spec.points or 200
     x12, x23 = x12 or spec.x12, x23 or spec.x23
     max_loops = max_loops or spec.max_loops or 8
-    settings = settings_of(sc).with_(order=order)
-    if settings.order not in (1, 3, 4, 6):
+    settings = settings_of(sc).with_(hydro_order=hydro_order)
+    if settings.hydro_order not in (1, 3, 4, 6):
         raise ScenarioError(f"solver.order: the curvature needs hydrodynamic interaction (1, 3, 4 or 6), "
-                            f"got {settings.order}")
+                            f"got {settings.hydro_order}")
     if swimmers:
         labels = [label for label, _ in swimmers]
         d = np.array([list(v) + [np.nan] * (6 - len(v)) for _, v in swimmers], float)
@@ -379,11 +379,11 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
         raise ScenarioError("field: loops need a periodic field")
     name, stem = _stem(sc, "curvature")
     log(f"curvature: loops of {plural(pop.size, 'swimmer')} under {field.kind} (period {field.period:g}), "
-        f"order {settings.order}")
+        f"order {settings.hydro_order}")
     unsafe = bool(getattr(sc, "allow_unsafe", False))
     cyc = periodic_cycles(pop, field, 2001, settings=settings, progress=False, allow_unsafe=unsafe)
     cyc = refine_cycles(cyc, settings=settings, allow_unsafe=unsafe)
-    rows = cv.loop_report(cyc, labels, settings.order)
+    rows = cv.loop_report(cyc, labels, settings.hydro_order)
     ok = cyc.ok
     if x12 is None or x23 is None:
         lo = min(cyc.x12[:, ok].min(), cyc.x23[:, ok].min()) if ok.any() else 4.0
@@ -391,5 +391,5 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
         pad = 0.05 * (hi - lo) + 0.5
         auto = (max(lo - pad, min(3.0, lo - 0.1)), hi + pad)  # f is not needed below the closest approach
         x12, x23 = x12 or auto, x23 or auto
-    cmap = cv.curvature_map(x12, x23, points, settings.order)
+    cmap = cv.curvature_map(x12, x23, points, settings.hydro_order)
     return CurvatureAnalysis(name, stem, cmap, cyc, labels, rows, settings, time.perf_counter() - t_start)
