@@ -134,9 +134,6 @@ class Population:
         """Swimmer i's design as {l1, l2, c1, c2, lmax1, lmax2} (floats)."""
         return {k: float(getattr(self, k)[i]) for k in PARAMS}
 
-    def to_records(self) -> list[dict[str, float]]:
-        return [self.design(i) for i in range(self.size)]
-
     def __repr__(self) -> str:
         if self.size == 1:
             return "Population(" + ", ".join(f"{k}={getattr(self, k)[0]:g}" for k in PARAMS) + ")"

@@ -46,11 +46,6 @@ class Units:
         """Spring-constant unit in N/m."""
         return self.energy / self.a**2
 
-    @property
-    def field_oe(self) -> float:
-        """Hmax in Oe (1 Oe = 1e-4 T / mu0 in vacuum)."""
-        return self.B * 1e4
-
     # conversions, dimensionless -> physical
     def time_s(self, t):
         return np.asarray(t) * self.tau
@@ -69,10 +64,6 @@ class Units:
 
     def slew_t_per_s(self, dbdt):
         return np.asarray(dbdt) * self.B / self.tau
-
-    def reynolds(self, v_max):
-        """Re = 2 rho v a / eta for a dimensionless bead speed v_max."""
-        return 2 * self.rho * np.asarray(v_max) * self.velocity * self.a / self.eta
 
 
 DEFAULT_UNITS = Units()

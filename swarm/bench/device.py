@@ -31,7 +31,7 @@ import warp as wp
 from .. import engine
 from ..engine import steady_state
 from ..status import Status, status_counts
-from .runner import OPTIMUM_FIELD, _quiet, _stderr, _timed, machine_info, make_box_population, make_population, \
+from .runner import OPTIMUM_FIELD, quiet, log_stderr, timed, machine_info, make_box_population, make_population, \
     optimum_field
 
 #: sizes of the device table when none are given
@@ -109,7 +109,7 @@ def _steps_per_cycle(res, headstart: float) -> float:
     return float(np.mean(res.steps / (headstart + res.cycles)))
 
 
-def _per_cycle(res, name: str, headstart: float) -> float | None:
+def per_cycle(res, name: str, headstart: float) -> float | None:
     """Mean of a per-swimmer counter (rhs_evals, jac_evals) per cycle, if the engine reports it."""
     v = getattr(res, name, None)
     return None if v is None else float(np.mean(np.asarray(v, float) / (headstart + res.cycles)))
@@ -121,8 +121,8 @@ def size_row(n: int, seconds: float, cpu: float, res, headstart: float, memory: 
             "per_swimmer_s": float(seconds / n), "swimmer_cycles": cyc,
             "swimmer_cycles_per_s": float(cyc / seconds) if seconds > 0 else float("inf"),
             "mean_cycles": float(np.mean(res.cycles)), "steps_per_cycle": _steps_per_cycle(res, headstart),
-            "rhs_evals_per_cycle": _per_cycle(res, "rhs_evals", headstart),
-            "jac_evals_per_cycle": _per_cycle(res, "jac_evals", headstart),
+            "rhs_evals_per_cycle": per_cycle(res, "rhs_evals", headstart),
+            "jac_evals_per_cycle": per_cycle(res, "jac_evals", headstart),
             "status": status_counts(res.status), **memory}
 
 
@@ -146,9 +146,9 @@ def _cpu_label(threads: int) -> str:
 def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000, repeat: int = 1,
                          designs: str = "optimum", spread: float = 0.02, seed: int = 0, tol: float = 1e-6,
                          hydro_order: int = 6, headstart: float = 0.3, max_cycles: int = 20, threads: int | None = None,
-                         log=_stderr) -> dict:
+                         log=log_stderr) -> dict:
     """The device benchmark (see the module docstring); ``compare = 0`` skips the side-by-side run."""
-    log = log or _quiet
+    log = log or quiet
     dev = engine.resolve_device(device)
     kind = "cuda" if dev.startswith("cuda") else "cpu"
     sizes = sorted({int(s) for s in (sizes or DEVICE_SIZES[kind])})
@@ -188,7 +188,7 @@ def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000
     for m in sizes:
         log(f"{m} swimmers on {dev}" + (f", best of {repeat}" if repeat > 1 else ""))
         with MemoryProbe(dev) as probe:
-            wall, cpu, res = _timed(lambda: steady_state(pop[:m], field, device=dev, threads=threads_all,
+            wall, cpu, res = timed(lambda: steady_state(pop[:m], field, device=dev, threads=threads_all,
                                                          progress=False, **opts), repeat)
         rows.append(size_row(m, wall, cpu, res, headstart, probe.result(m)))
         log(f"  {wall:.3f} s, {1e6 * wall / m:.3f} us per swimmer")
@@ -202,11 +202,11 @@ def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000
         label = dev if kind == "cuda" else _cpu_label(threads_all)
         log(f"side by side: the first {compare} swimmers on {what}")
         if kept is None:
-            wall, _, res = _timed(lambda: steady_state(pop[:compare], field, device=dev, threads=threads_all,
+            wall, _, res = timed(lambda: steady_state(pop[:compare], field, device=dev, threads=threads_all,
                                                        progress=False, **opts), 1)
         else:
             wall, res = kept
-        wall_o, _, res_o = _timed(lambda: steady_state(pop[:compare], field, progress=False, **other, **opts), 1)
+        wall_o, _, res_o = timed(lambda: steady_state(pop[:compare], field, progress=False, **other, **opts), 1)
         sbs = side_by_side(res, res_o)
         sbs.update(device=dev, label=label, other=what, per_swimmer_s=float(wall / compare),
                    other_per_swimmer_s=float(wall_o / compare), ratio=float(wall_o / wall))

@@ -24,8 +24,8 @@ from ..engine import steady_state
 from ..solve import DEFAULT_SETTINGS, METHODS
 from ..status import Status, status_counts
 from . import anchor, baseline
-from .device import _per_cycle
-from .runner import OPTIMUM_FIELD, _label_counts, _quiet, _stderr, _timed, machine_info, make_population, \
+from .device import per_cycle
+from .runner import OPTIMUM_FIELD, label_counts, quiet, log_stderr, timed, machine_info, make_population, \
     optimum_field
 
 REFERENCE_TOL = 1e-10
@@ -59,8 +59,8 @@ def _engine_row(name, n, wall, res, headstart, ref, subset) -> dict:
     return {"method": name, "kind": "engine", "swimmers": int(n), "seconds": float(wall),
             "per_swimmer_s": float(wall / n), "mean_cycles": float(np.mean(res.cycles)),
             "steps_per_cycle": float(np.mean(res.steps / cyc)),
-            "rhs_evals_per_cycle": _per_cycle(res, "rhs_evals", headstart),
-            "jac_evals_per_cycle": _per_cycle(res, "jac_evals", headstart),
+            "rhs_evals_per_cycle": per_cycle(res, "rhs_evals", headstart),
+            "jac_evals_per_cycle": per_cycle(res, "jac_evals", headstart),
             "max_error": _error(res.velocity[:subset], ok, ref), "status": status_counts(res.status)}
 
 
@@ -72,15 +72,15 @@ def _host_row(name, kind, wall, b, headstart, ref) -> dict:
             "mean_cycles": float(np.mean(b.cycles)), "steps_per_cycle": per(b.steps),
             "rhs_evals_per_cycle": per(b.nfev), "jac_evals_per_cycle": per(b.njev),
             "max_error": _error(b.velocity, np.array([s == "ok" for s in b.status]), ref),
-            "status": _label_counts(b.status)}
+            "status": label_counts(b.status)}
 
 
 def run_method_benchmark(methods=None, n: int = 1000, subset: int = 20, repeat: int = 3, reference: str = "engine",
                          lsoda: bool = True, diffrax: bool = True, device: str | None = None,
                          threads: int | None = None, spread: float = 0.02, seed: int = 0, tol: float = 1e-6,
-                         hydro_order: int = 6, headstart: float = 0.3, max_cycles: int = 20, log=_stderr) -> dict:
+                         hydro_order: int = 6, headstart: float = 0.3, max_cycles: int = 20, log=log_stderr) -> dict:
     """The method table (see the module docstring) as a JSON-ready dict."""
-    log = log or _quiet
+    log = log or quiet
     names = resolve_methods(methods)
     if reference not in REFERENCES:
         raise ValueError(f"reference: must be one of {REFERENCES}, got {reference!r}")
@@ -114,7 +114,7 @@ def run_method_benchmark(methods=None, n: int = 1000, subset: int = 20, repeat: 
         r = baseline.steady_state(sub, field, tol=REFERENCE_TOL, hydro_order=hydro_order, headstart=headstart,
                                   max_cycles=max(200, max_cycles), method="Radau")
         ref = {"velocity": r.velocity, "ok": np.array([s == "ok" for s in r.status])}
-    report["reference_status"] = status_counts(r.status) if reference == "engine" else _label_counts(r.status)
+    report["reference_status"] = status_counts(r.status) if reference == "engine" else label_counts(r.status)
 
     log("warm-up (Warp kernel compile/load per method, first LSODA call, diffrax compile; excluded)")
     start = time.perf_counter()
@@ -139,7 +139,7 @@ def run_method_benchmark(methods=None, n: int = 1000, subset: int = 20, repeat: 
     for rep in range(repeat):
         for key, fn in runs.items():
             log(f"{key}, run {rep + 1} of {repeat}")
-            wall, _, res = _timed(fn, 1)
+            wall, _, res = timed(fn, 1)
             if wall < best[key][0]:
                 best[key] = (wall, res)
     rows = []

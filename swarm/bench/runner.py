@@ -86,15 +86,15 @@ def optimum_field() -> Triangle:
     return Triangle(**OPTIMUM_FIELD)
 
 
-def _stderr(msg: str):
+def log_stderr(msg: str):
     print(f"bench: {msg}", file=sys.stderr, flush=True)
 
 
-def _quiet(msg: str):
+def quiet(msg: str):
     pass
 
 
-def _timed(fn, repeat):
+def timed(fn, repeat):
     """Best of ``repeat`` calls of ``fn()``: (wall seconds, process CPU seconds of that call, last result).
 
     CPU time is summed over the process's threads, so cpu / wall shows how many cores a
@@ -111,7 +111,7 @@ def _timed(fn, repeat):
 
 def _engine_run(pop, field, threads, repeat, opts):
     """Best of ``repeat`` engine steady-state runs: (wall, cpu, result)."""
-    return _timed(lambda: steady_state(pop, field, threads=threads, progress=False, **opts), repeat)
+    return timed(lambda: steady_state(pop, field, threads=threads, progress=False, **opts), repeat)
 
 
 def _row(n, threads, seconds, cycles, headstart, statuses, cpu=float("nan")) -> dict:
@@ -162,7 +162,7 @@ def machine_info(threads_all: int) -> dict:
 
 def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads: int | None = None,
                   repeat: int = 3, spread: float = 0.02, seed: int = 0, tol: float = 1e-6, hydro_order: int = 6,
-                  headstart: float = 0.3, max_cycles: int = 20, log=_stderr) -> dict:
+                  headstart: float = 0.3, max_cycles: int = 20, log=log_stderr) -> dict:
     """Run the whole benchmark and return its report (see the module docstring).
 
     ``n``: swimmers of the headline engine run (and of the one-core run); ``subset``: how
@@ -174,7 +174,7 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     if repeat < 1:
         raise ValueError(f"repeat: must be at least 1, got {repeat}")
     threads_all = int(threads or engine.default_threads())
-    log = log or _quiet
+    log = log or quiet
     opts = {"tol": tol, "hydro_order": hydro_order, "headstart": headstart, "max_cycles": max_cycles}
     field = optimum_field()
     pop = make_population(max(sizes), spread, seed)
@@ -216,7 +216,7 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     for rep in range(repeat):
         for key, fn in runs.items():
             log(f"{what[key]}, run {rep + 1} of {repeat}")
-            wall, cpu, res = _timed(fn, 1)
+            wall, cpu, res = timed(fn, 1)
             log(f"  {wall:.3f} s, {1e3 * wall / (subset if key in ('lsoda', 'equal') else n):.4f} ms per swimmer")
             if wall < best[key][0]:
                 best[key] = (wall, cpu, res)
@@ -224,12 +224,12 @@ def run_benchmark(n: int = 1000, subset: int = 50, sizes=DEFAULT_SIZES, threads:
     report["engine"] = _engine_row(n, threads_all, secs, cpu, main_res, headstart)
     report["engine_one_core"] = _engine_row(n, 1, secs1, cpu1, res1, headstart)
     report["parallel_speedup"] = float(secs1 / secs)
-    row = _row(subset, 1, b_best, b.cycles, headstart, _label_counts(b.status), b_cpu)
+    row = _row(subset, 1, b_best, b.cycles, headstart, label_counts(b.status), b_cpu)
     row.update(mean_nfev=float(np.mean(b.nfev)), swimmer_s_min=float(np.min(b.seconds)),
                swimmer_s_median=float(np.median(b.seconds)), swimmer_s_max=float(np.max(b.seconds)))
     report["lsoda"] = row
     we, ce, be = best["equal"]
-    equal["lsoda"] = _row(subset, 1, we, be.cycles, headstart, _label_counts(be.status), ce)
+    equal["lsoda"] = _row(subset, 1, we, be.cycles, headstart, label_counts(be.status), ce)
     equal["speedup_per_swimmer"] = float(equal["lsoda"]["per_swimmer_s"] / report["engine"]["per_swimmer_s"])
 
     scaling = []
@@ -284,7 +284,7 @@ def _equal_accuracy(sub, field, ref, threads, opts) -> dict:
             "reached": reached, "tried": tried}
 
 
-def _label_counts(labels) -> dict[str, int]:
+def label_counts(labels) -> dict[str, int]:
     out: dict[str, int] = {}
     for s in labels:
         out[s] = out.get(s, 0) + 1

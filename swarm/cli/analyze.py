@@ -82,7 +82,7 @@ def register(sub):
 
 
 def _stem(sc, default: str) -> str:
-    return wf._stem(sc, default)[1]
+    return wf.output_stem(sc, default)[1]
 
 
 def _quiet(msg: str):
@@ -90,7 +90,7 @@ def _quiet(msg: str):
 
 
 def _log(args):
-    return _quiet if args.no_progress else wf._say
+    return _quiet if args.no_progress else wf.say
 
 
 def _scenario(args):

@@ -10,7 +10,7 @@ def register(sub):
 def main(args) -> int:
     import sys
 
-    from ..workflows.scenarios import shipped_hint, shipped_text
+    from ..workflows.catalog import shipped_hint, shipped_text
 
     print(shipped_text())
     print(shipped_hint(), file=sys.stderr)

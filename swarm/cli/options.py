@@ -1,6 +1,15 @@
 """Options shared by the commands that read a scenario."""
 
-DEVICES = ("cpu", "cuda", "auto")
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ..scenario.sections import DEVICES
+
+if TYPE_CHECKING:
+    from ..workflows.result import WorkflowResult
+
+__all__ = ["DEVICES", "add_cluster", "add_scenario_run", "add_set", "emit"]
 
 
 def add_set(p, example: str = "--set solver.order=4 --set swimmers[0].c1=7.5"):
@@ -29,7 +38,7 @@ def add_cluster(p):
                    "DIR/NAME.parts/ whose inputs match, compute only the rest")
 
 
-def emit(args, result, code: int = 0) -> int:
+def emit(args, result: WorkflowResult, code: int = 0) -> int:
     """Print a workflow result: one JSON object with --json, else its text; return `code`."""
     import json
     import sys

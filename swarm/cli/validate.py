@@ -13,7 +13,7 @@ def register(sub):
 
 
 def main(args) -> int:
-    from ..workflows.scenarios import validation_text
+    from ..workflows.catalog import validation_text
 
     print(validation_text(load(args.scenario, args.overrides), args.scenario))
     return 0

@@ -30,7 +30,7 @@ from ..solve import DEFAULT_SETTINGS, Settings
 DEFAULT_BETAS = (0.15, 0.25, 0.3)
 
 
-def _say(msg: str):
+def say(msg: str):
     print(msg, file=sys.stderr, flush=True)
 
 
@@ -53,7 +53,7 @@ def output_path(explicit, out_dir, name: str) -> Path | None:
     return Path(out_dir or "out") / name
 
 
-def _stem(sc, default: str) -> tuple[str, str]:
+def output_stem(sc, default: str) -> tuple[str, str]:
     """(name, output stem) of an analysis of `sc`."""
     name = getattr(sc, "name", None) or default
     return name, (name if name.endswith(default) else f"{name}-{default}")
@@ -166,7 +166,7 @@ class PhaseDiagramAnalysis:
     def to_json(self) -> dict:
         return {**self.summary(), "scenario": self.name, "files": self.files, "elapsed_s": self.elapsed_s}
 
-    def write(self, out_dir=None, *, png=None, csv=None, rrd=None, log=_say) -> dict:
+    def write(self, out_dir=None, *, png=None, csv=None, rrd=None, log=say) -> dict:
         """OUT/<name>-phase-diagram.csv (every cell), .png (the map) and .rrd (the periodic
         cycles of one representative swimmer per regime, integrated again with the same
         settings); each may be an explicit path, '-' for none."""
@@ -228,7 +228,7 @@ class PhaseDiagramAnalysis:
 def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio=None, l_ratio=None,
                   l2: float | None = None, c2: float | None = None, samples: int | None = None,
                   device: str | None = None, threads: int | None = None, progress=None,
-                  log=_say) -> PhaseDiagramAnalysis:
+                  log=say) -> PhaseDiagramAnalysis:
     """Displacement per cycle and regime over (c1/c2, l1/l2). The grid: the options, else the
     scenario's [analysis] section, else its swimmers when they form a grid over c1/c2 x
     l1/l2, else the paper's (0.1..2 x 0.2..1, 64 x 64). The field: the scenario's, else the
@@ -266,7 +266,7 @@ def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio
     from ..engine import resolve_device
 
     resolve_device(settings.device)  # a missing device fails before any work
-    name, stem = _stem(sc, "phase-diagram")
+    name, stem = output_stem(sc, "phase-diagram")
     n = population.size if population is not None else resolution[0] * resolution[1]
     log(f"phase diagram: {plural(n, 'swimmer')}, field {field.kind} (period {field.period:g}), order {settings.hydro_order}, "
         f"tol {settings.atol:g}")
@@ -345,7 +345,7 @@ class CurvatureAnalysis:
 
 @takes_executor
 def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x23=None,
-              max_loops: int | None = None, hydro_order: int | None = None, log=_say) -> CurvatureAnalysis:
+              max_loops: int | None = None, hydro_order: int | None = None, log=say) -> CurvatureAnalysis:
     """The configuration-space curvature f over (x12, x23) and the loops of the swimmers:
     `swimmers` [(label, [l1, l2, c1, c2(, lmax1, lmax2)]), ...], else the scenario's first
     `max_loops` swimmers, else one swimmer of each of the paper's three regimes. The map
@@ -377,7 +377,7 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
     field = getattr(sc, "field", None) or quasi_static_field()
     if field.period is None:
         raise ScenarioError("field: loops need a periodic field")
-    name, stem = _stem(sc, "curvature")
+    name, stem = output_stem(sc, "curvature")
     log(f"curvature: loops of {plural(pop.size, 'swimmer')} under {field.kind} (period {field.period:g}), "
         f"order {settings.hydro_order}")
     unsafe = bool(getattr(sc, "allow_unsafe", False))

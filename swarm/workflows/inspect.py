@@ -17,6 +17,10 @@ class RecordingSummary:
     def to_json(self) -> dict:
         return self.data
 
+    def write(self, out_dir=None) -> dict:
+        """Nothing to write: the recording is the input."""
+        return {}
+
     def text(self) -> str:
         s = self.data
         out = [f"recording   {s['path']} ({s['bytes'] / 1e6:.1f} MB, app {s['application_id']})"]
