@@ -8,20 +8,9 @@ import numpy as np
 import pytest
 
 import swarm
-from swarm.fields import Cosine, Schedule, Triangle
+from swarm.bench.sample_cost import FIELDS, wide_box
 
-FIELDS = [Triangle(1.02, 0.55, 0.59, phi0=0.3), Cosine(0.52, 0.884, dbdt=0.59), Triangle(1.0, 0.0, 0.59),
-          Schedule([1.0, 0.2, 0.9, 0.45], dbdt=0.59), Cosine(0.0, 1.0, dbdt=0.5)]
 TOL = 1e-6
-
-
-def wide_box(n: int, seed: int):
-    rng = np.random.default_rng(seed)
-    l1, l2 = rng.uniform(4.5, 40, n), rng.uniform(4.5, 40, n)
-    c1, c2 = np.exp(rng.uniform(np.log(0.01), np.log(100), (2, n)))
-    lmax1, lmax2 = rng.uniform(0.01, 1, n) * (l1 - 2.01), rng.uniform(0.01, 1, n) * (l2 - 2.01)
-    pop = swarm.Population(l1, l2, c1, c2, lmax1, lmax2)
-    return pop, rng.integers(0, len(FIELDS), n).astype(np.int32), rng
 
 
 def check_samples(n: int, seed: int, samples: int, checked_times: int):

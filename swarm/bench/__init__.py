@@ -7,7 +7,10 @@
 Modules: `baseline` (the LSODA reference implementation of the steady-state velocity),
 `runner` (the LSODA benchmark: populations, warm-up, timings, agreement), `device` (the
 device benchmark), `methods` (the method table), `anchor` (the optional diffrax Kvaerno5
-baseline) and `report` (the tables).
+baseline) and `report` (the tables). Run as `python -m swarm.bench.NAME`: `engine_speed`
+(the accelerated steady state and the methods), `sample_cost` (the samples of a
+simulation), `cluster` (local threads against a Dask LocalCluster) and `recording` (the
+time to write a recording). benchmarks/README.md has the notes.
 """
 
 from .baseline import BaselineResult

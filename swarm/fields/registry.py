@@ -163,3 +163,39 @@ def library_entry(kind: str, values: dict) -> dict:
 def gap_violation(gap) -> np.ndarray:
     """How far a search candidate's gap between two levels is below MIN_GAP (0 when not)."""
     return np.where(gap >= MIN_GAP, 0.0, MIN_GAP - gap)
+
+
+USE_NAMES = {SCENARIO: "scenario [field]", LIBRARY: "design library", SPACE: "optimization space"}
+
+
+def reference(cls) -> str:
+    """The Markdown section of docs/fields.md for field class `cls`, made from its
+    declaration (a test checks that the page holds it for every registered kind)."""
+
+    def default(p: Param) -> str:
+        if p.required:
+            return "required" + (f" (space: {p.search_default:g})" if p.search_default is not None else "")
+        if p.default is None:
+            grouped = any(p.name in g for g in cls.ONE_OF)
+            space = f" (space: {p.search_default:g})" if p.search_default is not None else ""
+            return ("one of the group" if grouped else "optional") + space
+        return f"`{str(p.default).lower() if isinstance(p.default, bool) else p.default}`"
+
+    def bounds(p: Param) -> str:
+        if p.bounds is None:
+            return ""
+        lo, hi, open_lo = p.bounds
+        return f"{'(' if open_lo else '['}{lo:g}, {hi:g}]"
+
+    doc = (cls.__doc__ or "").strip().split("\n\n")[0]
+    lines = [f"## {cls.kind}", "", " ".join(line.strip() for line in doc.splitlines()), "",
+             "Used in: " + ", ".join(USE_NAMES[u] for u in cls.USES) + "."
+             + (" Schedulable: joins a turning-point schedule in schedule design." if cls.schedulable else ""), ""]
+    lines += ["| parameter | default | type | used in | space bounds | meaning |",
+              "| --- | --- | --- | --- | --- | --- |"]
+    for p in cls.PARAMS:
+        lines.append(f"| `{p.name}` | {default(p)} | {p.type} | {', '.join(p.uses or cls.USES)} | {bounds(p)} "
+                     f"| {p.doc} |")
+    for group in cls.ONE_OF:
+        lines += ["", "Give exactly one of " + " and ".join(f"`{n}`" for n in group) + "."]
+    return "\n".join(lines) + "\n"

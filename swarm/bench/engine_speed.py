@@ -1,10 +1,10 @@
 """Engine speed: the accelerated steady state and the integration methods, measured.
 
-    PYTHONPATH=$PWD python benchmarks/engine_speed.py acceleration   # the 4,000-design paper box
-    PYTHONPATH=$PWD python benchmarks/engine_speed.py methods        # every method at equal accuracy
-    PYTHONPATH=$PWD python benchmarks/engine_speed.py compare        # previous default vs the new one
-    PYTHONPATH=$PWD python benchmarks/engine_speed.py lsoda          # core for core against LSODA
-    PYTHONPATH=$PWD python benchmarks/engine_speed.py all --json out.json
+    python -m swarm.bench.engine_speed acceleration   # the 4,000-design paper box
+    python -m swarm.bench.engine_speed methods        # every method at equal accuracy
+    python -m swarm.bench.engine_speed compare        # previous default vs the new one
+    python -m swarm.bench.engine_speed lsoda          # core for core against LSODA
+    python -m swarm.bench.engine_speed all --json out.json
 
 Designs: l1, l2 ~ U(5, 50), c1, c2 ~ U(1, 20), lmax = l - 4 (seed 0), under the cosine field
 hmin 0, hmax 1, dbdt 0.59 (P = 5.32 tau). Times are wall-clock seconds of steady_state on all
@@ -241,7 +241,7 @@ def print_methods(m: dict):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m swarm.bench.engine_speed", description=__doc__.splitlines()[0])
     p.add_argument("what", choices=("acceleration", "methods", "compare", "lsoda", "all"))
     p.add_argument("--n", type=int, default=None, help="designs (default 4000 acceleration, 1000 methods)")
     p.add_argument("--repeat", type=int, default=3)

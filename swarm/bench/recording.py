@@ -1,4 +1,4 @@
-"""Time writing a recording: `python -m swarm.outputs.recording.bench [--swimmers 1000] [--samples 1000]`.
+"""Time writing a recording: `python -m swarm.bench.recording [--swimmers 1000] [--samples 1000]`.
 
 Simulates a heterogeneous swarm (the triangle optimum with a 3-5 % spread in l1 and c1)
 under the optimal clipped triangle for three periods, then writes every swimmer and
@@ -18,7 +18,7 @@ def main(argv=None) -> int:
     import swarm
     from swarm.outputs.recording import write_recording
 
-    p = argparse.ArgumentParser(prog="python -m swarm.outputs.recording.bench", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m swarm.bench.recording", description=__doc__.splitlines()[0])
     p.add_argument("--swimmers", type=int, default=1000)
     p.add_argument("--samples", type=int, default=1000)
     p.add_argument("--out", type=Path, default=None, help="keep the recording here (default: a temporary file)")

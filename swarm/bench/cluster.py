@@ -1,6 +1,6 @@
 """Local threads against a Dask LocalCluster on the same machine, in one process.
 
-    python -m swarm.cluster.bench [--swimmers 100000] [--workers 2] [--chunk 2000] [--repeat 2]
+    python -m swarm.bench.cluster [--swimmers 100000] [--workers 2] [--chunk 2000] [--repeat 2]
 
 1. A seeded heterogeneous population (swarm.bench.runner.make_population: l1, l2, c1, c2
    of the triangle optimum each times 1 + U(-spread, spread)) under the optimum's field.
@@ -19,7 +19,7 @@
 
 Prints one JSON object (stdout); progress on stderr.
 
-    python -m swarm.cluster.bench --phase-check out/phase-diagram.csv [--every 64]
+    python -m swarm.bench.cluster --phase-check out/phase-diagram.csv [--every 64]
 
 checks a phase diagram table (e.g. of a distributed 512 x 512 run) against a local run of
 every `every`-th grid point (row-major): displacement, velocity, status, regime and the
@@ -35,7 +35,7 @@ import time
 
 import numpy as np
 
-from .spec import DEFAULT_CHUNK
+from ..cluster.spec import DEFAULT_CHUNK
 
 
 def _say(msg):
@@ -45,9 +45,9 @@ def _say(msg):
 def run(swimmers: int = 100_000, workers: int = 2, chunk: int = DEFAULT_CHUNK, repeat: int = 2, spread: float = 0.3,
         tasks: int = 400, seed: int = 0) -> dict:
     import swarm
-    from swarm.bench.runner import make_population, optimum_field
+    from .runner import make_population, optimum_field
 
-    from .executor import executor
+    from ..cluster.executor import executor
 
     pop, field = make_population(swimmers, spread=spread, seed=seed), optimum_field()
     t0 = time.perf_counter()
@@ -154,7 +154,7 @@ def phase_check(csv_path, every: int = 64, samples: int = 2001) -> dict:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m swarm.cluster.bench", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m swarm.bench.cluster", description=__doc__.split("\n\n")[0])
     p.add_argument("--swimmers", type=int, default=100_000)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--chunk", type=int, default=DEFAULT_CHUNK)
