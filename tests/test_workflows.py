@@ -57,3 +57,39 @@ def test_analysis_options_fill_what_the_scenario_leaves_open(tmp_path):
     no_hydrodynamics.write_text('[scenario]\nname = "order0"\n\n[solver]\norder = 0\n\n[analysis]\npoints = 5\n')
     with pytest.raises(ScenarioError, match="solver.order: the curvature needs hydrodynamic interaction"):
         analyze.curvature(load(no_hydrodynamics), log=lambda m: None)
+
+
+def workflow_result_classes():
+    """Every class of the workflow modules that the CLI prints (it has to_json)."""
+    import importlib
+    import inspect as pyinspect
+
+    found = []
+    for name in ("run", "design", "optimize", "analyze", "inspect", "catalog"):
+        mod = importlib.import_module(f"swarm.workflows.{name}")
+        found += [c for _, c in pyinspect.getmembers(mod, pyinspect.isclass)
+                  if c.__module__ == mod.__name__ and hasattr(c, "to_json")]
+    return found
+
+
+def test_every_workflow_result_satisfies_the_result_protocol(tmp_path):
+    import inspect as pyinspect
+
+    from swarm.workflows.inspect import RecordingSummary
+    from swarm.workflows.result import WorkflowResult
+
+    classes = workflow_result_classes()
+    names = {c.__name__ for c in classes}
+    assert {"RunResult", "DesignRun", "OptimizeResult", "BifurcationAnalysis", "PhaseDiagramAnalysis",
+            "CurvatureAnalysis", "RecordingSummary"} <= names, names
+    for cls in classes:
+        for method in ("to_json", "text", "write"):
+            assert callable(getattr(cls, method, None)), f"{cls.__name__}.{method} is missing"
+        write = pyinspect.signature(cls.write)
+        write.bind(None, str(tmp_path))  # write(out_dir) works; every further parameter has a default
+        assert [p for p in pyinspect.signature(cls.text).parameters] == ["self"]
+        assert [p for p in pyinspect.signature(cls.to_json).parameters] == ["self"]
+    sc = load(SC / "paper-independent-control.toml")
+    for result in (run_scenario(sc, write=False, progress=False), RecordingSummary({})):
+        assert isinstance(result, WorkflowResult)
+    assert RecordingSummary({}).write(str(tmp_path)) == {}
