@@ -19,24 +19,10 @@ from swarm.errors import ScenarioError
 from swarm.fields import SLEW_LIMIT, SPACE, Field, Param, registry
 from swarm.optimize import Space, parse_optimize
 from swarm.scenario import loads
+from test_settings_flow import SWIMMERS  # two swimmers, groups A and B
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
-SWIMMERS = """
-[[swimmers]]
-name = "A"
-l1 = 13.2
-l2 = 17.0
-c1 = 8.1
-c2 = 9.8
-
-[[swimmers]]
-name = "B"
-l1 = 13.0
-l2 = 17.0
-c1 = 6.0
-c2 = 6.9
-"""
 SKEW_FIELD = '[field]\nkind = "skew"\nhi = 0.9\nlo = 0.4\ndbdt = 0.59\nrise = 0.5\n'
 
 

@@ -145,3 +145,16 @@ def test_a_scenario_without_device_leaves_it_to_the_environment():
 
     sc = loads('[scenario]\nname = "d"\n' + SWIMMERS + FIELD)
     assert sc.settings.device is None and sc.settings == Settings(headstart=sc.settings.headstart)
+
+
+def test_the_solver_page_states_the_settings_defaults():
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "solver.md").read_text()
+    d = Settings()
+    for key, value in (("tol", f"{d.controller.atol:g}"), ("rtol", repr(d.controller.rtol)),
+                       ("order", str(d.hydro_order)), ("method", f'"{d.method.name}"'),
+                       ("max_cycles", str(d.max_cycles)), ("max_steps", str(d.controller.max_steps)),
+                       ("accelerate", str(d.accelerate).lower())):
+        assert f"| `{key}` | `{value}` |" in page, key
+    assert d.device is None and d.threads is None and d.cycle_tol is None

@@ -58,7 +58,7 @@ def register(sub):
     ph.add_argument("--l2", type=float, help="rest length of spring 2 (default 25)")
     ph.add_argument("--c2", type=float, help="stiffness parameter of spring 2 (default 10)")
     ph.add_argument("--samples", type=int, help="samples per period to order the collapse events (default 2001)")
-    ph.add_argument("--device", choices=DEVICES, help="where to integrate (default: solver.device or cpu)")
+    ph.add_argument("--device", choices=DEVICES, help="where to integrate (default: solver.device, else $SWARM_DEVICE, else cpu)")
     ph.add_argument("--threads", type=int, help="CPU threads")
     _common(ph, scenario=True)
     add_cluster(ph)

@@ -23,7 +23,7 @@ def add_scenario_run(p, out_help: str, set_example: str = "--set solver.order=4 
     scenario-running command has them."""
     p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
     p.add_argument("--out", metavar="DIR", default=out_default, help=out_help)
-    p.add_argument("--device", choices=DEVICES, help="override solver.device")
+    p.add_argument("--device", choices=DEVICES, help="where to integrate; overrides solver.device (default: solver.device, else $SWARM_DEVICE, else cpu)")
     add_set(p, set_example)
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     add_cluster(p)
