@@ -58,7 +58,7 @@ def register(sub):
     ph.add_argument("--l2", type=float, help="rest length of spring 2 (default 25)")
     ph.add_argument("--c2", type=float, help="stiffness parameter of spring 2 (default 10)")
     ph.add_argument("--samples", type=int, help="samples per period to order the collapse events (default 2001)")
-    ph.add_argument("--device", choices=DEVICES, help="where to integrate (default: solver.device or cpu)")
+    ph.add_argument("--device", choices=DEVICES, help="where to integrate (default: solver.device, else $SWARM_DEVICE, else cpu)")
     ph.add_argument("--threads", type=int, help="CPU threads")
     _common(ph, scenario=True)
     add_cluster(ph)
@@ -82,7 +82,7 @@ def register(sub):
 
 
 def _stem(sc, default: str) -> str:
-    return wf._stem(sc, default)[1]
+    return wf.output_stem(sc, default)[1]
 
 
 def _quiet(msg: str):
@@ -90,7 +90,7 @@ def _quiet(msg: str):
 
 
 def _log(args):
-    return _quiet if args.no_progress else wf._say
+    return _quiet if args.no_progress else wf.say
 
 
 def _scenario(args):
@@ -121,7 +121,7 @@ def curvature_main(args) -> int:
     with execution(sc, args.cluster, args.out, args.resume, name=_stem(sc, "curvature")) as ex:
         a = wf.curvature(sc, swimmers=swimmers, points=count(args.points, "--points"),
                          x12=interval(args.x12, "--x12", 2.0), x23=interval(args.x23, "--x23", 2.0),
-                         max_loops=count(args.max_loops, "--max-loops", 1), order=args.order, log=_log(args),
+                         max_loops=count(args.max_loops, "--max-loops", 1), hydro_order=args.order, log=_log(args),
                          executor=ex)
         a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd)
     return emit(args, a)

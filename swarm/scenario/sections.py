@@ -5,74 +5,89 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import ScenarioError
-from ..fields import Cosine, FieldError, Samples, Schedule, Triangle
-from ..fields.waveforms import MAX_TURNING_POINTS
+from ..fields import FieldError, registry
+from ..fields.registry import SCENARIO, Param, params_for
 from ..fields.safety import unsafe_message
-from ..solve import METHODS, PIController, Settings
+from ..limits import INT32_MAX
+from ..solve import DEFAULT_SETTINGS, HYDRODYNAMIC_ORDERS, METHODS, PIController, Settings
 from .schema import Table
 
-FIELD_KINDS = ("triangle", "cosine", "schedule", "samples")
-MAX_PERIODS = MAX_TURNING_POINTS // 2  # periods in one schedule segment
 MAX_SAMPLES = 2**31 - 1  # sample times (the memory they need is checked with the swimmer count)
 DEVICES = ("cpu", "cuda", "auto")
 
 
-def parse_solver(data, headstart: float = 0.3) -> Settings:
-    """The run's Settings from the [solver] table (and the [run] headstart)."""
+def parse_solver(data, headstart: float = DEFAULT_SETTINGS.headstart) -> Settings:
+    """The run's Settings from the [solver] table (and the [run] headstart); every key left
+    out keeps the Settings default. device left out is None: $SWARM_DEVICE, else cpu."""
+    d, c = DEFAULT_SETTINGS, DEFAULT_SETTINGS.controller
     t = Table(data or {}, "solver")
-    tol = t.number("tol", 1e-6, positive=True)
-    rtol = t.number("rtol", 0.0, nonneg=True)
-    order = t.take("order", "int", 6, choices=(0, 1, 3, 4, 6))
-    method = t.take("method", "string", "rodas5p", choices=tuple(METHODS))
-    max_cycles = t.count("max_cycles", 50, why="the kernels count cycles in 32 bits")
-    max_steps = t.count("max_steps", 2_000_000, why="the kernels count steps in 32 bits")
-    cycle_tol = t.number("cycle_tol", None, positive=True)
-    accelerate = t.take("accelerate", "bool", True)
-    device = t.take("device", "string", "cpu", choices=DEVICES)
-    threads = t.count("threads", None, most=4096)
+    tol = t.number("tol", c.atol, positive=True)
+    rtol = t.number("rtol", c.rtol, nonneg=True)
+    hydro_order = t.take("order", "int", d.hydro_order, choices=HYDRODYNAMIC_ORDERS)
+    method = t.take("method", "string", d.method.name, choices=tuple(METHODS))
+    max_cycles = t.count("max_cycles", d.max_cycles, why="the kernels count cycles in 32 bits")
+    max_steps = t.count("max_steps", c.max_steps, why="the kernels count steps in 32 bits")
+    cycle_tol = t.number("cycle_tol", d.cycle_tol, positive=True)
+    accelerate = t.take("accelerate", "bool", d.accelerate)
+    device = t.take("device", "string", d.device, choices=DEVICES)
+    threads = t.count("threads", d.threads, most=4096)
     t.done()
     try:
-        return Settings(method=method, controller=PIController(atol=tol, rtol=rtol, max_steps=max_steps), order=order,
-                        headstart=headstart, max_cycles=max_cycles, cycle_tol=cycle_tol, accelerate=accelerate,
-                        device=device,
-                        threads=threads)
+        return Settings(method=method, controller=PIController(atol=tol, rtol=rtol, max_steps=max_steps),
+                        hydro_order=hydro_order, headstart=headstart, max_cycles=max_cycles, cycle_tol=cycle_tol,
+                        accelerate=accelerate, device=device, threads=threads)
     except ValueError as e:
         raise ScenarioError(str(e)) from None
+
+
+def take_param(t: Table, p: Param):
+    """The value of parameter `p` from table `t`, checked against its declared type; an
+    array of tables has each item's keys checked (the raw array is returned)."""
+    if p.type == "number":
+        return t.number(p.name, positive=p.positive)
+    if p.type == "count":
+        return t.count(p.name, most=p.most or INT32_MAX, why=p.why)
+    if p.type == "bool":
+        return t.take(p.name, "bool")
+    value = t.take(p.name, "array")
+    if p.items:
+        for i, item in enumerate(value):
+            it = Table(item, f"{t.key(p.name)}[{i}]")
+            for q in p.items:
+                if not it.has(q.name) and q.required:
+                    raise ScenarioError(f"{it.key(q.name)}: missing (required)")
+                if it.has(q.name):
+                    take_param(it, q)
+            it.done()
+    return value
+
+
+def read_params(t: Table, cls, use: str, read=take_param) -> dict:
+    """The parameters of field class `cls` that table `t` gives, for `use` (a kind's groups
+    of which exactly one is given are checked first, then every key in declaration order;
+    `read(t, param)` reads one value). Absent optional parameters are left out."""
+    problem = registry.one_of_problem(cls, {p.name for p in params_for(cls, use) if t.has(p.name)}, use)
+    if problem:
+        key, message = problem
+        raise ScenarioError(f"{t.key(key) if key else t.path}: {message}")
+    values = {}
+    for p in params_for(cls, use):
+        if t.has(p.name):
+            values[p.name] = read(t, p)
+        elif p.required:
+            raise ScenarioError(f"{t.key(p.name)}: missing (required)")
+    return values
 
 
 def parse_field(data, path: str = "field"):
     """A field from its table; returns (field, allow_unsafe). Safety is checked here."""
     t = Table(data, path)
-    kind = t.take("kind", "string", required=True, choices=FIELD_KINDS)
+    kind = t.take("kind", "string", required=True, choices=registry.kinds(SCENARIO))
     allow_unsafe = t.take("allow_unsafe", "bool", False)
+    cls = registry.get(kind)
+    values = read_params(t, cls, SCENARIO)
     try:
-        if kind == "triangle":
-            f = Triangle(t.number("hi", required=True), t.number("lo", required=True),
-                         t.number("dbdt", required=True, positive=True), t.number("phi0", 0.0),
-                         t.number("clip", 1.0, positive=True))
-        elif kind == "cosine":
-            f = Cosine(t.number("hmin", required=True), t.number("hmax", required=True),
-                       dbdt=t.number("dbdt", None, positive=True), omega=t.number("omega", None, positive=True),
-                       phi0=t.number("phi0", 0.0))
-        elif kind == "schedule":
-            dbdt = t.number("dbdt", required=True, positive=True)
-            clip = t.number("clip", 1.0, positive=True)
-            periodic = t.take("periodic", "bool", True)
-            if t.has("segments") == t.has("turning_points"):
-                raise ScenarioError(f"{path}: give exactly one of segments and turning_points")
-            if t.has("segments"):
-                segs = t.take("segments", "array")
-                for i, s in enumerate(segs):
-                    st = Table(s, f"{path}.segments[{i}]")
-                    st.number("hi", required=True), st.number("lo", required=True)
-                    st.count("periods", required=True, most=MAX_PERIODS, why="periods of one schedule")
-                    st.done()
-                f = Schedule.from_segments(segs, dbdt, clip, periodic)
-            else:
-                f = Schedule(t.take("turning_points", "array"), dbdt, clip, periodic)
-        else:
-            f = Samples(t.take("t", "array", required=True), t.take("h", "array", required=True),
-                        t.take("periodic", "bool", False))
+        f = registry.build(cls, values, SCENARIO)
     except FieldError as e:
         raise ScenarioError(f"{path}.{e}") from None
     t.done()
@@ -111,7 +126,7 @@ class RunSpec:
 def parse_run(data) -> RunSpec:
     t = Table(data or {}, "run")
     mode = t.take("mode", "string", "steady", choices=("steady", "simulate"))
-    headstart = t.number("headstart", 0.3, nonneg=True)
+    headstart = t.number("headstart", DEFAULT_SETTINGS.headstart, nonneg=True)
     cycles = t.number("cycles", None, positive=True)
     duration = t.number("duration", None, positive=True)
     if cycles is not None and duration is not None:

@@ -30,7 +30,7 @@ from ..solve import DEFAULT_SETTINGS, Settings
 DEFAULT_BETAS = (0.15, 0.25, 0.3)
 
 
-def _say(msg: str):
+def say(msg: str):
     print(msg, file=sys.stderr, flush=True)
 
 
@@ -53,7 +53,7 @@ def output_path(explicit, out_dir, name: str) -> Path | None:
     return Path(out_dir or "out") / name
 
 
-def _stem(sc, default: str) -> tuple[str, str]:
+def output_stem(sc, default: str) -> tuple[str, str]:
     """(name, output stem) of an analysis of `sc`."""
     name = getattr(sc, "name", None) or default
     return name, (name if name.endswith(default) else f"{name}-{default}")
@@ -166,7 +166,7 @@ class PhaseDiagramAnalysis:
     def to_json(self) -> dict:
         return {**self.summary(), "scenario": self.name, "files": self.files, "elapsed_s": self.elapsed_s}
 
-    def write(self, out_dir=None, *, png=None, csv=None, rrd=None, log=_say) -> dict:
+    def write(self, out_dir=None, *, png=None, csv=None, rrd=None, log=say) -> dict:
         """OUT/<name>-phase-diagram.csv (every cell), .png (the map) and .rrd (the periodic
         cycles of one representative swimmer per regime, integrated again with the same
         settings); each may be an explicit path, '-' for none."""
@@ -228,7 +228,7 @@ class PhaseDiagramAnalysis:
 def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio=None, l_ratio=None,
                   l2: float | None = None, c2: float | None = None, samples: int | None = None,
                   device: str | None = None, threads: int | None = None, progress=None,
-                  log=_say) -> PhaseDiagramAnalysis:
+                  log=say) -> PhaseDiagramAnalysis:
     """Displacement per cycle and regime over (c1/c2, l1/l2). The grid: the options, else the
     scenario's [analysis] section, else its swimmers when they form a grid over c1/c2 x
     l1/l2, else the paper's (0.1..2 x 0.2..1, 64 x 64). The field: the scenario's, else the
@@ -266,9 +266,9 @@ def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio
     from ..engine import resolve_device
 
     resolve_device(settings.device)  # a missing device fails before any work
-    name, stem = _stem(sc, "phase-diagram")
+    name, stem = output_stem(sc, "phase-diagram")
     n = population.size if population is not None else resolution[0] * resolution[1]
-    log(f"phase diagram: {plural(n, 'swimmer')}, field {field.kind} (period {field.period:g}), order {settings.order}, "
+    log(f"phase diagram: {plural(n, 'swimmer')}, field {field.kind} (period {field.period:g}), order {settings.hydro_order}, "
         f"tol {settings.atol:g}")
     pd = phase.phase_diagram(resolution or 64, c_range or phase.DEFAULT_C_RANGE, l_range or phase.DEFAULT_L_RANGE,
                              **base, population=population, field=field, samples=samples, settings=settings,
@@ -293,7 +293,7 @@ class CurvatureAnalysis:
     files: dict = dc_field(default_factory=dict)
 
     def summary(self) -> dict:
-        return {"scenario": self.name, "field": self.cycles.field.describe(), "order": self.settings.order,
+        return {"scenario": self.name, "field": self.cycles.field.describe(), "order": self.settings.hydro_order,
                 "map": self.cmap.summary(), "swimmers": self.swimmers}
 
     def to_json(self) -> dict:
@@ -345,11 +345,11 @@ class CurvatureAnalysis:
 
 @takes_executor
 def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x23=None,
-              max_loops: int | None = None, order: int | None = None, log=_say) -> CurvatureAnalysis:
+              max_loops: int | None = None, hydro_order: int | None = None, log=say) -> CurvatureAnalysis:
     """The configuration-space curvature f over (x12, x23) and the loops of the swimmers:
     `swimmers` [(label, [l1, l2, c1, c2(, lmax1, lmax2)]), ...], else the scenario's first
     `max_loops` swimmers, else one swimmer of each of the paper's three regimes. The map
-    covers x12 / x23 (default: around the loops). order overrides solver.order."""
+    covers x12 / x23 (default: around the loops). hydro_order overrides solver.order."""
     from ..analysis import curvature as cv
     from ..analysis.loops import DEFAULT_LOOP_SWIMMERS, periodic_cycles, quasi_static_field, refine_cycles
     from ..population import REQUIRED_PARAMS, Population
@@ -359,10 +359,10 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
     points = points or spec.points or 200
     x12, x23 = x12 or spec.x12, x23 or spec.x23
     max_loops = max_loops or spec.max_loops or 8
-    settings = settings_of(sc).with_(order=order)
-    if settings.order not in (1, 3, 4, 6):
+    settings = settings_of(sc).with_(hydro_order=hydro_order)
+    if settings.hydro_order not in (1, 3, 4, 6):
         raise ScenarioError(f"solver.order: the curvature needs hydrodynamic interaction (1, 3, 4 or 6), "
-                            f"got {settings.order}")
+                            f"got {settings.hydro_order}")
     if swimmers:
         labels = [label for label, _ in swimmers]
         d = np.array([list(v) + [np.nan] * (6 - len(v)) for _, v in swimmers], float)
@@ -377,13 +377,13 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
     field = getattr(sc, "field", None) or quasi_static_field()
     if field.period is None:
         raise ScenarioError("field: loops need a periodic field")
-    name, stem = _stem(sc, "curvature")
+    name, stem = output_stem(sc, "curvature")
     log(f"curvature: loops of {plural(pop.size, 'swimmer')} under {field.kind} (period {field.period:g}), "
-        f"order {settings.order}")
+        f"order {settings.hydro_order}")
     unsafe = bool(getattr(sc, "allow_unsafe", False))
     cyc = periodic_cycles(pop, field, 2001, settings=settings, progress=False, allow_unsafe=unsafe)
     cyc = refine_cycles(cyc, settings=settings, allow_unsafe=unsafe)
-    rows = cv.loop_report(cyc, labels, settings.order)
+    rows = cv.loop_report(cyc, labels, settings.hydro_order)
     ok = cyc.ok
     if x12 is None or x23 is None:
         lo = min(cyc.x12[:, ok].min(), cyc.x23[:, ok].min()) if ok.any() else 4.0
@@ -391,5 +391,5 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
         pad = 0.05 * (hi - lo) + 0.5
         auto = (max(lo - pad, min(3.0, lo - 0.1)), hi + pad)  # f is not needed below the closest approach
         x12, x23 = x12 or auto, x23 or auto
-    cmap = cv.curvature_map(x12, x23, points, settings.order)
+    cmap = cv.curvature_map(x12, x23, points, settings.hydro_order)
     return CurvatureAnalysis(name, stem, cmap, cyc, labels, rows, settings, time.perf_counter() - t_start)
