@@ -3,6 +3,7 @@ refused before they are made, with the size they would need."""
 
 from __future__ import annotations
 
+import math
 import os
 
 INT32_MAX = 2**31 - 1  # counts that reach the kernels are 32-bit
@@ -50,3 +51,37 @@ def check_swimmers(n: float, what: str, samples: float = 0):
     """`n` swimmers (with `samples` stored sample times each) must fit in memory."""
     check_fits(n * (BYTES_PER_SWIMMER + samples * BYTES_PER_SAMPLE), what,
                "fewer swimmers" + (" or fewer samples" if samples else ""))
+
+
+def check_product(sizes, what: str, nbytes_each: float, hint: str = "") -> int:
+    """The product of the axis sizes `sizes` (exact, in whole numbers), checked against the
+    memory available before anything of that size is made; returns it. The message names
+    every factor: "design.waveforms: 100000 x 100000 = 1e+10 grid points would need ..."."""
+    sizes = [int(s) for s in sizes]
+    n = math.prod(sizes)
+    shape = " x ".join(map(str, sizes)) + (f" = {n:.4g}" if len(sizes) > 1 else "")
+    check_fits(n * nbytes_each, f"{what}: {shape}", hint)
+    return n
+
+
+BYTES_PER_WORKER = 256 * 2**20  # one worker process of local:N (Python, numpy, the kernels, a chunk)
+MAX_OVERSUBSCRIBE = 4  # local:N may ask for up to this many worker processes per core
+
+
+def cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def check_processes(n: int, what: str) -> int:
+    """`n` worker processes on this machine: refused beyond MAX_OVERSUBSCRIBE per core or
+    beyond the memory BYTES_PER_WORKER each would need."""
+    have = cores()
+    if n > MAX_OVERSUBSCRIBE * have:
+        raise TooLargeError(f"{what}: {n} worker processes on {have} core(s); at most {MAX_OVERSUBSCRIBE * have} "
+                            f"({MAX_OVERSUBSCRIBE} per core)")
+    check_fits(n * BYTES_PER_WORKER, f"{what}: {n} worker processes", "fewer worker processes")
+    return n

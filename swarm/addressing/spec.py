@@ -21,8 +21,9 @@ import numpy as np
 from ..errors import ScenarioError
 from ..fields import FieldError
 from ..fields.safety import unsafe_message
+from ..limits import TooLargeError, check_product
 from ..scenario.ranges import axis
-from ..scenario.schema import Table, shown, suggest, type_name
+from ..scenario.schema import Table, number, shown, suggest, type_name
 from ..units import DEFAULT_UNITS
 from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
 
@@ -75,6 +76,9 @@ class DesignSpec:
                                     f"(groups: {', '.join(names)})")
 
 
+BYTES_PER_WAVEFORM = 4096  # one grid point of a waveform library: its field, piece table and matrix column
+
+
 def _axis(v, path: str):
     """A parameter value: a number, a list of numbers or {linspace = [a, b, n]}; returns
     (values, is_grid)."""
@@ -105,6 +109,11 @@ def _entry(data, path: str):
             return make(kind, **axes)
         except FieldError as e:
             raise ScenarioError(f"{path}.{e}") from None
+    try:  # the product of the axes, before any grid point is made
+        check_product([len(v) for v in axes.values() if isinstance(v, list)], f"{path}: grid points",
+                      BYTES_PER_WAVEFORM, "fewer points per axis")
+    except TooLargeError as e:
+        raise ScenarioError(str(e)) from None
     return kind, axes, False
 
 
@@ -131,10 +140,7 @@ def parse_targets(data, units: str) -> dict[str, float]:
     scale = 1.0 / float(DEFAULT_UNITS.length_um(1.0)) if units == "um" else 1.0
     out = {}
     for k, v in data.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
-            raise ScenarioError(f"design.targets.{k}: expected a finite number (units of {units}), "
-                                f"got {type_name(v)} {shown(v)}")
-        out[k] = float(v) * scale
+        out[k] = number(v, f"design.targets.{k}") * scale
     return out
 
 

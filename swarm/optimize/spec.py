@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 from ..errors import ScenarioError
 from ..scenario.ranges import pair
+from ..limits import BYTES_PER_SWIMMER, INT32_MAX, TooLargeError, check_product
 from ..scenario.schema import Table, shown, type_name
 from .cmaes import DEFAULT_STRATEGY
 from .objective import OBJECTIVES
@@ -106,10 +107,8 @@ def _spread(data, seed: int) -> SpreadSpec:
         seed=t.take("seed", "int", seed, check=lambda n: n >= 0, why="must be >= 0"),
         count=t.take("count", "int", 100, check=lambda n: n >= 1, why="must be >= 1"),
         fraction=t.take("fraction", "number", 0.9, check=lambda x: 0 < x <= 1, why="must lie in (0, 1]"),
-        targets=tuple(float(x) for x in t.take(
-            "targets", "array", [], check=lambda a: all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                                        and x != 0 for x in a),
-            why="must hold nonzero numbers (one design target per pair, units of a)")))
+        targets=tuple(t.take("targets", "numbers", [], check=lambda a: all(x != 0 for x in a),
+                             why="must hold nonzero numbers (one design target per pair, units of a)")))
     t.done()
     return out
 
@@ -156,5 +155,13 @@ def parse_optimize(data) -> OptimizeSpec:
         raise ScenarioError(f"{PATH}.spread.targets: {len(spread.targets)} targets for {k} pairs")
     if spread is not None and field_class != "triangle":
         raise ScenarioError(f"{PATH}.field_class: robust_contrast writes a design scenario, which needs triangles")
+    per = spread.members if spread is not None else 1
+    what = f"{PATH}.population: one generation's swimmers (population x pairs{' x spread members' if per > 1 else ''})"
+    try:  # one generation's swimmers, before the optimizer allocates anything
+        n = check_product([population, k, per], what, BYTES_PER_SWIMMER, "a smaller population")
+    except TooLargeError as e:
+        raise ScenarioError(str(e)) from None
+    if n > INT32_MAX:
+        raise ScenarioError(f"{what} = {n} swimmers per generation; at most {INT32_MAX} can be launched")
     return OptimizeSpec(space, objective, population, generations, seed, strategy, sigma, patience,
                         min_improvement, penalty, spread)

@@ -55,6 +55,76 @@ def _limit(folder: Path, name: str, default: int) -> int:
         return default
 
 
+READ_IDLE_S = 5.0  # a FIFO or device that sends nothing for this long is refused
+READ_TOTAL_S = 60.0  # ... and one that has not ended after this long
+
+
+def kind_of(mode: int) -> str:
+    """What a file is, in words, from its st_mode."""
+    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"), (stat.S_ISREG, "a file")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def read_bounded(path, limit: int, what: str, error=ValueError) -> bytes:
+    """The bytes of `path`, reading at most `limit` + 1 of them: `error` (one line naming the
+    path) for a missing or unreadable file, a folder, a block device, more than `limit`
+    bytes (an endless stream like /dev/zero included), or a FIFO / character device that
+    sends nothing for READ_IDLE_S or does not end within READ_TOTAL_S (never a hang)."""
+    import select
+    import time
+
+    p = os.fspath(path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        raise error(f"{p}: no such {what}") from None
+    except OSError as e:
+        raise error(f"{p}: cannot read it: {e.strerror or e}") from None
+    mode = st.st_mode
+    if stat.S_ISDIR(mode):
+        raise error(f"{p}: is a folder, not a {what}")
+    if stat.S_ISBLK(mode) or stat.S_ISSOCK(mode):
+        raise error(f"{p}: is {kind_of(mode)}, not a {what}")
+    regular = stat.S_ISREG(mode)
+    too_big = error(f"{p}: more than {limit / 2**20:.3g} MiB; too large for a {what}")
+    if regular and st.st_size > limit:
+        raise too_big
+    try:
+        fd = os.open(p, os.O_RDONLY | (0 if regular else os.O_NONBLOCK))  # a FIFO: no wait for a writer
+    except OSError as e:
+        raise error(f"{p}: cannot read it: {e.strerror or e}") from None
+    chunks, total = [], 0
+    start = time.monotonic()
+    try:
+        while total <= limit:
+            if not regular:
+                left = min(READ_IDLE_S, start + READ_TOTAL_S - time.monotonic())
+                if left <= 0 or not select.select([fd], [], [], left)[0]:
+                    raise error(f"{p}: {kind_of(mode)} that sent {'nothing' if not total else f'{total} bytes'} "
+                                f"and did not end within {READ_IDLE_S if left > 0 else READ_TOTAL_S:g} s; "
+                                f"give a {what} on disk")
+            try:
+                b = os.read(fd, min(1 << 20, limit + 1 - total))
+            except BlockingIOError:
+                continue
+            except OSError as e:
+                raise error(f"{p}: cannot read it: {e.strerror or e}") from None
+            if not b:
+                break
+            chunks.append(b)
+            total += len(b)
+    finally:
+        os.close(fd)
+    if total > limit:
+        raise too_big
+    if not regular and not total:
+        raise error(f"{p}: {kind_of(mode)} with nothing to read (no writer?); give a {what} on disk")
+    return b"".join(chunks)
+
+
 def check_path(path) -> Path:
     """`path` as an absolute Path if a file can be written there; OutputError otherwise."""
     s = os.fspath(path)

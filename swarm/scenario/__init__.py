@@ -14,7 +14,7 @@ from pathlib import Path
 from ..errors import ScenarioError
 from ..limits import TooLargeError, check_swimmers
 from ..fields import Field, FieldError
-from ..outputs.io import write_text
+from ..outputs.io import read_bounded, write_text
 from ..population import Population
 from .overrides import apply_overrides
 from .schema import Table
@@ -199,21 +199,14 @@ def loads(text: str, overrides=(), path: Path | None = None) -> Scenario:
 
 
 def read_text(path) -> str:
-    """A scenario file's text: ScenarioError (one line) for a folder, a missing or unreadable
-    file, one too large, or bytes that are not UTF-8."""
-    p = Path(path)
-    if p.is_dir():
-        raise ScenarioError(f"{path}: is a folder, not a scenario file (give a .toml file inside it)")
-    if not p.exists():
-        raise ScenarioError(f"{path}: no such scenario file")
-    try:
-        size = p.stat().st_size
-        if size > MAX_BYTES:
-            raise ScenarioError(f"{path}: {size / 2**20:.0f} MiB is too large for a scenario file "
-                                f"(at most {MAX_BYTES // 2**20} MiB)")
-        data = p.read_bytes()
-    except OSError as e:
-        raise ScenarioError(f"{path}: cannot read it: {e.strerror or e}") from None
+    """A scenario file's text, read with a bound: ScenarioError (one line) for a folder, a
+    missing or unreadable file, one larger than MAX_BYTES (at most MAX_BYTES + 1 bytes are
+    ever read, so an endless stream such as /dev/zero is refused by its size), a FIFO or
+    device that sends nothing within READ_WAIT_S, or bytes that are not UTF-8. A UTF-8
+    byte-order mark is dropped."""
+    data = read_bounded(path, MAX_BYTES, "scenario file", ScenarioError)
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:

@@ -13,13 +13,22 @@ from ..errors import ScenarioError
 _PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_-]*)((?:\[\d+\])*)$")
 
 
-def parse_value(text: str):
+def parse_value(text: str, key: str = "KEY"):
+    """One TOML value; text that is no TOML value is a bare string. Text that holds more
+    than the one value (e.g. a newline followed by another key) is refused, not cut short."""
     try:
-        return tomllib.loads(f"v = {text}")["v"]
+        doc = tomllib.loads(f"v = {text}")
     except tomllib.TOMLDecodeError:
+        if "\n" in text or "\r" in text:
+            raise ScenarioError(f"--set {key}: the value spans several lines but is not one TOML value") from None
         return text
     except RecursionError:
         raise ScenarioError(f"--set: the value {text[:40]}... is nested too deeply") from None
+    if set(doc) != {"v"}:
+        extra = next(k for k in doc if k != "v")
+        raise ScenarioError(f"--set {key}: the value holds more than one value (a line break, then {extra!r}); "
+                            "give one value per --set")
+    return doc["v"]
 
 
 def split_key(key: str) -> list:
@@ -57,5 +66,5 @@ def apply_overrides(raw: dict, overrides) -> dict:
                 raise ScenarioError(f"--set {key}: index [{last}] does not exist")
         elif not isinstance(node, dict):
             raise ScenarioError(f"--set {key}: not inside a table")
-        node[last] = parse_value(value.strip())
+        node[last] = parse_value(value.strip(), key.strip())
     return out

@@ -17,13 +17,12 @@ fail with the same message, naming the key path or the flag:
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..errors import ScenarioError
 from ..limits import TooLargeError, check_swimmers
-from .schema import shown, type_name
+from .schema import number, shown, type_name
+from .schema import numbers as schema_numbers
 
 
 def _items(value) -> list:
@@ -35,31 +34,27 @@ def _items(value) -> list:
     return [value]
 
 
-def _number(v, kind=float):
-    if isinstance(v, bool):
-        raise ValueError(v)
+def _number(v, path: str, kind=float):
+    """One item: text (from a flag) parsed as `kind`, a scenario value read by schema.number."""
     if isinstance(v, str):
-        return kind(v)
-    if kind is int:
-        if isinstance(v, float) or not isinstance(v, int):
-            raise ValueError(v)
-        return v
-    if not isinstance(v, (int, float)):
-        raise ValueError(v)
-    return float(v)
+        try:
+            v = int(v) if kind is int else float(v)
+        except ValueError:
+            raise ScenarioError(f"{path}: expected a {'whole ' if kind is int else ''}number, got {shown(v)}") from None
+    if kind is int and isinstance(v, float):
+        raise ScenarioError(f"{path}: expected a whole number, got {shown(v)}")
+    return number(v, path, "int" if kind is int else "number")
 
 
 def numbers(value, n: int | tuple[int, ...], path: str, kind=float) -> list:
     """`n` (or one of the counts in `n`) finite numbers of `kind` from `value`."""
     allowed = (n,) if isinstance(n, int) else tuple(n)
     what = " or ".join(map(str, allowed))
-    try:
-        vals = [_number(v, kind) for v in _items(value)]
-    except (TypeError, ValueError):
-        raise ScenarioError(f"{path}: expected {what} {'whole ' if kind is int else ''}numbers, "
-                            f"got {shown(value)}") from None
-    if len(vals) not in allowed or not all(math.isfinite(v) for v in vals):
-        raise ScenarioError(f"{path}: expected {what} finite numbers, got {shown(value)}")
+    items = _items(value)
+    many = isinstance(value, (list, tuple)) or (isinstance(value, str) and "," in value)
+    vals = [_number(v, f"{path}[{i}]" if many else path, kind) for i, v in enumerate(items)]
+    if len(vals) not in allowed:
+        raise ScenarioError(f"{path}: expected {what} {'whole ' if kind is int else ''}numbers, got {shown(value)}")
     return vals
 
 
@@ -107,10 +102,6 @@ def counts(value, path: str, least: int = 2) -> tuple[int, int] | None:
 DISTRIBUTIONS = {"uniform": "lo, hi", "normal": "mean, sd", "linspace": "a, b, n"}  # name: its numbers
 
 
-def _is_number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
 def axis(value, path: str, kinds=tuple(DISTRIBUTIONS)):
     """A parameter value: ('number', x), ('list', array), ('grid', array) for {linspace =
     [a, b, n]} (n whole, >= 1), or ('draw', (kind, a, b)) for {uniform = [lo, hi]} (lo < hi)
@@ -120,24 +111,17 @@ def axis(value, path: str, kinds=tuple(DISTRIBUTIONS)):
         raise ScenarioError(f"{path}: expected a number, a list or a distribution table ({tables}), "
                             f"got {type_name(value)} {shown(value)}")
     if isinstance(value, (int, float)):
-        return "number", float(value)
+        return "number", number(value, path)
     if isinstance(value, list):
-        if not value or not all(_is_number(x) for x in value):
-            raise ScenarioError(f"{path}: a list must hold one or more numbers")
-        bad = [i for i, x in enumerate(value) if not math.isfinite(x)]
-        if bad:
-            raise ScenarioError(f"{path}[{bad[0]}]: must be finite, got {shown(value[bad[0]])}")
-        return "list", np.array(value, float)
+        return "list", np.array(schema_numbers(value, path, least=1), float)
     if len(value) != 1 or next(iter(value)) not in kinds:
         raise ScenarioError(f"{path}: a distribution table is one of {tables}, got {shown(value)}")
     (kind, args), = value.items()
     want = len(DISTRIBUTIONS[kind].split(","))
-    if not isinstance(args, list) or len(args) != want or not all(_is_number(x) for x in args):
+    args = schema_numbers(args, f"{path}.{kind}")
+    if len(args) != want:
         raise ScenarioError(f"{path}.{kind}: expected {want} numbers, got {shown(args)}")
-    bad = [i for i, x in enumerate(args) if not math.isfinite(x)]
-    if bad:
-        raise ScenarioError(f"{path}.{kind}[{bad[0]}]: must be finite, got {shown(args[bad[0]])}")
-    a, b = float(args[0]), float(args[1])
+    a, b = args[0], args[1]
     if kind == "uniform" and not a < b:
         raise ScenarioError(f"{path}.uniform: lower bound must be below upper bound, got {shown(args)}")
     if kind == "normal" and b < 0:

@@ -5,17 +5,30 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 
 from ..errors import ScenarioError
 from ..limits import INT32_MAX
 
-NUMBER = (int, float)
 MAX_STRING = 100_000  # characters in any string value
 MAX_NAME = 200  # characters in a scenario or group name
 
 
+def plain(v):
+    """v with numpy scalars and arrays as Python numbers and lists (for messages and TOML)."""
+    if hasattr(v, "tolist") and type(v).__module__ == "numpy":
+        return v.tolist()
+    if isinstance(v, (list, tuple)):
+        return type(v)(plain(x) for x in v)
+    return v
+
+
 def shown(v, limit: int = 80) -> str:
-    """repr(v), shortened for a message: a 100,000-character value is not echoed back."""
+    """repr(v), shortened for a message: a 100,000-character value is not echoed back; a
+    number beyond float range is shown by its size, numpy scalars as plain numbers."""
+    v = plain(v)
+    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**30:
+        return f"a whole number of {len(str(abs(v)))} digits"
     r = repr(v)
     if len(r) <= limit:
         return r
@@ -37,6 +50,51 @@ def type_name(v) -> str:
     return type(v).__name__
 
 
+def number(v, path: str, kind: str = "number"):
+    """The one reader of a numeric value: `kind` "number" -> a finite float, "int" -> a whole
+    number (an int; a float with no fraction part is accepted). Refuses booleans, quoted
+    numbers, other types and values beyond float64 range, naming `path` (a key path with
+    the element index, e.g. `field.t[3]`)."""
+    v = plain(v)
+    whole = kind == "int"
+    want = "a whole number" if whole else "a number"
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        hint = ""
+        if isinstance(v, str) and _NUMERIC.match(v.strip()):
+            hint = " (a quoted number: write it without quotes)"
+        raise ScenarioError(f"{path}: expected {want}, got {type_name(v)} {shown(v)}{hint}")
+    if isinstance(v, int):
+        if whole:
+            return v
+        try:
+            return float(v)
+        except OverflowError:
+            raise ScenarioError(f"{path}: {shown(v)} is beyond the range of float64 numbers "
+                                f"(at most {_FLOAT_MAX:.4g})") from None
+    if not math.isfinite(v):
+        raise ScenarioError(f"{path}: must be finite, got {shown(v)}")
+    if whole:
+        if not v.is_integer():
+            raise ScenarioError(f"{path}: expected a whole number, got {shown(v)}")
+        return int(v)
+    return v
+
+
+def numbers(v, path: str, kind: str = "number", least: int = 0) -> list:
+    """An array of numbers (each read by `number`, named `path[i]`), at least `least` long;
+    nested arrays and tables are refused with the element's index."""
+    v = plain(v)
+    if not isinstance(v, list):
+        raise ScenarioError(f"{path}: expected an array of numbers, got {type_name(v)} {shown(v)}")
+    if len(v) < least:
+        raise ScenarioError(f"{path}: expected at least {least} numbers, got {len(v)}")
+    return [number(x, f"{path}[{i}]", kind) for i, x in enumerate(v)]
+
+
+_NUMERIC = re.compile(r"^[+-]?(\d[\d_]*\.?[\d_]*|\.\d+)([eE][+-]?\d+)?$|^[+-]?(inf|nan)$", re.I)
+_FLOAT_MAX = 1.7976931348623157e308
+
+
 class Table:
     """A TOML table being read: `take` each known key, then `done()` rejects the rest."""
 
@@ -56,31 +114,21 @@ class Table:
         return self.data.get(k, default)
 
     def take(self, k: str, kind, default=None, required: bool = False, choices=None, check=None, why: str = ""):
-        """The value of key k, checked against `kind` ("number", "int", "string", "bool",
-        "table", "array"), `choices` and `check` (a predicate; `why` explains it)."""
+        """The value of key k, checked against `kind` ("number", "int", "numbers" (an array
+        of numbers), "string", "bool", "table", "array"), `choices` and `check` (a predicate; `why` explains it)."""
         self.seen.add(k)
         if k not in self.data:
             if required:
                 raise ScenarioError(f"{self.key(k)}: missing (required)")
             return default
         v = self.data[k]
-        ok = {
-            "number": isinstance(v, NUMBER) and not isinstance(v, bool),
-            "int": isinstance(v, int) and not isinstance(v, bool),
-            "string": isinstance(v, str),
-            "bool": isinstance(v, bool),
-            "table": isinstance(v, dict),
-            "array": isinstance(v, list),
-        }[kind]
-        if kind == "int" and isinstance(v, float) and v.is_integer():
-            v, ok = int(v), True
-        if not ok:
-            raise ScenarioError(f"{self.key(k)}: expected {'a whole number' if kind == 'int' else 'a ' + kind}, "
-                                f"got {type_name(v)} {shown(v)}")
-        if kind == "number":
-            v = float(v)
-            if not math.isfinite(v):
-                raise ScenarioError(f"{self.key(k)}: must be finite, got {shown(v)}")
+        if kind in ("number", "int"):
+            v = number(v, self.key(k), kind)
+        elif kind == "numbers":
+            v = numbers(v, self.key(k))
+        elif not {"string": isinstance(v, str), "bool": isinstance(v, bool), "table": isinstance(v, dict),
+                  "array": isinstance(v, list)}[kind]:
+            raise ScenarioError(f"{self.key(k)}: expected a {kind}, got {type_name(v)} {shown(v)}")
         if kind == "string" and len(v) > MAX_STRING:
             raise ScenarioError(f"{self.key(k)}: a string of {len(v)} characters is too long (at most {MAX_STRING})")
         if choices is not None and v not in choices:

@@ -69,9 +69,9 @@ def parse_field(data, path: str = "field"):
                     st.done()
                 f = Schedule.from_segments(segs, dbdt, clip, periodic)
             else:
-                f = Schedule(t.take("turning_points", "array"), dbdt, clip, periodic)
+                f = Schedule(t.take("turning_points", "numbers"), dbdt, clip, periodic)
         else:
-            f = Samples(t.take("t", "array", required=True), t.take("h", "array", required=True),
+            f = Samples(t.take("t", "numbers", required=True), t.take("h", "numbers", required=True),
                         t.take("periodic", "bool", False))
     except FieldError as e:
         raise ScenarioError(f"{path}.{e}") from None
