@@ -6,13 +6,33 @@
     res = swarm.steady_state(pop, field)          # res.velocity -> [0.48274]
 """
 
-from . import fields
-from .fields import Cosine, Samples, Schedule, Triangle
-from .population import DesignError, Population
-from .engine import SteadyState, Trajectory, simulate, steady_state
-from .solve import KVAERNO3, KVAERNO5, RODAS4, RODAS5P, ButcherTableau, Newton, PIController, RosenbrockTableau, Settings
-from .status import Status
-from .units import DEFAULT_UNITS, Units
+# The public names load on first use (PEP 562), so that `import swarm` (and with it the
+# command line, which installs its signal handlers first) starts without numpy and the kernels.
+_EXPORTS = {
+    "fields": "fields", "Cosine": "fields", "Samples": "fields", "Schedule": "fields", "Triangle": "fields",
+    "DesignError": "population", "Population": "population",
+    "SteadyState": "engine", "Trajectory": "engine", "simulate": "engine", "steady_state": "engine",
+    "KVAERNO3": "solve", "KVAERNO5": "solve", "RODAS4": "solve", "RODAS5P": "solve", "ButcherTableau": "solve",
+    "Newton": "solve", "PIController": "solve", "RosenbrockTableau": "solve", "Settings": "solve",
+    "Status": "status", "DEFAULT_UNITS": "units", "Units": "units",
+}
+
+
+def __getattr__(name):
+    import importlib
+
+    where = _EXPORTS.get(name)
+    if where is None:
+        raise AttributeError(f"module 'swarm' has no attribute {name!r}")
+    module = importlib.import_module(f".{where}", __name__)
+    value = module if name == where else getattr(module, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))
+
 
 __version__ = "0.1.0"
 

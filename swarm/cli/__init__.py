@@ -112,16 +112,27 @@ def error_line(e: BaseException) -> str | None:
     return None
 
 
+_ARGV: list | None = None  # the arguments of the command running now
+
+
+def current_argv() -> list | None:
+    """The arguments of the running `swarm` command (without the program name), or None."""
+    return None if _ARGV is None else [*_ARGV]
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parse(parser, argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return EXIT_INVALID
-    _install_signals()
-    name = f"swarm {args.command}"
-    _install_warnings(name)
+    global _ARGV
+    _install_signals()  # first: an interrupt while the command's modules load is a clean exit too
+    name = "swarm"
     try:
+        parser = build_parser()
+        args = parse(parser, argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return EXIT_INVALID
+        name = f"swarm {args.command}"
+        _install_warnings(name)
+        _ARGV = [*(sys.argv[1:] if argv is None else argv)]
         check_output_options(args)
         return int(args.func(args) or 0)
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
@@ -139,6 +150,8 @@ def main(argv=None) -> int:
             raise
         print(f"{name}: error: {line}", file=sys.stderr)
         return EXIT_INVALID
+    finally:
+        _ARGV = None
 
 
 if __name__ == "__main__":

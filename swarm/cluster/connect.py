@@ -1,19 +1,32 @@
 """Connecting to where the chunks run: a `distributed.Client` given by the caller, a
 scheduler address, a LocalCluster of N worker processes ("local:N"), or a Slurm / PBS
 cluster through dask-jobqueue. Every way in fails within seconds with a ClusterError
-(exit 2 on the command line) when the scheduler cannot be reached, has no workers, or its
-workers cannot import swarm."""
+(exit 2 on the command line) when the scheduler cannot be reached, is no Dask scheduler
+(an address is asked who it is, with a deadline, before a client connects), has no
+workers, or its workers cannot import swarm.
+
+Clusters swarm starts (local:N, slurm, pbs) talk TLS with a throwaway certificate
+(distributed.security.Security.temporary()); a tls:// address uses the certificate files
+of [cluster] security (or the Dask configuration); a plain tcp:// address of another host
+is used with a warning that the link is unauthenticated."""
 
 from __future__ import annotations
 
+import contextlib
+import ipaddress
 import logging
+import re
 import sys
+import threading
+import warnings
 
 from ..errors import ClusterError
 from .spec import ClusterSpec, check_address
 
 CONNECT_TIMEOUT_S = 5.0  # reaching a scheduler
 WORKER_TIMEOUT_S = 10.0  # a reached scheduler with no worker after this long is an error
+CLOSE_TIMEOUT_S = 5.0  # closing a client
+HANDSHAKE_GRACE_S = 2.0  # beyond the connect timeout, for the thread that asks to wind down
 SWARM_CHECK = "__import__('swarm.engine', fromlist=['_']) and __import__('swarm').__version__"
 
 
@@ -36,7 +49,8 @@ class Connection:
         if not self.owned:
             return
         try:
-            self.client.close()
+            with contextlib.suppress(Exception):  # a scheduler that is gone cannot be told goodbye
+                self.client.close(timeout=CLOSE_TIMEOUT_S)
         finally:
             if self.cluster is not None:
                 self.cluster.close()
@@ -63,7 +77,8 @@ def connect(target, connect_timeout: float = CONNECT_TIMEOUT_S,
     if n:
         try:
             cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                               dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+                                               dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL,
+                                               protocol="tls://", security=temporary_security())
         except Exception as e:
             raise ClusterError(f"cluster: could not start {n} local worker process(es) ({type(e).__name__}: "
                                f"{str(e)[:160]}); a script that uses local:N needs `if __name__ == "
@@ -76,19 +91,122 @@ def connect(target, connect_timeout: float = CONNECT_TIMEOUT_S,
             conn.close()
             raise
         return conn
-    return _address(distributed, spec.address, connect_timeout, worker_timeout)
+    return _address(distributed, spec.address, connect_timeout, worker_timeout, client_security(spec))
 
 
-def _address(distributed, address: str, connect_timeout: float, worker_timeout: float) -> Connection:
+class UnauthenticatedLinkWarning(UserWarning):
+    """A plain tcp:// link to a scheduler on another host."""
+
+
+def temporary_security():
+    """TLS with a throwaway self-signed certificate, for a cluster swarm starts itself."""
+    from distributed.security import Security
+
+    return Security.temporary()
+
+
+def client_security(spec: ClusterSpec):
+    """The Security of a client of spec.address: the [cluster] security files for tls://,
+    else None (the Dask configuration's, which is empty unless it names certificates)."""
+    if spec.security is None:
+        return None
+    from distributed.security import Security
+
+    ca, cert, key = spec.security
+    for name, f in zip(("ca_file", "cert", "key"), spec.security):
+        try:
+            open(f, "rb").close()
+        except OSError as e:
+            raise ClusterError(f"cluster.security.{name}: {f}: {e.strerror or e}") from None
+    return Security(tls_ca_file=ca, tls_client_cert=cert, tls_client_key=key, require_encryption=True)
+
+
+def _host(address: str) -> str:
+    m = re.match(r"^(?:[a-z]+://)?\[?([^\]/]*?)\]?(?::\d+)?$", address)
+    return m.group(1) if m else address
+
+
+def is_loopback(address: str) -> bool:
+    host = _host(address)
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def warn_if_unauthenticated(address: str):
+    if not address.startswith("tls://") and not is_loopback(address):
+        warnings.warn(UnauthenticatedLinkWarning(
+            f"cluster: the link to {address} is plain TCP, unauthenticated and unencrypted: whoever reaches that "
+            "port can run code on its workers; use a tls:// scheduler with [cluster] security = "
+            "{ca_file, cert, key}"), stacklevel=3)
+
+
+def handshake(address: str, timeout: float, security=None) -> dict:
+    """Open a comm to `address` and ask the peer who it is, all within `timeout` s (plus a
+    grace for the asking thread); the peer's identity, or ClusterError naming the address
+    for a peer that refuses, never answers, answers garbage or is not a Dask scheduler."""
+    import asyncio
+
+    from distributed.comm import connect as comm_connect
+
+    args = security.get_connection_args("client") if security is not None else {}
+    out = {}
+
+    async def ask():
+        comm = await comm_connect(address, timeout=timeout, **args)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    def run():
+        try:
+            out["identity"] = asyncio.run(asyncio.wait_for(ask(), timeout))
+        except BaseException as e:  # noqa: BLE001 - reported below as one line
+            out["error"] = e
+
+    level = logging.getLogger("distributed").level
     logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the one-line error below says it
     try:
-        client = distributed.Client(address, timeout=connect_timeout, set_as_default=False)
+        th = threading.Thread(target=run, name="swarm-handshake", daemon=True)
+        th.start()
+        th.join(timeout + HANDSHAKE_GRACE_S)
+    finally:
+        logging.getLogger("distributed").setLevel(level)
+    where = f"cluster: cannot reach a Dask scheduler at {address} within {timeout:g} s"
+    if "identity" not in out and "error" not in out:
+        raise ClusterError(f"{where} (it does not answer)")
+    e = out.get("error")
+    if isinstance(e, (TimeoutError, asyncio.TimeoutError)):
+        first = str(e).splitlines()[0] if str(e) else ""
+        why = "no answer: is it a Dask scheduler's port?" if not first or "handshake" in first.lower() else first
+        raise ClusterError(f"{where} ({why[:200]})")
+    if isinstance(e, OSError):
+        raise ClusterError(f"{where} ({(str(e).splitlines() or [type(e).__name__])[0][:200]})")
+    if e is not None:
+        raise ClusterError(f"{where} (it answered, but not as a Dask scheduler: {type(e).__name__}"
+                           f"{': ' + str(e).splitlines()[0][:120] if str(e) else ''})")
+    ident = out["identity"]
+    if not isinstance(ident, dict) or ident.get("type") != "Scheduler":
+        raise ClusterError(f"{where} (the peer there is not a Dask scheduler: {str(ident)[:80]})")
+    return ident
+
+
+def _address(distributed, address: str, connect_timeout: float, worker_timeout: float,
+             security=None) -> Connection:
+    warn_if_unauthenticated(address)
+    handshake(address, connect_timeout, security)
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the one-line error below says it
+    try:
+        client = distributed.Client(address, timeout=connect_timeout, set_as_default=False, security=security)
     except (OSError, TimeoutError) as e:
         reason = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise ClusterError(f"cluster: cannot reach a Dask scheduler at {address} within {connect_timeout:g} s "
                            f"({reason[:160]})") from None
-    finally:
-        logging.getLogger("distributed").setLevel(logging.WARNING)
     conn = Connection(client, where=address)
     try:
         check_workers(client, address, worker_timeout)
@@ -121,7 +239,10 @@ def check_workers(client, where: str, timeout: float):
 def _jobqueue(spec: ClusterSpec) -> Connection:
     distributed = _dask()
     cluster_cls = job_cluster_class(spec.kind)
-    cluster = cluster_cls(**job_options(spec))
+    import os
+
+    cluster = cluster_cls(**job_options(spec), security=temporary_security(), protocol="tls://",
+                          shared_temp_directory=os.getcwd())
     cluster.scale(jobs=spec.jobs)
     client = distributed.Client(cluster)
     print(f"swarm: submitted {spec.jobs} {spec.kind} job(s); chunks run as their workers join", file=sys.stderr)
@@ -145,10 +266,12 @@ def job_options(spec: ClusterSpec) -> dict:
         opts["queue"] = spec.queue
     if spec.account:
         opts["account"] = spec.account
+    if spec.directives:
+        opts["job_extra_directives"] = list(spec.directives)
     return opts
 
 
-def job_script(spec: ClusterSpec, scheduler: str = "tcp://SCHEDULER:8786") -> str:
+def job_script(spec: ClusterSpec, scheduler: str = "tls://SCHEDULER:8786") -> str:
     """The batch script dask-jobqueue submits for one job of `spec`, without starting a
     scheduler or submitting anything (the real run fills in its scheduler's address)."""
     if not spec.kind:
@@ -156,5 +279,24 @@ def job_script(spec: ClusterSpec, scheduler: str = "tcp://SCHEDULER:8786") -> st
     import dask_jobqueue.pbs
     import dask_jobqueue.slurm
 
+    from distributed.security import Security
+
     job_cls = {"slurm": dask_jobqueue.slurm.SLURMJob, "pbs": dask_jobqueue.pbs.PBSJob}[spec.kind]
-    return job_cls(scheduler=scheduler, name="swarm-0", **job_options(spec)).job_script()
+    tls = Security(tls_ca_file="TMP/ca.pem", tls_worker_cert="TMP/worker.pem", tls_worker_key="TMP/worker.pem",
+                   require_encryption=True)  # the run writes its throwaway certificate to TMP (its working folder)
+    text = job_cls(scheduler=scheduler, name="swarm-0", security=tls, **job_options(spec)).job_script()
+    check_script(text, spec)
+    return text
+
+
+_SAFE_LINE = re.compile(r"(#!.*|#(SBATCH|PBS) .*|\s*|.*\bdistributed\.cli\.dask_(spec|worker)\b.*|"
+                        r"(export |set )?[A-Za-z_][A-Za-z0-9_]*=.*)")
+
+
+def check_script(text: str, spec: ClusterSpec):
+    """A last guard that no value of `spec` became a line of its own: every line of the
+    script is a shebang, a scheduler directive, blank, or the worker command."""
+    for i, line in enumerate(text.splitlines()):
+        if not _SAFE_LINE.fullmatch(line):
+            raise ClusterError(f"cluster: line {i + 1} of the {spec.kind} job script is not a directive or the "
+                               f"worker command ({line[:80]!r}); check the [cluster] values")

@@ -10,6 +10,15 @@ from __future__ import annotations
 import uuid
 
 from ..errors import ClusterError
+
+
+class SchedulerLost(ClusterError):
+    """The connection to the scheduler broke mid-run; `done` chunks had finished (and, with
+    a part store, were written)."""
+
+    def __init__(self, where: str, done: int, total: int, why: str):
+        self.where, self.done, self.total = where, done, total
+        super().__init__(f"cluster: lost the Dask scheduler at {where} after {done} of {total} chunk(s) ({why})")
 from .connect import Connection, connect
 from .parts import PartStore, chunk_key
 from .spec import DEFAULT_CHUNK
@@ -41,6 +50,8 @@ class DaskExecutor:
     def map_unordered(self, fn, chunks):
         """(index, fn(chunk)) for every chunk, as chunks finish on any worker (reused parts
         first); each finished chunk is written as a part before it is handed back."""
+        from concurrent.futures import CancelledError
+
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
@@ -57,13 +68,26 @@ class DaskExecutor:
         self.submitted += len(pending)
         try:
             yield from reused
-            for fut in as_completed(list(pending), loop=self.client.loop):
+            done, total = len(reused), len(chunks)
+            stream = iter(as_completed(list(pending), loop=self.client.loop))
+            while True:
+                try:
+                    fut = next(stream)
+                except StopIteration:
+                    break
+                except (OSError, TimeoutError, CancelledError) as e:
+                    raise self._lost(done, total, e) from None
                 i = pending.pop(fut)
                 try:
                     r = fut.result()
                 except KilledWorker as e:
                     raise ClusterError(f"cluster: chunk {i} killed the workers that ran it ({e}); "
                                        "too little memory per worker?") from None
+                except (OSError, TimeoutError, CancelledError) as e:
+                    if fut.status == "error":  # raised by the chunk itself on a worker
+                        raise
+                    raise self._lost(done, total, e) from None
+                done += 1
                 fut.release()
                 if self.parts is not None:
                     self.parts.put(keys[i], r, i)
@@ -71,6 +95,10 @@ class DaskExecutor:
         finally:
             for fut in pending:
                 fut.cancel()
+
+    def _lost(self, done: int, total: int, e: BaseException) -> SchedulerLost:
+        why = (str(e).splitlines() or [""])[0][:120] or type(e).__name__
+        return SchedulerLost(str(self.client.scheduler.address), done, total, why)
 
     def map(self, fn, chunks):
         """fn(chunk) for every chunk, in chunk order."""

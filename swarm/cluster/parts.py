@@ -4,8 +4,11 @@ A part is named by a hash of everything its chunk computes from (the kernel sour
 swarm version, the swimmers' designs, the field table, the settings and the run's
 scalars), so a resumed run reuses exactly the parts whose inputs match and recomputes the
 rest. Each part holds the chunk's result arrays (one list column per array, shape and
-dtype in the column metadata), is written to a temporary file and renamed into place: a
-part on disk is always complete."""
+dtype in the column metadata) and a SHA-256 digest of its key and every array's name,
+dtype, shape and bytes, is written to a temporary file and renamed into place: a part on
+disk is always complete. A resumed run reuses a part only when its digest matches what it
+holds; a part that fails (a flipped bit, a truncated or overwritten file) is recomputed
+and counted as damaged."""
 
 from __future__ import annotations
 
@@ -19,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-FORMAT = "swarm-part-1"
+FORMAT = "swarm-part-2"
 
 
 def chunk_key(chunk) -> str:
@@ -79,15 +82,31 @@ def _feed(h, v):
         raise TypeError(f"chunk: cannot hash a {type(v).__name__} (chunks carry numpy arrays and plain values)")
 
 
+class DamagedPart(ValueError):
+    """A part whose contents do not match its digest (or cannot be read at all)."""
+
+
+def payload_digest(key: str, result: dict) -> str:
+    """SHA-256 of a part's key and of every array's name, dtype, shape and bytes."""
+    h = hashlib.sha256(f"{FORMAT}:{key}".encode())
+    for name in sorted(result):
+        a = np.ascontiguousarray(result[name])
+        h.update(f"|{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
 class PartStore:
     """The folder of parts of one run. `get(key)` -> result dict or None; `put(key, result,
-    index)` writes atomically. `reused` and `written` count this session's parts."""
+    index)` writes atomically. `reused`, `written` and `damaged` (parts on disk that failed
+    their digest, recomputed) count this session's parts."""
 
     def __init__(self, folder, resume: bool = False):
         self.folder = Path(folder)
         self.resume = resume
         self.reused = 0
         self.written = 0
+        self.damaged = 0
 
     def path(self, key: str) -> Path:
         return self.folder / f"{key[:32]}.parquet"
@@ -100,10 +119,10 @@ class PartStore:
             return None
         try:
             out = read_part(p, key)
-        except Exception:  # unreadable or from other inputs: recompute it
+        except Exception:  # noqa: BLE001 - unreadable, damaged, or another key at this name: recompute it
+            self.damaged += 1
             return None
-        if out is not None:
-            self.reused += 1
+        self.reused += 1
         return out
 
     def put(self, key: str, result: dict, index: int | None = None) -> Path:
@@ -130,7 +149,7 @@ def write_part(path: Path, key: str, result: dict, index: int | None = None):
         typ = pa.list_(pa.from_numpy_dtype(a.dtype))
         fields.append(pa.field(name, typ, metadata=meta))
         cols.append(pa.array([a.ravel()], type=typ))
-    schema = pa.schema(fields, metadata={"format": FORMAT, "key": key,
+    schema = pa.schema(fields, metadata={"format": FORMAT, "key": key, "digest": payload_digest(key, result),
                                          "index": "" if index is None else str(int(index))})
     table = pa.Table.from_arrays(cols, schema=schema)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -145,20 +164,26 @@ def write_part(path: Path, key: str, result: dict, index: int | None = None):
         raise
 
 
-def read_part(path: Path, key: str | None = None) -> dict | None:
-    """The result dict of a part; None when it belongs to other inputs than `key`."""
+def read_part(path: Path, key: str | None = None) -> dict:
+    """The result dict of a part; DamagedPart when it is not a part of this format, holds
+    another key than `key`, or its contents do not match its digest."""
     import pyarrow.parquet as pq
 
     table = pq.read_table(path)
     meta = table.schema.metadata or {}
-    if meta.get(b"format") != FORMAT.encode() or (key is not None and meta.get(b"key") != key.encode()):
-        return None
+    if meta.get(b"format") != FORMAT.encode():
+        raise DamagedPart(f"{path}: not a {FORMAT} part")
+    stored = meta.get(b"key", b"").decode(errors="replace")
+    if key is not None and stored != key:
+        raise DamagedPart(f"{path}: holds the part of other inputs")
     out = {}
     for f in table.schema:
         shape = tuple(json.loads(f.metadata[b"shape"]))
         dtype = np.dtype(f.metadata[b"dtype"].decode())
         flat = table.column(f.name).combine_chunks().values.to_numpy(zero_copy_only=False)
         out[f.name] = np.ascontiguousarray(flat.astype(dtype, copy=False).reshape(shape))
+    if meta.get(b"digest", b"").decode(errors="replace") != payload_digest(stored, out):
+        raise DamagedPart(f"{path}: its contents do not match its digest")
     return out
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import contextlib
 import sys
 
-from ..errors import ScenarioError
+from ..errors import ClusterError, ScenarioError
 from .parts import parts_folder
 from .spec import ClusterSpec
 
@@ -39,16 +39,52 @@ def execution(sc, address: str | None = None, out_dir=None, resume: bool = False
                                 "only distributed runs keep their finished chunks")
         yield None
         return
-    from .executor import executor
+    from .executor import SchedulerLost, executor
 
     name = name or sc.name
     folder = parts_folder(out_dir or DEFAULT_OUT, name)
-    ex = executor(spec, parts=folder, resume=resume)
+    with quiet_dask():
+        ex = executor(spec, parts=folder, resume=resume)
+        try:
+            log(f"cluster: {spec.describe()}, {ex.workers()} worker thread(s), at most {ex.chunk} swimmers per "
+                f"task; finished chunks kept in {folder}")
+            with executing(ex):
+                try:
+                    yield ex
+                except SchedulerLost as e:
+                    kept = len(list(folder.glob("*.parquet"))) if folder.is_dir() else 0
+                    again = resume_command()
+                    raise ClusterError(f"{e}; the {kept} finished chunk(s) are kept in {folder}"
+                                       + (f"; resume with: {again}" if again else "")) from None
+            log(f"cluster: {ex.submitted} chunk(s) computed, {ex.parts.reused} reused from {folder}"
+                + (f", {ex.parts.damaged} damaged part(s) recomputed" if ex.parts.damaged else ""))
+        finally:
+            ex.close()
+
+
+@contextlib.contextmanager
+def quiet_dask():
+    """Dask's own log lines (a lost connection, a closing cluster) off stderr: swarm says
+    what happened in one line of its own."""
+    import logging
+
+    logger = logging.getLogger("distributed")
+    level = logger.level
+    logger.setLevel(logging.CRITICAL)
     try:
-        log(f"cluster: {spec.describe()}, {ex.workers()} worker thread(s), at most {ex.chunk} swimmers per task; "
-            f"finished chunks kept in {folder}")
-        with executing(ex):
-            yield ex
-        log(f"cluster: {ex.submitted} chunk(s) computed, {ex.parts.reused} reused from {folder}")
+        yield
     finally:
-        ex.close()
+        logger.setLevel(level)
+
+
+def resume_command() -> str | None:
+    """The command line that resumes the running command (its own arguments plus --resume);
+    None outside the command line."""
+    import shlex
+
+    from ..cli import current_argv
+
+    argv = current_argv()
+    if argv is None:
+        return None
+    return shlex.join(["swarm", *argv, *([] if "--resume" in argv else ["--resume"])])

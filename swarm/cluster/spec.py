@@ -12,6 +12,16 @@
     jobs = 4                      # jobs submitted
     queue = "normal"
     account = "lab"
+    directives = ["--gres=gpu:1"]  # extra #SBATCH / #PBS lines, each one scheduler option
+
+    [cluster]                     # or: an existing scheduler that speaks TLS
+    address = "tls://head:8786"
+    security = { ca_file = "ca.pem", cert = "client.pem", key = "client.key" }
+
+Every job-script value is checked against what a scheduler accepts (names of letters,
+digits and . _ - + @ ,; sizes; wall times; options), so nothing a scenario says can become
+a line of its own in a batch script. Clusters swarm starts itself (local:N, slurm, pbs)
+talk TLS with a throwaway certificate.
 
 Where a run happens never changes its results."""
 
@@ -21,13 +31,24 @@ import re
 from dataclasses import dataclass, replace
 
 from ..errors import ScenarioError
-from ..scenario.schema import Table
+from ..limits import TooLargeError, check_processes
+from ..scenario.schema import Table, shown
 
 KINDS = ("slurm", "pbs")
 DEFAULT_CHUNK = 1000  # swimmers per task; see README "Running on a cluster" for the measurement
 _LOCAL = re.compile(r"^local:(\d+)$")
-_WALLTIME = re.compile(r"^(\d+-)?\d{1,3}(:\d\d){0,2}$")
-_MEMORY = re.compile(r"^\d+(\.\d+)?\s*([kKmMgGtT]i?[bB]?|[bB])$")
+# job-script values, matched whole (re.fullmatch: no trailing newline slips through)
+_WALLTIME = re.compile(r"(\d+-)?\d{1,3}(:\d\d){0,2}")
+_MEMORY = re.compile(r"\d+(\.\d+)? ?([kKmMgGtT]i?[bB]?|[bB])")
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.,@+-]{0,127}")  # a queue / partition / account
+_DIRECTIVE = re.compile(r"--?[A-Za-z][A-Za-z0-9_-]{0,63}([= ][A-Za-z0-9_.,:=@%+/-]{1,200})?")
+JOB_FIELDS = {"walltime": (_WALLTIME, "a wall time like 04:00:00 or 1-12:00:00"),
+              "memory": (_MEMORY, "a size like 16GB or 4GiB"),
+              "queue": (_NAME, "a queue name (letters, digits and . _ - + @ ,)"),
+              "account": (_NAME, "an account name (letters, digits and . _ - + @ ,)")}
+MAX_CORES = 4096  # per job
+MAX_JOBS = 10_000
+SECURITY_KEYS = ("ca_file", "cert", "key")
 
 
 @dataclass(frozen=True)
@@ -44,6 +65,11 @@ class ClusterSpec:
     jobs: int = 1
     queue: str | None = None
     account: str | None = None
+    directives: tuple = ()
+    security: tuple | None = None  # (ca_file, cert, key) for a tls:// scheduler
+
+    def __post_init__(self):
+        check_job(self)
 
     @property
     def local_workers(self) -> int | None:
@@ -69,14 +95,47 @@ def check_address(address: str, path: str) -> str:
     a = str(address).strip()
     m = _LOCAL.match(a)
     if m:
-        if int(m.group(1)) < 1:
+        n = int(m.group(1))
+        if n < 1:
             raise ScenarioError(f"{path}: local:N needs N >= 1 worker processes, got {address!r}")
+        try:
+            check_processes(n, f"{path} local:{n}")
+        except TooLargeError as e:
+            raise ScenarioError(str(e)) from None
         return a
     if a.startswith("local"):
         raise ScenarioError(f"{path}: expected local:N (N worker processes), got {address!r}")
     if not re.match(r"^([a-z]+://)?[^\s:/]+(:\d+)?$", a) and not re.match(r"^[a-z]+://\[[0-9a-fA-F:]+\](:\d+)?$", a):
         raise ScenarioError(f"{path}: expected a scheduler address like tcp://host:8786 or local:N, got {address!r}")
     return a
+
+
+def check_job(spec: ClusterSpec, path: str = "cluster"):
+    """Every value that reaches a batch script or a process count, whatever built the spec
+    (a scenario, --set, the Python API): ScenarioError naming the key otherwise."""
+    for k, (pattern, what) in JOB_FIELDS.items():
+        v = getattr(spec, k)
+        if v is not None and not (isinstance(v, str) and pattern.fullmatch(v)):
+            raise ScenarioError(f"{path}.{k}: must be {what}, got {shown(v)}")
+    for i, d in enumerate(spec.directives):
+        if not (isinstance(d, str) and _DIRECTIVE.fullmatch(d)):
+            raise ScenarioError(f"{path}.directives[{i}]: must be one scheduler option like --gres=gpu:1 or "
+                                f"-l mem=4gb (letters, digits and . _ , : = @ % + / -), got {shown(d)}")
+    for k, most in (("cores", MAX_CORES), ("jobs", MAX_JOBS), ("chunk", 2**31 - 1)):
+        v = getattr(spec, k)
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= most:
+            raise ScenarioError(f"{path}.{k}: must be a whole number in [1, {most}], got {shown(v)}")
+    if spec.address is not None:
+        check_address(spec.address, f"{path}.address")
+
+
+def parse_security(data, path: str = "cluster.security") -> tuple:
+    """{ca_file, cert, key}: the certificate files of a client of a TLS scheduler."""
+    t = Table(data, path)
+    files = tuple(t.take(k, "string", required=True, check=lambda s: s.strip() != "", why="must name a file")
+                  for k in SECURITY_KEYS)
+    t.done(SECURITY_KEYS)
+    return files
 
 
 def parse_cluster(data) -> ClusterSpec:
@@ -88,20 +147,26 @@ def parse_cluster(data) -> ClusterSpec:
     kind = t.take("kind", "string", None, choices=KINDS)
     job = {}
     if kind is not None:
-        job["cores"] = t.take("cores", "int", 1, check=lambda n: n >= 1, why="must be >= 1")
-        job["memory"] = t.take("memory", "string", "4GB", check=lambda s: bool(_MEMORY.match(s.strip())),
-                               why="must be a size like 16GB or 4GiB")
-        job["walltime"] = t.take("walltime", "string", "01:00:00", check=lambda s: bool(_WALLTIME.match(s)),
-                                 why="must be a wall time like 04:00:00 or 1-12:00:00")
-        job["jobs"] = t.take("jobs", "int", 1, check=lambda n: n >= 1, why="must be >= 1")
+        job["cores"] = t.count("cores", 1, most=MAX_CORES, why="cores of one job")
+        job["memory"] = t.take("memory", "string", "4GB")
+        job["walltime"] = t.take("walltime", "string", "01:00:00")
+        job["jobs"] = t.count("jobs", 1, most=MAX_JOBS, why="jobs of one run")
         job["queue"] = t.take("queue", "string", None)
         job["account"] = t.take("account", "string", None)
+        job["directives"] = tuple(t.take("directives", "array", []))
         if address is not None:
             raise ScenarioError("cluster.address: give cluster.address or cluster.kind, not both "
                                 "(with kind, the scheduler is started by the run itself)")
     else:
-        for k in ("cores", "memory", "walltime", "jobs", "queue", "account"):
+        for k in JOB_KEYS:
             if t.has(k):
                 raise ScenarioError(f"cluster.{k}: only meaningful with cluster.kind = \"slurm\" or \"pbs\"")
-    t.done(("address", "chunk", "kind", "cores", "memory", "walltime", "jobs", "queue", "account"))
-    return ClusterSpec(address=address, chunk=chunk, kind=kind, **job)
+    security = parse_security(t.take("security", "table")) if t.has("security") else None
+    if security is not None and not (address or "").startswith("tls://"):
+        raise ScenarioError("cluster.security: certificate files are for a tls:// scheduler address "
+                            "(clusters swarm starts make their own)")
+    t.done(("address", "chunk", "kind", *JOB_KEYS, "security"))
+    return ClusterSpec(address=address, chunk=chunk, kind=kind, security=security, **job)
+
+
+JOB_KEYS = ("cores", "memory", "walltime", "jobs", "queue", "account", "directives")

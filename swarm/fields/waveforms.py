@@ -3,6 +3,8 @@ host and kernels evaluate, what knows the kinks, and what the safety check reads
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .safety import unsafe_message
@@ -56,6 +58,42 @@ def _finite(name: str, value) -> float:
     if not np.isfinite(v):
         raise FieldError(f"{name}: must be finite, got {v!r}")
     return v
+
+
+def reduce_angle(x: float) -> float:
+    """An angle x (radians) as x - 2 pi n in [-pi, pi], correct to float64 rounding for
+    every finite x: the float's exact value is reduced against 2 pi to 360 digits (a float
+    has at most 309 integer digits), so phi0 = 1e300 is the phase it is, not noise. An
+    angle within [-2 pi, 2 pi] is returned as given."""
+    if abs(x) <= 2 * np.pi:
+        return x
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = _ANGLE_DIGITS
+        two_pi = 2 * _pi_digits()
+        d = Decimal(x)  # exact
+        return float(d - (d / two_pi).to_integral_value() * two_pi)
+
+
+_ANGLE_DIGITS = 360
+
+
+@functools.lru_cache(maxsize=1)
+def _pi_digits():
+    """pi to _ANGLE_DIGITS + 10 digits (the series of the decimal module's documentation)."""
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = _ANGLE_DIGITS + 10
+        lasts, t, s, n, na, d, da = 0, Decimal(3), Decimal(3), 1, 0, 0, 24
+        while s != lasts:
+            lasts = s
+            n, na = n + na, na + 8
+            d, da = d + da, da + 32
+            t = (t * n) / d
+            s += t
+        return +s
 
 
 class Field:
@@ -127,7 +165,7 @@ class Cosine(Field):
         P = 2 * np.pi / self.omega
         mid, amp = (self.hmin + self.hmax) / 2, (self.hmax - self.hmin) / 2
         self.table = PieceTable(np.array([0.0, P]), np.array([COSINE], np.int32),
-                                np.array([[mid, amp, self.omega, self.phi0]]), P, 0.0)
+                                np.array([[mid, amp, self.omega, reduce_angle(self.phi0)]]), P, 0.0)
 
     @property
     def dbdt(self) -> float:
