@@ -107,7 +107,9 @@ def error_line(e: BaseException) -> str | None:
     if isinstance(e, MemoryError):
         return "not enough memory for this request (make it smaller: fewer swimmers, samples or grid points)"
     if isinstance(e, OSError) and not isinstance(e, BrokenPipeError):
-        where = e.filename if e.filename is not None else "output"
+        from ..outputs.io import target_of
+
+        where = target_of(e.filename) if e.filename is not None else "output"
         return f"{where}: {e.strerror or e}"
     return None
 

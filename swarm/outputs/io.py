@@ -190,6 +190,17 @@ def _temp_name(target: Path) -> tuple[str, str]:
     return f".{target.name[:_NAME_KEEP]}.", ".tmp" + target.suffix
 
 
+_TEMP_FILE = re.compile(r"^\.(?P<name>.+)\.\d+-[0-9a-f]+\.tmp")
+
+
+def target_of(path) -> str:
+    """The output a temporary of ours stands for (its target's path); any other path as is.
+    Error messages name what the user asked for, not `.NAME.PID-XXXX.tmp.SUFFIX`."""
+    p = os.fspath(path)
+    m = _TEMP_FILE.match(os.path.basename(p))
+    return os.path.join(os.path.dirname(p), m.group("name")) if m else p
+
+
 def remove_stale(target: Path) -> list[Path]:
     """Remove temporaries of `target` left by runs that are no longer alive; returns them."""
     prefix, suffix = _temp_name(target)
@@ -393,8 +404,8 @@ def atomic_path(path: str | os.PathLike):
         with Outputs([path]) as own:
             yield own.temp(path)
     except OSError as e:
-        if e.filename is None:  # a failed write() names no file: name the output
-            raise OSError(e.errno, e.strerror, os.fspath(path)) from None
+        if e.filename is None or target_of(e.filename) != os.fspath(e.filename):
+            raise OSError(e.errno, e.strerror, os.fspath(path)) from None  # name the output, not its temporary
         raise
 
 

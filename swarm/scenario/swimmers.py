@@ -114,10 +114,12 @@ def parse_spread(data, path: str) -> dict[str, float]:
 
 def apply_spread(values: dict, spread: dict, seed: int, n: int) -> dict:
     """Multiply each spread parameter by 1 + sd z (z standard normal, one per swimmer and
-    parameter, from the stream (seed, SPREAD_STREAM), drawn in the order l1, l2, c1, c2)."""
+    parameter, from the stream (seed mod 2^32, SPREAD_STREAM, seed // 2^32 when nonzero),
+    drawn in the order l1, l2, c1, c2)."""
     if not spread:
         return values
-    rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, SPREAD_STREAM])
+    low, high = int(seed) & 0xFFFFFFFF, int(seed) >> 32  # seeds below 2^32: the stream they always had
+    rng = np.random.default_rng([low, SPREAD_STREAM, *([high] if high else [])])
     z = {k: rng.standard_normal(n) for k in ("l1", "l2", "c1", "c2")}
     return {k: v * (1.0 + spread[k] * z[k]) if k in spread else v for k, v in values.items()}
 

@@ -20,6 +20,7 @@ class RecordingSummary:
     def text(self) -> str:
         s = self.data
         out = [f"recording   {s['path']} ({s['bytes'] / 1e6:.1f} MB, app {s['application_id']})"]
+        out.append("complete    " + ("yes" if s["complete"] else f"no: {s['damage']}"))
         if s.get("title"):
             out.append(f"title       {s['title']}")
         if s["scenario"]:
@@ -51,12 +52,16 @@ def summarize(path) -> dict:
     path = Path(path)
     if path.suffix != ".rrd":
         raise ScenarioError(f"recording: {str(path)!r} is not a .rrd file")
-    if not path.is_file():
-        raise ScenarioError(f"recording: {str(path)!r}: no such file")
     try:
         rec = read_recording(path)
+    except FileNotFoundError:
+        raise ScenarioError(f"recording: {str(path)!r}: no such file") from None
     except (ValueError, OSError) as e:
         raise ScenarioError(f"recording: {e}") from None
+    if not rec.complete:
+        import warnings
+
+        warnings.warn(f"{path}: incomplete recording: {rec.damage}; what it holds is listed as read", stacklevel=2)
     info = rec.info()
     keys = info.get("group_keys", [])
     keys = [keys] if isinstance(keys, str) else list(keys)
@@ -70,7 +75,7 @@ def summarize(path) -> dict:
                        "status": _counts(tab.get("status"))})
     sim, phys = rec.time_span("sim_time"), rec.time_span("physical_time")
     return {
-        "path": str(path), "application_id": rec.application_id, "recording_id": rec.recording_id,
+        "path": str(path), "complete": rec.complete, "damage": rec.damage, "application_id": rec.application_id, "recording_id": rec.recording_id,
         "title": rec.title, "timelines": rec.timelines,
         "scenario": info.get("scenario") or None, "mode": info.get("mode"),
         "swimmers": sum(g["logged"] for g in groups), "population": info.get("population"),

@@ -47,6 +47,11 @@ class Recording:
     views: list[dict[str, str]] = field(default_factory=list)  # the default blueprint's views
     timelines: dict[str, str] = field(default_factory=dict)  # timeline name -> "sequence" | "duration" | ...
     time_panel: dict = field(default_factory=dict)  # the blueprint's time panel (timeline, play state, ...)
+    damage: str | None = None  # why the file is not complete (it ends early, no footer), or None
+
+    @property
+    def complete(self) -> bool:
+        return self.damage is None
 
     @property
     def title(self) -> str | None:
@@ -192,21 +197,35 @@ def read_recording(path) -> Recording:
     Raises FileNotFoundError for a missing file and ValueError for one rerun cannot read."""
     from rerun.chunk import RrdReader
 
+    import warnings
+
     path = Path(path)
     if not path.is_file():
+        if path.exists():
+            from ..io import kind_of
+
+            raise ValueError(f"{path}: is {kind_of(path.stat().st_mode)}, not a recording file")
         raise FileNotFoundError(f"{path}: no such file")
     try:
-        reader = RrdReader(path)
-        stores = reader.recordings()
-        if not stores:
-            raise ValueError(f"{path}: holds no recording")
-        rec = Recording(path, stores[0].application_id, stores[0].recording_id, bool(reader.blueprints()))
-        chunks = list(reader.stream(store=stores[0]))
-        blueprint_chunks = [c for b in reader.blueprints()[:1] for c in reader.stream(store=b)]
+        with warnings.catch_warnings(record=True) as said:  # rerun warns of a file without its footer
+            warnings.simplefilter("always")
+            reader = RrdReader(path)
+            stores = reader.recordings()
+            if not stores:
+                raise ValueError(f"{path}: holds no recording")
+            rec = Recording(path, stores[0].application_id, stores[0].recording_id, bool(reader.blueprints()))
+            chunks = list(reader.stream(store=stores[0]))
+            blueprint_chunks = [c for b in reader.blueprints()[:1] for c in reader.stream(store=b)]
     except ValueError:
         raise
     except Exception as e:  # the reader raises assorted errors on a damaged or foreign file
         raise ValueError(f"{path}: not a readable rerun recording ({e})") from None
+    for w in said:
+        text = str(w.message)
+        if "footer" in text or "truncated" in text:
+            rec.damage = "the file ends early or lacks its footer (truncated or still being written?)"
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     for chunk in chunks:
         rb = chunk.to_record_batch()
         comps = [f.name for f in rb.schema if (f.metadata or {}).get(b"rerun:kind") == b"data"]
