@@ -188,7 +188,7 @@ def test_interrupted_run_resumes_with_only_the_missing_chunks(dask2, tmp_path):
     assert len(list(folder.glob("*.parquet"))) == 11
     assert not list(folder.glob("*.tmp"))  # no half-written part
 
-    address = dask2.client.scheduler.address
+    address = "local:2"  # a cluster of its own (the fixture's speaks TLS with a certificate only it holds)
     r = cli("run", str(path), "--cluster", address, "--out", str(out), "--resume", "--json", "--no-progress")
     assert r.returncode == 0, r.stderr
     assert f"{total - 11} chunk(s) computed, 11 reused" in r.stderr

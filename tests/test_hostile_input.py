@@ -204,3 +204,192 @@ def test_times_float64_cannot_resolve_are_refused_at_validate(scenario, sets, ke
     assert msg.startswith(f"{key}: ") and "float64 resolves time only" in msg
     r = swarm_cli("run", SC / scenario, "--no-progress", *[a for s in sets for a in ("--set", s)])
     assert r.returncode == 2 and r.stderr.startswith(f"swarm run: error: {key}: ") and "Traceback" not in r.stderr
+
+
+# --- one number reader, one bounded reader, one size check (independent fuzzer's findings) -----
+
+BIG = "1" + "0" * 400  # a TOML integer beyond float64
+
+
+@pytest.mark.parametrize("override, key", [
+    (f"field.hi={BIG}", "field.hi"),
+    (f"swimmers[0].c1=[8.0, {BIG}]", "swimmers[0].c1[1]"),
+    (f"swimmers[0].c1={{uniform=[1.0, {BIG}]}}", "swimmers[0].c1.uniform[1]"),
+    (f"swimmers[0].l1={{linspace=[10.0, 14.0, {BIG}]}}", "swimmers[0].l1.linspace[2]"),
+    (f"solver.tol={BIG}", "solver.tol"),
+    (f"field={{kind='samples', t=[0.0, {BIG}], h=[0.1, 0.2]}}", "field.t[1]"),
+])
+def test_integers_beyond_float_name_the_key(override, key):
+    msg = error_of(TRI, override)
+    assert msg.startswith(f"{key}: "), msg
+    assert "\n" not in msg and len(msg) < 300
+
+
+def test_design_targets_beyond_float_and_strings_name_the_key():
+    msg = error_of(SC / "design-paper-pair.toml", f"design.targets={{A={BIG}, B=20.0}}")
+    assert msg.startswith("design.targets.A: ") and "beyond the range of float64" in msg
+    msg = error_of(SC / "design-paper-pair.toml", "design.targets={A='10', B=20.0}")
+    assert msg.startswith("design.targets.A: expected a number, got string '10'") and "quoted number" in msg
+
+
+@pytest.mark.parametrize("value, where, words", [
+    ("t=[0.0, 'x'], h=[0.1, 0.2]", "field.t[1]", "got string 'x'"),
+    ("t=[0.0, '1.0'], h=[0.1, 0.2]", "field.t[1]", "quoted number"),
+    ("t=[0.0, true], h=[0.1, 0.2]", "field.t[1]", "got boolean"),
+    ("t=[0.0, 1.0], h=[[0.1], [0.2]]", "field.h[0]", "got array"),
+    ("t=[0.0, 1979-05-27], h=[0.1, 0.2]", "field.t[1]", "got date"),
+    ("t=[0.0, {a=1}], h=[0.1, 0.2]", "field.t[1]", "got table"),
+])
+def test_samples_elements_are_numbers_named_by_index(value, where, words):
+    msg = error_of(TRI, f"field={{kind='samples', {value}}}")
+    assert msg.startswith(f"{where}: expected a number") and words in msg, msg
+
+
+def test_turning_points_elements_are_numbers_named_by_index():
+    msg = error_of(TRI, "field={kind='schedule', dbdt=0.59, turning_points=[1.0, '0.5']}")
+    assert msg.startswith("field.turning_points[1]: expected a number, got string '0.5'")
+    msg = error_of(TRI, "field={kind='schedule', dbdt=0.59, turning_points=[1.0, [0.5, 0.2]]}")
+    assert msg.startswith("field.turning_points[1]: expected a number, got array")
+
+
+def test_messages_show_plain_numbers_not_numpy_reprs():
+    msg = error_of(TRI, "field={kind='samples', t=[0.0, 1.0, 1.0], h=[0.1, 0.5, 0.2]}")
+    assert msg == "field.t[2]: times must increase strictly (1.0 after 1.0)"
+    msg = error_of(TRI, "field={kind='schedule', dbdt=0.59, turning_points=[0.5, 0.5]}")
+    assert "np.float64" not in msg and "(0.5)" in msg
+
+
+def test_set_value_with_a_second_line_is_refused_not_cut():
+    msg = error_of(TRI, "field.phi0=0.3\nrun.mode='simulate'")
+    assert msg.startswith("--set field.phi0: the value holds more than one value") and "'run'" in msg
+    msg = error_of(TRI, "field.phi0=0.3\nnot toml at all")
+    assert msg.startswith("--set field.phi0: the value spans several lines")
+    assert load(TRI, ["field.phi0=0.3"]).field.phi0 == 0.3
+
+
+def test_utf8_byte_order_mark_is_read(tmp_path):
+    p = tmp_path / "bom.toml"
+    p.write_bytes(b"\xef\xbb\xbf" + TRI.read_bytes())
+    assert load(p).name == load(TRI).name
+
+
+def test_endless_stream_is_refused_by_size_after_a_bounded_read():
+    import time
+
+    t0 = time.perf_counter()
+    msg = error_of("/dev/zero")
+    assert msg.startswith("/dev/zero: more than 64 MiB; too large for a scenario file")
+    assert time.perf_counter() - t0 < 30
+    r = swarm_cli("validate", "/dev/zero")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "too large" in r.stderr
+
+
+def test_fifo_without_a_writer_is_refused_not_waited_for(tmp_path, monkeypatch):
+    import time
+
+    from swarm.outputs import io
+
+    monkeypatch.setattr(io, "READ_IDLE_S", 0.5)
+    fifo = tmp_path / "s.toml"
+    os.mkfifo(fifo)
+    t0 = time.perf_counter()
+    msg = error_of(fifo)
+    assert msg.startswith(f"{fifo}: a FIFO") and time.perf_counter() - t0 < 10
+    # a FIFO that does get written is read (with the same bound)
+    import threading
+
+    def writer():
+        with open(fifo, "wb") as f:
+            f.write(TRI.read_bytes())
+
+    monkeypatch.setattr(io, "READ_IDLE_S", 20)
+    th = threading.Thread(target=writer)
+    th.start()
+    time.sleep(0.2)
+    assert load(fifo).name == "paper-triangle-optimum"
+    th.join()
+
+
+def test_cosine_phase_is_reduced_exactly():
+    """phi0 = 1e300 or 1e16 is the same steady state as any other phase (0.40828), not v = 0."""
+    from swarm.fields import Cosine
+    from swarm.fields.waveforms import reduce_angle
+
+    ref = load(SC / "paper-cosine-optimum.toml")
+    v = swarm.steady_state(ref.population, ref.field).velocity
+    for phi0 in (1e300, 1e16, -3e20):
+        sc = load(SC / "paper-cosine-optimum.toml", [f"field.phi0={phi0!r}"])
+        res = swarm.steady_state(sc.population, sc.field)
+        assert res.status_counts() == {"ok": 1}
+        np.testing.assert_allclose(res.velocity, v, rtol=1e-6)
+    assert reduce_angle(1.5) == 1.5 and reduce_angle(-6.0) == -6.0  # shipped phases keep their bits
+    assert reduce_angle(100.0) == pytest.approx(100.0 - 32 * np.pi, abs=1e-13)
+    # 1e16 exactly: 1e16 - 2 pi n with n = 1591549430918953, against pi to 50 digits
+    from decimal import Decimal, localcontext
+    with localcontext() as ctx:
+        ctx.prec = 60
+        pi = Decimal("3.14159265358979323846264338327950288419716939937510582")
+        assert reduce_angle(1e16) == float(Decimal(10**16) - 1591549430918953 * 2 * pi)
+    assert -np.pi <= Cosine(0.1, 1.0, dbdt=0.59, phi0=1e300).table.coef[0][3] <= np.pi
+
+
+def test_spread_seeds_beyond_32_bits_differ_and_small_seeds_keep_their_members():
+    base = ["swimmers[0].spread={l=0.01, c=0.03}", "swimmers[0].count=4"]
+    m0 = load(TRI, base + ["swimmers[0].seed=0"]).population
+    m32 = load(TRI, base + [f"swimmers[0].seed={2**32}"]).population
+    assert not np.array_equal(m0.c1, m32.c1)
+    # seed 0..2^32-1: the members they always had (the stream (seed, 721))
+    z = np.random.default_rng([5, 721])
+    zl1 = z.standard_normal(4)
+    m5 = load(TRI, base + ["swimmers[0].seed=5"]).population
+    np.testing.assert_array_equal(m5.l1, 13.2 * (1 + 0.01 * zl1))
+
+
+def test_optimize_population_beyond_memory_is_refused_before_any_work():
+    msg = error_of(SC / "optimize-triangle.toml", f"optimize.population={2**40}")
+    assert msg.startswith("optimize.population: one generation's swimmers") and "would need" in msg
+    assert "TiB" in msg or "PiB" in msg
+
+
+def test_design_grid_product_is_checked_before_any_point_is_made():
+    import time
+
+    t0 = time.perf_counter()
+    msg = error_of(SC / "design-paper-pair.toml", "design.waveforms={hi={linspace=[0.8, 1.0, 100000]}, "
+                   "lo={linspace=[0.2, 0.5, 100000]}, dbdt=0.59}")
+    assert msg.startswith("design.waveforms: grid points: 100000 x 100000 = 1e+10 would need")
+    assert time.perf_counter() - t0 < 10
+
+
+def test_sigint_while_the_command_loads_is_the_one_line_message():
+    """An interrupt while the command's modules import (the first second) is exit 130 with
+    the one-line message: the handlers are installed before the heavy imports."""
+    import signal
+    import time
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    for delay in (0.3, 0.6):
+        p = subprocess.Popen([sys.executable, "-m", "swarm", "validate", str(TRI)], env=env, cwd=ROOT,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=60)
+        if p.returncode == 0:
+            continue  # it had finished already on this machine
+        assert p.returncode == 130, err
+        assert "Traceback" not in err and err.strip().endswith("interrupted; no partial output was written")
+
+
+def test_import_swarm_loads_no_numpy():
+    r = subprocess.run([sys.executable, "-c", "import sys, swarm, swarm.cli; print('numpy' in sys.modules)"],
+                       capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)}, cwd=ROOT)
+    assert r.stdout.strip() == "False", r.stderr
+
+
+def test_write_error_names_the_target_not_its_temporary(tmp_path):
+    from swarm.cli import error_line
+    from swarm.outputs.io import target_of
+
+    tmp = tmp_path / ".table.csv.4242-0badf00d.tmp.csv"
+    assert target_of(tmp) == str(tmp_path / "table.csv")
+    assert error_line(OSError(28, "No space left on device", str(tmp))) == f"{tmp_path / 'table.csv'}: No space left on device"

@@ -108,9 +108,17 @@ def temporary_security():
 def client_security(spec: ClusterSpec):
     """The Security of a client of spec.address: the [cluster] security files for tls://,
     else None (the Dask configuration's, which is empty unless it names certificates)."""
-    if spec.security is None:
-        return None
     from distributed.security import Security
+
+    if spec.security is None:
+        if not (spec.address or "").startswith("tls://"):
+            return None
+        sec = Security()  # the Dask configuration (distributed.comm.tls.*)
+        if sec.tls_client_cert is None and sec.tls_ca_file is None:
+            raise ClusterError(f"cluster: {spec.address} speaks TLS, and this client has no certificate: give "
+                               "[cluster] security = {ca_file, cert, key} (or the Dask configuration's "
+                               "distributed.comm.tls)")
+        return sec
 
     ca, cert, key = spec.security
     for name, f in zip(("ca_file", "cert", "key"), spec.security):

@@ -58,7 +58,7 @@ class PieceTable:
             bad = int(np.flatnonzero(~np.all(np.isfinite(coef), axis=1))[0])
             raise FieldError(f"field table: piece {bad} has non-finite coefficients {coef[bad].tolist()}")
         if self.period > 0 and (knots[0] != 0 or not np.isclose(knots[-1], self.period, rtol=1e-12, atol=0)):
-            raise FieldError(f"field table: a periodic table spans [0, period], got [{knots[0]!r}, {knots[-1]!r}] "
+            raise FieldError(f"field table: a periodic table spans [0, period], got [{float(knots[0])!r}, {float(knots[-1])!r}] "
                              f"for period {self.period!r}")
         object.__setattr__(self, "knots", knots)
         object.__setattr__(self, "kind", kind.astype(np.int32))

@@ -224,7 +224,7 @@ class Schedule(Field):
         for i, p in enumerate(pts):
             _finite(f"turning_points[{i}]", p)
         if np.all(pts == pts[0]):
-            raise FieldError(f"turning_points: all equal ({pts[0]!r}); a schedule needs ramps")
+            raise FieldError(f"turning_points: all equal ({float(pts[0])!r}); a schedule needs ramps")
         self.turning_points = pts
         self.dbdt = _finite("dbdt", dbdt)
         if self.dbdt <= 0:
@@ -301,15 +301,15 @@ class Samples(Field):
         for name, a in (("t", t), ("h", h)):
             bad = np.flatnonzero(~np.isfinite(a))
             if bad.size:
-                raise FieldError(f"{name}[{bad[0]}]: must be finite, got {a[bad[0]]!r}")
+                raise FieldError(f"{name}[{bad[0]}]: must be finite, got {float(a[bad[0]])!r}")
         bad = np.flatnonzero(np.diff(t) <= 0)
         if bad.size:
-            raise FieldError(f"t[{bad[0] + 1}]: times must increase strictly ({t[bad[0] + 1]!r} after {t[bad[0]]!r})")
+            raise FieldError(f"t[{bad[0] + 1}]: times must increase strictly ({float(t[bad[0] + 1])!r} after {float(t[bad[0]])!r})")
         self.t, self.h, self.periodic = t, h, bool(periodic)
         _warn_if_constant(self, h, "give samples h that change")
         if self.periodic:
             if not np.isclose(h[0], h[-1], rtol=0, atol=1e-12):
-                raise FieldError(f"h[{h.size - 1}]: a periodic samples field must end where it starts ({h[-1]!r} != {h[0]!r})")
+                raise FieldError(f"h[{h.size - 1}]: a periodic samples field must end where it starts ({float(h[-1])!r} != {float(h[0])!r})")
             self.table = linear_table(t - t[0], h, period=t[-1] - t[0], shift=-t[0])
         else:
             self.table = linear_table(t, h)
