@@ -113,21 +113,34 @@ def error_line(e: BaseException) -> str | None:
     if isinstance(e, MemoryError):
         return "not enough memory for this request (make it smaller: fewer swimmers, samples or grid points)"
     if isinstance(e, OSError) and not isinstance(e, BrokenPipeError):
-        where = e.filename if e.filename is not None else "output"
+        from ..outputs.io import target_of
+
+        where = target_of(e.filename) if e.filename is not None else "output"
         return f"{where}: {e.strerror or e}"
     return None
 
 
+_ARGV: list | None = None  # the arguments of the command running now
+
+
+def current_argv() -> list | None:
+    """The arguments of the running `swarm` command (without the program name), or None."""
+    return None if _ARGV is None else [*_ARGV]
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parse(parser, argv)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return EXIT_INVALID
-    _install_signals()
-    name = f"swarm {args.command}"
-    _install_warnings(name)
+    global _ARGV
+    _install_signals()  # first: an interrupt while the command's modules load is a clean exit too
+    name = "swarm"
     try:
+        parser = build_parser()
+        args = parse(parser, argv)
+        if not getattr(args, "func", None):
+            parser.print_help()
+            return EXIT_INVALID
+        name = f"swarm {args.command}"
+        _install_warnings(name)
+        _ARGV = [*(sys.argv[1:] if argv is None else argv)]
         check_output_options(args)
         return int(args.func(args) or 0)
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
@@ -145,6 +158,8 @@ def main(argv=None) -> int:
             raise
         print(f"{name}: error: {line}", file=sys.stderr)
         return EXIT_INVALID
+    finally:
+        _ARGV = None
 
 
 if __name__ == "__main__":

@@ -3,6 +3,8 @@ host and kernels evaluate, what knows the kinks, and what the safety check reads
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .registry import (LIBRARY, MIN_GAP, SCENARIO, SPACE, Param, gap_violation, one_of_problem, params_for,
@@ -59,6 +61,42 @@ def _finite(name: str, value) -> float:
     if not np.isfinite(v):
         raise FieldError(f"{name}: must be finite, got {v!r}")
     return v
+
+
+def reduce_angle(x: float) -> float:
+    """An angle x (radians) as x - 2 pi n in [-pi, pi], correct to float64 rounding for
+    every finite x: the float's exact value is reduced against 2 pi to 360 digits (a float
+    has at most 309 integer digits), so phi0 = 1e300 is the phase it is, not noise. An
+    angle within [-2 pi, 2 pi] is returned as given."""
+    if abs(x) <= 2 * np.pi:
+        return x
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = _ANGLE_DIGITS
+        two_pi = 2 * _pi_digits()
+        d = Decimal(x)  # exact
+        return float(d - (d / two_pi).to_integral_value() * two_pi)
+
+
+_ANGLE_DIGITS = 360
+
+
+@functools.lru_cache(maxsize=1)
+def _pi_digits():
+    """pi to _ANGLE_DIGITS + 10 digits (the series of the decimal module's documentation)."""
+    from decimal import Decimal, localcontext
+
+    with localcontext() as ctx:
+        ctx.prec = _ANGLE_DIGITS + 10
+        lasts, t, s, n, na, d, da = 0, Decimal(3), Decimal(3), 1, 0, 0, 24
+        while s != lasts:
+            lasts = s
+            n, na = n + na, na + 8
+            d, da = d + da, da + 32
+            t = (t * n) / d
+            s += t
+        return +s
 
 
 class Field:
@@ -177,7 +215,7 @@ class Cosine(Field):
         P = 2 * np.pi / self.omega
         mid, amp = (self.hmin + self.hmax) / 2, (self.hmax - self.hmin) / 2
         self.table = PieceTable(np.array([0.0, P]), np.array([COSINE], np.int32),
-                                np.array([[mid, amp, self.omega, self.phi0]]), P, 0.0)
+                                np.array([[mid, amp, self.omega, reduce_angle(self.phi0)]]), P, 0.0)
 
     @property
     def dbdt(self) -> float:
@@ -286,7 +324,7 @@ class Schedule(Field):
         for i, p in enumerate(pts):
             _finite(f"turning_points[{i}]", p)
         if np.all(pts == pts[0]):
-            raise FieldError(f"turning_points: all equal ({pts[0]!r}); a schedule needs ramps")
+            raise FieldError(f"turning_points: all equal ({float(pts[0])!r}); a schedule needs ramps")
         self.turning_points = pts
         self.dbdt = _finite("dbdt", dbdt)
         if self.dbdt <= 0:
@@ -374,15 +412,15 @@ class Samples(Field):
         for name, a in (("t", t), ("h", h)):
             bad = np.flatnonzero(~np.isfinite(a))
             if bad.size:
-                raise FieldError(f"{name}[{bad[0]}]: must be finite, got {a[bad[0]]!r}")
+                raise FieldError(f"{name}[{bad[0]}]: must be finite, got {float(a[bad[0]])!r}")
         bad = np.flatnonzero(np.diff(t) <= 0)
         if bad.size:
-            raise FieldError(f"t[{bad[0] + 1}]: times must increase strictly ({t[bad[0] + 1]!r} after {t[bad[0]]!r})")
+            raise FieldError(f"t[{bad[0] + 1}]: times must increase strictly ({float(t[bad[0] + 1])!r} after {float(t[bad[0]])!r})")
         self.t, self.h, self.periodic = t, h, bool(periodic)
         _warn_if_constant(self, h, "give samples h that change")
         if self.periodic:
             if not np.isclose(h[0], h[-1], rtol=0, atol=1e-12):
-                raise FieldError(f"h[{h.size - 1}]: a periodic samples field must end where it starts ({h[-1]!r} != {h[0]!r})")
+                raise FieldError(f"h[{h.size - 1}]: a periodic samples field must end where it starts ({float(h[-1])!r} != {float(h[0])!r})")
             self.table = linear_table(t - t[0], h, period=t[-1] - t[0], shift=-t[0])
         else:
             self.table = linear_table(t, h)

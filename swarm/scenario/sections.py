@@ -49,6 +49,8 @@ def take_param(t: Table, p: Param):
         return t.count(p.name, most=p.most or INT32_MAX, why=p.why)
     if p.type == "bool":
         return t.take(p.name, "bool")
+    if not p.items:  # an array of numbers: each element read by the one number reader
+        return t.take(p.name, "numbers")
     value = t.take(p.name, "array")
     if p.items:
         for i, item in enumerate(value):
