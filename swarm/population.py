@@ -130,6 +130,10 @@ class Population:
             labels = [lab for p in parts for lab in p.labels]
         return Population(**{k: np.concatenate([getattr(p, k) for p in parts]) for k in PARAMS}, labels=labels)
 
+    def rest_positions(self) -> np.ndarray:
+        """Bead positions (N, 3) at rest: x1 = 0, x12 = l1, x23 = l2 (no field, springs unstretched)."""
+        return np.stack([np.zeros(self.size), self.l1, self.l1 + self.l2], axis=1)
+
     def design(self, i: int) -> dict[str, float]:
         """Swimmer i's design as {l1, l2, c1, c2, lmax1, lmax2} (floats)."""
         return {k: float(getattr(self, k)[i]) for k in PARAMS}

@@ -150,9 +150,17 @@ class _Loop:
             self.D = matrix.group_displacement()[self.rows.targeted]
         else:
             self.D = np.where(matrix.ok, matrix.displacement, np.nan)[np.concatenate(self.rows.members)]
+        self.how = {"start": spec.start, "plays": 2 if spec.repeat else 1}
         self.rounds: list[Round] = []
         self.outcomes: list[Outcome] = []
         self.scores: list[float] = []
+
+    def score(self, rows: Rows, o: Outcome) -> float:
+        """The candidate's miss (rows.excess); with `repeat`, the worse of the two plays."""
+        e = rows.excess(rows.of(o.displacement, o.status))
+        if o.second is not None:
+            e = max(e, rows.excess(rows.of(o.second, o.status)))
+        return e
 
     def plan(self, T, allowed=None) -> Plan:
         s = self.spec
@@ -170,11 +178,11 @@ class _Loop:
         sub = per_group(self.m.slices, ORDER_SUBSET)
         if search and len(cands) > 1 and sub.size < self.pop.size:
             srows = Rows(self.m, self.spec, _sub_slices(self.m.slices, sub))
-            res = evaluate(self.pop[sub], self.lib, cands, **self.run)
-            k = int(np.argmin([srows.excess(srows.of(o.displacement, o.status)) for o in res]))
+            res = evaluate(self.pop[sub], self.lib, cands, **self.how, **self.run)
+            k = int(np.argmin([self.score(srows, o) for o in res]))
             cands, kinds = [cands[k]], [kinds[k]]
-        res = evaluate(self.pop, self.lib, cands, **self.run)
-        scores = [self.rows.excess(self.rows.of(o.displacement, o.status)) for o in res]
+        res = evaluate(self.pop, self.lib, cands, **self.how, **self.run)
+        scores = [self.score(self.rows, o) for o in res]
         within = [j for j in range(len(cands)) if scores[j] <= 0]
         k = min(within, key=lambda j: res[j].duration) if within else int(np.argmin(scores))
         o, names = res[k], self.m.groups

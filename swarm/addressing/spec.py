@@ -25,6 +25,8 @@ from ..scenario.ranges import axis
 from ..scenario.schema import Table, shown, suggest, type_name
 from ..units import DEFAULT_UNITS
 from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
+from .stress import DEFAULT_CASE_NAMES, parse_case
+from .verify import STARTS
 
 CRITERIA = ("mean", "every", "fraction")
 ORDERS = ("auto", "library")
@@ -60,6 +62,10 @@ class DesignSpec:
     validation_seed: int = 1000  # group i is drawn with seed validation_seed + i
     bound: bool = True  # criterion "fraction": check the feasibility bound before planning
     bound_members: int = 64  # members per family in the feasibility bound
+    start: str = "rest"  # "rest": swimmers at rest, h ramped up from 0; "collapsed": the paper's start
+    repeat: bool = False  # plan and validate so that a second play from where the first ended meets the targets
+    stress: tuple = ()  # extra stress cases (swarm.addressing.stress.Case) beside the defaults
+    stress_defaults: bool = True  # the default stress set (stress.default_cases)
 
     def band(self, name: str) -> float:
         """The accepted absolute deviation from the target of group `name`."""
@@ -138,6 +144,15 @@ def parse_targets(data, units: str) -> dict[str, float]:
     return out
 
 
+def _stress(items) -> tuple:
+    cases = tuple(parse_case(c, f"design.stress[{i}]") for i, c in enumerate(items))
+    names = [c.name for c in cases]
+    for i, n in enumerate(names):
+        if n in names[:i] or n in DEFAULT_CASE_NAMES:
+            raise ScenarioError(f"design.stress[{i}].name: {shown(n)} is already the name of another stress case")
+    return cases
+
+
 def parse_design(data) -> DesignSpec:
     """Parse and check a [design] table; raises ScenarioError naming the key path."""
     t = Table(data, "design")
@@ -170,6 +185,10 @@ def parse_design(data) -> DesignSpec:
         validation_seed=t.take("validation_seed", "int", 1000, check=lambda n: n >= 0, why="must be >= 0"),
         bound=t.take("bound", "bool", True),
         bound_members=t.take("bound_members", "int", 64, check=lambda n: n >= 2, why="must be >= 2"),
+        start=t.take("start", "string", "rest", choices=STARTS),
+        repeat=t.take("repeat", "bool", False),
+        stress=_stress(t.take("stress", "array", [])),
+        stress_defaults=t.take("stress_defaults", "bool", True),
         outputs={k: t.take(k, "string", None, check=lambda s, k=k: s.endswith(OUTPUT_SUFFIX[k]),
                            why=f"must end in {OUTPUT_SUFFIX[k]}") for k in OUTPUT_KEYS},
     )

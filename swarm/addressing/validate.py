@@ -1,7 +1,7 @@
 """Out-of-sample validation of a fraction design: fresh members of every group, drawn with
 another seed (group i gets seed validation_seed + i and validation_count members; the
 group's own distributions and spread), simulated over one full period of the continuous
-designed schedule from the collapsed state, exactly as the written scenario runs them.
+designed schedule from the design's start (rest, or the collapsed state), exactly as the written scenario runs them.
 Reported per group: the share inside the band with its 95 % Wilson score interval, the
 displacement quantiles and the in-sample share beside it."""
 
@@ -34,11 +34,13 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
-def fresh_members(raw_swimmers: list[dict], count: int, seed: int) -> tuple[Population, list[tuple[str, slice]]]:
-    """Every group of the scenario drawn again: seed + group index, `count` members each."""
+def fresh_members(raw_swimmers: list[dict], count: int, seed: int, uncertainty=None, adjust=None
+                  ) -> tuple[Population, list[tuple[str, slice]]]:
+    """Every group of the scenario drawn again: seed + group index, `count` members each
+    (`uncertainty`: the scenario's [uncertainty]; `adjust`: a stress case's change of it)."""
     parts, groups, start = [], [], 0
     for i, g in enumerate(raw_swimmers):
-        name, pop = parse_group({**g, "seed": int(seed) + i, "count": int(count)}, i, set())
+        name, pop = parse_group({**g, "seed": int(seed) + i, "count": int(count)}, i, set(), uncertainty, adjust)
         parts.append(pop)
         groups.append((name, slice(start, start + pop.size)))
         start += pop.size
@@ -112,20 +114,28 @@ class Validation:
         return f"swarm run {path} {sets}"
 
 
-def validate(raw_swimmers: list[dict], lib: Library, segments: list[Segment], targets: dict, bands: dict,
-             in_sample: dict, *, count: int = 1000, seed: int = 1000, **run) -> Validation:
-    """Simulate the schedule on fresh members and count who lands inside the band."""
-    import time
-
-    t0 = time.perf_counter()
-    pop, groups = fresh_members(raw_swimmers, count, seed)
-    o = evaluate(pop, lib, [segments], **{"progress": False, **run})[0]
+def judge(displacement: np.ndarray, status: np.ndarray, groups: list[tuple[str, slice]], targets: dict,
+          bands: dict, in_sample: dict) -> list[GroupValidation]:
+    """Per group: who of its members (status OK) lands inside the band, and the quantiles."""
     out = []
     for name, sl in groups:
-        d, ok = o.displacement[sl], o.status[sl] == Status.OK
+        d, ok = displacement[sl], status[sl] == Status.OK
         t, b = targets.get(name), bands.get(name)
         inside = int(np.sum(ok & (np.abs(d - t) <= b))) if t is not None else 0
         qs = {f"q{int(100 * x)}": float(np.quantile(d[ok], x)) if ok.any() else float("nan") for x in QUANTILES}
         out.append(GroupValidation(name, int(sl.stop - sl.start), inside, in_sample.get(name), qs,
                                    int(np.sum(~ok)), t, b))
-    return Validation(int(seed), int(count), out, o.displacement, groups, time.perf_counter() - t0)
+    return out
+
+
+def validate(raw_swimmers: list[dict], lib: Library, segments: list[Segment], targets: dict, bands: dict,
+             in_sample: dict, *, count: int = 1000, seed: int = 1000, start: str = "collapsed", uncertainty=None,
+             **run) -> Validation:
+    """Simulate the schedule on fresh members and count who lands inside the band."""
+    import time
+
+    t0 = time.perf_counter()
+    pop, groups = fresh_members(raw_swimmers, count, seed, uncertainty)
+    o = evaluate(pop, lib, [segments], start=start, **{"progress": False, **run})[0]
+    return Validation(int(seed), int(count), judge(o.displacement, o.status, groups, targets, bands, in_sample),
+                      o.displacement, groups, time.perf_counter() - t0)

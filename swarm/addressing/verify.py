@@ -3,8 +3,12 @@
 A plan gives whole periods per waveform; played back to back as ONE continuous periodic
 turning-point schedule (SPEC section 2: every ramp at the slew rate, joining ramps between
 segments and a closing ramp back to the first point, so h never jumps) it is simulated for
-every swimmer from the collapsed state at t = 0 over one period of the schedule with the
-full dynamics: start-up transients and the transients at every switch are included.
+every swimmer over one period of the schedule with the full dynamics: start-up transients
+and the transients at every switch are included. Start "rest" (the default of a design):
+the swimmers rest (x12 = l1, x23 = l2) in zero field at t = 0, the schedule's first turning
+point is h = 0, so it ramps up to the first waveform at the slew rate and its closing ramp
+brings h back to 0; every displacement from rest counts. Start "collapsed": the paper's
+start, collapsed at t = 0 with h already at the first waveform's hi.
 Several candidate schedules are simulated in one engine call (a field bank); each is read
 at its own cycle boundaries and end, kinks where the integrator lands exactly, so the
 numbers equal a standalone `swarm run` of that schedule.
@@ -50,29 +54,47 @@ def merge(segments: list[Segment]) -> list[Segment]:
     return out
 
 
-def build_schedule(lib: Library, segments: list[Segment]) -> Schedule:
+STARTS = ("rest", "collapsed")
+
+
+def build_schedule(lib: Library, segments: list[Segment], start: str = "collapsed", gain: float = 1.0,
+                   slew: float = 1.0) -> Schedule:
     """The periodic turning-point schedule [hi, lo] x periods per segment, closed by the ramp
     back to its first point: one period of it plays every segment's cycles in full, and
-    ends where it started. All segments must share dbdt and clip."""
+    ends where it started. Start "rest" puts h = 0 first (the ramp up from zero field; the
+    closing ramp is then the ramp down). All segments must share dbdt and clip. `gain` and
+    `slew` play it as coils with a calibration error do: h (and its slew and clip) times
+    gain, the slew rate once more times slew."""
     ws = [lib[s.waveform] for s in segments]
     keys = {(w.params["dbdt"], w.params["clip"]) for w in ws}
     if not segments or any(not w.schedulable for w in ws) or len(keys) != 1:
         raise ValueError("schedule: one or more segments, triangles sharing one dbdt and clip")
     dbdt, clip = keys.pop()
-    return Schedule.from_segments([(w.params["hi"], w.params["lo"], s.periods) for w, s in zip(ws, segments)],
-                                  dbdt, clip, periodic=True)
+    segs = [(w.params["hi"], w.params["lo"], s.periods) for w, s in zip(ws, segments)]
+    if start == "collapsed" and gain == 1.0 and slew == 1.0:
+        return Schedule.from_segments(segs, dbdt, clip, periodic=True)
+    pts = ([0.0] if start == "rest" else []) + [x for hi, lo, n in segs for x in (hi, lo) * n]
+    sched = Schedule(np.asarray(pts) * gain, dbdt * gain * slew, None if clip is None else clip * gain,
+                     periodic=True)
+    return sched
 
 
-def schedule_json(lib: Library, segments: list[Segment]) -> dict:
-    """The [field] table of a scenario file playing these segments."""
-    sched = build_schedule(lib, segments)
+def schedule_json(lib: Library, segments: list[Segment], start: str = "collapsed") -> dict:
+    """The [field] table of a scenario file playing these segments (start "rest": its
+    turning points, the first one h = 0)."""
+    sched = build_schedule(lib, segments, start)
+    if start == "rest":
+        return {"kind": "schedule", "dbdt": sched.dbdt, "clip": sched.clip,
+                "turning_points": [float(x) for x in sched.turning_points]}
     return {"kind": "schedule", "dbdt": sched.dbdt, "clip": sched.clip,
             "segments": [{"hi": hi, "lo": lo, "periods": n} for hi, lo, n in sched.segments]}
 
 
-def cycle_ends(sched: Schedule) -> np.ndarray:
-    """Start and end times of every cycle of the schedule: its turning points hi (every
-    second one) and the end of its period."""
+def cycle_ends(sched: Schedule, start: str = "collapsed") -> np.ndarray:
+    """Start and end times of every cycle of the schedule: its turning points hi and the end
+    of its period (start "rest": t = 0, then the his; the ramp up is part of the first cycle)."""
+    if start == "rest":
+        return np.concatenate([[0.0], sched.turn_times[3::2], [sched.duration]])
     return np.append(sched.turn_times[::2], sched.duration)
 
 
@@ -89,28 +111,36 @@ class Outcome:
     status: np.ndarray  # (N,)
     segment_displacement: np.ndarray  # (K, N)
     segment_rate: np.ndarray  # (K, N)
+    second: np.ndarray | None = None  # (N,) a second play from where the first ended (plays = 2)
 
 
-def evaluate(population: Population, lib: Library, candidates: list[list[Segment]], **run) -> list[Outcome]:
-    """Simulate every candidate schedule for every swimmer, from the collapsed state at
-    t = 0 over one period of the schedule, in one simulate call; states are read at every
-    cycle boundary (kinks, where the integrator lands exactly)."""
-    scheds = [build_schedule(lib, c) for c in candidates]
+def evaluate(population: Population, lib: Library, candidates: list[list[Segment]], start: str = "collapsed",
+             plays: int = 1, **run) -> list[Outcome]:
+    """Simulate every candidate schedule for every swimmer over one period of the schedule
+    (`plays` = 2: two, the state carried over; the second play's displacement as well),
+    from `start` ("collapsed" at t = 0, or "rest"), in one simulate call; states are read at
+    every cycle boundary (kinks, where the integrator lands exactly)."""
+    scheds = [build_schedule(lib, c, start) for c in candidates]
     n, k = population.size, len(scheds)
-    ends = [cycle_ends(s) for s in scheds]
-    times = np.unique(np.concatenate([[0.0]] + ends))
+    ends = [cycle_ends(s, start) for s in scheds]
+    times = np.unique(np.concatenate([[0.0]] + ends + [[plays * s.duration] for s in scheds]))
     pop = Population.concat([population] * k) if k > 1 else population
-    tr = simulate(pop, scheds, 0.0, float(max(s.duration for s in scheds)), samples=times,
+    x0 = pop.rest_positions() if start == "rest" else None
+    tr = simulate(pop, scheds, 0.0, float(max(plays * s.duration for s in scheds)), samples=times, x0=x0,
                   field_index=np.repeat(np.arange(k, dtype=np.int32), n), **run)
     xm = tr.x.mean(axis=2)  # (T, K N) mean bead position
     out = []
     for j, (c, sched) in enumerate(zip(candidates, scheds)):
-        x = xm[np.searchsorted(times, ends[j]), j * n:(j + 1) * n]  # (cycles + 1, N)
+        cols = slice(j * n, (j + 1) * n)
+        x = xm[np.searchsorted(times, ends[j]), cols]  # (cycles + 1, N)
         cyc = np.diff(x, axis=0)
         bounds = np.concatenate([[0], np.cumsum([s.periods for s in c])])
         seg_d = np.array([cyc[a:b].sum(axis=0) for a, b in zip(bounds[:-1], bounds[1:])])
         seg_r = np.array([cyc[b - 2] if b - a >= 2 else cyc[a] for a, b in zip(bounds[:-1], bounds[1:])])
-        out.append(Outcome(c, float(sched.duration), x[-1] - x[0], tr.status[j * n:(j + 1) * n], seg_d, seg_r))
+        second = None
+        if plays >= 2:
+            second = xm[np.searchsorted(times, 2 * sched.duration), cols] - x[-1]
+        out.append(Outcome(c, float(sched.duration), x[-1] - x[0], tr.status[cols], seg_d, seg_r, second))
     return out
 
 

@@ -21,6 +21,7 @@ from .schema import Table
 from ..solve import Settings
 from .sections import MAX_SAMPLES, OutputSpec, RunSpec, parse_field, parse_output, parse_run, parse_solver
 from .swimmers import Group, parse_swimmers
+from .uncertainty import Uncertainty, parse_uncertainty
 from .writer import dumps as _dumps
 
 # extra sections parsed by the feature that owns them: name -> "module:function"
@@ -28,7 +29,7 @@ SECTION_PARSERS = {"design": "swarm.addressing.spec:parse_design",
                    "optimize": "swarm.optimize.spec:parse_optimize",
                    "analysis": "swarm.analysis.spec:parse_analysis",
                    "cluster": "swarm.cluster.spec:parse_cluster"}
-TOP_KEYS = ("scenario", "solver", "swimmers", "field", "run", "output", *SECTION_PARSERS)
+TOP_KEYS = ("scenario", "solver", "swimmers", "uncertainty", "field", "run", "output", *SECTION_PARSERS)
 
 
 @dataclass
@@ -46,6 +47,7 @@ class Scenario:
     text: str
     path: Path | None = None
     sections: dict = field(default_factory=dict)  # parsed extra sections (design, optimize, ...)
+    uncertainty: Uncertainty | None = None  # the [uncertainty] table (groups may have their own)
 
     def group_of(self, i: int) -> Group:
         for g in self.groups:
@@ -84,7 +86,8 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     description = meta.take("description", "string", "")
     meta.done()
     swimmers = top.raw("swimmers")
-    population, groups = parse_swimmers(swimmers) if swimmers is not None else (None, [])
+    uncertainty = parse_uncertainty(top.take("uncertainty", "table")) if top.has("uncertainty") else None
+    population, groups = parse_swimmers(swimmers, uncertainty) if swimmers is not None else (None, [])
     fdata = top.take("field", "table", None)
     fld, allow_unsafe = parse_field(fdata) if fdata is not None else (None, False)
     run = parse_run(top.take("run", "table", {}))
@@ -109,7 +112,7 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
         raise ScenarioError(f"run.mode: 'steady' needs a periodic field; field.kind = {fld.kind!r} has no period "
                             "(use mode = 'simulate' or a periodic field)")
     return Scenario(name, description, settings, population, groups, fld, allow_unsafe, run, output, raw, text,
-                    path, sections)
+                    path, sections, uncertainty)
 
 
 MAX_DEPTH = 16  # tables and arrays nested deeper than this are no scenario

@@ -90,7 +90,7 @@ class RunSpec:
     duration: float | None  # simulate: time span instead of cycles
     samples_per_period: int
     samples: int | None  # simulate: total sample count (overrides samples_per_period)
-    start: str  # simulate: "collapsed" or "steady"
+    start: str  # simulate: "collapsed", "steady" or "rest" (x12 = l1, x23 = l2)
     t0: float
 
     def span(self, period: float | None) -> float:
@@ -120,7 +120,7 @@ def parse_run(data) -> RunSpec:
         cycles = 3.0
     spp = t.count("samples_per_period", 200, least=2, most=MAX_SAMPLES)
     samples = t.count("samples", None, least=2, most=MAX_SAMPLES)
-    start = t.take("start", "string", "collapsed", choices=("collapsed", "steady"))
+    start = t.take("start", "string", "collapsed", choices=("collapsed", "steady", "rest"))
     t0 = t.number("t0", 0.0)
     t.done()
     return RunSpec(mode, headstart, cycles, duration, spp, samples, start, t0)

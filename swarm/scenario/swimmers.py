@@ -8,7 +8,9 @@ relative standard deviations (normal, seeded by the group's `seed`): every swimm
 l1, l2 are multiplied by 1 + s_l z and c1, c2 by 1 + s_c z with independent standard
 normal z (keys l1, l2, c1, c2 set one parameter, l and c both of a kind; lmax_i follows
 l_i - lmin unless given). The draws come from their own stream, so the same seed and
-count give the same members whatever else the group holds."""
+count give the same members whatever else the group holds. The general form (bead gaps,
+correlations, uniform or Student t draws) is `uncertainty = {...}` in the group or a
+scenario's [uncertainty] table (swarm.scenario.uncertainty)."""
 
 from __future__ import annotations
 
@@ -21,11 +23,10 @@ from ..limits import INT32_MAX, TooLargeError, check_swimmers
 from ..groups import Group
 from ..population import PARAMS, REQUIRED_PARAMS, DesignError, Population
 from .ranges import axis
-from .schema import Table, shown
+from .schema import Table
+from .uncertainty import Uncertainty, parse_spread, parse_uncertainty
 
 DESIGN_KEYS = PARAMS  # the design keys of a [[swimmers]] table
-SPREAD_KEYS = {"l": ("l1", "l2"), "c": ("c1", "c2"), "l1": ("l1",), "l2": ("l2",), "c1": ("c1",), "c2": ("c2",)}
-SPREAD_STREAM = 721  # second seed word of the spread's random stream (independent of the distributions')
 
 
 def _form(v, path: str):
@@ -33,7 +34,28 @@ def _form(v, path: str):
     return axis(v, path)
 
 
-def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
+def group_uncertainty(t: Table, path: str, default: Uncertainty | None) -> Uncertainty | None:
+    """The group's uncertainty: its `spread` (the simple case) or `uncertainty` table, else
+    the scenario's [uncertainty]; the scenario's field error and envelope apply to every group."""
+    if t.has("spread") and t.has("uncertainty"):
+        raise ScenarioError(f"{path}.spread: give spread or uncertainty, not both (put the spread into "
+                            f"{path}.uncertainty.spread)")
+    own = None
+    if t.has("spread"):
+        own = Uncertainty(parse_spread(t.raw("spread"), f"{path}.spread"))
+    elif t.has("uncertainty"):
+        own = parse_uncertainty(t.raw("uncertainty"), f"{path}.uncertainty", top=False)
+    if own is None:
+        return default
+    if default is not None:
+        own = own.with_(amplitude=default.amplitude, slew=default.slew, scale=default.scale)
+    return own
+
+
+def parse_group(data, gi: int, names: set, uncertainty: Uncertainty | None = None,
+                adjust=None) -> tuple[str, Population]:
+    """One [[swimmers]] group; `uncertainty` is the scenario's [uncertainty] (for groups
+    without their own), `adjust(Uncertainty) -> Uncertainty` changes it (a stress case)."""
     path = f"swimmers[{gi}]"
     t = Table(data, path)
     name = t.name("name")
@@ -42,14 +64,16 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
     count = t.count("count", 1)
     seed = t.take("seed", "int", 0, check=lambda n: 0 <= n < 2**128, why="must be a whole number >= 0")
     lmin = t.take("lmin", "number", 4.0, check=lambda x: x > 2, why="must exceed 2 (beads of radius 1 overlap)")
-    spread = parse_spread(t.raw("spread"), f"{path}.spread") if t.has("spread") else {}
+    unc = group_uncertainty(t, path, uncertainty)
+    if adjust is not None and unc is not None:
+        unc = adjust(unc)
     forms = {}
     for k in DESIGN_KEYS:
         if t.has(k):
             forms[k] = _form(t.raw(k), f"{path}.{k}")
         elif k in REQUIRED_PARAMS:
             raise ScenarioError(f"{path}.{k}: missing (required)")
-    t.done(("name", "count", "seed", "lmin", *DESIGN_KEYS))
+    t.done(("name", "count", "seed", "lmin", *DESIGN_KEYS, "spread", "uncertainty"))
     grids = {k: v for k, (f, v) in forms.items() if f == "grid"}
     lists = {k: v for k, (f, v) in forms.items() if f == "list"}
     lengths = {v.size for v in lists.values()}
@@ -86,7 +110,8 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
         else:
             kind, a, b = v
             values[k] = rng.uniform(a, b, n) if kind == "uniform" else rng.normal(a, b, n)
-    values = apply_spread(values, spread, seed, n)
+    if unc is not None:
+        values = unc.apply(values, seed, n, lmin)
     labels = [f"{path} ({name}) swimmer {j}" for j in range(n)]
     try:
         pop = Population(values["l1"], values["l2"], values["c1"], values["c2"], values.get("lmax1"),
@@ -96,38 +121,12 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
     return name, pop
 
 
-def parse_spread(data, path: str) -> dict[str, float]:
-    """{parameter: relative sd} from a `spread` table (keys l, c, l1, l2, c1, c2)."""
-    t = Table(data, path)
-    out = {}
-    for k in list(data):
-        if k not in SPREAD_KEYS:
-            raise ScenarioError(f"{path}.{k}: unknown key (use l, c, l1, l2, c1 or c2: relative standard deviations)")
-        sd = t.take(k, "number", check=lambda x: 0 <= x < 0.5, why="must be a relative standard deviation in [0, 0.5)")
-        for p in SPREAD_KEYS[k]:
-            if p in out:
-                raise ScenarioError(f"{path}.{k}: {p} is already given by another key of the spread")
-            out[p] = float(sd)
-    t.done()
-    return out
-
-
-def apply_spread(values: dict, spread: dict, seed: int, n: int) -> dict:
-    """Multiply each spread parameter by 1 + sd z (z standard normal, one per swimmer and
-    parameter, from the stream (seed, SPREAD_STREAM), drawn in the order l1, l2, c1, c2)."""
-    if not spread:
-        return values
-    rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, SPREAD_STREAM])
-    z = {k: rng.standard_normal(n) for k in ("l1", "l2", "c1", "c2")}
-    return {k: v * (1.0 + spread[k] * z[k]) if k in spread else v for k, v in values.items()}
-
-
-def parse_swimmers(data) -> tuple[Population, list[Group]]:
+def parse_swimmers(data, uncertainty: Uncertainty | None = None) -> tuple[Population, list[Group]]:
     if not isinstance(data, list) or not data or not all(isinstance(g, dict) for g in data):
         raise ScenarioError("swimmers: expected one or more [[swimmers]] tables")
     parts, groups, names, start = [], [], set(), 0
     for gi, g in enumerate(data):
-        name, pop = parse_group(g, gi, names)
+        name, pop = parse_group(g, gi, names, uncertainty)
         names.add(name)
         parts.append(pop)
         groups.append(Group(name, start, start + pop.size))

@@ -1,9 +1,11 @@
 """`swarm design`: from a scenario with a [design] section to a verified schedule, a runnable
 scenario file holding it, a recording, the matrix table, heatmap and a report.
 
-The designed scenario (field kind "schedule", run mode "simulate", started collapsed at
-t = 0, run for one period of the schedule: cycles = 1) is written, read back and run the way
-`swarm run` runs it; its displacements must equal the verified ones (checked)."""
+The designed scenario (field kind "schedule", run mode "simulate", started from rest with the
+ramp up from h = 0 in its turning points, or collapsed at t = 0 with `start = "collapsed"`,
+run for one period of the schedule: cycles = 1) is written, read back and run the way
+`swarm run` runs it; its displacements must equal the verified ones (checked). A validated
+design carries a stress certificate (swarm.addressing.stress)."""
 
 from __future__ import annotations
 
@@ -30,7 +32,8 @@ from ..addressing.report import (matrix_text, rounds_text, selectivity_text, spr
 from ..addressing.spec import DesignSpec
 from ..addressing.verify import schedule_json
 from ..addressing.bound import Bound, feasibility_bound
-from ..addressing.validate import Validation, validate
+from ..addressing.validate import Validation
+from ..addressing.stress import Case, Certificate, certify, default_cases
 from ..addressing.histogram import histogram_png
 from ..outputs.recording.design import design_views, log_design, log_fraction
 
@@ -55,16 +58,24 @@ class DesignRun:
     written: dict = field(default_factory=dict)
     nominal: AddressingMatrix | None = None  # matrix of each group's mean design (groups with spread)
     bound: Bound | None = None  # criterion "fraction": the feasibility bound computed before planning
-    validation: Validation | None = None  # the chosen schedule on fresh members
+    validation: Validation | None = None  # the chosen schedule on fresh members ("as designed")
+    certificate: Certificate | None = None  # every stress case on fresh members
 
     @property
     def outcome(self) -> str:
         """The design's outcome; a fraction request beyond the feasibility bound that the
-        simulation does not meet either is "infeasible"."""
+        simulation does not meet either, or one that a stress case does not meet, is
+        "infeasible"."""
         out = self.result.outcome
         if out == "missed" and self.bound is not None and self.bound.short(self.spec.fraction):
             return "infeasible"
+        if out == "ok" and self.stress_failed:
+            return "infeasible"
         return out
+
+    @property
+    def stress_failed(self) -> bool:
+        return self.spec.criterion == "fraction" and self.certificate is not None and not self.certificate.passed
 
     def in_sample(self) -> dict[str, float]:
         """Share of each targeted group's design members inside the band under the chosen schedule."""
@@ -94,6 +105,8 @@ class DesignRun:
                "scenario_file": self.scenario_file}
         if self.validation is not None:
             out["fraction"] = self.validation.fractions_json()
+        if self.certificate is not None:
+            out["stress"] = self.certificate.to_json()
         return out
 
     def report(self) -> dict:
@@ -104,6 +117,8 @@ class DesignRun:
                 "criterion": self.spec.criterion, "bound": None if self.bound is None else self.bound.to_json(),
                 "closest_fractions": r.closest_fractions,
                 "validation": None if self.validation is None else self.validation.to_json(),
+                "certificate": None if self.certificate is None else self.certificate.detail_json(),
+                "start": self.spec.start, "repeat": self.spec.repeat,
                 "rounds_detail": [rd.to_json() for rd in r.rounds], "best_round": r.final.index,
                 "selectivity": [s.to_json() for s in selectivity(self.matrix)],
                 "nominal_velocity": None if self.nominal is None else self.nominal.to_json()["velocity"],
@@ -125,6 +140,20 @@ class DesignRun:
             lines += [""] + self.validation.text()
             if self.written.get("scenario_file"):
                 lines.append("  replay: " + self.validation.replay(self.written["scenario_file"]))
+        if self.certificate is not None:
+            lines += [""] + self.certificate.text()
+            if self.written.get("scenario_file"):
+                lines += self.replays(self.written["scenario_file"])
+        if self.stress_failed:
+            c = self.certificate
+            lines.append(f"STRESS: {100 * self.spec.fraction:g}% of every family inside its band fails in "
+                         + "; ".join(f"'{case}' ({g} {100 * v:.1f}%)" for case, g, v in c.failures())
+                         + "; the closest reachable shares over every case: " + ", ".join(
+                             f"{g} {100 * v:.1f}%" for g, v in c.worst().items())
+                         + ("" if self.spec.repeat or "second play" not in {f[0] for f in c.failures()}
+                            else "; plan for a second play with design.repeat = true")
+                         + ("" if self.bound is None else "; feasibility bound (steady-state model): " + ", ".join(
+                             f"{g} {100 * v:.0f}%" for g, v in self.bound.reach.items())))
         if self.outcome == "infeasible" and self.bound is not None and self.bound.short(self.spec.fraction):
             lines.append(f"INFEASIBLE: {100 * self.spec.fraction:.0f}% of every family inside its band is out of "
                          "reach; the feasibility bound allows at most " + ", ".join(
@@ -138,6 +167,22 @@ class DesignRun:
                          + " inside the band; add these waveforms to design.waveforms")
         lines += [f"wrote {k}: {v}" for k, v in self.written.items() if isinstance(v, str)]
         return "\n".join(lines)
+
+    def replays(self, path: str) -> list[str]:
+        """The `swarm run` commands that replay each stress case's members."""
+        v, c = self.validation, self.certificate
+        base = v.replay(path)
+        out = []
+        for case in c.cases[1:]:
+            if case.amplitude or case.slew:
+                out.append(f"  replay '{case.name}': the field error is no scenario key (Python: "
+                           f"swarm.addressing.verify.build_schedule(..., gain={1 + case.amplitude:g}, "
+                           f"slew={1 + case.slew:g}))")
+                continue
+            sets = case.replay_sets([i for i, g in enumerate(self.designed["swimmers"]) if "uncertainty" in g])
+            note = " (its displacement minus the first play's)" if case.play == 2 else ""
+            out.append(f"  replay '{case.name}': {base} {' '.join(sets)}{note}")
+        return out
 
     def write(self, out_dir: str | None = None) -> dict:
         """The designed scenario file, the matrix table and heatmap, the recording of the
@@ -157,11 +202,12 @@ def output_paths(sc: Scenario, spec: DesignSpec, out_dir: str | None) -> dict:
 
 
 def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, out_name: str) -> dict:
-    """The runnable scenario of the chosen schedule: same swimmers and solver, field kind
-    "schedule" (periodic), mode "simulate" from the collapsed state for one period of it."""
+    """The runnable scenario of the chosen schedule: same swimmers (each group's uncertainty
+    written out as its own `uncertainty` table: the same members) and solver, field kind
+    "schedule" (periodic), mode "simulate" from the design's start for one period of it."""
     fin = run.final
     total = sum(s.periods for s in fin.segments)
-    fld = schedule_json(lib, fin.segments)
+    fld = schedule_json(lib, fin.segments, spec.start)
     if spec.allow_unsafe:
         fld["allow_unsafe"] = True
     data = {"scenario": {"name": out_name, "description": (
@@ -169,12 +215,31 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, ou
         + f" in time {fin.duration:.6g} (targets " + ", ".join(f"{g} {v:+.4g}" for g, v in run.targets.items()) + ")")}}
     if "solver" in sc.raw:
         data["solver"] = copy.deepcopy(sc.raw["solver"])
-    data["swimmers"] = copy.deepcopy(sc.raw["swimmers"])
+    data["swimmers"] = [written_group(g, sc.uncertainty) for g in sc.raw["swimmers"]]
+    if sc.uncertainty is not None:
+        data["uncertainty"] = copy.deepcopy(sc.raw["uncertainty"])
     data["field"] = fld
-    data["run"] = {"mode": "simulate", "cycles": 1, "start": "collapsed", "t0": 0.0,
+    data["run"] = {"mode": "simulate", "cycles": 1, "start": spec.start, "t0": 0.0,
                    "samples": int(min(4001, max(201, spec.samples_per_period * total + 1)))}
     data["output"] = {"recording": f"out/{out_name}.rrd", "table": f"out/{out_name}.csv"}
     return data
+
+
+def written_group(raw: dict, top) -> dict:
+    """A [[swimmers]] table for the designed scenario: `spread` (and the scenario's
+    [uncertainty], for a group without its own) as the group's `uncertainty` table."""
+    g = copy.deepcopy(raw)
+    if "spread" in g:
+        g["uncertainty"] = {"spread": g.pop("spread")}
+    elif "uncertainty" not in g and top is not None and top.active:
+        g["uncertainty"] = top.group_table()
+    return g
+
+
+def stress_cases(sc: Scenario, spec: DesignSpec) -> list[Case]:
+    """The stress set: "as designed" first, the defaults (unless stress_defaults = false), the scenario's own."""
+    cases = default_cases(sc.uncertainty) if spec.stress_defaults else [Case("as designed")]
+    return cases + list(spec.stress)
 
 
 def _say(msg: str):
@@ -226,10 +291,13 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), 0.0, nominal=nominal,
                     reproduction=rr_, header=header, bound=bound)
     if spec.validate:
-        say(f"validation: {spec.validation_count} fresh members per group over the whole schedule")
-        out.validation = validate(sc.raw["swimmers"], spec.library, result.final.segments, result.targets,
-                                  result.bands, out.in_sample(), count=spec.validation_count,
-                                  seed=spec.validation_seed, **common)
+        cases = stress_cases(sc, spec)
+        say(f"validation: {spec.validation_count} fresh members per group under {len(cases)} stress case(s) "
+            "over the whole schedule")
+        out.certificate = certify(sc.raw["swimmers"], sc.uncertainty, spec.library, result.final.segments,
+                                  result.targets, result.bands, out.in_sample(), cases, spec.fraction,
+                                  start=spec.start, count=spec.validation_count, seed=spec.validation_seed, **common)
+        out.validation = out.certificate.results[0]
     out.elapsed_s = time.perf_counter() - start
     if write:
         out.write(out_dir)
@@ -257,7 +325,9 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
         if hist is not None:
             v = d.validation
             log_fraction(rec, hist, [(g.name, g.fraction, g.ci95, g.in_sample, v.displacement[sl])
-                                     for g, (_, sl) in zip(v.groups, v.slices)])
+                                     for g, (_, sl) in zip(v.groups, v.slices)],
+                         None if d.certificate is None else d.certificate.markdown(),
+                         None if d.certificate is None else d.certificate.to_json())
 
     limit = rr_.scenario.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     write_run_outputs(rr_, {"recording": paths["recording"]}, limit, extra_log=extra,

@@ -17,7 +17,9 @@ def design_views(fraction: bool = False) -> list:
              rrb.Spatial2DView(origin="/design/heatmap", name="Heatmap"),
              rrb.TextDocumentView(origin="/design/report", name="Design")]
     if fraction:
-        views.append(rrb.Spatial2DView(origin="/design/fraction/histogram", name="Fraction"))
+        views.append(rrb.Vertical(rrb.Spatial2DView(origin="/design/fraction/histogram", name="Histogram"),
+                                  rrb.TextDocumentView(origin="/design/fraction/stress", name="Stress certificate"),
+                                  name="Fraction", row_shares=[3, 2]))
     return views
 
 
@@ -33,10 +35,18 @@ def log_design(rec, velocity, margin, groups, waveforms, report: str, png: bytes
             static=True)
 
 
-def log_fraction(rec, png: bytes, families):
+def log_fraction(rec, png: bytes, families, stress: str | None = None, shares: dict | None = None):
     """/design/fraction/histogram (the PNG) and per family (name, validated share, (ci95 lo, hi),
     in-sample share or None, displacements of the fresh members) the validated share, its
-    interval and the displacements."""
+    interval and the displacements; the stress certificate as a markdown table
+    (/design/fraction/stress) and its shares per case and family ({case: {family: {share, ci95}}})."""
+    if stress is not None:
+        rec.log("/design/fraction/stress", rr.TextDocument(stress, media_type=rr.MediaType.MARKDOWN), static=True)
+    for i, (case, fams) in enumerate((shares or {}).items()):
+        for name, v in fams.items():
+            rec.log(f"/design/fraction/stress/{name}/case{i}", rr.AnyValues(case=case, share=v["share"],
+                                                                           ci95_lo=v["ci95"][0],
+                                                                           ci95_hi=v["ci95"][1]), static=True)
     rec.log("/design/fraction/histogram", rr.EncodedImage(contents=png, media_type="image/png"), static=True)
     for name, share, (lo, hi), in_sample, displacement in families:
         rec.log(f"/design/fraction/{name}", rr.AnyValues(validated=share, ci95_lo=lo, ci95_hi=hi,

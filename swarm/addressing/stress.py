@@ -1,0 +1,276 @@
+"""The stress certificate of a fraction design: the chosen schedule played on fresh members
+under every case of a stress set (more spread, correlated spreads, a bead-gap spread, a field
+amplitude error, a second play from where the first ended, ...), all from the design's start.
+Per case and family: the share inside the band with its 95 % Wilson interval.
+
+Every case draws its members with the validation seeds (group i: validation_seed + i), so a
+case is replayed by `swarm run` of the written scenario with those seeds and the case's
+changes (`Case.replay`). All cases run in as few engine calls as there are play counts: the
+members of every case, each under its own field (a field bank), in one batch."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..engine import simulate
+from ..errors import ScenarioError
+from ..population import Population
+from ..scenario.schema import Table, shown
+from ..scenario.uncertainty import UNCERTAIN, Uncertainty, _param_names
+from .library import Library
+from .validate import Validation, fresh_members, judge
+from .verify import Segment, build_schedule
+
+DEFAULT_GAP = 0.03  # relative sd of the bead gaps in the "bead gap" case (0.12 of lmin = 4: about 1 % of lmax)
+DEFAULT_AMPLITUDE = 0.02  # field amplitude error of the default cases, when [uncertainty] names none
+DEFAULT_SCALE = 1.5  # spread scale of the default cases, when [uncertainty] has no envelope
+DEFAULT_CASE_NAMES = ("as designed", "correlated", "bead gap", "second play")
+CASE_KEYS = ("name", "scale", "kind", "dof", "shared", "gap", "amplitude", "slew", "play")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One stress case: how its members are drawn and how the field is played."""
+
+    name: str
+    scale: float | None = None  # every spread times this (absolute: 1 is the nominal spread)
+    kind: str | None = None  # another distribution kind (same standard deviations)
+    dof: float | None = None
+    shared: tuple = ()  # pairs (p, q) drawn together (correlation 1)
+    gap: float | None = None  # relative sd of the bead gaps g_i = l_i - lmax_i
+    amplitude: float = 0.0  # h played at 1 + amplitude times the design
+    slew: float = 0.0  # dh/dt once more times 1 + slew
+    play: int = 1  # 2: the second play from where the first ended
+
+    @property
+    def members_key(self) -> tuple:
+        return (self.scale, self.kind, self.dof, self.shared, self.gap)
+
+    @property
+    def field_key(self) -> tuple:
+        return (self.amplitude, self.slew)
+
+    def adjust(self, u: Uncertainty) -> Uncertainty:
+        kw = {}
+        if self.scale is not None:
+            kw["scale"] = (float(self.scale),)
+        if self.kind is not None:
+            kw["kind"], kw["dof"] = self.kind, self.dof
+        if self.shared:
+            pairs = {(p, q): rho for p, q, rho in u.correlation}
+            pairs.update({pq: 1.0 for pq in self.shared})
+            kw["correlation"] = tuple((p, q, rho) for (p, q), rho in pairs.items())
+        if self.gap is not None:
+            kw["spread"] = {**u.spread, "g1": self.gap, "g2": self.gap}
+        return u.with_(**kw)
+
+    def describe(self) -> str:
+        parts = []
+        if self.scale is not None:
+            parts.append(f"spread x {self.scale:g}")
+        if self.kind is not None:
+            parts.append(self.kind + (f" ({self.dof:g} dof)" if self.dof else ""))
+        if self.shared:
+            parts.append("shared " + ", ".join(f"{p}={q}" for p, q in self.shared))
+        if self.gap is not None:
+            parts.append(f"bead gap sd {100 * self.gap:g} %")
+        if self.amplitude:
+            parts.append(f"h x {1 + self.amplitude:g}")
+        if self.slew:
+            parts.append(f"dh/dt x {1 + self.slew:g}")
+        if self.play == 2:
+            parts.append("second play")
+        return ", ".join(parts) or "the designed uncertainty"
+
+    def replay_sets(self, groups: list[int]) -> list[str]:
+        """The `--set` options (beside seed and count) that make `swarm run` of the written
+        scenario draw this case's members (groups: the indices of the groups with an
+        `uncertainty` table) and play it (a second play: two cycles)."""
+        out = ["--set run.cycles=2"] if self.play == 2 else []
+        if self.scale is not None:
+            out.append(f"--set uncertainty.scale={self.scale:g}")
+        for i in groups:
+            u = f"swimmers[{i}].uncertainty"
+            if self.kind is not None:
+                out.append(f"--set {u}.kind={self.kind}" + (f" --set {u}.dof={self.dof:g}" if self.dof else ""))
+            out += [f"--set {u}.correlation.{p}-{q}=1.0" for p, q in self.shared]
+            if self.gap is not None:
+                out += [f"--set {u}.spread.g1={self.gap:g}", f"--set {u}.spread.g2={self.gap:g}"]
+        return out
+
+
+def default_cases(uncertainty: Uncertainty | None) -> list[Case]:
+    """The default stress set (all from the design's start): as designed, the envelope's
+    larger spreads (else 1.5 x), l1/l2 and c1/c2 sharing one draw, a bead-gap spread, the
+    field amplitude +- its error (else 2 %), the slew rate +- its error if given, a second play."""
+    u = uncertainty or Uncertainty()
+    cases = [Case("as designed")]
+    scales = [s for s in u.scale[1:] if s != u.scale[0]] or [DEFAULT_SCALE * u.scale[0]]
+    cases += [Case(f"{s:g} x spread", scale=s) for s in scales]
+    cases.append(Case("correlated", shared=(("l1", "l2"), ("c1", "c2"))))
+    if not (u.spread.get("g1") or u.spread.get("g2")):
+        cases.append(Case("bead gap", gap=DEFAULT_GAP))
+    a = u.amplitude or DEFAULT_AMPLITUDE
+    cases += [Case(f"field +{100 * a:g} %", amplitude=a), Case(f"field -{100 * a:g} %", amplitude=-a)]
+    if u.slew:
+        cases += [Case(f"slew +{100 * u.slew:g} %", slew=u.slew), Case(f"slew -{100 * u.slew:g} %", slew=-u.slew)]
+    cases.append(Case("second play", play=2))
+    return cases
+
+
+def parse_case(data, path: str) -> Case:
+    """One `[[design.stress]]` entry (keys CASE_KEYS; amplitude and slew are signed relative errors)."""
+    t = Table(data, path)
+    name = t.name("name")
+    scale = t.take("scale", "number", None, check=lambda x: 0 < x < 10, why="must lie in (0, 10)")
+    kind = t.take("kind", "string", None, choices=("normal", "uniform", "t"))
+    dof = t.take("dof", "number", None, check=lambda x: x > 2, why="must exceed 2 (a finite standard deviation)")
+    if (kind == "t") != (dof is not None):
+        raise ScenarioError(f"{path}.dof: " + ("missing (required for kind = 't')" if kind == "t"
+                                               else "only for kind = 't'"))
+    shared = []
+    for i, grp in enumerate(t.take("shared", "array", [])):
+        gp = f"{path}.shared[{i}]"
+        if not isinstance(grp, list) or len(grp) != 2 or not all(isinstance(p, str) for p in grp):
+            raise ScenarioError(f"{gp}: expected a pair of parameter names, e.g. [\"l1\", \"l2\"], got {shown(grp)}")
+        a, b = (_param_names(p, gp) for p in grp)
+        if len(a) != 1 or len(b) != 1 or a == b:
+            raise ScenarioError(f"{gp}: two different parameters of {', '.join(UNCERTAIN)}")
+        shared.append(tuple(sorted((a[0], b[0]), key=UNCERTAIN.index)))
+    gap = t.take("gap", "number", None, check=lambda x: 0 <= x < 0.5, why="must be a relative sd in [0, 0.5)")
+    amp = t.take("amplitude", "number", 0.0, check=lambda x: -0.5 < x < 0.5, why="must lie in (-0.5, 0.5)")
+    slew = t.take("slew", "number", 0.0, check=lambda x: -0.5 < x < 0.5, why="must lie in (-0.5, 0.5)")
+    play = t.take("play", "int", 1, choices=(1, 2))
+    t.done(CASE_KEYS)
+    return Case(name, scale, kind, dof, tuple(shared), gap, float(amp), float(slew), int(play))
+
+
+@dataclass
+class Certificate:
+    """Every case's validation (one Validation per case, in case order)."""
+
+    cases: list[Case]
+    results: list[Validation]
+    fraction: float  # the requested share
+    start: str
+    elapsed_s: float
+    calls: int  # engine calls
+    extra: dict = field(default_factory=dict)
+
+    def failures(self) -> list[tuple[str, str, float]]:
+        """(case, group, share) of every targeted family below the requested share."""
+        return [(c.name, g.name, g.fraction) for c, v in zip(self.cases, self.results) for g in v.groups
+                if g.target is not None and g.fraction < self.fraction]
+
+    @property
+    def passed(self) -> bool:
+        return not self.failures()
+
+    def worst(self) -> dict[str, float]:
+        """Per targeted family its smallest share over the cases."""
+        out = {}
+        for v in self.results:
+            for g in v.groups:
+                if g.target is not None:
+                    out[g.name] = min(out.get(g.name, 1.0), g.fraction)
+        return out
+
+    def to_json(self) -> dict:
+        """{case: {group: {share, ci95}}} for the targeted groups."""
+        return {c.name: {g.name: {"share": g.fraction, "ci95": list(g.ci95)} for g in v.groups
+                         if g.target is not None} for c, v in zip(self.cases, self.results)}
+
+    def detail_json(self) -> dict:
+        return {"fraction": self.fraction, "start": self.start, "elapsed_s": self.elapsed_s,
+                "engine_calls": self.calls, "passed": self.passed,
+                "cases": [{"name": c.name, "what": c.describe(), **v.to_json()}
+                          for c, v in zip(self.cases, self.results)]}
+
+    def text(self) -> list[str]:
+        v0 = self.results[0]
+        names = [g.name for g in v0.groups if g.target is not None]
+        w = max(len(c.name) for c in self.cases) + 2
+        out = [f"stress certificate: {v0.count} fresh members per group and case (seeds {v0.seed}, {v0.seed + 1}, "
+               f"...), from {self.start}; share inside the band [95 % Wilson interval]; requested "
+               f"{100 * self.fraction:g} % ({self.elapsed_s:.1f} s, {self.calls} engine call(s))",
+               "  " + "case".ljust(w) + "".join(n.ljust(26) for n in names) + "what"]
+        for c, v in zip(self.cases, self.results):
+            cells = []
+            for g in v.groups:
+                if g.target is None:
+                    continue
+                lo, hi = g.ci95
+                mark = " " if g.fraction >= self.fraction else "!"
+                cells.append(f"{100 * g.fraction:5.1f}%{mark}[{100 * lo:.1f}, {100 * hi:.1f}]".ljust(26))
+            out.append("  " + c.name.ljust(w) + "".join(cells) + c.describe())
+        fails = self.failures()
+        if fails:
+            out.append("  ! below the requested share: " + "; ".join(f"{g} {100 * s:.1f}% in '{c}'"
+                                                                       for c, g, s in fails))
+        return out
+
+    def markdown(self) -> str:
+        v0 = self.results[0]
+        names = [g.name for g in v0.groups if g.target is not None]
+        rows = [f"Stress certificate: {v0.count} fresh members per family and case, from {self.start}; "
+                f"requested {100 * self.fraction:g} %", "",
+                "| case | " + " | ".join(names) + " | what |", "|---|" + "---|" * (len(names) + 1)]
+        for c, v in zip(self.cases, self.results):
+            cells = [f"{100 * g.fraction:.1f} % [{100 * g.ci95[0]:.1f}, {100 * g.ci95[1]:.1f}]"
+                     + ("" if g.fraction >= self.fraction else " (below)") for g in v.groups if g.target is not None]
+            rows.append(f"| {c.name} | " + " | ".join(cells) + f" | {c.describe()} |")
+        return "\n".join(rows) + "\n"
+
+
+def certify(raw_swimmers: list[dict], uncertainty: Uncertainty | None, lib: Library, segments: list[Segment],
+            targets: dict, bands: dict, in_sample: dict, cases: list[Case], fraction: float, *, start: str = "rest",
+            count: int = 1000, seed: int = 1000, **run) -> Certificate:
+    """Play the schedule on every case's fresh members (module docstring)."""
+    t_start = time.perf_counter()
+    run = {**run, "progress": False}
+    # one run unit per distinct (members, field); a second play reads the unit of its first play
+    units: dict[tuple, dict] = {}
+    for c in cases:
+        u = units.setdefault((c.members_key, c.field_key), {"case": c, "plays": 1})
+        u["plays"] = max(u["plays"], c.play)
+    fields: dict[tuple, object] = {}
+    for key, u in units.items():
+        c = u["case"]
+        fkey = c.field_key
+        if fkey not in fields:
+            fields[fkey] = build_schedule(lib, segments, start, gain=1 + c.amplitude, slew=1 + c.slew)
+        u["pop"], u["groups"] = fresh_members(raw_swimmers, count, seed, uncertainty, c.adjust)
+    calls = 0
+    for plays in sorted({u["plays"] for u in units.values()}):
+        batch = [u for u in units.values() if u["plays"] == plays]
+        pop = Population.concat([u["pop"] for u in batch])
+        fkeys = list(dict.fromkeys(u["case"].field_key for u in batch))
+        fidx = np.concatenate([np.full(u["pop"].size, fkeys.index(u["case"].field_key), np.int32) for u in batch])
+        times = np.unique(np.concatenate([fields[k].duration * np.arange(plays + 1) for k in fkeys]))
+        x0 = pop.rest_positions() if start == "rest" else None
+        unsafe = run.get("allow_unsafe", False) or any(k != (0.0, 0.0) for k in fkeys)
+        tr = simulate(pop, [fields[k] for k in fkeys], 0.0, float(times[-1]), samples=times, x0=x0,
+                      field_index=fidx, **{**run, "allow_unsafe": unsafe})
+        calls += 1
+        xm = tr.x.mean(axis=2)
+        at = 0
+        for u in batch:
+            n, d = u["pop"].size, fields[u["case"].field_key].duration
+            cols = slice(at, at + n)
+            x = [xm[np.searchsorted(times, p * d), cols] for p in range(plays + 1)]
+            u["plays_d"] = [x[p + 1] - x[p] for p in range(plays)]
+            u["status"] = tr.status[cols]
+            at += n
+    results = []
+    for c in cases:
+        u = units[(c.members_key, c.field_key)]
+        d = u["plays_d"][c.play - 1]
+        results.append(Validation(int(seed), int(count), judge(d, u["status"], u["groups"], targets, bands, in_sample),
+                                  d, u["groups"], 0.0))
+    elapsed = time.perf_counter() - t_start
+    for v in results:
+        v.elapsed_s = elapsed
+    return Certificate(list(cases), results, float(fraction), start, elapsed, calls)

@@ -1,0 +1,232 @@
+"""Manufacturing and field uncertainty as data: one `[uncertainty]` table for every group of
+a scenario, or `uncertainty = {...}` inside a [[swimmers]] group (the group's own wins).
+
+    [uncertainty]
+    spread = { l = 0.01, c = 0.03, g = 0.01 }   # relative standard deviations
+    kind = "normal"                              # "normal", "uniform" or "t" (Student t, with dof)
+    dof = 3                                      # kind "t" only: degrees of freedom (> 2)
+    shared = [["l1", "l2"], ["c1", "c2"]]        # parameters that take one draw together
+    correlation = { l1-c1 = 0.5 }                # or correlation coefficients of pairs
+    field = { amplitude = 0.02, slew = 0.01 }    # relative error of h (calibration) and of dh/dt
+    scale = [1.0, 1.5]                           # the spread envelope a design is made for
+
+Parameters: l1, l2 (rest lengths), c1, c2 (stiffness) and the bead gaps g1, g2 with
+g_i = l_i - lmax_i (nominally lmin, or l_i - lmax_i where lmax_i is given). Shorthands: l
+(l1 and l2), c (c1, c2), g (g1, g2). A member's parameter p is p_nominal (1 + s_p z_p): z is
+one standardized draw (mean 0, standard deviation 1) of the kind per member and parameter,
+mixed by the correlation (z = L u with L L^T the correlation matrix, u independent), so every
+kind has the same standard deviation; lmax_i = l_i - g_i. Without a gap spread lmax_i
+follows l_i - lmin (or stays as given), as before.
+
+The draws come from the stream (seed, SPREAD_STREAM) in the order l1, l2, c1, c2, g1, g2, so
+`spread = { l = 0.01, c = 0.03 }` (normal, independent: the simple case) gives the same
+members for the same seed as it always did.
+
+The field error is one value per experiment, shared by every swimmer (a coil calibration):
+it is not drawn per member; a design's stress certificate plays the schedule at
+h (1 +- amplitude) and dh/dt (1 +- slew). `scale` multiplies every spread: members are drawn
+at its first value, the design is certified at every value of the envelope.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..errors import ScenarioError
+from .schema import Table, shown
+
+UNCERTAIN = ("l1", "l2", "c1", "c2", "g1", "g2")  # drawn in this order
+SHORTHANDS = {"l": ("l1", "l2"), "c": ("c1", "c2"), "g": ("g1", "g2")}
+KINDS = ("normal", "uniform", "t")
+SPREAD_STREAM = 721  # second seed word of the spread's random stream (independent of the distributions')
+MAX_SPREAD = 0.5
+GROUP_KEYS = ("spread", "kind", "dof", "shared", "correlation")
+TOP_KEYS = (*GROUP_KEYS, "field", "scale")
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """What a fabrication run and the coils do to a design (module docstring)."""
+
+    spread: dict = field(default_factory=dict)  # {parameter: relative sd}
+    kind: str = "normal"
+    dof: float | None = None
+    correlation: tuple = ()  # ((p, q, rho), ...) pairs
+    amplitude: float = 0.0  # relative error of h, one per experiment
+    slew: float = 0.0  # relative error of dh/dt, one per experiment
+    scale: tuple = (1.0,)  # the envelope; members are drawn at scale[0]
+
+    @property
+    def active(self) -> bool:
+        return any(v > 0 for v in self.spread.values())
+
+    def with_(self, **kw) -> Uncertainty:
+        return replace(self, **kw)
+
+    def matrix(self) -> np.ndarray:
+        """The correlation matrix over UNCERTAIN."""
+        r = np.eye(len(UNCERTAIN))
+        for p, q, rho in self.correlation:
+            i, j = UNCERTAIN.index(p), UNCERTAIN.index(q)
+            r[i, j] = r[j, i] = rho
+        return r
+
+    def standard(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """(6, n) independent draws of the kind, each with mean 0 and sd 1."""
+        if self.kind == "uniform":
+            r3 = np.sqrt(3.0)
+            return np.array([rng.uniform(-r3, r3, n) for _ in UNCERTAIN])
+        if self.kind == "t":
+            f = np.sqrt((self.dof - 2.0) / self.dof)
+            return np.array([f * rng.standard_t(self.dof, n) for _ in UNCERTAIN])
+        return np.array([rng.standard_normal(n) for _ in UNCERTAIN])
+
+    def draw(self, seed: int, n: int) -> dict[str, np.ndarray]:
+        """{parameter: 1 + s z} for every parameter with a spread (scaled by scale[0])."""
+        rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, SPREAD_STREAM])
+        z = self.standard(rng, n)
+        if self.correlation:
+            z = psd_cholesky(self.matrix()) @ z
+        s = self.scale[0]
+        return {p: 1.0 + s * self.spread[p] * z[i] for i, p in enumerate(UNCERTAIN) if self.spread.get(p, 0) > 0}
+
+    def apply(self, values: dict, seed: int, n: int, lmin: float) -> dict:
+        """The members' l1, l2, c1, c2 (and lmax1, lmax2 with a gap spread) from the nominal values."""
+        if not self.active:
+            return values
+        f = self.draw(seed, n)
+        out = {k: v * f[k] if k in f else v for k, v in values.items()}
+        for s in ("1", "2"):
+            if "g" + s in f:
+                l_nom = values["l" + s]
+                gap = l_nom - values["lmax" + s] if "lmax" + s in values else np.full(n, lmin)
+                out["lmax" + s] = out["l" + s] - gap * f["g" + s]
+        return out
+
+    def group_table(self) -> dict:
+        """The group keys of this uncertainty as a TOML table (the same members when read back)."""
+        out = {"spread": {k: v for k, v in self.spread.items() if v > 0}, "kind": self.kind}
+        if self.dof is not None:
+            out["dof"] = self.dof
+        if self.correlation:
+            out["correlation"] = {f"{p}-{q}": rho for p, q, rho in self.correlation}
+        return out
+
+    def to_json(self) -> dict:
+        return {"spread": dict(self.spread), "kind": self.kind, "dof": self.dof,
+                "correlation": [list(c) for c in self.correlation], "field": {"amplitude": self.amplitude,
+                                                                             "slew": self.slew},
+                "scale": list(self.scale)}
+
+
+def psd_cholesky(r: np.ndarray) -> np.ndarray:
+    """Lower-triangular L with L L^T = r for a positive semi-definite r; a zero pivot (a
+    parameter fully determined by earlier ones, e.g. a shared draw) gives a zero column."""
+    n = r.shape[0]
+    L = np.zeros_like(r)
+    for j in range(n):
+        d = r[j, j] - L[j, :j] @ L[j, :j]
+        if d > 1e-12:
+            L[j, j] = np.sqrt(d)
+            L[j + 1:, j] = (r[j + 1:, j] - L[j + 1:, :j] @ L[j, :j]) / L[j, j]
+        elif d < -1e-9:
+            raise ValueError("not positive semi-definite")
+    return L
+
+
+def _param_names(key: str, path: str) -> tuple:
+    if key in SHORTHANDS:
+        return SHORTHANDS[key]
+    if key in UNCERTAIN:
+        return (key,)
+    raise ScenarioError(f"{path}: unknown parameter {shown(key)} (use l1, l2, c1, c2, g1, g2 or the shorthands "
+                        "l, c, g)")
+
+
+def parse_spread(data, path: str) -> dict[str, float]:
+    """{parameter: relative sd} from a `spread` table (keys l1, l2, c1, c2, g1, g2, l, c, g)."""
+    t = Table(data, path)
+    out = {}
+    for k in list(data):
+        names = _param_names(k, f"{path}.{k}")
+        sd = t.take(k, "number", check=lambda x: 0 <= x < MAX_SPREAD,
+                    why=f"must be a relative standard deviation in [0, {MAX_SPREAD})")
+        for p in names:
+            if p in out:
+                raise ScenarioError(f"{path}.{k}: {p} is already given by another key of the spread")
+            out[p] = float(sd)
+    t.done()
+    return out
+
+
+def _correlation(t: Table, path: str) -> tuple:
+    pairs = {}
+    if t.has("shared"):
+        shared = t.take("shared", "array")
+        for i, grp in enumerate(shared):
+            gp = f"{path}.shared[{i}]"
+            if not isinstance(grp, list) or len(grp) < 2 or not all(isinstance(p, str) for p in grp):
+                raise ScenarioError(f"{gp}: expected a list of two or more parameter names, got {shown(grp)}")
+            names = [q for p in grp for q in _param_names(p, gp)]
+            for a in range(len(names)):
+                for b in range(a + 1, len(names)):
+                    key = tuple(sorted((names[a], names[b]), key=UNCERTAIN.index))
+                    if key[0] != key[1]:
+                        pairs[key] = 1.0
+    if t.has("correlation"):
+        corr = t.take("correlation", "table")
+        for k, v in corr.items():
+            kp = f"{path}.correlation.{k}"
+            parts = str(k).split("-")
+            if len(parts) != 2:
+                raise ScenarioError(f"{kp}: a pair of parameters joined by '-', e.g. l1-c1 = 0.5")
+            a, b = (_param_names(p, kp) for p in parts)
+            if len(a) != 1 or len(b) != 1 or a == b:
+                raise ScenarioError(f"{kp}: a pair of two different parameters (l1, l2, c1, c2, g1, g2)")
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not -1 <= v <= 1:
+                raise ScenarioError(f"{kp}: a correlation coefficient in [-1, 1], got {shown(v)}")
+            key = tuple(sorted((a[0], b[0]), key=UNCERTAIN.index))
+            if key in pairs:
+                raise ScenarioError(f"{kp}: {key[0]} and {key[1]} are already correlated by shared")
+            pairs[key] = float(v)
+    out = tuple((p, q, rho) for (p, q), rho in pairs.items())
+    if out:
+        try:
+            psd_cholesky(Uncertainty(correlation=out).matrix())
+        except ValueError:
+            raise ScenarioError(f"{path}.correlation: these coefficients are no correlation matrix (not positive "
+                                "semi-definite); lower some of them") from None
+    return out
+
+
+def parse_uncertainty(data, path: str = "uncertainty", top: bool = True) -> Uncertainty:
+    """An [uncertainty] table (top level: with field and scale) or a group's own."""
+    t = Table(data, path)
+    spread = parse_spread(t.raw("spread"), f"{path}.spread") if t.has("spread") else {}
+    kind = t.take("kind", "string", "normal", choices=KINDS)
+    dof = t.take("dof", "number", None, check=lambda x: x > 2, why="must exceed 2 (a finite standard deviation)")
+    if kind == "t" and dof is None:
+        raise ScenarioError(f"{path}.dof: missing (required for kind = 't', e.g. dof = 3)")
+    if kind != "t" and dof is not None:
+        raise ScenarioError(f"{path}.dof: only for kind = 't' (kind is {kind!r})")
+    corr = _correlation(t, path)
+    amp, slew, scale = 0.0, 0.0, (1.0,)
+    if top:
+        if t.has("field"):
+            ft = Table(t.take("field", "table"), f"{path}.field")
+            amp = ft.take("amplitude", "number", 0.0, check=lambda x: 0 <= x < MAX_SPREAD,
+                          why=f"must be a relative error in [0, {MAX_SPREAD})")
+            slew = ft.take("slew", "number", 0.0, check=lambda x: 0 <= x < MAX_SPREAD,
+                           why=f"must be a relative error in [0, {MAX_SPREAD})")
+            ft.done()
+        if t.has("scale"):
+            raw = t.raw("scale")
+            vals = raw if isinstance(raw, list) else [raw]
+            if not vals or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and 0 < v < 10
+                                   for v in vals):
+                raise ScenarioError(f"{path}.scale: a number or a list of numbers in (0, 10), got {shown(raw)}")
+            scale = tuple(float(v) for v in vals)
+    t.done(TOP_KEYS if top else GROUP_KEYS)
+    return Uncertainty(spread, kind, dof, corr, float(amp), float(slew), scale)
