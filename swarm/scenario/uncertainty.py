@@ -141,7 +141,7 @@ def _param_names(key: str, path: str) -> tuple:
         return SHORTHANDS[key]
     if key in UNCERTAIN:
         return (key,)
-    raise ScenarioError(f"{path}: unknown parameter {shown(key)} (use l1, l2, c1, c2, g1, g2 or the shorthands "
+    raise ScenarioError(f"{path}: unknown key or parameter {shown(key)} (use l1, l2, c1, c2, g1, g2 or the shorthands "
                         "l, c, g)")
 
 
@@ -167,9 +167,11 @@ def _correlation(t: Table, path: str) -> tuple:
         shared = t.take("shared", "array")
         for i, grp in enumerate(shared):
             gp = f"{path}.shared[{i}]"
-            if not isinstance(grp, list) or len(grp) < 2 or not all(isinstance(p, str) for p in grp):
+            if not isinstance(grp, list) or not all(isinstance(p, str) for p in grp):
                 raise ScenarioError(f"{gp}: expected a list of two or more parameter names, got {shown(grp)}")
-            names = [q for p in grp for q in _param_names(p, gp)]
+            names = list(dict.fromkeys(q for p in grp for q in _param_names(p, gp)))
+            if len(names) < 2:
+                raise ScenarioError(f"{gp}: expected a list of two or more parameter names, got {shown(grp)}")
             for a in range(len(names)):
                 for b in range(a + 1, len(names)):
                     key = tuple(sorted((names[a], names[b]), key=UNCERTAIN.index))

@@ -298,6 +298,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
                                   result.targets, result.bands, out.in_sample(), cases, spec.fraction,
                                   start=spec.start, count=spec.validation_count, seed=spec.validation_seed, **common)
         out.validation = out.certificate.results[0]
+    out.header = header.replace(f"# outcome: {result.outcome};", f"# outcome: {out.outcome};")
     out.elapsed_s = time.perf_counter() - start
     if write:
         out.write(out_dir)
