@@ -37,9 +37,10 @@ def test_pair_moved_by_10_and_20_within_5_percent(pair_design):
     assert abs(ach["A"] - 10.0) <= 0.05 * 10.0 and abs(ach["B"] - 20.0) <= 0.05 * 20.0
     # independent check: simulate the designed turning-point schedule with the full dynamics
     segs = d.result.final.segments
-    sched = build_schedule(d.matrix.library, segs)
-    assert sched.period == pytest.approx(d.result.final.duration)
-    tr = swarm.simulate(d.scenario.population, sched, 0.0, sched.duration, samples=2)
+    sched = build_schedule(d.matrix.library, segs, "rest")  # from rest: h ramps up from 0 (the default start)
+    assert sched.turning_points[0] == 0.0 and sched.period == pytest.approx(d.result.final.duration)
+    tr = swarm.simulate(d.scenario.population, sched, 0.0, sched.duration, samples=2,
+                        x0=d.scenario.population.rest_positions())
     assert np.allclose(tr.displacement, [ach["A"], ach["B"]], rtol=0, atol=1e-9)
     # both segments are used: A's waveform and B's, each a whole number of periods
     assert sorted(s.waveform for s in segs) == [0, 1] and all(s.periods >= 1 for s in segs)
@@ -64,7 +65,7 @@ def test_written_scenario_reproduces_the_achieved_displacements(pair_design, cap
     d, out = pair_design
     path = d.to_json()["scenario_file"]
     sc = load(path)
-    assert sc.field.kind == "schedule" and sc.run.mode == "simulate" and sc.run.start == "collapsed"
+    assert sc.field.kind == "schedule" and sc.run.mode == "simulate" and sc.run.start == "rest"
     assert cli(["run", path, "--json", "--out", str(out / "run")]) == 0
     run = json.loads(capsys.readouterr().out)
     got = {s["group"]: s["displacement"] for s in run["swimmers"]}
@@ -111,7 +112,8 @@ def test_replanning_from_the_achieved_state():
     pop = swarm.Population([13.2, 13.0], [17.0, 17.0], [8.1, 6.0], [9.8, 6.9])
     lib = library([triangle(1.02, 0.55, 0.59), triangle(0.9, 0.45, 0.59), triangle(1.02, 0.45, 0.59)])
     m = addressing_matrix(pop, [("A", slice(0, 1)), ("B", slice(1, 2))], lib)
-    r = design(pop, m, DesignSpec(lib, {"A": 8.0, "B": 12.0}, tolerance=0.02, max_rounds=3))
+    # the paper's collapsed start, whose transients the first plan does not know
+    r = design(pop, m, DesignSpec(lib, {"A": 8.0, "B": 12.0}, tolerance=0.02, max_rounds=3, start="collapsed"))
     assert not r.rounds[0].within and r.rounds[-1].within and r.outcome == "ok"
     assert len(r.rounds) >= 2 and r.rounds[1].kind in ("adjust", "replan", "append")
     for rd in r.rounds:
@@ -149,7 +151,7 @@ def test_replanning_corrects_a_systematic_transient(monkeypatch):
 
 def test_infeasible_targets_report(tmp_path, capsys):
     rc = cli(["design", str(PAIR), "--json", "--out", str(tmp_path), "--set", "design.targets={A=-5.0,B=10.0}",
-              "--set", "design.waveforms=[{hi=0.9,lo=0.45,dbdt=0.59}]"])
+              "--set", "design.waveforms=[{hi=0.9,lo=0.45,dbdt=0.59}]", "--set", "design.start=collapsed"])
     cap = capsys.readouterr()
     assert rc == 3
     js = json.loads(cap.out)
