@@ -1,9 +1,8 @@
-"""What a new user meets on the command line and in the README: shipped scenarios by name from
-any directory, --no-progress on every command, plain wording, and a README API session that
-prints what it says."""
+"""What a new user meets on the command line: shipped scenarios by name from any directory,
+--no-progress on every command, plain wording (the README and the documentation's code blocks
+are checked by tests/test_docs.py)."""
 
 import contextlib
-import doctest
 import io
 import os
 import re
@@ -47,10 +46,21 @@ def test_shipped_scenarios_by_name_from_any_directory(tmp_path):
 
 
 @pytest.mark.parametrize("command", [["run"], ["design"], ["optimize"], ["analyze", "phase-diagram"],
-                                     ["analyze", "curvature"], ["analyze", "bifurcation"], ["bench"]])
+                                     ["analyze", "curvature"], ["analyze", "bifurcation"], ["bench"], ["list"],
+                                     ["inspect"], ["validate"], ["cluster", "job-script"]])
 def test_every_command_takes_no_progress(command):
     rc, out, _ = call(*command, "--help")
     assert rc == 0 and "--no-progress" in out
+
+
+def test_no_progress_on_the_quiet_commands(tmp_path):
+    """list, validate and inspect accept --no-progress too, and then write nothing on stderr."""
+    rc, out, err = call("list", "--no-progress")
+    assert rc == 0 and "paper-triangle-optimum" in out and err == ""
+    rc, out, err = call("validate", "paper-triangle-optimum", "--no-progress")
+    assert rc == 0 and err == ""
+    rc, _, err = call("inspect", str(tmp_path / "none.rrd"), "--no-progress")
+    assert rc == 2 and "unrecognized" not in err
 
 
 def test_analyze_words(tmp_path):
@@ -61,18 +71,6 @@ def test_analyze_words(tmp_path):
     assert err == ""  # --no-progress: nothing on stderr
     rc, out, _ = call("analyze", "--help")
     assert "Fig. 3b" in out and "Fig. 4" not in out  # the README's figure numbers
-
-
-def test_readme_api_session_prints_what_it_says():
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
-    block = re.search(r"```python\n(.*?)```", section, re.S).group(1)
-    assert block.lstrip().startswith(">>> ")
-    test = doctest.DocTestParser().get_doctest(block, {}, "README Python API", "README.md", 0)
-    assert len(test.examples) >= 10 and sum(bool(e.want) for e in test.examples) >= 6
-    runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
-    result = runner.run(test, out=lambda s: None)
-    assert result.failed == 0, f"{result.failed} of {result.attempted} README examples differ"
 
 
 def test_first_run_says_it_compiles(tmp_path, capfd):

@@ -40,7 +40,19 @@ def build_parser() -> argparse.ArgumentParser:
                 continue  # command not installed in this build
             raise
         mod.register(sub)
+    for leaf in _leaves(p):
+        if "--no-progress" not in leaf._option_string_actions:
+            leaf.add_argument("--no-progress", action="store_true", help="nothing on stderr but errors "
+                              "(this command shows no progress anyway)")
     return p
+
+
+def _leaves(parser):
+    """Every parser that runs a command (`swarm analyze curvature`, not `swarm analyze`)."""
+    subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not subs:
+        return [parser]
+    return [leaf for a in subs for child in a.choices.values() for leaf in _leaves(child)]
 
 
 class Terminated(BaseException):

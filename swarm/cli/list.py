@@ -13,5 +13,6 @@ def main(args) -> int:
     from ..workflows.scenarios import shipped_hint, shipped_text
 
     print(shipped_text())
-    print(shipped_hint(), file=sys.stderr)
+    if not args.no_progress:
+        print(shipped_hint(), file=sys.stderr)
     return 0

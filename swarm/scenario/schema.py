@@ -3,6 +3,7 @@ is left over is an unknown key. Every error names the full key path (`swimmers[1
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import math
 
@@ -37,6 +38,21 @@ def type_name(v) -> str:
     return type(v).__name__
 
 
+_RECORDS: list | None = None  # while `recording()` is active: one entry per key read
+
+
+@contextlib.contextmanager
+def recording():
+    """Collect every key the loader reads ({path, kind, default, required, choices}): the
+    documentation's scenario reference is generated from this (docs/hooks.py)."""
+    global _RECORDS
+    outer, _RECORDS = _RECORDS, []
+    try:
+        yield _RECORDS
+    finally:
+        _RECORDS = outer
+
+
 class Table:
     """A TOML table being read: `take` each known key, then `done()` rejects the rest."""
 
@@ -51,17 +67,40 @@ class Table:
     def has(self, k: str) -> bool:
         return k in self.data
 
-    def raw(self, k: str, default=None):
+    def _read(self, k, kind, default=None, required=False, choices=None):
         self.seen.add(k)
+        if _RECORDS is not None:
+            _RECORDS.append({"path": self.key(k), "kind": kind, "default": default, "required": required,
+                             "choices": choices})
+
+    def missing(self, k: str) -> ScenarioError:
+        """The error for a required key that is not there; a key written nearby that nobody
+        reads yet is named as the likely misspelling (`cc1 = 8.1` for c1)."""
+        unread = [d for d in self.data if d not in self.seen]
+        near = difflib.get_close_matches(str(k), [str(d) for d in unread], n=1, cutoff=0.6)
+        hint = f"; is {near[0]!r} meant to be {k!r}?" if near else ""
+        return ScenarioError(f"{self.key(k)}: missing (required){hint}")
+
+    def value(self, k: str, required: bool = False):
+        """The value of key k of any type (the caller classifies it), or None when absent."""
+        self._read(k, "number, list or distribution", None, required)
+        if k not in self.data:
+            if required:
+                raise self.missing(k)
+            return None
+        return self.data[k]
+
+    def raw(self, k: str, default=None):
+        self._read(k, "value", default)
         return self.data.get(k, default)
 
     def take(self, k: str, kind, default=None, required: bool = False, choices=None, check=None, why: str = ""):
         """The value of key k, checked against `kind` ("number", "int", "string", "bool",
         "table", "array"), `choices` and `check` (a predicate; `why` explains it)."""
-        self.seen.add(k)
+        self._read(k, kind, default, required, choices)
         if k not in self.data:
             if required:
-                raise ScenarioError(f"{self.key(k)}: missing (required)")
+                raise self.missing(k)
             return default
         v = self.data[k]
         ok = {

@@ -42,14 +42,14 @@ def parse_group(data, gi: int, names: set) -> tuple[str, Population]:
     count = t.count("count", 1)
     seed = t.take("seed", "int", 0, check=lambda n: 0 <= n < 2**128, why="must be a whole number >= 0")
     lmin = t.take("lmin", "number", 4.0, check=lambda x: x > 2, why="must exceed 2 (beads of radius 1 overlap)")
-    spread = parse_spread(t.raw("spread"), f"{path}.spread") if t.has("spread") else {}
+    sp = t.take("spread", "table")
+    spread = parse_spread(sp, f"{path}.spread") if sp is not None else {}
     forms = {}
     for k in DESIGN_KEYS:
-        if t.has(k):
-            forms[k] = _form(t.raw(k), f"{path}.{k}")
-        elif k in REQUIRED_PARAMS:
-            raise ScenarioError(f"{path}.{k}: missing (required)")
-    t.done(("name", "count", "seed", "lmin", *DESIGN_KEYS))
+        v = t.value(k, required=k in REQUIRED_PARAMS)
+        if v is not None:
+            forms[k] = _form(v, f"{path}.{k}")
+    t.done(("name", "count", "seed", "lmin", "spread", *DESIGN_KEYS))
     grids = {k: v for k, (f, v) in forms.items() if f == "grid"}
     lists = {k: v for k, (f, v) in forms.items() if f == "list"}
     lengths = {v.size for v in lists.values()}

@@ -1,0 +1,69 @@
+# The documentation site: pip install -e ".[docs]" && mkdocs serve -f docs/mkdocs.yml
+# Checked by tests/test_docs.py (mkdocs build --strict -f docs/mkdocs.yml).
+site_name: swarm
+site_description: Simulate and design magnetically driven elastic microswimmers
+docs_dir: pages
+site_dir: ../site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - navigation.top
+    - content.code.copy
+hooks:
+  - hooks.py
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.highlight
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [..]
+          options:
+            show_source: false
+            show_root_heading: true
+            heading_level: 2
+            docstring_style: sphinx
+            show_signature_annotations: false
+            members_order: source
+validation:
+  nav:
+    omitted_files: info
+    not_found: warn
+  links:
+    not_found: warn
+    anchors: warn
+    absolute_links: warn
+    unrecognized_links: warn
+nav:
+  - Home: index.md
+  - Tutorials:
+      - Getting started: tutorials/getting-started.md
+  - How-to guides:
+      - Design a schedule: how-to/design.md
+      - Robust addressing: how-to/robust-addressing.md
+      - Optimize a design: how-to/optimize.md
+      - Analyses: how-to/analyses.md
+      - Run on a cluster: how-to/cluster.md
+  - Reference:
+      - Commands: reference/commands.md
+      - Scenario files: reference/scenario.md
+      - Bad input, interrupts and outputs: reference/inputs-and-outputs.md
+      - Recordings: reference/recordings.md
+      - Physical units: reference/units.md
+      - Python API: reference/api.md
+  - Explanation:
+      - "SPEC: the model": explanation/model.md
+      - The engine: explanation/engine.md
+      - Architecture: explanation/architecture.md
+      - Accuracy: explanation/accuracy.md
+      - Measured performance: explanation/performance.md
+  - About and contributing: about.md
