@@ -1,0 +1,221 @@
+"""The documentation cannot drift from the code: the site builds with `mkdocs build --strict`,
+every `python` block of the README and the pages runs (a block marked ```` ```python notest ````
+is parsed only), every `swarm ...` line of a `bash` or `console` block parses with the real
+argument parser and the cheap ones run, every `swarm.NAME` the text names exists, and the
+generated references cover every command and every scenario key."""
+
+from __future__ import annotations
+
+import ast
+import contextlib
+import doctest
+import importlib
+import importlib.util
+import io
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from swarm.cli import build_parser, main
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+PAGES = sorted([ROOT / "README.md", *DOCS.glob("*.md"), *(DOCS / "pages").rglob("*.md")])
+FENCE = re.compile(r"^```([^\n`]*)\n(.*?)^```", re.S | re.M)
+CHEAP_RUNS = {"paper-triangle-optimum", "paper-cosine-optimum", "paper-independent-control"}
+
+
+def hooks():
+    spec = importlib.util.spec_from_file_location("swarm_docs_hooks", DOCS / "hooks.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def blocks(kinds):
+    """(page, info string, code) of every fenced block whose language is one of `kinds`."""
+    out = []
+    for page in PAGES:
+        for m in FENCE.finditer(page.read_text()):
+            info = m.group(1).strip().split()
+            if info and info[0] in kinds:
+                out.append((page.relative_to(ROOT), " ".join(info), m.group(2)))
+    return out
+
+
+def command_lines():
+    """(page, argv) of every `swarm ...` command in the bash and console blocks."""
+    out = []
+    for page, _, code in blocks({"bash", "console", "sh"}):
+        for line in code.replace("\\\n", " ").splitlines():
+            line = re.sub(r"^\$ ", "", line.strip())
+            for part in line.split("&&"):
+                words = shlex.split(part, comments=True)
+                if words and words[0] == "swarm":
+                    out.append((page, words[1:]))
+    return out
+
+
+def test_the_pages_have_code_to_check():
+    assert len(blocks({"python"})) >= 4 and len(command_lines()) >= 30
+
+
+@pytest.mark.parametrize("page,argv", command_lines(), ids=lambda v: " ".join(v) if isinstance(v, list) else str(v))
+def test_every_command_line_parses(page, argv):
+    try:
+        build_parser().parse_args(argv)
+    except SystemExit as e:
+        assert e.code == 0, f"{page}: `swarm {' '.join(argv)}` does not parse"
+
+
+def run_swarm(argv, cwd):
+    out, err = io.StringIO(), io.StringIO()
+    old = os.getcwd()
+    os.chdir(cwd)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                rc = main(argv)
+            except SystemExit as e:
+                rc = e.code
+    finally:
+        os.chdir(old)
+    return rc, out.getvalue(), err.getvalue()
+
+
+def cheap(argv) -> bool:
+    if "--help" in argv or (argv and argv[0] in ("list", "validate")):
+        return True
+    return len(argv) > 1 and argv[0] == "run" and Path(argv[1]).stem in CHEAP_RUNS and "--cluster" not in argv
+
+
+@pytest.mark.parametrize("page,argv", [c for c in command_lines() if cheap(c[1])],
+                         ids=lambda v: " ".join(v) if isinstance(v, list) else str(v))
+def test_cheap_command_lines_run(page, argv, tmp_path):
+    argv = list(argv)
+    if argv[0] == "run":
+        if "--out" in argv:
+            i = argv.index("--out")
+            del argv[i:i + 2]
+        argv += ["--no-progress", "--out", str(tmp_path / "out")]
+    rc, out, err = run_swarm(argv, ROOT)
+    assert rc == 0, f"{page}: `swarm {' '.join(argv)}` exit {rc}: {err}"
+    if argv[0] == "run":
+        assert out.strip() and any((tmp_path / "out").iterdir())
+
+
+@pytest.mark.parametrize("page,info,code", blocks({"python"}), ids=lambda v: str(v)[:40])
+def test_python_blocks_run(page, info, code, tmp_path):
+    if "notest" in info.split():
+        ast.parse(code)  # not meant to run, but it must be Python
+        return
+    old = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        if code.lstrip().startswith(">>> "):
+            test = doctest.DocTestParser().get_doctest(code, {}, str(page), str(page), 0)
+            runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
+            result = runner.run(test, out=lambda s: None)
+            assert result.failed == 0, f"{page}: {result.failed} of {result.attempted} examples differ"
+        else:
+            sys.path.insert(0, str(ROOT))
+            try:
+                exec(compile(code, str(page), "exec"), {"__name__": "__docs__"})
+            finally:
+                sys.path.remove(str(ROOT))
+    finally:
+        os.chdir(old)
+
+
+NAME = re.compile(r"(?<![\w/.-])swarm(?:\.[A-Za-z_]\w*)+")
+
+
+def missing_names(text: str) -> list[str]:
+    """The dotted `swarm.X.Y` names in `text` that do not exist (modules or attributes)."""
+    bad = []
+    for name in sorted(set(NAME.findall(text))):
+        parts = name.split(".")
+        obj, i = importlib.import_module("swarm"), 1
+        for i in range(1, len(parts)):
+            if hasattr(obj, parts[i]):
+                obj = getattr(obj, parts[i])
+                continue
+            try:
+                obj = importlib.import_module(".".join(parts[:i + 1]))
+            except ModuleNotFoundError:
+                if parts[i] in ("py", "toml", "rrd", "csv", "png", "md"):  # a file name, not a name
+                    break
+                bad.append(name)
+                break
+    return bad
+
+
+def test_names_the_pages_mention_exist():
+    bad = {str(p.relative_to(ROOT)): missing_names(p.read_text()) for p in PAGES}
+    assert not {p: b for p, b in bad.items() if b}
+
+
+def test_a_name_that_no_longer_exists_is_caught():
+    assert missing_names("use `swarm.Solver(method=...)` or swarm.fields.Nope") == ["swarm.Solver",
+                                                                                 "swarm.fields.Nope"]
+    assert missing_names("swarm.Settings, swarm.engine.chunk, swarm.scenario.schema.Table") == []
+
+
+def test_the_command_reference_covers_every_command_and_option():
+    h = hooks()
+    text = h.commands()
+    for line, parser in h.command_parsers():
+        assert f"### `{line}`" in text
+        for action in parser._actions:
+            for flag in action.option_strings:
+                if flag not in ("-h", "--help"):
+                    assert f"`{flag}`" in text, (line, flag)
+    assert "`swarm analyze phase-diagram`" in text and "`swarm cluster job-script`" in text
+
+
+def test_every_scenario_key_has_its_meaning():
+    h = hooks()
+    keys, meanings = h.recorded_keys(), h.meanings()
+    described = [k for k in keys if h._section(k) in h.DESCRIBED]
+    assert {"swimmers[].c1", "field.segments[].periods", "run.duration", "output.record_samples"} <= set(keys)
+    assert [k for k in described if not meanings.get(k)] == []  # a key the loader reads, undescribed
+    assert [k for k in meanings if k not in keys] == []  # a meaning of a key the loader no longer reads
+
+
+def test_generated_pages_are_used():
+    for marker, page in [("<!-- swarm:commands -->", "reference/commands.md"),
+                         ("<!-- swarm:scenario-keys -->", "reference/scenario.md"),
+                         ("<!-- swarm:shipped -->", "reference/scenario.md")]:
+        assert marker in (DOCS / "pages" / page).read_text()
+
+
+def test_readme_is_short_and_links_exist():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) < 200
+    assert "pip install -e . && swarm run scenarios/paper-triangle-optimum.toml" in text
+    assert 'pip install -e ".[test]" && python -m pytest' in text
+    for page in PAGES:
+        for target in re.findall(r"\]\(([^)#\s]+)", page.read_text()):
+            if not re.match(r"[a-z]+:", target):
+                assert (page.parent / target).exists(), f"{page.relative_to(ROOT)}: {target} does not exist"
+
+
+def test_site_builds_strict(tmp_path):
+    """The CI command: mkdocs build --strict -f docs/mkdocs.yml"""
+    pytest.importorskip("mkdocs", reason="mkdocs is not installed (pip install -e '.[docs]')")
+    pytest.importorskip("material", reason="mkdocs-material is not installed (pip install -e '.[docs]')")
+    pytest.importorskip("mkdocstrings", reason="mkdocstrings is not installed (pip install -e '.[docs]')")
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+           "NO_MKDOCS_2_WARNING": "1"}
+    r = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-f", str(DOCS / "mkdocs.yml"),
+                        "-d", str(tmp_path / "site")], cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert (tmp_path / "site" / "reference" / "commands" / "index.html").is_file()
+    html = (tmp_path / "site" / "reference" / "scenario" / "index.html").read_text()
+    assert "swimmers[].c1" in html
