@@ -113,3 +113,100 @@ def test_design_says_each_verification_round_and_which_criterion_was_met(tmp_pat
     rc, out, err = call("design", str(ROOT / "scenarios" / "design-paper-pair.toml"), "--out", str(tmp_path),
                         "--no-progress")
     assert rc == 0 and "verification round" not in err
+
+
+FLAGSHIP_TEXT = """[scenario]
+name = "x"
+[[swimmers]]
+name = "A"
+l1 = 13.2
+l2 = 17.0
+c1 = 8.1
+c2 = 9.8
+[field]
+kind = "triangle"
+hi = 1.02
+lo = 0.55
+dbdt = 0.59
+"""
+
+
+def test_a_misspelt_required_key_is_named(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(FLAGSHIP_TEXT.replace("c1 = 8.1", "cc1 = 8.1"))
+    rc, _, err = call("validate", str(f))
+    assert rc == 2 and "swimmers[0].c1: missing (required); is 'cc1' meant to be 'c1'?" in err
+    f.write_text(FLAGSHIP_TEXT.replace("c2 = 9.8", "c2 = 9.8\nsprad = { l = 0.01 }"))
+    rc, _, err = call("validate", str(f))
+    assert rc == 2 and "did you mean 'spread'?" in err
+    assert "spread" in err.split("known keys here: ")[1].split(", ")
+
+
+def test_a_mistyped_scenario_name_gets_the_nearest_shipped_ones():
+    rc, _, err = call("run", "paper-triangle-optimun")
+    assert rc == 2 and "did you mean 'paper-triangle-optimum'" in err and err.count("\n") == 1
+    rc, _, err = call("run", "no-such-thing-at-all.toml")
+    assert rc == 2 and "no such scenario file" in err and "did you mean" not in err
+
+
+def test_a_run_that_writes_nothing_says_so(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(FLAGSHIP_TEXT)
+    rc, out, err = call("run", str(f), "--no-progress")
+    assert rc == 0 and "0.48274" in out
+    assert "warning: nothing will be written" in err and "--out DIR" in err
+    rc, _, err = call("run", str(f), "--no-progress", "--out", str(tmp_path / "o"))
+    assert rc == 0 and "nothing will be written" not in err and (tmp_path / "o" / "x.rrd").is_file()
+
+
+def test_validate_gives_the_period_to_its_digits_with_units():
+    rc, out, _ = call("validate", "paper-triangle-optimum")
+    assert rc == 0 and "period 1.5932 tau (0.03504 s, 28.54 Hz)" in out and "1.5932203389830508" not in out
+
+
+def test_floquet_multipliers_to_their_digits(tmp_path):
+    from swarm.workflows.run import multiplier_text, rounded_multiplier
+
+    assert multiplier_text(3.684107366013726e-309) == "<1e-12" and rounded_multiplier(3.684107366013726e-309) == 0.0
+    assert multiplier_text(0.0123456789) == "0.01235" and rounded_multiplier(0.0123456789) == 0.01235
+    f = tmp_path / "s.toml"
+    f.write_text(FLAGSHIP_TEXT + '[output]\ntable = "t.csv"\n')
+    rc, _, err = call("run", str(f), "--no-progress", "--out", str(tmp_path))
+    assert rc == 0, err
+    import csv
+    row = next(csv.DictReader((tmp_path / "t.csv").open()))
+    m = row["multiplier"]
+    assert m == "<1e-12" or len(m.lstrip("-0.").replace(".", "").split("e")[0]) <= 4, m
+
+
+def test_safety_error_gives_intervals_within_one_period():
+    from swarm.fields import Triangle
+
+    for phi0 in (0.0, 0.3, 0.75):
+        v = Triangle(hi=1.0, lo=0.55, dbdt=0.7, phi0=phi0).violations()
+        assert v == ["t in [0, 1.28571) (the whole period): |dh/dt| = 0.7 > 0.59"], v
+    v = Triangle(hi=1.3, lo=0.2, dbdt=0.7, phi0=0.3).violations()
+    assert v and all("-" not in w.split(":")[0] for w in v)
+
+
+def test_zero_target_reported_in_absolute_terms():
+    from swarm.addressing.report import _achieved
+
+    assert _achieved(0.09433, 0.0, 0.019) == "0.09433 (+0.094 off)"
+    assert _achieved(10.38, 10.0, 0.038) == "10.38 (+3.8%)"
+
+
+def test_figure_title_velocity_is_the_summarys_displacement_over_duration():
+    import numpy as np
+
+    import swarm
+    from swarm.outputs.run_figure import _group_title
+    from swarm.scenario import load
+
+    sc = load("paper-independent-control")
+    fld = sc.field
+    traj = swarm.simulate(sc.population, fld, 0.0, fld.period / 4, samples=101)
+    idx = np.arange(sc.groups[0].start, sc.groups[0].stop)
+    title = _group_title("A", idx, idx, sc.population, traj.x, traj.t, traj.units)
+    v = float(np.mean(traj.displacement[idx]) / (traj.t[-1] - traj.t[0]))
+    assert f"= {v:.4g} a/τ" in title and "displacement / " in title

@@ -25,7 +25,7 @@ def matrix_text(m: AddressingMatrix) -> list[str]:
         rows.append([str(j), w.label, _f(w.period)] + [
             _f(v[g, j]) + (f" ± {_f(sd[g, j], 2)}" if sizes[g] > 1 else "") for g in range(len(m.groups))])
     out = ["addressing matrix: steady-state velocity (a/tau) per group (mean ± sd over the group)"]
-    out += text_table(["#", "waveform", "period"] + list(m.groups), rows)
+    out += text_table(["#", "waveform", "period (tau)"] + list(m.groups), rows)
     fails = m.failures()
     if fails:
         out.append("no periodic state: " + ", ".join(f"{g} under #{w}: {n}" for (g, w), n in fails.items()))
@@ -44,16 +44,23 @@ def selectivity_text(m: AddressingMatrix) -> list[str]:
                          "robust ratio"], rows)
 
 
+def _achieved(achieved: float, target: float, error: float) -> str:
+    """`10.38 (+3.8%)`; against a zero ("stay put") target in absolute terms: `0.09433 (+0.094 off)`."""
+    if target == 0:
+        return f"{_f(achieved)} ({achieved:+.2g} off)"
+    return f"{_f(achieved)} ({100 * error:+.1f}%)"
+
+
 def rounds_text(r: DesignResult) -> list[str]:
     names = list(r.targets)
     rows = []
     for rd in r.rounds:
         sched = " + ".join(f"{s.periods}x#{s.waveform}" for s in rd.segments)
         rows.append([str(rd.index), rd.kind, sched, _f(rd.duration, 5)]
-                    + [f"{_f(rd.achieved[g])} ({100 * rd.error[g]:+.1f}%)" for g in names]
+                    + [_achieved(rd.achieved[g], r.targets[g], rd.error[g]) for g in names]
                     + ["yes" if rd.within else "no"])
     out = ["design rounds: achieved displacement by full simulation (error against the target)"]
-    out += text_table(["round", "kind", "schedule", "duration"] + [f"{g} -> {_f(r.targets[g])}" for g in names]
+    out += text_table(["round", "kind", "schedule", "duration (tau)"] + [f"{g} -> {_f(r.targets[g])}" for g in names]
                   + ["within"], rows)
     if r.outcome == "infeasible":
         out.append("INFEASIBLE: no schedule from this library meets every target within tolerance:")
@@ -69,15 +76,15 @@ def rounds_text(r: DesignResult) -> list[str]:
     else:
         if r.criterion == "mean":
             out.append(f"OK (group means): in round {r.final.index} the mean displacement of every targeted group "
-                       f"is within tolerance, in time {_f(r.final.duration, 5)}; single swimmers may lie outside "
+                       f"is within tolerance, in time {_f(r.final.duration, 5)} tau; single swimmers may lie outside "
                        "their band (criterion = \"every\" asks it of each swimmer)")
         elif r.criterion == "fraction" and r.final.fractions is not None:
             out.append(f"OK (fraction): in round {r.final.index} " + ", ".join(
                 f"{100 * v:.0f}% of {g}" for g, v in r.final.fractions.items()) + " of the design members are inside "
-                f"their band, in time {_f(r.final.duration, 5)}; validation on fresh members below")
+                f"their band, in time {_f(r.final.duration, 5)} tau; validation on fresh members below")
         else:
             out.append(f"OK (every swimmer): in round {r.final.index} every swimmer of every targeted group is "
-                       f"within tolerance, in time {_f(r.final.duration, 5)}")
+                       f"within tolerance, in time {_f(r.final.duration, 5)} tau")
     return out
 
 

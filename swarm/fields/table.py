@@ -138,28 +138,59 @@ class PieceTable:
     # --- safety (ICNIRP) -------------------------------------------------------------
 
     def violations(self, h_limit: float = H_LIMIT, slew_limit: float = SLEW_LIMIT) -> list[str]:
-        """Human-readable list of every place the field exceeds |h| <= 1 or |dh/dt| <= 0.59."""
-        out = []
+        """Human-readable list of every place the field exceeds |h| <= 1 or |dh/dt| <= 0.59; for a
+        periodic field as intervals within one period [0, P), adjacent ones merged."""
+        found = []  # (what, t0, t1, value)
         for j in range(self.n):
             a, b = self.knots[j], self.knots[j + 1]
             c = self.coef[j]
-            where = self._where(a, b)
             if self.kind[j] == COSINE:
                 hmax, slew = abs(c[0]) + abs(c[1]), abs(c[1] * c[2])
             else:
                 ends = [c[0]] if not np.isfinite(b - a) or abs(b - a) >= BIG else [c[0], c[0] + c[1] * (b - a)]
                 hmax, slew = max(abs(e) for e in ends), abs(c[1])
+            lo = -np.inf if a <= -BIG else a - self.shift
+            hi = np.inf if b >= BIG else b - self.shift
             if hmax > h_limit * (1 + 1e-9):
-                out.append(f"{where}: |h| reaches {hmax:.6g} > {h_limit:g}")
+                found += [("h", *span, hmax) for span in self._in_period(lo, hi)]
             if slew > slew_limit * (1 + 1e-9):
-                out.append(f"{where}: |dh/dt| = {slew:.6g} > {slew_limit:g}")
+                found += [("slew", *span, slew) for span in self._in_period(lo, hi)]
+        out = []
+        for what, lo, hi, value in _merged(found, 1e-9 * max(self.period, 1.0)):
+            where = f"t in [{lo:.6g}, {hi:.6g}]"
+            if self.period > 0:
+                whole = lo <= 0 and hi >= self.period * (1 - 1e-9)
+                where = f"t in [0, {self.period:.6g}) (the whole period)" if whole else \
+                    f"t in [{lo:.6g}, {hi:.6g}] (every period {self.period:.6g})"
+            limit = f"|h| reaches {value:.6g} > {h_limit:g}" if what == "h" else \
+                f"|dh/dt| = {value:.6g} > {slew_limit:g}"
+            out.append(f"{where}: {limit}")
         return out
 
-    def _where(self, a: float, b: float) -> str:
-        lo = -np.inf if a <= -BIG else a - self.shift
-        hi = np.inf if b >= BIG else b - self.shift
-        per = f" (every period {self.period:.6g})" if self.period > 0 else ""
-        return f"t in [{lo:.6g}, {hi:.6g}]{per}"
+    def _in_period(self, lo: float, hi: float) -> list[tuple[float, float]]:
+        """[lo, hi] as spans within [0, P) (split where it wraps); unchanged for aperiodic fields."""
+        P = self.period
+        if P <= 0 or not (np.isfinite(lo) and np.isfinite(hi)):
+            return [(lo, hi)]
+        if hi - lo >= P:
+            return [(0.0, P)]
+        a = lo % P
+        b = a + (hi - lo)
+        return [(a, b)] if b <= P * (1 + 1e-12) else [(a, P), (0.0, b - P)]
+
+
+def _merged(found, eps: float):
+    """Spans of the same violation (kind and value) that touch or overlap, merged."""
+    out = []
+    for what in ("h", "slew"):
+        spans = sorted((lo, hi, v) for w, lo, hi, v in found if w == what)
+        for lo, hi, v in spans:
+            if out and out[-1][0] == what and lo <= out[-1][2] + eps and abs(v - out[-1][3]) <= 1e-9 * abs(v):
+                w, a, b, u = out[-1]
+                out[-1] = (w, a, max(b, hi), u)
+            else:
+                out.append((what, lo, hi, v))
+    return sorted(out, key=lambda r: (r[1], r[0]))
 
 
 def linear_table(t, h, period: float = 0.0, shift: float = 0.0, hold: bool = True) -> PieceTable:

@@ -26,11 +26,12 @@ def _group_title(name, idx, shown, population, x, t, units) -> str:
     else:
         parts.append(f"{idx.size} swimmers" if idx.size > 1 else "1 swimmer")
     span = t[-1] - t[0]
-    dx2 = x[-1, idx, 1] - x[0, idx, 1]
-    dx2 = dx2[np.isfinite(dx2)]
-    if span > 0 and dx2.size:
-        v = float(np.mean(dx2) / span)
-        parts.append(f"{'mean ' if idx.size > 1 else ''}v = {v:.4g} ({float(units.velocity_um_s(v)):.3g} µm/s)")
+    dx = x[-1, idx].mean(axis=-1) - x[0, idx].mean(axis=-1)  # mean bead displacement, as in the summary
+    dx = dx[np.isfinite(dx)]
+    if span > 0 and dx.size:
+        v = float(np.mean(dx) / span)
+        parts.append(f"{'mean ' if idx.size > 1 else ''}displacement / {span:.4g} τ = {v:.4g} a/τ "
+                     f"({float(units.velocity_um_s(v)):.3g} µm/s)")
     return " · ".join(parts)
 
 

@@ -229,7 +229,21 @@ def load(path, overrides=()) -> Scenario:
     p = Path(path)
     if not p.exists():
         p = shipped_path(str(path)) or p
+    if not p.exists() and not p.is_symlink():
+        raise ScenarioError(f"{path}: no such scenario file{_nearest_shipped(str(path))}")
     return loads(read_text(p if p.exists() else path), overrides, p)
+
+
+def _nearest_shipped(name: str) -> str:
+    """"; did you mean ...?" with the shipped scenarios whose names are nearest to `name`."""
+    import difflib
+
+    stem = Path(name).name.removesuffix(".toml")
+    names = sorted(f.stem for f in shipped_dir().glob("*.toml"))
+    near = difflib.get_close_matches(stem, names, n=3, cutoff=0.6)
+    if not near:
+        return ""
+    return f"; did you mean {' or '.join(repr(n) for n in near)}? (shipped scenarios: swarm list)"
 
 
 def dumps(data: dict) -> str:

@@ -166,7 +166,7 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, ou
         fld["allow_unsafe"] = True
     data = {"scenario": {"name": out_name, "description": (
         f"Designed by `swarm design` from {sc.name}: " + ", ".join(f"{g} {v:+.4g}" for g, v in fin.achieved.items())
-        + f" in time {fin.duration:.6g} (targets " + ", ".join(f"{g} {v:+.4g}" for g, v in run.targets.items()) + ")")}}
+        + f" in time {fin.duration:.6g} tau (targets " + ", ".join(f"{g} {v:+.4g}" for g, v in run.targets.items()) + ")")}}
     if "solver" in sc.raw:
         data["solver"] = copy.deepcopy(sc.raw["solver"])
     data["swimmers"] = copy.deepcopy(sc.raw["swimmers"])

@@ -20,6 +20,7 @@ from ..optimize.objective import Evaluation, evaluate_candidates
 from ..solve import Settings
 from ..optimize.spec import OptimizeSpec
 from ..progress import Progress
+from ..units import DEFAULT_UNITS
 
 
 @dataclass
@@ -117,7 +118,8 @@ class OptimizeResult:
         if sp.objective == "velocity":
             same = abs(b["velocity"] - b["search_velocity"]) <= 1e-9
             check = "reproduced by the written scenario" if same else f"the search gave {b['search_velocity']:.6f}"
-            lines.append(f"best velocity {b['velocity']:.6f} a/tau ({check})")
+            lines.append(f"best velocity {b['velocity']:.6f} a/tau = {float(DEFAULT_UNITS.velocity_um_s(b['velocity'])):.4g} "
+                         f"um/s ({check})")
             lines.append("  " + ", ".join(f"{k} = {v:.6g}" for k, v in b["params"].items()))
         elif sp.objective == "robust_contrast":
             s = sp.spread
@@ -131,11 +133,12 @@ class OptimizeResult:
         else:
             same = abs(b["score"] - b["search_score"]) <= 1e-9
             check = "reproduced by the written scenarios" if same else f"the search gave {b['search_score']:.6f}"
-            lines.append(f"best contrast score {b['score']:.6f} ({check}; per waveform: "
+            lines.append(f"best contrast score {b['score']:.6f} a/tau ({check}; per waveform: "
                          + ", ".join(f"{c:.4f}" for c in b["contrasts"]) + ")")
         if sp.objective != "velocity":
             for i, row in enumerate(b["matrix"]):
-                lines.append(f"  waveform {i + 1}: " + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row)))
+                lines.append(f"  waveform {i + 1} (velocity, a/tau): "
+                             + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row)))
             for i, p in enumerate(b["params"]):
                 lines.append(f"  pair {i + 1}: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()))
         if self.written.get("design"):

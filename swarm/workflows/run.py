@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -75,7 +76,7 @@ class RunResult:
                 s["cycles"] = int(cyc[i])
                 if self.steady is not None:
                     m = float(self.steady.multiplier[i])
-                    s["multiplier"] = m if math.isfinite(m) else None
+                    s["multiplier"] = rounded_multiplier(m) if math.isfinite(m) else None
                 s["final_position"] = [float(v) for v in pos[i]]
                 yield s
 
@@ -183,6 +184,9 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     settings = sc.settings.with_(device=device)
     common = dict(settings=settings, progress=progress, allow_unsafe=sc.allow_unsafe)
     paths = output_paths(sc, out_dir) if write else {}
+    if write and not paths:
+        warnings.warn("nothing will be written: the scenario has no [output] paths; give --out DIR (a "
+                      "recording and a table there) or add an [output] section (recording, table, figure, json)")
     Outputs(paths)  # every path checked before the work starts
     want_traj = bool({"recording", "figure"} & set(paths))
     limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
@@ -206,6 +210,20 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     return result
 
 
+MULTIPLIER_DIGITS = 4  # the multiplier agrees with the period map's central differences to 1e-4
+TINY_MULTIPLIER = 1e-12  # below this a multiplier says only "the orbit attracts at once"
+
+
+def rounded_multiplier(m: float) -> float:
+    """A Floquet multiplier to the digits it has; a tiny one (below 1e-12) is 0.0."""
+    return 0.0 if abs(m) < TINY_MULTIPLIER else float(f"{m:.{MULTIPLIER_DIGITS}g}")
+
+
+def multiplier_text(m: float) -> str:
+    """`0.01234`, or `<1e-12` for a tiny multiplier (an orbit that attracts at once)."""
+    return f"<{TINY_MULTIPLIER:g}" if abs(m) < TINY_MULTIPLIER else f"{m:.{MULTIPLIER_DIGITS}g}"
+
+
 def table_rows(result: RunResult):
     """(header, rows) of the CSV table: the swimmer rows, with um and um/s beside a and a/tau."""
     u = (result.steady or result.trajectory).units
@@ -223,7 +241,7 @@ def table_rows(result: RunResult):
             row += [s["velocity"], float(u.velocity_um_s(s["velocity"]))]
         row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"]]
         if result.steady is not None:
-            row += [math.nan if s["multiplier"] is None else s["multiplier"]]
+            row += [math.nan if s["multiplier"] is None else multiplier_text(s["multiplier"])]
         row += [*s["final_position"]]
         rows.append(row)
     return header, rows
