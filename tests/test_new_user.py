@@ -165,10 +165,10 @@ def test_validate_gives_the_period_to_its_digits_with_units():
 
 
 def test_floquet_multipliers_to_their_digits(tmp_path):
-    from swarm.workflows.run import multiplier_text, rounded_multiplier
+    from swarm.workflows.run import rounded_multiplier
 
-    assert multiplier_text(3.684107366013726e-309) == "<1e-12" and rounded_multiplier(3.684107366013726e-309) == 0.0
-    assert multiplier_text(0.0123456789) == "0.01235" and rounded_multiplier(0.0123456789) == 0.01235
+    assert rounded_multiplier(3.684107366013726e-309) == 0.0 and rounded_multiplier(-2e-13) == 0.0
+    assert rounded_multiplier(0.0123456789) == 0.01235
     f = tmp_path / "s.toml"
     f.write_text(FLAGSHIP_TEXT + '[output]\ntable = "t.csv"\n')
     rc, _, err = call("run", str(f), "--no-progress", "--out", str(tmp_path))
@@ -176,7 +176,7 @@ def test_floquet_multipliers_to_their_digits(tmp_path):
     import csv
     row = next(csv.DictReader((tmp_path / "t.csv").open()))
     m = row["multiplier"]
-    assert m == "<1e-12" or len(m.lstrip("-0.").replace(".", "").split("e")[0]) <= 4, m
+    assert len(m.lstrip("-0.").replace(".", "").split("e")[0]) <= 4 and "e-3" not in m, m
 
 
 def test_safety_error_gives_intervals_within_one_period():
@@ -210,3 +210,15 @@ def test_figure_title_velocity_is_the_summarys_displacement_over_duration():
     title = _group_title("A", idx, idx, sc.population, traj.x, traj.t, traj.units)
     v = float(np.mean(traj.displacement[idx]) / (traj.t[-1] - traj.t[0]))
     assert f"= {v:.4g} a/τ" in title and "displacement / " in title
+
+
+def test_phase_diagram_set_applies_to_the_built_in_scenario(tmp_path):
+    rc, out, err = call("analyze", "phase-diagram", "--set", "analysis.resolution=3", "--no-progress", "--json",
+                        "--out", str(tmp_path), "--png", "-", "--rrd", "-")
+    assert rc == 0, err
+    import json
+    assert json.loads(out)["grid"]["swimmers"] == 9
+    rc, _, err = call("analyze", "phase-diagram", "--set", "bogus.key=1", "--out", str(tmp_path))
+    assert rc == 2 and "bogus: unknown key" in err
+    rc, _, err = call("analyze", "curvature", "--set", "analysis.points=5", "--out", str(tmp_path))
+    assert rc == 2 and "no built-in scenario" in err

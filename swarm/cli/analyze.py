@@ -51,7 +51,8 @@ def register(sub):
     ph = asub.add_parser("phase-diagram", help="displacement per cycle over (c1/c2, l1/l2)",
                          description="Displacement per cycle of a grid of swimmers (one batch) under the quasi-"
                          "static triangle(1, 0, 1e-3), the dynamical regime of each, and the extrema.")
-    ph.add_argument("scenario", nargs="?", help="scenario: its field, solver, [analysis] grid or swimmer grid")
+    ph.add_argument("scenario", nargs="?", help="scenario: its field, solver, [analysis] grid or swimmer grid "
+                    "(default: the shipped phase-diagram, which --set overrides)")
     ph.add_argument("--resolution", metavar="N|NC,NL", help="grid points per axis (default 64)")
     ph.add_argument("--c-ratio", metavar="LO,HI", help="range of c1/c2 (default 0.1,2)")
     ph.add_argument("--l-ratio", metavar="LO,HI", help="range of l1/l2 (default 0.2,1)")
@@ -93,8 +94,22 @@ def _log(args):
     return _quiet if args.no_progress else wf._say
 
 
-def _scenario(args):
-    return load(args.scenario, args.overrides) if args.scenario else None
+BUILT_IN = {"phase-diagram": "phase-diagram"}  # the shipped scenario an analysis runs without one
+
+
+def _scenario(args, analysis: str):
+    """The scenario given, else (with --set) the analysis's built-in one, overridden: a key it
+    does not have is refused like any unknown key."""
+    if args.scenario:
+        return load(args.scenario, args.overrides)
+    if args.overrides:
+        if analysis not in BUILT_IN:
+            from ..errors import ScenarioError
+
+            raise ScenarioError(f"--set: swarm analyze {analysis} has no built-in scenario to override; "
+                                "give a SCENARIO file")
+        return load(BUILT_IN[analysis], args.overrides)
+    return None
 
 
 def bifurcation_main(args) -> int:
@@ -104,7 +119,7 @@ def bifurcation_main(args) -> int:
 
 
 def phase_main(args) -> int:
-    sc = _scenario(args)
+    sc = _scenario(args, "phase-diagram")
     with execution(sc, args.cluster, args.out, args.resume, name=_stem(sc, "phase-diagram")) as ex:
         a = wf.phase_diagram(sc, resolution=counts(args.resolution, "--resolution"),
                              c_ratio=interval(args.c_ratio, "--c-ratio"), l_ratio=interval(args.l_ratio, "--l-ratio"),
@@ -116,7 +131,7 @@ def phase_main(args) -> int:
 
 
 def curvature_main(args) -> int:
-    sc = _scenario(args)
+    sc = _scenario(args, "curvature")
     swimmers = [("swimmer " + text, numbers(text, (4, 6), f"--swimmer[{k}]")) for k, text in enumerate(args.swimmer)]
     with execution(sc, args.cluster, args.out, args.resume, name=_stem(sc, "curvature")) as ex:
         a = wf.curvature(sc, swimmers=swimmers, points=count(args.points, "--points"),

@@ -215,13 +215,10 @@ TINY_MULTIPLIER = 1e-12  # below this a multiplier says only "the orbit attracts
 
 
 def rounded_multiplier(m: float) -> float:
-    """A Floquet multiplier to the digits it has; a tiny one (below 1e-12) is 0.0."""
+    """A Floquet multiplier to the digits it has; a tiny one (below 1e-12: the orbit attracts
+    at once, and the digits are integration noise) is 0.0."""
     return 0.0 if abs(m) < TINY_MULTIPLIER else float(f"{m:.{MULTIPLIER_DIGITS}g}")
 
-
-def multiplier_text(m: float) -> str:
-    """`0.01234`, or `<1e-12` for a tiny multiplier (an orbit that attracts at once)."""
-    return f"<{TINY_MULTIPLIER:g}" if abs(m) < TINY_MULTIPLIER else f"{m:.{MULTIPLIER_DIGITS}g}"
 
 
 def table_rows(result: RunResult):
@@ -241,7 +238,7 @@ def table_rows(result: RunResult):
             row += [s["velocity"], float(u.velocity_um_s(s["velocity"]))]
         row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"]]
         if result.steady is not None:
-            row += [math.nan if s["multiplier"] is None else multiplier_text(s["multiplier"])]
+            row += [math.nan if s["multiplier"] is None else s["multiplier"]]
         row += [*s["final_position"]]
         rows.append(row)
     return header, rows
