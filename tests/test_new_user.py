@@ -222,3 +222,28 @@ def test_phase_diagram_set_applies_to_the_built_in_scenario(tmp_path):
     assert rc == 2 and "bogus: unknown key" in err
     rc, _, err = call("analyze", "curvature", "--set", "analysis.points=5", "--out", str(tmp_path))
     assert rc == 2 and "no built-in scenario" in err
+
+
+def test_recording_of_a_large_swarm_shows_whole_groups(tmp_path):
+    """swarm-1000 logs 20 of its 1000 swimmers: the Run tab, the lane labels and swarm inspect give
+    each group's 500 members, their statuses and mean velocity (the summary's) beside the logged ones."""
+    import json
+
+    from swarm.outputs.recording import read_recording
+
+    rc, out, err = call("run", "swarm-1000", "--no-progress", "--json", "--out", str(tmp_path),
+                        "--set", "output.record_swimmers=20")
+    assert rc == 0, err
+    run = json.loads(out)
+    v_a = [s["velocity"] for s in run["swimmers"] if s["group"] == "A" and s["status"] == "ok"]
+    from swarm.units import DEFAULT_UNITS
+    mean_a = float(DEFAULT_UNITS.velocity_um_s(sum(v_a) / len(v_a)))
+    rec = read_recording(tmp_path / "swarm-1000.rrd")
+    text = rec.static["/run"]["TextDocument:text"][0]
+    assert f"| A | 500 | ok: 500 | {mean_a:.4g} | 10 | ok: 10 |" in text, text
+    labels = [str(v) for k, d in rec.static.items() if k.endswith("/label") for v in d.get("Points3D:labels", [])]
+    assert "A (10 of 500 logged)" in labels, labels
+    rc, out, _ = call("inspect", str(tmp_path / "swarm-1000.rrd"), "--json")
+    groups = {g["name"]: g for g in json.loads(out)["groups"]}
+    assert groups["A"]["logged"] == 10 and groups["A"]["swimmers"] == 500
+    assert groups["A"]["group_velocity_um_s"] == pytest.approx(mean_a, rel=1e-9)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,7 +29,13 @@ class RecordingSummary:
         out.append(f"swimmers    {s['swimmers']}{pop} logged")
         for g in s["groups"]:
             status = ", ".join(f"{k}: {v}" for k, v in g["status"].items())
-            out.append(f"  {g['name']:<18} {g['logged']:>6}   {status}")
+            line = f"  {g['name']:<18} {g['logged']:>6} logged   {status}"
+            if g.get("swimmers") is not None:
+                whole = ", ".join(f"{k}: {v}" for k, v in g["group_status"].items())
+                v = g.get("group_velocity_um_s")
+                line += (f"   | whole group: {g['swimmers']} swimmers, {whole}"
+                         + ("" if v is None else f", mean velocity {v:.4g} um/s (ok members)"))
+            out.append(line)
         if s["samples"] is not None:
             out.append(f"samples     {s['samples']} of {s['samples_total']}")
         tau = next((n for n, kind in s.get("timelines", {}).items() if kind == "sequence" and n.startswith("t [")), None)
@@ -62,12 +69,18 @@ def summarize(path) -> dict:
     keys = [keys] if isinstance(keys, str) else list(keys)
     names = info.get("groups", keys)
     names = [names] if isinstance(names, str) else list(names)
+    whole = {}
+    if info.get("whole_groups"):
+        whole = {g["name"]: g for g in json.loads(info["whole_groups"])}
     groups = []
     for name, key in zip(names, keys):
         tab = rec.swimmers(key)
         idx = tab.get("index")
-        groups.append({"name": name, "logged": 0 if idx is None else int(idx.size),
-                       "status": _counts(tab.get("status"))})
+        g = {"name": name, "logged": 0 if idx is None else int(idx.size), "status": _counts(tab.get("status"))}
+        if name in whole:  # the whole group in the run, beside its logged members
+            g.update(swimmers=whole[name]["swimmers"], group_status=whole[name]["statuses"],
+                     group_velocity_um_s=whole[name].get("velocity_um_s"))
+        groups.append(g)
     sim, phys = rec.time_span("sim_time"), rec.time_span("physical_time")
     return {
         "path": str(path), "application_id": rec.application_id, "recording_id": rec.recording_id,

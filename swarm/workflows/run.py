@@ -134,6 +134,19 @@ class RunResult:
         return rows
 
 
+def whole_groups(result: RunResult) -> list[dict]:
+    """The run's groups for a recording of some of their members: size, statuses and (steady)
+    the mean velocity over the ok members, as the summary gives them."""
+    out = []
+    for row in result.group_summary():
+        g = {"name": row["group"], "swimmers": int(row["count"]), "statuses": row["statuses"]}
+        if "velocity_um_s" in row:
+            v = row["velocity_um_s"]["mean"]
+            g["velocity_um_s"] = v if math.isfinite(v) else None
+        out.append(g)
+    return out
+
+
 def _stats(a) -> dict:
     a = np.asarray(a, float)
     if a.size == 0:
@@ -312,7 +325,8 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
                             scenario_name=title_name or sc.name, mode=result.mode, steady=steady,
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
                             population_index=idx, population_size=sc.population.size,
-                            extra_log=extra_log, extra_views=extra_views, command=command)
+                            extra_log=extra_log, extra_views=extra_views, command=command,
+                            whole_groups=whole_groups(result))
             written["recording"] = paths["recording"]
         if "figure" in paths:
             from ..outputs.run_figure import write_figure

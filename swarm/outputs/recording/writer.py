@@ -74,7 +74,8 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                     max_swimmers: int | None = DEFAULT_MAX_SWIMMERS, max_samples: int | None = DEFAULT_MAX_SAMPLES,
                     decimate: int | None = None, app_id: str = "swarm", recording_id: str | None = None,
                     population_index=None, population_size: int | None = None, extra_log=None,
-                    extra_views=(), side_views=(), command: str = "run") -> RecordingSummary:
+                    extra_views=(), side_views=(), command: str = "run",
+                    whole_groups: list[dict] | None = None) -> RecordingSummary:
     """Write `trajectory` (a swarm.Trajectory of `population` under `field`) to the .rrd file
     `path`, atomically: on any error no file is left behind.
 
@@ -89,7 +90,10 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
 
     When `population` is already a subset of a larger run, `population_index` gives each
     swimmer's index in the full population (stored as `index` in the swimmer tables) and
-    `population_size` the size of the full population (reported as "logged n of N").
+    `population_size` the size of the full population (reported as "logged n of N"), and
+    `whole_groups` describes the groups of the full population: one dict per group, `name`,
+    `swimmers`, `statuses` ({label: count}) and, for steady runs, `velocity_um_s` (the mean
+    over its ok members, as the run's summary gives it). By default they are the groups given.
 
     extra_log: a callable(rec) that logs more entities into the same stream (e.g. the
     addressing matrix of `swarm design`); extra_views: blueprint views for them, added as
@@ -121,6 +125,8 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     total = population.size if population_size is None else int(population_size)
     start = time.perf_counter()
     every = select_swimmers(resolve_groups(groups, population.size), max_swimmers, swimmers)
+    status = np.asarray(trajectory.status if steady is None else steady.status)
+    whole = {g["name"]: g for g in (whole_groups or _whole_groups(every, status, steady, trajectory.units))}
     sel = [g for g in every if g.logged.size]  # groups with at least one logged swimmer
     order = np.concatenate([g.logged for g in sel])
     si = select_samples(x_all.shape[0], max_samples, decimate)
@@ -129,7 +135,6 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     lanes = lay_out(x, [g.logged.size for g in sel])
     units = trajectory.units
     stride = int(si[1] - si[0]) if si.size > 1 else 1
-    status = np.asarray(trajectory.status if steady is None else steady.status)
     tl = Timelines(t, units)
     name = recording_title(command, scenario_name)
     config_bounds = _config_bounds(x)
@@ -151,7 +156,8 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
             _log_group(w, g, color, x[:, k], lanes.lane_x[k], lanes.lane_y[k], times, ok, source[g.logged])
             w.static(f"/world/{g.key}/label", rr.Points3D(
                 [[lanes.label_x, lanes.group_label_y[gi], 0.0]], radii=0.01,
-                labels=[f"{figure_style.short(g.name)} ({g.logged.size} of {g.members.size})"], colors=[palette.INK],
+                labels=[f"{figure_style.short(g.name)} ({g.logged.size} of {_size(whole, g)} logged)"],
+                colors=[palette.INK],
                 show_labels=True))  # the name in ink: the group's colour is its beads
             w.static(f"/swimmers/{g.key}", _swimmer_values(g, population, source, x_all, status, steady, valid[k],
                                                           lanes.lane_x[k], lanes.lane_y[k], units))
@@ -162,9 +168,10 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                     groups=[g.name for g in sel], group_keys=[g.key for g in sel],
                     field=json.dumps(field.describe()), period=float(field.period or 0.0),
                     tau_s=float(units.tau), t_start=float(t[0]), t_end=float(t[-1]), timeline=tl.name,
-                    timeline_scale=tl.scale, swarm_version=_version())
+                    timeline_scale=tl.scale, swarm_version=_version(),
+                    whole_groups=json.dumps([whole[g.name] for g in every if g.name in whole]))
         w.static("/run/info", rr.AnyValues(**info))
-        w.static("/run", markdown(_run_text(info, every, status, steady, units, field)))
+        w.static("/run", markdown(_run_text(info, every, status, steady, units, field, whole)))
         if scenario_text is not None:
             w.static("/scenario", scenario_document(scenario_text))
             w.static("/scenario/source", rr.AnyValues(text=scenario_text))
@@ -292,7 +299,24 @@ def _version() -> str:
     return __version__
 
 
-def _run_text(info, every, status, steady, units, field) -> str:
+def _whole_groups(every, status, steady, units) -> list[dict]:
+    """The groups as given (the population is the whole run): size, statuses, mean velocity."""
+    out = []
+    for g in every:
+        d = {"name": g.name, "swimmers": int(g.members.size), "statuses": status_counts(status[g.members])}
+        if steady is not None:
+            ok = status[g.members] == Status.OK
+            v = np.asarray(steady.velocity)[g.members][ok]
+            d["velocity_um_s"] = float(units.velocity_um_s(v.mean())) if v.size else None
+        out.append(d)
+    return out
+
+
+def _size(whole, g) -> int:
+    return int(whole[g.name]["swimmers"]) if g.name in whole else int(g.members.size)
+
+
+def _run_text(info, every, status, steady, units, field, whole) -> str:
     f = field.describe()
     params = ", ".join(f"{k} = {v:g}" for k, v in f.items()
                        if isinstance(v, (int, float)) and not isinstance(v, bool) and k != "period")
@@ -307,17 +331,24 @@ def _run_text(info, every, status, steady, units, field) -> str:
              + (f" ({logged_groups} of {len(every)} groups)" if logged_groups < len(every) else "")
              + f", {info['samples_logged']} of {plural(info['samples_total'], 'sample')}"
              + (f" (one in {info['stride']})" if info["stride"] > 1 else ""), "",
-             "| group | swimmers | logged | status |" + (" mean velocity (µm/s) |" if steady is not None else ""),
-             "|---|---|---|---|" + ("---|" if steady is not None else "")]
+             "Whole groups (every member of the run) beside the swimmers logged here:", "",
+             "| group | swimmers | status | mean velocity (µm/s, ok members) | logged | logged: status |"
+             + (" logged: mean velocity (µm/s) |" if steady is not None else ""),
+             "|---|---|---|---|---|---|" + ("---|" if steady is not None else "")]
     for g in every[:RUN_TABLE_ROWS]:
-        counts = ", ".join(f"{k}: {v}" for k, v in status_counts(status[g.members]).items())
-        row = f"| {figure_style.short(g.name)} | {g.members.size} | {g.logged.size} | {counts} |"
+        wg = whole.get(g.name, {})
+        whole_counts = ", ".join(f"{k}: {v}" for k, v in wg.get("statuses", {}).items())
+        wv = wg.get("velocity_um_s")
+        counts = ", ".join(f"{k}: {v}" for k, v in status_counts(status[g.logged]).items())
+        row = (f"| {figure_style.short(g.name)} | {_size(whole, g)} | {whole_counts} | "
+               f"{'-' if wv is None else f'{wv:.4g}'} | {g.logged.size} | {counts} |")
         if steady is not None:
-            v = units.velocity_um_s(steady.velocity[g.members])
-            row += f" {float(np.nanmean(v)):.4g} |"
+            ok = status[g.logged] == Status.OK
+            v = units.velocity_um_s(np.asarray(steady.velocity)[g.logged][ok])
+            row += f" {float(np.mean(v)):.4g} |" if np.size(v) else " - |"
         lines.append(row)
     if len(every) > RUN_TABLE_ROWS:
-        lines.append(f"| … {len(every) - RUN_TABLE_ROWS} more groups | | | |" + (" |" if steady is not None else ""))
+        lines.append(f"| … {len(every) - RUN_TABLE_ROWS} more groups | | | | | |" + (" |" if steady is not None else ""))
     lines += ["", "Lanes: each swimmer is drawn as three beads (radius 1) and two springs; lanes are 4 apart "
               "in y and every lane starts with its middle bead at the origin of its column (the offsets are "
               "`lane_x`, `lane_y` in `/swimmers/<group>`). "
