@@ -1,9 +1,8 @@
-"""What a new user meets on the command line and in the README: shipped scenarios by name from
-any directory, --no-progress on every command, plain wording, and a README API session that
-prints what it says."""
+"""What a new user meets on the command line: shipped scenarios by name from any directory,
+--no-progress on every command, plain wording (the README and the documentation's code blocks
+are checked by tests/test_docs.py)."""
 
 import contextlib
-import doctest
 import io
 import os
 import re
@@ -47,10 +46,21 @@ def test_shipped_scenarios_by_name_from_any_directory(tmp_path):
 
 
 @pytest.mark.parametrize("command", [["run"], ["design"], ["optimize"], ["analyze", "phase-diagram"],
-                                     ["analyze", "curvature"], ["analyze", "bifurcation"], ["bench"]])
+                                     ["analyze", "curvature"], ["analyze", "bifurcation"], ["bench"], ["list"],
+                                     ["inspect"], ["validate"], ["cluster", "job-script"]])
 def test_every_command_takes_no_progress(command):
     rc, out, _ = call(*command, "--help")
     assert rc == 0 and "--no-progress" in out
+
+
+def test_no_progress_on_the_quiet_commands(tmp_path):
+    """list, validate and inspect accept --no-progress too, and then write nothing on stderr."""
+    rc, out, err = call("list", "--no-progress")
+    assert rc == 0 and "paper-triangle-optimum" in out and err == ""
+    rc, out, err = call("validate", "paper-triangle-optimum", "--no-progress")
+    assert rc == 0 and err == ""
+    rc, _, err = call("inspect", str(tmp_path / "none.rrd"), "--no-progress")
+    assert rc == 2 and "unrecognized" not in err
 
 
 def test_analyze_words(tmp_path):
@@ -61,18 +71,6 @@ def test_analyze_words(tmp_path):
     assert err == ""  # --no-progress: nothing on stderr
     rc, out, _ = call("analyze", "--help")
     assert "Fig. 3b" in out and "Fig. 4" not in out  # the README's figure numbers
-
-
-def test_readme_api_session_prints_what_it_says():
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
-    block = re.search(r"```python\n(.*?)```", section, re.S).group(1)
-    assert block.lstrip().startswith(">>> ")
-    test = doctest.DocTestParser().get_doctest(block, {}, "README Python API", "README.md", 0)
-    assert len(test.examples) >= 10 and sum(bool(e.want) for e in test.examples) >= 6
-    runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
-    result = runner.run(test, out=lambda s: None)
-    assert result.failed == 0, f"{result.failed} of {result.attempted} README examples differ"
 
 
 def test_first_run_says_it_compiles(tmp_path, capfd):
@@ -115,3 +113,137 @@ def test_design_says_each_verification_round_and_which_criterion_was_met(tmp_pat
     rc, out, err = call("design", str(ROOT / "scenarios" / "design-paper-pair.toml"), "--out", str(tmp_path),
                         "--no-progress")
     assert rc == 0 and "verification round" not in err
+
+
+FLAGSHIP_TEXT = """[scenario]
+name = "x"
+[[swimmers]]
+name = "A"
+l1 = 13.2
+l2 = 17.0
+c1 = 8.1
+c2 = 9.8
+[field]
+kind = "triangle"
+hi = 1.02
+lo = 0.55
+dbdt = 0.59
+"""
+
+
+def test_a_misspelt_required_key_is_named(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(FLAGSHIP_TEXT.replace("c1 = 8.1", "cc1 = 8.1"))
+    rc, _, err = call("validate", str(f))
+    assert rc == 2 and "swimmers[0].c1: missing (required); is 'cc1' meant to be 'c1'?" in err
+    f.write_text(FLAGSHIP_TEXT.replace("c2 = 9.8", "c2 = 9.8\nsprad = { l = 0.01 }"))
+    rc, _, err = call("validate", str(f))
+    assert rc == 2 and "did you mean 'spread'?" in err
+    assert "spread" in err.split("known keys here: ")[1].split(", ")
+
+
+def test_a_mistyped_scenario_name_gets_the_nearest_shipped_ones():
+    rc, _, err = call("run", "paper-triangle-optimun")
+    assert rc == 2 and "did you mean 'paper-triangle-optimum'" in err and err.count("\n") == 1
+    rc, _, err = call("run", "no-such-thing-at-all.toml")
+    assert rc == 2 and "no such scenario file" in err and "did you mean" not in err
+
+
+def test_a_run_that_writes_nothing_says_so(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(FLAGSHIP_TEXT)
+    rc, out, err = call("run", str(f), "--no-progress")
+    assert rc == 0 and "0.48274" in out
+    assert "warning: nothing will be written" in err and "--out DIR" in err
+    rc, _, err = call("run", str(f), "--no-progress", "--out", str(tmp_path / "o"))
+    assert rc == 0 and "nothing will be written" not in err and (tmp_path / "o" / "x.rrd").is_file()
+
+
+def test_validate_gives_the_period_to_its_digits_with_units():
+    rc, out, _ = call("validate", "paper-triangle-optimum")
+    assert rc == 0 and "period 1.5932 tau (0.03504 s, 28.54 Hz)" in out and "1.5932203389830508" not in out
+
+
+def test_floquet_multipliers_to_their_digits(tmp_path):
+    from swarm.workflows.run import rounded_multiplier
+
+    assert rounded_multiplier(3.684107366013726e-309) == 0.0 and rounded_multiplier(-2e-13) == 0.0
+    assert rounded_multiplier(0.0123456789) == 0.01235
+    f = tmp_path / "s.toml"
+    f.write_text(FLAGSHIP_TEXT + '[output]\ntable = "t.csv"\n')
+    rc, _, err = call("run", str(f), "--no-progress", "--out", str(tmp_path))
+    assert rc == 0, err
+    import csv
+    row = next(csv.DictReader((tmp_path / "t.csv").open()))
+    m = row["multiplier"]
+    assert len(m.lstrip("-0.").replace(".", "").split("e")[0]) <= 4 and "e-3" not in m, m
+
+
+def test_safety_error_gives_intervals_within_one_period():
+    from swarm.fields import Triangle
+
+    for phi0 in (0.0, 0.3, 0.75):
+        v = Triangle(hi=1.0, lo=0.55, dbdt=0.7, phi0=phi0).violations()
+        assert v == ["t in [0, 1.28571) (the whole period): |dh/dt| = 0.7 > 0.59"], v
+    v = Triangle(hi=1.3, lo=0.2, dbdt=0.7, phi0=0.3).violations()
+    assert v and all("-" not in w.split(":")[0] for w in v)
+
+
+def test_zero_target_reported_in_absolute_terms():
+    from swarm.addressing.report import _achieved
+
+    assert _achieved(0.09433, 0.0, 0.019) == "0.09433 (+0.094 off)"
+    assert _achieved(10.38, 10.0, 0.038) == "10.38 (+3.8%)"
+
+
+def test_figure_title_velocity_is_the_summarys_displacement_over_duration():
+    import numpy as np
+
+    import swarm
+    from swarm.outputs.run_figure import _group_title
+    from swarm.scenario import load
+
+    sc = load("paper-independent-control")
+    fld = sc.field
+    traj = swarm.simulate(sc.population, fld, 0.0, fld.period / 4, samples=101)
+    idx = np.arange(sc.groups[0].start, sc.groups[0].stop)
+    title = _group_title("A", idx, idx, sc.population, traj.x, traj.t, traj.units)
+    v = float(np.mean(traj.displacement[idx]) / (traj.t[-1] - traj.t[0]))
+    assert f"= {v:.4g} a/τ" in title and "displacement / " in title
+
+
+def test_phase_diagram_set_applies_to_the_built_in_scenario(tmp_path):
+    rc, out, err = call("analyze", "phase-diagram", "--set", "analysis.resolution=3", "--no-progress", "--json",
+                        "--out", str(tmp_path), "--png", "-", "--rrd", "-")
+    assert rc == 0, err
+    import json
+    assert json.loads(out)["grid"]["swimmers"] == 9
+    rc, _, err = call("analyze", "phase-diagram", "--set", "bogus.key=1", "--out", str(tmp_path))
+    assert rc == 2 and "bogus: unknown key" in err
+    rc, _, err = call("analyze", "curvature", "--set", "analysis.points=5", "--out", str(tmp_path))
+    assert rc == 2 and "no built-in scenario" in err
+
+
+def test_recording_of_a_large_swarm_shows_whole_groups(tmp_path):
+    """swarm-1000 logs 20 of its 1000 swimmers: the Run tab, the lane labels and swarm inspect give
+    each group's 500 members, their statuses and mean velocity (the summary's) beside the logged ones."""
+    import json
+
+    from swarm.outputs.recording import read_recording
+
+    rc, out, err = call("run", "swarm-1000", "--no-progress", "--json", "--out", str(tmp_path),
+                        "--set", "output.record_swimmers=20")
+    assert rc == 0, err
+    run = json.loads(out)
+    v_a = [s["velocity"] for s in run["swimmers"] if s["group"] == "A" and s["status"] == "ok"]
+    from swarm.units import DEFAULT_UNITS
+    mean_a = float(DEFAULT_UNITS.velocity_um_s(sum(v_a) / len(v_a)))
+    rec = read_recording(tmp_path / "swarm-1000.rrd")
+    text = rec.static["/run"]["TextDocument:text"][0]
+    assert f"| A | 500 | ok: 500 | {mean_a:.4g} | 10 | ok: 10 |" in text, text
+    labels = [str(v) for k, d in rec.static.items() if k.endswith("/label") for v in d.get("Points3D:labels", [])]
+    assert "A (10 of 500 logged)" in labels, labels
+    rc, out, _ = call("inspect", str(tmp_path / "swarm-1000.rrd"), "--json")
+    groups = {g["name"]: g for g in json.loads(out)["groups"]}
+    assert groups["A"]["logged"] == 10 and groups["A"]["swimmers"] == 500
+    assert groups["A"]["group_velocity_um_s"] == pytest.approx(mean_a, rel=1e-9)

@@ -69,10 +69,9 @@ def parse_group(data, gi: int, names: set, uncertainty: Uncertainty | None = Non
         unc = adjust(unc)
     forms = {}
     for k in DESIGN_KEYS:
-        if t.has(k):
-            forms[k] = _form(t.raw(k), f"{path}.{k}")
-        elif k in REQUIRED_PARAMS:
-            raise ScenarioError(f"{path}.{k}: missing (required)")
+        v = t.value(k, required=k in REQUIRED_PARAMS)
+        if v is not None:
+            forms[k] = _form(v, f"{path}.{k}")
     t.done(("name", "count", "seed", "lmin", *DESIGN_KEYS, "spread", "uncertainty"))
     grids = {k: v for k, (f, v) in forms.items() if f == "grid"}
     lists = {k: v for k, (f, v) in forms.items() if f == "list"}

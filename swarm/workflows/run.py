@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+import warnings
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -75,7 +76,7 @@ class RunResult:
                 s["cycles"] = int(cyc[i])
                 if self.steady is not None:
                     m = float(self.steady.multiplier[i])
-                    s["multiplier"] = m if math.isfinite(m) else None
+                    s["multiplier"] = rounded_multiplier(m) if math.isfinite(m) else None
                 s["final_position"] = [float(v) for v in pos[i]]
                 yield s
 
@@ -133,6 +134,19 @@ class RunResult:
         return rows
 
 
+def whole_groups(result: RunResult) -> list[dict]:
+    """The run's groups for a recording of some of their members: size, statuses and (steady)
+    the mean velocity over the ok members, as the summary gives them."""
+    out = []
+    for row in result.group_summary():
+        g = {"name": row["group"], "swimmers": int(row["count"]), "statuses": row["statuses"]}
+        if "velocity_um_s" in row:
+            v = row["velocity_um_s"]["mean"]
+            g["velocity_um_s"] = v if math.isfinite(v) else None
+        out.append(g)
+    return out
+
+
 def _stats(a) -> dict:
     a = np.asarray(a, float)
     if a.size == 0:
@@ -183,6 +197,9 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     settings = sc.settings.with_(device=device)
     common = dict(settings=settings, progress=progress, allow_unsafe=sc.allow_unsafe)
     paths = output_paths(sc, out_dir) if write else {}
+    if write and not paths:
+        warnings.warn("nothing will be written: the scenario has no [output] paths; give --out DIR (a "
+                      "recording and a table there) or add an [output] section (recording, table, figure, json)")
     Outputs(paths)  # every path checked before the work starts
     want_traj = bool({"recording", "figure"} & set(paths))
     limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
@@ -206,6 +223,17 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     if write:
         result.write(out_dir)
     return result
+
+
+MULTIPLIER_DIGITS = 4  # the multiplier agrees with the period map's central differences to 1e-4
+TINY_MULTIPLIER = 1e-12  # below this a multiplier says only "the orbit attracts at once"
+
+
+def rounded_multiplier(m: float) -> float:
+    """A Floquet multiplier to the digits it has; a tiny one (below 1e-12: the orbit attracts
+    at once, and the digits are integration noise) is 0.0."""
+    return 0.0 if abs(m) < TINY_MULTIPLIER else float(f"{m:.{MULTIPLIER_DIGITS}g}")
+
 
 
 def table_rows(result: RunResult):
@@ -293,7 +321,8 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
                             scenario_name=title_name or sc.name, mode=result.mode, steady=steady,
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
                             population_index=idx, population_size=sc.population.size,
-                            extra_log=extra_log, extra_views=extra_views, command=command)
+                            extra_log=extra_log, extra_views=extra_views, command=command,
+                            whole_groups=whole_groups(result))
             written["recording"] = paths["recording"]
         if "figure" in paths:
             from ..outputs.run_figure import write_figure
