@@ -179,7 +179,7 @@ def _rank(path: str) -> int:
 
 def shipped() -> str:
     """The shipped scenarios, as `swarm list` gives them."""
-    from swarm.workflows.scenarios import shipped_scenarios
+    from swarm.workflows.catalog import shipped_scenarios
 
     rows = [f"| `{name}` | {_cell(text)} |" for name, text in shipped_scenarios()]
     return "| scenario | description |\n|---|---|\n" + "\n".join(rows) + "\n"

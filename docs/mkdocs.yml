@@ -59,6 +59,7 @@ nav:
       - Bad input, interrupts and outputs: reference/inputs-and-outputs.md
       - Recordings: reference/recordings.md
       - Physical units: reference/units.md
+      - Dependency versions: reference/versions.md
       - Python API: reference/api.md
   - Explanation:
       - "SPEC: the model": explanation/model.md
