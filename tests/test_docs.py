@@ -123,11 +123,16 @@ def test_python_blocks_run(page, info, code, tmp_path):
             result = runner.run(test, out=lambda s: None)
             assert result.failed == 0, f"{page}: {result.failed} of {result.attempted} examples differ"
         else:
+            from swarm.fields import registry
+
             sys.path.insert(0, str(ROOT))
+            known = set(registry.kinds())
             try:
                 exec(compile(code, str(page), "exec"), {"__name__": "__docs__"})
             finally:
                 sys.path.remove(str(ROOT))
+                for kind in set(registry.kinds()) - known:  # a page's example kind stays in its page
+                    registry.unregister(kind)
     finally:
         os.chdir(old)
 

@@ -1,7 +1,7 @@
 """The field registry: a waveform kind declared once (swarm.fields.registry) is what the
 scenario [field], the design library and the optimization space read. A kind of this test's
-own, the worked example of docs/extending.md, is registered through the registry alone and
-used by `swarm validate`, `swarm run`, `swarm design` and `swarm optimize`; docs/fields.md
+own, the worked example of docs/pages/how-to/extending.md, is registered through the registry alone and
+used by `swarm validate`, `swarm run`, `swarm design` and `swarm optimize`; docs/pages/reference/fields.md
 documents every registered kind and parameter."""
 
 import json
@@ -27,8 +27,8 @@ SKEW_FIELD = '[field]\nkind = "skew"\nhi = 0.9\nlo = 0.4\ndbdt = 0.59\nrise = 0.
 
 
 def example_block() -> str:
-    """The Python block of docs/extending.md that defines the example kind."""
-    blocks = re.findall(r"```python\n(.*?)```", (DOCS / "extending.md").read_text(), re.S)
+    """The Python block of docs/pages/how-to/extending.md that defines the example kind."""
+    blocks = re.findall(r"```python\n(.*?)```", (DOCS / "pages" / "how-to" / "extending.md").read_text(), re.S)
     return next(b for b in blocks if "class Skew(Field)" in b)
 
 
@@ -37,7 +37,7 @@ def skew():
     """The docs' example kind, registered for one test and removed afterwards."""
     ns = {"__name__": "extending_example"}
     try:
-        exec(compile(example_block(), "docs/extending.md", "exec"), ns)
+        exec(compile(example_block(), "docs/pages/how-to/extending.md", "exec"), ns)
         yield ns["Skew"]
     finally:
         registry.unregister("skew")
@@ -181,10 +181,10 @@ def test_one_rule_for_dbdt_or_omega_everywhere(where, make, message):
 
 
 def test_fields_page_documents_every_kind_and_parameter():
-    page = (DOCS / "fields.md").read_text()
+    page = (DOCS / "pages" / "reference" / "fields.md").read_text()
     for kind in registry.kinds():
         cls = registry.get(kind)
-        assert registry.reference(cls) in page, f"docs/fields.md: the section of {kind!r} is missing or out of date " \
+        assert registry.reference(cls) in page, f"docs/pages/reference/fields.md: the section of {kind!r} is missing or out of date " \
                                                 f"(write it with swarm.fields.registry.reference)"
         for p in cls.PARAMS:
             assert f"| `{p.name}` |" in page

@@ -150,7 +150,7 @@ def test_a_scenario_without_device_leaves_it_to_the_environment():
 def test_the_solver_page_states_the_settings_defaults():
     from pathlib import Path
 
-    page = (Path(__file__).resolve().parents[1] / "docs" / "solver.md").read_text()
+    page = (Path(__file__).resolve().parents[1] / "docs" / "pages" / "reference" / "solver.md").read_text()
     d = Settings()
     for key, value in (("tol", f"{d.controller.atol:g}"), ("rtol", repr(d.controller.rtol)),
                        ("order", str(d.hydro_order)), ("method", f'"{d.method.name}"'),

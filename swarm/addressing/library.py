@@ -4,7 +4,7 @@ parameters, each a periodic field of swarm.fields, kept inside the safety limits
     lib = library([triangle(1.02, 0.55, 0.59), triangle(0.9, 0.45, 0.59)])
     lib = grid("triangle", hi=[0.8, 0.9, 1.02], lo=np.linspace(0.35, 0.55, 3), dbdt=0.59)
 
-Every field kind registered for the library (swarm.fields.registry, docs/fields.md) can be
+Every field kind registered for the library (swarm.fields.registry, docs/pages/reference/fields.md) can be
 an entry, with the kind's library parameters. Schedulable kinds (triangles: hi, lo, dbdt,
 clip) can be joined into a turning-point schedule (SPEC section 2) and so take part in
 schedule design; the others (cosines: hmin, hmax, dbdt or omega) appear in the
@@ -60,7 +60,7 @@ def cosine(hmin: float, hmax: float, dbdt: float | None = None, omega: float | N
 
 
 def make(kind: str, **params) -> Waveform:
-    """A waveform from its kind and its library parameters (docs/fields.md)."""
+    """A waveform from its kind and its library parameters (docs/pages/reference/fields.md)."""
     cls = registry.get(kind, LIBRARY)
     f = registry.build(cls, params, LIBRARY)
     return Waveform(kind, f.library_params(), f)

@@ -8,7 +8,7 @@
 Every field is encoded once as a PieceTable (swarm.fields.table) that the host and the
 Warp kernels evaluate alike; it knows the field's period, its kinks and its safety.
 Every kind is registered in swarm.fields.registry with its parameters and uses; scenario
-files, design libraries and optimization spaces read them from there (docs/fields.md).
+files, design libraries and optimization spaces read them from there (docs/pages/reference/fields.md).
 """
 
 from . import registry

@@ -11,7 +11,7 @@ optimization space ([optimize] field_class) all read it, so a new kind is one cl
         USES = (SCENARIO, LIBRARY, SPACE)
         ...
 
-(docs/extending.md has the complete example.) The parameters are small declarative objects
+(docs/pages/how-to/extending.md has the complete example.) The parameters are small declarative objects
 in the style of diffrax's solvers: a name, whether it is required or its default, its
 type, its bounds in an optimization space, and the uses it takes part in.
 
@@ -52,7 +52,7 @@ class Param:
     upper, lower excluded), the domain of the parameter in an optimization space; uses: the
     uses it takes part in (a kind's own uses by default); search_default: the value an
     optimization space gives it when neither varied nor fixed; items: for an array of tables,
-    the keys of every item; doc: one line for docs/fields.md."""
+    the keys of every item; doc: one line for docs/pages/reference/fields.md."""
 
     name: str
     default: object = REQUIRED
@@ -169,7 +169,7 @@ USE_NAMES = {SCENARIO: "scenario [field]", LIBRARY: "design library", SPACE: "op
 
 
 def reference(cls) -> str:
-    """The Markdown section of docs/fields.md for field class `cls`, made from its
+    """The Markdown section of docs/pages/reference/fields.md for field class `cls`, made from its
     declaration (a test checks that the page holds it for every registered kind)."""
 
     def default(p: Param) -> str:

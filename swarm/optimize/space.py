@@ -9,7 +9,7 @@ varied parameters, one block per pair (K = 1 for the velocity objective).
 Constraint handling, in this order:
 
 1. Box (the `vary` bounds, which must lie inside the paper's domain: `DOMAIN` for the swimmer
-   parameters, the field kind's declared bounds for its parameters, docs/fields.md): a candidate
+   parameters, the field kind's declared bounds for its parameters, docs/pages/reference/fields.md): a candidate
    outside the unit cube is clipped onto it (repair) and evaluated there; its fitness
    loses `penalty * d^2`, d the Euclidean distance it was moved (in unit-cube coordinates),
    so the search distribution is pulled back inside instead of piling up on the faces.

@@ -3,7 +3,7 @@ loader (swarm.scenario) with the raw table and returns an OptimizeSpec; every er
 ScenarioError naming the key path (e.g. `optimize.vary.l1`).
 
     [optimize]
-    field_class = "triangle"            # or "cosine": a field kind for optimization spaces (docs/fields.md)
+    field_class = "triangle"            # or "cosine": a field kind for optimization spaces (docs/pages/reference/fields.md)
     vary = { l1 = [5, 50], l2 = [5, 50], c1 = [1, 20], c2 = [1, 20], hi = [0.5, 1.5], lo = [0.0, 1.0] }
     fixed = { dbdt = 0.59 }
     start = { l1 = 13.0, l2 = 19.8, c1 = 6.5, c2 = 7.6, hi = 1.2, lo = 0.5 }

@@ -125,11 +125,16 @@ class Table:
     def has(self, k: str) -> bool:
         return k in self.data
 
-    def _read(self, k, kind, default=None, required=False, choices=None):
-        self.seen.add(k)
+    def note(self, k, kind, default=None, required=False, choices=None):
+        """Record that key k is known here (for the generated scenario reference) without
+        reading it; `take`, `value` and `raw` note the keys they read."""
         if _RECORDS is not None:
             _RECORDS.append({"path": self.key(k), "kind": kind, "default": default, "required": required,
                              "choices": choices})
+
+    def _read(self, k, kind, default=None, required=False, choices=None):
+        self.seen.add(k)
+        self.note(k, kind, default, required, choices)
 
     def missing(self, k: str) -> ScenarioError:
         """The error for a required key that is not there; a key written nearby that nobody

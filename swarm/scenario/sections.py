@@ -77,7 +77,9 @@ def read_params(t: Table, cls, use: str, read=take_param) -> dict:
         if t.has(p.name):
             values[p.name] = read(t, p)
         elif p.required:
-            raise ScenarioError(f"{t.key(p.name)}: missing (required)")
+            raise t.missing(p.name)
+        else:
+            t.note(p.name, p.type, p.default, p.required)
     return values
 
 
