@@ -247,3 +247,23 @@ def test_recording_of_a_large_swarm_shows_whole_groups(tmp_path):
     groups = {g["name"]: g for g in json.loads(out)["groups"]}
     assert groups["A"]["logged"] == 10 and groups["A"]["swimmers"] == 500
     assert groups["A"]["group_velocity_um_s"] == pytest.approx(mean_a, rel=1e-9)
+
+
+def test_recording_views_read_without_guessing(tmp_path):
+    """Group means in distinct (not white) colours, numbers on the configuration-space axes,
+    and the optimizer's parameters on separate plots by kind."""
+    import swarm
+    from swarm.outputs.recording import read_recording, write_recording
+    from swarm.outputs.recording.optimize import _param_kind
+
+    pop = swarm.Population(l1=[13.2, 13.2, 13.0, 13.0], l2=17.0, c1=[8.1, 8.1, 6.0, 6.0], c2=[9.8, 9.8, 6.9, 6.9])
+    field = swarm.fields.Triangle(hi=1.02, lo=0.55, dbdt=0.59, phi0=0.3)
+    traj = swarm.simulate(pop, field, 0.0, field.period, samples=101)
+    write_recording(tmp_path / "x.rrd", traj, pop, field, groups=[("A", slice(0, 2)), ("B", slice(2, None))])
+    rec = read_recording(tmp_path / "x.rrd")
+    means = [tuple(rec.static[f"/plots/displacement/{g}/mean"]["SeriesLines:colors"]) for g in ("A", "B")]
+    assert means[0] != means[1] and all(m != ((235 << 24) | (235 << 16) | (235 << 8) | 255,) for m in means)
+    ticks = rec.static["/config/ticks"]["Points3D:labels"]
+    assert len(ticks) >= 4 and all(float(v) == float(v) for v in ticks)
+    assert [_param_kind(n) for n in ("l1", "l2[1]", "c1", "c2[0]", "hi", "lo", "dbdt", "hmax")] == \
+        ["l", "l", "c", "c", "", "", "", ""]

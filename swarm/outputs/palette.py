@@ -42,6 +42,12 @@ def group_color(index: int, name: str | None = None) -> RGB:
     return rc if rc is not None else GROUPS[index % len(GROUPS)]
 
 
+def mean_color(rgb: RGB) -> RGB:
+    """The colour of a group's mean line: a light tint of the group's colour, so that the
+    means of two groups differ and stand out above their members on the dark plots."""
+    return tuple(int(round(c + 0.6 * (255 - c))) for c in rgb)
+
+
 def hex_color(rgb: RGB) -> str:
     return "#{:02x}{:02x}{:02x}".format(*rgb)
 

@@ -43,14 +43,27 @@ def _colors(score: np.ndarray) -> np.ndarray:
     return c
 
 
-def _blueprint():
+PARAM_KINDS = (("l", "Best lengths l (a)"), ("c", "Best stiffness parameters c"), ("", "Best field parameters"))
+
+
+def _param_kind(label: str) -> str:
+    """'l' for l1, l2 (and lmax), 'c' for c1, c2, '' for the field's: each kind gets its own
+    plot, so that lengths of 14 to 21 and fields of 0.4 to 1.2 do not share one axis."""
+    base = label.split("[")[0]
+    return base[0] if base[:1] in ("l", "c") and base[1:2].isdigit() or base.startswith("lmax") else ""
+
+
+def _blueprint(labels):
+    plots = [rrb.TimeSeriesView(origin="/params", name=name, axis_x=whole_run(),
+                                contents=[f"/params/{lab}" for lab in labels if _param_kind(lab) == kind])
+             for kind, name in PARAM_KINDS if any(_param_kind(lab) == kind for lab in labels)]
     return rrb.Blueprint(rrb.Horizontal(
         rrb.Vertical(rrb.TimeSeriesView(origin="/fitness", name="Fitness", axis_x=whole_run()),
                      rrb.TimeSeriesView(origin="/search", name="Search", axis_x=whole_run())),
         rrb.Spatial3DView(origin="/population", name="Population (unit cube)",
                           eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=(2.3, 1.9, 1.7),
                                                          look_target=(0.5, 0.5, 0.5), eye_up=(0.0, 0.0, 1.0))),
-        rrb.Vertical(rrb.TimeSeriesView(origin="/params", name="Best parameters", axis_x=whole_run()),
+        rrb.Vertical(*plots,
                      rrb.Tabs(rrb.TextDocumentView(origin="/optimize", name="Summary"),
                               rrb.TextDocumentView(origin="/scenario", name="Scenario")))),
         time_panel("generation"),
@@ -70,7 +83,7 @@ def write_recording(path, result, app_id: str = "swarm-optimize"):
     col = {h: table[:, i] for i, h in enumerate(header)}
     axes = _axes(space)
     labels = space.labels()
-    with open_stream(path, title("optimize", result.scenario.name), _blueprint(), app_id=app_id) as rec:
+    with open_stream(path, title("optimize", result.scenario.name), _blueprint(labels), app_id=app_id) as rec:
         for name, entity in (("best", "/fitness/best"), ("generation_best", "/fitness/generation_best"),
                              ("mean", "/fitness/mean"), ("sigma", "/search/sigma"),
                              ("feasible", "/search/feasible")):
@@ -83,6 +96,11 @@ def write_recording(path, result, app_id: str = "swarm-optimize"):
                 f"{x} = {n}" for x, n in zip("xyz", names))), static=True)
         rec.log("/population/box", rr.Boxes3D(centers=[[0.5, 0.5, 0.5]], half_sizes=[[0.5, 0.5, 0.5]],
                                               colors=[[200, 200, 200, 255]]), static=True)
+        ends = [[1.12, 0, 0], [0, 1.12, 0], [0, 0, 1.12]]
+        rec.log("/population/axis_names", rr.Points3D(
+            [e for e, a in zip(ends, axes) if a >= 0], radii=0.001, colors=[[235, 235, 235, 255]], show_labels=True,
+            labels=[f"{x}: {labels[a]} {_bound(space, a, 0)} → {_bound(space, a, 1)}"
+                    for x, a in zip("xyz", axes) if a >= 0]), static=True)
         for r in records:
             rec.set_time("generation", sequence=int(r.generation))
             pts = np.stack([r.u[:, a] if a >= 0 else np.zeros(r.u.shape[0]) for a in axes], axis=1)
@@ -95,6 +113,12 @@ def write_recording(path, result, app_id: str = "swarm-optimize"):
         if result.scenario.text:
             rec.log("/scenario", scenario_document(result.scenario.text), static=True)
     return path
+
+
+def _bound(space, a: int, end: int) -> str:
+    """The physical value at 0 (end 0) or 1 (end 1) of search coordinate a."""
+    j = a % space.d
+    return f"{(space.lower if end == 0 else space.upper)[j]:g}"
 
 
 def _summary(result, info: dict) -> str:

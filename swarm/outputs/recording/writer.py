@@ -138,7 +138,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     tl = Timelines(t, units)
     name = recording_title(command, scenario_name)
     config_bounds = _config_bounds(x)
-    bp = blueprint.build(_world_bounds(lanes), config_bounds, order.size, scenario_text is not None,
+    bp = blueprint.build(_world_bounds(lanes), _with_ticks(config_bounds), order.size, scenario_text is not None,
                          _field_range(field, t), extra_views, side_views, timeline=tl.name)
     with open_stream(path, name, bp, app_id=app_id, recording_id=recording_id) as rec:
         times = tl.columns(t)
@@ -212,8 +212,8 @@ def _log_group(w, g, color, x, lane_x, lane_y, times, ok, labels):
     w.columns(f"/plots/displacement/{g.key}", times, rr.Scalars.columns(scalars=d.ravel()).partition(
         np.full(ts, n)))
     if n > 1:
-        w.static(f"/plots/displacement/{g.key}/mean", rr.SeriesLines(names=f"{label} mean", colors=[(235, 235, 235)],
-                                                                      widths=2.5))
+        w.static(f"/plots/displacement/{g.key}/mean", rr.SeriesLines(names=f"{label} mean",
+                                                                      colors=[palette.mean_color(color)], widths=2.5))
         w.columns(f"/plots/displacement/{g.key}/mean", times, rr.Scalars.columns(scalars=d.mean(axis=1)))
     # configuration space: the whole loop (static) and the moving state
     c = np.zeros((ts, n, 3), dtype=np.float32)
@@ -276,6 +276,29 @@ def _log_axes(w, bounds):
     w.static("/config/axes", rr.Arrows3D(origins=[o, o], vectors=[[xmax - xmin, 0, 0], [0, ymax - ymin, 0]],
                                         labels=["x12", "x23"], colors=[palette.AXES], radii=0.03,
                                         show_labels=True))
+    # numbers along both axes (units of a), at round values inside the bounds
+    span = max(xmax - xmin, ymax - ymin)
+    xt, yt = _round_ticks(xmin, xmax), _round_ticks(ymin, ymax)
+    pts = [[v, ymin - 0.04 * span, 0.0] for v in xt] + [[xmin - 0.07 * span, v, 0.0] for v in yt]
+    w.static("/config/ticks", rr.Points3D(pts, radii=0.01, labels=[f"{v:g}" for v in [*xt, *yt]],
+                                          colors=[palette.AXES], show_labels=True))
+
+
+def _with_ticks(bounds):
+    """The configuration-space bounds the view shows: room on the left and below for the numbers."""
+    xmin, xmax, ymin, ymax = bounds
+    span = max(xmax - xmin, ymax - ymin)
+    return (xmin - 0.1 * span, xmax, ymin - 0.1 * span, ymax)
+
+
+def _round_ticks(lo: float, hi: float, most: int = 6) -> list[float]:
+    """Round tick values (1, 2 or 5 times a power of ten apart) inside [lo, hi], at most `most`."""
+    span = max(hi - lo, 1e-12)
+    for step in (m * 10.0 ** e for e in range(int(np.floor(np.log10(span / most))), 20) for m in (1, 2, 5)):
+        ticks = np.arange(np.ceil(lo / step), np.floor(hi / step) + 1) * step
+        if ticks.size <= most:
+            return [float(np.round(v, 12)) for v in ticks]
+    return [lo, hi]
 
 
 def _config_bounds(x):
