@@ -294,8 +294,9 @@ def test_text_labels_are_dark_on_the_light_views(written):
     label = rec.static["/world/field_label"]
     assert label["Points3D:labels"] == ["field h"] and max(rgb(label["Points3D:colors"][0])) < 60
     assert "Arrows3D:labels" not in rec.static["/world/field"]
-    axes = rec.static["/config/axes"]
-    assert axes["Arrows3D:labels"] == ["x12", "x23"] and max(rgb(axes["Arrows3D:colors"][0])) < 60
+    axes, names = rec.static["/config/axes"], rec.static["/config/names"]
+    assert names["Points3D:labels"] == ["x12 (a)", "x23 (a)"] and max(rgb(axes["Arrows3D:colors"][0])) < 60
+    assert max(rgb(names["Points3D:colors"][0])) < 60
     names = [v for k, v in rec.static.items() if k.startswith("/world/") and k.endswith("/label")]
     assert [v["Points3D:labels"][0].split(" (")[0] for v in names] == ["A", "B"]
     assert all(max(rgb(v["Points3D:colors"][0])) < 60 for v in names)  # the group's colour is its beads'

@@ -274,21 +274,24 @@ def _log_axes(w, bounds):
     xmin, xmax, ymin, ymax = bounds
     o = [xmin, ymin, 0.0]
     w.static("/config/axes", rr.Arrows3D(origins=[o, o], vectors=[[xmax - xmin, 0, 0], [0, ymax - ymin, 0]],
-                                        labels=["x12", "x23"], colors=[palette.AXES], radii=0.03,
-                                        show_labels=True))
+                                        colors=[palette.AXES], radii=0.03))
     # numbers along both axes (units of a), at round values inside the bounds
     span = max(xmax - xmin, ymax - ymin)
     xt, yt = _round_ticks(xmin, xmax), _round_ticks(ymin, ymax)
     pts = [[v, ymin - 0.04 * span, 0.0] for v in xt] + [[xmin - 0.07 * span, v, 0.0] for v in yt]
     w.static("/config/ticks", rr.Points3D(pts, radii=0.01, labels=[f"{v:g}" for v in [*xt, *yt]],
                                           colors=[palette.AXES], show_labels=True))
+    # the axis names beyond the numbers: below the x12 axis, above the end of the x23 axis
+    w.static("/config/names", rr.Points3D([[(xmin + xmax) / 2, ymin - 0.1 * span, 0.0], [xmin, ymax + 0.04 * span, 0.0]],
+                                          radii=0.01, labels=["x12 (a)", "x23 (a)"], colors=[palette.AXES],
+                                          show_labels=True))
 
 
 def _with_ticks(bounds):
     """The configuration-space bounds the view shows: room on the left and below for the numbers."""
     xmin, xmax, ymin, ymax = bounds
     span = max(xmax - xmin, ymax - ymin)
-    return (xmin - 0.1 * span, xmax, ymin - 0.1 * span, ymax)
+    return (xmin - 0.1 * span, xmax, ymin - 0.14 * span, ymax + 0.06 * span)
 
 
 def _round_ticks(lo: float, hi: float, most: int = 6) -> list[float]:
@@ -355,23 +358,23 @@ def _run_text(info, every, status, steady, units, field, whole) -> str:
              + f", {info['samples_logged']} of {plural(info['samples_total'], 'sample')}"
              + (f" (one in {info['stride']})" if info["stride"] > 1 else ""), "",
              "Whole groups (every member of the run) beside the swimmers logged here:", "",
-             "| group | swimmers | status | mean velocity (µm/s, ok members) | logged | logged: status |"
-             + (" logged: mean velocity (µm/s) |" if steady is not None else ""),
-             "|---|---|---|---|---|---|" + ("---|" if steady is not None else "")]
+             "| group | swimmers | status |" + (" mean velocity (µm/s, ok members) |" if steady is not None else "")
+             + " logged | logged: status |" + (" logged: mean velocity (µm/s) |" if steady is not None else ""),
+             "|---|---|---|---|---|" + ("---|---|" if steady is not None else "")]
     for g in every[:RUN_TABLE_ROWS]:
         wg = whole.get(g.name, {})
         whole_counts = ", ".join(f"{k}: {v}" for k, v in wg.get("statuses", {}).items())
         wv = wg.get("velocity_um_s")
         counts = ", ".join(f"{k}: {v}" for k, v in status_counts(status[g.logged]).items())
-        row = (f"| {figure_style.short(g.name)} | {_size(whole, g)} | {whole_counts} | "
-               f"{'-' if wv is None else f'{wv:.4g}'} | {g.logged.size} | {counts} |")
+        mean = (f" {'-' if wv is None else f'{wv:.4g}'} |" if steady is not None else "")
+        row = f"| {figure_style.short(g.name)} | {_size(whole, g)} | {whole_counts} |{mean} {g.logged.size} | {counts} |"
         if steady is not None:
             ok = status[g.logged] == Status.OK
             v = units.velocity_um_s(np.asarray(steady.velocity)[g.logged][ok])
             row += f" {float(np.mean(v)):.4g} |" if np.size(v) else " - |"
         lines.append(row)
     if len(every) > RUN_TABLE_ROWS:
-        lines.append(f"| … {len(every) - RUN_TABLE_ROWS} more groups | | | | | |" + (" |" if steady is not None else ""))
+        lines.append(f"| … {len(every) - RUN_TABLE_ROWS} more groups | | | | |" + (" | |" if steady is not None else ""))
     lines += ["", "Lanes: each swimmer is drawn as three beads (radius 1) and two springs; lanes are 4 apart "
               "in y and every lane starts with its middle bead at the origin of its column (the offsets are "
               "`lane_x`, `lane_y` in `/swimmers/<group>`). "
