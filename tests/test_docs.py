@@ -219,3 +219,15 @@ def test_site_builds_strict(tmp_path):
     assert (tmp_path / "site" / "reference" / "commands" / "index.html").is_file()
     html = (tmp_path / "site" / "reference" / "scenario" / "index.html").read_text()
     assert "swimmers[].c1" in html
+
+
+def test_the_layout_names_every_package_and_module():
+    """The layout on the about page lists every folder of swarm/ and every module of swarm/engine."""
+    text = (DOCS / "pages" / "about.md").read_text()
+    layout = text.split("## Layout and development", 1)[1].split("```", 2)[1]
+    for d in sorted(p.name for p in (ROOT / "swarm").iterdir() if p.is_dir() and (p / "__init__.py").exists()):
+        if d not in ("kernels", "scenarios"):  # the two installed copies, listed at the top level
+            assert re.search(rf"^\s+{d}/", layout, re.M), f"swarm/{d}/ is missing from the layout"
+    for m in sorted((ROOT / "swarm" / "engine").glob("*.py")):
+        if m.stem != "__init__":
+            assert m.name in layout, f"swarm/engine/{m.name} is missing from the layout"
