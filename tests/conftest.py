@@ -1,8 +1,15 @@
 """Shared fixtures: the paper's designs and fields (SPEC section 9) and the reference CSVs.
 
-The published reference trajectories ship in tests/data/, so a fresh clone checks them."""
+The published reference trajectories ship in tests/data/, so a fresh clone checks them.
+A test run leaves nothing in the checkout: hypothesis keeps its files in the temporary folder,
+and a session that adds a file or folder to the checkout fails, naming it."""
 
+import os
+import subprocess
+import tempfile
 from pathlib import Path
+
+os.environ.setdefault("HYPOTHESIS_STORAGE_DIRECTORY", str(Path(tempfile.gettempdir()) / "swarm-tests-hypothesis"))
 
 import numpy as np
 import pytest
@@ -11,6 +18,35 @@ import swarm
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"
+LEFT_ALONE = ("__pycache__", ".pytest_cache")  # what Python and pytest themselves keep
+
+
+def _checkout_files():
+    """Untracked and ignored paths of the checkout (None outside a git checkout)."""
+    try:
+        r = subprocess.run(["git", "status", "--porcelain", "--ignored"], cwd=ROOT, capture_output=True, text=True,
+                           timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if r.returncode != 0:
+        return None
+    paths = {line[3:].strip() for line in r.stdout.splitlines() if line[:2] in ("??", "!!")}
+    return {p for p in paths if not any(part in LEFT_ALONE for part in Path(p).parts)}
+
+
+def pytest_sessionstart(session):
+    session.config._swarm_files_before = _checkout_files()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    before = getattr(session.config, "_swarm_files_before", None)
+    after = _checkout_files()
+    if before is None or after is None:
+        return
+    new = sorted(after - before)
+    if new:
+        print(f"\nthe tests left files in the checkout: {', '.join(new)}")
+        session.exitstatus = 1
 
 
 @pytest.fixture(scope="session")
