@@ -20,6 +20,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from ...units import DEFAULT_UNITS
 from .blueprint import whole_run
 from .compat import time_panel
 from .stream import markdown, open_stream, scenario_document, title
@@ -96,7 +97,7 @@ def write_recording(path, result, app_id: str = "swarm-optimize"):
                 f"{x} = {n}" for x, n in zip("xyz", names))), static=True)
         rec.log("/population/box", rr.Boxes3D(centers=[[0.5, 0.5, 0.5]], half_sizes=[[0.5, 0.5, 0.5]],
                                               colors=[[200, 200, 200, 255]]), static=True)
-        ends = [[1.12, 0, 0], [0, 1.12, 0], [0, 0, 1.12]]
+        ends = [[0.55, -0.1, 0], [-0.1, 0.55, 0], [0, 0, 1.1]]  # beside each axis, inside the view
         rec.log("/population/axis_names", rr.Points3D(
             [e for e, a in zip(ends, axes) if a >= 0], radii=0.001, colors=[[235, 235, 235, 255]], show_labels=True,
             labels=[f"{x}: {labels[a]} {_bound(space, a, 0)} → {_bound(space, a, 1)}"
@@ -127,7 +128,9 @@ def _summary(result, info: dict) -> str:
     value = info["best"]["velocity" if sp.objective == "velocity" else "score"]
     lines = [f"# swarm optimize {result.scenario.name}", "",
              f"- objective: {sp.objective} ({sp.field_class} class, K = {sp.k})",
-             f"- best {what}: {value:.6g} (generation {result.best.generation})",
+             f"- best {what}: {value:.6g} a/τ"
+             + (f" ({float(DEFAULT_UNITS.velocity_um_s(value)):.4g} µm/s)" if sp.objective == "velocity" else "")
+             + f" (generation {result.best.generation})",
              f"- generations: {result.generations} ({result.search.stop}), evaluations: {result.evaluations}",
              f"- strategy: {sp.strategy}, population {sp.population}, seed {sp.seed}, sigma {sp.sigma:g}",
              f"- elapsed: {result.elapsed_s:.2f} s", "", "| pair | parameter | value |", "|---|---|---|"]
