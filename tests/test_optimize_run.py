@@ -130,7 +130,7 @@ def test_contrast_writes_one_scenario_per_waveform(tmp_path):
     assert info["best"]["score"] == pytest.approx(r.best.score, abs=1e-9) and len(info["best"]["params"]) == 2
     assert info["best"]["score"] > 0.4
     text = r.text()
-    assert "reproduced by the written scenarios" in text and "waveform 2: S1" in text
+    assert "reproduced by the written scenarios" in text and "waveform 2 (velocity, a/tau): S1" in text
 
 
 def test_invalid_optimize_section_exits_2_and_writes_nothing(tmp_path, capsys):

@@ -136,9 +136,9 @@ class OptimizeResult:
             lines.append(f"best contrast score {b['score']:.6f} a/tau ({check}; per waveform: "
                          + ", ".join(f"{c:.4f}" for c in b["contrasts"]) + ")")
         if sp.objective != "velocity":
-            lines.append("steady-state velocity (a/tau) of each swimmer S under each waveform:")
             for i, row in enumerate(b["matrix"]):
-                lines.append(f"  waveform {i + 1}: " + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row)))
+                lines.append(f"  waveform {i + 1} (velocity, a/tau): "
+                             + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row)))
             for i, p in enumerate(b["params"]):
                 lines.append(f"  pair {i + 1}: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()))
         if self.written.get("design"):
