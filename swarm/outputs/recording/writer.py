@@ -138,7 +138,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     tl = Timelines(t, units)
     name = recording_title(command, scenario_name)
     config_bounds = _config_bounds(x)
-    bp = blueprint.build(_world_bounds(lanes), config_bounds, order.size, scenario_text is not None,
+    bp = blueprint.build(_world_bounds(lanes), _with_ticks(config_bounds), order.size, scenario_text is not None,
                          _field_range(field, t), extra_views, side_views, timeline=tl.name)
     with open_stream(path, name, bp, app_id=app_id, recording_id=recording_id) as rec:
         times = tl.columns(t)
@@ -212,8 +212,8 @@ def _log_group(w, g, color, x, lane_x, lane_y, times, ok, labels):
     w.columns(f"/plots/displacement/{g.key}", times, rr.Scalars.columns(scalars=d.ravel()).partition(
         np.full(ts, n)))
     if n > 1:
-        w.static(f"/plots/displacement/{g.key}/mean", rr.SeriesLines(names=f"{label} mean", colors=[(235, 235, 235)],
-                                                                      widths=2.5))
+        w.static(f"/plots/displacement/{g.key}/mean", rr.SeriesLines(names=f"{label} mean",
+                                                                      colors=[palette.mean_color(color)], widths=2.5))
         w.columns(f"/plots/displacement/{g.key}/mean", times, rr.Scalars.columns(scalars=d.mean(axis=1)))
     # configuration space: the whole loop (static) and the moving state
     c = np.zeros((ts, n, 3), dtype=np.float32)
@@ -274,8 +274,34 @@ def _log_axes(w, bounds):
     xmin, xmax, ymin, ymax = bounds
     o = [xmin, ymin, 0.0]
     w.static("/config/axes", rr.Arrows3D(origins=[o, o], vectors=[[xmax - xmin, 0, 0], [0, ymax - ymin, 0]],
-                                        labels=["x12", "x23"], colors=[palette.AXES], radii=0.03,
-                                        show_labels=True))
+                                        colors=[palette.AXES], radii=0.03))
+    # numbers along both axes (units of a), at round values inside the bounds
+    span = max(xmax - xmin, ymax - ymin)
+    xt, yt = _round_ticks(xmin, xmax), _round_ticks(ymin, ymax)
+    pts = [[v, ymin - 0.04 * span, 0.0] for v in xt] + [[xmin - 0.07 * span, v, 0.0] for v in yt]
+    w.static("/config/ticks", rr.Points3D(pts, radii=0.01, labels=[f"{v:g}" for v in [*xt, *yt]],
+                                          colors=[palette.AXES], show_labels=True))
+    # the axis names beyond the numbers: below the x12 axis, above the end of the x23 axis
+    w.static("/config/names", rr.Points3D([[(xmin + xmax) / 2, ymin - 0.1 * span, 0.0], [xmin, ymax + 0.04 * span, 0.0]],
+                                          radii=0.01, labels=["x12 (a)", "x23 (a)"], colors=[palette.AXES],
+                                          show_labels=True))
+
+
+def _with_ticks(bounds):
+    """The configuration-space bounds the view shows: room on the left and below for the numbers."""
+    xmin, xmax, ymin, ymax = bounds
+    span = max(xmax - xmin, ymax - ymin)
+    return (xmin - 0.1 * span, xmax, ymin - 0.14 * span, ymax + 0.06 * span)
+
+
+def _round_ticks(lo: float, hi: float, most: int = 6) -> list[float]:
+    """Round tick values (1, 2 or 5 times a power of ten apart) inside [lo, hi], at most `most`."""
+    span = max(hi - lo, 1e-12)
+    for step in (m * 10.0 ** e for e in range(int(np.floor(np.log10(span / most))), 20) for m in (1, 2, 5)):
+        ticks = np.arange(np.ceil(lo / step), np.floor(hi / step) + 1) * step
+        if ticks.size <= most:
+            return [float(np.round(v, 12)) for v in ticks]
+    return [lo, hi]
 
 
 def _config_bounds(x):
@@ -332,23 +358,23 @@ def _run_text(info, every, status, steady, units, field, whole) -> str:
              + f", {info['samples_logged']} of {plural(info['samples_total'], 'sample')}"
              + (f" (one in {info['stride']})" if info["stride"] > 1 else ""), "",
              "Whole groups (every member of the run) beside the swimmers logged here:", "",
-             "| group | swimmers | status | mean velocity (µm/s, ok members) | logged | logged: status |"
-             + (" logged: mean velocity (µm/s) |" if steady is not None else ""),
-             "|---|---|---|---|---|---|" + ("---|" if steady is not None else "")]
+             "| group | swimmers | status |" + (" mean velocity (µm/s, ok members) |" if steady is not None else "")
+             + " logged | logged: status |" + (" logged: mean velocity (µm/s) |" if steady is not None else ""),
+             "|---|---|---|---|---|" + ("---|---|" if steady is not None else "")]
     for g in every[:RUN_TABLE_ROWS]:
         wg = whole.get(g.name, {})
         whole_counts = ", ".join(f"{k}: {v}" for k, v in wg.get("statuses", {}).items())
         wv = wg.get("velocity_um_s")
         counts = ", ".join(f"{k}: {v}" for k, v in status_counts(status[g.logged]).items())
-        row = (f"| {figure_style.short(g.name)} | {_size(whole, g)} | {whole_counts} | "
-               f"{'-' if wv is None else f'{wv:.4g}'} | {g.logged.size} | {counts} |")
+        mean = (f" {'-' if wv is None else f'{wv:.4g}'} |" if steady is not None else "")
+        row = f"| {figure_style.short(g.name)} | {_size(whole, g)} | {whole_counts} |{mean} {g.logged.size} | {counts} |"
         if steady is not None:
             ok = status[g.logged] == Status.OK
             v = units.velocity_um_s(np.asarray(steady.velocity)[g.logged][ok])
             row += f" {float(np.mean(v)):.4g} |" if np.size(v) else " - |"
         lines.append(row)
     if len(every) > RUN_TABLE_ROWS:
-        lines.append(f"| … {len(every) - RUN_TABLE_ROWS} more groups | | | | | |" + (" |" if steady is not None else ""))
+        lines.append(f"| … {len(every) - RUN_TABLE_ROWS} more groups | | | | |" + (" | |" if steady is not None else ""))
     lines += ["", "Lanes: each swimmer is drawn as three beads (radius 1) and two springs; lanes are 4 apart "
               "in y and every lane starts with its middle bead at the origin of its column (the offsets are "
               "`lane_x`, `lane_y` in `/swimmers/<group>`). "
