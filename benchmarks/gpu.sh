@@ -7,7 +7,8 @@
 # Steps, each with its own timeout taken from one overall budget (--budget, default 270 s):
 #   1. install the project: pip install -e ".[test]" (tolerated to fail when it is already
 #      importable or no index is reachable; then --no-deps --no-build-isolation; then the
-#      source tree on PYTHONPATH). With WHEELHOUSE=DIR, packages come from DIR only.
+#      source tree on PYTHONPATH). With WHEELHOUSE=DIR, packages come from DIR only. With the
+#      static report, also nvidia-cuda-nvcc (ptxas; tolerated to fail).
 #   2. python -m pytest tests/test_cuda.py (CPU/CUDA parity; skipped where no GPU is found)
 #   3. swarm bench --device DEVICE for each size of --sizes, one call per size (a size that
 #      runs out of time leaves the smaller ones reported), heterogeneous swimmers around the
@@ -16,7 +17,11 @@
 #      difference, statuses)
 #   5. swarm bench --device DEVICE --designs box for --box-sizes (the paper's design box:
 #      fast and slow swimmers in one launch), if time is left
-#   6. $OUT/gpu-report.json: everything above in one JSON object (written last, atomically);
+#   6. swarm bench --device cuda --static: the static GPU report (registers, stack, spills and
+#      occupancy per kernel for sm_80 and sm_90, from ptxas; needs no GPU), beside the
+#      measured times; it compiles on the CPU while steps 2-5 run. On by default with
+#      --device cuda; --static / --no-static to choose
+#   7. $OUT/gpu-report.json: everything above in one JSON object (written last, atomically);
 #      logs of every step beside it. Progress on stderr.
 # Exit code: 0 when every step ran (whatever the timings), 1 when a step failed or timed out.
 
@@ -27,9 +32,10 @@ COMPARE=10000
 BOX_SIZES=100000
 BUDGET=270
 INSTALL=1
+STATIC=
 PYTHON=${PYTHON:-python}
 
-usage() { sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
     case "$1" in
         --device) DEVICE=$2; shift 2 ;;
@@ -38,10 +44,13 @@ while [ $# -gt 0 ]; do
         --box-sizes) BOX_SIZES=$2; shift 2 ;;
         --budget) BUDGET=$2; shift 2 ;;
         --no-install) INSTALL=0; shift ;;
+        --static) STATIC=1; shift ;;
+        --no-static) STATIC=0; shift ;;
         -h|--help) usage; exit 0 ;;
         *) echo "gpu.sh: error: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
+[ -z "$STATIC" ] && { [ "$DEVICE" = cuda ] && STATIC=1 || STATIC=0; }
 if [ -z "${OUT:-}" ]; then echo "gpu.sh: error: set OUT to the output folder" >&2; exit 2; fi
 mkdir -p "$OUT" || { echo "gpu.sh: error: cannot create $OUT" >&2; exit 2; }
 START=$(date +%s)
@@ -77,6 +86,10 @@ if [ "$INSTALL" = 1 ]; then
         || run install-no-deps 45 "$OUT/install-no-deps.log" \
             $PYTHON -m pip install $PIPOPTS --no-deps --no-build-isolation -e . \
         || log "install failed; using the source tree"
+    if [ "$STATIC" = 1 ]; then  # ptxas for the static report (the gpu-check extra)
+        run install-gpu-check 60 "$OUT/install-gpu-check.log" $PYTHON -m pip install $PIPOPTS nvidia-cuda-nvcc \
+            || log "ptxas could not be installed; the static report needs it (SWARM_PTXAS names one)"
+    fi
 fi
 if ! $PYTHON -c "import swarm.kernels, swarm.scenarios" > /dev/null 2>&1; then
     # the source tree: swarm.kernels and swarm.scenarios are the top-level folders
@@ -87,6 +100,13 @@ fi
 run import 60 "$OUT/import.log" $PYTHON -c "import swarm, swarm.engine as e, warp; e.init(); print(swarm.__file__, warp.config.version, [d.alias for d in warp.get_devices()])" \
     || log "the project cannot be imported (see $OUT/import.log); the report says so"
 command -v nvidia-smi > /dev/null && nvidia-smi > "$OUT/nvidia-smi.txt" 2>&1
+
+# 6. (started now, on the CPU, beside the GPU steps) the static GPU report
+STATIC_PID=
+if [ "$STATIC" = 1 ]; then
+    run static 240 "$OUT/static.log" $PYTHON -m swarm bench --device cuda --static --save "$OUT/static.json" &
+    STATIC_PID=$!
+fi
 
 # 2. the CUDA tests
 run test_cuda 120 "$OUT/test_cuda.log" $PYTHON -m pytest tests/test_cuda.py -q -rs -p no:cacheprovider \
@@ -113,7 +133,10 @@ for n in "${BOX_LIST[@]}"; do
         --compare 0 --save "$OUT/box-$n.json"
 done
 
-# 6. the report
+# 6. the static GPU report: wait for it
+[ -n "$STATIC_PID" ] && wait "$STATIC_PID"
+
+# 7. the report
 $PYTHON - "$OUT" "$DEVICE" "$SIZES" "$COMPARE" "$BOX_SIZES" "$START" <<'EOF'
 import json, os, subprocess, sys, time
 
@@ -157,6 +180,9 @@ for n in [s for s in box.split(",") if s]:
     b = load(f"box-{n}.json")
     if b:
         rep["box"] += b["sizes"]
+st = load("static.json")
+if st:
+    rep["static"] = {k: st[k] for k in ("warp", "ptxas", "block_dim", "kernels", "budget")}
 c = load("compare.json")
 if c and c.get("side_by_side"):
     s = c["side_by_side"]

@@ -2,7 +2,9 @@
 
 Three tables: the engine against scipy's LSODA (default); with --device, the engine on one
 device from 10^3 to 10^6 swimmers, side by side with the CPU; with --method, one row per
-integration method against a tight reference. The table (or with --json one JSON object)
+integration method against a tight reference. With --device cuda --static, no run at all: the
+static GPU report (registers, stack, spills and occupancy of every kernel for A100 and H100,
+compiled on this machine, no GPU needed; swarm.bench.static). The table (or with --json one JSON object)
 goes to stdout, progress to stderr. The exit code is 1 when two runs that must agree do
 not (engine and LSODA differ by 1e-4 or more, or a status differs; with --device, a
 status differs between the two devices) and 0 otherwise; timings are reported, never judged."""
@@ -61,6 +63,9 @@ def register(sub):
                        "Kernel compilation is done in a warm-up and excluded. Table on stdout, progress on stderr.")
     p.add_argument("--device", choices=("cuda", "cpu", "auto"), default=None,
                    help="the device table on this device (auto: CUDA when present, else the CPU)")
+    p.add_argument("--static", action="store_true",
+                   help="with --device cuda: the static GPU report instead of a run (registers, stack, spills and "
+                   "occupancy per kernel for sm_80 / A100 and sm_90 / H100; needs ptxas, not a GPU)")
     p.add_argument("--method", type=_methods, action="append", default=None, metavar="NAME",
                    help="the method table for these methods (repeatable or comma-separated; --method all: every "
                    "method)")
@@ -120,6 +125,8 @@ def func(args) -> int:
         return _error("--method and --device are two different tables; give one (the method table runs on the "
                       "CPU unless SWARM_DEVICE says otherwise)")
     log = None if args.quiet else _log
+    if args.static:
+        return _static_report(args, log)
     if args.method:
         return _method_table(args, log)
     if args.device:
@@ -151,6 +158,18 @@ def _device_table(args, log) -> int:
     _emit(args, report, format_device_report(report))
     side = report.get("side_by_side")
     return 1 if side and side["status_mismatches"] else 0
+
+
+def _static_report(args, log) -> int:
+    from ..bench.static import format_static_report, static_report
+
+    if args.device not in (None, "cuda"):
+        return _error(f"--static reports the CUDA code of the kernels; give --device cuda, not --device {args.device}")
+    if args.method:
+        return _error("--static and --method are two different reports; give one")
+    report = static_report(log=log)  # DeviceError (no ptxas): exit 2
+    _emit(args, report, format_static_report(report))
+    return 0
 
 
 def _method_table(args, log) -> int:

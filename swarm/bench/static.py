@@ -1,0 +1,234 @@
+"""The static GPU report: what the CUDA code of the run kernels costs, measured without a GPU.
+
+Warp generates the CUDA code of a kernel module on any machine and compiles it to PTX for a
+chosen architecture (`warp.compile_aot_module(..., use_ptx=True)`, NVRTC, no driver needed);
+NVIDIA's assembler `ptxas -v` then reports per kernel the registers per thread, the stack
+frame and the bytes of register spills. From the registers follows the occupancy they
+allow (a sketch of the CUDA occupancy calculator, the register limit alone):
+
+    registers per warp  = ceil(32 * registers per thread / 256) * 256
+    warps per SM        = min(64, floor(65536 / registers per warp))
+    occupancy           = warps per SM / 64
+    at a block of b threads (w = b / 32 warps): floor(warps per SM / w) * w / 64
+
+for A100 (sm_80) and H100 (sm_90) alike: 65,536 32-bit registers per SM, at most 2048
+threads (64 warps) per SM, registers allocated per warp in units of 256. Warp launches
+blocks of 256 threads unless told otherwise.
+
+ptxas ships in the `nvidia-cuda-nvcc` wheel (`pip install "swarm-swimmers[gpu-check]"`);
+$SWARM_PTXAS names another one. `static_report()` returns a JSON-ready dict,
+`format_static_report()` the table (`swarm bench --device cuda --static`).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import glob
+import json
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from ..errors import DeviceError
+
+#: the architectures of the report and the GPU each stands for
+ARCHS = {80: "A100", 90: "H100"}
+#: the kernel modules (every module of kernels/ that defines a kernel)
+KERNEL_MODULES = ("swarm.kernels.runs",)
+#: the per-thread budget of the run kernels on sm_90 (docs/gpu.md): registers, spill stores in bytes
+BUDGET = {"steady_kernel": (128, 0), "simulate_kernel": (128, 0)}
+#: what they may not exceed meanwhile (sm_90, ptxas 13.5: today's figures and a quarter for other ptxas versions)
+CEILING = {"steady_kernel": (255, 5500), "simulate_kernel": (255, 3600)}
+
+REGS_PER_SM = 65536
+MAX_WARPS_PER_SM = 64
+REG_GRANULARITY = 256  # registers per warp are allocated in units of this many
+WARP_SIZE = 32
+BLOCK_DIM = 256  # Warp's default CUDA block size
+
+
+def occupancy(registers: int, block_dim: int | None = None) -> float:
+    """The fraction of an SM's 64 warps that `registers` per thread allow (A100, H100);
+    with `block_dim`, counting whole blocks of that many threads only."""
+    per_warp = -(-WARP_SIZE * max(int(registers), 1) // REG_GRANULARITY) * REG_GRANULARITY
+    warps = min(MAX_WARPS_PER_SM, REGS_PER_SM // per_warp)
+    if block_dim:
+        w = -(-int(block_dim) // WARP_SIZE)
+        warps = (warps // w) * w
+    return warps / MAX_WARPS_PER_SM
+
+
+def find_ptxas() -> str | None:
+    """The ptxas to use: $SWARM_PTXAS, the one of the nvidia-cuda-nvcc wheel, or one on PATH
+    or under $CUDA_HOME; None when there is none."""
+    env = os.environ.get("SWARM_PTXAS")
+    if env:
+        return env if os.access(env, os.X_OK) else None
+    try:
+        import nvidia
+
+        for root in nvidia.__path__:
+            hits = sorted(glob.glob(os.path.join(root, "*", "bin", "ptxas"))) + \
+                sorted(glob.glob(os.path.join(root, "cuda_nvcc", "bin", "ptxas")))
+            for p in hits:
+                if os.access(p, os.X_OK):
+                    return p
+    except ImportError:
+        pass
+    p = shutil.which("ptxas")
+    if p:
+        return p
+    home = os.environ.get("CUDA_HOME") or os.environ.get("CUDA_PATH")
+    if home and os.access(os.path.join(home, "bin", "ptxas"), os.X_OK):
+        return os.path.join(home, "bin", "ptxas")
+    return None
+
+
+def cache_dir() -> Path:
+    """Where compiled PTX is kept, one folder per module content hash (Warp's kernel cache)."""
+    import warp as wp
+
+    return Path(wp.config.kernel_cache_dir) / "swarm-ptx"
+
+
+def compile_ptx(module: str, archs, out_dir: str | os.PathLike | None = None) -> dict[int, Path]:
+    """PTX of kernel module `module` (e.g. 'swarm.kernels.runs') for every architecture of
+    `archs`, compiled on this machine (no GPU needed); reused from `out_dir` (default: the
+    cache) when the module is unchanged. A CUDA code-generation error raises here."""
+    import importlib
+
+    import warp as wp
+
+    from ..engine import init
+
+    init()
+    mod = importlib.import_module(module)
+    out_dir = Path(out_dir) if out_dir is not None else cache_dir()
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+    def one(arch):
+        paths = wp.compile_aot_module(mod, arch=int(arch), use_ptx=True, module_dir=out_dir)
+        return int(arch), Path(paths[0])
+
+    archs = [int(a) for a in archs]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=len(archs)) as pool:  # NVRTC runs outside the GIL
+        return dict(pool.map(one, archs))
+
+
+_ENTRY = re.compile(r"Compiling entry function '(\w+)' for 'sm_(\d+)'")
+_FRAME = re.compile(r"(\d+) bytes stack frame, (\d+) bytes spill stores, (\d+) bytes spill loads")
+_REGS = re.compile(r"Used (\d+) registers")
+
+
+def kernel_name(entry: str) -> str:
+    """'steady_kernel_2a505446_cuda_kernel_forward' -> 'steady_kernel'."""
+    return re.sub(r"_[0-9a-f]{8}$", "", re.sub(r"_cuda_kernel_(forward|backward)$", "", entry))
+
+
+def parse_ptxas(text: str) -> dict[str, dict]:
+    """Per entry function of `ptxas -v` output: registers, stack frame and spill bytes."""
+    out, current, props = {}, None, False
+    for line in text.splitlines():
+        m = _ENTRY.search(line)
+        if m:
+            current = kernel_name(m.group(1))
+            out[current] = {"arch": int(m.group(2))}
+            continue
+        if current is None:
+            continue
+        if "Function properties for" in line:
+            props = kernel_name(line.split()[-1]) == current
+            continue
+        m = _FRAME.search(line)
+        if m and props:
+            out[current].update(stack=int(m.group(1)), spill_stores=int(m.group(2)), spill_loads=int(m.group(3)))
+            props = False
+            continue
+        m = _REGS.search(line)
+        if m:
+            out[current]["registers"] = int(m.group(1))
+    return out
+
+
+def ptxas_version(ptxas: str) -> str:
+    lines = subprocess.run([ptxas, "--version"], capture_output=True, text=True, timeout=60).stdout.strip().splitlines()
+    return lines[-1] if lines else ptxas
+
+
+def assemble(ptx: Path, arch: int, ptxas: str, timeout: float = 600) -> dict[str, dict]:
+    """ptxas -v on `ptx` for sm_`arch`: per kernel registers, stack and spills (kept beside
+    the PTX, whose name holds the module's content hash, for this ptxas version)."""
+    memo = ptx.with_name(f"{ptx.name}.ptxas-sm_{arch}.json")
+    version = ptxas_version(ptxas)
+    try:
+        hit = json.loads(memo.read_text())
+        if hit.get("ptxas") == version:
+            return hit["kernels"]
+    except (OSError, ValueError, KeyError):
+        pass
+    with tempfile.TemporaryDirectory() as tmp:
+        p = subprocess.run([ptxas, "-v", f"-arch=sm_{arch}", str(ptx), "-o", os.path.join(tmp, "out.cubin")],
+                           capture_output=True, text=True, timeout=timeout)
+    if p.returncode != 0:
+        raise RuntimeError(f"ptxas failed on {ptx.name} for sm_{arch}:\n{(p.stderr or p.stdout)[-3000:]}")
+    kernels = parse_ptxas(p.stderr + p.stdout)
+    tmp_memo = memo.with_name(memo.name + f".{os.getpid()}.tmp")
+    tmp_memo.write_text(json.dumps({"ptxas": version, "kernels": kernels}))
+    os.replace(tmp_memo, memo)
+    return kernels
+
+
+def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None = None, log=None) -> dict:
+    """Compile every kernel module to PTX for `archs` and assemble it: one row per kernel
+    and architecture (registers, stack, spills, occupancy). Needs no GPU; needs ptxas."""
+    import warp as wp
+
+    ptxas = ptxas or find_ptxas()
+    if ptxas is None:
+        raise DeviceError("ptxas not found: install it with pip install \"swarm-swimmers[gpu-check]\" (the "
+                          "nvidia-cuda-nvcc wheel) or set SWARM_PTXAS to a ptxas binary")
+    version = ptxas_version(ptxas)
+    rows, t0 = [], time.perf_counter()
+    for module in modules:
+        if log:
+            log(f"compiling {module} to PTX for " + ", ".join(f"sm_{a}" for a in archs))
+        ptx = compile_ptx(module, archs)
+        with concurrent.futures.ThreadPoolExecutor(max_workers=len(ptx)) as pool:
+            done = dict(zip(ptx, pool.map(lambda a: assemble(ptx[a], a, ptxas), ptx)))
+        for arch, kernels in done.items():
+            for name, k in kernels.items():
+                regs = k.get("registers", 0)
+                rows.append({"module": module, "kernel": name, "arch": f"sm_{arch}", "gpu": ARCHS.get(arch, "?"),
+                             "registers": regs, "stack_bytes": k.get("stack", 0),
+                             "spill_store_bytes": k.get("spill_stores", 0), "spill_load_bytes": k.get("spill_loads", 0),
+                             "occupancy": occupancy(regs), "occupancy_block": occupancy(regs, BLOCK_DIM),
+                             "ptx": ptx[arch].name})
+    rows.sort(key=lambda r: (r["module"], r["kernel"], r["arch"]))
+    budget = [{"kernel": k, "arch": "sm_90", "max_registers": regs, "max_spill_store_bytes": spills,
+               "ok": any(r["kernel"] == k and r["arch"] == "sm_90" for r in rows)
+               and all(r["registers"] <= regs and r["spill_store_bytes"] <= spills for r in rows
+                       if r["kernel"] == k and r["arch"] == "sm_90")} for k, (regs, spills) in BUDGET.items()]
+    return {"report": "static GPU report", "warp": wp.config.version, "ptxas": version,
+            "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1), "kernels": rows, "budget": budget}
+
+
+def format_static_report(rep: dict) -> str:
+    head = ["kernel", "arch", "GPU", "registers", "stack B", "spill st B", "spill ld B", "occupancy",
+            f"at block {rep['block_dim']}"]
+    body = [[r["kernel"], r["arch"], r["gpu"], str(r["registers"]), str(r["stack_bytes"]), str(r["spill_store_bytes"]),
+             str(r["spill_load_bytes"]), f"{100 * r['occupancy']:.1f} %", f"{100 * r['occupancy_block']:.1f} %"]
+            for r in rep["kernels"]]
+    widths = [max(len(x) for x in col) for col in zip(head, *body)]
+    lines = [f"Static GPU report (no GPU used): Warp {rep['warp']}, {rep['ptxas']}"]
+    for row in [head] + body:
+        lines.append("  ".join(x.ljust(w) if i < 3 else x.rjust(w) for i, (x, w) in enumerate(zip(row, widths))))
+    lines.append("occupancy: warps per SM the registers allow, of 64 (65,536 registers per SM, allocated per "
+                 "warp in units of 256); at block: whole blocks only")
+    for b in rep["budget"]:
+        lines.append(f"budget {b['kernel']} on {b['arch']}: at most {b['max_registers']} registers, "
+                     f"{b['max_spill_store_bytes']} B spill stores: {'met' if b['ok'] else 'NOT met'}")
+    return "\n".join(lines) + "\n"
