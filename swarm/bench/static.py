@@ -42,7 +42,7 @@ KERNEL_MODULES = ("swarm.kernels.runs",)
 #: the per-thread budget of the run kernels on sm_90 (docs/gpu.md): registers, spill stores in bytes
 BUDGET = {"steady_kernel": (128, 0), "simulate_kernel": (128, 0)}
 #: what they may not exceed meanwhile (sm_90, ptxas 13.5: today's figures and a quarter for other ptxas versions)
-CEILING = {"steady_kernel": (255, 5500), "simulate_kernel": (255, 3600)}
+CEILING = {"steady_kernel": (255, 1600), "simulate_kernel": (255, 900)}
 
 REGS_PER_SM = 65536
 MAX_WARPS_PER_SM = 64
@@ -89,7 +89,8 @@ def find_ptxas() -> str | None:
 
 
 def cache_dir() -> Path:
-    """Where compiled PTX is kept, one folder per module content hash (Warp's kernel cache)."""
+    """Where compiled PTX is kept (in Warp's kernel cache; the file names hold the module's
+    content hash)."""
     import warp as wp
 
     return Path(wp.config.kernel_cache_dir) / "swarm-ptx"
@@ -110,9 +111,9 @@ def compile_ptx(module: str, archs, out_dir: str | os.PathLike | None = None) ->
     out_dir = Path(out_dir) if out_dir is not None else cache_dir()
     out_dir.mkdir(parents=True, exist_ok=True)
 
-    def one(arch):
-        paths = wp.compile_aot_module(mod, arch=int(arch), use_ptx=True, module_dir=out_dir)
-        return int(arch), Path(paths[0])
+    def one(arch):  # a folder per architecture: the two compilations share no file
+        paths = wp.compile_aot_module(mod, arch=arch, use_ptx=True, module_dir=out_dir / f"sm_{arch}")
+        return arch, Path(paths[0])
 
     archs = [int(a) for a in archs]
     with concurrent.futures.ThreadPoolExecutor(max_workers=len(archs)) as pool:  # NVRTC runs outside the GIL
