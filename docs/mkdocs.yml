@@ -67,6 +67,8 @@ nav:
   - Explanation:
       - "SPEC: the model": explanation/model.md
       - The engine: explanation/engine.md
+      - Kernels: explanation/kernels.md
+      - The CUDA path, measured without a GPU: explanation/gpu.md
       - Architecture: explanation/architecture.md
       - Accuracy: explanation/accuracy.md
       - Measured performance: explanation/performance.md

@@ -7,7 +7,7 @@ kernels' out structs (SteadyOut, SimulateOut), the host's arrays of a chunk
 (swarm.engine.chunk.output_shapes), the swimmer axis the chunks are assembled along and the
 fields, documentation and `subset` of the results (swarm.engine.SteadyState, Trajectory) all
 come from these rows. A new per-swimmer output is one row here and the line of kernel code
-that writes it (docs/kernels.md)."""
+that writes it (docs/pages/explanation/kernels.md)."""
 
 from __future__ import annotations
 

@@ -102,7 +102,7 @@ def test_the_run_kernels_stay_under_their_ceiling(report, kernel):
 
 
 @needs_ptxas
-@pytest.mark.xfail(strict=True, reason="the budget of 128 registers and no spills is not reached yet (docs/gpu.md: "
+@pytest.mark.xfail(strict=True, reason="the budget of 128 registers and no spills is not reached yet (docs/pages/explanation/gpu.md: "
                    "what was tried); when it is, this passes and must lose its xfail")
 @pytest.mark.parametrize("kernel", sorted(static.BUDGET))
 def test_the_run_kernels_keep_their_register_and_spill_budget(report, kernel):
