@@ -288,3 +288,283 @@ def test_job_scripts_carry_the_requested_resources(capsys):
     assert "#PBS -l select=1:ncpus=8:mem=24GB" in out and "#PBS -l walltime=03:30:00" in out
     assert main(["cluster", "job-script", str(ROOT / "scenarios" / "paper-triangle-optimum.toml")]) == 2
     assert "cluster.kind" in capsys.readouterr().err
+
+
+# --- hostile peers, a lost scheduler, damaged parts, job-script values, TLS -------------------
+
+TRI = ROOT / "scenarios" / "paper-triangle-optimum.toml"
+
+
+@pytest.mark.parametrize("key, value", [
+    ("queue", '"normal\\ntouch INJECTED"'), ("account", '"lab\\ntouch INJECTED"'), ("queue", '"a;touch X"'),
+    ("walltime", '"01:00:00\\ntouch X"'), ("memory", '"4GB\\n"'), ("directives", '["--gres=gpu:1\\ntouch X"]'),
+    ("directives", '["--x=$(touch X)"]'),
+])
+def test_job_script_values_never_become_shell_lines(key, value, tmp_path):
+    r = cli("cluster", "job-script", str(TRI), "--set", f'cluster={{kind = "slurm", {key} = {value}}}')
+    assert r.returncode == 2 and r.stdout == "", r.stdout
+    assert r.stderr.startswith(f"swarm cluster: error: cluster.{key}") and r.stderr.count("\n") == 1
+    assert not (ROOT / "INJECTED").exists() and not (tmp_path / "INJECTED").exists()
+
+
+def test_job_script_checks_hold_for_the_api_and_the_script_itself():
+    from swarm.cluster import ClusterSpec
+    from swarm.cluster.connect import check_script
+
+    with pytest.raises(ScenarioError, match=r"cluster\.queue"):
+        ClusterSpec(kind="pbs", queue="q\nrm -rf ~")
+    spec = ClusterSpec(kind="slurm", directives=("--gres=gpu:1",), queue="short")
+    with pytest.raises(ClusterError, match="line 3 of the slurm job script"):
+        check_script("#!/usr/bin/env bash\n#SBATCH -p short\ntouch INJECTED\n", spec)
+    r = cli("cluster", "job-script", str(TRI), "--set", 'cluster={kind="slurm", directives=["--gres=gpu:1"]}')
+    assert r.returncode == 0 and "#SBATCH --gres=gpu:1" in r.stdout.splitlines()
+    assert "--tls-ca-file" in r.stdout  # the worker joins over TLS
+
+
+def test_process_and_job_counts_are_bounded():
+    import time
+
+    t0 = time.perf_counter()
+    r = cli("run", str(TRI), "--cluster", "local:100000", timeout=60)
+    assert r.returncode == 2 and "--cluster local:100000: 100000 worker processes on" in r.stderr
+    assert time.perf_counter() - t0 < 30 and r.stderr.count("\n") == 1
+    with pytest.raises(ScenarioError, match=r"cluster\.jobs: must be <= 10000"):
+        parse_cluster({"kind": "slurm", "jobs": 100_000})
+    with pytest.raises(ScenarioError, match=r"cluster\.cores: must be <= 4096"):
+        parse_cluster({"kind": "slurm", "cores": 10**6})
+    with pytest.raises(ScenarioError, match=r"cluster\.address local:\d+: \d+ worker processes"):
+        parse_cluster({"address": f"local:{10**400}"})
+
+
+def _serve(handler):
+    """A listening socket on 127.0.0.1 whose every connection is given to handler (a thread)."""
+    import threading
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(16)
+
+    def loop():
+        while True:
+            try:
+                c, _ = srv.accept()
+            except OSError:
+                return
+            threading.Thread(target=handler, args=(c,), daemon=True).start()
+
+    threading.Thread(target=loop, daemon=True).start()
+    return srv
+
+
+def _silent(c):
+    import time
+
+    time.sleep(120)  # accepts and never answers
+    c.close()
+
+
+def _garbage(c):
+    try:
+        c.sendall(b"\xff" * 64 + b"\x7f" * 4096)
+        c.recv(1 << 16)
+    except OSError:
+        pass
+
+
+def _http(c):
+    try:
+        c.recv(1 << 16)
+        c.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+    except OSError:
+        pass
+
+
+@pytest.mark.parametrize("peer", [_silent, _garbage, _http], ids=["silent", "garbage", "http"])
+def test_a_peer_that_is_not_a_scheduler_is_one_line_within_seconds(peer, tmp_path):
+    import http.server
+    import threading
+    import time
+
+    if peer is _http:  # a real HTTP server
+        srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
+        threading.Thread(target=srv.serve_forever, daemon=True).start()
+        port, close = srv.server_address[1], srv.shutdown
+    else:
+        s = _serve(peer)
+        port, close = s.getsockname()[1], s.close
+    try:
+        t0 = time.perf_counter()
+        r = cli("run", str(TRI), "--cluster", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path), "--no-progress",
+                timeout=120)
+        took = time.perf_counter() - t0
+    finally:
+        close()
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.count("\n") == 1 and f"tcp://127.0.0.1:{port}" in r.stderr, r.stderr
+    assert "cannot reach a Dask scheduler" in r.stderr and "memory" not in r.stderr
+    assert took < 20, took  # the 5 s connect timeout, the interpreter's start and a loaded machine
+    assert not list(tmp_path.iterdir())
+
+
+def _scheduler(port, *extra, env=None, cwd=None):
+    return subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                             "--port", str(port), "--no-dashboard", *extra], env=env, cwd=cwd,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _worker(address, *extra, env=None, cwd=None):
+    return subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
+                             "--no-dashboard", *extra], env=env, cwd=cwd, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+
+
+def _stop(procs):
+    for p in procs:
+        if p.poll() is None:
+            p.kill()
+    for p in procs:
+        p.wait(timeout=30)
+
+
+def _env():
+    return {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+
+
+def test_a_scheduler_killed_mid_run_is_one_line_with_the_resume_command(tmp_path):
+    import time
+
+    text = SCENARIO.replace("count = 120", "count = 400")
+    path = tmp_path / "lost.toml"
+    path.write_text(text)
+    port, out = free_port(), tmp_path / "out"
+    folder = out / "cluster-resume.parts"
+    procs = [_scheduler(port, env=_env(), cwd=tmp_path)]
+    try:
+        procs.append(_worker(f"tcp://127.0.0.1:{port}", env=_env(), cwd=tmp_path))
+        run = subprocess.Popen([sys.executable, "-m", "swarm", "run", str(path), "--cluster",
+                                f"tcp://127.0.0.1:{port}", "--out", str(out), "--no-progress"], env=_env(),
+                               cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        t0 = time.perf_counter()
+        while len(list(folder.glob("*.parquet"))) < 3 and run.poll() is None and time.perf_counter() - t0 < 240:
+            time.sleep(0.05)
+        procs[0].kill()  # the scheduler dies mid-run
+        _, err = run.communicate(timeout=120)
+    finally:
+        _stop(procs)
+    lines = err.strip().splitlines()
+    assert run.returncode == 2, err
+    assert "Traceback" not in err and not any("distributed" in ln or "ERROR" in ln for ln in lines), err
+    errors = [ln for ln in lines if ": error: " in ln]
+    assert len(errors) == 1 and lines[-1] == errors[0]
+    assert f"lost the Dask scheduler at tcp://127.0.0.1:{port}" in errors[0]
+    kept = len(list(folder.glob("*.parquet")))
+    assert kept >= 3 and f"the {kept} finished chunk(s) are kept in {folder}" in errors[0]
+    assert errors[0].endswith(f"resume with: swarm run {path} --cluster tcp://127.0.0.1:{port} --out {out} "
+                              "--no-progress --resume")
+    assert not (out / "cluster-resume.csv").exists()
+
+
+def test_flipped_bits_in_parts_are_never_reused(tmp_path):
+    """300 single-bit flips anywhere in a part: each is recomputed (get -> None, counted as
+    damaged) or, where the flip hit bytes the reader never looks at, read back identically."""
+    rng = np.random.default_rng(1)
+    r = {"velocity": rng.normal(size=40), "status": np.arange(40, dtype=np.int32),
+         "final_x": rng.normal(size=(40, 3))}
+    store = PartStore(tmp_path, resume=True)
+    p = store.put("c" * 64, r)
+    good = p.read_bytes()
+    other = 0
+    for k in range(300):
+        bad = bytearray(good)
+        bit = int(rng.integers(len(bad) * 8))
+        bad[bit // 8] ^= 1 << (bit % 8)
+        p.write_bytes(bytes(bad))
+        back = store.get("c" * 64)
+        if back is not None:
+            for name in r:
+                assert back[name].tobytes() == r[name].tobytes(), (k, bit, name)
+            other += 1
+    assert store.damaged == 300 - other and store.damaged > 200  # the rest hit bytes no reader looks at
+
+
+def test_local_cluster_speaks_tls_and_a_damaged_part_is_recomputed_on_resume(dask2, tmp_path):
+    assert dask2.client.scheduler.address.startswith("tls://")
+    path = tmp_path / "resume.toml"
+    path.write_text(SCENARIO)
+    out = tmp_path / "out"
+    first = cli("run", str(path), "--cluster", "local:2", "--out", str(out), "--no-progress")
+    assert first.returncode == 0, first.stderr
+    parts = sorted((out / "cluster-resume.parts").glob("*.parquet"))
+    table = (out / "cluster-resume.csv").read_text()
+    data = bytearray(parts[3].read_bytes())
+    data[len(data) // 3] ^= 0x10  # one flipped bit in the payload
+    parts[3].write_bytes(bytes(data))
+    again = cli("run", str(path), "--cluster", "local:2", "--out", str(out), "--no-progress", "--resume")
+    assert again.returncode == 0, again.stderr
+    assert f"1 chunk(s) computed, {len(parts) - 1} reused" in again.stderr
+    assert "1 damaged part(s) recomputed" in again.stderr
+    assert (out / "cluster-resume.csv").read_text() == table
+
+
+def test_plain_tcp_to_another_host_warns_that_it_is_unauthenticated():
+    import warnings
+
+    from swarm.cluster.connect import UnauthenticatedLinkWarning, warn_if_unauthenticated
+
+    with pytest.warns(UnauthenticatedLinkWarning, match="plain TCP, unauthenticated"):
+        warn_if_unauthenticated("tcp://10.1.2.3:8786")
+    with pytest.warns(UnauthenticatedLinkWarning):
+        warn_if_unauthenticated("head.cluster.example:8786")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for a in ("tcp://127.0.0.1:8786", "localhost:8786", "tcp://[::1]:8786", "tls://10.1.2.3:8786"):
+            warn_if_unauthenticated(a)
+
+
+def _certificates(folder: Path, name: str) -> tuple:
+    """A throwaway CA-signed certificate (Security.temporary()) written as PEM files."""
+    from distributed.security import Security
+
+    sec = Security.temporary()
+    files = []
+    for part, text in (("ca", sec.tls_ca_file), ("cert", sec.tls_scheduler_cert), ("key", sec.tls_scheduler_key)):
+        f = folder / f"{name}-{part}.pem"
+        f.write_text(text)
+        files.append(f)
+    return tuple(files)
+
+
+@pytest.mark.slow
+def test_tls_scheduler_runs_a_batch_identical_to_local_and_refuses_strangers(tmp_path):
+    import time
+
+    ca, cert, key = _certificates(tmp_path, "site")
+    _, other_cert, other_key = _certificates(tmp_path, "stranger")
+    port = free_port()
+    address = f"tls://127.0.0.1:{port}"
+    tls = ["--tls-ca-file", str(ca), "--tls-cert", str(cert), "--tls-key", str(key)]
+    procs = [_scheduler(port, "--protocol", "tls", *tls, env=_env(), cwd=tmp_path)]
+    try:
+        procs.append(_worker(address, *tls, env=_env(), cwd=tmp_path))
+        procs.append(_worker(address, "--tls-ca-file", str(ca), "--tls-cert", str(other_cert), "--tls-key",
+                             str(other_key), env=_env(), cwd=tmp_path))  # a worker with another certificate
+        sc = tmp_path / "tls.toml"
+        sc.write_text(SCENARIO.replace("[cluster]\nchunk = 4", f'[cluster]\nchunk = 4\naddress = "{address}"\n'
+                                       f'security = {{ ca_file = "{ca}", cert = "{cert}", key = "{key}" }}'))
+        r = cli("run", str(sc), "--out", str(tmp_path / "tls"), "--no-progress")
+        assert r.returncode == 0, r.stderr
+        assert "1 worker thread(s)" in r.stderr  # the stranger worker was not let in
+        local = cli("run", str(sc), "--out", str(tmp_path / "local"), "--no-progress", "--set", "cluster={}")
+        assert local.returncode == 0, local.stderr
+        assert (tmp_path / "tls" / "cluster-resume.csv").read_text() == \
+            (tmp_path / "local" / "cluster-resume.csv").read_text()
+        # a client with another certificate, and one with none, are refused in one line
+        t0 = time.perf_counter()
+        with pytest.raises(ClusterError, match=f"cannot reach a Dask scheduler at {address}"):
+            executor(parse_cluster({"address": address, "security": {"ca_file": str(ca), "cert": str(other_cert),
+                                                                     "key": str(other_key)}}))
+        assert time.perf_counter() - t0 < 20
+        with pytest.raises(ClusterError, match="speaks TLS, and this client has no certificate"):
+            executor(address)
+    finally:
+        _stop(procs)

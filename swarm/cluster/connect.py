@@ -94,6 +94,25 @@ def connect(target, connect_timeout: float = CONNECT_TIMEOUT_S,
     return _address(distributed, spec.address, connect_timeout, worker_timeout, client_security(spec))
 
 
+@contextlib.contextmanager
+def quiet_dask(restore: bool = True):
+    """Dask's own log lines (a lost connection, a closing cluster, a refused handshake) off
+    stderr inside the block (and after it, with restore=False: a client whose scheduler is
+    gone goes on logging while it winds down): swarm says what happened in one line."""
+    _dask()  # its import sets the levels of its loggers: import it first
+    names = ["distributed"] + [n for n in logging.root.manager.loggerDict if n.startswith("distributed.")]
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            if restore:
+                lg.setLevel(level)
+
+
 class UnauthenticatedLinkWarning(UserWarning):
     """A plain tcp:// link to a scheduler on another host."""
 
@@ -177,14 +196,10 @@ def handshake(address: str, timeout: float, security=None) -> dict:
         except BaseException as e:  # noqa: BLE001 - reported below as one line
             out["error"] = e
 
-    level = logging.getLogger("distributed").level
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the one-line error below says it
-    try:
+    with quiet_dask():  # the one-line error below says it
         th = threading.Thread(target=run, name="swarm-handshake", daemon=True)
         th.start()
         th.join(timeout + HANDSHAKE_GRACE_S)
-    finally:
-        logging.getLogger("distributed").setLevel(level)
     where = f"cluster: cannot reach a Dask scheduler at {address} within {timeout:g} s"
     if "identity" not in out and "error" not in out:
         raise ClusterError(f"{where} (it does not answer)")
@@ -208,9 +223,9 @@ def _address(distributed, address: str, connect_timeout: float, worker_timeout: 
              security=None) -> Connection:
     warn_if_unauthenticated(address)
     handshake(address, connect_timeout, security)
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)  # the one-line error below says it
     try:
-        client = distributed.Client(address, timeout=connect_timeout, set_as_default=False, security=security)
+        with quiet_dask():  # the one-line error below says it
+            client = distributed.Client(address, timeout=connect_timeout, set_as_default=False, security=security)
     except (OSError, TimeoutError) as e:
         reason = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise ClusterError(f"cluster: cannot reach a Dask scheduler at {address} within {connect_timeout:g} s "

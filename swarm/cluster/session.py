@@ -39,11 +39,14 @@ def execution(sc, address: str | None = None, out_dir=None, resume: bool = False
                                 "only distributed runs keep their finished chunks")
         yield None
         return
+    from .connect import quiet_dask
     from .executor import SchedulerLost, executor
 
     name = name or sc.name
     folder = parts_folder(out_dir or DEFAULT_OUT, name)
-    with quiet_dask():
+    from ..cli import current_argv
+
+    with quiet_dask(restore=current_argv() is None):  # the command line: quiet to the end
         ex = executor(spec, parts=folder, resume=resume)
         try:
             log(f"cluster: {spec.describe()}, {ex.workers()} worker thread(s), at most {ex.chunk} swimmers per "
@@ -60,21 +63,6 @@ def execution(sc, address: str | None = None, out_dir=None, resume: bool = False
                 + (f", {ex.parts.damaged} damaged part(s) recomputed" if ex.parts.damaged else ""))
         finally:
             ex.close()
-
-
-@contextlib.contextmanager
-def quiet_dask():
-    """Dask's own log lines (a lost connection, a closing cluster) off stderr: swarm says
-    what happened in one line of its own."""
-    import logging
-
-    logger = logging.getLogger("distributed")
-    level = logger.level
-    logger.setLevel(logging.CRITICAL)
-    try:
-        yield
-    finally:
-        logger.setLevel(level)
 
 
 def resume_command() -> str | None:
