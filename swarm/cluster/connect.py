@@ -172,8 +172,8 @@ def warn_if_unauthenticated(address: str):
 
 
 def handshake(address: str, timeout: float, security=None) -> dict:
-    """Open a comm to `address` and ask the peer who it is, all within `timeout` s (plus a
-    grace for the asking thread); the peer's identity, or ClusterError naming the address
+    """Open a comm to `address` within `timeout` s (retrying while it refuses) and ask the
+    peer who it is, all within twice that (plus a grace for the asking thread); the peer's identity, or ClusterError naming the address
     for a peer that refuses, never answers, answers garbage or is not a Dask scheduler."""
     import asyncio
 
@@ -192,14 +192,14 @@ def handshake(address: str, timeout: float, security=None) -> dict:
 
     def run():
         try:
-            out["identity"] = asyncio.run(asyncio.wait_for(ask(), timeout))
+            out["identity"] = asyncio.run(asyncio.wait_for(ask(), 2 * timeout))  # connect, then the answer
         except BaseException as e:  # noqa: BLE001 - reported below as one line
             out["error"] = e
 
     with quiet_dask():  # the one-line error below says it
         th = threading.Thread(target=run, name="swarm-handshake", daemon=True)
         th.start()
-        th.join(timeout + HANDSHAKE_GRACE_S)
+        th.join(2 * timeout + HANDSHAKE_GRACE_S)
     where = f"cluster: cannot reach a Dask scheduler at {address} within {timeout:g} s"
     if "identity" not in out and "error" not in out:
         raise ClusterError(f"{where} (it does not answer)")
