@@ -4,9 +4,17 @@ outcome per case. A case passes when the command exits 0 or with a clean exit 2 
 `error:` line on stderr, warnings aside) and never with a traceback, a signal or a time-out.
 
 Mutations are data (so hypothesis can draw and shrink them, and a plain random.Random can
-draw many): ("set", i, v) sets the i-th leaf (mod the number of leaves) to EXTREMES[v];
-("delete", i), ("misspell", i), ("wrap", i, v) (a distribution table around the leaf);
-text mutations ("truncate", i), ("bytes", i, v), ("nest", d), ("duplicate", i).
+draw many): ("set", i, v) sets the i-th leaf (mod the number of leaves) to EXTREMES[v]
+(numbers beyond float64, non-numeric and nested arrays, dates, grids whose product is
+huge among them); ("delete", i), ("misspell", i), ("wrap", i, v) (a distribution table
+around the leaf); text mutations ("truncate", i), ("bytes", i, v), ("nest", d),
+("duplicate", i).
+
+Fault cases (FAULTS, drawn beside the scenario cases): special files given as the
+scenario (/dev/zero, a FIFO without a writer, a folder), peers that are not Dask (a
+silent socket, one that answers garbage, an HTTP server) given to --cluster, a Dask
+scheduler killed mid-run, and bit flips in a checkpoint part (a damaged part must never
+be reused with other numbers).
 
     python tests/fuzzing.py --cases 1000 --seed 1      # the README figure
 """
@@ -14,6 +22,7 @@ text mutations ("truncate", i), ("bytes", i, v), ("nest", d), ("duplicate", i).
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import os
 import random
@@ -32,7 +41,14 @@ EXTREMES = [0, -1, 1, 2, 3, 0.5, 1.2, -0.0, 1e-320, 5e-324, 3e-20, 1e-15, 1e17, 
             float("inf"), float("-inf"), float("nan"), 2**31, 2**31 - 1, 2**32, 2**63 - 1, -2**63, 1e9,
             "", "x", "é☃\u202e", "y" * 100_000, True, False, [], [1.0, 2.0], [1.0, float("nan")], {},
             {"uniform": [1.0, 2.0]}, {"normal": [8.0, -0.0]}, {"linspace": [10.0, 14.0, 1e9]},
-            {"linspace": [5.0, 20.0, 3]}, [[[[1]]]]]
+            {"linspace": [5.0, 20.0, 3]}, [[[[1]]]],
+            10**400, -10**400, [1.0, 10**400], ["1.0", 2.0], [True, 1.0], [[1.0], [2.0]], "1.5",
+            datetime.date(1979, 5, 27), [1.0, datetime.time(7, 32)], {"linspace": [0.8, 1.0, 100_000]},
+            {"linspace": [0.1, 0.5, 10**12]}, 2**40, "normal\ntouch INJECTED"]
+FAULTS = ("special", "peer", "bitflip", "killed")
+FAULT_WEIGHTS = (4, 3, 4, 1)
+SPECIAL_FILES = ("/dev/zero", "fifo", "folder", "/dev/null")
+PEERS = ("silent", "garbage", "http")
 TEXT_OPS = ("truncate", "bytes", "nest", "duplicate")
 TEXT_BYTES = [b"\xff", b"\x00", b"\xc3\x28", b"\x1b[2J", b"\r", b"'''", b"[[", b"= = ="]
 OPS = ("scale", "set", "delete", "misspell", "wrap", "truncate", "bytes", "nest", "duplicate")
@@ -185,6 +201,20 @@ def child(timeout: float):
     cases = json.load(sys.stdin)
     work = Path(tempfile.mkdtemp(prefix="swarm-fuzz-"))
     for case in cases:
+        if case.get("fault"):
+            print(json.dumps({"start": case["id"], "cmd": case["fault"]}), flush=True)
+            signal.setitimer(signal.ITIMER_REAL, timeout)
+            tb = None
+            try:
+                rc, err = run_fault(case["fault"], int(case["data"] or "0", 16), work)
+            except BaseException:  # noqa: BLE001 - a defect of the harness or of swarm: reported
+                rc, err, tb = None, "", traceback.format_exc(limit=8)
+            finally:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+            problem = judge(rc, err, tb) if rc != "wrong" else "wrong part reused"
+            print(json.dumps({"done": case["id"], "cmd": case["fault"], "rc": rc, "stderr": err[-2000:],
+                              "traceback": tb, "problem": problem, "stderr_chars": len(err)}), flush=True)
+            continue
         path = work / "case.toml"
         path.write_bytes(bytes.fromhex(case["data"]))
         for cmd in ("validate", "run"):
@@ -214,6 +244,154 @@ def child(timeout: float):
                   flush=True)
 
 
+# --- fault cases: special files, peers that are not Dask, a killed scheduler, bit flips --
+
+def _swarm(args, timeout=90):
+    """`swarm ARGS` in its own process: (exit code, stderr)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    r = subprocess.run([sys.executable, "-m", "swarm", *map(str, args)], capture_output=True, text=True,
+                       timeout=timeout, env=env, cwd=ROOT)
+    return r.returncode, r.stderr
+
+
+def _peer(kind: str):
+    """A listening socket on 127.0.0.1 that is not a Dask scheduler; (port, close)."""
+    import http.server
+    import socket
+    import threading
+
+    if kind == "http":
+        srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+        threading.Thread(target=srv.serve_forever, daemon=True).start()
+        return srv.server_address[1], srv.shutdown
+    sock = socket.socket()
+    sock.bind(("127.0.0.1", 0))
+    sock.listen(8)
+
+    def serve(c):
+        try:
+            if kind == "garbage":
+                c.sendall(os.urandom(8192))
+            c.recv(1 << 16)
+            time.sleep(30)
+        except OSError:
+            pass
+        finally:
+            c.close()
+
+    def loop():
+        while True:
+            try:
+                c, _ = sock.accept()
+            except OSError:
+                return
+            threading.Thread(target=serve, args=(c,), daemon=True).start()
+
+    threading.Thread(target=loop, daemon=True).start()
+    return sock.getsockname()[1], sock.close
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+KILLED_SCENARIO = """[scenario]
+name = "fuzz-killed"
+[[swimmers]]
+name = "A"
+l1 = {normal = [13.2, 0.5]}
+l2 = 17.0
+c1 = 8.1
+c2 = 9.8
+count = 400
+seed = 1
+[field]
+kind = "triangle"
+hi = 1.02
+lo = 0.55
+dbdt = 0.59
+[cluster]
+chunk = 4
+"""
+
+
+def run_fault(kind: str, r: int, work: Path):
+    """One fault case drawn by the number r: (exit code, stderr); exit code "wrong" when a
+    damaged part was read back as other numbers."""
+    rng = random.Random(r)
+    tri = ROOT / "scenarios" / "paper-triangle-optimum.toml"
+    if kind == "special":
+        what = rng.choice(SPECIAL_FILES)
+        path = {"fifo": work / f"fifo-{r}", "folder": work}.get(what, what)
+        if what == "fifo" and not os.path.exists(path):
+            os.mkfifo(path)
+        return _swarm(["validate", path])
+    if kind == "peer":
+        port, close = _peer(rng.choice(PEERS))
+        try:
+            return _swarm(["run", tri, "--cluster", f"tcp://127.0.0.1:{port}", "--no-progress", "--out", work / "o"])
+        finally:
+            close()
+    if kind == "bitflip":
+        import numpy as np
+
+        from swarm.cluster import PartStore
+
+        g = np.random.default_rng(r)
+        result = {"velocity": g.normal(size=16), "status": g.integers(0, 5, 16).astype(np.int32),
+                  "final_x": g.normal(size=(16, 3))}
+        store = PartStore(work / "parts", resume=True)
+        p = store.put("f" * 64, result)
+        data = bytearray(p.read_bytes())
+        for _ in range(rng.choice((1, 1, 1, 2, 8))):
+            bit = rng.randrange(len(data) * 8)
+            data[bit // 8] ^= 1 << (bit % 8)
+        p.write_bytes(bytes(data))
+        back = store.get("f" * 64)
+        if back is not None and any(back[k].tobytes() != result[k].tobytes() for k in result):
+            return "wrong", f"a part with flipped bits was reused: {sorted(back)}"
+        return 0, ""
+    if kind == "killed":
+        port = _free_port()
+        folder = work / "k" / "fuzz-killed.parts"
+        import shutil
+
+        shutil.rmtree(work / "k", ignore_errors=True)
+        sc = work / "killed.toml"
+        sc.write_text(KILLED_SCENARIO)
+        env = {**os.environ, "PYTHONPATH": str(ROOT)}
+        quiet = dict(env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=work)
+        sched = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                  "--port", str(port), "--no-dashboard"], **quiet)
+        worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", f"tcp://127.0.0.1:{port}",
+                                   "--nthreads", "1", "--no-dashboard"], **quiet)
+        try:
+            run = subprocess.Popen([sys.executable, "-m", "swarm", "run", str(sc), "--cluster",
+                                    f"tcp://127.0.0.1:{port}", "--out", str(work / "k"), "--no-progress"],
+                                   env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            t0, want = time.monotonic(), rng.randrange(0, 6)
+            while len(list(folder.glob("*.parquet"))) < want and run.poll() is None and time.monotonic() - t0 < 60:
+                time.sleep(0.05)
+            sched.kill()
+            _, err = run.communicate(timeout=90)
+            return run.returncode, err
+        finally:
+            for p in (sched, worker):
+                p.kill()
+                p.wait()
+    raise ValueError(kind)
+
+
+def fault_cases(n: int, seed: int) -> list[tuple[str, str, int]]:
+    rng = random.Random(seed * 7919 + 1)
+    return [(f"fault{i}:{k}", k, rng.randrange(10**9))
+            for i, k in enumerate(rng.choices(FAULTS, FAULT_WEIGHTS, k=n))]
+
+
 # --- the parent -------------------------------------------------------------------------
 
 def judge(rc, stderr: str, tb) -> str | None:
@@ -226,7 +404,8 @@ def judge(rc, stderr: str, tb) -> str | None:
         return None
     if rc != 2:
         return f"exit {rc}"
-    lines = [ln for ln in stderr.strip().splitlines() if ln.strip() and ": warning: " not in ln]
+    lines = [ln for ln in stderr.strip().splitlines()
+             if ln.strip() and ": warning: " not in ln and not ln.startswith(("cluster: ", "swarm: submitted"))]
     usage = any(ln.startswith("usage:") for ln in lines)
     errors = [ln for ln in lines if ": error: " in ln]
     if len(errors) != 1 or (len(lines) != 1 and not usage):
@@ -237,12 +416,14 @@ def judge(rc, stderr: str, tb) -> str | None:
 
 
 def run_cases(cases: list[tuple[str, bytes]], timeout: float = CASE_TIMEOUT_S) -> list[dict]:
-    """Run (id, file bytes) cases through the child; one outcome per command run."""
+    """Run (id, file bytes) cases and (id, fault kind, number) fault cases through the
+    child; one outcome per command run."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     todo = list(cases)
     outcomes = []
     while todo:
-        payload = json.dumps([{"id": cid, "data": data.hex()} for cid, data in todo])
+        payload = json.dumps([{"id": c[0], "data": c[1].hex()} if len(c) == 2 else
+                              {"id": c[0], "fault": c[1], "data": f"{c[2]:x}"} for c in todo])
         p = subprocess.Popen([sys.executable, __file__, "--child", str(timeout)], stdin=subprocess.PIPE,
                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env, cwd=ROOT)
         p.stdin.write(payload)
@@ -265,7 +446,7 @@ def run_cases(cases: list[tuple[str, bytes]], timeout: float = CASE_TIMEOUT_S) -
             outcomes.append({"id": current[0], "cmd": current[1], "rc": rc, "problem": what, "stderr": "",
                              "traceback": None})
             finished.add(current[0])
-        ids = [cid for cid, _ in todo]
+        ids = [c[0] for c in todo]
         if current is None and rc != 0:
             raise RuntimeError(f"fuzz child failed outside a case (exit {rc})")
         last = max((ids.index(f) for f in finished), default=-1)
@@ -281,7 +462,9 @@ def summary(outcomes: list[dict], n_cases: int, elapsed: float) -> dict:
             "exit_0": sum(o["rc"] == 0 for o in outcomes), "exit_2": sum(o["rc"] == 2 for o in outcomes),
             "tracebacks": count(lambda p: p == "traceback"), "hangs": count(lambda p: p == "hang"),
             "crashes": count(lambda p: p.startswith(("signal", "child exit"))),
-            "unclean": count(lambda p: p.startswith(("unclean", "exit", "message"))), "elapsed_s": round(elapsed, 1),
+            "unclean": count(lambda p: p.startswith(("unclean", "exit", "message"))),
+            "wrong_parts": count(lambda p: p == "wrong part reused"),
+            "faults": {k: sum(o["cmd"] == k for o in outcomes) for k in FAULTS}, "elapsed_s": round(elapsed, 1),
             "problems": [{k: o[k] for k in ("id", "cmd", "problem", "rc")} | {"detail": (o["traceback"] or o["stderr"])[-600:]}
                          for o in probs]}
 
@@ -301,11 +484,13 @@ def main():
     ap = argparse.ArgumentParser(description="fuzz swarm validate / swarm run with mutated scenarios")
     ap.add_argument("--cases", type=int, default=1000)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--faults", type=int, default=None,
+                    help="fault cases (special files, peers, a killed scheduler, bit flips); default cases / 50")
     ap.add_argument("--timeout", type=float, default=CASE_TIMEOUT_S)
     ap.add_argument("--json", metavar="FILE", help="also write the summary here")
     a = ap.parse_args()
     t0 = time.perf_counter()
-    cases = scenario_cases(a.cases, a.seed)
+    cases = scenario_cases(a.cases, a.seed) + fault_cases(a.cases // 50 if a.faults is None else a.faults, a.seed)
     s = summary(run_cases(cases, a.timeout), len(cases), time.perf_counter() - t0)
     text = json.dumps(s, indent=1)
     if a.json:

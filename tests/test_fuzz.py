@@ -102,3 +102,29 @@ FOUND = [  # mutations the 1,000-case fuzz run found (tests/fuzzing.py --cases 1
 
 def test_fuzz_findings_stay_fixed():
     check(scenario_batch(FOUND))
+
+
+def test_fault_cases_exit_cleanly():
+    """Special files as the scenario, peers that are not Dask, bit flips in a part: clean
+    exits, and a damaged part is never read back as other numbers."""
+    cases = [(f"f{i}", k, r) for i, (k, r) in enumerate([("special", 1), ("peer", 3), ("bitflip", 4),
+                                                          ("bitflip", 5)])]
+    outcomes = check(cases)
+    assert {o["cmd"] for o in outcomes} == {"special", "peer", "bitflip"}
+
+
+@pytest.mark.slow
+@LONG
+@given(st.lists(st.tuples(st.sampled_from(fuzzing.FAULTS), st.integers(0, 10**9)), min_size=6, max_size=6))
+def test_fault_cases_exit_cleanly_long(batch):
+    check([(f"f{i}", k, r) for i, (k, r) in enumerate(batch)])
+
+
+def test_new_extremes_are_refused_cleanly():
+    """Numbers beyond float64, non-numeric and nested arrays, dates, huge grid products and
+    a newline in a job-script value, set on every leaf of a shipped scenario."""
+    text = TEXTS["paper-triangle-optimum.toml"]
+    first = fuzzing.EXTREMES.index(10**400)
+    cases = [(f"x{v}:{leaf}", fuzzing.mutate(text, [("set", leaf, v)]))
+             for v in range(first, len(fuzzing.EXTREMES)) for leaf in (3, 7, 11)]
+    check(cases)
