@@ -254,8 +254,9 @@ def _swarm(args, timeout=90):
     return r.returncode, r.stderr
 
 
-def _peer(kind: str):
-    """A listening socket on 127.0.0.1 that is not a Dask scheduler; (port, close)."""
+def peer(kind: str):
+    """A listening socket on 127.0.0.1 that is not a Dask scheduler: "silent" (accepts, never
+    answers), "garbage" (random bytes) or "http" (an HTTP server); (port, close)."""
     import http.server
     import socket
     import threading
@@ -291,7 +292,7 @@ def _peer(kind: str):
     return sock.getsockname()[1], sock.close
 
 
-def _free_port() -> int:
+def free_port() -> int:
     import socket
 
     with socket.socket() as s:
@@ -331,7 +332,7 @@ def run_fault(kind: str, r: int, work: Path):
             os.mkfifo(path)
         return _swarm(["validate", path])
     if kind == "peer":
-        port, close = _peer(rng.choice(PEERS))
+        port, close = peer(rng.choice(PEERS))
         try:
             return _swarm(["run", tri, "--cluster", f"tcp://127.0.0.1:{port}", "--no-progress", "--out", work / "o"])
         finally:
@@ -356,7 +357,7 @@ def run_fault(kind: str, r: int, work: Path):
             return "wrong", f"a part with flipped bits was reused: {sorted(back)}"
         return 0, ""
     if kind == "killed":
-        port = _free_port()
+        port = free_port()
         folder = work / "k" / "fuzz-killed.parts"
         import shutil
 

@@ -6,10 +6,8 @@ mid-run, an interrupted run resumed from its parts, fail-fast errors, job script
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +20,10 @@ from swarm.cli import main  # noqa: E402
 from swarm.cluster import PartStore, executor, parse_cluster, parts_folder  # noqa: E402
 from swarm.errors import ClusterError, ScenarioError  # noqa: E402
 from swarm.fields import Triangle  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import fuzzing  # noqa: E402
+from fuzzing import free_port  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 STEADY = ("velocity", "displacement", "cycles", "status", "final_t", "final_x", "steps")
@@ -217,12 +219,6 @@ def test_parts_round_trip_exactly_and_reject_other_inputs(tmp_path):
     assert PartStore(tmp_path, resume=False).get("a" * 64) is None
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_unreachable_scheduler_fails_with_exit_2(tmp_path, capsys):
     sc = ROOT / "scenarios" / "paper-triangle-optimum.toml"
     r = cli("run", str(sc), "--cluster", f"tcp://127.0.0.1:{free_port()}", "--out", str(tmp_path), timeout=60)
@@ -336,62 +332,11 @@ def test_process_and_job_counts_are_bounded():
         parse_cluster({"address": f"local:{10**400}"})
 
 
-def _serve(handler):
-    """A listening socket on 127.0.0.1 whose every connection is given to handler (a thread)."""
-    import threading
-
-    srv = socket.socket()
-    srv.bind(("127.0.0.1", 0))
-    srv.listen(16)
-
-    def loop():
-        while True:
-            try:
-                c, _ = srv.accept()
-            except OSError:
-                return
-            threading.Thread(target=handler, args=(c,), daemon=True).start()
-
-    threading.Thread(target=loop, daemon=True).start()
-    return srv
-
-
-def _silent(c):
+@pytest.mark.parametrize("kind", fuzzing.PEERS)
+def test_a_peer_that_is_not_a_scheduler_is_one_line_within_seconds(kind, tmp_path):
     import time
 
-    time.sleep(120)  # accepts and never answers
-    c.close()
-
-
-def _garbage(c):
-    try:
-        c.sendall(b"\xff" * 64 + b"\x7f" * 4096)
-        c.recv(1 << 16)
-    except OSError:
-        pass
-
-
-def _http(c):
-    try:
-        c.recv(1 << 16)
-        c.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
-    except OSError:
-        pass
-
-
-@pytest.mark.parametrize("peer", [_silent, _garbage, _http], ids=["silent", "garbage", "http"])
-def test_a_peer_that_is_not_a_scheduler_is_one_line_within_seconds(peer, tmp_path):
-    import http.server
-    import threading
-    import time
-
-    if peer is _http:  # a real HTTP server
-        srv = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
-        threading.Thread(target=srv.serve_forever, daemon=True).start()
-        port, close = srv.server_address[1], srv.shutdown
-    else:
-        s = _serve(peer)
-        port, close = s.getsockname()[1], s.close
+    port, close = fuzzing.peer(kind)  # a silent socket, one that answers garbage, an HTTP server
     try:
         r = cli("run", str(TRI), "--cluster", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path), "--no-progress",
                 timeout=120)

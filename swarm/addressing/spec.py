@@ -23,7 +23,7 @@ from ..fields import FieldError
 from ..fields.safety import unsafe_message
 from ..limits import TooLargeError, check_product
 from ..scenario.ranges import axis
-from ..scenario.schema import Table, number, shown, suggest, type_name
+from ..scenario.schema import Table, number, shown, suggest
 from ..units import DEFAULT_UNITS
 from .library import COSINE_KEYS, KINDS, TRIANGLE_KEYS, Library, library, make
 
