@@ -393,3 +393,27 @@ def test_write_error_names_the_target_not_its_temporary(tmp_path):
     tmp = tmp_path / ".table.csv.4242-0badf00d.tmp.csv"
     assert target_of(tmp) == str(tmp_path / "table.csv")
     assert error_line(OSError(28, "No space left on device", str(tmp))) == f"{tmp_path / 'table.csv'}: No space left on device"
+
+
+def test_inspect_tells_a_truncated_recording_a_folder_and_a_fifo(tmp_path):
+    from swarm.workflows.inspect import summarize
+
+    r = swarm_cli("run", TRI, "--set", "run.mode='simulate'", "--out", tmp_path, "--no-progress")
+    assert r.returncode == 0, r.stderr
+    rrd = tmp_path / "paper-triangle-optimum.rrd"
+    whole = summarize(rrd)
+    assert whole["complete"] is True and whole["damage"] is None
+    cut = tmp_path / "cut.rrd"
+    cut.write_bytes(rrd.read_bytes()[: rrd.stat().st_size // 3])
+    with pytest.warns(UserWarning, match="incomplete recording"):
+        part = summarize(cut)
+    assert part["complete"] is False and "ends early" in part["damage"]
+    out = swarm_cli("inspect", cut)
+    assert "complete    no: the file ends early" in out.stdout and "incomplete recording" in out.stderr
+    (tmp_path / "d.rrd").mkdir()
+    os.mkfifo(tmp_path / "f.rrd")
+    for name, what in (("d.rrd", "is a folder"), ("f.rrd", "is a FIFO")):
+        with pytest.raises(ScenarioError, match=f"{name}: {what}, not a recording file"):
+            summarize(tmp_path / name)
+    with pytest.raises(ScenarioError, match="no such file"):
+        summarize(tmp_path / "none.rrd")
