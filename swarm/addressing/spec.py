@@ -24,7 +24,7 @@ from ..fields.registry import LIBRARY
 from ..fields.safety import unsafe_message
 from ..limits import TooLargeError, check_product
 from ..scenario.ranges import axis
-from ..scenario.schema import Table, number, shown, suggest, type_name
+from ..scenario.schema import Table, number, shown, suggest
 from ..scenario.sections import read_params, take_param
 from ..units import DEFAULT_UNITS
 from .library import Library, library, make
