@@ -53,13 +53,14 @@ nav:
       - Optimize a design: how-to/optimize.md
       - Analyses: how-to/analyses.md
       - Run on a cluster: how-to/cluster.md
+      - Secure the cluster: how-to/cluster-security.md
       - Extend swarm: how-to/extending.md
   - Reference:
       - Commands: reference/commands.md
       - Scenario files: reference/scenario.md
       - Field kinds: reference/fields.md
       - Solver settings: reference/solver.md
-      - Bad input, interrupts and outputs: reference/inputs-and-outputs.md
+      - Bad input, interrupts and faults: reference/inputs-and-outputs.md
       - Recordings: reference/recordings.md
       - Physical units: reference/units.md
       - Dependency versions: reference/versions.md
