@@ -65,9 +65,32 @@ def test_each_generation_is_one_engine_launch(monkeypatch):
 
     monkeypatch.setattr(objective, "steady_state", counting)
     r = optimize(sc, generations=3, population=8, progress=False)
-    assert len(sizes) == 3  # one call per generation, K x K runs of every candidate in it
-    assert all(n == 8 * 4 and f == 8 * 2 for n, f in sizes)
+    assert len(sizes) == 4  # the start (the incumbent), then one call per generation, K x K runs of every candidate
+    assert sizes[0] == (4, 2)
+    assert all(n == 8 * 4 and f == 8 * 2 for n, f in sizes[1:])
     assert r.best.score > 0.4  # starts from the paper's pair
+
+
+@pytest.mark.parametrize("strategy", ["CMA_ES", "PSO"])
+def test_search_never_returns_worse_than_its_start(strategy):
+    # the start is the optimum of a sharp peak that a wide first step cannot find again
+    def peak(u):
+        return -np.sum(np.abs(u - 0.5), axis=1) * 1000.0, None
+
+    r = search(peak, np.full(4, 0.5), population=8, generations=5, sigma=0.4, strategy=strategy, patience=50)
+    assert r.start_fitness == 0.0 and r.best_fitness == 0.0 and np.array_equal(r.best_u, np.full(4, 0.5))
+    if strategy == "CMA_ES":
+        assert all(g.fitness.max() < 0 for g in r.history)  # no generation found it again
+    assert r.evaluations == 8 * r.generations + (8 if strategy == "PSO" else 0)
+
+
+def test_optimize_keeps_its_start_when_nothing_beats_it():
+    sc = load(SC / "optimize-contrast-2.toml", ["optimize.sigma=0.5"])  # a wide first step: worse candidates
+    r = optimize(sc, generations=1, population=4, progress=False)
+    assert r.search.start_fitness > 0.46  # the paper's pair
+    assert r.best.score >= r.search.start_fitness
+    if r.best.generation == -1:
+        assert "best in generation -1 (-1: the start)" in r.text()
 
 
 def test_search_stops_on_stagnation_and_runs_population_strategies():

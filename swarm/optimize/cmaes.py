@@ -81,11 +81,13 @@ class SearchResult:
     evaluations: int
     stop: str  # "generations", "stagnation" or "converged"
     history: list[Generation] = field(default_factory=list)
+    start_fitness: float = float("nan")  # the start's fitness: the incumbent the search must beat
 
 
 def search(fitness_fn: Callable, x0, *, population: int = 32, generations: int = 150, seed: int = 0,
            strategy: str = DEFAULT_STRATEGY, sigma: float = 0.1, patience: int = 30, min_improvement: float = 1e-5,
-           min_sigma: float = 1e-7, callback: Callable | None = None) -> SearchResult:
+           min_sigma: float = 1e-7, callback: Callable | None = None, start_fitness: float | None = None
+           ) -> SearchResult:
     """Maximize `fitness_fn` starting from x0 (dim,) in the unit cube.
 
     fitness_fn(u) takes all candidates of a generation, u (n, dim), and returns
@@ -93,7 +95,9 @@ def search(fitness_fn: Callable, x0, *, population: int = 32, generations: int =
     Stops after `generations`, or when the best fitness has not risen by more than
     `min_improvement` for `patience` generations ("stagnation"), or when the step size of
     a strategy that has one falls below `min_sigma` ("converged"). `callback(Generation)`
-    is called after every generation.
+    is called after every generation. Elitism: the start x0 is the first incumbent (its
+    fitness `start_fitness` when the caller evaluated it, else evaluated here, not counted
+    among the generations' evaluations), so the result is never worse than the start.
     The search runs in 32-bit jax types whatever the process-wide jax_enable_x64 setting
     (another module may turn it on), so a seed gives the same run everywhere.
     """
@@ -101,11 +105,11 @@ def search(fitness_fn: Callable, x0, *, population: int = 32, generations: int =
 
     with jax.enable_x64(False):
         return _search(fitness_fn, x0, population, generations, seed, strategy, sigma, patience, min_improvement,
-                       min_sigma, callback)
+                       min_sigma, callback, start_fitness)
 
 
 def _search(fitness_fn, x0, population, generations, seed, strategy, sigma, patience, min_improvement, min_sigma,
-            callback) -> SearchResult:
+            callback, start_fitness=None) -> SearchResult:
     import jax
     import jax.numpy as jnp
 
@@ -129,13 +133,20 @@ def _search(fitness_fn, x0, population, generations, seed, strategy, sigma, pati
             best.update(f=float(f[i]), u=np.asarray(u[i], dtype=float).copy(), info=(info, i), index=i, gen=g)
         return f, info
 
+    if start_fitness is not None:  # elitism: the caller's start evaluation is the incumbent
+        best.update(f=float(start_fitness), u=x0.copy(), gen=-1)
     if distribution:
+        if start_fitness is None:  # elitism: the start is evaluated first and kept as the incumbent
+            n = evaluations
+            f0, _ = score(x0[None], -1)
+            start_fitness, evaluations = float(f0[0]), n
         state = es.init(k_init, jnp.asarray(x0, dtype=jnp.float32), params)
     else:
         k_pop, k_init = jax.random.split(k_init)
         u0 = np.array(x0 + sigma * jax.random.normal(k_pop, (population, x0.size)), dtype=float)
         u0[0] = x0
         f0, _ = score(u0, -1)
+        start_fitness = float(f0[0]) if start_fitness is None else start_fitness
         state = es.init(k_init, jnp.asarray(u0, dtype=jnp.float32), jnp.asarray(-f0, dtype=jnp.float32), params)
     # strong dtypes from the start, so that ask and tell compile once, not again after the
     # first generation turned the weakly typed initial values into float32
@@ -163,4 +174,5 @@ def _search(fitness_fn, x0, population, generations, seed, strategy, sigma, pati
             stop = "converged"
             break
     info, index = best["info"] if best["info"] is not None else (None, -1)
-    return SearchResult(best["u"], best["f"], info, index, best["gen"], len(history), evaluations, stop, history)
+    return SearchResult(best["u"], best["f"], info, index, best["gen"], len(history), evaluations, stop, history,
+                        start_fitness)

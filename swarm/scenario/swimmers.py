@@ -23,7 +23,7 @@ from ..limits import INT32_MAX, TooLargeError, check_swimmers
 from ..groups import Group
 from ..population import PARAMS, REQUIRED_PARAMS, DesignError, Population
 from .ranges import axis
-from .schema import Table
+from .schema import Table, shown
 from .uncertainty import Uncertainty, parse_spread, parse_uncertainty
 
 DESIGN_KEYS = PARAMS  # the design keys of a [[swimmers]] table

@@ -97,7 +97,8 @@ class OptimizeResult:
         files = self.written.get("scenarios", [])
         return {"best": best, "objective": sp.objective, "field_class": sp.field_class, "k": sp.k,
                 "generations": self.generations, "evaluations": self.evaluations,
-                "best_generation": self.best.generation, "stop": self.search.stop, "seed": sp.seed,
+                "best_generation": self.best.generation, "start_score": self.search.start_fitness,
+                "stop": self.search.stop, "seed": sp.seed,
                 "strategy": sp.strategy, "elapsed_s": self.elapsed_s,
                 "scenario_file": self.written.get("design", files[0] if files else None), "scenario_files": files,
                 "history_file": self.written.get("history"), "recording_file": self.written.get("recording")}
@@ -112,7 +113,8 @@ class OptimizeResult:
         lines = [f"optimize {self.scenario.name}: {sp.objective}, {sp.field_class} class, K = {sp.k}, "
                  f"{sp.strategy} population {sp.population}, seed {sp.seed}",
                  f"{info['generations']} generations ({info['stop']}), {info['evaluations']} candidates, "
-                 f"{info['elapsed_s']:.1f} s; best in generation {info['best_generation']}"]
+                 f"{info['elapsed_s']:.1f} s; best in generation {info['best_generation']} (-1: the start); "
+                 f"search score of the start {info['start_score']:.6f}, of the best {self.best.score:.6f}"]
         b = info["best"]
         if sp.objective == "velocity":
             same = abs(b["velocity"] - b["search_velocity"]) <= 1e-9
@@ -196,18 +198,28 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     label = {"velocity": "velocity", "contrast": "contrast", "robust_contrast": "robust contrast"}[spec.objective]
     bar = Progress(spec.generations, f"optimize ({label})", progress, unit="gen")
 
-    def on_generation(g: Generation):
-        ev: Evaluation = g.info
-        evals[0] += g.u.shape[0]
+    def keep_best(ev: Evaluation, u: np.ndarray, index: int):
         ok = ev.feasible
         if ok.any():
             i = int(np.flatnonzero(ok)[np.argmax(ev.score[ok])])
             if ev.score[i] > best.score:
-                best.score, best.generation = float(ev.score[i]), g.index
-                best.u = space.clip(g.u[i])[0][0]
+                best.score, best.generation = float(ev.score[i]), index
+                best.u = space.clip(u[i])[0][0]
                 best.pairs = space.describe(ev.params, i)
                 best.matrix = ev.matrix[i].copy()
                 best.fractions = None if ev.fractions is None else ev.fractions[i].copy()
+
+    # elitism: the start is evaluated first and kept as the incumbent (generation -1), so the
+    # search never returns a design worse than its start
+    ev0 = evaluate_candidates(space, space.x0[None], spec.objective, settings, spec.penalty, spec.spread)
+    keep_best(ev0, space.x0[None], -1)
+    start_score = float(ev0.score[0])
+
+    def on_generation(g: Generation):
+        ev: Evaluation = g.info
+        evals[0] += g.u.shape[0]
+        ok = ev.feasible
+        keep_best(ev, g.u, g.index)
         gen_best = float(np.nanmax(ev.score)) if ok.any() else float("nan")
         mean = float(np.nanmean(ev.score[ok])) if ok.any() else float("nan")
         rec = GenerationRecord(g.index, evals[0], best.score if best.u is not None else float("nan"), gen_best,
@@ -224,12 +236,14 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     try:
         result = search(fitness, space.x0, population=spec.population, generations=spec.generations,
                         seed=spec.seed, strategy=spec.strategy, sigma=spec.sigma, patience=spec.patience,
-                        min_improvement=spec.min_improvement, callback=on_generation)
+                        min_improvement=spec.min_improvement, callback=on_generation,
+                        start_fitness=float(ev0.fitness[0]))
     finally:
         bar.close(stopped_early=True)  # an early stop ends the bar where the search ended
     elapsed = time.perf_counter() - t0
     if best.u is None:
         raise RuntimeError("optimize: no feasible candidate in any generation (check the bounds and the start)")
+    result.start_fitness = start_score
     return OptimizeResult(sc, spec, settings, best, result, records, elapsed)
 
 
