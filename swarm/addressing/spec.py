@@ -66,6 +66,7 @@ class DesignSpec:
     repeat: bool = False  # plan and validate so that a second play from where the first ended meets the targets
     stress: tuple = ()  # extra stress cases (swarm.addressing.stress.Case) beside the defaults
     stress_defaults: bool = True  # the default stress set (stress.default_cases)
+    envelope_members: int = 32  # criterion "fraction": design members per group and stress case that draws others
 
     def band(self, name: str) -> float:
         """The accepted absolute deviation from the target of group `name`."""
@@ -189,6 +190,7 @@ def parse_design(data) -> DesignSpec:
         repeat=t.take("repeat", "bool", False),
         stress=_stress(t.take("stress", "array", [])),
         stress_defaults=t.take("stress_defaults", "bool", True),
+        envelope_members=t.take("envelope_members", "int", 32, check=lambda n: n >= 0, why="must be >= 0"),
         outputs={k: t.take(k, "string", None, check=lambda s, k=k: s.endswith(OUTPUT_SUFFIX[k]),
                            why=f"must end in {OUTPUT_SUFFIX[k]}") for k in OUTPUT_KEYS},
     )

@@ -25,6 +25,8 @@ from .run import write_outputs as write_run_outputs
 from ..outputs.io import Outputs, atomic_path, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
+from ..scenario.schema import Table
+from ..scenario.swimmers import group_uncertainty, parse_group
 from ..addressing.designer import DesignResult, design
 from ..addressing.matrix import AddressingMatrix, addressing_matrix, margins, selectivity
 from ..addressing.report import (matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
@@ -60,6 +62,7 @@ class DesignRun:
     bound: Bound | None = None  # criterion "fraction": the feasibility bound computed before planning
     validation: Validation | None = None  # the chosen schedule on fresh members ("as designed")
     certificate: Certificate | None = None  # every stress case on fresh members
+    own: np.ndarray | None = None  # indices of the scenario's own members among the design members
 
     @property
     def outcome(self) -> str:
@@ -123,7 +126,8 @@ class DesignRun:
                 "selectivity": [s.to_json() for s in selectivity(self.matrix)],
                 "nominal_velocity": None if self.nominal is None else self.nominal.to_json()["velocity"],
                 "spread": spread_stats(r, self.matrix), "reasons": r.reasons, "closest": r.closest,
-                "reproduced_max_diff": float(np.nanmax(np.abs(self.reproduced - r.displacement))),
+                "reproduced_max_diff": float(np.nanmax(np.abs(self.reproduced - r.displacement[self.own]))),
+                "design_members": int(self.matrix.velocity.shape[0]), "envelope_members": self.spec.envelope_members,
                 "dropped_waveforms": self.matrix.library.dropped, "matrix_elapsed_s": self.matrix.elapsed_s,
                 "elapsed_s": self.elapsed_s, "written": self.written}
 
@@ -236,6 +240,31 @@ def written_group(raw: dict, top) -> dict:
     return g
 
 
+def envelope_members(sc: Scenario, cases: list[Case], count: int):
+    """The members a fraction design plans on: each group's own members, then `count` members
+    of it under every stress case that draws other members (more spread, correlated draws, a
+    bead-gap spread; seed: the group's seed + 100003 k for the k-th such case). Returns the
+    population, the (name, slice) groups and the indices of the own members."""
+    base = Case("as designed").members_key
+    other = list({c.members_key: c for c in cases if c.members_key != base}.values())
+    parts, groups, own, at = [], [], [], 0
+    for i, g in enumerate(sc.groups):
+        pg = sc.population[g.start:g.stop]
+        parts.append(pg)
+        own.append(np.arange(at, at + pg.size))
+        size = pg.size
+        raw = sc.raw["swimmers"][i]
+        if pg.size > 1 and group_uncertainty(Table(raw, f"swimmers[{i}]"), f"swimmers[{i}]", sc.uncertainty):
+            for k, c in enumerate(other):
+                seed = int(raw.get("seed", 0)) + 100003 * (k + 1)
+                _, p = parse_group({**raw, "seed": seed, "count": count}, i, set(), sc.uncertainty, c.adjust)
+                parts.append(p)
+                size += p.size
+        groups.append((g.name, slice(at, at + size)))
+        at += size
+    return Population.concat(parts), groups, np.concatenate(own)
+
+
 def stress_cases(sc: Scenario, spec: DesignSpec) -> list[Case]:
     """The stress set: "as designed" first, the defaults (unless stress_defaults = false), the scenario's own."""
     cases = default_cases(sc.uncertainty) if spec.stress_defaults else [Case("as designed")]
@@ -263,7 +292,11 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         Outputs(paths)  # every path checked before the work starts
     start = time.perf_counter()
     groups = named_slices(sc.groups)
-    matrix = addressing_matrix(sc.population, groups, spec.library, progress=progress, **common)
+    cases = stress_cases(sc, spec)
+    members, mgroups, own = sc.population, groups, np.arange(sc.population.size)
+    if spec.criterion == "fraction" and spec.envelope_members:
+        members, mgroups, own = envelope_members(sc, cases, spec.envelope_members)
+    matrix = addressing_matrix(members, mgroups, spec.library, progress=progress, **common)
     nominal = None
     if any(g.count > 1 for g in sc.groups):  # spread: the same library for each group's mean design
         pop = sc.population
@@ -277,7 +310,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         bound = feasibility_bound(sc.population, groups, spec.targets, {g: spec.band(g) for g in spec.targets},
                                   spec.library, members=spec.bound_members, max_periods=spec.max_periods,
                                   max_segments=spec.max_segments, **common)
-    result = design(sc.population, matrix, spec, log=None if progress is False else _say, **common)
+    result = design(members, matrix, spec, log=None if progress is False else _say, **common)
     out_name = Path(paths["scenario_file"]).stem
     data = designed_scenario(sc, spec, result, spec.library, out_name)
     header = (f"# Designed by `swarm design {sc.path or sc.name}`: schedule "
@@ -288,10 +321,9 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     if not all(np.array_equal(getattr(designed_sc.population, k), getattr(sc.population, k)) for k in PARAMS):
         raise RuntimeError("designed scenario: its swimmers do not reproduce the design population")
     rr_ = run_scenario(designed_sc, device=device, write=False, progress=False)
-    out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), 0.0, nominal=nominal,
+    out = DesignRun(sc, spec, matrix, result, data, text, rr_.displacement(), 0.0, nominal=nominal, own=own,
                     reproduction=rr_, header=header, bound=bound)
     if spec.validate:
-        cases = stress_cases(sc, spec)
         say(f"validation: {spec.validation_count} fresh members per group under {len(cases)} stress case(s) "
             "over the whole schedule")
         out.certificate = certify(sc.raw["swimmers"], sc.uncertainty, spec.library, result.final.segments,
