@@ -293,11 +293,21 @@ def test_robust_spec_errors():
 
 
 @pytest.mark.slow
-def test_shipped_robust_pair_keeps_95_percent_of_1000_fresh_members(tmp_path):
-    d = run_design(load(ROOT / "scenarios" / "design-robust-2.toml"), out_dir=str(tmp_path), progress=False)
-    assert d.outcome == "ok"
-    for g in d.validation.groups:
-        assert g.members == 1000 and g.fraction >= 0.95, (g.name, g.fraction)
+@pytest.mark.parametrize("name, share", [("design-robust-2", 0.95), ("design-robust-3", 0.9), ("design-robust-4", 0.9)])
+def test_shipped_robust_designs_hold_in_every_stress_case_or_exit_3(tmp_path, name, share):
+    # acceptance: every family >= share of 1,000 fresh members inside +-10 % in every stress case
+    # (from rest, second play included), or exit 3 naming the failing cases and the bound
+    d = run_design(load(ROOT / "scenarios" / f"{name}.toml"), out_dir=str(tmp_path), progress=False)
+    c = d.certificate
+    assert c.start == "rest" and "second play" in [x.name for x in c.cases]
+    for v in c.results:
+        assert all(g.members == 1000 for g in v.groups)
+    assert d.spec.fraction == share
+    if c.passed:
+        assert min(c.worst().values()) >= share and d.outcome in ("ok", "missed")
+    else:
+        assert d.outcome == "infeasible" and "STRESS:" in d.text()
+        assert all(f"'{case}' ({g} {100 * s:.1f}%)" in d.text() for case, g, s in c.failures())
 
 
 @pytest.mark.slow
