@@ -100,6 +100,12 @@ def test_certificate_of_a_fraction_design(small):
     assert not np.array_equal(v["second play"].displacement, v["as designed"].displacement)
     assert not np.array_equal(v["1.5 x spread"].displacement, v["as designed"].displacement)
     assert d.outcome == ("ok" if c.passed else "infeasible")
+    # the recording's Fraction tab: the histogram and the certificate table; the shares per case
+    from swarm.outputs.recording import read_recording
+
+    rec = read_recording(d.written["recording"])
+    assert {"/design/fraction/histogram", "/design/fraction/stress"} <= {v.get("origin") for v in rec.views}
+    assert "/design/fraction/stress/A/case0" in rec.entities and "/design/fraction/stress/B/case6" in rec.entities
     # the designed scenario starts from rest with the ramp up in its turning points
     assert d.designed["run"]["start"] == "rest" and d.designed["field"]["turning_points"][0] == 0.0
 
