@@ -154,8 +154,8 @@ class DesignRun:
                          + "; ".join(f"'{case}' ({g} {100 * v:.1f}%)" for case, g, v in c.failures())
                          + "; the closest reachable shares over every case: " + ", ".join(
                              f"{g} {100 * v:.1f}%" for g, v in c.worst().items())
-                         + ("" if self.spec.repeat or "second play" not in {f[0] for f in c.failures()}
-                            else "; plan for a second play with design.repeat = true")
+                         + ("; plan for a second play with design.repeat = true"
+                            if not self.spec.repeat and {f[0] for f in c.failures()} == {"second play"} else "")
                          + ("" if self.bound is None else "; feasibility bound (steady-state model): " + ", ".join(
                              f"{g} {100 * v:.0f}%" for g, v in self.bound.reach.items())))
         if self.outcome == "infeasible" and self.bound is not None and self.bound.short(self.spec.fraction):
