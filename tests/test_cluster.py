@@ -332,7 +332,8 @@ def test_process_and_job_counts_are_bounded():
         parse_cluster({"address": f"local:{10**400}"})
 
 
-@pytest.mark.parametrize("kind", fuzzing.PEERS)
+@pytest.mark.parametrize("kind", [k if k != "garbage" else pytest.param(k, marks=pytest.mark.slow)
+                                  for k in fuzzing.PEERS])
 def test_a_peer_that_is_not_a_scheduler_is_one_line_within_seconds(kind, tmp_path):
     import time
 
