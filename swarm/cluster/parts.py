@@ -99,7 +99,7 @@ def payload_digest(key: str, result: dict) -> str:
 class PartStore:
     """The folder of parts of one run. `get(key)` -> result dict or None; `put(key, result,
     index)` writes atomically. `reused`, `written` and `damaged` (parts on disk that failed
-    their digest, recomputed) count this session's parts."""
+    their digest, recomputed) count this run's parts."""
 
     def __init__(self, folder, resume: bool = False):
         self.folder = Path(folder)
