@@ -33,6 +33,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..engine.aot import compile_ptx, warp_version
 from ..errors import DeviceError
 
 #: the architectures of the report and the GPU each stands for
@@ -86,38 +87,6 @@ def find_ptxas() -> str | None:
     if home and os.access(os.path.join(home, "bin", "ptxas"), os.X_OK):
         return os.path.join(home, "bin", "ptxas")
     return None
-
-
-def cache_dir() -> Path:
-    """Where compiled PTX is kept (in Warp's kernel cache; the file names hold the module's
-    content hash)."""
-    import warp as wp
-
-    return Path(wp.config.kernel_cache_dir) / "swarm-ptx"
-
-
-def compile_ptx(module: str, archs, out_dir: str | os.PathLike | None = None) -> dict[int, Path]:
-    """PTX of kernel module `module` (e.g. 'swarm.kernels.runs') for every architecture of
-    `archs`, compiled on this machine (no GPU needed); reused from `out_dir` (default: the
-    cache) when the module is unchanged. A CUDA code-generation error raises here."""
-    import importlib
-
-    import warp as wp
-
-    from ..engine import init
-
-    init()
-    mod = importlib.import_module(module)
-    out_dir = Path(out_dir) if out_dir is not None else cache_dir()
-    out_dir.mkdir(parents=True, exist_ok=True)
-
-    def one(arch):  # a folder per architecture: the two compilations share no file
-        paths = wp.compile_aot_module(mod, arch=arch, use_ptx=True, module_dir=out_dir / f"sm_{arch}")
-        return arch, Path(paths[0])
-
-    archs = [int(a) for a in archs]
-    with concurrent.futures.ThreadPoolExecutor(max_workers=len(archs)) as pool:  # NVRTC runs outside the GIL
-        return dict(pool.map(one, archs))
 
 
 _ENTRY = re.compile(r"Compiling entry function '(\w+)' for 'sm_(\d+)'")
@@ -186,7 +155,6 @@ def assemble(ptx: Path, arch: int, ptxas: str, timeout: float = 600) -> dict[str
 def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None = None, log=None) -> dict:
     """Compile every kernel module to PTX for `archs` and assemble it: one row per kernel
     and architecture (registers, stack, spills, occupancy). Needs no GPU; needs ptxas."""
-    import warp as wp
 
     ptxas = ptxas or find_ptxas()
     if ptxas is None:
@@ -213,7 +181,7 @@ def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None 
                "ok": any(r["kernel"] == k and r["arch"] == "sm_90" for r in rows)
                and all(r["registers"] <= regs and r["spill_store_bytes"] <= spills for r in rows
                        if r["kernel"] == k and r["arch"] == "sm_90")} for k, (regs, spills) in BUDGET.items()]
-    return {"report": "static GPU report", "warp": wp.config.version, "ptxas": version,
+    return {"report": "static GPU report", "warp": warp_version(), "ptxas": version,
             "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1), "kernels": rows, "budget": budget}
 
 

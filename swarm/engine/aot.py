@@ -1,0 +1,41 @@
+"""Ahead-of-time compilation of the kernel modules for a CUDA architecture, on any machine
+(Warp's NVRTC path; no GPU, no driver): the engine's one use of Warp's AOT host API."""
+
+from __future__ import annotations
+
+import concurrent.futures
+import importlib
+import os
+from pathlib import Path
+
+import warp as wp
+
+from .launch import init
+
+
+def warp_version() -> str:
+    return wp.config.version
+
+
+def ptx_cache_dir() -> Path:
+    """Where compiled PTX is kept (in Warp's kernel cache; the file names hold the module's
+    content hash)."""
+    return Path(wp.config.kernel_cache_dir) / "swarm-ptx"
+
+
+def compile_ptx(module: str, archs, out_dir: str | os.PathLike | None = None) -> dict[int, Path]:
+    """PTX of kernel module `module` (e.g. 'swarm.kernels.runs') for every architecture of
+    `archs`, compiled on this machine (no GPU needed); reused from `out_dir` (default: the
+    cache) when the module is unchanged. A CUDA code-generation error raises here."""
+    init()
+    mod = importlib.import_module(module)
+    out_dir = Path(out_dir) if out_dir is not None else ptx_cache_dir()
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+    def one(arch):  # a folder per architecture: the two compilations share no file
+        paths = wp.compile_aot_module(mod, arch=arch, use_ptx=True, module_dir=out_dir / f"sm_{arch}")
+        return arch, Path(paths[0])
+
+    archs = [int(a) for a in archs]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=len(archs)) as pool:  # NVRTC runs outside the GIL
+        return dict(pool.map(one, archs))
