@@ -50,6 +50,7 @@ nav:
   - How-to guides:
       - Design a schedule: how-to/design.md
       - Robust addressing: how-to/robust-addressing.md
+      - Robust design against real variation: how-to/robust-design.md
       - Optimize a design: how-to/optimize.md
       - Analyses: how-to/analyses.md
       - Run on a cluster: how-to/cluster.md
