@@ -16,7 +16,7 @@ from swarm.addressing.library import library, triangle
 from swarm.addressing.validate import fresh_members, wilson
 from swarm.errors import ScenarioError
 from swarm.optimize.objective import evaluate_candidates
-from swarm.optimize.robust import SpreadSpec, robust_scores
+from swarm.optimize.robust import robust_scores
 from swarm.scenario import load, loads
 from swarm.workflows.design import run_design
 

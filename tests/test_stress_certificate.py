@@ -11,7 +11,7 @@ import pytest
 
 from swarm import simulate
 from swarm.addressing.library import library, triangle
-from swarm.addressing.stress import Case, certify, default_cases
+from swarm.addressing.stress import default_cases
 from swarm.addressing.verify import Segment, build_schedule, evaluate
 from swarm.errors import ScenarioError
 from swarm.population import Population

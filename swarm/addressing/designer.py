@@ -294,7 +294,7 @@ def design(population, matrix: AddressingMatrix, spec: DesignSpec, log=None, **r
         out.closest = {name: float(pred[g]) for g, name in enumerate(matrix.groups)}
         if spec.criterion == "fraction":
             out.closest_fractions = dict(p0.fractions)
-            out.reasons = [f"the steady-state model of this library puts at most " + ", ".join(
+            out.reasons = ["the steady-state model of this library puts at most " + ", ".join(
                 f"{100 * v:.0f}% of {g}" for g, v in p0.fractions.items()) + f" inside the band at once "
                 f"(requested {100 * spec.fraction:.0f}%)"]
     return out

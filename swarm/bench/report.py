@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from ..outputs.tables import text_table
 
-from ..outputs.tables import text_table
-
 
 def _versions(m: dict) -> str:
     """The versions a report was measured with (swarm and its dependencies)."""
