@@ -9,6 +9,7 @@ import importlib.util
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -20,7 +21,10 @@ SHIPPED = sorted(shipped_dir().glob("*.toml"))
 
 #: the shortened form of each command (the shipped files ask for hours on two cores)
 SHORTER = {
-    "design": [],
+    # fewer fresh members for the validation, the bound and the envelope (the shipped counts
+    # are the measured certificates' and take minutes each)
+    "design": ["--set", "design.validation_count=40", "--set", "design.bound_members=8",
+               "--set", "design.envelope_members=4"],
     "optimize": ["--generations", "2", "--population", "6"],
     "analysis": ["--resolution", "6"],
 }
@@ -58,10 +62,15 @@ def test_shipped_scenario_runs_with_its_command(path, tmp_path):
     written = sorted(f for f in out.rglob("*") if f.is_file() and ".parts" not in f.parts)
     suffixes = {f.suffix for f in written}
     assert all(f.stat().st_size > 0 for f in written)
-    # what every command writes: a recording; and the table, figure or JSON of its kind
-    assert ".rrd" in suffixes, written
-    assert {"run": {".csv", ".png"}, "design": {".csv", ".png", ".json", ".toml"},
-            "optimize": {".csv", ".toml"}, "analysis": {".csv", ".png"}}[kind] <= suffixes, written
+    # what each command writes: `swarm run` the [output] paths of the scenario, the others
+    # their recording and the table, figure, JSON or scenario files of their kind
+    if kind == "run":
+        out_spec = load(path).output
+        wanted = {Path(p).suffix for p in (out_spec.recording, out_spec.table, out_spec.figure, out_spec.json) if p}
+        assert wanted and wanted == suffixes, written
+    else:
+        assert {"design": {".rrd", ".csv", ".png", ".json", ".toml"}, "optimize": {".rrd", ".csv", ".toml"},
+                "analysis": {".rrd", ".csv", ".png"}}[kind] <= suffixes, written
     assert not [f for f in out.rglob(".*") if f.is_file()]  # no temporaries left behind
     if importlib.util.find_spec("rerun_cli") is not None:
         for rrd in (f for f in written if f.suffix == ".rrd"):
