@@ -213,8 +213,9 @@ def test_unreachable_fraction_exits_3_with_the_bound(tmp_path):
         "validation_count = 60", "validation_count = 10")
     path = tmp_path / "stiff.toml"
     path.write_text(text)
-    r = subprocess.run([sys.executable, "-m", "swarm", "design", str(path), "--out", str(tmp_path), "--no-progress"],
-                       capture_output=True, text=True, cwd=tmp_path)
+    # the bound is under test, not the envelope: without envelope members the infeasible MILP is quick
+    r = subprocess.run([sys.executable, "-m", "swarm", "design", str(path), "--out", str(tmp_path), "--no-progress",
+                        "--set", "design.envelope_members=0"], capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 3, r.stderr
     assert "at most 0% of A move under any allowed field: 90% is out of reach" in r.stdout
     assert "INFEASIBLE" in r.stdout
