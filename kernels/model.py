@@ -6,9 +6,16 @@ SPEC: FENE spring and dipolar pair forces, bead forces, the mobility matrix expa
 inverse distances, the bead velocities, and the shape rates with their Jacobian.
 """
 
+import inspect
+
 import warp as wp
 
 from ..model import MOBILITY_SCALE as _MOBILITY_SCALE
+
+# `wp.func(inline=False)` keeps a function out of line on CUDA, so its working set is not added
+# to each caller's registers (docs/pages/explanation/gpu.md); Warp releases without the option
+# inline it, which changes nothing on the CPU
+OUT_OF_LINE = {"inline": False} if "inline" in inspect.signature(wp.func).parameters else {}
 
 wp.set_module_options({"enable_backward": False})
 
@@ -195,14 +202,14 @@ def bead_velocities(x12: f64, x23: f64, h2: f64, d: Design, order: int) -> wp.ve
     return MOBILITY_SCALE * (mobility(x12, x23, order) * bead_forces(x12, x23, h2, d))
 
 
-@wp.func(inline=False)  # out of line, as rate_jacobian (docs/pages/explanation/gpu.md)
+@wp.func(**OUT_OF_LINE)  # out of line, as rate_jacobian
 def shape_rate(x12: f64, x23: f64, h2: f64, d: Design, order: int) -> wp.vec3d:
     """(dx12/dt, dx23/dt, dx2/dt) = (v2 - v1, v3 - v2, v2)."""
     v = bead_velocities(x12, x23, h2, d, order)
     return wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
 
 
-@wp.func(inline=False)  # out of line: its working set is not added to each caller's on CUDA (docs/pages/explanation/gpu.md)
+@wp.func(**OUT_OF_LINE)
 def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
     """Rates (dx12/dt, dx23/dt, dx2/dt), their 3x3 Jacobian in (x12, x23, x2) (the last
     column is zero: nothing depends on x2) and their derivative in h^2 (the rates are affine

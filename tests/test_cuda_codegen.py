@@ -17,6 +17,7 @@ import pytest
 import warp as wp
 
 from swarm.bench import static
+from swarm.kernels.model import OUT_OF_LINE
 
 ROOT = Path(__file__).resolve().parents[1]
 ARCHS = (80, 90)
@@ -82,7 +83,10 @@ needs_ptxas = pytest.mark.skipif(static.find_ptxas() is None, reason="ptxas not 
 
 @pytest.fixture(scope="module")
 def report(ptx):
-    return static.static_report(archs=ARCHS)
+    try:
+        return static.static_report(archs=ARCHS)
+    except static.PtxasTooOld as e:  # a ptxas older than the PTX (a machine's own CUDA toolkit)
+        pytest.skip(str(e))
 
 
 def _check(report, kernel, limits, what):
@@ -96,6 +100,8 @@ def _check(report, kernel, limits, what):
 
 
 @needs_ptxas
+@pytest.mark.skipif(not OUT_OF_LINE, reason="this Warp release has no wp.func(inline=False): the ceilings are "
+                    "those of out-of-line model functions")
 @pytest.mark.parametrize("kernel", sorted(static.CEILING))
 def test_the_run_kernels_stay_under_their_ceiling(report, kernel):
     _check(report, kernel, static.CEILING, "ceiling")
@@ -114,6 +120,8 @@ def test_the_run_kernels_keep_their_register_and_spill_budget(report, kernel):
 def test_swarm_bench_static_json():
     p = subprocess.run([sys.executable, "-m", "swarm", "bench", "--device", "cuda", "--static", "--json", "--quiet"],
                        capture_output=True, text=True, cwd=ROOT, timeout=900)
+    if p.returncode == 2 and "cannot read PTX" in p.stderr:
+        pytest.skip(p.stderr.strip()[-300:])  # a ptxas older than the PTX: one line, exit 2 (as it should)
     assert p.returncode == 0, p.stderr[-3000:]
     rep = json.loads(p.stdout)
     assert {(r["kernel"], r["arch"], r["gpu"]) for r in rep["kernels"]} >= {("steady_kernel", "sm_80", "A100"),

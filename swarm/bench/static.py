@@ -129,6 +129,30 @@ def ptxas_version(ptxas: str) -> str:
     return lines[-1] if lines else ptxas
 
 
+_ISA = re.compile(rb"^\s*\.version\s+(\d+\.\d+)", re.M)
+
+
+def ptx_isa(ptx: Path) -> str | None:
+    """The PTX ISA version a PTX file declares (`.version 9.4`)."""
+    m = _ISA.search(Path(ptx).read_bytes()[:4096])
+    return m.group(1).decode() if m else None
+
+
+def ptxas_accepts(ptxas: str, isa: str, arch: int) -> bool:
+    """Whether `ptxas` assembles PTX of ISA version `isa` for sm_`arch` (an older ptxas
+    refuses a newer ISA than its own): tried on an empty module."""
+    with tempfile.TemporaryDirectory() as tmp:
+        probe = Path(tmp) / "probe.ptx"
+        probe.write_text(f".version {isa}\n.target sm_{arch}\n.address_size 64\n")
+        p = subprocess.run([ptxas, f"-arch=sm_{arch}", str(probe), "-o", os.path.join(tmp, "probe.cubin")],
+                           capture_output=True, text=True, timeout=60)
+    return p.returncode == 0
+
+
+class PtxasTooOld(DeviceError):
+    """The ptxas found cannot read the PTX this Warp release writes."""
+
+
 def assemble(ptx: Path, arch: int, ptxas: str, timeout: float = 600) -> dict[str, dict]:
     """ptxas -v on `ptx` for sm_`arch`: per kernel registers, stack and spills (kept beside
     the PTX, whose name holds the module's content hash, for this ptxas version)."""
@@ -140,8 +164,17 @@ def assemble(ptx: Path, arch: int, ptxas: str, timeout: float = 600) -> dict[str
             return hit["kernels"]
     except (OSError, ValueError, KeyError):
         pass
+    isa = ptx_isa(ptx)
+    if isa is not None and not ptxas_accepts(ptxas, isa, arch):
+        raise PtxasTooOld(f"{ptxas} ({version}) cannot read PTX {isa}, which this Warp release writes: install a "
+                          f"newer one with pip install \"swarm-swimmers[gpu-check]\" or point SWARM_PTXAS at one")
     with tempfile.TemporaryDirectory() as tmp:
-        p = subprocess.run([ptxas, "-v", f"-arch=sm_{arch}", str(ptx), "-o", os.path.join(tmp, "out.cubin")],
+        source = ptx
+        data = ptx.read_bytes()
+        if data.endswith(b"\0"):  # older Warp releases end the file with the C string's NUL
+            source = Path(tmp) / ptx.name
+            source.write_bytes(data.rstrip(b"\0"))
+        p = subprocess.run([ptxas, "-v", f"-arch=sm_{arch}", str(source), "-o", os.path.join(tmp, "out.cubin")],
                            capture_output=True, text=True, timeout=timeout)
     if p.returncode != 0:
         raise RuntimeError(f"ptxas failed on {ptx.name} for sm_{arch}:\n{(p.stderr or p.stdout)[-3000:]}")

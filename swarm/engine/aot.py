@@ -33,7 +33,10 @@ def compile_ptx(module: str, archs, out_dir: str | os.PathLike | None = None) ->
     out_dir.mkdir(parents=True, exist_ok=True)
 
     def one(arch):  # a folder per architecture: the two compilations share no file
-        paths = wp.compile_aot_module(mod, arch=arch, use_ptx=True, module_dir=out_dir / f"sm_{arch}")
+        folder = out_dir / f"sm_{arch}"
+        paths = wp.compile_aot_module(mod, arch=arch, use_ptx=True, module_dir=folder)
+        if not paths:  # older Warp releases return nothing: the PTX file they wrote last
+            paths = sorted(folder.glob("*.ptx"), key=os.path.getmtime, reverse=True)
         return arch, Path(paths[0])
 
     archs = [int(a) for a in archs]
