@@ -33,6 +33,7 @@ import contextlib
 import contextvars
 import os
 import sys
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -91,6 +92,18 @@ def announce_compile(kernel, device: str = "cpu") -> bool:
         return False
     print("compiling kernels (first run only; later runs load them from Warp's cache)", file=sys.stderr, flush=True)
     return True
+
+
+_LOAD = threading.Lock()
+
+
+def preload(kernel, device: str = "cpu"):
+    """Load (compile or read from the cache) the module of `kernel` for `device`, one thread at
+    a time: shards launch it from several threads, and a first load in two threads at once is
+    not safe in every Warp release (Warp 1.14 then fails with "Failed to find forward kernel")."""
+    block = 1 if str(device).startswith("cpu") else kernel.module.options.get("block_dim")  # as wp.launch
+    with _LOAD:
+        kernel.module.load(wp.get_device(device), block)
 
 
 def resolve_device(device: str | None = None) -> str:
