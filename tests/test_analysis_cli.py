@@ -7,6 +7,7 @@ import shutil
 import subprocess
 
 import numpy as np
+import pyarrow as pa
 import pytest
 
 from swarm.analysis import bifurcation as bif
@@ -76,8 +77,8 @@ def scalar_series(chunks):
             col = [n for n in rb.schema.names if n.endswith(":scalars")][0]
             from swarm.outputs.recording.timelines import tau_scale
 
-            name = next(n for n in ch.timeline_names if tau_scale(n))  # dimensionless time, ticks of 1/N tau
-            t = np.asarray(rb.column(name).to_numpy(), dtype=float) / tau_scale(name)
+            name = next(n for n in ch.timeline_names if tau_scale(n))  # dimensionless time: t seconds = t tau
+            t = rb.column(name).cast(pa.int64()).to_numpy() * 1e-9
             v = np.array([x[0] for x in rb.column(col).to_pylist()])
             return t, v
     raise AssertionError("no temporal data")

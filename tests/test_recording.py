@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import swarm
+from swarm.outputs.recording.timelines import RESOLUTION
 from swarm.outputs.recording import read_recording, write_recording
 from swarm.outputs.recording import writer as writer_module
 
@@ -87,8 +88,8 @@ def test_springs_join_bead_surfaces(written, traj):
 def test_field_series_holds_h_and_its_kinks(written):
     _, _, rec = written
     col = rec.column("/plots/field", "Scalars:scalars")
-    t = col.times["sim_time"]  # ticks of the dimensionless timeline: t to within half a tick
-    tick = 1.0 / rec.info()["timeline_scale"]
+    t = col.times["sim_time"]  # the dimensionless timeline: t to within half a nanosecond of tau
+    tick = RESOLUTION
     np.testing.assert_allclose(col.values, FIELD(t), atol=0.6 * tick * FIELD.dbdt)
     kinks = FIELD.kinks(0.0, 2 * FIELD.period)
     assert kinks.size and np.all(np.min(np.abs(t[:, None] - kinks[None, :]), axis=0) <= 0.5 * tick + 1e-12)
@@ -114,7 +115,7 @@ def test_timelines(written):
     _, _, rec = written
     col = rec.column("/world/A/beads", "Points3D:positions")
     assert set(col.times) == {"sim_time", "physical_time"}
-    tick = 1.0 / rec.info()["timeline_scale"]
+    tick = RESOLUTION
     np.testing.assert_allclose(col.times["physical_time"], col.times["sim_time"] * swarm.DEFAULT_UNITS.tau,
                                atol=0.5 * tick * swarm.DEFAULT_UNITS.tau + 2e-9)
     assert rec.time_span() == pytest.approx((0.0, 2 * FIELD.period), abs=1e-8)

@@ -103,10 +103,10 @@ def test_curvature_recording_shows_the_map_under_the_loops(analyses):
 
 # --- finding 4: dimensionless time is not labelled in seconds -----------------------------
 
-def test_dimensionless_time_is_a_sequence_named_in_tau(run_recording, analyses):
+def test_dimensionless_time_is_a_duration_named_in_tau(run_recording, analyses):
     for rec in (run_recording, analyses[3]):
         tau = [n for n in rec.timelines if tau_scale(n)]
-        assert len(tau) == 1 and rec.timelines[tau[0]] == "sequence"  # no "+1s" on tau-time
+        assert tau == ["t [tau]"] and rec.timelines[tau[0]] == "duration"  # a time, not ticks
         assert rec.timelines[PHYSICAL] == "duration"  # seconds stay seconds
         assert "sim_time" not in rec.timelines
         assert rec.time_panel["timeline"] == tau[0]

@@ -290,6 +290,101 @@ def test_robust_spec_errors():
 
 
 
+# --- robust_share: the smallest share inside the band over the envelope ----------------------
+
+SHARE = OPT.replace('name = "rc"', 'name = "rs"').replace("robust_contrast", "robust_share").replace(
+    "[optimize]", "[uncertainty]\nspread = { l = 0.01, c = 0.03 }\n\n[optimize]").replace(
+    "members = 8", "members = 8\nrecheck = 12")
+
+
+def test_share_scores_by_hand():
+    from swarm.optimize.share import share_scores
+
+    # one candidate, one case, two families of four members: V[n, case, i, j, m]
+    V = np.zeros((1, 1, 2, 2, 4))
+    V[0, 0, 0, 0] = [0.5, 0.5, 0.5, 0.6]  # family 1 under waveform 1: 20 % fast for member 4
+    V[0, 0, 1, 1] = [0.25, 0.25, 0.26, 0.25]  # family 2 under waveform 2
+    V[0, 0, 1, 0] = [0.0, 0.0, 0.0, 0.0]
+    V[0, 0, 0, 1] = [0.0, 0.0, 0.0, 0.05]  # family 2 member 4 leaks under waveform 1
+    ok = np.ones_like(V, bool)
+    s = share_scores(V, ok, [10.0, 20.0], 0.1)
+    # medians 0.5 and 0.25: T = (20, 80); member 4 of family 1 moves 12 (20 % off), member 4 of
+    # family 2 moves 0.05 * 20 + 0.25 * 80 = 21 (5 % off, inside)
+    assert s["durations"][0] == pytest.approx([20.0, 80.0])
+    assert s["shares"][0, 0].tolist() == [0.75, 1.0] and s["score"][0] == 0.75
+    assert 0.75 < s["fitness"][0] < 0.75 + 0.5 / 4  # the smooth share orders ties, never a whole step
+    ok[0, 0, 1, 0, 1] = False  # family 1's member 2 fails under waveform 2: outside
+    assert share_scores(V, ok, [10.0, 20.0], 0.1)["shares"][0, 0, 0] == 0.5
+    V[0, 0, 0, 1] = 1.0  # family 2 now runs faster under waveform 1 than family 1: no positive plan
+    assert share_scores(V, np.ones_like(V, bool), [10.0, 20.0], 0.1)["score"][0] == 0.0
+
+
+def test_played_scales_h_and_its_slew():
+    from swarm.addressing.verify import played
+    from swarm.fields import Triangle
+
+    f = Triangle(0.9, 0.3, 0.5)
+    g = played(f, 1.02, 0.99)
+    t = np.linspace(0.0, 2 * g.period, 2001)
+    assert np.max(g(t)) == pytest.approx(0.9 * 1.02) and np.min(g(t)) == pytest.approx(0.3 * 1.02)
+    assert np.max(np.abs(g.slope(t))) == pytest.approx(0.5 * 1.02 * 0.99)
+
+
+def test_robust_share_draws_from_the_uncertainty_with_common_random_numbers():
+    from swarm.optimize.share import case_factors
+
+    sc = loads(SHARE.replace("spread = { l = 0.01, c = 0.03 }",
+                             "spread = { l = 0.01, c = 0.03 }\nshared = [[\"l1\", \"l2\"]]\nfield = { amplitude = 0.03 }"))
+    sp = sc.sections["optimize"]
+    assert sp.spread.given is sc.uncertainty
+    cases, set_of, sets = case_factors(sp.spread, 2)
+    names = [c.name for c in cases]
+    assert names == ["as designed", "1.5 x spread", "correlated", "bead gap", "field +3 %", "field -3 %"]
+    assert "second play" not in names  # left to the design's certificate
+    base = sets[set_of[0]]
+    assert np.array_equal(base["l1"], base["l2"])  # shared draw
+    assert base["l1"].shape == (2, 8) and "g1" not in base
+    assert np.allclose(sets[set_of[1]]["c1"] - 1, 1.5 * (base["c1"] - 1))  # the envelope's scale, same draws
+    assert "g1" in sets[set_of[3]] and set_of[4] == set_of[5] == set_of[0]  # field cases: the designed members
+    x0 = sp.space.x0
+    one = evaluate_candidates(sp.space, x0[None], sp.objective, sc.settings, spread=sp.spread)
+    two = evaluate_candidates(sp.space, np.stack([x0 + 0.01, x0]), sp.objective, sc.settings, spread=sp.spread)
+    assert one.score[0] == two.score[1] and one.fitness[0] == two.fitness[1]
+    assert one.runs == 6 * 2 * 2 * 8 and one.shares.shape == (1, 6, 2)
+    assert one.score[0] == one.shares[0].min() and 0.5 <= one.score[0] <= 1.0
+
+
+def test_robust_share_spread_comes_from_one_place():
+    with pytest.raises(ScenarioError, match=r"optimize.spread.l: the spread comes from \[uncertainty\]"):
+        loads(SHARE.replace("members = 8", "members = 8\nl = 0.02"))
+    sc = loads(SHARE.replace("[uncertainty]\nspread = { l = 0.01, c = 0.03 }\n", ""))
+    assert sc.sections["optimize"].spread.uncertainty.spread == {"l1": 0.01, "l2": 0.01, "c1": 0.03, "c2": 0.03}
+
+
+def test_robust_share_rechecks_on_fresh_members_and_writes_the_uncertainty(tmp_path):
+    from swarm.optimize.share import evaluate_share
+    from swarm.workflows.optimize import optimize, write_outputs
+
+    sc = loads(SHARE)
+    res = optimize(sc, progress=False)
+    r = res.recheck
+    assert r["members"] == 12 and r["kept"] in ("best", "start")
+    sp = sc.sections["optimize"]
+    fresh = evaluate_share(sp.space, np.stack([res.best.u, sp.space.x0]), sc.settings, sp.penalty, sp.spread,
+                           fresh=True)
+    assert fresh.score[0] >= fresh.score[1]  # never worse than its start on fresh members
+    assert fresh.score[0] == pytest.approx(r["best"] if r["kept"] == "best" else r["start"])
+    text = res.text()
+    assert "re-checked on 12 fresh members per family and case" in text and "bead gap" in text
+    write_outputs(res, tmp_path, recording=False)
+    js = res.to_json()
+    assert js["best"]["recheck"] == r and set(js["best"]["shares"]) == set(sp.spread and r["shares"])
+    d = load(js["scenario_file"])
+    assert d.raw["uncertainty"] == {"spread": {"l": 0.01, "c": 0.03}}
+    assert all("spread" not in g for g in d.raw["swimmers"])
+    assert d.sections["design"].criterion == "fraction" and d.population.size == 200
+
+
 # --- long runs (python -m pytest -m slow tests/test_robust_design.py) ------------------------
 
 

@@ -110,7 +110,8 @@ def test_certificate_of_a_fraction_design(small):
     assert d.designed["run"]["start"] == "rest" and d.designed["field"]["turning_points"][0] == 0.0
 
 
-@pytest.mark.parametrize("case", ["as designed", "1.5 x spread", "correlated", "bead gap", "second play"])
+@pytest.mark.parametrize("case", ["as designed", "1.5 x spread", "correlated", "bead gap", "field +2 %", "field -2 %",
+                                  "second play"])
 def test_swarm_run_replays_each_stress_case(small, tmp_path, case):
     d, out = small
     c = d.certificate

@@ -90,6 +90,9 @@ class Case:
         scenario draw this case's members (groups: the indices of the groups with an
         `uncertainty` table) and play it (a second play: two cycles)."""
         out = ["--set run.cycles=2"] if self.play == 2 else []
+        if self.amplitude or self.slew:  # the schedule as the coils play it, beyond the limits on purpose
+            out += ([f"--set field.gain={1 + self.amplitude:g}"] if self.amplitude else []) \
+                + ([f"--set field.slew={1 + self.slew:g}"] if self.slew else []) + ["--set field.allow_unsafe=true"]
         if self.scale is not None:
             out.append(f"--set uncertainty.scale={self.scale:g}")
         for i in groups:

@@ -21,10 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..fields import Schedule
+from ..fields import Field, Schedule
 from ..population import Population
 from ..engine import simulate
-from .library import Library
+from .library import Library, make
 
 MAX_PERMUTED = 4  # up to this many segments every order is tried; beyond, MAX_ORDERS of them
 MAX_ORDERS = 24
@@ -71,12 +71,17 @@ def build_schedule(lib: Library, segments: list[Segment], start: str = "collapse
         raise ValueError("schedule: one or more segments, triangles sharing one dbdt and clip")
     dbdt, clip = keys.pop()
     segs = [(w.params["hi"], w.params["lo"], s.periods) for w, s in zip(ws, segments)]
-    if start == "collapsed" and gain == 1.0 and slew == 1.0:
-        return Schedule.from_segments(segs, dbdt, clip, periodic=True)
-    pts = ([0.0] if start == "rest" else []) + [x for hi, lo, n in segs for x in (hi, lo) * n]
-    sched = Schedule(np.asarray(pts) * gain, dbdt * gain * slew, None if clip is None else clip * gain,
-                     periodic=True)
-    return sched
+    if start == "collapsed":
+        return Schedule.from_segments(segs, dbdt, clip, periodic=True, gain=gain, slew=slew)
+    pts = [0.0] + [x for hi, lo, n in segs for x in (hi, lo) * n]
+    return Schedule(pts, dbdt, clip, periodic=True, gain=gain, slew=slew)
+
+
+def played(waveform: Field, gain: float = 1.0, slew: float = 1.0) -> Schedule:
+    """One schedulable waveform played periodically by coils with a calibration error (h times
+    gain, its slew rate once more times slew), as `build_schedule` plays a whole schedule."""
+    lib = Library([make(waveform.kind, **waveform.library_params())])
+    return build_schedule(lib, [Segment(0, 1)], "collapsed", gain, slew)
 
 
 def schedule_json(lib: Library, segments: list[Segment], start: str = "collapsed") -> dict:

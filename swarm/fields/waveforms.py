@@ -309,10 +309,14 @@ class Schedule(Field):
               "{hi, lo, periods}", items=(Param("hi"), Param("lo"), Param(
                   "periods", type="count", most=MAX_PERIODS, why="periods of one schedule"))),
         Param("turning_points", None, type="array", doc="the turning points h_0, h_1, ..."),
+        Param("gain", 1.0, positive=True, doc="played by coils with a calibration error: the turning points, dbdt "
+              "and clip times gain (a stress case's field amplitude error: 1.02 for +2 %)"),
+        Param("slew", 1.0, positive=True, doc="the slew rate once more times slew (a stress case's slew-rate error)"),
     )
     ONE_OF = (("segments", "turning_points"),)
 
-    def __init__(self, turning_points, dbdt: float, clip: float | None = 1.0, periodic: bool = True):
+    def __init__(self, turning_points, dbdt: float, clip: float | None = 1.0, periodic: bool = True,
+                 gain: float = 1.0, slew: float = 1.0):
         try:
             pts = np.asarray(turning_points, dtype=float).ravel()
         except (TypeError, ValueError):
@@ -325,11 +329,15 @@ class Schedule(Field):
             _finite(f"turning_points[{i}]", p)
         if np.all(pts == pts[0]):
             raise FieldError(f"turning_points: all equal ({float(pts[0])!r}); a schedule needs ramps")
+        for name, v in (("gain", gain), ("slew", slew)):
+            if _finite(name, v) <= 0:
+                raise FieldError(f"{name}: must be positive, got {v!r}")
+        pts = pts * gain
         self.turning_points = pts
-        self.dbdt = _finite("dbdt", dbdt)
+        self.dbdt = _finite("dbdt", dbdt) * gain * slew
         if self.dbdt <= 0:
-            raise FieldError(f"dbdt: must be positive, got {self.dbdt!r}")
-        self.clip = None if clip is None else _finite("clip", clip)
+            raise FieldError(f"dbdt: must be positive, got {dbdt!r}")
+        self.clip = None if clip is None else _finite("clip", clip) * gain
         self.periodic = bool(periodic)
         self.segments = None
         loop = np.append(pts, pts[0]) if self.periodic and pts[-1] != pts[0] else pts
@@ -346,12 +354,14 @@ class Schedule(Field):
 
     @classmethod
     def from_params(cls, values: dict) -> Schedule:
+        gain, slew = values.get("gain", 1.0), values.get("slew", 1.0)
         if values["segments"] is not None:
-            return cls.from_segments(values["segments"], values["dbdt"], values["clip"], values["periodic"])
-        return cls(values["turning_points"], values["dbdt"], values["clip"], values["periodic"])
+            return cls.from_segments(values["segments"], values["dbdt"], values["clip"], values["periodic"], gain, slew)
+        return cls(values["turning_points"], values["dbdt"], values["clip"], values["periodic"], gain, slew)
 
     @classmethod
-    def from_segments(cls, segments, dbdt: float, clip: float | None = 1.0, periodic: bool = True) -> Schedule:
+    def from_segments(cls, segments, dbdt: float, clip: float | None = 1.0, periodic: bool = True,
+                      gain: float = 1.0, slew: float = 1.0) -> Schedule:
         """Triangle segments played back to back: each (hi, lo, periods) or a dict with
         those keys contributes the turning points [hi, lo] repeated `periods` times."""
         pts, spans = [], []
@@ -377,8 +387,8 @@ class Schedule(Field):
             pts += [float(hi), float(lo)] * int(n)
         if not pts:
             raise FieldError("segments: need at least one")
-        s = cls(pts, dbdt, clip, periodic)
-        s.segments = [(float(pts[a]), float(pts[a + 1]), (b - a) // 2) for a, b in spans]
+        s = cls(pts, dbdt, clip, periodic, gain, slew)
+        s.segments = [(float(s.turning_points[a]), float(s.turning_points[a + 1]), (b - a) // 2) for a, b in spans]
         s.segment_starts = np.array([s.turn_times[a] for a, _ in spans])
         return s
 

@@ -14,18 +14,22 @@ from ..engine import SteadyState, steady_state
 from ..solve import DEFAULT_SETTINGS, Settings
 from ..status import Status
 from .contrast import contrast_score, pair_layout
+from .robust import SpreadSpec
 from .space import FAIL, Space
 
-OBJECTIVES = ("velocity", "contrast", "robust_contrast")
+OBJECTIVES = ("velocity", "contrast", "robust_contrast", "robust_share")
+ROBUST = ("robust_contrast", "robust_share")  # scored on manufactured members; they write a design scenario
 
 
 def evaluate(pop: Population, fields: list[Field], field_index=None,
-             settings: Settings = DEFAULT_SETTINGS) -> SteadyState:
+             settings: Settings = DEFAULT_SETTINGS, allow_unsafe: bool = False) -> SteadyState:
     """Steady state of swimmer i under fields[field_index[i]] for every i, in one launch.
 
     field_index omitted: one field per swimmer. This is the engine's field bank
-    (`swarm.steady_state` with a list of fields)."""
-    return steady_state(pop, list(fields), settings=settings, field_index=field_index, progress=False)
+    (`swarm.steady_state` with a list of fields). allow_unsafe: for the field-error cases of
+    a robust objective, which play the candidates' waveforms beyond the limits on purpose."""
+    return steady_state(pop, list(fields), settings=settings, field_index=field_index, progress=False,
+                        allow_unsafe=allow_unsafe)
 
 
 @dataclass
@@ -46,7 +50,10 @@ class Evaluation:
     violation: np.ndarray
     outside: np.ndarray
     runs: int
-    fractions: np.ndarray | None = None  # robust_contrast: (n, K) share of each family's members that behave
+    fractions: np.ndarray | None = None  # robust: (n, K) share of each family's members that behave
+    shares: np.ndarray | None = None  # robust_share: (n, cases, K) share inside the band per case
+    cases: list | None = None  # robust_share: the case names
+    members: int = 0  # robust: members per family (and case)
 
 
 def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: Settings = DEFAULT_SETTINGS,
@@ -54,11 +61,16 @@ def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: 
     """Fitness of the points u (n, dim) of the unit cube (see swarm.optimize.space for the
     constraint handling). objective "velocity" (K = 1): V[0, 0]; "contrast": the
     selectivity score of swarm.optimize.contrast; "robust_contrast": the score of
-    swarm.optimize.robust on the members of `spread` (a SpreadSpec)."""
+    swarm.optimize.robust on the members of `spread` (a SpreadSpec); "robust_share": the
+    smallest share inside the band over the envelope (swarm.optimize.share)."""
     if objective not in OBJECTIVES:
         raise ValueError(f"objective: must be one of {OBJECTIVES}, got {objective!r}")
     if objective == "robust_contrast":
         return _robust(space, u, settings, penalty, spread)
+    if objective == "robust_share":
+        from .share import evaluate_share
+
+        return evaluate_share(space, u, settings, penalty, spread or SpreadSpec())
     uc, outside = space.clip(u)
     n, k = uc.shape[0], space.k
     p, viol = space.parameters(space.values(uc))
@@ -91,7 +103,7 @@ def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: 
 
 def _robust(space: Space, u, settings: Settings, penalty: float, spread) -> Evaluation:
     """robust_contrast: every candidate's K waveforms x K families x M members in one launch."""
-    from .robust import SpreadSpec, family_fractions, member_params, robust_scores
+    from .robust import family_fractions, member_params, robust_scores
 
     spread = spread or SpreadSpec()
     uc, outside = space.clip(u)
@@ -105,7 +117,7 @@ def _robust(space: Space, u, settings: Settings, penalty: float, spread) -> Eval
     ok = np.zeros(n, bool)
     runs = 0
     if cand.size:
-        mp = member_params({name: a[cand] for name, a in p.items()}, spread.draws(k), spread)
+        mp = member_params({name: a[cand] for name, a in p.items()}, spread.contrast_factors(k))
         fields = [space.field(p, (c, i)) for c in cand for i in range(k)]
         # run order (candidate, waveform i, family j, member m)
         c_of, i_of, j_of, m_of = (a.ravel() for a in np.meshgrid(np.arange(cand.size), np.arange(k), np.arange(k),
@@ -123,4 +135,4 @@ def _robust(space: Space, u, settings: Settings, penalty: float, spread) -> Eval
         fractions[cand] = family_fractions(V, good, spread.band)
         ok[cand] = True
     fitness = np.where(ok, np.nan_to_num(score, nan=FAIL), FAIL - violation) - penalty * outside
-    return Evaluation(fitness, score, matrix, ok, p, violation, outside, runs, fractions)
+    return Evaluation(fitness, score, matrix, ok, p, violation, outside, runs, fractions, members=mm)

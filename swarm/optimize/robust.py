@@ -23,14 +23,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..scenario.uncertainty import Uncertainty
+
 FAILED_LEAK = 1.0  # a / tau: a failed run leaks like a fast swimmer
+
+
+FRESH_SEED = 10_007  # the re-check's members: seeds seed + FRESH_SEED + j, never the search's
 
 
 @dataclass(frozen=True)
 class SpreadSpec:
     """[optimize.spread]: relative sd of l and c, members per family, quantile, band for
-    the fractions, seed of the common random numbers, and the targets, in-sample count
-    and fraction of the design scenario written for the best set."""
+    the fractions, seed of the common random numbers, fresh members of the re-check, and
+    the targets, in-sample count and fraction of the design scenario written for the best
+    set. `uncertainty`: the scenario's [uncertainty] when it has one (it replaces l and c)."""
 
     l: float = 0.01
     c: float = 0.03
@@ -41,24 +47,57 @@ class SpreadSpec:
     targets: tuple = ()
     count: int = 100
     fraction: float = 0.9
+    recheck: int = 256
+    given: Uncertainty | None = None
+
+    @property
+    def uncertainty(self) -> Uncertainty:
+        """What the members are drawn from: the scenario's [uncertainty], else l and c."""
+        if self.given is not None:
+            return self.given
+        return Uncertainty(spread={"l1": self.l, "l2": self.l, "c1": self.c, "c2": self.c})
+
+    def seed_of(self, j: int, fresh: bool = False) -> int:
+        """The seed of family j's members (the written design's group j has seed + j)."""
+        return self.seed + j + (FRESH_SEED if fresh else 0)
+
+    def size(self, fresh: bool = False) -> int:
+        return self.recheck if fresh else self.members
 
     def draws(self, k: int) -> np.ndarray:
-        """The common standard normal draws z (K, M, 4) for l1, l2, c1, c2."""
+        """The common standard normal draws z (K, M, 4) for l1, l2, c1, c2 (robust_contrast)."""
         return np.random.default_rng([self.seed, 7]).standard_normal((k, self.members, 4))
+
+    def contrast_factors(self, k: int) -> dict:
+        """robust_contrast's member factors {parameter: (K, M)}: 1 + sd z of `draws`."""
+        z = self.draws(k)
+        sds = (self.l, self.l, self.c, self.c)
+        return {name: 1.0 + sd * z[:, :, col] for col, (name, sd) in enumerate(zip(("l1", "l2", "c1", "c2"), sds))}
 
     def design_targets(self, k: int) -> list[float]:
         return list(self.targets) if self.targets else [10.0 * (i + 1) for i in range(k)]
 
+    def describe(self) -> str:
+        """The spread in words, e.g. '3 % c, 1 % l spread' or the [uncertainty]'s spreads."""
+        if self.given is None:
+            return f"{100 * self.c:g} % c, {100 * self.l:g} % l spread"
+        u = self.given
+        parts = [f"{p} {100 * v:g} %" for p, v in u.spread.items() if v > 0]
+        return (", ".join(parts) or "no spread") + f" ({u.kind}) from [uncertainty]"
 
-def member_params(p: dict, z: np.ndarray, spread: SpreadSpec) -> dict:
-    """Member designs {name: (n, K, M)} from the candidates' designs {name: (n, K)};
-    lmax_i keeps the candidate's l_i - lmax_i (the bead gap) for every member."""
+
+def member_params(p: dict, factors: dict) -> dict:
+    """Member designs {name: (n, K, M)} from the candidates' designs {name: (n, K)} and the
+    member factors {parameter: (K, M)} (1 + s z; parameters l1, l2, c1, c2, g1, g2, absent:
+    no spread): lmax_i = l_i - g_i with the candidate's bead gap g_i = l_i - lmax_i, times
+    the gap factor where it has one."""
     out = {}
-    for col, (name, sd) in enumerate((("l1", spread.l), ("l2", spread.l), ("c1", spread.c), ("c2", spread.c))):
-        out[name] = p[name][:, :, None] * (1.0 + sd * z[None, :, :, col])
+    for name in ("l1", "l2", "c1", "c2"):
+        out[name] = p[name][:, :, None] * factors[name][None] if name in factors else \
+            np.repeat(p[name][:, :, None], next(iter(factors.values())).shape[-1], axis=2)
     for s in ("1", "2"):
-        gap = p["l" + s] - p["lmax" + s]
-        out["lmax" + s] = out["l" + s] - gap[:, :, None]
+        gap = (p["l" + s] - p["lmax" + s])[:, :, None]
+        out["lmax" + s] = out["l" + s] - (gap * factors["g" + s][None] if "g" + s in factors else gap)
     return out
 
 

@@ -22,7 +22,7 @@ from ..scenario.ranges import pair
 from ..limits import BYTES_PER_SWIMMER, INT32_MAX, TooLargeError, check_product
 from ..scenario.schema import Table, shown, type_name
 from .cmaes import DEFAULT_STRATEGY
-from .objective import OBJECTIVES
+from .objective import OBJECTIVES, ROBUST
 from .robust import SpreadSpec
 from ..fields import registry
 from ..fields.registry import LIBRARY, SPACE
@@ -45,7 +45,21 @@ class OptimizeSpec:
     patience: int  # generations without improvement before stopping
     min_improvement: float
     penalty: float  # weight of the squared distance clipped back into the bounds
-    spread: SpreadSpec | None = None  # robust_contrast: [optimize.spread]
+    spread: SpreadSpec | None = None  # robust objectives: [optimize.spread]
+    spread_keys: tuple = ()  # the keys [optimize.spread] gave
+
+    def with_uncertainty(self, uncertainty) -> "OptimizeSpec":
+        """The spec with the scenario's [uncertainty] (the loader calls this): a robust
+        objective draws its members from it, so [optimize.spread] may not give l or c too."""
+        if uncertainty is None or self.spread is None:
+            return self
+        both = [k for k in ("l", "c") if k in self.spread_keys]
+        if both:
+            raise ScenarioError(f"{PATH}.spread.{both[0]}: the spread comes from [uncertainty] in this scenario; "
+                                f"remove {' and '.join(both)} here (or the [uncertainty] table)")
+        from dataclasses import replace
+
+        return replace(self, spread=replace(self.spread, given=uncertainty))
 
     @property
     def field_class(self) -> str:
@@ -97,7 +111,7 @@ def _strategy(name: str) -> str:
 
 
 def _spread(data, seed: int) -> SpreadSpec:
-    """[optimize.spread] of objective robust_contrast."""
+    """[optimize.spread] of the robust objectives."""
     path = f"{PATH}.spread"
     t = Table(data, path)
     sd = dict(check=lambda x: 0 <= x < 0.5, why="must be a relative standard deviation in [0, 0.5)")
@@ -109,6 +123,7 @@ def _spread(data, seed: int) -> SpreadSpec:
         seed=t.take("seed", "int", seed, check=lambda n: n >= 0, why="must be >= 0"),
         count=t.take("count", "int", 100, check=lambda n: n >= 1, why="must be >= 1"),
         fraction=t.take("fraction", "number", 0.9, check=lambda x: 0 < x <= 1, why="must lie in (0, 1]"),
+        recheck=t.take("recheck", "int", 256, check=lambda n: n >= 4, why="must be >= 4"),
         targets=tuple(t.take("targets", "numbers", [], check=lambda a: all(x != 0 for x in a),
                              why="must hold nonzero numbers (one design target per pair, units of a)")))
     t.done()
@@ -126,11 +141,11 @@ def parse_optimize(data) -> OptimizeSpec:
     start = _start(t.raw("start"))
     k = t.take("k", "int", None, check=lambda n: n >= 2, why="must be >= 2 (pairs of swimmers and waveforms)")
     spread_data = t.take("spread", "table", None)
-    if spread_data is not None and objective != "robust_contrast":
-        raise ScenarioError(f"{PATH}.spread: only for objective = 'robust_contrast'")
+    if spread_data is not None and objective not in ROBUST:
+        raise ScenarioError(f"{PATH}.spread: only for objective = " + " or ".join(map(repr, ROBUST)))
     if objective == "velocity":
         if k is not None:
-            raise ScenarioError(f"{PATH}.k: only for objective = 'contrast' or 'robust_contrast'")
+            raise ScenarioError(f"{PATH}.k: only for objective = 'contrast', " + " or ".join(map(repr, ROBUST)))
         if isinstance(start, list):
             raise ScenarioError(f"{PATH}.start: one table for objective = 'velocity', got a list")
         k = 1
@@ -152,13 +167,13 @@ def parse_optimize(data) -> OptimizeSpec:
     penalty = t.number("penalty", 1.0, nonneg=True)
     t.done()
     space = Space(field_class, bounds, fixed, start, k, PATH)
-    spread = _spread(spread_data or {}, seed) if objective == "robust_contrast" else None
+    spread = _spread(spread_data or {}, seed) if objective in ROBUST else None
     if spread is not None and spread.targets and len(spread.targets) != k:
         raise ScenarioError(f"{PATH}.spread.targets: {len(spread.targets)} targets for {k} pairs")
     if spread is not None and not (field_class in registry.kinds(LIBRARY) and registry.get(field_class).schedulable):
-        raise ScenarioError(f"{PATH}.field_class: robust_contrast writes a design scenario, which needs a schedulable "
+        raise ScenarioError(f"{PATH}.field_class: {objective} writes a design scenario, which needs a schedulable "
                             f"kind ({', '.join(k for k in registry.kinds(LIBRARY) if registry.get(k).schedulable)})")
-    per = spread.members if spread is not None else 1
+    per = spread.members * (8 if objective == "robust_share" else 1) if spread is not None else 1  # up to 8 cases
     what = f"{PATH}.population: one generation's swimmers (population x pairs{' x spread members' if per > 1 else ''})"
     try:  # one generation's swimmers, before the optimizer allocates anything
         n = check_product([population, k, per], what, BYTES_PER_SWIMMER, "a smaller population")
@@ -167,4 +182,4 @@ def parse_optimize(data) -> OptimizeSpec:
     if n > INT32_MAX:
         raise ScenarioError(f"{what} = {n} swimmers per generation; at most {INT32_MAX} can be launched")
     return OptimizeSpec(space, objective, population, generations, seed, strategy, sigma, patience,
-                        min_improvement, penalty, spread)
+                        min_improvement, penalty, spread, tuple(spread_data or ()))

@@ -95,6 +95,10 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     output = parse_output(top.take("output", "table", {}))
     sections = {k: _extra_section(k, top.take(k, "table")) for k in SECTION_PARSERS if top.has(k)}
     top.done(TOP_KEYS)
+    for k, spec in sections.items():  # sections that draw members take the scenario's [uncertainty]
+        bind = getattr(spec, "with_uncertainty", None)
+        if bind is not None:
+            sections[k] = bind(uncertainty)
     for spec in sections.values():  # sections that name swimmer groups must name existing ones
         check = getattr(spec, "check_groups", None)
         if check is not None and groups:

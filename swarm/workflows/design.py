@@ -178,11 +178,6 @@ class DesignRun:
         base = v.replay(path)
         out = []
         for case in c.cases[1:]:
-            if case.amplitude or case.slew:
-                out.append(f"  replay '{case.name}': the field error is no scenario key (Python: "
-                           f"swarm.addressing.verify.build_schedule(..., gain={1 + case.amplitude:g}, "
-                           f"slew={1 + case.slew:g}))")
-                continue
             sets = case.replay_sets([i for i, g in enumerate(self.designed["swimmers"]) if "uncertainty" in g])
             note = " (its displacement minus the first play's)" if case.play == 2 else ""
             out.append(f"  replay '{case.name}': {base} {' '.join(sets)}{note}")

@@ -17,7 +17,7 @@ from ..outputs.io import Outputs
 from ..population import PARAMS
 from ..scenario import Scenario, write_scenario
 from ..optimize.cmaes import Generation, SearchResult, search
-from ..optimize.objective import Evaluation, evaluate_candidates
+from ..optimize.objective import ROBUST, Evaluation, evaluate_candidates
 from ..solve import Settings
 from ..optimize.spec import OptimizeSpec
 from ..progress import Progress
@@ -33,7 +33,10 @@ class Best:
     u: np.ndarray | None = None
     pairs: list = field(default_factory=list)  # per pair {"swimmer": {...}, "field": {...}}
     matrix: np.ndarray | None = None  # V[i, j], swimmer j under waveform i (robust: median over members)
-    fractions: np.ndarray | None = None  # robust_contrast: share of each family's members that behave
+    fractions: np.ndarray | None = None  # robust: share of each family's members that behave
+    cases: list | None = None  # robust_share: the case names
+    rank: float = -np.inf  # what orders candidates of equal score (robust_share: its fitness)
+    shares: np.ndarray | None = None  # robust_share: (cases, K) share inside the band per case
 
 
 @dataclass
@@ -65,6 +68,7 @@ class OptimizeResult:
     elapsed_s: float
     written: dict = field(default_factory=dict)
     reproduced: np.ndarray | None = None  # V[i, j] from running the written scenario file(s)
+    recheck: dict | None = None  # robust_share: the best and the start on fresh members
 
     @property
     def generations(self) -> int:
@@ -87,7 +91,7 @@ class OptimizeResult:
             best = {"score": float(contrast_score(m)), "search_score": float(self.best.score),
                     "velocity": float(np.min(np.diagonal(m))), "contrasts": contrast_scores(m).tolist(),
                     "matrix": m.tolist(), "params": [flat_params(p) for p in self.best.pairs]}
-            if sp.objective == "robust_contrast":
+            if sp.objective in ROBUST:
                 # score/matrix: the nominal designs as the written files run them; the search's
                 # robust score and the member fractions beside them
                 best.update(search_score=float(contrast_score(self.best.matrix)), robust_score=float(self.best.score),
@@ -95,7 +99,10 @@ class OptimizeResult:
                             fractions={f"S{j + 1}": float(x) for j, x in enumerate(self.best.fractions)},
                             spread={"l": sp.spread.l, "c": sp.spread.c, "members": sp.spread.members,
                                     "quantile": sp.spread.quantile, "band": sp.spread.band,
-                                    "seed": sp.spread.seed})
+                                    "seed": sp.spread.seed,
+                                    "uncertainty": sp.spread.uncertainty.to_json()})
+            if sp.objective == "robust_share":
+                best.update(shares=share_table(self.best.shares, self.best.cases), recheck=self.recheck)
         files = self.written.get("scenarios", [])
         return {"best": best, "objective": sp.objective, "field_class": sp.field_class, "k": sp.k,
                 "generations": self.generations, "evaluations": self.evaluations,
@@ -124,10 +131,14 @@ class OptimizeResult:
             lines.append(f"best velocity {b['velocity']:.6f} a/tau = {float(DEFAULT_UNITS.velocity_um_s(b['velocity'])):.4g} "
                          f"um/s ({check})")
             lines.append("  " + ", ".join(f"{k} = {v:.6g}" for k, v in b["params"].items()))
+        elif sp.objective == "robust_share":
+            lines += share_lines(self)
+            lines.append(f"nominal designs (the written files): contrast score {b['score']:.6f}; per waveform "
+                         + ", ".join(f"{c:.4f}" for c in b["contrasts"]))
         elif sp.objective == "robust_contrast":
             s = sp.spread
             lines.append(f"best robust score {b['robust_score']:.6f} a/tau on {s.members} members per family "
-                         f"({100 * s.c:g} % c, {100 * s.l:g} % l spread; {100 * s.quantile:g} % quantile of the own "
+                         f"({s.describe()}; {100 * s.quantile:g} % quantile of the own "
                          f"velocity minus {100 - 100 * s.quantile:g} % quantile of the leak)")
             lines.append("  members within +/-" + f"{100 * s.band:g} % of their family and still under the other "
                          "waveforms: " + ", ".join(f"{g} {100 * v:.0f}%" for g, v in b["fractions"].items()))
@@ -199,19 +210,21 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
         ev = evaluate_candidates(space, u, spec.objective, settings, spec.penalty, spec.spread)
         return ev.fitness, ev
 
-    label = {"velocity": "velocity", "contrast": "contrast", "robust_contrast": "robust contrast"}[spec.objective]
+    label = spec.objective.replace("_", " ")
     bar = Progress(spec.generations, f"optimize ({label})", progress, unit="gen")
 
     def keep_best(ev: Evaluation, u: np.ndarray, index: int):
         ok = ev.feasible
         if ok.any():
-            i = int(np.flatnonzero(ok)[np.argmax(ev.score[ok])])
-            if ev.score[i] > best.score:
-                best.score, best.generation = float(ev.score[i]), index
+            rank = ev.fitness if spec.objective == "robust_share" else ev.score  # ties of the share: the smooth share
+            i = int(np.flatnonzero(ok)[np.argmax(rank[ok])])
+            if rank[i] > best.rank:
+                best.score, best.rank, best.generation = float(ev.score[i]), float(rank[i]), index
                 best.u = space.clip(u[i])[0][0]
                 best.pairs = space.describe(ev.params, i)
                 best.matrix = ev.matrix[i].copy()
                 best.fractions = None if ev.fractions is None else ev.fractions[i].copy()
+                best.shares, best.cases = (None, None) if ev.shares is None else (ev.shares[i].copy(), ev.cases)
 
     # elitism: the start is evaluated first and kept as the incumbent (generation -1), so the
     # search never returns a design worse than its start
@@ -248,7 +261,59 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     if best.u is None:
         raise RuntimeError("optimize: no feasible candidate in any generation (check the bounds and the start)")
     result.start_fitness = start_score
-    return OptimizeResult(sc, spec, settings, best, result, records, elapsed)
+    out = OptimizeResult(sc, spec, settings, best, result, records, elapsed)
+    if spec.objective == "robust_share":
+        recheck(out)
+    return out
+
+
+def recheck(result: OptimizeResult) -> None:
+    """robust_share: the best candidate and the start scored again on fresh members (other
+    seeds, [optimize.spread] recheck members per family and case) before anything is written;
+    where the start does better there, the start is the result (a search never returns worse
+    than its start)."""
+    from ..optimize.share import evaluate_share
+
+    sp, space = result.spec, result.spec.space
+    u = np.stack([result.best.u, space.clip(space.x0)[0][0]])
+    ev = evaluate_share(space, u, result.settings, sp.penalty, sp.spread, fresh=True)
+    best_s, start_s = (float(x) for x in np.nan_to_num(ev.score, nan=0.0))
+    kept = "best"
+    if start_s > best_s and result.best.generation >= 0:
+        b = result.best
+        ev0 = evaluate_share(space, u[1:], result.settings, sp.penalty, sp.spread)
+        b.score, b.rank, b.generation, b.u = float(ev0.score[0]), float(ev0.fitness[0]), -1, u[1]
+        b.pairs, b.matrix = space.describe(ev0.params, 0), ev0.matrix[0].copy()
+        b.fractions, b.shares, b.cases = ev0.fractions[0].copy(), ev0.shares[0].copy(), ev0.cases
+        kept = "start"
+    result.recheck = {"members": ev.members, "best": best_s, "start": start_s, "kept": kept,
+                      "shares": share_table(ev.shares[0 if kept == "best" else 1], ev.cases)}
+
+
+def share_table(shares, cases) -> dict:
+    """{case: {family: share}} of one candidate's (cases, K) shares."""
+    return {c: {f"S{j + 1}": float(x) for j, x in enumerate(row)} for c, row in zip(cases, shares)}
+
+
+def share_lines(result: OptimizeResult) -> list[str]:
+    """robust_share: the smallest share in the search and on fresh members, and the case table."""
+    sp, b, r = result.spec, result.best, result.recheck
+    s = sp.spread
+    lines = [f"best smallest share inside +/-{100 * s.band:g} % of the targets {s.design_targets(sp.k)} a: "
+             f"{100 * b.score:.1f} % on {s.members} members per family and case ({s.describe()}; cases: "
+             f"{', '.join(b.cases)})"]
+    if r:
+        lines.append(f"re-checked on {r['members']} fresh members per family and case: best {100 * r['best']:.1f} %, "
+                     f"start {100 * r['start']:.1f} %" + ("; the start does better and is kept" if r["kept"] == "start"
+                                                          else ""))
+    names = [f"S{j + 1}" for j in range(sp.k)]
+    shares = r["shares"] if r else share_table(b.shares, b.cases)
+    w = max(len(c) for c in shares) + 2
+    lines.append("  " + "case".ljust(w) + "".join(n.rjust(8) for n in names)
+                 + ("   (fresh members)" if r else "   (search members)"))
+    for c, row in shares.items():
+        lines.append("  " + c.ljust(w) + "".join(f"{100 * row[n]:7.1f}%" for n in names))
+    return lines
 
 
 # --- the best design as runnable scenario files -----------------------------------------
@@ -291,7 +356,7 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
 
 
 def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
-    """robust_contrast: the best set as a runnable design scenario. One group per family
+    """robust objectives: the best set as a runnable design scenario. One group per family
     with the nominal design and the spread (count and seed from [optimize.spread]), its
     waveform as the [field] of a steady run, and a [design] section with the K waveforms,
     the targets and criterion = "fraction", so `swarm design` and `swarm run` take it as is."""
@@ -307,22 +372,26 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
                 g["lmin"] = gap1
         else:  # members keep the bead gap l_i - lmax_i of the optimizer only with equal gaps
             g.update(lmax1=sw["lmax1"], lmax2=sw["lmax2"])
-        g.update(spread={"l": spread.l, "c": spread.c}, count=spread.count, seed=spread.seed + j)
+        if spread.given is None:
+            g["spread"] = {"l": spread.l, "c": spread.c}
+        g.update(count=spread.count, seed=spread.seed_of(j))
         groups.append(g)
     waves = [library_entry(sp.field_class, p["field"]) for p in best.pairs]
     targets = spread.design_targets(sp.k)
     data = {"scenario": {"name": f"{sc.name}-design",
-                         "description": f"Robust selective set found by swarm optimize (robust score {best.score:.4f} "
-                                        f"at {100 * spread.c:g} % c / {100 * spread.l:g} % l spread): family Si is "
+                         "description": f"Robust selective set found by swarm optimize ({sp.objective} "
+                                        f"{best.score:.4f} at {spread.describe()}): family Si is "
                                         f"moved by waveform i; `swarm design` plans the schedule"}}
     if "solver" in sc.raw:
         data["solver"] = dict(sc.raw["solver"])
+    if spread.given is not None:
+        data["uncertainty"] = dict(sc.raw["uncertainty"])
     data["swimmers"] = groups
     data["field"] = dict(waves[0])
     data["run"] = {"mode": "steady", "headstart": result.settings.headstart}
     data["design"] = {"waveforms": waves, "targets": {f"S{j + 1}": t for j, t in enumerate(targets)},
                       "tolerance": spread.band, "criterion": "fraction", "fraction": spread.fraction}
-    header = (f"# written by `swarm optimize` from scenario {sc.name!r}: objective robust_contrast, seed {sp.seed};\n"
+    header = (f"# written by `swarm optimize` from scenario {sc.name!r}: objective {sp.objective}, seed {sp.seed};\n"
               f"# `swarm design {sc.name}-design.toml` plans and validates a schedule; `swarm run` gives the members' "
               "velocities under waveform 1")
     return f"{sc.name}-design.toml", data, header
@@ -347,7 +416,7 @@ def output_paths(sc: Scenario, out_dir, recording: bool = True) -> Outputs:
     out, name = Path(out_dir), sc.name
     files = [f"{name}-best.toml"] if sp.objective == "velocity" else \
         [f"{name}-best-w{i + 1}.toml" for i in range(sp.k)]
-    if sp.objective == "robust_contrast":
+    if sp.objective in ROBUST:
         files.append(f"{name}-design.toml")
     files.append(f"{name}-history.csv")
     if recording:
@@ -368,7 +437,7 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
     with output_paths(result.scenario, out_dir, recording):
         for fname, data, header in best_scenarios(result):
             written["scenarios"].append(str(write_scenario(out / fname, data, header)))
-        if result.spec.objective == "robust_contrast":
+        if result.spec.objective in ROBUST:
             fname, data, header = design_scenario(result)
             written["design"] = str(write_scenario(out / fname, data, header))
         written["history"] = str(write_history(out / f"{name}-history.csv", result))

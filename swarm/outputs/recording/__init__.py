@@ -5,8 +5,8 @@
     rec = read_recording("out/run.rrd")
     t, x = rec.beads("A")          # logged times and bead positions (T, n, 3)
 
-A recording is titled by its command and scenario and holds two timelines (`t [tau/N]`,
-dimensionless time as a sequence of ticks of 1/N tau; `physical_time`, seconds: see
+A recording is titled by its command and scenario and holds two timelines (`t [tau]`,
+dimensionless time, printed by the viewer with s for tau; `physical_time`, seconds: see
 recording.timelines), the exact sample times (/run/time; read back as `sim_time`), each
 logged swimmer as three beads and two springs in lanes (/world), the field h(t)
 (/plots/field), displacements (/plots/displacement), configuration-space loops (/config),

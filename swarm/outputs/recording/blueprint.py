@@ -12,9 +12,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from .compat import time_panel
-from .timelines import DEFAULT_SCALE, tau_name
+from .timelines import TAU
 
-TIMELINE = tau_name(DEFAULT_SCALE)  # the timeline the time panel shows first (unless told otherwise)
+TIMELINE = TAU  # the timeline the time panel shows first (unless told otherwise)
 FOV_Y = math.radians(55.0)  # vertical field of view of rerun's 3-D camera (approximately)
 
 

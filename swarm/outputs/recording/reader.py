@@ -140,8 +140,9 @@ def _to_numpy(arr: pa.Array):
 
 
 def _times(rb: pa.RecordBatch, names: list[str]) -> dict[str, np.ndarray]:
-    """Timeline values by name; the dimensionless timeline (`t [tau/N]`, a sequence of ticks)
-    is returned as `sim_time` in units of tau, durations in seconds."""
+    """Timeline values by name; the dimensionless timeline (`t [tau]`, a duration of t
+    seconds, or an older recording's `t [tau/N]` ticks) is returned as `sim_time` in units of
+    tau, other durations in seconds."""
     from .timelines import SIM, tau_scale
 
     out = {}
@@ -149,7 +150,8 @@ def _times(rb: pa.RecordBatch, names: list[str]) -> dict[str, np.ndarray]:
         col = rb.column(name)
         scale = tau_scale(name)
         if scale is not None:
-            out[SIM] = col.to_numpy().astype(float) / scale
+            ticks = col.cast(pa.int64()).to_numpy() * NS if pa.types.is_duration(col.type) else col.to_numpy()
+            out[SIM] = np.asarray(ticks, dtype=float) / scale
         elif pa.types.is_duration(col.type):
             out[name] = col.cast(pa.int64()).to_numpy() * NS
         else:

@@ -102,8 +102,8 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     wrote the recording ("run", "design", "analyze curvature"); with the scenario name it
     titles the recording.
 
-    Timelines: `t [tau/1000]` (dimensionless time as a sequence of ticks; see
-    recording.timelines) and `physical_time` (seconds). Returns a RecordingSummary.
+    Timelines: `t [tau]` (dimensionless time, a duration the viewer prints with s for tau;
+    see recording.timelines) and `physical_time` (seconds). Returns a RecordingSummary.
     """
     path = Path(path)
     if path.suffix != ".rrd":
@@ -135,7 +135,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
     lanes = lay_out(x, [g.logged.size for g in sel])
     units = trajectory.units
     stride = int(si[1] - si[0]) if si.size > 1 else 1
-    tl = Timelines(t, units)
+    tl = Timelines(units)
     name = recording_title(command, scenario_name)
     config_bounds = _config_bounds(x)
     bp = blueprint.build(_world_bounds(lanes), _with_ticks(config_bounds), order.size, scenario_text is not None,
@@ -168,7 +168,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                     groups=[g.name for g in sel], group_keys=[g.key for g in sel],
                     field=json.dumps(field.describe()), period=float(field.period or 0.0),
                     tau_s=float(units.tau), t_start=float(t[0]), t_end=float(t[-1]), timeline=tl.name,
-                    timeline_scale=tl.scale, swarm_version=_version(),
+                    swarm_version=_version(),
                     whole_groups=json.dumps([whole[g.name] for g in every if g.name in whole]))
         w.static("/run/info", rr.AnyValues(**info))
         w.static("/run", markdown(_run_text(info, every, status, steady, units, field, whole)))

@@ -1,0 +1,157 @@
+"""The robust share objective (`objective = "robust_share"`): the smallest share, over the
+families and over the cases of the uncertainty envelope, of manufactured members that land
+inside their band: what a fraction design's stress certificate checks, scored at steady state.
+
+Each family j is represented by M members per case. The members are drawn from the
+uncertainty (the scenario's [uncertainty], else the l and c of [optimize.spread]) as changed by
+each steady-state case of the default stress set (`swarm.addressing.stress.default_cases`
+without the second play: as designed, the envelope's larger spreads, shared draws, a bead-gap
+spread, the field amplitude and slew errors). The draws are the same for every candidate of
+the search (common random numbers: two candidates differ by their designs, not by their luck).
+V[c, i, j, m] is the steady velocity of member m of family j under waveform i in case c.
+
+The durations are the plan a fraction design starts from: T solves
+
+    sum_i Vref[i, j] T_i = D_j            for every family j
+
+with Vref the median of V over the members of all cases and D the design targets. Member m
+of family j then moves d = sum_i V[c, i, j, m] T_i and is inside when |d - D_j| <= band |D_j|.
+
+    share[c, j] = the mean over m of inside (a member with a failed run is outside)
+    score       = min over c and j of share[c, j]
+    fitness     = score + (TIE / M) min over c and j of soft[c, j]
+
+soft is the share with a smooth inside (a logistic in the distance to the band's edge), so the
+search sees progress between two steps 1/M of the score; TIE < 1 keeps the order of the
+scores. A plan without positive durations scores 0. The transients (the ramp from rest, the
+switch between waveforms, a second play) are left to `swarm design`, whose planner and
+certificate simulate the schedule."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..status import Status
+
+TIE = 0.5  # weight of the smooth share, in units of one member's step of the score
+SOFT_WIDTH = 0.25  # logistic width of the smooth inside, in units of the band
+
+
+def steady_cases(uncertainty):
+    """The stress cases that a steady state can judge: every default case but the second play."""
+    from ..addressing.stress import default_cases
+
+    return [c for c in default_cases(uncertainty) if c.play == 1]
+
+
+def case_factors(spread, k: int, fresh: bool = False) -> tuple[list, list[int], list[dict]]:
+    """(cases, member set of each case, member sets): a member set is {parameter: (K, M)
+    factors 1 + s z} drawn for the cases that share their members (family j with seed
+    seed + j; `fresh`: the re-check's seeds)."""
+    u = spread.uncertainty
+    cases = steady_cases(u)
+    keys, sets, index = [], [], []
+    for c in cases:
+        if c.members_key not in keys:
+            adj = c.adjust(u)
+            draws = [adj.draw(spread.seed_of(j, fresh), spread.size(fresh)) for j in range(k)]
+            names = sorted({p for d in draws for p in d})
+            sets.append({p: np.stack([d[p] for d in draws]) for p in names})
+            keys.append(c.members_key)
+        index.append(keys.index(c.members_key))
+    return cases, index, sets
+
+
+def plan_durations(vref: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """T (n, K) with sum_i vref[n, i, j] T[n, i] = targets[j]; nan where there is no plan with
+    positive durations."""
+    n, k, _ = vref.shape
+    T = np.full((n, k), np.nan)
+    for c in range(n):
+        a = vref[c].T
+        if not np.isfinite(a).all():
+            continue
+        try:
+            t = np.linalg.solve(a, targets)
+        except np.linalg.LinAlgError:
+            continue
+        if np.all(t > 0) and np.all(np.isfinite(t)):
+            T[c] = t
+    return T
+
+
+def share_scores(V: np.ndarray, ok: np.ndarray, targets, band: float) -> dict:
+    """Shares of velocities V (n, Q, K, K, M) [candidate, case, waveform i, family j, member]
+    with run statuses ok (same shape), module docstring: {"score" (n,), "fitness" (n,) before
+    penalties, "shares" (n, Q, K), "vref" (n, K, K), "durations" (n, K)}."""
+    n, q, k, _, m = V.shape
+    D = np.asarray(targets, float)
+    Vm = np.where(ok, V, np.nan)
+    vref = np.nanmedian(Vm.transpose(0, 2, 3, 1, 4).reshape(n, k, k, q * m), axis=-1)
+    T = plan_durations(vref, D)
+    planned = np.isfinite(T).all(axis=1)
+    d = np.einsum("ncijm,ni->ncjm", np.where(ok, V, 0.0), np.nan_to_num(T))
+    member_ok = ok.all(axis=2)  # (n, Q, K, M): every run of the member ended well
+    miss = np.abs(d - D[None, None, :, None]) / np.abs(D)[None, None, :, None]
+    inside = member_ok & (miss <= band)
+    soft = member_ok / (1.0 + np.exp(np.clip((miss - band) / (SOFT_WIDTH * band), -50, 50)))
+    shares = np.where(planned[:, None, None], inside.mean(axis=-1), 0.0)
+    soft_min = np.where(planned, soft.mean(axis=-1).min(axis=(1, 2)), 0.0)
+    score = shares.min(axis=(1, 2))
+    return {"score": score, "fitness": score + TIE / m * soft_min, "shares": shares, "vref": vref,
+            "durations": T}
+
+
+def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = False):
+    """robust_share: every candidate's cases x K waveforms x K families x M members in one
+    engine launch (swarm.optimize.objective.evaluate_candidates)."""
+    from ..addressing.verify import played
+    from ..population import Population
+    from .objective import FAIL, Evaluation, evaluate
+    from .robust import member_params
+
+    uc, outside = space.clip(u)
+    n, k = uc.shape[0], space.k
+    p, viol = space.parameters(space.values(uc))
+    violation = viol.sum(axis=1)
+    cand = np.flatnonzero(violation == 0)
+    cases, set_of, sets = case_factors(spread, k, fresh)
+    mm, nq = spread.size(fresh), len(cases)
+    matrix, fractions = np.full((n, k, k), np.nan), np.full((n, k), np.nan)
+    shares = np.full((n, nq, k), np.nan)
+    score, fitness = np.full(n, np.nan), np.full(n, np.nan)
+    ok = np.zeros(n, bool)
+    runs = 0
+    if cand.size:
+        pc = {name: a[cand] for name, a in p.items()}
+        members = [member_params(pc, f) for f in sets]  # per member set {name: (c, K, M)}
+        fkeys = list(dict.fromkeys(c.field_key for c in cases))
+        fields = []  # index (candidate, field key, waveform)
+        for c in range(cand.size):
+            for amp, slew in fkeys:
+                for i in range(k):
+                    f = space.field(pc, (c, i))
+                    fields.append(f if (amp, slew) == (0.0, 0.0) else played(f, 1.0 + amp, 1.0 + slew))
+        # run order (candidate, case, waveform i, family j, member m)
+        c_of, q_of, i_of, j_of, m_of = (a.ravel() for a in np.meshgrid(
+            np.arange(cand.size), np.arange(nq), np.arange(k), np.arange(k), np.arange(mm), indexing="ij"))
+        s_of = np.asarray(set_of)[q_of]
+        fk_of = np.asarray([fkeys.index(c.field_key) for c in cases])[q_of]
+        names = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
+        stacked = {name: np.stack([ms[name] for ms in members], axis=1) for name in names}  # (c, S, K, M)
+        pop = Population(**{name: stacked[name][c_of, s_of, j_of, m_of] for name in names})
+        res = evaluate(pop, fields, ((c_of * len(fkeys) + fk_of) * k + i_of).astype(np.int32), settings,
+                       allow_unsafe=fkeys != [(0.0, 0.0)])
+        runs = pop.size
+        shape = (cand.size, nq, k, k, mm)
+        V = res.velocity.reshape(shape)
+        good = (res.status == Status.OK).reshape(shape) & np.isfinite(V)
+        s = share_scores(V, good, spread.design_targets(k), spread.band)
+        score[cand], fitness[cand] = s["score"], s["fitness"]
+        shares[cand] = s["shares"]
+        fractions[cand] = s["shares"].min(axis=1)
+        matrix[cand] = s["vref"]
+        ok[cand] = True
+    fit = np.where(ok, np.nan_to_num(fitness, nan=FAIL), FAIL - violation) - penalty * outside
+    return Evaluation(fit, score, matrix, ok, p, violation, outside, runs, fractions, shares=shares,
+                      cases=[c.name for c in cases], members=mm)
