@@ -313,6 +313,9 @@ def test_share_scores_by_hand():
     assert s["durations"][0] == pytest.approx([20.0, 80.0])
     assert s["shares"][0, 0].tolist() == [0.75, 1.0] and s["score"][0] == 0.75
     assert 0.75 < s["fitness"][0] < 0.75 + 0.5 / 4  # the smooth share orders ties, never a whole step
+    # whole periods: 20 / 3 -> 7 periods (21), 80 / 30 -> 3 periods (90); family 2 then moves 22.5
+    q = share_scores(V, ok, [10.0, 20.0], 0.1, periods=np.array([[3.0, 30.0]]))
+    assert q["durations"][0].tolist() == [21.0, 90.0] and q["shares"][0, 0].tolist() == [0.75, 0.0]
     ok[0, 0, 1, 0, 1] = False  # family 1's member 2 fails under waveform 2: outside
     assert share_scores(V, ok, [10.0, 20.0], 0.1)["shares"][0, 0, 0] == 0.5
     V[0, 0, 0, 1] = 1.0  # family 2 now runs faster under waveform 1 than family 1: no positive plan

@@ -48,6 +48,7 @@ class SpreadSpec:
     count: int = 100
     fraction: float = 0.9
     recheck: int = 256
+    tolerance: float | None = None  # the written design's tolerance (None: band)
     given: Uncertainty | None = None
 
     @property
@@ -73,6 +74,10 @@ class SpreadSpec:
         z = self.draws(k)
         sds = (self.l, self.l, self.c, self.c)
         return {name: 1.0 + sd * z[:, :, col] for col, (name, sd) in enumerate(zip(("l1", "l2", "c1", "c2"), sds))}
+
+    @property
+    def design_tolerance(self) -> float:
+        return self.band if self.tolerance is None else self.tolerance
 
     def design_targets(self, k: int) -> list[float]:
         return list(self.targets) if self.targets else [10.0 * (i + 1) for i in range(k)]

@@ -14,8 +14,9 @@ The durations are the plan a fraction design starts from: T solves
 
     sum_i Vref[i, j] T_i = D_j            for every family j
 
-with Vref the median of V over the members of all cases and D the design targets. Member m
-of family j then moves d = sum_i V[c, i, j, m] T_i and is inside when |d - D_j| <= band |D_j|.
+with Vref the median of V over the members of all cases and D the design targets, rounded to
+whole periods of each waveform (at least one), as a schedule plays them. Member m of family j
+then moves d = sum_i V[c, i, j, m] T_i and is inside when |d - D_j| <= band |D_j|.
 
     share[c, j] = the mean over m of inside (a member with a failed run is outside)
     score       = min over c and j of share[c, j]
@@ -62,9 +63,9 @@ def case_factors(spread, k: int, fresh: bool = False) -> tuple[list, list[int], 
     return cases, index, sets
 
 
-def plan_durations(vref: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """T (n, K) with sum_i vref[n, i, j] T[n, i] = targets[j]; nan where there is no plan with
-    positive durations."""
+def plan_durations(vref: np.ndarray, targets: np.ndarray, periods: np.ndarray | None = None) -> np.ndarray:
+    """T (n, K) with sum_i vref[n, i, j] T[n, i] = targets[j], rounded to whole periods (n, K)
+    when given (at least one); nan where there is no plan with positive durations."""
     n, k, _ = vref.shape
     T = np.full((n, k), np.nan)
     for c in range(n):
@@ -76,19 +77,20 @@ def plan_durations(vref: np.ndarray, targets: np.ndarray) -> np.ndarray:
         except np.linalg.LinAlgError:
             continue
         if np.all(t > 0) and np.all(np.isfinite(t)):
-            T[c] = t
+            T[c] = t if periods is None else np.maximum(1.0, np.round(t / periods[c])) * periods[c]
     return T
 
 
-def share_scores(V: np.ndarray, ok: np.ndarray, targets, band: float) -> dict:
+def share_scores(V: np.ndarray, ok: np.ndarray, targets, band: float, periods: np.ndarray | None = None) -> dict:
     """Shares of velocities V (n, Q, K, K, M) [candidate, case, waveform i, family j, member]
-    with run statuses ok (same shape), module docstring: {"score" (n,), "fitness" (n,) before
-    penalties, "shares" (n, Q, K), "vref" (n, K, K), "durations" (n, K)}."""
+    with run statuses ok (same shape), the waveforms' periods (n, K) (None: durations not
+    rounded), module docstring: {"score" (n,), "fitness" (n,) before penalties, "shares"
+    (n, Q, K), "vref" (n, K, K), "durations" (n, K)}."""
     n, q, k, _, m = V.shape
     D = np.asarray(targets, float)
     Vm = np.where(ok, V, np.nan)
     vref = np.nanmedian(Vm.transpose(0, 2, 3, 1, 4).reshape(n, k, k, q * m), axis=-1)
-    T = plan_durations(vref, D)
+    T = plan_durations(vref, D, periods)
     planned = np.isfinite(T).all(axis=1)
     d = np.einsum("ncijm,ni->ncjm", np.where(ok, V, 0.0), np.nan_to_num(T))
     member_ok = ok.all(axis=2)  # (n, Q, K, M): every run of the member ended well
@@ -146,7 +148,8 @@ def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = Fal
         shape = (cand.size, nq, k, k, mm)
         V = res.velocity.reshape(shape)
         good = (res.status == Status.OK).reshape(shape) & np.isfinite(V)
-        s = share_scores(V, good, spread.design_targets(k), spread.band)
+        periods = np.array([[fields[(c * len(fkeys)) * k + i].period for i in range(k)] for c in range(cand.size)])
+        s = share_scores(V, good, spread.design_targets(k), spread.band, periods)
         score[cand], fitness[cand] = s["score"], s["fitness"]
         shares[cand] = s["shares"]
         fractions[cand] = s["shares"].min(axis=1)

@@ -124,6 +124,7 @@ def _spread(data, seed: int) -> SpreadSpec:
         count=t.take("count", "int", 100, check=lambda n: n >= 1, why="must be >= 1"),
         fraction=t.take("fraction", "number", 0.9, check=lambda x: 0 < x <= 1, why="must lie in (0, 1]"),
         recheck=t.take("recheck", "int", 256, check=lambda n: n >= 4, why="must be >= 4"),
+        tolerance=t.take("tolerance", "number", None, check=lambda x: 0 < x < 1, why="must lie in (0, 1)"),
         targets=tuple(t.take("targets", "numbers", [], check=lambda a: all(x != 0 for x in a),
                              why="must hold nonzero numbers (one design target per pair, units of a)")))
     t.done()

@@ -378,10 +378,15 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
         groups.append(g)
     waves = [library_entry(sp.field_class, p["field"]) for p in best.pairs]
     targets = spread.design_targets(sp.k)
+    if sp.objective == "robust_share":
+        r = result.recheck
+        fresh = f", {100 * r[r['kept']]:.1f} % on fresh members" if r else ""
+        found = f"smallest share inside the band over the envelope {100 * best.score:.1f} % in the search{fresh}"
+    else:
+        found = f"robust score {best.score:.4f}"
     data = {"scenario": {"name": f"{sc.name}-design",
-                         "description": f"Robust selective set found by swarm optimize ({sp.objective} "
-                                        f"{best.score:.4f} at {spread.describe()}): family Si is "
-                                        f"moved by waveform i; `swarm design` plans the schedule"}}
+                         "description": f"Robust selective set found by swarm optimize ({found}; {spread.describe()}): "
+                                        "family Si is moved by waveform i; `swarm design` plans the schedule"}}
     if "solver" in sc.raw:
         data["solver"] = dict(sc.raw["solver"])
     if spread.given is not None:
@@ -390,7 +395,7 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
     data["field"] = dict(waves[0])
     data["run"] = {"mode": "steady", "headstart": result.settings.headstart}
     data["design"] = {"waveforms": waves, "targets": {f"S{j + 1}": t for j, t in enumerate(targets)},
-                      "tolerance": spread.band, "criterion": "fraction", "fraction": spread.fraction}
+                      "tolerance": spread.design_tolerance, "criterion": "fraction", "fraction": spread.fraction}
     header = (f"# written by `swarm optimize` from scenario {sc.name!r}: objective {sp.objective}, seed {sp.seed};\n"
               f"# `swarm design {sc.name}-design.toml` plans and validates a schedule; `swarm run` gives the members' "
               "velocities under waveform 1")
