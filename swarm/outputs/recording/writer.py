@@ -351,7 +351,7 @@ def _run_text(info, every, status, steady, units, field, whole) -> str:
              f"**mode** {info['mode']} · **field** {f['kind']} ({params})"
              + (f", period {field.period:.6g} τ" if field.period else ""),
              "", f"**time** t = {info['t_start']:.6g} ... {info['t_end']:.6g} τ (dimensionless; timeline "
-             f"`{info['timeline']}`), {info['t_start'] * units.tau:.4g} ... {info['t_end'] * units.tau:.4g} s "
+             f"`{info['timeline']}`, where the viewer's s reads as τ), {info['t_start'] * units.tau:.4g} ... {info['t_end'] * units.tau:.4g} s "
              f"(timeline `physical_time`); τ = {units.tau:.4g} s",
              "", f"**logged** {info['logged']} of {plural(info['population'], 'swimmer')}"
              + (f" ({logged_groups} of {len(every)} groups)" if logged_groups < len(every) else "")
