@@ -301,3 +301,19 @@ def test_text_labels_are_dark_on_the_light_views(written):
     names = [v for k, v in rec.static.items() if k.startswith("/world/") and k.endswith("/label")]
     assert [v["Points3D:labels"][0].split(" (")[0] for v in names] == ["A", "B"]
     assert all(max(rgb(v["Points3D:colors"][0])) < 60 for v in names)  # the group's colour is its beads'
+
+
+def test_older_recordings_with_tick_timelines_still_read(tmp_path):
+    # recordings written before the t [tau] duration held dimensionless time as ticks of 1/N tau
+    import rerun as rr
+
+    path = tmp_path / "old.rrd"
+    rec = rr.RecordingStream("swarm-old")
+    rec.save(str(path))
+    ticks = np.array([0, 250, 1593])
+    rec.send_columns("/plots/field", [rr.TimeColumn("t [tau/1000]", sequence=ticks)],
+                     rr.Scalars.columns(scalars=[0.0, 0.5, 1.0]))
+    rec.flush()
+    del rec
+    col = read_recording(path).column("/plots/field", "Scalars:scalars")
+    np.testing.assert_allclose(col.times["sim_time"], [0.0, 0.25, 1.593])

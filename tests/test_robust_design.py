@@ -390,10 +390,14 @@ def test_robust_share_rechecks_on_fresh_members_and_writes_the_uncertainty(tmp_p
 
 # --- long runs (python -m pytest -m slow tests/test_robust_design.py) ------------------------
 
+PASSES_3 = None
+PASSES_4 = None
+
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, share", [("design-robust-2", 0.95), ("design-robust-3", 0.9), ("design-robust-4", 0.9)])
-def test_shipped_robust_designs_hold_in_every_stress_case_or_exit_3(tmp_path, name, share):
+@pytest.mark.parametrize("name, share, passes", [("design-robust-2", 0.95, True), ("design-robust-3", 0.9, PASSES_3),
+                                                 ("design-robust-4", 0.9, PASSES_4)])
+def test_shipped_robust_designs_hold_in_every_stress_case_or_exit_3(tmp_path, name, share, passes):
     # acceptance: every family >= share of 1,000 fresh members inside +-10 % in every stress case
     # (from rest, second play included), or exit 3 naming the failing cases and the bound
     d = run_design(load(ROOT / "scenarios" / f"{name}.toml"), out_dir=str(tmp_path), progress=False)
@@ -402,6 +406,7 @@ def test_shipped_robust_designs_hold_in_every_stress_case_or_exit_3(tmp_path, na
     for v in c.results:
         assert all(g.members == 1000 for g in v.groups)
     assert d.spec.fraction == share
+    assert c.passed == passes  # what the robust design page reports for the shipped file
     if c.passed:
         assert min(c.worst().values()) >= share and d.outcome in ("ok", "missed")
     else:
