@@ -391,7 +391,7 @@ def test_robust_share_rechecks_on_fresh_members_and_writes_the_uncertainty(tmp_p
 # --- long runs (python -m pytest -m slow tests/test_robust_design.py) ------------------------
 
 PASSES_3 = None
-PASSES_4 = None
+PASSES_4 = True
 
 
 @pytest.mark.slow
