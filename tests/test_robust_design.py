@@ -390,7 +390,7 @@ def test_robust_share_rechecks_on_fresh_members_and_writes_the_uncertainty(tmp_p
 
 # --- long runs (python -m pytest -m slow tests/test_robust_design.py) ------------------------
 
-PASSES_3 = None
+PASSES_3 = True
 PASSES_4 = True
 
 
@@ -431,3 +431,12 @@ def test_robust_search_improves_on_its_start(tmp_path):
     sp = sc.sections["optimize"]
     start = evaluate_candidates(sp.space, sp.space.x0[None], sp.objective, sc.settings, spread=sp.spread)
     assert res.best.score > start.score[0] > 0.3
+
+
+def test_what_the_milp_solver_prints_stays_off_stdout():
+    # HiGHS prints some diagnostics from C straight to file descriptor 1; results go to stdout
+    code = ("import os\nfrom swarm.addressing.milp import stdout_to_stderr\n"
+            "with stdout_to_stderr():\n    os.write(1, b'solver noise\\n')\n    print('inside')\nprint('result')\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout == "result\n"
+    assert "solver noise" in r.stderr and "inside" in r.stderr

@@ -29,10 +29,10 @@ planner.adjust): T_r is replaced by T_r - A_r + sum_k D_rk n_k^old and n_k >= 1.
 
 from __future__ import annotations
 
-
 import numpy as np
-from scipy.optimize import Bounds, LinearConstraint, milp
+from scipy.optimize import Bounds, LinearConstraint
 
+from .milp import milp
 from .planner import Plan, _link
 
 
