@@ -390,13 +390,10 @@ def test_robust_share_rechecks_on_fresh_members_and_writes_the_uncertainty(tmp_p
 
 # --- long runs (python -m pytest -m slow tests/test_robust_design.py) ------------------------
 
-PASSES_3 = True
-PASSES_4 = True
-
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, share, passes", [("design-robust-2", 0.95, True), ("design-robust-3", 0.9, PASSES_3),
-                                                 ("design-robust-4", 0.9, PASSES_4)])
+@pytest.mark.parametrize("name, share, passes", [("design-robust-2", 0.95, True), ("design-robust-3", 0.9, True),
+                                                 ("design-robust-4", 0.9, True)])
 def test_shipped_robust_designs_hold_in_every_stress_case_or_exit_3(tmp_path, name, share, passes):
     # acceptance: every family >= share of 1,000 fresh members inside +-10 % in every stress case
     # (from rest, second play included), or exit 3 naming the failing cases and the bound
