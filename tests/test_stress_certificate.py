@@ -162,3 +162,28 @@ def test_collapsed_start_on_request(tmp_path):
 def test_stress_case_errors_name_the_key(stress, msg):
     with pytest.raises(ScenarioError, match=msg.replace("[", r"\[").replace("]", r"\]")):
         loads(SMALL.replace("[design]", f"[design]\nstress = {stress}"))
+
+
+def test_the_plan_takes_members_under_the_field_errors_too():
+    # the fraction MILP's rows: own members, members of every case that draws others, and
+    # members that hear the schedule through the coils of each field-error case
+    from swarm.addressing.matrix import addressing_matrix
+    from swarm.addressing.verify import played
+    from swarm.workflows.design import envelope_members, stress_cases
+
+    sc = loads(SMALL)
+    members, groups, own, (keys, play) = envelope_members(sc, stress_cases(sc, sc.sections["design"]), 3)
+    assert keys == [(1.0, 1.0), (1.02, 1.0), (0.98, 1.0)]
+    # A: 24 own + 3 x (1.5 x spread, correlated, bead gap, field +2 %, field -2 %)
+    assert groups[0][1] == slice(0, 24 + 15) and own[:24].tolist() == list(range(24))
+    assert play[:24].tolist() == [0] * 24 and play[24 + 9:24 + 15].tolist() == [1, 1, 1, 2, 2, 2]
+    m = members[24 + 9:24 + 12]  # three members heard through coils 2 % too strong
+    mat = addressing_matrix(members, groups, LIB, coils=(keys, play))
+    alone = addressing_matrix(m, None, type(LIB)([type(LIB[0])(w.kind, w.params, played(w.field, 1.02)) for w in LIB]),
+                              allow_unsafe=True)
+    assert np.array_equal(mat.velocity[24 + 9:24 + 12], alone.velocity)
+    o = evaluate(members, LIB, [SEGS], start="rest", coils=(keys, play))[0]
+    sched = build_schedule(LIB, SEGS, "rest", gain=0.98)
+    tr = simulate(members[24 + 12:24 + 15], sched, 0.0, sched.duration, samples=np.array([0.0, sched.duration]),
+                  x0=members[24 + 12:24 + 15].rest_positions(), progress=False)
+    assert np.allclose(o.displacement[24 + 12:24 + 15], tr.x[-1].mean(axis=1) - tr.x[0].mean(axis=1), atol=1e-10)

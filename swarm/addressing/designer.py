@@ -27,7 +27,7 @@ from .fraction import family_index, fractions_of, plan_fraction, solve_fraction
 from .planner import Plan, adjust, plan, scale
 from .spec import DesignSpec
 from ..groups import group_means, per_group
-from .verify import Outcome, Segment, evaluate, merge, orderings
+from .verify import Outcome, Segment, evaluate, merge, nominal_coils, orderings
 
 ORDER_SUBSET = 8  # swimmers per group simulated when searching segment orders
 
@@ -140,8 +140,9 @@ def totals(segments: list[Segment], w: int) -> np.ndarray:
 class _Loop:
     """State of one design: the rows, the model, the rounds simulated so far."""
 
-    def __init__(self, population, matrix: AddressingMatrix, spec: DesignSpec, run: dict):
+    def __init__(self, population, matrix: AddressingMatrix, spec: DesignSpec, run: dict, coils=None):
         self.pop, self.m, self.spec, self.run = population, matrix, spec, {"progress": False, **run}
+        self.coils = coils or nominal_coils(population.size)
         self.lib = matrix.library
         self.rows = Rows(matrix, spec)
         self.keys = [(w.params["dbdt"], w.params["clip"]) if w.schedulable else None for w in self.lib]
@@ -178,10 +179,11 @@ class _Loop:
         sub = per_group(self.m.slices, ORDER_SUBSET)
         if search and len(cands) > 1 and sub.size < self.pop.size:
             srows = Rows(self.m, self.spec, _sub_slices(self.m.slices, sub))
-            res = evaluate(self.pop[sub], self.lib, cands, **self.how, **self.run)
+            res = evaluate(self.pop[sub], self.lib, cands, coils=(self.coils[0], self.coils[1][sub]), **self.how,
+                           **self.run)
             k = int(np.argmin([self.score(srows, o) for o in res]))
             cands, kinds = [cands[k]], [kinds[k]]
-        res = evaluate(self.pop, self.lib, cands, **self.how, **self.run)
+        res = evaluate(self.pop, self.lib, cands, coils=self.coils, **self.how, **self.run)
         scores = [self.score(self.rows, o) for o in res]
         within = [j for j in range(len(cands)) if scores[j] <= 0]
         k = min(within, key=lambda j: res[j].duration) if within else int(np.argmin(scores))
@@ -247,11 +249,12 @@ class _Loop:
         return kinds, cands, why
 
 
-def design(population, matrix: AddressingMatrix, spec: DesignSpec, log=None, **run) -> DesignResult:
+def design(population, matrix: AddressingMatrix, spec: DesignSpec, log=None, coils=None, **run) -> DesignResult:
     """Plan, verify and re-plan (module docstring). `run`: solver, device, threads, ...
-    passed to the simulations; `log(message)` hears of every verification round."""
+    passed to the simulations; `log(message)` hears of every verification round; `coils`:
+    the coils each member hears (swarm.addressing.verify.evaluate; the matrix's too)."""
     say = log or (lambda msg: None)
-    loop = _Loop(population, matrix, spec, run)
+    loop = _Loop(population, matrix, spec, run, coils)
     p0 = loop.plan(loop.rows.T)
     first = orderings(p0.counts, spec.order, lib=loop.lib)
 

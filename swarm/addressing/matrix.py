@@ -98,20 +98,30 @@ class AddressingMatrix:
 
 
 def addressing_matrix(population: Population, groups, lib: Library, settings: Settings | None = None, *,
-                      progress: bool | None = None, allow_unsafe: bool = False, **overrides) -> AddressingMatrix:
+                      progress: bool | None = None, allow_unsafe: bool = False, coils=None,
+                      **overrides) -> AddressingMatrix:
     """Steady-state velocity of every swimmer of `population` under every waveform of `lib`.
 
     groups: [(name, slice)] covering the population (None: one group "swimmers"). All
     N x W runs go to the engine in one steady_state call over a field bank, with `settings`
-    and keyword overrides as for swarm.steady_state."""
+    and keyword overrides as for swarm.steady_state. `coils`: (keys, index) as for
+    swarm.addressing.verify.evaluate: swimmer m hears every waveform played by coils
+    keys[index[m]] = (gain, slew) (schedulable waveforms only)."""
     if groups is None:
         groups = [("swimmers", slice(0, population.size))]
     names = [g[0] for g in groups]
     slices = [g[1] if isinstance(g[1], slice) else slice(int(g[1][0]), int(g[1][-1]) + 1) for g in groups]
     n, w = population.size, len(lib)
     start = time.perf_counter()
-    fidx = np.tile(np.arange(w, dtype=np.int32), n)
-    r = steady_state(population.repeat(w), lib.fields, settings=settings, field_index=fidx, progress=progress,
+    fields, fidx = lib.fields, np.tile(np.arange(w, dtype=np.int32), n)
+    if coils is not None and len(coils[0]) > 1:
+        from .verify import played
+
+        keys, play = coils
+        fields = [f if tuple(key) == (1.0, 1.0) else played(f, *key) for key in keys for f in lib.fields]
+        fidx = (np.repeat(np.asarray(play), w) * w + fidx).astype(np.int32)
+        allow_unsafe = True  # coils with an error may play beyond the limits
+    r = steady_state(population.repeat(w), fields, settings=settings, field_index=fidx, progress=progress,
                      allow_unsafe=allow_unsafe, **overrides)
     shape = (n, w)
     return AddressingMatrix(names, slices, lib, r.velocity.reshape(shape), r.displacement.reshape(shape),

@@ -119,33 +119,56 @@ class Outcome:
     second: np.ndarray | None = None  # (N,) a second play from where the first ended (plays = 2)
 
 
+NOMINAL = (1.0, 1.0)  # coils that play the schedule as designed: (gain, slew)
+
+
+def nominal_coils(n: int) -> tuple[list[tuple[float, float]], np.ndarray]:
+    """Every one of n swimmers under the schedule as designed."""
+    return [NOMINAL], np.zeros(n, np.int32)
+
+
 def evaluate(population: Population, lib: Library, candidates: list[list[Segment]], start: str = "collapsed",
-             plays: int = 1, **run) -> list[Outcome]:
+             plays: int = 1, coils=None, **run) -> list[Outcome]:
     """Simulate every candidate schedule for every swimmer over one period of the schedule
     (`plays` = 2: two, the state carried over; the second play's displacement as well),
     from `start` ("collapsed" at t = 0, or "rest"), in one simulate call; states are read at
-    every cycle boundary (kinks, where the integrator lands exactly)."""
-    scheds = [build_schedule(lib, c, start) for c in candidates]
-    n, k = population.size, len(scheds)
-    ends = [cycle_ends(s, start) for s in scheds]
-    times = np.unique(np.concatenate([[0.0]] + ends + [[plays * s.duration] for s in scheds]))
+    every cycle boundary (kinks, where the integrator lands exactly). `coils`: (keys, index):
+    swimmer m hears the schedule played by coils keys[index[m]] = (gain, slew) (the field
+    error of a stress case; build_schedule), keys[0] = (1, 1); default: every swimmer as designed."""
+    n, k = population.size, len(candidates)
+    keys, play = coils if coils is not None else nominal_coils(n)
+    if tuple(keys[0]) != NOMINAL:
+        raise ValueError("coils: the first key must be the schedule as designed, (1, 1)")
+    g = len(keys)
+    scheds = [[build_schedule(lib, c, start, gain=a, slew=s) for a, s in keys] for c in candidates]
+    ends = [[cycle_ends(s, start) for s in row] for row in scheds]
+    times = np.unique(np.concatenate([[0.0]] + [e for row in ends for e in row]
+                                     + [[plays * s.duration] for row in scheds for s in row]))
     pop = Population.concat([population] * k) if k > 1 else population
     x0 = pop.rest_positions() if start == "rest" else None
-    tr = simulate(pop, scheds, 0.0, float(max(plays * s.duration for s in scheds)), samples=times, x0=x0,
-                  field_index=np.repeat(np.arange(k, dtype=np.int32), n), **run)
+    fidx = (np.repeat(np.arange(k), n) * g + np.tile(np.asarray(play), k)).astype(np.int32)
+    unsafe = run.pop("allow_unsafe", False) or g > 1  # coils with an error may play beyond the limits
+    tr = simulate(pop, [s for row in scheds for s in row], 0.0, float(max(plays * s.duration for row in scheds
+                                                                          for s in row)),
+                  samples=times, x0=x0, field_index=fidx, allow_unsafe=unsafe, **run)
     xm = tr.x.mean(axis=2)  # (T, K N) mean bead position
     out = []
-    for j, (c, sched) in enumerate(zip(candidates, scheds)):
-        cols = slice(j * n, (j + 1) * n)
-        x = xm[np.searchsorted(times, ends[j]), cols]  # (cycles + 1, N)
+    for j, c in enumerate(candidates):
+        cols = xm[:, j * n:(j + 1) * n]
+        x = np.empty((ends[j][0].size, n))  # (cycles + 1, N), each swimmer at its own coils' cycle ends
+        second = np.empty(n) if plays >= 2 else None
+        for q in range(g):
+            who = np.flatnonzero(play == q)
+            if who.size:
+                x[:, who] = cols[np.searchsorted(times, ends[j][q])][:, who]
+                if second is not None:
+                    second[who] = cols[np.searchsorted(times, 2 * scheds[j][q].duration), who] - x[-1, who]
         cyc = np.diff(x, axis=0)
         bounds = np.concatenate([[0], np.cumsum([s.periods for s in c])])
         seg_d = np.array([cyc[a:b].sum(axis=0) for a, b in zip(bounds[:-1], bounds[1:])])
         seg_r = np.array([cyc[b - 2] if b - a >= 2 else cyc[a] for a, b in zip(bounds[:-1], bounds[1:])])
-        second = None
-        if plays >= 2:
-            second = xm[np.searchsorted(times, 2 * sched.duration), cols] - x[-1]
-        out.append(Outcome(c, float(sched.duration), x[-1] - x[0], tr.status[cols], seg_d, seg_r, second))
+        out.append(Outcome(c, float(scheds[j][0].duration), x[-1] - x[0], tr.status[j * n:(j + 1) * n], seg_d,
+                           seg_r, second))
     return out
 
 

@@ -32,7 +32,7 @@ from ..addressing.matrix import AddressingMatrix, addressing_matrix, margins, se
 from ..addressing.report import (matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
                      write_heatmap, write_matrix_csv)
 from ..addressing.spec import DesignSpec
-from ..addressing.verify import schedule_json
+from ..addressing.verify import NOMINAL, schedule_json
 from ..addressing.bound import Bound, feasibility_bound
 from ..addressing.validate import Validation
 from ..addressing.stress import Case, Certificate, certify, default_cases
@@ -238,14 +238,21 @@ def written_group(raw: dict, top) -> dict:
 def envelope_members(sc: Scenario, cases: list[Case], count: int):
     """The members a fraction design plans on: each group's own members, then `count` members
     of it under every stress case that draws other members (more spread, correlated draws, a
-    bead-gap spread; seed: the group's seed + 100003 k for the k-th such case). Returns the
-    population, the (name, slice) groups and the indices of the own members."""
-    base = Case("as designed").members_key
-    other = list({c.members_key: c for c in cases if c.members_key != base}.values())
-    parts, groups, own, at = [], [], [], 0
+    bead-gap spread) or plays the field with an error (amplitude, slew: the designed
+    uncertainty, heard through those coils); seed: the group's seed + 100003 k for the k-th
+    such case. (A second play needs no members of its own: the steady-state model plans it as
+    the first.) Returns the population, the (name, slice) groups, the indices of the own
+    members and the coils (keys, index) every member hears (swarm.addressing.verify.evaluate)."""
+    base = Case("as designed")
+    other = [c for c in {(c.members_key, c.field_key): c for c in cases}.values()
+             if (c.members_key, c.field_key) != (base.members_key, base.field_key)]
+    keys = [NOMINAL] + list(dict.fromkeys((1.0 + c.amplitude, 1.0 + c.slew) for c in other
+                                          if c.field_key != base.field_key))
+    parts, groups, own, play, at = [], [], [], [], 0
     for i, g in enumerate(sc.groups):
         pg = sc.population[g.start:g.stop]
         parts.append(pg)
+        play.append(np.zeros(pg.size, np.int32))
         own.append(np.arange(at, at + pg.size))
         size = pg.size
         raw = sc.raw["swimmers"][i]
@@ -254,10 +261,11 @@ def envelope_members(sc: Scenario, cases: list[Case], count: int):
                 seed = int(raw.get("seed", 0)) + 100003 * (k + 1)
                 _, p = parse_group({**raw, "seed": seed, "count": count}, i, set(), sc.uncertainty, c.adjust)
                 parts.append(p)
+                play.append(np.full(p.size, keys.index((1.0 + c.amplitude, 1.0 + c.slew)), np.int32))
                 size += p.size
         groups.append((g.name, slice(at, at + size)))
         at += size
-    return Population.concat(parts), groups, np.concatenate(own)
+    return Population.concat(parts), groups, np.concatenate(own), (keys, np.concatenate(play))
 
 
 def stress_cases(sc: Scenario, spec: DesignSpec) -> list[Case]:
@@ -288,10 +296,10 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     start = time.perf_counter()
     groups = named_slices(sc.groups)
     cases = stress_cases(sc, spec)
-    members, mgroups, own = sc.population, groups, np.arange(sc.population.size)
+    members, mgroups, own, coils = sc.population, groups, np.arange(sc.population.size), None
     if spec.criterion == "fraction" and spec.envelope_members:
-        members, mgroups, own = envelope_members(sc, cases, spec.envelope_members)
-    matrix = addressing_matrix(members, mgroups, spec.library, progress=progress, **common)
+        members, mgroups, own, coils = envelope_members(sc, cases, spec.envelope_members)
+    matrix = addressing_matrix(members, mgroups, spec.library, progress=progress, coils=coils, **common)
     nominal = None
     if any(g.count > 1 for g in sc.groups):  # spread: the same library for each group's mean design
         pop = sc.population
@@ -305,7 +313,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         bound = feasibility_bound(sc.population, groups, spec.targets, {g: spec.band(g) for g in spec.targets},
                                   spec.library, members=spec.bound_members, max_periods=spec.max_periods,
                                   max_segments=spec.max_segments, **common)
-    result = design(members, matrix, spec, log=None if progress is False else _say, **common)
+    result = design(members, matrix, spec, log=None if progress is False else _say, coils=coils, **common)
     out_name = Path(paths["scenario_file"]).stem
     data = designed_scenario(sc, spec, result, spec.library, out_name)
     header = (f"# Designed by `swarm design {sc.path or sc.name}`: schedule "
