@@ -437,3 +437,12 @@ def test_what_the_milp_solver_prints_stays_off_stdout():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout == "result\n"
     assert "solver noise" in r.stderr and "inside" in r.stderr
+
+
+def test_robust_share_with_only_a_field_error():
+    # no spread at all: every member is the nominal design; the field cases still judge it
+    sc = loads(SHARE.replace("spread = { l = 0.01, c = 0.03 }", "field = { amplitude = 0.02 }"))
+    sp = sc.sections["optimize"]
+    ev = evaluate_candidates(sp.space, sp.space.x0[None], sp.objective, sc.settings, spread=sp.spread)
+    assert ev.cases == ["as designed", "1.5 x spread", "correlated", "bead gap", "field +2 %", "field -2 %"]
+    assert ev.feasible[0] and set(np.unique(ev.shares[0, [0, 1, 2]])) <= {0.0, 1.0}  # one design: all or none

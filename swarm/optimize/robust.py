@@ -91,15 +91,16 @@ class SpreadSpec:
         return (", ".join(parts) or "no spread") + f" ({u.kind}) from [uncertainty]"
 
 
-def member_params(p: dict, factors: dict) -> dict:
+def member_params(p: dict, factors: dict, members: int | None = None) -> dict:
     """Member designs {name: (n, K, M)} from the candidates' designs {name: (n, K)} and the
     member factors {parameter: (K, M)} (1 + s z; parameters l1, l2, c1, c2, g1, g2, absent:
-    no spread): lmax_i = l_i - g_i with the candidate's bead gap g_i = l_i - lmax_i, times
-    the gap factor where it has one."""
+    no spread; `members`: M, needed when no parameter has a spread): lmax_i = l_i - g_i with
+    the candidate's bead gap g_i = l_i - lmax_i, times the gap factor where it has one."""
+    m = members if members is not None else next(iter(factors.values())).shape[-1]
     out = {}
     for name in ("l1", "l2", "c1", "c2"):
         out[name] = p[name][:, :, None] * factors[name][None] if name in factors else \
-            np.repeat(p[name][:, :, None], next(iter(factors.values())).shape[-1], axis=2)
+            np.repeat(p[name][:, :, None], m, axis=2)
     for s in ("1", "2"):
         gap = (p["l" + s] - p["lmax" + s])[:, :, None]
         out["lmax" + s] = out["l" + s] - (gap * factors["g" + s][None] if "g" + s in factors else gap)

@@ -126,7 +126,7 @@ def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = Fal
     runs = 0
     if cand.size:
         pc = {name: a[cand] for name, a in p.items()}
-        members = [member_params(pc, f) for f in sets]  # per member set {name: (c, K, M)}
+        members = [member_params(pc, f, mm) for f in sets]  # per member set {name: (c, K, M)}
         fkeys = list(dict.fromkeys(c.field_key for c in cases))
         fields = []  # index (candidate, field key, waveform)
         for c in range(cand.size):
