@@ -42,4 +42,10 @@ class Timelines:
 
     def columns(self, t) -> list:
         t = np.asarray(t, dtype=float)
-        return [rr.TimeColumn(TAU, duration=t), rr.TimeColumn(PHYSICAL, duration=self.units.time_s(t))]
+        return [rr.TimeColumn(TAU, duration=duration(t)), rr.TimeColumn(PHYSICAL, duration=duration(self.units.time_s(t)))]
+
+
+def duration(seconds) -> np.ndarray:
+    """Seconds as whole nanoseconds, rounded to the nearest (rerun releases differ in how they
+    convert floats: some truncate)."""
+    return np.round(np.asarray(seconds, dtype=float) * 1e9).astype(np.int64).astype("timedelta64[ns]")
