@@ -381,7 +381,8 @@ def test_robust_share_rechecks_on_fresh_members_and_writes_the_uncertainty(tmp_p
     assert "re-checked on 12 fresh members per family and case" in text and "bead gap" in text
     write_outputs(res, tmp_path, recording=False)
     js = res.to_json()
-    assert js["best"]["recheck"] == r and set(js["best"]["shares"]) == set(sp.spread and r["shares"])
+    assert js["best"]["recheck"] == r and set(js["best"]["shares"]) == set(r["shares"])
+    assert "l" not in js["best"]["spread"] and js["best"]["spread"]["uncertainty"]["spread"]["c1"] == 0.03
     d = load(js["scenario_file"])
     assert d.raw["uncertainty"] == {"spread": {"l": 0.01, "c": 0.03}}
     assert all("spread" not in g for g in d.raw["swimmers"])

@@ -97,9 +97,9 @@ class OptimizeResult:
                 best.update(search_score=float(contrast_score(self.best.matrix)), robust_score=float(self.best.score),
                             search_matrix=self.best.matrix.tolist(),
                             fractions={f"S{j + 1}": float(x) for j, x in enumerate(self.best.fractions)},
-                            spread={"l": sp.spread.l, "c": sp.spread.c, "members": sp.spread.members,
-                                    "quantile": sp.spread.quantile, "band": sp.spread.band,
-                                    "seed": sp.spread.seed,
+                            spread={**({"l": sp.spread.l, "c": sp.spread.c} if sp.spread.given is None else {}),
+                                    "members": sp.spread.members, "quantile": sp.spread.quantile,
+                                    "band": sp.spread.band, "seed": sp.spread.seed,
                                     "uncertainty": sp.spread.uncertainty.to_json()})
             if sp.objective == "robust_share":
                 best.update(shares=share_table(self.best.shares, self.best.cases), recheck=self.recheck)
