@@ -379,6 +379,10 @@ def test_robust_share_rechecks_on_fresh_members_and_writes_the_uncertainty(tmp_p
     assert fresh.score[0] == pytest.approx(r["best"] if r["kept"] == "best" else r["start"])
     text = res.text()
     assert "re-checked on 12 fresh members per family and case" in text and "bead gap" in text
+    from swarm.outputs.recording.optimize import _summary  # the recording's summary tab says the same
+
+    tab = _summary(res, res.to_json())
+    assert "re-checked on 12 fresh members per family and case" in tab and "| bead gap |" in tab
     write_outputs(res, tmp_path, recording=False)
     js = res.to_json()
     assert js["best"]["recheck"] == r and set(js["best"]["shares"]) == set(r["shares"])

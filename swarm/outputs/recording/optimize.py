@@ -133,7 +133,21 @@ def _summary(result, info: dict) -> str:
              + f" (generation {result.best.generation})",
              f"- generations: {result.generations} ({result.search.stop}), evaluations: {result.evaluations}",
              f"- strategy: {sp.strategy}, population {sp.population}, seed {sp.seed}, sigma {sp.sigma:g}",
-             f"- elapsed: {result.elapsed_s:.2f} s", "", "| pair | parameter | value |", "|---|---|---|"]
+             f"- elapsed: {result.elapsed_s:.2f} s"]
+    if sp.objective == "robust_share":  # the search's score and the case table on fresh members
+        b, r = info["best"], result.recheck or {}
+        lines[3] = (f"- best smallest share inside ±{100 * sp.spread.band:g} % of the targets: {100 * result.best.score:.1f} % "
+                    f"on the search's members (generation {result.best.generation}); nominal contrast score "
+                    f"{value:.6g} a/τ")
+        if r:
+            lines.append(f"- re-checked on {r['members']} fresh members per family and case: best "
+                         f"{100 * r['best']:.1f} %, start {100 * r['start']:.1f} % (kept: {r['kept']})")
+        shares = r.get("shares") or b.get("shares") or {}
+        if shares:
+            names = list(next(iter(shares.values())))
+            lines += ["", "| case | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+            lines += [f"| {c} | " + " | ".join(f"{100 * row[n]:.1f} %" for n in names) + " |" for c, row in shares.items()]
+    lines += ["", "| pair | parameter | value |", "|---|---|---|"]
     for i, pair in enumerate(result.best.pairs):
         for k, v in {**pair["swimmer"], **pair["field"]}.items():
             lines.append(f"| {i} | {k} | {v if isinstance(v, str) else f'{v:.6g}'} |")
