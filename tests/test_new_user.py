@@ -140,6 +140,11 @@ def test_a_misspelt_required_key_is_named(tmp_path):
     rc, _, err = call("validate", str(f))
     assert rc == 2 and "did you mean 'spread'?" in err
     assert "spread" in err.split("known keys here: ")[1].split(", ")
+    # the known keys are every key of the table, not only those the file gives
+    f.write_text(FLAGSHIP_TEXT.replace("dbdt = 0.59", "dbdt = 0.59\nclipp = 1.0"))
+    rc, _, err = call("validate", str(f))
+    assert rc == 2 and "field.clipp: unknown key; did you mean 'clip'?" in err
+    assert {"clip", "phi0", "hi", "lo", "dbdt"} <= set(err.strip().split("known keys here: ")[1].rstrip(")").split(", "))
 
 
 def test_a_mistyped_scenario_name_gets_the_nearest_shipped_ones():

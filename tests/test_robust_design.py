@@ -159,12 +159,17 @@ def test_bound_of_a_family_whose_thresholds_lie_beyond_the_field_limit():
 # --- design with the fraction criterion, validation, replay -------------------------------
 
 
+def designed(tmp_path_factory, folder: str, text: str):
+    """(the design of scenario `text` written to a file, its output folder)."""
+    out = tmp_path_factory.mktemp(folder)
+    path = out / "robust-pair.toml"
+    path.write_text(text)
+    return run_design(load(path), out_dir=str(out), progress=False), out
+
+
 @pytest.fixture(scope="module")
 def pair(tmp_path_factory):
-    out = tmp_path_factory.mktemp("robust")
-    path = out / "robust-pair.toml"
-    path.write_text(PAIR)
-    return run_design(load(path), out_dir=str(out), progress=False), out
+    return designed(tmp_path_factory, "robust", PAIR)
 
 
 def test_fraction_design_validates_on_fresh_members(pair):

@@ -15,11 +15,11 @@ from swarm.addressing.stress import default_cases
 from swarm.addressing.verify import Segment, build_schedule, evaluate
 from swarm.errors import ScenarioError
 from swarm.population import Population
-from swarm.scenario import load, loads
+from swarm.scenario import loads
 from swarm.scenario.uncertainty import Uncertainty
 from swarm.workflows.design import run_design
 
-from test_robust_design import PAIR
+from test_robust_design import PAIR, designed
 
 SMALL = PAIR.replace("validation_count = 60", "validation_count = 16").replace("bound_members = 6",
                                                                                 "bound = false")
@@ -74,10 +74,7 @@ def test_default_cases():
 
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
-    out = tmp_path_factory.mktemp("stress")
-    path = out / "small.toml"
-    path.write_text(SMALL)
-    return run_design(load(path), out_dir=str(out), progress=False), out
+    return designed(tmp_path_factory, "stress", SMALL)
 
 
 def test_certificate_of_a_fraction_design(small):

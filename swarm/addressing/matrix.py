@@ -118,7 +118,7 @@ def addressing_matrix(population: Population, groups, lib: Library, settings: Se
         from .verify import played
 
         keys, play = coils
-        fields = [f if tuple(key) == (1.0, 1.0) else played(f, *key) for key in keys for f in lib.fields]
+        fields = [played(f, *key) for key in keys for f in lib.fields]
         fidx = (np.repeat(np.asarray(play), w) * w + fidx).astype(np.int32)
         allow_unsafe = True  # coils with an error may play beyond the limits
     r = steady_state(population.repeat(w), fields, settings=settings, field_index=fidx, progress=progress,

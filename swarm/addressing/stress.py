@@ -22,7 +22,7 @@ from ..scenario.schema import Table, shown
 from ..scenario.uncertainty import UNCERTAIN, Uncertainty, _param_names
 from .library import Library
 from .validate import Validation, fresh_members, judge
-from .verify import Segment, build_schedule
+from .verify import NOMINAL, Segment, build_schedule
 
 DEFAULT_GAP = 0.03  # relative sd of the bead gaps in the "bead gap" case (0.12 of lmin = 4: about 1 % of lmax)
 DEFAULT_AMPLITUDE = 0.02  # field amplitude error of the default cases, when [uncertainty] names none
@@ -50,8 +50,9 @@ class Case:
         return (self.scale, self.kind, self.dof, self.shared, self.gap)
 
     @property
-    def field_key(self) -> tuple:
-        return (self.amplitude, self.slew)
+    def coils(self) -> tuple:
+        """(gain, slew) of the coils that play this case's field (swarm.addressing.verify.NOMINAL: as designed)."""
+        return (1.0 + self.amplitude, 1.0 + self.slew)
 
     def adjust(self, u: Uncertainty) -> Uncertainty:
         kw = {}
@@ -237,31 +238,30 @@ def certify(raw_swimmers: list[dict], uncertainty: Uncertainty | None, lib: Libr
     # one run unit per distinct (members, field); a second play reads the unit of its first play
     units: dict[tuple, dict] = {}
     for c in cases:
-        u = units.setdefault((c.members_key, c.field_key), {"case": c, "plays": 1})
+        u = units.setdefault((c.members_key, c.coils), {"case": c, "plays": 1})
         u["plays"] = max(u["plays"], c.play)
     fields: dict[tuple, object] = {}
     for key, u in units.items():
         c = u["case"]
-        fkey = c.field_key
-        if fkey not in fields:
-            fields[fkey] = build_schedule(lib, segments, start, gain=1 + c.amplitude, slew=1 + c.slew)
+        if c.coils not in fields:
+            fields[c.coils] = build_schedule(lib, segments, start, *c.coils)
         u["pop"], u["groups"] = fresh_members(raw_swimmers, count, seed, uncertainty, c.adjust)
     calls = 0
     for plays in sorted({u["plays"] for u in units.values()}):
         batch = [u for u in units.values() if u["plays"] == plays]
         pop = Population.concat([u["pop"] for u in batch])
-        fkeys = list(dict.fromkeys(u["case"].field_key for u in batch))
-        fidx = np.concatenate([np.full(u["pop"].size, fkeys.index(u["case"].field_key), np.int32) for u in batch])
+        fkeys = list(dict.fromkeys(u["case"].coils for u in batch))
+        fidx = np.concatenate([np.full(u["pop"].size, fkeys.index(u["case"].coils), np.int32) for u in batch])
         times = np.unique(np.concatenate([fields[k].duration * np.arange(plays + 1) for k in fkeys]))
         x0 = pop.rest_positions() if start == "rest" else None
-        unsafe = run.get("allow_unsafe", False) or any(k != (0.0, 0.0) for k in fkeys)
+        unsafe = run.get("allow_unsafe", False) or any(k != NOMINAL for k in fkeys)
         tr = simulate(pop, [fields[k] for k in fkeys], 0.0, float(times[-1]), samples=times, x0=x0,
                       field_index=fidx, **{**run, "allow_unsafe": unsafe})
         calls += 1
         xm = tr.x.mean(axis=2)
         at = 0
         for u in batch:
-            n, d = u["pop"].size, fields[u["case"].field_key].duration
+            n, d = u["pop"].size, fields[u["case"].coils].duration
             cols = slice(at, at + n)
             x = [xm[np.searchsorted(times, p * d), cols] for p in range(plays + 1)]
             u["plays_d"] = [x[p + 1] - x[p] for p in range(plays)]
@@ -269,7 +269,7 @@ def certify(raw_swimmers: list[dict], uncertainty: Uncertainty | None, lib: Libr
             at += n
     results = []
     for c in cases:
-        u = units[(c.members_key, c.field_key)]
+        u = units[(c.members_key, c.coils)]
         d = u["plays_d"][c.play - 1]
         results.append(Validation(int(seed), int(count), judge(d, u["status"], u["groups"], targets, bands, in_sample),
                                   d, u["groups"], 0.0))

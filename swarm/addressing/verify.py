@@ -77,9 +77,15 @@ def build_schedule(lib: Library, segments: list[Segment], start: str = "collapse
     return Schedule(pts, dbdt, clip, periodic=True, gain=gain, slew=slew)
 
 
-def played(waveform: Field, gain: float = 1.0, slew: float = 1.0) -> Schedule:
+NOMINAL = (1.0, 1.0)  # coils that play a field as designed: (gain, slew)
+
+
+def played(waveform: Field, gain: float = 1.0, slew: float = 1.0) -> Field:
     """One schedulable waveform played periodically by coils with a calibration error (h times
-    gain, its slew rate once more times slew), as `build_schedule` plays a whole schedule."""
+    gain, its slew rate once more times slew), as `build_schedule` plays a whole schedule; the
+    waveform itself under the coils as designed."""
+    if (gain, slew) == NOMINAL:
+        return waveform
     lib = Library([make(waveform.kind, **waveform.library_params())])
     return build_schedule(lib, [Segment(0, 1)], "collapsed", gain, slew)
 
@@ -117,9 +123,6 @@ class Outcome:
     segment_displacement: np.ndarray  # (K, N)
     segment_rate: np.ndarray  # (K, N)
     second: np.ndarray | None = None  # (N,) a second play from where the first ended (plays = 2)
-
-
-NOMINAL = (1.0, 1.0)  # coils that play the schedule as designed: (gain, slew)
 
 
 def nominal_coils(n: int) -> tuple[list[tuple[float, float]], np.ndarray]:

@@ -107,7 +107,7 @@ def share_scores(V: np.ndarray, ok: np.ndarray, targets, band: float, periods: n
 def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = False):
     """robust_share: every candidate's cases x K waveforms x K families x M members in one
     engine launch (swarm.optimize.objective.evaluate_candidates)."""
-    from ..addressing.verify import played
+    from ..addressing.verify import NOMINAL, played
     from ..population import Population
     from .objective import FAIL, Evaluation, evaluate
     from .robust import member_params
@@ -127,28 +127,24 @@ def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = Fal
     if cand.size:
         pc = {name: a[cand] for name, a in p.items()}
         members = [member_params(pc, f, mm) for f in sets]  # per member set {name: (c, K, M)}
-        fkeys = list(dict.fromkeys(c.field_key for c in cases))
-        fields = []  # index (candidate, field key, waveform)
-        for c in range(cand.size):
-            for amp, slew in fkeys:
-                for i in range(k):
-                    f = space.field(pc, (c, i))
-                    fields.append(f if (amp, slew) == (0.0, 0.0) else played(f, 1.0 + amp, 1.0 + slew))
+        fkeys = list(dict.fromkeys(c.coils for c in cases))
+        waves = [[space.field(pc, (c, i)) for i in range(k)] for c in range(cand.size)]
+        periods = np.array([[w.period for w in row] for row in waves])
+        fields = [played(w, *key) for row in waves for key in fkeys for w in row]  # (candidate, coils, waveform)
         # run order (candidate, case, waveform i, family j, member m)
         c_of, q_of, i_of, j_of, m_of = (a.ravel() for a in np.meshgrid(
             np.arange(cand.size), np.arange(nq), np.arange(k), np.arange(k), np.arange(mm), indexing="ij"))
         s_of = np.asarray(set_of)[q_of]
-        fk_of = np.asarray([fkeys.index(c.field_key) for c in cases])[q_of]
+        fk_of = np.asarray([fkeys.index(c.coils) for c in cases])[q_of]
         names = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
         stacked = {name: np.stack([ms[name] for ms in members], axis=1) for name in names}  # (c, S, K, M)
         pop = Population(**{name: stacked[name][c_of, s_of, j_of, m_of] for name in names})
         res = evaluate(pop, fields, ((c_of * len(fkeys) + fk_of) * k + i_of).astype(np.int32), settings,
-                       allow_unsafe=fkeys != [(0.0, 0.0)])
+                       allow_unsafe=fkeys != [NOMINAL])
         runs = pop.size
         shape = (cand.size, nq, k, k, mm)
         V = res.velocity.reshape(shape)
         good = (res.status == Status.OK).reshape(shape) & np.isfinite(V)
-        periods = np.array([[fields[(c * len(fkeys)) * k + i].period for i in range(k)] for c in range(cand.size)])
         s = share_scores(V, good, spread.design_targets(k), spread.band, periods)
         score[cand], fitness[cand] = s["score"], s["fitness"]
         shares[cand] = s["shares"]

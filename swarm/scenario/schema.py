@@ -118,6 +118,7 @@ class Table:
         if not isinstance(data, dict):
             raise ScenarioError(f"{path}: expected a table, got {type_name(data)}")
         self.data, self.path, self.seen = data, path, set()
+        self.known = set()  # every key read or noted here (what an unknown key is told)
 
     def key(self, k: str) -> str:
         return f"{self.path}.{k}" if self.path else k
@@ -128,6 +129,7 @@ class Table:
     def note(self, k, kind, default=None, required=False, choices=None):
         """Record that key k is known here (for the generated scenario reference) without
         reading it; `take`, `value` and `raw` note the keys they read."""
+        self.known.add(k)
         if _RECORDS is not None:
             _RECORDS.append({"path": self.key(k), "kind": kind, "default": default, "required": required,
                              "choices": choices})
@@ -206,7 +208,7 @@ class Table:
         """Reject the keys nobody took; a misspelt key gets the nearest known one suggested."""
         extra = [k for k in self.data if k not in self.seen]
         if extra:
-            names = list(known) if known is not None else sorted(self.seen)
+            names = list(known) if known is not None else sorted(self.seen | self.known)
             raise ScenarioError(f"{self.key(extra[0])}: unknown key{suggest(extra[0], names)} "
                                 f"(known keys here: {', '.join(names)})")
 

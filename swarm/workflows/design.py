@@ -244,10 +244,9 @@ def envelope_members(sc: Scenario, cases: list[Case], count: int):
     the first.) Returns the population, the (name, slice) groups, the indices of the own
     members and the coils (keys, index) every member hears (swarm.addressing.verify.evaluate)."""
     base = Case("as designed")
-    other = [c for c in {(c.members_key, c.field_key): c for c in cases}.values()
-             if (c.members_key, c.field_key) != (base.members_key, base.field_key)]
-    keys = [NOMINAL] + list(dict.fromkeys((1.0 + c.amplitude, 1.0 + c.slew) for c in other
-                                          if c.field_key != base.field_key))
+    other = [c for c in {(c.members_key, c.coils): c for c in cases}.values()
+             if (c.members_key, c.coils) != (base.members_key, NOMINAL)]
+    keys = [NOMINAL] + list(dict.fromkeys(c.coils for c in other if c.coils != NOMINAL))
     parts, groups, own, play, at = [], [], [], [], 0
     for i, g in enumerate(sc.groups):
         pg = sc.population[g.start:g.stop]
@@ -261,7 +260,7 @@ def envelope_members(sc: Scenario, cases: list[Case], count: int):
                 seed = int(raw.get("seed", 0)) + 100003 * (k + 1)
                 _, p = parse_group({**raw, "seed": seed, "count": count}, i, set(), sc.uncertainty, c.adjust)
                 parts.append(p)
-                play.append(np.full(p.size, keys.index((1.0 + c.amplitude, 1.0 + c.slew)), np.int32))
+                play.append(np.full(p.size, keys.index(c.coils), np.int32))
                 size += p.size
         groups.append((g.name, slice(at, at + size)))
         at += size
