@@ -456,3 +456,31 @@ def test_robust_share_with_only_a_field_error():
     ev = evaluate_candidates(sp.space, sp.space.x0[None], sp.objective, sc.settings, spread=sp.spread)
     assert ev.cases == ["as designed", "1.5 x spread", "correlated", "bead gap", "field +2 %", "field -2 %"]
     assert ev.feasible[0] and set(np.unique(ev.shares[0, [0, 1, 2]])) <= {0.0, 1.0}  # one design: all or none
+
+
+def test_the_start_is_kept_when_it_does_better_on_fresh_members():
+    from swarm.workflows.optimize import optimize, recheck
+
+    sc = loads(SHARE)
+    sp = sc.sections["optimize"]
+    res = optimize(sc, progress=False)
+    start = evaluate_candidates(sp.space, sp.space.x0[None], sp.objective, sc.settings, spread=sp.spread)
+    # a best from generation 0 that does worse than the start: two equal pairs (no selective plan)
+    k = sp.space.d
+    assert len(sp.space.x0) == 2 * k
+    bad = np.concatenate([sp.space.x0[:k], sp.space.x0[:k]])
+    worse = evaluate_candidates(sp.space, bad[None], sp.objective, sc.settings, spread=sp.spread)
+    assert worse.score[0] < start.score[0]
+    res.best.u, res.best.generation, res.best.score = bad, 0, float(worse.score[0])
+    recheck(res, start)
+    assert res.recheck["kept"] == "start" and res.recheck["start"] > res.recheck["best"]
+    assert res.best.generation == -1 and res.best.score == start.score[0]
+    assert np.array_equal(res.best.u, sp.space.clip(sp.space.x0)[0][0])
+
+
+def test_a_robust_share_generation_too_large_is_refused_at_load():
+    # every case x family x waveform x member of every candidate is one swimmer of the launch
+    with pytest.raises(ScenarioError, match=r"^optimize.population: one generation's swimmers .*would need"):
+        loads(SHARE.replace("members = 8", "members = 4000000"))
+    sc = loads(SHARE.replace("members = 8", "members = 400"))  # 4 x 2 x 400 x 6 cases x 2: fine
+    assert sc.sections["optimize"].spread.members == 400

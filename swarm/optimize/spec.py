@@ -59,7 +59,7 @@ class OptimizeSpec:
                                 f"remove {' and '.join(both)} here (or the [uncertainty] table)")
         from dataclasses import replace
 
-        return replace(self, spread=replace(self.spread, given=uncertainty))
+        return check_size(replace(self, spread=replace(self.spread, given=uncertainty)))
 
     @property
     def field_class(self) -> str:
@@ -174,13 +174,26 @@ def parse_optimize(data) -> OptimizeSpec:
     if spread is not None and not (field_class in registry.kinds(LIBRARY) and registry.get(field_class).schedulable):
         raise ScenarioError(f"{PATH}.field_class: {objective} writes a design scenario, which needs a schedulable "
                             f"kind ({', '.join(k for k in registry.kinds(LIBRARY) if registry.get(k).schedulable)})")
-    per = spread.members * (8 if objective == "robust_share" else 1) if spread is not None else 1  # up to 8 cases
-    what = f"{PATH}.population: one generation's swimmers (population x pairs{' x spread members' if per > 1 else ''})"
-    try:  # one generation's swimmers, before the optimizer allocates anything
-        n = check_product([population, k, per], what, BYTES_PER_SWIMMER, "a smaller population")
+    return check_size(OptimizeSpec(space, objective, population, generations, seed, strategy, sigma, patience,
+                                   min_improvement, penalty, spread, tuple(spread_data or ())))
+
+
+def check_size(spec: OptimizeSpec) -> OptimizeSpec:
+    """One generation's swimmers (population x pairs, x members x cases for a robust
+    objective), checked before the optimizer allocates anything."""
+    per = 1
+    if spec.spread is not None:
+        per = spec.spread.members
+        if spec.objective == "robust_share":
+            from .share import steady_cases
+
+            per *= len(steady_cases(spec.spread.uncertainty)) * spec.k  # every family under every waveform
+    what = (f"{PATH}.population: one generation's swimmers (population x pairs"
+            f"{' x spread members' if per > 1 else ''})")
+    try:
+        n = check_product([spec.population, spec.k, per], what, BYTES_PER_SWIMMER, "a smaller population")
     except TooLargeError as e:
         raise ScenarioError(str(e)) from None
     if n > INT32_MAX:
         raise ScenarioError(f"{what} = {n} swimmers per generation; at most {INT32_MAX} can be launched")
-    return OptimizeSpec(space, objective, population, generations, seed, strategy, sigma, patience,
-                        min_improvement, penalty, spread, tuple(spread_data or ()))
+    return spec

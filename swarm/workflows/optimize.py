@@ -263,15 +263,15 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     result.start_fitness = start_score
     out = OptimizeResult(sc, spec, settings, best, result, records, elapsed)
     if spec.objective == "robust_share":
-        recheck(out)
+        recheck(out, ev0)
     return out
 
 
-def recheck(result: OptimizeResult) -> None:
-    """robust_share: the best candidate and the start scored again on fresh members (other
-    seeds, [optimize.spread] recheck members per family and case) before anything is written;
-    where the start does better there, the start is the result (a search never returns worse
-    than its start)."""
+def recheck(result: OptimizeResult, start: Evaluation) -> None:
+    """robust_share: the best candidate and the start (`start`: its evaluation on the search's
+    members) scored again on fresh members (other seeds, [optimize.spread] recheck members per
+    family and case) before anything is written; where the start does better there, the start
+    is the result (a search never returns worse than its start)."""
     from ..optimize.share import evaluate_share
 
     sp, space = result.spec, result.spec.space
@@ -281,10 +281,9 @@ def recheck(result: OptimizeResult) -> None:
     kept = "best"
     if start_s > best_s and result.best.generation >= 0:
         b = result.best
-        ev0 = evaluate_share(space, u[1:], result.settings, sp.penalty, sp.spread)
-        b.score, b.rank, b.generation, b.u = float(ev0.score[0]), float(ev0.fitness[0]), -1, u[1]
-        b.pairs, b.matrix = space.describe(ev0.params, 0), ev0.matrix[0].copy()
-        b.fractions, b.shares, b.cases = ev0.fractions[0].copy(), ev0.shares[0].copy(), ev0.cases
+        b.score, b.rank, b.generation, b.u = float(start.score[0]), float(start.fitness[0]), -1, u[1]
+        b.pairs, b.matrix = space.describe(start.params, 0), start.matrix[0].copy()
+        b.fractions, b.shares, b.cases = start.fractions[0].copy(), start.shares[0].copy(), start.cases
         kept = "start"
     result.recheck = {"members": ev.members, "best": best_s, "start": start_s, "kept": kept,
                       "shares": share_table(ev.shares[0 if kept == "best" else 1], ev.cases)}
