@@ -126,23 +126,25 @@ def _summary(result, info: dict) -> str:
     sp = result.spec
     what = "velocity" if sp.objective == "velocity" else "contrast score"
     value = info["best"]["velocity" if sp.objective == "velocity" else "score"]
+    if sp.objective == "robust_share":
+        best = (f"- best smallest share inside ±{100 * sp.spread.band:g} % of the targets: "
+                f"{100 * result.best.score:.1f} % on the search's members (generation {result.best.generation}); "
+                f"nominal contrast score {value:.6g} a/τ")
+    else:
+        best = (f"- best {what}: {value:.6g} a/τ"
+                + (f" ({float(DEFAULT_UNITS.velocity_um_s(value)):.4g} µm/s)" if sp.objective == "velocity" else "")
+                + f" (generation {result.best.generation})")
     lines = [f"# swarm optimize {result.scenario.name}", "",
-             f"- objective: {sp.objective} ({sp.field_class} class, K = {sp.k})",
-             f"- best {what}: {value:.6g} a/τ"
-             + (f" ({float(DEFAULT_UNITS.velocity_um_s(value)):.4g} µm/s)" if sp.objective == "velocity" else "")
-             + f" (generation {result.best.generation})",
+             f"- objective: {sp.objective} ({sp.field_class} class, K = {sp.k})", best,
              f"- generations: {result.generations} ({result.search.stop}), evaluations: {result.evaluations}",
              f"- strategy: {sp.strategy}, population {sp.population}, seed {sp.seed}, sigma {sp.sigma:g}",
              f"- elapsed: {result.elapsed_s:.2f} s"]
-    if sp.objective == "robust_share":  # the search's score and the case table on fresh members
-        b, r = info["best"], result.recheck or {}
-        lines[3] = (f"- best smallest share inside ±{100 * sp.spread.band:g} % of the targets: {100 * result.best.score:.1f} % "
-                    f"on the search's members (generation {result.best.generation}); nominal contrast score "
-                    f"{value:.6g} a/τ")
+    if sp.objective == "robust_share":  # the re-check and the case table on fresh members
+        r = result.recheck or {}
         if r:
             lines.append(f"- re-checked on {r['members']} fresh members per family and case: best "
                          f"{100 * r['best']:.1f} %, start {100 * r['start']:.1f} % (kept: {r['kept']})")
-        shares = r.get("shares") or b.get("shares") or {}
+        shares = r.get("shares") or info["best"].get("shares") or {}
         if shares:
             names = list(next(iter(shares.values())))
             lines += ["", "| case | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
