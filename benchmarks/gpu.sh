@@ -17,11 +17,16 @@
 #      difference, statuses)
 #   5. swarm bench --device DEVICE --designs box for --box-sizes (the paper's design box:
 #      fast and slow swimmers in one launch), if time is left
-#   6. swarm bench --device cuda --static: the static GPU report (registers, stack, spills and
+#   6. the register cap, if time is left: for each cap of --caps (default 168,128 with
+#      --device cuda, none otherwise) swarm bench --device DEVICE at --cap-size swimmers
+#      (default 100000) with SWARM_CUDA_MAX_REGISTERS=cap, beside the uncapped run of
+#      that size (bench-SIZE when SIZE is one of --sizes), and the static report of the
+#      capped kernels: whether more resident warps outweigh the spills
+#   7. swarm bench --device cuda --static: the static GPU report (registers, stack, spills and
 #      occupancy per kernel for sm_80 and sm_90, from ptxas; needs no GPU), beside the
 #      measured times; it compiles on the CPU while steps 2-5 run. On by default with
 #      --device cuda; --static / --no-static to choose
-#   7. $OUT/gpu-report.json: everything above in one JSON object (written last, atomically);
+#   8. $OUT/gpu-report.json: everything above in one JSON object (written last, atomically);
 #      logs of every step beside it. Progress on stderr.
 # Exit code: 0 when every step ran (whatever the timings), 1 when a step failed or timed out.
 
@@ -33,9 +38,11 @@ BOX_SIZES=100000
 BUDGET=270
 INSTALL=1
 STATIC=
+CAPS=
+CAP_SIZE=100000
 PYTHON=${PYTHON:-python}
 
-usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
     case "$1" in
         --device) DEVICE=$2; shift 2 ;;
@@ -46,11 +53,16 @@ while [ $# -gt 0 ]; do
         --no-install) INSTALL=0; shift ;;
         --static) STATIC=1; shift ;;
         --no-static) STATIC=0; shift ;;
+        --caps) CAPS=$2; shift 2 ;;
+        --cap-size) CAP_SIZE=$2; shift 2 ;;
         -h|--help) usage; exit 0 ;;
         *) echo "gpu.sh: error: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
 [ -z "$STATIC" ] && { [ "$DEVICE" = cuda ] && STATIC=1 || STATIC=0; }
+[ -z "$CAPS" ] && [ "$DEVICE" = cuda ] && CAPS=168,128
+[ "$CAPS" = none ] && CAPS=
+IFS=, read -r -a CAP_LIST <<< "$CAPS"
 if [ -z "${OUT:-}" ]; then echo "gpu.sh: error: set OUT to the output folder" >&2; exit 2; fi
 mkdir -p "$OUT" || { echo "gpu.sh: error: cannot create $OUT" >&2; exit 2; }
 START=$(date +%s)
@@ -101,10 +113,17 @@ run import 60 "$OUT/import.log" $PYTHON -c "import swarm, swarm.engine as e, war
     || log "the project cannot be imported (see $OUT/import.log); the report says so"
 command -v nvidia-smi > /dev/null && nvidia-smi > "$OUT/nvidia-smi.txt" 2>&1
 
-# 6. (started now, on the CPU, beside the GPU steps) the static GPU report
+# 7. (started now, on the CPU, beside the GPU steps) the static GPU report, uncapped and under
+#    each register cap
 STATIC_PID=
 if [ "$STATIC" = 1 ]; then
-    run static 240 "$OUT/static.log" $PYTHON -m swarm bench --device cuda --static --save "$OUT/static.json" &
+    (
+        run static 240 "$OUT/static.log" $PYTHON -m swarm bench --device cuda --static --save "$OUT/static.json"
+        for c in "${CAP_LIST[@]}"; do
+            run "static-cap-$c" 120 "$OUT/static-cap-$c.log" env SWARM_CUDA_MAX_REGISTERS="$c" \
+                $PYTHON -m swarm bench --device cuda --static --save "$OUT/static-cap-$c.json"
+        done
+    ) &
     STATIC_PID=$!
 fi
 
@@ -133,14 +152,20 @@ for n in "${BOX_LIST[@]}"; do
         --compare 0 --save "$OUT/box-$n.json"
 done
 
-# 6. the static GPU report: wait for it
+# 6. the register caps
+for c in "${CAP_LIST[@]}"; do
+    run "cap-$c" 150 "$OUT/cap-$c.log" env SWARM_CUDA_MAX_REGISTERS="$c" \
+        $PYTHON -m swarm bench --device "$DEVICE" --sizes "$CAP_SIZE" --compare 0 --save "$OUT/cap-$c.json"
+done
+
+# 7. the static GPU report: wait for it
 [ -n "$STATIC_PID" ] && wait "$STATIC_PID"
 
-# 7. the report
-$PYTHON - "$OUT" "$DEVICE" "$SIZES" "$COMPARE" "$BOX_SIZES" "$START" <<'EOF'
+# 8. the report
+$PYTHON - "$OUT" "$DEVICE" "$SIZES" "$COMPARE" "$BOX_SIZES" "$START" "$CAPS" "$CAP_SIZE" <<'EOF'
 import json, os, subprocess, sys, time
 
-out, device, sizes, compare, box, start = sys.argv[1:]
+out, device, sizes, compare, box, start, caps, cap_size = sys.argv[1:]
 def load(name):
     p = os.path.join(out, name)
     try:
@@ -190,6 +215,17 @@ if c and c.get("side_by_side"):
     s["velocities_within_1e-9"] = dv is not None and dv <= 1e-9
     s["statuses_equal"] = s["status_mismatches"] == 0
     rep["side_by_side"] = s
+RUN_KERNELS = ("steady_kernel", "simulate_kernel")
+def run_rows(report):
+    return [r for r in report["kernels"] if r["kernel"] in RUN_KERNELS] if report else []
+rep["register_caps"] = []
+for c in [s for s in caps.split(",") if s]:
+    b = load(f"cap-{c}.json")
+    rep["register_caps"].append({"max_registers": int(c), "sizes": b["sizes"] if b else [],
+                                 "static": run_rows(load(f"static-cap-{c}.json"))})
+if caps:
+    rep["register_caps"].insert(0, {"max_registers": None, "sizes": [r for r in rep["sizes"] if r["swimmers"] == int(cap_size)],
+                                    "static": run_rows(load("static.json"))})
 big = [r for r in rep["sizes"] if r["swimmers"] == max([r["swimmers"] for r in rep["sizes"]] or [0])]
 if big:
     rep["largest"] = {"swimmers": big[0]["swimmers"], "seconds": big[0]["seconds"]}

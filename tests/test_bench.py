@@ -259,12 +259,16 @@ def test_cli_device_and_method_errors(capsys):
 def test_gpu_script_dry_run_on_the_cpu(tmp_path):
     env = {**os.environ, "OUT": str(tmp_path), "PYTHONPATH": str(ROOT), "PYTHON": sys.executable}
     p = subprocess.run(["bash", str(ROOT / "benchmarks" / "gpu.sh"), "--device", "cpu", "--sizes", "16,32",
-                        "--compare", "16", "--box-sizes", "8", "--no-install"], cwd=ROOT, env=env,
-                       capture_output=True, text=True, timeout=600)
+                        "--compare", "16", "--box-sizes", "8", "--caps", "96", "--cap-size", "32", "--no-install"],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr + p.stdout
     rep = json.loads((tmp_path / "gpu-report.json").read_text())
     assert rep["complete"] and rep["device"] == "cpu"
-    assert [s["step"] for s in rep["steps"]] == ["import", "test_cuda", "bench-16", "bench-32", "compare-16", "box-8"]
+    assert [s["step"] for s in rep["steps"]] == ["import", "test_cuda", "bench-16", "bench-32", "compare-16", "box-8",
+                                                 "cap-96"]
+    # the capped run beside the uncapped one of its size (on the CPU the cap changes nothing but the build)
+    capped = {c["max_registers"]: c["sizes"] for c in rep["register_caps"]}
+    assert sorted(capped, key=str) == [96, None] and capped[None][0]["swimmers"] == capped[96][0]["swimmers"] == 32
     assert all(s["exit_code"] == 0 for s in rep["steps"])
     assert [r["swimmers"] for r in rep["sizes"]] == [16, 32] and rep["box"][0]["swimmers"] == 8
     assert rep["largest"]["swimmers"] == 32

@@ -9,6 +9,8 @@ hash: only a changed kernel is compiled again (about 30 s per architecture on on
 import importlib
 import inspect
 import json
+import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -128,6 +130,43 @@ def test_swarm_bench_static_json():
                                                                           ("steady_kernel", "sm_90", "H100")}
     for r in rep["kernels"]:
         assert r["occupancy"] == static.occupancy(r["registers"]) and 0 < r["occupancy"] <= 1
+
+
+@needs_ptxas
+def test_a_register_cap_from_the_environment_holds_every_kernel_to_it():
+    env = {**os.environ, "SWARM_CUDA_MAX_REGISTERS": "128"}
+    p = subprocess.run([sys.executable, "-m", "swarm", "bench", "--device", "cuda", "--static", "--json", "--quiet"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=900, env=env)
+    if p.returncode == 2 and "cannot read PTX" in p.stderr:
+        pytest.skip(p.stderr.strip()[-300:])
+    assert p.returncode == 0, p.stderr[-3000:]
+    rep = json.loads(p.stdout)
+    assert rep["max_registers"] == 128
+    rows = {(r["kernel"], r["arch"]): r for r in rep["kernels"]}
+    assert {k for k, _ in rows} >= {"steady_kernel", "simulate_kernel", "evaluate_kernel", "field_kernel"}
+    if "cuda_max_registers" in inspect.signature(wp.kernel).parameters:  # Warp releases without it ignore the cap
+        assert all(r["registers"] <= 128 for r in rows.values()), rows
+        assert rows[("steady_kernel", "sm_90")]["registers"] == 128  # it needs more when free: the cap is what holds
+
+
+@pytest.mark.parametrize("value", ["abc", "12.5", "0", "23", "256", "-128"])
+def test_a_register_cap_that_is_not_one_is_refused_naming_the_variable(value):
+    from swarm.engine import register_cap
+    from swarm.errors import DeviceError
+
+    with pytest.raises(DeviceError, match=f"SWARM_CUDA_MAX_REGISTERS='{re.escape(value)}': expected a whole number"):
+        register_cap({"SWARM_CUDA_MAX_REGISTERS": value})
+    assert register_cap({}) is None and register_cap({"SWARM_CUDA_MAX_REGISTERS": " "}) is None
+    assert register_cap({"SWARM_CUDA_MAX_REGISTERS": " 96 "}) == 96
+
+
+def test_a_wrong_register_cap_stops_a_run_before_anything_is_written(tmp_path):
+    env = {**os.environ, "SWARM_CUDA_MAX_REGISTERS": "300"}
+    p = subprocess.run([sys.executable, "-m", "swarm", "run", str(ROOT / "scenarios" / "paper-triangle-optimum.toml"),
+                        "--out", str(tmp_path / "out")], capture_output=True, text=True, cwd=tmp_path, timeout=300,
+                       env=env)
+    assert p.returncode == 2 and "SWARM_CUDA_MAX_REGISTERS='300'" in p.stderr and "Traceback" not in p.stderr
+    assert not (tmp_path / "out").exists() and p.stdout == ""
 
 
 def test_swarm_bench_static_refuses_the_cpu():

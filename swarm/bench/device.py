@@ -111,7 +111,8 @@ def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000
                          "repeat": int(repeat), "designs": designs, "spread": float(spread), "seed": int(seed),
                          "tol": float(tol), "order": int(hydro_order), "headstart": float(headstart),
                          "max_cycles": int(max_cycles), "threads": threads_all if kind == "cpu" else None,
-                         "dtype": "float64", "field": {"kind": "triangle", **OPTIMUM_FIELD,
+                         "dtype": "float64", "max_registers": engine.register_cap() if kind == "cuda" else None,
+                         "field": {"kind": "triangle", **OPTIMUM_FIELD,
                                                        "period": float(field.period)}},
               "machine": info, "block": block_size(dev)}
 

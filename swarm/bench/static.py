@@ -16,7 +16,8 @@ threads (64 warps) per SM, registers allocated per warp in units of 256. Warp la
 blocks of 256 threads unless told otherwise.
 
 ptxas ships in the `nvidia-cuda-nvcc` wheel (`pip install "swarm-swimmers[gpu-check]"`);
-$SWARM_PTXAS names another one. `static_report()` returns a JSON-ready dict,
+$SWARM_PTXAS names another one. With $SWARM_CUDA_MAX_REGISTERS set (swarm.engine.launch.register_cap)
+the report is that of the kernels compiled under that register cap. `static_report()` returns a JSON-ready dict,
 `format_static_report()` the table (`swarm bench --device cuda --static`).
 """
 
@@ -34,6 +35,7 @@ import time
 from pathlib import Path
 
 from ..engine.aot import compile_ptx, warp_version
+from ..engine.launch import MAX_REGISTERS, register_cap
 from ..errors import DeviceError
 
 #: the architectures of the report and the GPU each stands for
@@ -189,6 +191,7 @@ def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None 
     """Compile every kernel module to PTX for `archs` and assemble it: one row per kernel
     and architecture (registers, stack, spills, occupancy). Needs no GPU; needs ptxas."""
 
+    cap = register_cap()  # DeviceError before any work when SWARM_CUDA_MAX_REGISTERS is not a cap
     ptxas = ptxas or find_ptxas()
     if ptxas is None:
         raise DeviceError("ptxas not found: install it with pip install \"swarm-swimmers[gpu-check]\" (the "
@@ -215,7 +218,7 @@ def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None 
                and all(r["registers"] <= regs and r["spill_store_bytes"] <= spills for r in rows
                        if r["kernel"] == k and r["arch"] == "sm_90")} for k, (regs, spills) in BUDGET.items()]
     return {"report": "static GPU report", "warp": warp_version(), "ptxas": version,
-            "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1), "kernels": rows, "budget": budget}
+            "max_registers": cap, "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1), "kernels": rows, "budget": budget}
 
 
 def format_static_report(rep: dict) -> str:
@@ -226,6 +229,8 @@ def format_static_report(rep: dict) -> str:
             for r in rep["kernels"]]
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
     lines = [f"Static GPU report (no GPU used): Warp {rep['warp']}, {rep['ptxas']}"]
+    if rep.get("max_registers"):
+        lines.append(f"register cap: {rep['max_registers']} per thread ({MAX_REGISTERS})")
     for row in [head] + body:
         lines.append("  ".join(x.ljust(w) if i < 3 else x.rjust(w) for i, (x, w) in enumerate(zip(row, widths))))
     lines.append("occupancy: warps per SM the registers allow, of 64 (65,536 registers per SM, allocated per "

@@ -50,16 +50,44 @@ wp.config.log_level = wp.LOG_WARNING
 _initialized = False
 _announced: set = set()
 _NO_DRIVER = "Could not find or load the NVIDIA CUDA driver"
+MAX_REGISTERS = "SWARM_CUDA_MAX_REGISTERS"  # environment: the CUDA register cap per thread of the run kernels
+_REGISTER_RANGE = (24, 255)  # a thread has at most 255; below 24 not even the field kernel fits
+
+
+def register_cap(environ=None) -> int | None:
+    """The register cap per thread of the CUDA run kernels from SWARM_CUDA_MAX_REGISTERS
+    (unset or empty: none, the compiler's own choice): a whole number from 24 to 255. With a
+    cap the compiler keeps to it and spills what does not fit to local memory
+    (docs/pages/explanation/gpu.md); the CPU code is the same, compiled once more."""
+    text = (os.environ if environ is None else environ).get(MAX_REGISTERS, "").strip()
+    if not text:
+        return None
+    lo, hi = _REGISTER_RANGE
+    try:
+        cap = int(text)
+    except ValueError:
+        cap = None
+    if cap is None or not lo <= cap <= hi:
+        raise DeviceError(f"{MAX_REGISTERS}={text!r}: expected a whole number of registers per thread from {lo} "
+                          f"to {hi} (or unset: no cap)")
+    return cap
 
 
 def init():
-    """Initialize Warp once. On machines without a CUDA driver Warp's native library prints
-    a warning on stderr; that one line is dropped (CPU is the default device), every other
-    line is passed through."""
+    """Initialize Warp once, with the register cap of SWARM_CUDA_MAX_REGISTERS on the run
+    kernels' module (register_cap; DeviceError when it is not a valid cap). On machines
+    without a CUDA driver Warp's native library prints a warning on stderr; that one line is
+    dropped (CPU is the default device), every other line is passed through."""
     global _initialized
     if _initialized:
         return
     import tempfile
+
+    cap = register_cap()
+    if cap is not None:
+        from ..kernels import runs
+
+        wp.set_module_options({"cuda_max_registers": cap}, module=runs)
 
     sys.stderr.flush()
     saved = os.dup(2)
