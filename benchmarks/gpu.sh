@@ -17,7 +17,7 @@
 #      difference, statuses)
 #   5. swarm bench --device DEVICE --designs box for --box-sizes (the paper's design box:
 #      fast and slow swimmers in one launch), if time is left
-#   6. the register cap, if time is left: for each cap of --caps (default 168,128 with
+#   6. the register cap, if time is left: for each cap of --caps (default 128 with
 #      --device cuda, none otherwise) swarm bench --device DEVICE at --cap-size swimmers
 #      (default 100000) with SWARM_CUDA_MAX_REGISTERS=cap, beside the uncapped run of
 #      that size (bench-SIZE when SIZE is one of --sizes), and the static report of the
@@ -60,7 +60,7 @@ while [ $# -gt 0 ]; do
     esac
 done
 [ -z "$STATIC" ] && { [ "$DEVICE" = cuda ] && STATIC=1 || STATIC=0; }
-[ -z "$CAPS" ] && [ "$DEVICE" = cuda ] && CAPS=168,128
+[ -z "$CAPS" ] && [ "$DEVICE" = cuda ] && CAPS=128
 [ "$CAPS" = none ] && CAPS=
 IFS=, read -r -a CAP_LIST <<< "$CAPS"
 if [ -z "${OUT:-}" ]; then echo "gpu.sh: error: set OUT to the output folder" >&2; exit 2; fi

@@ -11,7 +11,7 @@ with the tableau's embedded weights.
 import warp as wp
 
 from .field import FieldTable, Piece, piece_value
-from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, OK, Controls, Integrator, Stages, Tableau, scaled_rms, stage_sum
+from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, OK, Controls, Integrator, Stages, Tableau, scaled_rms
 from .model import Design, in_domain, shape_rate, shape_rate_jacobian
 
 wp.set_module_options({"enable_backward": False})
@@ -68,7 +68,12 @@ def esdirk_step(it: Integrator, dt: f64, f: FieldTable, p: Piece, d: Design, tab
     Ainv = wp.inverse(wp.identity(2, dtype=wp.float64) - dt * tab.gamma * J0)
     nf = int(0)
     for i in range(1, tab.stages):
-        base = it.x + dt * stage_sum(K, tab.a, i)
+        sa = wp.vec3d()  # the stage's sums of the earlier stages, with its row of a and of pred
+        sp = wp.vec3d()
+        for j in range(i):
+            sa = sa + tab.a[i, j] * K[j]
+            sp = sp + tab.pred[i, j] * K[j]
+        base = it.x + dt * sa
         hv = piece_value(f, p, it.t + tab.c[i] * dt)
         g = tab.a[i, i]
         if g == f64(0.0):
@@ -77,7 +82,7 @@ def esdirk_step(it: Integrator, dt: f64, f: FieldTable, p: Piece, d: Design, tab
             K[i] = shape_rate(base[0], base[1], hv * hv, d, ctl.order)
             nf = nf + 1
         else:
-            z0 = it.x + dt * stage_sum(K, tab.pred, i)
+            z0 = it.x + dt * sp
             code, rate, n_it = solve_stage(base, z0, dt * g, hv * hv, Ainv, d, ctl)
             nf = nf + n_it
             if code != OK:

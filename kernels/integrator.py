@@ -108,14 +108,6 @@ def scaled_rms(v: wp.vec3d, x: wp.vec3d, y: wp.vec3d, ctl: Controls) -> f64:
     return wp.sqrt(s / f64(3.0))
 
 
-@wp.func
-def stage_sum(K: Stages, w: wp.array2d(dtype=wp.float64), i: int) -> wp.vec3d:
-    s = wp.vec3d()
-    for j in range(i):
-        s = s + w[i, j] * K[j]
-    return s
-
-
 # --- the step-size controller ------------------------------------------------------
 
 

@@ -11,7 +11,7 @@ import warp as wp
 
 from .field import FieldTable, Piece, piece_rate, piece_value
 from .model import Design, in_domain, rate_jacobian, shape_rate
-from .integrator import LEFT_DOMAIN, OK, Controls, Integrator, Stages, Tableau, scaled_rms, stage_sum
+from .integrator import LEFT_DOMAIN, OK, Controls, Integrator, Stages, Tableau, scaled_rms
 
 wp.set_module_options({"enable_backward": False})
 
@@ -31,15 +31,20 @@ def rosenbrock_step(it: Integrator, dt: f64, f: FieldTable, p: Piece, d: Design,
     Js = wp.mat22d(J[0, 0], J[0, 1], J[1, 0], J[1, 1])
     nf = int(0)
     for i in range(tab.stages):
+        sa = wp.vec3d()  # the stage's sums of the earlier stages, with its row of a and of C
+        sc = wp.vec3d()
+        for j in range(i):
+            sa = sa + tab.a[i, j] * U[j]
+            sc = sc + tab.C[i, j] * U[j]
         fi = it.f
         if i > 0:
-            xi = it.x + stage_sum(U, tab.a, i)
+            xi = it.x + sa
             if not in_domain(xi[0], xi[1], d):
                 return LEFT_DOMAIN, it.x, it.f, f64(0.0), nf, Js
             hv = piece_value(f, p, it.t + tab.c[i] * dt)
             fi = shape_rate(xi[0], xi[1], hv * hv, d, ctl.order)
             nf = nf + 1
-        rdt = fi + stage_sum(U, tab.C, i) / dt + (dt * tab.d[i]) * ft
+        rdt = fi + sc / dt + (dt * tab.d[i]) * ft
         U[i] = hg * (Minv * rdt)
     dx = wp.vec3d()
     err = wp.vec3d()

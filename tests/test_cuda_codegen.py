@@ -19,6 +19,7 @@ import pytest
 import warp as wp
 
 from swarm.bench import static
+from swarm.engine.launch import CAP_SUPPORTED
 from swarm.kernels.model import OUT_OF_LINE
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -141,12 +142,14 @@ def test_a_register_cap_from_the_environment_holds_every_kernel_to_it():
         pytest.skip(p.stderr.strip()[-300:])
     assert p.returncode == 0, p.stderr[-3000:]
     rep = json.loads(p.stdout)
-    assert rep["max_registers"] == 128
     rows = {(r["kernel"], r["arch"]): r for r in rep["kernels"]}
     assert {k for k, _ in rows} >= {"steady_kernel", "simulate_kernel", "evaluate_kernel", "field_kernel"}
-    if "cuda_max_registers" in inspect.signature(wp.kernel).parameters:  # Warp releases without it ignore the cap
+    if CAP_SUPPORTED:
+        assert rep["max_registers"] == 128 and "ignored" not in p.stderr
         assert all(r["registers"] <= 128 for r in rows.values()), rows
         assert rows[("steady_kernel", "sm_90")]["registers"] == 128  # it needs more when free: the cap is what holds
+    else:  # a Warp release that cannot cap: said once, and the report is that of the free kernels
+        assert rep["max_registers"] is None and p.stderr.count("SWARM_CUDA_MAX_REGISTERS is ignored") == 1
 
 
 @pytest.mark.parametrize("value", ["abc", "12.5", "0", "23", "256", "-128"])
@@ -157,7 +160,7 @@ def test_a_register_cap_that_is_not_one_is_refused_naming_the_variable(value):
     with pytest.raises(DeviceError, match=f"SWARM_CUDA_MAX_REGISTERS='{re.escape(value)}': expected a whole number"):
         register_cap({"SWARM_CUDA_MAX_REGISTERS": value})
     assert register_cap({}) is None and register_cap({"SWARM_CUDA_MAX_REGISTERS": " "}) is None
-    assert register_cap({"SWARM_CUDA_MAX_REGISTERS": " 96 "}) == 96
+    assert register_cap({"SWARM_CUDA_MAX_REGISTERS": " 96 "}) == (96 if CAP_SUPPORTED else None)
 
 
 def test_a_wrong_register_cap_stops_a_run_before_anything_is_written(tmp_path):

@@ -45,7 +45,7 @@ KERNEL_MODULES = ("swarm.kernels.runs",)
 #: the per-thread budget of the run kernels on sm_90 (docs/pages/explanation/gpu.md): registers, spill stores in bytes
 BUDGET = {"steady_kernel": (128, 0), "simulate_kernel": (128, 0)}
 #: what they may not exceed meanwhile (sm_90, ptxas 13.5: today's figures and a quarter for other ptxas versions)
-CEILING = {"steady_kernel": (255, 1600), "simulate_kernel": (255, 900)}
+CEILING = {"steady_kernel": (255, 1100), "simulate_kernel": (255, 900)}
 
 REGS_PER_SM = 65536
 MAX_WARPS_PER_SM = 64

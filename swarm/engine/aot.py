@@ -40,5 +40,18 @@ def compile_ptx(module: str, archs, out_dir: str | os.PathLike | None = None) ->
         return arch, Path(paths[0])
 
     archs = [int(a) for a in archs]
-    with concurrent.futures.ThreadPoolExecutor(max_workers=len(archs)) as pool:  # NVRTC runs outside the GIL
+    workers = len(archs) if _parallel_codegen() else 1
+    with concurrent.futures.ThreadPoolExecutor(max_workers=workers) as pool:  # NVRTC runs outside the GIL
         return dict(pool.map(one, archs))
+
+
+def _parallel_codegen() -> bool:
+    """Whether this Warp release generates a module's code in two threads at once safely: Warp 1.20
+    serializes its code generation (a lock in warp._src.codegen); Warp 1.14 does not, and two
+    architectures compiled at once from a cold cache get garbled CUDA code. Without the lock
+    the architectures compile one after the other."""
+    try:
+        from warp._src import codegen
+    except ImportError:
+        return False
+    return hasattr(codegen, "_codegen_lock")

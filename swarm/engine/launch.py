@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import inspect
 import os
 import sys
 import threading
@@ -52,14 +53,16 @@ _announced: set = set()
 _NO_DRIVER = "Could not find or load the NVIDIA CUDA driver"
 MAX_REGISTERS = "SWARM_CUDA_MAX_REGISTERS"  # environment: the CUDA register cap per thread of the run kernels
 _REGISTER_RANGE = (24, 255)  # a thread has at most 255; below 24 not even the field kernel fits
+CAP_SUPPORTED = "cuda_max_registers" in inspect.signature(wp.kernel).parameters  # Warp 1.20 has it, 1.14 not
 
 
 def register_cap(environ=None) -> int | None:
     """The register cap per thread of the CUDA run kernels from SWARM_CUDA_MAX_REGISTERS
     (unset or empty: none, the compiler's own choice): a whole number from 24 to 255. With a
     cap the compiler keeps to it and spills what does not fit to local memory
-    (docs/pages/explanation/gpu.md); the CPU code is the same, compiled once more."""
-    text = (os.environ if environ is None else environ).get(MAX_REGISTERS, "").strip()
+    (docs/pages/explanation/gpu.md); the CPU code is the same, compiled once more. None
+    with a Warp release that cannot cap registers (init says so once)."""
+    text = _requested(environ)
     if not text:
         return None
     lo, hi = _REGISTER_RANGE
@@ -70,7 +73,11 @@ def register_cap(environ=None) -> int | None:
     if cap is None or not lo <= cap <= hi:
         raise DeviceError(f"{MAX_REGISTERS}={text!r}: expected a whole number of registers per thread from {lo} "
                           f"to {hi} (or unset: no cap)")
-    return cap
+    return cap if CAP_SUPPORTED else None
+
+
+def _requested(environ=None) -> str:
+    return (os.environ if environ is None else environ).get(MAX_REGISTERS, "").strip()
 
 
 def init():
@@ -88,6 +95,9 @@ def init():
         from ..kernels import runs
 
         wp.set_module_options({"cuda_max_registers": cap}, module=runs)
+    elif _requested():
+        print(f"{MAX_REGISTERS} is ignored: Warp {wp.config.version} cannot cap the registers of a kernel "
+              "(Warp 1.20 can)", file=sys.stderr, flush=True)
 
     sys.stderr.flush()
     saved = os.dup(2)
