@@ -18,7 +18,7 @@
 #   5. swarm bench --device DEVICE --designs box for --box-sizes (the paper's design box:
 #      fast and slow swimmers in one launch), if time is left
 #   6. the register cap, if time is left: for each cap of --caps (default 128 with
-#      --device cuda, none otherwise) swarm bench --device DEVICE at --cap-size swimmers
+#      --device cuda, none otherwise; --caps none: no capped runs) swarm bench --device DEVICE at --cap-size swimmers
 #      (default 100000) with SWARM_CUDA_MAX_REGISTERS=cap, beside the uncapped run of
 #      that size (bench-SIZE when SIZE is one of --sizes), and the static report of the
 #      capped kernels: whether more resident warps outweigh the spills
