@@ -17,9 +17,10 @@
 #      difference, statuses)
 #   5. swarm bench --device DEVICE --designs box for --box-sizes (the paper's design box:
 #      fast and slow swimmers in one launch), if time is left
-#   6. the register cap, if time is left: for each cap of --caps (default 128 with
-#      --device cuda, none otherwise; --caps none: no capped runs) swarm bench --device DEVICE at --cap-size swimmers
-#      (default 100000) with SWARM_CUDA_MAX_REGISTERS=cap, beside the uncapped run of
+#   6. the register cap, if time is left: for each cap of --caps (comma-separated; default
+#      128 with --device cuda, none otherwise; --caps none: no capped runs) swarm bench
+#      --device DEVICE at --cap-size swimmers (default 100000) with
+#      SWARM_CUDA_MAX_REGISTERS=cap, beside the uncapped run of
 #      that size (bench-SIZE when SIZE is one of --sizes), and the static report of the
 #      capped kernels: whether more resident warps outweigh the spills
 #   7. swarm bench --device cuda --static: the static GPU report (registers, stack, spills and
@@ -42,7 +43,7 @@ CAPS=
 CAP_SIZE=100000
 PYTHON=${PYTHON:-python}
 
-usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,32p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
     case "$1" in
         --device) DEVICE=$2; shift 2 ;;
@@ -63,6 +64,9 @@ done
 [ -z "$CAPS" ] && [ "$DEVICE" = cuda ] && CAPS=128
 [ "$CAPS" = none ] && CAPS=
 IFS=, read -r -a CAP_LIST <<< "$CAPS"
+for c in "${CAP_LIST[@]}" "$CAP_SIZE"; do  # whole numbers (the cap's range is checked by swarm itself)
+    case "$c" in ''|*[!0-9]*) echo "gpu.sh: error: --caps and --cap-size take whole numbers, got '$c'" >&2; exit 2 ;; esac
+done
 if [ -z "${OUT:-}" ]; then echo "gpu.sh: error: set OUT to the output folder" >&2; exit 2; fi
 mkdir -p "$OUT" || { echo "gpu.sh: error: cannot create $OUT" >&2; exit 2; }
 START=$(date +%s)

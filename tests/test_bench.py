@@ -191,6 +191,9 @@ def test_device_table_on_the_cpu(device_cpu):
     text = format_device_report(rep)
     for needle in ("us/swimmer", "swimmer-cycles/s", "memory/swimmer", "side by side", "n/a"):
         assert needle in text
+    assert rep["config"]["max_registers"] is None and "registers at most" not in text  # the cap is CUDA's
+    capped = {**rep, "config": {**rep["config"], "max_registers": 128}}
+    assert "registers at most 128 per thread (SWARM_CUDA_MAX_REGISTERS)" in format_device_report(capped)
     _plain_wording(text)
     json.dumps(rep, allow_nan=False)
 
@@ -276,3 +279,12 @@ def test_gpu_script_dry_run_on_the_cpu(tmp_path):
     assert s["velocities_within_1e-9"] and s["statuses_equal"] and s["swimmers"] == 16
     assert rep["test_cuda"]["exit_code"] == 0  # skipped here: no CUDA device
     assert "gpu.sh: bench-16" in p.stderr
+
+
+def test_gpu_script_refuses_a_cap_that_is_not_a_number(tmp_path):
+    env = {**os.environ, "OUT": str(tmp_path)}
+    for args in (["--caps", "128,12x"], ["--cap-size", "1e5"]):
+        p = subprocess.run(["bash", str(ROOT / "benchmarks" / "gpu.sh"), "--device", "cpu", *args], cwd=ROOT, env=env,
+                           capture_output=True, text=True, timeout=60)
+        assert p.returncode == 2 and "take whole numbers" in p.stderr, args
+        assert not any(tmp_path.iterdir())  # stopped before any step

@@ -17,8 +17,8 @@ blocks of 256 threads unless told otherwise.
 
 ptxas ships in the `nvidia-cuda-nvcc` wheel (`pip install "swarm-swimmers[gpu-check]"`);
 $SWARM_PTXAS names another one. With $SWARM_CUDA_MAX_REGISTERS set (swarm.engine.launch.register_cap)
-the report is that of the kernels compiled under that register cap. `static_report()` returns a JSON-ready dict,
-`format_static_report()` the table (`swarm bench --device cuda --static`).
+the report is that of the kernels compiled under that register cap. `static_report()` returns a
+JSON-ready dict, `format_static_report()` the table (`swarm bench --device cuda --static`).
 """
 
 from __future__ import annotations
@@ -218,7 +218,8 @@ def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None 
                and all(r["registers"] <= regs and r["spill_store_bytes"] <= spills for r in rows
                        if r["kernel"] == k and r["arch"] == "sm_90")} for k, (regs, spills) in BUDGET.items()]
     return {"report": "static GPU report", "warp": warp_version(), "ptxas": version,
-            "max_registers": cap, "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1), "kernels": rows, "budget": budget}
+            "max_registers": cap, "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1),
+            "kernels": rows, "budget": budget}
 
 
 def format_static_report(rep: dict) -> str:
