@@ -47,6 +47,7 @@ def test_velocity_converges_with_tolerance(triangle_optimum, triangle_field):
     assert errs[2] < errs[0]
 
 
+@pytest.mark.filterwarnings("ignore::swarm.fields.ConstantFieldWarning")  # a clip below lo is a constant
 @settings(max_examples=40, deadline=None)
 @given(hi=st.floats(0.3, 1.5), lo=st.floats(0.0, 1.0), dbdt=st.floats(0.05, 0.59), phi0=st.floats(-2, 2),
        clip=st.floats(0.5, 1.2))

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import swarm
-from swarm.fields import FieldError, PieceTable, Samples, Schedule, Triangle
+from swarm.fields import ConstantFieldWarning, FieldError, PieceTable, Samples, Schedule, Triangle
 from swarm.solve import PIController, Settings
 
 POP = swarm.Population(13.2, 17.0, 8.1, 9.8)
@@ -19,9 +19,11 @@ TRI = Triangle(1.02, 0.55, 0.59, phi0=0.3)
 
 
 def test_near_constant_triangle_is_a_one_piece_constant_table():
-    f = Triangle(0.5 + 2e-15, 0.5, 0.59)  # hi - lo below what float64 time resolves over a period
+    with pytest.warns(ConstantFieldWarning, match="constant"):
+        f = Triangle(0.5 + 2e-15, 0.5, 0.59)  # hi - lo below what float64 time resolves over a period
     assert f.table.n == 1 and f.table.coef[0, 1] == 0.0 and f.table.seamless
-    const = Samples([0.0, 1.0], [f.table.coef[0, 0]] * 2)
+    with pytest.warns(ConstantFieldWarning, match="constant"):
+        const = Samples([0.0, 1.0], [f.table.coef[0, 0]] * 2)
     a = swarm.simulate(POP, f, 0.0, 5.0, samples=11)
     b = swarm.simulate(POP, const, 0.0, 5.0, samples=11)
     assert np.all(a.status == 0) and np.all(np.isfinite(a.x))
@@ -56,7 +58,8 @@ def test_nearly_coincident_turning_points_run():
     r = swarm.steady_state(POP, f)
     tr = swarm.simulate(POP, f, 0.0, 2 * f.period, samples=21)
     assert r.status[0] == 0 and tr.status[0] == 0 and np.all(np.isfinite(tr.x))
-    g = Schedule([0.5, 0.5 + 1e-16], dbdt=0.59)  # all points within float64 resolution: a constant
+    with pytest.warns(ConstantFieldWarning, match="constant"):
+        g = Schedule([0.5, 0.5 + 1e-16], dbdt=0.59)  # all points within float64 resolution: a constant
     assert swarm.simulate(POP, g, 0.0, 3.0, samples=3).status[0] == 0
 
 
@@ -75,7 +78,8 @@ def test_times_where_the_period_is_lost_in_rounding_are_refused(call, key):
 
 
 def test_tiny_period_constant_field_runs():
-    f = Triangle(1e-20, 0.0, 0.59)  # period 3.4e-20: a constant 1e-20 in float64
+    with pytest.warns(ConstantFieldWarning, match="constant"):
+        f = Triangle(1e-20, 0.0, 0.59)  # period 3.4e-20: a constant 1e-20 in float64
     assert f.period < 1e-19
     tr = swarm.simulate(POP, f, 0.0, 5.0, samples=3)
     assert tr.status[0] == 0 and np.all(np.isfinite(tr.x))

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import fcntl
 import os
-import resource
 import signal
 import subprocess
 import sys
@@ -249,14 +248,18 @@ def test_interrupt_while_writing_leaves_the_old_outputs(tmp_path, sig, code):
     assert (out / "big.csv").read_bytes() == b"old big.csv" and (out / "big.rrd").read_bytes() == b"old big.rrd"
 
 
-def _limit_file_size():
-    resource.setrlimit(resource.RLIMIT_FSIZE, (64 * 1024, 64 * 1024))
+# the limit is set by a fresh interpreter that then becomes `python -m swarm` (os.execv keeps
+# it): a preexec_fn would fork this multithreaded test process (jax's threads), which can deadlock
+LIMITED = ("import os, resource, sys; resource.setrlimit(resource.RLIMIT_FSIZE, (65536, 65536)); "
+           "os.execv(sys.executable, [sys.executable, '-m', 'swarm', *sys.argv[1:]])")
 
 
 def test_file_size_limit_is_an_error_not_a_hang(tmp_path):
     """A write that fails (here: RLIMIT_FSIZE, EFBIG) ends the run with one line naming the
     file, exit 2, within the time-out; nothing is left behind."""
-    r = swarm("run", TRI, "--no-progress", "--out", tmp_path, timeout=240, preexec_fn=_limit_file_size)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    r = subprocess.run([sys.executable, "-c", LIMITED, "run", str(TRI), "--no-progress", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=240, env=env, cwd=ROOT)
     line = one_error_line(r)
     assert "paper-triangle-optimum.rrd" in line and "too large" in line.lower()
     assert listing(tmp_path) == []

@@ -14,7 +14,7 @@ files, design libraries and optimization spaces read them from there (docs/pages
 from . import registry
 from .registry import LIBRARY, SCENARIO, SPACE, Param, register, unregister
 from .table import H_LIMIT, SLEW_LIMIT, PieceTable
-from .waveforms import Cosine, Field, FieldError, Samples, Schedule, Triangle, UnsafeFieldError
+from .waveforms import ConstantFieldWarning, Cosine, Field, FieldError, Samples, Schedule, Triangle, UnsafeFieldError
 
-__all__ = ["Cosine", "Field", "FieldError", "H_LIMIT", "LIBRARY", "Param", "PieceTable", "SCENARIO", "SLEW_LIMIT",
+__all__ = ["ConstantFieldWarning", "Cosine", "Field", "FieldError", "H_LIMIT", "LIBRARY", "Param", "PieceTable", "SCENARIO", "SLEW_LIMIT",
            "SPACE", "Samples", "Schedule", "Triangle", "UnsafeFieldError", "register", "registry", "unregister"]
