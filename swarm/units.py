@@ -65,5 +65,11 @@ class Units:
     def slew_t_per_s(self, dbdt):
         return np.asarray(dbdt) * self.B / self.tau
 
+    def period_text(self, period) -> str:
+        """`period 1.5932 tau (0.03504 s, 28.54 Hz)`, or `no period` for an aperiodic field."""
+        if period is None:
+            return "no period"
+        return f"period {period:.5g} tau ({float(self.time_s(period)):.4g} s, {float(self.frequency_hz(period)):.4g} Hz)"
+
 
 DEFAULT_UNITS = Units()

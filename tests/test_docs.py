@@ -88,25 +88,55 @@ def run_swarm(argv, cwd):
     return rc, out.getvalue(), err.getvalue()
 
 
-def cheap(argv) -> bool:
+def page_files(page) -> dict[str, str]:
+    """The files a page gives the reader to save: its blocks ```` ```toml NAME ````."""
+    return {info.split()[1]: code for p, info, code in blocks({"toml"}) if p == page and len(info.split()) > 1}
+
+
+def cheap(page, argv) -> bool:
     if "--help" in argv or (argv and argv[0] in ("list", "validate")):
         return True
-    return len(argv) > 1 and argv[0] == "run" and Path(argv[1]).stem in CHEAP_RUNS and "--cluster" not in argv
+    return (len(argv) > 1 and argv[0] == "run" and "--cluster" not in argv
+            and (Path(argv[1]).stem in CHEAP_RUNS or argv[1] in page_files(page)))
 
 
-@pytest.mark.parametrize("page,argv", [c for c in command_lines() if cheap(c[1])],
+@pytest.mark.parametrize("page,argv", [c for c in command_lines() if cheap(*c)],
                          ids=lambda v: " ".join(v) if isinstance(v, list) else str(v))
 def test_cheap_command_lines_run(page, argv, tmp_path):
+    """Run where the reader would: in the checkout, or, for a file the page gives, in a folder
+    holding what the page says to save."""
     argv = list(argv)
+    cwd = ROOT
+    files = page_files(page)
+    if len(argv) > 1 and argv[1] in files:
+        cwd = tmp_path / "reader"
+        cwd.mkdir()
+        for name, text in files.items():
+            (cwd / name).write_text(text)
     if argv[0] == "run":
         if "--out" in argv:
             i = argv.index("--out")
             del argv[i:i + 2]
         argv += ["--no-progress", "--out", str(tmp_path / "out")]
-    rc, out, err = run_swarm(argv, ROOT)
+    rc, out, err = run_swarm(argv, cwd)
     assert rc == 0, f"{page}: `swarm {' '.join(argv)}` exit {rc}: {err}"
     if argv[0] == "run":
         assert out.strip() and any((tmp_path / "out").iterdir())
+
+
+def test_the_tutorial_shows_what_its_own_scenario_prints(tmp_path):
+    """The getting-started page's own scenario prints the table the page shows, row for row."""
+    page = Path("docs/pages/tutorials/getting-started.md")
+    files = page_files(page)
+    assert list(files) == ["my-swimmer.toml"]
+    (tmp_path / "my-swimmer.toml").write_text(files["my-swimmer.toml"])
+    shown = [code for p, info, code in blocks({"text"}) if p == page]
+    assert len(shown) == 1
+    rc, out, err = run_swarm(["run", "my-swimmer.toml", "--no-progress"], tmp_path)
+    assert rc == 0, err
+    assert "nothing will be written" in err  # no [output] and no --out, as the page says
+    rows = out.splitlines()[1:4]
+    assert rows == shown[0].strip().splitlines(), out
 
 
 @pytest.mark.parametrize("page,info,code", blocks({"python"}), ids=lambda v: str(v)[:40])

@@ -6,6 +6,7 @@ from __future__ import annotations
 import tomllib
 
 from ..outputs.tables import plural, text_table
+from ..units import DEFAULT_UNITS
 
 
 def shipped_scenarios() -> list[tuple[str, str]]:
@@ -35,20 +36,10 @@ def shipped_hint() -> str:
     return f"run one by name from any directory: swarm run NAME (files in {shipped_dir()})"
 
 
-def period_text(period) -> str:
-    """`period 1.5932 tau (0.03504 s, 28.54 Hz)`, or `no period` for an aperiodic field."""
-    if period is None:
-        return "no period"
-    from ..units import DEFAULT_UNITS as u
-
-    return (f"period {period:.5g} tau ({float(u.time_s(period)):.4g} s, "
-            f"{float(u.frequency_hz(period)):.4g} Hz)")
-
-
 def validation_text(sc, path) -> str:
     """One line: the scenario checked, its swimmers and groups, field, run mode and sections."""
     n = 0 if sc.population is None else sc.population.size
     groups = ", ".join(f"{g.name} ({g.count})" for g in sc.groups) or "none"
-    fld = "none" if sc.field is None else f"{sc.field.kind}, {period_text(sc.field.period)}"
+    fld = "none" if sc.field is None else f"{sc.field.kind}, {DEFAULT_UNITS.period_text(sc.field.period)}"
     extra = (", sections: " + ", ".join(sc.sections)) if sc.sections else ""
     return f"{path}: ok: scenario {sc.name!r}, {plural(n, 'swimmer')} in groups {groups}; field {fld}; mode {sc.run.mode}{extra}"

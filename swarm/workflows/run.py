@@ -270,8 +270,8 @@ def summary_text(result: RunResult) -> str:
     units = (result.steady or result.trajectory).units
     head = f"scenario {sc.name}: {result.mode}, field {sc.field.kind}"
     if period:
-        head += f", period {_fmt(period)} ({_fmt(float(units.frequency_hz(period)), 4)} Hz)"
-    out = [head + f", {plural(sc.population.size, 'swimmer')}, {result.elapsed_s:.2f} s"]
+        head += ", " + units.period_text(period)
+    out = [head + f", {plural(sc.population.size, 'swimmer')}; ran in {result.elapsed_s:.2f} s"]
     steady = result.steady is not None
     cols = ["group", "count"] + (["velocity", "um/s"] if steady else []) + ["displacement", "um", "statuses"]
     table = []
