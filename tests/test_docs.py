@@ -1,5 +1,5 @@
 """The documentation cannot drift from the code: the site builds with `mkdocs build --strict`,
-every `python` block of the README and the pages runs (a block marked ```` ```python notest ````
+every `python` block of the README and the pages runs (a block marked ```` ```{.python .notest} ````
 is parsed only), every `swarm ...` line of a `bash` or `console` block parses with the real
 argument parser and the cheap ones run, every `swarm.NAME` the text names exists, and the
 generated references cover every command and every scenario key."""
@@ -37,15 +37,35 @@ def hooks():
     return mod
 
 
+# the fence openings the site's Markdown (pymdownx.superfences) renders as code: a language,
+# a language with a title (```toml title="NAME"), or classes (```{.python .notest})
+RENDERED_INFO = re.compile(r'^(|[a-z]+|[a-z]+ title="[^"]+"|\{\.[a-z]+( \.[a-z]+)*\})$')
+
+
+def language(info: str) -> str:
+    """The language of a fence's info string: its first word, or its first class in braces."""
+    words = info.strip().strip("{}").split()
+    return words[0].lstrip(".") if words else ""
+
+
 def blocks(kinds):
     """(page, info string, code) of every fenced block whose language is one of `kinds`."""
     out = []
     for page in PAGES:
         for m in FENCE.finditer(page.read_text()):
-            info = m.group(1).strip().split()
-            if info and info[0] in kinds:
-                out.append((page.relative_to(ROOT), " ".join(info), m.group(2)))
+            info = m.group(1).strip()
+            if language(info) in kinds:
+                out.append((page.relative_to(ROOT), info, m.group(2)))
     return out
+
+
+def test_every_fence_is_one_the_site_renders():
+    """An info string the site's Markdown does not take (```python notest) turns the block into
+    a paragraph of text on the site."""
+    bad = [(page.relative_to(ROOT), m.group(1)) for page in PAGES for m in FENCE.finditer(page.read_text())
+           if not RENDERED_INFO.match(m.group(1).strip())]
+    assert bad == []
+    assert RENDERED_INFO.match("{.python .notest}") and not RENDERED_INFO.match("python notest")
 
 
 def command_lines():
@@ -89,8 +109,13 @@ def run_swarm(argv, cwd):
 
 
 def page_files(page) -> dict[str, str]:
-    """The files a page gives the reader to save: its blocks ```` ```toml NAME ````."""
-    return {info.split()[1]: code for p, info, code in blocks({"toml"}) if p == page and len(info.split()) > 1}
+    """The files a page gives the reader to save: its blocks ```` ```toml title="NAME" ````."""
+    files = {}
+    for p, info, code in blocks({"toml"}):
+        m = re.search(r'title="([^"]+)"', info)
+        if p == page and m:
+            files[m.group(1)] = code
+    return files
 
 
 def cheap(page, argv) -> bool:
@@ -141,7 +166,7 @@ def test_the_tutorial_shows_what_its_own_scenario_prints(tmp_path):
 
 @pytest.mark.parametrize("page,info,code", blocks({"python"}), ids=lambda v: str(v)[:40])
 def test_python_blocks_run(page, info, code, tmp_path):
-    if "notest" in info.split():
+    if ".notest" in info.strip("{}").split():
         ast.parse(code)  # not meant to run, but it must be Python
         return
     old = os.getcwd()
@@ -254,6 +279,10 @@ def test_site_builds_strict(tmp_path):
     assert (tmp_path / "site" / "reference" / "commands" / "index.html").is_file()
     html = (tmp_path / "site" / "reference" / "scenario" / "index.html").read_text()
     assert "swimmers[].c1" in html
+    # no code block came out as text (a fence the Markdown did not take)
+    assert [str(p.relative_to(tmp_path)) for p in (tmp_path / "site").rglob("*.html") if "<p>```" in p.read_text()] == []
+    page = (tmp_path / "site" / "tutorials" / "getting-started" / "index.html").read_text()
+    assert '<span class="filename">my-swimmer.toml</span>' in page
 
 
 def test_the_layout_names_every_package_and_module():
