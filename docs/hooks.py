@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+import re
 import sys
 import tomllib
 
@@ -55,7 +56,10 @@ def command_parsers(parser=None, prefix="swarm"):
 
 
 def _cell(text) -> str:
-    return str(text).replace("|", "\\|").replace("\n", " ")
+    """Text for a table cell: a pipe outside a code span escaped (inside one the site's Markdown
+    keeps it as it is, and shows a backslash before an escaped one)."""
+    parts = str(text).replace("\n", " ").split("`")
+    return "`".join(p if i % 2 else p.replace("|", "\\|") for i, p in enumerate(parts))
 
 
 def _option_row(a: argparse.Action) -> str | None:
@@ -199,9 +203,13 @@ def on_files(files, config):
 
 
 def on_page_markdown(markdown, page, config, files):
+    """Each marker that stands on a line of its own becomes its table (a marker quoted in the
+    text, as on the about page, stays as it is)."""
     for marker, name in MARKERS.items():
-        if marker in markdown:
-            markdown = markdown.replace(marker, globals()[name]())
+        pattern = re.compile(r"^" + re.escape(marker) + r"[ \t]*$", re.M)
+        if pattern.search(markdown):
+            table = globals()[name]()
+            markdown = pattern.sub(lambda _: table, markdown)
     return markdown
 
 

@@ -283,6 +283,14 @@ def test_site_builds_strict(tmp_path):
     assert [str(p.relative_to(tmp_path)) for p in (tmp_path / "site").rglob("*.html") if "<p>```" in p.read_text()] == []
     page = (tmp_path / "site" / "tutorials" / "getting-started" / "index.html").read_text()
     assert '<span class="filename">my-swimmer.toml</span>' in page
+    # a pipe in a table's code reads as one (GitHub's escape `\|` shows its backslash on the site)
+    assert [str(p.relative_to(tmp_path)) for p in (tmp_path / "site").rglob("*.html")
+            if re.search(r"<code>[^<]*\\\|", p.read_text())] == []
+    commands = (tmp_path / "site" / "reference" / "commands" / "index.html").read_text()
+    assert "[--device cpu|cuda|auto]" in commands and "<code>N|NC,NL</code>" in commands
+    about = (tmp_path / "site" / "about" / "index.html").read_text()
+    assert "<code>&lt;!-- swarm:commands --&gt;</code>" in about  # quoted there, not replaced by the table
+    assert "Run a scenario: steady-state velocities" not in about
 
 
 def test_the_layout_names_every_package_and_module():
