@@ -59,6 +59,22 @@ def blocks(kinds):
     return out
 
 
+def test_every_list_starts_after_a_blank_line():
+    """The site's Markdown reads a list that follows a line of text directly as more of that
+    paragraph (GitHub does not): a blank line goes before it."""
+    bad = []
+    for page in PAGES:
+        fence = False
+        lines = page.read_text().splitlines()
+        for i in range(1, len(lines)):
+            fence = fence != lines[i - 1].startswith("```")
+            prev = lines[i - 1]
+            if (not fence and re.match(r"(- |\* |\d+\. )", lines[i]) and prev.strip()
+                    and not re.match(r"\s*(- |\* |\d+\. )", prev) and not prev.startswith(("  ", "|", "#", "<"))):
+                bad.append(f"{page.relative_to(ROOT)}:{i + 1}")
+    assert bad == []
+
+
 def test_every_fence_is_one_the_site_renders():
     """An info string the site's Markdown does not take (```python notest) turns the block into
     a paragraph of text on the site."""
