@@ -5,6 +5,12 @@ site_description: Simulate and design magnetically driven elastic microswimmers
 docs_dir: pages
 site_dir: ../site
 strict: true
+# with strict, a link to a missing page or heading anchor fails the build (mkdocs >= 1.6)
+validation:
+  anchors: warn
+  unrecognized_links: warn
+  omitted_files: warn
+  absolute_links: warn
 theme:
   name: material
   features:
