@@ -1,4 +1,4 @@
-"""The published velocities and the seed's trajectories (SPEC section 9)."""
+"""The published velocities and the trajectories of the paper's code (SPEC section 9)."""
 
 import numpy as np
 import pytest
@@ -36,7 +36,7 @@ def test_bang_bang_trajectory_matches_reference(reference, triangle_optimum, tri
     x0 = r.final_x[0] - r.final_x[0, 1]  # periodic state at t = 0 (mod P), translated to x2 = 0
     tr = swarm.simulate(triangle_optimum, triangle_field, 0.0, ref["t"][-1], samples=ref["t"], x0=x0)
     assert tr.status[0] == swarm.Status.OK
-    # the CSV carries the seed's own error (atol 1e-6): up to about 1e-3 during the fast
+    # the CSV carries the paper code's own error (atol 1e-6): up to about 1e-3 during the fast
     # collapses, far less on average and at the end of the three cycles
     for i, k in enumerate(("x1", "x2", "x3")):
         err = tr.x[:, 0, i] - ref[k]
