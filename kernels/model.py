@@ -161,36 +161,61 @@ def mobility(x12: f64, x23: f64, order: int) -> wp.mat33d:
 
 
 @wp.func
-def mobility_gradient(x12: f64, x23: f64, order: int):
-    """(M, dM/dx12, dM/dx23), by the chain rule dp/dx12 = -p^2, dr/dx12 = dr/dx23 = -r^2."""
+def mobility_columns(x12: f64, x23: f64, order: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d, G: wp.vec3d):
+    """The products of the mobility M(x12, x23) and of dM/dx12, dM/dx23 with bead-force
+    vectors, column by column, so that no more than one column of the three matrices is
+    held at a time: (M F, dM/dx12 F, M dF12, dM/dx23 F, M dF23, M G), each summed in the order
+    of a matrix-vector product (column 0 times the vector's first entry, then columns 1 and
+    2). Derivatives by the chain rule dp/dx12 = -p^2, dr/dx12 = dr/dx23 = -r^2."""
     p = f64(1.0) / x12
     q = f64(1.0) / x23
     r = f64(1.0) / (x12 + x23)
     pp = -p * p
     qq = -q * q
     rr = -r * r
+    # column 0: M11, M12, M13
     s11 = self_mobility(p, r, order)
-    s22 = self_mobility(p, q, order)
-    s33 = self_mobility(r, q, order)
     o12 = pair_mobility(p, r, q, f64(1.0), order)
-    o23 = pair_mobility(q, p, r, f64(1.0), order)
     o13 = pair_mobility(r, p, q, f64(-1.0), order)
-    M = wp.mat33d(s11[0], o12[0], o13[0], o12[0], s22[0], o23[0], o13[0], o23[0], s33[0])
-    a11 = s11[1] * pp + s11[2] * rr
-    a22 = s22[1] * pp
-    a33 = s33[1] * rr
     a12 = o12[1] * pp + o12[2] * rr
-    a23 = o23[2] * pp + o23[3] * rr
     a13 = o13[1] * rr + o13[2] * pp
-    dM12 = wp.mat33d(a11, a12, a13, a12, a22, a23, a13, a23, a33)
-    b11 = s11[2] * rr
-    b22 = s22[2] * qq
-    b33 = s33[1] * rr + s33[2] * qq
     b12 = o12[2] * rr + o12[3] * qq
-    b23 = o23[1] * qq + o23[3] * rr
     b13 = o13[1] * rr + o13[3] * qq
-    dM23 = wp.mat33d(b11, b12, b13, b12, b22, b23, b13, b23, b33)
-    return M, dM12, dM23
+    m = wp.vec3d(s11[0], o12[0], o13[0])
+    a = wp.vec3d(s11[1] * pp + s11[2] * rr, a12, a13)
+    b = wp.vec3d(s11[2] * rr, b12, b13)
+    MF = m * F[0]
+    AF = a * F[0]
+    MdF12 = m * dF12[0]
+    BF = b * F[0]
+    MdF23 = m * dF23[0]
+    MG = m * G[0]
+    # column 1: M12, M22, M23
+    s22 = self_mobility(p, q, order)
+    o23 = pair_mobility(q, p, r, f64(1.0), order)
+    a23 = o23[2] * pp + o23[3] * rr
+    b23 = o23[1] * qq + o23[3] * rr
+    m = wp.vec3d(o12[0], s22[0], o23[0])
+    a = wp.vec3d(a12, s22[1] * pp, a23)
+    b = wp.vec3d(b12, s22[2] * qq, b23)
+    MF = MF + m * F[1]
+    AF = AF + a * F[1]
+    MdF12 = MdF12 + m * dF12[1]
+    BF = BF + b * F[1]
+    MdF23 = MdF23 + m * dF23[1]
+    MG = MG + m * G[1]
+    # column 2: M13, M23, M33
+    s33 = self_mobility(r, q, order)
+    m = wp.vec3d(o13[0], o23[0], s33[0])
+    a = wp.vec3d(a13, a23, s33[1] * rr)
+    b = wp.vec3d(b13, b23, s33[1] * rr + s33[2] * qq)
+    MF = MF + m * F[2]
+    AF = AF + a * F[2]
+    MdF12 = MdF12 + m * dF12[2]
+    BF = BF + b * F[2]
+    MdF23 = MdF23 + m * dF23[2]
+    MG = MG + m * G[2]
+    return MF, AF, MdF12, BF, MdF23, MG
 
 
 # --- equations of motion -----------------------------------------------------------
@@ -214,23 +239,24 @@ def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
     """Rates (dx12/dt, dx23/dt, dx2/dt), their 3x3 Jacobian in (x12, x23, x2) (the last
     column is zero: nothing depends on x2) and their derivative in h^2 (the rates are affine
     in h^2 through the dipole forces)."""
-    M, dM12, dM23 = mobility_gradient(x12, x23, order)
     F = bead_forces(x12, x23, h2, d)
     s12 = dipole_stiffness(x12, h2) + fene_stiffness(x12, d.l1, d.k1, d.lmax1)
     s23 = dipole_stiffness(x23, h2) + fene_stiffness(x23, d.l2, d.k2, d.lmax2)
     s13 = dipole_stiffness(x12 + x23, h2)
     dF12 = wp.vec3d(s12 + s13, -s12, -s13)
     dF23 = wp.vec3d(s13, s23, -s23 - s13)
-    v = MOBILITY_SCALE * (M * F)
-    w12 = MOBILITY_SCALE * (dM12 * F + M * dF12)
-    w23 = MOBILITY_SCALE * (dM23 * F + M * dF23)
-    rate = wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
-    z = f64(0.0)
-    J = wp.mat33d(w12[1] - w12[0], w23[1] - w23[0], z, w12[2] - w12[1], w23[2] - w23[1], z, w12[1], w23[1], z)
     D12 = dipole_force(x12, f64(1.0))
     D23 = dipole_force(x23, f64(1.0))
     D13 = dipole_force(x12 + x23, f64(1.0))
-    g = MOBILITY_SCALE * (M * wp.vec3d(D12 + D13, D23 - D12, -D23 - D13))
+    MF, AF, MdF12, BF, MdF23, MG = mobility_columns(x12, x23, order, F, dF12, dF23,
+                                                    wp.vec3d(D12 + D13, D23 - D12, -D23 - D13))
+    v = MOBILITY_SCALE * MF
+    w12 = MOBILITY_SCALE * (AF + MdF12)
+    w23 = MOBILITY_SCALE * (BF + MdF23)
+    rate = wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
+    z = f64(0.0)
+    J = wp.mat33d(w12[1] - w12[0], w23[1] - w23[0], z, w12[2] - w12[1], w23[2] - w23[1], z, w12[1], w23[1], z)
+    g = MOBILITY_SCALE * MG
     return rate, J, wp.vec3d(g[1] - g[0], g[2] - g[1], g[1])
 
 

@@ -68,16 +68,22 @@ def test_ptxas_output_is_parsed_per_kernel():
 ptxas info    : Function properties for steady_kernel_2a505446_cuda_kernel_forward
     3896 bytes stack frame, 4396 bytes spill stores, 4540 bytes spill loads
 ptxas info    : Used 255 registers, used 0 barriers, 3896 bytes cumulative stack size
+ptxas info    : Function properties for _ZN63_INTERNAL_wp_swarm_kernels_runs_8cb0f9fb15rate_jacobian_0Eddd15Design_e3bb92d0i
+    0 bytes stack frame, 280 bytes spill stores, 288 bytes spill loads
 ptxas info    : Function properties for __internal_accurate_pow
     0 bytes stack frame, 0 bytes spill stores, 0 bytes spill loads
+ptxas info    : Function properties for _ZN63_INTERNAL_wp_swarm_kernels_runs_8cb0f9fb12shape_rate_0Eddd15Design_e3bb92d0i
+    0 bytes stack frame, 40 bytes spill stores, 48 bytes spill loads
 ptxas info    : Compiling entry function 'field_kernel_07c74c00_cuda_kernel_forward' for 'sm_90'
 ptxas info    : Function properties for field_kernel_07c74c00_cuda_kernel_forward
     40 bytes stack frame, 0 bytes spill stores, 0 bytes spill loads
 ptxas info    : Used 36 registers, used 0 barriers, 40 bytes cumulative stack size
 """
     assert static.parse_ptxas(text) == {
-        "steady_kernel": {"arch": 90, "stack": 3896, "spill_stores": 4396, "spill_loads": 4540, "registers": 255},
-        "field_kernel": {"arch": 90, "stack": 40, "spill_stores": 0, "spill_loads": 0, "registers": 36}}
+        "steady_kernel": {"arch": 90, "stack": 3896, "spill_stores": 4396, "spill_loads": 4540, "registers": 255,
+                          "call_spill_stores": 320, "call_spill_loads": 336},  # its callees' spills, summed
+        "field_kernel": {"arch": 90, "stack": 40, "spill_stores": 0, "spill_loads": 0, "registers": 36,
+                         "call_spill_stores": 0, "call_spill_loads": 0}}
 
 
 needs_ptxas = pytest.mark.skipif(static.find_ptxas() is None, reason="ptxas not installed (pip install "
@@ -93,13 +99,14 @@ def report(ptx):
 
 
 def _check(report, kernel, limits, what):
-    """The kernel's sm_90 row within (registers, spill store bytes) `limits`."""
+    """The kernel's sm_90 row within (registers, spill store bytes) `limits`, the spills of the
+    functions it calls included."""
     rows = {(r["kernel"], r["arch"]): r for r in report["kernels"]}
     assert {k for k, _ in rows} >= {"steady_kernel", "simulate_kernel", "evaluate_kernel", "field_kernel"}
     assert all(r["registers"] > 0 for r in rows.values())
     r, (regs, spills) = rows[(kernel, "sm_90")], limits[kernel]
-    assert r["registers"] <= regs and r["spill_store_bytes"] <= spills, \
-        f"{kernel} on sm_90: {r['registers']} registers, {r['spill_store_bytes']} B spill stores ({what} {regs}, {spills})"
+    assert r["registers"] <= regs and static.spill_stores(r) <= spills, \
+        f"{kernel} on sm_90: {r['registers']} registers, {static.spill_stores(r)} B spill stores ({what} {regs}, {spills})"
 
 
 @needs_ptxas

@@ -43,9 +43,11 @@ ARCHS = {80: "A100", 90: "H100"}
 #: the kernel modules (every module of kernels/ that defines a kernel)
 KERNEL_MODULES = ("swarm.kernels.runs",)
 #: the per-thread budget of the run kernels on sm_90 (docs/pages/explanation/gpu.md): registers, spill stores in bytes
+#: (the kernel's own and those of the functions it calls)
 BUDGET = {"steady_kernel": (128, 0), "simulate_kernel": (128, 0)}
-#: what they may not exceed meanwhile (sm_90, ptxas 13.5: today's figures and a quarter for other ptxas versions)
-CEILING = {"steady_kernel": (255, 1100), "simulate_kernel": (255, 900)}
+#: what they may not exceed meanwhile, the spills of their calls included (sm_90, ptxas 13.5: today's figures,
+#: 1124 and 788 B, and a quarter for other ptxas versions)
+CEILING = {"steady_kernel": (255, 1400), "simulate_kernel": (255, 1000)}
 
 REGS_PER_SM = 65536
 MAX_WARPS_PER_SM = 64
@@ -102,23 +104,30 @@ def kernel_name(entry: str) -> str:
 
 
 def parse_ptxas(text: str) -> dict[str, dict]:
-    """Per entry function of `ptxas -v` output: registers, stack frame and spill bytes."""
-    out, current, props = {}, None, False
+    """Per entry function of `ptxas -v` output: registers, stack frame and spill bytes, and
+    the spill bytes of the functions it calls out of line (`call_spill_stores`,
+    `call_spill_loads`: ptxas assembles those once per entry, under its register count, and
+    lists them after it)."""
+    out, current, props = {}, None, None
     for line in text.splitlines():
         m = _ENTRY.search(line)
         if m:
             current = kernel_name(m.group(1))
-            out[current] = {"arch": int(m.group(2))}
+            out[current] = {"arch": int(m.group(2)), "call_spill_stores": 0, "call_spill_loads": 0}
             continue
         if current is None:
             continue
         if "Function properties for" in line:
-            props = kernel_name(line.split()[-1]) == current
+            props = "own" if kernel_name(line.split()[-1]) == current else "call"
             continue
         m = _FRAME.search(line)
-        if m and props:
+        if m and props == "own":
             out[current].update(stack=int(m.group(1)), spill_stores=int(m.group(2)), spill_loads=int(m.group(3)))
-            props = False
+        elif m and props == "call":
+            out[current]["call_spill_stores"] += int(m.group(2))
+            out[current]["call_spill_loads"] += int(m.group(3))
+        if m:
+            props = None
             continue
         m = _REGS.search(line)
         if m:
@@ -151,6 +160,9 @@ def ptxas_accepts(ptxas: str, isa: str, arch: int) -> bool:
     return p.returncode == 0
 
 
+MEMO_FORMAT = 2  # what parse_ptxas keeps per kernel (2: with the spills of the functions it calls)
+
+
 class PtxasTooOld(DeviceError):
     """The ptxas found cannot read the PTX this Warp release writes."""
 
@@ -162,7 +174,7 @@ def assemble(ptx: Path, arch: int, ptxas: str, timeout: float = 600) -> dict[str
     version = ptxas_version(ptxas)
     try:
         hit = json.loads(memo.read_text())
-        if hit.get("ptxas") == version:
+        if hit.get("ptxas") == version and hit.get("format") == MEMO_FORMAT:
             return hit["kernels"]
     except (OSError, ValueError, KeyError):
         pass
@@ -182,9 +194,14 @@ def assemble(ptx: Path, arch: int, ptxas: str, timeout: float = 600) -> dict[str
         raise RuntimeError(f"ptxas failed on {ptx.name} for sm_{arch}:\n{(p.stderr or p.stdout)[-3000:]}")
     kernels = parse_ptxas(p.stderr + p.stdout)
     tmp_memo = memo.with_name(memo.name + f".{os.getpid()}.tmp")
-    tmp_memo.write_text(json.dumps({"ptxas": version, "kernels": kernels}))
+    tmp_memo.write_text(json.dumps({"ptxas": version, "format": MEMO_FORMAT, "kernels": kernels}))
     os.replace(tmp_memo, memo)
     return kernels
+
+
+def spill_stores(row: dict) -> int:
+    """The spill stores of a report row: the kernel's own and those of the functions it calls."""
+    return row["spill_store_bytes"] + row.get("call_spill_store_bytes", 0)
 
 
 def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None = None, log=None) -> dict:
@@ -210,12 +227,14 @@ def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None 
                 rows.append({"module": module, "kernel": name, "arch": f"sm_{arch}", "gpu": ARCHS.get(arch, "?"),
                              "registers": regs, "stack_bytes": k.get("stack", 0),
                              "spill_store_bytes": k.get("spill_stores", 0), "spill_load_bytes": k.get("spill_loads", 0),
+                             "call_spill_store_bytes": k.get("call_spill_stores", 0),
+                             "call_spill_load_bytes": k.get("call_spill_loads", 0),
                              "occupancy": occupancy(regs), "occupancy_block": occupancy(regs, BLOCK_DIM),
                              "ptx": ptx[arch].name})
     rows.sort(key=lambda r: (r["module"], r["kernel"], r["arch"]))
     budget = [{"kernel": k, "arch": "sm_90", "max_registers": regs, "max_spill_store_bytes": spills,
                "ok": any(r["kernel"] == k and r["arch"] == "sm_90" for r in rows)
-               and all(r["registers"] <= regs and r["spill_store_bytes"] <= spills for r in rows
+               and all(r["registers"] <= regs and spill_stores(r) <= spills for r in rows
                        if r["kernel"] == k and r["arch"] == "sm_90")} for k, (regs, spills) in BUDGET.items()]
     return {"report": "static GPU report", "warp": warp_version(), "ptxas": version,
             "max_registers": cap, "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1),
@@ -223,10 +242,11 @@ def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None 
 
 
 def format_static_report(rep: dict) -> str:
-    head = ["kernel", "arch", "GPU", "registers", "stack B", "spill st B", "spill ld B", "occupancy",
-            f"at block {rep['block_dim']}"]
+    head = ["kernel", "arch", "GPU", "registers", "stack B", "spill st B", "spill ld B", "in calls st/ld B",
+            "occupancy", f"at block {rep['block_dim']}"]
     body = [[r["kernel"], r["arch"], r["gpu"], str(r["registers"]), str(r["stack_bytes"]), str(r["spill_store_bytes"]),
-             str(r["spill_load_bytes"]), f"{100 * r['occupancy']:.1f} %", f"{100 * r['occupancy_block']:.1f} %"]
+             str(r["spill_load_bytes"]), f"{r.get('call_spill_store_bytes', 0)} / {r.get('call_spill_load_bytes', 0)}",
+             f"{100 * r['occupancy']:.1f} %", f"{100 * r['occupancy_block']:.1f} %"]
             for r in rep["kernels"]]
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
     lines = [f"Static GPU report (no GPU used): Warp {rep['warp']}, {rep['ptxas']}"]
@@ -234,9 +254,12 @@ def format_static_report(rep: dict) -> str:
         lines.append(f"register cap: {rep['max_registers']} per thread ({MAX_REGISTERS})")
     for row in [head] + body:
         lines.append("  ".join(x.ljust(w) if i < 3 else x.rjust(w) for i, (x, w) in enumerate(zip(row, widths))))
+    lines.append("in calls: spills of the functions the kernel calls out of line (the model's rates and "
+                 "Jacobian), assembled under its register count")
     lines.append("occupancy: warps per SM the registers allow, of 64 (65,536 registers per SM, allocated per "
                  "warp in units of 256); at block: whole blocks only")
     for b in rep["budget"]:
         lines.append(f"budget {b['kernel']} on {b['arch']}: at most {b['max_registers']} registers, "
-                     f"{b['max_spill_store_bytes']} B spill stores: {'met' if b['ok'] else 'NOT met'}")
+                     f"{b['max_spill_store_bytes']} B spill stores, its calls' included: "
+                     f"{'met' if b['ok'] else 'NOT met'}")
     return "\n".join(lines) + "\n"
