@@ -69,7 +69,8 @@ class Units:
         """`period 1.5932 tau (0.03504 s, 28.54 Hz)`, or `no period` for an aperiodic field."""
         if period is None:
             return "no period"
-        return f"period {period:.5g} tau ({float(self.time_s(period)):.4g} s, {float(self.frequency_hz(period)):.4g} Hz)"
+        s, hz = float(self.time_s(period)), float(self.frequency_hz(period))
+        return f"period {period:.5g} tau ({s:.4g} s, {hz:.4g} Hz)"
 
 
 DEFAULT_UNITS = Units()

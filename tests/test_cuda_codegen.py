@@ -68,11 +68,11 @@ def test_ptxas_output_is_parsed_per_kernel():
 ptxas info    : Function properties for steady_kernel_2a505446_cuda_kernel_forward
     3896 bytes stack frame, 4396 bytes spill stores, 4540 bytes spill loads
 ptxas info    : Used 255 registers, used 0 barriers, 3896 bytes cumulative stack size
-ptxas info    : Function properties for _ZN63_INTERNAL_wp_swarm_kernels_runs_8cb0f9fb15rate_jacobian_0Eddd15Design_e3bb92d0i
+ptxas info    : Function properties for _ZN63_INTERNAL_wp_swarm_kernels_runs_8cb0f9fb15rate_jacobian_0Eddd15Design
     0 bytes stack frame, 280 bytes spill stores, 288 bytes spill loads
 ptxas info    : Function properties for __internal_accurate_pow
     0 bytes stack frame, 0 bytes spill stores, 0 bytes spill loads
-ptxas info    : Function properties for _ZN63_INTERNAL_wp_swarm_kernels_runs_8cb0f9fb12shape_rate_0Eddd15Design_e3bb92d0i
+ptxas info    : Function properties for _ZN63_INTERNAL_wp_swarm_kernels_runs_8cb0f9fb12shape_rate_0Eddd15Design
     0 bytes stack frame, 40 bytes spill stores, 48 bytes spill loads
 ptxas info    : Compiling entry function 'field_kernel_07c74c00_cuda_kernel_forward' for 'sm_90'
 ptxas info    : Function properties for field_kernel_07c74c00_cuda_kernel_forward

@@ -296,7 +296,8 @@ def test_site_builds_strict(tmp_path):
     html = (tmp_path / "site" / "reference" / "scenario" / "index.html").read_text()
     assert "swimmers[].c1" in html
     # no code block came out as text (a fence the Markdown did not take)
-    assert [str(p.relative_to(tmp_path)) for p in (tmp_path / "site").rglob("*.html") if "<p>```" in p.read_text()] == []
+    assert [str(p.relative_to(tmp_path)) for p in (tmp_path / "site").rglob("*.html")
+            if "<p>```" in p.read_text()] == []
     page = (tmp_path / "site" / "tutorials" / "getting-started" / "index.html").read_text()
     assert '<span class="filename">my-swimmer.toml</span>' in page
     # a pipe in a table's code reads as one (GitHub's escape `\|` shows its backslash on the site)

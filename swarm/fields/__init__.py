@@ -16,5 +16,6 @@ from .registry import LIBRARY, SCENARIO, SPACE, Param, register, unregister
 from .table import H_LIMIT, SLEW_LIMIT, PieceTable
 from .waveforms import ConstantFieldWarning, Cosine, Field, FieldError, Samples, Schedule, Triangle, UnsafeFieldError
 
-__all__ = ["ConstantFieldWarning", "Cosine", "Field", "FieldError", "H_LIMIT", "LIBRARY", "Param", "PieceTable", "SCENARIO", "SLEW_LIMIT",
-           "SPACE", "Samples", "Schedule", "Triangle", "UnsafeFieldError", "register", "registry", "unregister"]
+__all__ = ["ConstantFieldWarning", "Cosine", "Field", "FieldError", "H_LIMIT", "LIBRARY", "Param", "PieceTable",
+           "SCENARIO", "SLEW_LIMIT", "SPACE", "Samples", "Schedule", "Triangle", "UnsafeFieldError", "register",
+           "registry", "unregister"]
