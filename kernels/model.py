@@ -160,13 +160,25 @@ def mobility(x12: f64, x23: f64, order: int) -> wp.mat33d:
     return wp.mat33d(M11, M12, M13, M12, M22, M23, M13, M23, M33)
 
 
+# the six products of mobility_columns, one per row: M F, dM/dx12 F, M dF12, dM/dx23 F, M dF23, M G
+Products = wp.types.matrix(shape=(6, 3), dtype=wp.float64)
+
+
 @wp.func
-def mobility_columns(x12: f64, x23: f64, order: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d, G: wp.vec3d):
+def column_products(m: wp.vec3d, a: wp.vec3d, b: wp.vec3d, j: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d,
+                    G: wp.vec3d) -> Products:
+    """Column j of M, dM/dx12 and dM/dx23 (m, a, b) times entry j of each force vector."""
+    return wp.matrix_from_rows(m * F[j], a * F[j], m * dF12[j], b * F[j], m * dF23[j], m * G[j])
+
+
+@wp.func
+def mobility_columns(x12: f64, x23: f64, order: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d,
+                     G: wp.vec3d) -> Products:
     """The products of the mobility M(x12, x23) and of dM/dx12, dM/dx23 with bead-force
-    vectors, column by column, so that no more than one column of the three matrices is
-    held at a time: (M F, dM/dx12 F, M dF12, dM/dx23 F, M dF23, M G), each summed in the order
-    of a matrix-vector product (column 0 times the vector's first entry, then columns 1 and
-    2). Derivatives by the chain rule dp/dx12 = -p^2, dr/dx12 = dr/dx23 = -r^2."""
+    vectors (the rows of Products), summed column by column so that no more than one column
+    of the three matrices is held at a time, in the order of a matrix-vector product (column
+    0 times the vector's first entry, then columns 1 and 2). Derivatives by the chain rule
+    dp/dx12 = -p^2, dr/dx12 = dr/dx23 = -r^2."""
     p = f64(1.0) / x12
     q = f64(1.0) / x23
     r = f64(1.0) / (x12 + x23)
@@ -181,41 +193,20 @@ def mobility_columns(x12: f64, x23: f64, order: int, F: wp.vec3d, dF12: wp.vec3d
     a13 = o13[1] * rr + o13[2] * pp
     b12 = o12[2] * rr + o12[3] * qq
     b13 = o13[1] * rr + o13[3] * qq
-    m = wp.vec3d(s11[0], o12[0], o13[0])
-    a = wp.vec3d(s11[1] * pp + s11[2] * rr, a12, a13)
-    b = wp.vec3d(s11[2] * rr, b12, b13)
-    MF = m * F[0]
-    AF = a * F[0]
-    MdF12 = m * dF12[0]
-    BF = b * F[0]
-    MdF23 = m * dF23[0]
-    MG = m * G[0]
+    P = column_products(wp.vec3d(s11[0], o12[0], o13[0]), wp.vec3d(s11[1] * pp + s11[2] * rr, a12, a13),
+                        wp.vec3d(s11[2] * rr, b12, b13), 0, F, dF12, dF23, G)
     # column 1: M12, M22, M23
     s22 = self_mobility(p, q, order)
     o23 = pair_mobility(q, p, r, f64(1.0), order)
     a23 = o23[2] * pp + o23[3] * rr
     b23 = o23[1] * qq + o23[3] * rr
-    m = wp.vec3d(o12[0], s22[0], o23[0])
-    a = wp.vec3d(a12, s22[1] * pp, a23)
-    b = wp.vec3d(b12, s22[2] * qq, b23)
-    MF = MF + m * F[1]
-    AF = AF + a * F[1]
-    MdF12 = MdF12 + m * dF12[1]
-    BF = BF + b * F[1]
-    MdF23 = MdF23 + m * dF23[1]
-    MG = MG + m * G[1]
+    P = P + column_products(wp.vec3d(o12[0], s22[0], o23[0]), wp.vec3d(a12, s22[1] * pp, a23),
+                            wp.vec3d(b12, s22[2] * qq, b23), 1, F, dF12, dF23, G)
     # column 2: M13, M23, M33
     s33 = self_mobility(r, q, order)
-    m = wp.vec3d(o13[0], o23[0], s33[0])
-    a = wp.vec3d(a13, a23, s33[1] * rr)
-    b = wp.vec3d(b13, b23, s33[1] * rr + s33[2] * qq)
-    MF = MF + m * F[2]
-    AF = AF + a * F[2]
-    MdF12 = MdF12 + m * dF12[2]
-    BF = BF + b * F[2]
-    MdF23 = MdF23 + m * dF23[2]
-    MG = MG + m * G[2]
-    return MF, AF, MdF12, BF, MdF23, MG
+    P = P + column_products(wp.vec3d(o13[0], o23[0], s33[0]), wp.vec3d(a13, a23, s33[1] * rr),
+                            wp.vec3d(b13, b23, s33[1] * rr + s33[2] * qq), 2, F, dF12, dF23, G)
+    return P
 
 
 # --- equations of motion -----------------------------------------------------------
@@ -248,15 +239,14 @@ def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
     D12 = dipole_force(x12, f64(1.0))
     D23 = dipole_force(x23, f64(1.0))
     D13 = dipole_force(x12 + x23, f64(1.0))
-    MF, AF, MdF12, BF, MdF23, MG = mobility_columns(x12, x23, order, F, dF12, dF23,
-                                                    wp.vec3d(D12 + D13, D23 - D12, -D23 - D13))
-    v = MOBILITY_SCALE * MF
-    w12 = MOBILITY_SCALE * (AF + MdF12)
-    w23 = MOBILITY_SCALE * (BF + MdF23)
+    P = mobility_columns(x12, x23, order, F, dF12, dF23, wp.vec3d(D12 + D13, D23 - D12, -D23 - D13))
+    v = MOBILITY_SCALE * P[0]
+    w12 = MOBILITY_SCALE * (P[1] + P[2])
+    w23 = MOBILITY_SCALE * (P[3] + P[4])
     rate = wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
     z = f64(0.0)
     J = wp.mat33d(w12[1] - w12[0], w23[1] - w23[0], z, w12[2] - w12[1], w23[2] - w23[1], z, w12[1], w23[1], z)
-    g = MOBILITY_SCALE * MG
+    g = MOBILITY_SCALE * P[5]
     return rate, J, wp.vec3d(g[1] - g[0], g[2] - g[1], g[1])
 
 
