@@ -9,6 +9,7 @@ from __future__ import annotations
 import ast
 import contextlib
 import doctest
+import functools
 import importlib
 import importlib.util
 import io
@@ -124,14 +125,19 @@ def run_swarm(argv, cwd):
     return rc, out.getvalue(), err.getvalue()
 
 
-def page_files(page) -> dict[str, str]:
-    """The files a page gives the reader to save: its blocks ```` ```toml title="NAME" ````."""
+@functools.cache
+def _given_files() -> dict:
+    """Per page, the files it gives the reader to save: its blocks ```` ```toml title="NAME" ````."""
     files = {}
     for p, info, code in blocks({"toml"}):
         m = re.search(r'title="([^"]+)"', info)
-        if p == page and m:
-            files[m.group(1)] = code
+        if m:
+            files.setdefault(p, {})[m.group(1)] = code
     return files
+
+
+def page_files(page) -> dict[str, str]:
+    return _given_files().get(page, {})
 
 
 def cheap(page, argv) -> bool:
@@ -295,17 +301,14 @@ def test_site_builds_strict(tmp_path):
     assert (tmp_path / "site" / "reference" / "commands" / "index.html").is_file()
     html = (tmp_path / "site" / "reference" / "scenario" / "index.html").read_text()
     assert "swimmers[].c1" in html
-    # no code block came out as text (a fence the Markdown did not take)
-    assert [str(p.relative_to(tmp_path)) for p in (tmp_path / "site").rglob("*.html")
-            if "<p>```" in p.read_text()] == []
-    page = (tmp_path / "site" / "tutorials" / "getting-started" / "index.html").read_text()
-    assert '<span class="filename">my-swimmer.toml</span>' in page
+    site = {str(p.relative_to(tmp_path / "site")): p.read_text() for p in (tmp_path / "site").rglob("*.html")}
+    assert [p for p, t in site.items() if "<p>```" in t] == []  # no code block came out as text
     # a pipe in a table's code reads as one (GitHub's escape `\|` shows its backslash on the site)
-    assert [str(p.relative_to(tmp_path)) for p in (tmp_path / "site").rglob("*.html")
-            if re.search(r"<code>[^<]*\\\|", p.read_text())] == []
-    commands = (tmp_path / "site" / "reference" / "commands" / "index.html").read_text()
+    assert [p for p, t in site.items() if re.search(r"<code>[^<]*\\\|", t)] == []
+    assert '<span class="filename">my-swimmer.toml</span>' in site["tutorials/getting-started/index.html"]
+    commands = site["reference/commands/index.html"]
     assert "[--device cpu|cuda|auto]" in commands and "<code>N|NC,NL</code>" in commands
-    about = (tmp_path / "site" / "about" / "index.html").read_text()
+    about = site["about/index.html"]
     assert "<code>&lt;!-- swarm:commands --&gt;</code>" in about  # quoted there, not replaced by the table
     assert "Run a scenario: steady-state velocities" not in about
 
