@@ -154,6 +154,16 @@ def test_a_mistyped_scenario_name_gets_the_nearest_shipped_ones():
     assert rc == 2 and "no such scenario file" in err and "did you mean" not in err
 
 
+def test_a_mistyped_file_of_ones_own_gets_the_nearest_beside_it(tmp_path):
+    (tmp_path / "my-swimmer.toml").write_text("")
+    (tmp_path / "notes.toml").write_text("")
+    rc, _, err = call("run", str(tmp_path / "my-swimer.toml"))
+    assert rc == 2 and err.count("\n") == 1
+    assert f"did you mean '{tmp_path / 'my-swimmer.toml'}'?" in err and "notes" not in err and "swarm list" not in err
+    rc, _, err = call("validate", str(tmp_path / "paper-triangle-optimun.toml"))  # nothing near it there
+    assert rc == 2 and "did you mean 'paper-triangle-optimum'" in err
+
+
 def test_a_run_that_writes_nothing_says_so(tmp_path):
     f = tmp_path / "s.toml"
     f.write_text(FLAGSHIP_TEXT)

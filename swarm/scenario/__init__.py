@@ -230,20 +230,32 @@ def load(path, overrides=()) -> Scenario:
     if not p.exists():
         p = shipped_path(str(path)) or p
     if not p.exists() and not p.is_symlink():
-        raise ScenarioError(f"{path}: no such scenario file{_nearest_shipped(str(path))}")
+        raise ScenarioError(f"{path}: no such scenario file{_nearest_file(p) or _nearest_shipped(str(path))}")
     return loads(read_text(p if p.exists() else path), overrides, p)
 
 
-def _nearest_shipped(name: str) -> str:
-    """"; did you mean ...?" with the shipped scenarios whose names are nearest to `name`."""
+def _did_you_mean(name: str, candidates, cutoff: float, show=str, tail: str = "") -> str:
+    """"; did you mean A or B?" with the (at most three) candidates nearest to `name`, or ""."""
     import difflib
 
-    stem = Path(name).name.removesuffix(".toml")
-    names = sorted(f.stem for f in shipped_dir().glob("*.toml"))
-    near = difflib.get_close_matches(stem, names, n=3, cutoff=0.6)
-    if not near:
+    near = difflib.get_close_matches(name, sorted(candidates), n=3, cutoff=cutoff)
+    return f"; did you mean {' or '.join(repr(show(n)) for n in near)}?{tail}" if near else ""
+
+
+def _nearest_file(path: Path) -> str:
+    """The .toml files beside `path` nearest to its name (a typo in a file of one's own)."""
+    try:
+        names = [f.name for f in path.parent.glob("*.toml")] if path.parent.is_dir() else []
+    except OSError:
         return ""
-    return f"; did you mean {' or '.join(repr(n) for n in near)}? (shipped scenarios: swarm list)"
+    return _did_you_mean(path.name, names, 0.8, show=lambda n: str(path.parent / n))
+
+
+def _nearest_shipped(name: str) -> str:
+    """The shipped scenarios whose names are nearest to `name`."""
+    stem = Path(name).name.removesuffix(".toml")
+    return _did_you_mean(stem, [f.stem for f in shipped_dir().glob("*.toml")], 0.6,
+                         tail=" (shipped scenarios: swarm list)")
 
 
 def dumps(data: dict) -> str:
