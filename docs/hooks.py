@@ -78,7 +78,8 @@ def _option_row(a: argparse.Action) -> str | None:
 
 def commands() -> str:
     """The command reference, from the argparse parsers."""
-    from swarm.cli import EXIT_INTERRUPTED, EXIT_INVALID
+    from swarm.cli import EXIT_INVALID
+    from swarm.interrupts import EXIT_INTERRUPTED
 
     parts = []
     for line, p in command_parsers():

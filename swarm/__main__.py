@@ -8,6 +8,18 @@ import signal
 import sys
 
 
+def _exit_now(code: int):
+    """Exit with `code` at once. The interpreter would report an interrupt that ended inside
+    code run from a string (a namedtuple or dataclass being made while a module loads) as a
+    death by SIGINT under `python -m`, whatever the exit code; the outputs are settled by now."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing more can reach it
+            pass
+    os._exit(code)
+
+
 def run() -> int:
     try:
         from .cli import main
@@ -15,8 +27,12 @@ def run() -> int:
         code = main()
     except KeyboardInterrupt:  # while the command line loads: nothing was started, nothing to clean up
         print("swarm: interrupted; no partial output was written", file=sys.stderr, flush=True)
-        os._exit(130)  # the interpreter would turn an interrupt during an import into a death by SIGINT
+        _exit_now(130)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from .interrupts import received
+
+    if received():
+        _exit_now(code)
     return code
 
 

@@ -380,6 +380,53 @@ def test_sigint_while_the_command_loads_is_the_one_line_message():
         assert "Traceback" not in err and err.strip().endswith("interrupted; no partial output was written")
 
 
+_SIGNAL_INSIDE = """
+import importlib.abc, os, runpy, signal, sys
+
+trigger, how, signame = sys.argv.pop(1), sys.argv.pop(1), sys.argv.pop(1)
+
+
+class SignalOnImport(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name != trigger:
+            return None
+        sys.meta_path.remove(self)
+        kill = "os.kill(os.getpid(), signal.%s)" % signame
+        if how == "string":  # the signal ends inside code run from a string, as a dataclass is made
+            exec("import os, signal\\n" + kill + "\\nfor _ in range(10**7): pass", {})
+        else:  # a C extension turns it into an ImportError, as numpy's does
+            try:
+                eval(compile(kill, "kill", "exec"))
+                for _ in range(10**7):
+                    pass
+            except BaseException as e:
+                raise ImportError("the extension did not load") from e
+        return None
+
+
+sys.meta_path.insert(0, SignalOnImport())
+sys.argv[0] = "swarm"
+runpy.run_module("swarm", run_name="__main__", alter_sys=True)
+"""
+
+
+@pytest.mark.parametrize("how, signame, code, word", [("string", "SIGINT", 130, "interrupted"),
+                                                      ("extension", "SIGINT", 130, "interrupted"),
+                                                      ("extension", "SIGTERM", 143, "terminated")])
+def test_a_signal_inside_a_module_being_loaded_is_the_one_line_message(tmp_path, how, signame, code, word):
+    """A signal while the command loads a module on the way (here the catalog `validate` reads)
+    ends the command with its exit code and one line, under `python -m`: also where it ends
+    inside code run from a string (which the interpreter would report as a death by SIGINT)
+    and where a C extension turns it into an ImportError (which a later import would repeat)."""
+    (tmp_path / "signal_inside.py").write_text(_SIGNAL_INSIDE)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(ROOT)])}
+    r = subprocess.run([sys.executable, "-m", "signal_inside", "swarm.workflows.catalog", how, signame,
+                        "validate", str(TRI)], env=env, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert r.returncode == code, r.stderr
+    assert r.stderr == f"swarm validate: {word}; no partial output was written\n"
+    assert r.stdout == ""
+
+
 def test_import_swarm_loads_no_numpy():
     r = subprocess.run([sys.executable, "-c", "import sys, swarm, swarm.cli; print('numpy' in sys.modules)"],
                        capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)}, cwd=ROOT)

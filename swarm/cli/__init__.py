@@ -7,6 +7,8 @@ import argparse
 import importlib
 import sys
 
+from ..interrupts import EXIT_INTERRUPTED, STOPPED, Terminated, held, install, received
+
 # subcommand modules, in the order `swarm --help` lists them
 COMMANDS = ["run", "validate", "list", "inspect", "design", "optimize", "analyze", "cluster", "bench"]
 
@@ -49,17 +51,6 @@ def _leaves(parser):
     return [leaf for a in subs for child in a.choices.values() for leaf in _leaves(child)]
 
 
-class Terminated(BaseException):
-    """SIGTERM, raised like KeyboardInterrupt so that every open output is rolled back."""
-
-
-EXIT_INTERRUPTED = {"SIGINT": 130, "SIGTERM": 143}
-
-
-def _on_sigterm(signum, frame):
-    raise Terminated()
-
-
 def _install_warnings(name: str):
     """Warnings as one line each on stderr: `swarm run: warning: ...`."""
     import warnings
@@ -68,15 +59,6 @@ def _install_warnings(name: str):
         print(f"{name}: warning: {message}", file=sys.stderr)
 
     warnings.showwarning = show
-
-
-def _install_signals():
-    import signal
-
-    signal.signal(signal.SIGTERM, _on_sigterm)
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    if hasattr(signal, "SIGXFSZ"):  # a file-size limit is a write error (EFBIG), not a kill
-        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
 
 
 def parse(parser: argparse.ArgumentParser, argv):
@@ -140,12 +122,18 @@ def current_argv() -> list | None:
     return None if _ARGV is None else [*_ARGV]
 
 
+def _stopped(name: str, signame: str) -> int:
+    print(f"{name}: {STOPPED[signame]}; no partial output was written", file=sys.stderr)
+    return EXIT_INTERRUPTED[signame]
+
+
 def main(argv=None) -> int:
     global _ARGV
-    _install_signals()  # first: an interrupt while the command's modules load is a clean exit too
+    install()  # first: an interrupt while the command's modules load is a clean exit too
     name = "swarm"
     try:
-        parser = build_parser()
+        with held():  # the command's modules load whole: an interrupt meanwhile is raised after
+            parser = build_parser()
         args = parse(parser, argv)
         if not getattr(args, "func", None):
             parser.print_help()
@@ -158,13 +146,11 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
         sys.stderr.close()
         return 0
-    except KeyboardInterrupt:
-        print(f"{name}: interrupted; no partial output was written", file=sys.stderr)
-        return EXIT_INTERRUPTED["SIGINT"]
-    except Terminated:
-        print(f"{name}: terminated; no partial output was written", file=sys.stderr)
-        return EXIT_INTERRUPTED["SIGTERM"]
+    except (KeyboardInterrupt, Terminated) as e:
+        return _stopped(name, received() or ("SIGINT" if isinstance(e, KeyboardInterrupt) else "SIGTERM"))
     except Exception as e:  # noqa: BLE001 - mapped to one line if it is an input error, re-raised if not
+        if received():  # the signal came out of a library as another error (numpy: an ImportError)
+            return _stopped(name, received())
         line = error_line(e)
         if line is None:
             raise

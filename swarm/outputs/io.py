@@ -23,10 +23,11 @@ import json
 import os
 import re
 import secrets
-import signal
 import stat
 import tempfile
 from pathlib import Path
+
+from ..interrupts import held
 
 VIRTUAL_ROOTS = ("/proc", "/sys", "/dev")
 _NAME_KEEP = 100  # characters of the target's name kept in its temporary's name
@@ -317,9 +318,7 @@ class Outputs:
         file is kept under a hard link until every rename is done, and a rename that fails
         puts the files already replaced back (a target that was new is removed again)."""
         ready = [(t, p) for p, t in self.targets.items() if t is not None]
-        blocked = {signal.SIGINT, signal.SIGTERM}
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
-        try:
+        with held():
             with _locked({p.parent for _, p in ready}):
                 done = []  # (target, hard link to its old file or None)
                 try:
@@ -342,8 +341,6 @@ class Outputs:
                 for _, keep in done:
                     _discard(keep)
             self.committed = True
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
     def rollback(self):
         for p, t in self.targets.items():

@@ -6,10 +6,9 @@ failed write is an OSError naming the file and the command stops with a message.
 
 from __future__ import annotations
 
-import signal
-
 import rerun as rr
 
+from ...interrupts import held
 from ..io import atomic_path
 
 
@@ -27,13 +26,10 @@ class RrdFile:
         try:
             # an interrupt inside rerun's constructor leaves a half-made stream whose __del__
             # fails at exit: hold SIGINT/SIGTERM back until the stream exists
-            held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
-            try:
+            with held():
                 self._stream_cm = rr.RecordingStream(self.app_id, recording_id=self.recording_id)
                 self.rec = self._stream_cm.__enter__()
                 self._bytes = rr.binary_stream(recording=self.rec)
-            finally:
-                signal.pthread_sigmask(signal.SIG_SETMASK, held)
             if self.blueprint is not None:
                 self.rec.send_blueprint(self.blueprint, make_active=False, make_default=True)
         except BaseException as e:
