@@ -361,20 +361,37 @@ def test_design_grid_product_is_checked_before_any_point_is_made():
     assert time.perf_counter() - t0 < 10
 
 
+def _loading(pid: int, library: str) -> bool:
+    """True once the process has mapped the shared library (it is being imported)."""
+    try:
+        return library in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc/PID/maps")
 def test_sigint_while_the_command_loads_is_the_one_line_message():
-    """An interrupt while the command's modules import (the first second) is exit 130 with
-    the one-line message: the handlers are installed before the heavy imports."""
+    """An interrupt while the command's modules import is exit 130 with the one-line message:
+    once numpy's extension is being loaded, and at 60 % of the time a whole run takes here."""
     import signal
     import time
 
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    for delay in (0.3, 0.6):
-        p = subprocess.Popen([sys.executable, "-m", "swarm", "validate", str(TRI)], env=env, cwd=ROOT,
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(delay)
+    cmd = [sys.executable, "-m", "swarm", "validate", str(TRI)]
+    t0 = time.perf_counter()
+    assert subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True).returncode == 0
+    whole = time.perf_counter() - t0
+    for when in ("numpy", 0.6 * whole):
+        p = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        if when == "numpy":
+            while p.poll() is None and not _loading(p.pid, "_multiarray_umath"):
+                time.sleep(0.001)
+        else:
+            time.sleep(when)
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=60)
         if p.returncode == 0:
+            assert when != "numpy", "the run ended before numpy was loaded"
             continue  # it had finished already on this machine
         assert p.returncode == 130, err
         assert "Traceback" not in err and err.strip().endswith("interrupted; no partial output was written")
