@@ -333,6 +333,27 @@ def test_cosine_phase_is_reduced_exactly():
     assert -np.pi <= Cosine(0.1, 1.0, dbdt=0.59, phi0=1e300).table.coef[0][3] <= np.pi
 
 
+def test_a_run_that_would_end_beyond_float64_names_the_key_that_takes_it_there():
+    """Times past float64's range are one line naming the key whose value takes them there:
+    run.cycles (1e308 periods), run.t0 or run.duration (whichever is the larger part of the
+    sum); `swarm validate` refuses them as `swarm run` does, with no traceback."""
+    msg = error_of(SC / "paper-independent-control.toml", "run.cycles=1e308")
+    assert msg == "run.cycles: 1e+308 periods of 54.4068 tau last longer than float64 can count; give fewer cycles"
+    sim = ["run.mode='simulate'", "run.samples=3"]
+    msg = error_of(TRI, *sim, "run.duration=1e308", "run.t0=1.7e308")
+    assert msg == "run.t0: the run would end at t = 1.7e+308 + 1e+308 tau, beyond what float64 can count"
+    assert error_of(TRI, *sim, "run.duration=1.7e308", "run.t0=1e308").startswith("run.duration: the run would end")
+    for command in ("validate", "run"):
+        r = subprocess.run([sys.executable, "-m", "swarm", command, str(SC / "paper-independent-control.toml"),
+                            "--set", "run.cycles=1e308", "--no-progress"], capture_output=True, text=True,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)}, cwd=ROOT, timeout=120)
+        assert r.returncode == 2 and r.stderr.startswith(f"swarm {command}: error: run.cycles: 1e+308 periods")
+        assert "Traceback" not in r.stderr
+    # a headstart far out: the message gives the field's real shortest piece, not 0
+    msg = error_of(TRI, "run.headstart=1e308")
+    assert "whose shortest piece lasts 0.0339 tau" in msg
+
+
 def test_spread_seeds_beyond_32_bits_differ_and_small_seeds_keep_their_members():
     base = ["swimmers[0].spread={l=0.01, c=0.03}", "swimmers[0].count=4"]
     m0 = load(TRI, base + ["swimmers[0].seed=0"]).population

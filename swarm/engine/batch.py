@@ -41,13 +41,13 @@ def check_resolution(fields: dict, t0: float, t1: float, key: str, value: float)
     ulp = float(np.spacing(tmax))
     for i, f in fields.items():
         short = f.table.shortest_piece(t0, t1)
-        if f.table.period > 0 and tmax > 1e300 * f.table.period:
-            short = 0.0
-        if short < RESOLUTION * ulp:
+        lost = f.table.period > 0 and tmax > 1e300 * f.table.period  # whole periods overflow at such t
+        if lost or short < RESOLUTION * ulp:
+            what = (f"whose shortest piece lasts {short:.3g} tau" if np.isfinite(short)
+                    else f"whose period of {f.table.period:.3g} tau is lost in rounding")
             raise FieldError(f"{key} = {value:.6g}: at |t| = {tmax:.3g} float64 resolves time only to {ulp:.3g} tau, "
-                             f"too coarse for field[{i}] {f!r}, whose shortest piece lasts {short:.3g} tau "
-                             f"(need {RESOLUTION} steps of t per piece); move the run closer to t = 0 or use a "
-                             "slower field")
+                             f"too coarse for field[{i}] {f!r}, {what} (need {RESOLUTION} steps of t per piece); "
+                             "move the run closer to t = 0 or use a slower field")
 
 
 def _check_inputs(population, field, field_index, allow_unsafe):

@@ -160,10 +160,7 @@ def check_times(run: RunSpec, settings: Settings, fld: Field):
     from ..engine.batch import check_resolution
 
     if run.mode == "simulate":
-        span = run.span(fld.period)
-        t0, t1 = (0.0, span) if run.start == "steady" else (run.t0, run.t0 + span)
-        key = "run.t0" if abs(run.t0) >= abs(t1 - run.t0) else ("run.cycles" if run.duration is None else "run.duration")
-        where = [(t0, t1, key)]
+        where = [run.window(fld.period)]
     else:
         where = []
     if (run.mode == "steady" or run.start == "steady") and fld.period:
@@ -183,7 +180,7 @@ def check_samples(run: RunSpec, fld: Field, n: int):
         samples, key = float(run.samples), "run.samples"
     else:
         samples = run.samples_per_period * span / fld.period + 1 if fld.period else 201.0
-        key = "run.cycles" if run.duration is None else "run.duration"
+        key = run.span_key()
     if not math.isfinite(samples) or samples > MAX_SAMPLES:
         raise ScenarioError(f"{key}: the run would store {samples:.3g} samples per swimmer (at most {MAX_SAMPLES}); "
                             "shorten it, lower run.samples_per_period or set run.samples")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from ..errors import ScenarioError
@@ -117,7 +118,28 @@ class RunSpec:
             return self.duration
         if period is None:
             raise ScenarioError("run.duration: required for a field without a period (run.cycles needs one)")
-        return self.cycles * period
+        span = self.cycles * period
+        if not math.isfinite(span):
+            raise ScenarioError(f"run.cycles: {self.cycles:g} periods of {period:g} tau last longer than float64 can "
+                                "count; give fewer cycles")
+        return span
+
+    def span_key(self) -> str:
+        """The key that sets the span: run.cycles or run.duration."""
+        return "run.cycles" if self.duration is None else "run.duration"
+
+    def window(self, period: float | None) -> tuple[float, float, str]:
+        """(t0, t1, key) of a simulate run: from run.t0 (0 after a steady start) over
+        span(period); key names the larger part of t1 (run.t0 or the span's key), the one to
+        change where float64 cannot hold the times."""
+        t0 = 0.0 if self.start == "steady" else self.t0
+        span = self.span(period)
+        t1 = t0 + span
+        key = "run.t0" if abs(t0) >= abs(span) else self.span_key()
+        if not math.isfinite(t1):
+            raise ScenarioError(f"{key}: the run would end at t = {t0:g} + {span:g} tau, beyond what float64 can "
+                                "count")
+        return t0, t1, key
 
     def sample_count(self, period: float | None) -> int:
         if self.samples is not None:

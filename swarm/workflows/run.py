@@ -208,13 +208,13 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     if run.mode == "steady" or run.start == "steady":
         steady = steady_state(pop, fld, **common)
     if run.mode == "simulate":
-        span = run.span(fld.period)
-        x0, t0 = None, run.t0
+        t0, t1, _ = run.window(fld.period)
+        x0 = None
         if run.start == "rest":  # every spring at its rest length (x12 = l1, x23 = l2)
             x0 = pop.rest_positions()
         if steady is not None:
-            x0, t0 = steady.final_x, 0.0
-        traj = simulate(pop, fld, t0, t0 + span, samples=run.sample_count(fld.period), x0=x0, **common)
+            x0 = steady.final_x
+        traj = simulate(pop, fld, t0, t1, samples=run.sample_count(fld.period), x0=x0, **common)
         steady = None
     result = RunResult(sc, steady, traj, np.arange(pop.size), 0.0, {}, settings)
     if want_traj and steady is not None:
