@@ -85,6 +85,17 @@ def _parent(raw, path):
     return node, path[-1]
 
 
+def _scaled(x, f):
+    """x * f in x's own type; x as it was where the product has no such value (an int
+    beyond float64, or an infinite or NaN product made an int)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return x
+    try:
+        return type(x)(x * f)
+    except (OverflowError, ValueError):
+        return x
+
+
 def mutate(base_text: str, ops) -> bytes:
     """The base scenario with the mutations `ops` applied, as file bytes."""
     raw = tomllib.loads(base_text)
@@ -107,8 +118,7 @@ def mutate(base_text: str, ops) -> bytes:
             f = FACTORS[op[2] % len(FACTORS)]
             if isinstance(value, bool) or not isinstance(value, (int, float, list)):
                 continue
-            scaled = lambda x: type(x)(x * f) if isinstance(x, (int, float)) and not isinstance(x, bool) else x  # noqa: E731
-            parent[key] = [scaled(x) for x in value] if isinstance(value, list) else scaled(value)
+            parent[key] = [_scaled(x, f) for x in value] if isinstance(value, list) else _scaled(value, f)
         elif kind == "delete":
             del parent[key]
         elif kind == "misspell" and isinstance(key, str):

@@ -97,7 +97,18 @@ FOUND = [  # mutations the 1,000-case fuzz run found (tests/fuzzing.py --cases 1
     ("paper-independent-control.toml", [("set", 52158, 176741)]),  # run.cycles = 2^32: engine traceback
     ("design-paper-pair.toml", [("set", 794558, 820268)]),  # a 100,000-character value echoed back
     ("paper-independent-control.toml", [("scale", 517593, 907535)]),  # every ramp listed as unsafe
+    # and by later runs (--seed 78): run.cycles = 1e308, passed by validate, an engine traceback in run
+    ("paper-independent-control.toml", [("set", 679890, 551797)]),
 ]
+
+
+def test_mutate_scales_an_int_beyond_float64_as_it_is():
+    """A leaf set to an int beyond float64, then scaled: the mutation keeps the int (the
+    harness itself failed on it, --seed 77)."""
+    text = TEXTS["paper-triangle-optimum.toml"]
+    huge = fuzzing.EXTREMES.index(10**400)
+    for f in range(len(fuzzing.FACTORS)):
+        assert str(10**400).encode() in fuzzing.mutate(text, [("set", 3, huge), ("scale", 3, f)])
 
 
 def test_fuzz_findings_stay_fixed():
