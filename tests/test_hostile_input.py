@@ -333,6 +333,20 @@ def test_cosine_phase_is_reduced_exactly():
     assert -np.pi <= Cosine(0.1, 1.0, dbdt=0.59, phi0=1e300).table.coef[0][3] <= np.pi
 
 
+def test_a_scenario_name_that_would_leave_the_output_folder_is_refused():
+    """scenario.name names output files and the parts folder of a cluster run (OUT/NAME.parts):
+    a path separator or a dot name would put them elsewhere ('/tmp/x' outside OUT entirely),
+    so they are refused with the key; a control character is refused in any name (names
+    stand in one-line messages and table cells); spaces and letters beyond ASCII are fine."""
+    for name in ("a/b", "/tmp/x", "..", ".", "a\\b"):
+        msg = error_of(TRI, f"scenario.name={name!r}")
+        assert msg.startswith("scenario.name: names the output files and folders, so it must not hold '/'"), name
+    assert error_of(TRI, "scenario.name='a\tb'") == ("scenario.name: must not hold a control character, got "
+                                                      "'a\\tb' (with '\\t')")
+    assert error_of(TRI, 'swimmers[0].name="A\\nB"').startswith("swimmers[0].name: must not hold a control")
+    assert load(TRI, ["scenario.name='my swimmer, été'"]).name == "my swimmer, été"
+
+
 def test_a_run_that_would_end_beyond_float64_names_the_key_that_takes_it_there():
     """Times past float64's range are one line naming the key whose value takes them there:
     run.cycles (1e308 periods), run.t0 or run.duration (whichever is the larger part of the

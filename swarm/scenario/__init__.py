@@ -82,7 +82,7 @@ def _extra_section(name: str, data):
 def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     top = Table(raw, "")
     meta = Table(top.take("scenario", "table", required=True), "scenario")
-    name = meta.name("name")
+    name = meta.name("name", file=True)
     description = meta.take("description", "string", "")
     meta.done()
     swimmers = top.raw("swimmers")

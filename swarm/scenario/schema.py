@@ -7,6 +7,7 @@ import contextlib
 import difflib
 import math
 import re
+import unicodedata
 
 from ..errors import ScenarioError
 from ..limits import INT32_MAX
@@ -191,10 +192,21 @@ class Table:
             raise ScenarioError(f"{self.key(k)}: must be <= {most}{' (' + why + ')' if why else ''}, got {shown(v)}")
         return v
 
-    def name(self, k: str, required: bool = True) -> str:
+    def name(self, k: str, required: bool = True, file: bool = False) -> str:
+        """A non-empty name of at most MAX_NAME characters, none of them a control character
+        (a name stands in one-line messages and table cells); `file`: it also names files and
+        folders, so no path separator and not '.' or '..'."""
         v = self.take(k, "string", None, required, check=lambda s: s.strip() != "", why="must not be empty")
-        if v is not None and len(v) > MAX_NAME:
+        if v is None:
+            return v
+        if len(v) > MAX_NAME:
             raise ScenarioError(f"{self.key(k)}: a name of {len(v)} characters is too long (at most {MAX_NAME})")
+        bad = next((c for c in v if unicodedata.category(c) == "Cc"), None)
+        if bad is not None:
+            raise ScenarioError(f"{self.key(k)}: must not hold a control character, got {shown(v)} (with {bad!r})")
+        if file and ({"/", "\\"} & set(v) or v in (".", "..")):
+            raise ScenarioError(f"{self.key(k)}: names the output files and folders, so it must not hold '/' or "
+                                f"'\\' nor be '.' or '..', got {shown(v)}")
         return v
 
     def number(self, k: str, default=None, required=False, positive=False, nonneg=False):
