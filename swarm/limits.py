@@ -7,6 +7,7 @@ import math
 import os
 
 INT32_MAX = 2**31 - 1  # counts that reach the kernels are 32-bit
+MAX_THREADS = 4096  # CPU threads one run may shard over (solver.threads, --threads)
 
 
 class TooLargeError(ValueError):

@@ -98,3 +98,27 @@ def test_unavailable_device_is_an_input_error():
         pytest.skip("a CUDA device is present")
     r = run_cli("run", str(SC / "paper-triangle-optimum.toml"), "--device", "cuda", "--set", "output={}")
     assert r.returncode == 2 and "no CUDA device" in r.stderr
+
+
+@pytest.mark.parametrize("args, line", [
+    (["bench", "--threads", "100000"], "swarm bench: error: argument --threads: must be at most 4096, got 100000"),
+    (["bench", "--seed", "-1"], "swarm bench: error: argument --seed: must be at least 0, got -1"),
+    (["analyze", "phase-diagram", "--threads", "5000"],
+     "swarm analyze phase-diagram: error: argument --threads: must be at most 4096, got 5000"),
+])
+def test_thread_counts_and_seeds_out_of_range_are_usage_errors(capsys, args, line):
+    """--threads beyond what solver.threads allows, and a negative --seed, are the command's
+    usage error (exit 2, one line naming the option), not a traceback from deeper in."""
+    with pytest.raises(SystemExit) as e:
+        main(args)
+    assert e.value.code == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == line
+
+
+def test_solver_threads_and_the_option_share_their_limit():
+    from swarm.limits import MAX_THREADS
+    from swarm.solve import Settings
+
+    assert Settings(threads=MAX_THREADS).threads == MAX_THREADS
+    with pytest.raises(ValueError, match=f"solver.threads: must be a whole number from 1 to {MAX_THREADS}"):
+        Settings(threads=MAX_THREADS + 1)

@@ -15,7 +15,7 @@ from ..scenario import load
 from ..scenario.ranges import count, counts, interval, numbers
 from ..workflows import analyze as wf
 from ..cluster.session import execution
-from .options import DEVICES, add_cluster, add_set, emit
+from .options import DEVICES, add_cluster, add_set, add_threads, emit
 
 
 def _common(p, scenario: bool, rrd: bool = True):
@@ -60,7 +60,7 @@ def register(sub):
     ph.add_argument("--c2", type=float, help="stiffness parameter of spring 2 (default 10)")
     ph.add_argument("--samples", type=int, help="samples per period to order the collapse events (default 2001)")
     ph.add_argument("--device", choices=DEVICES, help="where to integrate (default: solver.device, else $SWARM_DEVICE, else cpu)")
-    ph.add_argument("--threads", type=int, help="CPU threads")
+    add_threads(ph)
     _common(ph, scenario=True)
     add_cluster(ph)
     ph.set_defaults(func=phase_main)
@@ -124,7 +124,7 @@ def phase_main(args) -> int:
         a = wf.phase_diagram(sc, resolution=counts(args.resolution, "--resolution"),
                              c_ratio=interval(args.c_ratio, "--c-ratio"), l_ratio=interval(args.l_ratio, "--l-ratio"),
                              l2=args.l2, c2=args.c2, samples=count(args.samples, "--samples", 3),
-                             device=args.device, threads=count(args.threads, "--threads", 1),
+                             device=args.device, threads=args.threads,
                              progress=False if args.no_progress else None, log=_log(args), executor=ex)
         a.write(args.out, png=args.png, csv=args.csv, rrd=args.rrd, log=_log(args))
     return emit(args, a)

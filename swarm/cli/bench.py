@@ -15,19 +15,11 @@ import argparse
 import json
 import sys
 
-
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {v}")
-    return v
+from .options import add_threads, whole
 
 
 def _sizes(text: str) -> list[int]:
-    return [_positive_int(s.strip()) for s in text.split(",") if s.strip()] or [100]
+    return [whole()(s.strip()) for s in text.split(",") if s.strip()] or [100]
 
 
 def _positive_float(text: str) -> float:
@@ -77,20 +69,19 @@ def register(sub):
     p.add_argument("--reference", choices=("engine", "radau"), default="engine",
                    help="--method: the tight reference, the engine's default method or scipy's Radau at tol 1e-10")
     p.add_argument("--no-lsoda", action="store_true", help="--method: leave out the LSODA row")
-    p.add_argument("--n", type=_positive_int, default=1000, help="swimmers of the headline run (default 1000)")
-    p.add_argument("--subset", type=_positive_int, default=None,
+    p.add_argument("--n", type=whole(), default=1000, help="swimmers of the headline run (default 1000)")
+    p.add_argument("--subset", type=whole(), default=None,
                    help="how many of them LSODA integrates (default 50, --quick 10)")
     p.add_argument("--sizes", type=_sizes, default=None,
                    help="comma-separated N of the scaling table (default 100,1000,10000; with --device "
                    "1000,10000,100000,1000000 on CUDA, 1000,10000 on the CPU)")
     p.add_argument("--quick", action="store_true",
                    help="a short run: sizes 100,1000, LSODA subset 10, one repeat (explicit options win)")
-    p.add_argument("--threads", type=_positive_int, default=None, help="threads of the all-cores runs "
-                   "(default: every core)")
-    p.add_argument("--repeat", type=_positive_int, default=None, help="timings are the best of this many runs "
+    add_threads(p, "threads of the all-cores runs (default: every core)")
+    p.add_argument("--repeat", type=whole(), default=None, help="timings are the best of this many runs "
                    "(default 3, --quick 1)")
     p.add_argument("--spread", type=float, default=0.02, help="relative spread of the designs (default 0.02)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the designs (default 0)")
+    p.add_argument("--seed", type=whole(0), default=0, help="seed of the designs (default 0)")
     p.add_argument("--tol", type=_positive_float, default=1e-6, help="absolute tolerance (default 1e-6)")
     p.add_argument("--order", type=int, choices=(0, 1, 3, 4, 6), default=6, help="hydrodynamic order (default 6)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")

@@ -2,14 +2,37 @@
 
 from __future__ import annotations
 
+import argparse
 from typing import TYPE_CHECKING
 
+from ..limits import MAX_THREADS
 from ..scenario.sections import DEVICES
 
 if TYPE_CHECKING:
     from ..workflows.result import WorkflowResult
 
-__all__ = ["DEVICES", "add_cluster", "add_scenario_run", "add_set", "emit"]
+__all__ = ["DEVICES", "add_cluster", "add_scenario_run", "add_set", "add_threads", "emit", "whole"]
+
+
+def whole(least: int = 1, most: int | None = None):
+    """An argparse type: a whole number in [least, most]."""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if v < least:
+            raise argparse.ArgumentTypeError(f"must be at least {least}, got {v}")
+        if most is not None and v > most:
+            raise argparse.ArgumentTypeError(f"must be at most {most}, got {v}")
+        return v
+
+    return parse
+
+
+def add_threads(p, help: str = "CPU threads"):
+    p.add_argument("--threads", type=whole(1, MAX_THREADS), default=None, help=help)
 
 
 def add_set(p, example: str = "--set solver.order=4 --set swimmers[0].c1=7.5"):

@@ -9,7 +9,7 @@ from ..errors import ScenarioError
 from ..fields import FieldError, registry
 from ..fields.registry import SCENARIO, Param, params_for
 from ..fields.safety import unsafe_message
-from ..limits import INT32_MAX
+from ..limits import INT32_MAX, MAX_THREADS
 from ..solve import DEFAULT_SETTINGS, HYDRODYNAMIC_ORDERS, METHODS, PIController, Settings
 from .schema import Table
 
@@ -31,7 +31,7 @@ def parse_solver(data, headstart: float = DEFAULT_SETTINGS.headstart) -> Setting
     cycle_tol = t.number("cycle_tol", d.cycle_tol, positive=True)
     accelerate = t.take("accelerate", "bool", d.accelerate)
     device = t.take("device", "string", d.device, choices=DEVICES)
-    threads = t.count("threads", d.threads, most=4096)
+    threads = t.count("threads", d.threads, most=MAX_THREADS)
     t.done()
     try:
         return Settings(method=method, controller=PIController(atol=tol, rtol=rtol, max_steps=max_steps),

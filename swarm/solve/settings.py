@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, replace
 
+from ..limits import MAX_THREADS
 from .rosenbrock import RODAS5P, RosenbrockTableau
 from .tableaux import MAX_STAGES, METHOD_KINDS, METHODS, ButcherTableau
 
@@ -155,7 +156,7 @@ class Settings:
         if not isinstance(self.accelerate, bool):
             raise ValueError(f"solver.accelerate: must be true or false, got {self.accelerate!r}")
         if self.threads is not None:
-            object.__setattr__(self, "threads", _count("solver", "threads", self.threads, 1, 4096))
+            object.__setattr__(self, "threads", _count("solver", "threads", self.threads, 1, MAX_THREADS))
 
     @property
     def order(self) -> int:
