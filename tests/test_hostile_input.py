@@ -516,3 +516,38 @@ def test_inspect_tells_a_truncated_recording_a_folder_and_a_fifo(tmp_path):
             summarize(tmp_path / name)
     with pytest.raises(ScenarioError, match="no such file"):
         summarize(tmp_path / "none.rrd")
+
+
+def test_optimize_seed_and_population_overrides_are_checked_as_the_keys_are():
+    """The search's random key holds 32 bits: a seed beyond (which jax would refuse, or fold
+    onto a smaller one) is refused in the scenario and as --seed; --population goes through
+    the same memory check as optimize.population."""
+    from swarm.workflows.optimize import optimize
+
+    msg = error_of(SC / "optimize-triangle.toml", f"optimize.seed={2**32}")
+    assert msg == f"optimize.seed: must be a whole number from 0 to {2**32 - 1} (the search's random key holds " \
+                  f"32 bits), got {2**32}"
+    sc = load(SC / "optimize-triangle.toml", ["optimize.seed=4294967295"])
+    for kw, start in ((dict(seed=10**20), "--seed: must be a whole number from 0 to 4294967295"),
+                      (dict(seed=-1), "--seed: must be a whole number from 0"),
+                      (dict(population=10**20), "--population: one generation's swimmers")):
+        with pytest.raises(ScenarioError) as e:
+            optimize(sc, generations=1, progress=False, **kw)
+        assert str(e.value).startswith(start), str(e.value)
+
+
+@pytest.mark.parametrize("call, start", [
+    (dict(kind="phase", samples=10**20), "--samples: samples per period x the 64 swimmers integrated together"),
+    (dict(kind="phase", resolution=(10**11, 10**11)), "--resolution: grid points: 100000000000 x 100000000000"),
+    (dict(kind="curvature", points=10**20), "--points: the curvature map's grid points"),
+])
+def test_analysis_sizes_beyond_memory_are_refused_before_any_work(call, start):
+    """Samples per period, the grid and the curvature map's points too large for memory are
+    one line naming the option (a numpy traceback before, for sizes beyond its range)."""
+    from swarm.limits import TooLargeError
+    from swarm.workflows import analyze as wf
+
+    kind = call.pop("kind")
+    with pytest.raises(TooLargeError) as e:
+        (wf.phase_diagram if kind == "phase" else wf.curvature)(**call, log=lambda m: None)
+    assert str(e.value).startswith(start) and "would need" in str(e.value)

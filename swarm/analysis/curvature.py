@@ -108,6 +108,9 @@ class CurvatureMap:
                 "f_min": float(np.min(self.f)), "f_max": float(np.max(self.f))}
 
 
+BYTES_PER_POINT = 64  # the map, its grid and the mobility terms f is made of, per grid point (measured: ~52)
+
+
 def curvature_map(x12_range, x23_range, points: int = 200, order: int = 6) -> CurvatureMap:
     """f on a points x points grid over the given (lo, hi) ranges of x12 and x23 (> 2: no overlap)."""
     (a, b), (c, d) = x12_range, x23_range

@@ -38,6 +38,8 @@ DEFAULT_C_RANGE = (0.1, 2.0)  # c1 from 1 to 20 (the paper's design bounds)
 DEFAULT_L_RANGE = (0.2, 1.0)  # l1 from 5 to l2
 EVENT_KEYS = ("h_separate12", "h_separate23", "h_collapse12", "h_collapse23")
 
+MIN_CHUNK = 64  # swimmers integrated together at least, whatever the samples per period
+
 
 def grid_population(c_ratio, l_ratio, l2: float = 25.0, c2: float = 10.0, lmin: float = 4.0) -> Population:
     """One swimmer per (l1/l2, c1/c2) pair, row-major: index = i_l * len(c_ratio) + i_c."""
@@ -186,7 +188,7 @@ def phase_diagram(resolution: int | tuple[int, int] = 64, c_range=DEFAULT_C_RANG
     included). `population` instead gives the grid directly (it must cover a product grid,
     see `grid_of`). field: default the quasi-static triangle(1, 0, 1e-3). `samples` per
     period are used to order the collapse events, `chunk` swimmers at a time (default: as
-    many as fit in about 128 MB, samples x chunk x 3 doubles); `keep_cycles` keeps every
+    many as fit in about 128 MB, samples x chunk x 3 doubles, and at least MIN_CHUNK); `keep_cycles` keeps every
     sampled cycle (samples x N x 3 doubles). How the swimmers are integrated is `settings`
     (swarm.Settings, default Settings()) with keyword overrides (tol=, hydro_order=, ...)."""
     field = field or quasi_static_field()
@@ -200,7 +202,7 @@ def phase_diagram(resolution: int | tuple[int, int] = 64, c_range=DEFAULT_C_RANG
         index = np.arange(population.size).reshape(l_ratio.size, c_ratio.size)
     else:
         c_ratio, l_ratio, index = grid_of(population)
-    chunk = chunk or max(64, int(128e6 // (24 * samples)))
+    chunk = chunk or max(MIN_CHUNK, int(128e6 // (24 * samples)))
     engine = dict(settings=settings, progress=progress, allow_unsafe=allow_unsafe, **overrides)
     kept = []
     if keep_cycles:

@@ -110,6 +110,14 @@ def _strategy(name: str) -> str:
     return name
 
 
+SEED_MAX = 2**32 - 1  # the search's random key (jax.random.key) holds 32 bits: a larger seed repeats a smaller one
+SEED_RANGE = f"must be a whole number from 0 to {SEED_MAX} (the search's random key holds 32 bits)"
+
+
+def seed_ok(n: int) -> bool:
+    return 0 <= n <= SEED_MAX
+
+
 def _spread(data, seed: int) -> SpreadSpec:
     """[optimize.spread] of the robust objectives."""
     path = f"{PATH}.spread"
@@ -160,7 +168,7 @@ def parse_optimize(data) -> OptimizeSpec:
         k = 2 if k is None else k
     population = t.take("population", "int", 32, check=lambda n: n >= 4, why="must be >= 4")
     generations = t.take("generations", "int", 150, check=lambda n: n >= 1, why="must be >= 1")
-    seed = t.take("seed", "int", 0, check=lambda n: n >= 0, why="must be >= 0")
+    seed = t.take("seed", "int", 0, check=seed_ok, why=SEED_RANGE)
     strategy = _strategy(t.take("strategy", "string", DEFAULT_STRATEGY))
     sigma = t.take("sigma", "number", 0.1, check=lambda x: 0 < x <= 1, why="must be in (0, 1]")
     patience = t.take("patience", "int", 30, check=lambda n: n >= 1, why="must be >= 1")
@@ -178,9 +186,10 @@ def parse_optimize(data) -> OptimizeSpec:
                                    min_improvement, penalty, spread, tuple(spread_data or ())))
 
 
-def check_size(spec: OptimizeSpec) -> OptimizeSpec:
+def check_size(spec: OptimizeSpec, key: str = f"{PATH}.population") -> OptimizeSpec:
     """One generation's swimmers (population x pairs, x members x cases for a robust
-    objective), checked before the optimizer allocates anything."""
+    objective), checked before the optimizer allocates anything; `key` names the
+    population where it is refused (the --population option when that set it)."""
     per = 1
     if spec.spread is not None:
         per = spec.spread.members
@@ -188,7 +197,7 @@ def check_size(spec: OptimizeSpec) -> OptimizeSpec:
             from .share import steady_cases
 
             per *= len(steady_cases(spec.spread.uncertainty)) * spec.k  # every family under every waveform
-    what = (f"{PATH}.population: one generation's swimmers (population x pairs"
+    what = (f"{key}: one generation's swimmers (population x pairs"
             f"{' x spread members' if per > 1 else ''})")
     try:
         n = check_product([spec.population, spec.k, per], what, BYTES_PER_SWIMMER, "a smaller population")

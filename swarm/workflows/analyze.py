@@ -23,6 +23,7 @@ import numpy as np
 
 from ..engine import takes_executor
 from ..errors import ScenarioError
+from ..limits import BYTES_PER_SAMPLE, BYTES_PER_SWIMMER, check_product
 from ..outputs.io import Outputs
 from ..outputs.tables import plural
 from ..solve import DEFAULT_SETTINGS, Settings
@@ -240,8 +241,12 @@ def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio
     spec = analysis_spec(sc)
     c_range = c_ratio or spec.c_ratio
     l_range = l_ratio or spec.l_ratio
+    resolution_key = "--resolution" if resolution else "analysis.resolution"
     resolution = tuple(resolution) if resolution else spec.resolution
+    samples_key = "--samples" if samples else "analysis.samples"
     samples = samples or spec.samples or 2001
+    check_product([samples, phase.MIN_CHUNK], f"{samples_key}: samples per period x the {phase.MIN_CHUNK} "
+                  "swimmers integrated together at least", BYTES_PER_SAMPLE, "fewer samples")
     options = {"l2": l2, "c2": c2}
     base = {k: options.get(k) or getattr(spec, k, None) or phase.PAPER_BASE[k] for k in ("l2", "c2", "lmin")}
     for k in ("l2", "c2"):
@@ -260,6 +265,7 @@ def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio
     else:
         c_range, l_range = c_range or phase.DEFAULT_C_RANGE, l_range or phase.DEFAULT_L_RANGE
         resolution = resolution or (64, 64)
+        check_product(resolution, f"{resolution_key}: grid points", BYTES_PER_SWIMMER, "a coarser grid")
         phase.grid_population(np.linspace(*c_range, 2), np.linspace(*l_range, 2), **base)  # validate designs
     if field.period is None:
         raise ScenarioError("field: the phase diagram needs a periodic field")
@@ -356,7 +362,10 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
 
     t_start = time.perf_counter()
     spec = analysis_spec(sc)
+    points_key = "--points" if points else "analysis.points"
     points = points or spec.points or 200
+    check_product([points, points], f"{points_key}: the curvature map's grid points", cv.BYTES_PER_POINT,
+                  "fewer points")
     x12, x23 = x12 or spec.x12, x23 or spec.x23
     max_loops = max_loops or spec.max_loops or 8
     settings = settings_of(sc).with_(hydro_order=hydro_order)

@@ -19,7 +19,7 @@ from ..scenario import Scenario, write_scenario
 from ..optimize.cmaes import Generation, SearchResult, search
 from ..optimize.objective import ROBUST, Evaluation, evaluate_candidates
 from ..solve import Settings
-from ..optimize.spec import OptimizeSpec
+from ..optimize.spec import SEED_RANGE, OptimizeSpec, check_size, seed_ok
 from ..progress import Progress
 from ..units import DEFAULT_UNITS
 
@@ -171,11 +171,14 @@ def flat_params(pair: dict) -> dict:
 
 
 def check_overrides(changes: dict):
-    """generations >= 1, population >= 4, seed >= 0, strategy an evosax strategy name."""
-    for name, low in (("generations", 1), ("population", 4), ("seed", 0)):
+    """generations >= 1, population >= 4, seed in the search's range, strategy an evosax
+    strategy name."""
+    for name, low in (("generations", 1), ("population", 4)):
         v = changes.get(name)
         if v is not None and v < low:
             raise ScenarioError(f"--{name}: must be >= {low}, got {v}")
+    if changes.get("seed") is not None and not seed_ok(changes["seed"]):
+        raise ScenarioError(f"--seed: {SEED_RANGE}, got {changes['seed']}")
     if changes.get("strategy") is not None:
         from ..optimize import strategy_names
 
@@ -202,6 +205,8 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
                                      strategy=strategy).items() if v is not None}
     check_overrides(changes)
     spec = replace(spec, **changes)
+    if "population" in changes:
+        check_size(spec, "--population")
     settings = sc.settings.with_(device=device)
     space, best, records = spec.space, Best(), []
     evals = [0]
