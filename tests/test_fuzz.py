@@ -99,6 +99,9 @@ FOUND = [  # mutations the 1,000-case fuzz run found (tests/fuzzing.py --cases 1
     ("paper-independent-control.toml", [("scale", 517593, 907535)]),  # every ramp listed as unsafe
     # and by later runs (--seed 78): run.cycles = 1e308, passed by validate, an engine traceback in run
     ("paper-independent-control.toml", [("set", 679890, 551797)]),
+    # and by every leaf set to every extreme: run.samples_per_period = 2^31 - 1, whose recorded period
+    # (one sample more) the engine refused with a traceback
+    ("paper-triangle-optimum.toml", [("set", 20, 20)]),
 ]
 
 

@@ -551,3 +551,20 @@ def test_analysis_sizes_beyond_memory_are_refused_before_any_work(call, start):
     with pytest.raises(TooLargeError) as e:
         (wf.phase_diagram if kind == "phase" else wf.curvature)(**call, log=lambda m: None)
     assert str(e.value).startswith(start) and "would need" in str(e.value)
+
+
+def test_samples_per_period_of_a_recorded_period_are_checked_before_the_steady_states(tmp_path):
+    """A steady run's recording simulates one period with samples_per_period + 1 samples:
+    2^31 - 1 per period is refused by the key's range, and a count beyond memory by the run
+    before the steady states are computed, both naming run.samples_per_period."""
+    msg = error_of(TRI, f"run.samples_per_period={2**31 - 1}")
+    assert msg == ("run.samples_per_period: must be <= 2147483646 (a recorded period holds samples_per_period + 1 "
+                   "sample times), got 2147483647")
+    sets = [f"run.samples_per_period={2**31 - 2}", "swimmers[0].count=1000", "output.record_swimmers=1000"]
+    r = subprocess.run([sys.executable, "-m", "swarm", "run", str(TRI), *[a for s in sets for a in ("--set", s)],
+                        "--no-progress", "--out", str(tmp_path / "out")], capture_output=True, text=True,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)}, cwd=ROOT, timeout=120)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert r.stderr.startswith("swarm run: error: run.samples_per_period: the recorded period of 1000 swimmers "
+                               "would need 141 TiB of memory"), r.stderr
+    assert not (tmp_path / "out").exists()

@@ -159,7 +159,8 @@ def parse_run(data) -> RunSpec:
         raise ScenarioError("run.duration: give run.cycles or run.duration, not both")
     if cycles is None and duration is None:
         cycles = 3.0
-    spp = t.count("samples_per_period", 200, least=2, most=MAX_SAMPLES)
+    spp = t.count("samples_per_period", 200, least=2, most=MAX_SAMPLES - 1,
+                  why="a recorded period holds samples_per_period + 1 sample times")
     samples = t.count("samples", None, least=2, most=MAX_SAMPLES)
     start = t.take("start", "string", "collapsed", choices=("collapsed", "steady", "rest"))
     t0 = t.number("t0", 0.0)

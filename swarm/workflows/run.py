@@ -18,6 +18,7 @@ import numpy as np
 
 from ..engine import SteadyState, Trajectory, simulate, steady_state, takes_executor
 from ..groups import named_slices, proportional, regroup
+from ..limits import check_swimmers
 from ..outputs.io import Outputs, write_json
 from ..outputs.tables import plural, text_table, write_csv
 from ..population import PARAMS
@@ -203,6 +204,10 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     Outputs(paths)  # every path checked before the work starts
     want_traj = bool({"recording", "figure"} & set(paths))
     limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
+    if want_traj and run.mode == "steady":  # the recorded period, checked before the steady states are found
+        shown = len(proportional(sc.groups, limit))
+        check_swimmers(shown, f"run.samples_per_period: the recorded period of {plural(shown, 'swimmer')}",
+                       run.samples_per_period + 1)
     t_start = time.perf_counter()
     steady, traj = None, None
     if run.mode == "steady" or run.start == "steady":
