@@ -491,9 +491,21 @@ def scenario_cases(n: int, seed: int) -> list[tuple[str, bytes]]:
     return out
 
 
+def every_leaf_cases() -> list[tuple[str, bytes]]:
+    """Every leaf of every base scenario set to every extreme value, one case each."""
+    out = []
+    for base in BASES:
+        text = (ROOT / "scenarios" / base).read_text()
+        for leaf in range(len(list(_leaves(tomllib.loads(text))))):
+            out += [(f"{base}:{leaf}:{v}", mutate(text, [("set", leaf, v)])) for v in range(len(EXTREMES))]
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description="fuzz swarm validate / swarm run with mutated scenarios")
     ap.add_argument("--cases", type=int, default=1000)
+    ap.add_argument("--every-leaf", action="store_true",
+                    help="instead of random mutations: every leaf of every base scenario set to every extreme value")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--faults", type=int, default=None,
                     help="fault cases (special files, peers, a killed scheduler, bit flips); default cases / 50")
@@ -501,7 +513,8 @@ def main():
     ap.add_argument("--json", metavar="FILE", help="also write the summary here")
     a = ap.parse_args()
     t0 = time.perf_counter()
-    cases = scenario_cases(a.cases, a.seed) + fault_cases(a.cases // 50 if a.faults is None else a.faults, a.seed)
+    drawn = every_leaf_cases() if a.every_leaf else scenario_cases(a.cases, a.seed)
+    cases = drawn + fault_cases(len(drawn) // 50 if a.faults is None else a.faults, a.seed)
     s = summary(run_cases(cases, a.timeout), len(cases), time.perf_counter() - t0)
     text = json.dumps(s, indent=1)
     if a.json:

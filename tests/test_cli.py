@@ -122,3 +122,9 @@ def test_solver_threads_and_the_option_share_their_limit():
     assert Settings(threads=MAX_THREADS).threads == MAX_THREADS
     with pytest.raises(ValueError, match=f"solver.threads: must be a whole number from 1 to {MAX_THREADS}"):
         Settings(threads=MAX_THREADS + 1)
+
+
+def test_a_nested_command_names_itself_whole_in_its_messages(capsys):
+    """`swarm analyze curvature` errors begin with that name, as argparse's own errors for it do."""
+    assert main(["analyze", "curvature", "--points", str(10**20), "--no-progress"]) == 2
+    assert capsys.readouterr().err.startswith("swarm analyze curvature: error: --points: the curvature map's")

@@ -299,7 +299,7 @@ TRI = ROOT / "scenarios" / "paper-triangle-optimum.toml"
 def test_job_script_values_never_become_shell_lines(key, value, tmp_path):
     r = cli("cluster", "job-script", str(TRI), "--set", f'cluster={{kind = "slurm", {key} = {value}}}')
     assert r.returncode == 2 and r.stdout == "", r.stdout
-    assert r.stderr.startswith(f"swarm cluster: error: cluster.{key}") and r.stderr.count("\n") == 1
+    assert r.stderr.startswith(f"swarm cluster job-script: error: cluster.{key}") and r.stderr.count("\n") == 1
     assert not (ROOT / "INJECTED").exists() and not (tmp_path / "INJECTED").exists()
 
 

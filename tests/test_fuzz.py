@@ -142,3 +142,13 @@ def test_new_extremes_are_refused_cleanly():
     cases = [(f"x{v}:{leaf}", fuzzing.mutate(text, [("set", leaf, v)]))
              for v in range(first, len(fuzzing.EXTREMES)) for leaf in (3, 7, 11)]
     check(cases)
+
+
+def test_every_leaf_mode_sets_each_leaf_of_each_base_to_each_extreme():
+    import tomllib
+
+    cases = fuzzing.every_leaf_cases()
+    leaves = sum(len(list(fuzzing._leaves(tomllib.loads(TEXTS[b])))) for b in fuzzing.BASES)
+    assert len(cases) == leaves * len(fuzzing.EXTREMES) == len({name for name, _ in cases})
+    name, text = cases[fuzzing.EXTREMES.index(10**400)]  # the first leaf of the first base, a 401-digit int
+    assert name.endswith(f":0:{fuzzing.EXTREMES.index(10**400)}") and str(10**400).encode() in text

@@ -37,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name in COMMANDS:
         importlib.import_module(f".{name}", __name__).register(sub)
     for leaf in _leaves(p):
+        leaf.set_defaults(leaf_prog=leaf.prog)  # "swarm analyze curvature": the name its messages start with
         if "--no-progress" not in leaf._option_string_actions:
             leaf.add_argument("--no-progress", action="store_true", help="nothing on stderr but errors "
                               "(this command shows no progress anyway)")
@@ -138,7 +139,7 @@ def main(argv=None) -> int:
         if not getattr(args, "func", None):
             parser.print_help()
             return EXIT_INVALID
-        name = f"swarm {args.command}"
+        name = getattr(args, "leaf_prog", f"swarm {args.command}")
         _install_warnings(name)
         _ARGV = [*(sys.argv[1:] if argv is None else argv)]
         check_output_options(args)
