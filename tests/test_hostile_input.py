@@ -568,3 +568,17 @@ def test_samples_per_period_of_a_recorded_period_are_checked_before_the_steady_s
     assert r.stderr.startswith("swarm run: error: run.samples_per_period: the recorded period of 1000 swimmers "
                                "would need 141 TiB of memory"), r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_a_bad_device_from_the_environment_is_named_as_such(monkeypatch):
+    """SWARM_DEVICE sets the default device; a value that is no device is an error naming the
+    variable, not an unnamed 'device'."""
+    from swarm.engine import resolve_device
+    from swarm.errors import DeviceError
+
+    monkeypatch.setenv("SWARM_DEVICE", "gpu9")
+    with pytest.raises(DeviceError, match=r"^SWARM_DEVICE: must be 'cpu', 'cuda', 'cuda:N' or 'auto', got 'gpu9'$"):
+        resolve_device(None)
+    assert resolve_device("cpu") == "cpu"  # an explicit device wins over the variable
+    with pytest.raises(DeviceError, match=r"^device: must be"):
+        resolve_device("tpu")

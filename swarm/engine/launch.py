@@ -148,18 +148,21 @@ def resolve_device(device: str | None = None) -> str:
     """'cpu' (default), 'cuda' / 'cuda:N' (error if absent) or 'auto' (CUDA when present).
     The environment variable SWARM_DEVICE sets the default."""
     init()
-    device = device or os.environ.get("SWARM_DEVICE") or "cpu"
+    where = "device"
+    if not device and os.environ.get("SWARM_DEVICE"):
+        device, where = os.environ["SWARM_DEVICE"], "SWARM_DEVICE"  # the messages name where it came from
+    device = device or "cpu"
     if device == "auto":
         return "cuda:0" if wp.is_cuda_available() else "cpu"
     if device.startswith("cuda"):
         if not wp.is_cuda_available():
-            raise DeviceError(f"device {device!r}: no CUDA device is available here (use 'cpu' or 'auto')")
+            raise DeviceError(f"{where} {device!r}: no CUDA device is available here (use 'cpu' or 'auto')")
         if device != "cuda" and device not in {d.alias for d in wp.get_cuda_devices()}:
-            raise DeviceError(f"device {device!r}: no such CUDA device (have: "
+            raise DeviceError(f"{where} {device!r}: no such CUDA device (have: "
                               + ", ".join(d.alias for d in wp.get_cuda_devices()) + ")")
         return "cuda:0" if device == "cuda" else device
     if device != "cpu":
-        raise DeviceError(f"device: must be 'cpu', 'cuda', 'cuda:N' or 'auto', got {device!r}")
+        raise DeviceError(f"{where}: must be 'cpu', 'cuda', 'cuda:N' or 'auto', got {device!r}")
     return device
 
 
