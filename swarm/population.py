@@ -18,6 +18,15 @@ class DesignError(ValueError):
         self.index, self.param, self.value = index, param, value
 
 
+def _numbers(name: str, value) -> np.ndarray:
+    """A design parameter as a float64 array of at least one dimension; a value that holds
+    something other than numbers is a ValueError naming the parameter."""
+    try:
+        return np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"population: {name} must be numbers, got {value!r:.80}") from e
+
+
 class Population:
     """Swimmer designs: rest lengths l1, l2, stiffness parameters c1, c2 (k_i = c_i / l_i^5)
     and maximal spring deviations lmax1, lmax2 (default l_i - lmin).
@@ -32,9 +41,9 @@ class Population:
         if not isinstance(lmin, (int, float, np.floating, np.integer)) or not np.isfinite(lmin) or lmin <= 2.0:
             raise DesignError(0, "lmin", lmin, "must be a finite number above 2 (bead overlap)", "population")
         raw = {"l1": l1, "l2": l2, "c1": c1, "c2": c2}
-        arrays = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in raw.items()}
-        arrays["lmax1"] = arrays["l1"] - lmin if lmax1 is None else np.atleast_1d(np.asarray(lmax1, float))
-        arrays["lmax2"] = arrays["l2"] - lmin if lmax2 is None else np.atleast_1d(np.asarray(lmax2, float))
+        arrays = {k: _numbers(k, v) for k, v in raw.items()}
+        arrays["lmax1"] = arrays["l1"] - lmin if lmax1 is None else _numbers("lmax1", lmax1)
+        arrays["lmax2"] = arrays["l2"] - lmin if lmax2 is None else _numbers("lmax2", lmax2)
         self._lmin = float(lmin)
         self._default_lmax = {"1": lmax1 is None, "2": lmax2 is None}  # lmax_i = l_i - lmin
         try:

@@ -100,3 +100,9 @@ def test_results_show_status_names_and_keep_int_codes(triangle_optimum, triangle
     tr = swarm.simulate(pop, triangle_field, 0.0, 1.0, samples=5)
     assert tr.status_names.tolist() == ["ok", "ok"] and tr.ok.all()
     assert "Trajectory(2 swimmers: ok 2; status=['ok', 'ok']" in repr(tr) and "x=<array 5x2x3>" in repr(tr)
+
+
+@pytest.mark.parametrize("value", ["a", [13.2, "x"], {"l": 1}, [[13.2], [13.2, 14.0]]])
+def test_a_parameter_that_is_not_numbers_is_named(value):
+    with pytest.raises(ValueError, match=r"^population: l1 must be numbers, got "):
+        Population(l1=value, l2=17.0, c1=8.1, c2=9.8)
