@@ -71,8 +71,8 @@ def test_bad_output_path_is_one_line_before_any_work(tmp_path):
     (("run", TRI, "--out", "/proc/swarm"), "run"),
     (("optimize", SC / "optimize-triangle.toml", "--out", "{d}/file"), "optimize"),
     (("design", SC / "design-paper-pair.toml", "--out", "{d}/file/sub"), "design"),
-    (("analyze", "bifurcation", "--eps", "0.5", "--png", "{d}/png-folder"), "analyze"),
-    (("analyze", "phase-diagram", "--resolution", "3", "--out", "{d}/file"), "analyze"),
+    (("analyze", "bifurcation", "--eps", "0.5", "--png", "{d}/png-folder"), "analyze bifurcation"),
+    (("analyze", "phase-diagram", "--resolution", "3", "--out", "{d}/file"), "analyze phase-diagram"),
 ])
 def test_every_command_checks_its_outputs_first(tmp_path, args, command):
     (tmp_path / "file").write_text("x")
