@@ -582,3 +582,12 @@ def test_a_bad_device_from_the_environment_is_named_as_such(monkeypatch):
     assert resolve_device("cpu") == "cpu"  # an explicit device wins over the variable
     with pytest.raises(DeviceError, match=r"^device: must be"):
         resolve_device("tpu")
+
+
+def test_a_start_time_a_steady_start_would_ignore_is_refused():
+    """A steady start begins at t = 0 (the periodic state at phase 0): run.t0 beside it is
+    refused, naming the key, instead of being dropped without a word."""
+    sim = ["run.mode='simulate'", "run.start='steady'"]
+    assert error_of(TRI, *sim, "run.t0=5").startswith("run.t0: a steady start begins at t = 0")
+    assert load(TRI, sim).run.window(1.0)[:2] == (0.0, 3.0)
+    assert load(TRI, ["run.mode='simulate'", "run.start='rest'", "run.t0=5"]).run.window(1.0)[:2] == (5.0, 8.0)

@@ -164,6 +164,9 @@ def parse_run(data) -> RunSpec:
     samples = t.count("samples", None, least=2, most=MAX_SAMPLES)
     start = t.take("start", "string", "collapsed", choices=("collapsed", "steady", "rest"))
     t0 = t.number("t0", 0.0)
+    if start == "steady" and t0 != 0.0:
+        raise ScenarioError(f"run.t0: a steady start begins at t = 0, from the periodic state at the field's phase 0, "
+                            f"got {t0:g}; leave run.t0 out, or start 'collapsed' or 'rest' at t0")
     t.done()
     return RunSpec(mode, headstart, cycles, duration, spp, samples, start, t0)
 
