@@ -19,7 +19,8 @@ from .options import add_threads, whole
 
 
 def _sizes(text: str) -> list[int]:
-    return [whole()(s.strip()) for s in text.split(",") if s.strip()] or [100]
+    size = whole()
+    return [size(s.strip()) for s in text.split(",") if s.strip()] or [100]
 
 
 def _positive_float(text: str) -> float:

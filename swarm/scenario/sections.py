@@ -113,6 +113,11 @@ class RunSpec:
     start: str  # simulate: "collapsed", "steady" or "rest" (x12 = l1, x23 = l2)
     t0: float
 
+    def __post_init__(self):
+        if self.start == "steady" and self.t0 != 0.0:
+            raise ScenarioError(f"run.t0: a steady start begins at t = 0, from the periodic state at the field's phase "
+                                f"0, got {self.t0:g}; leave run.t0 out, or start 'collapsed' or 'rest' at t0")
+
     def span(self, period: float | None) -> float:
         if self.duration is not None:
             return self.duration
@@ -129,10 +134,10 @@ class RunSpec:
         return "run.cycles" if self.duration is None else "run.duration"
 
     def window(self, period: float | None) -> tuple[float, float, str]:
-        """(t0, t1, key) of a simulate run: from run.t0 (0 after a steady start) over
-        span(period); key names the larger part of t1 (run.t0 or the span's key), the one to
-        change where float64 cannot hold the times."""
-        t0 = 0.0 if self.start == "steady" else self.t0
+        """(t0, t1, key) of a simulate run: from run.t0 (0 for a steady start, which refuses
+        any other) over span(period); key names the larger part of t1 (run.t0 or the span's
+        key), the one to change where float64 cannot hold the times."""
+        t0 = self.t0
         span = self.span(period)
         t1 = t0 + span
         key = "run.t0" if abs(t0) >= abs(span) else self.span_key()
@@ -164,9 +169,6 @@ def parse_run(data) -> RunSpec:
     samples = t.count("samples", None, least=2, most=MAX_SAMPLES)
     start = t.take("start", "string", "collapsed", choices=("collapsed", "steady", "rest"))
     t0 = t.number("t0", 0.0)
-    if start == "steady" and t0 != 0.0:
-        raise ScenarioError(f"run.t0: a steady start begins at t = 0, from the periodic state at the field's phase 0, "
-                            f"got {t0:g}; leave run.t0 out, or start 'collapsed' or 'rest' at t0")
     t.done()
     return RunSpec(mode, headstart, cycles, duration, spp, samples, start, t0)
 
