@@ -99,19 +99,28 @@ def bead_forces(x12: f64, x23: f64, h2: f64, d: Design) -> wp.vec3d:
 
 
 @wp.func
+def reaches(order: int, n: int) -> f64:
+    """1.0 where an expansion truncated at `order` keeps its terms of order n, else 0.0.
+
+    The mobility multiplies each term by its weight instead of branching on the order, so
+    every order runs the same straight-line code, which the GPU compiler fits in far fewer
+    registers (docs/pages/explanation/gpu.md). The results are bit for bit those of leaving
+    the terms out: a term times 1.0 is itself, and a term times 0.0 adds zero, for every
+    state in the FENE domain (where the terms are finite)."""
+    return wp.where(order >= n, f64(1.0), f64(0.0))
+
+
+@wp.func
 def self_mobility(a: f64, b: f64, order: int) -> wp.vec3d:
     """1 - 3.75 (a^4 + b^4) + 5.5 (a^6 + b^6), truncated at `order`; (value, d/da, d/db)."""
-    v = f64(1.0)
-    da = f64(0.0)
-    db = f64(0.0)
-    if order >= 4:
-        v = v - f64(3.75) * (a * a * a * a + b * b * b * b)
-        da = da - f64(15.0) * a * a * a
-        db = db - f64(15.0) * b * b * b
-    if order >= 6:
-        v = v + f64(5.5) * (a * a * a * a * a * a + b * b * b * b * b * b)
-        da = da + f64(33.0) * a * a * a * a * a
-        db = db + f64(33.0) * b * b * b * b * b
+    w4 = reaches(order, 4)
+    w6 = reaches(order, 6)
+    v = f64(1.0) - w4 * (f64(3.75) * (a * a * a * a + b * b * b * b))
+    da = f64(0.0) - w4 * (f64(15.0) * a * a * a)
+    db = f64(0.0) - w4 * (f64(15.0) * b * b * b)
+    v = v + w6 * (f64(5.5) * (a * a * a * a * a * a + b * b * b * b * b * b))
+    da = da + w6 * (f64(33.0) * a * a * a * a * a)
+    db = db + w6 * (f64(33.0) * b * b * b * b * b)
     return wp.vec3d(v, da, db)
 
 
@@ -122,26 +131,22 @@ def pair_mobility(a: f64, b: f64, c: f64, sgn: f64, order: int) -> wp.vec4d:
     a is the inverse distance of the pair itself, b and c those of the two other pairs;
     sgn = +1 for M12 and M23, -1 for M13. Returns (value, d/da, d/db, d/dc).
     """
-    v = f64(0.0)
-    da = f64(0.0)
-    db = f64(0.0)
-    dc = f64(0.0)
-    if order >= 1:
-        v = f64(1.5) * a
-        da = f64(1.5)
-    if order >= 3:
-        v = v - a * a * a
-        da = da - f64(3.0) * a * a
+    w1 = reaches(order, 1)
+    w3 = reaches(order, 3)
+    w4 = reaches(order, 4)
+    w6 = reaches(order, 6)
+    v = w1 * (f64(1.5) * a)
+    da = w1 * f64(1.5)
+    v = v - w3 * (a * a * a)
+    da = da - w3 * (f64(3.0) * a * a)
     b2 = b * b
     c2 = c * c
-    if order >= 4:
-        v = v - sgn * f64(3.75) * b2 * c2
-        db = db - sgn * f64(7.5) * b * c2
-        dc = dc - sgn * f64(7.5) * b2 * c
-    if order >= 6:
-        v = v + sgn * f64(6.0) * b2 * c2 * (b2 + c2) - f64(6.5) * b2 * b * c2 * c
-        db = db + sgn * f64(6.0) * (f64(4.0) * b2 * b * c2 + f64(2.0) * b * c2 * c2) - f64(19.5) * b2 * c2 * c
-        dc = dc + sgn * f64(6.0) * (f64(2.0) * b2 * b2 * c + f64(4.0) * b2 * c2 * c) - f64(19.5) * b2 * b * c2
+    v = v - w4 * (sgn * f64(3.75) * b2 * c2)
+    db = f64(0.0) - w4 * (sgn * f64(7.5) * b * c2)
+    dc = f64(0.0) - w4 * (sgn * f64(7.5) * b2 * c)
+    v = v + w6 * (sgn * f64(6.0) * b2 * c2 * (b2 + c2)) - w6 * (f64(6.5) * b2 * b * c2 * c)
+    db = db + w6 * (sgn * f64(6.0) * (f64(4.0) * b2 * b * c2 + f64(2.0) * b * c2 * c2)) - w6 * (f64(19.5) * b2 * c2 * c)
+    dc = dc + w6 * (sgn * f64(6.0) * (f64(2.0) * b2 * b2 * c + f64(4.0) * b2 * c2 * c)) - w6 * (f64(19.5) * b2 * b * c2)
     return wp.vec4d(v, da, db, dc)
 
 

@@ -46,8 +46,9 @@ KERNEL_MODULES = ("swarm.kernels.runs",)
 #: (the kernel's own and those of the functions it calls)
 BUDGET = {"steady_kernel": (128, 0), "simulate_kernel": (128, 0)}
 #: what they may not exceed meanwhile, the spills of their calls included (sm_90, ptxas 13.5: today's figures,
-#: 1124 and 788 B, and a quarter for other ptxas versions)
-CEILING = {"steady_kernel": (255, 1400), "simulate_kernel": (255, 1000)}
+#: 676 and 212 B, and a quarter for other ptxas versions); the model by itself (evaluate_kernel, 124 registers)
+#: keeps within the budget, which the run kernels can only reach around it
+CEILING = {"steady_kernel": (255, 850), "simulate_kernel": (255, 270), "evaluate_kernel": (128, 0)}
 
 REGS_PER_SM = 65536
 MAX_WARPS_PER_SM = 64
