@@ -1,30 +1,36 @@
-"""The driver: steps, read from a tableau, towards a target time.
+"""The driver: tries, read from a tableau, towards a target time, as phases of the run's
+machine (kernels/machine.py).
 
-`try_step` takes one try with the tableau's step (the ESDIRK step of esdirk.py or the
-Rosenbrock step of rosenbrock.py: Tableau.kind says which) and the step-size controller of
-integrator.py; `integrate_to` drives tries to a target time and lands on every kink of the
-field; `advance` does the same and writes samples, each integrated to by controlled steps
-of its own from the start of the step that holds it. Every loop is bounded (max_steps
-steps in all). With Integrator.track the accepted steps also carry the variational matrix
-Y (kernels/periodic.py).
+`try_begin` begins one try on the active integrator towards its target, never past it nor
+past the next kink of the field, and asks the tableau's step (the ESDIRK try of esdirk.py or
+the Rosenbrock try of rosenbrock.py: Tableau.kind says which) for its first evaluation;
+`try_done` (TRY_DONE) takes the try's outcome into the integrator with the step-size
+controller of integrator.py and begins the next try. `integrate` (INTEGRATE) drives tries to
+the target and lands on every kink; `advance` (ADVANCE, SAMPLES, SAMPLE_DONE) does the same
+for a simulation and writes its samples, each integrated to by controlled steps of its own
+from the start of the step that holds it. Every loop is bounded (max_steps steps in all).
+With Integrator.track the accepted steps also carry the variational matrix Y
+(kernels/periodic.py).
 """
 
 import warp as wp
 
-from .esdirk import esdirk_step
-from .field import FieldTable, field_value, find_piece
+from .esdirk import esd_begin, esd_end, esd_newton, esd_stage_done
+from .field import FieldTable, field_value, find_piece, piece_value
 from .integrator import (LEFT_DOMAIN, MAX_STEPS, NEWTON_FAILURE, OK, ROSENBROCK, STEP_UNDERFLOW, Controls, Integrator,
                          Tableau, accept_factor, reject_factor)
-from .model import Design, in_domain, shape_rate
-from .periodic import track_step
-from .rosenbrock import rosenbrock_step
+from .machine import (ADVANCE, BEFORE, ESD_BEGIN, ESD_CONVERGED, ESD_END, ESD_EXPLICIT, ESD_NEWTON, INTEGRATE, MAIN,
+                      ROS_BEGIN, ROS_END, ROS_STAGE, SAMPLE_DONE, SAMPLES, SIDE, START, TRY_DONE, Work, nowhere)
+from .model import INLINE, Design, in_domain
+from .periodic import step_sensitivity
+from .rosenbrock import ros_begin, ros_end, ros_stage
 
 wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
 
 
-@wp.func
+@wp.func(**INLINE)
 def write_sample(xs: wp.array3d(dtype=f64), k: int, sw: int, x: wp.vec3d):
     """Store (x12, x23, x2) as bead positions (x1, x2, x3) in sample k of swimmer sw."""
     xs[k, sw, 0] = x[2] - x[0]
@@ -32,124 +38,153 @@ def write_sample(xs: wp.array3d(dtype=f64), k: int, sw: int, x: wp.vec3d):
     xs[k, sw, 2] = x[2] + x[1]
 
 
-@wp.func
-def try_step(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, ctl: Controls) -> Integrator:
-    """One try towards t_end (never past it, nor past the next kink): accepted, it moves
-    the integrator on and proposes the next dt by PI control; rejected, it shrinks dt (and
-    gives up with a status below dt_min). Counts one step either way."""
-    if it.steps >= ctl.max_steps:
-        it.status = MAX_STEPS
-        return it
-    p = find_piece(f, it.fi, it.t)
-    t_stop = wp.min(t_end, p.end)
-    remaining = t_stop - it.t
-    dt = it.dt
-    land = bool(False)
+@wp.func(**INLINE)
+def target(W: Work, sw: int, a: int) -> f64:
+    """The time integrator a integrates to."""
+    if a == SIDE:
+        return W.rec[sw].t_side
+    return W.rec[sw].t_main
+
+
+@wp.func(**INLINE)
+def after_try(W: Work, sw: int, a: int) -> int:
+    if a == SIDE:
+        return INTEGRATE
+    return W.rec[sw].main_next
+
+
+
+
+@wp.func(**INLINE)
+def try_begin(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
+    """One try of the active integrator towards its target: its size, then the Jacobian at
+    its start asked for; or a status that stops the integration (too many steps, a step
+    below the resolution of t)."""
+    a = W.rec[sw].active
+    t = W.its[sw, a].t
+    if W.its[sw, a].steps >= ctl.max_steps:
+        W.its[sw, a].status = MAX_STEPS
+        return nowhere(after_try(W, sw, a))  # the integration stops there
+    p = find_piece(f, W.its[sw, a].fi, t)
+    t_stop = wp.min(target(W, sw, a), p.end)
+    remaining = t_stop - t
+    dt = W.its[sw, a].dt
+    land = int(0)
     if dt >= remaining:
         dt = remaining
-        land = True
-    if not (it.t + dt > it.t):  # the step is below the resolution of t: cannot advance
-        it.status = STEP_UNDERFLOW
-        return it
-    code = int(OK)
-    xn = wp.vec3d()
-    fn = wp.vec3d()
-    en = f64(0.0)
-    nf = int(0)
-    J = wp.mat22d()
+        land = 1
+    if not (t + dt > t):  # the step is below the resolution of t: cannot advance
+        W.its[sw, a].status = STEP_UNDERFLOW
+        return nowhere(after_try(W, sw, a))
+    W.rec[sw].piece = p.j
+    W.rec[sw].origin = p.origin
+    W.rec[sw].end = p.end
+    W.rec[sw].t_stop = t_stop
+    W.rec[sw].dt = dt
+    W.rec[sw].land = land
+    W.rec[sw].nf = 0
+    W.rec[sw].code = OK
+    h0 = piece_value(f, p, t)
+    W.rec[sw].h0 = h0
+    x = W.its[sw, a].x
     if tab.kind == ROSENBROCK:
-        code, xn, fn, en, nf, J = rosenbrock_step(it, dt, f, p, d, tab, ctl)
-    else:
-        code, xn, fn, en, nf, J = esdirk_step(it, dt, f, p, d, tab, ctl)
-    it.steps = it.steps + 1
-    it.rhs_evals = it.rhs_evals + nf
-    it.jac_evals = it.jac_evals + 1
-    if it.track != 0:
-        it = track_step(it, J)  # J at it.t is the end of the last accepted step
+        return ROS_BEGIN, x[0], x[1], h0 * h0
+    return ESD_BEGIN, x[0], x[1], h0 * h0
+
+
+@wp.func(**INLINE)
+def integrate(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
+    """integrate_to (INTEGRATE): another try while the active integrator is short of its
+    target and has not stopped, else the phase that follows its integration."""
+    a = W.rec[sw].active
+    if W.its[sw, a].t < target(W, sw, a) and W.its[sw, a].status == OK:
+        return try_begin(W, sw, f, tab, ctl)
+    if a == SIDE:
+        return nowhere(SAMPLE_DONE)
+    return nowhere(W.rec[sw].main_done)
+
+
+@wp.func(**INLINE)
+def next_try(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
+    """What follows a try: the integration goes on, or (a simulation's main integrator) the
+    samples inside the step."""
+    a = W.rec[sw].active
+    if a == MAIN and W.rec[sw].main_next == SAMPLES:
+        return nowhere(SAMPLES)
+    return integrate(W, sw, f, tab, ctl)
+
+
+@wp.func(**INLINE)
+def track(W: Work, sw: int, a: int, J: wp.mat22d):
+    """Bring the last accepted step of integrator a into its variational matrix Y, given the
+    shape Jacobian J at the step's end (periodic.step_sensitivity)."""
+    dtp = W.its[sw, a].dtp
+    if dtp > f64(0.0):
+        W.its[sw, a].Y = step_sensitivity(dtp, W.its[sw, a].Jp, J) * W.its[sw, a].Y
+        W.its[sw, a].dtp = f64(0.0)
+
+
+@wp.func(**INLINE)
+def try_done(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
+    """The try's outcome: accepted, it moves the integrator on and proposes the next dt by PI
+    control; rejected, it shrinks dt (and gives up with a status below dt_min). Counts one
+    step either way."""
+    a = W.rec[sw].active
+    code = W.rec[sw].code
+    en = W.rec[sw].en
+    dt = W.rec[sw].dt
+    land = W.rec[sw].land != 0
+    J = W.rec[sw].J
+    W.its[sw, a].steps = W.its[sw, a].steps + 1
+    W.its[sw, a].rhs_evals = W.its[sw, a].rhs_evals + W.rec[sw].nf
+    W.its[sw, a].jac_evals = W.its[sw, a].jac_evals + 1
+    tracking = W.its[sw, a].track != 0
+    if tracking:
+        track(W, sw, a, J)  # J at the integrator's time is the end of the last accepted step
     if code == OK and en <= f64(1.0):
-        fac = accept_factor(en, it.err_prev, dt, it.dt_acc, tab, ctl)
-        it.err_prev = wp.max(en, f64(1.0e-4))
-        it.dt_acc = dt
+        fac = accept_factor(en, W.its[sw, a].err_prev, dt, W.its[sw, a].dt_acc, tab, ctl)
+        W.its[sw, a].err_prev = wp.max(en, f64(1.0e-4))
+        W.its[sw, a].dt_acc = dt
         if land:
-            it.dt_acc = f64(0.0)
-        it.rej_dt = f64(0.0)
+            W.its[sw, a].dt_acc = f64(0.0)
+        W.its[sw, a].rej_dt = f64(0.0)
         dt_next = dt * fac
         if land and fac >= f64(1.0):  # a step cut short to land keeps the proposed dt
-            dt_next = wp.max(dt_next, it.dt)
-        it.t = it.t + dt
+            dt_next = wp.max(dt_next, W.its[sw, a].dt)
+        t = W.its[sw, a].t + dt
         if land:
-            it.t = t_stop
-        it.x = xn
-        it.f = fn
-        it.dt = wp.min(dt_next, ctl.dt_max)
-        if it.track != 0:
-            it.Jp = J
-            it.dtp = dt
+            t = W.rec[sw].t_stop
+        W.its[sw, a].t = t
+        W.its[sw, a].x = W.rec[sw].xn
+        W.its[sw, a].f = W.rec[sw].fn
+        W.its[sw, a].dt = wp.min(dt_next, ctl.dt_max)
+        if tracking:
+            W.its[sw, a].Jp = J
+            W.its[sw, a].dtp = dt
     else:
-        it.rejected = it.rejected + 1
+        W.its[sw, a].rejected = W.its[sw, a].rejected + 1
         fac = f64(0.25)
         if code != OK:
-            it.last_failure = code
+            W.its[sw, a].last_failure = code
         elif wp.isfinite(en):
-            it.last_failure = STEP_UNDERFLOW
-            fac = reject_factor(en, dt, it.rej_dt, it.rej_err, tab, ctl)
-            it.rej_dt = dt
-            it.rej_err = en
+            W.its[sw, a].last_failure = STEP_UNDERFLOW
+            fac = reject_factor(en, dt, W.its[sw, a].rej_dt, W.its[sw, a].rej_err, tab, ctl)
+            W.its[sw, a].rej_dt = dt
+            W.its[sw, a].rej_err = en
         else:
-            it.last_failure = NEWTON_FAILURE
-        it.dt = dt * fac
-        if it.dt < ctl.dt_min:
-            it.status = it.last_failure
-    return it
+            W.its[sw, a].last_failure = NEWTON_FAILURE
+        dt_next = dt * fac
+        W.its[sw, a].dt = dt_next
+        if dt_next < ctl.dt_min:
+            W.its[sw, a].status = W.its[sw, a].last_failure
+    return next_try(W, sw, f, tab, ctl)
 
 
-@wp.func
-def integrate_to(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, ctl: Controls) -> Integrator:
-    """Integrate to t_end exactly, landing on every kink of the field (at most max_steps
-    steps in all)."""
-    while it.t < t_end and it.status == OK:
-        it = try_step(it, t_end, f, d, tab, ctl)
-    return it
-
-
-@wp.func
-def advance(it: Integrator, t_end: f64, f: FieldTable, d: Design, tab: Tableau, ctl: Controls,
-            sample_t: wp.array(dtype=f64), xs: wp.array3d(dtype=f64), k: int, sw: int):
-    """integrate_to(t_end), writing samples k.. (times sample_t, positions xs) on the way. A sample inside an accepted
-    step is integrated to from the step's start by controlled steps of its own (counted in
-    it.steps): it is what integrate_to(sample time) gives, as accurate as a step, and the
-    trajectory and its step sizes are the same whatever the samples."""
-    while it.t < t_end and it.status == OK:
-        before = it
-        it = try_step(it, t_end, f, d, tab, ctl)
-        while it.t > before.t and k < sample_t.shape[0]:
-            ts = sample_t[k]
-            if ts > it.t:
-                break
-            x = it.x
-            if ts < it.t:
-                side = before
-                side.steps = it.steps
-                side.rhs_evals = it.rhs_evals
-                side.jac_evals = it.jac_evals
-                side.dt = ts - before.t
-                side = integrate_to(side, ts, f, d, tab, ctl)
-                it.steps = side.steps
-                it.rhs_evals = side.rhs_evals
-                it.jac_evals = side.jac_evals
-                if side.status != OK:
-                    it.status = side.status
-                    break
-                x = side.x
-            write_sample(xs, k, sw, x)
-            k = k + 1
-    return it, k
-
-
-@wp.func
-def start(x: wp.vec3d, t: f64, f: FieldTable, fi: int, d: Design, ctl: Controls) -> Integrator:
-    """An integrator at (t, x) on field fi. The first step is ctl.dt0, at most a tenth of
-    the field's own period, so that it depends on this swimmer's field only."""
+@wp.func(**INLINE)
+def start(W: Work, sw: int, x: wp.vec3d, t: f64, f: FieldTable, fi: int, d: Design, ctl: Controls, then: int):
+    """The main integrator at (t, x) on field fi, its rates asked for (START), then `then`.
+    The first step is ctl.dt0, at most a tenth of the field's own period, so that it depends
+    on this swimmer's field only."""
     it = Integrator()
     it.fi = fi
     it.t = t
@@ -157,11 +192,105 @@ def start(x: wp.vec3d, t: f64, f: FieldTable, fi: int, d: Design, ctl: Controls)
     if f.period[fi] > f64(0.0):
         it.dt = wp.min(it.dt, f.period[fi] / f64(10.0))
     it.x = x
-    hv = field_value(f, fi, t)
-    it.f = shape_rate(x[0], x[1], hv * hv, d, ctl.order)
     it.rhs_evals = 1
     it.status = OK
     it.Y = wp.identity(2, dtype=wp.float64)
     if not in_domain(x[0], x[1], d):
         it.status = LEFT_DOMAIN
-    return it
+    W.its[sw, MAIN] = it
+    W.rec[sw].d = d
+    W.rec[sw].active = MAIN
+    W.rec[sw].then = then
+    hv = field_value(f, fi, t)
+    return START, x[0], x[1], hv * hv
+
+
+@wp.func(**INLINE)
+def started(W: Work, sw: int, rate: wp.vec3d):
+    W.its[sw, MAIN].f = rate
+    return nowhere(W.rec[sw].then)
+
+
+@wp.func(**INLINE)
+def advance(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
+    """A simulation's next try (ADVANCE): while the main integrator is short of its target
+    and has not stopped, a try from a copy of its state (BEFORE), then the samples inside the
+    step (SAMPLES); else the simulation is done."""
+    if W.its[sw, MAIN].t < W.rec[sw].t_main and W.its[sw, MAIN].status == OK:
+        W.its[sw, BEFORE] = W.its[sw, MAIN]
+        W.rec[sw].active = MAIN
+        return try_begin(W, sw, f, tab, ctl)
+    return nowhere(W.rec[sw].main_done)
+
+
+@wp.func(**INLINE)
+def samples(W: Work, sw: int, sample_t: wp.array(dtype=f64), xs: wp.array3d(dtype=f64)):
+    """The next sample inside the last step (SAMPLES): one at the step's end is written; one
+    inside it is integrated to from the step's start by controlled steps of its own (SIDE,
+    counted in the main integrator's steps): it is what integrate_to(sample time) gives, as
+    accurate as a step, and the trajectory and its step sizes are the same whatever the
+    samples."""
+    t = W.its[sw, MAIN].t
+    tb = W.its[sw, BEFORE].t
+    k = W.rec[sw].sample
+    if t > tb and k < sample_t.shape[0]:
+        ts = sample_t[k]
+        if ts > t:
+            return nowhere(ADVANCE)
+        if ts < t:
+            side = W.its[sw, BEFORE]
+            side.steps = W.its[sw, MAIN].steps
+            side.rhs_evals = W.its[sw, MAIN].rhs_evals
+            side.jac_evals = W.its[sw, MAIN].jac_evals
+            side.dt = ts - tb
+            W.its[sw, SIDE] = side
+            W.rec[sw].t_side = ts
+            W.rec[sw].active = SIDE
+            return nowhere(INTEGRATE)
+        write_sample(xs, k, sw, W.its[sw, MAIN].x)
+        W.rec[sw].sample = k + 1
+        return nowhere(SAMPLES)
+    return nowhere(ADVANCE)
+
+
+@wp.func(**INLINE)
+def sample_done(W: Work, sw: int, xs: wp.array3d(dtype=f64)):
+    """A sample's integration is done (SAMPLE_DONE): its counts go back to the main
+    integrator and its state into the sample; a failure stops the simulation."""
+    W.its[sw, MAIN].steps = W.its[sw, SIDE].steps
+    W.its[sw, MAIN].rhs_evals = W.its[sw, SIDE].rhs_evals
+    W.its[sw, MAIN].jac_evals = W.its[sw, SIDE].jac_evals
+    W.rec[sw].active = MAIN
+    if W.its[sw, SIDE].status != OK:
+        W.its[sw, MAIN].status = W.its[sw, SIDE].status
+        return nowhere(ADVANCE)
+    k = W.rec[sw].sample
+    write_sample(xs, k, sw, W.its[sw, SIDE].x)
+    W.rec[sw].sample = k + 1
+    return nowhere(SAMPLES)
+
+
+@wp.func(**INLINE)
+def resume_try(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g: wp.vec3d, f: FieldTable, d: Design,
+               tab: Tableau, ctl: Controls):
+    """The phases of a try and of an integration (machine.py: code % 100 below RUN_PHASES),
+    given the evaluation `phase` asked for."""
+    if phase == ROS_STAGE:
+        return ros_stage(W, sw, r, f, d, tab)
+    if phase == ESD_NEWTON:
+        return esd_newton(W, sw, r, d, ctl)
+    if phase == ESD_EXPLICIT or phase == ESD_CONVERGED:
+        return esd_stage_done(W, sw, r, f, d, tab, ctl)
+    if phase == ROS_BEGIN:
+        return ros_begin(W, sw, J, g, f, d, tab)
+    if phase == ESD_BEGIN:
+        return esd_begin(W, sw, J, f, d, tab, ctl)
+    if phase == ROS_END:
+        return ros_end(W, sw, r, tab, ctl)
+    if phase == ESD_END:
+        return esd_end(W, sw, r, tab, ctl)
+    if phase == TRY_DONE:
+        return try_done(W, sw, f, tab, ctl)
+    if phase == START:
+        return started(W, sw, r)
+    return integrate(W, sw, f, tab, ctl)

@@ -6,16 +6,16 @@ SPEC: FENE spring and dipolar pair forces, bead forces, the mobility matrix expa
 inverse distances, the bead velocities, and the shape rates with their Jacobian.
 """
 
-import inspect
-
 import warp as wp
 
 from ..model import MOBILITY_SCALE as _MOBILITY_SCALE
 
-# `wp.func(inline=False)` keeps a function out of line on CUDA, so its working set is not added
-# to each caller's registers (docs/pages/explanation/gpu.md); Warp releases without the option
-# inline it, which changes nothing on the CPU
-OUT_OF_LINE = {"inline": False} if "inline" in inspect.signature(wp.func).parameters else {}
+# `wp.func(inline=False)` keeps a function out of line (the model's rates and Jacobian on CUDA, so that its working
+# set is not added to each caller's registers, docs/pages/explanation/gpu.md), and `wp.func(inline=True)` inlines
+# one everywhere (the phases of the run kernels, which the CPU compiler would otherwise call with every struct they
+# take copied, kernels/machine.py)
+OUT_OF_LINE = {"inline": False}
+INLINE = {"inline": True}
 
 wp.set_module_options({"enable_backward": False})
 

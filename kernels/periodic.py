@@ -32,9 +32,7 @@ cycle tolerance.
 
 import warp as wp
 
-from .field import FieldTable, field_value
-from .integrator import Controls, Integrator
-from .model import Design, in_domain, shape_rate_jacobian
+from .model import OUT_OF_LINE, Design, in_domain
 
 wp.set_module_options({"enable_backward": False})
 
@@ -89,7 +87,7 @@ def expm2(A: wp.mat22d) -> wp.mat22d:
     return c * I + g * B
 
 
-@wp.func
+@wp.func(**OUT_OF_LINE)
 def step_sensitivity(dt: f64, J0: wp.mat22d, J1: wp.mat22d) -> wp.mat22d:
     """d x_{n+1} / d x_n over one step of size dt of the variational equation Y' = J Y, with
     J0 and J1 the shape Jacobians at the step's two ends: exp(dt (J0 + J1) / 2), second
@@ -147,7 +145,7 @@ def linear_regime(o: Orbit, r: wp.vec2d, M: wp.mat22d) -> bool:
     return size(miss) <= LINEAR_TOL * size(r)
 
 
-@wp.func
+@wp.func(**OUT_OF_LINE)
 def next_state(o: Orbit, x: wp.vec2d, r: wp.vec2d, M: wp.mat22d, cycle_tol: f64, d: Design):
     """(action, x_new, orbit) after a cycle that ended at x with change r and monodromy M,
     not yet periodic: action 1 is a Newton step to x_new, 2 a tolerance tightening (noise),
@@ -189,23 +187,3 @@ def next_state(o: Orbit, x: wp.vec2d, r: wp.vec2d, M: wp.mat22d, cycle_tol: f64,
         o.quiet = 0
         o.known = 0
     return action, xn, o
-
-
-@wp.func
-def track_step(it: Integrator, J: wp.mat22d) -> Integrator:
-    """Bring the last accepted step into Y, given the shape Jacobian J at its end."""
-    if it.dtp > f64(0.0):
-        it.Y = step_sensitivity(it.dtp, it.Jp, J) * it.Y
-        it.dtp = f64(0.0)
-    return it
-
-
-@wp.func
-def tracked_monodromy(it: Integrator, f: FieldTable, d: Design, ctl: Controls) -> Integrator:
-    """Y complete at it.t: the last step enters with the Jacobian at it.t (one evaluation)."""
-    if it.dtp > f64(0.0):
-        hv = field_value(f, it.fi, it.t)
-        r, J = shape_rate_jacobian(it.x[0], it.x[1], hv * hv, d, ctl.order)
-        it.jac_evals = it.jac_evals + 1
-        it = track_step(it, J)
-    return it

@@ -1,15 +1,20 @@
 """Kernels, one thread per swimmer: a simulation over [t0, t1] with samples, a steady-state
 velocity (headstart, then cycle by cycle until periodic, all on the device), and a plain
 evaluation of the model for tests and analyses. Inputs and outputs are the named structs
-of kernels/structs.py."""
+of kernels/structs.py; the run kernels are resumable machines (kernels/machine.py): each
+loops over one evaluation of the model and the phase that asked for it, their state in the
+device memory of `Work` (allocated by `work`)."""
 
 import warp as wp
 
+from ..solve.tableaux import MAX_STAGES
+from .driver import advance, resume_try, sample_done, samples, start, track, write_sample
 from .field import FieldTable, field_value
-from .model import Design, bead_forces, collapsed_state, make_design, mobility, shape_rate, shape_rate_jacobian
-from .driver import advance, integrate_to, start, write_sample
 from .integrator import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, restart_controller
-from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius, tracked_monodromy
+from .machine import (ADVANCE, CYCLE, CYCLE_END, CYCLE_TRACK, DONE, HEADSTART_DONE, INTEGRATE, INTEGRATORS, JUMP, MAIN,
+                      RUN_PHASES, SAMPLE_DONE, SAMPLES, TRACK, Machine, Work, evaluate, nowhere)
+from .model import INLINE, Design, bead_forces, collapsed_state, make_design, mobility, shape_rate_jacobian
+from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
 # The shortest cycle of a steady state, in units of tau. A field period shorter than this is far
@@ -57,88 +62,209 @@ def finish(it: Integrator, sw: int, final_x: wp.array2d(dtype=f64), status: wp.a
     jac_evals[sw] = it.jac_evals
 
 
-@wp.func
-def jump(it: Integrator, xstar: wp.vec2d, f: FieldTable, d: Design, ctl: Controls) -> Integrator:
-    """Move the shape to a Newton step's fixed-point estimate (x2 is kept: it does not feed back)."""
-    it.x = wp.vec3d(xstar[0], xstar[1], it.x[2])
-    hv = field_value(f, it.fi, it.t)
-    it.f = shape_rate(it.x[0], it.x[1], hv * hv, d, ctl.order)
-    it.rhs_evals = it.rhs_evals + 1
-    return it
+# --- a simulation ------------------------------------------------------------------
+
+
+@wp.func(**INLINE)
+def resume_simulation(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g: wp.vec3d, f: FieldTable,
+                      tab: Tableau, ctl: Controls, run: SimulateRun, xs: wp.array3d(dtype=f64)):
+    """The phase of a simulation after the evaluation it asked for: one of a try's
+    (driver.resume_try), the samples inside a step, or the next try."""
+    if phase % 100 < RUN_PHASES:
+        return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].d, tab, ctl)
+    if phase == SAMPLES:
+        return samples(W, sw, run.sample_t, xs)
+    if phase == SAMPLE_DONE:
+        return sample_done(W, sw, xs)
+    return advance(W, sw, f, tab, ctl)
 
 
 @wp.kernel
 def simulate_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Controls, run: SimulateRun,
-                    out: SimulateOut):
+                    out: SimulateOut, W: Work):
     sw = wp.tid()
     d = load_design(designs, sw)
     fi = run.field_index[sw]
     x = wp.vec3d(run.x0[sw, 1] - run.x0[sw, 0], run.x0[sw, 2] - run.x0[sw, 1], run.x0[sw, 1])
     if run.collapsed != 0:
         x = collapsed_state(field_value(field, fi, run.t0), d)
-    it = start(x, run.t0, field, fi, d, ctl)
     k = int(0)
     while k < run.sample_t.shape[0]:
         if run.sample_t[k] > run.t0:
             break
         write_sample(out.x, k, sw, x)
         k = k + 1
-    it, k = advance(it, run.t1, field, d, tab, ctl, run.sample_t, out.x, k, sw)
-    finish(it, sw, out.final_x, out.status, out.steps, out.rhs_evals, out.jac_evals)
+    W.rec[sw].sample = k
+    W.rec[sw].t_main = run.t1
+    W.rec[sw].main_next = SAMPLES
+    W.rec[sw].main_done = DONE
+    phase, x12, x23, h2 = start(W, sw, x, run.t0, field, fi, d, ctl, ADVANCE)
+    while phase != DONE:
+        r, J, g = evaluate(phase, x12, x23, h2, W.rec[sw].d, ctl.order)
+        phase, x12, x23, h2 = resume_simulation(phase, W, sw, r, J, g, field, tab, ctl, run, out.x)
+    finish(W.its[sw, MAIN], sw, out.final_x, out.status, out.steps, out.rhs_evals, out.jac_evals)
+
+
+# --- a steady state ----------------------------------------------------------------
+
+
+@wp.struct
+class Cycles:
+    """A steady state's cycles: their count, the last one's start and mean displacement,
+    the orbit's Newton steps (periodic.py) and the swimmer's own tolerances (a noisy period
+    map tightens them)."""
+
+    P: wp.float64  # the cycle's length
+    n: wp.int32
+    xs: wp.vec3d
+    disp: wp.float64
+    periodic: wp.int32
+    orbit: Orbit
+    dt_cycle: wp.float64  # every cycle starts with the same controller state
+    e_cycle: wp.float64
+    atol: wp.float64
+    rtol: wp.float64
+    tightened: wp.int32
+
+
+@wp.func(**INLINE)
+def headstart_done(W: Work, C: wp.array(dtype=Cycles), sw: int, run: SteadyRun):
+    """The headstart is at t = 0: the cycles begin, with its controller state."""
+    C[sw].dt_cycle = W.its[sw, MAIN].dt
+    C[sw].e_cycle = W.its[sw, MAIN].err_prev
+    W.its[sw, MAIN].track = run.accelerate
+    return nowhere(CYCLE)
+
+
+@wp.func(**INLINE)
+def cycle(W: Work, C: wp.array(dtype=Cycles), sw: int, run: SteadyRun):
+    """The next cycle (while not periodic, not stopped and under max_cycles): integrate to
+    its end from the same controller state as every cycle, so that the period map is a
+    function of the shape alone (no memory of the last cycle's step sequence)."""
+    n = C[sw].n
+    if n < run.max_cycles and W.its[sw, MAIN].status == OK and C[sw].periodic == 0:
+        it = W.its[sw, MAIN]
+        C[sw].xs = it.x
+        it = restart_controller(it, C[sw].dt_cycle, C[sw].e_cycle)
+        it.Y = wp.identity(2, dtype=wp.float64)  # the last cycle's tracking left no step pending
+        W.its[sw, MAIN] = it
+        W.rec[sw].t_main = f64(n + 1) * C[sw].P
+        W.rec[sw].main_done = CYCLE_TRACK
+        return nowhere(INTEGRATE)
+    return nowhere(DONE)
+
+
+@wp.func(**INLINE)
+def cycle_track(W: Work, sw: int, f: FieldTable):
+    """Y complete at the cycle's end: the last step enters with the Jacobian there (TRACK)."""
+    if W.its[sw, MAIN].dtp > f64(0.0):
+        x = W.its[sw, MAIN].x
+        hv = field_value(f, W.its[sw, MAIN].fi, W.its[sw, MAIN].t)
+        return TRACK, x[0], x[1], hv * hv
+    return nowhere(CYCLE_END)
+
+
+@wp.func(**INLINE)
+def tracked(W: Work, sw: int, J: wp.mat33d):
+    W.its[sw, MAIN].jac_evals = W.its[sw, MAIN].jac_evals + 1
+    track(W, sw, MAIN, wp.mat22d(J[0, 0], J[0, 1], J[1, 0], J[1, 1]))
+    return nowhere(CYCLE_END)
+
+
+@wp.func(**INLINE)
+def cycle_end(W: Work, C: wp.array(dtype=Cycles), sw: int, f: FieldTable, run: SteadyRun):
+    """A cycle is done: its displacement, whether it is periodic, and with acceleration the
+    orbit's next state: a Newton step to its fixed-point estimate (x2 is kept: it does not
+    feed back; the rates there asked for, JUMP) or a tightening of the tolerances."""
+    n = C[sw].n + 1
+    C[sw].n = n
+    it = W.its[sw, MAIN]
+    dx = it.x - C[sw].xs
+    # mean bead displacement: x2 + (x23 - x12)/3
+    C[sw].disp = dx[2] + (dx[1] - dx[0]) / f64(3.0)
+    periodic = wp.max(wp.abs(dx[0]), wp.abs(dx[1])) < run.cycle_tol
+    if periodic:
+        C[sw].periodic = 1
+    if run.accelerate != 0 and not periodic and it.status == OK:
+        action, xn, orbit = next_state(C[sw].orbit, wp.vec2d(it.x[0], it.x[1]), wp.vec2d(dx[0], dx[1]), it.Y,
+                                       run.cycle_tol, W.rec[sw].d)
+        C[sw].orbit = orbit
+        if action == 1:
+            x = wp.vec3d(xn[0], xn[1], it.x[2])
+            W.its[sw, MAIN].x = x
+            hv = field_value(f, it.fi, it.t)
+            return JUMP, x[0], x[1], hv * hv
+        elif action == 2 and C[sw].tightened < NOISE_REFINEMENTS:
+            C[sw].atol = C[sw].atol * f64(0.1)
+            C[sw].rtol = C[sw].rtol * f64(0.1)
+            C[sw].tightened = C[sw].tightened + 1
+    return nowhere(CYCLE)
+
+
+@wp.func(**INLINE)
+def jumped(W: Work, sw: int, rate: wp.vec3d):
+    W.its[sw, MAIN].f = rate
+    W.its[sw, MAIN].rhs_evals = W.its[sw, MAIN].rhs_evals + 1
+    return nowhere(CYCLE)
+
+
+@wp.func(**INLINE)
+def resume_steady(phase: int, W: Work, C: wp.array(dtype=Cycles), sw: int, r: wp.vec3d, J: wp.mat33d, g: wp.vec3d,
+                  f: FieldTable, tab: Tableau, ctl: Controls, run: SteadyRun):
+    """The phase of a steady state after the evaluation it asked for: one of a try's
+    (driver.resume_try), or of its cycles."""
+    if phase % 100 < RUN_PHASES:
+        return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].d, tab, ctl)
+    if phase == CYCLE:
+        return cycle(W, C, sw, run)
+    if phase == CYCLE_TRACK:
+        return cycle_track(W, sw, f)
+    if phase == TRACK:
+        return tracked(W, sw, J)
+    if phase == CYCLE_END:
+        return cycle_end(W, C, sw, f, run)
+    if phase == JUMP:
+        return jumped(W, sw, r)
+    return headstart_done(W, C, sw, run)
 
 
 @wp.kernel
 def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Controls, run: SteadyRun,
-                  out: SteadyOut):
+                  out: SteadyOut, W: Work, C: wp.array(dtype=Cycles)):
     sw = wp.tid()
     d = load_design(designs, sw)
     fi = run.field_index[sw]
     Pf = field.period[fi]
     P = cycle_length(Pf)
     t0 = -run.headstart * Pf
-    it = start(collapsed_state(field_value(field, fi, t0), d), t0, field, fi, d, ctl)
-    it = integrate_to(it, f64(0.0), field, d, tab, ctl)
-    n = int(0)
-    disp = f64(0.0)
-    periodic = bool(False)
-    orbit = Orbit()
-    dt_cycle = it.dt
-    e_cycle = it.err_prev
-    cc = ctl  # the swimmer's own controls: a noisy period map tightens its tolerance
-    tightened = int(0)
-    it.track = run.accelerate
-    while n < run.max_cycles and it.status == OK and not periodic:
-        xs = it.x
-        # every cycle starts with the same controller state, so the period map is a function
-        # of the shape alone (no memory of the last cycle's step sequence)
-        it = restart_controller(it, dt_cycle, e_cycle)
-        it.Y = wp.identity(2, dtype=wp.float64)  # tracked_monodromy left no step pending
-        it = integrate_to(it, f64(n + 1) * P, field, d, tab, cc)
-        it = tracked_monodromy(it, field, d, cc)
-        n = n + 1
-        dx = it.x - xs
-        # mean bead displacement: x2 + (x23 - x12)/3
-        disp = dx[2] + (dx[1] - dx[0]) / f64(3.0)
-        periodic = wp.max(wp.abs(dx[0]), wp.abs(dx[1])) < run.cycle_tol
-        if run.accelerate != 0 and not periodic and it.status == OK:
-            action, xn, orbit = next_state(orbit, wp.vec2d(it.x[0], it.x[1]), wp.vec2d(dx[0], dx[1]), it.Y,
-                                           run.cycle_tol, d)
-            if action == 1:
-                it = jump(it, xn, field, d, cc)
-            elif action == 2 and tightened < NOISE_REFINEMENTS:
-                cc.atol = cc.atol * f64(0.1)
-                cc.rtol = cc.rtol * f64(0.1)
-                tightened = tightened + 1
-    if it.status == OK and not periodic:
+    C[sw].P = P
+    C[sw].atol = ctl.atol
+    C[sw].rtol = ctl.rtol
+    W.rec[sw].t_main = f64(0.0)
+    W.rec[sw].main_next = INTEGRATE
+    W.rec[sw].main_done = HEADSTART_DONE
+    phase, x12, x23, h2 = start(W, sw, collapsed_state(field_value(field, fi, t0), d), t0, field, fi, d, ctl, INTEGRATE)
+    while phase != DONE:
+        r, J, g = evaluate(phase, x12, x23, h2, W.rec[sw].d, ctl.order)
+        cc = ctl  # the swimmer's own controls: a noisy period map tightens its tolerance
+        cc.atol = C[sw].atol
+        cc.rtol = C[sw].rtol
+        phase, x12, x23, h2 = resume_steady(phase, W, C, sw, r, J, g, field, tab, cc, run)
+    it = W.its[sw, MAIN]
+    n = C[sw].n
+    if it.status == OK and C[sw].periodic == 0:
         it.status = NOT_PERIODIC
     finish(it, sw, out.final_x, out.status, out.steps, out.rhs_evals, out.jac_evals)
     out.accelerated[sw] = 0
-    if orbit.jumps > 0:
+    if C[sw].orbit.jumps > 0:
         out.accelerated[sw] = 1
-    out.refined[sw] = tightened
+    out.refined[sw] = C[sw].tightened
     out.multiplier[sw] = f64(wp.nan)
     if run.accelerate != 0 and n > 0:
         out.multiplier[sw] = spectral_radius(it.Y)
+    disp = C[sw].disp
+    P = C[sw].P  # read again, as Pf: nothing of the start is held across the loop
+    Pf = field.period[it.fi]
     out.velocity[sw] = disp / P
     out.displacement[sw] = disp * (Pf / P)  # per field period
     out.cycles[sw] = n
@@ -169,3 +295,24 @@ def evaluate_kernel(designs: Designs, x12: wp.array(dtype=f64), x23: wp.array(dt
 def field_kernel(field: FieldTable, fi: int, t: wp.array(dtype=f64), h: wp.array(dtype=f64)):
     i = wp.tid()
     h[i] = field_value(field, fi, t[i])
+
+
+def work(kind: str, n: int, device: str) -> dict:
+    """The device memory the run kernels of `kind` ("steady", "simulate") keep for n
+    swimmers, zeroed: the Work struct, and for a steady state its Cycles."""
+    w = Work()
+    w.rec = wp.zeros(n, dtype=Machine, device=device)
+    w.its = wp.zeros((n, INTEGRATORS), dtype=Integrator, device=device)
+    w.stages = wp.zeros((n, MAX_STAGES), dtype=wp.vec3d, device=device)
+    out = {"W": w}
+    if kind == "steady":
+        out["C"] = wp.zeros(n, dtype=Cycles, device=device)
+    return out
+
+
+def work_bytes(kind: str) -> int:
+    """Bytes of device memory `work` takes per swimmer."""
+    import ctypes
+
+    size = ctypes.sizeof(Machine.ctype) + INTEGRATORS * ctypes.sizeof(Integrator.ctype) + MAX_STAGES * 3 * 8
+    return size + (ctypes.sizeof(Cycles.ctype) if kind == "steady" else 0)

@@ -21,6 +21,7 @@ from swarm.bench import (anchor, baseline, format_device_report, format_method_r
                          make_box_population, make_population, optimum_field, run_benchmark, run_device_benchmark,
                          run_method_benchmark)
 from swarm.engine.memory import peak_from_report as _peak_from_report
+from swarm.kernels import runs
 from swarm.cli import main
 from swarm.solve import METHODS
 
@@ -183,7 +184,10 @@ def test_device_table_on_the_cpu(device_cpu):
         assert r["swimmer_cycles_per_s"] == pytest.approx(r["swimmer_cycles"] / r["seconds"])
         assert r["steps_per_cycle"] > 10 and sum(r["status"].values()) == r["swimmers"]
         assert r["bytes_per_swimmer"] is None  # n/a on the CPU
-        assert not r["tracked_peak_bytes"]  # on the CPU Warp's arrays reference numpy memory: nothing allocated
+        # on the CPU Warp's arrays reference numpy memory: Warp allocates only the run kernels' work memory
+        # (kernels/runs.work), at most that of every swimmer at once (None: a Warp release without the tracker)
+        peak = r["tracked_peak_bytes"]
+        assert peak is None or 0 < peak <= runs.work_bytes("steady") * r["swimmers"], peak
     s = rep["side_by_side"]
     # the other run is the CPU on one thread: results never depend on the thread count
     assert s["swimmers"] == 12 and s["other"].startswith("cpu, 1 thread")

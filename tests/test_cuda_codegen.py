@@ -20,7 +20,6 @@ import warp as wp
 
 from swarm.bench import static
 from swarm.engine.launch import CAP_SUPPORTED
-from swarm.kernels.model import OUT_OF_LINE
 
 ROOT = Path(__file__).resolve().parents[1]
 ARCHS = (80, 90)
@@ -110,8 +109,6 @@ def _check(report, kernel, limits, what):
 
 
 @needs_ptxas
-@pytest.mark.skipif(not OUT_OF_LINE, reason="this Warp release has no wp.func(inline=False): the ceilings are "
-                    "those of out-of-line model functions")
 @pytest.mark.parametrize("kernel", sorted(static.CEILING))
 def test_the_run_kernels_stay_under_their_ceiling(report, kernel):
     _check(report, kernel, static.CEILING, "ceiling")

@@ -45,10 +45,10 @@ KERNEL_MODULES = ("swarm.kernels.runs",)
 #: the per-thread budget of the run kernels on sm_90 (docs/pages/explanation/gpu.md): registers, spill stores in bytes
 #: (the kernel's own and those of the functions it calls)
 BUDGET = {"steady_kernel": (128, 0), "simulate_kernel": (128, 0)}
-#: what they may not exceed meanwhile, the spills of their calls included (sm_90, ptxas 13.5: today's figures,
-#: 676 and 212 B, and a quarter for other ptxas versions); the model by itself (evaluate_kernel, 124 registers)
-#: keeps within the budget, which the run kernels can only reach around it
-CEILING = {"steady_kernel": (255, 850), "simulate_kernel": (255, 270), "evaluate_kernel": (128, 0)}
+#: what they may not exceed meanwhile, the spills of their calls included (sm_90, ptxas 13.5: today 168 registers
+#: and no spills for both, the margin for other ptxas versions); the model by itself (evaluate_kernel, 124 registers)
+#: keeps within the budget
+CEILING = {"steady_kernel": (192, 64), "simulate_kernel": (192, 64), "evaluate_kernel": (128, 0)}
 
 REGS_PER_SM = 65536
 MAX_WARPS_PER_SM = 64

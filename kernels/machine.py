@@ -1,0 +1,152 @@
+"""The run kernels as resumable machines: the phases, and the record a swimmer's run keeps
+in device memory between two evaluations of the model.
+
+A run kernel's loop evaluates the model at one call site (`evaluate`: the rates, or the rates
+and their Jacobian) at the point the swimmer's run asks for, and hands the results to the phase
+that asked. A phase is a short function of those results and of the state in memory; it
+returns the next phase and the point it wants evaluated, (phase, x12, x23, h2), h2 the field
+squared there. What a phase wants is part of its code (`wants`): nothing (it runs at once),
+the rates, or the rates and their Jacobian.
+
+Between two evaluations everything of the run is in device memory: the record (`Machine`: the
+try in progress, the targets of the integrations, the sample to write next), the integrators
+(`Integrator`, kernels/integrator.py: the run's own, its copy before the try in progress and
+the integration of a sample inside a step, `MAIN`, `BEFORE`, `SIDE`) and the stages of the try
+(`Work.stages`). Only the swimmer's index, the phase and the evaluation's point and results
+stay in registers across the model's call, so the model's working set is not added to the
+run's on a GPU (docs/pages/explanation/gpu.md). The CPU runs the same phases, in the same
+order of arithmetic as one structured loop would.
+"""
+
+import warp as wp
+
+from .field import Piece
+from .integrator import Integrator
+from .model import INLINE, Design, rate_jacobian, shape_rate
+
+wp.set_module_options({"enable_backward": False})
+
+f64 = wp.float64
+
+# what a phase wants evaluated: its code // 100
+NOTHING = wp.constant(0)
+RATES = wp.constant(1)
+JACOBIAN = wp.constant(2)
+
+# the phases. Those of a try and of an integration (driver.py, rosenbrock.py, esdirk.py) have
+# code % 100 below RUN_PHASES; those of a run (the samples of a simulation, the cycles of a
+# steady state) from RUN_PHASES up.
+DONE = wp.constant(0)
+TRY_DONE = wp.constant(2)  # the try's outcome into the integrator and the step-size controller, then the next try
+INTEGRATE = wp.constant(3)  # integrate_to: another try, or the integration is at its target
+RUN_PHASES = wp.constant(50)
+ADVANCE = wp.constant(50)  # a simulation's next try (driver.advance)
+SAMPLES = wp.constant(51)  # the samples inside the last accepted step
+SAMPLE_DONE = wp.constant(52)  # a sample's integration from the step's start is done
+HEADSTART_DONE = wp.constant(60)  # a steady state's cycles begin (runs.py)
+CYCLE = wp.constant(61)
+CYCLE_TRACK = wp.constant(62)
+CYCLE_END = wp.constant(63)
+ROS_STAGE = wp.constant(101)  # rates: a Rosenbrock stage (rosenbrock.py)
+ROS_END = wp.constant(102)
+ESD_EXPLICIT = wp.constant(103)  # rates: an explicit ESDIRK stage, a Newton iterate, ... (esdirk.py)
+ESD_NEWTON = wp.constant(104)
+ESD_CONVERGED = wp.constant(105)
+ESD_END = wp.constant(106)
+START = wp.constant(107)  # rates at the start of a run (driver.start)
+JUMP = wp.constant(160)  # rates after a Newton step on the period map (runs.py)
+ROS_BEGIN = wp.constant(201)  # Jacobian: the start of a Rosenbrock try
+ESD_BEGIN = wp.constant(202)  # Jacobian: the start of an ESDIRK try
+TRACK = wp.constant(260)  # Jacobian: the end of a tracked cycle (runs.py)
+
+# the integrators of a run (Work.its[swimmer, i])
+MAIN = wp.constant(0)
+BEFORE = wp.constant(1)
+SIDE = wp.constant(2)
+INTEGRATORS = 3
+
+
+@wp.struct
+class Machine:
+    """What one swimmer's run keeps between two evaluations, beside its integrators."""
+
+    d: Design
+    active: wp.int32  # the integrator the try runs on: MAIN or SIDE
+    then: wp.int32  # the phase after the run's own evaluation (START, JUMP, TRACK)
+    t_main: wp.float64  # the target of the main integration
+    main_next: wp.int32  # the phase after each try of the main integration (INTEGRATE, or SAMPLES)
+    main_done: wp.int32  # the phase once the main integration is at its target (or stopped)
+    t_side: wp.float64  # the target of a sample's integration (SIDE)
+    sample: wp.int32  # the next sample to write
+    # the try in progress: its piece of the field, where it stops, its size
+    piece: wp.int32
+    origin: wp.float64
+    end: wp.float64
+    t_stop: wp.float64
+    dt: wp.float64
+    land: wp.int32  # 1: cut short to land on t_stop
+    h0: wp.float64  # the field at the try's start
+    J: wp.mat22d  # the shape Jacobian at the try's start
+    stage: wp.int32
+    nf: wp.int32  # rate evaluations of the try
+    code: wp.int32  # how the try ended (OK, LEFT_DOMAIN, NEWTON_FAILURE)
+    en: wp.float64  # its error norm
+    xn: wp.vec3d  # its new state and the rates there
+    fn: wp.vec3d
+    # Rosenbrock: the step's matrix (I - dt gamma J)^-1 and d(rates)/dt at fixed shape
+    Minv: wp.mat33d
+    ft: wp.vec3d
+    # ESDIRK: the iteration matrix and the Newton iteration of an implicit stage
+    Ainv: wp.mat22d
+    z: wp.vec2d
+    base: wp.vec2d
+    dtg: wp.float64
+    h2: wp.float64
+    prev: wp.float64
+    newton: wp.int32
+
+
+@wp.struct
+class Work:
+    """The device memory of the runs of one launch (swimmer first on every axis; the host
+    allocates it zeroed, runs.work)."""
+
+    rec: wp.array(dtype=Machine)
+    its: wp.array2d(dtype=Integrator)  # (swimmers, INTEGRATORS)
+    stages: wp.array2d(dtype=wp.vec3d)  # (swimmers, MAX_STAGES)
+
+
+@wp.func(**INLINE)
+def wants(phase: int) -> int:
+    return phase // 100
+
+
+@wp.func(**INLINE)
+def evaluate(phase: int, x12: f64, x23: f64, h2: f64, d: Design, order: int):
+    """The model at the point `phase` asked for: (rates, Jacobian, d(rates)/d(h^2)); only
+    the rates where it wants no Jacobian, nothing where it wants nothing."""
+    r = wp.vec3d()
+    J = wp.mat33d()
+    g = wp.vec3d()
+    w = wants(phase)
+    if w == JACOBIAN:
+        r, J, g = rate_jacobian(x12, x23, h2, d, order)
+    elif w == RATES:
+        r = shape_rate(x12, x23, h2, d, order)
+    return r, J, g
+
+
+@wp.func(**INLINE)
+def piece_of(W: Work, sw: int) -> Piece:
+    """The piece of the field the try in progress lives on."""
+    p = Piece()
+    p.j = W.rec[sw].piece
+    p.origin = W.rec[sw].origin
+    p.end = W.rec[sw].end
+    return p
+
+
+@wp.func(**INLINE)
+def nowhere(phase: int):
+    """`phase`, which wants nothing evaluated."""
+    return phase, f64(0.0), f64(0.0), f64(0.0)
