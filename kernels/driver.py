@@ -48,11 +48,10 @@ def target(W: Work, sw: int, a: int) -> f64:
 
 @wp.func(**INLINE)
 def after_try(W: Work, sw: int, a: int) -> int:
+    """The phase after a try of integrator a that found the integration stopped."""
     if a == SIDE:
         return INTEGRATE
     return W.rec[sw].main_next
-
-
 
 
 @wp.func(**INLINE)
@@ -224,7 +223,8 @@ def advance(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
 
 
 @wp.func(**INLINE)
-def samples(W: Work, sw: int, sample_t: wp.array(dtype=f64), xs: wp.array3d(dtype=f64)):
+def samples(W: Work, sw: int, sample_t: wp.array(dtype=f64), xs: wp.array3d(dtype=f64), f: FieldTable, tab: Tableau,
+            ctl: Controls):
     """The next sample inside the last step (SAMPLES): one at the step's end is written; one
     inside it is integrated to from the step's start by controlled steps of its own (SIDE,
     counted in the main integrator's steps): it is what integrate_to(sample time) gives, as
@@ -236,7 +236,7 @@ def samples(W: Work, sw: int, sample_t: wp.array(dtype=f64), xs: wp.array3d(dtyp
     if t > tb and k < sample_t.shape[0]:
         ts = sample_t[k]
         if ts > t:
-            return nowhere(ADVANCE)
+            return advance(W, sw, f, tab, ctl)
         if ts < t:
             side = W.its[sw, BEFORE]
             side.steps = W.its[sw, MAIN].steps
@@ -250,7 +250,7 @@ def samples(W: Work, sw: int, sample_t: wp.array(dtype=f64), xs: wp.array3d(dtyp
         write_sample(xs, k, sw, W.its[sw, MAIN].x)
         W.rec[sw].sample = k + 1
         return nowhere(SAMPLES)
-    return nowhere(ADVANCE)
+    return advance(W, sw, f, tab, ctl)
 
 
 @wp.func(**INLINE)

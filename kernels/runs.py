@@ -73,7 +73,7 @@ def resume_simulation(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g
     if phase % 100 < RUN_PHASES:
         return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].d, tab, ctl)
     if phase == SAMPLES:
-        return samples(W, sw, run.sample_t, xs)
+        return samples(W, sw, run.sample_t, xs, f, tab, ctl)
     if phase == SAMPLE_DONE:
         return sample_done(W, sw, xs)
     return advance(W, sw, f, tab, ctl)
