@@ -48,7 +48,8 @@ def target(W: Work, sw: int, a: int) -> f64:
 
 @wp.func(**INLINE)
 def after_try(W: Work, sw: int, a: int) -> int:
-    """The phase after a try of integrator a that found the integration stopped."""
+    """The phase after a try of integrator a: the integration goes on (INTEGRATE), or, for a
+    simulation's main integrator, the samples inside the step (SAMPLES)."""
     if a == SIDE:
         return INTEGRATE
     return W.rec[sw].main_next
@@ -107,10 +108,10 @@ def integrate(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
 def next_try(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
     """What follows a try: the integration goes on, or (a simulation's main integrator) the
     samples inside the step."""
-    a = W.rec[sw].active
-    if a == MAIN and W.rec[sw].main_next == SAMPLES:
-        return nowhere(SAMPLES)
-    return integrate(W, sw, f, tab, ctl)
+    phase = after_try(W, sw, W.rec[sw].active)
+    if phase == INTEGRATE:
+        return integrate(W, sw, f, tab, ctl)
+    return nowhere(phase)
 
 
 @wp.func(**INLINE)

@@ -28,8 +28,7 @@ wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
 
-# what a phase wants evaluated: its code // 100
-NOTHING = wp.constant(0)
+# what a phase wants evaluated: its code // 100 (0: nothing)
 RATES = wp.constant(1)
 JACOBIAN = wp.constant(2)
 
@@ -72,7 +71,7 @@ class Machine:
 
     d: Design
     active: wp.int32  # the integrator the try runs on: MAIN or SIDE
-    then: wp.int32  # the phase after the run's own evaluation (START, JUMP, TRACK)
+    then: wp.int32  # the phase after the rates at the run's start (START)
     t_main: wp.float64  # the target of the main integration
     main_next: wp.int32  # the phase after each try of the main integration (INTEGRATE, or SAMPLES)
     main_done: wp.int32  # the phase once the main integration is at its target (or stopped)
@@ -119,6 +118,12 @@ class Work:
 @wp.func(**INLINE)
 def wants(phase: int) -> int:
     return phase // 100
+
+
+@wp.func(**INLINE)
+def try_phase(phase: int) -> bool:
+    """A phase of a try or of an integration (driver.resume_try), not of the run itself."""
+    return phase % 100 < RUN_PHASES
 
 
 @wp.func(**INLINE)

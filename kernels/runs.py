@@ -12,7 +12,7 @@ from .driver import advance, resume_try, sample_done, samples, start, track, wri
 from .field import FieldTable, field_value
 from .integrator import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, restart_controller
 from .machine import (ADVANCE, CYCLE, CYCLE_END, CYCLE_TRACK, DONE, HEADSTART_DONE, INTEGRATE, INTEGRATORS, JUMP, MAIN,
-                      RUN_PHASES, SAMPLE_DONE, SAMPLES, TRACK, Machine, Work, evaluate, nowhere)
+                      SAMPLE_DONE, SAMPLES, TRACK, Machine, Work, evaluate, nowhere, try_phase)
 from .model import INLINE, Design, bead_forces, collapsed_state, make_design, mobility, shape_rate_jacobian
 from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
@@ -70,7 +70,7 @@ def resume_simulation(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g
                       tab: Tableau, ctl: Controls, run: SimulateRun, xs: wp.array3d(dtype=f64)):
     """The phase of a simulation after the evaluation it asked for: one of a try's
     (driver.resume_try), the samples inside a step, or the next try."""
-    if phase % 100 < RUN_PHASES:
+    if try_phase(phase):
         return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].d, tab, ctl)
     if phase == SAMPLES:
         return samples(W, sw, run.sample_t, xs, f, tab, ctl)
@@ -213,7 +213,7 @@ def resume_steady(phase: int, W: Work, C: wp.array(dtype=Cycles), sw: int, r: wp
                   f: FieldTable, tab: Tableau, ctl: Controls, run: SteadyRun):
     """The phase of a steady state after the evaluation it asked for: one of a try's
     (driver.resume_try), or of its cycles."""
-    if phase % 100 < RUN_PHASES:
+    if try_phase(phase):
         return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].d, tab, ctl)
     if phase == CYCLE:
         return cycle(W, C, sw, run)
@@ -297,22 +297,21 @@ def field_kernel(field: FieldTable, fi: int, t: wp.array(dtype=f64), h: wp.array
     h[i] = field_value(field, fi, t[i])
 
 
-def work(kind: str, n: int, device: str) -> dict:
+def work(kind: str, n: int, device: str) -> tuple:
     """The device memory the run kernels of `kind` ("steady", "simulate") keep for n
-    swimmers, zeroed: the Work struct, and for a steady state its Cycles."""
+    swimmers, zeroed, as the kernel's last arguments: (Work,), and for a steady state
+    (Work, Cycles)."""
     w = Work()
     w.rec = wp.zeros(n, dtype=Machine, device=device)
     w.its = wp.zeros((n, INTEGRATORS), dtype=Integrator, device=device)
     w.stages = wp.zeros((n, MAX_STAGES), dtype=wp.vec3d, device=device)
-    out = {"W": w}
     if kind == "steady":
-        out["C"] = wp.zeros(n, dtype=Cycles, device=device)
-    return out
+        return w, wp.zeros(n, dtype=Cycles, device=device)
+    return (w,)
 
 
 def work_bytes(kind: str) -> int:
     """Bytes of device memory `work` takes per swimmer."""
-    import ctypes
-
-    size = ctypes.sizeof(Machine.ctype) + INTEGRATORS * ctypes.sizeof(Integrator.ctype) + MAX_STAGES * 3 * 8
-    return size + (ctypes.sizeof(Cycles.ctype) if kind == "steady" else 0)
+    args = work(kind, 1, "cpu")
+    arrays = [args[0].rec, args[0].its, args[0].stages, *args[1:]]
+    return sum(a.capacity for a in arrays)

@@ -172,7 +172,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
         kernel, run, out = runs.simulate_kernel, fill(structs.SimulateRun, values, dev), fill(structs.SimulateOut, outs, dev)
     launch.preload(kernel, dev)
     wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev), tab,
-                                              ctl, run, out, *runs.work(chunk.kind, chunk.size, dev).values()],
+                                              ctl, run, out, *runs.work(chunk.kind, chunk.size, dev)],
               device=dev)
     result = host if str(dev).startswith("cpu") else {name: o.numpy() for name, o in outs.items()}  # CPU: written in place
     return result if chunk.reduce is None else chunk.reduce(chunk, result)
