@@ -18,11 +18,11 @@
 #   5. swarm bench --device DEVICE --designs box for --box-sizes (the paper's design box:
 #      fast and slow swimmers in one launch), if time is left
 #   6. the register cap, if time is left: for each cap of --caps (comma-separated; default
-#      128 with --device cuda, none otherwise; --caps none: no capped runs) swarm bench
-#      --device DEVICE at --cap-size swimmers (default 100000) with
-#      SWARM_CUDA_MAX_REGISTERS=cap, beside the uncapped run of
-#      that size (bench-SIZE when SIZE is one of --sizes), and the static report of the
-#      capped kernels: whether more resident warps outweigh the spills
+#      255 with --device cuda, the compiler's own choice, none otherwise; --caps none: no such
+#      runs) swarm bench --device DEVICE at --cap-size swimmers (default 100000) with
+#      SWARM_CUDA_MAX_REGISTERS=cap, beside the run of that size under the kernels' own cap of
+#      128 (bench-SIZE when SIZE is one of --sizes; "max_registers": null in the report), and
+#      the static report of those kernels: whether more resident warps outweigh the rest
 #   7. swarm bench --device cuda --static: the static GPU report (registers, stack, spills and
 #      occupancy per kernel for sm_80 and sm_90, from ptxas; needs no GPU), beside the
 #      measured times; it compiles on the CPU while steps 2-5 run. On by default with
@@ -61,7 +61,7 @@ while [ $# -gt 0 ]; do
     esac
 done
 [ -z "$STATIC" ] && { [ "$DEVICE" = cuda ] && STATIC=1 || STATIC=0; }
-[ -z "$CAPS" ] && [ "$DEVICE" = cuda ] && CAPS=128
+[ -z "$CAPS" ] && [ "$DEVICE" = cuda ] && CAPS=255
 [ "$CAPS" = none ] && CAPS=
 IFS=, read -r -a CAP_LIST <<< "$CAPS"
 for c in "${CAP_LIST[@]}" "$CAP_SIZE"; do  # whole numbers (the cap's range is checked by swarm itself)

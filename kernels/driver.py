@@ -9,8 +9,11 @@ controller of integrator.py and begins the next try. `integrate` (INTEGRATE) dri
 the target and lands on every kink; `advance` (ADVANCE, SAMPLES, SAMPLE_DONE) does the same
 for a simulation and writes its samples, each integrated to by controlled steps of its own
 from the start of the step that holds it. Every loop is bounded (max_steps steps in all).
-With Integrator.track the accepted steps also carry the variational matrix Y
-(kernels/periodic.py).
+With Integrator.track (a steady state's cycles) every accepted step also enters the
+variational matrix Y (kernels/periodic.py): `try_done` first hands the last one, with the
+Jacobian at its end that the try after it began with, to the steady state's STEP_TRACK
+(runs.py), a phase of its own, so that the 2 x 2 matrix exponential it takes shares no
+registers with the controller on a GPU. A simulation never tracks.
 """
 
 import warp as wp
@@ -20,9 +23,8 @@ from .field import FieldTable, field_value, find_piece, piece_value
 from .integrator import (LEFT_DOMAIN, MAX_STEPS, NEWTON_FAILURE, OK, ROSENBROCK, STEP_UNDERFLOW, Controls, Integrator,
                          Tableau, accept_factor, reject_factor)
 from .machine import (ADVANCE, BEFORE, ESD_BEGIN, ESD_CONVERGED, ESD_END, ESD_EXPLICIT, ESD_NEWTON, INTEGRATE, MAIN,
-                      ROS_BEGIN, ROS_END, ROS_STAGE, SAMPLE_DONE, SAMPLES, SIDE, START, TRY_DONE, Work, nowhere)
+                      ROS_BEGIN, ROS_END, ROS_STAGE, SAMPLE_DONE, SAMPLES, SIDE, START, STEP_TRACK, TRY_DONE, Work, nowhere)
 from .model import INLINE, Design, in_domain
-from .periodic import step_sensitivity
 from .rosenbrock import ros_begin, ros_end, ros_stage
 
 wp.set_module_options({"enable_backward": False})
@@ -115,32 +117,23 @@ def next_try(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
 
 
 @wp.func(**INLINE)
-def track(W: Work, sw: int, a: int, J: wp.mat22d):
-    """Bring the last accepted step of integrator a into its variational matrix Y, given the
-    shape Jacobian J at the step's end (periodic.step_sensitivity)."""
-    dtp = W.its[sw, a].dtp
-    if dtp > f64(0.0):
-        W.its[sw, a].Y = step_sensitivity(dtp, W.its[sw, a].Jp, J) * W.its[sw, a].Y
-        W.its[sw, a].dtp = f64(0.0)
-
-
-@wp.func(**INLINE)
 def try_done(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
     """The try's outcome: accepted, it moves the integrator on and proposes the next dt by PI
     control; rejected, it shrinks dt (and gives up with a status below dt_min). Counts one
-    step either way."""
+    step either way. While tracking, the last accepted step enters Y first (STEP_TRACK, which
+    comes back here with it done)."""
     a = W.rec[sw].active
+    tracking = W.its[sw, a].track != 0
+    if tracking and W.its[sw, a].dtp > f64(0.0):
+        W.rec[sw].then = TRY_DONE
+        return nowhere(STEP_TRACK)
     code = W.rec[sw].code
     en = W.rec[sw].en
     dt = W.rec[sw].dt
     land = W.rec[sw].land != 0
-    J = W.rec[sw].J
     W.its[sw, a].steps = W.its[sw, a].steps + 1
     W.its[sw, a].rhs_evals = W.its[sw, a].rhs_evals + W.rec[sw].nf
     W.its[sw, a].jac_evals = W.its[sw, a].jac_evals + 1
-    tracking = W.its[sw, a].track != 0
-    if tracking:
-        track(W, sw, a, J)  # J at the integrator's time is the end of the last accepted step
     if code == OK and en <= f64(1.0):
         fac = accept_factor(en, W.its[sw, a].err_prev, dt, W.its[sw, a].dt_acc, tab, ctl)
         W.its[sw, a].err_prev = wp.max(en, f64(1.0e-4))
@@ -159,7 +152,7 @@ def try_done(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
         W.its[sw, a].f = W.rec[sw].fn
         W.its[sw, a].dt = wp.min(dt_next, ctl.dt_max)
         if tracking:
-            W.its[sw, a].Jp = J
+            W.its[sw, a].Jp = W.rec[sw].J
             W.its[sw, a].dtp = dt
     else:
         W.its[sw, a].rejected = W.its[sw, a].rejected + 1

@@ -46,6 +46,7 @@ HEADSTART_DONE = wp.constant(60)  # a steady state's cycles begin (runs.py)
 CYCLE = wp.constant(61)
 CYCLE_TRACK = wp.constant(62)
 CYCLE_END = wp.constant(63)
+STEP_TRACK = wp.constant(64)  # the last accepted step into the variational matrix Y, then Machine.then
 ROS_STAGE = wp.constant(101)  # rates: a Rosenbrock stage (rosenbrock.py)
 ROS_END = wp.constant(102)
 ESD_EXPLICIT = wp.constant(103)  # rates: an explicit ESDIRK stage, a Newton iterate, ... (esdirk.py)
@@ -71,7 +72,7 @@ class Machine:
 
     d: Design
     active: wp.int32  # the integrator the try runs on: MAIN or SIDE
-    then: wp.int32  # the phase after the rates at the run's start (START)
+    then: wp.int32  # the phase after the rates at the run's start (START), or after a step enters Y (STEP_TRACK)
     t_main: wp.float64  # the target of the main integration
     main_next: wp.int32  # the phase after each try of the main integration (INTEGRATE, or SAMPLES)
     main_done: wp.int32  # the phase once the main integration is at its target (or stopped)

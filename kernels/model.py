@@ -10,10 +10,11 @@ import warp as wp
 
 from ..model import MOBILITY_SCALE as _MOBILITY_SCALE
 
-# `wp.func(inline=False)` keeps a function out of line (the model's rates and Jacobian on CUDA, so that its working
-# set is not added to each caller's registers, docs/pages/explanation/gpu.md), and `wp.func(inline=True)` inlines
-# one everywhere (the phases of the run kernels, which the CPU compiler would otherwise call with every struct they
-# take copied, kernels/machine.py)
+# `wp.func(inline=True)` inlines a function everywhere (the model's rates and Jacobian at the one call site of
+# each run kernel, and the phases of the run kernels, which the CPU compiler would otherwise call with every struct
+# they take copied, kernels/machine.py); `wp.func(inline=False)` keeps one out of line (the orbit's next state of
+# kernels/periodic.py: on CUDA its working set then is not added to the steady kernel's own registers,
+# docs/pages/explanation/gpu.md)
 OUT_OF_LINE = {"inline": False}
 INLINE = {"inline": True}
 
@@ -223,14 +224,14 @@ def bead_velocities(x12: f64, x23: f64, h2: f64, d: Design, order: int) -> wp.ve
     return MOBILITY_SCALE * (mobility(x12, x23, order) * bead_forces(x12, x23, h2, d))
 
 
-@wp.func(**OUT_OF_LINE)  # out of line, as rate_jacobian
+@wp.func(**INLINE)
 def shape_rate(x12: f64, x23: f64, h2: f64, d: Design, order: int) -> wp.vec3d:
     """(dx12/dt, dx23/dt, dx2/dt) = (v2 - v1, v3 - v2, v2)."""
     v = bead_velocities(x12, x23, h2, d, order)
     return wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
 
 
-@wp.func(**OUT_OF_LINE)
+@wp.func(**INLINE)
 def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
     """Rates (dx12/dt, dx23/dt, dx2/dt), their 3x3 Jacobian in (x12, x23, x2) (the last
     column is zero: nothing depends on x2) and their derivative in h^2 (the rates are affine

@@ -32,7 +32,7 @@ cycle tolerance.
 
 import warp as wp
 
-from .model import OUT_OF_LINE, Design, in_domain
+from .model import INLINE, OUT_OF_LINE, Design, in_domain
 
 wp.set_module_options({"enable_backward": False})
 
@@ -87,7 +87,7 @@ def expm2(A: wp.mat22d) -> wp.mat22d:
     return c * I + g * B
 
 
-@wp.func(**OUT_OF_LINE)
+@wp.func(**INLINE)
 def step_sensitivity(dt: f64, J0: wp.mat22d, J1: wp.mat22d) -> wp.mat22d:
     """d x_{n+1} / d x_n over one step of size dt of the variational equation Y' = J Y, with
     J0 and J1 the shape Jacobians at the step's two ends: exp(dt (J0 + J1) / 2), second
@@ -125,9 +125,7 @@ def trusted(o: Orbit, x: wp.vec2d, xn: wp.vec2d, r: wp.vec2d, rho: f64) -> bool:
     by its coupling to the other one."""
     ok = bool(True)
     for i in range(2):
-        ri = wp.abs(r[i])
-        if o.known != 0:
-            ri = wp.max(ri, wp.abs(o.r[i]))
+        ri = wp.where(o.known != 0, wp.max(wp.abs(r[i]), wp.abs(o.r[i])), wp.abs(r[i]))
         if wp.abs(xn[i] - x[i]) > TRUST * ri / (f64(1.0) - rho):
             ok = False
     return ok
@@ -155,23 +153,19 @@ def next_state(o: Orbit, x: wp.vec2d, r: wp.vec2d, M: wp.mat22d, cycle_tol: f64,
     xn = newton_step(M, x, r)
     finite = wp.isfinite(xn[0]) and wp.isfinite(xn[1])
     allowed = rho < RHO_MAX and finite and in_domain(xn[0], xn[1], d) and trusted(o, x, xn, r, rho)
+    # which case: Newton goes on while the changes shrink; a linear model; noise; none
+    newton = o.newton != 0
+    linear = not newton and linear_regime(o, r, M)
+    noise = not newton and not linear and s < NOISE_LEVEL * cycle_tol
+    n_lin = wp.where(linear, o.linear + 1, wp.where(newton, o.linear, 0))
+    n_quiet = wp.where(noise, o.quiet + 1, wp.where(newton, o.quiet, 0))
     action = int(0)
-    if o.newton != 0:
-        if allowed and s < f64(0.5) * o.r_jump:  # Newton goes on while the changes shrink
-            action = 1
-    elif linear_regime(o, r, M):
-        o.quiet = 0
-        o.linear = o.linear + 1
-        if allowed and o.linear >= LINEAR_CYCLES:
-            action = 1
-    elif s < NOISE_LEVEL * cycle_tol:
-        o.linear = 0
-        o.quiet = o.quiet + 1
-        if o.quiet >= NOISE_CYCLES:
-            action = 2
-    else:
-        o.linear = 0
-        o.quiet = 0
+    if allowed and ((newton and s < f64(0.5) * o.r_jump) or (linear and n_lin >= LINEAR_CYCLES)):
+        action = 1
+    if noise and n_quiet >= NOISE_CYCLES:
+        action = 2
+    o.linear = n_lin
+    o.quiet = n_quiet
     o.r = r
     o.M = M
     o.known = 1

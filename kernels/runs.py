@@ -8,13 +8,13 @@ device memory of `Work` (allocated by `work`)."""
 import warp as wp
 
 from ..solve.tableaux import MAX_STAGES
-from .driver import advance, resume_try, sample_done, samples, start, track, write_sample
+from .driver import advance, resume_try, sample_done, samples, start, write_sample
 from .field import FieldTable, field_value
 from .integrator import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, restart_controller
 from .machine import (ADVANCE, CYCLE, CYCLE_END, CYCLE_TRACK, DONE, HEADSTART_DONE, INTEGRATE, INTEGRATORS, JUMP, MAIN,
-                      SAMPLE_DONE, SAMPLES, TRACK, Machine, Work, evaluate, nowhere, try_phase)
+                      SAMPLE_DONE, SAMPLES, STEP_TRACK, TRACK, Machine, Work, evaluate, nowhere, try_phase)
 from .model import INLINE, Design, bead_forces, collapsed_state, make_design, mobility, shape_rate_jacobian
-from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius
+from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius, step_sensitivity
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
 # The shortest cycle of a steady state, in units of tau. A field period shorter than this is far
@@ -30,7 +30,14 @@ def cycle_length(P: wp.float64) -> wp.float64:
         return P
     return wp.ceil(MIN_CYCLE / P) * P
 
-wp.set_module_options({"enable_backward": False})
+# On CUDA every thread runs one swimmer and returns: Warp launches a thread per swimmer, so the kernels need no
+# grid-stride loop, whose 64-bit index would stay live through the whole run. And the module's kernels are compiled
+# with at most CUDA_REGISTERS registers per thread (Warp's cuda_max_registers, CUDA's __maxnreg__; Warp 1.20 and
+# newer; SWARM_CUDA_MAX_REGISTERS overrides it, swarm.engine.launch.init): within it the run kernels spill nothing
+# on sm_90, and an SM holds 16 warps of them instead of the 12 their own choice of 168 allows
+# (docs/pages/explanation/gpu.md). Neither changes the CPU code.
+CUDA_REGISTERS = 128
+wp.set_module_options({"enable_backward": False, "default_grid_stride": False, "cuda_max_registers": CUDA_REGISTERS})
 
 f64 = wp.float64
 
@@ -166,9 +173,25 @@ def cycle_track(W: Work, sw: int, f: FieldTable):
 
 @wp.func(**INLINE)
 def tracked(W: Work, sw: int, J: wp.mat33d):
+    """The Jacobian at the cycle's end (TRACK): the cycle's last step enters Y with it
+    (STEP_TRACK), then the cycle ends (CYCLE_END)."""
     W.its[sw, MAIN].jac_evals = W.its[sw, MAIN].jac_evals + 1
-    track(W, sw, MAIN, wp.mat22d(J[0, 0], J[0, 1], J[1, 0], J[1, 1]))
-    return nowhere(CYCLE_END)
+    W.rec[sw].J = wp.mat22d(J[0, 0], J[0, 1], J[1, 0], J[1, 1])
+    W.rec[sw].then = CYCLE_END
+    return nowhere(STEP_TRACK)
+
+
+@wp.func(**INLINE)
+def step_tracked(W: Work, sw: int):
+    """The last accepted step into the variational matrix Y (STEP_TRACK) with the shape
+    Jacobian at its end (Machine.J; periodic.step_sensitivity), then the phase that asked
+    (Machine.then): the outcome of the try after that step (TRY_DONE), or a cycle's end
+    (CYCLE_END). The one place a step enters Y."""
+    dtp = W.its[sw, MAIN].dtp
+    if dtp > f64(0.0):
+        W.its[sw, MAIN].Y = step_sensitivity(dtp, W.its[sw, MAIN].Jp, W.rec[sw].J) * W.its[sw, MAIN].Y
+        W.its[sw, MAIN].dtp = f64(0.0)
+    return nowhere(W.rec[sw].then)
 
 
 @wp.func(**INLINE)
@@ -219,6 +242,8 @@ def resume_steady(phase: int, W: Work, C: wp.array(dtype=Cycles), sw: int, r: wp
         return cycle(W, C, sw, run)
     if phase == CYCLE_TRACK:
         return cycle_track(W, sw, f)
+    if phase == STEP_TRACK:
+        return step_tracked(W, sw)
     if phase == TRACK:
         return tracked(W, sw, J)
     if phase == CYCLE_END:

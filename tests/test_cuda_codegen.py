@@ -115,10 +115,12 @@ def test_the_run_kernels_stay_under_their_ceiling(report, kernel):
 
 
 @needs_ptxas
-@pytest.mark.xfail(strict=True, reason="the budget of 128 registers and no spills is not reached yet (docs/pages/explanation/gpu.md: "
-                   "what was tried); when it is, this passes and must lose its xfail")
+@pytest.mark.skipif(not CAP_SUPPORTED, reason=f"Warp {wp.config.version} cannot cap the registers of a kernel (1.20 can)")
 @pytest.mark.parametrize("kernel", sorted(static.BUDGET))
 def test_the_run_kernels_keep_their_register_and_spill_budget(report, kernel):
+    """At most 128 registers per thread and no spill at all on sm_90, under the kernels' own
+    register cap (kernels/runs.py: CUDA_REGISTERS)."""
+    assert report["max_registers"] == static.BUDGET[kernel][0]
     _check(report, kernel, static.BUDGET, "budget")
     assert next(b for b in report["budget"] if b["kernel"] == kernel)["ok"]
 
@@ -139,7 +141,7 @@ def test_swarm_bench_static_json():
 
 @needs_ptxas
 def test_a_register_cap_from_the_environment_holds_every_kernel_to_it():
-    env = {**os.environ, "SWARM_CUDA_MAX_REGISTERS": "128"}
+    env = {**os.environ, "SWARM_CUDA_MAX_REGISTERS": "96"}  # below the kernels' own cap of 128
     p = subprocess.run([sys.executable, "-m", "swarm", "bench", "--device", "cuda", "--static", "--json", "--quiet"],
                        capture_output=True, text=True, cwd=ROOT, timeout=900, env=env)
     if p.returncode == 2 and "cannot read PTX" in p.stderr:
@@ -149,9 +151,10 @@ def test_a_register_cap_from_the_environment_holds_every_kernel_to_it():
     rows = {(r["kernel"], r["arch"]): r for r in rep["kernels"]}
     assert {k for k, _ in rows} >= {"steady_kernel", "simulate_kernel", "evaluate_kernel", "field_kernel"}
     if CAP_SUPPORTED:
-        assert rep["max_registers"] == 128 and "ignored" not in p.stderr
-        assert all(r["registers"] <= 128 for r in rows.values()), rows
-        assert rows[("steady_kernel", "sm_90")]["registers"] == 128  # it needs more when free: the cap is what holds
+        assert rep["max_registers"] == 96 and rep["max_registers_source"] == "SWARM_CUDA_MAX_REGISTERS"
+        assert "ignored" not in p.stderr
+        assert all(r["registers"] <= 96 for r in rows.values()), rows
+        assert rows[("steady_kernel", "sm_90")]["registers"] == 96  # it needs more: the cap is what holds
     else:  # a Warp release that cannot cap: said once, and the report is that of the free kernels
         assert rep["max_registers"] is None and p.stderr.count("SWARM_CUDA_MAX_REGISTERS is ignored") == 1
 
@@ -160,10 +163,12 @@ def test_a_register_cap_from_the_environment_holds_every_kernel_to_it():
 def test_a_register_cap_that_is_not_one_is_refused_naming_the_variable(value):
     from swarm.engine import register_cap
     from swarm.errors import DeviceError
+    from swarm.kernels import runs
 
     with pytest.raises(DeviceError, match=f"SWARM_CUDA_MAX_REGISTERS='{re.escape(value)}': expected a whole number"):
         register_cap({"SWARM_CUDA_MAX_REGISTERS": value})
-    assert register_cap({}) is None and register_cap({"SWARM_CUDA_MAX_REGISTERS": " "}) is None
+    own = runs.CUDA_REGISTERS if CAP_SUPPORTED else None  # unset: the kernels' own cap
+    assert register_cap({}) == own and register_cap({"SWARM_CUDA_MAX_REGISTERS": " "}) == own
     assert register_cap({"SWARM_CUDA_MAX_REGISTERS": " 96 "}) == (96 if CAP_SUPPORTED else None)
 
 

@@ -112,6 +112,7 @@ def run_device_benchmark(device: str = "auto", sizes=None, compare: int = 10_000
                          "tol": float(tol), "order": int(hydro_order), "headstart": float(headstart),
                          "max_cycles": int(max_cycles), "threads": threads_all if kind == "cpu" else None,
                          "dtype": "float64", "max_registers": engine.register_cap() if kind == "cuda" else None,
+                         "max_registers_source": engine.register_cap_source() if kind == "cuda" else None,
                          "field": {"kind": "triangle", **OPTIMUM_FIELD,
                                                        "period": float(field.period)}},
               "machine": info, "block": block_size(dev)}

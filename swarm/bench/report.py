@@ -138,7 +138,8 @@ def format_device_report(rep: dict) -> str:
     lines.insert(-1, "block     " + (f"{b['block_dim']} threads per block ({b['source']})" if b["block_dim"]
                                      else b["source"]))
     if c.get("max_registers"):
-        lines.insert(-1, f"registers at most {c['max_registers']} per thread (SWARM_CUDA_MAX_REGISTERS)")
+        lines.insert(-1, f"registers at most {c['max_registers']} per thread "
+                         f"({c.get('max_registers_source') or 'SWARM_CUDA_MAX_REGISTERS'})")
     rows = [[str(r["swimmers"]), f"{r['seconds']:.3f}", f"{1e6 * r['per_swimmer_s']:.4g}",
              f"{r['swimmer_cycles_per_s']:.4g}", f"{r['mean_cycles'] + c['headstart']:.2f}",
              f"{r['steps_per_cycle']:.1f}", _bytes(r["bytes_per_swimmer"]), _status(r["status"])] for r in rep["sizes"]]

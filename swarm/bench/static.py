@@ -16,8 +16,9 @@ threads (64 warps) per SM, registers allocated per warp in units of 256. Warp la
 blocks of 256 threads unless told otherwise.
 
 ptxas ships in the `nvidia-cuda-nvcc` wheel (`pip install "swarm-swimmers[gpu-check]"`);
-$SWARM_PTXAS names another one. With $SWARM_CUDA_MAX_REGISTERS set (swarm.engine.launch.register_cap)
-the report is that of the kernels compiled under that register cap. `static_report()` returns a
+$SWARM_PTXAS names another one. The report is that of the kernels as a GPU run compiles them: under
+the run kernels' own register cap (128, kernels/runs.py), or under $SWARM_CUDA_MAX_REGISTERS where
+it is set (swarm.engine.launch.register_cap). `static_report()` returns a
 JSON-ready dict, `format_static_report()` the table (`swarm bench --device cuda --static`).
 """
 
@@ -35,7 +36,7 @@ import time
 from pathlib import Path
 
 from ..engine.aot import compile_ptx, warp_version
-from ..engine.launch import MAX_REGISTERS, register_cap
+from ..engine.launch import register_cap, register_cap_source
 from ..errors import DeviceError
 
 #: the architectures of the report and the GPU each stands for
@@ -43,12 +44,10 @@ ARCHS = {80: "A100", 90: "H100"}
 #: the kernel modules (every module of kernels/ that defines a kernel)
 KERNEL_MODULES = ("swarm.kernels.runs",)
 #: the per-thread budget of the run kernels on sm_90 (docs/pages/explanation/gpu.md): registers, spill stores in bytes
-#: (the kernel's own and those of the functions it calls)
+#: (the kernel's own and those of the functions it calls); met under their own register cap (ptxas 13.5)
 BUDGET = {"steady_kernel": (128, 0), "simulate_kernel": (128, 0)}
-#: what they may not exceed meanwhile, the spills of their calls included (sm_90, ptxas 13.5: today 168 registers
-#: and no spills for both, the margin for other ptxas versions); the model by itself (evaluate_kernel, 124 registers)
-#: keeps within the budget
-CEILING = {"steady_kernel": (192, 64), "simulate_kernel": (192, 64), "evaluate_kernel": (128, 0)}
+#: what the model by itself (evaluate_kernel: 124 registers, ptxas 13.5) may not exceed
+CEILING = {"evaluate_kernel": (128, 0)}
 
 REGS_PER_SM = 65536
 MAX_WARPS_PER_SM = 64
@@ -238,7 +237,7 @@ def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None 
                and all(r["registers"] <= regs and spill_stores(r) <= spills for r in rows
                        if r["kernel"] == k and r["arch"] == "sm_90")} for k, (regs, spills) in BUDGET.items()]
     return {"report": "static GPU report", "warp": warp_version(), "ptxas": version,
-            "max_registers": cap, "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1),
+            "max_registers": cap, "max_registers_source": register_cap_source(), "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1),
             "kernels": rows, "budget": budget}
 
 
@@ -252,11 +251,11 @@ def format_static_report(rep: dict) -> str:
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
     lines = [f"Static GPU report (no GPU used): Warp {rep['warp']}, {rep['ptxas']}"]
     if rep.get("max_registers"):
-        lines.append(f"register cap: {rep['max_registers']} per thread ({MAX_REGISTERS})")
+        lines.append(f"register cap: {rep['max_registers']} per thread ({rep.get('max_registers_source', '')})")
     for row in [head] + body:
         lines.append("  ".join(x.ljust(w) if i < 3 else x.rjust(w) for i, (x, w) in enumerate(zip(row, widths))))
-    lines.append("in calls: spills of the functions the kernel calls out of line (the model's rates and "
-                 "Jacobian), assembled under its register count")
+    lines.append("in calls: spills of the functions the kernel calls out of line (the orbit's next state of a "
+                 "steady state), assembled under its register count")
     lines.append("occupancy: warps per SM the registers allow, of 64 (65,536 registers per SM, allocated per "
                  "warp in units of 256); at block: whole blocks only")
     for b in rep["budget"]:

@@ -8,7 +8,7 @@ executor and the sharded launches (its docstring describes the executor interfac
 from .batch import SteadyState, Trajectory, check_start, sample_times, simulate, simulate_reduced, steady_state
 from .chunk import Chunk, FieldBank, run_chunk, solver_structs
 from .launch import (LocalExecutor, Progress, current_executor, default_threads, executing, init, launch_sharded,
-                     make_chunks, register_cap, resolve_device, shards, takes_executor)
+                     make_chunks, register_cap, register_cap_source, resolve_device, shards, takes_executor)
 
 
 def field_struct(fields, device: str):
@@ -18,5 +18,5 @@ def field_struct(fields, device: str):
 
 __all__ = ["Chunk", "FieldBank", "LocalExecutor", "Progress", "SteadyState", "Trajectory", "check_start",
            "current_executor", "default_threads", "executing", "field_struct", "init", "launch_sharded", "make_chunks",
-           "register_cap", "resolve_device", "run_chunk", "sample_times", "shards", "simulate", "simulate_reduced",
-           "solver_structs", "steady_state", "takes_executor"]
+           "register_cap", "register_cap_source", "resolve_device", "run_chunk", "sample_times", "shards", "simulate",
+           "simulate_reduced", "solver_structs", "steady_state", "takes_executor"]

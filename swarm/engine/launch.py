@@ -42,6 +42,7 @@ import warp as wp
 
 from ..errors import DeviceError
 from ..fields import Field
+from ..kernels.runs import CUDA_REGISTERS
 from ..population import PARAMS, Population
 from ..progress import Progress  # the one progress bar (counts swimmers here)
 from ..solve import Settings
@@ -57,14 +58,15 @@ CAP_SUPPORTED = "cuda_max_registers" in inspect.signature(wp.kernel).parameters 
 
 
 def register_cap(environ=None) -> int | None:
-    """The register cap per thread of the CUDA run kernels from SWARM_CUDA_MAX_REGISTERS
-    (unset or empty: none, the compiler's own choice): a whole number from 24 to 255. With a
-    cap the compiler keeps to it and spills what does not fit to local memory
-    (docs/pages/explanation/gpu.md); the CPU code is the same, compiled once more. None
-    with a Warp release that cannot cap registers (init says so once)."""
+    """The register cap per thread of the CUDA run kernels: SWARM_CUDA_MAX_REGISTERS, a whole
+    number from 24 to 255, or where it is unset or empty the kernels' own (CUDA_REGISTERS of
+    kernels/runs.py, 128: within it they spill nothing on sm_90). The compiler keeps to the cap
+    and spills what does not fit to local memory (docs/pages/explanation/gpu.md); 255 leaves it
+    its own choice. The CPU code is the same whatever the cap. None with a Warp release that
+    cannot cap registers (init says so once when the variable is set)."""
     text = _requested(environ)
     if not text:
-        return None
+        return CUDA_REGISTERS if CAP_SUPPORTED else None
     lo, hi = _REGISTER_RANGE
     try:
         cap = int(text)
@@ -72,8 +74,15 @@ def register_cap(environ=None) -> int | None:
         cap = None
     if cap is None or not lo <= cap <= hi:
         raise DeviceError(f"{MAX_REGISTERS}={text!r}: expected a whole number of registers per thread from {lo} "
-                          f"to {hi} (or unset: no cap)")
+                          f"to {hi} (or unset: the kernels' own, {CUDA_REGISTERS})")
     return cap if CAP_SUPPORTED else None
+
+
+def register_cap_source(environ=None) -> str:
+    """Where the register cap comes from, as reports name it."""
+    if _requested(environ):
+        return MAX_REGISTERS
+    return f"the run kernels' own; {MAX_REGISTERS} sets another"
 
 
 def _requested(environ=None) -> str:
@@ -82,7 +91,7 @@ def _requested(environ=None) -> str:
 
 def init():
     """Initialize Warp once, with the register cap of SWARM_CUDA_MAX_REGISTERS on the run
-    kernels' module (register_cap; DeviceError when it is not a valid cap). On machines
+    kernels' module where it is set (register_cap; DeviceError when it is not a valid cap). On machines
     without a CUDA driver Warp's native library prints a warning on stderr; that one line is
     dropped (CPU is the default device), every other line is passed through."""
     global _initialized
