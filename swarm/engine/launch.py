@@ -100,11 +100,11 @@ def init():
     import tempfile
 
     cap = register_cap()
-    if cap is not None:
+    if cap is not None and cap != CUDA_REGISTERS:  # the module's own cap is set where the module is defined
         from ..kernels import runs
 
         wp.set_module_options({"cuda_max_registers": cap}, module=runs)
-    elif _requested():
+    elif cap is None and _requested():
         print(f"{MAX_REGISTERS} is ignored: Warp {wp.config.version} cannot cap the registers of a kernel "
               "(Warp 1.20 can)", file=sys.stderr, flush=True)
 
