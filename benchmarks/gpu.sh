@@ -18,7 +18,7 @@
 #   5. swarm bench --device DEVICE --designs box for --box-sizes (the paper's design box:
 #      fast and slow swimmers in one launch), if time is left
 #   6. the register cap, if time is left: for each cap of --caps (comma-separated; default
-#      255 with --device cuda, the compiler's own choice, none otherwise; --caps none: no such
+#      255 with --device cuda, as many as the compiler likes, none otherwise; --caps none: no such
 #      runs) swarm bench --device DEVICE at --cap-size swimmers (default 100000) with
 #      SWARM_CUDA_MAX_REGISTERS=cap, beside the run of that size under the kernels' own cap of
 #      128 (bench-SIZE when SIZE is one of --sizes; "max_registers": null in the report), and

@@ -120,7 +120,8 @@ def test_the_run_kernels_stay_under_their_ceiling(report, kernel):
 def test_the_run_kernels_keep_their_register_and_spill_budget(report, kernel):
     """At most 128 registers per thread and no spill at all on sm_90, under the kernels' own
     register cap (kernels/runs.py: CUDA_REGISTERS)."""
-    assert report["max_registers"] == static.BUDGET[kernel][0]
+    assert report["max_registers"] == static.BUDGET[kernel][0], "the report of the kernels' own cap (unset " \
+        f"SWARM_CUDA_MAX_REGISTERS, here {report['max_registers']})"
     _check(report, kernel, static.BUDGET, "budget")
     assert next(b for b in report["budget"] if b["kernel"] == kernel)["ok"]
 

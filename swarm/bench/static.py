@@ -36,7 +36,7 @@ import time
 from pathlib import Path
 
 from ..engine.aot import compile_ptx, warp_version
-from ..engine.launch import register_cap, register_cap_source
+from ..engine.launch import MAX_REGISTERS, register_cap, register_cap_source
 from ..errors import DeviceError
 
 #: the architectures of the report and the GPU each stands for
@@ -46,7 +46,7 @@ KERNEL_MODULES = ("swarm.kernels.runs",)
 #: the per-thread budget of the run kernels on sm_90 (docs/pages/explanation/gpu.md): registers, spill stores in bytes
 #: (the kernel's own and those of the functions it calls); met under their own register cap (ptxas 13.5)
 BUDGET = {"steady_kernel": (128, 0), "simulate_kernel": (128, 0)}
-#: what the model by itself (evaluate_kernel: 124 registers, ptxas 13.5) may not exceed
+#: what the model by itself (evaluate_kernel: 96 registers, ptxas 13.5) may not exceed
 CEILING = {"evaluate_kernel": (128, 0)}
 
 REGS_PER_SM = 65536
@@ -237,7 +237,8 @@ def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None 
                and all(r["registers"] <= regs and spill_stores(r) <= spills for r in rows
                        if r["kernel"] == k and r["arch"] == "sm_90")} for k, (regs, spills) in BUDGET.items()]
     return {"report": "static GPU report", "warp": warp_version(), "ptxas": version,
-            "max_registers": cap, "max_registers_source": register_cap_source(), "block_dim": BLOCK_DIM, "seconds": round(time.perf_counter() - t0, 1),
+            "max_registers": cap, "max_registers_source": register_cap_source(), "block_dim": BLOCK_DIM,
+            "seconds": round(time.perf_counter() - t0, 1),
             "kernels": rows, "budget": budget}
 
 
@@ -251,7 +252,8 @@ def format_static_report(rep: dict) -> str:
     widths = [max(len(x) for x in col) for col in zip(head, *body)]
     lines = [f"Static GPU report (no GPU used): Warp {rep['warp']}, {rep['ptxas']}"]
     if rep.get("max_registers"):
-        lines.append(f"register cap: {rep['max_registers']} per thread ({rep.get('max_registers_source', '')})")
+        source = rep.get("max_registers_source") or MAX_REGISTERS
+        lines.append(f"register cap: {rep['max_registers']} per thread ({source})")
     for row in [head] + body:
         lines.append("  ".join(x.ljust(w) if i < 3 else x.rjust(w) for i, (x, w) in enumerate(zip(row, widths))))
     lines.append("in calls: spills of the functions the kernel calls out of line (the orbit's next state of a "

@@ -61,8 +61,8 @@ def register_cap(environ=None) -> int | None:
     """The register cap per thread of the CUDA run kernels: SWARM_CUDA_MAX_REGISTERS, a whole
     number from 24 to 255, or where it is unset or empty the kernels' own (CUDA_REGISTERS of
     kernels/runs.py, 128: within it they spill nothing on sm_90). The compiler keeps to the cap
-    and spills what does not fit to local memory (docs/pages/explanation/gpu.md); 255 leaves it
-    its own choice. The CPU code is the same whatever the cap. None with a Warp release that
+    and spills what does not fit to local memory (docs/pages/explanation/gpu.md); at 255 it uses
+    as many as it likes. The CPU code is the same whatever the cap. None with a Warp release that
     cannot cap registers (init says so once when the variable is set)."""
     text = _requested(environ)
     if not text:
@@ -91,8 +91,8 @@ def _requested(environ=None) -> str:
 
 def init():
     """Initialize Warp once, with the register cap of SWARM_CUDA_MAX_REGISTERS on the run
-    kernels' module where it is set (register_cap; DeviceError when it is not a valid cap). On machines
-    without a CUDA driver Warp's native library prints a warning on stderr; that one line is
+    kernels' module where it is set (register_cap; DeviceError when it is not a valid cap). On
+    machines without a CUDA driver Warp's native library prints a warning on stderr; that one line is
     dropped (CPU is the default device), every other line is passed through."""
     global _initialized
     if _initialized:
