@@ -24,7 +24,7 @@ from .integrator import (LEFT_DOMAIN, MAX_STEPS, NEWTON_FAILURE, OK, ROSENBROCK,
                          Tableau, accept_factor, reject_factor)
 from .machine import (ADVANCE, BEFORE, ESD_BEGIN, ESD_CONVERGED, ESD_END, ESD_EXPLICIT, ESD_NEWTON, INTEGRATE, MAIN,
                       ROS_BEGIN, ROS_END, ROS_STAGE, SAMPLE_DONE, SAMPLES, SIDE, START, STEP_TRACK, TRY_DONE, Work, nowhere)
-from .model import INLINE, Design, in_domain
+from .model import INLINE, Model, in_domain
 from .rosenbrock import ros_begin, ros_end, ros_stage
 
 wp.set_module_options({"enable_backward": False})
@@ -174,7 +174,7 @@ def try_done(W: Work, sw: int, f: FieldTable, tab: Tableau, ctl: Controls):
 
 
 @wp.func(**INLINE)
-def start(W: Work, sw: int, x: wp.vec3d, t: f64, f: FieldTable, fi: int, d: Design, ctl: Controls, then: int):
+def start(W: Work, sw: int, x: wp.vec3d, t: f64, f: FieldTable, fi: int, d: Model, ctl: Controls, then: int):
     """The main integrator at (t, x) on field fi, its rates asked for (START), then `then`.
     The first step is ctl.dt0, at most a tenth of the field's own period, so that it depends
     on this swimmer's field only."""
@@ -191,7 +191,7 @@ def start(W: Work, sw: int, x: wp.vec3d, t: f64, f: FieldTable, fi: int, d: Desi
     if not in_domain(x[0], x[1], d):
         it.status = LEFT_DOMAIN
     W.its[sw, MAIN] = it
-    W.rec[sw].d = d
+    W.rec[sw].model = d
     W.rec[sw].active = MAIN
     W.rec[sw].then = then
     hv = field_value(f, fi, t)
@@ -265,7 +265,7 @@ def sample_done(W: Work, sw: int, xs: wp.array3d(dtype=f64)):
 
 
 @wp.func(**INLINE)
-def resume_try(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g: wp.vec3d, f: FieldTable, d: Design,
+def resume_try(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g: wp.vec3d, f: FieldTable, d: Model,
                tab: Tableau, ctl: Controls):
     """The phases of a try and of an integration (machine.py: code % 100 below RUN_PHASES),
     given the evaluation `phase` asked for."""

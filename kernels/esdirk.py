@@ -16,7 +16,7 @@ import warp as wp
 from .field import FieldTable, piece_value
 from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, OK, Controls, Tableau, scaled_rms
 from .machine import ESD_CONVERGED, ESD_END, ESD_EXPLICIT, ESD_NEWTON, TRY_DONE, Work, nowhere, piece_of
-from .model import INLINE, Design, in_domain
+from .model import INLINE, Model, in_domain
 
 wp.set_module_options({"enable_backward": False})
 
@@ -31,7 +31,7 @@ def failed(W: Work, sw: int, code: int):
 
 
 @wp.func(**INLINE)
-def esd_stage(W: Work, sw: int, i: int, f: FieldTable, d: Design, tab: Tableau, ctl: Controls):
+def esd_stage(W: Work, sw: int, i: int, f: FieldTable, d: Model, tab: Tableau, ctl: Controls):
     """Begin stage i (ask for the rates at an explicit stage's point, or at the first Newton
     iterate of an implicit one), or after the last stage ask for the rates at the new state."""
     a = W.rec[sw].active
@@ -75,7 +75,7 @@ def esd_stage(W: Work, sw: int, i: int, f: FieldTable, d: Design, tab: Tableau, 
 
 
 @wp.func(**INLINE)
-def esd_begin(W: Work, sw: int, J: wp.mat33d, f: FieldTable, d: Design, tab: Tableau, ctl: Controls):
+def esd_begin(W: Work, sw: int, J: wp.mat33d, f: FieldTable, d: Model, tab: Tableau, ctl: Controls):
     """The Jacobian at the try's start is known: the iteration matrix, the first stage (the
     rates at the start, which the integrator holds)."""
     a = W.rec[sw].active
@@ -88,7 +88,7 @@ def esd_begin(W: Work, sw: int, J: wp.mat33d, f: FieldTable, d: Design, tab: Tab
 
 
 @wp.func(**INLINE)
-def esd_stage_done(W: Work, sw: int, rate: wp.vec3d, f: FieldTable, d: Design, tab: Tableau, ctl: Controls):
+def esd_stage_done(W: Work, sw: int, rate: wp.vec3d, f: FieldTable, d: Model, tab: Tableau, ctl: Controls):
     """The rates of stage i are known (an explicit stage's, or a converged implicit one's)."""
     i = W.rec[sw].stage
     W.stages[sw, i] = rate
@@ -97,7 +97,7 @@ def esd_stage_done(W: Work, sw: int, rate: wp.vec3d, f: FieldTable, d: Design, t
 
 
 @wp.func(**INLINE)
-def esd_newton(W: Work, sw: int, rate: wp.vec3d, d: Design, ctl: Controls):
+def esd_newton(W: Work, sw: int, rate: wp.vec3d, d: Model, ctl: Controls):
     """One simplified Newton iteration for z = base + dtg f(z), the rates at the iterate z
     known: the next iterate (damped into the domain), then ask for the rates at it, at the
     converged stage, or end the try."""

@@ -22,7 +22,7 @@ import warp as wp
 
 from .field import Piece
 from .integrator import Integrator
-from .model import INLINE, Design, rate_jacobian, shape_rate
+from .model import INLINE, Model, rate_jacobian, shape_rate
 
 wp.set_module_options({"enable_backward": False})
 
@@ -70,7 +70,7 @@ INTEGRATORS = 3
 class Machine:
     """What one swimmer's run keeps between two evaluations, beside its integrators."""
 
-    d: Design
+    model: Model
     active: wp.int32  # the integrator the try runs on: MAIN or SIDE
     then: wp.int32  # the phase after the rates at the run's start (START), or after a step enters Y (STEP_TRACK)
     t_main: wp.float64  # the target of the main integration
@@ -128,7 +128,7 @@ def try_phase(phase: int) -> bool:
 
 
 @wp.func(**INLINE)
-def evaluate(phase: int, x12: f64, x23: f64, h2: f64, d: Design, order: int):
+def evaluate(phase: int, x12: f64, x23: f64, h2: f64, model: Model, order: int):
     """The model at the point `phase` asked for: (rates, Jacobian, d(rates)/d(h^2)); only
     the rates where it wants no Jacobian, nothing where it wants nothing."""
     r = wp.vec3d()
@@ -136,9 +136,9 @@ def evaluate(phase: int, x12: f64, x23: f64, h2: f64, d: Design, order: int):
     g = wp.vec3d()
     w = wants(phase)
     if w == JACOBIAN:
-        r, J, g = rate_jacobian(x12, x23, h2, d, order)
+        r, J, g = rate_jacobian(x12, x23, h2, model, order)
     elif w == RATES:
-        r = shape_rate(x12, x23, h2, d, order)
+        r = shape_rate(x12, x23, h2, model, order)
     return r, J, g
 
 

@@ -1,14 +1,19 @@
-"""The three-sphere swimmer of SPEC section 1 as Warp functions (float64).
+"""The model contract of the kernels: one swimmer's `Model` (its design, its beads' magnetic
+factors, the wall, the hydrodynamic order) behind the rates and their Jacobian (SPEC section 1).
 
-State of one swimmer: the pair distances x12, x23 and the middle bead x2.
-Everything here is a pure @wp.func of the state and the design, in the order of the
-SPEC: FENE spring and dipolar pair forces, bead forces, the mobility matrix expanded in
-inverse distances, the bead velocities, and the shape rates with their Jacobian.
+State of one swimmer: the pair distances x12, x23 and the middle bead x2. The terms (pair
+forces, bulk mobility, the wall's image terms, the collapsed start) are generated from their
+one declaration (swarm/physics/declaration.py) into kernels/terms.py; this module assembles
+them: bead forces, the mobility matrix, the bead velocities, the shape rates with their
+Jacobian. The methods (kernels/rosenbrock.py, esdirk.py, driver.py, machine.py) see a `Model`
+and these functions only, never the model's parts.
 """
 
 import warp as wp
 
 from ..model import MOBILITY_SCALE as _MOBILITY_SCALE
+from .variant import LABORATORY
+from .terms import collapsed_shape, dipole_force, fene_force, pair_bulk, self_bulk, wall_pair, wall_self
 
 # `wp.func(inline=True)` inlines a function everywhere (the model's rates and Jacobian at the one call site of
 # each run kernel, and the phases of the run kernels, which the CPU compiler would otherwise call with every struct
@@ -24,79 +29,79 @@ f64 = wp.float64
 MOBILITY_SCALE = wp.constant(wp.float64(_MOBILITY_SCALE))  # single-sphere mobility in time units (swarm.model's)
 
 
-@wp.struct
-class Design:
-    """One swimmer: rest lengths l, spring constants k = c / l^5, maximal deviations lmax."""
+# The laboratory's terms (each bead's magnetic factor, the wall) are compiled in or out: the kernels package
+# loaded as swarm.kernels has them out and runs the bulk model of SPEC section 1 within the GPU's register budget;
+# loaded again as swarm.kernels_laboratory (kernels.variant) it has them in. Where they are in and at their
+# nominal values (m = 1, no wall) they change nothing, bit for bit: a factor of 1.0 and a wall term of 0.0.
+_FIELDS = {"l1": f64, "l2": f64, "k1": f64, "k2": f64, "lmax1": f64, "lmax2": f64}
+if LABORATORY:
+    _FIELDS.update({"m12": f64, "m23": f64, "m13": f64, "u": f64})
 
-    l1: wp.float64
-    l2: wp.float64
-    k1: wp.float64
-    k2: wp.float64
-    lmax1: wp.float64
-    lmax2: wp.float64
+Model = wp.struct(type("Model", (), {
+    "__annotations__": _FIELDS, "__module__": __name__, "__qualname__": "Model",
+    "__doc__": "One swimmer's model: rest lengths l, spring constants k = c / l^5, maximal deviations lmax; with "
+               "the laboratory's terms, the products of its beads' magnetic factors m12 = m1 m2, m23 = m2 m3, "
+               "m13 = m1 m3 and the wall's inverse centre height u = 1/H (0: no wall)."}))
 
 
 @wp.func
-def make_design(l1: f64, l2: f64, c1: f64, c2: f64, lmax1: f64, lmax2: f64) -> Design:
-    d = Design()
+def make_model(l1: f64, l2: f64, c1: f64, c2: f64, lmax1: f64, lmax2: f64, m1: f64, m2: f64, m3: f64,
+               height: f64) -> Model:
+    """The model of a design (SPEC names), its beads' magnetic factors m1, m2, m3 (1: nominal) and the
+    wall's centre height (infinite: no wall); the last four are read only with the laboratory's terms."""
+    d = Model()
     d.l1 = l1
     d.l2 = l2
     d.k1 = c1 / (l1 * l1 * l1 * l1 * l1)
     d.k2 = c2 / (l2 * l2 * l2 * l2 * l2)
     d.lmax1 = lmax1
     d.lmax2 = lmax2
+    if wp.static(LABORATORY):
+        d.m12 = m1 * m2
+        d.m23 = m2 * m3
+        d.m13 = m1 * m3
+        d.u = f64(1.0) / height
     return d
+
+
+@wp.func
+def magnetic(d: Model) -> wp.vec3d:
+    """The pairs' magnetic factors (m12, m23, m13): 1 without the laboratory's terms."""
+    if wp.static(LABORATORY):
+        return wp.vec3d(d.m12, d.m23, d.m13)
+    return wp.vec3d(f64(1.0), f64(1.0), f64(1.0))
 
 
 # --- pair forces -------------------------------------------------------------------
 
 
 @wp.func
-def fene_force(x: f64, l: f64, k: f64, lmax: f64) -> f64:
-    """k (x - l) / (1 - ((x - l)/lmax)^2): tension of one FENE spring."""
-    e = (x - l) / lmax
-    return k * (x - l) / (f64(1.0) - e * e)
-
-
-@wp.func
-def fene_stiffness(x: f64, l: f64, k: f64, lmax: f64) -> f64:
-    """d/dx of fene_force: k (1 + e^2) / (1 - e^2)^2 with e = (x - l)/lmax."""
-    e = (x - l) / lmax
-    g = f64(1.0) - e * e
-    return k * (f64(1.0) + e * e) / (g * g)
-
-
-@wp.func
-def dipole_force(x: f64, h2: f64) -> f64:
-    """h^2 x^-4: attraction of two induced dipoles at distance x."""
-    u = f64(1.0) / x
-    return h2 * u * u * u * u
-
-
-@wp.func
-def dipole_stiffness(x: f64, h2: f64) -> f64:
-    u = f64(1.0) / x
-    return f64(-4.0) * h2 * u * u * u * u * u
-
-
-@wp.func
-def in_domain(x12: f64, x23: f64, d: Design) -> bool:
+def in_domain(x12: f64, x23: f64, d: Model) -> bool:
     """True while both springs are strictly inside the FENE domain |x - l| < lmax."""
     return wp.abs(x12 - d.l1) < d.lmax1 and wp.abs(x23 - d.l2) < d.lmax2
 
 
 @wp.func
-def bead_forces(x12: f64, x23: f64, h2: f64, d: Design) -> wp.vec3d:
+def pair_forces(x12: f64, x23: f64, h2: f64, d: Model):
+    """(F12, F23, F13) with their derivatives in their own distance: each a vec2d (value, d/dx)."""
+    m = magnetic(d)
+    F12 = dipole_force(x12, h2, m[0]) + fene_force(x12, d.l1, d.k1, d.lmax1)
+    F23 = dipole_force(x23, h2, m[1]) + fene_force(x23, d.l2, d.k2, d.lmax2)
+    F13 = dipole_force(x12 + x23, h2, m[2])
+    return F12, F23, F13
+
+
+@wp.func
+def bead_forces(x12: f64, x23: f64, h2: f64, d: Model) -> wp.vec3d:
     """F1 = F12 + F13, F2 = F23 - F12, F3 = -F23 - F13 (they sum to zero)."""
-    F12 = dipole_force(x12, h2) + fene_force(x12, d.l1, d.k1, d.lmax1)
-    F23 = dipole_force(x23, h2) + fene_force(x23, d.l2, d.k2, d.lmax2)
-    F13 = dipole_force(x12 + x23, h2)
-    return wp.vec3d(F12 + F13, F23 - F12, -F23 - F13)
+    F12, F23, F13 = pair_forces(x12, x23, h2, d)
+    return wp.vec3d(F12[0] + F13[0], F23[0] - F12[0], -F23[0] - F13[0])
 
 
 # --- mobility matrix ---------------------------------------------------------------
-# Entries are polynomials in the inverse distances p = 1/x12, q = 1/x23, r = 1/x13.
-# Each helper returns the value and its partial derivatives in those inverse distances.
+# The bulk entries are polynomials in the inverse distances p = 1/x12, q = 1/x23, r = 1/x13
+# (their terms weighted by the order's truncation); the wall adds its image terms, in the
+# distances themselves, at every order from 1 on (its self term at every order).
 
 
 @wp.func
@@ -112,73 +117,54 @@ def reaches(order: int, n: int) -> f64:
 
 
 @wp.func
-def self_mobility(a: f64, b: f64, order: int) -> wp.vec3d:
-    """1 - 3.75 (a^4 + b^4) + 5.5 (a^6 + b^6), truncated at `order`; (value, d/da, d/db)."""
-    w4 = reaches(order, 4)
-    w6 = reaches(order, 6)
-    v = f64(1.0) - w4 * (f64(3.75) * (a * a * a * a + b * b * b * b))
-    da = f64(0.0) - w4 * (f64(15.0) * a * a * a)
-    db = f64(0.0) - w4 * (f64(15.0) * b * b * b)
-    v = v + w6 * (f64(5.5) * (a * a * a * a * a * a + b * b * b * b * b * b))
-    da = da + w6 * (f64(33.0) * a * a * a * a * a)
-    db = db + w6 * (f64(33.0) * b * b * b * b * b)
-    return wp.vec3d(v, da, db)
+def self_entry(a: f64, b: f64, d: Model, order: int) -> wp.vec3d:
+    """A diagonal entry: (value, d/da, d/db), a and b the inverse distances to the two others."""
+    s = self_bulk(a, b, reaches(order, 4), reaches(order, 6))
+    if wp.static(LABORATORY):
+        return wp.vec3d(s[0] + wall_self(d.u), s[1], s[2])
+    return s
 
 
 @wp.func
-def pair_mobility(a: f64, b: f64, c: f64, sgn: f64, order: int) -> wp.vec4d:
-    """1.5 a - a^3 + sgn (-3.75 b^2 c^2 + 6 b^2 c^2 (b^2 + c^2)) - 6.5 b^3 c^3.
-
-    a is the inverse distance of the pair itself, b and c those of the two other pairs;
-    sgn = +1 for M12 and M23, -1 for M13. Returns (value, d/da, d/db, d/dc).
-    """
-    w1 = reaches(order, 1)
-    w3 = reaches(order, 3)
-    w4 = reaches(order, 4)
-    w6 = reaches(order, 6)
-    v = w1 * (f64(1.5) * a)
-    da = w1 * f64(1.5)
-    v = v - w3 * (a * a * a)
-    da = da - w3 * (f64(3.0) * a * a)
-    b2 = b * b
-    c2 = c * c
-    v = v - w4 * (sgn * f64(3.75) * b2 * c2)
-    db = f64(0.0) - w4 * (sgn * f64(7.5) * b * c2)
-    dc = f64(0.0) - w4 * (sgn * f64(7.5) * b2 * c)
-    v = v + w6 * (sgn * f64(6.0) * b2 * c2 * (b2 + c2)) - w6 * (f64(6.5) * b2 * b * c2 * c)
-    db = db + w6 * (sgn * f64(6.0) * (f64(4.0) * b2 * b * c2 + f64(2.0) * b * c2 * c2)) - w6 * (f64(19.5) * b2 * c2 * c)
-    dc = dc + w6 * (sgn * f64(6.0) * (f64(2.0) * b2 * b2 * c + f64(4.0) * b2 * c2 * c)) - w6 * (f64(19.5) * b2 * b * c2)
-    return wp.vec4d(v, da, db, dc)
+def pair_entry(a: f64, b: f64, c: f64, sgn: f64, d: Model, order: int) -> wp.vec4d:
+    """An off-diagonal entry: (value, d/da, d/db, d/dc), a the pair's inverse distance, b and c the
+    others' (sgn: +1 for M12 and M23, -1 for M13). The wall's term is a function of the pair's
+    distance 1/a; its derivative enters d/da by the chain rule d(1/a)/da = -1/a^2."""
+    o = pair_bulk(a, b, c, sgn, reaches(order, 1), reaches(order, 3), reaches(order, 4), reaches(order, 6))
+    if wp.static(LABORATORY):
+        w = reaches(order, 1) * wall_pair(f64(1.0) / a, d.u)
+        return wp.vec4d(o[0] + w[0], o[1] - w[1] / (a * a), o[2], o[3])
+    return o
 
 
 @wp.func
-def mobility(x12: f64, x23: f64, order: int) -> wp.mat33d:
-    """The symmetric 3x3 mobility matrix M(x12, x23) of SPEC section 1."""
+def mobility(x12: f64, x23: f64, d: Model, order: int) -> wp.mat33d:
+    """The symmetric 3x3 mobility matrix M(x12, x23) of SPEC section 1, with the wall's terms."""
     p = f64(1.0) / x12
     q = f64(1.0) / x23
     r = f64(1.0) / (x12 + x23)
-    M11 = self_mobility(p, r, order)[0]
-    M22 = self_mobility(p, q, order)[0]
-    M33 = self_mobility(r, q, order)[0]
-    M12 = pair_mobility(p, r, q, f64(1.0), order)[0]
-    M23 = pair_mobility(q, p, r, f64(1.0), order)[0]
-    M13 = pair_mobility(r, p, q, f64(-1.0), order)[0]
+    M11 = self_entry(p, r, d, order)[0]
+    M22 = self_entry(p, q, d, order)[0]
+    M33 = self_entry(r, q, d, order)[0]
+    M12 = pair_entry(p, r, q, f64(1.0), d, order)[0]
+    M23 = pair_entry(q, p, r, f64(1.0), d, order)[0]
+    M13 = pair_entry(r, p, q, f64(-1.0), d, order)[0]
     return wp.mat33d(M11, M12, M13, M12, M22, M23, M13, M23, M33)
 
 
-# the six products of mobility_columns, one per row: M F, dM/dx12 F, M dF12, dM/dx23 F, M dF23, M G
-Products = wp.types.matrix(shape=(6, 3), dtype=wp.float64)
+# the four products of mobility_columns, one per row: M F, dM/dx12 F + M dF12, dM/dx23 F + M dF23, M G
+Products = wp.types.matrix(shape=(4, 3), dtype=wp.float64)
 
 
 @wp.func
 def column_products(m: wp.vec3d, a: wp.vec3d, b: wp.vec3d, j: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d,
                     G: wp.vec3d) -> Products:
     """Column j of M, dM/dx12 and dM/dx23 (m, a, b) times entry j of each force vector."""
-    return wp.matrix_from_rows(m * F[j], a * F[j], m * dF12[j], b * F[j], m * dF23[j], m * G[j])
+    return wp.matrix_from_rows(m * F[j], a * F[j] + m * dF12[j], b * F[j] + m * dF23[j], m * G[j])
 
 
 @wp.func
-def mobility_columns(x12: f64, x23: f64, order: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d,
+def mobility_columns(x12: f64, x23: f64, d: Model, order: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d,
                      G: wp.vec3d) -> Products:
     """The products of the mobility M(x12, x23) and of dM/dx12, dM/dx23 with bead-force
     vectors (the rows of Products), summed column by column so that no more than one column
@@ -192,9 +178,9 @@ def mobility_columns(x12: f64, x23: f64, order: int, F: wp.vec3d, dF12: wp.vec3d
     qq = -q * q
     rr = -r * r
     # column 0: M11, M12, M13
-    s11 = self_mobility(p, r, order)
-    o12 = pair_mobility(p, r, q, f64(1.0), order)
-    o13 = pair_mobility(r, p, q, f64(-1.0), order)
+    s11 = self_entry(p, r, d, order)
+    o12 = pair_entry(p, r, q, f64(1.0), d, order)
+    o13 = pair_entry(r, p, q, f64(-1.0), d, order)
     a12 = o12[1] * pp + o12[2] * rr
     a13 = o13[1] * rr + o13[2] * pp
     b12 = o12[2] * rr + o12[3] * qq
@@ -202,14 +188,14 @@ def mobility_columns(x12: f64, x23: f64, order: int, F: wp.vec3d, dF12: wp.vec3d
     P = column_products(wp.vec3d(s11[0], o12[0], o13[0]), wp.vec3d(s11[1] * pp + s11[2] * rr, a12, a13),
                         wp.vec3d(s11[2] * rr, b12, b13), 0, F, dF12, dF23, G)
     # column 1: M12, M22, M23
-    s22 = self_mobility(p, q, order)
-    o23 = pair_mobility(q, p, r, f64(1.0), order)
+    s22 = self_entry(p, q, d, order)
+    o23 = pair_entry(q, p, r, f64(1.0), d, order)
     a23 = o23[2] * pp + o23[3] * rr
     b23 = o23[1] * qq + o23[3] * rr
     P = P + column_products(wp.vec3d(o12[0], s22[0], o23[0]), wp.vec3d(a12, s22[1] * pp, a23),
                             wp.vec3d(b12, s22[2] * qq, b23), 1, F, dF12, dF23, G)
     # column 2: M13, M23, M33
-    s33 = self_mobility(r, q, order)
+    s33 = self_entry(r, q, d, order)
     P = P + column_products(wp.vec3d(o13[0], o23[0], s33[0]), wp.vec3d(a13, a23, s33[1] * rr),
                             wp.vec3d(b13, b23, s33[1] * rr + s33[2] * qq), 2, F, dF12, dF23, G)
     return P
@@ -219,59 +205,54 @@ def mobility_columns(x12: f64, x23: f64, order: int, F: wp.vec3d, dF12: wp.vec3d
 
 
 @wp.func
-def bead_velocities(x12: f64, x23: f64, h2: f64, d: Design, order: int) -> wp.vec3d:
+def bead_velocities(x12: f64, x23: f64, h2: f64, d: Model, order: int) -> wp.vec3d:
     """dx_i/dt = 10^6 sum_j M_ij F_j."""
-    return MOBILITY_SCALE * (mobility(x12, x23, order) * bead_forces(x12, x23, h2, d))
+    return MOBILITY_SCALE * (mobility(x12, x23, d, order) * bead_forces(x12, x23, h2, d))
 
 
 @wp.func(**INLINE)
-def shape_rate(x12: f64, x23: f64, h2: f64, d: Design, order: int) -> wp.vec3d:
+def shape_rate(x12: f64, x23: f64, h2: f64, d: Model, order: int) -> wp.vec3d:
     """(dx12/dt, dx23/dt, dx2/dt) = (v2 - v1, v3 - v2, v2)."""
     v = bead_velocities(x12, x23, h2, d, order)
     return wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
 
 
 @wp.func(**INLINE)
-def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
+def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Model, order: int):
     """Rates (dx12/dt, dx23/dt, dx2/dt), their 3x3 Jacobian in (x12, x23, x2) (the last
     column is zero: nothing depends on x2) and their derivative in h^2 (the rates are affine
     in h^2 through the dipole forces)."""
     F = bead_forces(x12, x23, h2, d)
-    s12 = dipole_stiffness(x12, h2) + fene_stiffness(x12, d.l1, d.k1, d.lmax1)
-    s23 = dipole_stiffness(x23, h2) + fene_stiffness(x23, d.l2, d.k2, d.lmax2)
-    s13 = dipole_stiffness(x12 + x23, h2)
+    m = magnetic(d)
+    s12 = dipole_force(x12, h2, m[0])[1] + fene_force(x12, d.l1, d.k1, d.lmax1)[1]
+    s23 = dipole_force(x23, h2, m[1])[1] + fene_force(x23, d.l2, d.k2, d.lmax2)[1]
+    s13 = dipole_force(x12 + x23, h2, m[2])[1]
     dF12 = wp.vec3d(s12 + s13, -s12, -s13)
     dF23 = wp.vec3d(s13, s23, -s23 - s13)
-    D12 = dipole_force(x12, f64(1.0))
-    D23 = dipole_force(x23, f64(1.0))
-    D13 = dipole_force(x12 + x23, f64(1.0))
-    P = mobility_columns(x12, x23, order, F, dF12, dF23, wp.vec3d(D12 + D13, D23 - D12, -D23 - D13))
+    D12 = dipole_force(x12, f64(1.0), m[0])[0]
+    D23 = dipole_force(x23, f64(1.0), m[1])[0]
+    D13 = dipole_force(x12 + x23, f64(1.0), m[2])[0]
+    P = mobility_columns(x12, x23, d, order, F, dF12, dF23, wp.vec3d(D12 + D13, D23 - D12, -D23 - D13))
     v = MOBILITY_SCALE * P[0]
-    w12 = MOBILITY_SCALE * (P[1] + P[2])
-    w23 = MOBILITY_SCALE * (P[3] + P[4])
+    w12 = MOBILITY_SCALE * P[1]
+    w23 = MOBILITY_SCALE * P[2]
     rate = wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
     z = f64(0.0)
     J = wp.mat33d(w12[1] - w12[0], w23[1] - w23[0], z, w12[2] - w12[1], w23[2] - w23[1], z, w12[1], w23[1], z)
-    g = MOBILITY_SCALE * P[5]
+    g = MOBILITY_SCALE * P[3]
     return rate, J, wp.vec3d(g[1] - g[0], g[2] - g[1], g[1])
 
 
 @wp.func
-def shape_rate_jacobian(x12: f64, x23: f64, h2: f64, d: Design, order: int):
+def shape_rate_jacobian(x12: f64, x23: f64, h2: f64, d: Model, order: int):
     """Shape rates and their 2x2 Jacobian with respect to (x12, x23)."""
     rate, J, g = rate_jacobian(x12, x23, h2, d, order)
     return rate, wp.mat22d(J[0, 0], J[0, 1], J[1, 0], J[1, 1])
 
 
 @wp.func
-def collapsed_state(h: f64, d: Design) -> wp.vec3d:
+def collapsed_state(h: f64, d: Model) -> wp.vec3d:
     """The collapsed start of SPEC section 3 as (x12, x23, x2) with x2 = 0."""
-    h2 = h * h
-    s1 = d.l1 - d.lmax1
-    s2 = d.l2 - d.lmax2
-    dd = f64(1.0) / ((s1 + s2) * (s1 + s2) * (s1 + s2) * (s1 + s2))
-    w1 = f64(1.0) / (s1 * s1 * s1 * s1)
-    w2 = f64(1.0) / (s2 * s2 * s2 * s2)
-    x1 = -d.l1 + d.lmax1 * (f64(1.0) - d.k1 * d.lmax1 / (f64(2.0) * h2 * (w1 + dd) + d.k1 * d.lmax1))
-    x3 = d.l2 - d.lmax2 * (f64(1.0) - d.k2 * d.lmax2 / (f64(2.0) * h2 * (w2 + dd) + d.k2 * d.lmax2))
-    return wp.vec3d(-x1, x3, f64(0.0))
+    m = magnetic(d)
+    s = collapsed_shape(h * h, d.l1, d.l2, d.k1, d.k2, d.lmax1, d.lmax2, m[0], m[1], m[2])
+    return wp.vec3d(s[0], s[1], f64(0.0))

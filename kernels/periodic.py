@@ -32,7 +32,7 @@ cycle tolerance.
 
 import warp as wp
 
-from .model import INLINE, OUT_OF_LINE, Design, in_domain
+from .model import INLINE, OUT_OF_LINE, Model, in_domain
 
 wp.set_module_options({"enable_backward": False})
 
@@ -144,7 +144,7 @@ def linear_regime(o: Orbit, r: wp.vec2d, M: wp.mat22d) -> bool:
 
 
 @wp.func(**OUT_OF_LINE)
-def next_state(o: Orbit, x: wp.vec2d, r: wp.vec2d, M: wp.mat22d, cycle_tol: f64, d: Design):
+def next_state(o: Orbit, x: wp.vec2d, r: wp.vec2d, M: wp.mat22d, cycle_tol: f64, d: Model):
     """(action, x_new, orbit) after a cycle that ended at x with change r and monodromy M,
     not yet periodic: action 1 is a Newton step to x_new, 2 a tolerance tightening (noise),
     0 a plain cycle."""

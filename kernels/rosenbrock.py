@@ -15,7 +15,7 @@ import warp as wp
 from .field import FieldTable, piece_rate, piece_value
 from .integrator import LEFT_DOMAIN, OK, Controls, Tableau, scaled_rms
 from .machine import ROS_END, ROS_STAGE, TRY_DONE, Work, nowhere, piece_of
-from .model import INLINE, Design, in_domain
+from .model import INLINE, Model, in_domain
 
 wp.set_module_options({"enable_backward": False})
 
@@ -36,7 +36,7 @@ def ros_stage_value(W: Work, sw: int, i: int, fi: wp.vec3d, tab: Tableau):
 
 
 @wp.func(**INLINE)
-def ros_next(W: Work, sw: int, i: int, f: FieldTable, d: Design, tab: Tableau):
+def ros_next(W: Work, sw: int, i: int, f: FieldTable, d: Model, tab: Tableau):
     """Ask for the rates at stage i's point, or (after the last stage) at the new state."""
     a = W.rec[sw].active
     x = W.its[sw, a].x
@@ -66,7 +66,7 @@ def ros_next(W: Work, sw: int, i: int, f: FieldTable, d: Design, tab: Tableau):
 
 
 @wp.func(**INLINE)
-def ros_begin(W: Work, sw: int, J: wp.mat33d, rate_h2: wp.vec3d, f: FieldTable, d: Design, tab: Tableau):
+def ros_begin(W: Work, sw: int, J: wp.mat33d, rate_h2: wp.vec3d, f: FieldTable, d: Model, tab: Tableau):
     """The Jacobian J at the try's start (and the rates' derivative in h^2) is known: the
     step's matrix, the time derivative, the first stage."""
     a = W.rec[sw].active
@@ -82,7 +82,7 @@ def ros_begin(W: Work, sw: int, J: wp.mat33d, rate_h2: wp.vec3d, f: FieldTable, 
 
 
 @wp.func(**INLINE)
-def ros_stage(W: Work, sw: int, rate: wp.vec3d, f: FieldTable, d: Design, tab: Tableau):
+def ros_stage(W: Work, sw: int, rate: wp.vec3d, f: FieldTable, d: Model, tab: Tableau):
     """The rates at stage i's point are known."""
     i = W.rec[sw].stage
     W.rec[sw].nf = W.rec[sw].nf + 1

@@ -13,7 +13,7 @@ from .field import FieldTable, field_value
 from .integrator import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, restart_controller
 from .machine import (ADVANCE, CYCLE, CYCLE_END, CYCLE_TRACK, DONE, HEADSTART_DONE, INTEGRATE, INTEGRATORS, JUMP, MAIN,
                       SAMPLE_DONE, SAMPLES, STEP_TRACK, TRACK, Machine, Work, evaluate, nowhere, try_phase)
-from .model import INLINE, Design, bead_forces, collapsed_state, make_design, mobility, shape_rate_jacobian
+from .model import INLINE, Model, bead_forces, collapsed_state, make_model, mobility, shape_rate_jacobian
 from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius, step_sensitivity
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
 
@@ -43,8 +43,10 @@ f64 = wp.float64
 
 
 @wp.func
-def load_design(ds: Designs, i: int) -> Design:
-    return make_design(ds.l1[i], ds.l2[i], ds.c1[i], ds.c2[i], ds.lmax1[i], ds.lmax2[i])
+def load_model(ds: Designs, i: int) -> Model:
+    """Swimmer i's model: its design and the laboratory's parameters (Designs)."""
+    return make_model(ds.l1[i], ds.l2[i], ds.c1[i], ds.c2[i], ds.lmax1[i], ds.lmax2[i], ds.m1[i], ds.m2[i], ds.m3[i],
+                      ds.height[i])
 
 
 @wp.func
@@ -78,7 +80,7 @@ def resume_simulation(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g
     """The phase of a simulation after the evaluation it asked for: one of a try's
     (driver.resume_try), the samples inside a step, or the next try."""
     if try_phase(phase):
-        return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].d, tab, ctl)
+        return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].model, tab, ctl)
     if phase == SAMPLES:
         return samples(W, sw, run.sample_t, xs, f, tab, ctl)
     if phase == SAMPLE_DONE:
@@ -90,7 +92,7 @@ def resume_simulation(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g
 def simulate_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Controls, run: SimulateRun,
                     out: SimulateOut, W: Work):
     sw = wp.tid()
-    d = load_design(designs, sw)
+    d = load_model(designs, sw)
     fi = run.field_index[sw]
     x = wp.vec3d(run.x0[sw, 1] - run.x0[sw, 0], run.x0[sw, 2] - run.x0[sw, 1], run.x0[sw, 1])
     if run.collapsed != 0:
@@ -107,7 +109,7 @@ def simulate_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Cont
     W.rec[sw].main_done = DONE
     phase, x12, x23, h2 = start(W, sw, x, run.t0, field, fi, d, ctl, ADVANCE)
     while phase != DONE:
-        r, J, g = evaluate(phase, x12, x23, h2, W.rec[sw].d, ctl.order)
+        r, J, g = evaluate(phase, x12, x23, h2, W.rec[sw].model, ctl.order)
         phase, x12, x23, h2 = resume_simulation(phase, W, sw, r, J, g, field, tab, ctl, run, out.x)
     finish(W.its[sw, MAIN], sw, out.final_x, out.status, out.steps, out.rhs_evals, out.jac_evals)
 
@@ -210,7 +212,7 @@ def cycle_end(W: Work, C: wp.array(dtype=Cycles), sw: int, f: FieldTable, run: S
         C[sw].periodic = 1
     if run.accelerate != 0 and not periodic and it.status == OK:
         action, xn, orbit = next_state(C[sw].orbit, wp.vec2d(it.x[0], it.x[1]), wp.vec2d(dx[0], dx[1]), it.Y,
-                                       run.cycle_tol, W.rec[sw].d)
+                                       run.cycle_tol, W.rec[sw].model)
         C[sw].orbit = orbit
         if action == 1:
             x = wp.vec3d(xn[0], xn[1], it.x[2])
@@ -237,7 +239,7 @@ def resume_steady(phase: int, W: Work, C: wp.array(dtype=Cycles), sw: int, r: wp
     """The phase of a steady state after the evaluation it asked for: one of a try's
     (driver.resume_try), or of its cycles."""
     if try_phase(phase):
-        return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].d, tab, ctl)
+        return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].model, tab, ctl)
     if phase == CYCLE:
         return cycle(W, C, sw, run)
     if phase == CYCLE_TRACK:
@@ -257,7 +259,7 @@ def resume_steady(phase: int, W: Work, C: wp.array(dtype=Cycles), sw: int, r: wp
 def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Controls, run: SteadyRun,
                   out: SteadyOut, W: Work, C: wp.array(dtype=Cycles)):
     sw = wp.tid()
-    d = load_design(designs, sw)
+    d = load_model(designs, sw)
     fi = run.field_index[sw]
     Pf = field.period[fi]
     P = cycle_length(Pf)
@@ -270,7 +272,7 @@ def steady_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Contro
     W.rec[sw].main_done = HEADSTART_DONE
     phase, x12, x23, h2 = start(W, sw, collapsed_state(field_value(field, fi, t0), d), t0, field, fi, d, ctl, INTEGRATE)
     while phase != DONE:
-        r, J, g = evaluate(phase, x12, x23, h2, W.rec[sw].d, ctl.order)
+        r, J, g = evaluate(phase, x12, x23, h2, W.rec[sw].model, ctl.order)
         cc = ctl  # the swimmer's own controls: a noisy period map tightens its tolerance
         cc.atol = C[sw].atol
         cc.rtol = C[sw].rtol
@@ -302,9 +304,9 @@ def evaluate_kernel(designs: Designs, x12: wp.array(dtype=f64), x23: wp.array(dt
                     rates: wp.array2d(dtype=f64), jac: wp.array3d(dtype=f64)):
     """Forces, mobility, rates and Jacobian at given states: exposes the device model to tests."""
     i = wp.tid()
-    d = load_design(designs, i)
+    d = load_model(designs, i)
     F = bead_forces(x12[i], x23[i], h[i] * h[i], d)
-    M = mobility(x12[i], x23[i], order)
+    M = mobility(x12[i], x23[i], d, order)
     r, J = shape_rate_jacobian(x12[i], x23[i], h[i] * h[i], d, order)
     for a in range(3):
         forces[i, a] = F[a]

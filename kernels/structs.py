@@ -16,6 +16,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 import warp as wp
 
+from ..model import MODEL_PARAMS
+
 wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
@@ -107,16 +109,11 @@ SteadyOut = out_struct("SteadyOut", STEADY_OUTPUTS, "The outputs of steady_kerne
 SimulateOut = out_struct("SimulateOut", SIMULATE_OUTPUTS, "The outputs of simulate_kernel (SIMULATE_OUTPUTS).")
 
 
-@wp.struct
-class Designs:
-    """The designs of the swimmers of one launch, one entry per swimmer (SPEC names)."""
-
-    l1: wp.array(dtype=wp.float64)
-    l2: wp.array(dtype=wp.float64)
-    c1: wp.array(dtype=wp.float64)
-    c2: wp.array(dtype=wp.float64)
-    lmax1: wp.array(dtype=wp.float64)
-    lmax2: wp.array(dtype=wp.float64)
+Designs = wp.struct(type("Designs", (), {
+    "__annotations__": {k: wp.array(dtype=wp.float64) for k in MODEL_PARAMS}, "__module__": __name__,
+    "__qualname__": "Designs",
+    "__doc__": "The models of the swimmers of one launch, one entry per swimmer: an array per name of "
+               "swarm.model.MODEL_PARAMS (the design in SPEC names, the beads' magnetic factors, the wall's height)."}))
 
 
 @wp.struct

@@ -4,9 +4,10 @@ This is what a careful user without the engine would write to get the steady-sta
 velocity of a list of swimmers (SPEC section 3), one swimmer after the other:
 
 - the same model as the engine and as `swarm.model` (SPEC section 1), integrated in the
-  same variables (x12, x23, x2), with a hand-written scalar right-hand side on Python
-  floats (no numpy inside the RHS: on a 3-component system numpy's per-call overhead
-  would dominate). It is checked against `swarm.model.shape_rate` by the tests;
+  same variables (x12, x23, x2), with a scalar right-hand side on Python floats generated
+  from the model's one declaration (no numpy inside the RHS: on a 3-component system
+  numpy's per-call overhead would dominate). It is checked against `swarm.model.shape_rate`
+  by the tests;
 - the same tolerance: ``atol = tol`` (1e-6) and ``rtol`` = the smallest value
   ``solve_ivp`` accepts (100 machine epsilons; anything smaller is raised to it with a
   warning). With pair distances of order 10 that rtol adds about 1e-13 to the tolerance,
@@ -38,6 +39,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .. import model
+from ..physics import terms
 from ..fields import Field
 from ..population import Population
 
@@ -49,55 +51,17 @@ def make_rhs(design: dict, order: int = 6, h_of_t=None):
     """Scalar right-hand side ``f(t, y) -> [dx12/dt, dx23/dt, dx2/dt]`` for one design.
 
     ``design`` is a dict as from `swarm.model.design_of`; ``h_of_t`` maps t to the field
-    (a float). Returns a closure on Python floats: forces, mobility and 10^6 M F written
-    out term by term, only the terms of the requested hydrodynamic order."""
-    l1, l2 = design["l1"], design["l2"]
-    k1, k2 = design["k1"], design["k2"]
-    m1, m2 = 1.0 / design["lmax1"], 1.0 / design["lmax2"]
-    o1, o3, o4, o6 = order >= 1, order >= 3, order >= 4, order >= 6
-    scale = model.MOBILITY_SCALE
+    (a float). Returns a closure on Python floats around the bulk model's scalar rates,
+    generated from the model's declaration (swarm.physics.terms.bulk_shape_rates: forces,
+    mobility and 10^6 M F written out term by term, each order's terms weighted 1 or 0)."""
+    args = (design["l1"], design["l2"], design["k1"], design["k2"], design["lmax1"], design["lmax2"],
+            *model.weights(order).values())
+    rates = terms.bulk_shape_rates
 
     def rhs(t, y):
         x12, x23, _ = y
         h = h_of_t(t)
-        h2 = h * h
-        p, q = 1.0 / x12, 1.0 / x23
-        r = 1.0 / (x12 + x23)
-        p2, q2, r2 = p * p, q * q, r * r
-        p4, q4, r4 = p2 * p2, q2 * q2, r2 * r2
-        e1, e2 = x12 - l1, x23 - l2
-        u1, u2 = e1 * m1, e2 * m2
-        F12 = h2 * p4 + k1 * e1 / (1.0 - u1 * u1)
-        F23 = h2 * q4 + k2 * e2 / (1.0 - u2 * u2)
-        F13 = h2 * r4
-        F1, F2, F3 = F12 + F13, F23 - F12, -F23 - F13
-        M11 = M22 = M33 = 1.0
-        M12 = M23 = M13 = 0.0
-        if o1:
-            M12, M23, M13 = 1.5 * p, 1.5 * q, 1.5 * r
-        if o3:
-            M12 -= p2 * p
-            M23 -= q2 * q
-            M13 -= r2 * r
-        if o4:
-            M11 -= 3.75 * (p4 + r4)
-            M22 -= 3.75 * (p4 + q4)
-            M33 -= 3.75 * (r4 + q4)
-            M12 -= 3.75 * r2 * q2
-            M23 -= 3.75 * p2 * r2
-            M13 += 3.75 * p2 * q2
-        if o6:
-            p6, q6, r6 = p4 * p2, q4 * q2, r4 * r2
-            M11 += 5.5 * (p6 + r6)
-            M22 += 5.5 * (p6 + q6)
-            M33 += 5.5 * (r6 + q6)
-            M12 += 6.0 * r2 * q2 * (r2 + q2) - 6.5 * r2 * r * q2 * q
-            M23 += 6.0 * p2 * r2 * (p2 + r2) - 6.5 * p2 * p * r2 * r
-            M13 += -6.0 * p2 * q2 * (p2 + q2) - 6.5 * p2 * p * q2 * q
-        v1 = M11 * F1 + M12 * F2 + M13 * F3
-        v2 = M12 * F1 + M22 * F2 + M23 * F3
-        v3 = M13 * F1 + M23 * F2 + M33 * F3
-        return [scale * (v2 - v1), scale * (v3 - v2), scale * v2]
+        return list(rates(x12, x23, h * h, *args))
 
     return rhs
 

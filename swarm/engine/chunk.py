@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.structs import OUTPUTS
-from ..population import PARAMS
+from ..model import LABORATORY, NOMINAL, PARAMS
 from ..solve import Settings
 
 KINDS = tuple(OUTPUTS)  # "steady", "simulate"
@@ -48,17 +48,17 @@ class FieldBank:
                    period=np.array([float(t.period) for t in tables]),
                    shift=np.array([float(t.shift) for t in tables]))
 
-    def struct(self, device: str):
-        from ..kernels.field import FieldTable
+    def struct(self, device: str, laboratory: bool = False):
+        from ..kernels.laboratory import module
 
-        return fill(FieldTable, self.__dict__, device)
+        return fill(module("field", laboratory).FieldTable, self.__dict__, device)
 
 
 @dataclass(frozen=True)
 class Chunk:
     """Swimmers lo .. lo + size - 1 of a batch of kind 'steady' or 'simulate'.
 
-    design: the six design arrays (swarm.population.PARAMS) of these swimmers; bank: the
+    design: the model arrays (swarm.model.MODEL_PARAMS) of these swimmers; bank: the
     fields they use; settings: how to integrate; device: where ('cpu', 'cuda:0');
     params: run-wide values (scalars and shared arrays such as the sample times);
     inputs: per-swimmer arrays whose first axis is the swimmer (field_index into `bank`,
@@ -79,6 +79,13 @@ class Chunk:
     @property
     def size(self) -> int:
         return int(self.design[PARAMS[0]].size)
+
+    @property
+    def laboratory(self) -> bool:
+        """Whether a swimmer has a laboratory's parameter off its nominal value (a bead's magnetic
+        factor, a wall): the chunk then runs on the kernels compiled with those terms
+        (swarm.kernels.laboratory), which at nominal values give the bulk kernels' results bit for bit."""
+        return any(np.any(self.design[k] != NOMINAL[k]) for k in LABORATORY if k in self.design)
 
 
 def warp_array(a, dtype, device: str):
@@ -107,27 +114,28 @@ def fill(struct_type, values: dict, device: str):
     return s
 
 
-_SOLVER_STRUCTS: dict = {}  # (id(settings), device) -> (settings, tableau, controls): reused by the chunks of a batch
+_SOLVER_STRUCTS: dict = {}  # (id(settings), device, laboratory) -> (settings, tableau, controls): reused by a batch
 
 
-def solver_structs(settings: Settings, device: str):
+def solver_structs(settings: Settings, device: str, laboratory: bool = False):
     """The method (Tableau) and the controls (Controls) of a run as the kernels read them
-    (built once per Settings value and device; the kernels only read them)."""
-    key = (id(settings), device)
+    (built once per Settings value, device and kernels package; the kernels only read them)."""
+    key = (id(settings), device, laboratory)
     hit = _SOLVER_STRUCTS.get(key)
     if hit is not None and hit[0] is settings:
         return hit[1], hit[2]
-    tab, ctl = _solver_structs(settings, device)
+    tab, ctl = _solver_structs(settings, device, laboratory)
     if len(_SOLVER_STRUCTS) >= 64:
         _SOLVER_STRUCTS.clear()
     _SOLVER_STRUCTS[key] = (settings, tab, ctl)
     return tab, ctl
 
 
-def _solver_structs(settings: Settings, device: str):
-    from ..kernels.integrator import Controls, Tableau
+def _solver_structs(settings: Settings, device: str, laboratory: bool):
+    from ..kernels.laboratory import module
     from ..solve.tableaux import METHOD_KINDS
 
+    Controls, Tableau = module("integrator", laboratory).Controls, module("integrator", laboratory).Tableau
     m = settings.method
     tab = fill(Tableau, {"a": m.a, "pred": m.pred, "b": np.asarray(m.b, float), "e": m.error_weights,
                          "c": np.asarray(m.c, float), "stages": m.stages, "gamma": m.gamma,
@@ -156,13 +164,14 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     import warp as wp
 
     from . import launch
-    from ..kernels import runs, structs
+    from ..kernels.laboratory import module
 
     launch.init()
     if chunk.kind not in KINDS:
         raise ValueError(f"chunk.kind: must be one of {KINDS}, got {chunk.kind!r}")
-    dev = chunk.device
-    tab, ctl = solver_structs(chunk.settings, dev)
+    dev, lab = chunk.device, chunk.laboratory
+    runs, structs = module("runs", lab), module("structs", lab)
+    tab, ctl = solver_structs(chunk.settings, dev, lab)
     host = {name: np.zeros(shape, dt) for name, (dt, shape) in output_shapes(chunk).items()}
     outs = {name: warp_array(a, wp.int32 if a.dtype == np.int32 else wp.float64, dev) for name, a in host.items()}
     values = {**chunk.params, **chunk.inputs}
@@ -171,7 +180,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     else:
         kernel, run, out = runs.simulate_kernel, fill(structs.SimulateRun, values, dev), fill(structs.SimulateOut, outs, dev)
     launch.preload(kernel, dev)
-    wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev), tab,
+    wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev, lab), tab,
                                               ctl, run, out, *runs.work(chunk.kind, chunk.size, dev)],
               device=dev)
     result = host if str(dev).startswith("cpu") else {name: o.numpy() for name, o in outs.items()}  # CPU: written in place

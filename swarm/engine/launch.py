@@ -43,7 +43,7 @@ import warp as wp
 from ..errors import DeviceError
 from ..fields import Field
 from ..kernels.runs import CUDA_REGISTERS
-from ..population import PARAMS, Population
+from ..population import Population
 from ..progress import Progress  # the one progress bar (counts swimmers here)
 from ..solve import Settings
 from .chunk import SWIMMER_AXIS, Chunk, FieldBank, run_chunk
@@ -255,7 +255,7 @@ def make_chunks(kind: str, population: Population, fields: list[Field], settings
         used, local = np.unique(fidx[lo:hi], return_inverse=True) if hi > lo else (np.zeros(1, int), fidx[:0])
         ins = {k: np.ascontiguousarray(v[lo:hi]) for k, v in inputs.items()}
         ins["field_index"] = local.astype(np.int32).reshape(-1)
-        chunks.append(Chunk(kind=kind, lo=lo, design={k: design[k][lo:hi] for k in PARAMS},
+        chunks.append(Chunk(kind=kind, lo=lo, design={k: v[lo:hi] for k, v in design.items()},
                             bank=FieldBank.of([tables[i] for i in used]), settings=settings, device=device,
                             params=params, inputs=ins, reduce=reduce))
     return chunks
