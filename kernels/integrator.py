@@ -32,6 +32,7 @@ NEWTON_FAILURE = wp.constant(int(Status.NEWTON_FAILURE))
 LEFT_DOMAIN = wp.constant(int(Status.LEFT_DOMAIN))
 NOT_PERIODIC = wp.constant(int(Status.NOT_PERIODIC))
 NONFINITE = wp.constant(int(Status.NONFINITE))
+NOT_POSITIVE = wp.constant(int(Status.NOT_POSITIVE))
 
 FAC_LAYER = wp.constant(wp.float64(0.01))  # step-size cut on a second rejection whose error did not fall
 

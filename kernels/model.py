@@ -256,3 +256,17 @@ def collapsed_state(h: f64, d: Model) -> wp.vec3d:
     m = magnetic(d)
     s = collapsed_shape(h * h, d.l1, d.l2, d.k1, d.k2, d.lmax1, d.lmax2, m[0], m[1], m[2])
     return wp.vec3d(s[0], s[1], f64(0.0))
+
+
+# --- what the thermal noise needs (kernels/langevin.py) ----------------------------
+
+
+@wp.func
+def mobility_divergence(x12: f64, x23: f64, d: Model, order: int) -> wp.vec3d:
+    """(div M)_i = sum_j dM_ij/dx_j in the bead coordinates: the Ito drift's thermal term
+    kT div M (the mobility depends on x12 = x2 - x1 and x23 = x3 - x2, so d/dx1 = -d/dx12,
+    d/dx2 = d/dx12 - d/dx23, d/dx3 = d/dx23): dM/dx12 (-1, 1, 0) + dM/dx23 (0, -1, 1)."""
+    z = wp.vec3d()
+    P12 = mobility_columns(x12, x23, d, order, wp.vec3d(f64(-1.0), f64(1.0), f64(0.0)), z, z, z)
+    P23 = mobility_columns(x12, x23, d, order, wp.vec3d(f64(0.0), f64(-1.0), f64(1.0)), z, z, z)
+    return P12[1] + P23[2]

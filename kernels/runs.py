@@ -15,7 +15,7 @@ from .machine import (ADVANCE, CYCLE, CYCLE_END, CYCLE_TRACK, DONE, HEADSTART_DO
                       SAMPLE_DONE, SAMPLES, STEP_TRACK, TRACK, Machine, Work, evaluate, nowhere, try_phase)
 from .model import INLINE, Model, bead_forces, collapsed_state, make_model, mobility, shape_rate_jacobian
 from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius, step_sensitivity
-from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun
+from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun, load_model
 
 # The shortest cycle of a steady state, in units of tau. A field period shorter than this is far
 # below the swimmer's relaxation times: a change of the shape below cycle_tol over one such period
@@ -40,13 +40,6 @@ CUDA_REGISTERS = 128
 wp.set_module_options({"enable_backward": False, "default_grid_stride": False, "cuda_max_registers": CUDA_REGISTERS})
 
 f64 = wp.float64
-
-
-@wp.func
-def load_model(ds: Designs, i: int) -> Model:
-    """Swimmer i's model: its design and the laboratory's parameters (Designs)."""
-    return make_model(ds.l1[i], ds.l2[i], ds.c1[i], ds.c2[i], ds.lmax1[i], ds.lmax2[i], ds.m1[i], ds.m2[i], ds.m3[i],
-                      ds.height[i])
 
 
 @wp.func

@@ -17,6 +17,7 @@ import numpy as np
 import warp as wp
 
 from ..model import MODEL_PARAMS
+from .model import Model, make_model
 
 wp.set_module_options({"enable_backward": False})
 
@@ -103,10 +104,19 @@ SIMULATE_OUTPUTS = (
     JAC_EVALS,
 )
 
-OUTPUTS = {"steady": STEADY_OUTPUTS, "simulate": SIMULATE_OUTPUTS}
+LANGEVIN_OUTPUTS = (
+    Output("x", f64, "bead positions (x1, x2, x3) at the sample times (NaN after a failed step)",
+           (SAMPLE, SWIMMER, BEAD)),
+    replace(STATUS, doc="how the noisy integration ended (swarm.Status codes)"),
+    replace(FINAL_X, doc="bead positions (x1, x2, x3) at the end (the last state reached)"),
+    replace(STEPS, doc="steps taken, refined substeps counted one by one"),
+)
+
+OUTPUTS = {"steady": STEADY_OUTPUTS, "simulate": SIMULATE_OUTPUTS, "langevin": LANGEVIN_OUTPUTS}
 
 SteadyOut = out_struct("SteadyOut", STEADY_OUTPUTS, "The outputs of steady_kernel (STEADY_OUTPUTS).")
 SimulateOut = out_struct("SimulateOut", SIMULATE_OUTPUTS, "The outputs of simulate_kernel (SIMULATE_OUTPUTS).")
+LangevinOut = out_struct("LangevinOut", LANGEVIN_OUTPUTS, "The outputs of langevin_kernel (LANGEVIN_OUTPUTS).")
 
 
 Designs = wp.struct(type("Designs", (), {
@@ -133,3 +143,26 @@ class SimulateRun:
     sample_t: wp.array(dtype=wp.float64)  # (T,) sample times; empty when a run stores no samples
     field_index: wp.array(dtype=wp.int32)
     x0: wp.array2d(dtype=wp.float64)  # (N, 3) bead positions at t0
+
+
+@wp.struct
+class LangevinRun:
+    """A noisy run (kernels/langevin.py): steps of dt from t0, a sample every `stride` steps."""
+
+    t0: wp.float64
+    dt: wp.float64
+    stride: wp.int32
+    kT: wp.float64  # thermal energy in the energy unit
+    tol: wp.float64  # Newton's relative tolerance on (x12, x23)
+    seed: wp.uint64
+    first: wp.int64  # the global index of the launch's first swimmer (the noise's key)
+    collapsed: wp.int32  # 1: start collapsed at t0; 0: at x0
+    field_index: wp.array(dtype=wp.int32)
+    x0: wp.array2d(dtype=wp.float64)
+
+
+@wp.func
+def load_model(ds: Designs, i: int) -> Model:
+    """Swimmer i's model: its design and the laboratory's parameters (Designs)."""
+    return make_model(ds.l1[i], ds.l2[i], ds.c1[i], ds.c2[i], ds.lmax1[i], ds.lmax2[i], ds.m1[i], ds.m2[i], ds.m3[i],
+                      ds.height[i])

@@ -13,6 +13,7 @@ class Status(IntEnum):
     LEFT_DOMAIN = 4  # every shrinking step still left the FENE domain
     NOT_PERIODIC = 5  # steady state: no periodic state within max_cycles
     NONFINITE = 6  # a non-finite number appeared where the integrator reported success
+    NOT_POSITIVE = 7  # noisy run: the mobility was not positive definite (no noise amplitude B with B B^T = M)
 
     @property
     def label(self) -> str:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 MU0 = 4e-7 * np.pi
+KB = 1.380649e-23  # Boltzmann's constant, J/K (exact in the SI)
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,16 @@ class Units:
     def spring(self) -> float:
         """Spring-constant unit in N/m."""
         return self.energy / self.a**2
+
+    def kT(self, temperature: float) -> float:
+        """The thermal energy k_B T of a temperature in kelvin, in the energy unit."""
+        return KB * float(temperature) / self.energy
+
+    def diffusion(self, temperature: float) -> float:
+        """A lone bead's free diffusion coefficient kT mu0 = k_B T / (6 pi eta a) in a^2 / tau."""
+        from .model import MOBILITY_SCALE
+
+        return MOBILITY_SCALE * self.kT(temperature)
 
     # conversions, dimensionless -> physical
     def time_s(self, t):

@@ -109,7 +109,7 @@ def fill(struct_type, values: dict, device: str):
         if wp.types.is_array(var.type) and not isinstance(v, wp.array):
             v = warp_array(v, var.type.dtype, device)
         else:
-            v = var.type(v) if var.type in (wp.int32, wp.float64) else v
+            v = var.type(v) if var.type in (wp.int32, wp.float64, wp.int64, wp.uint64) else v
         setattr(s, name, v)
     return s
 
@@ -152,7 +152,7 @@ def _solver_structs(settings: Settings, device: str, laboratory: bool):
 def output_shapes(chunk: Chunk) -> dict:
     """name -> (numpy dtype, shape) of the outputs of `chunk`, as kernels/structs.py declares
     them (OUTPUTS); the swimmer axis is the one of size chunk.size (SWIMMER_AXIS)."""
-    samples = chunk.params["sample_t"].size if chunk.kind == "simulate" else 0
+    samples = chunk.params["sample_t"].size if "sample_t" in chunk.params else 0
     return {o.name: (o.numpy_dtype, o.shape(chunk.size, samples)) for o in OUTPUTS[chunk.kind]}
 
 
@@ -175,13 +175,22 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     host = {name: np.zeros(shape, dt) for name, (dt, shape) in output_shapes(chunk).items()}
     outs = {name: warp_array(a, wp.int32 if a.dtype == np.int32 else wp.float64, dev) for name, a in host.items()}
     values = {**chunk.params, **chunk.inputs}
-    if chunk.kind == "steady":
-        kernel, run, out = runs.steady_kernel, fill(structs.SteadyRun, values, dev), fill(structs.SteadyOut, outs, dev)
+    if chunk.kind == "langevin":  # thermal noise (kernels/langevin.py): a fixed step, no work memory
+        kernel = module("langevin", lab).langevin_kernel
+        run, out = fill(structs.LangevinRun, {**values, "first": chunk.lo}, dev), fill(structs.LangevinOut, outs, dev)
+        launch.preload(kernel, dev)
+        wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev, lab),
+                                                  ctl, run, out], device=dev)
     else:
-        kernel, run, out = runs.simulate_kernel, fill(structs.SimulateRun, values, dev), fill(structs.SimulateOut, outs, dev)
-    launch.preload(kernel, dev)
-    wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev, lab), tab,
-                                              ctl, run, out, *runs.work(chunk.kind, chunk.size, dev)],
-              device=dev)
+        if chunk.kind == "steady":
+            kernel, run = runs.steady_kernel, fill(structs.SteadyRun, values, dev)
+            out = fill(structs.SteadyOut, outs, dev)
+        else:
+            kernel, run = runs.simulate_kernel, fill(structs.SimulateRun, values, dev)
+            out = fill(structs.SimulateOut, outs, dev)
+        launch.preload(kernel, dev)
+        wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev, lab),
+                                                  tab, ctl, run, out, *runs.work(chunk.kind, chunk.size, dev)],
+                  device=dev)
     result = host if str(dev).startswith("cpu") else {name: o.numpy() for name, o in outs.items()}  # CPU: written in place
     return result if chunk.reduce is None else chunk.reduce(chunk, result)

@@ -1,0 +1,235 @@
+"""Thermal noise: the overdamped Langevin equation of the beads along the axis, in Ito form,
+
+    dx = mu0 [M F + kT div M] dt + sqrt(2 kT mu0) B dW,   B B^T = M,
+
+mu0 = MOBILITY_SCALE (the single bead's mobility in the time unit), kT in the energy unit, M the
+dimensionless mobility of the swimmer's Model (kernels/model.py; the wall's when it has one). The
+projection of the mobility on the axis is not divergence-free, so the thermal drift kT div M is
+needed for the Boltzmann distribution (Ermak and McCammon 1978).
+
+The scheme is the drift-implicit trapezoidal Euler-Maruyama method in the shape (x12, x23, x2) = U x:
+the deterministic rates averaged over the step's start and end (THETA = 1/2; the end by Newton on
+(x12, x23) with the model's Jacobian, as the engine's implicit methods), the thermal drift and the
+noise at its start (Ito). Weak order 1 in dt, the deterministic part of second order (without
+noise the step converges as dt^2, where implicit Euler's error near the collapses' saddle-node
+bifurcations shrank erratically, docs/pages/explanation/noise.md). A step that leaves the FENE
+domain or whose Newton iteration fails is taken again as 2, 4, ... substeps whose Wiener increments
+are those of the same Brownian path, refined by its Brownian bridge (Levy's construction), so the
+path never depends on how finely it was resolved.
+
+Random numbers are counter-based: each normal is a hash of (seed, global swimmer index, step,
+bead, bridge node) (SplitMix64's finaliser) turned into a float64 normal by Box-Muller, so a
+swimmer's path never depends on threads, chunks or cluster workers.
+"""
+
+import warp as wp
+
+from .field import FieldTable, field_value
+from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, NONFINITE, NOT_POSITIVE, OK, Controls
+from .model import MOBILITY_SCALE, Model, collapsed_state, in_domain, mobility, mobility_divergence, rate_jacobian, shape_rate
+from .structs import Designs, LangevinOut, LangevinRun, load_model
+
+wp.set_module_options({"enable_backward": False})
+
+f64 = wp.float64
+u64 = wp.uint64
+
+THETA = wp.constant(f64(0.5))  # the implicit share of the deterministic rates (1/2: the trapezoidal rule)
+MAX_DEPTH = wp.constant(12)  # a step refined at most into 2^12 substeps
+
+
+@wp.func
+def mix(z: u64) -> u64:
+    """SplitMix64's finaliser: a bijection of 64-bit words that scatters every input bit."""
+    z = (z ^ (z >> u64(30))) * u64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> u64(27))) * u64(0x94D049BB133111EB)
+    return z ^ (z >> u64(31))
+
+
+@wp.func
+def uniform(key: u64, counter: u64) -> f64:
+    """A float64 in (0, 1) from the 53 high bits of the hash of (key, counter)."""
+    z = mix(key + counter * u64(0x9E3779B97F4A7C15))
+    return (f64(z >> u64(11)) + f64(0.5)) * f64(1.1102230246251565e-16)
+
+
+@wp.func
+def normal(key: u64, counter: u64) -> f64:
+    """A standard normal number (Box-Muller on two uniforms of consecutive counters)."""
+    u1 = uniform(key, counter * u64(2))
+    u2 = uniform(key, counter * u64(2) + u64(1))
+    return wp.sqrt(f64(-2.0) * wp.log(u1)) * wp.cos(f64(6.283185307179586) * u2)
+
+
+@wp.func
+def swimmer_key(seed: u64, swimmer: u64) -> u64:
+    return mix(mix(seed) ^ (swimmer * u64(0xD1B54A32D192ED03)))
+
+
+@wp.func
+def node_normal(key: u64, step: int, bead: int, level: int, node: int) -> f64:
+    """The normal of one node of one bead's Brownian path in one step: level 0 is the step's
+    whole increment, level l >= 1 node k the bridge displacement at the midpoint of the k-th
+    interval of 2^(l-1)."""
+    c = ((u64(step) * u64(4) + u64(bead)) * u64(MAX_DEPTH + 1) + u64(level)) * u64(1 << 13) + u64(node)
+    return normal(key, c)
+
+
+@wp.func
+def wiener(key: u64, step: int, bead: int, depth: int, k: int) -> f64:
+    """W at the point k / 2^depth of the step (W(0) = 0, W(1) = the step's increment, unit
+    variance per unit of the step), by descending the bridge from the whole step."""
+    if k == 0:
+        return f64(0.0)
+    left = f64(0.0)
+    right = node_normal(key, step, bead, 0, 0)
+    lo = int(0)
+    n = int(1) << depth
+    span = n
+    if k == n:
+        return right
+    level = int(1)
+    node = int(0)
+    while span > 1:
+        half = span / 2
+        mid = f64(0.5) * (left + right) + wp.sqrt(f64(span) / (f64(4.0) * f64(n))) * node_normal(key, step, bead, level, node)
+        if k == lo + half:
+            return mid
+        if k < lo + half:
+            right = mid
+            node = node * 2
+        else:
+            left = mid
+            lo = lo + half
+            node = node * 2 + 1
+        span = half
+        level = level + 1
+    return left
+
+
+@wp.func
+def cholesky(M: wp.mat33d) -> wp.mat33d:
+    """The lower triangular B with B B^T = M; a NaN on the diagonal where M is not positive definite."""
+    L = wp.mat33d()
+    L[0, 0] = wp.sqrt(M[0, 0])
+    L[1, 0] = M[1, 0] / L[0, 0]
+    L[2, 0] = M[2, 0] / L[0, 0]
+    L[1, 1] = wp.sqrt(M[1, 1] - L[1, 0] * L[1, 0])
+    L[2, 1] = (M[2, 1] - L[2, 0] * L[1, 0]) / L[1, 1]
+    L[2, 2] = wp.sqrt(M[2, 2] - L[2, 0] * L[2, 0] - L[2, 1] * L[2, 1])
+    return L
+
+
+@wp.func
+def to_shape(v: wp.vec3d) -> wp.vec3d:
+    """Bead displacements -> (dx12, dx23, dx2)."""
+    return wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
+
+
+@wp.func
+def substep(y: wp.vec3d, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int, d: Model, run: LangevinRun,
+            ctl: Controls):
+    """One drift-implicit trapezoidal Euler-Maruyama step of size dt ending at t1, with the Wiener
+    increments dW (bead axis): (new state, status)."""
+    M = mobility(y[0], y[1], d, ctl.order)
+    B = cholesky(M)
+    if not (wp.isfinite(B[0, 0]) and wp.isfinite(B[1, 1]) and wp.isfinite(B[2, 2])):
+        return y, NOT_POSITIVE
+    thermal = (dt * MOBILITY_SCALE * run.kT) * mobility_divergence(y[0], y[1], d, ctl.order)
+    c = to_shape(thermal + wp.sqrt(f64(2.0) * run.kT * MOBILITY_SCALE) * (B * dW))
+    h = field_value(f, fi, t1)
+    h2 = h * h
+    h0 = field_value(f, fi, t1 - dt)
+    r0 = shape_rate(y[0], y[1], h0 * h0, d, ctl.order)
+    c = c + (dt * (f64(1.0) - THETA)) * r0
+    z = y + c
+    converged = bool(False)
+    for it in range(ctl.max_newton):
+        if not in_domain(z[0], z[1], d):
+            return y, LEFT_DOMAIN
+        r, J, g = rate_jacobian(z[0], z[1], h2, d, ctl.order)
+        a = dt * THETA
+        G = wp.vec2d(z[0] - y[0] - a * r[0] - c[0], z[1] - y[1] - a * r[1] - c[1])
+        A = wp.mat22d(f64(1.0) - a * J[0, 0], -a * J[0, 1], -a * J[1, 0], f64(1.0) - a * J[1, 1])
+        dz = wp.inverse(A) * G
+        z = wp.vec3d(z[0] - dz[0], z[1] - dz[1], z[2])
+        if wp.max(wp.abs(dz[0]), wp.abs(dz[1])) <= run.tol * (f64(1.0) + wp.max(wp.abs(z[0]), wp.abs(z[1]))):
+            converged = True
+            break
+    if not converged:
+        return y, NEWTON_FAILURE
+    if not in_domain(z[0], z[1], d):
+        return y, LEFT_DOMAIN
+    r = shape_rate(z[0], z[1], h2, d, ctl.order)
+    return wp.vec3d(z[0], z[1], y[2] + dt * THETA * r[2] + c[2]), OK
+
+
+@wp.func
+def step(y: wp.vec3d, t: f64, n: int, key: u64, f: FieldTable, fi: int, d: Model, run: LangevinRun, ctl: Controls):
+    """Step n from t to t + run.dt: in one piece, or refined into 2^depth substeps of the same
+    Brownian path until every substep succeeds. (new state, status, substeps taken)."""
+    depth = int(0)
+    taken = int(0)
+    code = OK
+    while depth <= MAX_DEPTH:
+        m = int(1) << depth
+        h = run.dt / f64(m)
+        sd = wp.sqrt(run.dt)
+        x = y
+        code = OK
+        k = int(0)
+        while k < m and code == OK:
+            dW = wp.vec3d()
+            for b in range(3):
+                dW[b] = sd * (wiener(key, n, b, depth, k + 1) - wiener(key, n, b, depth, k))
+            x, code = substep(x, t + h * f64(k + 1), h, dW, f, fi, d, run, ctl)
+            taken = taken + 1
+            k = k + 1
+        if code == OK:
+            return x, OK, taken
+        depth = depth + 1
+    return y, code, taken
+
+
+@wp.func
+def bead_positions(x: wp.vec3d) -> wp.vec3d:
+    return wp.vec3d(x[2] - x[0], x[2], x[2] + x[1])
+
+
+@wp.kernel
+def langevin_kernel(designs: Designs, field: FieldTable, ctl: Controls, run: LangevinRun, out: LangevinOut):
+    i = wp.tid()
+    d = load_model(designs, i)
+    fi = run.field_index[i]
+    y = wp.vec3d(run.x0[i, 1] - run.x0[i, 0], run.x0[i, 2] - run.x0[i, 1], run.x0[i, 1])
+    if run.collapsed != 0:
+        y = collapsed_state(field_value(field, fi, run.t0), d)
+    key = swimmer_key(run.seed, u64(run.first) + u64(i))
+    status = OK
+    if not in_domain(y[0], y[1], d):
+        status = LEFT_DOMAIN
+    taken = int(0)
+    sample = int(0)
+    n = int(0)
+    while sample < out.x.shape[0]:
+        if n == sample * run.stride:
+            xb = bead_positions(y)
+            for c in range(3):
+                out.x[sample, i, c] = xb[c]
+            sample = sample + 1
+        if sample >= out.x.shape[0] or status != OK:
+            break
+        y, status, sub = step(y, run.t0 + run.dt * f64(n), n, key, field, fi, d, run, ctl)
+        taken = taken + sub
+        n = n + 1
+    while sample < out.x.shape[0]:  # after a failed step: no positions
+        for c in range(3):
+            out.x[sample, i, c] = f64(wp.nan)
+        sample = sample + 1
+    xb = bead_positions(y)
+    if status == OK and not (wp.isfinite(xb[0]) and wp.isfinite(xb[1]) and wp.isfinite(xb[2])):
+        status = NONFINITE
+    for c in range(3):
+        out.final_x[i, c] = xb[c]
+    out.status[i] = status
+    out.steps[i] = taken

@@ -1,0 +1,169 @@
+"""Runs with thermal noise (kernels/langevin.py): noisy trajectories and the mean velocity of a
+noisy swimmer over many field periods, with its standard error and effective diffusion.
+
+Under noise there is no periodic orbit: `noisy_steady_state` integrates a headstart of whole
+periods from the collapsed start, then `cycles` periods, and reports per swimmer the mean
+velocity over those periods (mean displacement of the three beads' centre per period / P), its
+standard error (the periods' spread / sqrt(cycles); periods are nearly independent when the
+swimmer's shape relaxes within one, which tests/test_noise.py checks), and the effective
+diffusion coefficient var(displacement per period) / (2 P). Each swimmer's noise is a
+counter-based stream keyed by (seed, swimmer index, step): results never depend on threads,
+chunks or cluster workers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field as dc_field
+
+import numpy as np
+
+from . import launch as engine
+from .batch import _check_inputs, check_start, resolve_settings
+from ..limits import BYTES_PER_SAMPLE, INT32_MAX, check_fits
+from ..population import Population
+from ..solve import Settings
+from ..status import Status, status_counts
+from ..units import DEFAULT_UNITS, Units
+
+#: the default number of noisy steps per field period (docs: explanation/noise.md, the weak convergence study)
+STEPS_PER_PERIOD = 800
+NEWTON_TOL = 1e-12  # relative, on (x12, x23)
+
+
+@dataclass(repr=False, kw_only=True)
+class NoisyTrajectory:
+    """Noisy bead positions x (T, N, 3) at the times t (T,); per swimmer its status, final
+    positions (N, 3) and the steps taken (refined substeps counted one by one)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    status: np.ndarray
+    final_x: np.ndarray
+    steps: np.ndarray
+    kT: float
+    dt: float
+    units: Units = dc_field(default=DEFAULT_UNITS)
+
+    def __repr__(self) -> str:
+        return (f"NoisyTrajectory({self.x.shape[1]} swimmers, {self.t.size} samples, kT = {self.kT:.3g}, "
+                f"dt = {self.dt:.3g}, {status_counts(self.status)})")
+
+    @property
+    def centre(self) -> np.ndarray:
+        """The mean of the three beads' positions (T, N)."""
+        return self.x.mean(axis=2)
+
+
+@dataclass(repr=False, kw_only=True)
+class NoisySteadyState:
+    """Per swimmer (arrays of N): the mean velocity over `cycles` periods (a / tau), its standard
+    error, the effective diffusion coefficient (a^2 / tau), the status and final positions."""
+
+    velocity: np.ndarray
+    velocity_error: np.ndarray
+    diffusion: np.ndarray
+    displacements: np.ndarray  # (cycles, N): each period's displacement of the centre
+    status: np.ndarray
+    final_x: np.ndarray
+    steps: np.ndarray
+    period: float | np.ndarray
+    cycles: int
+    kT: float
+    units: Units = dc_field(default=DEFAULT_UNITS)
+
+    def __repr__(self) -> str:
+        return (f"NoisySteadyState({self.velocity.size} swimmers, {self.cycles} cycles, kT = {self.kT:.3g}, "
+                f"{status_counts(self.status)})")
+
+    @property
+    def velocity_um_s(self) -> np.ndarray:
+        return self.units.velocity_um_s(self.velocity)
+
+    @property
+    def diffusion_um2_s(self) -> np.ndarray:
+        """The effective diffusion coefficient in um^2 / s."""
+        return self.diffusion * (self.units.a * 1e6) ** 2 / self.units.tau
+
+
+def _check_noise(kT, seed, dt):
+    if isinstance(kT, bool) or not isinstance(kT, (int, float, np.integer, np.floating)) or not np.isfinite(kT) \
+            or kT < 0:
+        raise ValueError(f"kT: must be a finite thermal energy >= 0 (in the energy unit), got {kT!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) < 2**64:
+        raise ValueError(f"seed: must be a whole number in [0, 2^64), got {seed!r}")
+    if not (isinstance(dt, (int, float, np.integer, np.floating)) and np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt: must be a positive step, got {dt!r}")
+
+
+def _launch(population, fields, fidx, settings, t0, dt, steps, stride, kT, seed, x0, progress, executor, desc):
+    nsamples = steps // stride + 1
+    if nsamples > INT32_MAX:
+        raise ValueError(f"samples: at most {INT32_MAX} per run, got {nsamples}")
+    check_fits(float(nsamples) * population.size * BYTES_PER_SAMPLE, f"{nsamples} samples of {population.size} "
+               "swimmers", "fewer samples")
+    collapsed = x0 is None
+    x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
+    device = engine.resolve_device(settings.device)
+    params = {"t0": float(t0), "dt": float(dt), "stride": int(stride), "kT": float(kT), "tol": NEWTON_TOL,
+              "seed": int(seed), "collapsed": int(collapsed), "sample_t": np.zeros(nsamples)}
+    return engine.launch_sharded("langevin", population, fields, settings, params, {"field_index": fidx, "x0": x0},
+                                 device, progress, desc=desc, executor=executor)
+
+
+def noisy_simulate(population: Population, field, t0: float, t1: float, kT: float, seed: int = 0, dt: float | None = None,
+                   samples: int = 201, x0=None, settings: Settings | None = None, *, field_index=None,
+                   progress: bool | None = None, allow_unsafe: bool = False, units: Units = DEFAULT_UNITS,
+                   executor=None, **overrides) -> NoisyTrajectory:
+    """Noisy trajectories from t0 to t1 at thermal energy kT (units.kT(temperature)), sampled at
+    `samples` evenly spaced times. dt: the noisy step (default: the field period over
+    STEPS_PER_PERIOD, shortened so that the samples fall on steps). x0 as for simulate (None:
+    collapsed at t0)."""
+    settings = resolve_settings(settings, overrides)
+    fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
+    t0, t1 = float(t0), float(t1)
+    if not (np.isfinite(t0) and np.isfinite(t1)) or t1 <= t0:
+        raise ValueError(f"t1: must be finite and > t0, got t0 = {t0!r}, t1 = {t1!r}")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
+        raise ValueError(f"samples: must be a whole number >= 2, got {samples!r}")
+    P = min(f.period for f in fields if f.period) if any(f.period for f in fields) else (t1 - t0)
+    dt = P / STEPS_PER_PERIOD if dt is None else dt
+    _check_noise(kT, seed, dt)
+    interval = (t1 - t0) / (samples - 1)
+    stride = max(1, int(np.ceil(interval / dt - 1e-9)))
+    dt = interval / stride
+    r = _launch(population, fields, fidx, settings, t0, dt, stride * (samples - 1), stride, kT, seed, x0, progress,
+                executor, "noisy simulate")
+    return NoisyTrajectory(t=t0 + dt * stride * np.arange(samples), x=r["x"], status=r["status"],
+                           final_x=r["final_x"], steps=r["steps"], kT=float(kT), dt=float(dt), units=units)
+
+
+def noisy_steady_state(population: Population, field, kT: float, cycles: int = 40, seed: int = 0,
+                       steps_per_period: int = STEPS_PER_PERIOD, headstart: int = 3, settings: Settings | None = None,
+                       *, field_index=None, progress: bool | None = None, allow_unsafe: bool = False,
+                       units: Units = DEFAULT_UNITS, executor=None, **overrides) -> NoisySteadyState:
+    """The mean velocity of each noisy swimmer over `cycles` field periods after `headstart`
+    whole periods from the collapsed start at t = -headstart P, with its standard error and the
+    effective diffusion coefficient (module docstring). One periodic field for all swimmers."""
+    settings = resolve_settings(settings, overrides)
+    fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
+    periods = {float(fields[i].period) for i in np.unique(fidx)}
+    if len(periods) != 1 or not next(iter(periods)) > 0:
+        raise ValueError("field: a noisy steady state needs one periodic field for all its swimmers")
+    for name, v, lo in (("cycles", cycles, 2), ("steps_per_period", steps_per_period, 1), ("headstart", headstart, 0)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+            raise ValueError(f"{name}: must be a whole number >= {lo}, got {v!r}")
+    P = periods.pop()
+    dt = P / steps_per_period
+    _check_noise(kT, seed, dt)
+    r = _launch(population, fields, fidx, settings, -headstart * P, dt, steps_per_period * (headstart + cycles),
+                steps_per_period, kT, seed, None, progress, executor, "noisy steady state")
+    centre = r["x"][headstart:].mean(axis=2)  # (cycles + 1, N), at the periods' starts
+    disp = np.diff(centre, axis=0)
+    ok = r["status"] == int(Status.OK)
+    with np.errstate(invalid="ignore"):
+        v = np.where(ok, disp.mean(axis=0) / P, np.nan)
+        se = np.where(ok, disp.std(axis=0, ddof=1) / np.sqrt(cycles) / P, np.nan)
+        D = np.where(ok, disp.var(axis=0, ddof=1) / (2 * P), np.nan)
+    return NoisySteadyState(velocity=v, velocity_error=se, diffusion=D, displacements=disp, status=r["status"],
+                            final_x=r["final_x"], steps=r["steps"], period=P, cycles=int(cycles), kT=float(kT),
+                            units=units)
