@@ -135,25 +135,28 @@ def substep(y: wp.vec3d, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int,
     B = cholesky(M)
     if not (wp.isfinite(B[0, 0]) and wp.isfinite(B[1, 1]) and wp.isfinite(B[2, 2])):
         return y, NOT_POSITIVE
-    thermal = (dt * MOBILITY_SCALE * run.kT) * mobility_divergence(y[0], y[1], d, ctl.order)
+    thermal = (dt * MOBILITY_SCALE * run.kT * run.drift) * mobility_divergence(y[0], y[1], d, ctl.order)
     c = to_shape(thermal + wp.sqrt(f64(2.0) * run.kT * MOBILITY_SCALE) * (B * dW))
     h = field_value(f, fi, t1)
     h2 = h * h
     h0 = field_value(f, fi, t1 - dt)
     r0 = shape_rate(y[0], y[1], h0 * h0, d, ctl.order)
     c = c + (dt * (f64(1.0) - THETA)) * r0
-    z = y + c
+    z = y  # inside the FENE domain; the step's solution is too (the springs' tension diverges at its edge)
     converged = bool(False)
     for it in range(ctl.max_newton):
-        if not in_domain(z[0], z[1], d):
-            return y, LEFT_DOMAIN
         r, J, g = rate_jacobian(z[0], z[1], h2, d, ctl.order)
         a = dt * THETA
         G = wp.vec2d(z[0] - y[0] - a * r[0] - c[0], z[1] - y[1] - a * r[1] - c[1])
         A = wp.mat22d(f64(1.0) - a * J[0, 0], -a * J[0, 1], -a * J[1, 0], f64(1.0) - a * J[1, 1])
         dz = wp.inverse(A) * G
-        z = wp.vec3d(z[0] - dz[0], z[1] - dz[1], z[2])
-        if wp.max(wp.abs(dz[0]), wp.abs(dz[1])) <= run.tol * (f64(1.0) + wp.max(wp.abs(z[0]), wp.abs(z[1]))):
+        lam = f64(1.0)  # damped where a full Newton step would leave the domain
+        while not in_domain(z[0] - lam * dz[0], z[1] - lam * dz[1], d) and lam > f64(1e-3):
+            lam = lam * f64(0.5)
+        if not in_domain(z[0] - lam * dz[0], z[1] - lam * dz[1], d):
+            return y, LEFT_DOMAIN
+        z = wp.vec3d(z[0] - lam * dz[0], z[1] - lam * dz[1], z[2])
+        if lam == f64(1.0) and wp.max(wp.abs(dz[0]), wp.abs(dz[1])) <= run.tol * (f64(1.0) + wp.max(wp.abs(z[0]), wp.abs(z[1]))):
             converged = True
             break
     if not converged:

@@ -153,6 +153,7 @@ class LangevinRun:
     dt: wp.float64
     stride: wp.int32
     kT: wp.float64  # thermal energy in the energy unit
+    drift: wp.float64  # 1: the thermal drift kT div M in; 0: out (only for the check that it is needed)
     tol: wp.float64  # Newton's relative tolerance on (x12, x23)
     seed: wp.uint64
     first: wp.int64  # the global index of the launch's first swimmer (the noise's key)

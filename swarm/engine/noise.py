@@ -95,7 +95,8 @@ def _check_noise(kT, seed, dt):
         raise ValueError(f"dt: must be a positive step, got {dt!r}")
 
 
-def _launch(population, fields, fidx, settings, t0, dt, steps, stride, kT, seed, x0, progress, executor, desc):
+def _launch(population, fields, fidx, settings, t0, dt, steps, stride, kT, seed, x0, progress, executor, desc,
+            drift=True):
     nsamples = steps // stride + 1
     if nsamples > INT32_MAX:
         raise ValueError(f"samples: at most {INT32_MAX} per run, got {nsamples}")
@@ -104,7 +105,8 @@ def _launch(population, fields, fidx, settings, t0, dt, steps, stride, kT, seed,
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
     device = engine.resolve_device(settings.device)
-    params = {"t0": float(t0), "dt": float(dt), "stride": int(stride), "kT": float(kT), "tol": NEWTON_TOL,
+    params = {"t0": float(t0), "dt": float(dt), "stride": int(stride), "kT": float(kT), "drift": float(bool(drift)),
+              "tol": NEWTON_TOL,
               "seed": int(seed), "collapsed": int(collapsed), "sample_t": np.zeros(nsamples)}
     return engine.launch_sharded("langevin", population, fields, settings, params, {"field_index": fidx, "x0": x0},
                                  device, progress, desc=desc, executor=executor)
@@ -113,11 +115,12 @@ def _launch(population, fields, fidx, settings, t0, dt, steps, stride, kT, seed,
 def noisy_simulate(population: Population, field, t0: float, t1: float, kT: float, seed: int = 0, dt: float | None = None,
                    samples: int = 201, x0=None, settings: Settings | None = None, *, field_index=None,
                    progress: bool | None = None, allow_unsafe: bool = False, units: Units = DEFAULT_UNITS,
-                   executor=None, **overrides) -> NoisyTrajectory:
+                   executor=None, thermal_drift: bool = True, **overrides) -> NoisyTrajectory:
     """Noisy trajectories from t0 to t1 at thermal energy kT (units.kT(temperature)), sampled at
     `samples` evenly spaced times. dt: the noisy step (default: the field period over
     STEPS_PER_PERIOD, shortened so that the samples fall on steps). x0 as for simulate (None:
-    collapsed at t0)."""
+    collapsed at t0). thermal_drift=False leaves out the drift kT div M, which no physical run
+    may (the check that the Boltzmann distribution needs it)."""
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
     t0, t1 = float(t0), float(t1)
@@ -132,7 +135,7 @@ def noisy_simulate(population: Population, field, t0: float, t1: float, kT: floa
     stride = max(1, int(np.ceil(interval / dt - 1e-9)))
     dt = interval / stride
     r = _launch(population, fields, fidx, settings, t0, dt, stride * (samples - 1), stride, kT, seed, x0, progress,
-                executor, "noisy simulate")
+                executor, "noisy simulate", thermal_drift)
     return NoisyTrajectory(t=t0 + dt * stride * np.arange(samples), x=r["x"], status=r["status"],
                            final_x=r["final_x"], steps=r["steps"], kT=float(kT), dt=float(dt), units=units)
 
