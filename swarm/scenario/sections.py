@@ -112,6 +112,7 @@ class RunSpec:
     samples: int | None  # simulate: total sample count (overrides samples_per_period)
     start: str  # simulate: "collapsed", "steady" or "rest" (x12 = l1, x23 = l2)
     t0: float
+    check_rest: bool = True  # steady: check whether a swimmer from rest settles on the orbit reported
 
     def __post_init__(self):
         if self.start == "steady" and self.t0 != 0.0:
@@ -169,8 +170,9 @@ def parse_run(data) -> RunSpec:
     samples = t.count("samples", None, least=2, most=MAX_SAMPLES)
     start = t.take("start", "string", "collapsed", choices=("collapsed", "steady", "rest"))
     t0 = t.number("t0", 0.0)
+    check_rest = t.take("check_rest", "bool", True)
     t.done()
-    return RunSpec(mode, headstart, cycles, duration, spp, samples, start, t0)
+    return RunSpec(mode, headstart, cycles, duration, spp, samples, start, t0, check_rest)
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,9 @@ import numpy as np
 from ..engine import SteadyState, Trajectory, simulate, steady_state, takes_executor
 from ..groups import named_slices, proportional, regroup
 from ..limits import check_swimmers
+from ..orbits import OrbitCheck, rest_check
 from ..outputs.io import Outputs, write_json
+from ..outputs.orbit_text import orbit_lines, orbit_row, orbit_summary
 from ..outputs.tables import plural, text_table, write_csv
 from ..population import PARAMS
 from ..scenario import Scenario
@@ -39,6 +41,7 @@ class RunResult:
     written: dict
     settings: Settings | None = None
     not_recorded: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # final state not a valid start
+    orbits: OrbitCheck | None = None  # steady: the orbit reached from rest (run.check_rest)
 
     @property
     def mode(self) -> str:
@@ -78,14 +81,18 @@ class RunResult:
                 if self.steady is not None:
                     m = float(self.steady.multiplier[i])
                     s["multiplier"] = rounded_multiplier(m) if math.isfinite(m) else None
+                if self.orbits is not None:
+                    s["orbit_from_rest"] = orbit_row(self.orbits, i, self.steady.units)
                 s["final_position"] = [float(v) for v in pos[i]]
                 yield s
 
     def to_json(self) -> dict:
         sc = self.scenario
-        return {"scenario": sc.name, "mode": self.mode,
-                "field": {"kind": sc.field.kind, "period": sc.field.period},
-                "swimmers": list(self.swimmer_rows()), "not_recorded": [int(i) for i in self.not_recorded],
+        out = {"scenario": sc.name, "mode": self.mode,
+               "field": {"kind": sc.field.kind, "period": sc.field.period}}
+        if self.orbits is not None:
+            out["orbit_from_rest"] = orbit_summary(self.orbits)
+        return {**out, "swimmers": list(self.swimmer_rows()), "not_recorded": [int(i) for i in self.not_recorded],
                 "elapsed_s": self.elapsed_s}
 
     def not_recorded_text(self) -> str | None:
@@ -212,6 +219,9 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     steady, traj = None, None
     if run.mode == "steady" or run.start == "steady":
         steady = steady_state(pop, fld, **common)
+    orbits = None
+    if run.mode == "steady" and run.check_rest:
+        orbits = rest_check(pop, fld, steady, settings, progress=progress, allow_unsafe=sc.allow_unsafe)
     if run.mode == "simulate":
         t0, t1, _ = run.window(fld.period)
         x0 = None
@@ -221,7 +231,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
             x0 = steady.final_x
         traj = simulate(pop, fld, t0, t1, samples=run.sample_count(fld.period), x0=x0, **common)
         steady = None
-    result = RunResult(sc, steady, traj, np.arange(pop.size), 0.0, {}, settings)
+    result = RunResult(sc, steady, traj, np.arange(pop.size), 0.0, {}, settings, orbits=orbits)
     if want_traj and steady is not None:
         record_last_cycle(result, settings, limit)
     result.elapsed_s = time.perf_counter() - t_start
@@ -294,10 +304,21 @@ def summary_text(result: RunResult) -> str:
         out.append("velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers)")
     else:
         out.append("displacement over the run in a and um (mean ± sd over ok swimmers)")
+    if result.orbits is not None:
+        out += orbit_lines(result.orbits, result.steady, swimmer_names(sc))
     if result.not_recorded_text():
         out.append(result.not_recorded_text())
     out += [f"wrote {k}: {v}" for k, v in result.written.items()]
     return "\n".join(out)
+
+
+def swimmer_names(sc: Scenario) -> list[str]:
+    """Every swimmer as "group[index]" (its index in the population)."""
+    names = [""] * sc.population.size
+    for g in sc.groups:
+        for i in range(g.start, g.stop):
+            names[i] = f"{g.name}[{i}]"
+    return names
 
 
 def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=(),
