@@ -312,6 +312,21 @@ def summary_text(result: RunResult) -> str:
     return "\n".join(out)
 
 
+def orbit_recording(result: RunResult, extra_log, extra_views):
+    """The recording's extra_log and extra_views with the orbit-from-rest tab added."""
+    from ..outputs.recording.orbits import log_orbits, orbit_views
+
+    check, steady = result.orbits, result.steady
+    lines = orbit_lines(check, steady, swimmer_names(result.scenario))
+
+    def log(rec):
+        if extra_log is not None:
+            extra_log(rec)
+        log_orbits(rec, lines, np.arange(steady.velocity.size), check.verdict, steady.velocity, check.velocity)
+
+    return log, [*extra_views, *orbit_views()]
+
+
 def swimmer_names(sc: Scenario) -> list[str]:
     """Every swimmer as "group[index]" (its index in the population)."""
     names = [""] * sc.population.size
@@ -341,6 +356,9 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
         named = named_slices(groups)
         if "recording" in paths:
             from ..outputs.recording import DEFAULT_MAX_SAMPLES, write_recording
+
+            if result.orbits is not None:
+                extra_log, extra_views = orbit_recording(result, extra_log, extra_views)
 
             steady = None if result.steady is None else result.steady.subset(idx)
             write_recording(paths["recording"], traj, sub, sc.field, groups=named, scenario_text=sc.text,

@@ -1,0 +1,27 @@
+"""The "Orbit from rest" tab of a steady run's recording: the summary's lines on the check
+(swarm.orbits) as markdown, and per swimmer of the whole run its verdict and both velocities.
+
+Callers pass plain arrays and texts, so this module knows rerun and nothing of the check."""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+ENTITY = "/orbits"
+
+
+def orbit_views() -> list:
+    return [rrb.TextDocumentView(origin=ENTITY, name="Orbit from rest")]
+
+
+def log_orbits(rec, lines: list[str], index, verdict, velocity, velocity_from_rest):
+    """/orbits (the lines as markdown) and /orbits/swimmers (population index, verdict, the
+    reported velocity and the velocity from rest in a/tau, nan where not followed)."""
+    head, *rest = lines
+    text = "# Orbit from rest\n\n" + head + "\n\n" + "\n".join(f"- {ln.strip()}" for ln in rest)
+    rec.log(ENTITY, rr.TextDocument(text + "\n", media_type=rr.MediaType.MARKDOWN), static=True)
+    rec.log(f"{ENTITY}/swimmers", rr.AnyValues(index=np.asarray(index, np.int64), verdict=[str(v) for v in verdict],
+                                                velocity=np.asarray(velocity, float),
+                                                velocity_from_rest=np.asarray(velocity_from_rest, float)), static=True)
