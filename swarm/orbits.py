@@ -54,6 +54,18 @@ class Followed:
     distance: np.ndarray
     same: np.ndarray
 
+    @classmethod
+    def start(cls, x0) -> "Followed":
+        """Swimmers at x0 (N, 3), not yet followed."""
+        n = len(x0)
+        return cls(np.array(x0, float, copy=True), np.full(n, np.nan), np.full(n, np.inf), np.zeros(n, int),
+                   np.full(n, int(Status.NOT_PERIODIC), np.int32), np.full(n, np.inf), np.zeros(n, bool))
+
+    def put(self, index, other: "Followed"):
+        """Set the swimmers `index` to those of `other`."""
+        for name in self.__dataclass_fields__:
+            getattr(self, name)[index] = getattr(other, name)
+
 
 def _shape(x) -> np.ndarray:
     return np.stack(shape(x), axis=-1)
@@ -73,8 +85,7 @@ def follow(pop, field, t0: float, x0, settings, *, reference=None, multiplier=No
     if multiplier is not None:
         m = np.asarray(multiplier, float)
         factor = np.where(np.isfinite(m) & (m < 1), 1 - np.clip(m, 0, 1), 1.0)
-    out = Followed(np.array(x0, float, copy=True), np.full(n, np.nan), np.full(n, np.inf), np.zeros(n, int),
-                   np.full(n, int(Status.NOT_PERIODIC), np.int32), np.full(n, np.inf), np.zeros(n, bool))
+    out = Followed.start(x0)
     todo = np.arange(n)
     first = np.ceil(t0 / P - 1e-9)  # the first whole period at or after t0
     start, end = float(t0), (first + STAGE_CYCLES) * P

@@ -22,14 +22,31 @@ ROBUST = ("robust_contrast", "robust_share")  # scored on manufactured members; 
 
 
 def evaluate(pop: Population, fields: list[Field], field_index=None,
-             settings: Settings = DEFAULT_SETTINGS, allow_unsafe: bool = False) -> SteadyState:
+             settings: Settings = DEFAULT_SETTINGS, allow_unsafe: bool = False, start: str = "collapsed"):
     """Steady state of swimmer i under fields[field_index[i]] for every i, in one launch.
 
     field_index omitted: one field per swimmer. This is the engine's field bank
     (`swarm.steady_state` with a list of fields). allow_unsafe: for the field-error cases of
-    a robust objective, which play the candidates' waveforms beyond the limits on purpose."""
+    a robust objective, which play the candidates' waveforms beyond the limits on purpose.
+    start = "rest": instead the orbit each swimmer settles on from rest (swarm.orbits.follow,
+    one launch per field; status not periodic where it has not settled), its velocity and
+    status the same fields of the result."""
+    if start == "rest":
+        return _from_rest(pop, list(fields), field_index, settings, allow_unsafe)
     return steady_state(pop, list(fields), settings=settings, field_index=field_index, progress=False,
                         allow_unsafe=allow_unsafe)
+
+
+def _from_rest(pop: Population, fields: list[Field], field_index, settings: Settings, allow_unsafe: bool):
+    """evaluate(start="rest"): the swimmers under each field followed from rest together."""
+    from ..orbits import Followed, follow
+
+    fidx = np.arange(pop.size) if field_index is None else np.asarray(field_index)
+    out = Followed.start(pop.rest_positions())
+    for f in np.unique(fidx):
+        sel = np.flatnonzero(fidx == f)
+        out.put(sel, follow(pop[sel], fields[f], 0.0, out.x[sel], settings, progress=False, allow_unsafe=allow_unsafe))
+    return out
 
 
 @dataclass
@@ -57,12 +74,13 @@ class Evaluation:
 
 
 def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: Settings = DEFAULT_SETTINGS,
-                        penalty: float = 1.0, spread=None) -> Evaluation:
+                        penalty: float = 1.0, spread=None, start: str = "collapsed") -> Evaluation:
     """Fitness of the points u (n, dim) of the unit cube (see swarm.optimize.space for the
     constraint handling). objective "velocity" (K = 1): V[0, 0]; "contrast": the
     selectivity score of swarm.optimize.contrast; "robust_contrast": the score of
     swarm.optimize.robust on the members of `spread` (a SpreadSpec); "robust_share": the
-    smallest share inside the band over the envelope (swarm.optimize.share)."""
+    smallest share inside the band over the envelope (swarm.optimize.share). start: the
+    orbit velocity and contrast score ("collapsed": the steady state; "rest": see evaluate)."""
     if objective not in OBJECTIVES:
         raise ValueError(f"objective: must be one of {OBJECTIVES}, got {objective!r}")
     if objective == "robust_contrast":
@@ -87,7 +105,7 @@ def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: 
         c_of = cand[ci]
         j_of, i_of = np.tile(sw, cand.size), np.tile(wf, cand.size)
         pop = Population(**{name: p[name][c_of, j_of] for name in PARAMS})
-        res = evaluate(pop, fields, (ci * k + i_of).astype(np.int32), settings)
+        res = evaluate(pop, fields, (ci * k + i_of).astype(np.int32), settings, start=start)
         runs = pop.size
         v = res.velocity.reshape(cand.size, k, k)
         good = (res.status == Status.OK).reshape(cand.size, -1).all(axis=1) & np.isfinite(v).all(axis=(1, 2))

@@ -8,6 +8,7 @@ ScenarioError naming the key path (e.g. `optimize.vary.l1`).
     fixed = { dbdt = 0.59 }
     start = { l1 = 13.0, l2 = 19.8, c1 = 6.5, c2 = 7.6, hi = 1.2, lo = 0.5 }
     objective = "velocity"              # or "contrast" (then start is a list of K tables, or k = K)
+    swimmer_start = "collapsed"         # or "rest": score the orbit a swimmer started from rest settles on
     population = 32
     generations = 150
     seed = 0
@@ -47,6 +48,7 @@ class OptimizeSpec:
     penalty: float  # weight of the squared distance clipped back into the bounds
     spread: SpreadSpec | None = None  # robust objectives: [optimize.spread]
     spread_keys: tuple = ()  # the keys [optimize.spread] gave
+    swimmer_start: str = "collapsed"  # the orbit scored: from the collapsed start (the paper's) or from rest
 
     def with_uncertainty(self, uncertainty) -> "OptimizeSpec":
         """The spec with the scenario's [uncertainty] (the loader calls this): a robust
@@ -83,9 +85,15 @@ def _numbers(data, path: str) -> dict:
     return {name: t.number(name, required=True) for name in list(data)}
 
 
+SWIMMER_STARTS = ("collapsed", "rest")
+
+
 def _start(data):
     if data is None:
         return None
+    if isinstance(data, str):
+        raise ScenarioError(f"{PATH}.start: the search's starting design (a table), got {shown(data)}; to score the "
+                            f"orbit a swimmer reaches from rest, write {PATH}.swimmer_start = \"rest\"")
     if isinstance(data, dict):
         return _numbers(data, f"{PATH}.start")
     if isinstance(data, list):
@@ -174,6 +182,10 @@ def parse_optimize(data) -> OptimizeSpec:
     patience = t.take("patience", "int", 30, check=lambda n: n >= 1, why="must be >= 1")
     min_improvement = t.number("min_improvement", 1e-5, nonneg=True)
     penalty = t.number("penalty", 1.0, nonneg=True)
+    swimmer_start = t.take("swimmer_start", "string", "collapsed", choices=SWIMMER_STARTS)
+    if swimmer_start == "rest" and objective in ROBUST:
+        raise ScenarioError(f"{PATH}.swimmer_start: 'rest' scores the velocity and contrast objectives, not "
+                            f"{objective!r} (its members are scored from the collapsed start)")
     t.done()
     space = Space(field_class, bounds, fixed, start, k, PATH)
     spread = _spread(spread_data or {}, seed) if objective in ROBUST else None
@@ -183,7 +195,7 @@ def parse_optimize(data) -> OptimizeSpec:
         raise ScenarioError(f"{PATH}.field_class: {objective} writes a design scenario, which needs a schedulable "
                             f"kind ({', '.join(k for k in registry.kinds(LIBRARY) if registry.get(k).schedulable)})")
     return check_size(OptimizeSpec(space, objective, population, generations, seed, strategy, sigma, patience,
-                                   min_improvement, penalty, spread, tuple(spread_data or ())))
+                                   min_improvement, penalty, spread, tuple(spread_data or ()), swimmer_start))
 
 
 def check_size(spec: OptimizeSpec, key: str = f"{PATH}.population") -> OptimizeSpec:

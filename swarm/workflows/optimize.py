@@ -69,6 +69,7 @@ class OptimizeResult:
     written: dict = field(default_factory=dict)
     reproduced: np.ndarray | None = None  # V[i, j] from running the written scenario file(s)
     recheck: dict | None = None  # robust_share: the best and the start on fresh members
+    orbits: list | None = None  # per written file and swimmer: the orbit from rest beside the collapsed one
 
     @property
     def generations(self) -> int:
@@ -103,8 +104,10 @@ class OptimizeResult:
                                     "uncertainty": sp.spread.uncertainty.to_json()})
             if sp.objective == "robust_share":
                 best.update(shares=share_table(self.best.shares, self.best.cases), recheck=self.recheck)
+        if self.orbits is not None:
+            best["orbit_from_rest"] = self.orbits
         files = self.written.get("scenarios", [])
-        return {"best": best, "objective": sp.objective, "field_class": sp.field_class, "k": sp.k,
+        return {"best": best, "swimmer_start": sp.swimmer_start, "objective": sp.objective, "field_class": sp.field_class, "k": sp.k,
                 "generations": self.generations, "evaluations": self.evaluations,
                 "best_generation": self.best.generation, "start_score": self.search.start_fitness,
                 "stop": self.search.stop, "seed": sp.seed,
@@ -155,6 +158,7 @@ class OptimizeResult:
                              + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row)))
             for i, p in enumerate(b["params"]):
                 lines.append(f"  pair {i + 1}: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()))
+        lines += orbit_notes(self)
         if self.written.get("design"):
             lines.append(f"wrote design scenario: {self.written['design']} (swarm design plans and validates it)")
         for k in ("scenario_files", "history_file", "recording_file"):
@@ -163,6 +167,20 @@ class OptimizeResult:
                 lines.append(f"wrote {k.replace('_file', '').replace('_files', '')}: "
                              f"{', '.join(v) if isinstance(v, list) else v}")
         return "\n".join(lines)
+
+
+def orbit_notes(result: OptimizeResult) -> list[str]:
+    """The summary's lines on the best design's orbits: which start was scored, and every
+    swimmer of a written file whose orbit from rest is not the one from the collapsed start."""
+    sp = result.spec
+    lines = [f"scored the orbit reached from rest (swimmer_start = \"rest\")"] if sp.swimmer_start == "rest" else []
+    for o in result.orbits or []:
+        if o["verdict"] in ("other orbit", "not settled"):
+            where = f"{o['swimmer']} under waveform {o['waveform']}" if sp.k > 1 else "the best design"
+            lines.append(f"note: from rest, {where} {'is still changing after 40 cycles' if o['verdict'] == 'not settled' else 'settles on another orbit'}: "
+                         f"{o['velocity_rest'] or float('nan'):.5g} a/tau, from the collapsed start {o['velocity_collapsed']:.5g} a/tau; "
+                         f"`swarm run {o['file']}` says how a start-up pulse reaches the collapsed one")
+    return lines
 
 
 def flat_params(pair: dict) -> dict:
@@ -212,7 +230,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     evals = [0]
 
     def fitness(u):
-        ev = evaluate_candidates(space, u, spec.objective, settings, spec.penalty, spec.spread)
+        ev = evaluate_candidates(space, u, spec.objective, settings, spec.penalty, spec.spread, spec.swimmer_start)
         return ev.fitness, ev
 
     label = spec.objective.replace("_", " ")
@@ -233,7 +251,8 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
 
     # elitism: the start is evaluated first and kept as the incumbent (generation -1), so the
     # search never returns a design worse than its start
-    ev0 = evaluate_candidates(space, space.x0[None], spec.objective, settings, spec.penalty, spec.spread)
+    ev0 = evaluate_candidates(space, space.x0[None], spec.objective, settings, spec.penalty, spec.spread,
+                              spec.swimmer_start)
     keep_best(ev0, space.x0[None], -1)
     start_score = float(ev0.score[0])
 
@@ -340,6 +359,9 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
               f"{sp.field_class} class, strategy {sp.strategy}, seed {sp.seed},\n"
               f"# best found in generation {best.generation} of {result.generations} "
               f"({result.evaluations} candidates evaluated)")
+    if sp.swimmer_start == "rest":
+        header += ("\n# scored from rest (swimmer_start = \"rest\"): `swarm run` reports the orbit from the collapsed "
+                   "start and, under \"orbit from rest\", the one scored")
     if sp.objective == "velocity":
         pair = best.pairs[0]
         data = {"scenario": {"name": f"{sc.name}-best",
@@ -406,16 +428,27 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
     return f"{sc.name}-design.toml", data, header
 
 
-def reproduce(paths: list, device: str | None = None) -> np.ndarray:
-    """Run written scenario files as `swarm run` does; V[i, j] = velocity of swimmer j in file i."""
+def _finite(x) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+def reproduce(paths: list, device: str | None = None, start: str = "collapsed") -> tuple[np.ndarray, list]:
+    """Run written scenario files as `swarm run` does (its check of the orbit from rest
+    included): V[i, j] = velocity of swimmer j in file i from the collapsed start or, with
+    start = "rest", from rest; and per file and swimmer the two orbits' velocities and the
+    check's verdict."""
     from .run import run_scenario
     from ..scenario import load
 
-    rows = []
-    for p in paths:
+    rows, orbits = [], []
+    for i, p in enumerate(paths):
         res = run_scenario(load(p), device=device, progress=False, write=False)
-        rows.append(res.steady.velocity.copy())
-    return np.array(rows)
+        o = res.orbits
+        rows.append((o.velocity if start == "rest" else res.steady.velocity).copy())
+        for j in range(res.steady.velocity.size):
+            orbits.append({"file": str(p), "waveform": i + 1, "swimmer": f"S{j + 1}", "verdict": str(o.verdict[j]),
+                           "velocity_collapsed": _finite(res.steady.velocity[j]), "velocity_rest": _finite(o.velocity[j])})
+    return np.array(rows), orbits
 
 
 def output_paths(sc: Scenario, out_dir, recording: bool = True) -> Outputs:
@@ -454,5 +487,6 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
             written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))
     result.written = written
     if verify:
-        result.reproduced = reproduce(written["scenarios"], result.settings.device)
+        result.reproduced, result.orbits = reproduce(written["scenarios"], result.settings.device,
+                                                     result.spec.swimmer_start)
     return written
