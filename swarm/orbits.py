@@ -193,9 +193,9 @@ class Pulse:
         return self.t[-1]
 
     def snippet(self) -> str:
-        """The pulse as a scenario's field (one line of TOML, the same as a [field] table)."""
+        """The pulse as a scenario's [field] table (TOML lines)."""
         nums = lambda a: "[" + ", ".join(f"{x:g}" for x in a) + "]"
-        return f'field = {{ kind = "samples", t = {nums(self.t)}, h = {nums(self.h)} }}'
+        return f'[field]\nkind = "samples"\nt = {nums(self.t)}\nh = {nums(self.h)}'
 
     def to_json(self) -> dict:
         return {"t": list(self.t), "h": list(self.h), "t_enter": self.t_enter, "h_enter": self.h_enter}

@@ -69,7 +69,8 @@ def orbit_lines(check: OrbitCheck, steady, names: list[str]) -> list[str]:
         lines.append(f"  to reach the reported orbit from rest, play a start-up pulse: from h = 0 ramp to "
                      f"{p.h[1]:g} at dh/dt = 0.59, hold {p.t[2] - p.t[1]:g} tau{down}, then the periodic field "
                      f"from its t = {p.t_enter:.6g} tau (its highest h); simulated, it reaches the reported orbit "
-                     f"for {reach} of {plural(tried, 'swimmer')} tried. As a field: {p.snippet()}")
+                     f"for {reach} of {plural(tried, 'swimmer')} tried. The pulse as a field:")
+        lines += ["    " + ln for ln in p.snippet().splitlines()]
     if np.any(check.flagged & (check.verdict == OTHER) & (np.abs(check.velocity) > np.abs(steady.velocity))):
         lines.append("  where the orbit from rest is the faster one, start from rest: no pulse is needed")
     return lines

@@ -20,7 +20,12 @@ def log_orbits(rec, lines: list[str], index, verdict, velocity, velocity_from_re
     """/orbits (the lines as markdown) and /orbits/swimmers (population index, verdict, the
     reported velocity and the velocity from rest in a/tau, nan where not followed)."""
     head, *rest = lines
-    text = "# Orbit from rest\n\n" + head + "\n\n" + "\n".join(f"- {ln.strip()}" for ln in rest)
+    items = [f"- {ln.strip()}" for ln in rest if not ln.startswith("    ")]
+    code = [ln[4:] for ln in rest if ln.startswith("    ")]  # the pulse's [field] table
+    text = "# Orbit from rest\n\n" + head + "\n\n" + "\n".join(items)
+    if code:
+        text += "\n\n```toml\n" + "\n".join(code) + "\n```"
+
     rec.log(ENTITY, rr.TextDocument(text + "\n", media_type=rr.MediaType.MARKDOWN), static=True)
     rec.log(f"{ENTITY}/swimmers", rr.AnyValues(index=np.asarray(index, np.int64), verdict=[str(v) for v in verdict],
                                                 velocity=np.asarray(velocity, float),
