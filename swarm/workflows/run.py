@@ -252,7 +252,8 @@ def rounded_multiplier(m: float) -> float:
 
 
 def table_rows(result: RunResult):
-    """(header, rows) of the CSV table: the swimmer rows, with um and um/s beside a and a/tau."""
+    """(header, rows) of the CSV table: the swimmer rows, with um and um/s beside a and a/tau
+    (a steady run with its check: the verdict on the orbit from rest and its velocity, a/tau)."""
     u = (result.steady or result.trajectory).units
     header = ["group", "index", *PARAMS, "status"]
     if result.steady is not None:
@@ -260,6 +261,8 @@ def table_rows(result: RunResult):
     header += ["displacement", "displacement_um", "cycles"]
     if result.steady is not None:
         header += ["multiplier"]
+    if result.orbits is not None:
+        header += ["orbit_from_rest", "velocity_from_rest"]
     header += ["x1", "x2", "x3"]
     rows = []
     for s in result.swimmer_rows():
@@ -269,6 +272,9 @@ def table_rows(result: RunResult):
         row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"]]
         if result.steady is not None:
             row += [math.nan if s["multiplier"] is None else s["multiplier"]]
+        if result.orbits is not None:
+            o = s["orbit_from_rest"]
+            row += [o["verdict"].replace(" ", "_"), math.nan if o["velocity"] is None else o["velocity"]]
         row += [*s["final_position"]]
         rows.append(row)
     return header, rows
