@@ -30,7 +30,7 @@ from .status import Status
 
 ORBIT_TOL = 1e-3  # a: shapes at the same phase closer than this are one orbit
 SETTLE_TOL = 1e-4  # a: a swimmer changing its shape by less than this over a cycle has settled
-STAGE_CYCLES = 3  # cycles simulated between two looks at the unsettled swimmers
+STAGE_CYCLES = 2  # cycles simulated between two looks at the unsettled swimmers
 REST_CYCLES = 40  # cycles a swimmer from rest is followed at most
 PULSE_HOLD = 1.0  # tau the start-up pulse holds h at its top
 PULSE_DIGITS = 4  # decimals of the pulse's times and values (ramps rounded up: slower than the limit)

@@ -66,11 +66,15 @@ def orbit_lines(check: OrbitCheck, steady, names: list[str]) -> list[str]:
     if p is not None:
         tried, reach = int(check.pulse_tried.sum()), int(check.pulse_reaches.sum())
         down = f", ramp down to {p.h_enter:.4g}" if p.h[-1] != p.h[1] else ""
-        lines.append(f"  to reach the reported orbit from rest, play a start-up pulse: from h = 0 ramp to "
-                     f"{p.h[1]:g} at dh/dt = 0.59, hold {p.t[2] - p.t[1]:g} tau{down}, then the periodic field "
-                     f"from its t = {p.t_enter:.6g} tau (its highest h); simulated, it reaches the reported orbit "
-                     f"for {reach} of {plural(tried, 'swimmer')} tried. The pulse as a field:")
+        unsettled = " (or where it has not settled from rest)" if np.any(check.verdict == UNSETTLED) else ""
+        who = (f"the reported orbit is the faster one{unsettled}" if tried == flagged.size else
+               f"{tried} of them swim faster on the reported orbit{unsettled}")
+        lines.append(f"  {who}: to reach it from rest, play a start-up pulse: from h = 0 ramp to {p.h[1]:g} at "
+                     f"dh/dt = 0.59, hold {p.t[2] - p.t[1]:g} tau{down}, then the periodic field from its t = "
+                     f"{p.t_enter:.6g} tau (its highest h); simulated, it reaches the reported orbit for {reach} of "
+                     f"{plural(tried, 'swimmer')} tried. The pulse as a field:")
         lines += ["    " + ln for ln in p.snippet().splitlines()]
-    if np.any(check.flagged & (check.verdict == OTHER) & (np.abs(check.velocity) > np.abs(steady.velocity))):
-        lines.append("  where the orbit from rest is the faster one, start from rest: no pulse is needed")
+    faster = int(np.sum((check.verdict == OTHER) & (np.abs(check.velocity) > np.abs(steady.velocity))))
+    if faster:
+        lines.append(f"  {faster} of them swim faster from rest: start from rest, no pulse is needed")
     return lines
