@@ -24,6 +24,7 @@ import numpy as np
 
 from .engine import simulate
 from .fields import H_LIMIT, SLEW_LIMIT, Samples
+from .kernels.runs import MIN_CYCLE
 from .model import shape
 from .progress import Progress
 from .status import Status
@@ -74,12 +75,16 @@ def _shape(x) -> np.ndarray:
 def follow(pop, field, t0: float, x0, settings, *, reference=None, multiplier=None, progress=None,
            desc: str = "orbit from rest", allow_unsafe: bool = False) -> Followed:
     """Simulate every swimmer of `pop` under the periodic `field` from (t0, x0) in stages of
-    STAGE_CYCLES periods, each ending at a whole number of periods, until it has settled
-    (see the module docstring), met the `reference` orbit (its bead positions at a whole
-    number of periods, (N, 3)) or failed, at most REST_CYCLES cycles after the first whole
-    period. `multiplier`: the reference orbit's Floquet multipliers. Progress on stderr
-    counts the swimmers decided."""
+    STAGE_CYCLES cycles, each ending at a whole number of cycles, until it has settled (see
+    the module docstring), met the `reference` orbit (its bead positions at a whole number of
+    periods, (N, 3)) or failed, at most REST_CYCLES cycles after the first whole cycle. A
+    cycle is the field period or, for a period under MIN_CYCLE (1 tau), the smallest whole
+    number of periods lasting that long, as in a steady state. `multiplier`: the reference
+    orbit's Floquet multipliers. `cycles` of the result counts field periods. Progress on
+    stderr counts the swimmers decided."""
     n, P = pop.size, float(field.period)
+    per = 1 if P >= float(MIN_CYCLE) else int(np.ceil(float(MIN_CYCLE) / P))  # periods per cycle (kernels/runs.py)
+    C = per * P
     ref = None if reference is None else _shape(np.asarray(reference, float))
     factor = np.ones(n)
     if multiplier is not None:
@@ -87,17 +92,17 @@ def follow(pop, field, t0: float, x0, settings, *, reference=None, multiplier=No
         factor = np.where(np.isfinite(m) & (m < 1), 1 - np.clip(m, 0, 1), 1.0)
     out = Followed.start(x0)
     todo = np.arange(n)
-    first = np.ceil(t0 / P - 1e-9)  # the first whole period at or after t0
-    start, end = float(t0), (first + STAGE_CYCLES) * P
+    first = np.ceil(t0 / C - 1e-9)  # the first whole cycle at or after t0
+    start, end, cycles = float(t0), (first + STAGE_CYCLES) * C, STAGE_CYCLES
     bar = Progress(n, desc, progress)
     try:
-        while todo.size and out.cycles[todo[0]] < REST_CYCLES:
-            tr = simulate(pop[todo], field, start, end, samples=np.array([end - P, end]), x0=out.x[todo],
+        while todo.size and cycles <= REST_CYCLES:
+            tr = simulate(pop[todo], field, start, end, samples=np.array([end - C, end]), x0=out.x[todo],
                           settings=settings, progress=False, allow_unsafe=allow_unsafe)
             s = _shape(tr.x)
             out.x[todo] = tr.final_x
-            out.cycles[todo] = int(round(end / P - first))
-            out.velocity[todo] = (tr.x[1].mean(axis=1) - tr.x[0].mean(axis=1)) / P
+            out.cycles[todo] = cycles * per
+            out.velocity[todo] = (tr.x[1].mean(axis=1) - tr.x[0].mean(axis=1)) / C
             out.change[todo] = np.abs(s[1] - s[0]).max(axis=1)
             failed = tr.status != Status.OK
             done = failed | (out.change[todo] <= SETTLE_TOL * factor[todo])
@@ -108,7 +113,7 @@ def follow(pop, field, t0: float, x0, settings, *, reference=None, multiplier=No
             out.status[todo[done]] = np.where(failed[done], tr.status[done], int(Status.OK))
             bar.update(int(done.sum()))
             todo = todo[~done]
-            start, end = end, end + STAGE_CYCLES * P
+            start, end, cycles = end, end + STAGE_CYCLES * C, cycles + STAGE_CYCLES
     finally:
         bar.close(stopped_early=True)
     return out

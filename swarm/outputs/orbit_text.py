@@ -57,7 +57,7 @@ def orbit_lines(check: OrbitCheck, steady, names: list[str]) -> list[str]:
     for i in flagged[:SHOWN]:
         v, vr = float(steady.velocity[i]), float(check.velocity[i])
         how = (f"after {check.cycles[i]} cycles" if check.verdict[i] == OTHER
-               else f"still changing after {REST_CYCLES} cycles, its last cycle")
+               else f"still changing after {check.cycles[i]} cycles, its last cycle")
         lines.append(f"  {names[i]}: reported {v:.5g} a/tau ({float(u.velocity_um_s(v)):.4g} um/s), from rest "
                      f"{vr:.5g} a/tau ({float(u.velocity_um_s(vr)):.4g} um/s, {how})")
     if flagged.size > SHOWN:
