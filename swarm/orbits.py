@@ -81,7 +81,7 @@ def follow(pop, field, t0: float, x0, settings, *, reference=None, multiplier=No
     cycle is the field period or, for a period under MIN_CYCLE (1 tau), the smallest whole
     number of periods lasting that long, as in a steady state. `multiplier`: the reference
     orbit's Floquet multipliers. `cycles` of the result counts field periods. Progress on
-    stderr counts the swimmers decided."""
+    stderr (True / False / None: when stderr is a terminal) counts the swimmers decided."""
     n, P = pop.size, float(field.period)
     per = 1 if P >= float(MIN_CYCLE) else int(np.ceil(float(MIN_CYCLE) / P))  # periods per cycle (kernels/runs.py)
     C = per * P
@@ -94,7 +94,7 @@ def follow(pop, field, t0: float, x0, settings, *, reference=None, multiplier=No
     todo = np.arange(n)
     first = np.ceil(t0 / C - 1e-9)  # the first whole cycle at or after t0
     start, end, cycles = float(t0), (first + STAGE_CYCLES) * C, STAGE_CYCLES
-    bar = Progress(n, desc, progress)
+    bar = Progress(n, desc, None if callable(progress) else progress)  # a callable counts an engine run's chunks
     try:
         while todo.size and cycles <= REST_CYCLES:
             tr = simulate(pop[todo], field, start, end, samples=np.array([end - C, end]), x0=out.x[todo],

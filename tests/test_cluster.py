@@ -91,6 +91,22 @@ def test_every_batch_of_a_workflow_runs_on_the_cluster(dask2):
     assert dask2.submitted > before  # the batches did go to the workers
 
 
+def test_the_check_of_the_orbit_from_rest_runs_on_the_cluster(dask2):
+    """swarm run's check (swarm.orbits) launches its stages through the run's executor: the same
+    verdicts and velocities from rest as in this process."""
+    from swarm.scenario import load
+    from swarm.workflows.run import run_scenario
+
+    sc = load("paper-cosine-optimum")
+    local = run_scenario(sc, progress=False, write=False)
+    before = dask2.submitted
+    remote = run_scenario(sc, progress=False, write=False, executor=dask2)
+    assert remote.orbits.verdict.tolist() == local.orbits.verdict.tolist() == ["other orbit"]
+    np.testing.assert_array_equal(remote.orbits.velocity, local.orbits.velocity)
+    np.testing.assert_array_equal(remote.orbits.pulse_reaches, local.orbits.pulse_reaches)
+    assert dask2.submitted - before > 2  # the steady state, then the check's stages and the pulse
+
+
 def test_phase_diagram_parts_hold_cycle_events_not_samples(dask2, tmp_path):
     """The sampled cycles of a phase diagram are reduced to their events on the workers:
     the parts (and what travels back) are a few numbers per swimmer, and the diagram is the
@@ -158,6 +174,9 @@ kind = "triangle"
 hi = 1.02
 lo = 0.55
 dbdt = 0.59
+
+[run]
+check_rest = false  # the chunk counts below are the steady state's alone
 
 [output]
 table = "cluster-resume.csv"
