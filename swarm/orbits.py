@@ -18,6 +18,7 @@ is reported as not settled.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -143,16 +144,10 @@ class OrbitCheck:
         """Swimmers whose orbit from rest is not the one reported (other orbit or not settled)."""
         return np.isin(self.verdict, (OTHER, UNSETTLED))
 
-    def subset(self, index) -> "OrbitCheck":
-        return OrbitCheck(self.verdict[index], self.velocity[index], self.cycles[index], self.distance[index],
-                          self.pulse, self.pulse_tried[index], self.pulse_reaches[index], self.elapsed_s)
-
 
 def rest_check(pop, field, steady, settings, *, progress=None, allow_unsafe: bool = False) -> OrbitCheck:
     """Follow every swimmer whose steady state is ok from rest and compare (module docstring);
     where the steady orbit is the faster one and not reached from rest, try the start-up pulse."""
-    import time
-
     t_start = time.perf_counter()
     n = pop.size
     verdict = np.full(n, UNCHECKED, dtype=object)

@@ -38,9 +38,10 @@ def orbit_summary(check: OrbitCheck) -> dict:
     return out
 
 
-def orbit_lines(check: OrbitCheck, steady, names: list[str]) -> list[str]:
+def orbit_lines(check: OrbitCheck, steady, name) -> list[str]:
     """The summary's lines: one when every swimmer from rest meets the reported orbit, else
-    the swimmers that do not (both velocities), and the start-up pulse that reaches it."""
+    the swimmers that do not (both velocities; name(i) names swimmer i), and the start-up
+    pulse that reaches it."""
     u = steady.units
     n = int(np.sum(check.verdict != "not checked"))
     flagged = np.flatnonzero(check.flagged)
@@ -58,7 +59,7 @@ def orbit_lines(check: OrbitCheck, steady, names: list[str]) -> list[str]:
         v, vr = float(steady.velocity[i]), float(check.velocity[i])
         how = (f"after {check.cycles[i]} cycles" if check.verdict[i] == OTHER
                else f"still changing after {check.cycles[i]} cycles, its last cycle")
-        lines.append(f"  {names[i]}: reported {v:.5g} a/tau ({float(u.velocity_um_s(v)):.4g} um/s), from rest "
+        lines.append(f"  {name(int(i))}: reported {v:.5g} a/tau ({float(u.velocity_um_s(v)):.4g} um/s), from rest "
                      f"{vr:.5g} a/tau ({float(u.velocity_um_s(vr)):.4g} um/s, {how})")
     if flagged.size > SHOWN:
         lines.append(f"  and {flagged.size - SHOWN} more (orbit_from_rest of each swimmer in the JSON)")

@@ -311,7 +311,7 @@ def summary_text(result: RunResult) -> str:
     else:
         out.append("displacement over the run in a and um (mean ± sd over ok swimmers)")
     if result.orbits is not None:
-        out += orbit_lines(result.orbits, result.steady, swimmer_names(sc))
+        out += orbit_lines(result.orbits, result.steady, lambda i: swimmer_name(sc, i))
     if result.not_recorded_text():
         out.append(result.not_recorded_text())
     out += [f"wrote {k}: {v}" for k, v in result.written.items()]
@@ -323,7 +323,7 @@ def orbit_recording(result: RunResult, extra_log, extra_views):
     from ..outputs.recording.orbits import log_orbits, orbit_views
 
     check, steady = result.orbits, result.steady
-    lines = orbit_lines(check, steady, swimmer_names(result.scenario))
+    lines = orbit_lines(check, steady, lambda i: swimmer_name(result.scenario, i))
 
     def log(rec):
         if extra_log is not None:
@@ -333,13 +333,9 @@ def orbit_recording(result: RunResult, extra_log, extra_views):
     return log, [*extra_views, *orbit_views()]
 
 
-def swimmer_names(sc: Scenario) -> list[str]:
-    """Every swimmer as "group[index]" (its index in the population)."""
-    names = [""] * sc.population.size
-    for g in sc.groups:
-        for i in range(g.start, g.stop):
-            names[i] = f"{g.name}[{i}]"
-    return names
+def swimmer_name(sc: Scenario, i: int) -> str:
+    """Swimmer i as "group[i]" (i: its index in the population)."""
+    return next(f"{g.name}[{i}]" for g in sc.groups if g.start <= i < g.stop)
 
 
 def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=(),
