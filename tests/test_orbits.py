@@ -125,3 +125,34 @@ def test_optimizer_scores_the_orbit_from_rest():
     rest = evaluate_candidates(spec.space, x0, "velocity", start=spec.swimmer_start)
     assert collapsed.score[0] == pytest.approx(0.408, abs=5e-4)
     assert rest.score[0] == pytest.approx(0.1101, abs=5e-4)
+
+
+def test_optimize_from_rest_scores_and_reports_both_orbits(tmp_path):
+    """swarm optimize with swimmer_start = "rest" from the paper's cosine optimum: the search
+    scores about 0.11 a/tau, the written scenario reproduces it from rest, and the summary says
+    that its orbit from the collapsed start (about 0.408) is another one."""
+    from swarm.workflows.optimize import optimize
+
+    text = """
+[scenario]
+name = "rest-search"
+[optimize]
+field_class = "cosine"
+swimmer_start = "rest"
+vary = { l1 = [13, 14], c1 = [6, 7] }
+fixed = { l2 = 17.0, c2 = 8.22, hmin = 0.52, hmax = 0.884, dbdt = 0.59, phi0 = 1.5 }
+start = { l1 = 13.7, c1 = 6.63 }
+population = 4
+generations = 1
+sigma = 0.01
+"""
+    res = optimize(loads(text), progress=False)
+    assert res.search.start_fitness == pytest.approx(0.1101, abs=5e-4)  # the paper's design, from rest
+    assert res.best.score == pytest.approx(0.11, abs=0.01)
+    res.write(tmp_path, recording=False)
+    out = res.to_json()
+    assert out["swimmer_start"] == "rest"
+    assert out["best"]["velocity"] == pytest.approx(res.best.score, abs=1e-9)  # reproduced from rest
+    (o,) = out["best"]["orbit_from_rest"]
+    assert o["verdict"] == OTHER and o["velocity_collapsed"] == pytest.approx(0.408, abs=0.005)
+    assert "scored the orbit reached from rest" in res.text() and "note: from rest" in res.text()
