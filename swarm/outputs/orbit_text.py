@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ..orbits import ORBIT_TOL, OTHER, REST_CYCLES, SETTLE_TOL, UNSETTLED, OrbitCheck
+from ..orbits import FAILED, ORBIT_TOL, OTHER, REST_CYCLES, SETTLE_TOL, UNCHECKED, UNSETTLED, OrbitCheck
 from .tables import plural
 
 SHOWN = 5  # flagged swimmers listed by name in the summary
@@ -43,14 +43,15 @@ def orbit_lines(check: OrbitCheck, steady, name) -> list[str]:
     the swimmers that do not (both velocities; name(i) names swimmer i), and the start-up
     pulse that reaches it."""
     u = steady.units
-    n = int(np.sum(check.verdict != "not checked"))
+    n = int(np.sum(check.verdict != UNCHECKED))
     flagged = np.flatnonzero(check.flagged)
-    took = f"{check.elapsed_s:.2f} s; run.check_rest = false skips it"
+    failed = int(np.sum(check.verdict == FAILED))
+    took = (f"{check.elapsed_s:.2f} s; run.check_rest = false skips it"
+            + (f"; the integration from rest failed for {failed} (verdict \"failed\" in the JSON)" if failed else ""))
     if not flagged.size:
-        failed = int(np.sum(check.verdict == "failed"))
-        more = f"; {failed} failed from rest" if failed else ""
-        return [f"orbit from rest: {plural(n, 'swimmer')} checked, each settles on the orbit reported "
-                f"(within {ORBIT_TOL:g} a; {took}){more}"]
+        each = "each settles" if not failed else f"{n - failed} settle"
+        return [f"orbit from rest: {plural(n, 'swimmer')} checked, {each} on the orbit reported "
+                f"(within {ORBIT_TOL:g} a; {took})"]
     lines = [f"orbit from rest: {flagged.size} of {plural(n, 'swimmer')} started from rest "
              f"{'settles' if flagged.size == 1 else 'settle'} on another orbit than the one reported (the collapse "
              "is hysteretic; the reported orbit is the one reached from the collapsed start; shapes compared at "
