@@ -215,9 +215,9 @@ def startup_pulse(field) -> Pulse:
     ramp = lambda dh: float(np.ceil(dh / SLEW_LIMIT * 10**PULSE_DIGITS) / 10**PULSE_DIGITS)  # never above the limit
     t, h = [0.0, ramp(top), ramp(top) + PULSE_HOLD], [0.0, top, top]
     if top > h_enter:
-        t.append(float(np.round(t[-1] + ramp(top - h_enter), PULSE_DIGITS)))
+        t.append(t[-1] + ramp(top - h_enter))
         h.append(h_enter)
-    return Pulse(tuple(t), tuple(h), t_enter, h_enter)
+    return Pulse(tuple(float(np.round(x, PULSE_DIGITS)) for x in t), tuple(h), t_enter, h_enter)
 
 
 def check_pulse(pop, field, pulse: Pulse, reference, multiplier, settings, *, progress=None,

@@ -1,6 +1,7 @@
 """`swarm run`: the engine run a scenario's [run] section asks for (steady state or
-simulation of every swimmer), then the outputs of its [output] section (table, recording,
-figure, JSON), each written atomically at the end.
+simulation of every swimmer; a steady run also checks the orbit each swimmer reaches from rest,
+swarm.orbits, unless run.check_rest = false), then the outputs of its [output] section (table,
+recording, figure, JSON), each written atomically at the end.
 
     result = run_scenario(load("scenarios/swarm-1000.toml"), write=False)
     result.write("out"); print(result.text())
