@@ -1,6 +1,7 @@
 """`swarm run`: the engine run a scenario's [run] section asks for (steady state or
-simulation of every swimmer), then the outputs of its [output] section (table, recording,
-figure, JSON), each written atomically at the end.
+simulation of every swimmer; a steady run also checks the orbit each swimmer reaches from rest,
+swarm.orbits, unless run.check_rest = false), then the outputs of its [output] section (table,
+recording, figure, JSON), each written atomically at the end.
 
     result = run_scenario(load("scenarios/swarm-1000.toml"), write=False)
     result.write("out"); print(result.text())
@@ -19,7 +20,9 @@ import numpy as np
 from ..engine import SteadyState, Trajectory, simulate, steady_state, takes_executor
 from ..groups import named_slices, proportional, regroup
 from ..limits import check_swimmers
+from ..orbits import OrbitCheck, rest_check
 from ..outputs.io import Outputs, write_json
+from ..outputs.orbit_text import orbit_lines, orbit_row, orbit_summary
 from ..outputs.tables import plural, text_table, write_csv
 from ..population import PARAMS
 from ..scenario import Scenario
@@ -39,6 +42,7 @@ class RunResult:
     written: dict
     settings: Settings | None = None
     not_recorded: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # final state not a valid start
+    orbits: OrbitCheck | None = None  # steady: the orbit reached from rest (run.check_rest)
 
     @property
     def mode(self) -> str:
@@ -78,14 +82,18 @@ class RunResult:
                 if self.steady is not None:
                     m = float(self.steady.multiplier[i])
                     s["multiplier"] = rounded_multiplier(m) if math.isfinite(m) else None
+                if self.orbits is not None:
+                    s["orbit_from_rest"] = orbit_row(self.orbits, i, self.steady.units)
                 s["final_position"] = [float(v) for v in pos[i]]
                 yield s
 
     def to_json(self) -> dict:
         sc = self.scenario
-        return {"scenario": sc.name, "mode": self.mode,
-                "field": {"kind": sc.field.kind, "period": sc.field.period},
-                "swimmers": list(self.swimmer_rows()), "not_recorded": [int(i) for i in self.not_recorded],
+        out = {"scenario": sc.name, "mode": self.mode,
+               "field": {"kind": sc.field.kind, "period": sc.field.period}}
+        if self.orbits is not None:
+            out["orbit_from_rest"] = orbit_summary(self.orbits)
+        return {**out, "swimmers": list(self.swimmer_rows()), "not_recorded": [int(i) for i in self.not_recorded],
                 "elapsed_s": self.elapsed_s}
 
     def not_recorded_text(self) -> str | None:
@@ -212,6 +220,9 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     steady, traj = None, None
     if run.mode == "steady" or run.start == "steady":
         steady = steady_state(pop, fld, **common)
+    orbits = None
+    if run.mode == "steady" and run.check_rest:
+        orbits = rest_check(pop, fld, steady, settings, progress=progress, allow_unsafe=sc.allow_unsafe)
     if run.mode == "simulate":
         t0, t1, _ = run.window(fld.period)
         x0 = None
@@ -221,7 +232,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
             x0 = steady.final_x
         traj = simulate(pop, fld, t0, t1, samples=run.sample_count(fld.period), x0=x0, **common)
         steady = None
-    result = RunResult(sc, steady, traj, np.arange(pop.size), 0.0, {}, settings)
+    result = RunResult(sc, steady, traj, np.arange(pop.size), 0.0, {}, settings, orbits=orbits)
     if want_traj and steady is not None:
         record_last_cycle(result, settings, limit)
     result.elapsed_s = time.perf_counter() - t_start
@@ -242,7 +253,8 @@ def rounded_multiplier(m: float) -> float:
 
 
 def table_rows(result: RunResult):
-    """(header, rows) of the CSV table: the swimmer rows, with um and um/s beside a and a/tau."""
+    """(header, rows) of the CSV table: the swimmer rows, with um and um/s beside a and a/tau
+    (a steady run with its check: the verdict on the orbit from rest and its velocity, a/tau)."""
     u = (result.steady or result.trajectory).units
     header = ["group", "index", *PARAMS, "status"]
     if result.steady is not None:
@@ -250,6 +262,8 @@ def table_rows(result: RunResult):
     header += ["displacement", "displacement_um", "cycles"]
     if result.steady is not None:
         header += ["multiplier"]
+    if result.orbits is not None:
+        header += ["orbit_from_rest", "velocity_from_rest"]
     header += ["x1", "x2", "x3"]
     rows = []
     for s in result.swimmer_rows():
@@ -259,6 +273,9 @@ def table_rows(result: RunResult):
         row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"]]
         if result.steady is not None:
             row += [math.nan if s["multiplier"] is None else s["multiplier"]]
+        if result.orbits is not None:
+            o = s["orbit_from_rest"]
+            row += [o["verdict"].replace(" ", "_"), math.nan if o["velocity"] is None else o["velocity"]]
         row += [*s["final_position"]]
         rows.append(row)
     return header, rows
@@ -294,10 +311,32 @@ def summary_text(result: RunResult) -> str:
         out.append("velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers)")
     else:
         out.append("displacement over the run in a and um (mean ± sd over ok swimmers)")
+    if result.orbits is not None:
+        out += orbit_lines(result.orbits, result.steady, lambda i: swimmer_name(sc, i))
     if result.not_recorded_text():
         out.append(result.not_recorded_text())
     out += [f"wrote {k}: {v}" for k, v in result.written.items()]
     return "\n".join(out)
+
+
+def orbit_recording(result: RunResult, extra_log, extra_views):
+    """The recording's extra_log and extra_views with the orbit-from-rest tab added."""
+    from ..outputs.recording.orbits import log_orbits, orbit_views
+
+    check, steady = result.orbits, result.steady
+    lines = orbit_lines(check, steady, lambda i: swimmer_name(result.scenario, i))
+
+    def log(rec):
+        if extra_log is not None:
+            extra_log(rec)
+        log_orbits(rec, lines, np.arange(steady.velocity.size), check.verdict, steady.velocity, check.velocity)
+
+    return log, [*extra_views, *orbit_views()]
+
+
+def swimmer_name(sc: Scenario, i: int) -> str:
+    """Swimmer i as "group[i]" (i: its index in the population)."""
+    return next(f"{g.name}[{i}]" for g in sc.groups if g.start <= i < g.stop)
 
 
 def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, extra_views=(),
@@ -320,6 +359,9 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
         named = named_slices(groups)
         if "recording" in paths:
             from ..outputs.recording import DEFAULT_MAX_SAMPLES, write_recording
+
+            if result.orbits is not None:
+                extra_log, extra_views = orbit_recording(result, extra_log, extra_views)
 
             steady = None if result.steady is None else result.steady.subset(idx)
             write_recording(paths["recording"], traj, sub, sc.field, groups=named, scenario_text=sc.text,
