@@ -10,7 +10,7 @@ import sys
 from ..interrupts import EXIT_INTERRUPTED, STOPPED, Terminated, held, install, received
 
 # subcommand modules, in the order `swarm --help` lists them
-COMMANDS = ["run", "validate", "list", "inspect", "design", "optimize", "analyze", "cluster", "bench"]
+COMMANDS = ["run", "validate", "list", "inspect", "export", "view", "design", "optimize", "analyze", "cluster", "bench"]
 
 EXIT_INVALID = 2  # invalid input: nothing was run, nothing was written
 
@@ -78,7 +78,7 @@ def _subparser(parser, name):
     return None
 
 
-FILE_OPTIONS = ("png", "csv", "rrd", "save")  # options that name one output file ('-' or 'none': no file)
+FILE_OPTIONS = ("png", "csv", "rrd", "save", "trajectories")  # options that name one output file ('-' or 'none': no file)
 
 
 def check_output_options(args):

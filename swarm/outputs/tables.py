@@ -35,8 +35,17 @@ def csv_text(header: list[str], rows) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_csv(path, header: list[str], rows):
-    """`csv_text` written atomically to `path`."""
-    from .io import write_text
+CSV_BLOCK = 10_000  # rows formatted at a time by write_csv (a long table is never held as one string)
 
-    write_text(path, csv_text(header, rows))
+
+def write_csv(path, header: list[str], rows):
+    """`csv_text` written atomically to `path`, CSV_BLOCK rows at a time."""
+    from itertools import islice
+
+    from .io import atomic_path
+
+    rows = iter(rows)
+    with atomic_path(path) as tmp, open(tmp, "w") as f:
+        f.write(",".join(header) + "\n")
+        while block := list(islice(rows, CSV_BLOCK)):
+            f.write("".join(",".join(csv_cell(v) for v in row) + "\n" for row in block))

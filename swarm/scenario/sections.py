@@ -10,6 +10,7 @@ from ..fields import FieldError, registry
 from ..fields.registry import SCENARIO, Param, params_for
 from ..fields.safety import unsafe_message
 from ..limits import INT32_MAX, MAX_THREADS
+from ..outputs.trajectories import FORMATS as TRAJECTORY_FORMATS
 from ..solve import DEFAULT_SETTINGS, HYDRODYNAMIC_ORDERS, METHODS, PIController, Settings
 from .schema import Table
 
@@ -179,6 +180,7 @@ class OutputSpec:
     table: str | None
     figure: str | None
     json: str | None
+    trajectories: str | None  # the long table of the trajectories (.parquet or .csv)
     record_swimmers: int | None  # at most this many swimmers in the recording (None: default)
     record_samples: int | None  # at most this many samples per swimmer in the recording
 
@@ -190,6 +192,8 @@ def parse_output(data) -> OutputSpec:
         t.take("table", "string", None, check=lambda s: s.endswith(".csv"), why="must end in .csv"),
         t.take("figure", "string", None, check=lambda s: s.endswith(".png"), why="must end in .png"),
         t.take("json", "string", None, check=lambda s: s.endswith(".json"), why="must end in .json"),
+        t.take("trajectories", "string", None, check=lambda s: s.endswith(TRAJECTORY_FORMATS),
+               why=f"must end in {' or '.join(TRAJECTORY_FORMATS)}"),
         t.count("record_swimmers", None),
         t.count("record_samples", None, least=2),
     )

@@ -21,12 +21,14 @@ from ..groups import named_slices, proportional, regroup
 from ..limits import check_swimmers
 from ..outputs.io import Outputs, write_json
 from ..outputs.tables import plural, text_table, write_csv
+from ..outputs.trajectories import TrajectoryTable, check_format
 from ..population import PARAMS
 from ..scenario import Scenario
 from ..solve import Settings
 from ..status import Status, status_counts, status_labels
 
 DEFAULT_RECORD_SWIMMERS = 200  # swimmers drawn in a recording unless output.record_swimmers says otherwise
+SAMPLED_OUTPUTS = frozenset({"recording", "figure", "trajectories"})  # the outputs drawn from sampled trajectories
 
 
 @dataclass
@@ -109,7 +111,7 @@ class RunResult:
         sc = self.scenario
         paths = output_paths(sc, out_dir)
         limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
-        if self.trajectory is None and self.steady is not None and {"recording", "figure"} & set(paths):
+        if self.trajectory is None and self.steady is not None and SAMPLED_OUTPUTS & set(paths):
             record_last_cycle(self, self.settings, limit)
         with Outputs(paths):  # all of them or none
             self.written = write_outputs(self, paths, limit)
@@ -181,7 +183,7 @@ def restartable(pop, x: np.ndarray) -> np.ndarray:
 
 def output_paths(sc: Scenario, out_dir: str | None) -> dict:
     o = sc.output
-    paths = {k: getattr(o, k) for k in ("recording", "table", "figure", "json") if getattr(o, k)}
+    paths = {k: getattr(o, k) for k in ("recording", "table", "figure", "json", "trajectories") if getattr(o, k)}
     if out_dir is not None:
         if not paths:
             paths = {"recording": f"{sc.name}.rrd", "table": f"{sc.name}.csv"}
@@ -202,7 +204,9 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
         warnings.warn("nothing will be written: the scenario has no [output] paths; give --out DIR (a "
                       "recording and a table there) or add an [output] section (recording, table, figure, json)")
     Outputs(paths)  # every path checked before the work starts
-    want_traj = bool({"recording", "figure"} & set(paths))
+    if "trajectories" in paths:
+        check_format(paths["trajectories"], "output.trajectories")
+    want_traj = bool(SAMPLED_OUTPUTS & set(paths))
     limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     if want_traj and run.mode == "steady":  # the recorded period, checked before the steady states are found
         shown = len(proportional(sc.groups, limit))
@@ -311,6 +315,9 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
         write_csv(paths["table"], *table_rows(result))
         written["table"] = paths["table"]
     traj = result.trajectory
+    if traj is not None and "trajectories" in paths:
+        write_trajectories(result, paths["trajectories"])
+        written["trajectories"] = paths["trajectories"]
     if traj is not None and {"recording", "figure"} & set(paths):
         idx = result.recorded if result.steady is not None else proportional(sc.groups, limit)
         groups = regroup(sc.groups, idx)
@@ -338,3 +345,14 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
         write_json(paths["json"], result.to_json())
         written["json"] = paths["json"]
     return written
+
+
+def write_trajectories(result: RunResult, path: str):
+    """The long trajectory table (swarm.outputs.trajectories): every swimmer of a simulate
+    run, the recorded period of a steady run's recorded swimmers (with their steady status)."""
+    sc, idx = result.scenario, result.recorded
+    names = np.empty(sc.population.size, object)
+    for g in sc.groups:
+        names[g.slice] = g.name
+    status = None if result.steady is None else result.steady.status[idx]
+    TrajectoryTable.from_run(result.trajectory, sc.field, idx, names[idx], status).write(path, "output.trajectories")
