@@ -165,9 +165,9 @@ def test_the_registry_checks_a_declaration():
 
 @pytest.mark.parametrize("where, make, message", [
     ("scenario", lambda: loads('[scenario]\nname = "c"\n[field]\nkind = "cosine"\nhmin = 0.2\nhmax = 0.9\n'),
-     r"^field: give exactly one of dbdt and omega"),
+     r"^field: give exactly one of dbdt, omega and frequency"),
     ("scenario", lambda: loads('[scenario]\nname = "c"\n[field]\nkind = "cosine"\nhmin = 0.2\nhmax = 0.9\n'
-                               'dbdt = 0.5\nomega = 1.0\n'), r"^field\.omega: give one of dbdt and omega, not both"),
+                               'dbdt = 0.5\nomega = 1.0\n'), r"^field\.omega: give one of dbdt, omega and frequency, not both"),
     ("library", lambda: parse_design({"waveforms": [{"kind": "cosine", "hmin": 0.2, "hmax": 0.9}],
                                       "targets": {"A": 1.0}}),
      r"^design\.waveforms\[0\]: give exactly one of dbdt and omega"),

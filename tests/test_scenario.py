@@ -42,7 +42,7 @@ def with_(extra="", replace=None):
     (with_("[[swimmers]]\nname = \"A\"\nl1 = 13\nl2 = 17\nc1 = 6\nc2 = 7\n"), r"^swimmers\[1\].name: 'A' is already"),
     (with_(replace={"dbdt = 0.59": "dbdt = 0.8"}), r"^field: exceeds the in-vivo safety limits.*dh/dt"),
     (with_(replace={'kind = "triangle"': 'kind = "square"'}), r"^field.kind: must be one of"),
-    (with_(replace={"dbdt = 0.59": ""}), r"^field.dbdt: missing"),
+    (with_(replace={"dbdt = 0.59": ""}), r"^field: give exactly one of dbdt, period and frequency \(neither is given\)"),
     (with_("[solver]\norder = 5\n"), r"^solver.order: must be one of"),
     (with_("[run]\nmode = \"fast\"\n"), r"^run.mode: must be one of"),
     (with_("[output]\nrecording = \"x.txt\"\n"), r"^output.recording: must end in .rrd"),

@@ -125,16 +125,32 @@ def get(kind: str, use: str | None = None):
     return cls
 
 
+def listed(names, quote: str = "") -> str:
+    """'a', 'a and b', 'a, b and c' (each name between `quote`s)."""
+    q = [f"{quote}{n}{quote}" for n in names]
+    return q[0] if len(q) == 1 else ", ".join(q[:-1]) + " and " + q[-1]
+
+
+def one_of_groups(cls, use: str) -> tuple[tuple[str, ...], ...]:
+    """The kind's groups of which exactly one is given, each cut to the parameters of `use`
+    (a triangle's dbdt | period | frequency is dbdt alone in a design library)."""
+    names = {p.name for p in params_for(cls, use)}
+    return tuple(g for g in (tuple(n for n in group if n in names) for group in cls.ONE_OF) if g)
+
+
 def one_of_problem(cls, given, use: str = SCENARIO) -> tuple[str | None, str] | None:
     """Check the kind's groups of which exactly one must be given (e.g. dbdt | omega) against
     the names `given`: None when fine, else (the key to name or None, message). In an
-    optimization space a group with none given takes its first member's search_default."""
-    for group in cls.ONE_OF:
+    optimization space a group with none given takes its first member's search_default; a
+    group of one parameter in `use` is that parameter, required."""
+    for group in one_of_groups(cls, use):
         present = [n for n in group if n in given]
-        what = " and ".join(group)
+        what = listed(group)
         if len(present) > 1:
             return present[1], f"give one of {what}, not both"
         if not present and not (use == SPACE and _param(cls, group[0]).search_default is not None):
+            if len(group) == 1:
+                return group[0], "missing (required)"
             return None, f"give exactly one of {what} (neither is given)"
     return None
 
@@ -143,13 +159,17 @@ def _param(cls, name: str) -> Param:
     return next(p for p in cls.PARAMS if p.name == name)
 
 
-def build(cls, values: dict, use: str = SCENARIO):
+def build(cls, values: dict, use: str = SCENARIO, units=None):
     """The field of class `cls` from `values` (given parameters; the defaults of the others
-    are filled in); FieldError '<key>: ...' when a value is wrong."""
+    are filled in); parameters in physical units (a frequency in Hz) are converted with
+    `units` (swarm.Units; default DEFAULT_UNITS) by the kind's `resolve`. FieldError
+    '<key>: ...' when a value is wrong."""
+    from ..units import DEFAULT_UNITS
+
     full = {p.name: (None if p.default is REQUIRED else p.default) for p in cls.PARAMS}
     full.update(values)
     cls.check(full, use)
-    return cls.from_params(full)
+    return cls.from_params(cls.resolve(full, DEFAULT_UNITS if units is None else units))
 
 
 def library_entry(kind: str, values: dict) -> dict:
@@ -196,6 +216,8 @@ def reference(cls) -> str:
     for p in cls.PARAMS:
         lines.append(f"| `{p.name}` | {default(p)} | {p.type} | {', '.join(p.uses or cls.USES)} | {bounds(p)} "
                      f"| {p.doc} |")
-    for group in cls.ONE_OF:
-        lines += ["", "Give exactly one of " + " and ".join(f"`{n}`" for n in group) + "."]
+    for use in cls.USES:
+        for group in one_of_groups(cls, use):
+            if len(group) > 1:
+                lines += ["", f"{USE_NAMES[use].capitalize()}: give exactly one of {listed(group, '`')}."]
     return "\n".join(lines) + "\n"

@@ -63,6 +63,14 @@ def _finite(name: str, value) -> float:
     return v
 
 
+def _converted(name: str, given, value: float) -> float:
+    """`value`, converted from parameter `name` = `given`; FieldError naming `name` when the
+    conversion leaves float64 (overflow to inf, underflow to 0)."""
+    if not np.isfinite(value) or value == 0.0:
+        raise FieldError(f"{name}: {given!r} is beyond what float64 can convert (it gives {value!r})")
+    return float(value)
+
+
 def reduce_angle(x: float) -> float:
     """An angle x (radians) as x - 2 pi n in [-pi, pi], correct to float64 rounding for
     every finite x: the float's exact value is reduced against 2 pi to 360 digits (a float
@@ -124,6 +132,12 @@ class Field:
         """Checks of one use beyond the constructor's (FieldError '<key>: ...')."""
 
     @classmethod
+    def resolve(cls, values: dict, units) -> dict:
+        """All parameters (absent ones None) with those given in other terms than the
+        constructor's (a frequency in Hz, with `units`: swarm.Units) converted to its own."""
+        return values
+
+    @classmethod
     def label(cls, params: dict) -> str:
         """A short name of a library waveform, e.g. 'tri 1.02/0.55 @0.59'."""
         return f"{cls.kind} " + " ".join(f"{k} {v:g}" for k, v in params.items())
@@ -181,7 +195,7 @@ _SLEW = (0.0, SLEW_LIMIT, True)  # a slew rate in an optimization space: (0, 0.5
 
 class Cosine(Field):
     """h = (hmin + hmax)/2 + (hmax - hmin)/2 cos(omega t + phi0); give omega or the peak
-    slew rate dbdt (omega = 2 dbdt / (hmax - hmin))."""
+    slew rate dbdt (omega = 2 dbdt / (hmax - hmin)), or in a scenario the frequency in Hz."""
 
     kind = "cosine"
     PARAMS = (
@@ -189,10 +203,12 @@ class Cosine(Field):
         Param("hmax", bounds=(0.0, H_LIMIT, False), doc="highest field value (above hmin)"),
         Param("dbdt", None, positive=True, bounds=_SLEW, search_default=SLEW_LIMIT,
               doc="peak slew rate; omega = 2 dbdt / (hmax - hmin)"),
-        Param("omega", None, positive=True, bounds=(0.0, 1000.0, True), doc="angular frequency"),
+        Param("omega", None, positive=True, bounds=(0.0, 1000.0, True), doc="angular frequency (radians per tau)"),
+        Param("frequency", None, positive=True, uses=(SCENARIO,),
+              doc="frequency in Hz (omega = 2 pi frequency tau, tau in s from the scenario's units)"),
         Param("phi0", 0.0, bounds=(-100.0, 100.0, False), uses=(SCENARIO, SPACE), doc="phase (radians)"),
     )
-    ONE_OF = (("dbdt", "omega"),)
+    ONE_OF = (("dbdt", "omega", "frequency"),)
     USES = (SCENARIO, LIBRARY, SPACE)
 
     def __init__(self, hmin: float, hmax: float, dbdt: float | None = None, omega: float | None = None,
@@ -201,7 +217,8 @@ class Cosine(Field):
         self.phi0 = _finite("phi0", phi0)
         if self.hmax <= self.hmin:
             raise FieldError(f"hmax: must exceed hmin ({self.hmax!r} <= {self.hmin!r})")
-        problem = one_of_problem(Cosine, {k for k, v in (("dbdt", dbdt), ("omega", omega)) if v is not None})
+        given = {k for k, v in (("dbdt", dbdt), ("omega", omega)) if v is not None}
+        problem = one_of_problem(Cosine, given, LIBRARY)  # the constructor's own keywords (a frequency is resolved)
         if problem:
             raise FieldError(f"{problem[0] or 'cosine'}: {problem[1]}")
         if omega is None:
@@ -220,6 +237,14 @@ class Cosine(Field):
     @property
     def dbdt(self) -> float:
         return self.omega * (self.hmax - self.hmin) / 2
+
+    @classmethod
+    def resolve(cls, values: dict, units) -> dict:
+        """frequency (Hz) -> omega = 2 pi frequency tau."""
+        f = values.pop("frequency", None)
+        if f is not None:
+            values["omega"] = _converted("frequency", f, 2 * np.pi * _finite("frequency", f) * units.tau)
+        return values
 
     def params(self):
         return {"hmin": self.hmin, "hmax": self.hmax, "omega": self.omega, "dbdt": self.dbdt, "phi0": self.phi0}
@@ -240,16 +265,22 @@ class Cosine(Field):
 
 class Triangle(Field):
     """The clipped triangle ("bang-bang") field: from hi down to lo and back at slew rate
-    dbdt, period 2 |hi - lo| / dbdt, phase phi0 (in periods), clipped to [0, clip]."""
+    dbdt, period 2 |hi - lo| / dbdt, phase phi0 (in periods), clipped to [0, clip]; a
+    scenario may give the period (tau) or the frequency (Hz) instead of dbdt."""
 
     kind = "triangle"
     PARAMS = (
         Param("hi", bounds=(0.0, 3.0, False), doc="upper turning point (may exceed clip)"),
         Param("lo", bounds=(0.0, 1.0, False), doc="lower turning point (design library: below hi)"),
-        Param("dbdt", positive=True, bounds=_SLEW, search_default=SLEW_LIMIT, doc="slew rate of every ramp"),
+        Param("dbdt", None, positive=True, bounds=_SLEW, search_default=SLEW_LIMIT, doc="slew rate of every ramp"),
+        Param("period", None, positive=True, uses=(SCENARIO,),
+              doc="period in units of tau (dbdt = 2 abs(hi - lo) / period)"),
+        Param("frequency", None, positive=True, uses=(SCENARIO,),
+              doc="frequency in Hz (period = 1 / (frequency tau), tau in s from the scenario's units)"),
         Param("phi0", 0.0, bounds=(-100.0, 100.0, False), uses=(SCENARIO, SPACE), doc="phase (periods)"),
         Param("clip", 1.0, positive=True, bounds=(0.0, H_LIMIT, True), doc="the field is clipped to [0, clip]"),
     )
+    ONE_OF = (("dbdt", "period", "frequency"),)
     USES = (SCENARIO, LIBRARY, SPACE)
     schedulable = True
 
@@ -273,6 +304,18 @@ class Triangle(Field):
 
     def params(self):
         return {"hi": self.hi, "lo": self.lo, "dbdt": self.dbdt, "phi0": self.phi0, "clip": self.clip}
+
+    @classmethod
+    def resolve(cls, values: dict, units) -> dict:
+        """frequency (Hz) -> period = 1 / (frequency tau) -> dbdt = 2 abs(hi - lo) / period."""
+        f, period = values.pop("frequency", None), values.pop("period", None)
+        given = "frequency" if f is not None else "period"
+        if f is not None:
+            period = _converted("frequency", f, 1.0 / (_finite("frequency", f) * units.tau))
+        if period is not None:
+            gap = abs(_finite("hi", values["hi"]) - _finite("lo", values["lo"]))
+            values["dbdt"] = _converted(given, f if f is not None else period, 2 * gap / _finite("period", period))
+        return values
 
     @classmethod
     def check(cls, values: dict, use: str) -> None:

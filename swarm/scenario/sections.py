@@ -85,15 +85,16 @@ def read_params(t: Table, cls, use: str, read=take_param) -> dict:
     return values
 
 
-def parse_field(data, path: str = "field"):
-    """A field from its table; returns (field, allow_unsafe). Safety is checked here."""
+def parse_field(data, path: str = "field", units=None):
+    """A field from its table; returns (field, allow_unsafe). A frequency in Hz is converted
+    with `units` (swarm.Units; default DEFAULT_UNITS). Safety is checked here."""
     t = Table(data, path)
     kind = t.take("kind", "string", required=True, choices=registry.kinds(SCENARIO))
     allow_unsafe = t.take("allow_unsafe", "bool", False)
     cls = registry.get(kind)
     values = read_params(t, cls, SCENARIO)
     try:
-        f = registry.build(cls, values, SCENARIO)
+        f = registry.build(cls, values, SCENARIO, units)
     except FieldError as e:
         raise ScenarioError(f"{path}.{e}") from None
     t.done()
