@@ -185,3 +185,31 @@ def curvature_figure(cmap, loops, path=None, title: str | None = None):
     if path is not None:
         save(fig, path)
     return fig
+
+
+# --- sweep -----------------------------------------------------------------------------
+
+def sweep_figure(sweep, path=None, title: str | None = None):
+    """The mean steady-state velocity (um/s, with a/tau on the right) of every group against
+    the swept key (bars: sd over the group's ok swimmers). Returns the figure."""
+    fig = fstyle.figure(7.0, 4.5)
+    ax = fig.subplots()
+    rows = sweep.rows()
+    u = sweep.steady[0].units
+    for gi, name in enumerate(dict.fromkeys(r["group"] for r in rows)):
+        mine = [r for r in rows if r["group"] == name]
+        x = [r[sweep.key] for r in mine]
+        y = [r["velocity_um_s"] for r in mine]
+        err = [r["velocity_sd_um_s"] if r["ok"] > 1 else 0.0 for r in mine]
+        ax.errorbar(x, y, yerr=err, marker="o", ms=4, lw=1.5, capsize=2, label=fstyle.short(name),
+                    color=palette.hex_color(palette.group_color(gi, name)))
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    unit = f" ({sweep.unit})" if sweep.unit else ""
+    ax.set(xlabel=f"{sweep.key}{unit}", ylabel="steady-state velocity (µm/s)",
+           title=title or f"velocity against {sweep.key}")
+    right = ax.secondary_yaxis("right", functions=(lambda v: v / (u.velocity * 1e6), lambda v: v * u.velocity * 1e6))
+    right.set_ylabel("velocity (a/τ)")
+    ax.legend(fontsize=8)
+    if path is not None:
+        save(fig, path)
+    return fig

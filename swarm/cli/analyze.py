@@ -3,6 +3,7 @@
     swarm analyze bifurcation --eps 0.75 [--json] [--png FILE] [--csv FILE]
     swarm analyze phase-diagram [SCENARIO] [--resolution N|NC,NL] [--json] [--png FILE] [--csv FILE] [--rrd FILE]
     swarm analyze curvature [SCENARIO] [--swimmer l1,l2,c1,c2 ...] [--json] [--png FILE] [--rrd FILE]
+    swarm analyze sweep SCENARIO KEY=START:STOP:N [--json] [--png FILE] [--csv FILE]
 
 The work is in swarm.workflows.analyze; results go to stdout (one JSON object with --json),
 progress to stderr."""
@@ -15,6 +16,7 @@ from ..scenario import load
 from ..scenario.ranges import count, counts, interval, numbers
 from ..workflows import analyze as wf
 from ..cluster.session import execution
+from . import sweep
 from .options import DEVICES, add_cluster, add_set, add_threads, emit
 
 
@@ -31,7 +33,7 @@ def _common(p, scenario: bool, rrd: bool = True):
 
 
 def register(sub):
-    p = sub.add_parser("analyze", help="bifurcations, phase diagrams and configuration-space curvature",
+    p = sub.add_parser("analyze", help="bifurcations, phase diagrams, configuration-space curvature, sweeps",
                        description="The paper's analyses: two-sphere bifurcations (Figs. 2, 3), the phase diagram "
                        "of the displacement per cycle and the configuration-space curvature (Fig. 3b).")
     asub = p.add_subparsers(dest="analysis", metavar="ANALYSIS")
@@ -80,6 +82,7 @@ def register(sub):
     _common(cu, scenario=True)
     add_cluster(cu)
     cu.set_defaults(func=curvature_main)
+    sweep.register(asub, _common)
 
 
 def _stem(sc, default: str) -> str:

@@ -402,3 +402,66 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
         x12, x23 = x12 or auto, x23 or auto
     cmap = cv.curvature_map(x12, x23, points, settings.hydro_order)
     return CurvatureAnalysis(name, stem, cmap, cyc, labels, rows, settings, time.perf_counter() - t_start)
+
+
+# --- sweep -----------------------------------------------------------------------------
+
+@dataclass
+class SweepAnalysis:
+    """The steady-state speed of a scenario's groups at every value of one key (swarm.analysis.sweep)."""
+
+    name: str
+    sweep: object  # swarm.analysis.sweep.Sweep
+    elapsed_s: float
+    files: dict = dc_field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {"scenario": self.name, "key": self.sweep.key, "unit": self.sweep.unit, "values": self.sweep.values.tolist(),
+                "rows": self.sweep.rows(), "elapsed_s": self.elapsed_s, "files": self.files}
+
+    def write(self, out_dir=None, *, png=None, csv=None) -> dict:
+        """The table (OUT/<name>-sweep.csv) and the figure (OUT/<name>-sweep.png); png/csv:
+        explicit paths, '-' for none."""
+        stem = output_stem(self, "sweep")[1]
+        csv = output_path(csv, out_dir, f"{stem}.csv")
+        png = output_path(png, out_dir, f"{stem}.png")
+        with Outputs([p for p in (csv, png) if p is not None]):  # all of them or none
+            if csv is not None:
+                from ..outputs.tables import write_csv
+
+                rows = self.sweep.rows()
+                write_csv(csv, list(rows[0]), [list(r.values()) for r in rows])
+                self.files["table"] = str(csv)
+            if png is not None:
+                from ..analysis.figures import sweep_figure
+
+                sweep_figure(self.sweep, png, title=f"{self.name}: velocity against {self.sweep.key}")
+                self.files["figure"] = str(png)
+        return self.files
+
+    def text(self) -> str:
+        from ..outputs.tables import text_table
+
+        s = self.sweep
+        unit = f" ({s.unit})" if s.unit else ""
+        lines = [f"{self.name}: steady-state velocity at {plural(s.values.size, 'value')} of {s.key}{unit}; "
+                 f"ran in {self.elapsed_s:.2f} s"]
+        rows = [[f"{r[s.key]:.6g}", r["group"], f"{r['ok']}/{r['swimmers']}", f"{r['velocity']:.5g}",
+                 f"{r['velocity_um_s']:.4g}", f"{r['period']:.5g}", f"{r['frequency_hz']:.4g}"] for r in s.rows()]
+        lines += text_table([s.key, "group", "ok", "velocity", "um/s", "period", "Hz"], rows, right=True)
+        lines.append("velocity: mean over the ok swimmers in a/tau and um/s; period in tau, frequency in Hz")
+        return "\n".join(lines + _wrote(self.files))
+
+
+@takes_executor
+def sweep(sc, key: str, values, *, device: str | None = None, progress: bool | None = None,
+          executor=None) -> SweepAnalysis:
+    """The steady-state velocity of `sc`'s swimmers at every value of `key` (see
+    swarm.analysis.sweep); its [solver] settings, on `device` when given."""
+    from ..analysis.sweep import run_sweep
+
+    if sc is None:
+        raise ScenarioError("sweep: give a SCENARIO file (its swimmers and field are swept)")
+    start = time.perf_counter()
+    s = run_sweep(sc, key, values, settings=sc.settings.with_(device=device), progress=progress, executor=executor)
+    return SweepAnalysis(sc.name, s, time.perf_counter() - start)
