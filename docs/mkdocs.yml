@@ -59,6 +59,9 @@ nav:
       - Robust design against real variation: how-to/robust-design.md
       - Optimize a design: how-to/optimize.md
       - Analyses: how-to/analyses.md
+      - Speed against frequency: how-to/frequency-sweep.md
+      - Export trajectories: how-to/trajectories.md
+      - See a run without a display: how-to/view-headless.md
       - Run on a cluster: how-to/cluster.md
       - Secure the cluster: how-to/cluster-security.md
       - Extend swarm: how-to/extending.md

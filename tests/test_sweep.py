@@ -105,3 +105,21 @@ def test_bad_sweeps_are_one_line(scenario, tmp_path, capsys, sweep, message):
     assert main(["analyze", "sweep", str(scenario), sweep, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and not (tmp_path / "o").exists()
+
+
+def test_the_how_to_page_shows_what_the_sweep_prints(tmp_path, capsys, monkeypatch):
+    """docs/pages/how-to/frequency-sweep.md: its scenario, its command, its table, row for row."""
+    import re
+    import shlex
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "pages" / "how-to" / "frequency-sweep.md").read_text()
+    toml = re.search(r'```toml title="my-frequency.toml"\n(.*?)```', page, re.S).group(1)
+    command = re.search(r"```bash\n(swarm analyze sweep .*?)\n```", page).group(1)
+    shown = re.search(r"```text\n(field\.frequency .*?)```", page, re.S).group(1).strip().splitlines()
+    (tmp_path / "my-frequency.toml").write_text(toml)
+    monkeypatch.chdir(tmp_path)
+    assert main([*shlex.split(command)[1:], "--no-progress"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[1:1 + len(shown)] == shown
+    assert (tmp_path / "out" / "my-frequency-sweep.csv").is_file() and (tmp_path / "out" / "my-frequency-sweep.png").is_file()
