@@ -33,9 +33,9 @@ from .verify import STARTS
 
 CRITERIA = ("mean", "every", "fraction")
 ORDERS = ("auto", "library")
-OUTPUT_KEYS = ("scenario_file", "recording", "heatmap", "table", "report", "histogram")
-OUTPUT_SUFFIX = {"scenario_file": ".toml", "recording": ".rrd", "heatmap": ".png", "table": ".csv",
-                 "report": ".json", "histogram": ".png"}
+OUTPUT_SUFFIX = {"scenario_file": ".toml", "recording": ".rrd", "figure": ".png", "heatmap": ".png", "table": ".csv",
+                 "report": ".json", "histogram": ".png"}  # figure: the designed run's figure
+OUTPUT_KEYS = tuple(OUTPUT_SUFFIX)
 
 
 @dataclass(frozen=True)

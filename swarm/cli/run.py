@@ -13,7 +13,8 @@ def register(sub):
     p = sub.add_parser("run", help="run a scenario file", description="Run a scenario: steady-state velocities "
                        "or trajectories of every swimmer, then the outputs of its [output] section.")
     p.add_argument("scenario", help="scenario TOML file")
-    add_scenario_run(p, "write the outputs into DIR (default names if none are set)")
+    add_scenario_run(p, "write every output into DIR: the [output] files by their names, and a recording, "
+                     "table and figure NAME.rrd, .csv, .png where [output] names none")
     p.set_defaults(func=main)
 
 

@@ -179,7 +179,7 @@ def parse_run(data) -> RunSpec:
 class OutputSpec:
     recording: str | None
     table: str | None
-    figure: str | None
+    figure: str | None | bool  # None: beside the table or recording; False: none
     json: str | None
     trajectories: str | None  # the long table of the trajectories (.parquet or .csv)
     record_swimmers: int | None  # at most this many swimmers in the recording (None: default)
@@ -191,7 +191,8 @@ def parse_output(data) -> OutputSpec:
     spec = OutputSpec(
         t.take("recording", "string", None, check=lambda s: s.endswith(".rrd"), why="must end in .rrd"),
         t.take("table", "string", None, check=lambda s: s.endswith(".csv"), why="must end in .csv"),
-        t.take("figure", "string", None, check=lambda s: s.endswith(".png"), why="must end in .png"),
+        False if t.has("figure") and t.raw("figure") is False else
+        t.take("figure", "string", None, check=lambda s: s.endswith(".png"), why="must end in .png (or false: no figure)"),
         t.take("json", "string", None, check=lambda s: s.endswith(".json"), why="must end in .json"),
         t.take("trajectories", "string", None, check=lambda s: s.endswith(TRAJECTORY_FORMATS),
                why=f"must end in {' or '.join(TRAJECTORY_FORMATS)}"),

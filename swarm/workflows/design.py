@@ -10,6 +10,7 @@ design carries a stress certificate (swarm.addressing.stress)."""
 from __future__ import annotations
 
 import copy
+import shlex
 import sys
 import time
 from dataclasses import dataclass, field
@@ -21,7 +22,7 @@ from ..engine import takes_executor
 from ..errors import ScenarioError
 from ..groups import named_slices
 from .run import DEFAULT_RECORD_SWIMMERS, RunResult, run_scenario
-from .run import write_outputs as write_run_outputs
+from .run import DEFAULT_SUFFIXES as RUN_SUFFIXES, write_outputs as write_run_outputs
 from ..outputs.io import Outputs, atomic_path, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
@@ -40,7 +41,7 @@ from ..addressing.histogram import histogram_png
 from ..outputs.recording.design import design_views, log_design, log_fraction
 
 DEFAULT_NAMES = {"scenario_file": "{name}-designed.toml", "recording": "{name}-design.rrd",
-                 "heatmap": "{name}-matrix.png", "table": "{name}-matrix.csv", "report": "{name}-design.json",
+                 "figure": "{name}-design.png", "heatmap": "{name}-matrix.png", "table": "{name}-matrix.csv", "report": "{name}-design.json",
                  "histogram": "{name}-fraction.png"}
 
 
@@ -200,10 +201,12 @@ def output_paths(sc: Scenario, spec: DesignSpec, out_dir: str | None) -> dict:
     return paths
 
 
-def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, out_name: str) -> dict:
+def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, scenario_file: str) -> dict:
     """The runnable scenario of the chosen schedule: same swimmers (each group's uncertainty
     written out as its own `uncertainty` table: the same members) and solver, field kind
-    "schedule" (periodic), mode "simulate" from the design's start for one period of it."""
+    "schedule" (periodic), mode "simulate" from the design's start for one period of it; its
+    recording, table and figure go beside `scenario_file`, where it is written."""
+    out_name = Path(scenario_file).stem
     fin = run.final
     total = sum(s.periods for s in fin.segments)
     fld = schedule_json(lib, fin.segments, spec.start)
@@ -220,8 +223,14 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, ou
     data["field"] = fld
     data["run"] = {"mode": "simulate", "cycles": 1, "start": spec.start, "t0": 0.0,
                    "samples": int(min(4001, max(201, spec.samples_per_period * total + 1)))}
-    data["output"] = {"recording": f"out/{out_name}.rrd", "table": f"out/{out_name}.csv"}
+    beside = Path(scenario_file).parent
+    data["output"] = {k: str(beside / f"{out_name}{ext}") for k, ext in RUN_SUFFIXES.items()}
     return data
+
+
+def replay_command(scenario_file: str) -> str:
+    """The `swarm run` command that replays a written scenario with its outputs beside it."""
+    return f"swarm run {shlex.quote(scenario_file)} --out {shlex.quote(str(Path(scenario_file).parent))}"
 
 
 def written_group(raw: dict, top) -> dict:
@@ -313,11 +322,10 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
                                   spec.library, members=spec.bound_members, max_periods=spec.max_periods,
                                   max_segments=spec.max_segments, **common)
     result = design(members, matrix, spec, log=None if progress is False else _say, coils=coils, **common)
-    out_name = Path(paths["scenario_file"]).stem
-    data = designed_scenario(sc, spec, result, spec.library, out_name)
+    data = designed_scenario(sc, spec, result, spec.library, paths["scenario_file"])
     header = (f"# Designed by `swarm design {sc.path or sc.name}`: schedule "
               + " + ".join(f"{s.periods} x waveform #{s.waveform}" for s in result.final.segments)
-              + f"\n# outcome: {result.outcome}; run it with `swarm run {Path(paths['scenario_file']).name} --json`")
+              + f"\n# outcome: {result.outcome}; run it with `{replay_command(paths['scenario_file'])}`")
     text = header + "\n\n" + dumps(data)
     designed_sc = loads(text)
     if not all(np.array_equal(getattr(designed_sc.population, k), getattr(sc.population, k)) for k in PARAMS):
@@ -365,10 +373,11 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
                          None if d.certificate is None else d.certificate.to_json())
 
     limit = rr_.scenario.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
-    write_run_outputs(rr_, {"recording": paths["recording"]}, limit, extra_log=extra,
+    write_run_outputs(rr_, {"recording": paths["recording"], "figure": paths["figure"]}, limit, extra_log=extra,
                       extra_views=design_views(fraction=hist is not None),
                       command="design", title_name=d.scenario.name)
     written["recording"] = paths["recording"]
+    written["figure"] = paths["figure"]
     written["report"] = paths["report"]
     write_json(paths["report"], {**d.report(), "written": written})
     return written

@@ -181,13 +181,25 @@ def restartable(pop, x: np.ndarray) -> np.ndarray:
                 & (np.abs(x23 - pop.l2) < pop.lmax2))
 
 
+RUN_OUTPUTS = ("recording", "table", "figure", "json", "trajectories")  # the keys of [output] that name files
+DEFAULT_SUFFIXES = {"recording": ".rrd", "table": ".csv", "figure": ".png"}  # what --out DIR writes at least
+
+
 def output_paths(sc: Scenario, out_dir: str | None) -> dict:
+    """{output: path} of a run. With out_dir every output goes there: the [output] paths by
+    their file names, and a recording, table and figure under default names (NAME.rrd, .csv,
+    .png) where [output] names none. Without it the [output] paths, and the figure beside the
+    table (or recording) under its name with .png when output.figure is not given.
+    output.figure = false writes no figure."""
     o = sc.output
-    paths = {k: getattr(o, k) for k in ("recording", "table", "figure", "json", "trajectories") if getattr(o, k)}
+    paths = {k: getattr(o, k) for k in RUN_OUTPUTS if getattr(o, k)}
     if out_dir is not None:
-        if not paths:
-            paths = {"recording": f"{sc.name}.rrd", "table": f"{sc.name}.csv"}
+        paths = {**{k: f"{sc.name}{ext}" for k, ext in DEFAULT_SUFFIXES.items()}, **paths}
         paths = {k: str(Path(out_dir) / Path(v).name) for k, v in paths.items()}
+    elif o.figure is None and ("table" in paths or "recording" in paths):
+        paths["figure"] = str(Path(paths.get("table") or paths["recording"]).with_suffix(".png"))
+    if o.figure is False:
+        paths.pop("figure", None)
     return paths
 
 
@@ -202,7 +214,8 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     paths = output_paths(sc, out_dir) if write else {}
     if write and not paths:
         warnings.warn("nothing will be written: the scenario has no [output] paths; give --out DIR (a "
-                      "recording and a table there) or add an [output] section (recording, table, figure, json)")
+                      "recording, a table and a figure there) or add an [output] section (recording, table, figure, "
+                      "json, trajectories)")
     Outputs(paths)  # every path checked before the work starts
     if "trajectories" in paths:
         check_format(paths["trajectories"], "output.trajectories")
