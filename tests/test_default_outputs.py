@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from swarm.cli import main
+from swarm.errors import ScenarioError
 from swarm.scenario import load
 from swarm.workflows.run import output_paths
 
@@ -45,6 +46,10 @@ def test_a_figure_beside_the_table_by_default(tmp_path):
     assert output_paths(sc, None) == {"recording": "rec/run.rrd", "figure": "rec/run.png"}
     sc = scenario(tmp_path, 'table = "res/mine.csv"\nfigure = false\n')
     assert output_paths(sc, None) == {"table": "res/mine.csv"}
+    with pytest.raises(ScenarioError, match=r"^output.figure: true is what leaving it out does"):
+        scenario(tmp_path, "figure = true\n")
+    with pytest.raises(ScenarioError, match=r"^output.figure: must end in .png"):
+        scenario(tmp_path, "figure = \"x.jpg\"\n")
 
 
 def test_out_puts_every_output_in_the_folder(tmp_path):

@@ -186,13 +186,23 @@ class OutputSpec:
     record_samples: int | None  # at most this many samples per swimmer in the recording
 
 
+def _figure(t: Table):
+    """output.figure: a .png path, false (no figure) or left out (None: beside the table)."""
+    if t.has("figure") and isinstance(t.raw("figure"), bool):
+        if t.raw("figure"):
+            raise ScenarioError("output.figure: true is what leaving it out does (a figure beside the table); "
+                                "give a path ending in .png, or false for no figure")
+        return False
+    return t.take("figure", "string", None, check=lambda s: s.endswith(".png"), why="must end in .png (or false: "
+                  "no figure)")
+
+
 def parse_output(data) -> OutputSpec:
     t = Table(data or {}, "output")
     spec = OutputSpec(
         t.take("recording", "string", None, check=lambda s: s.endswith(".rrd"), why="must end in .rrd"),
         t.take("table", "string", None, check=lambda s: s.endswith(".csv"), why="must end in .csv"),
-        False if t.has("figure") and t.raw("figure") is False else
-        t.take("figure", "string", None, check=lambda s: s.endswith(".png"), why="must end in .png (or false: no figure)"),
+        _figure(t),
         t.take("json", "string", None, check=lambda s: s.endswith(".json"), why="must end in .json"),
         t.take("trajectories", "string", None, check=lambda s: s.endswith(TRAJECTORY_FORMATS),
                why=f"must end in {' or '.join(TRAJECTORY_FORMATS)}"),
