@@ -54,15 +54,19 @@ def test_frequency_follows_the_units_handed_in():
     ({**TRI, "frequency": 1e-320}, r"^field\.frequency: 1e-320 is beyond what float64 can convert"),
     ({**COS, "frequency": 1e308}, r"^field\.frequency: 1e\+308 is beyond what float64 can convert"),
     ({**TRI, "frequency": 300.0}, r"^field: exceeds the in-vivo safety limits"),  # 300 Hz: too fast a ramp
-    ({"kind": "schedule", "turning_points": [1.0, 0.5], "dbdt": 0.5, "frequency": 10.0}, r"^field\.frequency: unknown key"),
 ])
 def test_bad_frequency_keys_name_the_key(keys, message):
     with pytest.raises(ScenarioError, match=message):
         parse_field(keys)
 
 
-def test_library_and_space_keep_dbdt():
+def test_frequency_only_where_the_kind_allows_it():
+    """A triangle and a cosine take it in a scenario; a schedule does not, nor does a design
+    library (there the rate stays dbdt)."""
     from swarm.addressing.spec import parse_design
 
+    assert field(**TRI, frequency=10.0).kind == "triangle" and field(**COS, frequency=10.0).kind == "cosine"
+    with pytest.raises(ScenarioError, match=r"^field\.frequency: unknown key"):
+        parse_field({"kind": "schedule", "turning_points": [1.0, 0.5], "dbdt": 0.5, "frequency": 10.0})
     with pytest.raises(ScenarioError, match=r"^design\.waveforms\[0\]\.dbdt: missing \(required\)"):
         parse_design({"waveforms": [{"hi": 1.0, "lo": 0.5}], "targets": {"A": 1.0}})
