@@ -2,6 +2,7 @@
 127.0.0.1 as a browser would; the native viewer refused without a display."""
 
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -40,8 +41,10 @@ def test_web_viewer_serves_the_page_on_loopback(rrd):
             html = page.read().decode()
         assert "<html" in html and "web viewer" in html.lower()
     finally:
-        proc.terminate()
-        proc.wait(timeout=30)
+        proc.send_signal(signal.SIGINT)  # Ctrl-C
+        rest, err = proc.communicate(timeout=60)
+    assert proc.returncode == 0, err
+    assert f"stopped serving {rrd}" in rest
     port = int(url.split("127.0.0.1:", 1)[1].split("/", 1)[0])
     with pytest.raises(OSError):  # the viewer is gone with the command, not left behind
         socket.create_connection(("127.0.0.1", port), timeout=5).close()

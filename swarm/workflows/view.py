@@ -52,6 +52,10 @@ def view_recording(path, web: bool = False, bind: str = "127.0.0.1", port: int =
             announce("open it in a browser on this machine, or from another one through "
                      f"`ssh -L {viewer.port}:127.0.0.1:{viewer.port} -L {viewer.grpc_port}:127.0.0.1:"
                      f"{viewer.grpc_port} HOST`; Ctrl-C stops")
-            return ViewResult(str(p), viewer.url, viewer.wait(stop_after))
+            try:
+                code = viewer.wait(stop_after)
+            except KeyboardInterrupt:  # Ctrl-C is how serving ends
+                code = 0
+            return ViewResult(str(p), viewer.url, code)
     except (ViewerError, OSError) as e:
         raise ScenarioError(f"recording: {e}") from None
