@@ -96,6 +96,17 @@ def test_swimmer_key_sweep_runs_each_point(scenario, tmp_path, capsys):
     assert len({r["velocity"] for r in rows}) == 3
 
 
+def test_solver_key_sweep_uses_each_points_settings(scenario, capsys):
+    assert main(["analyze", "sweep", str(scenario), "solver.order=1:6:2", "--png", "-", "--csv", "-", "--json",
+                 "--no-progress"]) == 0
+    rows = [r for r in json.loads(capsys.readouterr().out)["rows"] if r["group"] == "A"]
+    pop = swarm.Population(l1=13.2, l2=17.0, c1=8.1, c2=9.8)
+    field = swarm.Triangle(1.02, 0.55, 0.59)
+    for r, order in zip(rows, (1, 6)):
+        assert r["velocity"] == pytest.approx(swarm.steady_state(pop, field, order=order).velocity[0], rel=1e-9)
+    assert rows[0]["velocity"] != pytest.approx(rows[1]["velocity"], rel=1e-3)
+
+
 @pytest.mark.parametrize("sweep, message", [
     ("field.frequency=5:40:3", r"sweep field.frequency = 40: field: exceeds the in-vivo safety limits"),
     ("run.foo=1:2:2", r"sweep run.foo = 1: run.foo: unknown key"),

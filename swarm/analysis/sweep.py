@@ -120,8 +120,9 @@ class Sweep:
         return rows
 
 
-def run_sweep(sc, key: str, values, settings=None, progress=None, executor=None) -> Sweep:
-    """The steady states of `sc` at every value of `key` (see the module's docstring)."""
+def run_sweep(sc, key: str, values, device: str | None = None, progress=None, executor=None) -> Sweep:
+    """The steady states of `sc` at every value of `key` (see the module's docstring), each
+    point with its own settings ([solver], run.headstart), on `device` when given."""
     from ..engine import steady_state
     from ..population import Population
 
@@ -132,9 +133,9 @@ def run_sweep(sc, key: str, values, settings=None, progress=None, executor=None)
     if key.startswith("field."):  # only the field differs: swimmers x fields in one batch
         check_swimmers(n * len(points), f"sweep: {plural(n, 'swimmer')} at {plural(len(points), 'value')} of {key}")
         pop = Population.concat([sc.population] * len(points))
-        both = steady_state(pop, [p.field for p in points], settings or sc.settings,
+        both = steady_state(pop, [p.field for p in points], points[0].settings.with_(device=device),
                             field_index=np.repeat(np.arange(len(points), dtype=np.int32), n), **common)
         steady = [both.subset(slice(i * n, (i + 1) * n)) for i in range(len(points))]
     else:
-        steady = [steady_state(p.population, p.field, settings or p.settings, **common) for p in points]
+        steady = [steady_state(p.population, p.field, p.settings.with_(device=device), **common) for p in points]
     return Sweep(key, values, points, steady)

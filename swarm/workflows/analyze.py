@@ -463,5 +463,5 @@ def sweep(sc, key: str, values, *, device: str | None = None, progress: bool | N
     if sc is None:
         raise ScenarioError("sweep: give a SCENARIO file (its swimmers and field are swept)")
     start = time.perf_counter()
-    s = run_sweep(sc, key, values, settings=sc.settings.with_(device=device), progress=progress, executor=executor)
+    s = run_sweep(sc, key, values, device=device, progress=progress, executor=executor)
     return SweepAnalysis(sc.name, s, time.perf_counter() - start)
