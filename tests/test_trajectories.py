@@ -161,3 +161,14 @@ def test_csv_is_written_atomically_in_blocks(tmp_path, monkeypatch):
     with pytest.raises(IndexError):
         bad.write(path)
     assert path.read_text() == old and [p.name for p in tmp_path.iterdir()] == ["x.csv"]
+
+
+def test_export_of_a_recording_without_swimmers_says_so(tmp_path, capsys):
+    from swarm.outputs.recording.stream import markdown, open_stream
+
+    path = tmp_path / "notes.rrd"
+    with open_stream(path, "notes", None) as rec:
+        rec.log("/notes", markdown("no swimmers here"), static=True)
+    assert main(["export", str(path), "--trajectories", str(tmp_path / "x.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "holds no swimmer trajectories" in err and "Traceback" not in err and not (tmp_path / "x.csv").exists()
