@@ -86,3 +86,18 @@ def test_designed_scenario_writes_beside_itself_and_its_replay_is_complete(tmp_p
     assert {"design-paper-pair-designed.rrd", "design-paper-pair-designed.csv",
             "design-paper-pair-designed.png"} <= {p.name for p in (tmp_path / "res").iterdir()}
     assert not (tmp_path / "out").exists()
+
+
+def test_optimized_scenarios_write_beside_themselves(tmp_path):
+    from swarm.scenario import loads, write_scenario
+    from swarm.workflows.optimize import runnable
+
+    path = tmp_path / "res" / "mine-best.toml"
+    data, header = runnable(path, {"scenario": {"name": "mine-best"}, "swimmers": [
+        {"name": "best", "l1": 13.2, "l2": 17.0, "c1": 8.1, "c2": 9.8}],
+        "field": {"kind": "triangle", "hi": 1.02, "lo": 0.55, "dbdt": 0.59}}, "# written by swarm optimize")
+    write_scenario(path, data, header)
+    sc = loads(path.read_text())
+    assert output_paths(sc, None) == {k: str(tmp_path / "res" / f"mine-best.{e}")
+                                      for k, e in (("recording", "rrd"), ("table", "csv"), ("figure", "png"))}
+    assert f"# run it with `swarm run {path} --out {tmp_path / 'res'}`" in path.read_text()

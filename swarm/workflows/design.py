@@ -10,7 +10,6 @@ design carries a stress certificate (swarm.addressing.stress)."""
 from __future__ import annotations
 
 import copy
-import shlex
 import sys
 import time
 from dataclasses import dataclass, field
@@ -22,7 +21,7 @@ from ..engine import takes_executor
 from ..errors import ScenarioError
 from ..groups import named_slices
 from .run import DEFAULT_RECORD_SWIMMERS, RunResult, run_scenario
-from .run import DEFAULT_SUFFIXES as RUN_SUFFIXES, write_outputs as write_run_outputs
+from .run import outputs_beside, replay_command, write_outputs as write_run_outputs
 from ..outputs.io import Outputs, atomic_path, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
@@ -223,14 +222,8 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, sc
     data["field"] = fld
     data["run"] = {"mode": "simulate", "cycles": 1, "start": spec.start, "t0": 0.0,
                    "samples": int(min(4001, max(201, spec.samples_per_period * total + 1)))}
-    beside = Path(scenario_file).parent
-    data["output"] = {k: str(beside / f"{out_name}{ext}") for k, ext in RUN_SUFFIXES.items()}
+    data["output"] = outputs_beside(scenario_file)
     return data
-
-
-def replay_command(scenario_file: str) -> str:
-    """The `swarm run` command that replays a written scenario with its outputs beside it."""
-    return f"swarm run {shlex.quote(scenario_file)} --out {shlex.quote(str(Path(scenario_file).parent))}"
 
 
 def written_group(raw: dict, top) -> dict:

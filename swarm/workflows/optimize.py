@@ -433,6 +433,14 @@ def output_paths(sc: Scenario, out_dir, recording: bool = True) -> Outputs:
     return Outputs([out / f for f in files])
 
 
+def runnable(path: Path, data: dict, header: str) -> tuple[dict, str]:
+    """A written scenario's data with its outputs beside it, and its header with the command
+    that replays it."""
+    from .run import outputs_beside, replay_command
+
+    return {**data, "output": outputs_beside(path)}, f"{header}\n# run it with `{replay_command(path)}`"
+
+
 def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verify: bool = True) -> dict:
     """Write the best scenario file(s), the history CSV and the recording into out_dir
     (all or none of them); then run the written scenario(s) and store the velocities in
@@ -445,10 +453,10 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
     written = {"scenarios": []}
     with output_paths(result.scenario, out_dir, recording):
         for fname, data, header in best_scenarios(result):
-            written["scenarios"].append(str(write_scenario(out / fname, data, header)))
+            written["scenarios"].append(str(write_scenario(out / fname, *runnable(out / fname, data, header))))
         if result.spec.objective in ROBUST:
             fname, data, header = design_scenario(result)
-            written["design"] = str(write_scenario(out / fname, data, header))
+            written["design"] = str(write_scenario(out / fname, *runnable(out / fname, data, header)))
         written["history"] = str(write_history(out / f"{name}-history.csv", result))
         if recording:
             written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))

@@ -185,6 +185,20 @@ RUN_OUTPUTS = ("recording", "table", "figure", "json", "trajectories")  # the ke
 DEFAULT_SUFFIXES = {"recording": ".rrd", "table": ".csv", "figure": ".png"}  # what --out DIR writes at least
 
 
+def outputs_beside(scenario_file) -> dict:
+    """The [output] of a scenario file that a command writes (a designed or optimized one):
+    a recording, table and figure beside it, named after it."""
+    p = Path(scenario_file)
+    return {k: str(p.parent / f"{p.stem}{ext}") for k, ext in DEFAULT_SUFFIXES.items()}
+
+
+def replay_command(scenario_file) -> str:
+    """The `swarm run` command that replays a written scenario with its outputs beside it."""
+    import shlex
+
+    return f"swarm run {shlex.quote(str(scenario_file))} --out {shlex.quote(str(Path(scenario_file).parent))}"
+
+
 def output_paths(sc: Scenario, out_dir: str | None) -> dict:
     """{output: path} of a run. With out_dir every output goes there: the [output] paths by
     their file names, and a recording, table and figure under default names (NAME.rrd, .csv,
