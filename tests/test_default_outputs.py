@@ -58,6 +58,8 @@ def test_out_puts_every_output_in_the_folder(tmp_path):
                                      "trajectories": "o/traj.csv"}
     assert output_paths(scenario(tmp_path), "o") == {"recording": "o/mine.rrd", "table": "o/mine.csv",
                                                      "figure": "o/mine.png"}
+    sc = scenario(tmp_path, 'trajectories = "res/mine.csv"\n')  # the default table's name is taken
+    assert output_paths(sc, "o") == {"recording": "o/mine.rrd", "figure": "o/mine.png", "trajectories": "o/mine.csv"}
 
 
 def test_run_with_one_output_set_and_out_writes_all_three(tmp_path, capsys):

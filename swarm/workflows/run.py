@@ -202,14 +202,15 @@ def replay_command(scenario_file) -> str:
 def output_paths(sc: Scenario, out_dir: str | None) -> dict:
     """{output: path} of a run. With out_dir every output goes there: the [output] paths by
     their file names, and a recording, table and figure under default names (NAME.rrd, .csv,
-    .png) where [output] names none. Without it the [output] paths, and the figure beside the
+    .png) where [output] names none and no named file has that name. Without it the [output] paths, and the figure beside the
     table (or recording) under its name with .png when output.figure is not given.
     output.figure = false writes no figure."""
     o = sc.output
     paths = {k: getattr(o, k) for k in RUN_OUTPUTS if getattr(o, k)}
     if out_dir is not None:
-        paths = {**{k: f"{sc.name}{ext}" for k, ext in DEFAULT_SUFFIXES.items()}, **paths}
-        paths = {k: str(Path(out_dir) / Path(v).name) for k, v in paths.items()}
+        taken = {Path(v).name for v in paths.values()}  # a default name never takes a named file's place
+        defaults = {k: f"{sc.name}{ext}" for k, ext in DEFAULT_SUFFIXES.items() if f"{sc.name}{ext}" not in taken}
+        paths = {k: str(Path(out_dir) / Path(v).name) for k, v in {**defaults, **paths}.items()}
     elif o.figure is None and ("table" in paths or "recording" in paths):
         paths["figure"] = str(Path(paths.get("table") or paths["recording"]).with_suffix(".png"))
     if o.figure is False:
