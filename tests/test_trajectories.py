@@ -172,3 +172,12 @@ def test_export_of_a_recording_without_swimmers_says_so(tmp_path, capsys):
     assert main(["export", str(path), "--trajectories", str(tmp_path / "x.csv")]) == 2
     err = capsys.readouterr().err
     assert "holds no swimmer trajectories" in err and "Traceback" not in err and not (tmp_path / "x.csv").exists()
+
+
+def test_csv_quotes_a_group_name_with_a_comma(tmp_path):
+    tab = TrajectoryTable(np.arange(2), np.array(['A, "fast"', "B"], object), np.array(["ok", "max steps"], object),
+                          np.linspace(0, 1, 3), 0.02, np.zeros((3, 2, 3)), np.ones(3))
+    tab.write(tmp_path / "x.csv")
+    d = read(tmp_path / "x.csv")
+    assert d["group"] == ['A, "fast"'] * 3 + ["B"] * 3 and d["status"] == ["ok"] * 3 + ["max steps"] * 3
+    assert d["x3"] == ["0.0"] * 6

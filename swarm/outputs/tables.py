@@ -26,7 +26,12 @@ def text_table(header: list[str], rows: list[list[str]], *, right: bool = False,
 
 
 def csv_cell(v) -> str:
-    return repr(float(v)) if isinstance(v, float) else str(v)
+    """A number with full precision; text quoted where it holds a comma, a quote or a line
+    break (RFC 4180: a group may be named "A, fast")."""
+    if isinstance(v, float):
+        return repr(float(v))
+    s = str(v)
+    return f'"{s.replace(chr(34), chr(34) * 2)}"' if any(c in s for c in ',"\r\n') else s
 
 
 def csv_text(header: list[str], rows) -> str:
