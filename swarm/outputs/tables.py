@@ -26,7 +26,12 @@ def text_table(header: list[str], rows: list[list[str]], *, right: bool = False,
 
 
 def csv_cell(v) -> str:
-    return repr(float(v)) if isinstance(v, float) else str(v)
+    """A number with full precision; text quoted where it holds a comma, a quote or a line
+    break (RFC 4180: a group may be named "A, fast")."""
+    if isinstance(v, float):
+        return repr(float(v))
+    s = str(v)
+    return f'"{s.replace(chr(34), chr(34) * 2)}"' if any(c in s for c in ',"\r\n') else s
 
 
 def csv_text(header: list[str], rows) -> str:
@@ -35,8 +40,17 @@ def csv_text(header: list[str], rows) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_csv(path, header: list[str], rows):
-    """`csv_text` written atomically to `path`."""
-    from .io import write_text
+CSV_BLOCK = 10_000  # rows formatted at a time by write_csv (a long table is never held as one string)
 
-    write_text(path, csv_text(header, rows))
+
+def write_csv(path, header: list[str], rows):
+    """`csv_text` written atomically to `path`, CSV_BLOCK rows at a time."""
+    from itertools import islice
+
+    from .io import atomic_path
+
+    rows = iter(rows)
+    with atomic_path(path) as tmp, open(tmp, "w") as f:
+        f.write(",".join(header) + "\n")
+        while block := list(islice(rows, CSV_BLOCK)):
+            f.write("".join(",".join(csv_cell(v) for v in row) + "\n" for row in block))

@@ -10,6 +10,7 @@ from ..fields import FieldError, registry
 from ..fields.registry import SCENARIO, Param, params_for
 from ..fields.safety import unsafe_message
 from ..limits import INT32_MAX, MAX_THREADS
+from ..outputs.trajectories import FORMATS as TRAJECTORY_FORMATS
 from ..solve import DEFAULT_SETTINGS, HYDRODYNAMIC_ORDERS, METHODS, PIController, Settings
 from .schema import Table
 
@@ -84,15 +85,16 @@ def read_params(t: Table, cls, use: str, read=take_param) -> dict:
     return values
 
 
-def parse_field(data, path: str = "field"):
-    """A field from its table; returns (field, allow_unsafe). Safety is checked here."""
+def parse_field(data, path: str = "field", units=None):
+    """A field from its table; returns (field, allow_unsafe). A frequency in Hz is converted
+    with `units` (swarm.Units; default DEFAULT_UNITS). Safety is checked here."""
     t = Table(data, path)
     kind = t.take("kind", "string", required=True, choices=registry.kinds(SCENARIO))
     allow_unsafe = t.take("allow_unsafe", "bool", False)
     cls = registry.get(kind)
     values = read_params(t, cls, SCENARIO)
     try:
-        f = registry.build(cls, values, SCENARIO)
+        f = registry.build(cls, values, SCENARIO, units)
     except FieldError as e:
         raise ScenarioError(f"{path}.{e}") from None
     t.done()
@@ -179,10 +181,22 @@ def parse_run(data) -> RunSpec:
 class OutputSpec:
     recording: str | None
     table: str | None
-    figure: str | None
+    figure: str | None | bool  # None: beside the table or recording; False: none
     json: str | None
+    trajectories: str | None  # the long table of the trajectories (.parquet or .csv)
     record_swimmers: int | None  # at most this many swimmers in the recording (None: default)
     record_samples: int | None  # at most this many samples per swimmer in the recording
+
+
+def _figure(t: Table):
+    """output.figure: a .png path, false (no figure) or left out (None: beside the table)."""
+    if t.has("figure") and isinstance(t.raw("figure"), bool):
+        if t.raw("figure"):
+            raise ScenarioError("output.figure: true is what leaving it out does (a figure beside the table); "
+                                "give a path ending in .png, or false for no figure")
+        return False
+    return t.take("figure", "string", None, check=lambda s: s.endswith(".png"), why="must end in .png (or false: "
+                  "no figure)")
 
 
 def parse_output(data) -> OutputSpec:
@@ -190,8 +204,10 @@ def parse_output(data) -> OutputSpec:
     spec = OutputSpec(
         t.take("recording", "string", None, check=lambda s: s.endswith(".rrd"), why="must end in .rrd"),
         t.take("table", "string", None, check=lambda s: s.endswith(".csv"), why="must end in .csv"),
-        t.take("figure", "string", None, check=lambda s: s.endswith(".png"), why="must end in .png"),
+        _figure(t),
         t.take("json", "string", None, check=lambda s: s.endswith(".json"), why="must end in .json"),
+        t.take("trajectories", "string", None, check=lambda s: s.endswith(TRAJECTORY_FORMATS),
+               why=f"must end in {' or '.join(TRAJECTORY_FORMATS)}"),
         t.count("record_swimmers", None),
         t.count("record_samples", None, least=2),
     )

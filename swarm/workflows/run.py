@@ -24,12 +24,14 @@ from ..orbits import OrbitCheck, rest_check
 from ..outputs.io import Outputs, write_json
 from ..outputs.orbit_text import orbit_lines, orbit_row, orbit_summary
 from ..outputs.tables import plural, text_table, write_csv
+from ..outputs.trajectories import TrajectoryTable, check_format
 from ..population import PARAMS
 from ..scenario import Scenario
 from ..solve import Settings
 from ..status import Status, status_counts, status_labels
 
 DEFAULT_RECORD_SWIMMERS = 200  # swimmers drawn in a recording unless output.record_swimmers says otherwise
+SAMPLED_OUTPUTS = frozenset({"recording", "figure", "trajectories"})  # the outputs drawn from sampled trajectories
 
 
 @dataclass
@@ -117,7 +119,7 @@ class RunResult:
         sc = self.scenario
         paths = output_paths(sc, out_dir)
         limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
-        if self.trajectory is None and self.steady is not None and {"recording", "figure"} & set(paths):
+        if self.trajectory is None and self.steady is not None and SAMPLED_OUTPUTS & set(paths):
             record_last_cycle(self, self.settings, limit)
         with Outputs(paths):  # all of them or none
             self.written = write_outputs(self, paths, limit)
@@ -187,13 +189,40 @@ def restartable(pop, x: np.ndarray) -> np.ndarray:
                 & (np.abs(x23 - pop.l2) < pop.lmax2))
 
 
+RUN_OUTPUTS = ("recording", "table", "figure", "json", "trajectories")  # the keys of [output] that name files
+DEFAULT_SUFFIXES = {"recording": ".rrd", "table": ".csv", "figure": ".png"}  # what --out DIR writes at least
+
+
+def outputs_beside(scenario_file) -> dict:
+    """The [output] of a scenario file that a command writes (a designed or optimized one):
+    a recording, table and figure beside it, named after it."""
+    p = Path(scenario_file)
+    return {k: str(p.parent / f"{p.stem}{ext}") for k, ext in DEFAULT_SUFFIXES.items()}
+
+
+def replay_command(scenario_file) -> str:
+    """The `swarm run` command that replays a written scenario with its outputs beside it."""
+    import shlex
+
+    return f"swarm run {shlex.quote(str(scenario_file))} --out {shlex.quote(str(Path(scenario_file).parent))}"
+
+
 def output_paths(sc: Scenario, out_dir: str | None) -> dict:
+    """{output: path} of a run. With out_dir every output goes there: the [output] paths by
+    their file names, and a recording, table and figure under default names (NAME.rrd, .csv,
+    .png) where [output] names none and no named file has that name. Without it the [output] paths, and the figure beside the
+    table (or recording) under its name with .png when output.figure is not given.
+    output.figure = false writes no figure."""
     o = sc.output
-    paths = {k: getattr(o, k) for k in ("recording", "table", "figure", "json") if getattr(o, k)}
+    paths = {k: getattr(o, k) for k in RUN_OUTPUTS if getattr(o, k)}
     if out_dir is not None:
-        if not paths:
-            paths = {"recording": f"{sc.name}.rrd", "table": f"{sc.name}.csv"}
-        paths = {k: str(Path(out_dir) / Path(v).name) for k, v in paths.items()}
+        taken = {Path(v).name for v in paths.values()}  # a default name never takes a named file's place
+        defaults = {k: f"{sc.name}{ext}" for k, ext in DEFAULT_SUFFIXES.items() if f"{sc.name}{ext}" not in taken}
+        paths = {k: str(Path(out_dir) / Path(v).name) for k, v in {**defaults, **paths}.items()}
+    elif o.figure is None and ("table" in paths or "recording" in paths):
+        paths["figure"] = str(Path(paths.get("table") or paths["recording"]).with_suffix(".png"))
+    if o.figure is False:
+        paths.pop("figure", None)
     return paths
 
 
@@ -208,9 +237,12 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     paths = output_paths(sc, out_dir) if write else {}
     if write and not paths:
         warnings.warn("nothing will be written: the scenario has no [output] paths; give --out DIR (a "
-                      "recording and a table there) or add an [output] section (recording, table, figure, json)")
+                      "recording, a table and a figure there) or add an [output] section (recording, table, figure, "
+                      "json, trajectories)")
     Outputs(paths)  # every path checked before the work starts
-    want_traj = bool({"recording", "figure"} & set(paths))
+    if "trajectories" in paths:
+        check_format(paths["trajectories"], "output.trajectories")
+    want_traj = bool(SAMPLED_OUTPUTS & set(paths))
     limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
     if want_traj and run.mode == "steady":  # the recorded period, checked before the steady states are found
         shown = len(proportional(sc.groups, limit))
@@ -350,6 +382,9 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
         write_csv(paths["table"], *table_rows(result))
         written["table"] = paths["table"]
     traj = result.trajectory
+    if traj is not None and "trajectories" in paths:
+        write_trajectories(result, paths["trajectories"])
+        written["trajectories"] = paths["trajectories"]
     if traj is not None and {"recording", "figure"} & set(paths):
         idx = result.recorded if result.steady is not None else proportional(sc.groups, limit)
         groups = regroup(sc.groups, idx)
@@ -380,3 +415,14 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
         write_json(paths["json"], result.to_json())
         written["json"] = paths["json"]
     return written
+
+
+def write_trajectories(result: RunResult, path: str):
+    """The long trajectory table (swarm.outputs.trajectories): every swimmer of a simulate
+    run, the recorded period of a steady run's recorded swimmers (with their steady status)."""
+    sc, idx = result.scenario, result.recorded
+    names = np.empty(sc.population.size, object)
+    for g in sc.groups:
+        names[g.slice] = g.name
+    status = None if result.steady is None else result.steady.status[idx]
+    TrajectoryTable.from_run(result.trajectory, sc.field, idx, names[idx], status).write(path, "output.trajectories")
