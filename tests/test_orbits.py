@@ -95,7 +95,8 @@ def test_json_has_the_check_and_the_run_key_turns_it_off():
 
 def test_cli_prints_the_check(tmp_path):
     out = subprocess.run([sys.executable, "-m", "swarm", "run", str(shipped_dir() / "paper-cosine-optimum.toml"),
-                          "--json", "--no-progress"], capture_output=True, text=True, check=True).stdout
+                          "--json", "--no-progress", "--out", str(tmp_path)], capture_output=True, text=True,
+                         check=True).stdout
     row = json.loads(out)["swimmers"][0]["orbit_from_rest"]
     assert row["verdict"] == OTHER
 
