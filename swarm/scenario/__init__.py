@@ -8,7 +8,7 @@ import importlib
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..errors import ScenarioError
@@ -21,6 +21,7 @@ from .schema import Table
 from ..solve import Settings
 from .sections import MAX_SAMPLES, OutputSpec, RunSpec, parse_field, parse_output, parse_run, parse_solver
 from .swimmers import Group, parse_swimmers
+from .environment import Environment, parse_environment
 from .uncertainty import Uncertainty, parse_uncertainty
 from .writer import dumps as _dumps
 
@@ -29,7 +30,7 @@ SECTION_PARSERS = {"design": "swarm.addressing.spec:parse_design",
                    "optimize": "swarm.optimize.spec:parse_optimize",
                    "analysis": "swarm.analysis.spec:parse_analysis",
                    "cluster": "swarm.cluster.spec:parse_cluster"}
-TOP_KEYS = ("scenario", "solver", "swimmers", "uncertainty", "field", "run", "output", *SECTION_PARSERS)
+TOP_KEYS = ("scenario", "solver", "swimmers", "uncertainty", "environment", "field", "run", "output", *SECTION_PARSERS)
 
 
 @dataclass
@@ -48,6 +49,7 @@ class Scenario:
     path: Path | None = None
     sections: dict = field(default_factory=dict)  # parsed extra sections (design, optimize, ...)
     uncertainty: Uncertainty | None = None  # the [uncertainty] table (groups may have their own)
+    environment: Environment = field(default_factory=Environment)  # [environment]: noise, the wall
 
     def group_of(self, i: int) -> Group:
         for g in self.groups:
@@ -87,7 +89,9 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     meta.done()
     swimmers = top.raw("swimmers")
     uncertainty = parse_uncertainty(top.take("uncertainty", "table")) if top.has("uncertainty") else None
-    population, groups = parse_swimmers(swimmers, uncertainty) if swimmers is not None else (None, [])
+    environment = parse_environment(top.take("environment", "table", {}))
+    population, groups = (parse_swimmers(swimmers, uncertainty, environment.wall_height) if swimmers is not None
+                          else (None, []))
     fdata = top.take("field", "table", None)
     fld, allow_unsafe = parse_field(fdata) if fdata is not None else (None, False)
     run = parse_run(top.take("run", "table", {}))
@@ -115,8 +119,10 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     if run.mode == "steady" and fld is not None and fld.period is None:
         raise ScenarioError(f"run.mode: 'steady' needs a periodic field; field.kind = {fld.kind!r} has no period "
                             "(use mode = 'simulate' or a periodic field)")
+    if environment.noisy and run.mode == "steady" and run.check_rest and fld is not None:
+        run = replace(run, check_rest=False)  # under noise there is no periodic orbit to compare
     return Scenario(name, description, settings, population, groups, fld, allow_unsafe, run, output, raw, text,
-                    path, sections, uncertainty)
+                    path, sections, uncertainty, environment)
 
 
 MAX_DEPTH = 16  # tables and arrays nested deeper than this are no scenario

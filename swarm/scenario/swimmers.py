@@ -21,12 +21,13 @@ import numpy as np
 from ..errors import ScenarioError
 from ..limits import INT32_MAX, TooLargeError, check_swimmers
 from ..groups import Group
-from ..population import PARAMS, REQUIRED_PARAMS, DesignError, Population
+from ..model import LABORATORY, MODEL_PARAMS
+from ..population import REQUIRED_PARAMS, DesignError, Population
 from .ranges import axis
 from .schema import Table, shown
 from .uncertainty import Uncertainty, parse_spread, parse_uncertainty
 
-DESIGN_KEYS = PARAMS  # the design keys of a [[swimmers]] table
+DESIGN_KEYS = MODEL_PARAMS  # the design keys of a [[swimmers]] table and the laboratory's (m1, m2, m3, height)
 
 
 def _form(v, path: str):
@@ -53,9 +54,10 @@ def group_uncertainty(t: Table, path: str, default: Uncertainty | None) -> Uncer
 
 
 def parse_group(data, gi: int, names: set, uncertainty: Uncertainty | None = None,
-                adjust=None) -> tuple[str, Population]:
+                adjust=None, height: float | None = None) -> tuple[str, Population]:
     """One [[swimmers]] group; `uncertainty` is the scenario's [uncertainty] (for groups
-    without their own), `adjust(Uncertainty) -> Uncertainty` changes it (a stress case)."""
+    without their own), `adjust(Uncertainty) -> Uncertainty` changes it (a stress case),
+    `height` the [environment] wall's height for a group that gives none."""
     path = f"swimmers[{gi}]"
     t = Table(data, path)
     name = t.name("name")
@@ -111,21 +113,24 @@ def parse_group(data, gi: int, names: set, uncertainty: Uncertainty | None = Non
             values[k] = rng.uniform(a, b, n) if kind == "uniform" else rng.normal(a, b, n)
     if unc is not None:
         values = unc.apply(values, seed, n, lmin)
+    if height is not None and "height" not in values:
+        values["height"] = np.full(n, float(height))
     labels = [f"{path} ({name}) swimmer {j}" for j in range(n)]
     try:
         pop = Population(values["l1"], values["l2"], values["c1"], values["c2"], values.get("lmax1"),
-                         values.get("lmax2"), lmin=lmin, labels=labels)
+                         values.get("lmax2"), lmin=lmin, labels=labels, **{k: values[k] for k in LABORATORY if k in values})
     except DesignError as e:
         raise ScenarioError(f"{path}.{e.param}: {e}") from None
     return name, pop
 
 
-def parse_swimmers(data, uncertainty: Uncertainty | None = None) -> tuple[Population, list[Group]]:
+def parse_swimmers(data, uncertainty: Uncertainty | None = None, height: float | None = None
+                   ) -> tuple[Population, list[Group]]:
     if not isinstance(data, list) or not data or not all(isinstance(g, dict) for g in data):
         raise ScenarioError("swimmers: expected one or more [[swimmers]] tables")
     parts, groups, names, start = [], [], set(), 0
     for gi, g in enumerate(data):
-        name, pop = parse_group(g, gi, names, uncertainty)
+        name, pop = parse_group(g, gi, names, uncertainty, height=height)
         names.add(name)
         parts.append(pop)
         groups.append(Group(name, start, start + pop.size))
