@@ -19,7 +19,7 @@ import pytest
 import warp as wp
 
 from swarm.bench import static
-from swarm.engine.launch import CAP_SUPPORTED
+from swarm.engine.startup import CAP_SUPPORTED
 
 ROOT = Path(__file__).resolve().parents[1]
 ARCHS = (80, 90)

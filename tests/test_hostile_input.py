@@ -157,14 +157,14 @@ def test_errors_are_input_errors_with_one_line():
 # --- a failed swimmer on the FENE boundary does not abort the recording ----------------------
 
 def test_swimmer_whose_final_state_is_not_a_valid_start_is_left_out_and_named(tmp_path):
-    from swarm.workflows.run import restartable, run_scenario
+    from swarm.workflows.run import DEFAULT_RECORD_SWIMMERS, record_last_cycle, restartable, run_scenario
 
     sc = load(TRI, ["swimmers[0].count=3", "swimmers[0].c1={uniform=[7.5, 8.5]}"])
     res = run_scenario(sc, write=False, progress=False)
     st = res.steady
     st.final_x[1] = [0.0, sc.population.l1[1] + sc.population.lmax1[1], 30.0]  # x12 on the FENE boundary
     assert list(restartable(sc.population, st.final_x)) == [True, False, True]
-    res.trajectory = None
+    record_last_cycle(res, res.settings, DEFAULT_RECORD_SWIMMERS)  # as run_scenario does for a recording
     written = res.write(str(tmp_path))
     assert "recording" in written and list(res.recorded) == [0, 2] and list(res.not_recorded) == [1]
     assert "not in the recording: 1 swimmer whose final state is not a valid start" in res.text()
@@ -582,6 +582,27 @@ def test_a_bad_device_from_the_environment_is_named_as_such(monkeypatch):
     assert resolve_device("cpu") == "cpu"  # an explicit device wins over the variable
     with pytest.raises(DeviceError, match=r"^device: must be"):
         resolve_device("tpu")
+
+
+@pytest.mark.parametrize("size", [5_000, 100_000])
+def test_a_huge_environment_value_is_not_echoed_whole(monkeypatch, size):
+    """SWARM_DEVICE and SWARM_CUDA_MAX_REGISTERS may hold anything; the error names the
+    variable and a short start of the value with its length, never the whole value."""
+    from swarm.engine import register_cap, resolve_device
+    from swarm.errors import DeviceError
+
+    value = "x" * size
+    monkeypatch.setenv("SWARM_DEVICE", value)
+    with pytest.raises(DeviceError) as device:
+        resolve_device(None)
+    monkeypatch.setenv("SWARM_DEVICE", "cuda" + value)  # the other message, where CUDA is absent or has no such device
+    with pytest.raises(DeviceError) as cuda:
+        resolve_device(None)
+    with pytest.raises(DeviceError) as cap:
+        register_cap({"SWARM_CUDA_MAX_REGISTERS": value})
+    for e, name in ((device, "SWARM_DEVICE"), (cuda, "SWARM_DEVICE"), (cap, "SWARM_CUDA_MAX_REGISTERS")):
+        msg = str(e.value)
+        assert name in msg and f"({size + (4 if e is cuda else 0)} characters)" in msg and len(msg) < 300, msg[:300]
 
 
 def test_a_start_time_a_steady_start_would_ignore_is_refused():

@@ -2,7 +2,8 @@
 
 import pytest
 
-from swarm.outputs.io import atomic_path, write_csv, write_text
+from swarm.outputs.io import atomic_path, write_text
+from swarm.outputs.tables import write_csv
 
 
 def test_failed_write_keeps_old_file_and_leaves_no_temporary(tmp_path):

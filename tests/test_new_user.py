@@ -78,25 +78,25 @@ def test_first_run_says_it_compiles(tmp_path, capfd):
     import warp as wp
 
     import swarm
-    from swarm.engine import launch
+    from swarm.engine import startup
     from swarm.kernels import runs
 
     swarm.steady_state(swarm.Population(l1=13.2, l2=17.0, c1=8.1, c2=9.8), swarm.Triangle(1.02, 0.55, 0.59),
                        progress=False)  # now in Warp's cache
     kernel = next(getattr(runs, n) for n in dir(runs) if isinstance(getattr(runs, n), wp.Kernel))
     capfd.readouterr()
-    saved_cache, saved_seen = wp.config.kernel_cache_dir, set(launch._announced)
+    saved_cache, saved_seen = wp.config.kernel_cache_dir, set(startup._announced)
     try:
-        launch._announced.clear()
-        assert not launch.announce_compile(kernel, "cpu")  # cached: silent
+        startup._announced.clear()
+        assert not startup.announce_compile(kernel, "cpu")  # cached: silent
         wp.config.kernel_cache_dir = str(tmp_path)  # a fresh install: nothing cached
-        launch._announced.clear()
-        assert launch.announce_compile(kernel, "cpu")
-        assert not launch.announce_compile(kernel, "cpu")  # once
+        startup._announced.clear()
+        assert startup.announce_compile(kernel, "cpu")
+        assert not startup.announce_compile(kernel, "cpu")  # once
     finally:
         wp.config.kernel_cache_dir = saved_cache
-        launch._announced.clear()
-        launch._announced.update(saved_seen)
+        startup._announced.clear()
+        startup._announced.update(saved_seen)
     err = capfd.readouterr().err
     assert err.count("compiling kernels (first run only") == 1
 

@@ -14,10 +14,28 @@ from swarm.workflows.run import run_scenario
 SC = shipped_dir()
 
 
+def test_writing_a_result_runs_nothing(tmp_path, monkeypatch):
+    """The last cycle a recording of a steady run shows is simulated by run_scenario, never by
+    write; a result that holds no cycle refuses to write a recording instead of running one."""
+    from swarm.engine import launch
+
+    sc = load(SC / "paper-triangle-optimum.toml")
+    result = run_scenario(sc, out_dir=str(tmp_path / "a"), write=False, progress=False)
+    bare = run_scenario(sc, write=False, progress=False)
+    launches = []
+    real = launch.launch_sharded
+    monkeypatch.setattr(launch, "launch_sharded", lambda kind, *a, **k: launches.append(kind) or real(kind, *a, **k))
+    files = result.write(str(tmp_path / "a"))
+    assert "recording" in files and (tmp_path / "a" / f"{sc.name}.rrd").is_file()
+    with pytest.raises(ValueError, match="recording and figure: this result holds no recorded cycle"):
+        bare.write(str(tmp_path / "b"))
+    assert launches == [] and not (tmp_path / "b").exists()
+
+
 def test_run_written_later_equals_written_during_the_run(tmp_path):
     sc = load(SC / "paper-independent-control.toml")
     during = run_scenario(sc, out_dir=str(tmp_path / "a"), progress=False)
-    later = run_scenario(sc, write=False, progress=False)
+    later = run_scenario(sc, out_dir=str(tmp_path / "b"), write=False, progress=False)
     assert later.written == {}
     files = later.write(str(tmp_path / "b"))
     assert set(files) == set(during.written) and "table" in files

@@ -18,7 +18,7 @@ blocks of 256 threads unless told otherwise.
 ptxas ships in the `nvidia-cuda-nvcc` wheel (`pip install "swarm-swimmers[gpu-check]"`);
 $SWARM_PTXAS names another one. The report is that of the kernels as a GPU run compiles them: under
 the run kernels' own register cap (128, kernels/runs.py), or under $SWARM_CUDA_MAX_REGISTERS where
-it is set (swarm.engine.launch.register_cap). `static_report()` returns a
+it is set (swarm.engine.startup.register_cap). `static_report()` returns a
 JSON-ready dict, `format_static_report()` the table (`swarm bench --device cuda --static`).
 """
 
@@ -36,7 +36,7 @@ import time
 from pathlib import Path
 
 from ..engine.aot import compile_ptx, warp_version
-from ..engine.launch import MAX_REGISTERS, register_cap, register_cap_source
+from ..engine.startup import MAX_REGISTERS, register_cap, register_cap_source
 from ..errors import DeviceError
 
 #: the architectures of the report and the GPU each stands for

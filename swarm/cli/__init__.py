@@ -78,26 +78,6 @@ def _subparser(parser, name):
     return None
 
 
-FILE_OPTIONS = ("png", "csv", "rrd", "save")  # options that name one output file ('-' or 'none': no file)
-
-
-def check_output_options(args):
-    """Every output file or folder named on the command line, checked before any work:
-    OutputError (exit 2) names the first that cannot be written."""
-    from ..outputs.io import check_folder, check_path
-
-    for k in FILE_OPTIONS:
-        v = getattr(args, k, None)
-        if v is not None and str(v).lower() not in ("-", "none"):
-            check_path(v)
-    out = getattr(args, "out", None)
-    if out is None and hasattr(args, "out") and any(hasattr(args, k) and getattr(args, k) is None
-                                                    for k in FILE_OPTIONS):
-        out = "out"  # files named by default go to out/ (swarm analyze)
-    if out is not None:
-        check_folder(out)
-
-
 def error_line(e: BaseException) -> str | None:
     """The one-line message of an error that means bad input or an environment that cannot
     hold the result (exit 2); None for anything else (a defect: it keeps its traceback)."""
@@ -115,21 +95,12 @@ def error_line(e: BaseException) -> str | None:
     return None
 
 
-_ARGV: list | None = None  # the arguments of the command running now
-
-
-def current_argv() -> list | None:
-    """The arguments of the running `swarm` command (without the program name), or None."""
-    return None if _ARGV is None else [*_ARGV]
-
-
 def _stopped(name: str, signame: str) -> int:
     print(f"{name}: {STOPPED[signame]}; no partial output was written", file=sys.stderr)
     return EXIT_INTERRUPTED[signame]
 
 
 def main(argv=None) -> int:
-    global _ARGV
     install()  # first: an interrupt while the command's modules load is a clean exit too
     name = "swarm"
     try:
@@ -141,7 +112,9 @@ def main(argv=None) -> int:
             return EXIT_INVALID
         name = getattr(args, "leaf_prog", f"swarm {args.command}")
         _install_warnings(name)
-        _ARGV = [*(sys.argv[1:] if argv is None else argv)]
+        args.argv = [*(sys.argv[1:] if argv is None else argv)]  # the command's own arguments, for --resume
+        from .options import check_output_options  # loaded with the parser
+
         check_output_options(args)
         return int(args.func(args) or 0)
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
@@ -157,8 +130,6 @@ def main(argv=None) -> int:
             raise
         print(f"{name}: error: {line}", file=sys.stderr)
         return EXIT_INVALID
-    finally:
-        _ARGV = None
 
 
 if __name__ == "__main__":

@@ -14,8 +14,7 @@ import sys
 from ..scenario import load
 from ..scenario.ranges import count, counts, interval, numbers
 from ..workflows import analyze as wf
-from ..cluster.session import execution
-from .options import DEVICES, add_cluster, add_set, add_threads, emit
+from .options import DEVICES, add_cluster, add_set, add_threads, emit, execution_of
 
 
 def _common(p, scenario: bool, rrd: bool = True):
@@ -120,7 +119,7 @@ def bifurcation_main(args) -> int:
 
 def phase_main(args) -> int:
     sc = _scenario(args, "phase-diagram")
-    with execution(sc, args.cluster, args.out, args.resume, name=_stem(sc, "phase-diagram")) as ex:
+    with execution_of(args, sc, name=_stem(sc, "phase-diagram")) as ex:
         a = wf.phase_diagram(sc, resolution=counts(args.resolution, "--resolution"),
                              c_ratio=interval(args.c_ratio, "--c-ratio"), l_ratio=interval(args.l_ratio, "--l-ratio"),
                              l2=args.l2, c2=args.c2, samples=count(args.samples, "--samples", 3),
@@ -133,7 +132,7 @@ def phase_main(args) -> int:
 def curvature_main(args) -> int:
     sc = _scenario(args, "curvature")
     swimmers = [("swimmer " + text, numbers(text, (4, 6), f"--swimmer[{k}]")) for k, text in enumerate(args.swimmer)]
-    with execution(sc, args.cluster, args.out, args.resume, name=_stem(sc, "curvature")) as ex:
+    with execution_of(args, sc, name=_stem(sc, "curvature")) as ex:
         a = wf.curvature(sc, swimmers=swimmers, points=count(args.points, "--points"),
                          x12=interval(args.x12, "--x12", 2.0), x23=interval(args.x23, "--x23", 2.0),
                          max_loops=count(args.max_loops, "--max-loops", 1), hydro_order=args.order, log=_log(args),

@@ -92,91 +92,18 @@ def register(sub):
     return p
 
 
-def _emit(args, report, text: str):
-    from ..outputs.io import write_json
-
-    if args.save:
-        write_json(args.save, report)
-    if args.json:
-        print(json.dumps(report, indent=2))
-    else:
-        print(text, end="")
-
-
-def _error(msg: str) -> int:
-    print(f"swarm bench: error: {msg}", file=sys.stderr)
-    return 2
-
-
 def func(args) -> int:
-    from ..bench import DEFAULT_SIZES, format_report, run_benchmark
+    from ..workflows.bench import bench
 
-    if not 0 <= args.spread < 0.5:
-        return _error(f"--spread must be in [0, 0.5), got {args.spread}")
-    if args.method and args.device:
-        return _error("--method and --device are two different tables; give one (the method table runs on the "
-                      "CPU unless SWARM_DEVICE says otherwise)")
-    log = None if args.quiet else _log
-    if args.static:
-        return _static_report(args, log)
-    if args.method:
-        return _method_table(args, log)
-    if args.device:
-        return _device_table(args, log)
-
-    sizes = args.sizes or ([100, 1000] if args.quick else list(DEFAULT_SIZES))
-    subset = args.subset or (10 if args.quick else 50)
-    repeat = args.repeat or (1 if args.quick else 3)
-    if subset > args.n:
-        return _error(f"--subset {subset} is larger than --n {args.n}")
-    report = run_benchmark(n=args.n, subset=subset, sizes=sizes, threads=args.threads, repeat=repeat,
-                           spread=args.spread, seed=args.seed, tol=args.tol, hydro_order=args.order, log=log)
-    _emit(args, report, format_report(report))
-    return 0 if report["agreement"]["ok"] else 1
-
-
-def _device_table(args, log) -> int:
-    from ..bench import DEVICE_SIZES, format_device_report, run_device_benchmark
-    from ..engine import resolve_device
-
-    kind = "cuda" if resolve_device(args.device).startswith("cuda") else "cpu"  # DeviceError: exit 2
-    sizes = args.sizes or list(DEVICE_SIZES[kind])
-    compare = min(10_000, max(sizes)) if args.compare is None else args.compare
-    if compare < 0 or compare > max(sizes):
-        return _error(f"--compare must be from 0 to the largest size {max(sizes)}, got {compare}")
-    report = run_device_benchmark(device=args.device, sizes=sizes, compare=compare, repeat=args.repeat or 1,
-                                  designs=args.designs, spread=args.spread, seed=args.seed, tol=args.tol,
-                                  hydro_order=args.order, threads=args.threads, log=log)
-    _emit(args, report, format_device_report(report))
-    side = report.get("side_by_side")
-    return 1 if side and side["status_mismatches"] else 0
-
-
-def _static_report(args, log) -> int:
-    from ..bench.static import format_static_report, static_report
-
-    if args.device not in (None, "cuda"):
-        return _error(f"--static reports the CUDA code of the kernels; give --device cuda, not --device {args.device}")
-    if args.method:
-        return _error("--static and --method are two different reports; give one")
-    report = static_report(log=log)  # DeviceError (no ptxas): exit 2
-    _emit(args, report, format_static_report(report))
-    return 0
-
-
-def _method_table(args, log) -> int:
-    from ..bench import format_method_report, run_method_benchmark
-
-    names = [m for group in args.method for m in group]
-    subset = args.subset or (5 if args.quick else 20)
-    n = args.n if args.n != 1000 or not args.quick else 200
-    if subset > n:
-        return _error(f"--subset {subset} is larger than --n {n}")
-    report = run_method_benchmark(methods=names, n=n, subset=subset, repeat=args.repeat or (1 if args.quick else 3),
-                                  reference=args.reference, lsoda=not args.no_lsoda, threads=args.threads,
-                                  spread=args.spread, seed=args.seed, tol=args.tol, hydro_order=args.order, log=log)
-    _emit(args, report, format_method_report(report))
-    return 0
+    result = bench(device=args.device, static=args.static, methods=[m for g in args.method or () for m in g],
+                   n=args.n, subset=args.subset, sizes=args.sizes, quick=args.quick, compare=args.compare,
+                   designs=args.designs, reference=args.reference, lsoda=not args.no_lsoda, threads=args.threads,
+                   repeat=args.repeat, spread=args.spread, seed=args.seed, tol=args.tol, hydro_order=args.order,
+                   log=None if args.quiet else _log)
+    if args.save:
+        result.write(args.save)
+    print(json.dumps(result.to_json(), indent=2) if args.json else result.text(), end="\n" if args.json else "")
+    return 0 if result.agree else 1
 
 
 def _log(msg: str):

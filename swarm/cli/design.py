@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import sys
 
-from .options import add_scenario_run, emit
+from .options import add_scenario_run, emit, execution_of
 
 EXIT_MISSED = 1  # a schedule was found by the model, but simulation missed after every round
 EXIT_INFEASIBLE = 3  # no schedule from the library can meet the targets (see the report)
@@ -27,12 +27,11 @@ def register(sub):
 
 
 def main(args) -> int:
-    from ..cluster.session import execution
     from ..scenario import load
     from ..workflows.design import run_design
 
     sc = load(args.scenario, args.overrides)
-    with execution(sc, args.cluster, args.out, args.resume) as ex:
+    with execution_of(args, sc) as ex:
         d = run_design(sc, device=args.device, out_dir=args.out, progress=False if args.no_progress else None,
                        executor=ex)
     if args.json and d.outcome != "ok":

@@ -4,7 +4,7 @@ and field as a runnable scenario, the history table and a recording of the searc
 
 from __future__ import annotations
 
-from .options import add_scenario_run, emit
+from .options import add_scenario_run, emit, execution_of
 
 
 def register(sub):
@@ -24,12 +24,11 @@ def register(sub):
 
 
 def main(args) -> int:
-    from ..cluster.session import execution
     from ..scenario import load
     from ..workflows.optimize import optimize
 
     sc = load(args.scenario, args.overrides)
-    with execution(sc, args.cluster, args.out, args.resume) as ex:
+    with execution_of(args, sc) as ex:
         result = optimize(sc, generations=args.generations, seed=args.seed, population=args.population,
                           strategy=args.strategy, device=args.device, progress=False if args.no_progress else None,
                           out_dir=args.out, recording=not args.no_recording, executor=ex)

@@ -1,4 +1,5 @@
-"""Options shared by the commands that read a scenario."""
+"""Options shared by the commands: those of a scenario run, the cluster block of a command, and
+the check of every output path named on the command line before any work."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from ..scenario.sections import DEVICES
 if TYPE_CHECKING:
     from ..workflows.result import WorkflowResult
 
-__all__ = ["DEVICES", "add_cluster", "add_scenario_run", "add_set", "add_threads", "emit", "whole"]
+__all__ = ["DEVICES", "add_cluster", "add_scenario_run", "add_set", "add_threads", "check_output_options", "emit", "execution_of", "whole"]
 
 
 def whole(least: int = 1, most: int | None = None):
@@ -52,6 +53,14 @@ def add_scenario_run(p, out_help: str, set_example: str = "--set solver.order=4 
     add_cluster(p)
 
 
+def execution_of(args, sc, name: str | None = None):
+    """The cluster block of a command (swarm.cluster.session.execution) from its --cluster,
+    --out and --resume options and its own arguments."""
+    from ..cluster.session import execution
+
+    return execution(sc, args.cluster, args.out, args.resume, name=name, argv=getattr(args, "argv", None))
+
+
 def add_cluster(p):
     """--cluster and --resume: where the engine batches run, and reuse of finished chunks."""
     p.add_argument("--cluster", metavar="ADDRESS", help="run the engine batches on a Dask cluster: a scheduler "
@@ -72,3 +81,23 @@ def emit(args, result: WorkflowResult, code: int = 0) -> int:
     else:
         print(result.text())
     return code
+
+
+FILE_OPTIONS = ("png", "csv", "rrd", "save")  # options that name one output file ('-' or 'none': no file)
+
+
+def check_output_options(args):
+    """Every output file or folder named on the command line, checked before any work:
+    OutputError (exit 2) names the first that cannot be written."""
+    from ..outputs.io import check_folder, check_path
+
+    for k in FILE_OPTIONS:
+        v = getattr(args, k, None)
+        if v is not None and str(v).lower() not in ("-", "none"):
+            check_path(v)
+    out = getattr(args, "out", None)
+    if out is None and hasattr(args, "out") and any(hasattr(args, k) and getattr(args, k) is None
+                                                    for k in FILE_OPTIONS):
+        out = "out"  # files named by default go to out/ (swarm analyze)
+    if out is not None:
+        check_folder(out)

@@ -3,10 +3,9 @@
 
 from __future__ import annotations
 
-from ..cluster.session import execution
 from ..scenario import load
 from ..workflows.run import run_scenario
-from .options import add_scenario_run, emit
+from .options import add_scenario_run, emit, execution_of
 
 
 def register(sub):
@@ -19,7 +18,7 @@ def register(sub):
 
 def main(args) -> int:
     sc = load(args.scenario, args.overrides)
-    with execution(sc, args.cluster, args.out, args.resume) as ex:
+    with execution_of(args, sc) as ex:
         result = run_scenario(sc, device=args.device, out_dir=args.out, progress=False if args.no_progress else None,
                               executor=ex)
     return emit(args, result)

@@ -25,10 +25,12 @@ def cluster_spec(sc, address: str | None = None) -> ClusterSpec | None:
 
 @contextlib.contextmanager
 def execution(sc, address: str | None = None, out_dir=None, resume: bool = False, name: str | None = None,
-              log=None):
+              log=None, argv: list | None = None):
     """Yield the executor of a command (None when it runs locally) and make it the default
     of every engine batch inside the block. A distributed run keeps each finished chunk in
-    OUT/NAME.parts/ (OUT: out_dir, default out); `resume` reuses the matching ones."""
+    OUT/NAME.parts/ (OUT: out_dir, default out); `resume` reuses the matching ones. `argv`:
+    the arguments of the `swarm` command that runs it (None from the library), for the
+    command that resumes it; the command line keeps Dask quiet to its end."""
     from ..engine import executing
 
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
@@ -44,9 +46,7 @@ def execution(sc, address: str | None = None, out_dir=None, resume: bool = False
 
     name = name or sc.name
     folder = parts_folder(out_dir or DEFAULT_OUT, name)
-    from ..cli import current_argv
-
-    with quiet_dask(restore=current_argv() is None):  # the command line: quiet to the end
+    with quiet_dask(restore=argv is None):  # the command line: quiet to the end
         ex = executor(spec, parts=folder, resume=resume)
         try:
             log(f"cluster: {spec.describe()}, {ex.workers()} worker thread(s), at most {ex.chunk} swimmers per "
@@ -56,7 +56,7 @@ def execution(sc, address: str | None = None, out_dir=None, resume: bool = False
                     yield ex
                 except SchedulerLost as e:
                     kept = len(list(folder.glob("*.parquet"))) if folder.is_dir() else 0
-                    again = resume_command()
+                    again = resume_command(argv)
                     raise ClusterError(f"{e}; the {kept} finished chunk(s) are kept in {folder}"
                                        + (f"; resume with: {again}" if again else "")) from None
             log(f"cluster: {ex.submitted} chunk(s) computed, {ex.parts.reused} reused from {folder}"
@@ -65,14 +65,11 @@ def execution(sc, address: str | None = None, out_dir=None, resume: bool = False
             ex.close()
 
 
-def resume_command() -> str | None:
-    """The command line that resumes the running command (its own arguments plus --resume);
-    None outside the command line."""
+def resume_command(argv: list | None) -> str | None:
+    """The command line that resumes the command of arguments `argv` (its own arguments plus
+    --resume); None outside the command line (argv None)."""
     import shlex
 
-    from ..cli import current_argv
-
-    argv = current_argv()
     if argv is None:
         return None
     return shlex.join(["swarm", *argv, *([] if "--resume" in argv else ["--resume"])])

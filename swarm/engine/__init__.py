@@ -2,13 +2,17 @@
 
 `steady_state` and `simulate` (batch.py) are the public runs (`simulate_reduced`: a simulation
 whose samples are reduced where each chunk runs); chunk.py holds the unit of
-work (Chunk, run_chunk) that an executor runs; launch.py the device choice, the local
-executor and the sharded launches (its docstring describes the executor interface)."""
+work (Chunk, run_chunk) that an executor runs; launch.py the sharded launch of a batch;
+executors.py the executor interface, the local executor and the `executing` block; device.py
+the device policy (SWARM_DEVICE); startup.py Warp's start-up (init, the register cap of
+SWARM_CUDA_MAX_REGISTERS, the compile notice)."""
 
 from .batch import SteadyState, Trajectory, check_start, sample_times, simulate, simulate_reduced, steady_state
 from .chunk import Chunk, FieldBank, run_chunk, solver_structs
-from .launch import (LocalExecutor, Progress, current_executor, default_threads, executing, init, launch_sharded,
-                     make_chunks, register_cap, register_cap_source, resolve_device, shards, takes_executor)
+from .device import default_threads, resolve_device
+from .executors import LocalExecutor, current_executor, executing, takes_executor
+from .launch import Progress, launch_sharded, make_chunks, shards
+from .startup import init, register_cap, register_cap_source
 
 
 def field_struct(fields, device: str):

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import warp as wp
 
-from .launch import init
+from .startup import init
 
 
 def warp_version() -> str:

@@ -11,6 +11,7 @@ import numpy as np
 from ..limits import BYTES_PER_SAMPLE, INT32_MAX, check_fits
 
 from . import launch as engine
+from .device import resolve_device
 from ..fields import Field, FieldError
 from ..kernels.structs import SIMULATE_OUTPUTS, STEADY_OUTPUTS
 from ..model import shape
@@ -212,7 +213,7 @@ def steady_state(population: Population, field, settings: Settings | None = None
     `field` is one field shared by all swimmers, or a list of fields with `field_index`
     (swimmer i runs under fields[field_index[i]]; omitted: one field per swimmer) so that
     swimmers x waveforms run as one batch. `executor` runs the chunks of the batch (None:
-    threads of this process; see swarm.engine.launch for the interface).
+    threads of this process; see swarm.engine.executors for the interface).
     """
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
@@ -224,7 +225,7 @@ def steady_state(population: Population, field, settings: Settings | None = None
     for i in np.unique(fidx):
         f = fields[i]
         check_resolution({int(i): f}, -settings.headstart * f.period, settings.max_cycles * f.period, key, value)
-    device = engine.resolve_device(settings.device)
+    device = resolve_device(settings.device)
     params = {"headstart": float(settings.headstart), "max_cycles": int(settings.max_cycles),
               "cycle_tol": float(settings.periodic_tol), "accelerate": int(settings.accelerate)}
     r = engine.launch_sharded("steady", population, fields, settings, params, {"field_index": fidx}, device,
@@ -284,7 +285,7 @@ def _simulate_batch(population, field, t0, t1, samples, x0, settings, field_inde
     ts = sample_times(t0, t1, samples)
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
-    device = engine.resolve_device(settings.device)
+    device = resolve_device(settings.device)
     params = {"collapsed": int(collapsed), "t0": t0, "t1": t1, "sample_t": ts, **(reduce_params or {})}
     r = engine.launch_sharded("simulate", population, fields, settings, params, {"field_index": fidx, "x0": x0},
                               device, progress, desc="simulate", executor=executor, reduce=reduce)

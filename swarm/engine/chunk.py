@@ -155,10 +155,10 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     """Integrate the swimmers of `chunk` in one kernel launch; outputs as numpy arrays."""
     import warp as wp
 
-    from . import launch
     from ..kernels import runs, structs
+    from .startup import init, preload
 
-    launch.init()
+    init()
     if chunk.kind not in KINDS:
         raise ValueError(f"chunk.kind: must be one of {KINDS}, got {chunk.kind!r}")
     dev = chunk.device
@@ -170,7 +170,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
         kernel, run, out = runs.steady_kernel, fill(structs.SteadyRun, values, dev), fill(structs.SteadyOut, outs, dev)
     else:
         kernel, run, out = runs.simulate_kernel, fill(structs.SimulateRun, values, dev), fill(structs.SimulateOut, outs, dev)
-    launch.preload(kernel, dev)
+    preload(kernel, dev)
     wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev), tab,
                                               ctl, run, out, *runs.work(chunk.kind, chunk.size, dev)],
               device=dev)

@@ -14,7 +14,8 @@ swarm.optimize.contrast). Constraint handling is described in swarm.optimize.spa
 
 from .cmaes import DEFAULT_STRATEGY, SearchResult, search, strategy_names
 from .contrast import contrast_score, contrast_scores
-from .objective import Evaluation, evaluate, evaluate_candidates
+from .evaluation import Evaluation, evaluate
+from .objective import evaluate_candidates
 from .space import DOMAIN, FAIL, MIN_GAP, Space
 from .spec import OptimizeSpec, parse_optimize
 

@@ -109,7 +109,8 @@ def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = Fal
     engine launch (swarm.optimize.objective.evaluate_candidates)."""
     from ..addressing.verify import NOMINAL, played
     from ..population import Population
-    from .objective import FAIL, Evaluation, evaluate
+    from .evaluation import Evaluation, evaluate
+    from .space import FAIL
     from .robust import member_params
 
     uc, outside = space.clip(u)

@@ -27,15 +27,12 @@ import stat
 import tempfile
 from pathlib import Path
 
+from ..errors import OutputError
 from ..interrupts import held
 
 VIRTUAL_ROOTS = ("/proc", "/sys", "/dev")
 _NAME_KEEP = 100  # characters of the target's name kept in its temporary's name
 _current: contextvars.ContextVar["Outputs | None"] = contextvars.ContextVar("swarm_outputs", default=None)
-
-
-class OutputError(ValueError):
-    """An output path that cannot be written; the message starts with the path."""
 
 
 def _err(path, why: str) -> OutputError:
@@ -423,6 +420,3 @@ def write_text(path, text: str):
 
 def write_json(path, obj):
     write_text(path, json.dumps(obj, indent=2) + "\n")
-
-
-from .tables import write_csv  # noqa: E402,F401  (CSV lives with the other tables; importable from here too)

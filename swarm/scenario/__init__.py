@@ -24,11 +24,37 @@ from .swimmers import Group, parse_swimmers
 from .uncertainty import Uncertainty, parse_uncertainty
 from .writer import dumps as _dumps
 
-# extra sections parsed by the feature that owns them: name -> "module:function"
-SECTION_PARSERS = {"design": "swarm.addressing.spec:parse_design",
-                   "optimize": "swarm.optimize.spec:parse_optimize",
-                   "analysis": "swarm.analysis.spec:parse_analysis",
-                   "cluster": "swarm.cluster.spec:parse_cluster"}
+# The extra sections, each parsed by the feature that owns it. A parser is imported where a
+# scenario has its section (those modules read their tables with this package's schema, and a
+# command that does not need them does not load them); one that fails to import is an error,
+# never a section left unchecked.
+
+
+def _design(data):
+    from ..addressing.spec import parse_design
+
+    return parse_design(data)
+
+
+def _optimize(data):
+    from ..optimize.spec import parse_optimize
+
+    return parse_optimize(data)
+
+
+def _analysis(data):
+    from ..analysis.spec import parse_analysis
+
+    return parse_analysis(data)
+
+
+def _cluster(data):
+    from ..cluster.spec import parse_cluster
+
+    return parse_cluster(data)
+
+
+SECTION_PARSERS = {"design": _design, "optimize": _optimize, "analysis": _analysis, "cluster": _cluster}
 TOP_KEYS = ("scenario", "solver", "swimmers", "uncertainty", "field", "run", "output", *SECTION_PARSERS)
 
 
@@ -69,16 +95,6 @@ class Scenario:
             raise ScenarioError("field: missing (a [field] table is required)" + self._hint())
 
 
-def _extra_section(name: str, data):
-    mod_name, fn = SECTION_PARSERS[name].split(":")
-    try:
-        mod = importlib.import_module(mod_name)
-    except ModuleNotFoundError:
-        return data
-    parser = getattr(mod, fn, None)
-    return data if parser is None else parser(data)
-
-
 def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     top = Table(raw, "")
     meta = Table(top.take("scenario", "table", required=True), "scenario")
@@ -93,7 +109,7 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     run = parse_run(top.take("run", "table", {}))
     settings = parse_solver(top.take("solver", "table", {}), run.headstart)
     output = parse_output(top.take("output", "table", {}))
-    sections = {k: _extra_section(k, top.take(k, "table")) for k in SECTION_PARSERS if top.has(k)}
+    sections = {k: parse(top.take(k, "table")) for k, parse in SECTION_PARSERS.items() if top.has(k)}
     top.done(TOP_KEYS)
     for k, spec in sections.items():  # sections that draw members take the scenario's [uncertainty]
         bind = getattr(spec, "with_uncertainty", None)

@@ -9,33 +9,11 @@ import math
 import re
 import unicodedata
 
-from ..errors import ScenarioError
+from ..errors import ScenarioError, plain, shown  # noqa: F401  (shown: importable from here too)
 from ..limits import INT32_MAX
 
 MAX_STRING = 100_000  # characters in any string value
 MAX_NAME = 200  # characters in a scenario or group name
-
-
-def plain(v):
-    """v with numpy scalars and arrays as Python numbers and lists (for messages and TOML)."""
-    if hasattr(v, "tolist") and type(v).__module__ == "numpy":
-        return v.tolist()
-    if isinstance(v, (list, tuple)):
-        return type(v)(plain(x) for x in v)
-    return v
-
-
-def shown(v, limit: int = 80) -> str:
-    """repr(v), shortened for a message: a 100,000-character value is not echoed back; a
-    number beyond float range is shown by its size, numpy scalars as plain numbers."""
-    v = plain(v)
-    if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**30:
-        return f"a whole number of {len(str(abs(v)))} digits"
-    r = repr(v)
-    if len(r) <= limit:
-        return r
-    size = f"{len(v)} characters" if isinstance(v, str) else f"{len(r)} characters written"
-    return f"{r[:limit - 20]}... ({size})"
 
 
 def type_name(v) -> str:

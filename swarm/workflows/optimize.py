@@ -437,7 +437,7 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
     """Write the best scenario file(s), the history CSV and the recording into out_dir
     (all or none of them); then run the written scenario(s) and store the velocities in
     `result.reproduced`. Returns {"scenarios": [...], "history": ..., "recording": ...}."""
-    from ..optimize.record import write_history
+    from ..optimize.record import history_table, write_history
     from ..outputs.recording.optimize import write_recording
 
     out = Path(out_dir)
@@ -451,7 +451,7 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
             written["design"] = str(write_scenario(out / fname, data, header))
         written["history"] = str(write_history(out / f"{name}-history.csv", result))
         if recording:
-            written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result))
+            written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result, history_table(result)))
     result.written = written
     if verify:
         result.reproduced = reproduce(written["scenarios"], result.settings.device)

@@ -2,7 +2,7 @@
 simulation of every swimmer), then the outputs of its [output] section (table, recording,
 figure, JSON), each written atomically at the end.
 
-    result = run_scenario(load("scenarios/swarm-1000.toml"), write=False)
+    result = run_scenario(load("scenarios/swarm-1000.toml"), out_dir="out", write=False)
     result.write("out"); print(result.text())
 """
 
@@ -105,12 +105,15 @@ class RunResult:
 
     def write(self, out_dir: str | None = None) -> dict:
         """The outputs of the scenario's [output] section (into out_dir: default names if it
-        names none); the last cycle of the recorded swimmers is simulated here if needed."""
+        names none). Nothing is run here: a recording or figure of a steady run shows the last
+        cycle that `run_scenario` simulated for the same out_dir."""
         sc = self.scenario
         paths = output_paths(sc, out_dir)
         limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
-        if self.trajectory is None and self.steady is not None and {"recording", "figure"} & set(paths):
-            record_last_cycle(self, self.settings, limit)
+        if self.trajectory is None and {"recording", "figure"} & set(paths):
+            raise ValueError(f"{' and '.join(k for k in ('recording', 'figure') if k in paths)}: this result holds "
+                             "no recorded cycle; run_scenario(sc, out_dir=..., write=False) simulates it for "
+                             "the outputs of that folder")
         with Outputs(paths):  # all of them or none
             self.written = write_outputs(self, paths, limit)
         return self.written
@@ -192,12 +195,16 @@ def output_paths(sc: Scenario, out_dir: str | None) -> dict:
 @takes_executor
 def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = None,
                  progress: bool | None = None, write: bool = True) -> RunResult:
+    """The engine run of the scenario's [run] section, then (`write`) its outputs into out_dir
+    (None: the paths of its [output] section). A steady run whose outputs show a recording or
+    a figure simulates the last cycle they show here, with `write` or with out_dir given (so
+    that `result.write(out_dir)` writes them later)."""
     sc.require_swimmers()
     sc.require_field()
     run, pop, fld = sc.run, sc.population, sc.field
     settings = sc.settings.with_(device=device)
     common = dict(settings=settings, progress=progress, allow_unsafe=sc.allow_unsafe)
-    paths = output_paths(sc, out_dir) if write else {}
+    paths = output_paths(sc, out_dir) if write or out_dir is not None else {}
     if write and not paths:
         warnings.warn("nothing will be written: the scenario has no [output] paths; give --out DIR (a "
                       "recording and a table there) or add an [output] section (recording, table, figure, json)")

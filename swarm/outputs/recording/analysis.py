@@ -84,7 +84,6 @@ def diagram_geometry(pd) -> tuple[float, tuple[float, float, float, float]]:
 
 def log_phase_diagram(rec, pd):
     """The diagram under /diagram (see the module docstring)."""
-    from ...analysis import phase
     from . import maps
 
     d = np.where(np.isfinite(pd.displacement), pd.displacement, np.nan)
@@ -92,7 +91,7 @@ def log_phase_diagram(rec, pd):
     rgb = palette.colormap_rgb(palette.DISPLACEMENT_CMAP, _diverging(d, lo, hi))
     um = pd.units.length_um(1.0)
     labels = [f"c1/c2 = {pd.c_ratio[ic]:.4g}, l1/l2 = {pd.l_ratio[il]:.4g}: Δx2 = {d[il, ic]:.4g} a per cycle "
-              f"({d[il, ic] * um:.3g} µm), {phase.REGIMES[int(pd.regime[il, ic])]}"
+              f"({d[il, ic] * um:.3g} µm), {pd.point(il, ic)['regime']}"
               for il in range(pd.l_ratio.size) for ic in range(pd.c_ratio.size)]
     sy, (x0, x1, _, _) = diagram_geometry(pd)
     maps.log_cells(rec, f"{DIAGRAM}/cells", pd.c_ratio, pd.l_ratio, rgb, labels, sy=sy)

@@ -71,15 +71,14 @@ def _blueprint(labels):
         collapse_panels=True)
 
 
-def write_recording(path, result, app_id: str = "swarm-optimize"):
+def write_recording(path, result, history, app_id: str = "swarm-optimize"):
     """The optimization as a rerun recording (layout in the module docstring), atomically,
-    through the one recording stream of swarm.outputs.recording."""
-    from ...optimize.record import history_table
-
+    through the one recording stream of swarm.outputs.recording; `history`: the (header, rows)
+    of its history table (swarm.optimize.record.history_table)."""
     space, records = result.spec.space, result.records
     gens = np.array([r.generation for r in records], dtype=np.int64)
     times = [rr.TimeColumn("generation", sequence=gens)]
-    header, rows = history_table(result)
+    header, rows = history
     table = np.array(rows, dtype=float).reshape(len(rows), len(header))
     col = {h: table[:, i] for i, h in enumerate(header)}
     axes = _axes(space)
