@@ -7,10 +7,12 @@ from the code, so that they cannot drift from it.
   default, whether it is required and its allowed values, recorded from `swarm.scenario.load`
   itself (`swarm.scenario.schema.recording`) over the shipped scenarios and one scenario per
   field kind, beside the meaning written in `docs/scenario-keys.toml`.
+- `<!-- swarm:layers -->` becomes the table of the package's import layers (`swarm.layers.LAYERS`,
+  the list tests/test_architecture.py enforces), top layer first.
 - Markdown pages placed directly in docs/ (beside mkdocs.yml) are part of the site as well,
   at its top level.
 
-Run as a script to print a generated part: `python docs/hooks.py commands|scenario-keys`.
+Run as a script to print a generated part: `python docs/hooks.py commands|scenario-keys|shipped|layers`.
 tests/test_docs.py checks both and builds the site with `mkdocs build --strict`."""
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 MARKERS = {"<!-- swarm:commands -->": "commands", "<!-- swarm:scenario-keys -->": "scenario_keys",
-           "<!-- swarm:shipped -->": "shipped"}
+           "<!-- swarm:shipped -->": "shipped", "<!-- swarm:layers -->": "layers"}
 
 
 # ---------------------------------------------------------------- commands
@@ -192,6 +194,16 @@ def shipped() -> str:
 
 # ---------------------------------------------------------------- mkdocs hooks
 
+def layers() -> str:
+    """The import layers, top first: each imports only from its own row and the rows below."""
+    from swarm.layers import LAYERS
+
+    rows = ["| layer | what it holds | modules |", "|---|---|---|"]
+    for name, holds, modules in reversed(LAYERS):
+        rows.append(f"| {name} | {_cell(holds)} | {', '.join(f'`{m}`' for m in modules)} |")
+    return "\n".join(rows) + "\n"
+
+
 def on_files(files, config):
     """Pages put directly in docs/ (beside mkdocs.yml) join the site at its top level."""
     from mkdocs.structure.files import File
@@ -215,4 +227,4 @@ def on_page_markdown(markdown, page, config, files):
 
 
 if __name__ == "__main__":
-    print({"commands": commands, "scenario-keys": scenario_keys, "shipped": shipped}[sys.argv[1]]())
+    print({"commands": commands, "scenario-keys": scenario_keys, "shipped": shipped, "layers": layers}[sys.argv[1]]())

@@ -272,7 +272,8 @@ def test_every_scenario_key_has_its_meaning():
 def test_generated_pages_are_used():
     for marker, page in [("<!-- swarm:commands -->", "reference/commands.md"),
                          ("<!-- swarm:scenario-keys -->", "reference/scenario.md"),
-                         ("<!-- swarm:shipped -->", "reference/scenario.md")]:
+                         ("<!-- swarm:shipped -->", "reference/scenario.md"),
+                         ("<!-- swarm:layers -->", "explanation/architecture.md")]:
         assert marker in (DOCS / "pages" / page).read_text()
 
 
