@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-import swarm.optimize.objective as objective
+import swarm.optimize.evaluation as evaluation
 from swarm.cli import main
 from swarm.optimize import evaluate_candidates, search
 from swarm.workflows.optimize import optimize, write_outputs
@@ -57,13 +57,13 @@ def test_same_seed_repeats_exactly_other_seed_differs(triangle, short_run):
 def test_each_generation_is_one_engine_launch(monkeypatch):
     sc = load(SC / "optimize-contrast-2.toml")
     sizes = []
-    real = objective.steady_state
+    real = evaluation.steady_state
 
     def counting(pop, fields, **kw):
         sizes.append((pop.size, len(fields)))
         return real(pop, fields, **kw)
 
-    monkeypatch.setattr(objective, "steady_state", counting)
+    monkeypatch.setattr(evaluation, "steady_state", counting)
     r = optimize(sc, generations=3, population=8, progress=False)
     assert len(sizes) == 4  # the start (the incumbent), then one call per generation, K x K runs of every candidate
     assert sizes[0] == (4, 2)

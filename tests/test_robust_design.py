@@ -384,9 +384,10 @@ def test_robust_share_rechecks_on_fresh_members_and_writes_the_uncertainty(tmp_p
     assert fresh.score[0] == pytest.approx(r["best"] if r["kept"] == "best" else r["start"])
     text = res.text()
     assert "re-checked on 12 fresh members per family and case" in text and "bead gap" in text
+    from swarm.optimize.objective import get
     from swarm.outputs.recording.optimize import _summary  # the recording's summary tab says the same
 
-    tab = _summary(res, res.to_json())
+    tab = _summary(res, get("robust_share").recording_tab(res, res.to_json()))
     assert "re-checked on 12 fresh members per family and case" in tab and "| bead gap |" in tab
     write_outputs(res, tmp_path, recording=False)
     js = res.to_json()
@@ -459,7 +460,8 @@ def test_robust_share_with_only_a_field_error():
 
 
 def test_the_start_is_kept_when_it_does_better_on_fresh_members():
-    from swarm.workflows.optimize import optimize, recheck
+    from swarm.optimize.objectives.robust_share import recheck
+    from swarm.workflows.optimize import optimize
 
     sc = loads(SHARE)
     sp = sc.sections["optimize"]

@@ -7,9 +7,9 @@
     result.best.score, result.best.pairs[0]          # velocity, {"swimmer": ..., "field": ...}
     swarm.workflows.optimize.write_outputs(result, "out")      # scenario file, history CSV, recording
 
-Objectives: "velocity" (the steady-state velocity of one swimmer under its field) and
-"contrast" (K swimmers x K waveforms, score min_i (V_ii - max_{j != i} |V_ij|), see
-swarm.optimize.contrast). Constraint handling is described in swarm.optimize.space.
+Objectives: one module each in swarm/optimize/objectives/ (velocity, contrast, robust_contrast,
+robust_share), registered in swarm.optimize.objective. Constraint handling is described in
+swarm.optimize.space.
 """
 
 from .cmaes import DEFAULT_STRATEGY, SearchResult, search, strategy_names
@@ -18,7 +18,8 @@ from .evaluation import Evaluation, evaluate
 from .objective import evaluate_candidates
 from .space import DOMAIN, FAIL, MIN_GAP, Space
 from .spec import OptimizeSpec, parse_optimize
+from . import objectives  # noqa: E402,F401  (every objective registers itself)
 
-__all__ = ["DEFAULT_STRATEGY", "DOMAIN", "Evaluation", "FAIL", "MIN_GAP", 
+__all__ = ["DEFAULT_STRATEGY", "DOMAIN", "Evaluation", "FAIL", "MIN_GAP",
            "OptimizeSpec", "SearchResult", "Space", "contrast_score", "contrast_scores",
            "evaluate", "evaluate_candidates", "parse_optimize", "search", "strategy_names"]

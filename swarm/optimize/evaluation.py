@@ -1,5 +1,7 @@
-"""What the objectives share: one generation's evaluation (`Evaluation`) and the engine call
-that runs every candidate's swimmers in one launch (`evaluate`)."""
+"""What the objectives share: one generation's evaluation (`Evaluation`), the engine call that
+runs every candidate's swimmers in one launch (`evaluate`), and the K x K runs of the nominal
+designs that the velocity and contrast objectives score (`nominal_runs`). Nothing per candidate
+in Python beyond building the arrays and the field objects."""
 
 from __future__ import annotations
 
@@ -9,8 +11,11 @@ import numpy as np
 
 from ..engine import SteadyState, steady_state
 from ..fields import Field
-from ..population import Population
+from ..population import PARAMS, Population
 from ..solve import DEFAULT_SETTINGS, Settings
+from ..status import Status
+from .contrast import pair_layout
+from .space import FAIL, Space
 
 
 def evaluate(pop: Population, fields: list[Field], field_index=None,
@@ -46,3 +51,38 @@ class Evaluation:
     shares: np.ndarray | None = None  # robust_share: (n, cases, K) share inside the band per case
     cases: list | None = None  # robust_share: the case names
     members: int = 0  # robust: members per family (and case)
+
+
+def nominal_runs(space: Space, u, settings: Settings, penalty: float, score_of) -> Evaluation:
+    """Every candidate's K x K (swimmer, waveform) runs of its nominal designs in one engine
+    launch, scored by score_of(V) -> (c,) of the matrices V (c, K, K) of the candidates that
+    built and ran well (swimmer j under waveform i at V[., i, j]); the points u (n, dim) of the
+    unit cube, constraints and penalty as swarm.optimize.space describes."""
+    uc, outside = space.clip(u)
+    n, k = uc.shape[0], space.k
+    p, viol = space.parameters(space.values(uc))
+    violation = viol.sum(axis=1)
+    built = violation == 0
+    matrix = np.full((n, k, k), np.nan)
+    ok = np.zeros(n, bool)
+    cand = np.flatnonzero(built)
+    runs = 0
+    if cand.size:
+        fields = [space.field(p, (c, i)) for c in cand for i in range(k)]  # field f = ci * k + i
+        sw, wf = pair_layout(k)
+        ci = np.repeat(np.arange(cand.size), k * k)
+        c_of = cand[ci]
+        j_of, i_of = np.tile(sw, cand.size), np.tile(wf, cand.size)
+        pop = Population(**{name: p[name][c_of, j_of] for name in PARAMS})
+        res = evaluate(pop, fields, (ci * k + i_of).astype(np.int32), settings)
+        runs = pop.size
+        v = res.velocity.reshape(cand.size, k, k)
+        good = (res.status == Status.OK).reshape(cand.size, -1).all(axis=1) & np.isfinite(v).all(axis=(1, 2))
+        matrix[cand] = v
+        ok[cand] = good
+    score = np.full(n, np.nan)
+    if ok.any():
+        m = matrix[ok]
+        score[ok] = score_of(m)
+    fitness = np.where(ok, np.nan_to_num(score, nan=FAIL), FAIL - violation) - penalty * outside
+    return Evaluation(fitness, score, matrix, ok, p, violation, outside, runs)

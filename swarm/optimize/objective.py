@@ -1,101 +1,145 @@
-"""Fitness of a generation: every candidate's K x K (swimmer, waveform) runs in one engine
-launch, then the objective. Nothing per candidate in Python beyond building the arrays
-and the field objects."""
+"""The registry of the optimizer's objectives, as the field kinds have theirs
+(swarm.fields.registry): each objective is one `Objective`, declared and registered in a module
+of its own in swarm/optimize/objectives/ (every module there is loaded with swarm.optimize), with
+the [optimize] keys it takes, its evaluation of a generation, its summary (the `--json` object
+and the lines `swarm optimize` prints) and its recording tab. The scenario's `objective` key, the
+search, the written files and the recording all read it, so a new objective is one file
+(docs/pages/how-to/extending.md has an example; tests/test_optimize_objectives.py runs it)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Callable
 
-import numpy as np
-
-from ..population import PARAMS, Population
 from ..solve import DEFAULT_SETTINGS, Settings
-from ..status import Status
-from .contrast import contrast_score, pair_layout
-from .evaluation import Evaluation, evaluate
-from .robust import SpreadSpec
-from .space import FAIL, Space
+from .evaluation import Evaluation
+from .space import Space
 
-OBJECTIVES = ("velocity", "contrast", "robust_contrast", "robust_share")
-ROBUST = ("robust_contrast", "robust_share")  # scored on manufactured members; they write a design scenario
+PAIRS, SPREAD = "k", "spread"  # the [optimize] keys an objective may take beyond the common ones
+
+
+@dataclass(frozen=True)
+class Objective:
+    """One objective of the optimizer.
+
+    name: the value of [optimize] objective; doc: what it scores, in one line; keys: the
+    [optimize] keys it takes beyond the common ones: PAIRS ("k": K >= 2 pairs of swimmers and
+    waveforms, one scenario file per waveform; without it K = 1, one swimmer under one field)
+    and SPREAD ("spread": [optimize.spread], manufactured members; it writes a design
+    scenario); evaluate(space, u, settings, penalty, spread) -> Evaluation: the fitness of a
+    generation's points u of the unit cube; best_json(result, matrix) -> dict: the "best"
+    object of `--json` (matrix: V[i, j] as the written files run it); summary(result, best) ->
+    lines of the printed summary about the best (best: that object); recording_tab(result,
+    info) -> Markdown lines about the best on the recording's summary tab (info: the `--json`
+    object). Optional: members(spec) -> swimmers run per pair of a candidate (default: the
+    spread's members, else 1), rank_by_fitness (ties of the score broken by the fitness),
+    after_search(result, start) (start: the Evaluation of the start point) and
+    design_note(result) -> str (what the design scenario's description says was found)."""
+
+    name: str
+    doc: str
+    evaluate: Callable[..., Evaluation]
+    best_json: Callable[..., dict]
+    summary: Callable[..., list]
+    recording_tab: Callable[..., list]
+    keys: tuple = ()
+    members: Callable | None = None
+    rank_by_fitness: bool = False
+    after_search: Callable | None = None
+    design_note: Callable | None = None
+
+    @property
+    def pairs(self) -> bool:
+        return PAIRS in self.keys
+
+    @property
+    def spread(self) -> bool:
+        return SPREAD in self.keys
+
+    def swimmers_per_pair(self, spec) -> int:
+        """How many swimmers one pair of one candidate runs per generation."""
+        if self.members is not None:
+            return self.members(spec)
+        return spec.spread.members if spec.spread is not None else 1
+
+
+_OBJECTIVES: dict[str, Objective] = {}
+
+
+def register(objective: Objective) -> Objective:
+    """Add an objective (its name must be new); returns it."""
+    if objective.name in _OBJECTIVES:
+        raise ValueError(f"objective {objective.name!r} is registered already")
+    if not set(objective.keys) <= {PAIRS, SPREAD}:
+        raise ValueError(f"objective {objective.name!r}: keys must be among {PAIRS!r}, {SPREAD!r}")
+    _OBJECTIVES[objective.name] = objective
+    return objective
+
+
+def unregister(name: str):
+    """Remove an objective (a test's own)."""
+    _OBJECTIVES.pop(name, None)
+
+
+def names() -> tuple[str, ...]:
+    return tuple(_OBJECTIVES)
+
+
+def get(name: str) -> Objective:
+    try:
+        return _OBJECTIVES[name]
+    except KeyError:
+        raise ValueError(f"objective: must be one of {', '.join(map(repr, names()))}, got {name!r}") from None
 
 
 def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: Settings = DEFAULT_SETTINGS,
                         penalty: float = 1.0, spread=None) -> Evaluation:
-    """Fitness of the points u (n, dim) of the unit cube (see swarm.optimize.space for the
-    constraint handling). objective "velocity" (K = 1): V[0, 0]; "contrast": the
-    selectivity score of swarm.optimize.contrast; "robust_contrast": the score of
-    swarm.optimize.robust on the members of `spread` (a SpreadSpec); "robust_share": the
-    smallest share inside the band over the envelope (swarm.optimize.share)."""
-    if objective not in OBJECTIVES:
-        raise ValueError(f"objective: must be one of {OBJECTIVES}, got {objective!r}")
-    if objective == "robust_contrast":
-        return _robust(space, u, settings, penalty, spread)
-    if objective == "robust_share":
-        from .share import evaluate_share
-
-        return evaluate_share(space, u, settings, penalty, spread or SpreadSpec())
-    uc, outside = space.clip(u)
-    n, k = uc.shape[0], space.k
-    p, viol = space.parameters(space.values(uc))
-    violation = viol.sum(axis=1)
-    built = violation == 0
-    matrix = np.full((n, k, k), np.nan)
-    ok = np.zeros(n, bool)
-    cand = np.flatnonzero(built)
-    runs = 0
-    if cand.size:
-        fields = [space.field(p, (c, i)) for c in cand for i in range(k)]  # field f = ci * k + i
-        sw, wf = pair_layout(k)
-        ci = np.repeat(np.arange(cand.size), k * k)
-        c_of = cand[ci]
-        j_of, i_of = np.tile(sw, cand.size), np.tile(wf, cand.size)
-        pop = Population(**{name: p[name][c_of, j_of] for name in PARAMS})
-        res = evaluate(pop, fields, (ci * k + i_of).astype(np.int32), settings)
-        runs = pop.size
-        v = res.velocity.reshape(cand.size, k, k)
-        good = (res.status == Status.OK).reshape(cand.size, -1).all(axis=1) & np.isfinite(v).all(axis=(1, 2))
-        matrix[cand] = v
-        ok[cand] = good
-    score = np.full(n, np.nan)
-    if ok.any():
-        m = matrix[ok]
-        score[ok] = m[:, 0, 0] if objective == "velocity" else contrast_score(m)
-    fitness = np.where(ok, np.nan_to_num(score, nan=FAIL), FAIL - violation) - penalty * outside
-    return Evaluation(fitness, score, matrix, ok, p, violation, outside, runs)
+    """Fitness of the points u (n, dim) of the unit cube under the registered `objective` (see
+    swarm.optimize.space for the constraint handling; `spread`: the SpreadSpec of an objective
+    that takes [optimize.spread])."""
+    return get(objective).evaluate(space, u, settings, penalty, spread)
 
 
-def _robust(space: Space, u, settings: Settings, penalty: float, spread) -> Evaluation:
-    """robust_contrast: every candidate's K waveforms x K families x M members in one launch."""
-    from .robust import family_fractions, member_params, robust_scores
+def flat_params(pair: dict) -> dict:
+    """{"swimmer": {...}, "field": {kind, ...}} as one flat dict (without the kind)."""
+    return {**pair["swimmer"], **{k: v for k, v in pair["field"].items() if k != "kind"}}
 
-    spread = spread or SpreadSpec()
-    uc, outside = space.clip(u)
-    n, k, mm = uc.shape[0], space.k, spread.members
-    p, viol = space.parameters(space.values(uc))
-    violation = viol.sum(axis=1)
-    cand = np.flatnonzero(violation == 0)
-    matrix = np.full((n, k, k), np.nan)
-    fractions = np.full((n, k), np.nan)
-    score = np.full(n, np.nan)
-    ok = np.zeros(n, bool)
-    runs = 0
-    if cand.size:
-        mp = member_params({name: a[cand] for name, a in p.items()}, spread.contrast_factors(k))
-        fields = [space.field(p, (c, i)) for c in cand for i in range(k)]
-        # run order (candidate, waveform i, family j, member m)
-        c_of, i_of, j_of, m_of = (a.ravel() for a in np.meshgrid(np.arange(cand.size), np.arange(k), np.arange(k),
-                                                                 np.arange(mm), indexing="ij"))
-        names = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
-        pop = Population(**{name: mp[name][c_of, j_of, m_of] for name in names})
-        res = evaluate(pop, fields, (c_of * k + i_of).astype(np.int32), settings)
-        runs = pop.size
-        shape = (cand.size, k, k, mm)
-        V = res.velocity.reshape(shape)
-        good = (res.status == Status.OK).reshape(shape) & np.isfinite(V)
-        s, _ = robust_scores(np.nan_to_num(V), good, spread.quantile)
-        score[cand] = s
-        matrix[cand] = np.nanmedian(np.where(good, V, np.nan), axis=-1)
-        fractions[cand] = family_fractions(V, good, spread.band)
-        ok[cand] = True
-    fitness = np.where(ok, np.nan_to_num(score, nan=FAIL), FAIL - violation) - penalty * outside
-    return Evaluation(fitness, score, matrix, ok, p, violation, outside, runs, fractions, members=mm)
+
+def velocity_json(result, m) -> dict:
+    """The `--json` best of a one-swimmer objective: the velocity the written file runs, the
+    search's, and the parameters."""
+    b = result.best
+    return {"velocity": float(m[0, 0]), "search_velocity": float(b.matrix[0, 0]), "params": flat_params(b.pairs[0])}
+
+
+def contrast_json(result, m) -> dict:
+    """The `--json` best of a pairs objective: the contrast of the matrix m the written files
+    run, the search's score, the smallest own velocity, the per-waveform contrasts, m, and the
+    parameters of every pair."""
+    from .contrast import contrast_score, contrast_scores
+
+    b = result.best
+    return {"score": float(contrast_score(m)), "search_score": float(b.score), "velocity": float(min(m.diagonal())),
+            "contrasts": contrast_scores(m).tolist(), "matrix": m.tolist(),
+            "params": [flat_params(p) for p in b.pairs]}
+
+
+def robust_json(result, m) -> dict:
+    """The `--json` best of a spread objective: contrast_json (the nominal designs as the written
+    files run them), with the search's robust score and matrix, the member fractions and the spread."""
+    from .contrast import contrast_score
+
+    b, s = result.best, result.spec.spread
+    return {**contrast_json(result, m), "search_score": float(contrast_score(b.matrix)), "robust_score": float(b.score),
+            "search_matrix": b.matrix.tolist(), "fractions": {f"S{j + 1}": float(x) for j, x in enumerate(b.fractions)},
+            "spread": {**({"l": s.l, "c": s.c} if s.given is None else {}), "members": s.members,
+                       "quantile": s.quantile, "band": s.band, "seed": s.seed, "uncertainty": s.uncertainty.to_json()}}
+
+
+def pair_lines(best: dict) -> list[str]:
+    """The summary's lines of a pairs objective's best: each waveform's row of the matrix and each
+    pair's parameters."""
+    lines = [f"  waveform {i + 1} (velocity, a/tau): " + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row))
+             for i, row in enumerate(best["matrix"])]
+    return lines + [f"  pair {i + 1}: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items())
+                    for i, p in enumerate(best["params"])]

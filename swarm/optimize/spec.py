@@ -22,7 +22,7 @@ from ..scenario.ranges import pair
 from ..limits import BYTES_PER_SWIMMER, INT32_MAX, TooLargeError, check_product
 from ..scenario.schema import Table, shown, type_name
 from .cmaes import DEFAULT_STRATEGY
-from .objective import OBJECTIVES, ROBUST
+from . import objective as objectives
 from .robust import SpreadSpec
 from ..fields import registry
 from ..fields.registry import LIBRARY, SPACE
@@ -139,24 +139,31 @@ def _spread(data, seed: int) -> SpreadSpec:
     return out
 
 
+def _taking(key: str) -> str:
+    """The objectives that take an [optimize] key, as a message names them."""
+    taking = [repr(n) for n in objectives.names() if key in objectives.get(n).keys]
+    return " or ".join([", ".join(taking[:-1]), taking[-1]] if len(taking) > 1 else taking)
+
+
 def parse_optimize(data) -> OptimizeSpec:
     """Validate the [optimize] table and build its OptimizeSpec (see the module docstring
     and swarm.optimize.space for the keys, bounds and constraint handling)."""
     t = Table(data, PATH)
     field_class = t.take("field_class", "string", required=True, choices=registry.kinds(SPACE))
-    objective = t.take("objective", "string", "velocity", choices=OBJECTIVES)
+    objective = t.take("objective", "string", "velocity", choices=objectives.names())
+    declared = objectives.get(objective)
     bounds = _bounds(t.take("vary", "table", required=True))
     fixed = _numbers(t.take("fixed", "table", {}), f"{PATH}.fixed")
     start = _start(t.raw("start"))
     k = t.take("k", "int", None, check=lambda n: n >= 2, why="must be >= 2 (pairs of swimmers and waveforms)")
     spread_data = t.take("spread", "table", None)
-    if spread_data is not None and objective not in ROBUST:
-        raise ScenarioError(f"{PATH}.spread: only for objective = " + " or ".join(map(repr, ROBUST)))
-    if objective == "velocity":
+    if spread_data is not None and not declared.spread:
+        raise ScenarioError(f"{PATH}.spread: only for objective = " + _taking(objectives.SPREAD))
+    if not declared.pairs:
         if k is not None:
-            raise ScenarioError(f"{PATH}.k: only for objective = 'contrast', " + " or ".join(map(repr, ROBUST)))
+            raise ScenarioError(f"{PATH}.k: only for objective = " + _taking(objectives.PAIRS))
         if isinstance(start, list):
-            raise ScenarioError(f"{PATH}.start: one table for objective = 'velocity', got a list")
+            raise ScenarioError(f"{PATH}.start: one table for objective = {objective!r}, got a list")
         k = 1
     else:
         if isinstance(start, list):
@@ -176,7 +183,7 @@ def parse_optimize(data) -> OptimizeSpec:
     penalty = t.number("penalty", 1.0, nonneg=True)
     t.done()
     space = Space(field_class, bounds, fixed, start, k, PATH)
-    spread = _spread(spread_data or {}, seed) if objective in ROBUST else None
+    spread = _spread(spread_data or {}, seed) if declared.spread else None
     if spread is not None and spread.targets and len(spread.targets) != k:
         raise ScenarioError(f"{PATH}.spread.targets: {len(spread.targets)} targets for {k} pairs")
     if spread is not None and not (field_class in registry.kinds(LIBRARY) and registry.get(field_class).schedulable):
@@ -190,13 +197,7 @@ def check_size(spec: OptimizeSpec, key: str = f"{PATH}.population") -> OptimizeS
     """One generation's swimmers (population x pairs, x members x cases for a robust
     objective), checked before the optimizer allocates anything; `key` names the
     population where it is refused (the --population option when that set it)."""
-    per = 1
-    if spec.spread is not None:
-        per = spec.spread.members
-        if spec.objective == "robust_share":
-            from .share import steady_cases
-
-            per *= len(steady_cases(spec.spread.uncertainty)) * spec.k  # every family under every waveform
+    per = objectives.get(spec.objective).swimmers_per_pair(spec)
     what = (f"{key}: one generation's swimmers (population x pairs"
             f"{' x spread members' if per > 1 else ''})")
     try:

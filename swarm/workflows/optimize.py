@@ -17,11 +17,11 @@ from ..outputs.io import Outputs
 from ..population import PARAMS
 from ..scenario import Scenario, write_scenario
 from ..optimize.cmaes import Generation, SearchResult, search
-from ..optimize.objective import ROBUST, Evaluation, evaluate_candidates
+from ..optimize.evaluation import Evaluation
+from ..optimize.objective import evaluate_candidates, get as objective_of
 from ..solve import Settings
 from ..optimize.spec import SEED_RANGE, OptimizeSpec, check_size, seed_ok
 from ..progress import Progress
-from ..units import DEFAULT_UNITS
 
 
 @dataclass
@@ -82,27 +82,7 @@ class OptimizeResult:
         """The object `swarm optimize --json` prints."""
         sp = self.spec
         m = self.reproduced if self.reproduced is not None else self.best.matrix
-        if sp.objective == "velocity":
-            best = {"velocity": float(m[0, 0]), "search_velocity": float(self.best.matrix[0, 0]),
-                    "params": flat_params(self.best.pairs[0])}
-        else:
-            from ..optimize.contrast import contrast_score, contrast_scores
-
-            best = {"score": float(contrast_score(m)), "search_score": float(self.best.score),
-                    "velocity": float(np.min(np.diagonal(m))), "contrasts": contrast_scores(m).tolist(),
-                    "matrix": m.tolist(), "params": [flat_params(p) for p in self.best.pairs]}
-            if sp.objective in ROBUST:
-                # score/matrix: the nominal designs as the written files run them; the search's
-                # robust score and the member fractions beside them
-                best.update(search_score=float(contrast_score(self.best.matrix)), robust_score=float(self.best.score),
-                            search_matrix=self.best.matrix.tolist(),
-                            fractions={f"S{j + 1}": float(x) for j, x in enumerate(self.best.fractions)},
-                            spread={**({"l": sp.spread.l, "c": sp.spread.c} if sp.spread.given is None else {}),
-                                    "members": sp.spread.members, "quantile": sp.spread.quantile,
-                                    "band": sp.spread.band, "seed": sp.spread.seed,
-                                    "uncertainty": sp.spread.uncertainty.to_json()})
-            if sp.objective == "robust_share":
-                best.update(shares=share_table(self.best.shares, self.best.cases), recheck=self.recheck)
+        best = objective_of(sp.objective).best_json(self, m)
         files = self.written.get("scenarios", [])
         return {"best": best, "objective": sp.objective, "field_class": sp.field_class, "k": sp.k,
                 "generations": self.generations, "evaluations": self.evaluations,
@@ -124,37 +104,7 @@ class OptimizeResult:
                  f"{info['generations']} generations ({info['stop']}), {info['evaluations']} candidates, "
                  f"{info['elapsed_s']:.1f} s; best in generation {info['best_generation']} (-1: the start); "
                  f"search score of the start {info['start_score']:.6f}, of the best {self.best.score:.6f}"]
-        b = info["best"]
-        if sp.objective == "velocity":
-            same = abs(b["velocity"] - b["search_velocity"]) <= 1e-9
-            check = "reproduced by the written scenario" if same else f"the search gave {b['search_velocity']:.6f}"
-            lines.append(f"best velocity {b['velocity']:.6f} a/tau = {float(DEFAULT_UNITS.velocity_um_s(b['velocity'])):.4g} "
-                         f"um/s ({check})")
-            lines.append("  " + ", ".join(f"{k} = {v:.6g}" for k, v in b["params"].items()))
-        elif sp.objective == "robust_share":
-            lines += share_lines(self)
-            lines.append(f"nominal designs (the written files): contrast score {b['score']:.6f}; per waveform "
-                         + ", ".join(f"{c:.4f}" for c in b["contrasts"]))
-        elif sp.objective == "robust_contrast":
-            s = sp.spread
-            lines.append(f"best robust score {b['robust_score']:.6f} a/tau on {s.members} members per family "
-                         f"({s.describe()}; {100 * s.quantile:g} % quantile of the own "
-                         f"velocity minus {100 - 100 * s.quantile:g} % quantile of the leak)")
-            lines.append("  members within +/-" + f"{100 * s.band:g} % of their family and still under the other "
-                         "waveforms: " + ", ".join(f"{g} {100 * v:.0f}%" for g, v in b["fractions"].items()))
-            lines.append(f"nominal designs (the written files): contrast score {b['score']:.6f}; per waveform "
-                         + ", ".join(f"{c:.4f}" for c in b["contrasts"]))
-        else:
-            same = abs(b["score"] - b["search_score"]) <= 1e-9
-            check = "reproduced by the written scenarios" if same else f"the search gave {b['search_score']:.6f}"
-            lines.append(f"best contrast score {b['score']:.6f} a/tau ({check}; per waveform: "
-                         + ", ".join(f"{c:.4f}" for c in b["contrasts"]) + ")")
-        if sp.objective != "velocity":
-            for i, row in enumerate(b["matrix"]):
-                lines.append(f"  waveform {i + 1} (velocity, a/tau): "
-                             + "  ".join(f"S{j + 1} {v:+.5f}" for j, v in enumerate(row)))
-            for i, p in enumerate(b["params"]):
-                lines.append(f"  pair {i + 1}: " + ", ".join(f"{k} = {v:.6g}" for k, v in p.items()))
+        lines += objective_of(sp.objective).summary(self, info["best"])
         if self.written.get("design"):
             lines.append(f"wrote design scenario: {self.written['design']} (swarm design plans and validates it)")
         for k in ("scenario_files", "history_file", "recording_file"):
@@ -163,11 +113,6 @@ class OptimizeResult:
                 lines.append(f"wrote {k.replace('_file', '').replace('_files', '')}: "
                              f"{', '.join(v) if isinstance(v, list) else v}")
         return "\n".join(lines)
-
-
-def flat_params(pair: dict) -> dict:
-    """{"swimmer": {...}, "field": {kind, ...}} as one flat dict (without the kind)."""
-    return {**pair["swimmer"], **{k: v for k, v in pair["field"].items() if k != "kind"}}
 
 
 def check_overrides(changes: dict):
@@ -209,6 +154,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
         check_size(spec, "--population")
     settings = sc.settings.with_(device=device)
     space, best, records = spec.space, Best(), []
+    objective = objective_of(spec.objective)
     evals = [0]
 
     def fitness(u):
@@ -221,7 +167,7 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
     def keep_best(ev: Evaluation, u: np.ndarray, index: int):
         ok = ev.feasible
         if ok.any():
-            rank = ev.fitness if spec.objective == "robust_share" else ev.score  # ties of the share: the smooth share
+            rank = ev.fitness if objective.rank_by_fitness else ev.score
             i = int(np.flatnonzero(ok)[np.argmax(rank[ok])])
             if rank[i] > best.rank:
                 best.score, best.rank, best.generation = float(ev.score[i]), float(rank[i]), index
@@ -267,57 +213,9 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
         raise RuntimeError("optimize: no feasible candidate in any generation (check the bounds and the start)")
     result.start_fitness = start_score
     out = OptimizeResult(sc, spec, settings, best, result, records, elapsed)
-    if spec.objective == "robust_share":
-        recheck(out, ev0)
+    if objective.after_search is not None:
+        objective.after_search(out, ev0)
     return out
-
-
-def recheck(result: OptimizeResult, start: Evaluation) -> None:
-    """robust_share: the best candidate and the start (`start`: its evaluation on the search's
-    members) scored again on fresh members (other seeds, [optimize.spread] recheck members per
-    family and case) before anything is written; where the start does better there, the start
-    is the result (a search never returns worse than its start)."""
-    from ..optimize.share import evaluate_share
-
-    sp, space = result.spec, result.spec.space
-    u = np.stack([result.best.u, space.clip(space.x0)[0][0]])
-    ev = evaluate_share(space, u, result.settings, sp.penalty, sp.spread, fresh=True)
-    best_s, start_s = (float(x) for x in np.nan_to_num(ev.score, nan=0.0))
-    kept = "best"
-    if start_s > best_s and result.best.generation >= 0:
-        b = result.best
-        b.score, b.rank, b.generation, b.u = float(start.score[0]), float(start.fitness[0]), -1, u[1]
-        b.pairs, b.matrix = space.describe(start.params, 0), start.matrix[0].copy()
-        b.fractions, b.shares, b.cases = start.fractions[0].copy(), start.shares[0].copy(), start.cases
-        kept = "start"
-    result.recheck = {"members": ev.members, "best": best_s, "start": start_s, "kept": kept,
-                      "shares": share_table(ev.shares[0 if kept == "best" else 1], ev.cases)}
-
-
-def share_table(shares, cases) -> dict:
-    """{case: {family: share}} of one candidate's (cases, K) shares."""
-    return {c: {f"S{j + 1}": float(x) for j, x in enumerate(row)} for c, row in zip(cases, shares)}
-
-
-def share_lines(result: OptimizeResult) -> list[str]:
-    """robust_share: the smallest share in the search and on fresh members, and the case table."""
-    sp, b, r = result.spec, result.best, result.recheck
-    s = sp.spread
-    lines = [f"best smallest share inside +/-{100 * s.band:g} % of the targets {s.design_targets(sp.k)} a: "
-             f"{100 * b.score:.1f} % on {s.members} members per family and case ({s.describe()}; cases: "
-             f"{', '.join(b.cases)})"]
-    if r:
-        lines.append(f"re-checked on {r['members']} fresh members per family and case: best {100 * r['best']:.1f} %, "
-                     f"start {100 * r['start']:.1f} %" + ("; the start does better and is kept" if r["kept"] == "start"
-                                                          else ""))
-    names = [f"S{j + 1}" for j in range(sp.k)]
-    shares = r["shares"] if r else share_table(b.shares, b.cases)
-    w = max(len(c) for c in shares) + 2
-    lines.append("  " + "case".ljust(w) + "".join(n.rjust(8) for n in names)
-                 + ("   (fresh members)" if r else "   (search members)"))
-    for c, row in shares.items():
-        lines.append("  " + c.ljust(w) + "".join(f"{100 * row[n]:7.1f}%" for n in names))
-    return lines
 
 
 # --- the best design as runnable scenario files -----------------------------------------
@@ -340,7 +238,7 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
               f"{sp.field_class} class, strategy {sp.strategy}, seed {sp.seed},\n"
               f"# best found in generation {best.generation} of {result.generations} "
               f"({result.evaluations} candidates evaluated)")
-    if sp.objective == "velocity":
+    if not objective_of(sp.objective).pairs:
         pair = best.pairs[0]
         data = {"scenario": {"name": f"{sc.name}-best",
                              "description": f"Best design and {sp.field_class} field found by swarm optimize: "
@@ -382,12 +280,7 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
         groups.append(g)
     waves = [library_entry(sp.field_class, p["field"]) for p in best.pairs]
     targets = spread.design_targets(sp.k)
-    if sp.objective == "robust_share":
-        r = result.recheck
-        fresh = f", {100 * r[r['kept']]:.1f} % on fresh members" if r else ""
-        found = f"smallest share inside the band over the envelope {100 * best.score:.1f} % in the search{fresh}"
-    else:
-        found = f"robust score {best.score:.4f}"
+    found = objective_of(sp.objective).design_note(result)
     data = {"scenario": {"name": f"{sc.name}-design",
                          "description": f"Robust selective set found by swarm optimize ({found}; {spread.describe()}): "
                                         "family Si is moved by waveform i; `swarm design` plans the schedule"}}
@@ -423,9 +316,9 @@ def output_paths(sc: Scenario, out_dir, recording: bool = True) -> Outputs:
     OutputError names the first that cannot be written."""
     sp = sc.sections["optimize"]
     out, name = Path(out_dir), sc.name
-    files = [f"{name}-best.toml"] if sp.objective == "velocity" else \
-        [f"{name}-best-w{i + 1}.toml" for i in range(sp.k)]
-    if sp.objective in ROBUST:
+    objective = objective_of(sp.objective)
+    files = [f"{name}-best-w{i + 1}.toml" for i in range(sp.k)] if objective.pairs else [f"{name}-best.toml"]
+    if objective.spread:
         files.append(f"{name}-design.toml")
     files.append(f"{name}-history.csv")
     if recording:
@@ -446,12 +339,15 @@ def write_outputs(result: OptimizeResult, out_dir, recording: bool = True, verif
     with output_paths(result.scenario, out_dir, recording):
         for fname, data, header in best_scenarios(result):
             written["scenarios"].append(str(write_scenario(out / fname, data, header)))
-        if result.spec.objective in ROBUST:
+        if objective_of(result.spec.objective).spread:
             fname, data, header = design_scenario(result)
             written["design"] = str(write_scenario(out / fname, data, header))
         written["history"] = str(write_history(out / f"{name}-history.csv", result))
         if recording:
-            written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result, history_table(result)))
+            info = result.to_json()
+            tab = objective_of(result.spec.objective).recording_tab(result, info)
+            written["recording"] = str(write_recording(out / f"{name}-optimize.rrd", result, history_table(result),
+                                                       info, tab))
     result.written = written
     if verify:
         result.reproduced = reproduce(written["scenarios"], result.settings.device)

@@ -20,7 +20,6 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from ...units import DEFAULT_UNITS
 from .blueprint import whole_run
 from .compat import time_panel
 from .stream import markdown, open_stream, scenario_document, title
@@ -71,10 +70,11 @@ def _blueprint(labels):
         collapse_panels=True)
 
 
-def write_recording(path, result, history, app_id: str = "swarm-optimize"):
+def write_recording(path, result, history, info: dict, best_lines: list, app_id: str = "swarm-optimize"):
     """The optimization as a rerun recording (layout in the module docstring), atomically,
     through the one recording stream of swarm.outputs.recording; `history`: the (header, rows)
-    of its history table (swarm.optimize.record.history_table)."""
+    of its history table (swarm.optimize.record.history_table), `info`: its `--json` object,
+    `best_lines`: the Markdown lines of its objective's recording tab (what the best is)."""
     space, records = result.spec.space, result.records
     gens = np.array([r.generation for r in records], dtype=np.int64)
     times = [rr.TimeColumn("generation", sequence=gens)]
@@ -107,9 +107,8 @@ def write_recording(path, result, history, app_id: str = "swarm-optimize"):
             rec.log("/population", rr.Points3D(pts, radii=0.008, colors=_colors(r.score)))
             b = np.array([[r.best_u[a] if a >= 0 else 0.0 for a in axes]])
             rec.log("/population/best", rr.Points3D(b, radii=0.02, colors=[[230, 30, 30, 255]]))
-        info = result.to_json()
         rec.log("/optimize/info", rr.AnyValues(summary=json.dumps(info)), static=True)
-        rec.log("/optimize", markdown(_summary(result, info)), static=True)
+        rec.log("/optimize", markdown(_summary(result, best_lines)), static=True)
         if result.scenario.text:
             rec.log("/scenario", scenario_document(result.scenario.text), static=True)
     return path
@@ -121,33 +120,15 @@ def _bound(space, a: int, end: int) -> str:
     return f"{(space.lower if end == 0 else space.upper)[j]:g}"
 
 
-def _summary(result, info: dict) -> str:
+def _summary(result, best_lines: list) -> str:
+    """The summary tab: the objective and the search, what the best is (`best_lines`, from the
+    objective), and the best parameters of every pair."""
     sp = result.spec
-    what = "velocity" if sp.objective == "velocity" else "contrast score"
-    value = info["best"]["velocity" if sp.objective == "velocity" else "score"]
-    if sp.objective == "robust_share":
-        best = (f"- best smallest share inside ±{100 * sp.spread.band:g} % of the targets: "
-                f"{100 * result.best.score:.1f} % on the search's members (generation {result.best.generation}); "
-                f"nominal contrast score {value:.6g} a/τ")
-    else:
-        best = (f"- best {what}: {value:.6g} a/τ"
-                + (f" ({float(DEFAULT_UNITS.velocity_um_s(value)):.4g} µm/s)" if sp.objective == "velocity" else "")
-                + f" (generation {result.best.generation})")
     lines = [f"# swarm optimize {result.scenario.name}", "",
-             f"- objective: {sp.objective} ({sp.field_class} class, K = {sp.k})", best,
+             f"- objective: {sp.objective} ({sp.field_class} class, K = {sp.k})",
              f"- generations: {result.generations} ({result.search.stop}), evaluations: {result.evaluations}",
              f"- strategy: {sp.strategy}, population {sp.population}, seed {sp.seed}, sigma {sp.sigma:g}",
-             f"- elapsed: {result.elapsed_s:.2f} s"]
-    if sp.objective == "robust_share":  # the re-check and the case table on fresh members
-        r = result.recheck or {}
-        if r:
-            lines.append(f"- re-checked on {r['members']} fresh members per family and case: best "
-                         f"{100 * r['best']:.1f} %, start {100 * r['start']:.1f} % (kept: {r['kept']})")
-        shares = r.get("shares") or info["best"].get("shares") or {}
-        if shares:
-            names = list(next(iter(shares.values())))
-            lines += ["", "| case | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
-            lines += [f"| {c} | " + " | ".join(f"{100 * row[n]:.1f} %" for n in names) + " |" for c, row in shares.items()]
+             f"- elapsed: {result.elapsed_s:.2f} s", *best_lines]
     lines += ["", "| pair | parameter | value |", "|---|---|---|"]
     for i, pair in enumerate(result.best.pairs):
         for k, v in {**pair["swimmer"], **pair["field"]}.items():
