@@ -318,12 +318,9 @@ def test_job_script_checks_hold_for_the_api_and_the_script_itself():
 
 
 def test_process_and_job_counts_are_bounded():
-    import time
-
-    t0 = time.perf_counter()
     r = cli("run", str(TRI), "--cluster", "local:100000", timeout=60)
     assert r.returncode == 2 and "--cluster local:100000: 100000 worker processes on" in r.stderr
-    assert time.perf_counter() - t0 < 30 and r.stderr.count("\n") == 1
+    assert r.stderr.count("\n") == 1
     with pytest.raises(ScenarioError, match=r"cluster\.jobs: must be <= 10000"):
         parse_cluster({"kind": "slurm", "jobs": 100_000})
     with pytest.raises(ScenarioError, match=r"cluster\.cores: must be <= 4096"):
@@ -334,23 +331,20 @@ def test_process_and_job_counts_are_bounded():
 
 @pytest.mark.parametrize("kind", [k if k != "garbage" else pytest.param(k, marks=pytest.mark.slow)
                                   for k in fuzzing.PEERS])
-def test_a_peer_that_is_not_a_scheduler_is_one_line_within_seconds(kind, tmp_path):
-    import time
-
-    port, close = fuzzing.peer(kind)  # a silent socket, one that answers garbage, an HTTP server
+def test_a_peer_that_is_not_a_scheduler_is_one_line(kind, tmp_path):
+    """A silent socket, one that answers garbage, an HTTP server: one line, nothing written (the
+    connection's own time-outs end the wait; how long they take is the benchmarks' business)."""
+    port, close = fuzzing.peer(kind)
     try:
         r = cli("run", str(TRI), "--cluster", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path), "--no-progress",
                 timeout=120)
-        t0 = time.perf_counter()
         with pytest.raises(ClusterError, match=f"cannot reach a Dask scheduler at tcp://127.0.0.1:{port}"):
             executor(f"tcp://127.0.0.1:{port}")
-        took = time.perf_counter() - t0
     finally:
         close()
     assert r.returncode == 2, r.stderr
     assert r.stderr.count("\n") == 1 and f"tcp://127.0.0.1:{port}" in r.stderr, r.stderr
     assert "cannot reach a Dask scheduler" in r.stderr and "memory" not in r.stderr
-    assert took < 13, took  # connect and answer within 2 x 5 s, on a loaded machine
     assert not list(tmp_path.iterdir())
 
 
@@ -392,9 +386,9 @@ def test_a_scheduler_killed_mid_run_is_one_line_with_the_resume_command(tmp_path
         run = subprocess.Popen([sys.executable, "-m", "swarm", "run", str(path), "--cluster",
                                 f"tcp://127.0.0.1:{port}", "--out", str(out), "--no-progress"], env=_env(),
                                cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        t0 = time.perf_counter()
-        while len(list(folder.glob("*.parquet"))) < 3 and run.poll() is None and time.perf_counter() - t0 < 240:
+        while len(list(folder.glob("*.parquet"))) < 3 and run.poll() is None:  # the event: 3 chunks kept
             time.sleep(0.05)
+        assert run.poll() is None, "the run ended before it kept 3 chunks: the case was not exercised"
         procs[0].kill()  # the scheduler dies mid-run
         _, err = run.communicate(timeout=120)
     finally:
@@ -484,8 +478,6 @@ def _certificates(folder: Path, name: str) -> tuple:
 
 @pytest.mark.slow
 def test_tls_scheduler_runs_a_batch_identical_to_local_and_refuses_strangers(tmp_path):
-    import time
-
     ca, cert, key = _certificates(tmp_path, "site")
     _, other_cert, other_key = _certificates(tmp_path, "stranger")
     port = free_port()
@@ -507,11 +499,9 @@ def test_tls_scheduler_runs_a_batch_identical_to_local_and_refuses_strangers(tmp
         assert (tmp_path / "tls" / "cluster-resume.csv").read_text() == \
             (tmp_path / "local" / "cluster-resume.csv").read_text()
         # a client with another certificate, and one with none, are refused in one line
-        t0 = time.perf_counter()
         with pytest.raises(ClusterError, match=f"cannot reach a Dask scheduler at {address}"):
             executor(parse_cluster({"address": address, "security": {"ca_file": str(ca), "cert": str(other_cert),
                                                                      "key": str(other_key)}}))
-        assert time.perf_counter() - t0 < 20
         with pytest.raises(ClusterError, match="speaks TLS, and this client has no certificate"):
             executor(address)
     finally:

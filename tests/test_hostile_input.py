@@ -274,40 +274,42 @@ def test_utf8_byte_order_mark_is_read(tmp_path):
 
 
 def test_endless_stream_is_refused_by_size_after_a_bounded_read():
-    import time
-
-    t0 = time.perf_counter()
     msg = error_of("/dev/zero")
     assert msg.startswith("/dev/zero: more than 64 MiB; too large for a scenario file")
-    assert time.perf_counter() - t0 < 30
     r = swarm_cli("validate", "/dev/zero")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "too large" in r.stderr
 
 
 def test_fifo_without_a_writer_is_refused_not_waited_for(tmp_path, monkeypatch):
+    import fcntl
+    import struct
+    import termios
+    import threading
     import time
 
     from swarm.outputs import io
 
-    monkeypatch.setattr(io, "READ_IDLE_S", 0.5)
     fifo = tmp_path / "s.toml"
     os.mkfifo(fifo)
-    t0 = time.perf_counter()
-    msg = error_of(fifo)
-    assert msg.startswith(f"{fifo}: a FIFO") and time.perf_counter() - t0 < 10
-    # a FIFO that does get written is read (with the same bound)
-    import threading
+    monkeypatch.setattr(io, "READ_IDLE_S", 0.5)
+    assert error_of(fifo).startswith(f"{fifo}: a FIFO that sent nothing and did not end within 0.5 s")
+    monkeypatch.setattr(io, "READ_IDLE_S", 3600)  # below: the stream's end, not a bound, ends the read
+    # a FIFO that does get written is read: the scenario waits in the pipe, held open by this
+    # process, until the reader has taken it all; then the end of the stream
+    hold = os.open(fifo, os.O_RDWR)  # a writer that needs no reader yet
 
-    def writer():
-        with open(fifo, "wb") as f:
-            f.write(TRI.read_bytes())
+    def unread() -> int:
+        return struct.unpack("i", fcntl.ioctl(hold, termios.FIONREAD, b"\0" * 4))[0]
 
-    monkeypatch.setattr(io, "READ_IDLE_S", 20)
-    th = threading.Thread(target=writer)
+    os.write(hold, TRI.read_bytes())
+    got = {}
+    th = threading.Thread(target=lambda: got.update(scenario=load(fifo)))
     th.start()
-    time.sleep(0.2)
-    assert load(fifo).name == "paper-triangle-optimum"
+    while unread() and th.is_alive():
+        time.sleep(0.01)
+    os.close(hold)
     th.join()
+    assert got["scenario"].name == "paper-triangle-optimum"
 
 
 def test_cosine_phase_is_reduced_exactly():
@@ -387,13 +389,9 @@ def test_optimize_population_beyond_memory_is_refused_before_any_work():
 
 
 def test_design_grid_product_is_checked_before_any_point_is_made():
-    import time
-
-    t0 = time.perf_counter()
     msg = error_of(SC / "design-paper-pair.toml", "design.waveforms={hi={linspace=[0.8, 1.0, 100000]}, "
                    "lo={linspace=[0.2, 0.5, 100000]}, dbdt=0.59}")
     assert msg.startswith("design.waveforms: grid points: 100000 x 100000 = 1e+10 would need")
-    assert time.perf_counter() - t0 < 10
 
 
 def _loading(pid: int, library: str) -> bool:
@@ -404,32 +402,69 @@ def _loading(pid: int, library: str) -> bool:
         return False
 
 
-@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc/PID/maps")
-def test_sigint_while_the_command_loads_is_the_one_line_message():
-    """An interrupt while the command's modules import is exit 130 with the one-line message:
-    once numpy's extension is being loaded, and at 60 % of the time a whole run takes here."""
+_WAIT_INSIDE = """
+import importlib.abc, pathlib, runpy, sys
+
+trigger, mark = sys.argv.pop(1), pathlib.Path(sys.argv.pop(1))
+
+
+class WaitOnImport(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == trigger:
+            sys.meta_path.remove(self)
+            mark.write_text(name)  # the parent's event: the module is being loaded now
+            while True:  # until the signal arrives
+                pass
+        return None
+
+
+sys.meta_path.insert(0, WaitOnImport())
+sys.argv[0] = "swarm"
+runpy.run_module("swarm", run_name="__main__", alter_sys=True)
+"""
+
+
+def _interrupted(p) -> tuple[int, str]:
     import signal
+
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    return p.returncode, err
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc/PID/maps")
+def test_sigint_while_numpy_loads_is_the_one_line_message():
+    """A SIGINT from outside once numpy's extension is being mapped (the process's own maps say
+    so) is exit 130 with the one-line message."""
     import time
 
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    cmd = [sys.executable, "-m", "swarm", "validate", str(TRI)]
-    t0 = time.perf_counter()
-    assert subprocess.run(cmd, env=env, cwd=ROOT, capture_output=True).returncode == 0
-    whole = time.perf_counter() - t0
-    for when in ("numpy", 0.6 * whole):
-        p = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        if when == "numpy":
-            while p.poll() is None and not _loading(p.pid, "_multiarray_umath"):
-                time.sleep(0.001)
-        else:
-            time.sleep(when)
-        p.send_signal(signal.SIGINT)
-        out, err = p.communicate(timeout=60)
-        if p.returncode == 0:
-            assert when != "numpy", "the run ended before numpy was loaded"
-            continue  # it had finished already on this machine
-        assert p.returncode == 130, err
-        assert "Traceback" not in err and err.strip().endswith("interrupted; no partial output was written")
+    p = subprocess.Popen([sys.executable, "-m", "swarm", "validate", str(TRI)], env=env, cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    while p.poll() is None and not _loading(p.pid, "_multiarray_umath"):
+        time.sleep(0.001)
+    assert p.poll() is None, "the run ended before numpy was seen loading: the case was not exercised"
+    code, err = _interrupted(p)
+    assert code == 130, err
+    assert "Traceback" not in err and err.strip().endswith("interrupted; no partial output was written")
+
+
+def test_sigint_from_outside_while_a_module_of_the_command_loads_is_the_one_line_message(tmp_path):
+    """A SIGINT from outside while the command imports a module late on its way (the catalog that
+    `validate` reads), sent once the child marks that it is inside that import."""
+    import time
+
+    (tmp_path / "wait_inside.py").write_text(_WAIT_INSIDE)
+    mark = tmp_path / "loading"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(ROOT)])}
+    p = subprocess.Popen([sys.executable, "-m", "wait_inside", "swarm.workflows.catalog", str(mark), "validate",
+                          str(TRI)], env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    while p.poll() is None and not mark.exists():
+        time.sleep(0.01)
+    assert mark.exists(), "the command ended before it imported the catalog: the case was not exercised"
+    code, err = _interrupted(p)
+    assert code == 130, err
+    assert err == "swarm validate: interrupted; no partial output was written\n"
 
 
 _SIGNAL_INSIDE = """

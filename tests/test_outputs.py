@@ -151,6 +151,13 @@ def test_next_run_removes_stale_temporaries(tmp_path):
     assert listing(tmp_path) == OUTPUTS
 
 
+def _waits_for_a_lock(pid: int) -> bool:
+    """True once process `pid` is blocked waiting for a file lock (a "->" line of /proc/locks)."""
+    return any("->" in parts and str(pid) in parts
+               for parts in (line.split() for line in Path("/proc/locks").read_text().splitlines()))
+
+
+@pytest.mark.skipif(not Path("/proc/locks").exists(), reason="needs /proc/locks to see the run wait for the lock")
 def test_concurrent_commit_waits_for_the_folder_lock(tmp_path):
     """While another run holds the lock on the output folder, a finished run does not rename
     its files into it; it does as soon as the lock is released."""
@@ -160,10 +167,8 @@ def test_concurrent_commit_waits_for_the_folder_lock(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "swarm", "run", str(TRI), "--no-progress", "--out", str(tmp_path)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
     try:
-        deadline = time.monotonic() + 240
-        while len([n for n in listing(tmp_path) if ".tmp." in n]) < 2 and time.monotonic() < deadline:
+        while p.poll() is None and not _waits_for_a_lock(p.pid):  # the event: it is blocked on the lock
             time.sleep(0.05)
-        time.sleep(1.0)  # it has written both temporaries and waits for the lock
         names = listing(tmp_path)
         assert p.poll() is None and not [n for n in names if ".tmp." not in n], names
     finally:
@@ -235,12 +240,10 @@ def test_interrupt_while_writing_leaves_the_old_outputs(tmp_path, sig, code):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     p = subprocess.Popen([sys.executable, "-m", "swarm", "run", str(sc), "--no-progress", "--out", str(out)],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT)
-    deadline = time.monotonic() + 400
-    while p.poll() is None and time.monotonic() < deadline:
-        if any(n.endswith(".tmp.rrd") for n in listing(out)):
-            p.send_signal(sig)
-            break
+    while p.poll() is None and not any(n.endswith(".tmp.rrd") for n in listing(out)):
         time.sleep(0.002)
+    assert p.poll() is None, "the run ended before its recording's temporary was seen: the case was not exercised"
+    p.send_signal(sig)
     _, err = p.communicate(timeout=120)
     assert p.returncode == code, err
     assert "no partial output was written" in err and "Traceback" not in err
