@@ -77,6 +77,7 @@ nav:
       - The engine: explanation/engine.md
       - Kernels: explanation/kernels.md
       - The CUDA path, measured without a GPU: explanation/gpu.md
+      - The record of the CUDA budget: explanation/gpu-record.md
       - Architecture: explanation/architecture.md
       - Accuracy: explanation/accuracy.md
       - Measured performance: explanation/performance.md

@@ -80,3 +80,49 @@ def test_dependency_names_come_from_the_package_metadata():
     names = set(versions.dependencies())
     assert names == {split(r)[0] for r in PYPROJECT["dependencies"]}
     assert set(versions.HEADLINE) <= names
+
+
+# --- every version a comment or a page names is one swarm supports ----------------------------
+
+def floors() -> dict[str, tuple]:
+    """Lower bound of every declared dependency, by the names text calls it: the distribution's
+    name and its first word (warp-lang: "warp", rerun-sdk: "rerun")."""
+    out = {}
+    for req in declared():
+        m = re.match(r"([A-Za-z0-9_.-]+)(?:\[[^\]]*\])?\s*>=\s*([0-9.]+)", req)
+        if m:
+            floor = tuple(int(x) for x in m.group(2).split("."))
+            for name in {norm(m.group(1)), norm(m.group(1)).split("-")[0]}:
+                out[name] = floor
+    return out
+
+
+def named_versions(text: str, names) -> list[tuple[str, tuple, int]]:
+    """(name, version, line) of every "NAME X.Y[.Z]" (or NAME-X.Y, NAME vX.Y) in `text`."""
+    pattern = re.compile(r"\b(" + "|".join(map(re.escape, names)) + r")[ -]v?(\d+)\.(\d+)(?:\.(\d+))?\b", re.I)
+    return [(m.group(1).lower(), tuple(int(g) for g in m.groups()[1:] if g is not None),
+             text.count("\n", 0, m.start()) + 1) for m in pattern.finditer(text)]
+
+
+def texts():
+    """Every source file's comments and strings and every documentation page."""
+    yield from sorted((ROOT / "swarm").rglob("*.py"))
+    yield from sorted((ROOT / "kernels").rglob("*.py"))
+    yield from sorted((ROOT / "docs" / "pages").rglob("*.md"))
+    yield from [ROOT / "README.md", *sorted((ROOT / "benchmarks").glob("*.md"))]
+
+
+def test_every_version_named_is_at_or_above_its_floor():
+    bounds = floors()
+    below = [f"{path.relative_to(ROOT)}:{line}: {name} {'.'.join(map(str, v))} < {'.'.join(map(str, bounds[name]))}"
+             for path in texts() if path.is_file() and "kernels" not in path.relative_to(ROOT).parts[1:]
+             for name, v, line in named_versions(path.read_text(), bounds)
+             if v < bounds[name][:len(v)]]
+    assert below == []
+
+
+def test_the_version_check_reads_names_and_floors():
+    bounds = floors()
+    assert bounds["warp"] == (1, 18, 0) and bounds["rerun"] == bounds["rerun-sdk"]
+    found = named_versions("Warp 1.14 failed; numpy 2.4.6 and warp-lang 1.20.1 do not", bounds)
+    assert found == [("warp", (1, 14), 1), ("numpy", (2, 4, 6), 1), ("warp-lang", (1, 20, 1), 1)]

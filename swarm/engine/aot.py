@@ -35,7 +35,7 @@ def compile_ptx(module: str, archs, out_dir: str | os.PathLike | None = None) ->
     def one(arch):  # a folder per architecture: the two compilations share no file
         folder = out_dir / f"sm_{arch}"
         paths = wp.compile_aot_module(mod, arch=arch, use_ptx=True, module_dir=folder)
-        if not paths:  # older Warp releases return nothing: the PTX file they wrote last
+        if not paths:  # a Warp release that returns nothing: the PTX file it wrote last
             paths = sorted(folder.glob("*.ptx"), key=os.path.getmtime, reverse=True)
         return arch, Path(paths[0])
 
@@ -47,9 +47,9 @@ def compile_ptx(module: str, archs, out_dir: str | os.PathLike | None = None) ->
 
 def _parallel_codegen() -> bool:
     """Whether this Warp release generates a module's code in two threads at once safely: Warp 1.20
-    serializes its code generation (a lock in warp._src.codegen); Warp 1.14 does not, and two
-    architectures compiled at once from a cold cache get garbled CUDA code. Without the lock
-    the architectures compile one after the other."""
+    serializes its code generation (a lock in warp._src.codegen). In a release without the lock two
+    architectures compiled at once from a cold cache can get garbled CUDA code, so there they
+    compile one after the other."""
     try:
         from warp._src import codegen
     except ImportError:
