@@ -9,6 +9,7 @@ only parse arguments and call these.
     analyze.phase_diagram(sc)               -> PhaseDiagramAnalysis  (swarm analyze phase-diagram)
     analyze.curvature(sc)                   -> CurvatureAnalysis     (swarm analyze curvature)
     inspect.inspect_recording(path)         -> RecordingSummary      (swarm inspect)
+    bench.bench(...)                        -> BenchResult           (swarm bench)
     catalog.shipped_text(), validation_text(sc, path)                (swarm list, swarm validate)
 
 Every engine call inside them receives the scenario's Settings unchanged (device and
