@@ -201,15 +201,18 @@ def test_python_blocks_run(page, info, code, tmp_path):
             assert result.failed == 0, f"{page}: {result.failed} of {result.attempted} examples differ"
         else:
             from swarm.fields import registry
+            from swarm.optimize import objective as objectives
 
             sys.path.insert(0, str(ROOT))
-            known = set(registry.kinds())
+            known, known_objectives = set(registry.kinds()), set(objectives.names())
             try:
                 exec(compile(code, str(page), "exec"), {"__name__": "__docs__"})
             finally:
                 sys.path.remove(str(ROOT))
                 for kind in set(registry.kinds()) - known:  # a page's example kind stays in its page
                     registry.unregister(kind)
+                for name in set(objectives.names()) - known_objectives:  # and so does its objective
+                    objectives.unregister(name)
     finally:
         os.chdir(old)
 

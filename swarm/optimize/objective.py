@@ -72,6 +72,9 @@ def register(objective: Objective) -> Objective:
         raise ValueError(f"objective {objective.name!r} is registered already")
     if not set(objective.keys) <= {PAIRS, SPREAD}:
         raise ValueError(f"objective {objective.name!r}: keys must be among {PAIRS!r}, {SPREAD!r}")
+    if objective.spread and (objective.design_note is None or not objective.pairs):
+        raise ValueError(f"objective {objective.name!r}: one that takes {SPREAD!r} writes a design scenario of K "
+                         f"families: it takes {PAIRS!r} too and needs a design_note")
     _OBJECTIVES[objective.name] = objective
     return objective
 
