@@ -94,7 +94,8 @@ def test_a_toy_objective_runs_through_swarm_optimize(tmp_path, capsys):
         js = json.loads(capsys.readouterr().out)
         assert rc == 0 and js["objective"] == "backwards"
         assert js["best"]["search_velocity"] <= -js["start_score"]  # never forwards of the start (score -v)
-        assert js["best"]["velocity"] == pytest.approx(js["best"]["search_velocity"], abs=1e-9)  # the file reproduces it
+        # the written file reproduces it
+        assert js["best"]["velocity"] == pytest.approx(js["best"]["search_velocity"], abs=1e-9)
     finally:
         unregister("backwards")
     assert "backwards" not in registry.names()

@@ -12,7 +12,8 @@ from ..scenario.sections import DEVICES
 if TYPE_CHECKING:
     from ..workflows.result import WorkflowResult
 
-__all__ = ["DEVICES", "add_cluster", "add_scenario_run", "add_set", "add_threads", "check_output_options", "emit", "execution_of", "whole"]
+__all__ = ["DEVICES", "add_cluster", "add_scenario_run", "add_set", "add_threads", "check_output_options", "emit",
+           "execution_of", "whole"]
 
 
 def whole(least: int = 1, most: int | None = None):

@@ -11,6 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
 from ..solve import DEFAULT_SETTINGS, Settings
 from .evaluation import Evaluation
 from .space import Space
@@ -122,7 +124,8 @@ def contrast_json(result, m) -> dict:
     from .contrast import contrast_score, contrast_scores
 
     b = result.best
-    return {"score": float(contrast_score(m)), "search_score": float(b.score), "velocity": float(min(m.diagonal())),
+    return {"score": float(contrast_score(m)), "search_score": float(b.score),
+            "velocity": float(np.min(np.diagonal(m))),
             "contrasts": contrast_scores(m).tolist(), "matrix": m.tolist(),
             "params": [flat_params(p) for p in b.pairs]}
 

@@ -110,7 +110,10 @@ class RunResult:
         sc = self.scenario
         paths = output_paths(sc, out_dir)
         limit = sc.output.record_swimmers or DEFAULT_RECORD_SWIMMERS
-        if self.trajectory is None and {"recording", "figure"} & set(paths):
+        # the last cycle run_scenario simulated; where no swimmer's final state could start one it
+        # simulated none, and not_recorded names them all
+        never_recorded = self.trajectory is None and not self.not_recorded.size
+        if never_recorded and {"recording", "figure"} & set(paths):
             raise ValueError(f"{' and '.join(k for k in ('recording', 'figure') if k in paths)}: this result holds "
                              "no recorded cycle; run_scenario(sc, out_dir=..., write=False) simulates it for "
                              "the outputs of that folder")
