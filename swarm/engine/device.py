@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import os
 
+import warp as wp
+
 from ..errors import DeviceError, shown
 from .startup import init
 
@@ -14,8 +16,6 @@ DEVICE_VARIABLE = "SWARM_DEVICE"  # environment: the default device
 def resolve_device(device: str | None = None) -> str:
     """'cpu' (default), 'cuda' / 'cuda:N' (error if absent) or 'auto' (CUDA when present).
     The environment variable SWARM_DEVICE sets the default."""
-    import warp as wp
-
     init()
     where = "device"
     if not device and os.environ.get(DEVICE_VARIABLE):
