@@ -23,14 +23,13 @@ def register(asub, common):
 
 def main(args) -> int:
     from ..analysis.sweep import parse_sweep
-    from ..cluster.session import execution
     from ..scenario import load
     from ..workflows import analyze as wf
-    from .options import emit
+    from .options import emit, execution_of
 
     key, values = parse_sweep(args.sweep, "KEY=START:STOP:N")
     sc = load(args.scenario, args.overrides)
-    with execution(sc, args.cluster, args.out, args.resume, name=wf.output_stem(sc, "sweep")[1]) as ex:
+    with execution_of(args, sc, name=wf.output_stem(sc, "sweep")[1]) as ex:
         a = wf.sweep(sc, key, values, device=args.device, progress=False if args.no_progress else None, executor=ex)
         a.write(args.out, png=args.png, csv=args.csv)
     return emit(args, a)

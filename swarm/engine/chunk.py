@@ -163,10 +163,10 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     """Integrate the swimmers of `chunk` in one kernel launch; outputs as numpy arrays."""
     import warp as wp
 
-    from . import launch
     from ..kernels.laboratory import module
+    from .startup import init, preload
 
-    launch.init()
+    init()
     if chunk.kind not in KINDS:
         raise ValueError(f"chunk.kind: must be one of {KINDS}, got {chunk.kind!r}")
     dev, lab = chunk.device, chunk.laboratory
@@ -178,7 +178,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     if chunk.kind == "langevin":  # thermal noise (kernels/langevin.py): a fixed step, no work memory
         kernel = module("langevin", lab).langevin_kernel
         run, out = fill(structs.LangevinRun, {**values, "first": chunk.lo}, dev), fill(structs.LangevinOut, outs, dev)
-        launch.preload(kernel, dev)
+        preload(kernel, dev)
         wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev, lab),
                                                   ctl, run, out], device=dev)
     else:
@@ -188,7 +188,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
         else:
             kernel, run = runs.simulate_kernel, fill(structs.SimulateRun, values, dev)
             out = fill(structs.SimulateOut, outs, dev)
-        launch.preload(kernel, dev)
+        preload(kernel, dev)
         wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev, lab),
                                                   tab, ctl, run, out, *runs.work(chunk.kind, chunk.size, dev)],
                   device=dev)
