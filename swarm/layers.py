@@ -14,9 +14,9 @@ LAYERS = (
              "and the device code", (
         "swarm", "swarm.kernels", "swarm.layers", "swarm.limits", "swarm.units", "swarm.model", "swarm.population",
         "swarm.status", "swarm.progress", "swarm.interrupts", "swarm.x64", "swarm.selectivity", "swarm.groups",
-        "swarm.versions", "swarm.errors", "swarm.solve", "swarm.fields")),
+        "swarm.versions", "swarm.errors", "swarm.solve", "swarm.fields", "swarm.physics")),
     ("engine", "batches of swimmers integrated by the kernels, on local threads or any executor",
-     ("swarm.engine",)),
+     ("swarm.engine", "swarm.orbits")),
     ("outputs", "files written all or nothing, tables, figures and recordings of the results",
      ("swarm.outputs",)),
     ("scenario tables", "the checked reading of a scenario's tables (schema, ranges, swimmers, uncertainty)",

@@ -68,7 +68,7 @@ def test_the_graph_is_read():
     """The checks below must not pass on an empty or mis-read graph."""
     assert len(MODULES) > 100 and "swarm.kernels.runs" in MODULES and "swarm.cli.run" in MODULES
     assert "swarm.engine.chunk" in GRAPH["swarm.engine.launch"]
-    assert "swarm.kernels.runs" in GRAPH["swarm.engine.chunk"]  # a function-level import
+    assert "swarm.kernels.laboratory" in GRAPH["swarm.engine.chunk"]  # a function-level import
 
 
 def test_every_module_has_a_layer():

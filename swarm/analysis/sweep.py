@@ -69,10 +69,10 @@ def point_raw(raw: dict, key: str, value: float) -> dict:
     return out
 
 
-def point_scenarios(sc, key: str, values: np.ndarray) -> list:
-    """One scenario per value; an invalid point's error is prefixed with `key = value`."""
-    from ..scenario import from_dict
-
+def point_scenarios(sc, key: str, values: np.ndarray, from_dict) -> list:
+    """One scenario per value, each parsed by `from_dict` (swarm.scenario.from_dict: the loader
+    sits above the analyses, so the workflow hands it down); an invalid point's error is
+    prefixed with `key = value`."""
     out = []
     for v in values:
         try:
@@ -120,14 +120,15 @@ class Sweep:
         return rows
 
 
-def run_sweep(sc, key: str, values, device: str | None = None, progress=None, executor=None) -> Sweep:
+def run_sweep(sc, key: str, values, from_dict, device: str | None = None, progress=None, executor=None) -> Sweep:
     """The steady states of `sc` at every value of `key` (see the module's docstring), each
-    point with its own settings ([solver], run.headstart), on `device` when given."""
+    point with its own settings ([solver], run.headstart), on `device` when given; from_dict
+    parses the points (point_scenarios)."""
     from ..engine import steady_state
     from ..population import Population
 
     values = np.asarray(values, float)
-    points = point_scenarios(sc, key, values)
+    points = point_scenarios(sc, key, values, from_dict)
     n = points[0].population.size
     common = dict(progress=progress, executor=executor, allow_unsafe=any(p.allow_unsafe for p in points))
     if key.startswith("field."):  # only the field differs: swimmers x fields in one batch

@@ -459,9 +459,10 @@ def sweep(sc, key: str, values, *, device: str | None = None, progress: bool | N
     """The steady-state velocity of `sc`'s swimmers at every value of `key` (see
     swarm.analysis.sweep); its [solver] settings, on `device` when given."""
     from ..analysis.sweep import run_sweep
+    from ..scenario import from_dict
 
     if sc is None:
         raise ScenarioError("sweep: give a SCENARIO file (its swimmers and field are swept)")
     start = time.perf_counter()
-    s = run_sweep(sc, key, values, device=device, progress=progress, executor=executor)
+    s = run_sweep(sc, key, values, from_dict, device=device, progress=progress, executor=executor)
     return SweepAnalysis(sc.name, s, time.perf_counter() - start)
