@@ -113,7 +113,7 @@ def test_optimizer_swimmer_start_is_validated():
         parse_optimize({**COSINE, "swimmer_start": "resting"})
     with pytest.raises(ScenarioError, match="optimize.start: the search's starting design"):
         parse_optimize({**COSINE, "start": "rest"})
-    with pytest.raises(ScenarioError, match="optimize.swimmer_start: 'rest' scores the velocity and contrast"):
+    with pytest.raises(ScenarioError, match="optimize.swimmer_start: 'rest' scores the contrast and velocity objectives"):
         parse_optimize({**COSINE, "objective": "robust_contrast", "k": 2, "swimmer_start": "rest"})
 
 

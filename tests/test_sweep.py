@@ -75,7 +75,7 @@ def test_frequency_sweep_matches_single_runs(scenario, tmp_path, capsys):
     pop = swarm.Population(l1=[13.2, 10.0, 11.0], l2=17.0, c1=8.1, c2=9.8)
     tau = swarm.DEFAULT_UNITS.tau
     for f in (10.0, 25.0):  # each value: the field with that frequency, alone
-        field = swarm.Triangle(1.02, 0.55, 2 * 0.47 * f * tau)
+        field = swarm.Triangle(1.02, 0.55, 2 * abs(1.02 - 0.55) / (1 / (f * tau)))  # the key's own conversion
         v = swarm.steady_state(pop, field).velocity
         rows = {r["group"]: r for r in table if float(r["field.frequency"]) == f}
         assert float(rows["A"]["velocity"]) == pytest.approx(v[0], rel=1e-9)

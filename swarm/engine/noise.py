@@ -18,6 +18,7 @@ from dataclasses import dataclass, field as dc_field
 import numpy as np
 
 from . import launch as engine
+from .device import resolve_device
 from .batch import _check_inputs, check_start, resolve_settings
 from ..limits import BYTES_PER_SAMPLE, INT32_MAX, check_fits
 from ..population import Population
@@ -104,7 +105,7 @@ def _launch(population, fields, fidx, settings, t0, dt, steps, stride, kT, seed,
                "swimmers", "fewer samples")
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
-    device = engine.resolve_device(settings.device)
+    device = resolve_device(settings.device)
     params = {"t0": float(t0), "dt": float(dt), "stride": int(stride), "kT": float(kT), "drift": float(bool(drift)),
               "tol": NEWTON_TOL,
               "seed": int(seed), "collapsed": int(collapsed), "sample_t": np.zeros(nsamples)}

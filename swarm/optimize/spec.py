@@ -192,7 +192,7 @@ def parse_optimize(data) -> OptimizeSpec:
     swimmer_start = t.take("swimmer_start", "string", "collapsed", choices=SWIMMER_STARTS)
     if swimmer_start not in declared.starts:
         takes = [n for n in objectives.names() if swimmer_start in objectives.get(n).starts]
-        raise ScenarioError(f"{PATH}.swimmer_start: {swimmer_start!r} scores the objectives {', '.join(takes)}, not "
+        raise ScenarioError(f"{PATH}.swimmer_start: {swimmer_start!r} scores the {' and '.join(takes)} objectives, not "
                             f"{objective!r} (its members are scored from the collapsed start)")
     t.done()
     space = Space(field_class, bounds, fixed, start, k, PATH)

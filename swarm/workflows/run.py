@@ -124,7 +124,7 @@ class RunResult:
         # simulated none, and not_recorded names them all
         never_recorded = self.trajectory is None and not self.not_recorded.size
         if never_recorded and SAMPLED_OUTPUTS & set(paths):
-            raise ValueError(f"{' and '.join(k for k in sorted(SAMPLED_OUTPUTS) if k in paths)}: this result holds "
+            raise ValueError(f"{' and '.join(k for k in ('recording', 'figure', 'trajectories') if k in paths)}: this result holds "
                              "no recorded cycle; run_scenario(sc, out_dir=..., write=False) simulates it for "
                              "the outputs of that folder")
         with Outputs(paths):  # all of them or none
