@@ -205,6 +205,55 @@ def test_interrupted_run_resumes_with_only_the_missing_chunks(dask2, tmp_path):
     assert again.returncode == 0 and f"{total} chunk(s) computed, 0 reused" in again.stderr
 
 
+def _tree_copy(folder: Path) -> Path:
+    """A copy of this swarm (the package and its kernels) to change modules in."""
+    import shutil
+
+    skip = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(ROOT / "swarm", folder / "swarm", symlinks=True, ignore=skip)
+    shutil.copytree(ROOT / "kernels", folder / "kernels", ignore=skip)
+    return folder
+
+
+def _in_tree(tree: Path, *args, timeout=300):
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=timeout, env=env,
+                          cwd=tree)
+
+
+def test_a_change_of_any_module_makes_every_part_key_another(tmp_path):
+    """A chunk's key covers every module of the package, not only the kernels and the chunk
+    runner: a reduction in swarm/analysis/loops.py that changes is a change of the part."""
+    tree = _tree_copy(tmp_path)
+    key = ("-c", "import numpy as np, swarm.cluster.parts as p; import swarm.analysis.loops as m; "
+                 "assert m.__file__.startswith(%r); print(p.chunk_key(('fn', np.arange(3))))" % str(tree))
+    first, same_code = _in_tree(tree, *key), _in_tree(tree, *key)
+    assert first.returncode == 0, first.stderr
+    with open(tree / "swarm" / "analysis" / "loops.py", "a") as f:
+        f.write("\nCHANGED = 1  # another code of the reduction\n")
+    changed = _in_tree(tree, *key)
+    assert changed.returncode == 0, changed.stderr
+    assert first.stdout == same_code.stdout and changed.stdout != first.stdout
+
+
+@pytest.mark.slow
+def test_a_resumed_run_of_changed_code_recomputes_every_chunk(tmp_path):
+    tree = _tree_copy(tmp_path / "tree")
+    path = tmp_path / "resume.toml"
+    path.write_text(SCENARIO)
+    out = tmp_path / "out"
+    run = ("-m", "swarm", "run", str(path), "--cluster", "local:2", "--out", str(out), "--no-progress", "--resume")
+    first = _in_tree(tree, *run)
+    assert first.returncode == 0, first.stderr
+    total = len(list((out / "cluster-resume.parts").glob("*.parquet")))
+    again = _in_tree(tree, *run)
+    assert again.returncode == 0 and f"0 chunk(s) computed, {total} reused" in again.stderr, again.stderr
+    with open(tree / "swarm" / "analysis" / "loops.py", "a") as f:
+        f.write("\nCHANGED = 1\n")
+    changed = _in_tree(tree, *run)
+    assert changed.returncode == 0 and f"{total} chunk(s) computed, 0 reused" in changed.stderr, changed.stderr
+
+
 def test_parts_round_trip_exactly_and_reject_other_inputs(tmp_path):
     store = PartStore(tmp_path, resume=True)
     r = {"x": np.random.default_rng(0).normal(size=(4, 3, 3)), "status": np.arange(3, dtype=np.int32),

@@ -1,8 +1,8 @@
 """Checkpoints of a distributed run: one Parquet file per finished chunk in `DIR/NAME.parts/`.
 
-A part is named by a hash of everything its chunk computes from (the kernel sources and
-swarm version, the swimmers' designs, the field table, the settings and the run's
-scalars), so a resumed run reuses exactly the parts whose inputs match and recomputes the
+A part is named by a hash of everything its chunk computes from (the swarm version and the
+source of every module of the package and of its kernels, the swimmers' designs, the field
+table, the settings and the run's scalars), so a resumed run reuses exactly the parts whose inputs match and recomputes the
 rest. Each part holds the chunk's result arrays (one list column per array, shape and
 dtype in the column metadata) and a SHA-256 digest of its key and every array's name,
 dtype, shape and bytes, is written to a temporary file and renamed into place: a part on
@@ -37,17 +37,34 @@ def chunk_key(chunk) -> str:
 
 @functools.lru_cache(maxsize=1)
 def code_token() -> str:
-    """The swarm version and a hash of the kernel sources and the chunk runner."""
+    """The swarm version and a hash of every Python module of the swarm package and of its
+    kernels (`code_files`): whatever a chunk's work or its reduction imports, a change of
+    any module's source makes every part of the old code another key."""
     from .. import __version__
-    from ..engine import chunk as chunk_module
-    from .. import kernels
 
     h = hashlib.sha256(__version__.encode())
-    files = sorted(Path(kernels.__file__).parent.glob("*.py")) + [Path(chunk_module.__file__)]
-    for f in files:
-        h.update(f.name.encode())
+    for name, f in code_files():
+        h.update(f"{name}\0{f.stat().st_size}\0".encode())
         h.update(f.read_bytes())
     return h.hexdigest()[:16]
+
+
+def code_files() -> list[tuple[str, Path]]:
+    """(module path, file) of every .py file of the swarm package and of swarm.kernels
+    (shipped from kernels/, which need not lie inside swarm/), in name order; a file is
+    named by its place in the package, whatever the layout of the installation."""
+    import swarm
+    from .. import kernels
+
+    roots = (("swarm/kernels", Path(kernels.__file__).parent), ("swarm", Path(swarm.__file__).parent))
+    seen, out = set(), []
+    for name, root in roots:
+        for f in sorted(root.rglob("*.py")):
+            real = f.resolve()
+            if real not in seen:
+                seen.add(real)
+                out.append((f"{name}/{f.relative_to(root).as_posix()}", f))
+    return sorted(out)
 
 
 def _feed(h, v):
