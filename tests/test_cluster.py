@@ -531,6 +531,70 @@ def _certificates(folder: Path, name: str) -> tuple:
     return tuple(files)
 
 
+def _security_cases(folder: Path) -> dict:
+    """name -> (key at fault, the file it names, what the message says): every kind of
+    file a [cluster] security key can name that is no usable PEM file."""
+    ca, cert, key = _certificates(folder, "good")
+    _, _, other_key = _certificates(folder, "other")
+    fifo = folder / "fifo.pem"
+    os.mkfifo(fifo)
+
+    def write(name, data):
+        f = folder / name
+        f.write_bytes(data if isinstance(data, bytes) else data.encode())
+        return str(f)
+
+    return {"fifo": ("ca_file", str(fifo), "is a FIFO"), "device": ("cert", "/dev/null", "is a character device"),
+            "endless": ("key", "/dev/zero", "is a character device"), "folder": ("cert", str(folder), "is a folder"),
+            "nul": ("ca_file", "ca\0.pem", "NUL character"), "missing": ("key", str(folder / "no.pem"), "no such"),
+            "empty": ("cert", write("empty.pem", ""), "is empty"),
+            "blank": ("ca_file", write("blank.pem", "\n \n"), "is empty"),
+            "garbage": ("ca_file", write("garbage.pem", "hello\nworld\n"), "no readable PEM certificate"),
+            "binary": ("key", write("binary.pem", b"\x00\xff\xfe\x80"), "not text"),
+            "truncated": ("cert", write("cut.pem", cert.read_text()[:300]), "no readable PEM certificate"),
+            "truncated key": ("key", write("cutkey.pem", key.read_text()[:400]), "no readable PEM private key"),
+            "key as cert": ("cert", str(key), "no readable PEM certificate"),
+            "mismatched": ("key", str(other_key), "not the private key of the certificate"),
+            "huge": ("ca_file", write("huge.pem", "A" * (2 << 20)), "too large")}, (str(ca), str(cert), str(key))
+
+
+def test_every_kind_of_bad_security_file_is_refused_naming_its_key_and_file(tmp_path):
+    cases, good = _security_cases(tmp_path)
+    parse_cluster({"address": "tls://127.0.0.1:1", "security": dict(zip(("ca_file", "cert", "key"), good))})
+    for name, (key, f, why) in cases.items():
+        sec = dict(zip(("ca_file", "cert", "key"), good), **{key: f})
+        with pytest.raises(ScenarioError) as e:
+            parse_cluster({"address": "tls://127.0.0.1:1", "security": sec})
+        msg = str(e.value)
+        shown = repr(f) if "\0" in f else f
+        assert msg.startswith(f"cluster.security.{key}: {shown}"), (name, msg)
+        assert why in msg and "PEM lib" not in msg and "\n" not in msg, (name, msg)
+
+
+def test_validate_refuses_a_fifo_as_a_certificate_at_once_and_a_run_does_too(tmp_path):
+    cases, good = _security_cases(tmp_path)
+    _, fifo, _ = cases["fifo"]
+    sc = tmp_path / "tls.toml"
+    sc.write_text(SCENARIO.replace("[cluster]\nchunk = 4", '[cluster]\nchunk = 4\naddress = "tls://127.0.0.1:9"\n'
+                                   f'security = {{ ca_file = "{fifo}", cert = "{good[1]}", key = "{good[2]}" }}'))
+    for cmd in ("validate", "run"):
+        r = cli(cmd, str(sc), timeout=120)  # a blocking open of the FIFO would never return
+        assert r.returncode == 2, (cmd, r.stderr)
+        assert r.stderr.strip().splitlines()[-1].endswith(f"cluster.security.ca_file: {fifo}: is a FIFO, not a PEM "
+                                                           "file (give a file on disk)"), (cmd, r.stderr)
+
+
+def test_a_tcp_cluster_option_over_a_scenario_with_security_names_the_tls_mismatch(tmp_path):
+    _, good = _security_cases(tmp_path)
+    sc = tmp_path / "tls.toml"
+    sc.write_text(SCENARIO.replace("[cluster]\nchunk = 4", '[cluster]\nchunk = 4\naddress = "tls://127.0.0.1:9"\n'
+                                   f'security = {{ ca_file = "{good[0]}", cert = "{good[1]}", key = "{good[2]}" }}'))
+    r = cli("run", str(sc), "--cluster", f"tcp://127.0.0.1:{free_port()}", "--no-progress", "--out", str(tmp_path))
+    assert r.returncode == 2, r.stderr
+    assert "not a tls:// address" in r.stderr and "security" in r.stderr, r.stderr
+    assert "not as a Dask scheduler" not in r.stderr
+
+
 @pytest.mark.slow
 def test_tls_scheduler_runs_a_batch_identical_to_local_and_refuses_strangers(tmp_path):
     import time

@@ -22,6 +22,7 @@ import warnings
 
 from ..errors import ClusterError
 from .spec import ClusterSpec, check_address
+from .tls import read_security
 
 CONNECT_TIMEOUT_S = 5.0  # reaching a scheduler
 WORKER_TIMEOUT_S = 10.0  # a reached scheduler with no worker after this long is an error
@@ -139,12 +140,7 @@ def client_security(spec: ClusterSpec):
                                "distributed.comm.tls)")
         return sec
 
-    ca, cert, key = spec.security
-    for name, f in zip(("ca_file", "cert", "key"), spec.security):
-        try:
-            open(f, "rb").close()
-        except OSError as e:
-            raise ClusterError(f"cluster.security.{name}: {f}: {e.strerror or e}") from None
+    ca, cert, key = read_security(spec.security, ClusterError)  # the checked contents, not the paths again
     return Security(tls_ca_file=ca, tls_client_cert=cert, tls_client_key=key, require_encryption=True)
 
 

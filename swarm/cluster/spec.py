@@ -33,6 +33,7 @@ from dataclasses import dataclass, replace
 from ..errors import ScenarioError
 from ..limits import TooLargeError, check_processes
 from ..scenario.schema import Table, shown
+from .tls import SECURITY_KEYS, read_security
 
 KINDS = ("slurm", "pbs")
 DEFAULT_CHUNK = 1000  # swimmers per task; see README "Running on a cluster" for the measurement
@@ -48,7 +49,6 @@ JOB_FIELDS = {"walltime": (_WALLTIME, "a wall time like 04:00:00 or 1-12:00:00")
               "account": (_NAME, "an account name (letters, digits and . _ - + @ ,)")}
 MAX_CORES = 4096  # per job
 MAX_JOBS = 10_000
-SECURITY_KEYS = ("ca_file", "cert", "key")
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,12 @@ class ClusterSpec:
         """This spec pointed at `address` (a --cluster option): it replaces address and kind."""
         if address is None:
             return self
-        return replace(self, address=check_address(address, "--cluster"), kind=None)
+        a = check_address(address, "--cluster")
+        if self.security is not None and not _LOCAL.match(a) and not a.startswith("tls://"):
+            raise ScenarioError(f"--cluster: {a} is not a tls:// address, and the scenario's [cluster] security "
+                                "names certificate files for a TLS scheduler: give that scheduler's tls:// address "
+                                "(or a scenario without security for a plain one)")
+        return replace(self, address=a, kind=None)
 
     def describe(self) -> str:
         if self.kind:
@@ -130,11 +135,13 @@ def check_job(spec: ClusterSpec, path: str = "cluster"):
 
 
 def parse_security(data, path: str = "cluster.security") -> tuple:
-    """{ca_file, cert, key}: the certificate files of a client of a TLS scheduler."""
+    """{ca_file, cert, key}: the certificate files of a client of a TLS scheduler, each read
+    and checked here (swarm.cluster.tls), so that `swarm validate` refuses what a run would."""
     t = Table(data, path)
     files = tuple(t.take(k, "string", required=True, check=lambda s: s.strip() != "", why="must name a file")
                   for k in SECURITY_KEYS)
     t.done(SECURITY_KEYS)
+    read_security(files, ScenarioError, path)
     return files
 
 

@@ -69,26 +69,31 @@ def kind_of(mode: int) -> str:
     return "not a regular file"
 
 
-def read_bounded(path, limit: int, what: str, error=ValueError) -> bytes:
+def read_bounded(path, limit: int, what: str, error=ValueError, streams: bool = True) -> bytes:
     """The bytes of `path`, reading at most `limit` + 1 of them: `error` (one line naming the
-    path) for a missing or unreadable file, a folder, a block device, more than `limit`
-    bytes (an endless stream like /dev/zero included), or a FIFO / character device that
-    sends nothing for READ_IDLE_S or does not end within READ_TOTAL_S (never a hang)."""
+    path) for a missing or unreadable file, a name with a NUL character, a folder, a block
+    device, more than `limit` bytes (an endless stream like /dev/zero included), or a FIFO /
+    character device that sends nothing for READ_IDLE_S or does not end within READ_TOTAL_S
+    (never a hang). streams=False: a FIFO or character device is refused at once, unread."""
     import select
     import time
 
     p = os.fspath(path)
+    if isinstance(p, bytes):
+        p = os.fsdecode(p)
+    if "\0" in p:
+        raise error(f"{p!r}: not a valid file name (it holds a NUL character)")
     try:
         st = os.stat(p)
     except FileNotFoundError:
         raise error(f"{p}: no such {what}") from None
-    except OSError as e:
-        raise error(f"{p}: cannot read it: {e.strerror or e}") from None
+    except (OSError, ValueError) as e:
+        raise error(f"{p}: cannot read it: {getattr(e, 'strerror', None) or e}") from None
     mode = st.st_mode
     if stat.S_ISDIR(mode):
         raise error(f"{p}: is a folder, not a {what}")
-    if stat.S_ISBLK(mode) or stat.S_ISSOCK(mode):
-        raise error(f"{p}: is {kind_of(mode)}, not a {what}")
+    if stat.S_ISBLK(mode) or stat.S_ISSOCK(mode) or (not streams and not stat.S_ISREG(mode)):
+        raise error(f"{p}: is {kind_of(mode)}, not a {what}{'' if streams else ' (give a file on disk)'}")
     regular = stat.S_ISREG(mode)
     too_big = error(f"{p}: more than {limit / 2**20:.3g} MiB; too large for a {what}")
     if regular and st.st_size > limit:
