@@ -16,7 +16,9 @@ threads (64 warps) per SM, registers allocated per warp in units of 256. Warp la
 blocks of 256 threads unless told otherwise.
 
 ptxas ships in the `nvidia-cuda-nvcc` wheel (`pip install "swarm-swimmers[gpu-check]"`);
-$SWARM_PTXAS names another one. The report is that of the kernels as a GPU run compiles them: under
+$SWARM_PTXAS names another one. It runs under swarm.bench.tool's deadline ($SWARM_TOOL_TIMEOUT
+seconds per call, default 600), and what it prints is checked before it is reported: a
+version line like ptxas's, and a register count of every kernel the PTX defines. The report is that of the kernels as a GPU run compiles them: under
 the run kernels' own register cap (128, kernels/runs.py), or under $SWARM_CUDA_MAX_REGISTERS where
 it is set (swarm.engine.launch.register_cap). `static_report()` returns a
 JSON-ready dict, `format_static_report()` the table (`swarm bench --device cuda --static`).
@@ -30,7 +32,6 @@ import json
 import os
 import re
 import shutil
-import subprocess
 import tempfile
 import time
 from pathlib import Path
@@ -38,6 +39,7 @@ from pathlib import Path
 from ..engine.aot import compile_ptx, warp_version
 from ..engine.launch import MAX_REGISTERS, register_cap, register_cap_source
 from ..errors import DeviceError
+from .tool import run_tool, tool_timeout
 
 #: the architectures of the report and the GPU each stands for
 ARCHS = {80: "A100", 90: "H100"}
@@ -135,9 +137,19 @@ def parse_ptxas(text: str) -> dict[str, dict]:
     return out
 
 
+_RELEASE = re.compile(r"Cuda compilation tools, release \d+\.\d+")
+
+
 def ptxas_version(ptxas: str) -> str:
-    lines = subprocess.run([ptxas, "--version"], capture_output=True, text=True, timeout=60).stdout.strip().splitlines()
-    return lines[-1] if lines else ptxas
+    """The last line of `ptxas --version` (its build); DeviceError when the program does not
+    answer in time or does not answer as ptxas does."""
+    p = run_tool([ptxas, "--version"], "asked for its version")
+    lines = p.stdout.strip().splitlines()
+    if p.returncode != 0 or not _RELEASE.search(p.stdout):
+        said = (lines or p.stderr.strip().splitlines() or ["nothing"])[0]
+        raise DeviceError(f"{ptxas}: not a ptxas (its --version printed {said[:80]!r}, exit {p.returncode}); "
+                          "set SWARM_PTXAS to a ptxas binary")
+    return lines[-1]
 
 
 _ISA = re.compile(rb"^\s*\.version\s+(\d+\.\d+)", re.M)
@@ -155,8 +167,8 @@ def ptxas_accepts(ptxas: str, isa: str, arch: int) -> bool:
     with tempfile.TemporaryDirectory() as tmp:
         probe = Path(tmp) / "probe.ptx"
         probe.write_text(f".version {isa}\n.target sm_{arch}\n.address_size 64\n")
-        p = subprocess.run([ptxas, f"-arch=sm_{arch}", str(probe), "-o", os.path.join(tmp, "probe.cubin")],
-                           capture_output=True, text=True, timeout=60)
+        p = run_tool([ptxas, f"-arch=sm_{arch}", str(probe), "-o", os.path.join(tmp, "probe.cubin")],
+                     f"assembling an empty PTX {isa} module for sm_{arch}")
     return p.returncode == 0
 
 
@@ -167,16 +179,42 @@ class PtxasTooOld(DeviceError):
     """The ptxas found cannot read the PTX this Warp release writes."""
 
 
-def assemble(ptx: Path, arch: int, ptxas: str, timeout: float = 600) -> dict[str, dict]:
+_ENTRY_PTX = re.compile(rb"^\s*\.(?:visible\s+)?\.entry\s+(\w+)", re.M)
+
+
+def ptx_kernels(data: bytes) -> set[str]:
+    """The kernels (entry functions, by kernel_name) a PTX module defines."""
+    return {kernel_name(m.decode()) for m in _ENTRY_PTX.findall(data)}
+
+
+def report_problem(kernels, expected: set[str]) -> str | None:
+    """Why `kernels` (parse_ptxas's result, or a memo's) is no report of the PTX's kernels
+    `expected`: one missing, or without its register count; None when it is one."""
+    if not isinstance(kernels, dict):
+        return "no report per kernel"
+    missing = sorted(expected - set(kernels))
+    if missing:
+        return f"no report of {', '.join(missing)}"
+    short = sorted(k for k in expected if not isinstance(kernels[k], dict) or
+                   not isinstance(kernels[k].get("registers"), int))
+    return f"no register count of {', '.join(short)}" if short else None
+
+
+def assemble(ptx: Path, arch: int, ptxas: str) -> dict[str, dict]:
     """ptxas -v on `ptx` for sm_`arch`: per kernel registers, stack and spills (kept beside
-    the PTX, whose name holds the module's content hash, for this ptxas version)."""
+    the PTX, whose name holds the module's content hash, for this ptxas version). Its
+    output is checked before it is reported: every kernel of the PTX with its registers,
+    else DeviceError (one line)."""
     memo = ptx.with_name(f"{ptx.name}.ptxas-sm_{arch}.json")
     version = ptxas_version(ptxas)
+    data = ptx.read_bytes()
+    expected = ptx_kernels(data)
     try:
         hit = json.loads(memo.read_text())
-        if hit.get("ptxas") == version and hit.get("format") == MEMO_FORMAT:
+        if hit.get("ptxas") == version and hit.get("format") == MEMO_FORMAT and \
+                report_problem(hit.get("kernels"), expected) is None:
             return hit["kernels"]
-    except (OSError, ValueError, KeyError):
+    except (OSError, ValueError, KeyError, AttributeError):
         pass
     isa = ptx_isa(ptx)
     if isa is not None and not ptxas_accepts(ptxas, isa, arch):
@@ -184,15 +222,19 @@ def assemble(ptx: Path, arch: int, ptxas: str, timeout: float = 600) -> dict[str
                           f"newer one with pip install \"swarm-swimmers[gpu-check]\" or point SWARM_PTXAS at one")
     with tempfile.TemporaryDirectory() as tmp:
         source = ptx
-        data = ptx.read_bytes()
         if data.endswith(b"\0"):  # older Warp releases end the file with the C string's NUL
             source = Path(tmp) / ptx.name
             source.write_bytes(data.rstrip(b"\0"))
-        p = subprocess.run([ptxas, "-v", f"-arch=sm_{arch}", str(source), "-o", os.path.join(tmp, "out.cubin")],
-                           capture_output=True, text=True, timeout=timeout)
+        p = run_tool([ptxas, "-v", f"-arch=sm_{arch}", str(source), "-o", os.path.join(tmp, "out.cubin")],
+                     f"assembling {ptx.name} for sm_{arch}")
+    said = (p.stderr.strip() or p.stdout.strip() or "nothing").splitlines()
     if p.returncode != 0:
-        raise RuntimeError(f"ptxas failed on {ptx.name} for sm_{arch}:\n{(p.stderr or p.stdout)[-3000:]}")
+        raise DeviceError(f"{ptxas}: failed on {ptx.name} for sm_{arch} (exit {p.returncode}): {said[-1][:200]}")
     kernels = parse_ptxas(p.stderr + p.stdout)
+    why = report_problem(kernels, expected)
+    if why:
+        raise DeviceError(f"{ptxas}: its output for {ptx.name} on sm_{arch} is not a ptxas -v report ({why}; it "
+                          f"printed {said[0][:80]!r}); set SWARM_PTXAS to a ptxas binary")
     tmp_memo = memo.with_name(memo.name + f".{os.getpid()}.tmp")
     tmp_memo.write_text(json.dumps({"ptxas": version, "format": MEMO_FORMAT, "kernels": kernels}))
     os.replace(tmp_memo, memo)
@@ -209,6 +251,7 @@ def static_report(archs=tuple(ARCHS), modules=KERNEL_MODULES, ptxas: str | None 
     and architecture (registers, stack, spills, occupancy). Needs no GPU; needs ptxas."""
 
     cap = register_cap()  # DeviceError before any work when SWARM_CUDA_MAX_REGISTERS is not a cap
+    tool_timeout()  # ... and when SWARM_TOOL_TIMEOUT is no number of seconds
     ptxas = ptxas or find_ptxas()
     if ptxas is None:
         raise DeviceError("ptxas not found: install it with pip install \"swarm-swimmers[gpu-check]\" (the "
