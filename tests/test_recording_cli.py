@@ -53,3 +53,61 @@ def test_inspect_bad_input_exits_2(tmp_path, capsys, name, content, message):
     assert main(["inspect", str(path)]) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def _messages(data: bytes) -> list[int]:
+    """Where each message of an .rrd stream starts (after the 12-byte file header, each
+    message is an 8-byte kind, an 8-byte length and that many bytes)."""
+    starts, pos = [], 12
+    while pos + 16 <= len(data):
+        starts.append(pos)
+        pos += 16 + int.from_bytes(data[pos + 8:pos + 16], "little")
+    return starts
+
+
+def _inspect(path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    return subprocess.run([sys.executable, "-m", "swarm", "inspect", str(path)], capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(root)}, timeout=300)
+
+
+def _damaged(rrd, tmp_path, name, change):
+    data = bytearray(rrd.read_bytes())
+    change(data)
+    path = tmp_path / name
+    path.write_bytes(bytes(data))
+    r = _inspect(path)
+    assert r.returncode == 2, (name, r.stdout, r.stderr)
+    assert "complete    yes" not in r.stdout, (name, r.stdout)
+    assert "\x1b[" not in r.stderr + r.stdout and "re_log_encoding" not in r.stderr, (name, r.stderr)  # no raw log
+    return r
+
+
+def test_a_changed_header_byte_or_a_damaged_message_is_never_complete(rrd, tmp_path):
+    """A flipped byte at offset 12 (the first message's kind) once gave "complete yes" with 0
+    swimmers and exit 0, with rerun's coloured log lines on stderr."""
+    third = _messages(rrd.read_bytes())[3]
+
+    def flip(at):
+        def change(data):
+            data[at] ^= 0xFF
+        return change
+
+    r = _damaged(rrd, tmp_path, "header.rrd", flip(12))
+    assert "complete    no: damaged at byte 12" in r.stdout and "incomplete recording" in r.stderr
+    r = _damaged(rrd, tmp_path, "kind.rrd", flip(third))
+    assert f"complete    no: damaged at byte {third}" in r.stdout
+    assert _damaged(rrd, tmp_path, "version.rrd", flip(6)).stdout.count("complete    no: damaged") == 1
+
+    def scribble(data):  # the middle of a message's payload overwritten
+        mid = third + 16 + 8
+        data[mid:mid + 48] = bytes(range(48))
+
+    r = _damaged(rrd, tmp_path, "payload.rrd", scribble)
+    assert "complete    no: damaged" in r.stdout or "not a readable rerun recording" in r.stderr, r.stderr
+

@@ -1,5 +1,6 @@
 """`swarm inspect RECORDING.rrd [--json]`: what a recording holds (swimmers, time span, entities)
-(the work is in swarm.workflows.inspect)."""
+(the work is in swarm.workflows.inspect). Exit 2 when the recording is not complete (cut short
+or damaged): what it holds is still listed."""
 
 from __future__ import annotations
 
@@ -18,4 +19,5 @@ def register(sub) -> None:
 def run(args) -> int:
     from ..workflows.inspect import inspect_recording
 
-    return emit(args, inspect_recording(args.recording))
+    summary = inspect_recording(args.recording)
+    return emit(args, summary, 0 if summary.data["complete"] else 2)  # a damaged or cut recording: exit 2

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,24 +56,67 @@ class RecordingSummary:
         return "\n".join(out)
 
 
+READ_TIMEOUT_S = 600.0  # reading one recording in its own process
+
+
 def summarize(path) -> dict:
     """The summary `swarm inspect` prints, as a dict. Raises ScenarioError for a missing,
-    misnamed or unreadable file."""
-    from ..outputs.recording import read_recording
+    misnamed or unreadable file; warns of an incomplete one (`complete` false, `damage` why).
+
+    The file is read in a process of its own (`summarize_here` there): the viewer library
+    aborts its process on some damaged bytes (a panic in its Rust code), which would
+    otherwise end this one without a word."""
+    import subprocess
+    import sys
+    import warnings
+
+    import swarm
 
     path = Path(path)
     if path.suffix != ".rrd":
         raise ScenarioError(f"recording: {str(path)!r} is not a .rrd file")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(Path(swarm.__file__).resolve().parents[1]),
+                                                        os.environ.get("PYTHONPATH", "")])}
+    try:
+        r = subprocess.run([sys.executable, "-m", __name__, os.fspath(path)], capture_output=True, text=True,
+                           env=env, timeout=READ_TIMEOUT_S, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        raise ScenarioError(f"recording: {path}: not read within {READ_TIMEOUT_S:g} s; a damaged file?") from None
+    if r.returncode < 0:
+        raise ScenarioError(f"recording: {path}: damaged: the viewer library stopped on it ("
+                            f"{_signal_name(-r.returncode)}); not a readable rerun recording")
+    try:
+        out = json.loads(r.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        tail = (r.stderr.strip().splitlines() or ["no output"])[-1]
+        raise ScenarioError(f"recording: {path}: could not be read ({tail[:200]})") from None
+    if "error" in out:
+        raise ScenarioError(out["error"])
+    if not out["complete"]:
+        warnings.warn(f"{path}: incomplete recording: {out['damage']}; what it holds is listed as read", stacklevel=2)
+    return out
+
+
+def _signal_name(n: int) -> str:
+    import signal
+
+    try:
+        return signal.Signals(n).name
+    except ValueError:
+        return f"signal {n}"
+
+
+def summarize_here(path) -> dict:
+    """summarize's work, in this process: the summary of the recording at `path`."""
+    from ..outputs.recording import read_recording
+
+    path = Path(path)
     try:
         rec = read_recording(path)
     except FileNotFoundError:
         raise ScenarioError(f"recording: {str(path)!r}: no such file") from None
     except (ValueError, OSError) as e:
         raise ScenarioError(f"recording: {e}") from None
-    if not rec.complete:
-        import warnings
-
-        warnings.warn(f"{path}: incomplete recording: {rec.damage}; what it holds is listed as read", stacklevel=2)
     info = rec.info()
     keys = info.get("group_keys", [])
     keys = [keys] if isinstance(keys, str) else list(keys)
@@ -118,3 +162,22 @@ def _fmt_span(span, unit="") -> str:
 def inspect_recording(path) -> RecordingSummary:
     """The RecordingSummary of the recording at `path` (ScenarioError if it cannot be read)."""
     return RecordingSummary(summarize(path))
+
+
+def _main(argv) -> int:
+    """`python -m swarm.workflows.inspect PATH`: the summary (or {"error": ...}) as one JSON line."""
+    import warnings
+
+    warnings.simplefilter("ignore")  # the parent says what matters
+    try:
+        out = summarize_here(argv[0])
+    except ScenarioError as e:
+        out = {"error": str(e)}
+    print(json.dumps(out, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(_main(sys.argv[1:]))

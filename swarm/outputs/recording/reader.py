@@ -3,6 +3,11 @@ information and swimmer tables, and the logged positions as numpy arrays."""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import re
+import sys
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -193,8 +198,58 @@ def _views(chunks) -> tuple[list[dict], dict]:
     return sorted(views, key=lambda v: (str(v.get("origin")), str(v.get("name")))), panel
 
 
+_ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
+_LOG_LEVEL = re.compile(r"\b(ERROR|WARN)\b")
+_LOG_PREFIX = re.compile(r"^\S+\s+(ERROR|WARN)\s+[\w:]+:\s*")  # time, level, module
+MAX_LOG_BYTES = 1 << 20  # of the viewer library's log lines kept while a recording is read
+
+
+def _plain(text: str) -> str:
+    return " ".join(_ANSI.sub("", text).split())
+
+
+@contextlib.contextmanager
+def _library_log():
+    """The lines the viewer library (rerun, in Rust) writes to stderr inside the block, as
+    plain text (colours removed), instead of on the user's terminal: a damaged stream is
+    logged there, not raised. The list is filled when the block ends."""
+    lines: list[str] = []
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read(MAX_LOG_BYTES).decode(errors="replace")
+            lines.extend(p for p in (_plain(line) for line in text.splitlines()) if p)
+
+
+def _damage(line: str) -> str:
+    """The damage of a file from the viewer library's log line about it."""
+    where = re.search(r"\bposition=(\d+)", line)
+    why = re.sub(r"\s+\w+=\S+", "", _LOG_PREFIX.sub("", line)).strip()  # without its key=value fields
+    return (f"damaged{f' at byte {where.group(1)}' if where else ''}: what follows cannot be read "
+            f"(rerun: {why[:160]})")
+
+
+def _listed_chunks(reader, store) -> int | None:
+    """How many chunks the file's index (its footer's manifest) lists for `store`; None for a
+    file without one (the caller then knows it from the missing footer)."""
+    try:
+        return len(reader.store(store=store).summary().splitlines())
+    except Exception:  # noqa: BLE001 - no footer, or one that cannot be read
+        return None
+
+
 def read_recording(path) -> Recording:
     """Load a recording written by swarm (or any .rrd file with one recording store).
+    `damage` says why it is not complete: no footer (truncated), a stream the viewer
+    library stopped reading at damaged bytes (its log line, which never reaches stderr), or
+    fewer chunks read than the file's index lists.
 
     Raises FileNotFoundError for a missing file and ValueError for one rerun cannot read."""
     from rerun.chunk import RrdReader
@@ -209,8 +264,8 @@ def read_recording(path) -> Recording:
             raise ValueError(f"{path}: is {kind_of(path.stat().st_mode)}, not a recording file")
         raise FileNotFoundError(f"{path}: no such file")
     try:
-        with warnings.catch_warnings(record=True) as said:  # rerun warns of a file without its footer
-            warnings.simplefilter("always")
+        with warnings.catch_warnings(record=True) as said, _library_log() as logged:  # rerun warns of a file without
+            warnings.simplefilter("always")  # its footer, and logs a damaged stream on stderr: both are read here
             reader = RrdReader(path)
             stores = reader.recordings()
             if not stores:
@@ -218,16 +273,24 @@ def read_recording(path) -> Recording:
             rec = Recording(path, stores[0].application_id, stores[0].recording_id, bool(reader.blueprints()))
             chunks = list(reader.stream(store=stores[0]))
             blueprint_chunks = [c for b in reader.blueprints()[:1] for c in reader.stream(store=b)]
+            listed = _listed_chunks(reader, stores[0])
     except ValueError:
         raise
     except Exception as e:  # the reader raises assorted errors on a damaged or foreign file
-        raise ValueError(f"{path}: not a readable rerun recording ({e})") from None
+        raise ValueError(f"{path}: not a readable rerun recording ({_plain(str(e))[:200]})") from None
     for w in said:
         text = str(w.message)
         if "footer" in text or "truncated" in text:
             rec.damage = "the file ends early or lacks its footer (truncated or still being written?)"
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    errors = [line for line in logged if _LOG_LEVEL.search(line)]
+    if rec.damage is not None:  # cut short: the library's log line says the same
+        pass
+    elif errors:  # the stream stopped at damaged bytes (a changed header, a damaged chunk)
+        rec.damage = _damage(errors[0])
+    elif listed is not None and listed != len(chunks):
+        rec.damage = f"damaged: {len(chunks)} of the {listed} chunks its index lists could be read"
     for chunk in chunks:
         rb = chunk.to_record_batch()
         comps = [f.name for f in rb.schema if (f.metadata or {}).get(b"rerun:kind") == b"data"]
