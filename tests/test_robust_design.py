@@ -484,3 +484,30 @@ def test_a_robust_share_generation_too_large_is_refused_at_load():
         loads(SHARE.replace("members = 8", "members = 4000000"))
     sc = loads(SHARE.replace("members = 8", "members = 400"))  # 4 x 2 x 400 x 6 cases x 2: fine
     assert sc.sections["optimize"].spread.members == 400
+
+
+def test_robust_contrast_reports_fractions_of_fresh_members_with_their_interval():
+    """The fractions reported were those of the search's own members, which chose the design
+    (95.8 % reported where 84.9 % of fresh members behave): now they are measured on
+    `recheck` fresh members per family, with a 95 % interval, each figure with its count."""
+    from swarm.addressing.validate import wilson
+    from swarm.workflows.optimize import optimize
+
+    sc = loads(OPT.replace("members = 8", "members = 8\nrecheck = 40"))
+    sp = sc.sections["optimize"]
+    res = optimize(sc, progress=False)
+    r = res.recheck
+    assert r["members"] == 40 and r["kept"] in ("best", "start")
+    fresh = evaluate_candidates(sp.space, np.stack([res.best.u, sp.space.x0]), sp.objective, sc.settings,
+                                spread=sp.spread, fresh=True)
+    assert fresh.members == 40 and fresh.runs == 2 * 2 * 2 * 40
+    kept = fresh.fractions[0 if r["kept"] == "best" else 1]
+    assert [r["fractions"][f"S{j + 1}"] for j in range(2)] == kept.tolist()
+    assert r["intervals"]["S1"] == list(wilson(round(kept[0] * 40), 40))
+    searched = evaluate_candidates(sp.space, res.best.u[None], sp.objective, sc.settings, spread=sp.spread)
+    js = res.to_json()["best"]
+    assert js["fractions"] == r["fractions"] and js["recheck"] == r
+    assert js["search_fractions"] == {f"S{j + 1}": float(x) for j, x in enumerate(searched.fractions[0])}
+    text = res.text()
+    assert "re-checked on 40 fresh members per family" in text and "(of 40 per family, 95 % interval)" in text
+    assert "on the search's 8 members per family" in text and "(of 8 per family, which chose the design)" in text

@@ -57,20 +57,21 @@ class Evaluation:
 
 
 def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: Settings = DEFAULT_SETTINGS,
-                        penalty: float = 1.0, spread=None) -> Evaluation:
+                        penalty: float = 1.0, spread=None, fresh: bool = False) -> Evaluation:
     """Fitness of the points u (n, dim) of the unit cube (see swarm.optimize.space for the
     constraint handling). objective "velocity" (K = 1): V[0, 0]; "contrast": the
     selectivity score of swarm.optimize.contrast; "robust_contrast": the score of
     swarm.optimize.robust on the members of `spread` (a SpreadSpec); "robust_share": the
-    smallest share inside the band over the envelope (swarm.optimize.share)."""
+    smallest share inside the band over the envelope (swarm.optimize.share). `fresh`: a
+    robust objective on the re-check's members (other seeds, `spread.recheck` per family)."""
     if objective not in OBJECTIVES:
         raise ValueError(f"objective: must be one of {OBJECTIVES}, got {objective!r}")
     if objective == "robust_contrast":
-        return _robust(space, u, settings, penalty, spread)
+        return _robust(space, u, settings, penalty, spread, fresh)
     if objective == "robust_share":
         from .share import evaluate_share
 
-        return evaluate_share(space, u, settings, penalty, spread or SpreadSpec())
+        return evaluate_share(space, u, settings, penalty, spread or SpreadSpec(), fresh)
     uc, outside = space.clip(u)
     n, k = uc.shape[0], space.k
     p, viol = space.parameters(space.values(uc))
@@ -101,13 +102,13 @@ def evaluate_candidates(space: Space, u, objective: str = "velocity", settings: 
     return Evaluation(fitness, score, matrix, ok, p, violation, outside, runs)
 
 
-def _robust(space: Space, u, settings: Settings, penalty: float, spread) -> Evaluation:
+def _robust(space: Space, u, settings: Settings, penalty: float, spread, fresh: bool = False) -> Evaluation:
     """robust_contrast: every candidate's K waveforms x K families x M members in one launch."""
     from .robust import family_fractions, member_params, robust_scores
 
     spread = spread or SpreadSpec()
     uc, outside = space.clip(u)
-    n, k, mm = uc.shape[0], space.k, spread.members
+    n, k, mm = uc.shape[0], space.k, spread.size(fresh)
     p, viol = space.parameters(space.values(uc))
     violation = viol.sum(axis=1)
     cand = np.flatnonzero(violation == 0)
@@ -117,7 +118,7 @@ def _robust(space: Space, u, settings: Settings, penalty: float, spread) -> Eval
     ok = np.zeros(n, bool)
     runs = 0
     if cand.size:
-        mp = member_params({name: a[cand] for name, a in p.items()}, spread.contrast_factors(k))
+        mp = member_params({name: a[cand] for name, a in p.items()}, spread.contrast_factors(k, fresh))
         fields = [space.field(p, (c, i)) for c in cand for i in range(k)]
         # run order (candidate, waveform i, family j, member m)
         c_of, i_of, j_of, m_of = (a.ravel() for a in np.meshgrid(np.arange(cand.size), np.arange(k), np.arange(k),

@@ -65,13 +65,15 @@ class SpreadSpec:
     def size(self, fresh: bool = False) -> int:
         return self.recheck if fresh else self.members
 
-    def draws(self, k: int) -> np.ndarray:
-        """The common standard normal draws z (K, M, 4) for l1, l2, c1, c2 (robust_contrast)."""
-        return np.random.default_rng([self.seed, 7]).standard_normal((k, self.members, 4))
+    def draws(self, k: int, fresh: bool = False) -> np.ndarray:
+        """The common standard normal draws z (K, M, 4) for l1, l2, c1, c2 (robust_contrast);
+        `fresh`: the re-check's (recheck members, another seed)."""
+        seed = self.seed + (FRESH_SEED if fresh else 0)
+        return np.random.default_rng([seed, 7]).standard_normal((k, self.size(fresh), 4))
 
-    def contrast_factors(self, k: int) -> dict:
+    def contrast_factors(self, k: int, fresh: bool = False) -> dict:
         """robust_contrast's member factors {parameter: (K, M)}: 1 + sd z of `draws`."""
-        z = self.draws(k)
+        z = self.draws(k, fresh)
         sds = (self.l, self.l, self.c, self.c)
         return {name: 1.0 + sd * z[:, :, col] for col, (name, sd) in enumerate(zip(("l1", "l2", "c1", "c2"), sds))}
 

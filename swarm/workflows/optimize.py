@@ -68,7 +68,7 @@ class OptimizeResult:
     elapsed_s: float
     written: dict = field(default_factory=dict)
     reproduced: np.ndarray | None = None  # V[i, j] from running the written scenario file(s)
-    recheck: dict | None = None  # robust_share: the best and the start on fresh members
+    recheck: dict | None = None  # robust objectives: the best and the start on fresh members
 
     @property
     def generations(self) -> int:
@@ -94,15 +94,19 @@ class OptimizeResult:
             if sp.objective in ROBUST:
                 # score/matrix: the nominal designs as the written files run them; the search's
                 # robust score and the member fractions beside them
+                # fractions: measured on the re-check's fresh members (with their 95 % intervals, in
+                # recheck); search_fractions: on the search's own members, which chose the design
+                searched = {f"S{j + 1}": float(x) for j, x in enumerate(self.best.fractions)}
                 best.update(search_score=float(contrast_score(self.best.matrix)), robust_score=float(self.best.score),
                             search_matrix=self.best.matrix.tolist(),
-                            fractions={f"S{j + 1}": float(x) for j, x in enumerate(self.best.fractions)},
+                            fractions=self.recheck["fractions"] if self.recheck else searched,
+                            search_fractions=searched, recheck=self.recheck,
                             spread={**({"l": sp.spread.l, "c": sp.spread.c} if sp.spread.given is None else {}),
                                     "members": sp.spread.members, "quantile": sp.spread.quantile,
                                     "band": sp.spread.band, "seed": sp.spread.seed,
                                     "uncertainty": sp.spread.uncertainty.to_json()})
             if sp.objective == "robust_share":
-                best.update(shares=share_table(self.best.shares, self.best.cases), recheck=self.recheck)
+                best.update(shares=share_table(self.best.shares, self.best.cases))
         files = self.written.get("scenarios", [])
         return {"best": best, "objective": sp.objective, "field_class": sp.field_class, "k": sp.k,
                 "generations": self.generations, "evaluations": self.evaluations,
@@ -136,12 +140,7 @@ class OptimizeResult:
             lines.append(f"nominal designs (the written files): contrast score {b['score']:.6f}; per waveform "
                          + ", ".join(f"{c:.4f}" for c in b["contrasts"]))
         elif sp.objective == "robust_contrast":
-            s = sp.spread
-            lines.append(f"best robust score {b['robust_score']:.6f} a/tau on {s.members} members per family "
-                         f"({s.describe()}; {100 * s.quantile:g} % quantile of the own "
-                         f"velocity minus {100 - 100 * s.quantile:g} % quantile of the leak)")
-            lines.append("  members within +/-" + f"{100 * s.band:g} % of their family and still under the other "
-                         "waveforms: " + ", ".join(f"{g} {100 * v:.0f}%" for g, v in b["fractions"].items()))
+            lines += contrast_lines(self, b)
             lines.append(f"nominal designs (the written files): contrast score {b['score']:.6f}; per waveform "
                          + ", ".join(f"{c:.4f}" for c in b["contrasts"]))
         else:
@@ -267,31 +266,59 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
         raise RuntimeError("optimize: no feasible candidate in any generation (check the bounds and the start)")
     result.start_fitness = start_score
     out = OptimizeResult(sc, spec, settings, best, result, records, elapsed)
-    if spec.objective == "robust_share":
+    if spec.objective in ROBUST:
         recheck(out, ev0)
     return out
 
 
 def recheck(result: OptimizeResult, start: Evaluation) -> None:
-    """robust_share: the best candidate and the start (`start`: its evaluation on the search's
-    members) scored again on fresh members (other seeds, [optimize.spread] recheck members per
-    family and case) before anything is written; where the start does better there, the start
-    is the result (a search never returns worse than its start)."""
-    from ..optimize.share import evaluate_share
+    """A robust objective: the best candidate and the start (`start`: its evaluation on the
+    search's members) scored again on fresh members (other seeds, [optimize.spread] recheck
+    members per family, and per case for robust_share) before anything is written; where the
+    start does better there, the start is the result (a search never returns worse than its
+    start). What is reported of the result's families is measured there: each family's
+    fraction, with its 95 % (Wilson) interval on that many members."""
+    from ..addressing.validate import wilson
 
     sp, space = result.spec, result.spec.space
     u = np.stack([result.best.u, space.clip(space.x0)[0][0]])
-    ev = evaluate_share(space, u, result.settings, sp.penalty, sp.spread, fresh=True)
+    ev = evaluate_candidates(space, u, sp.objective, result.settings, sp.penalty, sp.spread, fresh=True)
     best_s, start_s = (float(x) for x in np.nan_to_num(ev.score, nan=0.0))
     kept = "best"
     if start_s > best_s and result.best.generation >= 0:
         b = result.best
         b.score, b.rank, b.generation, b.u = float(start.score[0]), float(start.fitness[0]), -1, u[1]
         b.pairs, b.matrix = space.describe(start.params, 0), start.matrix[0].copy()
-        b.fractions, b.shares, b.cases = start.fractions[0].copy(), start.shares[0].copy(), start.cases
+        b.fractions, b.cases = start.fractions[0].copy(), start.cases
+        b.shares = None if start.shares is None else start.shares[0].copy()
         kept = "start"
-    result.recheck = {"members": ev.members, "best": best_s, "start": start_s, "kept": kept,
-                      "shares": share_table(ev.shares[0 if kept == "best" else 1], ev.cases)}
+    i, n = (0 if kept == "best" else 1), ev.members
+    fractions = np.nan_to_num(ev.fractions[i], nan=0.0)
+    result.recheck = {"members": n, "best": best_s, "start": start_s, "kept": kept,
+                      "fractions": {f"S{j + 1}": float(x) for j, x in enumerate(fractions)},
+                      "intervals": {f"S{j + 1}": list(wilson(int(round(x * n)), n)) for j, x in enumerate(fractions)}}
+    if ev.shares is not None:
+        result.recheck["shares"] = share_table(ev.shares[i], ev.cases)
+
+
+def contrast_lines(result: OptimizeResult, b: dict) -> list[str]:
+    """robust_contrast: the robust score in the search and on fresh members, and each family's
+    fraction on the fresh members with its 95 % interval, each figure with its member count."""
+    s, r = result.spec.spread, result.recheck
+    lines = [f"best robust score {b['robust_score']:.6f} a/tau on the search's {s.members} members per family "
+             f"({s.describe()}; {100 * s.quantile:g} % quantile of the own velocity minus "
+             f"{100 - 100 * s.quantile:g} % quantile of the leak)"]
+    behave = f"within +/-{100 * s.band:g} % of their family and still under the other waveforms"
+    if r:
+        lines.append(f"re-checked on {r['members']} fresh members per family: robust score best {r['best']:.6f}, "
+                     f"start {r['start']:.6f} a/tau" + ("; the start does better and is kept" if r["kept"] == "start"
+                                                        else ""))
+        lines.append(f"  fresh members {behave} (of {r['members']} per family, 95 % interval): " + ", ".join(
+            f"{g} {100 * v:.1f} % ({100 * r['intervals'][g][0]:.1f}-{100 * r['intervals'][g][1]:.1f} %)"
+            for g, v in r["fractions"].items()))
+    lines.append(f"  the search's members {behave} (of {s.members} per family, which chose the design): "
+                 + ", ".join(f"{g} {100 * v:.1f} %" for g, v in b["search_fractions"].items()))
+    return lines
 
 
 def share_table(shares, cases) -> dict:
@@ -387,7 +414,9 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
         fresh = f", {100 * r[r['kept']]:.1f} % on fresh members" if r else ""
         found = f"smallest share inside the band over the envelope {100 * best.score:.1f} % in the search{fresh}"
     else:
-        found = f"robust score {best.score:.4f}"
+        r = result.recheck
+        fresh = f", {r[r['kept']]:.4f} on {r['members']} fresh members per family" if r else ""
+        found = f"robust score {best.score:.4f} on the search's {spread.members} members per family{fresh}"
     data = {"scenario": {"name": f"{sc.name}-design",
                          "description": f"Robust selective set found by swarm optimize ({found}; {spread.describe()}): "
                                         "family Si is moved by waveform i; `swarm design` plans the schedule"}}

@@ -149,6 +149,12 @@ def _summary(result, info: dict) -> str:
             names = list(next(iter(shares.values())))
             lines += ["", "| case | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
             lines += [f"| {c} | " + " | ".join(f"{100 * row[n]:.1f} %" for n in names) + " |" for c, row in shares.items()]
+    if sp.objective == "robust_contrast" and result.recheck:  # the families' fractions on fresh members
+        r = result.recheck
+        lines.append(f"- re-checked on {r['members']} fresh members per family: robust score best {r['best']:.6g}, "
+                     f"start {r['start']:.6g} a/τ (kept: {r['kept']}); fractions (95 % interval): " + ", ".join(
+                         f"{g} {100 * v:.1f} % ({100 * r['intervals'][g][0]:.1f}–{100 * r['intervals'][g][1]:.1f} %)"
+                         for g, v in r["fractions"].items()))
     lines += ["", "| pair | parameter | value |", "|---|---|---|"]
     for i, pair in enumerate(result.best.pairs):
         for k, v in {**pair["swimmer"], **pair["field"]}.items():
