@@ -1,7 +1,8 @@
 """`python -m swarm` and the `swarm` command. The command line is imported inside `run`, so
 that an interrupt while it loads (the first fraction of a second) is the same one-line
-message and exit 130 as an interrupt later; once the command is over, an interrupt while the
-interpreter shuts down changes nothing (everything is written or nothing is) and is ignored."""
+message and exit 130 as an interrupt later; once the command is over, a SIGINT or SIGTERM
+while the interpreter shuts down changes nothing (everything is written or nothing is) and is
+ignored: the command's own exit code stands."""
 
 import os
 import signal
@@ -28,7 +29,8 @@ def run() -> int:
     except KeyboardInterrupt:  # while the command line loads: nothing was started, nothing to clean up
         print("swarm: interrupted; no partial output was written", file=sys.stderr, flush=True)
         _exit_now(130)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in (signal.SIGINT, signal.SIGTERM):  # ignored, not reset to the default by the shutdown
+        signal.signal(sig, signal.SIG_IGN)
     from .interrupts import received
 
     if received():

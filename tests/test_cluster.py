@@ -503,6 +503,54 @@ def test_local_cluster_speaks_tls_and_a_damaged_part_is_recomputed_on_resume(das
     assert (out / "cluster-resume.csv").read_text() == table
 
 
+def _popen(*args):
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.Popen([sys.executable, "-m", "swarm", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env, cwd=ROOT)
+
+
+def _signal_on_line(p, stream, marker: str, sig) -> list[str]:
+    """Read `stream` of `p` line by line; send `sig` the moment a line holds `marker`."""
+    seen = []
+    for line in stream:
+        seen.append(line)
+        if marker in line:
+            p.send_signal(sig)
+            break
+    return seen
+
+
+@pytest.mark.parametrize("sig, word", [(signal.SIGTERM, "terminated"), (signal.SIGINT, "interrupted")])
+def test_a_signal_while_a_cluster_closes_after_the_outputs_ends_with_the_commands_code(tmp_path, sig, word):
+    """The line "cluster: N chunk(s) computed" comes after the outputs were renamed into place
+    and before the cluster closes: a signal then used to end the command with 143 / 130 and
+    "no partial output was written", with the outputs already replaced."""
+    path = tmp_path / "s.toml"
+    path.write_text(SCENARIO)
+    out = tmp_path / "out"
+    p = _popen("run", str(path), "--cluster", "local:2", "--out", str(out), "--no-progress")
+    seen = _signal_on_line(p, p.stderr, "chunk(s) computed", sig)
+    rest_out, rest_err = p.communicate(timeout=300)
+    err = "".join(seen) + rest_err
+    assert (out / "cluster-resume.csv").is_file() and p.returncode == 0, (p.returncode, err)
+    assert "no partial output was written" not in err
+    assert f"{word} after its outputs were written in full; ended with its own exit code (0)" in err
+    assert "group" in rest_out  # the summary was printed as without the signal
+
+
+def test_sigterm_after_the_last_output_line_keeps_the_commands_exit_code(tmp_path):
+    """The interpreter's shutdown (Dask's among it) takes a while after the last line; a
+    SIGTERM then killed the process by the signal (the shutdown restores the default
+    handler), where the command had ended with 0. (On the old code this failed in about half
+    of the runs: the signal must land before the process is gone.)"""
+    path = tmp_path / "s.toml"
+    path.write_text(SCENARIO)
+    p = _popen("run", str(path), "--cluster", "local:2", "--out", str(tmp_path / "out"), "--no-progress", "--json")
+    seen = _signal_on_line(p, p.stdout, '"swimmers"', signal.SIGTERM)  # the one JSON line: the command's last
+    _, err = p.communicate(timeout=300)
+    assert json.loads(seen[-1]) and p.returncode == 0, (p.returncode, err)
+
+
 def test_plain_tcp_to_another_host_warns_that_it_is_unauthenticated():
     import warnings
 

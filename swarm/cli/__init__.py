@@ -7,7 +7,7 @@ import argparse
 import importlib
 import sys
 
-from ..interrupts import EXIT_INTERRUPTED, STOPPED, Terminated, held, install, received
+from ..interrupts import EXIT_INTERRUPTED, STOPPED, Terminated, held, install, received, settled
 
 # subcommand modules, in the order `swarm --help` lists them
 COMMANDS = ["run", "validate", "list", "inspect", "design", "optimize", "analyze", "cluster", "bench"]
@@ -124,7 +124,9 @@ def current_argv() -> list | None:
 
 
 def _stopped(name: str, signame: str) -> int:
-    print(f"{name}: {STOPPED[signame]}; no partial output was written", file=sys.stderr)
+    """The one line of a command a signal stopped, true to what is on disk."""
+    done = "its outputs had already been written in full" if settled() else "no partial output was written"
+    print(f"{name}: {STOPPED[signame]}; {done}", file=sys.stderr)
     return EXIT_INTERRUPTED[signame]
 
 
@@ -143,7 +145,11 @@ def main(argv=None) -> int:
         _install_warnings(name)
         _ARGV = [*(sys.argv[1:] if argv is None else argv)]
         check_output_options(args)
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        if received():  # a first signal after the outputs were complete: the command ended as it would have
+            print(f"{name}: {STOPPED[received()]} after its outputs were written in full; ended with its own exit "
+                  f"code ({code})", file=sys.stderr)
+        return code
     except BrokenPipeError:  # stdout closed early (e.g. piped into head): not an error
         sys.stderr.close()
         return 0

@@ -27,7 +27,7 @@ import stat
 import tempfile
 from pathlib import Path
 
-from ..interrupts import held
+from ..interrupts import held, settle
 
 VIRTUAL_ROOTS = ("/proc", "/sys", "/dev")
 _NAME_KEEP = 100  # characters of the target's name kept in its temporary's name
@@ -346,6 +346,8 @@ class Outputs:
                 for _, keep in done:
                     _discard(keep)
             self.committed = True
+            if ready:
+                settle()  # before the signals are let through: one that came meanwhile finds the outputs complete
 
     def rollback(self):
         for p, t in self.targets.items():
