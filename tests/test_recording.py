@@ -317,3 +317,21 @@ def test_older_recordings_with_tick_timelines_still_read(tmp_path):
     del rec
     col = read_recording(path).column("/plots/field", "Scalars:scalars")
     np.testing.assert_allclose(col.times["sim_time"], [0.0, 0.25, 1.593])
+
+
+def test_a_field_of_gain_1e300_is_recorded_without_numpy_warnings(tmp_path):
+    """The field arrow is float32: h = 1e300 (a schedule's gain, with allow_unsafe) printed
+    "overflow encountered in cast"; the arrow is drawn at most ARROW_H long, the series keeps h."""
+    import warnings
+
+    from swarm.fields import Schedule
+
+    f = Schedule([0.0, 0.5], dbdt=0.59, clip=None, gain=1e300)
+    pop = swarm.Population(l1=13.2, l2=17.0, c1=8.1, c2=9.8)
+    tr = swarm.simulate(pop, swarm.Triangle(1.02, 0.55, 0.59), 0.0, 1.0, samples=5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        write_recording(tmp_path / "g.rrd", tr, pop, f, groups=[("A", [0])])
+    rec = read_recording(tmp_path / "g.rrd")
+    assert np.nanmax(np.abs(rec.column("/plots/field", "Scalars:scalars").values)) == pytest.approx(0.5e300, rel=1e-6)
+    assert np.abs(rec.column("/world/field", "Arrows3D:vectors").values).max() < 1e10

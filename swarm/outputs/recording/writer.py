@@ -249,6 +249,9 @@ def _swimmer_values(g, population, source, x_all, status, steady, valid, lane_x,
     return rr.AnyValues(**values)
 
 
+ARROW_H = 1e6  # the field arrow is drawn at most this long (in units of the safe |h| <= 1); the series holds h
+
+
 def _log_field(w, field, t, lanes, tl):
     """h(t) as a time series, sampled at the logged times and at the field's corners (as long
     as there are few enough of them: a recording's size follows its samples, not the number
@@ -259,7 +262,7 @@ def _log_field(w, field, t, lanes, tl):
     xmin, xmax, _, ymax = lanes.bounds
     scale = max(1.0, (xmax - xmin) / 60.0)
     length = 0.3 * (xmax - xmin)
-    h = np.asarray(field(t), dtype=float)
+    h = np.clip(np.asarray(field(t), dtype=float), -ARROW_H, ARROW_H)  # float32 holds the arrow, not h = 1e300
     vec = np.zeros((t.size, 3), dtype=np.float32)
     vec[:, 0] = length * h
     w.static("/world/field", rr.Arrows3D.from_fields(origins=[[xmin, ymax + 3.0 * scale, 0.0]],
