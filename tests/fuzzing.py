@@ -14,7 +14,12 @@ Fault cases (FAULTS, drawn beside the scenario cases): special files given as th
 scenario (/dev/zero, a FIFO without a writer, a folder), peers that are not Dask (a
 silent socket, one that answers garbage, an HTTP server) given to --cluster, a Dask
 scheduler killed mid-run, and bit flips in a checkpoint part (a damaged part must never
-be reused with other numbers).
+be reused with other numbers); and (`untrue` when the command's word is not what happened)
+[cluster] security files of every kind (FIFOs, devices, NUL names, empty, garbage, truncated
+and mismatched PEMs: validate must refuse them naming the key), a code change between two
+runs with --resume (no part may be reused), a signal while a --cluster local:2 run closes
+(the exit code and message must match the outputs on disk), and damaged recording headers
+(inspect must never say complete, and exits 2).
 
     python tests/fuzzing.py --cases 1000 --seed 1      # the README figure
 """
@@ -45,8 +50,8 @@ EXTREMES = [0, -1, 1, 2, 3, 0.5, 1.2, -0.0, 1e-320, 5e-324, 3e-20, 1e-15, 1e17, 
             10**400, -10**400, [1.0, 10**400], ["1.0", 2.0], [True, 1.0], [[1.0], [2.0]], "1.5",
             datetime.date(1979, 5, 27), [1.0, datetime.time(7, 32)], {"linspace": [0.8, 1.0, 100_000]},
             {"linspace": [0.1, 0.5, 10**12]}, 2**40, "normal\ntouch INJECTED"]
-FAULTS = ("special", "peer", "bitflip", "killed")
-FAULT_WEIGHTS = (4, 3, 4, 1)
+FAULTS = ("special", "peer", "bitflip", "killed", "security", "resume-code", "signal-close", "rrd-header")
+FAULT_WEIGHTS = (4, 3, 4, 1, 3, 1, 1, 3)
 SPECIAL_FILES = ("/dev/zero", "fifo", "folder", "/dev/null")
 PEERS = ("silent", "garbage", "http")
 TEXT_OPS = ("truncate", "bytes", "nest", "duplicate")
@@ -221,7 +226,8 @@ def child(timeout: float):
                 rc, err, tb = None, "", traceback.format_exc(limit=8)
             finally:
                 signal.setitimer(signal.ITIMER_REAL, 0)
-            problem = judge(rc, err, tb) if rc != "wrong" else "wrong part reused"
+            problem = judge(rc, err, tb) if rc != "wrong" else \
+                "wrong part reused" if case["fault"] == "bitflip" else "untrue outcome"
             print(json.dumps({"done": case["id"], "cmd": case["fault"], "rc": rc, "stderr": err[-2000:],
                               "traceback": tb, "problem": problem, "stderr_chars": len(err)}), flush=True)
             continue
@@ -332,8 +338,10 @@ chunk = 4
 
 def run_fault(kind: str, r: int, work: Path):
     """One fault case drawn by the number r: (exit code, stderr); exit code "wrong" when a
-    damaged part was read back as other numbers."""
+    damaged part was read back as other numbers, or when a command's word was untrue."""
     rng = random.Random(r)
+    if kind in TRUTH_FAULTS:
+        return TRUTH_FAULTS[kind](rng, r, work)
     tri = ROOT / "scenarios" / "paper-triangle-optimum.toml"
     if kind == "special":
         what = rng.choice(SPECIAL_FILES)
@@ -395,6 +403,140 @@ def run_fault(kind: str, r: int, work: Path):
                 p.kill()
                 p.wait()
     raise ValueError(kind)
+
+
+# --- fault cases whose outcome must be true: security files, code changes, signals, headers
+
+SECURITY_KINDS = ("good", "fifo", "/dev/null", "/dev/zero", "folder", "missing", "nul", "empty", "garbage",
+                  "binary", "truncated", "mismatched", "key as cert", "huge")
+SMALL_CLUSTER = KILLED_SCENARIO.replace("count = 400", "count = 24")
+
+
+def _untrue(ok: bool, rc, err: str, why: str):
+    """(rc, err) as the case's outcome when the command told the truth, else ("wrong", why)."""
+    return (rc, err) if ok else ("wrong", f"{why}; exit {rc}; {err[-400:]}")
+
+
+def fault_security(rng: random.Random, r: int, work: Path):
+    """A [cluster] security file of a drawn kind for a drawn key; validate refuses all but
+    "good" (exit 2 naming the key), never hangs on a FIFO."""
+    from distributed.security import Security
+
+    folder = work / f"tls-{r}"
+    folder.mkdir(exist_ok=True)
+    good, other = Security.temporary(), Security.temporary()
+    files = {}
+    for key, text in (("ca_file", good.tls_ca_file), ("cert", good.tls_scheduler_cert),
+                      ("key", good.tls_scheduler_key)):
+        files[key] = folder / f"{key}.pem"
+        files[key].write_text(text)
+    kind, key = rng.choice(SECURITY_KINDS), rng.choice(("ca_file", "cert", "key"))
+    bad = folder / "bad.pem"
+    if kind == "fifo":
+        os.mkfifo(bad)
+    elif kind in ("empty", "garbage", "binary", "truncated", "mismatched", "huge"):
+        bad.write_bytes({"empty": b"", "garbage": os.urandom(rng.randrange(1, 4096)).hex().encode(),
+                         "binary": os.urandom(512), "huge": b"A" * (2 << 20),
+                         "truncated": files[key].read_bytes()[:rng.randrange(1, 600)],
+                         "mismatched": other.tls_scheduler_key.encode()}[kind])
+        if kind == "mismatched":
+            key = "key"
+    named = {"good": files[key], "/dev/null": "/dev/null", "/dev/zero": "/dev/zero", "folder": folder,
+             "missing": folder / "none.pem", "nul": "ca\\u0000.pem", "key as cert": files["key"]}.get(kind, bad)
+    if kind == "key as cert":
+        key = "cert"
+    sec = {k: str(v) for k, v in files.items()} | {key: str(named)}
+    sc = work / f"tls-{r}.toml"
+    sc.write_text(SMALL_CLUSTER.replace("[cluster]\nchunk = 4", '[cluster]\nchunk = 4\naddress = "tls://127.0.0.1:9"\n'
+                                        "security = { " + ", ".join(f'{k} = "{v}"' for k, v in sec.items()) + " }"))
+    rc, err = _swarm(["validate", sc])
+    if kind == "good":
+        return _untrue(rc == 0, rc, err, "good certificate files refused")
+    return _untrue(rc == 2 and f"cluster.security.{key}:" in err, rc, err, f"a {kind} {key} not refused by its key")
+
+
+def fault_resume_code(rng: random.Random, r: int, work: Path):
+    """Two --resume runs of a copy of swarm with one of its modules changed between them:
+    the second must reuse no part."""
+    import shutil
+
+    tree = work / f"tree-{r}"
+    shutil.rmtree(tree, ignore_errors=True)
+    skip = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(ROOT / "swarm", tree / "swarm", symlinks=True, ignore=skip)
+    shutil.copytree(ROOT / "kernels", tree / "kernels", ignore=skip)
+    sc, out = work / f"code-{r}.toml", work / f"code-{r}"
+    sc.write_text(SMALL_CLUSTER)
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    argv = [sys.executable, "-m", "swarm", "run", str(sc), "--cluster", "local:2", "--out", str(out), "--no-progress",
+            "--resume"]
+    first = subprocess.run(argv, capture_output=True, text=True, env=env, cwd=tree, timeout=300)
+    if first.returncode != 0:
+        return first.returncode, first.stderr
+    modules = sorted(p for p in (tree / "swarm").rglob("*.py") if "kernels" not in p.parts)
+    with open(rng.choice(modules), "a") as f:
+        f.write(f"\n# changed between runs ({r})\n")
+    again = subprocess.run(argv, capture_output=True, text=True, env=env, cwd=tree, timeout=300)
+    return _untrue(again.returncode == 0 and " 0 reused" in again.stderr, again.returncode, again.stderr,
+                   "a part of other code was reused")
+
+
+def fault_signal_close(rng: random.Random, r: int, work: Path):
+    """SIGINT or SIGTERM at a drawn line of a --cluster local:2 run (before the work, or while
+    the cluster closes after the outputs): the exit code and message must match the disk."""
+    sc, out = work / f"sig-{r}.toml", work / f"sig-{r}"
+    sc.write_text(SMALL_CLUSTER.replace("[cluster]", '[output]\ntable = "sig.csv"\n\n[cluster]'))
+    sig = rng.choice((signal.SIGINT, signal.SIGTERM))
+    marker = rng.choice(("worker thread(s)", "chunk(s) computed"))
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.Popen([sys.executable, "-m", "swarm", "run", str(sc), "--cluster", "local:2", "--out", str(out),
+                          "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env,
+                         cwd=ROOT)
+    seen = []
+    for line in p.stderr:
+        seen.append(line)
+        if marker in line:
+            p.send_signal(sig)
+            break
+    err = "".join(seen) + p.communicate(timeout=300)[1]
+    written = (out / "sig.csv").is_file()
+    said_none = "no partial output was written" in err
+    if written:
+        ok = not said_none and p.returncode == 0
+    else:
+        ok = said_none and p.returncode == {signal.SIGINT: 130, signal.SIGTERM: 143}[sig]
+    return _untrue(ok, 0 if ok else p.returncode, "" if ok else err, f"outputs {'on' if written else 'not on'} disk")
+
+
+def fault_rrd_header(rng: random.Random, r: int, work: Path):
+    """A recording with a changed byte in its file header or in a message header (kind and
+    length): inspect must not call it complete, exits 2, and shows no raw library log."""
+    rrd = work / "fuzz-recording.rrd"
+    if not rrd.is_file():
+        rc, err = _swarm(["run", ROOT / "scenarios" / "paper-triangle-optimum.toml", "--set", "run.mode='simulate'",
+                          "--set", "output.recording='fuzz-recording.rrd'", "--out", work, "--no-progress"])
+        if rc != 0:
+            return rc, err
+    data = bytearray(rrd.read_bytes())
+    starts, pos = [], 12
+    while pos + 16 <= len(data):
+        starts.append(pos)
+        pos += 16 + int.from_bytes(data[pos + 8:pos + 16], "little")
+    at = rng.randrange(12) if rng.random() < 0.4 else rng.choice(starts) + rng.randrange(16)
+    data[at] ^= rng.randrange(1, 256)
+    bad = work / f"header-{r}.rrd"
+    bad.write_bytes(bytes(data))
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    p = subprocess.run([sys.executable, "-m", "swarm", "inspect", str(bad)], capture_output=True, text=True,
+                       env=env, cwd=ROOT, timeout=120)
+    ok = p.returncode == 2 and "complete    yes" not in p.stdout and "\x1b[" not in p.stderr + p.stdout \
+        and "Traceback" not in p.stderr
+    return _untrue(ok, 0 if ok else p.returncode, "" if ok else p.stdout[-300:] + p.stderr,
+                   f"byte {at} changed")
+
+
+TRUTH_FAULTS = {"security": fault_security, "resume-code": fault_resume_code, "signal-close": fault_signal_close,
+                "rrd-header": fault_rrd_header}
 
 
 def fault_cases(n: int, seed: int) -> list[tuple[str, str, int]]:
@@ -475,6 +617,7 @@ def summary(outcomes: list[dict], n_cases: int, elapsed: float) -> dict:
             "crashes": count(lambda p: p.startswith(("signal", "child exit"))),
             "unclean": count(lambda p: p.startswith(("unclean", "exit", "message"))),
             "wrong_parts": count(lambda p: p == "wrong part reused"),
+            "untrue": count(lambda p: p == "untrue outcome"),
             "faults": {k: sum(o["cmd"] == k for o in outcomes) for k in FAULTS}, "elapsed_s": round(elapsed, 1),
             "problems": [{k: o[k] for k in ("id", "cmd", "problem", "rc")} | {"detail": (o["traceback"] or o["stderr"])[-600:]}
                          for o in probs]}

@@ -127,6 +127,26 @@ def test_fault_cases_exit_cleanly():
     assert {o["cmd"] for o in outcomes} == {"special", "peer", "bitflip"}
 
 
+def test_security_files_and_damaged_recording_headers_are_told_truly():
+    """Every kind of [cluster] security file is refused by validate naming its key (good files
+    pass); a recording with a changed header byte is never complete and inspect exits 2."""
+    kinds = fuzzing.SECURITY_KINDS
+    picks = [r for r in range(400) if fuzzing.random.Random(r).choice(kinds) in ("good", "fifo", "nul", "mismatched")]
+    cases = [(f"s{r}", "security", r) for r in picks[:4]] + [(f"h{r}", "rrd-header", r) for r in range(4)]
+    outcomes = check(cases)
+    assert {o["cmd"] for o in outcomes} == {"security", "rrd-header"}
+
+
+@pytest.mark.slow
+def test_code_changes_between_resumed_runs_and_signals_while_a_cluster_closes_are_told_truly():
+    def draw(r):  # what fault_signal_close draws first: the signal, then the line it is sent at
+        rng = fuzzing.random.Random(r)
+        return rng.choice(("INT", "TERM")), rng.choice(("before", "closing"))
+
+    picks = {draw(r): r for r in range(100, 0, -1)}  # one case of each signal at each moment
+    check([("c1", "resume-code", 1)] + [(f"g{r}", "signal-close", r) for r in picks.values()])
+
+
 @pytest.mark.slow
 @LONG
 @given(st.lists(st.tuples(st.sampled_from(fuzzing.FAULTS), st.integers(0, 10**9)), min_size=6, max_size=6))
