@@ -197,6 +197,12 @@ def test_interrupted_run_resumes_with_only_the_missing_chunks(dask2, tmp_path):
     folder = parts_folder(out, sc.name)
     ex = executor(dask2.client, chunk=sc.sections["cluster"].chunk, parts=folder)
     total = -(-sc.population.size // ex.chunk_size(sc.population.size))
+    # with --out the run also records a cycle of its recorded swimmers, on the cluster too
+    from swarm.groups import proportional
+    from swarm.workflows.run import DEFAULT_RECORD_SWIMMERS
+
+    shown = len(proportional(sc.groups, DEFAULT_RECORD_SWIMMERS))
+    recorded = -(-shown // ex.chunk_size(shown))
     done = []
 
     def interrupt(m):
@@ -212,16 +218,65 @@ def test_interrupted_run_resumes_with_only_the_missing_chunks(dask2, tmp_path):
     address = "local:2"  # a cluster of its own (the fixture's speaks TLS with a certificate only it holds)
     r = cli("run", str(path), "--cluster", address, "--out", str(out), "--resume", "--json", "--no-progress")
     assert r.returncode == 0, r.stderr
-    assert f"{total - 11} chunk(s) computed, 11 reused" in r.stderr
+    assert f"{total + recorded - 11} chunk(s) computed, 11 reused" in r.stderr
     local = cli("run", str(path), "--json", "--out", str(tmp_path / "local"), "--no-progress")
     assert json.loads(r.stdout)["swimmers"] == json.loads(local.stdout)["swimmers"]
     assert (out / "cluster-resume.csv").read_text() == (tmp_path / "local" / "cluster-resume.csv").read_text()
-    assert len(list(folder.glob("*.parquet"))) == total
+    assert len(list(folder.glob("*.parquet"))) == total + recorded
 
     # other inputs (a changed solver tolerance) match no part: everything is recomputed
     again = cli("run", str(path), "--cluster", address, "--out", str(out), "--resume", "--json", "--no-progress",
                 "--set", "solver.tol=1e-7")
-    assert again.returncode == 0 and f"{total} chunk(s) computed, 0 reused" in again.stderr
+    assert again.returncode == 0 and f"{total + recorded} chunk(s) computed, 0 reused" in again.stderr
+
+
+def _tree_copy(folder: Path) -> Path:
+    """A copy of this swarm (the package and its kernels) to change modules in."""
+    import shutil
+
+    skip = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(ROOT / "swarm", folder / "swarm", symlinks=True, ignore=skip)
+    shutil.copytree(ROOT / "kernels", folder / "kernels", ignore=skip)
+    return folder
+
+
+def _in_tree(tree: Path, *args, timeout=300):
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=timeout, env=env,
+                          cwd=tree)
+
+
+def test_a_change_of_any_module_makes_every_part_key_another(tmp_path):
+    """A chunk's key covers every module of the package, not only the kernels and the chunk
+    runner: a reduction in swarm/analysis/loops.py that changes is a change of the part."""
+    tree = _tree_copy(tmp_path)
+    key = ("-c", "import numpy as np, swarm.cluster.parts as p; import swarm.analysis.loops as m; "
+                 "assert m.__file__.startswith(%r); print(p.chunk_key(('fn', np.arange(3))))" % str(tree))
+    first, same_code = _in_tree(tree, *key), _in_tree(tree, *key)
+    assert first.returncode == 0, first.stderr
+    with open(tree / "swarm" / "analysis" / "loops.py", "a") as f:
+        f.write("\nCHANGED = 1  # another code of the reduction\n")
+    changed = _in_tree(tree, *key)
+    assert changed.returncode == 0, changed.stderr
+    assert first.stdout == same_code.stdout and changed.stdout != first.stdout
+
+
+@pytest.mark.slow
+def test_a_resumed_run_of_changed_code_recomputes_every_chunk(tmp_path):
+    tree = _tree_copy(tmp_path / "tree")
+    path = tmp_path / "resume.toml"
+    path.write_text(SCENARIO)
+    out = tmp_path / "out"
+    run = ("-m", "swarm", "run", str(path), "--cluster", "local:2", "--out", str(out), "--no-progress", "--resume")
+    first = _in_tree(tree, *run)
+    assert first.returncode == 0, first.stderr
+    total = len(list((out / "cluster-resume.parts").glob("*.parquet")))
+    again = _in_tree(tree, *run)
+    assert again.returncode == 0 and f"0 chunk(s) computed, {total} reused" in again.stderr, again.stderr
+    with open(tree / "swarm" / "analysis" / "loops.py", "a") as f:
+        f.write("\nCHANGED = 1\n")
+    changed = _in_tree(tree, *run)
+    assert changed.returncode == 0 and f"{total} chunk(s) computed, 0 reused" in changed.stderr, changed.stderr
 
 
 def test_parts_round_trip_exactly_and_reject_other_inputs(tmp_path):
@@ -467,6 +522,54 @@ def test_local_cluster_speaks_tls_and_a_damaged_part_is_recomputed_on_resume(das
     assert (out / "cluster-resume.csv").read_text() == table
 
 
+def _popen(*args):
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.Popen([sys.executable, "-m", "swarm", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=env, cwd=ROOT)
+
+
+def _signal_on_line(p, stream, marker: str, sig) -> list[str]:
+    """Read `stream` of `p` line by line; send `sig` the moment a line holds `marker`."""
+    seen = []
+    for line in stream:
+        seen.append(line)
+        if marker in line:
+            p.send_signal(sig)
+            break
+    return seen
+
+
+@pytest.mark.parametrize("sig, word", [(signal.SIGTERM, "terminated"), (signal.SIGINT, "interrupted")])
+def test_a_signal_while_a_cluster_closes_after_the_outputs_ends_with_the_commands_code(tmp_path, sig, word):
+    """The line "cluster: N chunk(s) computed" comes after the outputs were renamed into place
+    and before the cluster closes: a signal then used to end the command with 143 / 130 and
+    "no partial output was written", with the outputs already replaced."""
+    path = tmp_path / "s.toml"
+    path.write_text(SCENARIO)
+    out = tmp_path / "out"
+    p = _popen("run", str(path), "--cluster", "local:2", "--out", str(out), "--no-progress")
+    seen = _signal_on_line(p, p.stderr, "chunk(s) computed", sig)
+    rest_out, rest_err = p.communicate(timeout=300)
+    err = "".join(seen) + rest_err
+    assert (out / "cluster-resume.csv").is_file() and p.returncode == 0, (p.returncode, err)
+    assert "no partial output was written" not in err
+    assert f"{word} after its outputs were written in full; ended with its own exit code (0)" in err
+    assert "group" in rest_out  # the summary was printed as without the signal
+
+
+def test_sigterm_after_the_last_output_line_keeps_the_commands_exit_code(tmp_path):
+    """The interpreter's shutdown (Dask's among it) takes a while after the last line; a
+    SIGTERM then killed the process by the signal (the shutdown restores the default
+    handler), where the command had ended with 0. (On the old code this failed in about half
+    of the runs: the signal must land before the process is gone.)"""
+    path = tmp_path / "s.toml"
+    path.write_text(SCENARIO)
+    p = _popen("run", str(path), "--cluster", "local:2", "--out", str(tmp_path / "out"), "--no-progress", "--json")
+    seen = _signal_on_line(p, p.stdout, '"swimmers"', signal.SIGTERM)  # the one JSON line: the command's last
+    _, err = p.communicate(timeout=300)
+    assert json.loads(seen[-1]) and p.returncode == 0, (p.returncode, err)
+
+
 def test_plain_tcp_to_another_host_warns_that_it_is_unauthenticated():
     import warnings
 
@@ -493,6 +596,70 @@ def _certificates(folder: Path, name: str) -> tuple:
         f.write_text(text)
         files.append(f)
     return tuple(files)
+
+
+def _security_cases(folder: Path) -> dict:
+    """name -> (key at fault, the file it names, what the message says): every kind of
+    file a [cluster] security key can name that is no usable PEM file."""
+    ca, cert, key = _certificates(folder, "good")
+    _, _, other_key = _certificates(folder, "other")
+    fifo = folder / "fifo.pem"
+    os.mkfifo(fifo)
+
+    def write(name, data):
+        f = folder / name
+        f.write_bytes(data if isinstance(data, bytes) else data.encode())
+        return str(f)
+
+    return {"fifo": ("ca_file", str(fifo), "is a FIFO"), "device": ("cert", "/dev/null", "is a character device"),
+            "endless": ("key", "/dev/zero", "is a character device"), "folder": ("cert", str(folder), "is a folder"),
+            "nul": ("ca_file", "ca\0.pem", "NUL character"), "missing": ("key", str(folder / "no.pem"), "no such"),
+            "empty": ("cert", write("empty.pem", ""), "is empty"),
+            "blank": ("ca_file", write("blank.pem", "\n \n"), "is empty"),
+            "garbage": ("ca_file", write("garbage.pem", "hello\nworld\n"), "no readable PEM certificate"),
+            "binary": ("key", write("binary.pem", b"\x00\xff\xfe\x80"), "not text"),
+            "truncated": ("cert", write("cut.pem", cert.read_text()[:300]), "no readable PEM certificate"),
+            "truncated key": ("key", write("cutkey.pem", key.read_text()[:400]), "no readable PEM private key"),
+            "key as cert": ("cert", str(key), "no readable PEM certificate"),
+            "mismatched": ("key", str(other_key), "not the private key of the certificate"),
+            "huge": ("ca_file", write("huge.pem", "A" * (2 << 20)), "too large")}, (str(ca), str(cert), str(key))
+
+
+def test_every_kind_of_bad_security_file_is_refused_naming_its_key_and_file(tmp_path):
+    cases, good = _security_cases(tmp_path)
+    parse_cluster({"address": "tls://127.0.0.1:1", "security": dict(zip(("ca_file", "cert", "key"), good))})
+    for name, (key, f, why) in cases.items():
+        sec = dict(zip(("ca_file", "cert", "key"), good), **{key: f})
+        with pytest.raises(ScenarioError) as e:
+            parse_cluster({"address": "tls://127.0.0.1:1", "security": sec})
+        msg = str(e.value)
+        shown = repr(f) if "\0" in f else f
+        assert msg.startswith(f"cluster.security.{key}: {shown}"), (name, msg)
+        assert why in msg and "PEM lib" not in msg and "\n" not in msg, (name, msg)
+
+
+def test_validate_refuses_a_fifo_as_a_certificate_at_once_and_a_run_does_too(tmp_path):
+    cases, good = _security_cases(tmp_path)
+    _, fifo, _ = cases["fifo"]
+    sc = tmp_path / "tls.toml"
+    sc.write_text(SCENARIO.replace("[cluster]\nchunk = 4", '[cluster]\nchunk = 4\naddress = "tls://127.0.0.1:9"\n'
+                                   f'security = {{ ca_file = "{fifo}", cert = "{good[1]}", key = "{good[2]}" }}'))
+    for cmd in ("validate", "run"):
+        r = cli(cmd, str(sc), timeout=120)  # a blocking open of the FIFO would never return
+        assert r.returncode == 2, (cmd, r.stderr)
+        assert r.stderr.strip().splitlines()[-1].endswith(f"cluster.security.ca_file: {fifo}: is a FIFO, not a PEM "
+                                                           "file (give a file on disk)"), (cmd, r.stderr)
+
+
+def test_a_tcp_cluster_option_over_a_scenario_with_security_names_the_tls_mismatch(tmp_path):
+    _, good = _security_cases(tmp_path)
+    sc = tmp_path / "tls.toml"
+    sc.write_text(SCENARIO.replace("[cluster]\nchunk = 4", '[cluster]\nchunk = 4\naddress = "tls://127.0.0.1:9"\n'
+                                   f'security = {{ ca_file = "{good[0]}", cert = "{good[1]}", key = "{good[2]}" }}'))
+    r = cli("run", str(sc), "--cluster", f"tcp://127.0.0.1:{free_port()}", "--no-progress", "--out", str(tmp_path))
+    assert r.returncode == 2, r.stderr
+    assert "not a tls:// address" in r.stderr and "security" in r.stderr, r.stderr
+    assert "not as a Dask scheduler" not in r.stderr
 
 
 @pytest.mark.slow

@@ -140,12 +140,16 @@ def contrast_json(result, m) -> dict:
 
 def robust_json(result, m) -> dict:
     """The `--json` best of a spread objective: contrast_json (the nominal designs as the written
-    files run them), with the search's robust score and matrix, the member fractions and the spread."""
+    files run them), with the search's robust score and matrix, the member fractions (measured on
+    the re-check's fresh members, with their 95 % intervals in `recheck`; search_fractions: on the
+    search's own members, which chose the design) and the spread."""
     from .contrast import contrast_score
 
     b, s = result.best, result.spec.spread
+    searched = {f"S{j + 1}": float(x) for j, x in enumerate(b.fractions)}
     return {**contrast_json(result, m), "search_score": float(contrast_score(b.matrix)), "robust_score": float(b.score),
-            "search_matrix": b.matrix.tolist(), "fractions": {f"S{j + 1}": float(x) for j, x in enumerate(b.fractions)},
+            "search_matrix": b.matrix.tolist(), "fractions": result.recheck["fractions"] if result.recheck else searched,
+            "search_fractions": searched, "recheck": result.recheck,
             "spread": {**({"l": s.l, "c": s.c} if s.given is None else {}), "members": s.members,
                        "quantile": s.quantile, "band": s.band, "seed": s.seed, "uncertainty": s.uncertainty.to_json()}}
 

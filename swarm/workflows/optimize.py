@@ -68,7 +68,7 @@ class OptimizeResult:
     elapsed_s: float
     written: dict = field(default_factory=dict)
     reproduced: np.ndarray | None = None  # V[i, j] from running the written scenario file(s)
-    recheck: dict | None = None  # robust_share: the best and the start on fresh members
+    recheck: dict | None = None  # robust objectives: the best and the start on fresh members (swarm.optimize.recheck)
     orbits: list | None = None  # per written file and swimmer: the orbit from rest beside the collapsed one
 
     @property

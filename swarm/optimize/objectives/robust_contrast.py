@@ -11,15 +11,17 @@ from ...status import Status
 from ..evaluation import Evaluation, evaluate
 from ..objective import PAIRS, SPREAD, Objective, pair_lines, register, robust_json
 from ..robust import SpreadSpec, family_fractions, member_params, robust_scores
+from ..recheck import recheck
 from ..space import FAIL
 from .contrast import recording_tab
 
 
-def _evaluate(space, u, settings, penalty: float, spread) -> Evaluation:
-    """Every candidate's K waveforms x K families x M members in one launch."""
+def _evaluate(space, u, settings, penalty: float, spread, fresh: bool = False) -> Evaluation:
+    """Every candidate's K waveforms x K families x M members in one launch (fresh: the
+    re-check's members, swarm.optimize.recheck)."""
     spread = spread or SpreadSpec()
     uc, outside = space.clip(u)
-    n, k, mm = uc.shape[0], space.k, spread.members
+    n, k, mm = uc.shape[0], space.k, spread.size(fresh)
     p, viol = space.parameters(space.values(uc))
     violation = viol.sum(axis=1)
     cand = np.flatnonzero(violation == 0)
@@ -29,7 +31,7 @@ def _evaluate(space, u, settings, penalty: float, spread) -> Evaluation:
     ok = np.zeros(n, bool)
     runs = 0
     if cand.size:
-        mp = member_params({name: a[cand] for name, a in p.items()}, spread.contrast_factors(k))
+        mp = member_params({name: a[cand] for name, a in p.items()}, spread.contrast_factors(k, fresh))
         fields = [space.field(p, (c, i)) for c in cand for i in range(k)]
         # run order (candidate, waveform i, family j, member m)
         c_of, i_of, j_of, m_of = (a.ravel() for a in np.meshgrid(np.arange(cand.size), np.arange(k), np.arange(k),
@@ -51,17 +53,45 @@ def _evaluate(space, u, settings, penalty: float, spread) -> Evaluation:
 
 
 def _summary(result, best: dict) -> list[str]:
-    s = result.spec.spread
-    return [f"best robust score {best['robust_score']:.6f} a/tau on {s.members} members per family "
-            f"({s.describe()}; {100 * s.quantile:g} % quantile of the own "
-            f"velocity minus {100 - 100 * s.quantile:g} % quantile of the leak)",
-            "  members within +/-" + f"{100 * s.band:g} % of their family and still under the other "
-            "waveforms: " + ", ".join(f"{g} {100 * v:.0f}%" for g, v in best["fractions"].items()),
-            f"nominal designs (the written files): contrast score {best['score']:.6f}; per waveform "
-            + ", ".join(f"{c:.4f}" for c in best["contrasts"]), *pair_lines(best)]
+    """The robust score in the search and on fresh members, and each family's fraction on the
+    fresh members with its 95 % interval, each figure with its member count."""
+    s, r = result.spec.spread, result.recheck
+    lines = [f"best robust score {best['robust_score']:.6f} a/tau on the search's {s.members} members per family "
+             f"({s.describe()}; {100 * s.quantile:g} % quantile of the own velocity minus "
+             f"{100 - 100 * s.quantile:g} % quantile of the leak)"]
+    behave = f"within +/-{100 * s.band:g} % of their family and still under the other waveforms"
+    if r:
+        lines.append(f"re-checked on {r['members']} fresh members per family: robust score best {r['best']:.6f}, "
+                     f"start {r['start']:.6f} a/tau" + ("; the start does better and is kept" if r["kept"] == "start"
+                                                        else ""))
+        lines.append(f"  fresh members {behave} (of {r['members']} per family, 95 % interval): " + ", ".join(
+            f"{g} {100 * v:.1f} % ({100 * r['intervals'][g][0]:.1f}-{100 * r['intervals'][g][1]:.1f} %)"
+            for g, v in r["fractions"].items()))
+    lines.append(f"  the search's members {behave} (of {s.members} per family, which chose the design): "
+                 + ", ".join(f"{g} {100 * v:.1f} %" for g, v in best["search_fractions"].items()))
+    return lines + [f"nominal designs (the written files): contrast score {best['score']:.6f}; per waveform "
+                    + ", ".join(f"{c:.4f}" for c in best["contrasts"]), *pair_lines(best)]
+
+
+def _recording_tab(result, info: dict) -> list[str]:
+    """The contrast tab's lines, and the families' fractions on fresh members."""
+    lines = recording_tab(result, info)
+    r = result.recheck
+    if r:
+        lines.append(f"- re-checked on {r['members']} fresh members per family: robust score best {r['best']:.6g}, "
+                     f"start {r['start']:.6g} a/τ (kept: {r['kept']}); fractions (95 % interval): " + ", ".join(
+                         f"{g} {100 * v:.1f} % ({100 * r['intervals'][g][0]:.1f}–{100 * r['intervals'][g][1]:.1f} %)"
+                         for g, v in r["fractions"].items()))
+    return lines
+
+
+def _design_note(result) -> str:
+    r, b, s = result.recheck, result.best, result.spec.spread
+    fresh = f", {r[r['kept']]:.4f} on {r['members']} fresh members per family" if r else ""
+    return f"robust score {b.score:.4f} on the search's {s.members} members per family{fresh}"
 
 
 ROBUST_CONTRAST = register(Objective(
     name="robust_contrast", doc="the selectivity of K families of manufactured members under K waveforms",
-    evaluate=_evaluate, best_json=robust_json, summary=_summary, recording_tab=recording_tab,
-    keys=(PAIRS, SPREAD), design_note=lambda result: f"robust score {result.best.score:.4f}"))
+    evaluate=_evaluate, best_json=robust_json, summary=_summary, recording_tab=_recording_tab,
+    keys=(PAIRS, SPREAD), after_search=recheck, design_note=_design_note))

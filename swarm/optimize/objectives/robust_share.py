@@ -8,11 +8,12 @@ import numpy as np
 
 from ..objective import PAIRS, SPREAD, Objective, pair_lines, register, robust_json
 from ..robust import SpreadSpec
+from ..recheck import recheck, share_table
 from ..share import evaluate_share, steady_cases
 
 
-def _evaluate(space, u, settings, penalty, spread):
-    return evaluate_share(space, u, settings, penalty, spread or SpreadSpec())
+def _evaluate(space, u, settings, penalty, spread, fresh=False):
+    return evaluate_share(space, u, settings, penalty, spread or SpreadSpec(), fresh)
 
 
 def _members(spec) -> int:
@@ -20,34 +21,9 @@ def _members(spec) -> int:
     return spec.spread.members * len(steady_cases(spec.spread.uncertainty)) * spec.k
 
 
-def share_table(shares, cases) -> dict:
-    """{case: {family: share}} of one candidate's (cases, K) shares."""
-    return {c: {f"S{j + 1}": float(x) for j, x in enumerate(row)} for c, row in zip(cases, shares)}
-
-
 def _best_json(result, m) -> dict:
     b = result.best
     return {**robust_json(result, m), "shares": share_table(b.shares, b.cases), "recheck": result.recheck}
-
-
-def recheck(result, start) -> None:
-    """The best candidate and the start (`start`: its evaluation on the search's members) scored
-    again on fresh members (other seeds, [optimize.spread] recheck members per family and case)
-    before anything is written; where the start does better there, the start is the result (a
-    search never returns worse than its start)."""
-    sp, space = result.spec, result.spec.space
-    u = np.stack([result.best.u, space.clip(space.x0)[0][0]])
-    ev = evaluate_share(space, u, result.settings, sp.penalty, sp.spread, fresh=True)
-    best_s, start_s = (float(x) for x in np.nan_to_num(ev.score, nan=0.0))
-    kept = "best"
-    if start_s > best_s and result.best.generation >= 0:
-        b = result.best
-        b.score, b.rank, b.generation, b.u = float(start.score[0]), float(start.fitness[0]), -1, u[1]
-        b.pairs, b.matrix = space.describe(start.params, 0), start.matrix[0].copy()
-        b.fractions, b.shares, b.cases = start.fractions[0].copy(), start.shares[0].copy(), start.cases
-        kept = "start"
-    result.recheck = {"members": ev.members, "best": best_s, "start": start_s, "kept": kept,
-                      "shares": share_table(ev.shares[0 if kept == "best" else 1], ev.cases)}
 
 
 def share_lines(result) -> list[str]:
