@@ -82,7 +82,7 @@ def test_design_target_naming_no_group_is_invalid_at_validate():
 @pytest.mark.parametrize("override, words", [
     ("swimmers[0].count=1000000000", ["1000000000 swimmers would need", "GiB of memory"]),
     ("swimmers[0].l1={linspace=[10.0, 14.0, 1e9]}", ["swimmers[0].l1.linspace", "would need", "GiB"]),
-    ("swimmers[0].seed=-1", ["swimmers[0].seed: must be a whole number >= 0"]),
+    ("swimmers[0].seed=-1", ["swimmers[0].seed: must be a whole number from 0 to 2^128 - 1"]),
     ("swimmers[0].c1=[8.0, nan]", ["swimmers[0].c1[1]: must be finite"]),
     ("swimmers[0].c1={uniform=[1.0, inf]}", ["swimmers[0].c1.uniform[1]: must be finite"]),
     ("swimmers[0].c1={linspace=[1.0, 2.0, inf]}", ["swimmers[0].c1.linspace[2]: must be finite"]),

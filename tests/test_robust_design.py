@@ -186,7 +186,7 @@ def test_fraction_design_validates_on_fresh_members(pair):
     v = d.validation
     assert [g.members for g in v.groups] == [60, 60]
     # the validation members are fresh: drawn with seeds 500 and 501, not the design's 1 and 2
-    pop, _ = fresh_members(d.scenario.raw["swimmers"], 60, 500)
+    pop, _ = fresh_members(d.scenario.group_specs, 60, 500)
     assert not np.isin(pop.c1, d.scenario.population.c1).any()
     assert (out / "robust-pair-fraction.png").stat().st_size > 0
     assert d.bound is not None and min(d.bound.reach.values()) >= 0.9 and d.bound.upper >= 0.9

@@ -166,10 +166,10 @@ def test_the_plan_takes_members_under_the_field_errors_too():
     # members that hear the schedule through the coils of each field-error case
     from swarm.addressing.matrix import addressing_matrix
     from swarm.addressing.verify import played
-    from swarm.workflows.design import envelope_members, stress_cases
+    from swarm.workflows.design import envelope_members
 
     sc = loads(SMALL)
-    members, groups, own, (keys, play) = envelope_members(sc, stress_cases(sc, sc.sections["design"]), 3)
+    members, groups, own, (keys, play) = envelope_members(sc, list(sc.sections["design"].stress_set), 3)
     assert keys == [(1.0, 1.0), (1.02, 1.0), (0.98, 1.0)]
     # A: 24 own + 3 x (1.5 x spread, correlated, bead gap, field +2 %, field -2 %)
     assert groups[0][1] == slice(0, 24 + 15) and own[:24].tolist() == list(range(24))

@@ -22,13 +22,13 @@ from ..errors import ScenarioError
 from ..fields import FieldError, registry
 from ..fields.registry import LIBRARY
 from ..fields.safety import unsafe_message
-from ..limits import TooLargeError, check_product
+from ..limits import BYTES_PER_SWIMMER, INT32_MAX, TooLargeError, check_product
 from ..scenario.ranges import axis
 from ..scenario.schema import Table, number, shown, suggest
 from ..scenario.sections import read_params, take_param
 from ..units import DEFAULT_UNITS
 from .library import Library, library, make
-from .stress import DEFAULT_CASE_NAMES, parse_case
+from .stress import DEFAULT_CASE_NAMES, Case, default_cases, parse_case
 from .verify import STARTS
 
 CRITERIA = ("mean", "every", "fraction")
@@ -70,11 +70,19 @@ class DesignSpec:
     stress: tuple = ()  # extra stress cases (swarm.addressing.stress.Case) beside the defaults
     stress_defaults: bool = True  # the default stress set (stress.default_cases)
     envelope_members: int = 32  # criterion "fraction": design members per group and stress case that draws others
+    stress_set: tuple = ()  # every stress case, "as designed" first (bound by the loader: `with_uncertainty`)
 
     def band(self, name: str) -> float:
         """The accepted absolute deviation from the target of group `name`."""
         t = self.targets[name]
         return self.tolerance * abs(t) if t != 0 else self.tolerance_abs
+
+    def with_uncertainty(self, uncertainty) -> "DesignSpec":
+        """The spec with its whole stress set (the loader calls this with the scenario's
+        [uncertainty], which the default cases follow): "as designed", the defaults unless
+        stress_defaults = false, then the scenario's own cases."""
+        first = default_cases(uncertainty) if self.stress_defaults else [Case("as designed")]
+        return replace(self, stress_set=(*first, *self.stress))
 
     def check_groups(self, names) -> None:
         """Every target must name a swimmer group of the scenario."""
@@ -83,6 +91,37 @@ class DesignSpec:
             if g not in names:
                 raise ScenarioError(f"design.targets.{g}: no swimmer group named {shown(g)}{suggest(g, names)} "
                                     f"(groups: {', '.join(names)})")
+
+    def check_swimmers(self, groups) -> None:
+        """What the design will draw from the swimmer groups (swarm.scenario.swimmers.GroupSpec),
+        checked before any work: the targets name groups; every stress case's uncertainty is
+        one (its shared draws with each group's correlations a correlation matrix); the fresh
+        members of the certificate and of the envelope fit in memory and in one launch."""
+        self.check_groups([g.name for g in groups])
+        for g in groups:
+            if g.uncertainty is not None:
+                for c in self.stress_set:
+                    c.adjust(g.uncertainty)
+        units = {(c.members_key, c.coils) for c in self.stress_set}  # one set of fresh members each
+        if self.validate:
+            check_members(sum(g.points for g in groups), self.validation_count, len(units),
+                          "design.validation_count", "fresh members of the stress certificate")
+        if self.criterion == "fraction" and self.envelope_members:
+            spread = sum(g.points for g in groups if g.uncertainty is not None and g.points * g.count > 1)
+            if spread and len(units) > 1:
+                check_members(spread, self.envelope_members, len(units) - 1, "design.envelope_members",
+                              "design members of the stress cases")
+
+
+def check_members(points: int, count: int, cases: int, key: str, what: str):
+    """points x count x cases swimmers, checked by the one size bound (swarm.limits)."""
+    label = f"{key}: {what} (grid points of the groups x {key.split('.')[-1]} x stress cases)"
+    try:
+        n = check_product([points, count, cases], label, BYTES_PER_SWIMMER, f"a smaller {key}")
+    except TooLargeError as e:
+        raise ScenarioError(str(e)) from None
+    if n > INT32_MAX:
+        raise ScenarioError(f"{label} = {n} swimmers; at most {INT32_MAX} can be launched")
 
 
 BYTES_PER_WAVEFORM = 4096  # one grid point of a waveform library: its field, piece table and matrix column
@@ -189,7 +228,7 @@ def parse_design(data) -> DesignSpec:
         fraction=t.take("fraction", "number", 0.9, check=lambda x: 0 < x <= 1, why="must lie in (0, 1]"),
         validate=t.take("validate", "bool", None),
         validation_count=t.take("validation_count", "int", 1000, check=lambda n: n >= 1, why="must be >= 1"),
-        validation_seed=t.take("validation_seed", "int", 1000, check=lambda n: n >= 0, why="must be >= 0"),
+        validation_seed=t.seed("validation_seed", 1000),
         bound=t.take("bound", "bool", True),
         bound_members=t.take("bound_members", "int", 64, check=lambda n: n >= 2, why="must be >= 2"),
         start=t.take("start", "string", "rest", choices=STARTS),

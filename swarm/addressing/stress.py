@@ -18,8 +18,8 @@ import numpy as np
 from ..engine import simulate
 from ..errors import ScenarioError
 from ..population import Population
-from ..scenario.schema import Table, shown
-from ..scenario.uncertainty import UNCERTAIN, Uncertainty, _param_names
+from ..scenario.schema import Table, offset_seed, shown
+from ..scenario.uncertainty import UNCERTAIN, Uncertainty, _param_names, correlation_problem
 from .library import Library
 from .validate import Validation, fresh_members, judge
 from .verify import NOMINAL, Segment, build_schedule
@@ -44,6 +44,7 @@ class Case:
     amplitude: float = 0.0  # h played at 1 + amplitude times the design
     slew: float = 0.0  # dh/dt once more times 1 + slew
     play: int = 1  # 2: the second play from where the first ended
+    where: str = field(default="", compare=False)  # the key that gave the case ("design.stress[0]"), "" for a default
 
     @property
     def members_key(self) -> tuple:
@@ -64,6 +65,16 @@ class Case:
             pairs = {(p, q): rho for p, q, rho in u.correlation}
             pairs.update({pq: 1.0 for pq in self.shared})
             kw["correlation"] = tuple((p, q, rho) for (p, q), rho in pairs.items())
+            bad = correlation_problem(kw["correlation"])
+            if bad:
+                shared = ", ".join(f"{p}-{q}" for p, q in self.shared)
+                if self.where:
+                    with_ = f" with the correlations of {u.path}" if u.correlation else ""
+                    msg = f"{self.where}.shared: {shared} drawn together{with_}"
+                else:
+                    msg = (f"{u.path}.correlation: these coefficients with the shared draws of the default stress "
+                           f"case {self.name!r} ({shared})")
+                raise ScenarioError(f"{msg} are no correlation matrix: {bad}; lower some of them")
         if self.gap is not None:
             kw["spread"] = {**u.spread, "g1": self.gap, "g2": self.gap}
         return u.with_(**kw)
@@ -149,7 +160,7 @@ def parse_case(data, path: str) -> Case:
     slew = t.take("slew", "number", 0.0, check=lambda x: -0.5 < x < 0.5, why="must lie in (-0.5, 0.5)")
     play = t.take("play", "int", 1, choices=(1, 2))
     t.done(CASE_KEYS)
-    return Case(name, scale, kind, dof, tuple(shared), gap, float(amp), float(slew), int(play))
+    return Case(name, scale, kind, dof, tuple(shared), gap, float(amp), float(slew), int(play), path)
 
 
 @dataclass
@@ -197,7 +208,7 @@ class Certificate:
         v0 = self.results[0]
         names = [g.name for g in v0.groups if g.target is not None]
         w = max(len(c.name) for c in self.cases) + 2
-        out = [f"stress certificate: {v0.count} fresh members per group and case (seeds {v0.seed}, {v0.seed + 1}, "
+        out = [f"stress certificate: {v0.count} fresh members per group and case (seeds {v0.seed}, {offset_seed(v0.seed, 1)}, "
                f"...), from {self.start}; share inside the band [95 % Wilson interval]; requested "
                f"{100 * self.fraction:g} % ({self.elapsed_s:.1f} s, {self.calls} engine call(s))",
                "  " + "case".ljust(w) + "".join(n.ljust(26) for n in names) + "what"]
@@ -229,10 +240,11 @@ class Certificate:
         return "\n".join(rows) + "\n"
 
 
-def certify(raw_swimmers: list[dict], uncertainty: Uncertainty | None, lib: Library, segments: list[Segment],
+def certify(groups: list, lib: Library, segments: list[Segment],
             targets: dict, bands: dict, in_sample: dict, cases: list[Case], fraction: float, *, start: str = "rest",
             count: int = 1000, seed: int = 1000, **run) -> Certificate:
-    """Play the schedule on every case's fresh members (module docstring)."""
+    """Play the schedule on every case's fresh members (module docstring); `groups`: the
+    scenario's swimmer groups (swarm.scenario.swimmers.GroupSpec)."""
     t_start = time.perf_counter()
     run = {**run, "progress": False}
     # one run unit per distinct (members, field); a second play reads the unit of its first play
@@ -245,7 +257,7 @@ def certify(raw_swimmers: list[dict], uncertainty: Uncertainty | None, lib: Libr
         c = u["case"]
         if c.coils not in fields:
             fields[c.coils] = build_schedule(lib, segments, start, *c.coils)
-        u["pop"], u["groups"] = fresh_members(raw_swimmers, count, seed, uncertainty, c.adjust)
+        u["pop"], u["groups"] = fresh_members(groups, count, seed, c.adjust)
     calls = 0
     for plays in sorted({u["plays"] for u in units.values()}):
         batch = [u for u in units.values() if u["plays"] == plays]

@@ -12,10 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..population import Population
-from ..scenario.swimmers import parse_group
+from ..scenario.schema import offset_seed
 from ..status import Status
-from .library import Library
-from .verify import Segment, evaluate
 
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
 Z95 = 1.959963984540054  # standard normal quantile 0.975
@@ -34,17 +32,16 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
-def fresh_members(raw_swimmers: list[dict], count: int, seed: int, uncertainty=None, adjust=None
-                  ) -> tuple[Population, list[tuple[str, slice]]]:
-    """Every group of the scenario drawn again: seed + group index, `count` members each
-    (`uncertainty`: the scenario's [uncertainty]; `adjust`: a stress case's change of it)."""
-    parts, groups, start = [], [], 0
-    for i, g in enumerate(raw_swimmers):
-        name, pop = parse_group({**g, "seed": int(seed) + i, "count": int(count)}, i, set(), uncertainty, adjust)
+def fresh_members(groups, count: int, seed: int, adjust=None) -> tuple[Population, list[tuple[str, slice]]]:
+    """Every group of the scenario (swarm.scenario.swimmers.GroupSpec) drawn again: group i with
+    seed `seed` + i and `count` members (`adjust`: a stress case's change of its uncertainty)."""
+    parts, slices, start = [], [], 0
+    for i, g in enumerate(groups):
+        pop = g.members(offset_seed(seed, i), count, adjust)
         parts.append(pop)
-        groups.append((name, slice(start, start + pop.size)))
+        slices.append((g.name, slice(start, start + pop.size)))
         start += pop.size
-    return Population.concat(parts), groups
+    return Population.concat(parts), slices
 
 
 @dataclass
@@ -92,7 +89,7 @@ class Validation:
 
     def text(self) -> list[str]:
         q = ", ".join(f"q{int(100 * x)}" for x in QUANTILES)
-        out = [f"validation on fresh members ({self.count} per group, seeds {self.seed}, {self.seed + 1}, ...; "
+        out = [f"validation on fresh members ({self.count} per group, seeds {self.seed}, {offset_seed(self.seed, 1)}, ...; "
                f"{self.elapsed_s:.1f} s): share inside the band with its 95 % Wilson interval, in-sample share, "
                f"displacement quantiles ({q}, units of a)"]
         for g in self.groups:
@@ -109,7 +106,7 @@ class Validation:
 
     def replay(self, path: str) -> str:
         """The `swarm run` command that replays the validation members."""
-        sets = " ".join(f"--set swimmers[{i}].seed={self.seed + i} --set swimmers[{i}].count={self.count}"
+        sets = " ".join(f"--set swimmers[{i}].seed={offset_seed(self.seed, i)} --set swimmers[{i}].count={self.count}"
                         for i in range(len(self.slices)))
         return f"swarm run {path} {sets}"
 
@@ -126,16 +123,3 @@ def judge(displacement: np.ndarray, status: np.ndarray, groups: list[tuple[str, 
         out.append(GroupValidation(name, int(sl.stop - sl.start), inside, in_sample.get(name), qs,
                                    int(np.sum(~ok)), t, b))
     return out
-
-
-def validate(raw_swimmers: list[dict], lib: Library, segments: list[Segment], targets: dict, bands: dict,
-             in_sample: dict, *, count: int = 1000, seed: int = 1000, start: str = "collapsed", uncertainty=None,
-             **run) -> Validation:
-    """Simulate the schedule on fresh members and count who lands inside the band."""
-    import time
-
-    t0 = time.perf_counter()
-    pop, groups = fresh_members(raw_swimmers, count, seed, uncertainty)
-    o = evaluate(pop, lib, [segments], start=start, **{"progress": False, **run})[0]
-    return Validation(int(seed), int(count), judge(o.displacement, o.status, groups, targets, bands, in_sample),
-                      o.displacement, groups, time.perf_counter() - t0)

@@ -57,6 +57,8 @@ class DaskExecutor:
 
         chunks = list(chunks)
         keys = [chunk_key((fn, c)) for c in chunks] if self.parts is not None else [None] * len(chunks)
+        if self.parts is not None:
+            self.parts.check(keys)
         pending, reused = {}, []
         token = uuid.uuid4().hex[:12]
         for i, c in enumerate(chunks):

@@ -111,6 +111,17 @@ class PartStore:
     def path(self, key: str) -> Path:
         return self.folder / f"{key[:32]}.parquet"
 
+    def check(self, keys=()) -> None:
+        """Before any chunk runs: the folder can hold parts and nothing but a part file stands
+        where one of `keys` will be written (OutputError naming that path: a file where the
+        folder belongs, a folder where a part belongs)."""
+        from ..outputs.io import check_folder, check_path
+
+        check_folder(self.folder)
+        for k in keys:
+            if os.path.lexists(self.path(k)):
+                check_path(self.path(k))
+
     def get(self, key: str) -> dict | None:
         if not self.resume:
             return None

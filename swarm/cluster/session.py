@@ -43,7 +43,10 @@ def execution(sc, address: str | None = None, out_dir=None, resume: bool = False
     from .executor import SchedulerLost, executor
 
     name = name or sc.name
+    from ..outputs.io import check_folder
+
     folder = parts_folder(out_dir or DEFAULT_OUT, name)
+    check_folder(folder)  # before any work: a file where the folder belongs is refused now
     from ..cli import current_argv
 
     with quiet_dask(restore=current_argv() is None):  # the command line: quiet to the end

@@ -332,16 +332,28 @@ class Schedule(Field):
         for name, v in (("gain", gain), ("slew", slew)):
             if _finite(name, v) <= 0:
                 raise FieldError(f"{name}: must be positive, got {v!r}")
-        pts = pts * gain
-        self.turning_points = pts
-        self.dbdt = _finite("dbdt", dbdt) * gain * slew
-        if self.dbdt <= 0:
+        if _finite("dbdt", dbdt) <= 0:
             raise FieldError(f"dbdt: must be positive, got {dbdt!r}")
-        self.clip = None if clip is None else _finite("clip", clip) * gain
+        clip = None if clip is None else _finite("clip", clip)
+        with np.errstate(over="ignore", under="ignore"):  # what the coils play, checked next
+            played = pts * gain, float(dbdt) * gain * slew, None if clip is None else clip * gain
+        self.turning_points, self.dbdt, self.clip = played
+        tp = self.turning_points
+        if not np.all(np.isfinite(tp)) or np.all(tp == tp[0]) or (clip is not None and not 0 < self.clip < np.inf):
+            raise FieldError(f"gain: the turning points and clip times {gain!r} are no field the coils can play "
+                             "(beyond float64 range, or rounded to 0)")
+        if not 0 < self.dbdt < np.inf:
+            raise FieldError(f"gain, slew: the slew rate played, dbdt x gain x slew = {float(dbdt)!r} x {gain!r} x "
+                             f"{slew!r}, is {self.dbdt!r}: beyond float64 range or 0")
+        pts = self.turning_points
         self.periodic = bool(periodic)
         self.segments = None
         loop = np.append(pts, pts[0]) if self.periodic and pts[-1] != pts[0] else pts
-        t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(loop)) / self.dbdt)])
+        with np.errstate(over="ignore", invalid="ignore"):
+            t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(loop)) / self.dbdt)])
+        if not np.all(np.isfinite(t)):
+            who = "dbdt" if gain == 1 and slew == 1 else "gain, slew"
+            raise FieldError(f"{who}: at the slew rate played ({self.dbdt!r}) the ramps last beyond float64 range")
         self.turn_times = t[: pts.size]
         self.duration = float(t[-1])
         keep = np.concatenate([[True], np.diff(t) > 0])  # a repeated point is a ramp of length 0

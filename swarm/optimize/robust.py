@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..scenario.schema import offset_seed
 from ..scenario.uncertainty import Uncertainty
 
 FAILED_LEAK = 1.0  # a / tau: a failed run leaks like a fast swimmer
@@ -60,7 +61,7 @@ class SpreadSpec:
 
     def seed_of(self, j: int, fresh: bool = False) -> int:
         """The seed of family j's members (the written design's group j has seed + j)."""
-        return self.seed + j + (FRESH_SEED if fresh else 0)
+        return offset_seed(self.seed, j + (FRESH_SEED if fresh else 0))
 
     def size(self, fresh: bool = False) -> int:
         return self.recheck if fresh else self.members

@@ -61,6 +61,19 @@ class OptimizeSpec:
 
         return check_size(replace(self, spread=replace(self.spread, given=uncertainty)))
 
+    def cases(self) -> list:
+        """robust_share: the stress cases every candidate's members are drawn under (each case's
+        uncertainty formed here, so an impossible one is refused when the scenario is loaded)."""
+        if self.objective != "robust_share":
+            return []
+        from .share import steady_cases
+
+        u = self.spread.uncertainty
+        out = steady_cases(u)
+        for c in out:
+            c.adjust(u)
+        return out
+
     @property
     def field_class(self) -> str:
         return self.space.field_class
@@ -128,7 +141,7 @@ def _spread(data, seed: int) -> SpreadSpec:
         members=t.take("members", "int", 32, check=lambda n: n >= 4, why="must be >= 4"),
         quantile=t.take("quantile", "number", 0.05, check=lambda x: 0 <= x < 0.5, why="must lie in [0, 0.5)"),
         band=t.take("band", "number", 0.1, check=lambda x: 0 < x < 1, why="must lie in (0, 1)"),
-        seed=t.take("seed", "int", seed, check=lambda n: n >= 0, why="must be >= 0"),
+        seed=t.seed("seed", seed),
         count=t.take("count", "int", 100, check=lambda n: n >= 1, why="must be >= 1"),
         fraction=t.take("fraction", "number", 0.9, check=lambda x: 0 < x <= 1, why="must lie in (0, 1]"),
         recheck=t.take("recheck", "int", 256, check=lambda n: n >= 4, why="must be >= 4"),
@@ -187,22 +200,31 @@ def parse_optimize(data) -> OptimizeSpec:
 
 
 def check_size(spec: OptimizeSpec, key: str = f"{PATH}.population") -> OptimizeSpec:
-    """One generation's swimmers (population x pairs, x members x cases for a robust
-    objective), checked before the optimizer allocates anything; `key` names the
-    population where it is refused (the --population option when that set it)."""
-    per = 1
-    if spec.spread is not None:
-        per = spec.spread.members
-        if spec.objective == "robust_share":
-            from .share import steady_cases
-
-            per *= len(steady_cases(spec.spread.uncertainty)) * spec.k  # every family under every waveform
-    what = (f"{key}: one generation's swimmers (population x pairs"
-            f"{' x spread members' if per > 1 else ''})")
-    try:
-        n = check_product([spec.population, spec.k, per], what, BYTES_PER_SWIMMER, "a smaller population")
-    except TooLargeError as e:
-        raise ScenarioError(str(e)) from None
-    if n > INT32_MAX:
-        raise ScenarioError(f"{what} = {n} swimmers per generation; at most {INT32_MAX} can be launched")
+    """Every swimmer count the search makes, checked by the one size bound before the optimizer
+    allocates anything: one generation's swimmers (population x pairs, x members x cases x
+    waveforms for a robust objective; `key` names the population where it is refused, the
+    --population option when that set it), robust_share's re-check on fresh members (the best
+    and the start x cases x pairs x waveforms x recheck) and the written design scenario (pairs
+    x count)."""
+    sp, per, each = spec.spread, [], ""
+    if sp is not None:
+        per, each = [sp.members], " x spread members"
+    if spec.objective == "robust_share":
+        per, each = [sp.members, len(spec.cases()), spec.k], " x spread members x cases x waveforms"
+    counts = [(key, f"one generation's swimmers (population x pairs{each}", [spec.population, spec.k, *per],
+               "a smaller population")]
+    if sp is not None:
+        counts.append((f"{PATH}.spread.count", "the design scenario's swimmers (pairs x count", [spec.k, sp.count],
+                       "a smaller count"))
+    if spec.objective == "robust_share":
+        counts.append((f"{PATH}.spread.recheck", "the re-check's fresh members (best and start x pairs x recheck "
+                       "x cases x waveforms", [2, spec.k, sp.recheck, len(spec.cases()), spec.k], "a smaller recheck"))
+    for where, what, sizes, hint in counts:
+        what = f"{where}: {what})"
+        try:
+            n = check_product(sizes, what, BYTES_PER_SWIMMER, hint)
+        except TooLargeError as e:
+            raise ScenarioError(str(e)) from None
+        if n > INT32_MAX:
+            raise ScenarioError(f"{what} = {n} swimmers; at most {INT32_MAX} can be launched")
     return spec

@@ -16,11 +16,12 @@ from ..limits import TooLargeError, check_swimmers
 from ..fields import Field, FieldError
 from ..outputs.io import read_bounded, write_text
 from ..population import Population
+from . import literals
 from .overrides import apply_overrides
 from .schema import Table
 from ..solve import Settings
 from .sections import MAX_SAMPLES, OutputSpec, RunSpec, parse_field, parse_output, parse_run, parse_solver
-from .swimmers import Group, parse_swimmers
+from .swimmers import Group, GroupSpec, parse_swimmers
 from .uncertainty import Uncertainty, parse_uncertainty
 from .writer import dumps as _dumps
 
@@ -48,6 +49,7 @@ class Scenario:
     path: Path | None = None
     sections: dict = field(default_factory=dict)  # parsed extra sections (design, optimize, ...)
     uncertainty: Uncertainty | None = None  # the [uncertainty] table (groups may have their own)
+    group_specs: list[GroupSpec] = field(default_factory=list)  # what draws each group's members (parsed once)
 
     def group_of(self, i: int) -> Group:
         for g in self.groups:
@@ -87,7 +89,7 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     meta.done()
     swimmers = top.raw("swimmers")
     uncertainty = parse_uncertainty(top.take("uncertainty", "table")) if top.has("uncertainty") else None
-    population, groups = parse_swimmers(swimmers, uncertainty) if swimmers is not None else (None, [])
+    population, groups, group_specs = parse_swimmers(swimmers, uncertainty) if swimmers is not None else (None, [], [])
     fdata = top.take("field", "table", None)
     fld, allow_unsafe = parse_field(fdata) if fdata is not None else (None, False)
     run = parse_run(top.take("run", "table", {}))
@@ -99,10 +101,10 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
         bind = getattr(spec, "with_uncertainty", None)
         if bind is not None:
             sections[k] = bind(uncertainty)
-    for spec in sections.values():  # sections that name swimmer groups must name existing ones
-        check = getattr(spec, "check_groups", None)
-        if check is not None and groups:
-            check([g.name for g in groups])
+    for spec in sections.values():  # sections that draw from the swimmer groups check what they will draw
+        check = getattr(spec, "check_swimmers", None)
+        if check is not None and group_specs:
+            check(group_specs)
     if not set(sections) - {"cluster"}:  # a plain run (a [cluster] section only says where it runs)
         if population is None:
             raise ScenarioError("swimmers: missing (at least one [[swimmers]] group is required)")
@@ -116,7 +118,7 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
         raise ScenarioError(f"run.mode: 'steady' needs a periodic field; field.kind = {fld.kind!r} has no period "
                             "(use mode = 'simulate' or a periodic field)")
     return Scenario(name, description, settings, population, groups, fld, allow_unsafe, run, output, raw, text,
-                    path, sections, uncertainty)
+                    path, sections, uncertainty, group_specs)
 
 
 MAX_DEPTH = 16  # tables and arrays nested deeper than this are no scenario
@@ -140,7 +142,7 @@ def _depth_error(raw, where: str = "", depth: int = 0) -> str | None:
 def parse_toml(text: str, source) -> dict:
     """TOML text as a dict; every failure is one ScenarioError naming the source and position."""
     try:
-        raw = tomllib.loads(text)
+        raw = literals.loads(text)
     except tomllib.TOMLDecodeError as e:
         msg = str(e)
         m = re.match(r"(.*?) \(at (line \d+, column \d+|end of document)\)$", msg)
@@ -151,6 +153,7 @@ def parse_toml(text: str, source) -> dict:
     deep = _depth_error(raw)
     if deep:
         raise ScenarioError(f"{source}: {deep}: nested deeper than {MAX_DEPTH} levels")
+    literals.check(raw)
     return raw
 
 

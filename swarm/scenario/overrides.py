@@ -9,6 +9,9 @@ import re
 import tomllib
 
 from ..errors import ScenarioError
+from . import literals
+
+MAX_INDEX_DIGITS = 18  # an index of more digits names no element of any list
 
 _PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_-]*)((?:\[\d+\])*)$")
 
@@ -17,7 +20,7 @@ def parse_value(text: str, key: str = "KEY"):
     """One TOML value; text that is no TOML value is a bare string. Text that holds more
     than the one value (e.g. a newline followed by another key) is refused, not cut short."""
     try:
-        doc = tomllib.loads(f"v = {text}")
+        doc = literals.loads(f"v = {text}")
     except tomllib.TOMLDecodeError:
         if "\n" in text or "\r" in text:
             raise ScenarioError(f"--set {key}: the value spans several lines but is not one TOML value") from None
@@ -28,6 +31,7 @@ def parse_value(text: str, key: str = "KEY"):
         extra = next(k for k in doc if k != "v")
         raise ScenarioError(f"--set {key}: the value holds more than one value (a line break, then {extra!r}); "
                             "give one value per --set")
+    literals.check(doc["v"], f"--set {key}")
     return doc["v"]
 
 
@@ -38,7 +42,10 @@ def split_key(key: str) -> list:
         if not m:
             raise ScenarioError(f"--set {key}: malformed key (use e.g. solver.order or swimmers[0].c1)")
         parts.append(m.group(1))
-        parts += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+        for i in re.findall(r"\[(\d+)\]", m.group(2)):
+            if len(i) > MAX_INDEX_DIGITS:
+                raise ScenarioError(f"--set {m.group(1)}[{i[:12]}...]: an index of {len(i)} digits names no element")
+            parts.append(int(i))
     return parts
 
 

@@ -11,9 +11,31 @@ import unicodedata
 
 from ..errors import ScenarioError
 from ..limits import INT32_MAX
+from .literals import digits
 
 MAX_STRING = 100_000  # characters in any string value
-MAX_NAME = 200  # characters in a scenario or group name
+MAX_NAME = 200  # characters in a scenario or group name (and bytes of UTF-8 in a name that names files)
+SEED_LIMIT = 2**128  # seeds are whole numbers in [0, SEED_LIMIT)
+SEED_RANGE = "must be a whole number from 0 to 2^128 - 1"
+
+
+def derived_name(name: str, suffix: str = "") -> str:
+    """The name of a scenario swarm writes from `name` (`name-design`, `name-best-w2`, a
+    file's stem): `name` shortened so that the whole stays within MAX_NAME characters and
+    bytes, so that a name valid in the input never makes a written scenario invalid."""
+    def fits(s):
+        return len(s) <= MAX_NAME and len(s.encode("utf-8", "surrogatepass")) <= MAX_NAME
+
+    cut = min(len(name), MAX_NAME)
+    while cut and not fits(name[:cut] + suffix):
+        cut -= 1
+    return name[:cut] + suffix
+
+
+def offset_seed(seed: int, k: int) -> int:
+    """The seed `k` steps from `seed` (fresh members: seed + i for group i), wrapped into
+    [0, SEED_LIMIT): every seed derived from a valid seed is one a scenario may give."""
+    return (int(seed) + int(k)) % SEED_LIMIT
 
 
 def plain(v):
@@ -30,7 +52,7 @@ def shown(v, limit: int = 80) -> str:
     number beyond float range is shown by its size, numpy scalars as plain numbers."""
     v = plain(v)
     if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**30:
-        return f"a whole number of {len(str(abs(v)))} digits"
+        return f"a whole number of {digits(v)} digits"
     r = repr(v)
     if len(r) <= limit:
         return r
@@ -192,6 +214,10 @@ class Table:
             raise ScenarioError(f"{self.key(k)}: must be <= {most}{' (' + why + ')' if why else ''}, got {shown(v)}")
         return v
 
+    def seed(self, k: str, default: int = 0) -> int:
+        """A random seed: a whole number in [0, SEED_LIMIT)."""
+        return self.take(k, "int", default, check=lambda n: 0 <= n < SEED_LIMIT, why=SEED_RANGE)
+
     def name(self, k: str, required: bool = True, file: bool = False) -> str:
         """A non-empty name of at most MAX_NAME characters, none of them a control character
         (a name stands in one-line messages and table cells); `file`: it also names files and
@@ -201,6 +227,9 @@ class Table:
             return v
         if len(v) > MAX_NAME:
             raise ScenarioError(f"{self.key(k)}: a name of {len(v)} characters is too long (at most {MAX_NAME})")
+        if file and len(v.encode("utf-8", "surrogatepass")) > MAX_NAME:
+            raise ScenarioError(f"{self.key(k)}: a name of {len(v.encode('utf-8', 'surrogatepass'))} bytes is too "
+                                f"long for the file names made from it (at most {MAX_NAME} bytes of UTF-8)")
         bad = next((c for c in v if unicodedata.category(c) == "Cc"), None)
         if bad is not None:
             raise ScenarioError(f"{self.key(k)}: must not hold a control character, got {shown(v)} (with {bad!r})")

@@ -15,6 +15,7 @@ scenario's [uncertainty] table (swarm.scenario.uncertainty)."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -42,7 +43,7 @@ def group_uncertainty(t: Table, path: str, default: Uncertainty | None) -> Uncer
                             f"{path}.uncertainty.spread)")
     own = None
     if t.has("spread"):
-        own = Uncertainty(parse_spread(t.raw("spread"), f"{path}.spread"))
+        own = Uncertainty(parse_spread(t.raw("spread"), f"{path}.spread"), path=f"{path}.spread")
     elif t.has("uncertainty"):
         own = parse_uncertainty(t.raw("uncertainty"), f"{path}.uncertainty", top=False)
     if own is None:
@@ -52,21 +53,87 @@ def group_uncertainty(t: Table, path: str, default: Uncertainty | None) -> Uncer
     return own
 
 
-def parse_group(data, gi: int, names: set, uncertainty: Uncertainty | None = None,
-                adjust=None) -> tuple[str, Population]:
-    """One [[swimmers]] group; `uncertainty` is the scenario's [uncertainty] (for groups
-    without their own), `adjust(Uncertainty) -> Uncertainty` changes it (a stress case)."""
+@dataclass(frozen=True)
+class GroupSpec:
+    """A parsed [[swimmers]] group: everything that draws its members, read and checked once
+    when the scenario is loaded. `members()` draws the group as written; fresh members (a
+    design's validation, a stress case) are drawn from here with another seed, count or
+    uncertainty, never by reading the table again."""
+
+    name: str
+    path: str  # "swimmers[i]", for messages
+    count: int
+    seed: int
+    lmin: float
+    forms: dict  # {design key: (form, value)} (swarm.scenario.ranges.axis)
+    uncertainty: Uncertainty | None  # the group's own, else the scenario's [uncertainty]
+    points: int  # grid points or list elements (1 when neither)
+
+    @property
+    def spread(self) -> bool:
+        """Whether the members differ by a manufacturing spread (an active uncertainty)."""
+        return self.uncertainty is not None and self.uncertainty.active
+
+    def check_size(self, count: int, what: str = ""):
+        """`count` swimmers per grid point must fit in memory and in one launch."""
+        n = self.points * count
+        what = what or (f"{self.path}: {n} swimmers" + (f" ({self.points} grid points x count {count})"
+                                                        if self.points > 1 else ""))
+        try:
+            check_swimmers(n, what)
+        except TooLargeError as e:
+            raise ScenarioError(str(e)) from None
+        if n > INT32_MAX:
+            raise ScenarioError(f"{what}: at most {INT32_MAX} swimmers can be launched")
+
+    def members(self, seed: int | None = None, count: int | None = None, adjust=None) -> Population:
+        """The group's swimmers (with `seed` and `count` instead of its own; `adjust(Uncertainty)
+        -> Uncertainty` changes the uncertainty, as a stress case does)."""
+        seed = self.seed if seed is None else seed
+        count = self.count if count is None else count
+        unc = self.uncertainty if adjust is None or self.uncertainty is None else adjust(self.uncertainty)
+        grids = {k: v for k, (f, v) in self.forms.items() if f == "grid"}
+        if grids:
+            mesh = np.meshgrid(*grids.values(), indexing="ij")
+            base = {k: m.ravel() for k, m in zip(grids, mesh)}
+        else:
+            base = {k: v for k, (f, v) in self.forms.items() if f == "list"}
+        n = self.points * count
+        rng = np.random.default_rng(seed)
+        values = {}
+        for k in DESIGN_KEYS:
+            if k not in self.forms:
+                continue
+            f, v = self.forms[k]
+            if f == "number":
+                values[k] = np.full(n, v)
+            elif f in ("grid", "list"):
+                values[k] = np.repeat(base[k], count)
+            else:
+                kind, a, b = v
+                values[k] = rng.uniform(a, b, n) if kind == "uniform" else rng.normal(a, b, n)
+        if unc is not None:
+            values = unc.apply(values, seed, n, self.lmin)
+        labels = [f"{self.path} ({self.name}) swimmer {j}" for j in range(n)]
+        try:
+            return Population(values["l1"], values["l2"], values["c1"], values["c2"], values.get("lmax1"),
+                              values.get("lmax2"), lmin=self.lmin, labels=labels)
+        except DesignError as e:
+            raise ScenarioError(f"{self.path}.{e.param}: {e}") from None
+
+
+def read_group(data, gi: int, names: set, uncertainty: Uncertainty | None = None) -> GroupSpec:
+    """One [[swimmers]] table, read and checked; `uncertainty` is the scenario's [uncertainty]
+    (for groups without their own)."""
     path = f"swimmers[{gi}]"
     t = Table(data, path)
     name = t.name("name")
     if name in names:
         raise ScenarioError(f"{path}.name: {shown(name)} is already used by another group")
     count = t.count("count", 1)
-    seed = t.take("seed", "int", 0, check=lambda n: 0 <= n < 2**128, why="must be a whole number >= 0")
+    seed = t.seed("seed")
     lmin = t.take("lmin", "number", 4.0, check=lambda x: x > 2, why="must exceed 2 (beads of radius 1 overlap)")
     unc = group_uncertainty(t, path, uncertainty)
-    if adjust is not None and unc is not None:
-        unc = adjust(unc)
     forms = {}
     for k in DESIGN_KEYS:
         v = t.value(k, required=k in REQUIRED_PARAMS)
@@ -81,53 +148,22 @@ def parse_group(data, gi: int, names: set, uncertainty: Uncertainty | None = Non
         raise ScenarioError(f"{path}: lists must have equal lengths ({sizes})")
     if grids and lists:
         raise ScenarioError(f"{path}: use lists or linspace grids, not both ({sorted(lists)[0]}, {sorted(grids)[0]})")
-    nbase = math.prod(g.size for g in grids.values()) if grids else next(iter(lists.values())).size if lists else 1
-    what = f"{path}: {nbase * count} swimmers" + (f" ({nbase} grid points x count {count})" if nbase > 1 else "")
-    try:
-        check_swimmers(nbase * count, what)
-    except TooLargeError as e:
-        raise ScenarioError(str(e)) from None
-    if nbase * count > INT32_MAX:
-        raise ScenarioError(f"{what}: at most {INT32_MAX} swimmers can be launched")
-    values = {}
-    if grids:
-        mesh = np.meshgrid(*grids.values(), indexing="ij")
-        base = {k: m.ravel() for k, m in zip(grids, mesh)}
-    else:
-        base = lists
-    nbase = next(iter(base.values())).size if base else 1
-    n = nbase * count
-    rng = np.random.default_rng(seed)
-    for k in DESIGN_KEYS:
-        if k not in forms:
-            continue
-        f, v = forms[k]
-        if f == "number":
-            values[k] = np.full(n, v)
-        elif f in ("grid", "list"):
-            values[k] = np.repeat(base[k], count)
-        else:
-            kind, a, b = v
-            values[k] = rng.uniform(a, b, n) if kind == "uniform" else rng.normal(a, b, n)
-    if unc is not None:
-        values = unc.apply(values, seed, n, lmin)
-    labels = [f"{path} ({name}) swimmer {j}" for j in range(n)]
-    try:
-        pop = Population(values["l1"], values["l2"], values["c1"], values["c2"], values.get("lmax1"),
-                         values.get("lmax2"), lmin=lmin, labels=labels)
-    except DesignError as e:
-        raise ScenarioError(f"{path}.{e.param}: {e}") from None
-    return name, pop
+    points = math.prod(g.size for g in grids.values()) if grids else next(iter(lists.values())).size if lists else 1
+    spec = GroupSpec(name, path, count, seed, lmin, forms, unc, points)
+    spec.check_size(count)
+    return spec
 
 
-def parse_swimmers(data, uncertainty: Uncertainty | None = None) -> tuple[Population, list[Group]]:
+def parse_swimmers(data, uncertainty: Uncertainty | None = None) -> tuple[Population, list[Group], list[GroupSpec]]:
+    """The [[swimmers]] groups: their population, the groups in it and what draws each."""
     if not isinstance(data, list) or not data or not all(isinstance(g, dict) for g in data):
         raise ScenarioError("swimmers: expected one or more [[swimmers]] tables")
-    parts, groups, names, start = [], [], set(), 0
+    parts, groups, specs, start = [], [], [], 0
     for gi, g in enumerate(data):
-        name, pop = parse_group(g, gi, names, uncertainty)
-        names.add(name)
+        spec = read_group(g, gi, {s.name for s in specs}, uncertainty)
+        pop = spec.members()
+        specs.append(spec)
         parts.append(pop)
-        groups.append(Group(name, start, start + pop.size))
+        groups.append(Group(spec.name, start, start + pop.size))
         start += pop.size
-    return Population.concat(parts), groups
+    return Population.concat(parts), groups, specs

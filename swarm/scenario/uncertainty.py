@@ -57,6 +57,7 @@ class Uncertainty:
     amplitude: float = 0.0  # relative error of h, one per experiment
     slew: float = 0.0  # relative error of dh/dt, one per experiment
     scale: tuple = (1.0,)  # the envelope; members are drawn at scale[0]
+    path: str = field(default="uncertainty", compare=False)  # the key it was written at, for messages
 
     @property
     def active(self) -> bool:
@@ -125,17 +126,48 @@ class Uncertainty:
 
 def psd_cholesky(r: np.ndarray) -> np.ndarray:
     """Lower-triangular L with L L^T = r for a positive semi-definite r; a zero pivot (a
-    parameter fully determined by earlier ones, e.g. a shared draw) gives a zero column."""
+    parameter fully determined by earlier ones, e.g. a shared draw) gives a zero column,
+    and then the rest of that column must vanish too. ValueError for any other r."""
     n = r.shape[0]
     L = np.zeros_like(r)
     for j in range(n):
         d = r[j, j] - L[j, :j] @ L[j, :j]
-        if d > 1e-12:
+        rest = r[j + 1:, j] - L[j + 1:, :j] @ L[j, :j]
+        if d > PSD_TOL:
             L[j, j] = np.sqrt(d)
-            L[j + 1:, j] = (r[j + 1:, j] - L[j + 1:, :j] @ L[j, :j]) / L[j, j]
-        elif d < -1e-9:
+            L[j + 1:, j] = rest / L[j, j]
+        elif d < -PSD_TOL or np.any(np.abs(rest) > PSD_TOL ** 0.5):
             raise ValueError("not positive semi-definite")
     return L
+
+
+PSD_TOL = 1e-9  # a pivot within this of 0 is a parameter fully determined by the earlier ones
+
+
+def correlation_problem(correlation: tuple) -> str | None:
+    """None when the pairs ((p, q, rho), ...) form a correlation matrix over UNCERTAIN (positive
+    semi-definite), else the pairs that cannot hold together: those among the fewest
+    parameters whose coefficients are already no correlation matrix, with its smallest
+    eigenvalue ("l1-l2 = 1, l1-c1 = 0.5, l2-c1 = -0.5 (smallest eigenvalue -0.366)")."""
+    from itertools import combinations
+
+    r = Uncertainty(correlation=correlation).matrix()
+    try:
+        psd_cholesky(r)
+        return None
+    except ValueError:
+        pass
+    used = sorted({UNCERTAIN.index(x) for p, q, _ in correlation for x in (p, q)})
+    for size in range(3, len(used) + 1):
+        for sub in combinations(used, size):
+            m = r[np.ix_(sub, sub)]
+            try:
+                psd_cholesky(m)
+            except ValueError:
+                names = {UNCERTAIN[i] for i in sub}
+                pairs = ", ".join(f"{p}-{q} = {rho:g}" for p, q, rho in correlation if {p, q} <= names)
+                return f"{pairs} (smallest eigenvalue {np.linalg.eigvalsh(m)[0]:.3g})"
+    return "the coefficients (not positive semi-definite)"  # not reached: the whole set fails
 
 
 def _param_names(key: str, path: str) -> tuple:
@@ -196,12 +228,11 @@ def _correlation(t: Table, path: str) -> tuple:
                 raise ScenarioError(f"{kp}: {key[0]} and {key[1]} are already correlated by shared")
             pairs[key] = float(v)
     out = tuple((p, q, rho) for (p, q), rho in pairs.items())
-    if out:
-        try:
-            psd_cholesky(Uncertainty(correlation=out).matrix())
-        except ValueError:
-            raise ScenarioError(f"{path}.correlation: these coefficients are no correlation matrix (not positive "
-                                "semi-definite); lower some of them") from None
+    bad = correlation_problem(out) if out else None
+    if bad:
+        key = "correlation" if t.has("correlation") else "shared"
+        raise ScenarioError(f"{path}.{key}: these coefficients are no correlation matrix (not positive "
+                            f"semi-definite): {bad}; lower some of them")
     return out
 
 
@@ -233,4 +264,4 @@ def parse_uncertainty(data, path: str = "uncertainty", top: bool = True) -> Unce
                 raise ScenarioError(f"{path}.scale: a number or a list of numbers in (0, 10), got {shown(raw)}")
             scale = tuple(float(v) for v in vals)
     t.done(TOP_KEYS if top else GROUP_KEYS)
-    return Uncertainty(spread, kind, dof, corr, float(amp), float(slew), scale)
+    return Uncertainty(spread, kind, dof, corr, float(amp), float(slew), scale, path)

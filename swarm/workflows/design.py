@@ -25,8 +25,7 @@ from .run import write_outputs as write_run_outputs
 from ..outputs.io import Outputs, atomic_path, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
-from ..scenario.schema import Table
-from ..scenario.swimmers import group_uncertainty, parse_group
+from ..scenario.schema import derived_name, offset_seed
 from ..addressing.designer import DesignResult, design
 from ..addressing.matrix import AddressingMatrix, addressing_matrix, margins, selectivity
 from ..addressing.report import (matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
@@ -35,10 +34,11 @@ from ..addressing.spec import DesignSpec
 from ..addressing.verify import NOMINAL, schedule_json
 from ..addressing.bound import Bound, feasibility_bound
 from ..addressing.validate import Validation
-from ..addressing.stress import Case, Certificate, certify, default_cases
+from ..addressing.stress import Case, Certificate, certify
 from ..addressing.histogram import histogram_png
 from ..outputs.recording.design import design_views, log_design, log_fraction
 
+ENVELOPE_SEED = 100003  # the envelope's k-th stress case draws a group's members with its seed + ENVELOPE_SEED k
 DEFAULT_NAMES = {"scenario_file": "{name}-designed.toml", "recording": "{name}-design.rrd",
                  "heatmap": "{name}-matrix.png", "table": "{name}-matrix.csv", "report": "{name}-design.json",
                  "histogram": "{name}-fraction.png"}
@@ -239,7 +239,7 @@ def envelope_members(sc: Scenario, cases: list[Case], count: int):
     """The members a fraction design plans on: each group's own members, then `count` members
     of it under every stress case that draws other members (more spread, correlated draws, a
     bead-gap spread) or plays the field with an error (amplitude, slew: the designed
-    uncertainty, heard through those coils); seed: the group's seed + 100003 k for the k-th
+    uncertainty, heard through those coils); seed: the group's seed + ENVELOPE_SEED k for the k-th
     such case. (A second play needs no members of its own: the steady-state model plans it as
     the first.) Returns the population, the (name, slice) groups, the indices of the own
     members and the coils (keys, index) every member hears (swarm.addressing.verify.evaluate)."""
@@ -248,29 +248,21 @@ def envelope_members(sc: Scenario, cases: list[Case], count: int):
              if (c.members_key, c.coils) != (base.members_key, NOMINAL)]
     keys = [NOMINAL] + list(dict.fromkeys(c.coils for c in other if c.coils != NOMINAL))
     parts, groups, own, play, at = [], [], [], [], 0
-    for i, g in enumerate(sc.groups):
+    for g, spec in zip(sc.groups, sc.group_specs):
         pg = sc.population[g.start:g.stop]
         parts.append(pg)
         play.append(np.zeros(pg.size, np.int32))
         own.append(np.arange(at, at + pg.size))
         size = pg.size
-        raw = sc.raw["swimmers"][i]
-        if pg.size > 1 and group_uncertainty(Table(raw, f"swimmers[{i}]"), f"swimmers[{i}]", sc.uncertainty):
+        if pg.size > 1 and spec.uncertainty is not None:
             for k, c in enumerate(other):
-                seed = int(raw.get("seed", 0)) + 100003 * (k + 1)
-                _, p = parse_group({**raw, "seed": seed, "count": count}, i, set(), sc.uncertainty, c.adjust)
+                p = spec.members(offset_seed(spec.seed, ENVELOPE_SEED * (k + 1)), count, c.adjust)
                 parts.append(p)
                 play.append(np.full(p.size, keys.index(c.coils), np.int32))
                 size += p.size
         groups.append((g.name, slice(at, at + size)))
         at += size
     return Population.concat(parts), groups, np.concatenate(own), (keys, np.concatenate(play))
-
-
-def stress_cases(sc: Scenario, spec: DesignSpec) -> list[Case]:
-    """The stress set: "as designed" first, the defaults (unless stress_defaults = false), the scenario's own."""
-    cases = default_cases(sc.uncertainty) if spec.stress_defaults else [Case("as designed")]
-    return cases + list(spec.stress)
 
 
 def _say(msg: str):
@@ -294,7 +286,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         Outputs(paths)  # every path checked before the work starts
     start = time.perf_counter()
     groups = named_slices(sc.groups)
-    cases = stress_cases(sc, spec)
+    cases = list(spec.stress_set)
     members, mgroups, own, coils = sc.population, groups, np.arange(sc.population.size), None
     if spec.criterion == "fraction" and spec.envelope_members:
         members, mgroups, own, coils = envelope_members(sc, cases, spec.envelope_members)
@@ -313,7 +305,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
                                   spec.library, members=spec.bound_members, max_periods=spec.max_periods,
                                   max_segments=spec.max_segments, **common)
     result = design(members, matrix, spec, log=None if progress is False else _say, coils=coils, **common)
-    out_name = Path(paths["scenario_file"]).stem
+    out_name = derived_name(Path(paths["scenario_file"]).stem)
     data = designed_scenario(sc, spec, result, spec.library, out_name)
     header = (f"# Designed by `swarm design {sc.path or sc.name}`: schedule "
               + " + ".join(f"{s.periods} x waveform #{s.waveform}" for s in result.final.segments)
@@ -328,7 +320,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     if spec.validate:
         say(f"validation: {spec.validation_count} fresh members per group under {len(cases)} stress case(s) "
             "over the whole schedule")
-        out.certificate = certify(sc.raw["swimmers"], sc.uncertainty, spec.library, result.final.segments,
+        out.certificate = certify(sc.group_specs, spec.library, result.final.segments,
                                   result.targets, result.bands, out.in_sample(), cases, spec.fraction,
                                   start=spec.start, count=spec.validation_count, seed=spec.validation_seed, **common)
         out.validation = out.certificate.results[0]

@@ -16,6 +16,7 @@ from ..fields.registry import library_entry
 from ..outputs.io import Outputs
 from ..population import PARAMS
 from ..scenario import Scenario, write_scenario
+from ..scenario.schema import derived_name
 from ..optimize.cmaes import Generation, SearchResult, search
 from ..optimize.objective import ROBUST, Evaluation, evaluate_candidates
 from ..solve import Settings
@@ -342,7 +343,7 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
               f"({result.evaluations} candidates evaluated)")
     if sp.objective == "velocity":
         pair = best.pairs[0]
-        data = {"scenario": {"name": f"{sc.name}-best",
+        data = {"scenario": {"name": derived_name(sc.name, "-best"),
                              "description": f"Best design and {sp.field_class} field found by swarm optimize: "
                                             f"v = {best.score:.5f} a/tau"},
                 **common, "swimmers": [_swimmer_table("best", pair["swimmer"])], "field": dict(pair["field"]),
@@ -351,7 +352,7 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
     out = []
     swimmers = [_swimmer_table(f"S{j + 1}", p["swimmer"]) for j, p in enumerate(best.pairs)]
     for i, pair in enumerate(best.pairs):
-        data = {"scenario": {"name": f"{sc.name}-best-w{i + 1}",
+        data = {"scenario": {"name": derived_name(sc.name, f"-best-w{i + 1}"),
                              "description": f"Selective set found by swarm optimize (score {best.score:.5f}): "
                                             f"waveform {i + 1} of {sp.k}, which should move S{i + 1} only"},
                 **common, "swimmers": swimmers, "field": dict(pair["field"]), "run": run}
@@ -388,7 +389,7 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
         found = f"smallest share inside the band over the envelope {100 * best.score:.1f} % in the search{fresh}"
     else:
         found = f"robust score {best.score:.4f}"
-    data = {"scenario": {"name": f"{sc.name}-design",
+    data = {"scenario": {"name": derived_name(sc.name, "-design"),
                          "description": f"Robust selective set found by swarm optimize ({found}; {spread.describe()}): "
                                         "family Si is moved by waveform i; `swarm design` plans the schedule"}}
     if "solver" in sc.raw:
