@@ -74,7 +74,7 @@ class Case:
                 else:
                     msg = (f"{u.path}.correlation: these coefficients with the shared draws of the default stress "
                            f"case {self.name!r} ({shared})")
-                raise ScenarioError(f"{msg} are no correlation matrix: {bad}; lower some of them")
+                raise ScenarioError(f"{msg} are no correlation matrix: {bad}; change some of them")
         if self.gap is not None:
             kw["spread"] = {**u.spread, "g1": self.gap, "g2": self.gap}
         return u.with_(**kw)
