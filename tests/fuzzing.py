@@ -10,6 +10,13 @@ huge among them); ("delete", i), ("misspell", i), ("wrap", i, v) (a distribution
 around the leaf); text mutations ("truncate", i), ("bytes", i, v), ("nest", d),
 ("duplicate", i).
 
+Agreement cases (--agree N): the hostile corpus (HOSTILE) and N mutated small design,
+optimize and run scenarios, each run by `swarm validate` and then by its command: both must
+refuse with the same message, or validate pass and the command not refuse its input.
+Correlation cases (--correlations N): random correlation tables (and shared draws) in a
+design's [uncertainty]; what validate passes must draw, under every stress case, members
+with the correlations asked for.
+
 Fault cases (FAULTS, drawn beside the scenario cases): special files given as the
 scenario (/dev/zero, a FIFO without a writer, a folder), peers that are not Dask (a
 silent socket, one that answers garbage, an HTTP server) given to --cluster, a Dask
@@ -201,16 +208,18 @@ def _small(sc) -> bool:
 
 
 def child(timeout: float):
-    import contextlib
-    import io
     import traceback
 
-    from swarm.cli import main
     from swarm.scenario import load
 
     cases = json.load(sys.stdin)
     work = Path(tempfile.mkdtemp(prefix="swarm-fuzz-"))
     for case in cases:
+        if case.get("agree") is not None:
+            print(json.dumps({"start": case["id"], "cmd": "agree"}), flush=True)
+            judged = (correlation_case if case["command"] == "correlation" else agree_case)(case, work, timeout)
+            print(json.dumps({"done": case["id"], "cmd": "agree", **judged}), flush=True)
+            continue
         if case.get("fault"):
             print(json.dumps({"start": case["id"], "cmd": case["fault"]}), flush=True)
             signal.setitimer(signal.ITIMER_REAL, timeout)
@@ -236,22 +245,35 @@ def child(timeout: float):
                     continue
             argv = [cmd, str(path)] + (["--out", str(work / "out"), "--no-progress", "--json"] if cmd == "run" else [])
             print(json.dumps({"start": case["id"], "cmd": cmd}), flush=True)
-            err, out = io.StringIO(), io.StringIO()
-            signal.setitimer(signal.ITIMER_REAL, timeout)  # SIGALRM kills the child: a hang
-            tb = None
-            try:
-                with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
-                    rc = main(argv)
-            except SystemExit as e:
-                rc = e.code if isinstance(e.code, int) else 2
-            except BaseException:  # noqa: BLE001 - any escape from main is a defect
-                rc, tb = None, traceback.format_exc(limit=8)
-            finally:
-                signal.setitimer(signal.ITIMER_REAL, 0)
-            problem = judge(rc, err.getvalue(), tb)
-            print(json.dumps({"done": case["id"], "cmd": cmd, "rc": rc, "stderr": err.getvalue()[-2000:],
-                              "traceback": tb, "problem": problem, "stderr_chars": len(err.getvalue())}),
+            rc, err, tb = run_main(argv, timeout)
+            problem = judge(rc, err, tb)
+            print(json.dumps({"done": case["id"], "cmd": cmd, "rc": rc, "stderr": err[-2000:],
+                              "traceback": tb, "problem": problem, "stderr_chars": len(err)}),
                   flush=True)
+
+
+def run_main(argv: list, timeout: float) -> tuple:
+    """`swarm ARGV` in this process: (exit code, stderr, traceback or None); SIGALRM after
+    `timeout` seconds kills the child (a hang)."""
+    import contextlib
+    import io
+    import traceback
+
+    from swarm.cli import main
+
+    err, out = io.StringIO(), io.StringIO()
+    signal.setitimer(signal.ITIMER_REAL, timeout)
+    tb = None
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+            rc = main(argv)
+    except SystemExit as e:
+        rc = e.code if isinstance(e.code, int) else 2
+    except BaseException:  # noqa: BLE001 - any escape from main is a defect
+        rc, tb = None, traceback.format_exc(limit=8)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+    return rc, err.getvalue(), tb
 
 
 # --- fault cases: special files, peers that are not Dask, a killed scheduler, bit flips --
@@ -403,6 +425,260 @@ def fault_cases(n: int, seed: int) -> list[tuple[str, str, int]]:
             for i, k in enumerate(rng.choices(FAULTS, FAULT_WEIGHTS, k=n))]
 
 
+# --- validate versus the command: what validate passes, the command never refuses -------
+
+AGREE_DESIGN = """[scenario]
+name = "agree-design"
+[uncertainty]
+spread = { l = 0.01, c = 0.03 }
+[[swimmers]]
+name = "A"
+l1 = 13.2
+l2 = 17.0
+c1 = 6.48
+c2 = 7.84
+count = 6
+seed = 1
+[[swimmers]]
+name = "B"
+l1 = 13.0
+l2 = 17.0
+c1 = 2.4
+c2 = 2.76
+count = 6
+seed = 2
+[design]
+waveforms = [ {kind = "triangle", hi = 1.0, lo = 0.45, dbdt = 0.59},
+              {kind = "triangle", hi = 0.75, lo = 0.10, dbdt = 0.59} ]
+targets = { A = 10.0, B = 20.0 }
+tolerance = 0.1
+criterion = "fraction"
+fraction = 0.5
+max_rounds = 1
+validation_count = 4
+envelope_members = 2
+bound = false
+"""
+AGREE_OPTIMIZE = """[scenario]
+name = "agree-optimize"
+[solver]
+max_cycles = 20
+[uncertainty]
+spread = { l = 0.01, c = 0.03 }
+[optimize]
+field_class = "triangle"
+objective = "robust_share"
+vary = { l1 = [5, 50], l2 = [5, 50], c1 = [1, 20], c2 = [1, 20], hi = [0.3, 1.5], lo = [0.0, 1.0] }
+fixed = { dbdt = 0.59 }
+start = [ { l1 = 13.6694, l2 = 16.8113, c1 = 7.0126, c2 = 8.0674, hi = 0.9857, lo = 0.4801 },
+          { l1 = 12.801, l2 = 17.7588, c1 = 3.8183, c2 = 4.2224, hi = 0.8045, lo = 0.2718 } ]
+population = 4
+generations = 1
+sigma = 0.02
+[optimize.spread]
+members = 4
+recheck = 4
+targets = [10.0, 20.0]
+count = 4
+"""
+AGREE_RUN = """[scenario]
+name = "agree-run"
+[[swimmers]]
+name = "A"
+l1 = 13.2
+l2 = 17.0
+c1 = 6.48
+c2 = 7.84
+count = 2
+[field]
+kind = "schedule"
+turning_points = [1.0, 0.45]
+dbdt = 0.59
+[run]
+mode = "simulate"
+cycles = 1
+samples = 11
+"""
+AGREE_BASES = {"design": AGREE_DESIGN, "optimize": AGREE_OPTIMIZE, "run": AGREE_RUN}
+# each command with the least work it can do
+AGREE_OPTIONS = {"design": ["--no-progress"], "optimize": ["--no-progress", "--no-recording"],
+                 "run": ["--no-progress", "--json"]}
+SEED_MAX = str(2**128 - 1)
+HOSTILE = [  # (base, --set options, the start of what validate says, None: it passes and so must the command)
+    ("design", [f"swimmers[0].seed={SEED_MAX}"], None),
+    ("design", [f"design.validation_seed={SEED_MAX}"], None),
+    ("design", ["scenario.name='" + "n" * 200 + "'"], None),
+    ("design", ["scenario.name='" + "\u00e9" * 150 + "'"], "scenario.name: a name of 300 bytes is too long"),
+    ("design", ["uncertainty.correlation={l1-c1=0.7, l2-c1=-0.7}"],
+     "uncertainty.correlation: these coefficients with the shared draws of the default stress case 'correlated'"),
+    ("design", ["uncertainty.correlation={l1-l2=1.0, l1-c1=0.5, l2-c1=-0.5}"],
+     "uncertainty.correlation: these coefficients are no correlation matrix (not positive semi-definite): "
+     "l1-l2 = 1, l1-c1 = 0.5, l2-c1 = -0.5 (smallest eigenvalue -0.366)"),
+    ("design", ["design.stress=[{name='mine', shared=[['l1', 'c1'], ['l2', 'c1']]}]"],
+     "design.stress[0].shared: l1-c1, l2-c1 drawn together are no correlation matrix"),
+    ("design", ["design.stress_defaults=false", "uncertainty.correlation={l1-c1=0.7, l2-c1=-0.7}",
+                "design.stress=[{name='mine', shared=[['l1', 'l2']]}]"],
+     "design.stress[0].shared: l1-l2 drawn together with the correlations of uncertainty"),
+    ("design", ["design.validation_count=1000000000"], "design.validation_count: fresh members of the stress "
+     "certificate"),
+    ("design", ["design.envelope_members=1000000000"], "design.envelope_members: design members of the stress cases"),
+    ("design", ["swimmers[0].seed=" + "9" * 5000], "--set swimmers[0].seed: a whole number of 5000 digits"),
+    ("design", ["swimmers[" + "9" * 5000 + "].seed=1"], "--set swimmers[999999999999...]: an index of 5000 digits"),
+    ("optimize", ["scenario.name='" + "n" * 200 + "'"], None),
+    ("optimize", [f"optimize.spread.seed={SEED_MAX}"], None),
+    ("optimize", ["uncertainty.correlation={l1-c1=0.7, l2-c1=-0.7}"],
+     "uncertainty.correlation: these coefficients with the shared draws of the default stress case 'correlated'"),
+    ("optimize", ["optimize.spread.recheck=1000000000"], "optimize.spread.recheck: the re-check's fresh members"),
+    ("optimize", ["optimize.spread.count=1000000000"], "optimize.spread.count: the design scenario's swimmers"),
+    ("run", ["field.gain=1e-200", "field.slew=1e-200"],
+     "field.gain, slew: the slew rate played, dbdt x gain x slew = 0.59 x 1e-200 x 1e-200, is 0.0"),
+    ("run", ["field.gain=1e300", "field.allow_unsafe=true"], None),
+    ("run", ["field.slew=1e-320"], "field.gain, slew: at the slew rate played"),
+]
+LONG_INTEGER_FILE = ("design", "swimmers[0].seed: a whole number of 5000 digits is too long")
+
+
+def agree(base: str, sets=(), cid: str | None = None, data: bytes | None = None, says: str | None = None) -> dict:
+    """One agreement case: the scenario (the base's text, or `data`) with `sets`; `says`: the
+    start of validate's error line as the corpus expects it (None: it passes)."""
+    text = AGREE_BASES[base].encode() if data is None else data
+    return {"id": cid or f"agree:{base}:{sets}"[:300], "agree": text.hex(), "command": base, "sets": list(sets),
+            "says": says}
+
+
+def hostile_cases() -> list[dict]:
+    """The corpus of hostile input (HOSTILE), one agreement case each, and a file holding a
+    whole number too long for Python's text conversion."""
+    base, says = LONG_INTEGER_FILE
+    return [agree(b, s, says=w) for b, s, w in HOSTILE] + [
+        agree(base, (), f"agree:{base}:long integer in the file",
+              AGREE_BASES[base].replace("seed = 1", "seed = " + "7" * 5000).encode(), says)]
+
+
+def agreement_cases(n: int, seed: int) -> list[dict]:
+    """n agreement cases: the agreement bases mutated as the scenario cases are."""
+    rng = random.Random(seed * 104729 + 3)
+    out = []
+    for i in range(n):
+        base = rng.choice(sorted(AGREE_BASES))
+        ops = random_ops(rng)
+        out.append(agree(base, (), f"agree{i}:{base}:{ops}", mutate(AGREE_BASES[base], ops)))
+    return out
+
+
+def _error_line(stderr: str) -> str | None:
+    """What a clean exit 2 says, without the command's name: "KEY: why"."""
+    lines = [ln for ln in stderr.splitlines() if ": error: " in ln]
+    return lines[-1].split(": error: ", 1)[1] if lines else None
+
+
+def agreement(v: tuple, c: tuple, command: str) -> str | None:
+    """None when the command's verdict (rc, stderr, traceback) is validate's: both refuse
+    with the same message, or validate passes and the command does not refuse its input
+    (exit 0, or 3: a design whose certificate fails); else what differs."""
+    for who, (rc, err, tb) in (("validate", v), (command, c)):
+        problem = judge(0 if who == command and rc == 3 else rc, err, tb)
+        if problem:
+            return f"{who}: {problem}"
+    said, did = _error_line(v[1]), _error_line(c[1])
+    if v[0] == 0 and c[0] == 2:
+        return f"disagree: validate passed, {command} refused: {did}"
+    if v[0] == 2 and c[0] != 2:
+        return f"disagree: validate refused ({said}), {command} exited {c[0]}"
+    if v[0] == 2 and said != did:
+        return f"disagree: validate said {said!r}, {command} {did!r}"
+    return None
+
+
+def agree_case(case: dict, work: Path, timeout: float) -> dict:
+    """In the child: `swarm validate` and then the command on one agreement case."""
+    path = work / "agree.toml"
+    path.write_bytes(bytes.fromhex(case["agree"]))
+    sets = [x for s in case["sets"] for x in ("--set", s)]
+    v = run_main(["validate", str(path), *sets], timeout)
+    cmd = case["command"]
+    c = run_main([cmd, str(path), *sets, "--out", str(work / "agree-out"), *AGREE_OPTIONS[cmd]], timeout)
+    problem = agreement(v, c, cmd)
+    return {"rc": c[0], "stderr": f"validate: {v[1][-900:]}\n{cmd}: {c[1][-900:]}", "traceback": v[2] or c[2],
+            "problem": problem, "stderr_chars": len(v[1]) + len(c[1])}
+
+
+# --- correlation tables: accepted only as a correlation matrix, drawn as written ---------
+
+CORRELATION_VALUES = (1.0, -1.0, 0.99, 0.9, 0.7, 0.5, 0.3, 0.0, -0.3, -0.5, -0.7, -0.9, -0.99, 1.0000001, 2.0)
+
+
+def correlation_table(rng: random.Random) -> dict:
+    """A random [uncertainty] with a correlation table (and sometimes shared draws)."""
+    from swarm.scenario.uncertainty import UNCERTAIN
+
+    names = list(UNCERTAIN)
+    pairs = {}
+    for _ in range(rng.randrange(1, 7)):
+        p, q = sorted(rng.sample(names, 2), key=names.index)
+        pairs[f"{p}-{q}"] = rng.choice(CORRELATION_VALUES)
+    table = {"spread": {"l": 0.01, "c": 0.03, "g": 0.01}, "correlation": pairs}
+    if rng.random() < 0.3:
+        shared = [p for p in names if all(p not in k for k in pairs)]
+        if len(shared) >= 2:
+            table["shared"] = [rng.sample(shared, 2)]
+    return table
+
+
+def correlation_cases(n: int, seed: int) -> list[dict]:
+    """n agreement cases of the design base (whose stress set adds shared draws) with a random
+    correlation table; `check_drawn` judges the members of those validate passes."""
+    from swarm.scenario import dumps
+
+    rng = random.Random(seed * 7907 + 5)
+    out = []
+    for i in range(n):
+        raw = tomllib.loads(AGREE_DESIGN)
+        raw["uncertainty"] = correlation_table(rng)
+        out.append({**agree("design", (), f"corr{i}:{raw['uncertainty']}", dumps(raw).encode()),
+                    "command": "correlation"})
+    return out
+
+
+def check_drawn(path: Path) -> str | None:
+    """For a scenario validate passed: every group's members under every stress case are drawn
+    (no error after validation), and 20,000 members of the scenario's own uncertainty show the
+    correlations it asks for (within 0.05); else what is wrong."""
+    import numpy as np
+
+    from swarm.scenario import load
+
+    sc = load(path)
+    g = sc.group_specs[0]
+    for c in sc.sections["design"].stress_set:
+        g.members(12345, 8, c.adjust)
+    u = sc.uncertainty
+    f = u.draw(7, 20_000)
+    for p, q, rho in u.correlation:
+        if p in f and q in f:
+            got = float(np.corrcoef(f[p], f[q])[0, 1])
+            if abs(got - rho) > 0.05:
+                return f"drawn with corr({p}, {q}) = {got:.3f}, asked {rho:g}"
+    return None
+
+
+def correlation_case(case: dict, work: Path, timeout: float) -> dict:
+    """In the child: `swarm validate` on a correlation case, then `check_drawn` if it passed."""
+    import traceback
+
+    path = work / "correlation.toml"
+    path.write_bytes(bytes.fromhex(case["agree"]))
+    rc, err, tb = run_main(["validate", str(path)], timeout)
+    problem = judge(rc, err, tb)
+    if rc == 0 and problem is None:
+        try:
+            problem = check_drawn(path)
+        except Exception:  # noqa: BLE001 - an error after validate passed is the defect looked for
+            tb = traceback.format_exc(limit=8)
+            problem = "disagree: members not drawn after validate passed"
+    return {"rc": rc, "stderr": err[-2000:], "traceback": tb, "problem": problem, "stderr_chars": len(err)}
+
+
 # --- the parent -------------------------------------------------------------------------
 
 def judge(rc, stderr: str, tb) -> str | None:
@@ -433,7 +709,7 @@ def run_cases(cases: list[tuple[str, bytes]], timeout: float = CASE_TIMEOUT_S) -
     todo = list(cases)
     outcomes = []
     while todo:
-        payload = json.dumps([{"id": c[0], "data": c[1].hex()} if len(c) == 2 else
+        payload = json.dumps([c if isinstance(c, dict) else {"id": c[0], "data": c[1].hex()} if len(c) == 2 else
                               {"id": c[0], "fault": c[1], "data": f"{c[2]:x}"} for c in todo])
         p = subprocess.Popen([sys.executable, __file__, "--child", str(timeout)], stdin=subprocess.PIPE,
                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env, cwd=ROOT)
@@ -457,7 +733,7 @@ def run_cases(cases: list[tuple[str, bytes]], timeout: float = CASE_TIMEOUT_S) -
             outcomes.append({"id": current[0], "cmd": current[1], "rc": rc, "problem": what, "stderr": "",
                              "traceback": None})
             finished.add(current[0])
-        ids = [c[0] for c in todo]
+        ids = [c["id"] if isinstance(c, dict) else c[0] for c in todo]
         if current is None and rc != 0:
             raise RuntimeError(f"fuzz child failed outside a case (exit {rc})")
         last = max((ids.index(f) for f in finished), default=-1)
@@ -475,6 +751,8 @@ def summary(outcomes: list[dict], n_cases: int, elapsed: float) -> dict:
             "crashes": count(lambda p: p.startswith(("signal", "child exit"))),
             "unclean": count(lambda p: p.startswith(("unclean", "exit", "message"))),
             "wrong_parts": count(lambda p: p == "wrong part reused"),
+            "disagreements": count(lambda p: p.startswith("disagree")),
+            "agree": sum(o["cmd"] == "agree" for o in outcomes),
             "faults": {k: sum(o["cmd"] == k for o in outcomes) for k in FAULTS}, "elapsed_s": round(elapsed, 1),
             "problems": [{k: o[k] for k in ("id", "cmd", "problem", "rc")} | {"detail": (o["traceback"] or o["stderr"])[-600:]}
                          for o in probs]}
@@ -509,12 +787,19 @@ def main():
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--faults", type=int, default=None,
                     help="fault cases (special files, peers, a killed scheduler, bit flips); default cases / 50")
+    ap.add_argument("--agree", type=int, default=0, help="also: the hostile corpus and this many mutated "
+                    "scenarios run by `swarm validate` and their command, whose verdicts must agree")
+    ap.add_argument("--correlations", type=int, default=0,
+                    help="also: this many random correlation tables (accepted only as correlation matrices)")
     ap.add_argument("--timeout", type=float, default=CASE_TIMEOUT_S)
     ap.add_argument("--json", metavar="FILE", help="also write the summary here")
     a = ap.parse_args()
     t0 = time.perf_counter()
     drawn = every_leaf_cases() if a.every_leaf else scenario_cases(a.cases, a.seed)
     cases = drawn + fault_cases(len(drawn) // 50 if a.faults is None else a.faults, a.seed)
+    if a.agree:
+        cases += hostile_cases() + agreement_cases(a.agree, a.seed)
+    cases += correlation_cases(a.correlations, a.seed)
     s = summary(run_cases(cases, a.timeout), len(cases), time.perf_counter() - t0)
     text = json.dumps(s, indent=1)
     if a.json:
