@@ -522,6 +522,9 @@ HOSTILE = [  # (base, --set options, the start of what validate says, None: it p
     ("design", ["design.validation_count=1000000000"], "design.validation_count: fresh members of the stress "
      "certificate"),
     ("design", ["design.envelope_members=1000000000"], "design.envelope_members: design members of the stress cases"),
+    ("design", ["swimmers[0].l1={normal=[13.2, 3.0]}", "swimmers[0].count=2", "design.validation_count=1000"],
+     "swimmers[0].l1: swimmers[0] (A) swimmer"),
+    ("design", ['design.scenario_file="out/a\\u0007b.toml"'], "design.scenario_file: must not hold a control"),
     ("design", ["swimmers[0].seed=" + "9" * 5000], "--set swimmers[0].seed: a whole number of 5000 digits"),
     ("design", ["swimmers[" + "9" * 5000 + "].seed=1"], "--set swimmers[999999999999...]: an index of 5000 digits"),
     ("optimize", ["scenario.name='" + "n" * 200 + "'"], None),

@@ -115,3 +115,11 @@ def test_sections_check_every_group_against_every_stress_case():
         loads(text)
     assert loads(text, ["design.stress_defaults=false"]).group_specs[1].uncertainty.correlation
     copy.deepcopy(loads(AGREE_DESIGN))  # a parsed scenario is plain data
+
+
+def test_a_section_whose_parser_cannot_be_imported_is_an_error(monkeypatch):
+    from swarm.scenario import SECTION_PARSERS
+
+    monkeypatch.setitem(SECTION_PARSERS, "design", "swarm.no_such_module:parse_design")
+    with pytest.raises(ModuleNotFoundError, match="swarm.no_such_module"):
+        loads(AGREE_DESIGN)  # never a scenario whose [design] section goes unchecked

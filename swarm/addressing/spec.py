@@ -14,7 +14,9 @@ single such table.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -24,11 +26,12 @@ from ..fields.registry import LIBRARY
 from ..fields.safety import unsafe_message
 from ..limits import BYTES_PER_SWIMMER, INT32_MAX, TooLargeError, check_product
 from ..scenario.ranges import axis
-from ..scenario.schema import Table, number, shown, suggest
+from ..scenario.schema import Table, check_name, derived_name, number, shown, suggest
 from ..scenario.sections import read_params, take_param
 from ..units import DEFAULT_UNITS
 from .library import Library, library, make
-from .stress import DEFAULT_CASE_NAMES, Case, default_cases, parse_case
+from .stress import DEFAULT_CASE_NAMES, Case, default_cases, envelope_cases, envelope_draws, parse_case
+from .validate import fresh_members
 from .verify import STARTS
 
 CRITERIA = ("mean", "every", "fraction")
@@ -106,11 +109,26 @@ class DesignSpec:
         if self.validate:
             check_members(sum(g.points for g in groups), self.validation_count, len(units),
                           "design.validation_count", "fresh members of the stress certificate")
+            for c in {c.members_key: c for c in reversed(self.stress_set)}.values():  # formed now, as certify will
+                with _drawn(f"the stress certificate's fresh members (case {c.name!r})"):
+                    fresh_members(groups, self.validation_count, self.validation_seed, c.adjust)
         if self.criterion == "fraction" and self.envelope_members:
             spread = sum(g.points for g in groups if g.uncertainty is not None and g.points * g.count > 1)
             if spread and len(units) > 1:
                 check_members(spread, self.envelope_members, len(units) - 1, "design.envelope_members",
                               "design members of the stress cases")
+                with _drawn("the design members of the stress cases (design.envelope_members)"):
+                    for g in groups:
+                        envelope_draws(g, envelope_cases(self.stress_set), self.envelope_members)
+
+
+@contextlib.contextmanager
+def _drawn(what: str):
+    """A member drawn for the design that is no valid design: its group's key, and which members."""
+    try:
+        yield
+    except ScenarioError as e:
+        raise ScenarioError(f"{e} (a member of {what}; narrow the distribution)") from None
 
 
 def check_members(points: int, count: int, cases: int, key: str, what: str):
@@ -240,6 +258,11 @@ def parse_design(data) -> DesignSpec:
                            why=f"must end in {OUTPUT_SUFFIX[k]}") for k in OUTPUT_KEYS},
     )
     t.done()
+    if spec.outputs["scenario_file"] is not None:  # its stem names the designed scenario
+        stem = derived_name(Path(spec.outputs["scenario_file"]).stem)
+        if not stem.strip():
+            raise ScenarioError("design.scenario_file: its file name (the designed scenario's name) must not be empty")
+        check_name(stem, "design.scenario_file", file=True)
     if spec.validate is None:
         spec = replace(spec, validate=spec.criterion == "fraction")
     if not any(w.schedulable for w in lib):

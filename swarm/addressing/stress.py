@@ -136,6 +136,26 @@ def default_cases(uncertainty: Uncertainty | None) -> list[Case]:
     return cases
 
 
+ENVELOPE_SEED = 100003  # a fraction design's k-th envelope case draws a group's members with its seed + ENVELOPE_SEED k
+
+
+def envelope_cases(cases) -> list[Case]:
+    """The cases a fraction design plans on beside the members as designed: one per other
+    (members, coils) of the stress set (a second play needs no members of its own)."""
+    base = (Case("as designed").members_key, NOMINAL)
+    return [c for key, c in {(c.members_key, c.coils): c for c in cases}.items() if key != base]
+
+
+def envelope_draws(group, cases: list[Case], count: int) -> list[Population]:
+    """`count` members of a swarm.scenario.swimmers.GroupSpec under each envelope case (its seed +
+    ENVELOPE_SEED k for the k-th), for a group whose members differ (an uncertainty and more than
+    one swimmer); none for another."""
+    if group.uncertainty is None or group.points * group.count <= 1:
+        return []
+    return [group.members(offset_seed(group.seed, ENVELOPE_SEED * (k + 1)), count, c.adjust)
+            for k, c in enumerate(cases)]
+
+
 def parse_case(data, path: str) -> Case:
     """One `[[design.stress]]` entry (keys CASE_KEYS; amplitude and slew are signed relative errors)."""
     t = Table(data, path)

@@ -72,13 +72,10 @@ class Scenario:
 
 
 def _extra_section(name: str, data):
+    """The section parsed by the feature that owns it (imported here, when a scenario has the
+    section); an import that fails is an error, never a section left unchecked."""
     mod_name, fn = SECTION_PARSERS[name].split(":")
-    try:
-        mod = importlib.import_module(mod_name)
-    except ModuleNotFoundError:
-        return data
-    parser = getattr(mod, fn, None)
-    return data if parser is None else parser(data)
+    return getattr(importlib.import_module(mod_name), fn)(data)
 
 
 def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:

@@ -134,6 +134,24 @@ def recording():
         _RECORDS = outer
 
 
+def check_name(v: str, key: str, file: bool = False):
+    """A name (Table.name) of at most MAX_NAME characters and no control character; `file`: it
+    names files and folders, so at most MAX_NAME bytes of UTF-8, no path separator and not '.'
+    or '..'. ScenarioError naming `key` otherwise."""
+    if len(v) > MAX_NAME:
+        raise ScenarioError(f"{key}: a name of {len(v)} characters is too long (at most {MAX_NAME})")
+    size = len(v.encode("utf-8", "surrogatepass"))
+    if file and size > MAX_NAME:
+        raise ScenarioError(f"{key}: a name of {size} bytes is too long for the file names made from it (at most "
+                            f"{MAX_NAME} bytes of UTF-8)")
+    bad = next((c for c in v if unicodedata.category(c) == "Cc"), None)
+    if bad is not None:
+        raise ScenarioError(f"{key}: must not hold a control character, got {shown(v)} (with {bad!r})")
+    if file and ({"/", "\\"} & set(v) or v in (".", "..")):
+        raise ScenarioError(f"{key}: names the output files and folders, so it must not hold '/' or "
+                            f"'\\' nor be '.' or '..', got {shown(v)}")
+
+
 class Table:
     """A TOML table being read: `take` each known key, then `done()` rejects the rest."""
 
@@ -223,19 +241,8 @@ class Table:
         (a name stands in one-line messages and table cells); `file`: it also names files and
         folders, so no path separator and not '.' or '..'."""
         v = self.take(k, "string", None, required, check=lambda s: s.strip() != "", why="must not be empty")
-        if v is None:
-            return v
-        if len(v) > MAX_NAME:
-            raise ScenarioError(f"{self.key(k)}: a name of {len(v)} characters is too long (at most {MAX_NAME})")
-        if file and len(v.encode("utf-8", "surrogatepass")) > MAX_NAME:
-            raise ScenarioError(f"{self.key(k)}: a name of {len(v.encode('utf-8', 'surrogatepass'))} bytes is too "
-                                f"long for the file names made from it (at most {MAX_NAME} bytes of UTF-8)")
-        bad = next((c for c in v if unicodedata.category(c) == "Cc"), None)
-        if bad is not None:
-            raise ScenarioError(f"{self.key(k)}: must not hold a control character, got {shown(v)} (with {bad!r})")
-        if file and ({"/", "\\"} & set(v) or v in (".", "..")):
-            raise ScenarioError(f"{self.key(k)}: names the output files and folders, so it must not hold '/' or "
-                                f"'\\' nor be '.' or '..', got {shown(v)}")
+        if v is not None:
+            check_name(v, self.key(k), file)
         return v
 
     def number(self, k: str, default=None, required=False, positive=False, nonneg=False):

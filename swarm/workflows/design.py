@@ -25,7 +25,7 @@ from .run import write_outputs as write_run_outputs
 from ..outputs.io import Outputs, atomic_path, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
-from ..scenario.schema import derived_name, offset_seed
+from ..scenario.schema import derived_name
 from ..addressing.designer import DesignResult, design
 from ..addressing.matrix import AddressingMatrix, addressing_matrix, margins, selectivity
 from ..addressing.report import (matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
@@ -34,11 +34,10 @@ from ..addressing.spec import DesignSpec
 from ..addressing.verify import NOMINAL, schedule_json
 from ..addressing.bound import Bound, feasibility_bound
 from ..addressing.validate import Validation
-from ..addressing.stress import Case, Certificate, certify
+from ..addressing.stress import Case, Certificate, certify, envelope_cases, envelope_draws
 from ..addressing.histogram import histogram_png
 from ..outputs.recording.design import design_views, log_design, log_fraction
 
-ENVELOPE_SEED = 100003  # the envelope's k-th stress case draws a group's members with its seed + ENVELOPE_SEED k
 DEFAULT_NAMES = {"scenario_file": "{name}-designed.toml", "recording": "{name}-design.rrd",
                  "heatmap": "{name}-matrix.png", "table": "{name}-matrix.csv", "report": "{name}-design.json",
                  "histogram": "{name}-fraction.png"}
@@ -243,9 +242,7 @@ def envelope_members(sc: Scenario, cases: list[Case], count: int):
     such case. (A second play needs no members of its own: the steady-state model plans it as
     the first.) Returns the population, the (name, slice) groups, the indices of the own
     members and the coils (keys, index) every member hears (swarm.addressing.verify.evaluate)."""
-    base = Case("as designed")
-    other = [c for c in {(c.members_key, c.coils): c for c in cases}.values()
-             if (c.members_key, c.coils) != (base.members_key, NOMINAL)]
+    other = envelope_cases(cases)
     keys = [NOMINAL] + list(dict.fromkeys(c.coils for c in other if c.coils != NOMINAL))
     parts, groups, own, play, at = [], [], [], [], 0
     for g, spec in zip(sc.groups, sc.group_specs):
@@ -254,12 +251,10 @@ def envelope_members(sc: Scenario, cases: list[Case], count: int):
         play.append(np.zeros(pg.size, np.int32))
         own.append(np.arange(at, at + pg.size))
         size = pg.size
-        if pg.size > 1 and spec.uncertainty is not None:
-            for k, c in enumerate(other):
-                p = spec.members(offset_seed(spec.seed, ENVELOPE_SEED * (k + 1)), count, c.adjust)
-                parts.append(p)
-                play.append(np.full(p.size, keys.index(c.coils), np.int32))
-                size += p.size
+        for c, p in zip(other, envelope_draws(spec, other, count)):
+            parts.append(p)
+            play.append(np.full(p.size, keys.index(c.coils), np.int32))
+            size += p.size
         groups.append((g.name, slice(at, at + size)))
         at += size
     return Population.concat(parts), groups, np.concatenate(own), (keys, np.concatenate(play))
