@@ -99,7 +99,8 @@ class DesignSpec:
         """What the design will draw from the swimmer groups (swarm.scenario.swimmers.GroupSpec),
         checked before any work: the targets name groups; every stress case's uncertainty is
         one (its shared draws with each group's correlations a correlation matrix); the fresh
-        members of the certificate and of the envelope fit in memory and in one launch."""
+        members of the certificate and of the envelope fit in memory and in one launch, and are
+        drawn now, so a member that is no valid design is refused here, not after the work."""
         self.check_groups([g.name for g in groups])
         for g in groups:
             if g.uncertainty is not None:
@@ -110,21 +111,21 @@ class DesignSpec:
             check_members(sum(g.points for g in groups), self.validation_count, len(units),
                           "design.validation_count", "fresh members of the stress certificate")
             for c in {c.members_key: c for c in reversed(self.stress_set)}.values():  # formed now, as certify will
-                with _drawn(f"the stress certificate's fresh members (case {c.name!r})"):
+                with _member_of(f"the stress certificate's fresh members (case {c.name!r})"):
                     fresh_members(groups, self.validation_count, self.validation_seed, c.adjust)
         if self.criterion == "fraction" and self.envelope_members:
             spread = sum(g.points for g in groups if g.uncertainty is not None and g.points * g.count > 1)
             if spread and len(units) > 1:
                 check_members(spread, self.envelope_members, len(units) - 1, "design.envelope_members",
                               "design members of the stress cases")
-                with _drawn("the design members of the stress cases (design.envelope_members)"):
+                with _member_of("the design members of the stress cases (design.envelope_members)"):
                     for g in groups:
                         envelope_draws(g, envelope_cases(self.stress_set), self.envelope_members)
 
 
 @contextlib.contextmanager
-def _drawn(what: str):
-    """A member drawn for the design that is no valid design: its group's key, and which members."""
+def _member_of(what: str):
+    """A member drawn inside the block that is no valid design: its group's key, and whose member it is."""
     try:
         yield
     except ScenarioError as e:
