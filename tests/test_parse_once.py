@@ -40,7 +40,8 @@ def test_workflows_draw_from_the_parsed_groups_not_from_the_file_tables():
     after = envelope_members(sc, cases, 3)
     assert np.array_equal(before[0].c1, after[0].c1) and before[1] == after[1]
     again = fresh_members(sc.group_specs, 5, 900)
-    assert np.array_equal(fresh[0].l1, again[0].l1) and fresh[1] == again[1] == [("A", slice(0, 5)), ("B", slice(5, 10))]
+    assert np.array_equal(fresh[0].l1, again[0].l1)
+    assert fresh[1] == again[1] == [("A", slice(0, 5)), ("B", slice(5, 10))]
 
 
 def test_fresh_members_of_the_largest_seed_wrap_into_the_seed_range():

@@ -228,7 +228,8 @@ class Certificate:
         v0 = self.results[0]
         names = [g.name for g in v0.groups if g.target is not None]
         w = max(len(c.name) for c in self.cases) + 2
-        out = [f"stress certificate: {v0.count} fresh members per group and case (seeds {v0.seed}, {offset_seed(v0.seed, 1)}, "
+        seeds = f"{v0.seed}, {offset_seed(v0.seed, 1)}"
+        out = [f"stress certificate: {v0.count} fresh members per group and case (seeds {seeds}, "
                f"...), from {self.start}; share inside the band [95 % Wilson interval]; requested "
                f"{100 * self.fraction:g} % ({self.elapsed_s:.1f} s, {self.calls} engine call(s))",
                "  " + "case".ljust(w) + "".join(n.ljust(26) for n in names) + "what"]

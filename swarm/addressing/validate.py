@@ -89,7 +89,8 @@ class Validation:
 
     def text(self) -> list[str]:
         q = ", ".join(f"q{int(100 * x)}" for x in QUANTILES)
-        out = [f"validation on fresh members ({self.count} per group, seeds {self.seed}, {offset_seed(self.seed, 1)}, ...; "
+        seeds = f"{self.seed}, {offset_seed(self.seed, 1)}"
+        out = [f"validation on fresh members ({self.count} per group, seeds {seeds}, ...; "
                f"{self.elapsed_s:.1f} s): share inside the band with its 95 % Wilson interval, in-sample share, "
                f"displacement quantiles ({q}, units of a)"]
         for g in self.groups:
