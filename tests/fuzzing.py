@@ -570,9 +570,13 @@ def agreement_cases(n: int, seed: int) -> list[dict]:
 
 
 def _error_line(stderr: str) -> str | None:
-    """What a clean exit 2 says, without the command's name: "KEY: why"."""
+    """What a clean exit 2 says, without the command's name ("KEY: why") and without the
+    memory available at that moment (which changes between two commands)."""
+    import re
+
     lines = [ln for ln in stderr.splitlines() if ": error: " in ln]
-    return lines[-1].split(": error: ", 1)[1] if lines else None
+    said = lines[-1].split(": error: ", 1)[1] if lines else None
+    return said and re.sub(r"[\d.]+ (TiB|GiB|MiB|KiB|bytes) are available", "... are available", said)
 
 
 def agreement(v: tuple, c: tuple, command: str) -> str | None:
