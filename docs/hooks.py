@@ -142,7 +142,7 @@ def recorded_keys() -> dict:
             except Exception:  # an example that needs a file beside it: its keys were still read
                 pass
     for r in seen:
-        if r["kind"] == "table" and r["path"] in ("scenario", "solver", "field", "run", "output", "design",
+        if r["kind"] == "table" and r["path"] in ("scenario", "solver", "field", "run", "output", "environment", "design",
                                                    "optimize", "analysis", "cluster"):
             continue  # a section: its keys follow
         path = re.sub(r"\[\d+\]", "[]", r["path"])

@@ -39,12 +39,22 @@ def plain(v):
     return v
 
 
+def digits(n: int) -> int:
+    """The number of decimal digits of |n|, without converting it to text (Python refuses to
+    write a whole number of more than 4300 digits)."""
+    import math
+
+    n = abs(n)
+    d = max(1, int(n.bit_length() * math.log10(2)))
+    return d + (n >= 10**d)
+
+
 def shown(v, limit: int = 80) -> str:
     """repr(v), shortened for a message: a 100,000-character value is not echoed back; a
     number beyond float range is shown by its size, numpy scalars as plain numbers."""
     v = plain(v)
     if isinstance(v, int) and not isinstance(v, bool) and abs(v) >= 10**30:
-        return f"a whole number of {len(str(abs(v)))} digits"
+        return f"a whole number of {digits(v)} digits"
     r = repr(v)
     if len(r) <= limit:
         return r

@@ -51,6 +51,7 @@ class Objective:
     after_search: Callable | None = None
     design_note: Callable | None = None
     starts: tuple = ("collapsed",)  # the swimmer starts it can score ([optimize] swimmer_start)
+    stress_cases: bool = False  # its members are drawn under every stress case of the envelope (robust_share)
 
     @property
     def pairs(self) -> bool:

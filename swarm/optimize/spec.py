@@ -63,6 +63,19 @@ class OptimizeSpec:
 
         return check_size(replace(self, spread=replace(self.spread, given=uncertainty)))
 
+    def cases(self) -> list:
+        """robust_share: the stress cases every candidate's members are drawn under (each case's
+        uncertainty formed here, so an impossible one is refused when the scenario is loaded)."""
+        if not objectives.get(self.objective).stress_cases:
+            return []
+        from .share import steady_cases
+
+        u = self.spread.uncertainty
+        out = steady_cases(u)
+        for c in out:
+            c.adjust(u)
+        return out
+
     @property
     def field_class(self) -> str:
         return self.space.field_class
@@ -136,7 +149,7 @@ def _spread(data, seed: int) -> SpreadSpec:
         members=t.take("members", "int", 32, check=lambda n: n >= 4, why="must be >= 4"),
         quantile=t.take("quantile", "number", 0.05, check=lambda x: 0 <= x < 0.5, why="must lie in [0, 0.5)"),
         band=t.take("band", "number", 0.1, check=lambda x: 0 < x < 1, why="must lie in (0, 1)"),
-        seed=t.take("seed", "int", seed, check=lambda n: n >= 0, why="must be >= 0"),
+        seed=t.seed("seed", seed),
         count=t.take("count", "int", 100, check=lambda n: n >= 1, why="must be >= 1"),
         fraction=t.take("fraction", "number", 0.9, check=lambda x: 0 < x <= 1, why="must lie in (0, 1]"),
         recheck=t.take("recheck", "int", 256, check=lambda n: n >= 4, why="must be >= 4"),
@@ -207,16 +220,29 @@ def parse_optimize(data) -> OptimizeSpec:
 
 
 def check_size(spec: OptimizeSpec, key: str = f"{PATH}.population") -> OptimizeSpec:
-    """One generation's swimmers (population x pairs, x members x cases for a robust
-    objective), checked before the optimizer allocates anything; `key` names the
-    population where it is refused (the --population option when that set it)."""
-    per = objectives.get(spec.objective).swimmers_per_pair(spec)
-    what = (f"{key}: one generation's swimmers (population x pairs"
-            f"{' x spread members' if per > 1 else ''})")
-    try:
-        n = check_product([spec.population, spec.k, per], what, BYTES_PER_SWIMMER, "a smaller population")
-    except TooLargeError as e:
-        raise ScenarioError(str(e)) from None
-    if n > INT32_MAX:
-        raise ScenarioError(f"{what} = {n} swimmers per generation; at most {INT32_MAX} can be launched")
+    """Every swimmer count the search makes, checked by the one size bound before the optimizer
+    allocates anything: one generation's swimmers (population x pairs x the objective's swimmers
+    per pair: spread members, cases and waveforms for a robust objective; `key` names the
+    population where it is refused, the --population option when that set it), a robust
+    objective's re-check on fresh members (the best and the start x pairs x the same per pair
+    with `recheck` members) and the written design scenario (pairs x count)."""
+    declared, sp = objectives.get(spec.objective), spec.spread
+    spec.cases()  # every stress case's uncertainty formed: an impossible one is refused here
+    per = declared.swimmers_per_pair(spec)
+    counts = [(key, f"one generation's swimmers (population x pairs{' x spread members' if per > 1 else ''}",
+               [spec.population, spec.k, per], "a smaller population")]
+    if declared.spread and sp is not None:
+        counts.append((f"{PATH}.spread.count", "the design scenario's swimmers (pairs x count", [spec.k, sp.count],
+                       "a smaller count"))
+        fresh = -(-per * sp.recheck // max(sp.members, 1))  # the re-check's swimmers per pair
+        counts.append((f"{PATH}.spread.recheck", "the re-check's fresh members (best and start x pairs x recheck "
+                       "members per pair", [2, spec.k, fresh], "a smaller recheck"))
+    for where, what, sizes, hint in counts:
+        what = f"{where}: {what})"
+        try:
+            n = check_product(sizes, what, BYTES_PER_SWIMMER, hint)
+        except TooLargeError as e:
+            raise ScenarioError(str(e)) from None
+        if n > INT32_MAX:
+            raise ScenarioError(f"{what} = {n} swimmers; at most {INT32_MAX} can be launched")
     return spec

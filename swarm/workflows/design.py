@@ -25,8 +25,7 @@ from .run import outputs_beside, replay_command, write_outputs as write_run_outp
 from ..outputs.io import Outputs, atomic_path, write_json
 from ..population import PARAMS, Population
 from ..scenario import Scenario, dumps, loads, write_scenario
-from ..scenario.schema import Table
-from ..scenario.swimmers import group_uncertainty, parse_group
+from ..scenario.schema import derived_name
 from ..addressing.designer import DesignResult, design
 from ..addressing.matrix import AddressingMatrix, addressing_matrix, margins, selectivity
 from ..addressing.report import (matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
@@ -35,7 +34,7 @@ from ..addressing.spec import DesignSpec
 from ..addressing.verify import NOMINAL, schedule_json
 from ..addressing.bound import Bound, feasibility_bound
 from ..addressing.validate import Validation
-from ..addressing.stress import Case, Certificate, certify, default_cases
+from ..addressing.stress import Case, Certificate, certify, envelope_cases, envelope_draws
 from ..addressing.histogram import histogram_png
 from ..outputs.recording.design import design_views, log_design, log_fraction
 
@@ -205,7 +204,7 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, sc
     written out as its own `uncertainty` table: the same members) and solver, field kind
     "schedule" (periodic), mode "simulate" from the design's start for one period of it; its
     recording, table and figure go beside `scenario_file`, where it is written."""
-    out_name = Path(scenario_file).stem
+    out_name = derived_name(Path(scenario_file).stem)
     fin = run.final
     total = sum(s.periods for s in fin.segments)
     fld = schedule_json(lib, fin.segments, spec.start)
@@ -241,38 +240,26 @@ def envelope_members(sc: Scenario, cases: list[Case], count: int):
     """The members a fraction design plans on: each group's own members, then `count` members
     of it under every stress case that draws other members (more spread, correlated draws, a
     bead-gap spread) or plays the field with an error (amplitude, slew: the designed
-    uncertainty, heard through those coils); seed: the group's seed + 100003 k for the k-th
+    uncertainty, heard through those coils); seed: the group's seed + ENVELOPE_SEED k for the k-th
     such case. (A second play needs no members of its own: the steady-state model plans it as
     the first.) Returns the population, the (name, slice) groups, the indices of the own
     members and the coils (keys, index) every member hears (swarm.addressing.verify.evaluate)."""
-    base = Case("as designed")
-    other = [c for c in {(c.members_key, c.coils): c for c in cases}.values()
-             if (c.members_key, c.coils) != (base.members_key, NOMINAL)]
+    other = envelope_cases(cases)
     keys = [NOMINAL] + list(dict.fromkeys(c.coils for c in other if c.coils != NOMINAL))
     parts, groups, own, play, at = [], [], [], [], 0
-    for i, g in enumerate(sc.groups):
+    for g, spec in zip(sc.groups, sc.group_specs):
         pg = sc.population[g.start:g.stop]
         parts.append(pg)
         play.append(np.zeros(pg.size, np.int32))
         own.append(np.arange(at, at + pg.size))
         size = pg.size
-        raw = sc.raw["swimmers"][i]
-        if pg.size > 1 and group_uncertainty(Table(raw, f"swimmers[{i}]"), f"swimmers[{i}]", sc.uncertainty):
-            for k, c in enumerate(other):
-                seed = int(raw.get("seed", 0)) + 100003 * (k + 1)
-                _, p = parse_group({**raw, "seed": seed, "count": count}, i, set(), sc.uncertainty, c.adjust)
-                parts.append(p)
-                play.append(np.full(p.size, keys.index(c.coils), np.int32))
-                size += p.size
+        for c, p in zip(other, envelope_draws(spec, other, count)):
+            parts.append(p)
+            play.append(np.full(p.size, keys.index(c.coils), np.int32))
+            size += p.size
         groups.append((g.name, slice(at, at + size)))
         at += size
     return Population.concat(parts), groups, np.concatenate(own), (keys, np.concatenate(play))
-
-
-def stress_cases(sc: Scenario, spec: DesignSpec) -> list[Case]:
-    """The stress set: "as designed" first, the defaults (unless stress_defaults = false), the scenario's own."""
-    cases = default_cases(sc.uncertainty) if spec.stress_defaults else [Case("as designed")]
-    return cases + list(spec.stress)
 
 
 def _say(msg: str):
@@ -296,7 +283,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         Outputs(paths)  # every path checked before the work starts
     start = time.perf_counter()
     groups = named_slices(sc.groups)
-    cases = stress_cases(sc, spec)
+    cases = list(spec.stress_set)
     members, mgroups, own, coils = sc.population, groups, np.arange(sc.population.size), None
     if spec.criterion == "fraction" and spec.envelope_members:
         members, mgroups, own, coils = envelope_members(sc, cases, spec.envelope_members)
@@ -329,7 +316,7 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     if spec.validate:
         say(f"validation: {spec.validation_count} fresh members per group under {len(cases)} stress case(s) "
             "over the whole schedule")
-        out.certificate = certify(sc.raw["swimmers"], sc.uncertainty, spec.library, result.final.segments,
+        out.certificate = certify(sc.group_specs, spec.library, result.final.segments,
                                   result.targets, result.bands, out.in_sample(), cases, spec.fraction,
                                   start=spec.start, count=spec.validation_count, seed=spec.validation_seed, **common)
         out.validation = out.certificate.results[0]

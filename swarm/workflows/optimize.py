@@ -16,6 +16,7 @@ from ..fields.registry import library_entry
 from ..outputs.io import Outputs
 from ..population import PARAMS
 from ..scenario import Scenario, write_scenario
+from ..scenario.schema import derived_name
 from ..optimize.cmaes import Generation, SearchResult, search
 from ..optimize.evaluation import Evaluation
 from ..optimize.objective import evaluate_candidates, get as objective_of
@@ -262,7 +263,7 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
                    "start and, under \"orbit from rest\", the one scored")
     if not objective_of(sp.objective).pairs:
         pair = best.pairs[0]
-        data = {"scenario": {"name": f"{sc.name}-best",
+        data = {"scenario": {"name": derived_name(sc.name, "-best"),
                              "description": f"Best design and {sp.field_class} field found by swarm optimize: "
                                             f"v = {best.score:.5f} a/tau"},
                 **common, "swimmers": [_swimmer_table("best", pair["swimmer"])], "field": dict(pair["field"]),
@@ -271,7 +272,7 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
     out = []
     swimmers = [_swimmer_table(f"S{j + 1}", p["swimmer"]) for j, p in enumerate(best.pairs)]
     for i, pair in enumerate(best.pairs):
-        data = {"scenario": {"name": f"{sc.name}-best-w{i + 1}",
+        data = {"scenario": {"name": derived_name(sc.name, f"-best-w{i + 1}"),
                              "description": f"Selective set found by swarm optimize (score {best.score:.5f}): "
                                             f"waveform {i + 1} of {sp.k}, which should move S{i + 1} only"},
                 **common, "swimmers": swimmers, "field": dict(pair["field"]), "run": run}
@@ -303,7 +304,7 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
     waves = [library_entry(sp.field_class, p["field"]) for p in best.pairs]
     targets = spread.design_targets(sp.k)
     found = objective_of(sp.objective).design_note(result)
-    data = {"scenario": {"name": f"{sc.name}-design",
+    data = {"scenario": {"name": derived_name(sc.name, "-design"),
                          "description": f"Robust selective set found by swarm optimize ({found}; {spread.describe()}): "
                                         "family Si is moved by waveform i; `swarm design` plans the schedule"}}
     if "solver" in sc.raw:

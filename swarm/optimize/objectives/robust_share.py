@@ -78,4 +78,4 @@ def _design_note(result) -> str:
 ROBUST_SHARE = register(Objective(
     name="robust_share", doc="the smallest share of manufactured members inside their band over the envelope",
     evaluate=_evaluate, best_json=_best_json, summary=_summary, recording_tab=_recording_tab, keys=(PAIRS, SPREAD),
-    members=_members, rank_by_fitness=True, after_search=recheck, design_note=_design_note))
+    members=_members, rank_by_fitness=True, stress_cases=True, after_search=recheck, design_note=_design_note))
