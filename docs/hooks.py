@@ -175,8 +175,8 @@ def scenario_keys() -> str:
     return "\n".join(rows).lstrip("\n") + "\n"
 
 
-SECTIONS = ["scenario", "solver", "swimmers", "field", "run", "output", "design", "optimize", "analysis", "cluster"]
-DESCRIBED = SECTIONS[:6]  # sections whose every key has its meaning in docs/scenario-keys.toml
+SECTIONS = ["scenario", "solver", "swimmers", "field", "run", "output", "environment", "design", "optimize", "analysis", "cluster"]
+DESCRIBED = SECTIONS[:7]  # sections whose every key has its meaning in docs/scenario-keys.toml
 
 
 def _rank(path: str) -> int:

@@ -54,6 +54,13 @@ class NoisyTrajectory:
         """The mean of the three beads' positions (T, N)."""
         return self.x.mean(axis=2)
 
+    def as_trajectory(self):
+        """The noisy samples as a swarm.Trajectory (what the run's outputs read)."""
+        from .batch import Trajectory
+
+        return Trajectory(t=self.t, x=self.x, status=self.status, final_x=self.final_x, steps=self.steps,
+                          units=self.units)
+
 
 @dataclass(repr=False, kw_only=True)
 class NoisySteadyState:
@@ -79,6 +86,20 @@ class NoisySteadyState:
     @property
     def velocity_um_s(self) -> np.ndarray:
         return self.units.velocity_um_s(self.velocity)
+
+    def as_steady(self):
+        """The result as a swarm.SteadyState (what the run's outputs read): the mean velocity, the
+        mean displacement per period, the periods averaged over as its cycles; no Floquet
+        multiplier (no periodic orbit under noise)."""
+        from .batch import SteadyState
+
+        n = self.velocity.size
+        nan = np.full(n, np.nan)
+        return SteadyState(velocity=self.velocity, displacement=self.velocity * self.period,
+                           cycles=np.full(n, self.cycles, np.int32), status=self.status,
+                           final_t=np.full(n, self.cycles * float(self.period)), final_x=self.final_x, steps=self.steps,
+                           rhs_evals=self.steps, jac_evals=self.steps, accelerated=np.zeros(n, bool),
+                           refined=np.zeros(n, np.int32), multiplier=nan, period=self.period, units=self.units)
 
     @property
     def diffusion_um2_s(self) -> np.ndarray:

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..engine import SteadyState, Trajectory, simulate, steady_state, takes_executor
+from ..engine.noise import NoisySteadyState, noisy_simulate, noisy_steady_state
 from ..groups import named_slices, proportional, regroup
 from ..limits import check_swimmers
 from ..orbits import OrbitCheck, rest_check
@@ -45,6 +46,7 @@ class RunResult:
     settings: Settings | None = None
     not_recorded: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # final state not a valid start
     orbits: OrbitCheck | None = None  # steady: the orbit reached from rest (run.check_rest)
+    noise: NoisySteadyState | None = None  # steady under [environment] temperature: errors and diffusion
 
     @property
     def mode(self) -> str:
@@ -79,6 +81,9 @@ class RunResult:
                 s = {"group": g.name, "index": i, **pop.design(i), "status": labels[i]}
                 if self.steady is not None:
                     s["velocity"] = float(self.steady.velocity[i])
+                if self.noise is not None:
+                    s["velocity_error"] = float(self.noise.velocity_error[i])
+                    s["diffusion"] = float(self.noise.diffusion[i])
                 s["displacement"] = float(disp[i])
                 s["cycles"] = int(cyc[i])
                 if self.steady is not None:
@@ -93,6 +98,13 @@ class RunResult:
         sc = self.scenario
         out = {"scenario": sc.name, "mode": self.mode,
                "field": {"kind": sc.field.kind, "period": sc.field.period}}
+        env = sc.environment
+        if env.noisy or env.wall_height is not None:
+            out["environment"] = {"temperature": env.temperature, "wall_height": env.wall_height}
+            if env.noisy:
+                out["environment"].update(kT=env.kT(), seed=env.seed, steps_per_period=env.steps_per_period)
+                if self.noise is not None:
+                    out["environment"]["cycles"] = self.noise.cycles
         if self.orbits is not None:
             out["orbit_from_rest"] = orbit_summary(self.orbits)
         return {**out, "swimmers": list(self.swimmer_rows()), "not_recorded": [int(i) for i in self.not_recorded],
@@ -173,16 +185,24 @@ def _stats(a) -> dict:
 
 def record_last_cycle(result: RunResult, settings: Settings, limit: int):
     """Simulate one period from the periodic state of the swimmers a recording shows
-    (an even spread of each group, at most about `limit`, finite final states only)."""
+    (an even spread of each group, at most about `limit`, finite final states only); under
+    thermal noise one noisy period from where each swimmer ended (the same noise's stream)."""
     sc, steady = result.scenario, result.steady
     recorded = proportional(sc.groups, limit)
     ok = restartable(sc.population[recorded], steady.final_x[recorded])
     result.recorded, result.not_recorded = recorded[ok], recorded[~ok]
     recorded = result.recorded
     if recorded.size:
-        result.trajectory = simulate(sc.population[recorded], sc.field, 0.0, sc.field.period,
-                                     samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded],
-                                     settings=settings, progress=False, allow_unsafe=sc.allow_unsafe)
+        env, P = sc.environment, sc.field.period
+        if env.noisy:
+            result.trajectory = noisy_simulate(sc.population[recorded], sc.field, 0.0, P, env.kT(), seed=env.seed,
+                                               dt=P / env.steps_per_period, samples=sc.run.samples_per_period + 1,
+                                               x0=steady.final_x[recorded], settings=settings, progress=False,
+                                               allow_unsafe=sc.allow_unsafe).as_trajectory()
+        else:
+            result.trajectory = simulate(sc.population[recorded], sc.field, 0.0, P,
+                                         samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded],
+                                         settings=settings, progress=False, allow_unsafe=sc.allow_unsafe)
 
 
 def restartable(pop, x: np.ndarray) -> np.ndarray:
@@ -259,8 +279,13 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
         check_swimmers(shown, f"run.samples_per_period: the recorded period of {plural(shown, 'swimmer')}",
                        run.samples_per_period + 1)
     t_start = time.perf_counter()
-    steady, traj = None, None
-    if run.mode == "steady" or run.start == "steady":
+    steady, traj, noise, env = None, None, None, sc.environment
+    if env.noisy and run.mode == "steady":
+        noise = noisy_steady_state(pop, fld, env.kT(), cycles=env.cycles, seed=env.seed,
+                                   steps_per_period=env.steps_per_period, headstart=max(1, math.ceil(run.headstart)),
+                                   **common)
+        steady = noise.as_steady()
+    elif run.mode == "steady" or run.start == "steady":
         steady = steady_state(pop, fld, **common)
     orbits = None
     if run.mode == "steady" and run.check_rest:
@@ -272,9 +297,13 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
             x0 = pop.rest_positions()
         if steady is not None:
             x0 = steady.final_x
-        traj = simulate(pop, fld, t0, t1, samples=run.sample_count(fld.period), x0=x0, **common)
+        if env.noisy:
+            traj = noisy_simulate(pop, fld, t0, t1, env.kT(), seed=env.seed, samples=run.sample_count(fld.period),
+                                  dt=(fld.period or (t1 - t0)) / env.steps_per_period, x0=x0, **common).as_trajectory()
+        else:
+            traj = simulate(pop, fld, t0, t1, samples=run.sample_count(fld.period), x0=x0, **common)
         steady = None
-    result = RunResult(sc, steady, traj, np.arange(pop.size), 0.0, {}, settings, orbits=orbits)
+    result = RunResult(sc, steady, traj, np.arange(pop.size), 0.0, {}, settings, orbits=orbits, noise=noise)
     if want_traj and steady is not None:
         record_last_cycle(result, settings, limit)
     result.elapsed_s = time.perf_counter() - t_start
@@ -301,6 +330,8 @@ def table_rows(result: RunResult):
     header = ["group", "index", *PARAMS, "status"]
     if result.steady is not None:
         header += ["velocity", "velocity_um_s"]
+    if result.noise is not None:
+        header += ["velocity_error", "diffusion", "diffusion_um2_s"]
     header += ["displacement", "displacement_um", "cycles"]
     if result.steady is not None:
         header += ["multiplier"]
@@ -312,6 +343,8 @@ def table_rows(result: RunResult):
         row = [s["group"], s["index"], *[s[k] for k in PARAMS], s["status"].replace(" ", "_")]
         if result.steady is not None:
             row += [s["velocity"], float(u.velocity_um_s(s["velocity"]))]
+        if result.noise is not None:
+            row += [s["velocity_error"], s["diffusion"], s["diffusion"] * (u.a * 1e6) ** 2 / u.tau]
         row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"]]
         if result.steady is not None:
             row += [math.nan if s["multiplier"] is None else s["multiplier"]]
@@ -353,12 +386,34 @@ def summary_text(result: RunResult) -> str:
         out.append("velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers)")
     else:
         out.append("displacement over the run in a and um (mean ± sd over ok swimmers)")
+    out += environment_lines(result)
     if result.orbits is not None:
         out += orbit_lines(result.orbits, result.steady, lambda i: swimmer_name(sc, i))
     if result.not_recorded_text():
         out.append(result.not_recorded_text())
     out += [f"wrote {k}: {v}" for k, v in result.written.items()]
     return "\n".join(out)
+
+
+def environment_lines(result: RunResult) -> list[str]:
+    """What the [environment] put into the run: the floor, the thermal noise and what it gives."""
+    env, out = result.scenario.environment, []
+    if env.wall_height is not None:
+        out.append(f"on the floor: the beads' centre {env.wall_height:g} a above a no-slip wall (groups may give their "
+                   "own height)")
+    if env.noisy:
+        line = f"thermal noise at {env.temperature:g} K (kT = {env.kT():.3g} energy units, seed {env.seed})"
+        r = result.noise
+        if r is not None:
+            ok = np.isfinite(r.velocity)
+            u = r.units
+            se, D = float(np.mean(r.velocity_error[ok])) if ok.any() else math.nan, \
+                float(np.mean(r.diffusion[ok])) if ok.any() else math.nan
+            line += (f": each swimmer's velocity is its mean over {r.cycles} periods, standard error {_fmt(se, 3)} a/tau "
+                     f"({_fmt(float(u.velocity_um_s(se)), 3)} um/s) on average; effective diffusion {_fmt(D, 3)} a^2/tau "
+                     f"({_fmt(D * (u.a * 1e6) ** 2 / u.tau, 3)} um^2/s); no periodic orbit, so no check from rest")
+        out.append(line)
+    return out
 
 
 def orbit_recording(result: RunResult, extra_log, extra_views):
