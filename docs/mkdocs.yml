@@ -77,6 +77,7 @@ nav:
       - Python API: reference/api.md
   - Explanation:
       - "SPEC: the model": explanation/model.md
+      - "The laboratory's physics": explanation/laboratory.md
       - The engine: explanation/engine.md
       - Kernels: explanation/kernels.md
       - The CUDA path, measured without a GPU: explanation/gpu.md
