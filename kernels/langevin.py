@@ -26,10 +26,12 @@ import warp as wp
 
 from .field import FieldTable, field_value
 from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, NONFINITE, NOT_POSITIVE, OK, Controls
+from .runs import CUDA_REGISTERS
 from .model import MOBILITY_SCALE, Model, collapsed_state, in_domain, mobility, mobility_divergence, rate_jacobian, shape_rate
 from .structs import Designs, LangevinOut, LangevinRun, load_model
 
-wp.set_module_options({"enable_backward": False})
+# one thread per swimmer, within the run kernels' register cap (kernels/runs.py; SWARM_CUDA_MAX_REGISTERS overrides it)
+wp.set_module_options({"enable_backward": False, "default_grid_stride": False, "cuda_max_registers": CUDA_REGISTERS})
 
 f64 = wp.float64
 u64 = wp.uint64

@@ -50,7 +50,10 @@ def test_every_kernel_module_compiles_to_ptx_for_a100_and_h100(ptx):
         for arch, path in paths.items():
             text = path.read_text()
             assert f".target sm_{arch}" in text, (module, arch)
-            for name in ("steady_kernel", "simulate_kernel", "evaluate_kernel", "field_kernel"):
+            mod = importlib.import_module(module)
+            names = [n for n, v in inspect.getmembers(mod) if isinstance(v, wp.Kernel) and v.module.name == module]
+            assert names, module
+            for name in names:
                 assert f".entry {name}_" in text, (module, arch, name)
 
 

@@ -44,7 +44,7 @@ from .tool import run_tool, tool_timeout
 #: the architectures of the report and the GPU each stands for
 ARCHS = {80: "A100", 90: "H100"}
 #: the kernel modules (every module of kernels/ that defines a kernel)
-KERNEL_MODULES = ("swarm.kernels.runs",)
+KERNEL_MODULES = ("swarm.kernels.langevin", "swarm.kernels.runs")
 #: the per-thread budget of the run kernels on sm_90 (docs/pages/explanation/gpu.md): registers, spill stores in bytes
 #: (the kernel's own and those of the functions it calls); met under their own register cap (ptxas 13.5)
 BUDGET = {"steady_kernel": (128, 0), "simulate_kernel": (128, 0)}

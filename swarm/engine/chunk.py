@@ -164,12 +164,13 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     import warp as wp
 
     from ..kernels.laboratory import module
-    from .startup import init, preload
+    from .startup import cap_kernels, init, preload
 
     init()
     if chunk.kind not in KINDS:
         raise ValueError(f"chunk.kind: must be one of {KINDS}, got {chunk.kind!r}")
     dev, lab = chunk.device, chunk.laboratory
+    cap_kernels(lab)
     runs, structs = module("runs", lab), module("structs", lab)
     tab, ctl = solver_structs(chunk.settings, dev, lab)
     host = {name: np.zeros(shape, dt) for name, (dt, shape) in output_shapes(chunk).items()}

@@ -58,6 +58,23 @@ def _requested(environ=None) -> str:
     return (os.environ if environ is None else environ).get(MAX_REGISTERS, "").strip()
 
 
+_CAPPED: set = set()  # the kernel packages (bulk, laboratory) whose modules carry SWARM_CUDA_MAX_REGISTERS's cap
+
+
+def cap_kernels(laboratory: bool):
+    """The cap of SWARM_CUDA_MAX_REGISTERS on the kernel modules of a package (the bulk one, or the
+    laboratory's, swarm.kernels.laboratory), once; nothing where the variable asks for none or the
+    modules' own cap."""
+    cap = register_cap()
+    if laboratory in _CAPPED or cap is None or cap == CUDA_REGISTERS:
+        return
+    from ..kernels.laboratory import module
+
+    for name in ("runs", "langevin"):
+        wp.set_module_options({"cuda_max_registers": cap}, module=module(name, laboratory))
+    _CAPPED.add(laboratory)
+
+
 def init():
     """Initialize Warp once, with the register cap of SWARM_CUDA_MAX_REGISTERS on the run
     kernels' module where it is set (register_cap; DeviceError when it is not a valid cap). On
@@ -68,9 +85,7 @@ def init():
         return
     cap = register_cap()
     if cap is not None and cap != CUDA_REGISTERS:  # the module's own cap is set where the module is defined
-        from ..kernels import runs
-
-        wp.set_module_options({"cuda_max_registers": cap}, module=runs)
+        cap_kernels(False)
     elif cap is None and _requested():
         print(f"{MAX_REGISTERS} is ignored: Warp {wp.config.version} cannot cap the registers of a kernel "
               "(Warp 1.20 can)", file=sys.stderr, flush=True)
