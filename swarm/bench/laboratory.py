@@ -96,11 +96,42 @@ def floor() -> dict:
     return out
 
 
+def convergence_figure(c: dict, path: str):
+    """The weak convergence plot: the noisy mean velocity (with its 95 % interval) and the scheme
+    without noise against the steps per period, the deterministic engine's velocity beside them."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..outputs.io import atomic_path
+
+    rows = c["rows"]
+    n = np.array([r["steps_per_period"] for r in rows])
+    v = np.array([r["mean_velocity"] for r in rows])
+    e = np.array([r["error"] for r in rows])
+    q = np.array([r["no_noise"] for r in rows])
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
+    ax.errorbar(n, v, yerr=1.96 * e, fmt="o-", capsize=3, label=f"300 K: mean over {c['swimmers']} swimmers, 95 %")
+    ax.plot(n, q, "s--", label="the same scheme without noise")
+    ax.axhline(c["deterministic"], color="0.4", lw=1, label="deterministic engine")
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel("noisy steps per field period")
+    ax.set_ylabel("mean velocity (a/τ)")
+    ax.set_title("Weak convergence of the noisy steady state (triangle optimum)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m swarm.bench.laboratory", description=__doc__.split("\n\n")[0])
     p.add_argument("--swimmers", type=int, default=256)
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--json", action="store_true")
+    p.add_argument("--plot", metavar="PNG", help="write the weak convergence plot there")
     a = p.parse_args(argv)
     print("the wall's cost per step", file=sys.stderr, flush=True)
     report = {"wall": wall_cost(a.swimmers, a.repeat)}
@@ -108,6 +139,8 @@ def main(argv=None) -> int:
     report["noise"] = noise_cost(a.swimmers, 20, a.repeat)
     report["convergence"] = convergence(4 * a.swimmers, 20)
     report["floor"] = floor()
+    if a.plot:
+        convergence_figure(report["convergence"], a.plot)
     if a.json:
         print(json.dumps(report, indent=1))
         return 0

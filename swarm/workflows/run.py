@@ -469,7 +469,7 @@ def write_outputs(result: RunResult, paths: dict, limit: int, extra_log=None, ex
                             max_samples=sc.output.record_samples or DEFAULT_MAX_SAMPLES,
                             population_index=idx, population_size=sc.population.size,
                             extra_log=extra_log, extra_views=extra_views, command=command,
-                            whole_groups=whole_groups(result))
+                            whole_groups=whole_groups(result), notes=environment_lines(result))
             written["recording"] = paths["recording"]
         if "figure" in paths:
             from ..outputs.run_figure import write_figure

@@ -75,12 +75,13 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                     decimate: int | None = None, app_id: str = "swarm", recording_id: str | None = None,
                     population_index=None, population_size: int | None = None, extra_log=None,
                     extra_views=(), side_views=(), command: str = "run",
-                    whole_groups: list[dict] | None = None) -> RecordingSummary:
+                    whole_groups: list[dict] | None = None, notes=()) -> RecordingSummary:
     """Write `trajectory` (a swarm.Trajectory of `population` under `field`) to the .rrd file
     `path`, atomically: on any error no file is left behind.
 
     groups: [(name, slice or population indices)], default one group "swimmers".
     scenario_text: the scenario file, stored verbatim (shown in the "Scenario" tab).
+    notes: paragraphs the Run tab ends with (what the run's [environment] put into it).
     mode: "simulate" or "steady"; for a steady-state run pass the final periodic cycle as
     `trajectory` and the SteadyState as `steady` (its velocities are stored per swimmer).
     swimmers: population indices to log; otherwise at most `max_swimmers` (None: all),
@@ -171,7 +172,7 @@ def write_recording(path, trajectory, population, field, *, groups=None, scenari
                     swarm_version=_version(),
                     whole_groups=json.dumps([whole[g.name] for g in every if g.name in whole]))
         w.static("/run/info", rr.AnyValues(**info))
-        w.static("/run", markdown(_run_text(info, every, status, steady, units, field, whole)))
+        w.static("/run", markdown(_run_text(info, every, status, steady, units, field, whole, notes)))
         if scenario_text is not None:
             w.static("/scenario", scenario_document(scenario_text))
             w.static("/scenario/source", rr.AnyValues(text=scenario_text))
@@ -345,7 +346,7 @@ def _size(whole, g) -> int:
     return int(whole[g.name]["swimmers"]) if g.name in whole else int(g.members.size)
 
 
-def _run_text(info, every, status, steady, units, field, whole) -> str:
+def _run_text(info, every, status, steady, units, field, whole, notes=()) -> str:
     f = field.describe()
     params = ", ".join(f"{k} = {v:g}" for k, v in f.items()
                        if isinstance(v, (int, float)) and not isinstance(v, bool) and k != "period")
@@ -382,4 +383,6 @@ def _run_text(info, every, status, steady, units, field, whole) -> str:
               "in y and every lane starts with its middle bead at the origin of its column (the offsets are "
               "`lane_x`, `lane_y` in `/swimmers/<group>`). "
               "Displacement: mean bead position minus its value at the first sample (units of a)."]
+    for note in notes:
+        lines += ["", note]
     return "\n".join(lines) + "\n"
