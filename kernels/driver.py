@@ -23,7 +23,8 @@ from .field import FieldTable, field_value, find_piece, piece_value
 from .integrator import (LEFT_DOMAIN, MAX_STEPS, NEWTON_FAILURE, OK, ROSENBROCK, STEP_UNDERFLOW, Controls, Integrator,
                          Tableau, accept_factor, reject_factor)
 from .machine import (ADVANCE, BEFORE, ESD_BEGIN, ESD_CONVERGED, ESD_END, ESD_EXPLICIT, ESD_NEWTON, INTEGRATE, MAIN,
-                      ROS_BEGIN, ROS_END, ROS_STAGE, SAMPLE_DONE, SAMPLES, SIDE, START, STEP_TRACK, TRY_DONE, Work, nowhere)
+                      ROS_BEGIN, ROS_END, ROS_STAGE, SAMPLE_DONE, SAMPLES, SIDE, START, STEP_TRACK, TRY_DONE, Work, nowhere,
+                      refuse)
 from .model import INLINE, Model, in_domain
 from .rosenbrock import ros_begin, ros_end, ros_stage
 
@@ -267,8 +268,8 @@ def sample_done(W: Work, sw: int, xs: wp.array3d(dtype=f64)):
 @wp.func(**INLINE)
 def resume_try(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g: wp.vec3d, f: FieldTable, d: Model,
                tab: Tableau, ctl: Controls):
-    """The phases of a try and of an integration (machine.py: code % 100 below RUN_PHASES),
-    given the evaluation `phase` asked for."""
+    """The phases of a try and of an integration (level "try" of kernels/phases.py), given the
+    evaluation `phase` asked for; any other code is refused (machine.refuse)."""
     if phase == ROS_STAGE:
         return ros_stage(W, sw, r, f, d, tab)
     if phase == ESD_NEWTON:
@@ -287,4 +288,6 @@ def resume_try(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g: wp.ve
         return try_done(W, sw, f, tab, ctl)
     if phase == START:
         return started(W, sw, r)
-    return integrate(W, sw, f, tab, ctl)
+    if phase == INTEGRATE:
+        return integrate(W, sw, f, tab, ctl)
+    return refuse(W, sw)

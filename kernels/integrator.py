@@ -33,6 +33,7 @@ LEFT_DOMAIN = wp.constant(int(Status.LEFT_DOMAIN))
 NOT_PERIODIC = wp.constant(int(Status.NOT_PERIODIC))
 NONFINITE = wp.constant(int(Status.NONFINITE))
 NOT_POSITIVE = wp.constant(int(Status.NOT_POSITIVE))
+UNKNOWN_PHASE = wp.constant(int(Status.UNKNOWN_PHASE))
 
 FAC_LAYER = wp.constant(wp.float64(0.01))  # step-size cut on a second rejection whose error did not fall
 

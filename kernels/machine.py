@@ -20,44 +20,24 @@ order of arithmetic as one structured loop would.
 
 import warp as wp
 
+from . import phases
 from .field import Piece
-from .integrator import Integrator
+from .integrator import UNKNOWN_PHASE, Integrator
 from .model import INLINE, Model, rate_jacobian, shape_rate
+from .phases import CODES, WANTS
 
 wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
 
-# what a phase wants evaluated: its code // 100 (0: nothing)
-RATES = wp.constant(1)
-JACOBIAN = wp.constant(2)
-
-# the phases. Those of a try and of an integration (driver.py, rosenbrock.py, esdirk.py) have
-# code % 100 below RUN_PHASES; those of a run (the samples of a simulation, the cycles of a
-# steady state) from RUN_PHASES up.
-DONE = wp.constant(0)
-TRY_DONE = wp.constant(2)  # the try's outcome into the integrator and the step-size controller, then the next try
-INTEGRATE = wp.constant(3)  # integrate_to: another try, or the integration is at its target
-RUN_PHASES = wp.constant(50)
-ADVANCE = wp.constant(50)  # a simulation's next try (driver.advance)
-SAMPLES = wp.constant(51)  # the samples inside the last accepted step
-SAMPLE_DONE = wp.constant(52)  # a sample's integration from the step's start is done
-HEADSTART_DONE = wp.constant(60)  # a steady state's cycles begin (runs.py)
-CYCLE = wp.constant(61)
-CYCLE_TRACK = wp.constant(62)
-CYCLE_END = wp.constant(63)
-STEP_TRACK = wp.constant(64)  # the last accepted step into the variational matrix Y, then Machine.then
-ROS_STAGE = wp.constant(101)  # rates: a Rosenbrock stage (rosenbrock.py)
-ROS_END = wp.constant(102)
-ESD_EXPLICIT = wp.constant(103)  # rates: an explicit ESDIRK stage, a Newton iterate, ... (esdirk.py)
-ESD_NEWTON = wp.constant(104)
-ESD_CONVERGED = wp.constant(105)
-ESD_END = wp.constant(106)
-START = wp.constant(107)  # rates at the start of a run (driver.start)
-JUMP = wp.constant(160)  # rates after a Newton step on the period map (runs.py)
-ROS_BEGIN = wp.constant(201)  # Jacobian: the start of a Rosenbrock try
-ESD_BEGIN = wp.constant(202)  # Jacobian: the start of an ESDIRK try
-TRACK = wp.constant(260)  # Jacobian: the end of a tracked cycle (runs.py)
+# the phases, declared once in kernels/phases.py: each name a wp.constant of its code there (a
+# code // 100 says what the phase wants evaluated: nothing, the rates, or the rates and their
+# Jacobian; a code % 100 below RUN_PHASES is a phase of a try or of an integration, dispatched by
+# driver.resume_try, the others are a run's, dispatched by runs.py)
+RATES = wp.constant(WANTS.index(phases.RATES))
+JACOBIAN = wp.constant(WANTS.index(phases.JACOBIAN))
+RUN_PHASES = wp.constant(phases.RUN_PHASES)
+globals().update({name: wp.constant(code) for name, code in CODES.items()})
 
 # the integrators of a run (Work.its[swimmer, i])
 MAIN = wp.constant(0)
@@ -156,3 +136,11 @@ def piece_of(W: Work, sw: int) -> Piece:
 def nowhere(phase: int):
     """`phase`, which wants nothing evaluated."""
     return phase, f64(0.0), f64(0.0), f64(0.0)
+
+
+@wp.func(**INLINE)
+def refuse(W: Work, sw: int):
+    """A phase the table does not declare (kernels/phases.py): the run ends (DONE) with status
+    UNKNOWN_PHASE, never running another phase in its place. Every dispatcher's last branch."""
+    W.its[sw, MAIN].status = UNKNOWN_PHASE
+    return nowhere(DONE)

@@ -12,7 +12,7 @@ from .driver import advance, resume_try, sample_done, samples, start, write_samp
 from .field import FieldTable, field_value
 from .integrator import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, restart_controller
 from .machine import (ADVANCE, CYCLE, CYCLE_END, CYCLE_TRACK, DONE, HEADSTART_DONE, INTEGRATE, INTEGRATORS, JUMP, MAIN,
-                      SAMPLE_DONE, SAMPLES, STEP_TRACK, TRACK, Machine, Work, evaluate, nowhere, try_phase)
+                      SAMPLE_DONE, SAMPLES, STEP_TRACK, TRACK, Machine, Work, evaluate, nowhere, refuse, try_phase)
 from .model import INLINE, Model, bead_forces, collapsed_state, make_model, mobility, shape_rate_jacobian
 from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius, step_sensitivity
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun, load_model
@@ -71,14 +71,17 @@ def finish(it: Integrator, sw: int, final_x: wp.array2d(dtype=f64), status: wp.a
 def resume_simulation(phase: int, W: Work, sw: int, r: wp.vec3d, J: wp.mat33d, g: wp.vec3d, f: FieldTable,
                       tab: Tableau, ctl: Controls, run: SimulateRun, xs: wp.array3d(dtype=f64)):
     """The phase of a simulation after the evaluation it asked for: one of a try's
-    (driver.resume_try), the samples inside a step, or the next try."""
+    (driver.resume_try), the samples inside a step, or the next try; any other code is refused
+    (machine.refuse)."""
     if try_phase(phase):
         return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].model, tab, ctl)
     if phase == SAMPLES:
         return samples(W, sw, run.sample_t, xs, f, tab, ctl)
     if phase == SAMPLE_DONE:
         return sample_done(W, sw, xs)
-    return advance(W, sw, f, tab, ctl)
+    if phase == ADVANCE:
+        return advance(W, sw, f, tab, ctl)
+    return refuse(W, sw)
 
 
 @wp.kernel
@@ -230,7 +233,7 @@ def jumped(W: Work, sw: int, rate: wp.vec3d):
 def resume_steady(phase: int, W: Work, C: wp.array(dtype=Cycles), sw: int, r: wp.vec3d, J: wp.mat33d, g: wp.vec3d,
                   f: FieldTable, tab: Tableau, ctl: Controls, run: SteadyRun):
     """The phase of a steady state after the evaluation it asked for: one of a try's
-    (driver.resume_try), or of its cycles."""
+    (driver.resume_try), or of its cycles; any other code is refused (machine.refuse)."""
     if try_phase(phase):
         return resume_try(phase, W, sw, r, J, g, f, W.rec[sw].model, tab, ctl)
     if phase == CYCLE:
@@ -245,7 +248,9 @@ def resume_steady(phase: int, W: Work, C: wp.array(dtype=Cycles), sw: int, r: wp
         return cycle_end(W, C, sw, f, run)
     if phase == JUMP:
         return jumped(W, sw, r)
-    return headstart_done(W, C, sw, run)
+    if phase == HEADSTART_DONE:
+        return headstart_done(W, C, sw, run)
+    return refuse(W, sw)
 
 
 @wp.kernel

@@ -14,6 +14,7 @@ class Status(IntEnum):
     NOT_PERIODIC = 5  # steady state: no periodic state within max_cycles
     NONFINITE = 6  # a non-finite number appeared where the integrator reported success
     NOT_POSITIVE = 7  # noisy run: the mobility was not positive definite (no noise amplitude B with B B^T = M)
+    UNKNOWN_PHASE = 8  # the kernels' machine reached a phase its table does not declare (a defect of the kernels)
 
     @property
     def label(self) -> str:
