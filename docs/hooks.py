@@ -9,10 +9,13 @@ from the code, so that they cannot drift from it.
   field kind, beside the meaning written in `docs/scenario-keys.toml`.
 - `<!-- swarm:layers -->` becomes the table of the package's import layers (`swarm.layers.LAYERS`,
   the list tests/test_architecture.py enforces), top layer first.
+- `<!-- swarm:phases -->` becomes the phase table of the run kernels (`kernels/phases.py`): every
+  phase with its code, what it wants evaluated, its dispatcher and function and what it does,
+  then a Rosenbrock try and an ESDIRK try as the sequences of phases they run (`TRIES`).
 - Markdown pages placed directly in docs/ (beside mkdocs.yml) are part of the site as well,
   at its top level.
 
-Run as a script to print a generated part: `python docs/hooks.py commands|scenario-keys|shipped|layers`.
+Run as a script to print a generated part: `python docs/hooks.py commands|scenario-keys|shipped|layers|phases`.
 tests/test_docs.py checks both and builds the site with `mkdocs build --strict`."""
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 MARKERS = {"<!-- swarm:commands -->": "commands", "<!-- swarm:scenario-keys -->": "scenario_keys",
-           "<!-- swarm:shipped -->": "shipped", "<!-- swarm:layers -->": "layers"}
+           "<!-- swarm:shipped -->": "shipped", "<!-- swarm:layers -->": "layers", "<!-- swarm:phases -->": "phases"}
 
 
 # ---------------------------------------------------------------- commands
@@ -204,6 +207,38 @@ def layers() -> str:
     return "\n".join(rows) + "\n"
 
 
+EVALUATES = {"nothing": "nothing", "rates": "the rates", "jacobian": "the rates and their Jacobian"}
+
+
+def _stages(method) -> str:
+    """A method's stages, and for an ESDIRK one how many after the first are explicit."""
+    if method.kind != "esdirk":
+        return f"{method.stages} stages"
+    explicit = sum(method.a[i][i] == 0 for i in range(1, method.stages))
+    return f"{method.stages} stages; after the first, {explicit} explicit and {method.stages - 1 - explicit} implicit"
+
+
+def phases() -> str:
+    """The run kernels' phases (kernels/phases.py), then each kind of try as its phases in order."""
+    from swarm.kernels.phases import BY_NAME, DISPATCHERS, PHASES, TRIES
+    from swarm.solve.tableaux import METHODS
+
+    rows = ["| phase | code | evaluated first | run by | what it does |", "|---|---|---|---|---|"]
+    for p in PHASES:
+        where = f"`{p.module}.{p.function}`" if p.function else "(the kernel's loop ends)"
+        if p.level in DISPATCHERS:
+            where += f" from `{'.'.join(DISPATCHERS[p.level])}`"
+        rows.append(f"| `{p.name}` | {p.code} | {EVALUATES[p.wants]} | {where} | {_cell(p.does)} |")
+    parts = ["\n".join(rows) + "\n"]
+    for kind, runs in TRIES.items():
+        steps = [f"{i}. `{r.phase}` ({BY_NAME[r.phase].code}; {EVALUATES[BY_NAME[r.phase].wants]} first), {r.times}: "
+                 f"{BY_NAME[r.phase].does}" for i, r in enumerate(runs, 1)]
+        shipped = ", ".join(f"`{name}` ({_stages(m)})" for name, m in METHODS.items() if m.kind == kind.lower())
+        parts.append(f"#### {kind}: one try (`kernels/{BY_NAME[runs[0].phase].module}.py`)\n\n" + "\n".join(steps)
+                     + f"\n\nThe shipped methods of this kind: {shipped}.\n")
+    return "\n".join(parts)
+
+
 def on_files(files, config):
     """Pages put directly in docs/ (beside mkdocs.yml) join the site at its top level."""
     from mkdocs.structure.files import File
@@ -227,4 +262,5 @@ def on_page_markdown(markdown, page, config, files):
 
 
 if __name__ == "__main__":
-    print({"commands": commands, "scenario-keys": scenario_keys, "shipped": shipped, "layers": layers}[sys.argv[1]]())
+    print({"commands": commands, "scenario-keys": scenario_keys, "shipped": shipped, "layers": layers,
+           "phases": phases}[sys.argv[1]]())

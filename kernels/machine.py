@@ -6,7 +6,8 @@ and their Jacobian) at the point the swimmer's run asks for, and hands the resul
 that asked. A phase is a short function of those results and of the state in memory; it
 returns the next phase and the point it wants evaluated, (phase, x12, x23, h2), h2 the field
 squared there. What a phase wants is part of its code (`wants`): nothing (it runs at once),
-the rates, or the rates and their Jacobian.
+the rates, or the rates and their Jacobian. The phases and their codes are declared once, in
+the table of kernels/phases.py; a dispatcher refuses a code it does not declare (`refuse`).
 
 Between two evaluations everything of the run is in device memory: the record (`Machine`: the
 try in progress, the targets of the integrations, the sample to write next), the integrators
@@ -24,7 +25,6 @@ from . import phases
 from .field import Piece
 from .integrator import UNKNOWN_PHASE, Integrator
 from .model import INLINE, Model, rate_jacobian, shape_rate
-from .phases import CODES, WANTS
 
 wp.set_module_options({"enable_backward": False})
 
@@ -34,10 +34,10 @@ f64 = wp.float64
 # code // 100 says what the phase wants evaluated: nothing, the rates, or the rates and their
 # Jacobian; a code % 100 below RUN_PHASES is a phase of a try or of an integration, dispatched by
 # driver.resume_try, the others are a run's, dispatched by runs.py)
-RATES = wp.constant(WANTS.index(phases.RATES))
-JACOBIAN = wp.constant(WANTS.index(phases.JACOBIAN))
+RATES = wp.constant(phases.WANTS.index(phases.RATES))
+JACOBIAN = wp.constant(phases.WANTS.index(phases.JACOBIAN))
 RUN_PHASES = wp.constant(phases.RUN_PHASES)
-globals().update({name: wp.constant(code) for name, code in CODES.items()})
+globals().update({name: wp.constant(code) for name, code in phases.CODES.items()})
 
 # the integrators of a run (Work.its[swimmer, i])
 MAIN = wp.constant(0)

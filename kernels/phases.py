@@ -145,9 +145,9 @@ class Run:
 # outcome (a stage or an iterate outside the domain, or a Newton iteration that fails, ends it at
 # TRY_DONE from any of its phases)
 TRIES = {
-    "Rosenbrock (rosenbrock.py)": (
+    "Rosenbrock": (
         Run("ROS_BEGIN"), Run("ROS_STAGE", "once per stage after the first"), Run("ROS_END"), Run("TRY_DONE")),
-    "ESDIRK (esdirk.py)": (
+    "ESDIRK": (
         Run("ESD_BEGIN"), Run("ESD_EXPLICIT", "once per explicit stage after the first"),
         Run("ESD_NEWTON", "per implicit stage: once per Newton iterate"),
         Run("ESD_CONVERGED", "per implicit stage: once, at its converged iterate"), Run("ESD_END"), Run("TRY_DONE")),

@@ -276,7 +276,8 @@ def test_generated_pages_are_used():
     for marker, page in [("<!-- swarm:commands -->", "reference/commands.md"),
                          ("<!-- swarm:scenario-keys -->", "reference/scenario.md"),
                          ("<!-- swarm:shipped -->", "reference/scenario.md"),
-                         ("<!-- swarm:layers -->", "explanation/architecture.md")]:
+                         ("<!-- swarm:layers -->", "explanation/architecture.md"),
+                         ("<!-- swarm:phases -->", "explanation/kernels.md")]:
         assert marker in (DOCS / "pages" / page).read_text()
 
 

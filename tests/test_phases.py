@@ -5,6 +5,7 @@ other code (status UNKNOWN_PHASE), each phase hands over to the phases the table
 the docs' sequence of a try is the table's."""
 
 import ast
+import re
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,14 @@ import warp as wp
 
 import swarm
 from swarm.kernels import machine, phases
+from swarm.kernels.driver import resume_try
+from swarm.kernels.field import FieldTable
+from swarm.kernels.integrator import Controls, Tableau
+from swarm.kernels.model import Model
 from swarm.kernels.phases import BASES, BY_NAME, CODES, DISPATCHERS, PHASES, RUN_PHASES, TRIES, WANTS
+from swarm.kernels.runs import Cycles, resume_simulation, resume_steady
+from swarm.kernels.structs import SimulateRun, SteadyRun
+from swarm.solve.tableaux import METHOD_KINDS
 
 ROOT = Path(__file__).resolve().parents[1]
 KERNELS = ROOT / "kernels"
@@ -176,10 +184,35 @@ def test_the_sequence_of_each_try_follows_the_tables_hand_overs():
     assert {runs[0].phase for runs in TRIES.values()} == _returned("try_begin") - {"INTEGRATE"}
 
 
+def _hooks():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("swarm_docs_hooks", ROOT / "docs" / "hooks.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_kernels_page_shows_each_try_as_the_tables_sequence():
+    assert "\n<!-- swarm:phases -->\n" in (ROOT / "docs" / "pages" / "explanation" / "kernels.md").read_text()
+    text = _hooks().phases()
+    table = re.findall(r"^\| `(\w+)` \| (\d+) \| ([^|]+) \|", text, re.M)
+    assert [(n, int(c)) for n, c, _ in table] == list(CODES.items())
+    evaluates = {"nothing": "nothing", "the rates": "rates", "the rates and their Jacobian": "jacobian"}
+    assert [evaluates[w.strip()] for _, _, w in table] == [p.wants for p in PHASES]
+    assert {kind.lower() for kind in TRIES} == set(METHOD_KINDS)  # a try's sequence for every kind of method
+    tries = re.split(r"^#### (\w+): one try", text, flags=re.M)[1:]
+    assert tries[::2] == list(TRIES)
+    for kind, body in zip(tries[::2], tries[1::2]):
+        shown = re.findall(r"^(\d+)\. `(\w+)` \((\d+); ", body, re.M)
+        assert [(int(i), n, int(c)) for i, n, c in shown] == [(i, r.phase, CODES[r.phase])
+                                                                for i, r in enumerate(TRIES[kind], 1)], kind
+
+
 def test_a_rosenbrock_try_costs_the_evaluations_its_sequence_says():
     """The page's Rosenbrock sequence against the kernel's own counts: one Jacobian per try
     and a rate evaluation per ROS_STAGE (stages - 1) and at ROS_END, after the one at the start."""
-    seq = TRIES["Rosenbrock (rosenbrock.py)"]
+    seq = TRIES["Rosenbrock"]
     assert [r.phase for r in seq] == ["ROS_BEGIN", "ROS_STAGE", "ROS_END", "TRY_DONE"]
     pop = swarm.Population(l1=[13.2, 13.0], l2=17.0, c1=[8.1, 6.0], c2=[9.8, 6.9])
     tri = swarm.fields.Triangle(hi=1.02, lo=0.55, dbdt=0.59, phi0=0.3)
@@ -192,13 +225,6 @@ def test_a_rosenbrock_try_costs_the_evaluations_its_sequence_says():
 
 
 # --- an unknown phase is refused ------------------------------------------------------------
-
-from swarm.kernels.driver import resume_try  # noqa: E402
-from swarm.kernels.field import FieldTable  # noqa: E402
-from swarm.kernels.integrator import Controls, Tableau  # noqa: E402
-from swarm.kernels.model import Model  # noqa: E402
-from swarm.kernels.runs import Cycles, resume_simulation, resume_steady  # noqa: E402
-from swarm.kernels.structs import SimulateRun, SteadyRun  # noqa: E402
 
 wp.set_module_options({"enable_backward": False})
 
