@@ -116,6 +116,8 @@ def convergence_figure(c: dict, path: str):
     ax.plot(n, q, "s--", label="the same scheme without noise")
     ax.axhline(c["deterministic"], color="0.4", lw=1, label="deterministic engine")
     ax.set_xscale("log", base=2)
+    ax.set_xticks(n, [str(int(x)) for x in n])
+    ax.minorticks_off()
     ax.set_xlabel("noisy steps per field period")
     ax.set_ylabel("mean velocity (a/τ)")
     ax.set_title("Weak convergence of the noisy steady state (triangle optimum)")
