@@ -33,9 +33,8 @@ def cycle_length(P: wp.float64) -> wp.float64:
 # On CUDA every thread runs one swimmer and returns: Warp launches a thread per swimmer, so the kernels need no
 # grid-stride loop, whose 64-bit index would stay live through the whole run. And the module's kernels are compiled
 # with at most CUDA_REGISTERS registers per thread (Warp's cuda_max_registers, CUDA's __maxnreg__; Warp 1.20 and
-# newer; SWARM_CUDA_MAX_REGISTERS overrides it, swarm.engine.launch.init): within it the run kernels spill nothing
-# on sm_90, and an SM holds 16 warps of steady_kernel instead of the 12 that the compiler's own choice of 168
-# registers allows (docs/pages/explanation/gpu.md). Neither changes the CPU code.
+# newer; SWARM_CUDA_MAX_REGISTERS overrides it, swarm.engine.startup): the budget the run kernels are held to
+# (docs/pages/explanation/gpu.md says why, and gpu-record.md what was measured). Neither changes the CPU code.
 CUDA_REGISTERS = 128
 wp.set_module_options({"enable_backward": False, "default_grid_stride": False, "cuda_max_registers": CUDA_REGISTERS})
 
