@@ -114,7 +114,10 @@ class GroupSpec:
                 kind, a, b = v
                 values[k] = rng.uniform(a, b, n) if kind == "uniform" else rng.normal(a, b, n)
         if unc is not None:
+            what = f"{self.path} ({self.name})"
+            unc.check_heights(values.get("height", np.full(n, np.inf)), None, what)
             values = unc.apply(values, seed, n, self.lmin)
+            unc.check_heights(values.get("height", np.full(n, np.inf)), values.get("height"), what)
         labels = [f"{self.path} ({self.name}) swimmer {j}" for j in range(n)]
         try:
             return Population(values["l1"], values["l2"], values["c1"], values["c2"], values.get("lmax1"),

@@ -10,17 +10,23 @@ a scenario, or `uncertainty = {...}` inside a [[swimmers]] group (the group's ow
     field = { amplitude = 0.02, slew = 0.01 }    # relative error of h (calibration) and of dh/dt
     scale = [1.0, 1.5]                           # the spread envelope a design is made for
 
-Parameters: l1, l2 (rest lengths), c1, c2 (stiffness) and the bead gaps g1, g2 with
-g_i = l_i - lmax_i (nominally lmin, or l_i - lmax_i where lmax_i is given). Shorthands: l
-(l1 and l2), c (c1, c2), g (g1, g2). A member's parameter p is p_nominal (1 + s_p z_p): z is
-one standardized draw (mean 0, standard deviation 1) of the kind per member and parameter,
-mixed by the correlation (z = L u with L L^T the correlation matrix, u independent), so every
-kind has the same standard deviation; lmax_i = l_i - g_i. Without a gap spread lmax_i
-follows l_i - lmin (or stays as given), as before.
+Parameters: l1, l2 (rest lengths), c1, c2 (stiffness), the bead gaps g1, g2 with
+g_i = l_i - lmax_i (nominally lmin, or l_i - lmax_i where lmax_i is given), the beads'
+magnetic factors m1, m2, m3 (nominal 1 unless the group gives them) and the beads' centre
+height above the wall. Shorthands: l (l1 and l2), c (c1, c2), g (g1, g2), m (m1, m2, m3),
+each parameter of a shorthand drawn on its own. A member's parameter p is
+p_nominal (1 + s_p z_p), the height's height_nominal + s_height z_height (ABSOLUTE: its spread
+is a standard deviation in units of a, not a relative one): z is one standardized draw (mean 0,
+standard deviation 1) of the kind per member and parameter, mixed by the correlation
+(z = L u with L L^T the correlation matrix, u independent), so every kind has the same
+standard deviation; lmax_i = l_i - g_i. Without a gap spread lmax_i follows l_i - lmin (or
+stays as given), as before. A drawn height must stay above 1 (the bead touching the wall):
+a member drawn at or below it is refused, naming the key (`Uncertainty.check_heights`).
 
-The draws come from the stream (seed, SPREAD_STREAM) in the order l1, l2, c1, c2, g1, g2, so
+The draws come from the stream (seed, SPREAD_STREAM) in the order of UNCERTAIN, so
 `spread = { l = 0.01, c = 0.03 }` (normal, independent: the simple case) gives the same
-members for the same seed as it always did.
+members for the same seed as it always did (the parameters added later are drawn after the
+earlier ones and leave their draws unchanged).
 
 The field error is one value per experiment, shared by every swimmer (a coil calibration):
 it is not drawn per member; a design's stress certificate plays the schedule at
@@ -35,13 +41,17 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..errors import ScenarioError
+from ..model import LABORATORY, NOMINAL
 from .schema import Table, shown
 
-UNCERTAIN = ("l1", "l2", "c1", "c2", "g1", "g2")  # drawn in this order
-SHORTHANDS = {"l": ("l1", "l2"), "c": ("c1", "c2"), "g": ("g1", "g2")}
+UNCERTAIN = ("l1", "l2", "c1", "c2", "g1", "g2", "m1", "m2", "m3", "height")  # drawn in this order
+SHORTHANDS = {"l": ("l1", "l2"), "c": ("c1", "c2"), "g": ("g1", "g2"), "m": ("m1", "m2", "m3")}
+MAGNETIC = SHORTHANDS["m"]
+ABSOLUTE = ("height",)  # spreads that are standard deviations in the parameter's unit (a), not relative ones
 KINDS = ("normal", "uniform", "t")
 SPREAD_STREAM = 721  # second seed word of the spread's random stream (independent of the distributions')
 MAX_SPREAD = 0.5
+MAX_HEIGHT_SPREAD = 10.0  # a: beyond any floor a swimmer could sit on
 GROUP_KEYS = ("spread", "kind", "dof", "shared", "correlation")
 TOP_KEYS = (*GROUP_KEYS, "field", "scale")
 
@@ -50,7 +60,7 @@ TOP_KEYS = (*GROUP_KEYS, "field", "scale")
 class Uncertainty:
     """What a fabrication run and the coils do to a design (module docstring)."""
 
-    spread: dict = field(default_factory=dict)  # {parameter: relative sd}
+    spread: dict = field(default_factory=dict)  # {parameter: relative sd (ABSOLUTE ones: sd in a)}
     kind: str = "normal"
     dof: float | None = None
     correlation: tuple = ()  # ((p, q, rho), ...) pairs
@@ -75,7 +85,7 @@ class Uncertainty:
         return r
 
     def standard(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        """(6, n) independent draws of the kind, each with mean 0 and sd 1."""
+        """(len(UNCERTAIN), n) independent draws of the kind, each with mean 0 and sd 1."""
         if self.kind == "uniform":
             r3 = np.sqrt(3.0)
             return np.array([rng.uniform(-r3, r3, n) for _ in UNCERTAIN])
@@ -85,7 +95,8 @@ class Uncertainty:
         return np.array([rng.standard_normal(n) for _ in UNCERTAIN])
 
     def draw(self, seed: int, n: int) -> dict[str, np.ndarray]:
-        """{parameter: 1 + s z} for every parameter with a spread (scaled by scale[0])."""
+        """{parameter: 1 + s z} for every parameter with a spread (scaled by scale[0]); for an
+        ABSOLUTE one its offset s z (units of a) instead (`perturb` applies either)."""
         # seeds below 2^32: the stream they always had; larger seeds add their high word
         low, high = int(seed) & 0xFFFFFFFF, int(seed) >> 32
         rng = np.random.default_rng([low, SPREAD_STREAM, *([high] if high else [])])
@@ -93,20 +104,45 @@ class Uncertainty:
         if self.correlation:
             z = psd_cholesky(self.matrix()) @ z
         s = self.scale[0]
-        return {p: 1.0 + s * self.spread[p] * z[i] for i, p in enumerate(UNCERTAIN) if self.spread.get(p, 0) > 0}
+        return {p: (0.0 if p in ABSOLUTE else 1.0) + s * self.spread[p] * z[i] for i, p in enumerate(UNCERTAIN)
+                if self.spread.get(p, 0) > 0}
 
     def apply(self, values: dict, seed: int, n: int, lmin: float) -> dict:
-        """The members' l1, l2, c1, c2 (and lmax1, lmax2 with a gap spread) from the nominal values."""
+        """The members' l1, l2, c1, c2, m1, m2, m3, height (and lmax1, lmax2 with a gap spread)
+        from the nominal values (a laboratory parameter absent: its swarm.model.NOMINAL value)."""
         if not self.active:
             return values
         f = self.draw(seed, n)
-        out = {k: v * f[k] if k in f else v for k, v in values.items()}
+        values = {**{k: np.full(n, NOMINAL[k]) for k in LABORATORY if k in f}, **values}
+        out = {k: perturb(k, v, f[k]) if k in f else v for k, v in values.items()}
         for s in ("1", "2"):
             if "g" + s in f:
                 l_nom = values["l" + s]
                 gap = l_nom - values["lmax" + s] if "lmax" + s in values else np.full(n, lmin)
                 out["lmax" + s] = out["l" + s] - gap * f["g" + s]
         return out
+
+    @property
+    def spread_path(self) -> str:
+        """The key of the spreads, for messages ("swimmers[0].spread", "uncertainty.spread")."""
+        return self.path if self.path.endswith(".spread") else f"{self.path}.spread"
+
+    def check_heights(self, nominal: np.ndarray, drawn: np.ndarray | None, what: str):
+        """ScenarioError naming the key when a height spread meets a swimmer without a wall
+        (nominal height inf) or a member's drawn height is not above 1 (drawn: None before the draw)."""
+        if not self.spread.get("height", 0) > 0:
+            return
+        key = f"{self.spread_path}.height"
+        if not np.all(np.isfinite(nominal)):
+            raise ScenarioError(f"{key}: a spread of the height needs a wall, and {what} has none (give "
+                                "[environment] wall = { height = ... } or the group's own height)")
+        bad = np.flatnonzero(~(drawn > 1.0)) if drawn is not None else []
+        if len(bad):
+            i = int(bad[0])
+            raise ScenarioError(f"{key}: {what} swimmer {i} is drawn at a height of {drawn[i]:.4g} a ({len(bad)} of "
+                                f"{drawn.size} members at or below 1, the bead touching the wall); lower the height's "
+                                f"standard deviation ({self.scale[0] * self.spread['height']:g} a as drawn) or raise "
+                                "the height")
 
     def group_table(self) -> dict:
         """The group keys of this uncertainty as a TOML table (the same members when read back)."""
@@ -122,6 +158,11 @@ class Uncertainty:
                 "correlation": [list(c) for c in self.correlation], "field": {"amplitude": self.amplitude,
                                                                              "slew": self.slew},
                 "scale": list(self.scale)}
+
+
+def perturb(name: str, nominal, factor):
+    """A member's parameter from its nominal value and its draw (`Uncertainty.draw`)."""
+    return nominal + factor if name in ABSOLUTE else nominal * factor
 
 
 def psd_cholesky(r: np.ndarray) -> np.ndarray:
@@ -175,18 +216,23 @@ def _param_names(key: str, path: str) -> tuple:
         return SHORTHANDS[key]
     if key in UNCERTAIN:
         return (key,)
-    raise ScenarioError(f"{path}: unknown key or parameter {shown(key)} (use l1, l2, c1, c2, g1, g2 or the shorthands "
-                        "l, c, g)")
+    raise ScenarioError(f"{path}: unknown key or parameter {shown(key)} (use {', '.join(UNCERTAIN)} or the "
+                        f"shorthands {', '.join(SHORTHANDS)})")
 
 
 def parse_spread(data, path: str) -> dict[str, float]:
-    """{parameter: relative sd} from a `spread` table (keys l1, l2, c1, c2, g1, g2, l, c, g)."""
+    """{parameter: sd} from a `spread` table (keys UNCERTAIN and SHORTHANDS): relative sds, the
+    height's a standard deviation in units of a."""
     t = Table(data, path)
     out = {}
     for k in list(data):
         names = _param_names(k, f"{path}.{k}")
-        sd = t.take(k, "number", check=lambda x: 0 <= x < MAX_SPREAD,
-                    why=f"must be a relative standard deviation in [0, {MAX_SPREAD})")
+        if k in ABSOLUTE:
+            sd = t.take(k, "number", check=lambda x: 0 <= x < MAX_HEIGHT_SPREAD,
+                        why=f"must be a standard deviation in units of a in [0, {MAX_HEIGHT_SPREAD:g})")
+        else:
+            sd = t.take(k, "number", check=lambda x: 0 <= x < MAX_SPREAD,
+                        why=f"must be a relative standard deviation in [0, {MAX_SPREAD})")
         for p in names:
             if p in out:
                 raise ScenarioError(f"{path}.{k}: {p} is already given by another key of the spread")
@@ -220,7 +266,7 @@ def _correlation(t: Table, path: str) -> tuple:
                 raise ScenarioError(f"{kp}: a pair of parameters joined by '-', e.g. l1-c1 = 0.5")
             a, b = (_param_names(p, kp) for p in parts)
             if len(a) != 1 or len(b) != 1 or a == b:
-                raise ScenarioError(f"{kp}: a pair of two different parameters (l1, l2, c1, c2, g1, g2)")
+                raise ScenarioError(f"{kp}: a pair of two different parameters ({', '.join(UNCERTAIN)})")
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not -1 <= v <= 1:
                 raise ScenarioError(f"{kp}: a correlation coefficient in [-1, 1], got {shown(v)}")
             key = tuple(sorted((a[0], b[0]), key=UNCERTAIN.index))
