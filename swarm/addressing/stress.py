@@ -1,6 +1,6 @@
 """The stress certificate of a fraction design: the chosen schedule played on fresh members
-under every case of a stress set (more spread, correlated spreads, a bead-gap spread, a field
-amplitude error, a second play from where the first ended, ...), all from the design's start.
+under every case of a stress set (more spread, correlated spreads, a bead-gap spread, twice the
+beads' magnetic spread, a field amplitude error, a second play from where the first ended, ...), all from the design's start.
 Per case and family: the share inside the band with its 95 % Wilson interval.
 
 Every case draws its members with the validation seeds (group i: validation_seed + i), so a
@@ -19,7 +19,7 @@ from ..engine import simulate
 from ..errors import ScenarioError
 from ..population import Population
 from ..scenario.schema import Table, offset_seed, shown
-from ..scenario.uncertainty import UNCERTAIN, Uncertainty, _param_names, correlation_problem
+from ..scenario.uncertainty import MAGNETIC, UNCERTAIN, Uncertainty, _param_names, correlation_problem
 from .library import Library
 from .validate import Validation, fresh_members, judge
 from .verify import NOMINAL, Segment, build_schedule
@@ -27,8 +27,9 @@ from .verify import NOMINAL, Segment, build_schedule
 DEFAULT_GAP = 0.03  # relative sd of the bead gaps in the "bead gap" case (0.12 of lmin = 4: about 1 % of lmax)
 DEFAULT_AMPLITUDE = 0.02  # field amplitude error of the default cases, when [uncertainty] names none
 DEFAULT_SCALE = 1.5  # spread scale of the default cases, when [uncertainty] has no envelope
+MAGNETIC_FACTOR = 2.0  # the "magnetic" case: the uncertainty's spreads of m1, m2, m3 times this
 DEFAULT_CASE_NAMES = ("as designed", "correlated", "bead gap", "second play")
-CASE_KEYS = ("name", "scale", "kind", "dof", "shared", "gap", "amplitude", "slew", "play")
+CASE_KEYS = ("name", "scale", "kind", "dof", "shared", "gap", "magnetic", "amplitude", "slew", "play")
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,7 @@ class Case:
     dof: float | None = None
     shared: tuple = ()  # pairs (p, q) drawn together (correlation 1)
     gap: float | None = None  # relative sd of the bead gaps g_i = l_i - lmax_i
+    magnetic: tuple | None = None  # relative sds of the magnetic factors (m1, m2, m3)
     amplitude: float = 0.0  # h played at 1 + amplitude times the design
     slew: float = 0.0  # dh/dt once more times 1 + slew
     play: int = 1  # 2: the second play from where the first ended
@@ -48,7 +50,7 @@ class Case:
 
     @property
     def members_key(self) -> tuple:
-        return (self.scale, self.kind, self.dof, self.shared, self.gap)
+        return (self.scale, self.kind, self.dof, self.shared, self.gap, self.magnetic)
 
     @property
     def coils(self) -> tuple:
@@ -77,6 +79,8 @@ class Case:
                 raise ScenarioError(f"{msg} are no correlation matrix: {bad}; change some of them")
         if self.gap is not None:
             kw["spread"] = {**u.spread, "g1": self.gap, "g2": self.gap}
+        if self.magnetic is not None:
+            kw["spread"] = {**kw.get("spread", u.spread), **dict(zip(MAGNETIC, self.magnetic))}
         return u.with_(**kw)
 
     def describe(self) -> str:
@@ -89,6 +93,8 @@ class Case:
             parts.append("shared " + ", ".join(f"{p}={q}" for p, q in self.shared))
         if self.gap is not None:
             parts.append(f"bead gap sd {100 * self.gap:g} %")
+        if self.magnetic is not None:
+            parts.append("m sd " + "/".join(dict.fromkeys(f"{100 * v:g}" for v in self.magnetic)) + " %")
         if self.amplitude:
             parts.append(f"h x {1 + self.amplitude:g}")
         if self.slew:
@@ -114,13 +120,16 @@ class Case:
             out += [f"--set {u}.correlation.{p}-{q}=1.0" for p, q in self.shared]
             if self.gap is not None:
                 out += [f"--set {u}.spread.g1={self.gap:g}", f"--set {u}.spread.g2={self.gap:g}"]
+            if self.magnetic is not None:
+                out += [f"--set {u}.spread.{m}={v:g}" for m, v in zip(MAGNETIC, self.magnetic)]
         return out
 
 
 def default_cases(uncertainty: Uncertainty | None) -> list[Case]:
     """The default stress set (all from the design's start): as designed, the envelope's
-    larger spreads (else 1.5 x), l1/l2 and c1/c2 sharing one draw, a bead-gap spread, the
-    field amplitude +- its error (else 2 %), the slew rate +- its error if given, a second play."""
+    larger spreads (else 1.5 x), l1/l2 and c1/c2 sharing one draw, a bead-gap spread, twice the
+    magnetic spread (when the uncertainty has one), the field amplitude +- its error (else 2 %),
+    the slew rate +- its error if given, a second play."""
     u = uncertainty or Uncertainty()
     cases = [Case("as designed")]
     scales = [s for s in u.scale[1:] if s != u.scale[0]] or [DEFAULT_SCALE * u.scale[0]]
@@ -128,6 +137,9 @@ def default_cases(uncertainty: Uncertainty | None) -> list[Case]:
     cases.append(Case("correlated", shared=(("l1", "l2"), ("c1", "c2"))))
     if not (u.spread.get("g1") or u.spread.get("g2")):
         cases.append(Case("bead gap", gap=DEFAULT_GAP))
+    magnetic = tuple(u.spread.get(m, 0.0) for m in MAGNETIC)
+    if any(magnetic):
+        cases.append(Case(f"{MAGNETIC_FACTOR:g} x magnetic", magnetic=tuple(MAGNETIC_FACTOR * v for v in magnetic)))
     a = u.amplitude or DEFAULT_AMPLITUDE
     cases += [Case(f"field +{100 * a:g} %", amplitude=a), Case(f"field -{100 * a:g} %", amplitude=-a)]
     if u.slew:
@@ -176,11 +188,14 @@ def parse_case(data, path: str) -> Case:
             raise ScenarioError(f"{gp}: two different parameters of {', '.join(UNCERTAIN)}")
         shared.append(tuple(sorted((a[0], b[0]), key=UNCERTAIN.index)))
     gap = t.take("gap", "number", None, check=lambda x: 0 <= x < 0.5, why="must be a relative sd in [0, 0.5)")
+    magnetic = t.take("magnetic", "number", None, check=lambda x: 0 <= x < 0.5,
+                      why="must be a relative sd of m1, m2, m3 in [0, 0.5)")
     amp = t.take("amplitude", "number", 0.0, check=lambda x: -0.5 < x < 0.5, why="must lie in (-0.5, 0.5)")
     slew = t.take("slew", "number", 0.0, check=lambda x: -0.5 < x < 0.5, why="must lie in (-0.5, 0.5)")
     play = t.take("play", "int", 1, choices=(1, 2))
     t.done(CASE_KEYS)
-    return Case(name, scale, kind, dof, tuple(shared), gap, float(amp), float(slew), int(play), path)
+    return Case(name, scale, kind, dof, tuple(shared), gap, None if magnetic is None else (float(magnetic),) * 3,
+                float(amp), float(slew), int(play), path)
 
 
 @dataclass

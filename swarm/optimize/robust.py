@@ -24,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scenario.schema import offset_seed
-from ..scenario.uncertainty import Uncertainty
+from ..model import LABORATORY, NOMINAL
+from ..scenario.uncertainty import Uncertainty, perturb
 
 FAILED_LEAK = 1.0  # a / tau: a failed run leaks like a fast swimmer
 
@@ -96,11 +97,18 @@ class SpreadSpec:
 
 def member_params(p: dict, factors: dict, members: int | None = None) -> dict:
     """Member designs {name: (n, K, M)} from the candidates' designs {name: (n, K)} and the
-    member factors {parameter: (K, M)} (1 + s z; parameters l1, l2, c1, c2, g1, g2, absent:
-    no spread; `members`: M, needed when no parameter has a spread): lmax_i = l_i - g_i with
-    the candidate's bead gap g_i = l_i - lmax_i, times the gap factor where it has one."""
+    member factors {parameter: (K, M)} (Uncertainty.draw: 1 + s z, parameters of UNCERTAIN,
+    absent: no spread; `members`: M, needed when no parameter has a spread): lmax_i = l_i - g_i
+    with the candidate's bead gap g_i = l_i - lmax_i, times the gap factor where it has one;
+    each laboratory parameter (m1, m2, m3, height) from the candidate's value where it has one,
+    else its nominal one (swarm.model.NOMINAL), perturbed where it has a spread."""
     m = members if members is not None else next(iter(factors.values())).shape[-1]
+    n, k = p["l1"].shape
     out = {}
+    for name in LABORATORY:
+        nominal = p[name][:, :, None] if name in p else np.full((n, k, 1), NOMINAL[name])
+        out[name] = perturb(name, nominal, factors[name][None]) if name in factors else \
+            np.broadcast_to(nominal, (n, k, m))
     for name in ("l1", "l2", "c1", "c2"):
         out[name] = p[name][:, :, None] * factors[name][None] if name in factors else \
             np.repeat(p[name][:, :, None], m, axis=2)

@@ -137,7 +137,7 @@ def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = Fal
             np.arange(cand.size), np.arange(nq), np.arange(k), np.arange(k), np.arange(mm), indexing="ij"))
         s_of = np.asarray(set_of)[q_of]
         fk_of = np.asarray([fkeys.index(c.coils) for c in cases])[q_of]
-        names = ("l1", "l2", "c1", "c2", "lmax1", "lmax2")
+        names = tuple(members[0])  # the design's and the laboratory's parameters
         stacked = {name: np.stack([ms[name] for ms in members], axis=1) for name in names}  # (c, S, K, M)
         pop = Population(**{name: stacked[name][c_of, s_of, j_of, m_of] for name in names})
         res = evaluate(pop, fields, ((c_of * len(fkeys) + fk_of) * k + i_of).astype(np.int32), settings,

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import ScenarioError
 from ..scenario.ranges import pair
 from ..limits import BYTES_PER_SWIMMER, INT32_MAX, TooLargeError, check_product
@@ -61,6 +63,8 @@ class OptimizeSpec:
                                 f"remove {' and '.join(both)} here (or the [uncertainty] table)")
         from dataclasses import replace
 
+        uncertainty.check_heights(np.array([np.inf]), None, "an optimizer's candidate",
+                                  remedy="the optimizer designs swimmers without a wall; remove the height's spread")
         return check_size(replace(self, spread=replace(self.spread, given=uncertainty)))
 
     def cases(self) -> list:
