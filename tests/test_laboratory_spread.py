@@ -167,3 +167,30 @@ def test_the_optimizer_refuses_a_height_spread():
     with pytest.raises(ScenarioError, match=r"uncertainty.spread.height: a spread of the height needs a wall, and an "
                                             r"optimizer's candidate has none"):
         loads(SHARE.replace("spread = { l = 0.01, c = 0.03 }", "spread = { height = 0.1 }"))
+
+
+def test_a_design_certifies_the_magnetic_spread_and_run_replays_its_case(tmp_path):
+    # swarm design draws its members with m and certifies twice the m spread; swarm run of the
+    # written scenario with the case's replay options gives the certificate's displacements
+    from swarm.scenario import load
+    from swarm.workflows.design import run_design
+    from test_stress_certificate import SMALL
+
+    text = SMALL.replace("spread = { l = 0.01, c = 0.03 }", "spread = { l = 0.01, c = 0.03, m = 0.01 }").replace(
+        "[design]", "[design]\nstress_defaults = false\nstress = [ { name = \"weak beads\", magnetic = 0.03 } ]")
+    path = tmp_path / "robust-pair.toml"
+    path.write_text(text)
+    d = run_design(load(path), out_dir=str(tmp_path), progress=False)
+    c = d.certificate
+    assert [x.name for x in c.cases] == ["as designed", "weak beads"]
+    designed = loads((tmp_path / "robust-pair-designed.toml").read_text())
+    assert designed.population.m1.std() > 0.005  # the written scenario's members carry m
+    v = {x.name: r for x, r in zip(c.cases, c.results)}
+    assert not np.allclose(v["weak beads"].displacement, v["as designed"].displacement, atol=1e-6)
+    line = next(x for x in d.text().splitlines() if x.startswith("  replay 'weak beads'"))
+    assert "spread.m1=0.03" in line
+    args = line.split("swarm run ", 1)[1].split(" (")[0].split()
+    cmd = [sys.executable, "-m", "swarm", "run", *args, "--json", "--no-progress", "--set", "output={}"]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, check=True)
+    disp = np.array([s["displacement"] for s in json.loads(r.stdout)["swimmers"]])
+    assert np.allclose(disp, v["weak beads"].displacement, atol=1e-8)

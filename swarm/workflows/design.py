@@ -215,7 +215,7 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, sc
         + f" in time {fin.duration:.6g} tau (targets " + ", ".join(f"{g} {v:+.4g}" for g, v in run.targets.items()) + ")")}}
     if "solver" in sc.raw:
         data["solver"] = copy.deepcopy(sc.raw["solver"])
-    data["swimmers"] = [written_group(g, sc.uncertainty) for g in sc.raw["swimmers"]]
+    data["swimmers"] = [written_group(g, spec_g) for g, spec_g in zip(sc.raw["swimmers"], sc.group_specs)]
     if sc.uncertainty is not None:
         data["uncertainty"] = copy.deepcopy(sc.raw["uncertainty"])
     data["field"] = fld
@@ -225,14 +225,16 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, sc
     return data
 
 
-def written_group(raw: dict, top) -> dict:
-    """A [[swimmers]] table for the designed scenario: `spread` (and the scenario's
-    [uncertainty], for a group without its own) as the group's `uncertainty` table."""
+def written_group(raw: dict, spec) -> dict:
+    """A [[swimmers]] table for the designed scenario: the group's uncertainty (its `spread`,
+    its own `uncertainty` or the scenario's [uncertainty]; spec: its
+    swarm.scenario.swimmers.GroupSpec) as the group's `uncertainty` table, every parameter by
+    its own name (no shorthand), so that a stress case's replay can set one of them."""
     g = copy.deepcopy(raw)
-    if "spread" in g:
-        g["uncertainty"] = {"spread": g.pop("spread")}
-    elif "uncertainty" not in g and top is not None and top.active:
-        g["uncertainty"] = top.group_table()
+    own = "spread" in g or "uncertainty" in g
+    g.pop("spread", None)
+    if own or spec.spread:
+        g["uncertainty"] = spec.uncertainty.group_table()
     return g
 
 
