@@ -127,15 +127,15 @@ class Uncertainty:
         """The key of the spreads, for messages ("swimmers[0].spread", "uncertainty.spread")."""
         return self.path if self.path.endswith(".spread") else f"{self.path}.spread"
 
-    def check_heights(self, nominal: np.ndarray, drawn: np.ndarray | None, what: str):
+    def check_heights(self, nominal: np.ndarray, drawn: np.ndarray | None, what: str,
+                      remedy: str = "give [environment] wall = { height = ... } or the group's own height"):
         """ScenarioError naming the key when a height spread meets a swimmer without a wall
         (nominal height inf) or a member's drawn height is not above 1 (drawn: None before the draw)."""
         if not self.spread.get("height", 0) > 0:
             return
         key = f"{self.spread_path}.height"
         if not np.all(np.isfinite(nominal)):
-            raise ScenarioError(f"{key}: a spread of the height needs a wall, and {what} has none (give "
-                                "[environment] wall = { height = ... } or the group's own height)")
+            raise ScenarioError(f"{key}: a spread of the height needs a wall, and {what} has none ({remedy})")
         bad = np.flatnonzero(~(drawn > 1.0)) if drawn is not None else []
         if len(bad):
             i = int(bad[0])
