@@ -71,7 +71,8 @@ def test_height_spread_is_an_absolute_sd_and_stays_above_one(where):
 @pytest.mark.parametrize("body, msg", [
     (group("uncertainty = { spread = { m = 0.6 } }"), "swimmers[0].uncertainty.spread.m: must be a relative"),
     (group("spread = { m2 = -0.1 }"), "swimmers[0].spread.m2: must be a relative"),
-    (group("uncertainty = { spread = { m4 = 0.1 } }"), "swimmers[0].uncertainty.spread.m4: unknown key"),
+    (group("uncertainty = { spread = { m4 = 0.1 } }"), "swimmers[0].uncertainty.spread.m4: unknown key or parameter 'm4' "
+     "(use l1, l2, c1, c2, g1, g2, m1, m2, m3, height or the shorthands l, c, g, m)"),
     (group("height = 3.0\nspread = { height = 12.0 }"), "swimmers[0].spread.height: must be a standard deviation in"),
     (group("height = 3.0\nspread = { height = -0.1 }"), "swimmers[0].spread.height: must be a standard deviation in"),
     (group("uncertainty = { spread = { m = 0.05 }, correlation = { m-l1 = 0.5 } }"),
