@@ -195,3 +195,16 @@ def test_a_design_certifies_the_magnetic_spread_and_run_replays_its_case(tmp_pat
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, check=True)
     disp = np.array([s["displacement"] for s in json.loads(r.stdout)["swimmers"]])
     assert np.allclose(disp, v["weak beads"].displacement, atol=1e-8)
+
+
+def test_a_design_refuses_at_load_a_stress_case_that_draws_below_the_wall():
+    # the members as designed stay above 1, the 1.5 x spread case's fresh members do not: refused
+    # when the scenario is loaded (swarm validate), naming the key and the case
+    from test_stress_certificate import SMALL
+
+    text = SMALL.replace("spread = { l = 0.01, c = 0.03 }", "spread = { l = 0.01, c = 0.03, height = 0.15 }\n"
+                         "height = 1.8").replace("validation_count = 16", "validation_count = 2000")
+    assert loads(text.replace("[design]", "[design]\nstress_defaults = false")).population.height.min() > 1.0
+    with pytest.raises(ScenarioError, match=r"swimmers\[1\].spread.height: swimmers\[1\] \(B\) swimmer \d+ is drawn at "
+                                            r"a height of 0.9\d* a .*case '1.5 x spread'"):
+        loads(text)
