@@ -25,7 +25,7 @@ import numpy as np
 
 from ..scenario.schema import offset_seed
 from ..model import LABORATORY, NOMINAL
-from ..scenario.uncertainty import Uncertainty, perturb
+from ..scenario.uncertainty import ABSOLUTE, Uncertainty, perturb
 
 FAILED_LEAK = 1.0  # a / tau: a failed run leaks like a fast swimmer
 
@@ -91,7 +91,7 @@ class SpreadSpec:
         if self.given is None:
             return f"{100 * self.c:g} % c, {100 * self.l:g} % l spread"
         u = self.given
-        parts = [f"{p} {100 * v:g} %" for p, v in u.spread.items() if v > 0]
+        parts = [f"{p} {v:g} a" if p in ABSOLUTE else f"{p} {100 * v:g} %" for p, v in u.spread.items() if v > 0]
         return (", ".join(parts) or "no spread") + f" ({u.kind}) from [uncertainty]"
 
 
