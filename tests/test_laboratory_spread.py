@@ -26,7 +26,8 @@ from test_uncertainty import FIELD, group, members
 @pytest.mark.parametrize("kind", ["normal", "uniform", "t"])
 def test_magnetic_factors_have_the_requested_relative_spread_and_correlation(kind):
     dof = ", dof = 5" if kind == "t" else ""
-    p = members(group(f"m1 = 1.1\nuncertainty = {{ spread = {{ m1 = 0.05, m2 = 0.05, m3 = 0.02 }}, kind = \"{kind}\"{dof}, "
+    p = members(group(f"m1 = 1.1\nuncertainty = {{ spread = {{ m1 = 0.05, m2 = 0.05, m3 = 0.02 }}, "
+                      f"kind = \"{kind}\"{dof}, "
                       "correlation = { m1-m2 = 0.6, m2-c1 = -0.4 }, shared = [[\"l1\", \"l2\"]] }", count=40000))
     n = p.size
     se = 0.05 / np.sqrt(n) * 6  # six standard errors of a mean (and, roughly, of a relative sd)
@@ -59,8 +60,8 @@ def test_a_magnetic_spread_leaves_the_other_draws_as_they_were():
 @pytest.mark.parametrize("where", ["group", "environment"])
 def test_height_spread_is_an_absolute_sd_and_stays_above_one(where):
     body = (group("height = 3.0\nuncertainty = { spread = { height = 0.25 } }") if where == "group"
-            else "[environment]\nwall = { height = 3.0 }\n[uncertainty]\nspread = { height = 0.25 }\nkind = \"uniform\"\n"
-                 + group(""))
+            else "[environment]\nwall = { height = 3.0 }\n[uncertainty]\nspread = { height = 0.25 }\n"
+                 "kind = \"uniform\"\n" + group(""))
     p = members(body)
     assert p.height.mean() == pytest.approx(3.0, abs=0.01) and p.height.std() == pytest.approx(0.25, rel=0.05)
     assert p.height.min() > 1.0 and np.all(p.m1 == 1.0)
@@ -71,13 +72,15 @@ def test_height_spread_is_an_absolute_sd_and_stays_above_one(where):
 @pytest.mark.parametrize("body, msg", [
     (group("uncertainty = { spread = { m = 0.6 } }"), "swimmers[0].uncertainty.spread.m: must be a relative"),
     (group("spread = { m2 = -0.1 }"), "swimmers[0].spread.m2: must be a relative"),
-    (group("uncertainty = { spread = { m4 = 0.1 } }"), "swimmers[0].uncertainty.spread.m4: unknown key or parameter 'm4' "
+    (group("uncertainty = { spread = { m4 = 0.1 } }"),
+     "swimmers[0].uncertainty.spread.m4: unknown key or parameter 'm4' "
      "(use l1, l2, c1, c2, g1, g2, m1, m2, m3, height or the shorthands l, c, g, m)"),
     (group("height = 3.0\nspread = { height = 12.0 }"), "swimmers[0].spread.height: must be a standard deviation in"),
     (group("height = 3.0\nspread = { height = -0.1 }"), "swimmers[0].spread.height: must be a standard deviation in"),
     (group("uncertainty = { spread = { m = 0.05 }, correlation = { m-l1 = 0.5 } }"),
      "swimmers[0].uncertainty.correlation.m-l1: a pair of two different parameters"),
-    (group("uncertainty = { correlation = { m1-height = 1.5 } }"), "swimmers[0].uncertainty.correlation.m1-height: a c"),
+    (group("uncertainty = { correlation = { m1-height = 1.5 } }"),
+     "swimmers[0].uncertainty.correlation.m1-height: a correlation coefficient in [-1, 1]"),
     (group("uncertainty = { correlation = { m1-m2 = 0.9, m1-m3 = 0.9, m2-m3 = -0.9 } }"),
      "swimmers[0].uncertainty.correlation: these coefficients are no correlation matrix (not positive semi-definite): "
      "m1-m2 = 0.9, m1-m3 = 0.9, m2-m3 = -0.9"),
@@ -103,8 +106,8 @@ def test_a_run_feels_the_magnetic_spread(tmp_path):
             + "[field]\nkind = \"triangle\"\nhi = 1.02\nlo = 0.55\ndbdt = 0.59\n")
     path = tmp_path / "m.toml"
     path.write_text(text)
-    r = subprocess.run([sys.executable, "-m", "swarm", "run", str(path), "--json", "--no-progress", "--set", "output={}"],
-                       capture_output=True, text=True, check=True)
+    cmd = [sys.executable, "-m", "swarm", "run", str(path), "--json", "--no-progress", "--set", "output={}"]
+    r = subprocess.run(cmd, capture_output=True, text=True, check=True)
     v = np.array([s["velocity"] for s in json.loads(r.stdout)["swimmers"]])
     field = Triangle(1.02, 0.55, 0.59)
     nominal = steady_state(Population([13.2], [17.0], [8.1], [9.8]), field).velocity[0]
@@ -116,7 +119,8 @@ def test_a_run_feels_the_magnetic_spread(tmp_path):
 
 def test_validate_refuses_what_run_refuses(tmp_path):
     path = tmp_path / "low.toml"
-    path.write_text("[scenario]\nname = \"low\"\n" + group("height = 1.3\nspread = { height = 0.2 }", count=200) + FIELD)
+    low = group("height = 1.3\nspread = { height = 0.2 }", count=200)
+    path.write_text("[scenario]\nname = \"low\"\n" + low + FIELD)
     out = []
     for cmd in (["validate"], ["run", "--no-progress"]):
         r = subprocess.run([sys.executable, "-m", "swarm", cmd[0], str(path), *cmd[1:]], capture_output=True, text=True,

@@ -1,7 +1,7 @@
 """The stress certificate of a fraction design: the chosen schedule played on fresh members
 under every case of a stress set (more spread, correlated spreads, a bead-gap spread, twice the
-beads' magnetic spread, a field amplitude error, a second play from where the first ended, ...), all from the design's start.
-Per case and family: the share inside the band with its 95 % Wilson interval.
+beads' magnetic spread, a field amplitude error, a second play from where the first ended, ...),
+all from the design's start. Per case and family: the share inside the band with its 95 % Wilson interval.
 
 Every case draws its members with the validation seeds (group i: validation_seed + i), so a
 case is replayed by `swarm run` of the written scenario with those seeds and the case's
