@@ -27,7 +27,8 @@ import warp as wp
 from .field import FieldTable, field_value
 from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, NONFINITE, NOT_POSITIVE, OK, Controls
 from .runs import CUDA_REGISTERS
-from .model import MOBILITY_SCALE, Model, collapsed_state, in_domain, mobility, mobility_divergence, rate_jacobian, shape_rate
+from .model import (MOBILITY_SCALE, Model, bead_positions, in_domain, mobility, mobility_divergence, rate_jacobian,
+                    shape_rate, start_state)
 from .structs import Designs, LangevinOut, LangevinRun, load_model
 
 # one thread per swimmer, within the run kernels' register cap (kernels/runs.py; SWARM_CUDA_MAX_REGISTERS overrides it)
@@ -94,7 +95,8 @@ def wiener(key: u64, step: int, bead: int, depth: int, k: int) -> f64:
     node = int(0)
     while span > 1:
         half = span / 2
-        mid = f64(0.5) * (left + right) + wp.sqrt(f64(span) / (f64(4.0) * f64(n))) * node_normal(key, step, bead, level, node)
+        sd = wp.sqrt(f64(span) / (f64(4.0) * f64(n)))  # the bridge's spread at the interval's midpoint
+        mid = f64(0.5) * (left + right) + sd * node_normal(key, step, bead, level, node)
         if k == lo + half:
             return mid
         if k < lo + half:
@@ -158,7 +160,8 @@ def substep(y: wp.vec3d, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int,
         if not in_domain(z[0] - lam * dz[0], z[1] - lam * dz[1], d):
             return y, LEFT_DOMAIN
         z = wp.vec3d(z[0] - lam * dz[0], z[1] - lam * dz[1], z[2])
-        if lam == f64(1.0) and wp.max(wp.abs(dz[0]), wp.abs(dz[1])) <= run.tol * (f64(1.0) + wp.max(wp.abs(z[0]), wp.abs(z[1]))):
+        scale = f64(1.0) + wp.max(wp.abs(z[0]), wp.abs(z[1]))
+        if lam == f64(1.0) and wp.max(wp.abs(dz[0]), wp.abs(dz[1])) <= run.tol * scale:
             converged = True
             break
     if not converged:
@@ -196,19 +199,12 @@ def step(y: wp.vec3d, t: f64, n: int, key: u64, f: FieldTable, fi: int, d: Model
     return y, code, taken
 
 
-@wp.func
-def bead_positions(x: wp.vec3d) -> wp.vec3d:
-    return wp.vec3d(x[2] - x[0], x[2], x[2] + x[1])
-
-
 @wp.kernel
 def langevin_kernel(designs: Designs, field: FieldTable, ctl: Controls, run: LangevinRun, out: LangevinOut):
     i = wp.tid()
     d = load_model(designs, i)
     fi = run.field_index[i]
-    y = wp.vec3d(run.x0[i, 1] - run.x0[i, 0], run.x0[i, 2] - run.x0[i, 1], run.x0[i, 1])
-    if run.collapsed != 0:
-        y = collapsed_state(field_value(field, fi, run.t0), d)
+    y = start_state(run.x0, i, run.collapsed, field_value(field, fi, run.t0), d)
     key = swimmer_key(run.seed, u64(run.first) + u64(i))
     status = OK
     if not in_domain(y[0], y[1], d):

@@ -251,6 +251,21 @@ def shape_rate_jacobian(x12: f64, x23: f64, h2: f64, d: Model, order: int):
 
 
 @wp.func
+def bead_positions(x: wp.vec3d) -> wp.vec3d:
+    """The shape (x12, x23, x2) -> the bead positions (x1, x2, x3)."""
+    return wp.vec3d(x[2] - x[0], x[2], x[2] + x[1])
+
+
+@wp.func
+def start_state(x0: wp.array2d(dtype=f64), i: int, collapsed: int, h: f64, d: Model) -> wp.vec3d:
+    """Swimmer i's start as (x12, x23, x2): collapsed at the field h (collapsed != 0), else its
+    bead positions x0[i]."""
+    if collapsed != 0:
+        return collapsed_state(h, d)
+    return wp.vec3d(x0[i, 1] - x0[i, 0], x0[i, 2] - x0[i, 1], x0[i, 1])
+
+
+@wp.func
 def collapsed_state(h: f64, d: Model) -> wp.vec3d:
     """The collapsed start of SPEC section 3 as (x12, x23, x2) with x2 = 0."""
     m = magnetic(d)

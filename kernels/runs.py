@@ -13,7 +13,8 @@ from .field import FieldTable, field_value
 from .integrator import NONFINITE, NOT_PERIODIC, OK, Controls, Integrator, Tableau, restart_controller
 from .machine import (ADVANCE, CYCLE, CYCLE_END, CYCLE_TRACK, DONE, HEADSTART_DONE, INTEGRATE, INTEGRATORS, JUMP, MAIN,
                       SAMPLE_DONE, SAMPLES, STEP_TRACK, TRACK, Machine, Work, evaluate, nowhere, refuse, try_phase)
-from .model import INLINE, Model, bead_forces, collapsed_state, make_model, mobility, shape_rate_jacobian
+from .model import (INLINE, Model, bead_forces, bead_positions, collapsed_state, mobility, shape_rate_jacobian,
+                    start_state)
 from .periodic import NOISE_REFINEMENTS, Orbit, next_state, spectral_radius, step_sensitivity
 from .structs import Designs, SimulateOut, SimulateRun, SteadyOut, SteadyRun, load_model
 
@@ -39,11 +40,6 @@ CUDA_REGISTERS = 128
 wp.set_module_options({"enable_backward": False, "default_grid_stride": False, "cuda_max_registers": CUDA_REGISTERS})
 
 f64 = wp.float64
-
-
-@wp.func
-def bead_positions(x: wp.vec3d) -> wp.vec3d:
-    return wp.vec3d(x[2] - x[0], x[2], x[2] + x[1])
 
 
 @wp.func
@@ -89,9 +85,7 @@ def simulate_kernel(designs: Designs, field: FieldTable, tab: Tableau, ctl: Cont
     sw = wp.tid()
     d = load_model(designs, sw)
     fi = run.field_index[sw]
-    x = wp.vec3d(run.x0[sw, 1] - run.x0[sw, 0], run.x0[sw, 2] - run.x0[sw, 1], run.x0[sw, 1])
-    if run.collapsed != 0:
-        x = collapsed_state(field_value(field, fi, run.t0), d)
+    x = start_state(run.x0, sw, run.collapsed, field_value(field, fi, run.t0), d)
     k = int(0)
     while k < run.sample_t.shape[0]:
         if run.sample_t[k] > run.t0:

@@ -5,11 +5,11 @@ wall, the magnetic factors of the dipole forces)."""
 
 import numpy as np
 import pytest
-import warp as wp
 
 import swarm
-from swarm import engine, model
+from swarm import model
 from swarm.physics import codegen, declaration, terms
+from test_model_kernels import assert_jacobian_matches_differences, evaluate
 
 
 def test_the_generated_files_are_what_the_declaration_generates():
@@ -113,21 +113,6 @@ def test_the_wall_approaches_the_bulk_as_it_recedes():
 
 # --- the kernels with the laboratory's terms against the host reference --------------------------------
 
-def evaluate(pop, x12, x23, h, order, laboratory):
-    from swarm.engine.chunk import fill
-    from swarm.kernels.laboratory import module
-
-    engine.init()
-    runs, structs = module("runs", laboratory), module("structs", laboratory)
-    n = pop.size
-    arr = lambda a: wp.array(np.asarray(a, float), dtype=wp.float64, device="cpu")  # noqa: E731
-    outs = [wp.zeros((n, 3), dtype=wp.float64), wp.zeros((n, 3, 3), dtype=wp.float64),
-            wp.zeros((n, 3), dtype=wp.float64), wp.zeros((n, 2, 2), dtype=wp.float64)]
-    ins = [fill(structs.Designs, pop.arrays(), "cpu"), arr(x12), arr(x23), arr(h), order]
-    wp.launch(runs.evaluate_kernel, dim=n, inputs=ins + outs, device="cpu")
-    return [o.numpy() for o in outs]
-
-
 @pytest.fixture(scope="module")
 def lab_states():
     rng = np.random.default_rng(11)
@@ -151,12 +136,7 @@ def test_laboratory_kernels_match_the_host_reference(lab_states, order):
     np.testing.assert_allclose(M, model.mobility(x12, x23, order, height=pop.height), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(rates, np.stack(model.shape_rate(x12, x23, h, design, order), -1), rtol=1e-10,
                                atol=1e-12)
-    eps = 1e-6
-    for col, (d12, d23) in enumerate(((eps, 0.0), (0.0, eps))):
-        up = np.stack(model.shape_rate(x12 + d12, x23 + d23, h, design, order)[:2], -1)
-        dn = np.stack(model.shape_rate(x12 - d12, x23 - d23, h, design, order)[:2], -1)
-        fd = (up - dn) / (2 * eps)
-        np.testing.assert_allclose(J[:, :, col], fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+    assert_jacobian_matches_differences(J, x12, x23, h, design, order)
 
 
 def test_the_wall_slows_the_beads_and_screens_their_coupling(lab_states):

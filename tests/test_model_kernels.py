@@ -9,19 +9,31 @@ import swarm
 from swarm import engine, model
 
 
-def evaluate(pop, x12, x23, h, order):
+def evaluate(pop, x12, x23, h, order, laboratory=False):
+    """Forces, mobility, rates and 2x2 Jacobian of the device model (the bulk kernels, or those
+    with the laboratory's terms) at the given states."""
     from swarm.engine.chunk import fill
-    from swarm.kernels.runs import evaluate_kernel
-    from swarm.kernels.structs import Designs
+    from swarm.kernels.laboratory import module
 
     engine.init()
+    runs, structs = module("runs", laboratory), module("structs", laboratory)
     n = pop.size
     arr = lambda a: wp.array(np.asarray(a, float), dtype=wp.float64, device="cpu")  # noqa: E731
     outs = [wp.zeros((n, 3), dtype=wp.float64), wp.zeros((n, 3, 3), dtype=wp.float64),
             wp.zeros((n, 3), dtype=wp.float64), wp.zeros((n, 2, 2), dtype=wp.float64)]
-    ins = [fill(Designs, pop.arrays(), "cpu"), arr(x12), arr(x23), arr(h), order]
-    wp.launch(evaluate_kernel, dim=n, inputs=ins + outs, device="cpu")
+    ins = [fill(structs.Designs, pop.arrays(), "cpu"), arr(x12), arr(x23), arr(h), order]
+    wp.launch(runs.evaluate_kernel, dim=n, inputs=ins + outs, device="cpu")
     return [o.numpy() for o in outs]
+
+
+def assert_jacobian_matches_differences(J, x12, x23, h, design, order):
+    """The device Jacobian J (n, 2, 2) against central differences of the host's rates."""
+    eps = 1e-6
+    for col, (d12, d23) in enumerate(((eps, 0.0), (0.0, eps))):
+        up = np.stack(model.shape_rate(x12 + d12, x23 + d23, h, design, order)[:2], -1)
+        dn = np.stack(model.shape_rate(x12 - d12, x23 - d23, h, design, order)[:2], -1)
+        fd = (up - dn) / (2 * eps)
+        np.testing.assert_allclose(J[:, :, col], fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
 
 
 @pytest.fixture(scope="module")
@@ -56,12 +68,7 @@ def test_jacobian_matches_finite_differences(states, order):
     pop, x12, x23, h = states
     _, _, _, J = evaluate(pop, x12, x23, h, order)
     design = {"l1": pop.l1, "l2": pop.l2, "k1": pop.k1, "k2": pop.k2, "lmax1": pop.lmax1, "lmax2": pop.lmax2}
-    eps = 1e-6
-    for col, (d12, d23) in enumerate(((eps, 0.0), (0.0, eps))):
-        up = np.stack(model.shape_rate(x12 + d12, x23 + d23, h, design, order)[:2], -1)
-        dn = np.stack(model.shape_rate(x12 - d12, x23 - d23, h, design, order)[:2], -1)
-        fd = (up - dn) / (2 * eps)
-        np.testing.assert_allclose(J[:, :, col], fd, rtol=1e-5, atol=1e-6 * np.abs(fd).max())
+    assert_jacobian_matches_differences(J, x12, x23, h, design, order)
 
 
 def test_order_zero_is_identity(states):
