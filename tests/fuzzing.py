@@ -761,12 +761,12 @@ def correlation_table(rng: random.Random) -> dict:
     """A random [uncertainty] with a correlation table (and sometimes shared draws)."""
     from swarm.scenario.uncertainty import UNCERTAIN
 
-    names = list(UNCERTAIN)
+    names = [p for p in UNCERTAIN if p != "height"]  # the base has no wall, so no height spread
     pairs = {}
     for _ in range(rng.randrange(1, 7)):
         p, q = sorted(rng.sample(names, 2), key=names.index)
         pairs[f"{p}-{q}"] = rng.choice(CORRELATION_VALUES)
-    table = {"spread": {"l": 0.01, "c": 0.03, "g": 0.01}, "correlation": pairs}
+    table = {"spread": {"l": 0.01, "c": 0.03, "g": 0.01, "m": 0.03}, "correlation": pairs}
     if rng.random() < 0.3:
         shared = [p for p in names if all(p not in k for k in pairs)]
         if len(shared) >= 2:
