@@ -123,7 +123,46 @@ def _example_scenarios():
     for body in FIELD_EXAMPLES.values():
         texts.append(base + "[field]\n" + body + "\n[run]\nmode = 'simulate'\nduration = 2.0\n")
     texts.append(base + "[field]\n" + FIELD_EXAMPLES["triangle"] + "\n[cluster]\naddress = 'local:2'\n")
+    texts.append(base + "[field]\n" + FIELD_EXAMPLES["triangle"] + "\n[cluster]\naddress = 'tls://head:8786'\n"
+                 "security = { ca_file = 'ca.pem', cert = 'client.pem', key = 'client.key' }\n")
+    texts.append(base + "count = 4\n" + UNCERTAIN_EXAMPLE)
     return texts
+
+
+# the keys no shipped scenario reaches: a full [uncertainty], [[design.stress]] cases and a
+# batch-scheduler [cluster]
+UNCERTAIN_EXAMPLE = """
+[uncertainty]
+spread = { l = 0.01, c = 0.03, g = 0.01 }
+kind = 't'
+dof = 3
+shared = [['c1', 'c2']]
+correlation = { l1-l2 = 0.5 }
+field = { amplitude = 0.02, slew = 0.01 }
+scale = [1.0, 1.5]
+[design]
+waveforms = [{ kind = 'triangle', hi = 1.02, lo = 0.55, dbdt = 0.59 }]
+targets = { A = 10.0 }
+[[design.stress]]
+name = 'wide'
+scale = 1.5
+kind = 't'
+dof = 4
+shared = [['g1', 'g2']]
+gap = 0.01
+amplitude = 0.01
+slew = -0.01
+play = 2
+[cluster]
+kind = 'slurm'
+cores = 2
+memory = '4GB'
+walltime = '01:00:00'
+jobs = 2
+queue = 'normal'
+account = 'lab'
+directives = ['--gres=gpu:1']
+"""
 
 
 def recorded_keys() -> dict:
@@ -142,8 +181,7 @@ def recorded_keys() -> dict:
             except Exception:  # an example that needs a file beside it: its keys were still read
                 pass
     for r in seen:
-        if r["kind"] == "table" and r["path"] in ("scenario", "solver", "field", "run", "output", "environment", "design",
-                                                   "optimize", "analysis", "cluster"):
+        if r["path"] in SECTIONS:
             continue  # a section: its keys follow
         path = re.sub(r"\[\d+\]", "[]", r["path"])
         old = keys.setdefault(path, dict(r, path=path))
@@ -175,8 +213,8 @@ def scenario_keys() -> str:
     return "\n".join(rows).lstrip("\n") + "\n"
 
 
-SECTIONS = ["scenario", "solver", "swimmers", "field", "run", "output", "environment", "design", "optimize", "analysis", "cluster"]
-DESCRIBED = SECTIONS[:7]  # sections whose every key has its meaning in docs/scenario-keys.toml
+SECTIONS = ["scenario", "solver", "swimmers", "field", "run", "output", "environment", "uncertainty", "design", "optimize",
+            "analysis", "cluster"]  # the order of the reference; every key of each has its meaning in docs/scenario-keys.toml
 
 
 def _rank(path: str) -> int:

@@ -266,9 +266,11 @@ def test_the_command_reference_covers_every_command_and_option():
 def test_every_scenario_key_has_its_meaning():
     h = hooks()
     keys, meanings = h.recorded_keys(), h.meanings()
-    described = [k for k in keys if h._section(k) in h.DESCRIBED]
-    assert {"swimmers[].c1", "field.segments[].periods", "run.duration", "output.record_samples"} <= set(keys)
-    assert [k for k in described if not meanings.get(k)] == []  # a key the loader reads, undescribed
+    assert {"swimmers[].c1", "field.segments[].periods", "run.duration", "output.record_samples", "design.margin",
+            "design.stress[].play", "optimize.spread.quantile", "analysis.max_loops", "cluster.walltime",
+            "uncertainty.field.slew"} <= set(keys)
+    assert {h._section(k) for k in keys} == set(h.SECTIONS)  # every section's keys, none outside one
+    assert [k for k in keys if not meanings.get(k, "").strip()] == []  # a key the loader reads, undescribed
     assert [k for k in meanings if k not in keys] == []  # a meaning of a key the loader no longer reads
 
 
