@@ -54,3 +54,63 @@ def test_bad_arguments(traj, tmp_path):
     with pytest.raises(ValueError, match="trajectory"):
         write_figure(tmp_path / "f.png", short, FIELD)
     assert np.all(traj.ok)
+
+
+def test_the_run_figure_gives_every_axis_its_unit(traj):
+    from swarm.outputs.run_figure import run_figure
+
+    fig = run_figure(traj, FIELD, groups=[("A", [0]), ("B", [1, 2])], population=POP)
+    *panels, field_ax = fig.axes[:3]
+    for ax in panels:
+        assert ax.get_ylabel().endswith("/ a (a = 1 µm)"), ax.get_ylabel()
+    assert "τ = " in field_ax.get_xlabel() and " s)" in field_ax.get_xlabel()
+
+
+def _matrix(groups: int, waveforms: int):
+    """An addressing matrix of `groups` one-swimmer groups under `waveforms` triangles, with
+    velocities of every sign and width (-0.0031, 0.48, ...)."""
+    from swarm.addressing.library import library, triangle
+    from swarm.addressing.matrix import AddressingMatrix
+
+    lib = library([triangle(1.0 - 0.5 * j / waveforms, 0.3, 0.59) for j in range(waveforms)])
+    rng = np.random.default_rng(0)
+    v = rng.normal(0, 0.3, (groups, waveforms)) * 10.0 ** rng.integers(-3, 1, (groups, waveforms))
+    return AddressingMatrix([f"S{i + 1}" for i in range(groups)], [slice(i, i + 1) for i in range(groups)], lib,
+                            v, v * lib.periods, np.zeros(v.shape, dtype=np.int32), np.ones(v.shape), 0.0)
+
+
+def _cell_texts(fig):
+    return [t for ax in fig.axes for t in ax.texts]
+
+
+def test_the_heatmap_names_its_axes_units_and_star():
+    from swarm.addressing.report import heatmap_figure
+
+    fig = heatmap_figure(_matrix(2, 3))
+    heat = [ax for ax in fig.axes if ax.get_title()]
+    assert len(heat) == 2
+    for ax in heat:
+        assert ax.get_xlabel() == "waveform (# in the library)" and ax.get_ylabel() == "swimmer group"
+    bars = [ax.get_ylabel() for ax in fig.axes if not ax.get_title()]
+    assert len(bars) == 2 and all("a/τ; 1 a/τ = " in b and "µm/s" in b for b in bars), bars
+    assert any(t.get_text().endswith("*") for t in _cell_texts(fig))
+    assert fig.get_supxlabel().startswith("* each group's selective waveform")
+
+
+def test_the_heatmap_cell_numbers_never_overlap():
+    """25 waveforms (the width capped at 24 in): the numbers shrink to fit; far more columns
+    than fit leave them out (the colours and the CSV hold them)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from swarm.addressing.report import heatmap_figure
+
+    fig = heatmap_figure(_matrix(2, 25))
+    FigureCanvasAgg(fig).draw()
+    texts = _cell_texts(fig)
+    assert len(texts) == 2 * 2 * 25
+    r = fig.canvas.get_renderer()
+    boxes = [t.get_window_extent(r) for t in texts]
+    overlaps = [(a.get_text(), b.get_text()) for i, (a, ba) in enumerate(zip(texts, boxes))
+                for b, bb in zip(texts[i + 1:], boxes[i + 1:]) if ba.overlaps(bb)]
+    assert overlaps == []
+    assert _cell_texts(heatmap_figure(_matrix(2, 120))) == []

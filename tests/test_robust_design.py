@@ -441,13 +441,15 @@ def test_robust_search_improves_on_its_start(tmp_path):
     assert res.best.score > start.score[0] > 0.3
 
 
-def test_what_the_milp_solver_prints_stays_off_stdout():
-    # HiGHS prints some diagnostics from C straight to file descriptor 1; results go to stdout
-    code = ("import os\nfrom swarm.addressing.milp import stdout_to_stderr\n"
-            "with stdout_to_stderr():\n    os.write(1, b'solver noise\\n')\n    print('inside')\nprint('result')\n")
+def test_what_the_milp_solver_prints_is_silenced():
+    # HiGHS prints some diagnostics from C straight to file descriptor 1 whatever its options
+    # (`HighsMipSolverData::...`): neither the results on stdout nor the errors on stderr show them
+    code = ("import os, sys\nfrom swarm.addressing.milp import silenced_stdout\n"
+            "with silenced_stdout():\n    os.write(1, b'solver noise\\n')\n    print('inside')\n"
+            "    print('an error', file=sys.stderr)\nprint('result')\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout == "result\n"
-    assert "solver noise" in r.stderr and "inside" in r.stderr
+    assert r.stderr == "an error\n"
 
 
 def test_robust_share_with_only_a_field_error():

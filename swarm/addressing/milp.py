@@ -1,8 +1,9 @@
-"""scipy's mixed-integer solver (HiGHS) as the planners call it: with what the solver itself
-prints kept off standard output. HiGHS writes some diagnostics from C straight to file
-descriptor 1 (e.g. `HighsMipSolverData::transformNewIntegerFeasibleSolution tmpSolver.run();`),
-which would land among a command's results (and break `--json`); inside `milp` they go to
-standard error."""
+"""scipy's mixed-integer solver (HiGHS) as the planners call it: silent. scipy keeps the
+solver's log off (`disp=False`), but HiGHS writes some diagnostics from C straight to file
+descriptor 1 whatever its options (e.g. `HighsMipSolverData::transformNewIntegerFeasibleSolution
+tmpSolver.run();`), which would land among a command's results (and break `--json`) or, sent to
+standard error, read as an error; inside `milp` descriptor 1 writes to the null device. The
+solver reports its outcome in its result (status, message), which the planners read."""
 
 from __future__ import annotations
 
@@ -24,18 +25,18 @@ def _fd(stream) -> int | None:
 
 
 @contextlib.contextmanager
-def stdout_to_stderr():
-    """Inside the block, file descriptor 1 writes to standard error (what C code prints there
-    included); Python's sys.stdout is flushed before and after."""
-    out, err = _fd(sys.stdout), _fd(sys.stderr)
-    if out is None or err is None:
+def silenced_stdout():
+    """Inside the block, file descriptor 1 writes to the null device (what C code prints there
+    included); Python's sys.stdout is flushed before and after. Standard error is untouched."""
+    out = _fd(sys.stdout)
+    if out is None:
         yield
         return
-    with _LOCK:
+    with _LOCK, open(os.devnull, "wb") as null:
         sys.stdout.flush()
         saved = os.dup(out)
         try:
-            os.dup2(err, out)
+            os.dup2(null.fileno(), out)
             yield
         finally:
             sys.stdout.flush()
@@ -44,6 +45,7 @@ def stdout_to_stderr():
 
 
 def milp(*args, **kwargs):
-    """scipy.optimize.milp with the solver's prints on standard error."""
-    with stdout_to_stderr():
+    """scipy.optimize.milp with nothing of the solver's printed (its result says how it ended)."""
+    kwargs["options"] = {**kwargs.get("options", {}), "disp": False}
+    with silenced_stdout():
         return _milp(*args, **kwargs)

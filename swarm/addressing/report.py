@@ -8,6 +8,7 @@ import numpy as np
 
 from ..outputs.io import atomic_path
 from ..outputs.tables import text_table, write_csv
+from ..units import DEFAULT_UNITS
 from .designer import DesignResult
 from .matrix import AddressingMatrix, margins, selectivity
 
@@ -141,36 +142,67 @@ def write_matrix_csv(path, m: AddressingMatrix):
     write_csv(path, header, [[float(x) if isinstance(x, (float, np.floating)) else x for x in r] for r in rows])
 
 
-def heatmap_png(m: AddressingMatrix, title: str = "") -> bytes:
-    """The heatmap (velocity and selectivity margin, best waveform per group starred) as PNG."""
+HEATMAP_FONT = 7.0  # points: the cell numbers' size where they fit
+SMALLEST_FONT = 4.5  # below this the cell numbers are left out (the colour and the CSV hold them)
+CHAR_WIDTH = 0.62  # a digit's width, in units of the font size
+
+
+def cell_font(cell_width_pt: float, chars: int) -> float | None:
+    """The font size at which `chars` characters fit a cell `cell_width_pt` points wide (at
+    most HEATMAP_FONT), or None where even SMALLEST_FONT does not fit."""
+    size = min(HEATMAP_FONT, 0.9 * cell_width_pt / (CHAR_WIDTH * max(chars, 1)))
+    return size if size >= SMALLEST_FONT else None
+
+
+def heatmap_figure(m: AddressingMatrix, title: str = "", units=DEFAULT_UNITS):
+    """The heatmap (velocity and selectivity margin per group and waveform, each group's
+    selective waveform starred) as a matplotlib Figure."""
     from ..outputs import figure_style as style
     from ..outputs import palette
 
     v = m.group_velocity()
     mg, _ = margins(m)
     G, W = v.shape
-    fig = style.figure(min(24.0, max(7.0, 3.0 + 1.2 * W)), min(16.0, 3.0 + 0.55 * G), dpi=110)
+    width = min(24.0, max(7.0, 3.0 + 1.2 * W))
+    fig = style.figure(width, min(16.0, 3.4 + 0.55 * G), dpi=110)
     axes = fig.subplots(1, 2, squeeze=False)
     best = {s.group: s.waveform for s in selectivity(m)}
-    for ax, data, name, cmap in ((axes[0, 0], v, "velocity (a/τ)", palette.DISPLACEMENT_CMAP),
-                                 (axes[0, 1], mg, "selectivity margin |v| - max other |v|", "PiYG")):
+    um_s = float(units.velocity_um_s(1.0))
+    unit = f"a/τ; 1 a/τ = {um_s:.3g} µm/s"
+    for ax, data, name, cmap in ((axes[0, 0], v, "steady-state velocity", palette.DISPLACEMENT_CMAP),
+                                 (axes[0, 1], mg, "selectivity margin: |v| − largest |v| of the other groups", "PiYG")):
         lim = float(np.nanmax(np.abs(data))) if np.isfinite(data).any() else 1.0
         im = ax.imshow(np.ma.masked_invalid(data), cmap=cmap, vmin=-lim, vmax=lim, aspect="auto")
         ax.set_xticks(range(W), [style.short(f"#{j} {w.label}") for j, w in enumerate(m.library)], rotation=35 if W > 1 else 0,
                       ha="right" if W > 1 else "center", fontsize=7)
         ax.set_yticks(range(G), [style.short(g) for g in m.groups])
+        ax.set_xlabel("waveform (# in the library)", fontsize=8)
+        ax.set_ylabel("swimmer group", fontsize=8)
         ax.set_title(name, fontsize=9)
-        fig.colorbar(im, ax=ax, fraction=0.05)
-        if G * W <= 80:
-            for i in range(G):
-                for j in range(W):
-                    star = "*" if best.get(m.groups[i]) == j else ""
-                    dark = np.isfinite(data[i, j]) and abs(data[i, j]) > 0.6 * lim
-                    ax.text(j, i, f"{_f(data[i, j], 2)}{star}", ha="center", va="center", fontsize=7,
-                            color="white" if dark else "black")
+        fig.colorbar(im, ax=ax, fraction=0.05).set_label(f"{name.split(':')[0]} ({unit})", fontsize=8)
+        labels = [[f"{_f(data[i, j], 2)}{'*' if best.get(m.groups[i]) == j else ''}" for j in range(W)]
+                  for i in range(G)]
+        cell_pt = 72.0 * (width / 2 - 1.6) / W  # a panel's width less its labels and colour bar, per column
+        size = cell_font(cell_pt, max(len(s) for row in labels for s in row)) if G * W <= 400 else None
+        if size is None:
+            continue
+        for i in range(G):
+            for j in range(W):
+                dark = np.isfinite(data[i, j]) and abs(data[i, j]) > 0.6 * lim
+                ax.text(j, i, labels[i][j], ha="center", va="center", fontsize=size,
+                        color="white" if dark else "black")
+    fig.supxlabel("* each group's selective waveform: the largest margin (speed of the group less the largest "
+                  "speed of the others under it)", fontsize=8)
     if title:
         fig.suptitle(style.short(title, 120), fontsize=10)
-    return style.png_bytes(fig, dpi=110)
+    return fig
+
+
+def heatmap_png(m: AddressingMatrix, title: str = "", units=DEFAULT_UNITS) -> bytes:
+    """The heatmap of `heatmap_figure` as PNG."""
+    from ..outputs import figure_style as style
+
+    return style.png_bytes(heatmap_figure(m, title, units), dpi=110)
 
 
 def write_heatmap(path, m: AddressingMatrix, title: str = "") -> bytes:

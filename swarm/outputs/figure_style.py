@@ -52,6 +52,11 @@ def tau_label(units) -> str:
     return f"dimensionless time t / τ (τ = {units.tau:.3g} s)"
 
 
+def length_label(what: str, units) -> str:
+    """An axis of lengths in bead radii, with the bead radius in micrometres."""
+    return f"{what} / a (a = {float(units.length_um(1.0)):.3g} µm)"
+
+
 def physical_time_axis(ax, units):
     """A top axis in seconds beside a bottom axis in units of tau."""
     top = ax.secondary_xaxis("top", functions=(lambda s: s * units.tau, lambda s: s / units.tau))

@@ -53,17 +53,22 @@ def _draw_swimmer(ax, t, x, color, single: bool, label=None):
         ax.plot(t, x[:, b], color=color, lw=1.2 if single else 1.0, label=label if b == 0 else None)
 
 
-def write_figure(path, trajectory, field, *, groups=None, population=None, max_per_group: int = 4,
-                 title: str | None = None, dpi: int = 150, width_in: float = 7.5) -> Path:
-    """Write a PNG of `trajectory` (a swarm.Trajectory) under `field` to `path`, atomically.
+def write_figure(path, trajectory, field, *, dpi: int = 150, **kw) -> Path:
+    """Write the PNG of `run_figure(trajectory, field, **kw)` to `path`, atomically."""
+    if Path(path).suffix.lower() != ".png":
+        raise ValueError(f"figure: {str(path)!r} must end in .png")
+    return style.save_png(run_figure(trajectory, field, dpi=dpi, **kw), path, dpi=dpi)
+
+
+def run_figure(trajectory, field, *, groups=None, population=None, max_per_group: int = 4,
+               title: str | None = None, dpi: int = 150, width_in: float = 7.5):
+    """The matplotlib Figure of `trajectory` (a swarm.Trajectory) under `field`.
 
     One panel per group (at most six; groups as in write_recording: [(name, slice or
     indices)]) shows x1, x2, x3 over time for up to `max_per_group` swimmers, spread evenly
     through the group; a group of one swimmer is drawn to scale like the paper's figures.
     The bottom panel is h(t), with the physical time (s) on the top axis of the figure.
     `population` (optional) puts the design parameters in the panel titles."""
-    if Path(path).suffix.lower() != ".png":
-        raise ValueError(f"figure: {str(path)!r} must end in .png")
     t = np.asarray(trajectory.t, dtype=float)
     x_raw = np.asarray(trajectory.x, dtype=float)
     if x_raw.ndim != 3 or x_raw.shape[0] != t.size or x_raw.shape[2] != 3 or t.size == 0:
@@ -86,7 +91,7 @@ def write_figure(path, trajectory, field, *, groups=None, population=None, max_p
             label = None if single else f"{style.short(name)}[{int(i)}]"
             _draw_swimmer(ax, t, x[:, i], BEAD_COLOR if single else palette.hex_color(palette.group_color(c)),
                           single, label)
-        ax.set_ylabel("bead positions $x_1, x_2, x_3$")
+        ax.set_ylabel(style.length_label("bead positions $x_1, x_2, x_3$", units))
         ax.set_title(_group_title(name, idx, shown, population, x, t, units), fontsize=9, loc="left")
         if not single:
             ax.legend(fontsize=7, loc="upper left", ncols=min(4, shown.size), frameon=False)
@@ -103,4 +108,4 @@ def write_figure(path, trajectory, field, *, groups=None, population=None, max_p
     if dropped:
         head += f" ({dropped} more groups not shown)"
     fig.suptitle(head, fontsize=10)
-    return style.save_png(fig, path, dpi=dpi)
+    return fig
