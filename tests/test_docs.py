@@ -329,3 +329,22 @@ def test_the_layout_names_every_package_and_module():
     for m in sorted((ROOT / "swarm" / "engine").glob("*.py")):
         if m.stem != "__init__":
             assert m.name in layout, f"swarm/engine/{m.name} is missing from the layout"
+
+
+def test_no_progress_promises_what_it_does(tmp_path):
+    """`--no-progress` silences progress, not warnings: every command's help and the pages say
+    so, and a run that warns shows its warning and nothing else."""
+    from swarm.cli.options import NO_PROGRESS
+
+    h = hooks()
+    for line, parser in h.command_parsers():
+        assert parser._option_string_actions["--no-progress"].help.startswith(NO_PROGRESS), line
+    for page in (ROOT / "README.md", DOCS / "pages" / "reference" / "commands.md"):
+        text = page.read_text().replace("\n", " ")
+        assert "`--no-progress` (no progress on stderr; warnings and errors still go there)" in text, page
+        assert "nothing on stderr but errors" not in text, page
+    rc, out, err = run_swarm(["run", "paper-triangle-optimum", "--set", "output={}", "--no-progress"], tmp_path)
+    assert rc == 0 and out.strip()
+    lines = err.strip().splitlines()
+    assert lines and all(s.startswith("swarm run: warning: ") for s in lines), err
+    assert "nothing will be written" in err

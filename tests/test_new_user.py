@@ -107,6 +107,12 @@ def test_design_says_each_verification_round_and_which_criterion_was_met(tmp_pat
     assert re.search(r"verification round 1 of at most \d+: simulating \d+ candidate schedule\(s\) on 2 swimmer", err)
     assert "verification round 1: within tolerance (group means)" in err
     assert "OK (group means): in round 1 the mean displacement of every targeted group is within tolerance" in out
+    # durations and periods in seconds beside tau
+    from swarm.units import DEFAULT_UNITS
+
+    tau, s = map(float, re.search(r"in time ([\d.]+) tau \(([\d.]+) s\)", out).groups())
+    assert s == pytest.approx(tau * DEFAULT_UNITS.tau, rel=2e-3)
+    assert re.search(r"duration \(tau\)\s+duration \(s\)", out) and re.search(r"period \(tau\)\s+period \(s\)", out)
     from swarm.outputs.recording import read_recording
 
     assert read_recording(tmp_path / "design-paper-pair-design.rrd").title == "swarm design design-paper-pair"

@@ -17,16 +17,16 @@ def _f(x: float, d: int = 4) -> str:
     return "nan" if x is None or not np.isfinite(x) else f"{x:.{d}g}"
 
 
-def matrix_text(m: AddressingMatrix) -> list[str]:
+def matrix_text(m: AddressingMatrix, units=DEFAULT_UNITS) -> list[str]:
     """Group-mean velocity (a / tau; +/- sd within the group) under every waveform."""
     v, sd = m.group_velocity(), m.group_spread()
     sizes = [sl.stop - sl.start for sl in m.slices]
     rows = []
     for j, w in enumerate(m.library):
-        rows.append([str(j), w.label, _f(w.period)] + [
+        rows.append([str(j), w.label, _f(w.period), _f(float(units.time_s(w.period)), 3)] + [
             _f(v[g, j]) + (f" ± {_f(sd[g, j], 2)}" if sizes[g] > 1 else "") for g in range(len(m.groups))])
     out = ["addressing matrix: steady-state velocity (a/tau) per group (mean ± sd over the group)"]
-    out += text_table(["#", "waveform", "period (tau)"] + list(m.groups), rows)
+    out += text_table(["#", "waveform", "period (tau)", "period (s)"] + list(m.groups), rows)
     fails = m.failures()
     if fails:
         out.append("no periodic state: " + ", ".join(f"{g} under #{w}: {n}" for (g, w), n in fails.items()))
@@ -52,16 +52,21 @@ def _achieved(achieved: float, target: float, error: float) -> str:
     return f"{_f(achieved)} ({100 * error:+.1f}%)"
 
 
-def rounds_text(r: DesignResult) -> list[str]:
+def _duration(tau: float, units) -> str:
+    """A schedule's duration in units of tau and in seconds: `76.8 tau (1.69 s)`."""
+    return f"{_f(tau, 5)} tau ({_f(float(units.time_s(tau)), 3)} s)"
+
+
+def rounds_text(r: DesignResult, units=DEFAULT_UNITS) -> list[str]:
     names = list(r.targets)
     rows = []
     for rd in r.rounds:
         sched = " + ".join(f"{s.periods}x#{s.waveform}" for s in rd.segments)
-        rows.append([str(rd.index), rd.kind, sched, _f(rd.duration, 5)]
+        rows.append([str(rd.index), rd.kind, sched, _f(rd.duration, 5), _f(float(units.time_s(rd.duration)), 3)]
                     + [_achieved(rd.achieved[g], r.targets[g], rd.error[g]) for g in names]
                     + ["yes" if rd.within else "no"])
     out = ["design rounds: achieved displacement by full simulation (error against the target)"]
-    out += text_table(["round", "kind", "schedule", "duration (tau)"] + [f"{g} -> {_f(r.targets[g])}" for g in names]
+    out += text_table(["round", "kind", "schedule", "duration (tau)", "duration (s)"] + [f"{g} -> {_f(r.targets[g])}" for g in names]
                   + ["within"], rows)
     if r.outcome == "infeasible":
         out.append("INFEASIBLE: no schedule from this library meets every target within tolerance:")
@@ -77,15 +82,15 @@ def rounds_text(r: DesignResult) -> list[str]:
     else:
         if r.criterion == "mean":
             out.append(f"OK (group means): in round {r.final.index} the mean displacement of every targeted group "
-                       f"is within tolerance, in time {_f(r.final.duration, 5)} tau; single swimmers may lie outside "
+                       f"is within tolerance, in time {_duration(r.final.duration, units)}; single swimmers may lie outside "
                        "their band (criterion = \"every\" asks it of each swimmer)")
         elif r.criterion == "fraction" and r.final.fractions is not None:
             out.append(f"OK (fraction): in round {r.final.index} " + ", ".join(
                 f"{100 * v:.0f}% of {g}" for g, v in r.final.fractions.items()) + " of the design members are inside "
-                f"their band, in time {_f(r.final.duration, 5)} tau; validation on fresh members below")
+                f"their band, in time {_duration(r.final.duration, units)}; validation on fresh members below")
         else:
             out.append(f"OK (every swimmer): in round {r.final.index} every swimmer of every targeted group is "
-                       f"within tolerance, in time {_f(r.final.duration, 5)} tau")
+                       f"within tolerance, in time {_duration(r.final.duration, units)}")
     return out
 
 

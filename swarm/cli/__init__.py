@@ -36,11 +36,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
         importlib.import_module(f".{name}", __name__).register(sub)
+    from .options import NO_PROGRESS
+
     for leaf in _leaves(p):
         leaf.set_defaults(leaf_prog=leaf.prog)  # "swarm analyze curvature": the name its messages start with
         if "--no-progress" not in leaf._option_string_actions:
-            leaf.add_argument("--no-progress", action="store_true", help="nothing on stderr but errors "
-                              "(this command shows no progress anyway)")
+            leaf.add_argument("--no-progress", action="store_true", help=NO_PROGRESS + "; this command shows "
+                              "no progress anyway")
     return p
 
 

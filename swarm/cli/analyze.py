@@ -16,14 +16,14 @@ from ..scenario import load
 from ..scenario.ranges import count, counts, interval, numbers
 from ..workflows import analyze as wf
 from . import sweep
-from .options import DEVICES, add_cluster, add_set, add_threads, emit, execution_of
+from .options import DEVICES, NO_PROGRESS, add_cluster, add_set, add_threads, emit, execution_of
 
 
 def _common(p, scenario: bool, rrd: bool = True):
     if scenario:
         add_set(p, "--set analysis.resolution=32")
     p.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
-    p.add_argument("--no-progress", action="store_true", help="no progress on stderr")
+    p.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
     p.add_argument("--out", metavar="DIR", help="directory for the default output names (default: out)")
     p.add_argument("--png", metavar="FILE", help="figure path ('-' for none)")
     p.add_argument("--csv", metavar="FILE", help="table path ('-' for none)")

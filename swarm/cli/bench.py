@@ -15,7 +15,7 @@ import argparse
 import json
 import sys
 
-from .options import add_threads, whole
+from .options import NO_PROGRESS, add_threads, whole
 
 
 def _sizes(text: str) -> list[int]:
@@ -87,7 +87,7 @@ def register(sub):
     p.add_argument("--order", type=int, choices=(0, 1, 3, 4, 6), default=6, help="hydrodynamic order (default 6)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--save", metavar="PATH", help="also write the JSON report to PATH (atomically)")
-    p.add_argument("--no-progress", "--quiet", dest="quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--no-progress", "--quiet", dest="quiet", action="store_true", help=NO_PROGRESS)
     p.set_defaults(func=func)
     return p
 

@@ -12,8 +12,10 @@ from ..scenario.sections import DEVICES
 if TYPE_CHECKING:
     from ..workflows.result import WorkflowResult
 
-__all__ = ["DEVICES", "add_cluster", "add_scenario_run", "add_set", "add_threads", "check_output_options", "emit",
+__all__ = ["DEVICES", "NO_PROGRESS", "add_cluster", "add_scenario_run", "add_set", "add_threads", "check_output_options", "emit",
            "execution_of", "whole"]
+
+NO_PROGRESS = "no progress on stderr (warnings and errors still go there)"  # what --no-progress promises, every command
 
 
 def whole(least: int = 1, most: int | None = None):
@@ -50,7 +52,7 @@ def add_scenario_run(p, out_help: str, set_example: str = "--set solver.order=4 
     p.add_argument("--out", metavar="DIR", default=out_default, help=out_help)
     p.add_argument("--device", choices=DEVICES, help="where to integrate; overrides solver.device (default: solver.device, else $SWARM_DEVICE, else cpu)")
     add_set(p, set_example)
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
     add_cluster(p)
 
 
