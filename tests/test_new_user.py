@@ -288,3 +288,25 @@ def test_recording_views_read_without_guessing(tmp_path):
     assert len(ticks) >= 4 and all(float(v) == float(v) for v in ticks)
     assert [_param_kind(n) for n in ("l1", "l2[1]", "c1", "c2[0]", "hi", "lo", "dbdt", "hmax")] == \
         ["l", "l", "c", "c", "", "", "", ""]
+
+
+def test_a_script_beside_a_checkout_named_swarm_imports_the_package(tmp_path):
+    """A script in the folder that holds a checkout called `swarm` gets the installed package,
+    not the checkout's folder as an empty namespace package (`module 'swarm' has no attribute
+    'Population'`); with no swarm installed it says so in one line."""
+    (tmp_path / "swarm").symlink_to(ROOT, target_is_directory=True)
+    (tmp_path / "script.py").write_text("import swarm\nprint(swarm.Population.__module__)\n")
+    (tmp_path / "elsewhere").mkdir()
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    installed = subprocess.run([sys.executable, "-c", "import swarm.population"], cwd=tmp_path / "elsewhere",
+                               env=env, capture_output=True).returncode == 0
+    r = subprocess.run([sys.executable, "script.py"], cwd=tmp_path, env=env, capture_output=True, text=True,
+                       timeout=300)
+    if installed:
+        assert r.returncode == 0 and r.stdout == "swarm.population\n", r.stderr
+    else:
+        assert r.returncode == 1
+        assert r.stderr.strip().splitlines()[-1] == (
+            f"ModuleNotFoundError: `import swarm` found {tmp_path / 'swarm'}, the folder of a swarm checkout, not the "
+            f"package, and no installed swarm: install it (pip install -e {tmp_path / 'swarm'}) or run from another "
+            "folder")
