@@ -111,3 +111,24 @@ def test_a_changed_header_byte_or_a_damaged_message_is_never_complete(rrd, tmp_p
     r = _damaged(rrd, tmp_path, "payload.rrd", scribble)
     assert "complete    no: damaged" in r.stdout or "not a readable rerun recording" in r.stderr, r.stderr
 
+
+
+def test_inspect_an_optimize_recording_tells_its_search(tmp_path, capsys):
+    """An optimize recording logs no swimmers and no simulated time: inspect shows its
+    generation timeline and what the search did, not `swimmers 0 logged` and `time -`."""
+    assert main(["optimize", "optimize-triangle", "--set", "optimize.generations=2", "--set", "optimize.population=4",
+                 "--no-progress", "--out", str(tmp_path)]) == 0
+    capsys.readouterr()
+    rrd = tmp_path / "optimize-triangle-optimize.rrd"
+    assert main(["inspect", str(rrd), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["sequences"] == {"generation": [0.0, 1.0]}
+    assert {k: out["search"][k] for k in ("objective", "generations", "evaluations", "stop")} == {
+        "objective": "velocity", "generations": 2, "evaluations": 8, "stop": "generations"}
+    assert out["search"]["best"] > 0 and out["search"]["best_generation"] in (0, 1)
+    assert main(["inspect", str(rrd)]) == 0
+    text = capsys.readouterr().out
+    assert "search      velocity over triangle fields (K = 1), CMA_ES, seed 0" in text
+    assert "2 generations, 8 evaluations (stopped: generations)" in text
+    assert "generation  0 ... 1 (timeline generation)" in text
+    assert "swimmers" not in text and "time        -" not in text and "physical" not in text

@@ -31,8 +31,11 @@ class RecordingSummary:
             out.append(f"title       {s['title']}")
         if s["scenario"]:
             out.append(f"scenario    {s['scenario']} ({s['mode']})")
+        if s.get("search"):
+            out += _search_text(s["search"])
         pop = f" of {s['population']}" if s["population"] is not None else ""
-        out.append(f"swimmers    {s['swimmers']}{pop} logged")
+        if s["groups"] or s["population"] is not None:  # a recording of swimmers (an optimize one holds none)
+            out.append(f"swimmers    {s['swimmers']}{pop} logged")
         for g in s["groups"]:
             status = ", ".join(f"{k}: {v}" for k, v in g["status"].items())
             line = f"  {g['name']:<18} {g['logged']:>6} logged   {status}"
@@ -45,9 +48,13 @@ class RecordingSummary:
         if s["samples"] is not None:
             out.append(f"samples     {s['samples']} of {s['samples_total']}")
         tau = next((n for n, kind in s.get("timelines", {}).items() if kind == "sequence" and n.startswith("t [")), None)
-        out.append(f"time        {_fmt_span(s['time']['sim_time'])} (units of tau"
-                   + (f"; timeline {tau})" if tau else ")"))
-        out.append(f"physical    {_fmt_span(s['time']['physical_time_s'], ' s')}")
+        if s["time"]["sim_time"] or not s.get("sequences"):
+            out.append(f"time        {_fmt_span(s['time']['sim_time'])} (units of tau"
+                       + (f"; timeline {tau})" if tau else ")"))
+            out.append(f"physical    {_fmt_span(s['time']['physical_time_s'], ' s')}")
+        for name, span in s.get("sequences", {}).items():
+            if name != tau:
+                out.append(f"{name:<11} {_fmt_span(span)} (timeline {name})")
         out.append(f"blueprint   {'yes' if s['has_blueprint'] else 'no'}")
         for v in s["views"]:
             out.append(f"  {v.get('kind', '?'):<13} {v.get('origin', ''):<22} {v.get('name', '')}")
@@ -143,7 +150,33 @@ def summarize_here(path) -> dict:
         "groups": groups, "samples": info.get("samples_logged"), "samples_total": info.get("samples_total"),
         "time": {"sim_time": list(sim) if sim else None, "physical_time_s": list(phys) if phys else None},
         "has_blueprint": rec.has_blueprint, "views": rec.views, "bytes": path.stat().st_size, "entities": rec.entities,
+        "sequences": {n: list(span) for n, kind in rec.timelines.items()
+                      if kind == "sequence" and (span := rec.time_span(n)) is not None},
+        "search": _search(rec),
     }
+
+
+def _search(rec) -> dict | None:
+    """What an optimize recording says of its search (/optimize/info), or None for another recording."""
+    raw = rec.static.get("/optimize/info", {}).get("summary")
+    if raw is None:
+        return None
+    try:
+        summary = json.loads(raw[0] if isinstance(raw, (list, tuple)) else raw)
+    except (ValueError, TypeError, IndexError):
+        return None
+    keys = ("objective", "field_class", "k", "generations", "best_generation", "evaluations", "stop", "strategy", "seed")
+    out = {k: summary.get(k) for k in keys}
+    best = summary.get("best") or {}
+    out["best"] = next((float(best[k]) for k in (summary.get("objective"), "score", "velocity")
+                        if isinstance(best.get(k), (int, float))), None)
+    return out
+
+
+def _search_text(s: dict) -> list[str]:
+    best = "" if s["best"] is None else f"best {s['objective']} {s['best']:.6g} in generation {s['best_generation']}, "
+    return [f"search      {s['objective']} over {s['field_class']} fields (K = {s['k']}), {s['strategy']}, seed {s['seed']}",
+            f"            {best}{s['generations']} generations, {s['evaluations']} evaluations (stopped: {s['stop']})"]
 
 
 def _counts(labels) -> dict[str, int]:
