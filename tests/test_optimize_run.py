@@ -40,6 +40,14 @@ def test_short_run_improves_on_the_start(triangle, short_run):
     assert all(rec.feasible > 0 for rec in r.records)
 
 
+def test_the_repr_is_one_line_of_the_search_and_its_best(short_run):
+    text = repr(short_run)
+    assert "\n" not in text and len(text) < 600 and "array(" not in text and "Tableau" not in text
+    assert text.startswith(f"OptimizeResult(velocity over triangle fields, K = 1: best score {short_run.best.score:.6g} "
+                           f"in generation {short_run.best.generation} of 6 (60 evaluations, stop 'generations'")
+    assert f"l1 = {short_run.best.pairs[0]['swimmer']['l1']:.6g}" in text and "records: 6 generations" in text
+
+
 def test_same_seed_repeats_exactly_other_seed_differs(triangle, short_run):
     again = optimize(triangle, seed=0, progress=False, **SHORT)
     assert again.best.score == short_run.best.score

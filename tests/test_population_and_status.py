@@ -1,5 +1,7 @@
 """Designs are validated on construction; every swimmer ends with a status."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -100,6 +102,24 @@ def test_results_show_status_names_and_keep_int_codes(triangle_optimum, triangle
     tr = swarm.simulate(pop, triangle_field, 0.0, 1.0, samples=5)
     assert tr.status_names.tolist() == ["ok", "ok"] and tr.ok.all()
     assert "Trajectory(2 swimmers: ok 2; status=['ok', 'ok']" in repr(tr) and "x=<array 5x2x3>" in repr(tr)
+
+
+def test_results_compare_with_a_tolerance_not_with_eq(triangle_optimum, triangle_field):
+    """`==` on two results says how to compare them, instead of numpy's ambiguous truth value;
+    `equals` compares every field within the tolerance."""
+    pop = swarm.Population.concat([triangle_optimum, triangle_optimum])
+    a = swarm.steady_state(pop, triangle_field, max_steps=300)
+    b = swarm.steady_state(pop, triangle_field, max_steps=300)
+    with pytest.raises(TypeError, match=r"^SteadyState == \.\.\.: .* a\.equals\(b, rtol=1e-9, atol=0\.0\)"):
+        a == b  # noqa: B015
+    assert a.equals(b) and not a.equals(a.subset([0]))
+    nudged = dataclasses.replace(b, velocity=b.velocity * (1 + 1e-7))
+    assert not a.equals(nudged) and a.equals(nudged, rtol=1e-6)
+    assert not a.equals(dataclasses.replace(b, status=b.status + 1), rtol=1.0)  # codes exactly
+    tr = swarm.simulate(pop, triangle_field, 0.0, 1.0, samples=5)
+    with pytest.raises(TypeError, match=r"^Trajectory == "):
+        tr == tr  # noqa: B015
+    assert tr.equals(tr) and not tr.equals(a) and not a.equals(tr)
 
 
 @pytest.mark.parametrize("value", ["a", [13.2, "x"], {"l": 1}, [[13.2], [13.2, 14.0]]])

@@ -4,6 +4,8 @@ The scenario sets each [solver] key to a value other than its default; each comm
 through the CLI with the real engine, and a spy on the engine's launch records the Settings
 that each kernel launch received. They must all equal the Settings built from [solver]."""
 
+import math
+
 import pytest
 
 from swarm.cli import main
@@ -158,3 +160,15 @@ def test_the_solver_page_states_the_settings_defaults():
                        ("accelerate", str(d.accelerate).lower())):
         assert f"| `{key}` | `{value}` |" in page, key
     assert d.device is None and d.threads is None and d.cycle_tol is None
+
+
+def test_the_settings_repr_names_the_method_and_reads_back():
+    """Not the tableau's matrices: the method by the name Settings takes, and a repr that builds
+    equal Settings."""
+    from swarm.solve.settings import Newton
+
+    s = Settings(method="kvaerno5", hydro_order=4)
+    text = repr(s)
+    assert text.startswith("Settings(method='kvaerno5', controller=PIController(atol=") and len(text) < 500
+    assert "array" not in text and "Tableau" not in text
+    assert eval(text, {"Settings": Settings, "PIController": PIController, "Newton": Newton, "inf": math.inf}) == s

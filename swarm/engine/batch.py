@@ -87,11 +87,26 @@ def results_doc(summary: str, outputs, more: str = "") -> str:
     return "\n".join(lines)[:-1] + "." + (f"\n\n{more}" if more else "")
 
 
+def _close(a, b, rtol: float, atol: float) -> bool:
+    """One field of two results: arrays (and numbers) of floats within the tolerance, the rest equal."""
+    if a is None or b is None:
+        return a is b
+    if isinstance(a, (np.ndarray, float, np.floating)) or isinstance(b, (np.ndarray, float, np.floating)):
+        a, b = np.asarray(a), np.asarray(b)
+        if a.shape != b.shape:
+            return False
+        if np.issubdtype(a.dtype, np.inexact) or np.issubdtype(b.dtype, np.inexact):
+            return bool(np.allclose(a, b, rtol=rtol, atol=atol, equal_nan=True))
+        return bool(np.array_equal(a, b))
+    return a == b
+
+
 class _Results:
     """What steady-state and simulate results share: statuses as codes (`status`, int32,
     what tables and JSON use) and as names, a repr that shows the names, and `subset`.
     A subclass names its outputs (`_outputs`, kernels/structs.py) and any other per-swimmer
-    field (`_per_swimmer`, swimmer on the first axis where it is an array)."""
+    field (`_per_swimmer`, swimmer on the first axis where it is an array). Two results compare
+    with a tolerance (`equals`); `==` says so instead of numpy's ambiguous truth value."""
 
     status: np.ndarray
     _outputs: tuple = ()
@@ -127,6 +142,21 @@ class _Results:
                 changes[name] = v[index]
         return replace(self, **changes)
 
+    def equals(self, other, rtol: float = 1e-9, atol: float = 0.0) -> bool:
+        """True when `other` is a result of the same kind whose every field matches: arrays of
+        numbers within `rtol` and `atol` (np.allclose, NaN equal to NaN), statuses, flags and
+        the rest exactly, every shape the same."""
+        if type(other) is not type(self):
+            return False
+        return all(_close(getattr(self, f), getattr(other, f), rtol, atol) for f in self.__dataclass_fields__)
+
+    def __eq__(self, other):
+        raise TypeError(f"{type(self).__name__} == ...: results hold arrays of floating-point numbers; compare "
+                        f"them with a tolerance, a.equals(b, rtol=1e-9, atol=0.0), or field by field with "
+                        "np.allclose(a.velocity, b.velocity)")
+
+    __hash__ = None  # mutable, compared by equals
+
     def __repr__(self) -> str:
         def short(v):
             if isinstance(v, np.ndarray) and v.ndim > 1:
@@ -143,7 +173,7 @@ class _Results:
                 + ", ".join(fields) + ")")
 
 
-@dataclass(repr=False, kw_only=True)
+@dataclass(repr=False, eq=False, kw_only=True)
 class SteadyState(_Results):
     __doc__ = results_doc(
         "Per-swimmer results of a steady-state run (arrays of length N, final_x N x 3).", STEADY_OUTPUTS,
@@ -171,7 +201,7 @@ class SteadyState(_Results):
         return self.units.length_um(self.displacement)
 
 
-@dataclass(repr=False, kw_only=True)
+@dataclass(repr=False, eq=False, kw_only=True)
 class Trajectory(_Results):
     __doc__ = results_doc("Samples of a simulation at the sample times t (T,); N swimmers.", SIMULATE_OUTPUTS,
                           "rhs_evals and jac_evals are None in a trajectory built by hand.")

@@ -158,6 +158,14 @@ class Settings:
         if self.threads is not None:
             object.__setattr__(self, "threads", _count("solver", "threads", self.threads, 1, MAX_THREADS))
 
+    def __repr__(self) -> str:
+        """The fields, the method by its name (what `Settings(method=...)` takes) rather than its
+        tableau's matrices; a tableau not in swarm.solve.METHODS by its kind, name and stages."""
+        m = self.method
+        method = repr(m.name) if METHODS.get(m.name) is m else f"<{type(m).__name__} {m.name!r}, {m.stages} stages>"
+        rest = ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in fields(self) if f.name != "method")
+        return f"Settings(method={method}, {rest})"
+
     @property
     def order(self) -> int:
         """Read-only alias of hydro_order (the engine's chunk builder reads it by this name)."""

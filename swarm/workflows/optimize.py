@@ -56,7 +56,7 @@ class GenerationRecord:
     score: np.ndarray
 
 
-@dataclass
+@dataclass(repr=False)
 class OptimizeResult:
     """Outcome of `optimize`: the best design/field, the search and its history."""
 
@@ -71,6 +71,16 @@ class OptimizeResult:
     reproduced: np.ndarray | None = None  # V[i, j] from running the written scenario file(s)
     recheck: dict | None = None  # robust objectives: the best and the start on fresh members (swarm.optimize.recheck)
     orbits: list | None = None  # per written file and swimmer: the orbit from rest beside the collapsed one
+
+    def __repr__(self) -> str:
+        """One line: the search and its best (the scenario, settings and history stay in their fields)."""
+        sp, b = self.spec, self.best
+        pairs = "; ".join(", ".join(f"{k} = {v:.6g}" for part in ("swimmer", "field") for k, v in p.get(part, {}).items()
+                                    if isinstance(v, (int, float)) and not isinstance(v, bool)) for p in b.pairs)
+        return (f"OptimizeResult({sp.objective} over {sp.field_class} fields, K = {sp.k}: best score {b.score:.6g} in "
+                f"generation {b.generation} of {self.generations} ({self.evaluations} evaluations, stop "
+                f"{self.search.stop!r}, {self.elapsed_s:.3g} s); best: {pairs or '-'}; records: {len(self.records)} "
+                f"generations; written: {sorted(self.written) or '-'})")
 
     @property
     def generations(self) -> int:
