@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ast
 import contextlib
+import dataclasses
 import doctest
 import functools
 import importlib
@@ -348,3 +349,203 @@ def test_no_progress_promises_what_it_does(tmp_path):
     lines = err.strip().splitlines()
     assert lines and all(s.startswith("swarm run: warning: ") for s in lines), err
     assert "nothing will be written" in err
+
+
+# ---------------------------------------------------------------- what the pages quote from commands
+
+@dataclasses.dataclass(frozen=True)
+class Quote:
+    """Numbers or words a page quotes from a command. `text`: a pattern over the page (its lines
+    joined by spaces) whose named groups are the quoted values; `output`: a pattern over the
+    command's stdout and stderr with groups of the same names (numbers compare at the page's
+    significant digits, words exactly); without one, each quoted value appears in the output
+    as it is. `slow`: a command that runs for minutes."""
+
+    page: str
+    text: str
+    argv: tuple
+    output: str | None = None
+    slow: bool = False
+
+
+PHASE = ("analyze", "phase-diagram")
+INFEASIBLE = ("design", "scenarios/design-paper-pair.toml", "--set", "design.targets={A=-5.0,B=10.0}", "--set",
+              "design.waveforms=[{hi=0.9,lo=0.45,dbdt=0.59}]")
+QUOTES = [
+    Quote("docs/pages/how-to/analyses.md",
+          r"all (?P<n>\d+) swimmers periodic\): maximum (?P<max>[\d.]+) a per cycle at c1/c2 = (?P<max_c>[\d.]+), "
+          r"l1/l2 = (?P<max_l>[\d.]+) \(l1 = (?P<max_l1>[\d.]+), c1 = (?P<max_c1>[\d.]+); full loop\); minimum "
+          r"−(?P<min>[\d.]+) at c1/c2 = (?P<min_c>[\d.]+), l1/l2 = (?P<min_l>[\d.]+)\.", PHASE,
+          r"max: displacement (?P<max>[\d.]+) a per cycle \([^)]*\) at c1/c2 = (?P<max_c>[\d.]+), l1/l2 = "
+          r"(?P<max_l>[\d.]+) \(l1 = (?P<max_l1>[\d.]+), c1 = (?P<max_c1>[\d.]+)\), full loop\n\s+min: displacement "
+          r"-(?P<min>[\d.]+) a per cycle \([^)]*\) at c1/c2 = (?P<min_c>[\d.]+), l1/l2 = (?P<min_l>[\d.]+) .*"
+          r"\n\s+status: ok (?P<n>\d+)\n", slow=True),
+    *[Quote(page, r"`swarm validate paper-independent-control --set swimmers\[1\]\.c1=soft`: `(?P<message>[^`]+)`",
+            ("validate", "paper-independent-control", "--set", "swimmers[1].c1=soft"), r"error: (?P<message>.+)\n")
+      for page in ("README.md", "docs/pages/reference/commands.md")],
+    Quote("docs/pages/explanation/performance.md", r'exits 3 with "(?P<reason>[^"]+)"', INFEASIBLE),
+    Quote("docs/pages/how-to/robust-design.md", r"\((?P<periods>\d+) periods: (?P<rest>[\d.]+) a instead of", INFEASIBLE,
+          r"plan\s+(?P<periods>\d+)x#0 .*B [\d.]+; (?P<rest>[\d.]+) \(target 10\)"),
+    Quote("docs/pages/how-to/robust-design.md", r" a instead of (?P<collapsed>[\d.]+) a\)",
+          (*INFEASIBLE, "--set", "design.start=collapsed"), r"B [\d.]+; (?P<collapsed>[\d.]+) \(target 10\)"),
+    Quote("docs/pages/how-to/robust-addressing.md", r"plus the library \((?P<grid>\d+) waveforms for `design-paper-spread`",
+          ("design", "scenarios/design-paper-spread.toml"), r"feasibility bound \((?P<grid>\d+) allowed waveforms", slow=True),
+]
+
+
+def _same(quoted: str, printed: str) -> bool:
+    """A quoted number equals the printed one at the quoted significant digits; words exactly."""
+    try:
+        q, p = float(quoted), float(printed)
+    except ValueError:
+        return quoted == printed
+    digits = len(re.sub(r"^0+", "", quoted.replace(".", "").lstrip("-"))) or 1
+    return float(f"{p:.{digits}g}") == q
+
+
+def _ran(argv: tuple):
+    """(exit code, stdout + stderr) of `swarm ARGV` run once per test session, its outputs in a
+    folder of their own (--out) with no progress; a shipped scenario by name or path is one command."""
+    shipped = ROOT / "scenarios"
+    return _run_once(tuple(str(shipped / Path(a).name) if a.endswith(".toml") and (shipped / Path(a).name).is_file()
+                           else a for a in argv))
+
+
+@functools.cache
+def _run_once(argv: tuple):
+    import tempfile
+
+    extra = ["--no-progress"] + (["--out", tempfile.mkdtemp(prefix="swarm-docs-")]
+                                 if argv[0] in ("run", "design", "optimize", "analyze") else [])
+    rc, out, err = run_swarm([*argv, *extra], ROOT)
+    return rc, out + "\n" + err
+
+
+def _page_text(page: str) -> str:
+    return re.sub(r"\s*\n\s*", " ", (ROOT / page).read_text())
+
+
+def _check_quote(q: Quote):
+    m = re.search(q.text, _page_text(q.page))
+    assert m, f"{q.page}: the statement {q.text!r} is gone (quote the command anew, or drop this check)"
+    rc, out = _ran(q.argv)
+    assert rc not in (None, 2) or q.argv[0] == "validate", f"`swarm {' '.join(q.argv)}` exit {rc}: {out[-2000:]}"
+    if q.output is None:
+        missing = [v for v in m.groupdict().values() if v not in out]
+        assert missing == [], f"{q.page}: `swarm {' '.join(q.argv)}` no longer prints {missing}"
+        return
+    o = re.search(q.output, out, re.S)
+    assert o, f"`swarm {' '.join(q.argv)}` no longer prints {q.output!r}:\n{out[-3000:]}"
+    bad = {k: (v, o.group(k)) for k, v in m.groupdict().items() if not _same(v, o.group(k))}
+    assert bad == {}, f"{q.page} quotes (page, command) {bad} from `swarm {' '.join(q.argv)}`"
+
+
+@pytest.mark.parametrize("q", [pytest.param(q, marks=[pytest.mark.slow] if q.slow else []) for q in QUOTES],
+                         ids=lambda q: f"{Path(q.page).stem}:{' '.join(q.argv)[:50]}")
+def test_what_the_pages_quote_is_what_the_command_prints(q):
+    _check_quote(q)
+
+
+def test_a_changed_number_fails_the_quote():
+    q = QUOTES[0]
+    page = _page_text(q.page)
+    assert _same("1.869", "1.8692") and _same("1", "1") and _same("4096", "4096") and not _same("42", "48.3")
+    assert not _same("0.688", "0.6895") and _same("-0.688", "-0.68845") and not _same("soft", "hard")
+    m = re.search(q.text, page)
+    assert m and not _same(m.group("n"), "4095")
+
+
+def test_the_grid_of_allowed_triangles_is_the_one_the_page_counts():
+    from swarm.addressing.bound import bound_library
+    from swarm.addressing.library import library, triangle
+
+    per_rate = len(bound_library(library([triangle(0.9, 0.45, 0.59)]))) - 1  # the grid at one rate, less the library
+    m = re.search(r"a grid of (\d+) allowed clipped triangles per slew rate", _page_text("docs/pages/how-to/robust-addressing.md"))
+    assert m and int(m.group(1)) == per_rate
+
+
+# ---------------------------------------------------------------- exit codes the pages state
+
+SLOW_DESIGNS = re.compile(r"design-(robust-\d|paper-spread)")  # minutes each
+
+
+def exit_statements() -> list[tuple[str, tuple, int]]:
+    """(page, argv, code) of every exit code a page states for a whole command: a `swarm ...`
+    line of a bash block whose comment says `exit N`, and a command or a shipped design's name
+    in backticks that the same sentence says exits N (`swarm design X` for a name)."""
+    from swarm.scenario import shipped_dir
+
+    names = {p.stem for p in shipped_dir().glob("design-*.toml")}
+    out = []
+    for page in PAGES:
+        rel = str(page.relative_to(ROOT))
+        text = page.read_text()
+        for _, _, code in [b for b in blocks({"bash"}) if b[0] == page.relative_to(ROOT)]:
+            for line in code.replace("\\\n", " ").splitlines():
+                m = re.match(r"\s*swarm (.+?)\s+#.*\bexit (\d)\b", line)
+                if m:
+                    out.append((rel, tuple(shlex.split(m.group(1))), int(m.group(2))))
+        prose = re.sub(r"\s*\n\s*", " ", FENCE.sub("", text))
+        for m in re.finditer(r"`(swarm [^`]+|[a-z0-9-]+)`[^`.;]{0,60}?\bexits? (?:with code )?(\d)\b", prose):
+            words = shlex.split(m.group(1))
+            if words[0] == "swarm" and len(words) > 2 and _parses(words[1:]):  # not a quoted message
+                out.append((rel, tuple(words[1:]), int(m.group(2))))
+            elif words[0] in names:
+                out.append((rel, ("design", f"scenarios/{words[0]}.toml"), int(m.group(2))))
+    return out
+
+
+def _parses(argv) -> bool:
+    try:
+        with contextlib.redirect_stderr(io.StringIO()):
+            build_parser().parse_args(argv)
+    except SystemExit as e:
+        return e.code == 0
+    return True
+
+
+def _key(argv: tuple) -> tuple:
+    """A command's identity: a shipped scenario by its name, however the page spells its path."""
+    return tuple(Path(a).stem if a.endswith(".toml") else a for a in argv)
+
+
+def test_the_pages_agree_on_every_exit_code():
+    said = {}
+    for page, argv, code in exit_statements():
+        said.setdefault(_key(argv), set()).add((code, page))
+    assert {("design", "design-robust-2"), ("design", "design-paper-spread"), _key(INFEASIBLE)} <= set(said)
+    assert {k: v for k, v in said.items() if len({c for c, _ in v}) > 1} == {}
+
+
+@pytest.mark.parametrize("argv,code", [
+    pytest.param(argv, code, marks=[pytest.mark.slow] if SLOW_DESIGNS.search(" ".join(argv)) else [])
+    for argv, code in sorted({_key(a): c for _, a, c in exit_statements()}.items())],
+    ids=lambda v: " ".join(v)[:60] if isinstance(v, tuple) else str(v))
+def test_every_stated_exit_code_is_the_commands(argv, code):
+    argv = tuple(f"scenarios/{a}.toml" if i == 1 and argv[0] == "design" else a for i, a in enumerate(argv))
+    rc, out = _ran(argv)
+    assert rc == code, f"`swarm {' '.join(argv)}` exits {rc}, the pages say {code}:\n{out[-2000:]}"
+
+
+def test_the_pictured_cycles_are_what_the_pages_command_draws(tmp_path):
+    """The flagship's figure on the home and getting-started pages: the caption's cycle count
+    is what the getting-started page's command simulates, and the picture is the figure that
+    command writes (same size)."""
+    from matplotlib.image import imread
+
+    from swarm.outputs.recording import read_recording
+
+    image = DOCS / "pages" / "images" / "figure-triangle.png"
+    counts = {p.name: re.findall(r"!\[The triangle optimum, (\d+) cycles from the periodic state", p.read_text())
+              for p in (DOCS / "pages" / "index.md", DOCS / "pages" / "tutorials" / "getting-started.md")}
+    assert all(len(c) == 1 for c in counts.values()) and len({c[0] for c in counts.values()}) == 1, counts
+    page = Path("docs/pages/tutorials/getting-started.md")
+    argv = next(a for p, a in command_lines() if p == page and "run.start=steady" in a)
+    i = argv.index("--out")
+    rc, out, err = run_swarm([*argv[:i], *argv[i + 2:], "--no-progress", "--out", str(tmp_path)], ROOT)
+    assert rc == 0, err
+    rec = read_recording(tmp_path / "paper-triangle-optimum.rrd")
+    t0, t1 = rec.time_span()
+    period = float(re.search(r"period ([\d.]+) tau", out).group(1))
+    assert round((t1 - t0) / period, 3) == int(next(iter(counts.values()))[0])
+    assert imread(tmp_path / "paper-triangle-optimum.png").shape == imread(image).shape
