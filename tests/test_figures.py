@@ -62,7 +62,7 @@ def test_the_run_figure_gives_every_axis_its_unit(traj):
     fig = run_figure(traj, FIELD, groups=[("A", [0]), ("B", [1, 2])], population=POP)
     *panels, field_ax = fig.axes[:3]
     for ax in panels:
-        assert ax.get_ylabel().endswith("/ a (a = 1 µm)"), ax.get_ylabel()
+        assert ax.get_ylabel() == "bead positions $x_i$ / a\n(a = 1 µm)", ax.get_ylabel()
     assert "τ = " in field_ax.get_xlabel() and " s)" in field_ax.get_xlabel()
 
 

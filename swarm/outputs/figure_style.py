@@ -53,8 +53,8 @@ def tau_label(units) -> str:
 
 
 def length_label(what: str, units) -> str:
-    """An axis of lengths in bead radii, with the bead radius in micrometres."""
-    return f"{what} / a (a = {float(units.length_um(1.0)):.3g} µm)"
+    """An axis of lengths in bead radii, with the bead radius in micrometres (on a second line)."""
+    return f"{what} / a\n(a = {float(units.length_um(1.0)):.3g} µm)"
 
 
 def physical_time_axis(ax, units):

@@ -91,7 +91,7 @@ def run_figure(trajectory, field, *, groups=None, population=None, max_per_group
             label = None if single else f"{style.short(name)}[{int(i)}]"
             _draw_swimmer(ax, t, x[:, i], BEAD_COLOR if single else palette.hex_color(palette.group_color(c)),
                           single, label)
-        ax.set_ylabel(style.length_label("bead positions $x_1, x_2, x_3$", units))
+        ax.set_ylabel(style.length_label("bead positions $x_i$", units))
         ax.set_title(_group_title(name, idx, shown, population, x, t, units), fontsize=9, loc="left")
         if not single:
             ax.legend(fontsize=7, loc="upper left", ncols=min(4, shown.size), frameon=False)
