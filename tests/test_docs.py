@@ -390,6 +390,8 @@ QUOTES = [
           (*INFEASIBLE, "--set", "design.start=collapsed"), r"B [\d.]+; (?P<collapsed>[\d.]+) \(target 10\)"),
     Quote("docs/pages/how-to/robust-addressing.md", r"plus the library \((?P<grid>\d+) waveforms for `design-paper-spread`",
           ("design", "scenarios/design-paper-spread.toml"), r"feasibility bound \((?P<grid>\d+) allowed waveforms", slow=True),
+    Quote("docs/pages/how-to/robust-design.md", r"misses both means by (?P<miss>\d+) % \(A (?P<a>[\d.]+), B (?P<b>[\d.]+) "
+          r"after three rounds\)", ("design", "scenarios/design-paper-spread.toml"), slow=True),
 ]
 
 
