@@ -93,8 +93,10 @@ def solve_fraction(D, T, b, periods, usable, labels, *, max_periods: int = 500, 
     c1[-1] = -1.0
     opts = {"time_limit": time_limit}
     # members exactly on a band edge are degenerate for the solver's tolerances; the data
-    # of real designs (simulated displacements) are not
-    res = milp(c1, integrality=integ, bounds=Bounds(lb, ub), constraints=cons, options=opts)
+    # of real designs (simulated displacements) are not. HiGHS's presolve can stall on these
+    # big-M programs far beyond its time limit (design-paper-spread's feasibility bound: over ten
+    # minutes in presolve where the solve without it takes seconds), so the first solve goes without
+    res = milp(c1, integrality=integ, bounds=Bounds(lb, ub), constraints=cons, options={**opts, "presolve": False})
     if res.x is None:
         return None
     # HiGHS's presolve can declare a wrong optimum on these big-M programs (seen on small
