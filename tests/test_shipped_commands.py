@@ -62,11 +62,13 @@ def test_shipped_scenario_runs_with_its_command(path, tmp_path):
     written = sorted(f for f in out.rglob("*") if f.is_file() and ".parts" not in f.parts)
     suffixes = {f.suffix for f in written}
     assert all(f.stat().st_size > 0 for f in written)
-    # what each command writes: `swarm run` the [output] paths of the scenario, the others
-    # their recording and the table, figure, JSON or scenario files of their kind
+    # what each command writes: `swarm run` the outputs its --out folder takes (the scenario's
+    # [output] paths, and a recording, table and figure under default names where it names none),
+    # the others their recording and the table, figure, JSON or scenario files of their kind
     if kind == "run":
-        out_spec = load(path).output
-        wanted = {Path(p).suffix for p in (out_spec.recording, out_spec.table, out_spec.figure, out_spec.json) if p}
+        from swarm.workflows.run import output_paths
+
+        wanted = {Path(p).suffix for p in output_paths(load(path), str(out)).values()}
         assert wanted and wanted == suffixes, written
     else:
         assert {"design": {".rrd", ".csv", ".png", ".json", ".toml"}, "optimize": {".rrd", ".csv", ".toml"},
