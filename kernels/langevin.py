@@ -17,9 +17,11 @@ domain or whose Newton iteration fails is taken again as 2, 4, ... substeps whos
 are those of the same Brownian path, refined by its Brownian bridge (Levy's construction), so the
 path never depends on how finely it was resolved.
 
-Random numbers are counter-based: each normal is a hash of (seed, global swimmer index, step,
+Random numbers are counter-based: each normal is a hash of (seed, the swimmer's stream, step,
 bead, bridge node) (SplitMix64's finaliser) turned into a float64 normal by Box-Muller, so a
-swimmer's path never depends on threads, chunks or cluster workers.
+swimmer's path never depends on threads, chunks or cluster workers. The stream is the swimmer's
+index in the run unless the host gives others (the same stream for the copies of one member under
+several candidate fields: common random numbers).
 """
 
 import warp as wp
@@ -205,7 +207,7 @@ def langevin_kernel(designs: Designs, field: FieldTable, ctl: Controls, run: Lan
     d = load_model(designs, i)
     fi = run.field_index[i]
     y = start_state(run.x0, i, run.collapsed, field_value(field, fi, run.t0), d)
-    key = swimmer_key(run.seed, u64(run.first) + u64(i))
+    key = swimmer_key(run.seed, u64(run.stream[i]))
     status = OK
     if not in_domain(y[0], y[1], d):
         status = LEFT_DOMAIN
@@ -213,7 +215,7 @@ def langevin_kernel(designs: Designs, field: FieldTable, ctl: Controls, run: Lan
     sample = int(0)
     n = int(0)
     while sample < out.x.shape[0]:
-        if n == sample * run.stride:
+        while sample < out.x.shape[0] and n == run.sample_steps[sample]:
             xb = bead_positions(y)
             for c in range(3):
                 out.x[sample, i, c] = xb[c]

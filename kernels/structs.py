@@ -147,19 +147,20 @@ class SimulateRun:
 
 @wp.struct
 class LangevinRun:
-    """A noisy run (kernels/langevin.py): steps of dt from t0, a sample every `stride` steps."""
+    """A noisy run (kernels/langevin.py): steps of dt from t0, a sample after each of the steps
+    sample_steps (non-decreasing step counts, the last one the run's end)."""
 
     t0: wp.float64
     dt: wp.float64
-    stride: wp.int32
     kT: wp.float64  # thermal energy in the energy unit
     drift: wp.float64  # 1: the thermal drift kT div M in; 0: out (only for the check that it is needed)
     tol: wp.float64  # Newton's relative tolerance on (x12, x23)
     seed: wp.uint64
-    first: wp.int64  # the global index of the launch's first swimmer (the noise's key)
     collapsed: wp.int32  # 1: start collapsed at t0; 0: at x0
     field_index: wp.array(dtype=wp.int32)
     x0: wp.array2d(dtype=wp.float64)
+    sample_steps: wp.array(dtype=wp.int32)  # shared by every swimmer
+    stream: wp.array(dtype=wp.int64)  # per swimmer: the index its noise is keyed by
 
 
 @wp.func

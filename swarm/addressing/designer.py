@@ -140,8 +140,11 @@ def totals(segments: list[Segment], w: int) -> np.ndarray:
 class _Loop:
     """State of one design: the rows, the model, the rounds simulated so far."""
 
-    def __init__(self, population, matrix: AddressingMatrix, spec: DesignSpec, run: dict, coils=None):
+    def __init__(self, population, matrix: AddressingMatrix, spec: DesignSpec, run: dict, coils=None, noise=None,
+                 streams=None):
         self.pop, self.m, self.spec, self.run = population, matrix, spec, {"progress": False, **run}
+        self.noise = noise
+        self.streams = np.arange(population.size) if streams is None else np.asarray(streams)
         self.coils = coils or nominal_coils(population.size)
         self.lib = matrix.library
         self.rows = Rows(matrix, spec)
@@ -180,10 +183,11 @@ class _Loop:
         if search and len(cands) > 1 and sub.size < self.pop.size:
             srows = Rows(self.m, self.spec, _sub_slices(self.m.slices, sub))
             res = evaluate(self.pop[sub], self.lib, cands, coils=(self.coils[0], self.coils[1][sub]), **self.how,
-                           **self.run)
+                           noise=self.noise, streams=self.streams[sub], **self.run)
             k = int(np.argmin([self.score(srows, o) for o in res]))
             cands, kinds = [cands[k]], [kinds[k]]
-        res = evaluate(self.pop, self.lib, cands, coils=self.coils, **self.how, **self.run)
+        res = evaluate(self.pop, self.lib, cands, coils=self.coils, **self.how, noise=self.noise, streams=self.streams,
+                       **self.run)
         scores = [self.score(self.rows, o) for o in res]
         within = [j for j in range(len(cands)) if scores[j] <= 0]
         k = min(within, key=lambda j: res[j].duration) if within else int(np.argmin(scores))
@@ -249,12 +253,16 @@ class _Loop:
         return kinds, cands, why
 
 
-def design(population, matrix: AddressingMatrix, spec: DesignSpec, log=None, coils=None, **run) -> DesignResult:
+def design(population, matrix: AddressingMatrix, spec: DesignSpec, log=None, coils=None, noise=None, streams=None,
+           **run) -> DesignResult:
     """Plan, verify and re-plan (module docstring). `run`: solver, device, threads, ...
     passed to the simulations; `log(message)` hears of every verification round; `coils`:
-    the coils each member hears (swarm.addressing.verify.evaluate; the matrix's too)."""
+    the coils each member hears (swarm.addressing.verify.evaluate; the matrix's too); `noise`
+    and `streams`: the members' thermal noise in the verification rounds (the same noise for a
+    member under every candidate; evaluate). The plan itself is made on the matrix's noiseless
+    rates; the rounds re-plan on the noisy members' simulated outcomes."""
     say = log or (lambda msg: None)
-    loop = _Loop(population, matrix, spec, run, coils)
+    loop = _Loop(population, matrix, spec, run, coils, noise, streams)
     p0 = loop.plan(loop.rows.T)
     first = orderings(p0.counts, spec.order, lib=loop.lib)
 

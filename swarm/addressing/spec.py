@@ -80,11 +80,20 @@ class DesignSpec:
         t = self.targets[name]
         return self.tolerance * abs(t) if t != 0 else self.tolerance_abs
 
-    def with_uncertainty(self, uncertainty) -> "DesignSpec":
+    def with_uncertainty(self, uncertainty, environment=None, walled: bool = False) -> "DesignSpec":
         """The spec with its whole stress set (the loader calls this with the scenario's
-        [uncertainty], which the default cases follow): "as designed", the defaults unless
-        stress_defaults = false, then the scenario's own cases."""
-        first = default_cases(uncertainty) if self.stress_defaults else [Case("as designed")]
+        [uncertainty] and [environment], which the default cases follow; `walled`: a swimmer
+        is on a wall): "as designed", the defaults unless stress_defaults = false, then the
+        scenario's own cases (a wall height's case needs a wall, a temperature's stays >= 0 K)."""
+        first = default_cases(uncertainty, environment, walled) if self.stress_defaults else [Case("as designed")]
+        t_env = environment.temperature if environment is not None else 0.0
+        for c in self.stress:
+            if c.height and not walled:
+                raise ScenarioError(f"{c.where}.height: the swimmers are on no wall (give [environment] wall = "
+                                    "{ height = ... } or a group's height)")
+            if t_env + c.temperature < 0:
+                raise ScenarioError(f"{c.where}.temperature: {c.temperature:+g} K takes the environment's "
+                                    f"{t_env:g} K below 0")
         return replace(self, stress_set=(*first, *self.stress))
 
     def check_groups(self, names) -> None:
@@ -112,7 +121,7 @@ class DesignSpec:
                           "design.validation_count", "fresh members of the stress certificate")
             for c in {c.members_key: c for c in reversed(self.stress_set)}.values():  # formed now, as certify will
                 with _member_of(f"the stress certificate's fresh members (case {c.name!r})"):
-                    fresh_members(groups, self.validation_count, self.validation_seed, c.adjust)
+                    c.placed(fresh_members(groups, self.validation_count, self.validation_seed, c.adjust)[0])
         if self.criterion == "fraction" and self.envelope_members:
             spread = sum(g.points for g in groups if g.uncertainty is not None and g.points * g.count > 1)
             if spread and len(units) > 1:

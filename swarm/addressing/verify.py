@@ -131,13 +131,18 @@ def nominal_coils(n: int) -> tuple[list[tuple[float, float]], np.ndarray]:
 
 
 def evaluate(population: Population, lib: Library, candidates: list[list[Segment]], start: str = "collapsed",
-             plays: int = 1, coils=None, **run) -> list[Outcome]:
+             plays: int = 1, coils=None, noise=None, streams=None, **run) -> list[Outcome]:
     """Simulate every candidate schedule for every swimmer over one period of the schedule
     (`plays` = 2: two, the state carried over; the second play's displacement as well),
     from `start` ("collapsed" at t = 0, or "rest"), in one simulate call; states are read at
     every cycle boundary (kinks, where the integrator lands exactly). `coils`: (keys, index):
     swimmer m hears the schedule played by coils keys[index[m]] = (gain, slew) (the field
-    error of a stress case; build_schedule), keys[0] = (1, 1); default: every swimmer as designed."""
+    error of a stress case; build_schedule), keys[0] = (1, 1); default: every swimmer as designed.
+    `noise` (swarm.engine.noise.Noise): the swimmers under thermal noise, swimmer m's keyed by
+    streams[m] (default m) under every candidate: common random numbers, so candidates differ by
+    their schedules only; one noisy run per candidate and coils, each with the step its field's
+    replay by `swarm run` takes (swarm.engine.noise.noise_step), the states at the steps nearest
+    the cycle ends."""
     n, k = population.size, len(candidates)
     keys, play = coils if coils is not None else nominal_coils(n)
     if tuple(keys[0]) != NOMINAL:
@@ -151,10 +156,13 @@ def evaluate(population: Population, lib: Library, candidates: list[list[Segment
     x0 = pop.rest_positions() if start == "rest" else None
     fidx = (np.repeat(np.arange(k), n) * g + np.tile(np.asarray(play), k)).astype(np.int32)
     unsafe = run.pop("allow_unsafe", False) or g > 1  # coils with an error may play beyond the limits
-    tr = simulate(pop, [s for row in scheds for s in row], 0.0, float(max(plays * s.duration for row in scheds
-                                                                          for s in row)),
-                  samples=times, x0=x0, field_index=fidx, allow_unsafe=unsafe, **run)
-    xm = tr.x.mean(axis=2)  # (T, K N) mean bead position
+    if noise is not None and noise.kT > 0:
+        xm, status = _noisy(population, scheds, ends, times, plays, play, start, noise, streams, unsafe, run)
+    else:
+        tr = simulate(pop, [s for row in scheds for s in row], 0.0, float(max(plays * s.duration for row in scheds
+                                                                              for s in row)),
+                      samples=times, x0=x0, field_index=fidx, allow_unsafe=unsafe, **run)
+        xm, status = tr.x.mean(axis=2), tr.status  # (T, K N) mean bead position
     out = []
     for j, c in enumerate(candidates):
         cols = xm[:, j * n:(j + 1) * n]
@@ -170,9 +178,33 @@ def evaluate(population: Population, lib: Library, candidates: list[list[Segment
         bounds = np.concatenate([[0], np.cumsum([s.periods for s in c])])
         seg_d = np.array([cyc[a:b].sum(axis=0) for a, b in zip(bounds[:-1], bounds[1:])])
         seg_r = np.array([cyc[b - 2] if b - a >= 2 else cyc[a] for a, b in zip(bounds[:-1], bounds[1:])])
-        out.append(Outcome(c, float(scheds[j][0].duration), x[-1] - x[0], tr.status[j * n:(j + 1) * n], seg_d,
+        out.append(Outcome(c, float(scheds[j][0].duration), x[-1] - x[0], status[j * n:(j + 1) * n], seg_d,
                            seg_r, second))
     return out
+
+
+def _noisy(population, scheds, ends, times, plays, play, start, noise, streams, unsafe, run):
+    """evaluate's noisy runs: (T, K N) mean bead positions at `times` (NaN where a run has no such
+    time) and the (K N) statuses."""
+    from ..engine.noise import noisy_simulate
+
+    n = population.size
+    streams = np.arange(n) if streams is None else np.asarray(streams)
+    xm, status = np.full((times.size, len(scheds) * n), np.nan), np.zeros(len(scheds) * n, np.int32)
+    for j, row in enumerate(scheds):
+        for q, s in enumerate(row):
+            who = np.flatnonzero(np.asarray(play) == q)
+            if not who.size:
+                continue
+            pop = population[who]
+            ts = np.unique(np.concatenate([[0.0], ends[j][q], s.duration * np.arange(1, plays + 1)]))
+            tr = noisy_simulate(pop, s, 0.0, plays * s.duration, noise.kT, seed=noise.seed, samples=ts,
+                                x0=pop.rest_positions() if start == "rest" else None, streams=streams[who],
+                                steps_per_period=noise.steps_per_period, allow_unsafe=unsafe, **run)
+            cols = j * n + who
+            xm[np.ix_(np.searchsorted(times, ts), cols)] = tr.x.mean(axis=2)
+            status[cols] = tr.status
+    return xm, status
 
 
 def orderings(counts: np.ndarray, policy: str, prefix: list[Segment] = (), lib: Library | None = None

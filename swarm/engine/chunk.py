@@ -178,7 +178,7 @@ def run_chunk(chunk: Chunk) -> dict[str, np.ndarray]:
     values = {**chunk.params, **chunk.inputs}
     if chunk.kind == "langevin":  # thermal noise (kernels/langevin.py): a fixed step, no work memory
         kernel = module("langevin", lab).langevin_kernel
-        run, out = fill(structs.LangevinRun, {**values, "first": chunk.lo}, dev), fill(structs.LangevinOut, outs, dev)
+        run, out = fill(structs.LangevinRun, values, dev), fill(structs.LangevinOut, outs, dev)
         preload(kernel, dev)
         wp.launch(kernel, dim=chunk.size, inputs=[fill(structs.Designs, chunk.design, dev), chunk.bank.struct(dev, lab),
                                                   ctl, run, out], device=dev)

@@ -13,6 +13,7 @@ chunks or cluster workers.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field as dc_field
 
 import numpy as np
@@ -29,6 +30,16 @@ from ..units import DEFAULT_UNITS, Units
 #: the default number of noisy steps per field period (docs: explanation/noise.md, the weak convergence study)
 STEPS_PER_PERIOD = 800
 NEWTON_TOL = 1e-12  # relative, on (x12, x23)
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Thermal noise as a run plays it: the thermal energy kT (energy unit), the seed of the
+    swimmers' noise streams and the noisy steps per field period (noise_step)."""
+
+    kT: float
+    seed: int = 0
+    steps_per_period: int = STEPS_PER_PERIOD
 
 
 @dataclass(repr=False, kw_only=True)
@@ -117,48 +128,94 @@ def _check_noise(kT, seed, dt):
         raise ValueError(f"dt: must be a positive step, got {dt!r}")
 
 
-def _launch(population, fields, fidx, settings, t0, dt, steps, stride, kT, seed, x0, progress, executor, desc,
+def noise_step(fields, span: float, steps_per_period: int = STEPS_PER_PERIOD) -> float:
+    """The fixed step of a noisy run over `span`: the fields' shortest stroke (swarm.fields.Field.stroke:
+    a periodic waveform's period, a schedule's shortest waveform) over `steps_per_period`, shortened so
+    that the span is a whole number of steps (a run of the same span and fields takes the same steps,
+    whatever it samples); fields without a stroke: the span over steps_per_period."""
+    strokes = [f.stroke for f in fields if f.stroke]
+    base = (min(strokes) if strokes else span) / steps_per_period
+    return span / max(1, math.ceil(span / base - 1e-9))
+
+
+def _launch(population, fields, fidx, settings, t0, dt, sample_steps, kT, seed, x0, streams, progress, executor, desc,
             drift=True):
-    nsamples = steps // stride + 1
+    nsamples = sample_steps.size
     if nsamples > INT32_MAX:
         raise ValueError(f"samples: at most {INT32_MAX} per run, got {nsamples}")
+    if sample_steps[-1] > INT32_MAX:
+        raise ValueError(f"dt: the run takes {int(sample_steps[-1])} noisy steps, more than {INT32_MAX}; simulate a "
+                         "shorter span or take fewer steps per period")
     check_fits(float(nsamples) * population.size * BYTES_PER_SAMPLE, f"{nsamples} samples of {population.size} "
                "swimmers", "fewer samples")
     collapsed = x0 is None
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
+    streams = np.arange(population.size, dtype=np.int64) if streams is None else _check_streams(streams, population.size)
     device = resolve_device(settings.device)
-    params = {"t0": float(t0), "dt": float(dt), "stride": int(stride), "kT": float(kT), "drift": float(bool(drift)),
-              "tol": NEWTON_TOL,
-              "seed": int(seed), "collapsed": int(collapsed), "sample_t": np.zeros(nsamples)}
-    return engine.launch_sharded("langevin", population, fields, settings, params, {"field_index": fidx, "x0": x0},
+    params = {"t0": float(t0), "dt": float(dt), "kT": float(kT), "drift": float(bool(drift)), "tol": NEWTON_TOL,
+              "seed": int(seed), "collapsed": int(collapsed), "sample_t": np.zeros(nsamples),
+              "sample_steps": np.asarray(sample_steps, np.int32)}
+    return engine.launch_sharded("langevin", population, fields, settings, params,
+                                 {"field_index": fidx, "x0": x0, "stream": streams},
                                  device, progress, desc=desc, executor=executor)
 
 
+def _check_streams(streams, n: int) -> np.ndarray:
+    s = np.asarray(streams)
+    if s.shape != (n,) or not np.issubdtype(s.dtype, np.integer) or (s.size and (s.min() < 0)):
+        raise ValueError(f"streams: must be {n} whole numbers >= 0 (one noise stream per swimmer), got "
+                         f"{'an array of shape ' + str(s.shape) if s.shape != (n,) else 'dtype ' + str(s.dtype)}")
+    return s.astype(np.int64)
+
+
+def _sample_times(samples, t0: float, t1: float) -> np.ndarray:
+    if isinstance(samples, (int, np.integer)) and not isinstance(samples, bool):
+        if samples < 2:
+            raise ValueError(f"samples: must be a whole number >= 2, got {samples!r}")
+        return np.linspace(t0, t1, int(samples))
+    try:
+        ts = np.asarray(samples, float).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(f"samples: must be a whole number >= 2 or an array of times, got {samples!r}") from None
+    tol = 1e-9 * max(1.0, abs(t0), abs(t1))
+    if ts.size < 1 or not np.all(np.isfinite(ts)) or np.any(np.diff(ts) < 0) or ts[0] < t0 - tol or ts[-1] > t1 + tol:
+        raise ValueError(f"samples: the sample times must be finite, non-decreasing and within [t0, t1] = [{t0:g}, "
+                         f"{t1:g}]")
+    return ts
+
+
 def noisy_simulate(population: Population, field, t0: float, t1: float, kT: float, seed: int = 0, dt: float | None = None,
-                   samples: int = 201, x0=None, settings: Settings | None = None, *, field_index=None,
-                   progress: bool | None = None, allow_unsafe: bool = False, units: Units = DEFAULT_UNITS,
-                   executor=None, thermal_drift: bool = True, **overrides) -> NoisyTrajectory:
-    """Noisy trajectories from t0 to t1 at thermal energy kT (units.kT(temperature)), sampled at
-    `samples` evenly spaced times. dt: the noisy step (default: the field period over
-    STEPS_PER_PERIOD, shortened so that the samples fall on steps). x0 as for simulate (None:
-    collapsed at t0). thermal_drift=False leaves out the drift kT div M, which no physical run
-    may (the check that the Boltzmann distribution needs it)."""
+                   samples=201, x0=None, settings: Settings | None = None, *, field_index=None, streams=None,
+                   steps_per_period: int = STEPS_PER_PERIOD, progress: bool | None = None, allow_unsafe: bool = False,
+                   units: Units = DEFAULT_UNITS, executor=None, thermal_drift: bool = True,
+                   **overrides) -> NoisyTrajectory:
+    """Noisy trajectories from t0 to t1 at thermal energy kT (units.kT(temperature)). samples: a
+    count of evenly spaced times, or an array of times; each is taken at the step nearest to it
+    (the trajectory's `t` says when). dt: the noisy step (default noise_step: the fields' shortest
+    stroke over `steps_per_period`), shortened so that [t0, t1] is a whole number of steps. x0 as
+    for simulate (None: collapsed at t0). streams: the index each swimmer's noise is keyed by
+    (default: its index in the run; give one member's copies one stream for common random numbers).
+    thermal_drift=False leaves out the drift kT div M, which no physical run may (the check that
+    the Boltzmann distribution needs it)."""
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
     t0, t1 = float(t0), float(t1)
     if not (np.isfinite(t0) and np.isfinite(t1)) or t1 <= t0:
         raise ValueError(f"t1: must be finite and > t0, got t0 = {t0!r}, t1 = {t1!r}")
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"samples: must be a whole number >= 2, got {samples!r}")
-    P = min(f.period for f in fields if f.period) if any(f.period for f in fields) else (t1 - t0)
-    dt = P / STEPS_PER_PERIOD if dt is None else dt
+    ts = _sample_times(samples, t0, t1)
+    span = t1 - t0
+    if dt is None:
+        dt = noise_step([fields[i] for i in np.unique(fidx)], span, steps_per_period)
     _check_noise(kT, seed, dt)
-    interval = (t1 - t0) / (samples - 1)
-    stride = max(1, int(np.ceil(interval / dt - 1e-9)))
-    dt = interval / stride
-    r = _launch(population, fields, fidx, settings, t0, dt, stride * (samples - 1), stride, kT, seed, x0, progress,
+    dt = span / max(1, math.ceil(span / dt - 1e-9))
+    steps = np.clip(np.rint((ts - t0) / dt), 0, None)
+    if steps[-1] > INT32_MAX:
+        raise ValueError(f"dt: the run takes {int(steps[-1])} noisy steps, more than {INT32_MAX}; simulate a shorter "
+                         "span or take fewer steps per period")
+    steps = steps.astype(np.int64)
+    r = _launch(population, fields, fidx, settings, t0, dt, steps, kT, seed, x0, streams, progress,
                 executor, "noisy simulate", thermal_drift)
-    return NoisyTrajectory(t=t0 + dt * stride * np.arange(samples), x=r["x"], status=r["status"],
+    return NoisyTrajectory(t=t0 + dt * steps, x=r["x"], status=r["status"],
                            final_x=r["final_x"], steps=r["steps"], kT=float(kT), dt=float(dt), units=units)
 
 
@@ -180,8 +237,9 @@ def noisy_steady_state(population: Population, field, kT: float, cycles: int = 4
     P = periods.pop()
     dt = P / steps_per_period
     _check_noise(kT, seed, dt)
-    r = _launch(population, fields, fidx, settings, -headstart * P, dt, steps_per_period * (headstart + cycles),
-                steps_per_period, kT, seed, None, progress, executor, "noisy steady state")
+    r = _launch(population, fields, fidx, settings, -headstart * P, dt,
+                steps_per_period * np.arange(headstart + cycles + 1, dtype=np.int64), kT, seed, None, None, progress,
+                executor, "noisy steady state")
     centre = r["x"][headstart:].mean(axis=2)  # (cycles + 1, N), at the periods' starts
     disp = np.diff(centre, axis=0)
     ok = r["status"] == int(Status.OK)

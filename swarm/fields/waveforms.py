@@ -156,6 +156,13 @@ class Field:
     def period(self) -> float | None:
         return self.table.period if self.table.period > 0 else None
 
+    @property
+    def stroke(self) -> float | None:
+        """The duration of the field's shortest full stroke, the time scale a fixed-step (noisy)
+        integration resolves with its steps per period (swarm.engine.noise.noise_step): a periodic
+        waveform's period; None for a field without one."""
+        return self.period
+
     def __call__(self, t):
         return self.table(t)
 
@@ -399,6 +406,8 @@ class Schedule(Field):
             raise FieldError(f"{who}: at the slew rate played ({self.dbdt!r}) the ramps last beyond float64 range")
         self.turn_times = t[: pts.size]
         self.duration = float(t[-1])
+        ramps = np.diff(t)
+        self._stroke = 2.0 * float(ramps[ramps > 0].min())  # the shortest ramp there and back
         keep = np.concatenate([[True], np.diff(t) > 0])  # a repeated point is a ramp of length 0
         t, h = t[keep], loop[keep]
         raw = h
@@ -406,6 +415,11 @@ class Schedule(Field):
             t, h = clip_polyline(t, h, 0.0, self.clip)
         _warn_if_constant(self, h, _clip_advice(raw, self.clip, "turning points"))
         self.table = linear_table(t, h, period=self.duration if self.periodic else 0.0)
+
+    @property
+    def stroke(self) -> float:
+        """Twice the schedule's shortest ramp: the period of its shortest waveform."""
+        return self._stroke
 
     @classmethod
     def from_params(cls, values: dict) -> Schedule:

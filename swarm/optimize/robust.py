@@ -52,6 +52,8 @@ class SpreadSpec:
     recheck: int = 256
     tolerance: float | None = None  # the written design's tolerance (None: band)
     given: Uncertainty | None = None
+    kT: float = 0.0  # the [environment]'s thermal energy (energy unit): robust_share's members under its noise
+    height: float = float("inf")  # the [environment]'s wall: every member's centre height above it (a)
 
     @property
     def uncertainty(self) -> Uncertainty:
@@ -89,10 +91,16 @@ class SpreadSpec:
     def describe(self) -> str:
         """The spread in words, e.g. '3 % c, 1 % l spread' or the [uncertainty]'s spreads."""
         if self.given is None:
-            return f"{100 * self.c:g} % c, {100 * self.l:g} % l spread"
+            return f"{100 * self.c:g} % c, {100 * self.l:g} % l spread" + self.laboratory_text()
         u = self.given
         parts = [f"{p} {v:g} a" if p in ABSOLUTE else f"{p} {100 * v:g} %" for p, v in u.spread.items() if v > 0]
-        return (", ".join(parts) or "no spread") + f" ({u.kind}) from [uncertainty]"
+        return (", ".join(parts) or "no spread") + f" ({u.kind}) from [uncertainty]" + self.laboratory_text()
+
+    def laboratory_text(self) -> str:
+        """The [environment] the members are scored in, e.g. '; 1.5 a above the floor, thermal noise'."""
+        parts = ([f"{self.height:g} a above the floor"] if np.isfinite(self.height) else []) \
+            + (["thermal noise"] if self.kT > 0 else [])
+        return "; " + ", ".join(parts) if parts else ""
 
 
 def member_params(p: dict, factors: dict, members: int | None = None) -> dict:

@@ -38,11 +38,32 @@ TIE = 0.5  # weight of the smooth share, in units of one member's step of the sc
 SOFT_WIDTH = 0.25  # logistic width of the smooth inside, in units of the band
 
 
-def steady_cases(uncertainty):
-    """The stress cases that a steady state can judge: every default case but the second play."""
+def steady_cases(spread):
+    """The stress cases that a steady state can judge (spread: swarm.optimize.robust.SpreadSpec):
+    every default case but the second play and the temperature's (the members are scored under
+    the [environment]'s noise in every case), the wall height's on a wall."""
     from ..addressing.stress import default_cases
 
-    return [c for c in default_cases(uncertainty) if c.play == 1]
+    return [c for c in default_cases(spread.uncertainty, walled=bool(np.isfinite(spread.height))) if c.play == 1]
+
+
+NOISE_STREAM = 977  # second seed word of the members' noise draws (robust_share under thermal noise)
+
+
+def centre_diffusion(l1, l2, kT: float):
+    """The short-time diffusion coefficient (a^2/tau) of the centre of a rigid three-bead rod of
+    spacing b = (l1 + l2) / 2 at mobility order 3, kT mu0 / 3 [1 + 5/(2b) - 17/(12 b^3)]
+    (Kirkwood; in bulk, an upper bound on the floor, whose wall lowers the mobility)."""
+    from ..model import MOBILITY_SCALE
+
+    b = 0.5 * (np.asarray(l1) + np.asarray(l2))
+    return MOBILITY_SCALE * kT / 3.0 * (1.0 + 2.5 / b - 17.0 / (12.0 * b**3))
+
+
+def noise_draws(spread, shape, fresh: bool = False) -> np.ndarray:
+    """The members' standard normal noise draws (Q, K, M), the same for every candidate
+    (common random numbers); `fresh`: the re-check's."""
+    return np.random.default_rng([spread.seed_of(0, fresh), NOISE_STREAM]).standard_normal(shape)
 
 
 def case_factors(spread, k: int, fresh: bool = False) -> tuple[list, list[int], list[dict]]:
@@ -50,7 +71,7 @@ def case_factors(spread, k: int, fresh: bool = False) -> tuple[list, list[int], 
     factors 1 + s z} drawn for the cases that share their members (family j with seed
     seed + j; `fresh`: the re-check's seeds)."""
     u = spread.uncertainty
-    cases = steady_cases(u)
+    cases = steady_cases(spread)
     keys, sets, index = [], [], []
     for c in cases:
         if c.members_key not in keys:
@@ -81,11 +102,14 @@ def plan_durations(vref: np.ndarray, targets: np.ndarray, periods: np.ndarray | 
     return T
 
 
-def share_scores(V: np.ndarray, ok: np.ndarray, targets, band: float, periods: np.ndarray | None = None) -> dict:
+def share_scores(V: np.ndarray, ok: np.ndarray, targets, band: float, periods: np.ndarray | None = None,
+                 noise: np.ndarray | None = None) -> dict:
     """Shares of velocities V (n, Q, K, K, M) [candidate, case, waveform i, family j, member]
     with run statuses ok (same shape), the waveforms' periods (n, K) (None: durations not
     rounded), module docstring: {"score" (n,), "fitness" (n,) before penalties, "shares"
-    (n, Q, K), "vref" (n, K, K), "durations" (n, K)}."""
+    (n, Q, K), "vref" (n, K, K), "durations" (n, K)}. noise (n, Q, K, M): under thermal noise
+    each member's sqrt(2 D) xi (D its centre's diffusion, xi its draw): its displacement gains
+    sqrt(2 D t) xi over the plan's duration t."""
     n, q, k, _, m = V.shape
     D = np.asarray(targets, float)
     Vm = np.where(ok, V, np.nan)
@@ -93,6 +117,8 @@ def share_scores(V: np.ndarray, ok: np.ndarray, targets, band: float, periods: n
     T = plan_durations(vref, D, periods)
     planned = np.isfinite(T).all(axis=1)
     d = np.einsum("ncijm,ni->ncjm", np.where(ok, V, 0.0), np.nan_to_num(T))
+    if noise is not None:
+        d = d + noise * np.sqrt(np.nan_to_num(T).sum(axis=1))[:, None, None, None]
     member_ok = ok.all(axis=2)  # (n, Q, K, M): every run of the member ended well
     miss = np.abs(d - D[None, None, :, None]) / np.abs(D)[None, None, :, None]
     inside = member_ok & (miss <= band)
@@ -127,6 +153,8 @@ def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = Fal
     runs = 0
     if cand.size:
         pc = {name: a[cand] for name, a in p.items()}
+        if np.isfinite(spread.height):  # the candidates on the [environment]'s wall
+            pc["height"] = np.full(pc["l1"].shape, spread.height)
         members = [member_params(pc, f, mm) for f in sets]  # per member set {name: (c, K, M)}
         fkeys = list(dict.fromkeys(c.coils for c in cases))
         waves = [[space.field(pc, (c, i)) for i in range(k)] for c in range(cand.size)]
@@ -139,14 +167,21 @@ def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = Fal
         fk_of = np.asarray([fkeys.index(c.coils) for c in cases])[q_of]
         names = tuple(members[0])  # the design's and the laboratory's parameters
         stacked = {name: np.stack([ms[name] for ms in members], axis=1) for name in names}  # (c, S, K, M)
-        pop = Population(**{name: stacked[name][c_of, s_of, j_of, m_of] for name in names})
+        params = {name: stacked[name][c_of, s_of, j_of, m_of] for name in names}
+        params["height"] = params["height"] + np.asarray([c.height for c in cases])[q_of]  # the wall's cases
+        pop = Population(**params)
         res = evaluate(pop, fields, ((c_of * len(fkeys) + fk_of) * k + i_of).astype(np.int32), settings,
                        allow_unsafe=fkeys != [NOMINAL])
         runs = pop.size
         shape = (cand.size, nq, k, k, mm)
         V = res.velocity.reshape(shape)
         good = (res.status == Status.OK).reshape(shape) & np.isfinite(V)
-        s = share_scores(V, good, spread.design_targets(k), spread.band, periods)
+        noise = None
+        if spread.kT > 0:  # every member's noise, from its design (the first waveform's run of it)
+            first = (i_of == 0)
+            sd = np.sqrt(2 * centre_diffusion(params["l1"][first], params["l2"][first], spread.kT))
+            noise = sd.reshape(cand.size, nq, k, mm) * noise_draws(spread, (nq, k, mm), fresh)[None]
+        s = share_scores(V, good, spread.design_targets(k), spread.band, periods, noise)
         score[cand], fitness[cand] = s["score"], s["fitness"]
         shares[cand] = s["shares"]
         fractions[cand] = s["shares"].min(axis=1)

@@ -52,19 +52,31 @@ class OptimizeSpec:
     spread_keys: tuple = ()  # the keys [optimize.spread] gave
     swimmer_start: str = "collapsed"  # the orbit scored: from the collapsed start (the paper's) or from rest
 
-    def with_uncertainty(self, uncertainty) -> "OptimizeSpec":
-        """The spec with the scenario's [uncertainty] (the loader calls this): a robust
-        objective draws its members from it, so [optimize.spread] may not give l or c too."""
+    def with_uncertainty(self, uncertainty, environment=None, walled: bool = False) -> "OptimizeSpec":
+        """The spec with the scenario's [uncertainty] and [environment] (the loader calls this): a
+        robust objective draws its members from the uncertainty, so [optimize.spread] may not give
+        l or c too; robust_share scores them on the environment's wall, under its noise."""
+        from dataclasses import replace
+
+        if self.spread is not None and environment is not None:
+            self = replace(self, spread=replace(self.spread, kT=environment.kT(),
+                                                height=environment.wall_height or float("inf")))
+            from .share import steady_cases
+
+            low = [c for c in steady_cases(replace(self.spread, given=uncertainty))
+                   if self.spread.height + c.height <= 1.0]
+            if low:
+                raise ScenarioError(f"environment.wall.height: the stress case {low[0].name!r} puts the members at "
+                                    f"{self.spread.height + low[0].height:g} a, at or below 1 (the bead touching the "
+                                    "wall); raise the height or give a smaller [uncertainty] environment.height")
         if uncertainty is None or self.spread is None:
             return self
         both = [k for k in ("l", "c") if k in self.spread_keys]
         if both:
             raise ScenarioError(f"{PATH}.spread.{both[0]}: the spread comes from [uncertainty] in this scenario; "
                                 f"remove {' and '.join(both)} here (or the [uncertainty] table)")
-        from dataclasses import replace
-
-        uncertainty.check_heights(np.array([np.inf]), None, "an optimizer's candidate",
-                                  remedy="the optimizer designs swimmers without a wall; remove the height's spread")
+        uncertainty.check_heights(np.array([self.spread.height]), None, "an optimizer's candidate",
+                                  remedy="give [environment] wall = { height = ... }")
         return check_size(replace(self, spread=replace(self.spread, given=uncertainty)))
 
     def cases(self) -> list:
@@ -75,7 +87,7 @@ class OptimizeSpec:
         from .share import steady_cases
 
         u = self.spread.uncertainty
-        out = steady_cases(u)
+        out = steady_cases(self.spread)
         for c in out:
             c.adjust(u)
         return out

@@ -11,6 +11,8 @@ import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import ScenarioError
 from ..limits import TooLargeError, check_swimmers
 from ..fields import Field, FieldError
@@ -120,7 +122,8 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     for k, spec in sections.items():  # sections that draw members take the scenario's [uncertainty]
         bind = getattr(spec, "with_uncertainty", None)
         if bind is not None:
-            sections[k] = bind(uncertainty)
+            sections[k] = bind(uncertainty, environment,
+                               population is not None and bool(np.isfinite(population.height).any()))
     for spec in sections.values():  # sections that draw from the swimmer groups check what they will draw
         check = getattr(spec, "check_swimmers", None)
         if check is not None and group_specs:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..engine.noise import STEPS_PER_PERIOD
+from ..engine.noise import STEPS_PER_PERIOD, Noise
 from ..errors import ScenarioError
 from ..limits import INT32_MAX
 from ..units import DEFAULT_UNITS, Units
@@ -41,6 +41,10 @@ class Environment:
     def kT(self, units: Units = DEFAULT_UNITS) -> float:
         """The thermal energy in the energy unit."""
         return units.kT(self.temperature)
+
+    def noise(self, units: Units = DEFAULT_UNITS) -> Noise | None:
+        """The thermal noise a run plays (swarm.engine.noise.Noise), None at 0 K."""
+        return Noise(self.kT(units), self.seed, self.steps_per_period) if self.noisy else None
 
 
 def parse_environment(data) -> Environment:

@@ -8,6 +8,7 @@ a scenario, or `uncertainty = {...}` inside a [[swimmers]] group (the group's ow
     shared = [["l1", "l2"], ["c1", "c2"]]        # parameters that take one draw together
     correlation = { l1-c1 = 0.5 }                # or correlation coefficients of pairs
     field = { amplitude = 0.02, slew = 0.01 }    # relative error of h (calibration) and of dh/dt
+    environment = { temperature = 5, height = 0.2 }  # the chamber's temperature (K) and wall height (a) errors
     scale = [1.0, 1.5]                           # the spread envelope a design is made for
 
 Parameters: l1, l2 (rest lengths), c1, c2 (stiffness), the bead gaps g1, g2 with
@@ -30,7 +31,9 @@ earlier ones and leave their draws unchanged).
 
 The field error is one value per experiment, shared by every swimmer (a coil calibration):
 it is not drawn per member; a design's stress certificate plays the schedule at
-h (1 +- amplitude) and dh/dt (1 +- slew). `scale` multiplies every spread: members are drawn
+h (1 +- amplitude) and dh/dt (1 +- slew). So are the environment's errors: the certificate
+plays it with every member's height +- the height error (swimmers on a wall) and at the
+[environment] temperature + its error (under thermal noise). `scale` multiplies every spread: members are drawn
 at its first value, the design is certified at every value of the envelope.
 """
 
@@ -53,7 +56,7 @@ SPREAD_STREAM = 721  # second seed word of the spread's random stream (independe
 MAX_SPREAD = 0.5
 MAX_HEIGHT_SPREAD = 10.0  # a: beyond any floor a swimmer could sit on
 GROUP_KEYS = ("spread", "kind", "dof", "shared", "correlation")
-TOP_KEYS = (*GROUP_KEYS, "field", "scale")
+TOP_KEYS = (*GROUP_KEYS, "field", "environment", "scale")
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,8 @@ class Uncertainty:
     correlation: tuple = ()  # ((p, q, rho), ...) pairs
     amplitude: float = 0.0  # relative error of h, one per experiment
     slew: float = 0.0  # relative error of dh/dt, one per experiment
+    temperature_error: float = 0.0  # K: the chamber's temperature error, one per experiment
+    height_error: float = 0.0  # a: the wall height's error, one per experiment
     scale: tuple = (1.0,)  # the envelope; members are drawn at scale[0]
     path: str = field(default="uncertainty", compare=False)  # the key it was written at, for messages
 
@@ -157,6 +162,7 @@ class Uncertainty:
         return {"spread": dict(self.spread), "kind": self.kind, "dof": self.dof,
                 "correlation": [list(c) for c in self.correlation], "field": {"amplitude": self.amplitude,
                                                                              "slew": self.slew},
+                "environment": {"temperature": self.temperature_error, "height": self.height_error},
                 "scale": list(self.scale)}
 
 
@@ -293,7 +299,7 @@ def parse_uncertainty(data, path: str = "uncertainty", top: bool = True) -> Unce
     if kind != "t" and dof is not None:
         raise ScenarioError(f"{path}.dof: only for kind = 't' (kind is {kind!r})")
     corr = _correlation(t, path)
-    amp, slew, scale = 0.0, 0.0, (1.0,)
+    amp, slew, scale, terr, herr = 0.0, 0.0, (1.0,), 0.0, 0.0
     if top:
         if t.has("field"):
             ft = Table(t.take("field", "table"), f"{path}.field")
@@ -302,6 +308,13 @@ def parse_uncertainty(data, path: str = "uncertainty", top: bool = True) -> Unce
             slew = ft.take("slew", "number", 0.0, check=lambda x: 0 <= x < MAX_SPREAD,
                            why=f"must be a relative error in [0, {MAX_SPREAD})")
             ft.done()
+        if t.has("environment"):
+            et = Table(t.take("environment", "table"), f"{path}.environment")
+            terr = et.take("temperature", "number", 0.0, check=lambda x: 0 <= x <= 100,
+                           why="must be the temperature's error in K, in [0, 100]")
+            herr = et.take("height", "number", 0.0, check=lambda x: 0 <= x < MAX_HEIGHT_SPREAD,
+                           why=f"must be the wall height's error in a, in [0, {MAX_HEIGHT_SPREAD:g})")
+            et.done()
         if t.has("scale"):
             raw = t.raw("scale")
             vals = raw if isinstance(raw, list) else [raw]
@@ -310,4 +323,4 @@ def parse_uncertainty(data, path: str = "uncertainty", top: bool = True) -> Unce
                 raise ScenarioError(f"{path}.scale: a number or a list of numbers in (0, 10), got {shown(raw)}")
             scale = tuple(float(v) for v in vals)
     t.done(TOP_KEYS if top else GROUP_KEYS)
-    return Uncertainty(spread, kind, dof, corr, float(amp), float(slew), scale, path)
+    return Uncertainty(spread, kind, dof, corr, float(amp), float(slew), float(terr), float(herr), scale, path)

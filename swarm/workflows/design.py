@@ -19,6 +19,7 @@ import numpy as np
 
 from ..engine import takes_executor
 from ..errors import ScenarioError
+from ..units import DEFAULT_UNITS
 from ..groups import named_slices
 from .run import DEFAULT_RECORD_SWIMMERS, RunResult, run_scenario
 from .run import outputs_beside, replay_command, write_outputs as write_run_outputs
@@ -142,7 +143,7 @@ class DesignRun:
         if self.validation is not None:
             lines += [""] + self.validation.text()
             if self.written.get("scenario_file"):
-                lines.append("  replay: " + self.validation.replay(self.written["scenario_file"]))
+                lines.append("  replay: " + self.replay_base(self.written["scenario_file"]))
         if self.certificate is not None:
             lines += [""] + self.certificate.text()
             if self.written.get("scenario_file"):
@@ -171,13 +172,22 @@ class DesignRun:
         lines += [f"wrote {k}: {v}" for k, v in self.written.items() if isinstance(v, str)]
         return "\n".join(lines)
 
+    def replay_base(self, path: str) -> str:
+        """The `swarm run` command that replays the fresh members as designed (and their noise)."""
+        seed = self.certificate.extra.get("noise_seed") if self.certificate is not None else None
+        return self.validation.replay(path) + ("" if seed is None else f" --set environment.seed={seed}")
+
     def replays(self, path: str) -> list[str]:
         """The `swarm run` commands that replay each stress case's members."""
-        v, c = self.validation, self.certificate
-        base = v.replay(path)
+        c = self.certificate
+        base = self.replay_base(path)
+        groups = self.designed["swimmers"]
+        heights = {i: float(g["height"]) for i, g in enumerate(groups)
+                   if isinstance(g.get("height"), (int, float)) and not isinstance(g.get("height"), bool)}
         out = []
         for case in c.cases[1:]:
-            sets = case.replay_sets([i for i, g in enumerate(self.designed["swimmers"]) if "uncertainty" in g])
+            sets = case.replay_sets([i for i, g in enumerate(groups) if "uncertainty" in g], self.scenario.environment,
+                                    heights)
             note = " (its displacement minus the first play's)" if case.play == 2 else ""
             out.append(f"  replay '{case.name}': {base} {' '.join(sets)}{note}")
         return out
@@ -215,6 +225,8 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, sc
         + f" in time {fin.duration:.6g} tau (targets " + ", ".join(f"{g} {v:+.4g}" for g, v in run.targets.items()) + ")")}}
     if "solver" in sc.raw:
         data["solver"] = copy.deepcopy(sc.raw["solver"])
+    if "environment" in sc.raw:  # the same floor and noise (its seed: the design members' noise)
+        data["environment"] = copy.deepcopy(sc.raw["environment"])
     data["swimmers"] = [written_group(g, spec_g) for g, spec_g in zip(sc.raw["swimmers"], sc.group_specs)]
     if sc.uncertainty is not None:
         data["uncertainty"] = copy.deepcopy(sc.raw["uncertainty"])
@@ -303,7 +315,12 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
         bound = feasibility_bound(sc.population, groups, spec.targets, {g: spec.band(g) for g in spec.targets},
                                   spec.library, members=spec.bound_members, max_periods=spec.max_periods,
                                   max_segments=spec.max_segments, **common)
-    result = design(members, matrix, spec, log=None if progress is False else _say, coils=coils, **common)
+    noise = sc.environment.noise()
+    streams = np.empty(members.size, np.int64)  # the scenario's own members: their index in it, as `swarm run` keys them
+    streams[own] = np.arange(own.size)
+    streams[np.setdiff1d(np.arange(members.size), own)] = own.size + np.arange(members.size - own.size)
+    result = design(members, matrix, spec, log=None if progress is False else _say, coils=coils, noise=noise,
+                    streams=streams, **common)
     data = designed_scenario(sc, spec, result, spec.library, paths["scenario_file"])
     header = (f"# Designed by `swarm design {sc.path or sc.name}`: schedule "
               + " + ".join(f"{s.periods} x waveform #{s.waveform}" for s in result.final.segments)
@@ -320,7 +337,8 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
             "over the whole schedule")
         out.certificate = certify(sc.group_specs, spec.library, result.final.segments,
                                   result.targets, result.bands, out.in_sample(), cases, spec.fraction,
-                                  start=spec.start, count=spec.validation_count, seed=spec.validation_seed, **common)
+                                  start=spec.start, count=spec.validation_count, seed=spec.validation_seed,
+                                  environment=sc.environment, units=DEFAULT_UNITS, **common)
         out.validation = out.certificate.results[0]
     out.header = header.replace(f"# outcome: {result.outcome};", f"# outcome: {out.outcome};")
     out.elapsed_s = time.perf_counter() - start

@@ -196,7 +196,7 @@ def record_last_cycle(result: RunResult, settings: Settings, limit: int):
         env, P = sc.environment, sc.field.period
         if env.noisy:
             result.trajectory = noisy_simulate(sc.population[recorded], sc.field, 0.0, P, env.kT(), seed=env.seed,
-                                               dt=P / env.steps_per_period, samples=sc.run.samples_per_period + 1,
+                                               steps_per_period=env.steps_per_period, samples=sc.run.samples_per_period + 1,
                                                x0=steady.final_x[recorded], settings=settings, progress=False,
                                                allow_unsafe=sc.allow_unsafe).as_trajectory()
         else:
@@ -299,7 +299,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
             x0 = steady.final_x
         if env.noisy:
             traj = noisy_simulate(pop, fld, t0, t1, env.kT(), seed=env.seed, samples=run.sample_count(fld.period),
-                                  dt=(fld.period or (t1 - t0)) / env.steps_per_period, x0=x0, **common).as_trajectory()
+                                  steps_per_period=env.steps_per_period, x0=x0, **common).as_trajectory()
         else:
             traj = simulate(pop, fld, t0, t1, samples=run.sample_count(fld.period), x0=x0, **common)
         steady = None

@@ -18,7 +18,7 @@ def _evaluate(space, u, settings, penalty, spread, fresh=False):
 
 def _members(spec) -> int:
     """Every family's members under every waveform in every steady case."""
-    return spec.spread.members * len(steady_cases(spec.spread.uncertainty)) * spec.k
+    return spec.spread.members * len(steady_cases(spec.spread)) * spec.k
 
 
 def _best_json(result, m) -> dict:
