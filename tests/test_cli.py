@@ -21,7 +21,7 @@ def test_run_json_triangle_optimum(capsys, tmp_path):
     assert main(["run", str(SC / "paper-triangle-optimum.toml"), "--json", "--out", str(tmp_path),
                  "--set", "run.headstart=0.3", "--no-progress"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert set(out) == {"scenario", "mode", "field", "orbit_from_rest", "swimmers", "not_recorded", "elapsed_s"}
+    assert set(out) == {"scenario", "mode", "field", "units", "orbit_from_rest", "swimmers", "not_recorded", "elapsed_s"}
     assert out["mode"] == "steady" and out["field"]["kind"] == "triangle"
     assert abs(out["field"]["period"] - 1.59322) < 1e-4
     (s,) = out["swimmers"]

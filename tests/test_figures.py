@@ -7,6 +7,7 @@ from matplotlib.image import imread
 
 import swarm
 from swarm.outputs.run_figure import write_figure
+from swarm.units import DEFAULT_UNITS
 
 FIELD = swarm.Triangle(1.02, 0.55, 0.59, phi0=0.3)
 POP = swarm.Population(l1=[13.2, 13.0, 13.4], l2=17.0, c1=[8.1, 6.0, 8.0], c2=[9.8, 6.9, 9.0])
@@ -86,7 +87,7 @@ def _cell_texts(fig):
 def test_the_heatmap_names_its_axes_units_and_star():
     from swarm.addressing.report import heatmap_figure
 
-    fig = heatmap_figure(_matrix(2, 3))
+    fig = heatmap_figure(_matrix(2, 3), DEFAULT_UNITS)
     heat = [ax for ax in fig.axes if ax.get_title()]
     assert len(heat) == 2
     for ax in heat:
@@ -104,7 +105,7 @@ def test_the_heatmap_cell_numbers_never_overlap():
 
     from swarm.addressing.report import heatmap_figure
 
-    fig = heatmap_figure(_matrix(2, 25))
+    fig = heatmap_figure(_matrix(2, 25), DEFAULT_UNITS)
     FigureCanvasAgg(fig).draw()
     texts = _cell_texts(fig)
     assert len(texts) == 2 * 2 * 25
@@ -113,4 +114,4 @@ def test_the_heatmap_cell_numbers_never_overlap():
     overlaps = [(a.get_text(), b.get_text()) for i, (a, ba) in enumerate(zip(texts, boxes))
                 for b, bb in zip(texts[i + 1:], boxes[i + 1:]) if ba.overlaps(bb)]
     assert overlaps == []
-    assert _cell_texts(heatmap_figure(_matrix(2, 120))) == []
+    assert _cell_texts(heatmap_figure(_matrix(2, 120), DEFAULT_UNITS)) == []

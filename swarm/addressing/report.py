@@ -8,7 +8,7 @@ import numpy as np
 
 from ..outputs.io import atomic_path
 from ..outputs.tables import text_table, write_csv
-from ..units import DEFAULT_UNITS
+from ..units import Units
 from .designer import DesignResult
 from .matrix import AddressingMatrix, margins, selectivity
 
@@ -17,7 +17,39 @@ def _f(x: float, d: int = 4) -> str:
     return "nan" if x is None or not np.isfinite(x) else f"{x:.{d}g}"
 
 
-def matrix_text(m: AddressingMatrix, units=DEFAULT_UNITS) -> list[str]:
+class Lengths:
+    """Design lengths (held in units of a) as a report shows them: in `shown` (design.units,
+    "a" or "um") first, the other beside it, with the scenario's `units`."""
+
+    def __init__(self, units: Units, shown: str = "a"):
+        self.units, self.shown = units, shown
+
+    @property
+    def name(self) -> str:
+        return self.shown
+
+    def value(self, x: float) -> float:
+        """x (units of a) in the shown unit."""
+        return float(self.units.length_um(x)) if self.shown == "um" else float(x)
+
+    def text(self, x: float, signed: bool = False) -> str:
+        """`+5 a (10 um)`, or with shown = "um" `+10 um (5 a)`."""
+        fmt = "+.4g" if signed else ".4g"
+        um = float(self.units.length_um(x))
+        if self.shown == "um":
+            return f"{um:{fmt}} um ({x:{fmt}} a)"
+        return f"{x:{fmt}} a ({um:{fmt}} um)"
+
+    def cell(self, x: float) -> str:
+        """`10.38 a` in the shown unit, for a table cell."""
+        return f"{_f(self.value(x))} {self.name}"
+
+
+def _speed_unit(units: Units) -> str:
+    return f"a/tau; 1 a/tau = {float(units.velocity_um_s(1.0)):.4g} um/s"
+
+
+def matrix_text(m: AddressingMatrix, units: Units) -> list[str]:
     """Group-mean velocity (a / tau; +/- sd within the group) under every waveform."""
     v, sd = m.group_velocity(), m.group_spread()
     sizes = [sl.stop - sl.start for sl in m.slices]
@@ -25,7 +57,7 @@ def matrix_text(m: AddressingMatrix, units=DEFAULT_UNITS) -> list[str]:
     for j, w in enumerate(m.library):
         rows.append([str(j), w.label, _f(w.period), _f(float(units.time_s(w.period)), 3)] + [
             _f(v[g, j]) + (f" ± {_f(sd[g, j], 2)}" if sizes[g] > 1 else "") for g in range(len(m.groups))])
-    out = ["addressing matrix: steady-state velocity (a/tau) per group (mean ± sd over the group)"]
+    out = [f"addressing matrix: steady-state velocity ({_speed_unit(units)}) per group (mean ± sd over the group)"]
     out += text_table(["#", "waveform", "period (tau)", "period (s)"] + list(m.groups), rows)
     fails = m.failures()
     if fails:
@@ -36,20 +68,21 @@ def matrix_text(m: AddressingMatrix, units=DEFAULT_UNITS) -> list[str]:
     return out
 
 
-def selectivity_text(m: AddressingMatrix) -> list[str]:
+def selectivity_text(m: AddressingMatrix, units: Units) -> list[str]:
     rows = [[s.group, f"#{s.waveform} {m.library[s.waveform].label}", _f(s.speed), _f(s.leak), _f(s.ratio, 3),
              _f(s.margin), _f(s.robust_margin), _f(s.robust_ratio, 3)] for s in selectivity(m)]
     out = ["selectivity: speed s = |v| of the group, leak l = fastest |v| of the other groups, ratio l/s, "
-           "margin s - l; robust: slowest member against the fastest non-member"]
+           f"margin s - l (speeds and margins in {_speed_unit(units)}); robust: slowest member against the fastest "
+           "non-member"]
     return out + text_table(["group", "best waveform", "speed", "leak", "ratio", "margin", "robust margin",
                          "robust ratio"], rows)
 
 
-def _achieved(achieved: float, target: float, error: float) -> str:
-    """`10.38 (+3.8%)`; against a zero ("stay put") target in absolute terms: `0.09433 (+0.094 off)`."""
+def _achieved(achieved: float, target: float, error: float, lengths: Lengths) -> str:
+    """`10.38 a (+3.8%)`; against a zero ("stay put") target in absolute terms: `0.09433 a (+0.094 off)`."""
     if target == 0:
-        return f"{_f(achieved)} ({achieved:+.2g} off)"
-    return f"{_f(achieved)} ({100 * error:+.1f}%)"
+        return f"{lengths.cell(achieved)} ({lengths.value(achieved):+.2g} off)"
+    return f"{lengths.cell(achieved)} ({100 * error:+.1f}%)"
 
 
 def _duration(tau: float, units) -> str:
@@ -57,23 +90,29 @@ def _duration(tau: float, units) -> str:
     return f"{_f(tau, 5)} tau ({_f(float(units.time_s(tau)), 3)} s)"
 
 
-def rounds_text(r: DesignResult, units=DEFAULT_UNITS) -> list[str]:
+def rounds_text(r: DesignResult, units: Units, shown: str = "a") -> list[str]:
+    """The design rounds (achieved displacements in `shown`, design.units, beside the
+    targets in both a and um), then the outcome."""
+    lengths = Lengths(units, shown)
     names = list(r.targets)
     rows = []
     for rd in r.rounds:
         sched = " + ".join(f"{s.periods}x#{s.waveform}" for s in rd.segments)
         rows.append([str(rd.index), rd.kind, sched, _f(rd.duration, 5), _f(float(units.time_s(rd.duration)), 3)]
-                    + [_achieved(rd.achieved[g], r.targets[g], rd.error[g]) for g in names]
+                    + [_achieved(rd.achieved[g], r.targets[g], rd.error[g], lengths) for g in names]
                     + ["yes" if rd.within else "no"])
-    out = ["design rounds: achieved displacement by full simulation (error against the target)"]
-    out += text_table(["round", "kind", "schedule", "duration (tau)", "duration (s)"] + [f"{g} -> {_f(r.targets[g])}" for g in names]
+    out = ["design rounds: achieved displacement by full simulation (error against the target; bands "
+           + ", ".join(f"{g} ± {lengths.text(r.bands[g])}" for g in names) + ")"]
+    out += text_table(["round", "kind", "schedule", "duration (tau)", "duration (s)"]
+                      + [f"{g} -> {lengths.text(r.targets[g], signed=True)}" for g in names]
                   + ["within"], rows)
     if r.outcome == "infeasible":
         out.append("INFEASIBLE: no schedule from this library meets every target within tolerance:")
         out += [f"  - {why}" for why in r.reasons]
         fin = r.final
         out.append("  closest reachable point (linear model; simulated): " + ", ".join(
-            f"{g} {_f(r.closest[g])}; {_f(fin.achieved[g])} (target {_f(r.targets[g])})" for g in names))
+            f"{g} {lengths.cell(r.closest[g])}; {lengths.cell(fin.achieved[g])} (target {lengths.cell(r.targets[g])})"
+            for g in names))
     elif r.outcome == "missed":
         out.append(f"MISSED: after {len(r.rounds)} round(s) the best schedule (round {r.final.index}) is still "
                    "outside the tolerance; raise design.max_rounds or loosen design.tolerance")
@@ -110,17 +149,24 @@ def spread_stats(r: DesignResult, m: AddressingMatrix) -> dict:
     return out
 
 
-def spread_text(r: DesignResult, m: AddressingMatrix, nominal: AddressingMatrix | None = None) -> list[str]:
-    """Per-family distribution of the achieved displacement, and the selectivity of the
-    family's nominal (mean) design against the population's means and worst members."""
+def spread_text(r: DesignResult, m: AddressingMatrix, nominal: AddressingMatrix | None, units: Units,
+                shown: str = "a") -> list[str]:
+    """Per-family distribution of the achieved displacement (in `shown`, design.units), and
+    the selectivity of the family's nominal (mean) design against the population's means and
+    worst members (a/tau)."""
     if all(sl.stop - sl.start <= 1 for sl in m.slices):
         return []
-    st = spread_stats(r, m)
-    rows = [[g, str(s["count"]), _f(s.get("mean")), _f(s.get("std"), 3), _f(s.get("min")), _f(s.get("max")),
-             _f(s.get("worst")), "-" if "within" not in s else f"{100 * s['within']:.0f}%"] for g, s in st.items()]
-    out = ["spread: achieved displacement per family under the chosen schedule"]
+    st, lengths = spread_stats(r, m), Lengths(units, shown)
+
+    def shown_f(x, d=4):
+        return _f(None if x is None else lengths.value(x), d)
+
+    rows = [[g, str(s["count"]), shown_f(s.get("mean")), shown_f(s.get("std"), 3), shown_f(s.get("min")),
+             shown_f(s.get("max")), shown_f(s.get("worst")), "-" if "within" not in s else f"{100 * s['within']:.0f}%"] for g, s in st.items()]
+    out = [f"spread: achieved displacement ({lengths.name}; 1 a = {float(units.length_um(1.0)):.4g} um) per family "
+           "under the chosen schedule"]
     out += text_table(["family", "n", "mean", "sd", "min", "max", "worst", "within band"], rows)
-    out.append("selectivity with spread, margin (leak ratio) of each family's selective waveform: "
+    out.append("selectivity with spread, margin (a/tau) and leak ratio of each family's selective waveform: "
                + ("nominal design -> " if nominal is not None else "") + "population means -> worst members")
     for i, s in enumerate(selectivity(m)):
         head = ""
@@ -159,7 +205,7 @@ def cell_font(cell_width_pt: float, chars: int) -> float | None:
     return size if size >= SMALLEST_FONT else None
 
 
-def heatmap_figure(m: AddressingMatrix, title: str = "", units=DEFAULT_UNITS):
+def heatmap_figure(m: AddressingMatrix, units: Units, title: str = ""):
     """The heatmap (velocity and selectivity margin per group and waveform, each group's
     selective waveform starred) as a matplotlib Figure."""
     from ..outputs import figure_style as style
@@ -203,15 +249,15 @@ def heatmap_figure(m: AddressingMatrix, title: str = "", units=DEFAULT_UNITS):
     return fig
 
 
-def heatmap_png(m: AddressingMatrix, title: str = "", units=DEFAULT_UNITS) -> bytes:
+def heatmap_png(m: AddressingMatrix, units: Units, title: str = "") -> bytes:
     """The heatmap of `heatmap_figure` as PNG."""
     from ..outputs import figure_style as style
 
-    return style.png_bytes(heatmap_figure(m, title, units), dpi=110)
+    return style.png_bytes(heatmap_figure(m, units, title), dpi=110)
 
 
-def write_heatmap(path, m: AddressingMatrix, title: str = "") -> bytes:
-    png = heatmap_png(m, title)
+def write_heatmap(path, m: AddressingMatrix, units: Units, title: str = "") -> bytes:
+    png = heatmap_png(m, units, title)
     with atomic_path(path) as tmp:
         tmp.write_bytes(png)
     return png

@@ -28,7 +28,7 @@ from ..limits import BYTES_PER_SWIMMER, INT32_MAX, TooLargeError, check_product
 from ..scenario.ranges import axis
 from ..scenario.schema import Table, check_name, derived_name, number, shown, suggest
 from ..scenario.sections import read_params, take_param
-from ..units import DEFAULT_UNITS
+from ..units import DEFAULT_UNITS, Units
 from .library import Library, library, make
 from .stress import DEFAULT_CASE_NAMES, Case, default_cases, envelope_cases, envelope_draws, parse_case
 from .validate import fresh_members
@@ -43,8 +43,10 @@ OUTPUT_KEYS = tuple(OUTPUT_SUFFIX)
 
 @dataclass(frozen=True)
 class DesignSpec:
-    """A parsed [design] section. Targets are in units of a (converted from um when
-    `units` is "um"); bands are absolute: tolerance * |target|, tolerance_abs for 0."""
+    """A parsed [design] section. Targets and tolerance_abs are in units of a (converted
+    from um with the scenario's bead radius when `units` is "um": the units they were
+    written in, which the reports show first); bands are absolute: tolerance * |target|,
+    tolerance_abs for 0."""
 
     library: Library
     targets: dict[str, float]
@@ -199,10 +201,16 @@ def parse_waveforms(data, allow_unsafe: bool, path: str = "design.waveforms") ->
         raise ScenarioError(f"{path}: {e}") from None
 
 
-def parse_targets(data, units: str) -> dict[str, float]:
+def length_scale(units: str, scale: Units) -> float:
+    """One design length unit (design.units: "a" or "um") in units of a, with the scenario's `scale`."""
+    return 1.0 / float(scale.length_um(1.0)) if units == "um" else 1.0
+
+
+def parse_targets(data, units: str, scale: Units = DEFAULT_UNITS) -> dict[str, float]:
+    """design.targets in units of a (`units`: what they are written in; `scale`: the scenario's units)."""
     if not isinstance(data, dict) or not data:
         raise ScenarioError("design.targets: expected a table of group = displacement, e.g. { A = 10.0 }")
-    scale = 1.0 / float(DEFAULT_UNITS.length_um(1.0)) if units == "um" else 1.0
+    scale = length_scale(units, scale)
     out = {}
     for k, v in data.items():
         out[k] = number(v, f"design.targets.{k}") * scale
@@ -218,8 +226,9 @@ def _stress(items) -> tuple:
     return cases
 
 
-def parse_design(data) -> DesignSpec:
-    """Parse and check a [design] table; raises ScenarioError naming the key path."""
+def parse_design(data, scale: Units = DEFAULT_UNITS) -> DesignSpec:
+    """Parse and check a [design] table (lengths in um converted with `scale`, the scenario's
+    units); raises ScenarioError naming the key path."""
     t = Table(data, "design")
     allow_unsafe = t.take("allow_unsafe", "bool", False)
     if not t.has("waveforms"):
@@ -228,12 +237,12 @@ def parse_design(data) -> DesignSpec:
     units = t.take("units", "string", "a", choices=("a", "um"))
     if not t.has("targets"):
         raise ScenarioError("design.targets: missing (required: e.g. targets = { A = 10.0, B = 20.0 })")
-    targets = parse_targets(t.raw("targets"), units)
+    targets = parse_targets(t.raw("targets"), units, scale)
     pos = dict(check=lambda x: x > 0, why="must be positive")
     spec = DesignSpec(
         library=lib, targets=targets, units=units,
         tolerance=t.take("tolerance", "number", 0.05, **pos),
-        tolerance_abs=t.take("tolerance_abs", "number", 0.5, **pos),
+        tolerance_abs=t.take("tolerance_abs", "number", 0.5, **pos) * length_scale(units, scale),
         max_rounds=t.take("max_rounds", "int", 3, check=lambda n: n >= 1, why="must be >= 1"),
         max_periods=t.take("max_periods", "int", 500, check=lambda n: n >= 1, why="must be >= 1"),
         max_segments=t.take("max_segments", "int", None, check=lambda n: n >= 1, why="must be >= 1"),

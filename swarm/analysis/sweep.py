@@ -135,8 +135,10 @@ def run_sweep(sc, key: str, values, from_dict, device: str | None = None, progre
         check_swimmers(n * len(points), f"sweep: {plural(n, 'swimmer')} at {plural(len(points), 'value')} of {key}")
         pop = Population.concat([sc.population] * len(points))
         both = steady_state(pop, [p.field for p in points], points[0].settings.with_(device=device),
-                            field_index=np.repeat(np.arange(len(points), dtype=np.int32), n), **common)
+                            field_index=np.repeat(np.arange(len(points), dtype=np.int32), n), units=points[0].units,
+                            **common)
         steady = [both.subset(slice(i * n, (i + 1) * n)) for i in range(len(points))]
     else:
-        steady = [steady_state(p.population, p.field, p.settings.with_(device=device), **common) for p in points]
+        steady = [steady_state(p.population, p.field, p.settings.with_(device=device), units=p.units, **common)
+                  for p in points]
     return Sweep(key, values, points, steady)

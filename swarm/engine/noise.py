@@ -104,7 +104,7 @@ class NoisySteadyState:
     @property
     def diffusion_um2_s(self) -> np.ndarray:
         """The effective diffusion coefficient in um^2 / s."""
-        return self.diffusion * (self.units.a * 1e6) ** 2 / self.units.tau
+        return self.units.diffusion_um2_s(self.diffusion)
 
 
 def _check_noise(kT, seed, dt):

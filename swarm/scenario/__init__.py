@@ -23,41 +23,43 @@ from ..solve import Settings
 from .sections import MAX_SAMPLES, OutputSpec, RunSpec, parse_field, parse_output, parse_run, parse_solver
 from .swimmers import Group, GroupSpec, parse_swimmers
 from .environment import Environment, parse_environment
+from .units_section import parse_units
+from ..units import DEFAULT_UNITS, Units
 from .uncertainty import Uncertainty, parse_uncertainty
 from .writer import dumps as _dumps
 
 # The extra sections, each parsed by the feature that owns it. A parser is imported where a
 # scenario has its section (those modules read their tables with this package's schema, and a
 # command that does not need them does not load them); one that fails to import is an error,
-# never a section left unchecked.
+# never a section left unchecked. Each takes the section's table and the scenario's units.
 
 
-def _design(data):
+def _design(data, units):
     from ..addressing.spec import parse_design
 
-    return parse_design(data)
+    return parse_design(data, units)
 
 
-def _optimize(data):
+def _optimize(data, units):
     from ..optimize.spec import parse_optimize
 
     return parse_optimize(data)
 
 
-def _analysis(data):
+def _analysis(data, units):
     from ..analysis.spec import parse_analysis
 
     return parse_analysis(data)
 
 
-def _cluster(data):
+def _cluster(data, units):
     from ..cluster.spec import parse_cluster
 
     return parse_cluster(data)
 
 
 SECTION_PARSERS = {"design": _design, "optimize": _optimize, "analysis": _analysis, "cluster": _cluster}
-TOP_KEYS = ("scenario", "solver", "swimmers", "uncertainty", "environment", "field", "run", "output", *SECTION_PARSERS)
+TOP_KEYS = ("scenario", "solver", "swimmers", "uncertainty", "environment", "units", "field", "run", "output", *SECTION_PARSERS)
 
 
 @dataclass
@@ -78,6 +80,7 @@ class Scenario:
     uncertainty: Uncertainty | None = None  # the [uncertainty] table (groups may have their own)
     environment: Environment = field(default_factory=Environment)  # [environment]: noise, the wall
     group_specs: list[GroupSpec] = field(default_factory=list)  # what draws each group's members (parsed once)
+    units: Units = DEFAULT_UNITS  # [units]: the physical scale every printed physical value uses
 
     def group_of(self, i: int) -> Group:
         for g in self.groups:
@@ -108,14 +111,15 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     swimmers = top.raw("swimmers")
     uncertainty = parse_uncertainty(top.take("uncertainty", "table")) if top.has("uncertainty") else None
     environment = parse_environment(top.take("environment", "table", {}))
+    units = parse_units(top.take("units", "table", {}))
     population, groups, group_specs = (parse_swimmers(swimmers, uncertainty, environment.wall_height)
                                        if swimmers is not None else (None, [], []))
     fdata = top.take("field", "table", None)
-    fld, allow_unsafe = parse_field(fdata) if fdata is not None else (None, False)
+    fld, allow_unsafe = parse_field(fdata, units=units) if fdata is not None else (None, False)
     run = parse_run(top.take("run", "table", {}))
     settings = parse_solver(top.take("solver", "table", {}), run.headstart)
     output = parse_output(top.take("output", "table", {}))
-    sections = {k: parse(top.take(k, "table")) for k, parse in SECTION_PARSERS.items() if top.has(k)}
+    sections = {k: parse(top.take(k, "table"), units) for k, parse in SECTION_PARSERS.items() if top.has(k)}
     top.done(TOP_KEYS)
     for k, spec in sections.items():  # sections that draw members take the scenario's [uncertainty]
         bind = getattr(spec, "with_uncertainty", None)
@@ -140,7 +144,7 @@ def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
     if environment.noisy and run.mode == "steady" and run.check_rest and fld is not None:
         run = replace(run, check_rest=False)  # under noise there is no periodic orbit to compare
     return Scenario(name, description, settings, population, groups, fld, allow_unsafe, run, output, raw, text,
-                    path, sections, uncertainty, environment, group_specs)
+                    path, sections, uncertainty, environment, group_specs, units)
 
 
 MAX_DEPTH = 16  # tables and arrays nested deeper than this are no scenario

@@ -9,7 +9,8 @@ physics).
     cycles = 40              # steady under noise: the periods the mean velocity is taken over
 
 A group's own `height` key overrides the wall's height for its swimmers. The thermal energy
-comes from the temperature in the scenario's units (swarm.units: k_B T over the energy unit).
+comes from the temperature in the scenario's units (its [units] section, swarm.Units: k_B T over
+the energy unit); the temperature's one home is here, never in [units].
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 from ..engine.noise import STEPS_PER_PERIOD
 from ..errors import ScenarioError
 from ..limits import INT32_MAX
-from ..units import DEFAULT_UNITS, Units
+from ..units import Units
 from .schema import Table
 
 MAX_TEMPERATURE = 1e4  # kelvin: beyond it no fluid of this model is liquid
@@ -38,8 +39,9 @@ class Environment:
     def noisy(self) -> bool:
         return self.temperature > 0
 
-    def kT(self, units: Units = DEFAULT_UNITS) -> float:
-        """The thermal energy in the energy unit."""
+    def kT(self, units: Units) -> float:
+        """The thermal energy k_B T in the energy unit of `units` (the scenario's: it depends on
+        the bead radius, the susceptibility and the field scale)."""
         return units.kT(self.temperature)
 
 

@@ -278,7 +278,8 @@ def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio
         f"tol {settings.atol:g}")
     pd = phase.phase_diagram(resolution or 64, c_range or phase.DEFAULT_C_RANGE, l_range or phase.DEFAULT_L_RANGE,
                              **base, population=population, field=field, samples=samples, settings=settings,
-                             progress=progress, allow_unsafe=bool(getattr(sc, "allow_unsafe", False)))
+                             progress=progress, allow_unsafe=bool(getattr(sc, "allow_unsafe", False)),
+                             **({} if sc is None else {"units": sc.units}))
     return PhaseDiagramAnalysis(name, stem, pd, settings, time.perf_counter() - t_start)
 
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 import tomllib
 
 from ..outputs.tables import plural, text_table
-from ..units import DEFAULT_UNITS
 
 
 def shipped_scenarios() -> list[tuple[str, str]]:
@@ -40,6 +39,6 @@ def validation_text(sc, path) -> str:
     """One line: the scenario checked, its swimmers and groups, field, run mode and sections."""
     n = 0 if sc.population is None else sc.population.size
     groups = ", ".join(f"{g.name} ({g.count})" for g in sc.groups) or "none"
-    fld = "none" if sc.field is None else f"{sc.field.kind}, {DEFAULT_UNITS.period_text(sc.field.period)}"
+    fld = "none" if sc.field is None else f"{sc.field.kind}, {sc.units.period_text(sc.field.period)}"
     extra = (", sections: " + ", ".join(sc.sections)) if sc.sections else ""
     return f"{path}: ok: scenario {sc.name!r}, {plural(n, 'swimmer')} in groups {groups}; field {fld}; mode {sc.run.mode}{extra}"

@@ -114,8 +114,13 @@ class DesignRun:
     def report(self) -> dict:
         """The detailed report (written to the report file): every round, selectivity,
         spread, infeasibility, reproduction check, timings."""
-        r = self.result
-        return {**self.to_json(), "outcome": self.outcome, "bands": r.bands, "units": "a",
+        r, u = self.result, self.scenario.units
+        um = {k: {g: float(u.length_um(v)) for g, v in d.items()} for k, d in
+              (("targets_um", r.targets), ("bands_um", r.bands), ("achieved_um", self.to_json()["achieved"]))}
+        return {**self.to_json(), "outcome": self.outcome, "bands": r.bands, **um,
+                "duration_s": float(u.time_s(r.final.duration)),
+                "units": {"lengths": "a", "velocities": "a/tau", "times": "tau", "design_units": self.spec.units,
+                          **u.to_json()},
                 "criterion": self.spec.criterion, "bound": None if self.bound is None else self.bound.to_json(),
                 "closest_fractions": r.closest_fractions,
                 "validation": None if self.validation is None else self.validation.to_json(),
@@ -132,11 +137,12 @@ class DesignRun:
 
     def text(self) -> str:
         """Matrix, selectivity, rounds and spread tables, then the files written."""
-        lines = matrix_text(self.matrix) + [""] + selectivity_text(self.matrix) + [""]
+        u, shown = self.scenario.units, self.spec.units
+        lines = matrix_text(self.matrix, u) + [""] + selectivity_text(self.matrix, u) + [""]
         if self.bound is not None:
             lines += self.bound.text(self.spec.fraction) + [""]
-        lines += rounds_text(self.result)
-        spread = spread_text(self.result, self.matrix, self.nominal)
+        lines += rounds_text(self.result, u, shown)
+        spread = spread_text(self.result, self.matrix, self.nominal, u, shown)
         if spread:
             lines += [""] + spread
         if self.validation is not None:
@@ -211,13 +217,15 @@ def designed_scenario(sc: Scenario, spec: DesignSpec, run: DesignResult, lib, sc
     if spec.allow_unsafe:
         fld["allow_unsafe"] = True
     data = {"scenario": {"name": out_name, "description": (
-        f"Designed by `swarm design` from {sc.name}: " + ", ".join(f"{g} {v:+.4g}" for g, v in fin.achieved.items())
-        + f" in time {fin.duration:.6g} tau (targets " + ", ".join(f"{g} {v:+.4g}" for g, v in run.targets.items()) + ")")}}
+        f"Designed by `swarm design` from {sc.name}: " + ", ".join(f"{g} {v:+.4g} a" for g, v in fin.achieved.items())
+        + f" in time {fin.duration:.6g} tau (targets " + ", ".join(f"{g} {v:+.4g} a" for g, v in run.targets.items())
+        + f"; a = {float(sc.units.length_um(1.0)):.4g} um, tau = {sc.units.tau:.4g} s)")}}
     if "solver" in sc.raw:
         data["solver"] = copy.deepcopy(sc.raw["solver"])
     data["swimmers"] = [written_group(g, spec_g) for g, spec_g in zip(sc.raw["swimmers"], sc.group_specs)]
-    if sc.uncertainty is not None:
-        data["uncertainty"] = copy.deepcopy(sc.raw["uncertainty"])
+    for section in ("uncertainty", "units"):  # the same members, on the same physical scale
+        if section in sc.raw:
+            data[section] = copy.deepcopy(sc.raw[section])
     data["field"] = fld
     data["run"] = {"mode": "simulate", "cycles": 1, "start": spec.start, "t0": 0.0,
                    "samples": int(min(4001, max(201, spec.samples_per_period * total + 1)))}
@@ -335,7 +343,7 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
     written["scenario_file"] = paths["scenario_file"]
     write_matrix_csv(paths["table"], d.matrix)
     written["table"] = paths["table"]
-    png = write_heatmap(paths["heatmap"], d.matrix, title=f"{d.scenario.name}: addressing matrix")
+    png = write_heatmap(paths["heatmap"], d.matrix, d.scenario.units, title=f"{d.scenario.name}: addressing matrix")
     written["heatmap"] = paths["heatmap"]
     hist = None
     if d.validation is not None:

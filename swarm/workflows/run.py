@@ -97,12 +97,12 @@ class RunResult:
     def to_json(self) -> dict:
         sc = self.scenario
         out = {"scenario": sc.name, "mode": self.mode,
-               "field": {"kind": sc.field.kind, "period": sc.field.period}}
+               "field": {"kind": sc.field.kind, "period": sc.field.period}, "units": sc.units.to_json()}
         env = sc.environment
         if env.noisy or env.wall_height is not None:
             out["environment"] = {"temperature": env.temperature, "wall_height": env.wall_height}
             if env.noisy:
-                out["environment"].update(kT=env.kT(), seed=env.seed, steps_per_period=env.steps_per_period)
+                out["environment"].update(kT=env.kT(sc.units), seed=env.seed, steps_per_period=env.steps_per_period)
                 if self.noise is not None:
                     out["environment"]["cycles"] = self.noise.cycles
         if self.orbits is not None:
@@ -195,14 +195,15 @@ def record_last_cycle(result: RunResult, settings: Settings, limit: int):
     if recorded.size:
         env, P = sc.environment, sc.field.period
         if env.noisy:
-            result.trajectory = noisy_simulate(sc.population[recorded], sc.field, 0.0, P, env.kT(), seed=env.seed,
-                                               dt=P / env.steps_per_period, samples=sc.run.samples_per_period + 1,
-                                               x0=steady.final_x[recorded], settings=settings, progress=False,
-                                               allow_unsafe=sc.allow_unsafe).as_trajectory()
+            result.trajectory = noisy_simulate(sc.population[recorded], sc.field, 0.0, P, env.kT(sc.units),
+                                               seed=env.seed, dt=P / env.steps_per_period,
+                                               samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded], settings=settings, progress=False,
+                                               allow_unsafe=sc.allow_unsafe, units=sc.units).as_trajectory()
         else:
             result.trajectory = simulate(sc.population[recorded], sc.field, 0.0, P,
                                          samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded],
-                                         settings=settings, progress=False, allow_unsafe=sc.allow_unsafe)
+                                         settings=settings, progress=False, allow_unsafe=sc.allow_unsafe,
+                                         units=sc.units)
 
 
 def restartable(pop, x: np.ndarray) -> np.ndarray:
@@ -263,7 +264,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     sc.require_field()
     run, pop, fld = sc.run, sc.population, sc.field
     settings = sc.settings.with_(device=device)
-    common = dict(settings=settings, progress=progress, allow_unsafe=sc.allow_unsafe)
+    common = dict(settings=settings, progress=progress, allow_unsafe=sc.allow_unsafe, units=sc.units)
     paths = output_paths(sc, out_dir) if write or out_dir is not None else {}
     if write and not paths:
         warnings.warn("nothing will be written: the scenario has no [output] paths; give --out DIR (a "
@@ -281,7 +282,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     t_start = time.perf_counter()
     steady, traj, noise, env = None, None, None, sc.environment
     if env.noisy and run.mode == "steady":
-        noise = noisy_steady_state(pop, fld, env.kT(), cycles=env.cycles, seed=env.seed,
+        noise = noisy_steady_state(pop, fld, env.kT(sc.units), cycles=env.cycles, seed=env.seed,
                                    steps_per_period=env.steps_per_period, headstart=max(1, math.ceil(run.headstart)),
                                    **common)
         steady = noise.as_steady()
@@ -298,7 +299,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
         if steady is not None:
             x0 = steady.final_x
         if env.noisy:
-            traj = noisy_simulate(pop, fld, t0, t1, env.kT(), seed=env.seed, samples=run.sample_count(fld.period),
+            traj = noisy_simulate(pop, fld, t0, t1, env.kT(sc.units), seed=env.seed, samples=run.sample_count(fld.period),
                                   dt=(fld.period or (t1 - t0)) / env.steps_per_period, x0=x0, **common).as_trajectory()
         else:
             traj = simulate(pop, fld, t0, t1, samples=run.sample_count(fld.period), x0=x0, **common)
@@ -344,7 +345,7 @@ def table_rows(result: RunResult):
         if result.steady is not None:
             row += [s["velocity"], float(u.velocity_um_s(s["velocity"]))]
         if result.noise is not None:
-            row += [s["velocity_error"], s["diffusion"], s["diffusion"] * (u.a * 1e6) ** 2 / u.tau]
+            row += [s["velocity_error"], s["diffusion"], float(u.diffusion_um2_s(s["diffusion"]))]
         row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"]]
         if result.steady is not None:
             row += [math.nan if s["multiplier"] is None else s["multiplier"]]
@@ -382,10 +383,11 @@ def summary_text(result: RunResult) -> str:
                  ", ".join(f"{k}: {n}" for k, n in r["statuses"].items())]
         table.append(line)
     out += text_table(cols, table)
+    scale = f"; a = {float(units.length_um(1.0)):.4g} um, tau = {units.tau:.4g} s"
     if steady:
-        out.append("velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers)")
+        out.append(f"velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers){scale}")
     else:
-        out.append("displacement over the run in a and um (mean ± sd over ok swimmers)")
+        out.append(f"displacement over the run in a and um (mean ± sd over ok swimmers){scale}")
     out += environment_lines(result)
     if result.orbits is not None:
         out += orbit_lines(result.orbits, result.steady, lambda i: swimmer_name(sc, i))
@@ -402,7 +404,9 @@ def environment_lines(result: RunResult) -> list[str]:
         out.append(f"on the floor: the beads' centre {env.wall_height:g} a above a no-slip wall (groups may give their "
                    "own height)")
     if env.noisy:
-        line = f"thermal noise at {env.temperature:g} K (kT = {env.kT():.3g} energy units, seed {env.seed})"
+        kT = env.kT(result.scenario.units)
+        line = (f"thermal noise at {env.temperature:g} K (kT = {kT:.3g} energy units, "
+                f"{kT * result.scenario.units.energy:.3g} J, seed {env.seed})")
         r = result.noise
         if r is not None:
             ok = np.isfinite(r.velocity)
@@ -411,7 +415,7 @@ def environment_lines(result: RunResult) -> list[str]:
                 float(np.mean(r.diffusion[ok])) if ok.any() else math.nan
             line += (f": each swimmer's velocity is its mean over {r.cycles} periods, standard error {_fmt(se, 3)} a/tau "
                      f"({_fmt(float(u.velocity_um_s(se)), 3)} um/s) on average; effective diffusion {_fmt(D, 3)} a^2/tau "
-                     f"({_fmt(D * (u.a * 1e6) ** 2 / u.tau, 3)} um^2/s); no periodic orbit, so no check from rest")
+                     f"({_fmt(float(u.diffusion_um2_s(D)), 3)} um^2/s); no periodic orbit, so no check from rest")
         out.append(line)
     return out
 

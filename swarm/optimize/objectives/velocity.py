@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from ...units import DEFAULT_UNITS
 from ..evaluation import nominal_runs
 from ..objective import Objective, register, velocity_json
 
@@ -14,13 +13,14 @@ def _evaluate(space, u, settings, penalty, spread, start="collapsed"):
 def _summary(result, best: dict) -> list[str]:
     same = abs(best["velocity"] - best["search_velocity"]) <= 1e-9
     check = "reproduced by the written scenario" if same else f"the search gave {best['search_velocity']:.6f}"
-    return [f"best velocity {best['velocity']:.6f} a/tau = {float(DEFAULT_UNITS.velocity_um_s(best['velocity'])):.4g} "
+    um_s = float(result.scenario.units.velocity_um_s(best["velocity"]))
+    return [f"best velocity {best['velocity']:.6f} a/tau = {um_s:.4g} "
             f"um/s ({check})", "  " + ", ".join(f"{k} = {v:.6g}" for k, v in best["params"].items())]
 
 
 def _recording_tab(result, info: dict) -> list[str]:
     v = info["best"]["velocity"]
-    return [f"- best velocity: {v:.6g} a/τ ({float(DEFAULT_UNITS.velocity_um_s(v)):.4g} µm/s) "
+    return [f"- best velocity: {v:.6g} a/τ ({float(result.scenario.units.velocity_um_s(v)):.4g} µm/s) "
             f"(generation {result.best.generation})"]
 
 
