@@ -129,7 +129,17 @@ def _example_scenarios():
     texts.append(base + "[field]\n" + FIELD_EXAMPLES["triangle"] + "\n[cluster]\naddress = 'tls://head:8786'\n"
                  "security = { ca_file = 'ca.pem', cert = 'client.pem', key = 'client.key' }\n")
     texts.append(base + "count = 4\n" + UNCERTAIN_EXAMPLE)
+    texts.append(base + "[field]\n" + FIELD_EXAMPLES["triangle"] + "\n" + UNITS_EXAMPLE)
     return texts
+
+
+UNITS_EXAMPLE = """[units]
+bead_radius = 2.0
+viscosity = 1e-3
+density = 1000.0
+susceptibility = 3.0
+field_scale = 0.1
+"""
 
 
 # the keys no shipped scenario reaches: a full [uncertainty], [[design.stress]] cases and a
@@ -216,8 +226,8 @@ def scenario_keys() -> str:
     return "\n".join(rows).lstrip("\n") + "\n"
 
 
-SECTIONS = ["scenario", "solver", "swimmers", "field", "run", "output", "environment", "uncertainty", "design", "optimize",
-            "analysis", "cluster"]  # the order of the reference; every key of each has its meaning in docs/scenario-keys.toml
+SECTIONS = ["scenario", "solver", "swimmers", "field", "run", "output", "environment", "units", "uncertainty", "design",
+            "optimize", "analysis", "cluster"]  # the order of the reference; every key of each has its meaning in docs/scenario-keys.toml
 
 
 def _rank(path: str) -> int:

@@ -87,7 +87,7 @@ def read_params(t: Table, cls, use: str, read=take_param) -> dict:
 
 def parse_field(data, path: str = "field", units=None):
     """A field from its table; returns (field, allow_unsafe). A frequency in Hz is converted
-    with `units` (swarm.Units; default DEFAULT_UNITS). Safety is checked here."""
+    with `units` (swarm.Units: the scenario's [units]; None: the defaults). Safety is checked here."""
     t = Table(data, path)
     kind = t.take("kind", "string", required=True, choices=registry.kinds(SCENARIO))
     allow_unsafe = t.take("allow_unsafe", "bool", False)
