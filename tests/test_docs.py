@@ -386,9 +386,9 @@ QUOTES = [
       for page in ("README.md", "docs/pages/reference/commands.md")],
     Quote("docs/pages/explanation/performance.md", r'exits 3 with "(?P<reason>[^"]+)"', INFEASIBLE),
     Quote("docs/pages/how-to/robust-design.md", r"\((?P<periods>\d+) periods: (?P<rest>[\d.]+) a instead of", INFEASIBLE,
-          r"plan\s+(?P<periods>\d+)x#0 .*B [\d.]+; (?P<rest>[\d.]+) \(target 10\)"),
+          r"plan\s+(?P<periods>\d+)x#0 .*B [\d.]+ a; (?P<rest>[\d.]+) a \(target 10 a\)"),
     Quote("docs/pages/how-to/robust-design.md", r" a instead of (?P<collapsed>[\d.]+) a\)",
-          (*INFEASIBLE, "--set", "design.start=collapsed"), r"B [\d.]+; (?P<collapsed>[\d.]+) \(target 10\)"),
+          (*INFEASIBLE, "--set", "design.start=collapsed"), r"B [\d.]+ a; (?P<collapsed>[\d.]+) a \(target 10 a\)"),
     Quote("docs/pages/how-to/robust-addressing.md", r"plus the library \((?P<grid>\d+) waveforms for `design-paper-spread`",
           ("design", "scenarios/design-paper-spread.toml"), r"feasibility bound \((?P<grid>\d+) allowed waveforms", slow=True),
     Quote("docs/pages/how-to/robust-design.md", r"misses both means by (?P<miss>\d+) % \(A (?P<a>[\d.]+), B (?P<b>[\d.]+) "

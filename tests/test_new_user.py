@@ -211,10 +211,12 @@ def test_safety_error_gives_intervals_within_one_period():
 
 
 def test_zero_target_reported_in_absolute_terms():
-    from swarm.addressing.report import _achieved
+    from swarm.addressing.report import Lengths, _achieved
+    from swarm.units import DEFAULT_UNITS
 
-    assert _achieved(0.09433, 0.0, 0.019) == "0.09433 (+0.094 off)"
-    assert _achieved(10.38, 10.0, 0.038) == "10.38 (+3.8%)"
+    a = Lengths(DEFAULT_UNITS)
+    assert _achieved(0.09433, 0.0, 0.019, a) == "0.09433 a (+0.094 off)"
+    assert _achieved(10.38, 10.0, 0.038, a) == "10.38 a (+3.8%)"
 
 
 def test_figure_title_velocity_is_the_summarys_displacement_over_duration():
