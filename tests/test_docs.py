@@ -309,6 +309,10 @@ def test_site_builds_strict(tmp_path):
     assert (tmp_path / "site" / "reference" / "commands" / "index.html").is_file()
     html = (tmp_path / "site" / "reference" / "scenario" / "index.html").read_text()
     assert "swimmers[].c1" in html
+    assert "units.bead_radius" in html
+    api = (tmp_path / "site" / "reference" / "api" / "index.html").read_text()
+    assert all(doc in api for doc in ("Bead radius in m", "Dynamic viscosity of the fluid in Pa s", "Fluid density in",
+                                      "The field scale mu0 Hmax in T", "Apparent susceptibility of a bead"))
     site = {str(p.relative_to(tmp_path / "site")): p.read_text() for p in (tmp_path / "site").rglob("*.html")}
     assert [p for p, t in site.items() if "<p>```" in t] == []  # no code block came out as text
     # a pipe in a table's code reads as one (GitHub's escape `\|` shows its backslash on the site)
