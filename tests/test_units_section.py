@@ -146,7 +146,7 @@ def test_thermal_energy_uses_the_scenario_bead_radius(tmp_path):
     assert f"kT = {kT:.3g} energy units" in r.text()
 
 
-def test_design_lengths_in_um_with_a_non_default_radius():
+def test_design_lengths_in_um_with_a_non_default_radius(tmp_path):
     """design.units = "um": targets and tolerance_abs converted with the scenario's radius;
     the tables show um first and a beside; the report gives both and says which is which."""
     from swarm.workflows.design import run_design
@@ -156,8 +156,12 @@ def test_design_lengths_in_um_with_a_non_default_radius():
                "design.tolerance_abs=1.0"])
     spec = sc.sections["design"]
     assert spec.targets == {"A": 10.0, "B": 0.0} and spec.band("B") == pytest.approx(0.5)
-    d = run_design(sc, write=False, progress=False)
-    text, report = d.text(), d.report()
+    d = run_design(sc, out_dir=str(tmp_path), progress=False)
+    text, report = d.text(), json.loads(Path(d.written["report"]).read_text())
+    for row in csv.DictReader(open(d.written["table"])):  # the matrix table: um/s, um and s beside a/tau, a, tau
+        assert float(row["velocity_um_s"]) == pytest.approx(float(row["velocity"]) * 2.0 / tau_s(), rel=1e-9)
+        assert float(row["displacement_per_cycle_um"]) == pytest.approx(2 * float(row["displacement_per_cycle"]))
+        assert float(row["period_s"]) == pytest.approx(float(row["period"]) * tau_s(), rel=1e-9)
     assert "A -> +20 um (+10 a)" in text and "B -> +0 um (+0 a)" in text
     ach = d.result.final.achieved["A"]
     assert f"{2 * ach:.4g} um (" in text
@@ -167,7 +171,7 @@ def test_design_lengths_in_um_with_a_non_default_radius():
     assert report["duration_s"] == pytest.approx(d.result.final.duration * tau_s(), rel=1e-12)
     assert report["units"]["lengths"] == "a" and report["units"]["design_units"] == "um"
     assert report["units"]["bead_radius_um"] == 2.0
-    assert "units" in d.designed and d.designed["units"]["bead_radius"] == 2  # the designed scenario keeps the scale
+    assert load(d.written["scenario_file"]).units.a == 2e-6  # the designed scenario keeps the scale
     plain = run_design(load(ROOT / "scenarios" / "design-paper-pair.toml", ["units.bead_radius=2"]), write=False,
                        progress=False).text()
     assert "A -> +10 a (+20 um)" in plain
@@ -200,3 +204,14 @@ def test_nothing_that_prints_for_a_scenario_falls_back_to_the_default_units():
     assert users <= API_DEFAULTS, sorted(users - API_DEFAULTS)
     for p in (pkg / "workflows").glob("*.py"):
         assert "DEFAULT_UNITS" not in p.read_text() and "Units()" not in p.read_text(), p
+
+
+def test_a_phase_diagram_of_a_scenario_uses_its_units():
+    import swarm.workflows.analyze as wf
+
+    sc = loads(BASE + units_table(bead_radius=2.0))
+    a = wf.phase_diagram(sc, resolution=(2, 2), samples=201, log=lambda m: None, progress=False)
+    assert a.diagram.units == sc.units
+    for kind in ("max", "min"):
+        e = a.to_json()[kind]
+        assert e["displacement_um"] == pytest.approx(2.0 * e["displacement"], rel=1e-12)

@@ -179,16 +179,19 @@ def spread_text(r: DesignResult, m: AddressingMatrix, nominal: AddressingMatrix 
     return out
 
 
-def write_matrix_csv(path, m: AddressingMatrix):
-    """One row per (group, waveform): velocity statistics, displacement per cycle, margins."""
+def write_matrix_csv(path, m: AddressingMatrix, units: Units):
+    """One row per (group, waveform): velocity statistics (a/tau), displacement per cycle (a),
+    margins (a/tau), with the period in s, the velocity in um/s and the displacement in um beside."""
     v, sd, disp = m.group_velocity(), m.group_spread(), m.group_displacement()
     lo, hi = m.group_extremes()
     mg, rmg = margins(m)
     fails = m.failures()
-    header = ["group", "waveform", "label", "period", "velocity", "velocity_sd", "speed_min", "speed_max",
-              "displacement_per_cycle", "margin", "robust_margin", "no_periodic_state"]
-    rows = [[g, j, w.label.replace(",", ";"), w.period, v[i, j], sd[i, j], lo[i, j], hi[i, j], disp[i, j],
-             mg[i, j], rmg[i, j], fails.get((g, j), 0)]
+    header = ["group", "waveform", "label", "period", "period_s", "velocity", "velocity_um_s", "velocity_sd",
+              "speed_min", "speed_max", "displacement_per_cycle", "displacement_per_cycle_um", "margin",
+              "robust_margin", "no_periodic_state"]
+    rows = [[g, j, w.label.replace(",", ";"), w.period, float(units.time_s(w.period)), v[i, j],
+             float(units.velocity_um_s(v[i, j])), sd[i, j], lo[i, j], hi[i, j], disp[i, j],
+             float(units.length_um(disp[i, j])), mg[i, j], rmg[i, j], fails.get((g, j), 0)]
             for i, g in enumerate(m.groups) for j, w in enumerate(m.library)]
     write_csv(path, header, [[float(x) if isinstance(x, (float, np.floating)) else x for x in r] for r in rows])
 

@@ -190,12 +190,13 @@ def curvature_figure(cmap, loops, path=None, title: str | None = None):
 # --- sweep -----------------------------------------------------------------------------
 
 def sweep_figure(sweep, path=None, title: str | None = None):
-    """The mean steady-state velocity (um/s, with a/tau on the right) of every group against
-    the swept key (bars: sd over the group's ok swimmers). Returns the figure."""
+    """The mean steady-state velocity (um/s, with a/tau on the right unless the swept key is
+    one of [units]) of every group against the swept key (bars: sd over the group's ok
+    swimmers). Returns the figure."""
     fig = fstyle.figure(7.0, 4.5)
     ax = fig.subplots()
     rows = sweep.rows()
-    u = sweep.steady[0].units
+    scales = {st.units for st in sweep.steady}  # one, unless the sweep runs over a [units] key
     for gi, name in enumerate(dict.fromkeys(r["group"] for r in rows)):
         mine = [r for r in rows if r["group"] == name]
         x = [r[sweep.key] for r in mine]
@@ -207,8 +208,11 @@ def sweep_figure(sweep, path=None, title: str | None = None):
     unit = f" ({sweep.unit})" if sweep.unit else ""
     ax.set(xlabel=f"{sweep.key}{unit}", ylabel="steady-state velocity (µm/s)",
            title=title or f"velocity against {sweep.key}")
-    right = ax.secondary_yaxis("right", functions=(lambda v: v / (u.velocity * 1e6), lambda v: v * u.velocity * 1e6))
-    right.set_ylabel("velocity (a/τ)")
+    if len(scales) == 1:  # a/tau on the right where every point has the same a/tau in um/s
+        u = scales.pop()
+        right = ax.secondary_yaxis("right", functions=(lambda v: v / (u.velocity * 1e6),
+                                                        lambda v: v * u.velocity * 1e6))
+        right.set_ylabel("velocity (a/τ)")
     ax.legend(fontsize=8)
     if path is not None:
         save(fig, path)

@@ -20,9 +20,11 @@ import numpy as np
 from ..errors import ScenarioError
 from ..limits import check_swimmers
 from ..outputs.tables import plural
+from ..scenario.units_section import KEYS as UNIT_KEYS
 
 MAX_POINTS = 10_000  # values of one sweep
-UNITS = {"field.frequency": "Hz", "field.period": "τ", "field.omega": "1/τ", "field.dbdt": "Hmax/τ"}
+UNITS = {"field.frequency": "Hz", "field.period": "τ", "field.omega": "1/τ", "field.dbdt": "Hmax/τ",
+         **{f"units.{k}": unit for k, (_, unit, _) in UNIT_KEYS.items() if unit}}
 
 
 def parse_sweep(text: str, where: str = "sweep") -> tuple[str, np.ndarray]:

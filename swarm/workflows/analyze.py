@@ -219,7 +219,7 @@ class PhaseDiagramAnalysis:
                          f"(l1 = {e['l1']:.4g}, c1 = {e['c1']:.4g}), {e['regime']}")
         for name, r in s["regimes"].items():
             lines.append(f"  regime {name!r}: e.g. c1/c2 = {r['c_ratio']:.4g}, l1/l2 = {r['l_ratio']:.4g}, "
-                         f"displacement {r['displacement']:.4g}")
+                         f"displacement {r['displacement']:.4g} a per cycle")
         lines.append("  cells per regime: " + ", ".join(f"{k} {v}" for k, v in s["regime_counts"].items()))
         lines.append("  status: " + ", ".join(f"{k} {v}" for k, v in s["status"].items()))
         return "\n".join(lines + _wrote(self.files))
@@ -346,7 +346,7 @@ class CurvatureAnalysis:
         for s in self.swimmers:
             extra = (f", area integral of f {s['area_integral']:.5g} ({100 * s['relative_difference']:+.2f} %), "
                      f"loop area {s['loop_area']:.4g}" if "area_integral" in s else "")
-            lines.append(f"  {s['label']}: displacement {s['displacement']:.5g} per cycle{extra}")
+            lines.append(f"  {s['label']}: displacement {s['displacement']:.5g} a per cycle{extra}")
         return "\n".join(lines + _wrote(self.files))
 
 

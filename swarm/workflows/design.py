@@ -341,7 +341,7 @@ def write_outputs(d: DesignRun, rr_, paths: dict, header: str) -> dict:
     written = {}
     write_scenario(paths["scenario_file"], d.designed, header=header)
     written["scenario_file"] = paths["scenario_file"]
-    write_matrix_csv(paths["table"], d.matrix)
+    write_matrix_csv(paths["table"], d.matrix, d.scenario.units)
     written["table"] = paths["table"]
     png = write_heatmap(paths["heatmap"], d.matrix, d.scenario.units, title=f"{d.scenario.name}: addressing matrix")
     written["heatmap"] = paths["heatmap"]
