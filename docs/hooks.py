@@ -226,8 +226,9 @@ def scenario_keys() -> str:
     return "\n".join(rows).lstrip("\n") + "\n"
 
 
+# the order of the reference; every key of each has its meaning in docs/scenario-keys.toml
 SECTIONS = ["scenario", "solver", "swimmers", "field", "run", "output", "environment", "units", "uncertainty", "design",
-            "optimize", "analysis", "cluster"]  # the order of the reference; every key of each has its meaning in docs/scenario-keys.toml
+            "optimize", "analysis", "cluster"]
 
 
 def _rank(path: str) -> int:

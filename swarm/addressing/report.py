@@ -162,7 +162,8 @@ def spread_text(r: DesignResult, m: AddressingMatrix, nominal: AddressingMatrix 
         return _f(None if x is None else lengths.value(x), d)
 
     rows = [[g, str(s["count"]), shown_f(s.get("mean")), shown_f(s.get("std"), 3), shown_f(s.get("min")),
-             shown_f(s.get("max")), shown_f(s.get("worst")), "-" if "within" not in s else f"{100 * s['within']:.0f}%"] for g, s in st.items()]
+             shown_f(s.get("max")), shown_f(s.get("worst")), "-" if "within" not in s else f"{100 * s['within']:.0f}%"]
+            for g, s in st.items()]
     out = [f"spread: achieved displacement ({lengths.name}; 1 a = {float(units.length_um(1.0)):.4g} um) per family "
            "under the chosen schedule"]
     out += text_table(["family", "n", "mean", "sd", "min", "max", "worst", "within band"], rows)

@@ -59,7 +59,8 @@ def _cluster(data, units):
 
 
 SECTION_PARSERS = {"design": _design, "optimize": _optimize, "analysis": _analysis, "cluster": _cluster}
-TOP_KEYS = ("scenario", "solver", "swimmers", "uncertainty", "environment", "units", "field", "run", "output", *SECTION_PARSERS)
+TOP_KEYS = ("scenario", "solver", "swimmers", "uncertainty", "environment", "units", "field", "run", "output",
+            *SECTION_PARSERS)
 
 
 @dataclass

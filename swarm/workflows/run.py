@@ -197,7 +197,8 @@ def record_last_cycle(result: RunResult, settings: Settings, limit: int):
         if env.noisy:
             result.trajectory = noisy_simulate(sc.population[recorded], sc.field, 0.0, P, env.kT(sc.units),
                                                seed=env.seed, dt=P / env.steps_per_period,
-                                               samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded], settings=settings, progress=False,
+                                               samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded],
+                                               settings=settings, progress=False,
                                                allow_unsafe=sc.allow_unsafe, units=sc.units).as_trajectory()
         else:
             result.trajectory = simulate(sc.population[recorded], sc.field, 0.0, P,
@@ -299,7 +300,8 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
         if steady is not None:
             x0 = steady.final_x
         if env.noisy:
-            traj = noisy_simulate(pop, fld, t0, t1, env.kT(sc.units), seed=env.seed, samples=run.sample_count(fld.period),
+            traj = noisy_simulate(pop, fld, t0, t1, env.kT(sc.units), seed=env.seed,
+                                  samples=run.sample_count(fld.period),
                                   dt=(fld.period or (t1 - t0)) / env.steps_per_period, x0=x0, **common).as_trajectory()
         else:
             traj = simulate(pop, fld, t0, t1, samples=run.sample_count(fld.period), x0=x0, **common)
@@ -385,7 +387,8 @@ def summary_text(result: RunResult) -> str:
     out += text_table(cols, table)
     scale = f"; a = {float(units.length_um(1.0)):.4g} um, tau = {units.tau:.4g} s"
     if steady:
-        out.append(f"velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers){scale}")
+        out.append("velocity in a/tau and um/s; displacement per cycle in a and um (mean ± sd over ok swimmers)"
+                   + scale)
     else:
         out.append(f"displacement over the run in a and um (mean ± sd over ok swimmers){scale}")
     out += environment_lines(result)
