@@ -298,6 +298,7 @@ class CurvatureAnalysis:
     settings: Settings
     elapsed_s: float
     files: dict = dc_field(default_factory=dict)
+    units: object = None  # the scenario's swarm.Units (the recording's seconds); None: no scenario, the defaults
 
     def summary(self) -> dict:
         return {"scenario": self.name, "field": self.cycles.field.describe(), "order": self.settings.hydro_order,
@@ -331,7 +332,8 @@ class CurvatureAnalysis:
                 from ..outputs.recording.analysis import write_cycles_recording
 
                 write_cycles_recording(rrd, cyc, self.labels, summary=self.summary(), command="analyze curvature",
-                                       scenario_name=None if self.name == "curvature" else self.name, curvature=cmap)
+                                       scenario_name=None if self.name == "curvature" else self.name, curvature=cmap,
+                                       **({} if self.units is None else {"units": self.units}))
                 files["recording"] = str(rrd)
         self.elapsed_s += time.perf_counter() - t0
         return files
@@ -402,7 +404,8 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
         auto = (max(lo - pad, min(3.0, lo - 0.1)), hi + pad)  # f is not needed below the closest approach
         x12, x23 = x12 or auto, x23 or auto
     cmap = cv.curvature_map(x12, x23, points, settings.hydro_order)
-    return CurvatureAnalysis(name, stem, cmap, cyc, labels, rows, settings, time.perf_counter() - t_start)
+    return CurvatureAnalysis(name, stem, cmap, cyc, labels, rows, settings, time.perf_counter() - t_start,
+                             units=getattr(sc, "units", None))
 
 
 # --- sweep -----------------------------------------------------------------------------
