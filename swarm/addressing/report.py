@@ -24,10 +24,6 @@ class Lengths:
     def __init__(self, units: Units, shown: str = "a"):
         self.units, self.shown = units, shown
 
-    @property
-    def name(self) -> str:
-        return self.shown
-
     def value(self, x: float) -> float:
         """x (units of a) in the shown unit."""
         return float(self.units.length_um(x)) if self.shown == "um" else float(x)
@@ -42,7 +38,7 @@ class Lengths:
 
     def cell(self, x: float) -> str:
         """`10.38 a` in the shown unit, for a table cell."""
-        return f"{_f(self.value(x))} {self.name}"
+        return f"{_f(self.value(x))} {self.shown}"
 
 
 def _speed_unit(units: Units) -> str:
@@ -164,7 +160,7 @@ def spread_text(r: DesignResult, m: AddressingMatrix, nominal: AddressingMatrix 
     rows = [[g, str(s["count"]), shown_f(s.get("mean")), shown_f(s.get("std"), 3), shown_f(s.get("min")),
              shown_f(s.get("max")), shown_f(s.get("worst")), "-" if "within" not in s else f"{100 * s['within']:.0f}%"]
             for g, s in st.items()]
-    out = [f"spread: achieved displacement ({lengths.name}; 1 a = {float(units.length_um(1.0)):.4g} um) per family "
+    out = [f"spread: achieved displacement ({lengths.shown}; 1 a = {float(units.length_um(1.0)):.4g} um) per family "
            "under the chosen schedule"]
     out += text_table(["family", "n", "mean", "sd", "min", "max", "worst", "within band"], rows)
     out.append("selectivity with spread, margin (a/tau) and leak ratio of each family's selective waveform: "
