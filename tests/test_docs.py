@@ -309,6 +309,10 @@ def test_site_builds_strict(tmp_path):
     assert (tmp_path / "site" / "reference" / "commands" / "index.html").is_file()
     html = (tmp_path / "site" / "reference" / "scenario" / "index.html").read_text()
     assert "swimmers[].c1" in html
+    assert "units.bead_radius" in html
+    api = (tmp_path / "site" / "reference" / "api" / "index.html").read_text()
+    assert all(doc in api for doc in ("Bead radius in m", "Dynamic viscosity of the fluid in Pa s", "Fluid density in",
+                                      "The field scale mu0 Hmax in T", "Apparent susceptibility of a bead"))
     site = {str(p.relative_to(tmp_path / "site")): p.read_text() for p in (tmp_path / "site").rglob("*.html")}
     assert [p for p, t in site.items() if "<p>```" in t] == []  # no code block came out as text
     # a pipe in a table's code reads as one (GitHub's escape `\|` shows its backslash on the site)
@@ -386,9 +390,9 @@ QUOTES = [
       for page in ("README.md", "docs/pages/reference/commands.md")],
     Quote("docs/pages/explanation/performance.md", r'exits 3 with "(?P<reason>[^"]+)"', INFEASIBLE),
     Quote("docs/pages/how-to/robust-design.md", r"\((?P<periods>\d+) periods: (?P<rest>[\d.]+) a instead of", INFEASIBLE,
-          r"plan\s+(?P<periods>\d+)x#0 .*B [\d.]+; (?P<rest>[\d.]+) \(target 10\)"),
+          r"plan\s+(?P<periods>\d+)x#0 .*B [\d.]+ a; (?P<rest>[\d.]+) a \(target 10 a\)"),
     Quote("docs/pages/how-to/robust-design.md", r" a instead of (?P<collapsed>[\d.]+) a\)",
-          (*INFEASIBLE, "--set", "design.start=collapsed"), r"B [\d.]+; (?P<collapsed>[\d.]+) \(target 10\)"),
+          (*INFEASIBLE, "--set", "design.start=collapsed"), r"B [\d.]+ a; (?P<collapsed>[\d.]+) a \(target 10 a\)"),
     Quote("docs/pages/how-to/robust-addressing.md", r"plus the library \((?P<grid>\d+) waveforms for `design-paper-spread`",
           ("design", "scenarios/design-paper-spread.toml"), r"feasibility bound \((?P<grid>\d+) allowed waveforms", slow=True),
     Quote("docs/pages/how-to/robust-design.md", r"misses both means by (?P<miss>\d+) % \(A (?P<a>[\d.]+), B (?P<b>[\d.]+) "

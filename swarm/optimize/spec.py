@@ -52,14 +52,14 @@ class OptimizeSpec:
     spread_keys: tuple = ()  # the keys [optimize.spread] gave
     swimmer_start: str = "collapsed"  # the orbit scored: from the collapsed start (the paper's) or from rest
 
-    def with_uncertainty(self, uncertainty, environment=None, walled: bool = False) -> "OptimizeSpec":
+    def with_uncertainty(self, uncertainty, environment=None, walled: bool = False, units=None) -> "OptimizeSpec":
         """The spec with the scenario's [uncertainty] and [environment] (the loader calls this): a
         robust objective draws its members from the uncertainty, so [optimize.spread] may not give
         l or c too; robust_share scores them on the environment's wall, under its noise."""
         from dataclasses import replace
 
-        if self.spread is not None and environment is not None:
-            self = replace(self, spread=replace(self.spread, kT=environment.kT(),
+        if self.spread is not None and environment is not None:  # units: the scenario's (kT's energy unit)
+            self = replace(self, spread=replace(self.spread, kT=environment.kT(units),
                                                 height=environment.wall_height or float("inf")))
             from .share import steady_cases
 

@@ -219,7 +219,7 @@ class PhaseDiagramAnalysis:
                          f"(l1 = {e['l1']:.4g}, c1 = {e['c1']:.4g}), {e['regime']}")
         for name, r in s["regimes"].items():
             lines.append(f"  regime {name!r}: e.g. c1/c2 = {r['c_ratio']:.4g}, l1/l2 = {r['l_ratio']:.4g}, "
-                         f"displacement {r['displacement']:.4g}")
+                         f"displacement {r['displacement']:.4g} a per cycle")
         lines.append("  cells per regime: " + ", ".join(f"{k} {v}" for k, v in s["regime_counts"].items()))
         lines.append("  status: " + ", ".join(f"{k} {v}" for k, v in s["status"].items()))
         return "\n".join(lines + _wrote(self.files))
@@ -278,7 +278,8 @@ def phase_diagram(sc=None, *, resolution: tuple[int, int] | None = None, c_ratio
         f"tol {settings.atol:g}")
     pd = phase.phase_diagram(resolution or 64, c_range or phase.DEFAULT_C_RANGE, l_range or phase.DEFAULT_L_RANGE,
                              **base, population=population, field=field, samples=samples, settings=settings,
-                             progress=progress, allow_unsafe=bool(getattr(sc, "allow_unsafe", False)))
+                             progress=progress, allow_unsafe=bool(getattr(sc, "allow_unsafe", False)),
+                             **({} if sc is None else {"units": sc.units}))
     return PhaseDiagramAnalysis(name, stem, pd, settings, time.perf_counter() - t_start)
 
 
@@ -297,6 +298,7 @@ class CurvatureAnalysis:
     settings: Settings
     elapsed_s: float
     files: dict = dc_field(default_factory=dict)
+    units: object = None  # the scenario's swarm.Units (the recording's seconds); None: no scenario, the defaults
 
     def summary(self) -> dict:
         return {"scenario": self.name, "field": self.cycles.field.describe(), "order": self.settings.hydro_order,
@@ -330,7 +332,8 @@ class CurvatureAnalysis:
                 from ..outputs.recording.analysis import write_cycles_recording
 
                 write_cycles_recording(rrd, cyc, self.labels, summary=self.summary(), command="analyze curvature",
-                                       scenario_name=None if self.name == "curvature" else self.name, curvature=cmap)
+                                       scenario_name=None if self.name == "curvature" else self.name, curvature=cmap,
+                                       **({} if self.units is None else {"units": self.units}))
                 files["recording"] = str(rrd)
         self.elapsed_s += time.perf_counter() - t0
         return files
@@ -345,7 +348,7 @@ class CurvatureAnalysis:
         for s in self.swimmers:
             extra = (f", area integral of f {s['area_integral']:.5g} ({100 * s['relative_difference']:+.2f} %), "
                      f"loop area {s['loop_area']:.4g}" if "area_integral" in s else "")
-            lines.append(f"  {s['label']}: displacement {s['displacement']:.5g} per cycle{extra}")
+            lines.append(f"  {s['label']}: displacement {s['displacement']:.5g} a per cycle{extra}")
         return "\n".join(lines + _wrote(self.files))
 
 
@@ -401,7 +404,8 @@ def curvature(sc=None, *, swimmers=None, points: int | None = None, x12=None, x2
         auto = (max(lo - pad, min(3.0, lo - 0.1)), hi + pad)  # f is not needed below the closest approach
         x12, x23 = x12 or auto, x23 or auto
     cmap = cv.curvature_map(x12, x23, points, settings.hydro_order)
-    return CurvatureAnalysis(name, stem, cmap, cyc, labels, rows, settings, time.perf_counter() - t_start)
+    return CurvatureAnalysis(name, stem, cmap, cyc, labels, rows, settings, time.perf_counter() - t_start,
+                             units=getattr(sc, "units", None))
 
 
 # --- sweep -----------------------------------------------------------------------------
