@@ -130,12 +130,15 @@ def _check_noise(kT, seed, dt):
 
 def noise_step(fields, span: float, steps_per_period: int = STEPS_PER_PERIOD) -> float:
     """The fixed step of a noisy run over `span`: the fields' shortest stroke (swarm.fields.Field.stroke:
-    a periodic waveform's period, a schedule's shortest waveform) over `steps_per_period`, shortened so
-    that the span is a whole number of steps (a run of the same span and fields takes the same steps,
-    whatever it samples); fields without a stroke: the span over steps_per_period."""
+    a periodic waveform's period, a schedule's typical waveform) over `steps_per_period`, shortened so
+    that the fields' one period (else the span) is a whole number of steps: a run of the same fields
+    over whole periods takes the same steps whatever it samples and however many periods it runs;
+    fields without a stroke: the span over steps_per_period."""
     strokes = [f.stroke for f in fields if f.stroke]
     base = (min(strokes) if strokes else span) / steps_per_period
-    return span / max(1, math.ceil(span / base - 1e-9))
+    periods = {f.period for f in fields}
+    whole = periods.pop() if len(periods) == 1 and None not in periods else span  # steps per period: whole
+    return whole / max(1, math.ceil(whole / base - 1e-9))
 
 
 def _launch(population, fields, fidx, settings, t0, dt, sample_steps, kT, seed, x0, streams, progress, executor, desc,

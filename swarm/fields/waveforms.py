@@ -407,7 +407,7 @@ class Schedule(Field):
         self.turn_times = t[: pts.size]
         self.duration = float(t[-1])
         ramps = np.diff(t)
-        self._stroke = 2.0 * float(ramps[ramps > 0].min())  # the shortest ramp there and back
+        self._stroke = 2.0 * float(np.median(ramps[ramps > 0]))  # its typical ramp there and back
         keep = np.concatenate([[True], np.diff(t) > 0])  # a repeated point is a ramp of length 0
         t, h = t[keep], loop[keep]
         raw = h
@@ -418,7 +418,8 @@ class Schedule(Field):
 
     @property
     def stroke(self) -> float:
-        """Twice the schedule's shortest ramp: the period of its shortest waveform."""
+        """Twice the schedule's median ramp: the period of its typical waveform (the joins between
+        its segments and the ramps from and back to rest are few beside the waveforms' ramps)."""
         return self._stroke
 
     @classmethod

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..physics.diffusion import centre_diffusion
 from ..status import Status
 
 TIE = 0.5  # weight of the smooth share, in units of one member's step of the score
@@ -48,16 +49,6 @@ def steady_cases(spread):
 
 
 NOISE_STREAM = 977  # second seed word of the members' noise draws (robust_share under thermal noise)
-
-
-def centre_diffusion(l1, l2, kT: float):
-    """The short-time diffusion coefficient (a^2/tau) of the centre of a rigid three-bead rod of
-    spacing b = (l1 + l2) / 2 at mobility order 3, kT mu0 / 3 [1 + 5/(2b) - 17/(12 b^3)]
-    (Kirkwood; in bulk, an upper bound on the floor, whose wall lowers the mobility)."""
-    from ..model import MOBILITY_SCALE
-
-    b = 0.5 * (np.asarray(l1) + np.asarray(l2))
-    return MOBILITY_SCALE * kT / 3.0 * (1.0 + 2.5 / b - 17.0 / (12.0 * b**3))
 
 
 def noise_draws(spread, shape, fresh: bool = False) -> np.ndarray:
@@ -179,7 +170,7 @@ def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = Fal
         noise = None
         if spread.kT > 0:  # every member's noise, from its design (the first waveform's run of it)
             first = (i_of == 0)
-            sd = np.sqrt(2 * centre_diffusion(params["l1"][first], params["l2"][first], spread.kT))
+            sd = np.sqrt(2 * centre_diffusion(params["l1"][first], params["l2"][first], spread.kT))  # sqrt(2 D)
             noise = sd.reshape(cand.size, nq, k, mm) * noise_draws(spread, (nq, k, mm), fresh)[None]
         s = share_scores(V, good, spread.design_targets(k), spread.band, periods, noise)
         score[cand], fitness[cand] = s["score"], s["fitness"]

@@ -163,6 +163,7 @@ class DesignRun:
                             if not self.spec.repeat and {f[0] for f in c.failures()} == {"second play"} else "")
                          + ("" if self.bound is None else "; feasibility bound (steady-state model): " + ", ".join(
                              f"{g} {100 * v:.0f}%" for g, v in self.bound.reach.items())))
+        lines += self.noise_lines()
         if self.outcome == "infeasible" and self.bound is not None and self.bound.short(self.spec.fraction):
             lines.append(f"INFEASIBLE: {100 * self.spec.fraction:.0f}% of every family inside its band is out of "
                          "reach; the feasibility bound allows at most " + ", ".join(
@@ -176,6 +177,33 @@ class DesignRun:
                          + " inside the band; add these waveforms to design.waveforms")
         lines += [f"wrote {k}: {v}" for k, v in self.written.items() if isinstance(v, str)]
         return "\n".join(lines)
+
+    def noise_lines(self) -> list[str]:
+        """Under thermal noise, per targeted family whose band the noise alone fills: the spread
+        sqrt(2 D t) over the schedule (D: its mean design's rod centre, swarm.physics.diffusion),
+        the share it leaves at best, and how much farther a target must be to leave the requested
+        share (the band grows with the schedule, the noise as its square root)."""
+        env, r = self.scenario.environment, self.result
+        if not env.noisy or self.spec.criterion != "fraction":
+            return []
+        from ..physics.diffusion import centre_diffusion, noise_share, noise_spread, target_scale
+
+        out, t, pop = [], float(r.final.duration), self.scenario.population
+        for g in self.scenario.groups:
+            if g.name not in r.targets:
+                continue
+            D = float(centre_diffusion(pop.l1[g.slice].mean(), pop.l2[g.slice].mean(), env.kT(self.scenario.units)))
+            sd = float(noise_spread(D, t))
+            band, best = r.bands[g.name], float(noise_share(r.bands[g.name], sd))
+            if best < self.spec.fraction + 0.02:
+                k = target_scale(band, sd, self.spec.fraction)
+                out.append(f"NOISE: {g.name}: thermal noise alone spreads its displacement by about {sd:.3g} a over "
+                           f"the schedule's {t:.4g} tau (sqrt(2 D t), D = {D:.3g} a^2/tau "
+                           f"of a rigid rod's centre in bulk, more than on the floor) against a band of +/-{band:.3g} "
+                           f"a: at most {100 * best:.1f}% inside; the band grows with the target, the noise as its "
+                           f"square root: a target {k:.2g} x farther ({k * r.targets[g.name]:+.3g} a) leaves "
+                           f"{100 * self.spec.fraction:g}%")
+        return out
 
     def replay_base(self, path: str) -> str:
         """The `swarm run` command that replays the fresh members as designed (and their noise)."""
