@@ -30,7 +30,7 @@ from .field import FieldTable, field_value
 from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, NONFINITE, NOT_POSITIVE, OK, Controls
 from .runs import CUDA_REGISTERS
 from .model import (MOBILITY_SCALE, Model, bead_positions, in_domain, mobility, mobility_divergence, rate_jacobian,
-                    shape_rate, start_state)
+                    start_state)
 from .structs import Designs, LangevinOut, LangevinRun, load_model
 
 # one thread per swimmer, within the run kernels' register cap (kernels/runs.py; SWARM_CUDA_MAX_REGISTERS overrides it)
@@ -41,6 +41,7 @@ u64 = wp.uint64
 
 THETA = wp.constant(f64(0.5))  # the implicit share of the deterministic rates (1/2: the trapezoidal rule)
 MAX_DEPTH = wp.constant(12)  # a step refined at most into 2^12 substeps
+MIN_NEWTON = wp.constant(20)  # full Newton iterations a step may take at least (damped ones near the FENE edge)
 
 
 @wp.func
@@ -146,13 +147,15 @@ def substep(y: wp.vec3d, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int,
     h = field_value(f, fi, t1)
     h2 = h * h
     h0 = field_value(f, fi, t1 - dt)
-    r0 = shape_rate(y[0], y[1], h0 * h0, d, ctl.order)
+    r, J, g = rate_jacobian(y[0], y[1], h2, d, ctl.order)  # at the start: also Newton's first iterate
+    r0 = r + (h0 * h0 - h2) * g  # the start's rates at its own field (the rates are affine in h^2)
     c = c + (dt * (f64(1.0) - THETA)) * r0
+    a = dt * THETA
     z = y  # inside the FENE domain; the step's solution is too (the springs' tension diverges at its edge)
-    converged = bool(False)
-    for it in range(ctl.max_newton):
-        r, J, g = rate_jacobian(z[0], z[1], h2, d, ctl.order)
-        a = dt * THETA
+    prev = f64(0.0)
+    for it in range(wp.max(ctl.max_newton, MIN_NEWTON)):
+        if it > 0:
+            r, J, g = rate_jacobian(z[0], z[1], h2, d, ctl.order)
         G = wp.vec2d(z[0] - y[0] - a * r[0] - c[0], z[1] - y[1] - a * r[1] - c[1])
         A = wp.mat22d(f64(1.0) - a * J[0, 0], -a * J[0, 1], -a * J[1, 0], f64(1.0) - a * J[1, 1])
         dz = wp.inverse(A) * G
@@ -162,16 +165,18 @@ def substep(y: wp.vec3d, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int,
         if not in_domain(z[0] - lam * dz[0], z[1] - lam * dz[1], d):
             return y, LEFT_DOMAIN
         z = wp.vec3d(z[0] - lam * dz[0], z[1] - lam * dz[1], z[2])
-        scale = f64(1.0) + wp.max(wp.abs(z[0]), wp.abs(z[1]))
-        if lam == f64(1.0) and wp.max(wp.abs(dz[0]), wp.abs(dz[1])) <= run.tol * scale:
-            converged = True
-            break
-    if not converged:
-        return y, NEWTON_FAILURE
-    if not in_domain(z[0], z[1], d):
-        return y, LEFT_DOMAIN
-    r = shape_rate(z[0], z[1], h2, d, ctl.order)
-    return wp.vec3d(z[0], z[1], y[2] + dt * THETA * r[2] + c[2]), OK
+        norm = wp.max(wp.abs(dz[0]), wp.abs(dz[1])) / (f64(1.0) + wp.max(wp.abs(z[0]), wp.abs(z[1])))
+        if not wp.isfinite(norm):
+            return y, NEWTON_FAILURE
+        eta = norm  # the remaining correction: the last one, or estimated from the contraction
+        if it > 0 and norm < f64(0.5) * prev:
+            eta = norm / (prev - norm) * norm  # theta / (1 - theta) * norm, theta = norm / prev
+        if lam == f64(1.0) and eta <= run.tol:
+            # dx2/dt at the solution: the last rates moved along the last correction (exact to its square)
+            r2 = r[2] - J[2, 0] * dz[0] - J[2, 1] * dz[1]
+            return wp.vec3d(z[0], z[1], y[2] + a * r2 + c[2]), OK
+        prev = norm
+    return y, NEWTON_FAILURE
 
 
 @wp.func

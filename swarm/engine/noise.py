@@ -29,7 +29,7 @@ from ..units import DEFAULT_UNITS, Units
 
 #: the default number of noisy steps per field period (docs: explanation/noise.md, the weak convergence study)
 STEPS_PER_PERIOD = 800
-NEWTON_TOL = 1e-12  # relative, on (x12, x23)
+NEWTON_TOL = 1e-10  # the remaining Newton correction, relative to (x12, x23) (far below the scheme's error)
 
 
 @dataclass(frozen=True)
