@@ -36,3 +36,27 @@ def status_counts(codes) -> dict[str, int]:
     """How many swimmers ended in each status, only those that occur."""
     codes = np.asarray(codes).ravel()
     return {Status(int(c)).label: int(np.sum(codes == c)) for c in np.unique(codes)}
+
+
+class FailedSwimmersWarning(UserWarning):
+    """Some swimmers of a result did not finish ok: their numbers are NaN, their status says why."""
+
+
+def warn_failed(codes, what: str, stacklevel: int = 3):
+    """One FailedSwimmersWarning counting the swimmers whose status is not ok, for the code that
+    called the public run (`stacklevel` frames up from here). `what` names the numbers made NaN.
+    Nothing when every swimmer is ok, or when the run was called from within swarm (a workflow
+    reports the statuses its own way: summaries, tables, JSON)."""
+    import sys
+
+    codes = np.asarray(codes).ravel()
+    bad = int(np.sum(codes != Status.OK))
+    caller = sys._getframe(stacklevel - 1).f_globals.get("__name__", "")
+    if not bad or caller == "swarm" or caller.startswith("swarm."):
+        return
+    import warnings
+
+    counts = ", ".join(f"{k} {v}" for k, v in status_counts(codes[codes != Status.OK]).items())
+    warnings.warn(FailedSwimmersWarning(
+        f"{bad} of {codes.size} swimmer{'s' if codes.size != 1 else ''} did not finish ok ({counts}): "
+        f"{what} NaN there; the result's status_names say which"), stacklevel=stacklevel)

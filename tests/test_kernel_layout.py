@@ -177,8 +177,8 @@ def test_subset_keeps_every_field_of_a_steady_state():
     s = r.subset(idx)
     for f in fields(SteadyState):
         v, w = getattr(r, f.name), getattr(s, f.name)
-        if f.name == "units":
-            assert w is v
+        if f.name in ("units", "population"):
+            assert w is v  # None: a result built by hand holds no population
         else:
             assert np.array_equal(w, v[idx]), f.name
     assert np.array_equal(r.subset(r.velocity > 2).status, r.status[r.velocity > 2])

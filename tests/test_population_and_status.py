@@ -113,7 +113,7 @@ def test_results_compare_with_a_tolerance_not_with_eq(triangle_optimum, triangle
     with pytest.raises(TypeError, match=r"^SteadyState == \.\.\.: .* a\.equals\(b, rtol=1e-9, atol=0\.0\)"):
         a == b  # noqa: B015
     assert a.equals(b) and not a.equals(a.subset([0]))
-    nudged = dataclasses.replace(b, velocity=b.velocity * (1 + 1e-7))
+    nudged = dataclasses.replace(b, final_t=b.final_t * (1 + 1e-7))  # (a failed swimmer's velocity is NaN)
     assert not a.equals(nudged) and a.equals(nudged, rtol=1e-6)
     assert not a.equals(dataclasses.replace(b, status=b.status + 1), rtol=1.0)  # codes exactly
     tr = swarm.simulate(pop, triangle_field, 0.0, 1.0, samples=5)

@@ -19,15 +19,17 @@ the fastest member of any other group (`robust margin` and `robust ratio`).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import frames
 from ..population import Population
 from ..selectivity import margin
 from ..engine import steady_state
 from ..solve import Settings
-from ..status import Status
+from ..status import Status, warn_failed
+from ..units import DEFAULT_UNITS, Units
 from .library import Library
 
 
@@ -36,7 +38,9 @@ class AddressingMatrix:
     """Per-swimmer steady-state results under every waveform (arrays of shape (N, W)).
 
     groups: names; slices: population slices of the groups; velocity in a / tau;
-    displacement per cycle (velocity * period); status: swarm.Status codes."""
+    displacement per cycle (velocity * period), both NaN where the status is not ok; status:
+    swarm.Status codes; population: the designs (rows), units: the physical units (what
+    columns() joins)."""
 
     groups: list[str]
     slices: list[slice]
@@ -46,6 +50,38 @@ class AddressingMatrix:
     status: np.ndarray
     cycles: np.ndarray
     elapsed_s: float
+    population: Population | None = None
+    units: Units = field(default=DEFAULT_UNITS)
+
+    def __repr__(self) -> str:
+        n, w = self.velocity.shape
+        return (f"AddressingMatrix({n} swimmers in {len(self.groups)} groups ({', '.join(self.groups)}) x {w} "
+                f"waveforms, {int(self.ok.sum())} of {n * w} runs ok, {self.elapsed_s:.3g} s)")
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Long format, one row per (swimmer, waveform), swimmer-major: swimmer, group, (label,)
+        design parameters, waveform (its library index) and waveform_label, status and
+        status_name, velocity and velocity_um_s, displacement and displacement_um, period,
+        period_s and frequency_hz, cycles."""
+        n, w = self.velocity.shape
+        swimmer, wave = np.repeat(np.arange(n), w), np.tile(np.arange(w), n)
+        group = np.empty(n, dtype=object)
+        for name, sl in zip(self.groups, self.slices):
+            group[sl] = name
+        out = frames.swimmer_columns(n, self.population, swimmer)
+        out = {"swimmer": out.pop("swimmer"), "group": group[swimmer], **out, "waveform": wave,
+               "waveform_label": np.asarray([wf.label for wf in self.library], dtype=object)[wave]}
+        out.update(frames.status_columns(self.status.ravel()))
+        v, d = self.velocity.ravel(), self.displacement.ravel()
+        out.update({"velocity": v, "velocity_um_s": self.units.velocity_um_s(v), "displacement": d,
+                    "displacement_um": self.units.length_um(d),
+                    **frames.period_columns(np.asarray(self.periods, float)[wave], self.units),
+                    "cycles": self.cycles.ravel()})
+        return out
+
+    def to_dataframe(self):
+        """`columns()` as a pandas DataFrame (pandas: pip install 'swarm-swimmers[notebook]')."""
+        return frames.dataframe(self.columns())
 
     @property
     def periods(self) -> np.ndarray:
@@ -106,7 +142,8 @@ def addressing_matrix(population: Population, groups, lib: Library, settings: Se
     N x W runs go to the engine in one steady_state call over a field bank, with `settings`
     and keyword overrides as for swarm.steady_state. `coils`: (keys, index) as for
     swarm.addressing.verify.evaluate: swimmer m hears every waveform played by coils
-    keys[index[m]] = (gain, slew) (schedulable waveforms only)."""
+    keys[index[m]] = (gain, slew) (schedulable waveforms only). Runs that do not finish ok
+    keep their status, their numbers are NaN, and one FailedSwimmersWarning counts them."""
     if groups is None:
         groups = [("swimmers", slice(0, population.size))]
     names = [g[0] for g in groups]
@@ -124,8 +161,10 @@ def addressing_matrix(population: Population, groups, lib: Library, settings: Se
     r = steady_state(population.repeat(w), fields, settings=settings, field_index=fidx, progress=progress,
                      allow_unsafe=allow_unsafe, **overrides)
     shape = (n, w)
+    warn_failed(r.status, "their velocity and displacement are")
     return AddressingMatrix(names, slices, lib, r.velocity.reshape(shape), r.displacement.reshape(shape),
-                            r.status.reshape(shape), r.cycles.reshape(shape), time.perf_counter() - start)
+                            r.status.reshape(shape), r.cycles.reshape(shape), time.perf_counter() - start,
+                            population, r.units)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,8 @@ from ..kernels.structs import SIMULATE_OUTPUTS, STEADY_OUTPUTS
 from ..model import shape
 from ..population import Population
 from ..solve import DEFAULT_SETTINGS, Settings
-from ..status import Status, status_counts, status_names
+from .. import frames
+from ..status import Status, status_counts, status_names, warn_failed
 from ..units import DEFAULT_UNITS, Units
 
 
@@ -91,6 +92,9 @@ def _close(a, b, rtol: float, atol: float) -> bool:
     """One field of two results: arrays (and numbers) of floats within the tolerance, the rest equal."""
     if a is None or b is None:
         return a is b
+    if isinstance(a, Population) or isinstance(b, Population):
+        return (isinstance(a, Population) and isinstance(b, Population)
+                and all(np.array_equal(x, y) for x, y in zip(a.arrays().values(), b.arrays().values())))
     if isinstance(a, (np.ndarray, float, np.floating)) or isinstance(b, (np.ndarray, float, np.floating)):
         a, b = np.asarray(a), np.asarray(b)
         if a.shape != b.shape:
@@ -103,14 +107,24 @@ def _close(a, b, rtol: float, atol: float) -> bool:
 
 class _Results:
     """What steady-state and simulate results share: statuses as codes (`status`, int32,
-    what tables and JSON use) and as names, a repr that shows the names, and `subset`.
-    A subclass names its outputs (`_outputs`, kernels/structs.py) and any other per-swimmer
-    field (`_per_swimmer`, swimmer on the first axis where it is an array). Two results compare
-    with a tolerance (`equals`); `==` says so instead of numpy's ambiguous truth value."""
+    what tables and JSON use) and as names, a repr that shows the names, `subset`, and the
+    results as a table (`columns()`, `to_dataframe()`: swarm.frames). A subclass names its
+    outputs (`_outputs`, kernels/structs.py) and any other per-swimmer field (`_per_swimmer`,
+    swimmer on the first axis where it is an array). Two results compare with a tolerance
+    (`equals`); `==` says so instead of numpy's ambiguous truth value."""
 
     status: np.ndarray
+    population = None  # a subclass's field: the designs run
     _outputs: tuple = ()
     _per_swimmer: tuple = ()
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The result as equal-length 1-D arrays by column name (swarm.frames)."""
+        raise NotImplementedError
+
+    def to_dataframe(self):
+        """`columns()` as a pandas DataFrame (pandas: pip install 'swarm-swimmers[notebook]')."""
+        return frames.dataframe(self.columns())
 
     @property
     def ok(self) -> np.ndarray:
@@ -140,6 +154,8 @@ class _Results:
             v = getattr(self, name)
             if isinstance(v, np.ndarray):
                 changes[name] = v[index]
+        if self.population is not None:
+            changes["population"] = self.population[index]
         return replace(self, **changes)
 
     def equals(self, other, rtol: float = 1e-9, atol: float = 0.0) -> bool:
@@ -168,7 +184,7 @@ class _Results:
         n = int(np.size(self.status))
         counts = ", ".join(f"{k} {v}" for k, v in self.status_counts().items())
         fields = [f"{name}={short(getattr(self, name))}" for name in self.__dataclass_fields__
-                  if name not in ("status", "units")]
+                  if name not in ("status", "units", "population")]
         return (f"{type(self).__name__}({n} swimmers: {counts}; status={short(self.status_names)}, "
                 + ", ".join(fields) + ")")
 
@@ -177,11 +193,16 @@ class _Results:
 class SteadyState(_Results):
     __doc__ = results_doc(
         "Per-swimmer results of a steady-state run (arrays of length N, final_x N x 3).", STEADY_OUTPUTS,
-        "period: the field period (per swimmer when fields differ); units: the physical units of "
-        "velocity_um_s and displacement_um.")
+        "period: each swimmer's field period (N,); units: the physical units of velocity_um_s and "
+        "displacement_um; population: the designs run (what columns() joins), None for a result built "
+        "by hand. A swimmer whose status is not ok has NaN as its velocity and displacement (FAILED).")
     __annotations__ = output_fields(STEADY_OUTPUTS)
-    period: float | np.ndarray  # per swimmer when fields differ
+    period: np.ndarray  # (N,) each swimmer's field period
     units: Units = dc_field(default=DEFAULT_UNITS)
+    population: Population | None = None
+
+    #: the outputs that mean nothing for a swimmer that did not finish ok: NaN there
+    FAILED = ("velocity", "displacement")
 
     _outputs = STEADY_OUTPUTS
     _per_swimmer = ("period",)
@@ -200,27 +221,64 @@ class SteadyState(_Results):
     def displacement_um(self) -> np.ndarray:
         return self.units.length_um(self.displacement)
 
+    def columns(self) -> dict[str, np.ndarray]:
+        """One row per swimmer: swimmer, (label,) design parameters, status and status_name,
+        velocity and velocity_um_s, displacement and displacement_um, period, period_s and
+        frequency_hz, then every other output (final_x as final_x1..3 and in um)."""
+        n = self.status.size
+        out = {**frames.swimmer_columns(n, self.population), **frames.status_columns(self.status),
+               "velocity": self.velocity, "velocity_um_s": self.velocity_um_s,
+               "displacement": self.displacement, "displacement_um": self.displacement_um,
+               **frames.period_columns(np.broadcast_to(self.period, (n,)), self.units)}
+        for o in self._outputs:
+            v = getattr(self, o.name)
+            if o.name == "final_x":
+                out.update(frames.bead_columns("final_x", v, self.units))
+            elif o.name not in out:
+                out[o.name] = v
+        return out
+
 
 @dataclass(repr=False, eq=False, kw_only=True)
 class Trajectory(_Results):
     __doc__ = results_doc("Samples of a simulation at the sample times t (T,); N swimmers.", SIMULATE_OUTPUTS,
-                          "rhs_evals and jac_evals are None in a trajectory built by hand.")
+                          "rhs_evals and jac_evals are None in a trajectory built by hand; population: the "
+                          "designs run (what columns() joins), None for one built by hand.")
     t: np.ndarray
     __annotations__.update(output_fields(SIMULATE_OUTPUTS))
     rhs_evals: np.ndarray | None = None
     jac_evals: np.ndarray | None = None
     units: Units = dc_field(default=DEFAULT_UNITS)
+    population: Population | None = None
 
     _outputs = SIMULATE_OUTPUTS
 
     @property
     def displacement(self) -> np.ndarray:
-        """Mean bead displacement from the first sample to the last, per swimmer."""
-        return self.x[-1].mean(axis=1) - self.x[0].mean(axis=1)
+        """Mean bead displacement from the first sample to the last, per swimmer; NaN for a
+        swimmer whose status is not ok."""
+        d = self.x[-1].mean(axis=1) - self.x[0].mean(axis=1)
+        return np.where(self.status == Status.OK, d, np.nan)
 
     @property
     def t_seconds(self) -> np.ndarray:
+        """The sample times in s, on the clock of t (the field's own: t = 0 where its phase is
+        0), so a run that starts at t0 starts at t0 * tau s, not at 0; t_seconds - t_seconds[0]
+        is the time since the first sample."""
         return self.units.time_s(self.t)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Long format, one row per (sample, swimmer), sample-major: swimmer, (label,) design
+        parameters, t and t_s, x1, x2, x3 and x1_um, x2_um, x3_um, status and status_name (how
+        the swimmer's run ended, on each of its rows)."""
+        T, n = self.x.shape[0], self.x.shape[1]
+        swimmer = np.tile(np.arange(n), T)
+        out = frames.swimmer_columns(n, self.population, swimmer)
+        t = np.repeat(np.asarray(self.t, float), n)
+        out.update({"t": t, "t_s": self.units.time_s(t)})
+        out.update(frames.bead_columns("x", self.x.reshape(T * n, 3), self.units))
+        out.update(frames.status_columns(np.asarray(self.status)[swimmer]))
+        return out
 
 
 def steady_state(population: Population, field, settings: Settings | None = None, *, field_index=None,
@@ -244,6 +302,11 @@ def steady_state(population: Population, field, settings: Settings | None = None
     (swimmer i runs under fields[field_index[i]]; omitted: one field per swimmer) so that
     swimmers x waveforms run as one batch. `executor` runs the chunks of the batch (None:
     threads of this process; see swarm.engine.executors for the interface).
+
+    A swimmer that does not finish ok (no periodic state within max_cycles, the step budget
+    spent, ...) keeps its status and has NaN as its velocity and displacement; one
+    FailedSwimmersWarning counts them (swarm.status.warn_failed). `progress`: a progress bar
+    (tqdm.auto: a widget in a notebook) when True; None shows one when stderr is a terminal.
     """
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
@@ -260,8 +323,11 @@ def steady_state(population: Population, field, settings: Settings | None = None
               "cycle_tol": float(settings.periodic_tol), "accelerate": int(settings.accelerate)}
     r = engine.launch_sharded("steady", population, fields, settings, params, {"field_index": fidx}, device,
                               progress, desc="steady state", executor=executor)
-    period = float(periods[0]) if len(fields) == 1 else periods[fidx]
-    return SteadyState.from_outputs(r, period=period, units=units)
+    failed = r["status"] != Status.OK
+    for name in SteadyState.FAILED:
+        r[name] = np.where(failed, np.nan, r[name])
+    warn_failed(r["status"], "velocity and displacement are")
+    return SteadyState.from_outputs(r, period=periods[fidx], units=units, population=population)
 
 
 def sample_times(t0: float, t1: float, samples) -> np.ndarray:
@@ -332,10 +398,12 @@ def simulate(population: Population, field, t0: float, t1: float, samples=201, x
     each is integrated to exactly (controlled steps from the start of the step that holds
     it). Only the samples are stored: memory is O(T N). `field` may be a list of fields with
     `field_index`, as for steady_state; `settings`, `executor` and keyword overrides as
-    for steady_state."""
+    for steady_state. A swimmer that does not finish ok keeps its status, its displacement is
+    NaN, and one FailedSwimmersWarning counts them."""
     ts, r = _simulate_batch(population, field, t0, t1, samples, x0, settings, field_index, progress, allow_unsafe,
                             executor, overrides)
-    return Trajectory(t=ts, units=units, **r)
+    warn_failed(r["status"], "displacements are")
+    return Trajectory(t=ts, units=units, population=population, **r)
 
 
 def simulate_reduced(population: Population, field, t0: float, t1: float, samples, x0, reduce, reduce_params: dict,

@@ -23,7 +23,8 @@ from .batch import _check_inputs, check_start, resolve_settings
 from ..limits import BYTES_PER_SAMPLE, INT32_MAX, check_fits
 from ..population import Population
 from ..solve import Settings
-from ..status import Status, status_counts
+from .. import frames
+from ..status import Status, status_counts, warn_failed
 from ..units import DEFAULT_UNITS, Units
 
 #: the default number of noisy steps per field period (docs: explanation/noise.md, the weak convergence study)
@@ -34,7 +35,8 @@ NEWTON_TOL = 1e-12  # relative, on (x12, x23)
 @dataclass(repr=False, kw_only=True)
 class NoisyTrajectory:
     """Noisy bead positions x (T, N, 3) at the times t (T,); per swimmer its status, final
-    positions (N, 3) and the steps taken (refined substeps counted one by one)."""
+    positions (N, 3) and the steps taken (refined substeps counted one by one); population:
+    the designs run (None for one built by hand)."""
 
     t: np.ndarray
     x: np.ndarray
@@ -44,6 +46,7 @@ class NoisyTrajectory:
     kT: float
     dt: float
     units: Units = dc_field(default=DEFAULT_UNITS)
+    population: Population | None = None
 
     def __repr__(self) -> str:
         return (f"NoisyTrajectory({self.x.shape[1]} swimmers, {self.t.size} samples, kT = {self.kT:.3g}, "
@@ -59,13 +62,22 @@ class NoisyTrajectory:
         from .batch import Trajectory
 
         return Trajectory(t=self.t, x=self.x, status=self.status, final_x=self.final_x, steps=self.steps,
-                          units=self.units)
+                          units=self.units, population=self.population)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Long format, one row per (sample, swimmer), as swarm.Trajectory.columns."""
+        return self.as_trajectory().columns()
+
+    def to_dataframe(self):
+        """`columns()` as a pandas DataFrame (pandas: pip install 'swarm-swimmers[notebook]')."""
+        return frames.dataframe(self.columns())
 
 
 @dataclass(repr=False, kw_only=True)
 class NoisySteadyState:
     """Per swimmer (arrays of N): the mean velocity over `cycles` periods (a / tau), its standard
-    error, the effective diffusion coefficient (a^2 / tau), the status and final positions."""
+    error, the effective diffusion coefficient (a^2 / tau), the status and final positions; NaN
+    numbers where the status is not ok. population: the designs run (None for one built by hand)."""
 
     velocity: np.ndarray
     velocity_error: np.ndarray
@@ -78,6 +90,7 @@ class NoisySteadyState:
     cycles: int
     kT: float
     units: Units = dc_field(default=DEFAULT_UNITS)
+    population: Population | None = None
 
     def __repr__(self) -> str:
         return (f"NoisySteadyState({self.velocity.size} swimmers, {self.cycles} cycles, kT = {self.kT:.3g}, "
@@ -99,7 +112,26 @@ class NoisySteadyState:
                            cycles=np.full(n, self.cycles, np.int32), status=self.status,
                            final_t=np.full(n, self.cycles * float(self.period)), final_x=self.final_x, steps=self.steps,
                            rhs_evals=self.steps, jac_evals=self.steps, accelerated=np.zeros(n, bool),
-                           refined=np.zeros(n, np.int32), multiplier=nan, period=self.period, units=self.units)
+                           refined=np.zeros(n, np.int32), multiplier=nan, period=np.broadcast_to(self.period, (n,)),
+                           units=self.units, population=self.population)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """One row per swimmer: swimmer, (label,) design parameters, status and status_name,
+        velocity, velocity_error and diffusion beside velocity_um_s, velocity_error_um_s and
+        diffusion_um2_s, period, period_s and frequency_hz, cycles, kT, steps, final_x1..3."""
+        n = self.velocity.size
+        return {**frames.swimmer_columns(n, self.population), **frames.status_columns(self.status),
+                "velocity": self.velocity, "velocity_um_s": self.velocity_um_s,
+                "velocity_error": self.velocity_error,
+                "velocity_error_um_s": self.units.velocity_um_s(self.velocity_error),
+                "diffusion": self.diffusion, "diffusion_um2_s": self.diffusion_um2_s,
+                **frames.period_columns(np.full(n, float(self.period)), self.units),
+                "cycles": np.full(n, self.cycles), "kT": np.full(n, self.kT), "steps": self.steps,
+                **frames.bead_columns("final_x", self.final_x, self.units)}
+
+    def to_dataframe(self):
+        """`columns()` as a pandas DataFrame (pandas: pip install 'swarm-swimmers[notebook]')."""
+        return frames.dataframe(self.columns())
 
     @property
     def diffusion_um2_s(self) -> np.ndarray:
@@ -158,8 +190,10 @@ def noisy_simulate(population: Population, field, t0: float, t1: float, kT: floa
     dt = interval / stride
     r = _launch(population, fields, fidx, settings, t0, dt, stride * (samples - 1), stride, kT, seed, x0, progress,
                 executor, "noisy simulate", thermal_drift)
+    warn_failed(r["status"], "samples after the failure are")
     return NoisyTrajectory(t=t0 + dt * stride * np.arange(samples), x=r["x"], status=r["status"],
-                           final_x=r["final_x"], steps=r["steps"], kT=float(kT), dt=float(dt), units=units)
+                           final_x=r["final_x"], steps=r["steps"], kT=float(kT), dt=float(dt), units=units,
+                           population=population)
 
 
 def noisy_steady_state(population: Population, field, kT: float, cycles: int = 40, seed: int = 0,
@@ -189,6 +223,7 @@ def noisy_steady_state(population: Population, field, kT: float, cycles: int = 4
         v = np.where(ok, disp.mean(axis=0) / P, np.nan)
         se = np.where(ok, disp.std(axis=0, ddof=1) / np.sqrt(cycles) / P, np.nan)
         D = np.where(ok, disp.var(axis=0, ddof=1) / (2 * P), np.nan)
+    warn_failed(r["status"], "velocity, its error and the diffusion are")
     return NoisySteadyState(velocity=v, velocity_error=se, diffusion=D, displacements=disp, status=r["status"],
                             final_x=r["final_x"], steps=r["steps"], period=P, cycles=int(cycles), kT=float(kT),
-                            units=units)
+                            units=units, population=population)

@@ -107,6 +107,19 @@ def _pi_digits():
         return +s
 
 
+def _in_own_terms(cls, values: dict, given: tuple[str, ...], units) -> dict:
+    """A constructor's keywords `values` with one of the kind's `given` alternatives (a one_of
+    group, e.g. dbdt | period | frequency) checked to be given exactly once and converted to
+    the constructor's own terms by the kind's `resolve` (units: swarm.Units, default
+    DEFAULT_UNITS, for a frequency in Hz): one conversion for Python and scenario files."""
+    from ..units import DEFAULT_UNITS
+
+    problem = one_of_problem(cls, {k for k in given if values.get(k) is not None}, SCENARIO)
+    if problem:
+        raise FieldError(f"{problem[0] or cls.kind}: {problem[1]}")
+    return cls.resolve(dict(values), DEFAULT_UNITS if units is None else units)
+
+
 class Field:
     """Base class: a field h(t) given by its piece table.
 
@@ -182,6 +195,17 @@ class Field:
     def params(self) -> dict:
         raise NotImplementedError
 
+    @classmethod
+    def sweep(cls, **params):
+        """Fields of this kind over a sweep: every parameter a scalar or a 1-D array, the arrays
+        broadcast against each other; a FieldSweep (a list of fields, one per element) that
+        steady_state and simulate take as `field=` with one field per swimmer, e.g.
+        Triangle.sweep(hi=np.linspace(0.8, 1.02, 5), lo=0.5, dbdt=0.59)."""
+        from .sweep import sweep
+
+        return sweep(cls, params)
+
+
     def describe(self) -> dict:
         return {"kind": self.kind, "period": self.period, **self.params()}
 
@@ -194,8 +218,10 @@ _SLEW = (0.0, SLEW_LIMIT, True)  # a slew rate in an optimization space: (0, 0.5
 
 
 class Cosine(Field):
-    """h = (hmin + hmax)/2 + (hmax - hmin)/2 cos(omega t + phi0); give omega or the peak
-    slew rate dbdt (omega = 2 dbdt / (hmax - hmin)), or in a scenario the frequency in Hz."""
+    """h = (hmin + hmax)/2 + (hmax - hmin)/2 cos(omega t + phi0); give omega, the peak slew
+    rate dbdt (omega = 2 dbdt / (hmax - hmin)) or the frequency in Hz (`frequency=23.5`,
+    converted with `units`, default swarm.DEFAULT_UNITS). `Cosine.sweep(...)`: one field per
+    element of array parameters (swarm.fields.FieldSweep)."""
 
     kind = "cosine"
     PARAMS = (
@@ -212,7 +238,10 @@ class Cosine(Field):
     USES = (SCENARIO, LIBRARY, SPACE)
 
     def __init__(self, hmin: float, hmax: float, dbdt: float | None = None, omega: float | None = None,
-                 phi0: float = 0.0):
+                 phi0: float = 0.0, *, frequency: float | None = None, units=None):
+        if frequency is not None:  # in Hz: omega = 2 pi frequency tau (units: swarm.Units, default DEFAULT_UNITS)
+            omega = _in_own_terms(Cosine, {"dbdt": dbdt, "omega": omega, "frequency": frequency},
+                                  ("dbdt", "omega", "frequency"), units)["omega"]
         self.hmin, self.hmax = _finite("hmin", hmin), _finite("hmax", hmax)
         self.phi0 = _finite("phi0", phi0)
         if self.hmax <= self.hmin:
@@ -265,8 +294,10 @@ class Cosine(Field):
 
 class Triangle(Field):
     """The clipped triangle ("bang-bang") field: from hi down to lo and back at slew rate
-    dbdt, period 2 |hi - lo| / dbdt, phase phi0 (in periods), clipped to [0, clip]; a
-    scenario may give the period (tau) or the frequency (Hz) instead of dbdt."""
+    dbdt, period 2 |hi - lo| / dbdt, phase phi0 (in periods), clipped to [0, clip]. Give the
+    period (in tau: `period=1.6`) or the frequency (in Hz: `frequency=25.0`, converted with
+    `units`, default swarm.DEFAULT_UNITS) instead of dbdt, in Python as in a scenario.
+    `Triangle.sweep(...)`: one field per element of array parameters (swarm.fields.FieldSweep)."""
 
     kind = "triangle"
     PARAMS = (
@@ -284,7 +315,11 @@ class Triangle(Field):
     USES = (SCENARIO, LIBRARY, SPACE)
     schedulable = True
 
-    def __init__(self, hi: float, lo: float, dbdt: float, phi0: float = 0.0, clip: float | None = 1.0):
+    def __init__(self, hi: float, lo: float, dbdt: float | None = None, phi0: float = 0.0, clip: float | None = 1.0,
+                 *, period: float | None = None, frequency: float | None = None, units=None):
+        if dbdt is None or period is not None or frequency is not None:  # one of them, in tau or Hz (units)
+            dbdt = _in_own_terms(Triangle, {"hi": hi, "lo": lo, "dbdt": dbdt, "period": period,
+                                            "frequency": frequency}, ("dbdt", "period", "frequency"), units)["dbdt"]
         self.hi, self.lo = _finite("hi", hi), _finite("lo", lo)
         self.dbdt, self.phi0 = _finite("dbdt", dbdt), _finite("phi0", phi0)
         self.clip = None if clip is None else _finite("clip", clip)

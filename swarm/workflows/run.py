@@ -79,12 +79,12 @@ class RunResult:
         for g in sc.groups:
             for i in range(g.start, g.stop):
                 s = {"group": g.name, "index": i, **pop.design(i), "status": labels[i]}
-                if self.steady is not None:
-                    s["velocity"] = float(self.steady.velocity[i])
+                if self.steady is not None:  # None (null in JSON, empty in the table) where it failed
+                    s["velocity"] = _number(self.steady.velocity[i])
                 if self.noise is not None:
-                    s["velocity_error"] = float(self.noise.velocity_error[i])
-                    s["diffusion"] = float(self.noise.diffusion[i])
-                s["displacement"] = float(disp[i])
+                    s["velocity_error"] = _number(self.noise.velocity_error[i])
+                    s["diffusion"] = _number(self.noise.diffusion[i])
+                s["displacement"] = _number(disp[i])
                 s["cycles"] = int(cyc[i])
                 if self.steady is not None:
                     m = float(self.steady.multiplier[i])
@@ -174,6 +174,17 @@ def whole_groups(result: RunResult) -> list[dict]:
             g["velocity_um_s"] = v if math.isfinite(v) else None
         out.append(g)
     return out
+
+
+def _number(x) -> float | None:
+    """A swimmer's number for JSON: None where it is NaN (a swimmer that did not finish ok)."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _nan(x) -> float:
+    """A swimmer's number for the CSV table: nan where the JSON has None."""
+    return math.nan if x is None else x
 
 
 def _stats(a) -> dict:
@@ -342,10 +353,10 @@ def table_rows(result: RunResult):
     for s in result.swimmer_rows():
         row = [s["group"], s["index"], *[s[k] for k in PARAMS], s["status"].replace(" ", "_")]
         if result.steady is not None:
-            row += [s["velocity"], float(u.velocity_um_s(s["velocity"]))]
+            row += [_nan(s["velocity"]), float(u.velocity_um_s(_nan(s["velocity"])))]
         if result.noise is not None:
-            row += [s["velocity_error"], s["diffusion"], s["diffusion"] * (u.a * 1e6) ** 2 / u.tau]
-        row += [s["displacement"], float(u.length_um(s["displacement"])), s["cycles"]]
+            row += [_nan(s["velocity_error"]), _nan(s["diffusion"]), _nan(s["diffusion"]) * (u.a * 1e6) ** 2 / u.tau]
+        row += [_nan(s["displacement"]), float(u.length_um(_nan(s["displacement"]))), s["cycles"]]
         if result.steady is not None:
             row += [math.nan if s["multiplier"] is None else s["multiplier"]]
         if result.orbits is not None:
