@@ -14,7 +14,8 @@ _EXPORTS = {
     "SteadyState": "engine", "Trajectory": "engine", "simulate": "engine", "steady_state": "engine",
     "KVAERNO3": "solve", "KVAERNO5": "solve", "RODAS4": "solve", "RODAS5P": "solve", "ButcherTableau": "solve",
     "Newton": "solve", "PIController": "solve", "RosenbrockTableau": "solve", "Settings": "solve",
-    "Status": "status", "DEFAULT_UNITS": "units", "Units": "units",
+    "Status": "status", "FailedSwimmersWarning": "status", "DEFAULT_UNITS": "units", "Units": "units",
+    "FieldSweep": "fields", "optimize": "optimize", "design": "entry",
 }
 
 
@@ -38,4 +39,4 @@ __version__ = "0.1.0"
 
 __all__ = ["ButcherTableau", "Cosine", "DEFAULT_UNITS", "DesignError", "KVAERNO3", "KVAERNO5", "Population",
            "Newton", "PIController", "RODAS4", "RODAS5P", "RosenbrockTableau", "Samples", "Schedule", "Settings", "Status", "SteadyState", "Trajectory", "Triangle", "Units", "fields",
-           "simulate", "steady_state", "__version__"]
+           "FailedSwimmersWarning", "FieldSweep", "design", "optimize", "simulate", "steady_state", "__version__"]

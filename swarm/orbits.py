@@ -81,8 +81,8 @@ def follow(pop, field, t0: float, x0, settings, *, reference=None, multiplier=No
     periods, (N, 3)) or failed, at most REST_CYCLES cycles after the first whole cycle. A
     cycle is the field period or, for a period under MIN_CYCLE (1 tau), the smallest whole
     number of periods lasting that long, as in a steady state. `multiplier`: the reference
-    orbit's Floquet multipliers. `cycles` of the result counts field periods. Progress on
-    stderr (True / False / None: when stderr is a terminal) counts the swimmers decided."""
+    orbit's Floquet multipliers. `cycles` of the result counts field periods. Progress (True /
+    False / None: swarm.progress.shown) counts the swimmers decided."""
     n, P = pop.size, float(field.period)
     per = 1 if P >= float(MIN_CYCLE) else int(np.ceil(float(MIN_CYCLE) / P))  # periods per cycle (kernels/runs.py)
     C = per * P

@@ -130,7 +130,7 @@ def test_replanning_corrects_a_systematic_transient(monkeypatch):
         for c in cands:
             seg_r = np.array([rates[:, s.waveform] for s in c])
             seg_d = np.array([rates[:, s.waveform] * s.periods - 0.5 for s in c])
-            out.append(Outcome(c, build_schedule(lib_, c).duration, seg_d.sum(axis=0), np.zeros(2, np.int32),
+            out.append(Outcome(c, build_schedule(lib_, c, "collapsed").duration, seg_d.sum(axis=0), np.zeros(2, np.int32),
                                seg_d, seg_r))
         return out
 

@@ -21,13 +21,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..status import Status
+from ..engine import simulate
+from ..fields import Schedule
+from ..population import Population
+from ..status import Status, warn_failed
+from .library import Library
 from .matrix import AddressingMatrix
 from .fraction import family_index, fractions_of, plan_fraction, solve_fraction
 from .planner import Plan, adjust, plan, scale
 from .spec import DesignSpec
 from ..groups import group_means, per_group
-from .verify import Outcome, Segment, evaluate, merge, nominal_coils, orderings
+from .verify import Outcome, Segment, build_schedule, evaluate, merge, nominal_coils, orderings
 
 ORDER_SUBSET = 8  # swimmers per group simulated when searching segment orders
 
@@ -112,6 +116,42 @@ class DesignResult:
     status: np.ndarray | None = None
     stopped: str = ""  # why re-planning ended early, if it did
     criterion: str = "mean"  # what "within tolerance" was judged on: group means, or every swimmer
+    # what replays the chosen round: the library, the start ("rest" or "collapsed", DesignSpec.start),
+    # the swimmers simulated and the settings the rounds ran with (None: a result built by hand)
+    library: Library | None = None
+    start: str | None = None
+    population: Population | None = None
+    run: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        f = self.final
+        plan = " + ".join(f"{s.periods} x #{s.waveform}" for s in f.segments)
+        achieved = ", ".join(f"{k} {v:.4g}" for k, v in f.achieved.items())
+        return (f"DesignResult({self.outcome}: {plan}, {f.duration:.5g} tau from {self.start or '?'}; achieved "
+                f"{achieved}; targets {self.targets}; round {self.best + 1} of {len(self.rounds)})")
+
+    @property
+    def field(self) -> Schedule:
+        """The chosen schedule as it was played: its turning points from the design's start
+        (from rest, h ramps up from 0 first; collapsed, it starts on the first waveform's hi)."""
+        if self.library is None or self.start is None:
+            raise ValueError("field: this DesignResult holds no library and start (it was built by hand)")
+        return build_schedule(self.library, self.final.segments, self.start)
+
+    def replay(self, samples=2, **overrides):
+        """The chosen schedule (`field`) simulated again for one period of it, from the
+        design's start (from rest: x0 = the rest positions; collapsed: collapsed at t = 0),
+        for the swimmers the design simulated, with the settings its rounds ran with (keyword
+        overrides change them, e.g. tol=1e-8): a swarm.Trajectory whose `displacement` is the
+        design's `displacement` and whose status its `status`. The coils play the schedule as
+        designed (a stress case's field errors are left out)."""
+        if self.population is None:
+            raise ValueError("replay: this DesignResult holds no population (it was built by hand)")
+        f, pop = self.field, self.population
+        x0 = pop.rest_positions() if self.start == "rest" else None
+        tr = simulate(pop, f, 0.0, f.duration, samples=samples, x0=x0, **{"progress": False, **self.run, **overrides})
+        warn_failed(tr.status, "displacements are")
+        return tr
 
     @property
     def final(self) -> Round:
@@ -290,7 +330,8 @@ def design(population, matrix: AddressingMatrix, spec: DesignSpec, log=None, coi
     o = loop.outcomes[best]
     out = DesignResult(dict(spec.targets), {k: spec.band(k) for k in spec.targets}, loop.rounds, best,
                        p0.feasible, displacement=o.displacement, status=o.status, stopped=stopped,
-                       criterion=spec.criterion)
+                       criterion=spec.criterion, library=loop.lib, start=spec.start, population=population,
+                       run=dict(run))
     if not p0.feasible:
         out.reasons = p0.reasons
         pred = loop.gD @ p0.counts

@@ -57,12 +57,14 @@ def merge(segments: list[Segment]) -> list[Segment]:
 STARTS = ("rest", "collapsed")
 
 
-def build_schedule(lib: Library, segments: list[Segment], start: str = "collapsed", gain: float = 1.0,
+def build_schedule(lib: Library, segments: list[Segment], start: str, gain: float = 1.0,
                    slew: float = 1.0) -> Schedule:
     """The periodic turning-point schedule [hi, lo] x periods per segment, closed by the ramp
     back to its first point: one period of it plays every segment's cycles in full, and
-    ends where it started. Start "rest" puts h = 0 first (the ramp up from zero field; the
-    closing ramp is then the ramp down). All segments must share dbdt and clip. `gain` and
+    ends where it started. Start "rest" (a design's default, DesignSpec.start) puts h = 0
+    first (the ramp up from zero field; the closing ramp is then the ramp down); "collapsed"
+    starts on the first waveform's hi. There is no default: the start must be the one the
+    swimmers start from (swarm.addressing.DesignResult.field is the schedule a design played). All segments must share dbdt and clip. `gain` and
     `slew` play it as coils with a calibration error do: h (and its slew and clip) times
     gain, the slew rate once more times slew."""
     ws = [lib[s.waveform] for s in segments]
@@ -71,6 +73,8 @@ def build_schedule(lib: Library, segments: list[Segment], start: str = "collapse
         raise ValueError("schedule: one or more segments, triangles sharing one dbdt and clip")
     dbdt, clip = keys.pop()
     segs = [(w.params["hi"], w.params["lo"], s.periods) for w, s in zip(ws, segments)]
+    if start not in STARTS:
+        raise ValueError(f"start: {start!r} is not one of {', '.join(STARTS)}")
     if start == "collapsed":
         return Schedule.from_segments(segs, dbdt, clip, periodic=True, gain=gain, slew=slew)
     pts = [0.0] + [x for hi, lo, n in segs for x in (hi, lo) * n]
@@ -90,7 +94,7 @@ def played(waveform: Field, gain: float = 1.0, slew: float = 1.0) -> Field:
     return build_schedule(lib, [Segment(0, 1)], "collapsed", gain, slew)
 
 
-def schedule_json(lib: Library, segments: list[Segment], start: str = "collapsed") -> dict:
+def schedule_json(lib: Library, segments: list[Segment], start: str) -> dict:
     """The [field] table of a scenario file playing these segments (start "rest": its
     turning points, the first one h = 0)."""
     sched = build_schedule(lib, segments, start)

@@ -306,7 +306,8 @@ def steady_state(population: Population, field, settings: Settings | None = None
     A swimmer that does not finish ok (no periodic state within max_cycles, the step budget
     spent, ...) keeps its status and has NaN as its velocity and displacement; one
     FailedSwimmersWarning counts them (swarm.status.warn_failed). `progress`: a progress bar
-    (tqdm.auto: a widget in a notebook) when True; None shows one when stderr is a terminal.
+    (tqdm.auto: a widget in a notebook) when True, none when False; None shows one when stderr
+    is a terminal or in a Jupyter notebook (swarm.progress).
     """
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)

@@ -79,8 +79,8 @@ def launch_sharded(kind: str, population: Population, fields: list[Field], setti
                    inputs: dict, device: str, progress=None, desc: str = "swimmers", executor=None,
                    shard_size: int | None = None, reduce=None) -> dict[str, np.ndarray]:
     """Run a batch of kind 'steady' or 'simulate': make chunks, executor.map(run_chunk,
-    chunks), assemble the results in swimmer order. `progress`: True / False / None (a bar
-    on stderr when it is a terminal) or a callable given the number of swimmers of each
+    chunks), assemble the results in swimmer order. `progress`: True / False / None (swarm.progress:
+    a bar when stderr is a terminal or in a notebook) or a callable given the number of swimmers of each
     finished chunk. `executor`: None runs locally (LocalExecutor(settings.threads)); see the
     module docstring for the interface. `reduce`: applied to each chunk's outputs where it
     runs (see Chunk); the assembled result is then the reduced outputs."""

@@ -1,16 +1,26 @@
 """Design optimization: swimmer designs and driving fields found by an evolutionary search
 (evosax, CMA-ES by default) on the batch engine, one engine launch per generation.
 
-    import swarm.scenario, swarm.optimize
-    sc = swarm.scenario.load("scenarios/optimize-triangle.toml")
-    result = swarm.workflows.optimize.optimize(sc, generations=40)
-    result.best.score, result.best.pairs[0]          # velocity, {"swimmer": ..., "field": ...}
-    swarm.workflows.optimize.write_outputs(result, "out")      # scenario file, history CSV, recording
+The package is also the call that runs a search (swarm.entry.optimize), from a scenario
+file or from the [optimize] table as a dict:
+
+    >>> import swarm
+    >>> r = swarm.optimize(optimize={"field_class": "triangle", "objective": "velocity",
+    ...     "vary": {"l1": [10, 20], "c1": [4, 12]}, "fixed": {"l2": 17.0, "c2": 9.8, "hi": 1.02, "lo": 0.55,
+    ...     "dbdt": 0.59}, "start": {"l1": 13.0, "c1": 6.0}, "population": 4, "generations": 1},
+    ...     solver={"max_cycles": 20}, progress=False)            # doctest: +SKIP
+    >>> r.best.pairs[0]["swimmer"], r.history()["l1"]          # doctest: +SKIP
+
+or `swarm.optimize("scenarios/optimize-triangle.toml", generations=40, out_dir="out")`, which
+also writes the best scenario file, the history CSV and the recording.
 
 Objectives: one module each in swarm/optimize/objectives/ (velocity, contrast, robust_contrast,
 robust_share), registered in swarm.optimize.objective. Constraint handling is described in
 swarm.optimize.space.
 """
+
+import sys as _sys
+import types as _types
 
 from .cmaes import DEFAULT_STRATEGY, SearchResult, search, strategy_names
 from .contrast import contrast_score, contrast_scores
@@ -23,3 +33,15 @@ from . import objectives  # noqa: E402,F401  (every objective registers itself)
 __all__ = ["DEFAULT_STRATEGY", "DOMAIN", "Evaluation", "FAIL", "MIN_GAP",
            "OptimizeSpec", "SearchResult", "Space", "contrast_score", "contrast_scores",
            "evaluate", "evaluate_candidates", "parse_optimize", "search", "strategy_names"]
+
+
+class _Package(_types.ModuleType):
+    """swarm.optimize: this package, and callable as the search (swarm.entry.optimize)."""
+
+    def __call__(self, scenario=None, /, **kwargs):
+        from ..entry import optimize
+
+        return optimize(scenario, **kwargs)
+
+
+_sys.modules[__name__].__class__ = _Package

@@ -12,14 +12,12 @@ from ..outputs.tables import write_csv
 def history_table(result) -> tuple[list[str], list[list]]:
     """Header and rows of the history: generation, evaluations, best, generation_best, mean,
     sigma, feasible, then the best parameter values so far (physical units)."""
-    space = result.spec.space
-    labels = space.labels()
+    labels = result.spec.space.labels()
     header = ["generation", "evaluations", "best", "generation_best", "mean", "sigma", "feasible", *labels]
     rows = []
     for r in result.records:
-        best = space.values(r.best_u[None]).ravel()
         rows.append([r.generation, r.evaluations, float(r.best), float(r.generation_best), float(r.mean),
-                     float(r.sigma), float(r.feasible), *map(float, best)])
+                     float(r.sigma), float(r.feasible), *(r.best_params[k] for k in labels)])
     return header, rows
 
 

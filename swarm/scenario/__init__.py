@@ -100,6 +100,13 @@ class Scenario:
 
 
 def from_dict(raw: dict, text: str = "", path: Path | None = None) -> Scenario:
+    """A validated Scenario from its tables as Python data: what a scenario file holds,
+    parsed (`{"scenario": {"name": "mine"}, "swimmers": [{"name": "A", "l1": 13.2, ...}],
+    "field": {"kind": "triangle", "hi": 1.02, ...}, "design": {...}}`; keys and meanings:
+    docs/pages/reference/scenario.md). Every check of `load` applies; a ScenarioError names
+    the key path of what is wrong. `text` is the scenario's text where it came from a file
+    (kept for the outputs that quote it) and `path` that file (None: none).
+    swarm.optimize(...) and swarm.design(...) take such tables directly."""
     top = Table(raw, "")
     meta = Table(top.take("scenario", "table", required=True), "scenario")
     name = meta.name("name", file=True)

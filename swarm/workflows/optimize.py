@@ -42,7 +42,9 @@ class Best:
 
 @dataclass
 class GenerationRecord:
-    """One row of the history: scores are objective values, nan where nothing was feasible."""
+    """One row of the history: scores are objective values, nan where nothing was feasible;
+    best_params: the best point so far in physical parameters ({label: value}, the labels of
+    Space.labels(): 'l1', ... or 'l1[0]', ... for K > 1), the points u in the search's unit cube."""
 
     generation: int
     evaluations: int
@@ -54,6 +56,7 @@ class GenerationRecord:
     best_u: np.ndarray
     u: np.ndarray  # the generation's candidates (unit cube, clipped)
     score: np.ndarray
+    best_params: dict = field(default_factory=dict)
 
 
 @dataclass(repr=False)
@@ -85,6 +88,23 @@ class OptimizeResult:
     @property
     def generations(self) -> int:
         return self.search.generations
+
+    def history(self) -> dict[str, np.ndarray]:
+        """The history as columns, one row per generation (what the history CSV holds):
+        generation, evaluations, best, generation_best, mean, sigma, feasible, then the best
+        point so far in physical parameters ('l1', ... or 'l1[0]', ... for K > 1)."""
+        from ..optimize.record import history_table
+
+        header, rows = history_table(self)
+        data = np.array(rows, float).reshape(len(rows), len(header))
+        return {h: (data[:, i].astype(int) if h in ("generation", "evaluations") else data[:, i])
+                for i, h in enumerate(header)}
+
+    def to_dataframe(self):
+        """`history()` as a pandas DataFrame (pandas: pip install 'swarm-swimmers[notebook]')."""
+        from ..frames import dataframe
+
+        return dataframe(self.history())
 
     @property
     def evaluations(self) -> int:
@@ -220,10 +240,10 @@ def optimize(sc: Scenario, *, generations: int | None = None, seed: int | None =
         keep_best(ev, g.u, g.index)
         gen_best = float(np.nanmax(ev.score)) if ok.any() else float("nan")
         mean = float(np.nanmean(ev.score[ok])) if ok.any() else float("nan")
+        best_u = best.u if best.u is not None else space.clip(g.best_u)[0][0]
         rec = GenerationRecord(g.index, evals[0], best.score if best.u is not None else float("nan"), gen_best,
-                               mean, g.sigma, float(ok.mean()),
-                               best.u if best.u is not None else space.clip(g.best_u)[0][0],
-                               space.clip(g.u)[0], ev.score.copy())
+                               mean, g.sigma, float(ok.mean()), best_u, space.clip(g.u)[0], ev.score.copy(),
+                               dict(zip(space.labels(), map(float, space.values(best_u[None]).ravel()))))
         records.append(rec)
         bar.update(1)
         bar.note(f"best {label} {best.score:.5f}" if best.u is not None else "no feasible yet")
