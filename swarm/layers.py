@@ -14,7 +14,7 @@ LAYERS = (
              "and the device code", (
         "swarm", "swarm.kernels", "swarm.layers", "swarm.limits", "swarm.units", "swarm.model", "swarm.population",
         "swarm.status", "swarm.progress", "swarm.interrupts", "swarm.x64", "swarm.selectivity", "swarm.groups",
-        "swarm.versions", "swarm.errors", "swarm.solve", "swarm.fields", "swarm.physics")),
+        "swarm.versions", "swarm.errors", "swarm.solve", "swarm.fields", "swarm.physics", "swarm.frames")),
     ("engine", "batches of swimmers integrated by the kernels, on local threads or any executor",
      ("swarm.engine", "swarm.orbits")),
     ("outputs", "files written all or nothing, tables, figures and recordings of the results",
@@ -25,8 +25,9 @@ LAYERS = (
      ("swarm.addressing", "swarm.analysis", "swarm.optimize", "swarm.cluster")),
     ("scenario loader", "a scenario file to a parsed Scenario, the features' sections included",
      ("swarm.scenario",)),
-    ("workflows", "one function per command, from a parsed scenario to a result object; the benchmarks",
-     ("swarm.workflows", "swarm.bench")),
+    ("workflows", "one function per command, from a parsed scenario to a result object; the same from "
+                  "Python tables (swarm.optimize(...), swarm.design(...)); the benchmarks",
+     ("swarm.workflows", "swarm.entry", "swarm.bench")),
     ("commands", "the command line: arguments, the call, the printed result; the only reader of argv",
      ("swarm.cli", "swarm.__main__")),
 )

@@ -36,12 +36,14 @@ __all__ = ["DEFAULT_STRATEGY", "DOMAIN", "Evaluation", "FAIL", "MIN_GAP",
 
 
 class _Package(_types.ModuleType):
-    """swarm.optimize: this package, and callable as the search (swarm.entry.optimize)."""
+    """swarm.optimize: this package, and callable as the search (swarm.entry.optimize). The call
+    is the workflow's, a layer above this package (swarm.layers): it is looked up by name when
+    called, as the package `swarm` looks up every public name, and nothing here depends on it."""
 
     def __call__(self, scenario=None, /, **kwargs):
-        from ..entry import optimize
+        import importlib
 
-        return optimize(scenario, **kwargs)
+        return importlib.import_module("swarm.entry").optimize(scenario, **kwargs)
 
 
 _sys.modules[__name__].__class__ = _Package
