@@ -6,10 +6,16 @@ file or from the [optimize] table as a dict:
 
     >>> import swarm
     >>> r = swarm.optimize(optimize={"field_class": "triangle", "objective": "velocity",
-    ...     "vary": {"l1": [10, 20], "c1": [4, 12]}, "fixed": {"l2": 17.0, "c2": 9.8, "hi": 1.02, "lo": 0.55,
-    ...     "dbdt": 0.59}, "start": {"l1": 13.0, "c1": 6.0}, "population": 4, "generations": 1},
-    ...     solver={"max_cycles": 20}, progress=False)            # doctest: +SKIP
-    >>> r.best.pairs[0]["swimmer"], r.history()["l1"]          # doctest: +SKIP
+    ...     "vary": {"l1": [10, 20], "c1": [4, 12]},
+    ...     "fixed": {"l2": 17.0, "c2": 9.8, "hi": 1.02, "lo": 0.55, "dbdt": 0.59},
+    ...     "start": {"l1": 13.0, "c1": 6.0}, "population": 4, "generations": 1},
+    ...     solver={"max_cycles": 20}, progress=False)
+    >>> r.generations, list(r.history())     # one row per generation, the best point in l1 and c1
+    (1, ['generation', 'evaluations', 'best', 'generation_best', 'mean', 'sigma', 'feasible', 'l1', 'c1'])
+    >>> bool(10 <= r.history()["l1"][-1] <= 20)    # physical parameters, not the unit cube of the search
+    True
+    >>> sorted(r.best.pairs[0])              # the best design and field
+    ['field', 'swimmer']
 
 or `swarm.optimize("scenarios/optimize-triangle.toml", generations=40, out_dir="out")`, which
 also writes the best scenario file, the history CSV and the recording.
