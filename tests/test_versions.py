@@ -35,7 +35,7 @@ def pins(name: str) -> dict[str, str]:
 
 def declared() -> list[str]:
     extras = PYPROJECT["optional-dependencies"]
-    return PYPROJECT["dependencies"] + [r for k in ("cluster", "test") for r in extras[k]
+    return PYPROJECT["dependencies"] + [r for k in ("cluster", "notebook", "test") for r in extras[k]
                                         if not r.startswith("swarm-swimmers")]
 
 
