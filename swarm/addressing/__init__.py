@@ -7,9 +7,11 @@ every group of a swarm by its own target with one shared field (paper Fig. 6).
     m.group_velocity()          # (groups, waveforms), one engine batch
     selectivity(m)              # the selective waveform of each group
 
-    from swarm.workflows.design import run_design
-    d = run_design(swarm.scenario.load("scenarios/design-paper-pair.toml"))
+    d = swarm.design("scenarios/design-paper-pair.toml")     # or its tables: swarm.design(swimmers=..., design=...)
     d.to_json()                 # what `swarm design --json` prints
+    d.result.field, d.result.replay()   # the schedule as played from its start, and its replay
+
+The API page (docs/pages/reference/api.md, "Addressing" and "Design") runs these.
 
 Modules: library (waveforms, grids), matrix (matrix, selectivity metric), planner (the
 MILP), verify (schedules, batched simulation), designer (plan / verify / re-plan loop),
