@@ -141,6 +141,7 @@ def test_a_design_from_tables_replays_itself_exactly(start, tmp_path, monkeypatc
     assert tr.status.tolist() == res.status.tolist()
     np.testing.assert_allclose(d.reproduced, res.displacement, rtol=1e-12, atol=0)  # as `swarm run` plays it
     assert repr(res).startswith(f"DesignResult({d.result.outcome}: ") and f"from {start}" in repr(res)
+    assert repr(d).startswith(f"DesignRun(notebook: {d.outcome}; DesignResult(") and repr(d).endswith("written: -)")
 
 
 def test_build_schedule_has_no_default_start():

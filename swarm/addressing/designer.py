@@ -112,7 +112,7 @@ class DesignResult:
     reasons: list[str] = field(default_factory=list)
     closest: dict[str, float] | None = None
     closest_fractions: dict[str, float] | None = None  # criterion "fraction": the model's best shares
-    displacement: np.ndarray | None = None  # (N,) per swimmer in the chosen round
+    displacement: np.ndarray | None = None  # (N,) per swimmer in the chosen round (NaN: its status is not ok)
     status: np.ndarray | None = None
     stopped: str = ""  # why re-planning ended early, if it did
     criterion: str = "mean"  # what "within tolerance" was judged on: group means, or every swimmer
@@ -329,7 +329,8 @@ def design(population, matrix: AddressingMatrix, spec: DesignSpec, log=None, coi
         best = int(np.argmin(loop.scores))
     o = loop.outcomes[best]
     out = DesignResult(dict(spec.targets), {k: spec.band(k) for k in spec.targets}, loop.rounds, best,
-                       p0.feasible, displacement=o.displacement, status=o.status, stopped=stopped,
+                       p0.feasible, displacement=np.where(o.status == Status.OK, o.displacement, np.nan),
+                       status=o.status, stopped=stopped,
                        criterion=spec.criterion, library=loop.lib, start=spec.start, population=population,
                        run=dict(run))
     if not p0.feasible:

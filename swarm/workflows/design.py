@@ -43,7 +43,7 @@ DEFAULT_NAMES = {"scenario_file": "{name}-designed.toml", "recording": "{name}-d
                  "histogram": "{name}-fraction.png"}
 
 
-@dataclass
+@dataclass(repr=False)
 class DesignRun:
     """Everything `swarm design` computed: the matrix, the design rounds, the designed
     scenario (text and data), its reproduction by `swarm run`, and what was written."""
@@ -62,6 +62,11 @@ class DesignRun:
     validation: Validation | None = None  # the chosen schedule on fresh members ("as designed")
     certificate: Certificate | None = None  # every stress case on fresh members
     own: np.ndarray | None = None  # indices of the scenario's own members among the design members
+
+    def __repr__(self) -> str:
+        """One line: the scenario, the outcome and the chosen round (the rest stays in the fields)."""
+        return (f"DesignRun({self.scenario.name}: {self.outcome}; {self.result!r}; "
+                f"written: {sorted(self.written) or '-'})")
 
     @property
     def outcome(self) -> str:
