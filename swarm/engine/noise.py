@@ -112,7 +112,7 @@ class NoisySteadyState:
                            cycles=np.full(n, self.cycles, np.int32), status=self.status,
                            final_t=np.full(n, self.cycles * float(self.period)), final_x=self.final_x, steps=self.steps,
                            rhs_evals=self.steps, jac_evals=self.steps, accelerated=np.zeros(n, bool),
-                           refined=np.zeros(n, np.int32), multiplier=nan, period=np.broadcast_to(self.period, (n,)),
+                           refined=np.zeros(n, np.int32), multiplier=nan, period=np.full(n, float(self.period)),
                            units=self.units, population=self.population)
 
     def columns(self) -> dict[str, np.ndarray]:
