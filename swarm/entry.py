@@ -16,30 +16,32 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .errors import ScenarioError
 from .scenario import Scenario, from_dict, load
 
 DEFAULT_NAME = "notebook"
 
 
-def scenario_of(scenario=None, tables: dict | None = None) -> Scenario:
+def scenario_of(scenario=None, tables: dict | None = None, section: str | None = None) -> Scenario:
     """The scenario of a call (module docstring): `scenario` (a Scenario, a path or a shipped
-    name, a dict of tables, or None) with the tables of `tables` put in place of its own."""
+    name, a dict of tables, or None) with the tables of `tables` put in place of its own;
+    ScenarioError when it has no table `section` (the one the call runs)."""
     tables = dict(tables or {})
-    if isinstance(scenario, Scenario) and not tables:
-        return scenario
+    if isinstance(scenario, (str, Path)):
+        scenario = load(scenario)
     if isinstance(scenario, Scenario):
         raw, path = scenario.raw, scenario.path
-    elif isinstance(scenario, (str, Path)):
-        loaded = load(scenario)
-        if not tables:
-            return loaded
-        raw, path = loaded.raw, loaded.path
     elif scenario is None or isinstance(scenario, dict):
         raw, path = scenario or {}, None
     else:
         raise TypeError(f"scenario: expected a Scenario, a path, a shipped scenario's name or a dict of tables, "
                         f"got {type(scenario).__name__}")
     data = {**raw, **tables}
+    if section is not None and section not in data:
+        raise ScenarioError(f"{section}: missing (give {section}={{...}}, the [{section}] table as a dict, or a "
+                            "scenario that has one)")
+    if isinstance(scenario, Scenario) and not tables:
+        return scenario
     data.setdefault("scenario", {"name": DEFAULT_NAME})
     return from_dict(data, path=path)
 
@@ -58,7 +60,7 @@ def optimize(scenario=None, /, *, generations: int | None = None, seed: int | No
     `out_dir`, the best scenario file(s), the history CSV and the recording written there."""
     from .workflows.optimize import optimize as run
 
-    sc = scenario_of(scenario, tables)
+    sc = scenario_of(scenario, tables, "optimize")
     result = run(sc, generations=generations, seed=seed, population=population, strategy=strategy, device=device,
                  progress=progress, callback=callback, out_dir=out_dir)
     if out_dir is not None:
@@ -78,5 +80,5 @@ def design(scenario=None, /, *, device: str | None = None, progress: bool | None
     file, recording, tables and report written there."""
     from .workflows.design import run_design
 
-    sc = scenario_of(scenario, tables)
+    sc = scenario_of(scenario, tables, "design")
     return run_design(sc, device=device, out_dir=out_dir, progress=progress, write=out_dir is not None)

@@ -196,3 +196,16 @@ def test_progress_is_tqdm_auto():
     finally:
         bar.close()
     assert Progress(3, "test", False).bar is None
+
+
+def test_optimize_and_design_name_what_is_missing():
+    from swarm.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"^optimize: missing \(give optimize=\{\.\.\.\}, the \[optimize\] table"):
+        swarm.optimize(solver={"max_cycles": 20})
+    with pytest.raises(ScenarioError, match=r"^design: missing \(give design=\{\.\.\.\}"):
+        swarm.design(swimmers=SWIMMERS)
+    with pytest.raises(ScenarioError, match=r"^swimers: unknown key; did you mean 'swimmers'\?"):
+        swarm.design(swimers=SWIMMERS, design=DESIGN)
+    with pytest.raises(TypeError, match=r"^scenario: expected a Scenario, a path, a shipped scenario's name or a dict"):
+        swarm.design(3)
