@@ -38,7 +38,7 @@ def swimmer_columns(n: int, population, swimmer=None) -> dict:
     if population.size != n:
         raise ValueError(f"population: holds {population.size} swimmers, the result {n}")
     if population.labels is not None:
-        out["label"] = np.asarray([str(population.labels[i]) for i in idx], dtype=object)
+        out["label"] = np.asarray([str(lab) for lab in population.labels], dtype=object)[idx]
     out.update({k: getattr(population, k)[idx] for k in PARAMS})
     return out
 

@@ -197,9 +197,10 @@ class Field:
 
     @classmethod
     def sweep(cls, **params):
-        """Fields of this kind over a sweep: every parameter a scalar or a 1-D array, the arrays
-        broadcast against each other; a FieldSweep (a list of fields, one per element) that
-        steady_state and simulate take as `field=` with one field per swimmer, e.g.
+        """Fields of this kind over a sweep (a kind whose parameters are numbers: Triangle,
+        Cosine): every parameter a scalar or a 1-D array, the arrays broadcast against each
+        other; a FieldSweep (a list of fields, one per element) that steady_state and simulate
+        take as `field=` with one field per swimmer, e.g.
         Triangle.sweep(hi=np.linspace(0.8, 1.02, 5), lo=0.5, dbdt=0.59)."""
         from .sweep import sweep
 
