@@ -42,9 +42,10 @@ class FailedSwimmersWarning(UserWarning):
     """Some swimmers of a result did not finish ok: their numbers are NaN, their status says why."""
 
 
-def warn_failed(codes, what: str, stacklevel: int = 3):
-    """One FailedSwimmersWarning counting the swimmers whose status is not ok, for the code that
-    called the public run (`stacklevel` frames up from here). `what` names the numbers made NaN.
+def warn_failed(codes, what: str, stacklevel: int = 3, noun: str = "swimmer"):
+    """One FailedSwimmersWarning counting the swimmers (or other `noun`s) whose status is not ok,
+    for the code that called the public run (`stacklevel` frames up from here). `what` names the
+    numbers made NaN.
     Nothing when every swimmer is ok, or when the run was called from within swarm (a workflow
     reports the statuses its own way: summaries, tables, JSON)."""
     import sys
@@ -58,5 +59,5 @@ def warn_failed(codes, what: str, stacklevel: int = 3):
 
     counts = ", ".join(f"{k} {v}" for k, v in status_counts(codes[codes != Status.OK]).items())
     warnings.warn(FailedSwimmersWarning(
-        f"{bad} of {codes.size} swimmer{'s' if codes.size != 1 else ''} did not finish ok ({counts}): "
-        f"{what} NaN there; the result's status_names say which"), stacklevel=stacklevel)
+        f"{bad} of {codes.size} {noun}{'s' if codes.size != 1 else ''} did not finish ok ({counts}): "
+        f"{what} NaN there; their status says which and why"), stacklevel=stacklevel)

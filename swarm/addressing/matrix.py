@@ -161,7 +161,7 @@ def addressing_matrix(population: Population, groups, lib: Library, settings: Se
     r = steady_state(population.repeat(w), fields, settings=settings, field_index=fidx, progress=progress,
                      allow_unsafe=allow_unsafe, **overrides)
     shape = (n, w)
-    warn_failed(r.status, "their velocity and displacement are")
+    warn_failed(r.status, "their velocity and displacement are", noun="run")  # a run: a swimmer under a waveform
     return AddressingMatrix(names, slices, lib, r.velocity.reshape(shape), r.displacement.reshape(shape),
                             r.status.reshape(shape), r.cycles.reshape(shape), time.perf_counter() - start,
                             population, r.units)
