@@ -179,3 +179,16 @@ def test_robust_share_scores_members_on_the_wall_and_under_noise():
     assert quiet["score"][0] == 1.0 and noisy["score"][0] < 1.0
     with pytest.raises(ScenarioError, match="environment.wall.height: the stress case 'wall -0.2 a' puts the members"):
         loads(text.replace("height = 1.5", "height = 1.1"))
+
+
+def test_a_floor_co_design_writes_its_floor_and_noise_into_every_scenario(tmp_path):
+    from test_robust_design import SHARE
+    from swarm.workflows.optimize import optimize, write_outputs
+
+    sc = loads(SHARE + "\n[environment]\ntemperature = 295.0\nwall = { height = 2.0 }\n")
+    assert sc.sections["optimize"].spread.height == 2.0
+    res = optimize(sc, progress=False, generations=1)
+    write_outputs(res, tmp_path, recording=False, verify=False)
+    for path in tmp_path.glob("*.toml"):
+        d = loads(path.read_text())
+        assert d.environment.temperature == 295.0 and d.environment.wall_height == 2.0, path.name

@@ -280,7 +280,8 @@ def best_scenarios(result: OptimizeResult) -> list[tuple[str, dict, str]]:
     velocity objective; one per waveform for contrast, each with all K swimmers (running
     file i gives row i of the addressing matrix)."""
     sc, sp, best = result.scenario, result.spec, result.best
-    common = {k: dict(sc.raw[k]) for k in ("solver", "units") if k in sc.raw}  # [units]: the same physical scale
+    # [units]: the same physical scale; [environment]: the same floor and noise the designs were scored in
+    common = {k: dict(sc.raw[k]) for k in ("solver", "units", "environment") if k in sc.raw}
     run = {"mode": "steady", "headstart": result.settings.headstart}
     header = (f"# written by `swarm optimize` from scenario {sc.name!r}: objective {sp.objective}, "
               f"{sp.field_class} class, strategy {sp.strategy}, seed {sp.seed},\n"
@@ -341,6 +342,8 @@ def design_scenario(result: OptimizeResult) -> tuple[str, dict, str]:
         data["uncertainty"] = dict(sc.raw["uncertainty"])
     if "units" in sc.raw:  # the same physical scale (the design's lengths and speeds in um follow it)
         data["units"] = dict(sc.raw["units"])
+    if "environment" in sc.raw:  # the floor and the noise the designs were co-designed in
+        data["environment"] = dict(sc.raw["environment"])
     data["swimmers"] = groups
     data["field"] = dict(waves[0])
     data["run"] = {"mode": "steady", "headstart": result.settings.headstart}
