@@ -215,3 +215,19 @@ def test_a_phase_diagram_of_a_scenario_uses_its_units():
     for kind in ("max", "min"):
         e = a.to_json()[kind]
         assert e["displacement_um"] == pytest.approx(2.0 * e["displacement"], rel=1e-12)
+
+
+def test_the_validation_table_speaks_the_design_units():
+    from swarm.addressing.report import Lengths
+    from swarm.addressing.validate import Validation, judge
+    import numpy as np
+
+    from swarm.units import Units
+
+    d = np.array([9.5, 10.2, 10.9, 12.0])
+    groups = judge(d, np.zeros(4, np.int32), [("A", slice(0, 4))], {"A": 10.0}, {"A": 1.0}, {"A": 0.75})
+    v = Validation(1000, 4, groups, d, [("A", slice(0, 4))], 0.0)
+    plain, um = v.text(), v.text(Lengths(Units(a=2e-6), "um"))
+    assert "A -> +10 +/- 1: 75.0%" in plain[1] and "units of a" in plain[0]
+    assert "A -> +20 um (+10 a) +/- 2 um: 75.0%" in um[1] and "q95, um)" in um[0]
+    assert f"{2 * np.quantile(d, 0.05):+.3f}" in um[1]

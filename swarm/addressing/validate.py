@@ -87,21 +87,27 @@ class Validation:
                                     "target": g.target, "band": g.band, "quantiles": g.quantiles}
                            for g in self.groups}}
 
-    def text(self) -> list[str]:
+    def text(self, lengths=None) -> list[str]:
+        """The table; `lengths` (swarm.addressing.report.Lengths): the target, band and quantiles in
+        the design's unit (default: a)."""
         q = ", ".join(f"q{int(100 * x)}" for x in QUANTILES)
         seeds = f"{self.seed}, {offset_seed(self.seed, 1)}"
+        unit = "a" if lengths is None else lengths.shown
+        val = (lambda x: x) if lengths is None else lengths.value
         out = [f"validation on fresh members ({self.count} per group, seeds {seeds}, ...; "
                f"{self.elapsed_s:.1f} s): share inside the band with its 95 % Wilson interval, in-sample share, "
-               f"displacement quantiles ({q}, units of a)"]
+               f"displacement quantiles ({q}, {'units of a' if unit == 'a' else unit})"]
         for g in self.groups:
-            qs = " ".join(f"{v:+.3f}" for v in g.quantiles.values())
+            qs = " ".join(f"{val(v):+.3f}" for v in g.quantiles.values())
             if g.target is None:
                 out.append(f"  {g.name}: free; displacement {qs}")
                 continue
             lo, hi = g.ci95
             ins = "-" if g.in_sample is None else f"{100 * g.in_sample:.1f}%"
             fail = f", {g.failed} failed" if g.failed else ""
-            out.append(f"  {g.name} -> {g.target:+.4g} +/- {g.band:.3g}: {100 * g.fraction:.1f}% "
+            target = f"{g.target:+.4g}" if lengths is None else lengths.text(g.target, signed=True)
+            out.append(f"  {g.name} -> {target} +/- {val(g.band):.3g}{'' if unit == 'a' else ' ' + unit}: "
+                       f"{100 * g.fraction:.1f}% "
                        f"[{100 * lo:.1f}%, {100 * hi:.1f}%] (in sample {ins}){fail}; displacement {qs}")
         return out
 

@@ -28,7 +28,7 @@ from ..scenario import Scenario, dumps, loads, write_scenario
 from ..scenario.schema import derived_name
 from ..addressing.designer import DesignResult, design
 from ..addressing.matrix import AddressingMatrix, addressing_matrix, margins, selectivity
-from ..addressing.report import (matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
+from ..addressing.report import (Lengths, matrix_text, rounds_text, selectivity_text, spread_stats, spread_text,
                      write_heatmap, write_matrix_csv)
 from ..addressing.spec import DesignSpec
 from ..addressing.verify import NOMINAL, schedule_json
@@ -151,7 +151,7 @@ class DesignRun:
         if spread:
             lines += [""] + spread
         if self.validation is not None:
-            lines += [""] + self.validation.text()
+            lines += [""] + self.validation.text(Lengths(u, shown) if shown != "a" else None)
             if self.written.get("scenario_file"):
                 lines.append("  replay: " + self.replay_base(self.written["scenario_file"]))
         if self.certificate is not None:
