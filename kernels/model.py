@@ -13,7 +13,7 @@ import warp as wp
 
 from ..model import MOBILITY_SCALE as _MOBILITY_SCALE
 from .variant import LABORATORY
-from .terms import collapsed_shape, dipole_force, fene_force, pair_bulk, self_bulk, wall_pair, wall_self
+from .terms import collapsed_shape, dipole_force, fene_force, pair_bulk, self_bulk, vec7d, wall_constants, wall_pair_series
 
 # `wp.func(inline=True)` inlines a function everywhere (the model's rates and Jacobian at the one call site of
 # each run kernel, and the phases of the run kernels, which the CPU compiler would otherwise call with every struct
@@ -35,13 +35,14 @@ MOBILITY_SCALE = wp.constant(wp.float64(_MOBILITY_SCALE))  # single-sphere mobil
 # nominal values (m = 1, no wall) they change nothing, bit for bit: a factor of 1.0 and a wall term of 0.0.
 _FIELDS = {"l1": f64, "l2": f64, "k1": f64, "k2": f64, "lmax1": f64, "lmax2": f64}
 if LABORATORY:
-    _FIELDS.update({"m12": f64, "m23": f64, "m13": f64, "u": f64})
+    _FIELDS.update({"m12": f64, "m23": f64, "m13": f64, "wall": vec7d})
 
 Model = wp.struct(type("Model", (), {
     "__annotations__": _FIELDS, "__module__": __name__, "__qualname__": "Model",
     "__doc__": "One swimmer's model: rest lengths l, spring constants k = c / l^5, maximal deviations lmax; with "
                "the laboratory's terms, the products of its beads' magnetic factors m12 = m1 m2, m23 = m2 m3, "
-               "m13 = m1 m3 and the wall's inverse centre height u = 1/H (0: no wall)."}))
+               "m13 = m1 m3 and the wall's terms of its inverse centre height u = 1/H alone (wall_constants: its self "
+               "term, u^2 and its pair term's coefficients; all 0 at u = 0, no wall)."}))
 
 
 @wp.func
@@ -60,7 +61,7 @@ def make_model(l1: f64, l2: f64, c1: f64, c2: f64, lmax1: f64, lmax2: f64, m1: f
         d.m12 = m1 * m2
         d.m23 = m2 * m3
         d.m13 = m1 * m3
-        d.u = f64(1.0) / height
+        d.wall = wall_constants(f64(1.0) / height)
     return d
 
 
@@ -121,34 +122,37 @@ def self_entry(a: f64, b: f64, d: Model, order: int) -> wp.vec3d:
     """A diagonal entry: (value, d/da, d/db), a and b the inverse distances to the two others."""
     s = self_bulk(a, b, reaches(order, 4), reaches(order, 6))
     if wp.static(LABORATORY):
-        return wp.vec3d(s[0] + wall_self(d.u), s[1], s[2])
+        return wp.vec3d(s[0] + d.wall[0], s[1], s[2])
     return s
 
 
 @wp.func
-def pair_entry(a: f64, b: f64, c: f64, sgn: f64, d: Model, order: int) -> wp.vec4d:
-    """An off-diagonal entry: (value, d/da, d/db, d/dc), a the pair's inverse distance, b and c the
-    others' (sgn: +1 for M12 and M23, -1 for M13). The wall's term is a function of the pair's
-    distance 1/a; its derivative enters d/da by the chain rule d(1/a)/da = -1/a^2."""
+def pair_entry(x: f64, a: f64, b: f64, c: f64, sgn: f64, d: Model, order: int) -> wp.vec4d:
+    """An off-diagonal entry: (value, d/da, d/db, d/dc), x the pair's distance and a = 1/x its inverse,
+    b and c the others' inverse distances (sgn: +1 for M12 and M23, -1 for M13). The wall's term is a
+    function of x (its series, with the swimmer's coefficients); its derivative enters d/da by the chain rule
+    dx/da = -1/a^2 = -x^2."""
     o = pair_bulk(a, b, c, sgn, reaches(order, 1), reaches(order, 3), reaches(order, 4), reaches(order, 6))
     if wp.static(LABORATORY):
-        w = reaches(order, 1) * wall_pair(f64(1.0) / a, d.u)
-        return wp.vec4d(o[0] + w[0], o[1] - w[1] / (a * a), o[2], o[3])
+        wc = d.wall
+        w = reaches(order, 1) * wall_pair_series(x, wc[1], wc[2], wc[3], wc[4], wc[5], wc[6])
+        return wp.vec4d(o[0] + w[0], o[1] - w[1] * (x * x), o[2], o[3])
     return o
 
 
 @wp.func
 def mobility(x12: f64, x23: f64, d: Model, order: int) -> wp.mat33d:
     """The symmetric 3x3 mobility matrix M(x12, x23) of SPEC section 1, with the wall's terms."""
+    x13 = x12 + x23
     p = f64(1.0) / x12
     q = f64(1.0) / x23
-    r = f64(1.0) / (x12 + x23)
+    r = f64(1.0) / x13
     M11 = self_entry(p, r, d, order)[0]
     M22 = self_entry(p, q, d, order)[0]
     M33 = self_entry(r, q, d, order)[0]
-    M12 = pair_entry(p, r, q, f64(1.0), d, order)[0]
-    M23 = pair_entry(q, p, r, f64(1.0), d, order)[0]
-    M13 = pair_entry(r, p, q, f64(-1.0), d, order)[0]
+    M12 = pair_entry(x12, p, r, q, f64(1.0), d, order)[0]
+    M23 = pair_entry(x23, q, p, r, f64(1.0), d, order)[0]
+    M13 = pair_entry(x13, r, p, q, f64(-1.0), d, order)[0]
     return wp.mat33d(M11, M12, M13, M12, M22, M23, M13, M23, M33)
 
 
@@ -171,16 +175,17 @@ def mobility_columns(x12: f64, x23: f64, d: Model, order: int, F: wp.vec3d, dF12
     of the three matrices is held at a time, in the order of a matrix-vector product (column
     0 times the vector's first entry, then columns 1 and 2). Derivatives by the chain rule
     dp/dx12 = -p^2, dr/dx12 = dr/dx23 = -r^2."""
+    x13 = x12 + x23
     p = f64(1.0) / x12
     q = f64(1.0) / x23
-    r = f64(1.0) / (x12 + x23)
+    r = f64(1.0) / x13
     pp = -p * p
     qq = -q * q
     rr = -r * r
     # column 0: M11, M12, M13
     s11 = self_entry(p, r, d, order)
-    o12 = pair_entry(p, r, q, f64(1.0), d, order)
-    o13 = pair_entry(r, p, q, f64(-1.0), d, order)
+    o12 = pair_entry(x12, p, r, q, f64(1.0), d, order)
+    o13 = pair_entry(x13, r, p, q, f64(-1.0), d, order)
     a12 = o12[1] * pp + o12[2] * rr
     a13 = o13[1] * rr + o13[2] * pp
     b12 = o12[2] * rr + o12[3] * qq
@@ -189,7 +194,7 @@ def mobility_columns(x12: f64, x23: f64, d: Model, order: int, F: wp.vec3d, dF12
                         wp.vec3d(s11[2] * rr, b12, b13), 0, F, dF12, dF23, G)
     # column 1: M12, M22, M23
     s22 = self_entry(p, q, d, order)
-    o23 = pair_entry(q, p, r, f64(1.0), d, order)
+    o23 = pair_entry(x23, q, p, r, f64(1.0), d, order)
     a23 = o23[2] * pp + o23[3] * rr
     b23 = o23[1] * qq + o23[3] * rr
     P = P + column_products(wp.vec3d(o12[0], s22[0], o23[0]), wp.vec3d(a12, s22[1] * pp, a23),

@@ -9,6 +9,8 @@ wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
 
+vec7d = wp.types.vector(length=7, dtype=f64)
+
 
 @wp.func
 def fene_force(x: f64, l: f64, k: f64, lmax: f64):
@@ -65,6 +67,22 @@ def wall_pair(x: f64, u: f64):
     t3 = f64(12.0) + t2
     t4 = f64(9.0) + t1*(f64(15.0) + t1)
     return wp.vec2d(u*q*(f64(-1.5) + t0*(f64(6.0) + t1 - f64(2.0)*t0*(t4 + f64(5.0)*t0*t1*(-t3 + f64(28.0)*t0*t1)))), x*(u * u * u)*(q * q * q)*(f64(1.5) + t0*(f64(-18.0) - f64(3.0)*t1 + f64(10.0)*t0*(t4 + t0*t2*(-t3 + f64(36.0)*t0*t1)))))
+
+
+@wp.func
+def wall_constants(u: f64):
+    """The wall's terms that depend on the height alone, computed once per swimmer: its self term (wall_self), u^2 and the coefficients c_k of its pair term's series in q (wall_pair_series)."""
+    t0 = (u * u)
+    return vec7d(f64(0.0625)*(u*(f64(-9.0) - (u * u * u * u) + f64(2.0)*t0)), t0, -f64(1.5)*u, u*(f64(6.0) + t0), -f64(2.0)*u*(f64(9.0) + t0*(f64(15.0) + t0)), f64(10.0)*(u * u * u)*(f64(12.0) + f64(7.0)*t0), -f64(280.0)*(u * u * u * u * u))
+
+
+@wp.func
+def wall_pair_series(x: f64, u2: f64, c0: f64, c1: f64, c2: f64, c3: f64, c4: f64):
+    """wall_pair from its coefficients c_k (functions of u alone, wall_constants): q (c0 + c1 q^2 + c2 q^4 + ...), q = 1/sqrt(u2 x^2 + 4); a root, a division and a polynomial in q^2 per pair."""
+    q = (f64(1.0) / (wp.sqrt(f64(4.0) + u2*(x * x))))
+    t0 = (q * q)
+    t1 = c4*t0
+    return wp.vec2d(q*(c0 + t0*(c1 + t0*(c2 + t0*(c3 + t1)))), -x*u2*(q * q * q)*(c0 + t0*(f64(3.0)*c1 + t0*(f64(5.0)*c2 + t0*(f64(7.0)*c3 + f64(9.0)*t1)))))
 
 
 @wp.func

@@ -137,6 +137,11 @@ def kernel_source() -> str:
            'derivatives in the order of its arguments (swarm/physics/declaration.py states them)."""', "",
            "import warp as wp", "", 'wp.set_module_options({"enable_backward": False})', "", "f64 = wp.float64", ""]
     vec = {1: None, 2: "wp.vec2d", 3: "wp.vec3d", 4: "wp.vec4d"}
+    longer = sorted({len(o) for _, o, _ in declaration.TERMS.values() if len(o) > 4})
+    for n in longer:  # a term of more outputs returns a vector type of its own length
+        vec[n] = f"vec{n}d"
+        out.append(f"{vec[n]} = wp.types.vector(length={n}, dtype=f64)")
+    out += [""] if longer else []
     for name, (args, outputs, doc) in declaration.TERMS.items():
         lines, results = _body(outputs, printer)
         ret = vec[len(results)]

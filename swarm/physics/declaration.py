@@ -83,6 +83,34 @@ Q_OF_X = 1 / sp.sqrt(u**2 * x**2 + 4)
 DQ_DX = -u**2 * x * q**3  # dq/dx, with q = Q_OF_X
 
 
+# --- the wall as the kernels evaluate it: what depends on the height alone, once per swimmer
+
+def wall_pair_coefficients():
+    """wall_pair is an odd polynomial in q whose coefficients are functions of u alone:
+    q (c0 + c1 q^2 + c2 q^4 + ...); [c0, c1, ...]."""
+    poly = sp.Poly(sp.expand(wall_pair()), q)
+    terms = dict(poly.terms())
+    if any(n % 2 == 0 for (n,) in terms):
+        raise ValueError("wall_pair: not an odd polynomial in q")
+    return [sp.horner(terms.get((2 * k + 1,), sp.S.Zero), wrt=u) for k in range((poly.degree() + 1) // 2)]
+
+
+u2 = sp.Symbol("u2", nonnegative=True)  # u^2, of the wall's pair series
+WALL_SERIES = sp.symbols(f"c0:{len(wall_pair_coefficients())}")  # its coefficients, as arguments
+
+
+def wall_constants():
+    """The wall's terms that depend on the height alone, computed once per swimmer: its self term
+    (wall_self), u^2 and the coefficients c_k of its pair term's series in q (wall_pair_series)."""
+    return [wall_self(), u**2, *wall_pair_coefficients()]
+
+
+def wall_pair_series():
+    """wall_pair from its coefficients c_k (functions of u alone, wall_constants): q (c0 + c1 q^2
+    + c2 q^4 + ...), q = 1/sqrt(u2 x^2 + 4); a root, a division and a polynomial in q^2 per pair."""
+    return q * sp.horner(sum(ck * q**(2 * k) for k, ck in enumerate(WALL_SERIES)), wrt=q)
+
+
 # --- the collapsed start (SPEC section 3) --------------------------------------------
 
 l1, l2, k1, k2, lmax1, lmax2, m12, m23, m13 = sp.symbols("l1 l2 k1 k2 lmax1 lmax2 m12 m23 m13")
@@ -148,6 +176,13 @@ def _wall_pair_terms():
     return [(q, Q_OF_X), ("value", f), ("d_x", sp.horner(sp.expand(sp.diff(f, x) + sp.diff(f, q) * DQ_DX), wrt=q))]
 
 
+def _wall_pair_series_terms():
+    """wall_pair_series's value and d/dx through q(x) (dq/dx = -u2 x q^3)."""
+    f = wall_pair_series()
+    dq_dx = DQ_DX.subs(u**2, u2)
+    return [(q, Q_OF_X.subs(u**2, u2)), ("value", f), ("d_x", sp.horner(sp.expand(sp.diff(f, x) + sp.diff(f, q) * dq_dx), wrt=q))]
+
+
 TERMS = {
     "fene_force": ((x, l, k, lmax), _with_derivatives(fene_force(), (x,)), fene_force.__doc__),
     "dipole_force": ((x, h2, m), _with_derivatives(dipole_force(), (x,)), dipole_force.__doc__),
@@ -155,6 +190,9 @@ TERMS = {
     "pair_bulk": ((a, b, c, sgn, w1, w3, w4, w6), _with_derivatives(pair_bulk(), (a, b, c)), pair_bulk.__doc__),
     "wall_self": ((u,), [("value", wall_self())], wall_self.__doc__),
     "wall_pair": ((x, u), _wall_pair_terms(), wall_pair.__doc__),
+    "wall_constants": ((u,), list(zip(("self", "u2", *(c.name for c in WALL_SERIES)), wall_constants())),
+                       wall_constants.__doc__),
+    "wall_pair_series": ((x, u2, *WALL_SERIES), _wall_pair_series_terms(), wall_pair_series.__doc__),
     "collapsed_shape": ((h2, l1, l2, k1, k2, lmax1, lmax2, m12, m23, m13),
                         list(zip(("x12", "x23"), collapsed_shape())), collapsed_shape.__doc__),
 }

@@ -58,6 +58,20 @@ def wall_pair(x, u, xp=np):
     return (u*q*(-1.5 + t0*(6.0 + t1 - 2.0*t0*(t4 + 5.0*t0*t1*(-t3 + 28.0*t0*t1)))), x*(u * u * u)*(q * q * q)*(1.5 + t0*(-18.0 - 3.0*t1 + 10.0*t0*(t4 + t0*t2*(-t3 + 36.0*t0*t1)))))
 
 
+def wall_constants(u, xp=np):
+    """The wall's terms that depend on the height alone, computed once per swimmer: its self term (wall_self), u^2 and the coefficients c_k of its pair term's series in q (wall_pair_series)."""
+    t0 = (u * u)
+    return (0.0625*(u*(-9.0 - (u * u * u * u) + 2.0*t0)), t0, -1.5*u, u*(6.0 + t0), -2.0*u*(9.0 + t0*(15.0 + t0)), 10.0*(u * u * u)*(12.0 + 7.0*t0), -280.0*(u * u * u * u * u))
+
+
+def wall_pair_series(x, u2, c0, c1, c2, c3, c4, xp=np):
+    """wall_pair from its coefficients c_k (functions of u alone, wall_constants): q (c0 + c1 q^2 + c2 q^4 + ...), q = 1/sqrt(u2 x^2 + 4); a root, a division and a polynomial in q^2 per pair."""
+    q = (1.0 / (xp.sqrt(4.0 + u2*(x * x))))
+    t0 = (q * q)
+    t1 = c4*t0
+    return (q*(c0 + t0*(c1 + t0*(c2 + t0*(c3 + t1)))), -x*u2*(q * q * q)*(c0 + t0*(3.0*c1 + t0*(5.0*c2 + t0*(7.0*c3 + 9.0*t1)))))
+
+
 def collapsed_shape(h2, l1, l2, k1, k2, lmax1, lmax2, m12, m23, m13, xp=np):
     """(x12, x23) of the collapsed start at field h (h2 = h^2): each spring pulled to its shortest length l - lmax less the stretch its FENE tension balances against the dipole attraction of the bead pair and of the outer pair (SPEC section 3, with each dipole force scaled by its pair's magnetic factor m12, m23, m13)."""
     t0 = k1*lmax1
