@@ -103,6 +103,21 @@ def test_no_wall_gives_exactly_zero():
     x = np.linspace(4, 80, 50)
     assert np.all(terms.wall_pair(x, 0.0)[0] == 0) and np.all(terms.wall_pair(x, 0.0)[1] == 0)
     assert terms.wall_self(0.0) == 0
+    assert all(c == 0 for c in terms.wall_constants(0.0))  # what the kernels' Model holds without a wall
+
+
+def test_the_kernels_wall_series_is_the_wall_to_rounding():
+    """The kernels evaluate the wall from its constants of the height alone (wall_constants, once per
+    swimmer) and a series in q per pair (wall_pair_series): Swan and Brady's terms to a few ulp."""
+    rng = np.random.default_rng(7)
+    x, u = rng.uniform(2, 200, 20000), 1 / rng.uniform(1.01, 100, 20000)
+    c = terms.wall_constants(u)
+    assert len(c) == 2 + len(declaration.WALL_SERIES)
+    np.testing.assert_array_equal(c[0], terms.wall_self(u))
+    np.testing.assert_array_equal(c[1], u * u)
+    exact, series = terms.wall_pair(x, u), terms.wall_pair_series(x, *c[1:])
+    for k in range(2):
+        np.testing.assert_allclose(series[k], exact[k], rtol=1e-14, atol=0)
 
 
 def test_the_wall_approaches_the_bulk_as_it_recedes():
