@@ -2,7 +2,8 @@
 kernels/terms.py and the array-generic host functions of swarm/physics/terms.py.
 
 Each term becomes one function of its arguments returning its value and its partial
-derivatives (common subexpressions shared, powers as products). `python -m swarm.physics.codegen`
+derivatives (common subexpressions shared, powers as products); in the kernels a vector of
+their number (wp.vec2d to wp.vec4d, a vector type of its own length, vecNd, for more). `python -m swarm.physics.codegen`
 writes both files; `check()` says which differ from what the declaration generates (the test
 of the declaration calls it).
 """
