@@ -135,8 +135,9 @@ def pair_entry(x: f64, a: f64, b: f64, c: f64, sgn: f64, d: Model, order: int) -
     o = pair_bulk(a, b, c, sgn, reaches(order, 1), reaches(order, 3), reaches(order, 4), reaches(order, 6))
     if wp.static(LABORATORY):
         wc = d.wall
-        w = reaches(order, 1) * wall_pair_series(x, wc[1], wc[2], wc[3], wc[4], wc[5], wc[6])
-        return wp.vec4d(o[0] + w[0], o[1] - w[1] * (x * x), o[2], o[3])
+        if wc[1] > f64(0.0):  # a wall (u^2 > 0); without one its terms are exact zeros, not evaluated
+            w = reaches(order, 1) * wall_pair_series(x, wc[1], wc[2], wc[3], wc[4], wc[5], wc[6])
+            return wp.vec4d(o[0] + w[0], o[1] - w[1] * (x * x), o[2], o[3])
     return o
 
 
