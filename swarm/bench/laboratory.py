@@ -1,7 +1,10 @@
 """The laboratory's physics measured (docs/pages/explanation/laboratory.md): `python -m swarm.bench.laboratory`.
 
 - the wall's cost per step: the same steady states with and without a wall (the laboratory's
-  kernels against the bulk ones), as time per step taken, interleaved, best of `repeat`;
+  kernels against the bulk ones), as time per step taken, interleaved, best of `repeat`; beside
+  them the magnetic factors' cost: the same swimmers with their beads' factors spread by 0.1 % and
+  no wall (the laboratory's kernels; a spread small enough to leave the orbits, and so the steps
+  taken, those of the bulk run);
 - the noise's cost: a noisy steady state against the deterministic engine simulating the same
   periods, same swimmers, one core;
 - the weak convergence of the noisy mean velocity in the steps per period, and the scheme without
@@ -38,19 +41,22 @@ def _pop(n, design=TRIANGLE, **lab):
 
 def wall_cost(n: int, repeat: int) -> dict:
     f = Triangle(hi=1.02, lo=0.55, dbdt=0.59, phi0=0.3)
-    bulk, wall = _pop(n), _pop(n, height=5.0)
-    for p in (bulk, wall):  # compile both packages first
+    rng = np.random.default_rng(1)
+    spread = {m: 1 + rng.uniform(-0.001, 0.001, n) for m in ("m1", "m2", "m3")}
+    runs = {"bulk": _pop(n), "wall": _pop(n, height=5.0), "magnetic": _pop(n, **spread)}
+    for p in runs.values():  # compile both packages first
         steady_state(p[:2], f, progress=False)
-    best = {"bulk": np.inf, "wall": np.inf}
+    best = {name: np.inf for name in runs}
     steps = {}
     for _ in range(repeat):
-        for name, p in (("bulk", bulk), ("wall", wall)):
+        for name, p in runs.items():
             t = time.perf_counter()
             r = steady_state(p, f, progress=False, threads=1)
             dt = time.perf_counter() - t
             steps[name] = int(r.steps.sum())
             best[name] = min(best[name], dt / steps[name])
-    return {"swimmers": n, "s_per_step": best, "steps": steps, "ratio": best["wall"] / best["bulk"]}
+    return {"swimmers": n, "s_per_step": best, "steps": steps, "ratio": best["wall"] / best["bulk"],
+            "magnetic_ratio": best["magnetic"] / best["bulk"]}
 
 
 def noise_cost(n: int, cycles: int, repeat: int) -> dict:
@@ -150,6 +156,8 @@ def main(argv=None) -> int:
     print(f"wall (H = 5 a) against bulk, {w['swimmers']} swimmers, one core: "
           f"{1e6 * w['s_per_step']['wall']:.3f} against {1e6 * w['s_per_step']['bulk']:.3f} us per swimmer-step, "
           f"ratio {w['ratio']:.2f}")
+    print(f"magnetic factors (0.1 % spread, no wall) against bulk: {1e6 * w['s_per_step']['magnetic']:.3f} us per "
+          f"swimmer-step, ratio {w['magnetic_ratio']:.2f}")
     print(f"noisy steady state (300 K, {nz['periods']} periods) against the deterministic engine simulating them: "
           f"{nz['s']['noisy']:.2f} s against {nz['s']['deterministic']:.2f} s, ratio {nz['ratio']:.2f}")
     print(f"weak convergence ({c['swimmers']} swimmers, {c['cycles']} cycles, 300 K); deterministic velocity "
