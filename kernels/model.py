@@ -13,7 +13,8 @@ import warp as wp
 
 from ..model import MOBILITY_SCALE as _MOBILITY_SCALE
 from .variant import LABORATORY
-from .terms import collapsed_shape, dipole_force, fene_force, pair_bulk, self_bulk, vec7d, wall_constants, wall_pair_series
+from .terms import (WallConstants, collapsed_shape, dipole_force, fene_force, pair_bulk, self_bulk, wall_constants,
+                    wall_pair_series)
 
 # `wp.func(inline=True)` inlines a function everywhere (the model's rates and Jacobian at the one call site of
 # each run kernel, and the phases of the run kernels, which the CPU compiler would otherwise call with every struct
@@ -35,7 +36,7 @@ MOBILITY_SCALE = wp.constant(wp.float64(_MOBILITY_SCALE))  # single-sphere mobil
 # nominal values (m = 1, no wall) they change nothing, bit for bit: a factor of 1.0 and a wall term of 0.0.
 _FIELDS = {"l1": f64, "l2": f64, "k1": f64, "k2": f64, "lmax1": f64, "lmax2": f64}
 if LABORATORY:
-    _FIELDS.update({"m12": f64, "m23": f64, "m13": f64, "wall": vec7d})
+    _FIELDS.update({"m12": f64, "m23": f64, "m13": f64, "wall": WallConstants})
 
 Model = wp.struct(type("Model", (), {
     "__annotations__": _FIELDS, "__module__": __name__, "__qualname__": "Model",

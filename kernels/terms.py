@@ -9,7 +9,7 @@ wp.set_module_options({"enable_backward": False})
 
 f64 = wp.float64
 
-vec7d = wp.types.vector(length=7, dtype=f64)
+WallConstants = wp.types.vector(length=7, dtype=f64)  # what wall_constants returns
 
 
 @wp.func
@@ -73,7 +73,7 @@ def wall_pair(x: f64, u: f64):
 def wall_constants(u: f64):
     """The wall's terms that depend on the height alone, computed once per swimmer: its self term (wall_self), u^2 and the coefficients c_k of its pair term's series in q (wall_pair_series)."""
     t0 = (u * u)
-    return vec7d(f64(0.0625)*(u*(f64(-9.0) - (u * u * u * u) + f64(2.0)*t0)), t0, -f64(1.5)*u, u*(f64(6.0) + t0), -f64(2.0)*u*(f64(9.0) + t0*(f64(15.0) + t0)), f64(10.0)*(u * u * u)*(f64(12.0) + f64(7.0)*t0), -f64(280.0)*(u * u * u * u * u))
+    return WallConstants(f64(0.0625)*(u*(f64(-9.0) - (u * u * u * u) + f64(2.0)*t0)), t0, -f64(1.5)*u, u*(f64(6.0) + t0), -f64(2.0)*u*(f64(9.0) + t0*(f64(15.0) + t0)), f64(10.0)*(u * u * u)*(f64(12.0) + f64(7.0)*t0), -f64(280.0)*(u * u * u * u * u))
 
 
 @wp.func

@@ -2,10 +2,10 @@
 kernels/terms.py and the array-generic host functions of swarm/physics/terms.py.
 
 Each term becomes one function of its arguments returning its value and its partial
-derivatives (common subexpressions shared, powers as products); in the kernels a vector of
-their number (wp.vec2d to wp.vec4d, a vector type of its own length, vecNd, for more). `python -m swarm.physics.codegen`
-writes both files; `check()` says which differ from what the declaration generates (the test
-of the declaration calls it).
+derivatives (common subexpressions shared, powers as products), in the kernels as one vector
+(wp.vec2d to wp.vec4d; a term of more outputs has a vector type of its own, wall_constants
+WallConstants). `python -m swarm.physics.codegen` writes both files; `check()` says which
+differ from what the declaration generates (the test of the declaration calls it).
 """
 
 from __future__ import annotations
@@ -138,14 +138,16 @@ def kernel_source() -> str:
            'derivatives in the order of its arguments (swarm/physics/declaration.py states them)."""', "",
            "import warp as wp", "", 'wp.set_module_options({"enable_backward": False})', "", "f64 = wp.float64", ""]
     vec = {1: None, 2: "wp.vec2d", 3: "wp.vec3d", 4: "wp.vec4d"}
-    longer = sorted({len(o) for _, o, _ in declaration.TERMS.values() if len(o) > 4})
-    for n in longer:  # a term of more outputs returns a vector type of its own length
-        vec[n] = f"vec{n}d"
-        out.append(f"{vec[n]} = wp.types.vector(length={n}, dtype=f64)")
-    out += [""] if longer else []
+    own = {}  # a term of more than four outputs returns a vector type of its own
+    for name, (_, outputs, _) in declaration.TERMS.items():
+        n = sum(isinstance(o, str) for o, _ in outputs)  # (an entry named by a symbol is an intermediate)
+        if n > 4:
+            own[name] = "".join(w.title() for w in name.split("_"))
+            out.append(f"{own[name]} = wp.types.vector(length={n}, dtype=f64)  # what {name} returns")
+    out += [""] if own else []
     for name, (args, outputs, doc) in declaration.TERMS.items():
         lines, results = _body(outputs, printer)
-        ret = vec[len(results)]
+        ret = own.get(name) or vec[len(results)]
         out += ["", "@wp.func", f"def {name}({', '.join(f'{s.name}: f64' for s in args)}):", *_doc(doc), *lines]
         values = list(results.values())
         out.append(f"    return {values[0]}" if ret is None else f"    return {ret}({', '.join(values)})")

@@ -180,7 +180,8 @@ def _wall_pair_series_terms():
     """wall_pair_series's value and d/dx through q(x) (dq/dx = -u2 x q^3)."""
     f = wall_pair_series()
     dq_dx = DQ_DX.subs(u**2, u2)
-    return [(q, Q_OF_X.subs(u**2, u2)), ("value", f), ("d_x", sp.horner(sp.expand(sp.diff(f, x) + sp.diff(f, q) * dq_dx), wrt=q))]
+    d_x = sp.horner(sp.expand(sp.diff(f, x) + sp.diff(f, q) * dq_dx), wrt=q)
+    return [(q, Q_OF_X.subs(u**2, u2)), ("value", f), ("d_x", d_x)]
 
 
 TERMS = {
