@@ -164,3 +164,15 @@ def test_every_command_module_is_thin():
     long = {p.name: n for p in sorted((ROOT / "swarm" / "cli").glob("*.py"))
             if (n := len(p.read_text().splitlines())) > COMMAND_LINES}
     assert long == {}
+
+
+def test_every_package_is_installed():
+    """A package directory missing from pyproject's package list works from a checkout and is left
+    out of a built wheel (`pip install .`): every folder of swarm/ with an __init__.py is listed."""
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1]
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(root).parts) for p in (root / "swarm").rglob("__init__.py")
+             if not p.parent.is_symlink() and "__pycache__" not in p.parts}
+    assert found - listed == set(), f"pyproject.toml [tool.setuptools] packages lacks {sorted(found - listed)}"

@@ -126,3 +126,16 @@ def test_the_version_check_reads_names_and_floors():
     assert bounds["warp"] == (1, 18, 0) and bounds["rerun"] == bounds["rerun-sdk"]
     found = named_versions("Warp 1.14 failed; numpy 2.4.6 and warp-lang 1.20.1 do not", bounds)
     assert found == [("warp", (1, 14), 1), ("numpy", (2, 4, 6), 1), ("warp-lang", (1, 20, 1), 1)]
+
+
+def test_a_search_imports_nothing_of_flax_checkpoint_storage():
+    """evosax pulls flax, and flax orbax-checkpoint with tensorstore, grpc and google-cloud
+    (docs: versions, what an install holds); a search must not need them."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import swarm; from swarm.optimize.cmaes import strategy_names; strategy_names(); "
+            "from evosax.algorithms import algorithms; "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & {'orbax', 'tensorstore', 'grpc', 'google', 'gcsfs'}))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[]", r.stdout
