@@ -143,8 +143,9 @@ def test_the_noise_advice_says_how_much_farther_a_target_must_be():
     k = target_scale(band, sd, 0.95)
     assert noise_share(k * band, np.sqrt(k) * sd) == pytest.approx(0.95, abs=1e-9)  # band ~ t, noise ~ sqrt(t)
     assert target_scale(3.0, 0.5, 0.95) == 1.0
-    D = centre_diffusion(13.0, 17.0, KT)  # Kirkwood's rod at spacing 15
-    assert D == pytest.approx(DEFAULT_UNITS.diffusion(295.0) / 3 * (1 + 2.5 / 15 - 17 / (12 * 15**3)))
+    D = centre_diffusion(15.0, 15.0, KT, order=3)  # Kirkwood's rod at spacing 15
+    assert D == pytest.approx(DEFAULT_UNITS.diffusion(295.0) / 3 * (1 + 2.5 / 15 - 17 / (12 * 15**3)), rel=1e-12)
+    assert centre_diffusion(15.0, 15.0, KT, height=1.5) < 0.8 * centre_diffusion(15.0, 15.0, KT)  # the floor slows it
     assert noise_spread(D, 100.0) == pytest.approx(np.sqrt(200 * D))
 
 
@@ -154,7 +155,7 @@ def test_the_noise_advice_appears_when_the_noise_fills_a_band(floor):
     for line in lines:
         assert line.startswith("NOISE: ") and "farther" in line
     t = d.result.final.duration
-    sd = noise_spread(centre_diffusion(13.2, 17.0, KT), t)
+    sd = noise_spread(centre_diffusion(13.2, 17.0, KT, 2.0), t)
     expect = noise_share(d.result.bands["A"], sd) < 0.92
     assert any(x.startswith("NOISE: A:") for x in lines) == expect
 

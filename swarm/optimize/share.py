@@ -170,7 +170,8 @@ def evaluate_share(space, u, settings, penalty: float, spread, fresh: bool = Fal
         noise = None
         if spread.kT > 0:  # every member's noise, from its design (the first waveform's run of it)
             first = (i_of == 0)
-            sd = np.sqrt(2 * centre_diffusion(params["l1"][first], params["l2"][first], spread.kT))  # sqrt(2 D)
+            sd = np.sqrt(2 * centre_diffusion(params["l1"][first], params["l2"][first], spread.kT,
+                                              params["height"][first], settings.order))  # sqrt(2 D)
             noise = sd.reshape(cand.size, nq, k, mm) * noise_draws(spread, (nq, k, mm), fresh)[None]
         s = share_scores(V, good, spread.design_targets(k), spread.band, periods, noise)
         score[cand], fitness[cand] = s["score"], s["fitness"]

@@ -9,13 +9,16 @@ from scipy.special import erf
 from ..model import MOBILITY_SCALE
 
 
-def centre_diffusion(l1, l2, kT: float):
-    """The diffusion coefficient (a^2/tau) of the centre of a rigid three-bead rod of spacing
-    b = (l1 + l2) / 2 at mobility order 3, kT mu0 / 3 [1 + 5/(2b) - 17/(12 b^3)] (Kirkwood; the
-    mean of the 3x3 bulk mobility). In bulk: an upper bound on the floor, whose wall lowers the
-    mobility, and an estimate for a swimmer whose shape changes during its stroke."""
-    b = 0.5 * (np.asarray(l1, float) + np.asarray(l2, float))
-    return MOBILITY_SCALE * kT / 3.0 * (1.0 + 2.5 / b - 17.0 / (12.0 * b**3))
+def centre_diffusion(l1, l2, kT: float, height=np.inf, order: int = 6):
+    """The short-time diffusion coefficient (a^2/tau) of the centre of a rigid three-bead rod of
+    spacings l1, l2: kT mu0 times the mean of its 3x3 mobility (swarm.model.mobility, with the
+    wall's terms at `height`). In bulk at order 3 and equal spacings b it is Kirkwood's
+    kT mu0 / 3 [1 + 5/(2b) - 17/(12 b^3)]. For a swimmer whose shape changes during its stroke an
+    estimate of its diffusion over many strokes, not its measure (a noisy steady state gives that)."""
+    from ..model import mobility
+
+    M = mobility(np.asarray(l1, float), np.asarray(l2, float), order, height=height)
+    return MOBILITY_SCALE * kT * M.mean(axis=(-2, -1))
 
 
 def noise_spread(D, t):

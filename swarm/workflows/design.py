@@ -185,8 +185,8 @@ class DesignRun:
 
     def noise_lines(self) -> list[str]:
         """Under thermal noise, per targeted family whose band the noise alone fills: the spread
-        sqrt(2 D t) over the schedule (D: its mean design's rod centre, swarm.physics.diffusion),
-        the share it leaves at best, and how much farther a target must be to leave the requested
+        sqrt(2 D t) over the schedule (D: its mean design's rod centre at its height,
+        swarm.physics.diffusion), about the share it leaves at best, and how much farther a target must be to leave the requested
         share (the band grows with the schedule, the noise as its square root)."""
         env, r = self.scenario.environment, self.result
         if not env.noisy or self.spec.criterion != "fraction":
@@ -197,15 +197,18 @@ class DesignRun:
         for g in self.scenario.groups:
             if g.name not in r.targets:
                 continue
-            D = float(centre_diffusion(pop.l1[g.slice].mean(), pop.l2[g.slice].mean(), env.kT(self.scenario.units)))
+            sl = g.slice
+            D = float(centre_diffusion(pop.l1[sl].mean(), pop.l2[sl].mean(), env.kT(self.scenario.units),
+                                       pop.height[sl].mean(), self.scenario.settings.order))
             sd = float(noise_spread(D, t))
             band, best = r.bands[g.name], float(noise_share(r.bands[g.name], sd))
             if best < self.spec.fraction + 0.02:
                 k = target_scale(band, sd, self.spec.fraction)
                 out.append(f"NOISE: {g.name}: thermal noise alone spreads its displacement by about {sd:.3g} a over "
-                           f"the schedule's {t:.4g} tau (sqrt(2 D t), D = {D:.3g} a^2/tau "
-                           f"of a rigid rod's centre in bulk, more than on the floor) against a band of +/-{band:.3g} "
-                           f"a: at most {100 * best:.1f}% inside; the band grows with the target, the noise as its "
+                           f"the schedule's {t:.4g} tau (sqrt(2 D t), D = {D:.3g} a^2/tau of its rigid rod's centre"
+                           f"{'' if not np.isfinite(pop.height[sl]).all() else ' on the floor'}) against a band of "
+                           f"+/-{band:.3g} a: about {100 * best:.1f}% inside at best; the band grows with the target, "
+                           "the noise as its "
                            f"square root: a target {k:.2g} x farther ({k * r.targets[g.name]:+.3g} a) leaves "
                            f"{100 * self.spec.fraction:g}%")
         return out
