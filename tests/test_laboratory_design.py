@@ -189,7 +189,9 @@ def test_a_floor_co_design_writes_its_floor_and_noise_into_every_scenario(tmp_pa
     sc = loads(SHARE + "\n[environment]\ntemperature = 295.0\nwall = { height = 2.0 }\n")
     assert sc.sections["optimize"].spread.height == 2.0
     res = optimize(sc, progress=False, generations=1)
-    write_outputs(res, tmp_path, recording=False, verify=False)
+    write_outputs(res, tmp_path, recording=False)  # the written files replayed without noise: the scored velocities
+    own = np.diag(res.reproduced)  # each family under its waveform: the nominal design near its members' median
+    assert np.allclose(own, np.diag(res.best.matrix), rtol=0.01)
     for path in tmp_path.glob("*.toml"):
         d = loads(path.read_text())
         assert d.environment.temperature == 295.0 and d.environment.wall_height == 2.0, path.name

@@ -363,13 +363,14 @@ def reproduce(paths: list, device: str | None = None, start: str = "collapsed") 
     """Run written scenario files as `swarm run` does (its check of the orbit from rest
     included): V[i, j] = velocity of swimmer j in file i from the collapsed start or, with
     start = "rest", from rest; and per file and swimmer the two orbits' velocities and the
-    check's verdict."""
+    check's verdict. Without thermal noise (a file's [environment] temperature set to 0): the
+    velocities the optimizer scored are the noiseless ones, on the file's wall."""
     from .run import run_scenario
     from ..scenario import load
 
     rows, orbits = [], []
     for i, p in enumerate(paths):
-        res = run_scenario(load(p), device=device, progress=False, write=False)
+        res = run_scenario(load(p, ["environment.temperature=0"]), device=device, progress=False, write=False)
         o = res.orbits
         rows.append((o.velocity if start == "rest" else res.steady.velocity).copy())
         for j in range(res.steady.velocity.size):
