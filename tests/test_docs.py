@@ -473,7 +473,7 @@ def test_the_grid_of_allowed_triangles_is_the_one_the_page_counts():
 
 # ---------------------------------------------------------------- exit codes the pages state
 
-SLOW_DESIGNS = re.compile(r"design-(robust-\d|paper-spread)")  # minutes each
+SLOW_DESIGNS = re.compile(r"design-(robust-\d|paper-spread|floor-\d)")  # minutes each
 
 
 def exit_statements() -> list[tuple[str, tuple, int]]:
