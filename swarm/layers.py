@@ -22,7 +22,7 @@ LAYERS = (
     ("scenario tables", "the checked reading of a scenario's tables (schema, ranges, swimmers, uncertainty)",
      ("swarm.scenario.*",)),
     ("features", "what the commands compute: designs, optimizations, analyses, clusters",
-     ("swarm.addressing", "swarm.analysis", "swarm.optimize", "swarm.cluster")),
+     ("swarm.addressing", "swarm.control", "swarm.analysis", "swarm.optimize", "swarm.cluster")),
     ("scenario loader", "a scenario file to a parsed Scenario, the features' sections included",
      ("swarm.scenario",)),
     ("workflows", "one function per command, from a parsed scenario to a result object; the benchmarks",

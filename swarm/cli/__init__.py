@@ -10,7 +10,7 @@ import sys
 from ..interrupts import EXIT_INTERRUPTED, STOPPED, Terminated, held, install, received, settled
 
 # subcommand modules, in the order `swarm --help` lists them
-COMMANDS = ["run", "validate", "list", "inspect", "export", "view", "design", "optimize", "analyze", "cluster", "bench"]
+COMMANDS = ["run", "validate", "list", "inspect", "export", "view", "design", "control", "optimize", "analyze", "cluster", "bench"]
 
 EXIT_INVALID = 2  # invalid input: nothing was run, nothing was written
 

@@ -60,7 +60,14 @@ def _cluster(data, units):
     return parse_cluster(data)
 
 
-SECTION_PARSERS = {"design": _design, "optimize": _optimize, "analysis": _analysis, "cluster": _cluster}
+def _control(data, units):
+    from ..control.spec import parse_control
+
+    return parse_control(data)
+
+
+SECTION_PARSERS = {"design": _design, "optimize": _optimize, "analysis": _analysis, "cluster": _cluster,
+                   "control": _control}
 TOP_KEYS = ("scenario", "solver", "swimmers", "uncertainty", "environment", "units", "field", "run", "output",
             *SECTION_PARSERS)
 
@@ -92,7 +99,8 @@ class Scenario:
         raise IndexError(i)
 
     def _hint(self) -> str:
-        cmds = {"design": "swarm design", "optimize": "swarm optimize", "analysis": "swarm analyze"}
+        cmds = {"control": "swarm control", "design": "swarm design", "optimize": "swarm optimize",
+                "analysis": "swarm analyze"}
         found = [cmds[k] for k in self.sections if k in cmds]
         return f"; this scenario is meant for `{found[0]}`" if found else ""
 

@@ -1,0 +1,201 @@
+"""The closed-loop controller: plays a designed schedule in rounds and, after each round,
+re-plans the rest from the tracked positions with the field gain it has learned.
+
+State between rounds: every tracked member's centre position, its start position (the
+observation before the first round) and so its displacement so far o_r; the plan left (whole
+periods per waveform, in play order); the field's last turning point. Decision after a round:
+
+1. the gain posterior takes the round (swarm.control.estimate); the planning matrix is the
+   addressing matrix of the design members at the estimated gain (cubic spline between the
+   matrices at the reference gains);
+2. rows: up to plan_members tracked members per family (evenly spaced quantiles of o_r), row
+   i of family f with the rates D_i of the family's design member i mod n_f (the design's
+   uncertainty envelope) and the remaining target T_f - o_r;
+3. hold: the plan left is kept when its predicted share (every family: |o_r + D_i n - T_f| <=
+   b_f) reaches the requested share; otherwise the fraction MILP (swarm.addressing.fraction)
+   plans the rest from where the members are, and its plan is taken when it predicts a larger
+   smallest share than holding (or stopping now); the waveform in play stays first.
+
+With no error anywhere the open-loop plan meets its prediction, every round holds and the
+closed loop plays the open-loop schedule exactly. Every decision is a JSON-ready dict."""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ..addressing.fraction import plan_fraction
+from ..addressing.verify import Segment, merge
+from .estimate import GainPosterior
+from ..fields import Schedule
+from .rounds import split, turning_points
+
+
+@dataclass
+class Setup:
+    """What the controller plans with (swarm.workflows.control builds it from a scenario)."""
+
+    lib: object  # swarm.addressing.Library
+    names: list  # the targeted families, in order
+    targets: np.ndarray  # (K,) units of a
+    bands: np.ndarray  # (K,)
+    fraction: float
+    design: object  # swarm.addressing.DesignSpec
+    control: object  # swarm.control.ControlSpec
+    gains: np.ndarray  # (G,) reference gains
+    rates: np.ndarray  # (G, N, W) displacement per cycle of the design members at each gain
+    member_family: np.ndarray  # (N,) family index of each design member
+    posterior: GainPosterior  # the prior and the reference members (each Controller plays a copy)
+    plan0: list = field(default_factory=list)  # the open-loop plan (segments)
+
+    @property
+    def keys(self) -> list:
+        return [(w.params["dbdt"], w.params["clip"]) if w.schedulable else None for w in self.lib]
+
+    def rates_at(self, g: float) -> np.ndarray:
+        """(N, W) design members' rates at gain g."""
+        return CubicSpline(self.gains, self.rates, axis=0)(g)
+
+    def rows(self, offsets: np.ndarray, family: np.ndarray, g: float):
+        """(D, T, b, labels, row family) of the re-plan (module docstring, step 2)."""
+        D_all = self.rates_at(g)
+        Ds, Ts, bs, labels, fams = [], [], [], [], []
+        for f, name in enumerate(self.names):
+            o = np.sort(offsets[(family == f) & np.isfinite(offsets)])
+            if not o.size:
+                continue
+            pick = o[np.unique(np.round(np.linspace(0, o.size - 1, min(o.size, self.control.plan_members))).astype(int))]
+            mine = D_all[self.member_family == f]
+            Ds.append(mine[np.arange(pick.size) % mine.shape[0]])
+            Ts.append(self.targets[f] - pick)
+            bs.append(np.full(pick.size, self.bands[f]))
+            labels += [name] * pick.size
+            fams.append(np.full(pick.size, f))
+        if not Ds:
+            return None
+        return np.vstack(Ds), np.concatenate(Ts), np.concatenate(bs), labels, np.concatenate(fams)
+
+    def initial_plan(self) -> list[Segment]:
+        """The open-loop plan: the fraction MILP on the design members from rest at gain 1."""
+        n = self.member_family.size
+        rows = self.rows(np.zeros(n), self.member_family, 1.0)
+        p = plan_fraction(*rows[:3], labels=rows[3], fraction=self.fraction, **self.opts())
+        return merge([Segment(int(j), int(p.counts[j])) for j in np.flatnonzero(p.counts)])
+
+    def opts(self) -> dict:
+        """The planner's options: the [design] section's."""
+        d = self.design
+        return dict(periods=self.lib.periods, keys=self.keys, max_periods=d.max_periods,
+                    max_segments=d.max_segments, switch_cost=d.switch_cost, margin=d.margin)
+
+
+def shares(pred, T, b, fam, k) -> list[float]:
+    inside = np.abs(pred - T) <= b
+    return [float(inside[fam == f].mean()) if np.any(fam == f) else 1.0 for f in range(k)]
+
+
+class Controller:
+    """One experiment: `start(positions)` then `observe(positions)` after every round; each
+    returns the decision (`play`: the next round, or `done`). Positions: {id: (family, x)}
+    in units of a. `closed=False` plays the open-loop plan whatever it sees (the comparison)."""
+
+    def __init__(self, setup: Setup, closed: bool = True):
+        self.s, self.closed = setup, closed
+        self.posterior = copy.deepcopy(setup.posterior).reset()
+        self.plan = list(setup.plan0)
+        self.h = 0.0  # the field's last turning point (rest: 0)
+        self.round = 0
+        self.start_x: dict = {}
+        self.playing: list[Segment] = []
+        self.pending: list = []  # fields commanded since the last observation: (turning points, dbdt, clip)
+        self.log: list[dict] = []
+
+    def start(self, positions: dict) -> dict:
+        self.start_x = {i: (f, x) for i, (f, x) in positions.items()}
+        return self._next({"decision": "open-loop plan", "plan": [s.to_json() for s in self.plan]})
+
+    def displacement(self, positions: dict) -> tuple[np.ndarray, np.ndarray]:
+        """(cumulative displacement, family) of the members seen now and at the start."""
+        ids = [i for i in positions if i in self.start_x]
+        d = np.array([positions[i][1] - self.start_x[i][1] for i in ids], float)
+        return d, np.array([self.start_x[i][0] for i in ids], int)
+
+    def observe(self, positions: dict) -> dict:
+        """The decision after a round (module docstring), with the seconds it took (`decide_s`)."""
+        t0 = time.perf_counter()
+        out = self._observe(positions)
+        out["decide_s"] = time.perf_counter() - t0
+        return out
+
+    def _observe(self, positions: dict) -> dict:
+        s = self.s
+        self.posterior.advance(self.pending)
+        self.pending = []
+        d, fam = self.displacement(positions)
+        est = self.posterior.update(d, fam) if "gain" in s.control.unknowns else self.posterior.current
+        info = {"estimate": {"gain": est.to_json()}, "tracked": {n: int(np.sum(fam == f)) for f, n in enumerate(s.names)}}
+        if not self.plan:
+            return self._done(info)
+        if not self.closed:
+            return self._next({**info, "decision": "open loop"})
+        rows = s.rows(d, fam, est.value)
+        if rows is None:
+            return self._next({**info, "decision": "hold (no family tracked)"})
+        D, T, b, labels, rf = rows
+        k = len(s.names)
+        n_hold = np.bincount([x.waveform for x in self.plan], [x.periods for x in self.plan], len(s.lib))
+        hold = shares(D @ n_hold, T, b, rf, k)
+        info["predicted"] = {"hold": dict(zip(s.names, hold))}
+        if min(hold) >= s.fraction:
+            return self._next({**info, "decision": "hold"})
+        stop = shares(np.zeros(T.size), T, b, rf, k)
+        p = plan_fraction(D, T, b, labels=labels, fraction=s.fraction, **s.opts())
+        new = shares(D @ p.counts, T, b, rf, k)
+        info["predicted"].update(replan=dict(zip(s.names, new)), stop=dict(zip(s.names, stop)))
+        if min(stop) > max(min(hold), min(new)):
+            self.plan = []
+            return self._done({**info, "decision": "stop"})
+        if min(new) <= min(hold):
+            return self._next({**info, "decision": "hold (no better plan)"})
+        now = self.playing[-1].waveform if self.playing else None
+        order = sorted(np.flatnonzero(p.counts), key=lambda j: (j != now, j))
+        self.plan = merge([Segment(int(j), int(p.counts[j])) for j in order])
+        return self._next({**info, "decision": "re-plan", "plan": [x.to_json() for x in self.plan]})
+
+    def _next(self, info: dict) -> dict:
+        if not self.plan:
+            return self._done(info)
+        self.round += 1
+        self.playing, self.plan = split(self.plan, self.s.control.round_periods)
+        pts = turning_points(self.s.lib, self.playing, self.h)
+        self.h = pts[-1]
+        w = self.s.lib[self.playing[0].waveform].params
+        self.pending.append((pts, w["dbdt"], w["clip"]))
+        field = Schedule(pts, w["dbdt"], w["clip"], periodic=False)
+        out = {"type": "play", "round": self.round, "turning_points": pts, "dbdt": w["dbdt"], "clip": w["clip"],
+               "duration": float(field.duration), "segments": [x.to_json() for x in self.playing],
+               "left": [x.to_json() for x in self.plan], **info}
+        self.log.append(out)
+        return out
+
+    def safe(self, why: str) -> dict:
+        """The safe step after a missing observation: the field ramped to 0 at the slew rate
+        (the swimmers then rest; the next round ramps up from 0)."""
+        dbdt = float(self.s.lib[0].params["dbdt"])
+        pts = [self.h, 0.0] if self.h != 0 else [0.0]
+        if self.h != 0:
+            self.pending.append((pts, dbdt, None))
+        out = {"type": "safe", "turning_points": pts, "dbdt": dbdt, "clip": None, "duration": abs(self.h) / dbdt,
+               "why": why}
+        self.h = 0.0
+        self.log.append(out)
+        return out
+
+    def _done(self, info: dict) -> dict:
+        out = {"type": "done", "rounds": self.round, **info}
+        self.log.append(out)
+        return out

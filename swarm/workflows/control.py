@@ -1,0 +1,174 @@
+"""`swarm control`: a [design] section's schedule played in rounds and re-planned from tracked
+positions (swarm.control), either over the line protocol (a laboratory's tracker on stdin and
+stdout) or against simulated swimmers in every stress case, open loop beside closed loop."""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..control.controller import Setup
+from ..control.loop import run_loop, truths
+from ..control.protocol import serve
+from ..control.setup import build_setup
+from ..outputs.io import write_json
+from ..scenario import Scenario
+
+
+def report_path(sc: Scenario, out_dir: str | None, what: str) -> Path:
+    spec = sc.sections["control"]
+    if out_dir is None and spec.report:
+        return Path(spec.report)
+    return Path(out_dir or ".") / f"{sc.name}-{what}.json"
+
+
+@dataclass
+class ControlRun:
+    """One experiment over the line protocol: every message in and out, in order."""
+
+    scenario: Scenario
+    setup: Setup
+    record: list
+    elapsed_s: float
+    written: dict = field(default_factory=dict)
+
+    @property
+    def outcome(self) -> str:
+        last = [r["out"] for r in self.record if "out" in r][-1]
+        return "done" if last["type"] == "done" else "stopped"
+
+    def to_json(self) -> dict:
+        return {"scenario": self.scenario.name, "outcome": self.outcome, "open_loop": [s.to_json() for s in
+                                                                                      self.setup.plan0],
+                "messages": self.record, "elapsed_s": self.elapsed_s, "written": self.written}
+
+    def text(self) -> str:
+        outs = [r["out"] for r in self.record if "out" in r]
+        plays = [m for m in outs if m["type"] == "play"]
+        errors = [m for m in outs if m["type"] == "error"]
+        est = next((m["estimate"]["gain"] for m in reversed(outs) if "estimate" in m), None)
+        line = f"swarm control {self.scenario.name}: {self.outcome} after {len(plays)} round(s), {len(errors)} error(s)"
+        if est:
+            line += f"; field gain {est['value']:.4f} [95 % {est['ci95'][0]:.4f}, {est['ci95'][1]:.4f}]"
+        return line
+
+    def write(self, out_dir: str | None = None) -> dict:
+        path = report_path(self.scenario, out_dir, "control")
+        self.written = {"report": str(path)}
+        write_json(path, self.to_json())
+        return self.written
+
+
+def run_control(sc: Scenario, instream=None, outstream=None, device: str | None = None, out_dir: str | None = None,
+                write: bool = True) -> ControlRun:
+    """Serve the line protocol (swarm.control.protocol) until the schedule is played."""
+    from ..control.controller import Controller
+
+    t0 = time.perf_counter()
+    setup = build_setup(sc, device)
+    spec = sc.sections["control"]
+    others = [g.name for g in sc.groups if g.name not in setup.names]
+    um = float(sc.units.length_um(1.0))
+    hello = {"scenario": sc.name, "families": setup.names, "targets_um": [float(t * um) for t in setup.targets],
+             "bands_um": [float(b * um) for b in setup.bands], "round_periods": spec.round_periods,
+             "open_loop": [s.to_json() for s in setup.plan0], "waveforms": setup.lib.describe(),
+             "unknowns": list(spec.unknowns), "tau_s": float(sc.units.time_s(1.0))}
+    record = serve(Controller(setup), instream or sys.stdin, outstream or sys.stdout, families=setup.names,
+                   others=others, um_per_a=um, tau_s=float(sc.units.time_s(1.0)), timeout_s=spec.timeout_s,
+                   hello=hello)
+    out = ControlRun(sc, setup, record, time.perf_counter() - t0)
+    if write:
+        out.write(out_dir)
+    return out
+
+
+@dataclass
+class SimulatedControl:
+    """Open and closed loop on the same members and truths (swarm.control.loop), per case."""
+
+    scenario: Scenario
+    setup: Setup
+    cases: list  # per truth: {"name", "what", "gain", "open": shares, "closed": shares, ...}
+    elapsed_s: float
+    written: dict = field(default_factory=dict)
+
+    def failed_open(self, row) -> bool:
+        return min(s["share"] for s in row["open"]) < self.setup.fraction
+
+    def held_closed(self, row) -> bool:
+        return min(s["share"] for s in row["closed"]) >= self.setup.fraction
+
+    def to_json(self) -> dict:
+        decide = [c["decide_s_max"] for c in self.cases]
+        return {"scenario": self.scenario.name, "fraction": self.setup.fraction, "open_loop": [
+            s.to_json() for s in self.setup.plan0], "cases": self.cases, "elapsed_s": self.elapsed_s,
+            "decide_s_max": max(decide) if decide else None, "written": self.written,
+            "closed_loop_holds_where_open_fails": all(self.held_closed(c) for c in self.cases if self.failed_open(c))}
+
+    def text(self) -> str:
+        f = self.setup.fraction
+        out = [f"swarm control {self.scenario.name} --simulate: share of each family inside its band, open loop -> "
+               f"closed loop [95 % Wilson interval], requested {100 * f:g} % ({self.elapsed_s:.1f} s)"]
+        for c in self.cases:
+            cells = []
+            for o, k in zip(c["open"], c["closed"]):
+                cells.append(f"{o['family']} {100 * o['share']:5.1f}% [{100 * o['ci95'][0]:.1f}, {100 * o['ci95'][1]:.1f}]"
+                             f" -> {100 * k['share']:5.1f}% [{100 * k['ci95'][0]:.1f}, {100 * k['ci95'][1]:.1f}]"
+                             + ("" if k["share"] >= f else "!"))
+            g = c["estimate"]
+            out.append(f"  {c['name']:<22} " + "   ".join(cells)
+                       + f"   gain {c['gain']:.4g}: est {g['value']:.4f} [{g['ci95'][0]:.4f}, {g['ci95'][1]:.4f}], "
+                       f"{c['replans']} re-plan(s), {c['rounds']} rounds")
+        worst = max(c["decide_s_max"] for c in self.cases) if self.cases else 0.0
+        rnd = min(c["round_s_min"] for c in self.cases) if self.cases else 0.0
+        out.append(f"  slowest decision {worst:.2f} s; shortest round {rnd:.2f} s in the laboratory")
+        bad = [c["name"] for c in self.cases if self.failed_open(c) and not self.held_closed(c)]
+        fails = [c["name"] for c in self.cases if self.failed_open(c)]
+        out.append("  open loop below the requested share in: " + (", ".join(fails) or "no case")
+                   + ("; the closed loop holds every family there" if fails and not bad else "")
+                   + (f"; the closed loop too in: {', '.join(bad)}" if bad else ""))
+        return "\n".join(out)
+
+    def write(self, out_dir: str | None = None) -> dict:
+        path = report_path(self.scenario, out_dir, "control-simulated")
+        self.written = {"report": str(path)}
+        write_json(path, self.to_json())
+        return self.written
+
+
+def run_simulated(sc: Scenario, device: str | None = None, out_dir: str | None = None, write: bool = True,
+                  log=None) -> SimulatedControl:
+    """Play the loop against simulated swimmers in every truth, open and closed (swarm.control.loop)."""
+    t0 = time.perf_counter()
+    setup = build_setup(sc, device)
+    spec = sc.sections["control"]
+    kw = dict(track_sd=spec.tracking_error_um / float(sc.units.length_um(1.0)), missing=spec.missing, seed=spec.seed,
+              noise_seed=sc.environment.seed, settings=setup.posterior.settings,
+              steps_per_period=sc.environment.steps_per_period, units=sc.units)
+    tau = float(sc.units.time_s(1.0))
+    rows = []
+    for truth in truths(sc, setup, spec.members, spec.seed, spec.cases):
+        if log:
+            log(f"case {truth.name!r}: {truth.pop.size} members, open loop then closed loop")
+        runs = {k: run_loop(setup, truth, k == "closed", **kw) for k in ("open", "closed")}
+        msgs = runs["closed"].messages
+        decide = [m["decide_s"] for m in msgs if "decide_s" in m]
+        rows.append({"name": truth.name, "what": truth.what, "gain": truth.gain,
+                     "open": runs["open"].shares(setup, truth.family),
+                     "closed": runs["closed"].shares(setup, truth.family),
+                     "estimate": msgs[-1]["estimate"]["gain"], "rounds": sum(m["type"] == "play" for m in msgs),
+                     "replans": sum(m.get("decision") == "re-plan" for m in msgs),
+                     "schedule": {k: [m["segments"] for m in r.messages if m["type"] == "play"] for k, r in runs.items()},
+                     "decisions": [m.get("decision") for m in msgs],
+                     "estimates": [m["estimate"]["gain"] for m in msgs if "estimate" in m],
+                     "decide_s_max": max(decide) if decide else 0.0,
+                     "round_s_min": min(m["duration"] * tau for m in msgs if m["type"] == "play"),
+                     "elapsed_s": {k: r.elapsed_s for k, r in runs.items()}})
+    out = SimulatedControl(sc, setup, rows, time.perf_counter() - t0)
+    if write:
+        out.write(out_dir)
+    return out
