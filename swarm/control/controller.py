@@ -6,7 +6,7 @@ observation before the first round) and so its displacement so far o_r; the plan
 periods per waveform, in play order); the field's last turning point. Decision after a round:
 
 1. the gain posterior takes the round (swarm.control.estimate); the planning matrix is the
-   addressing matrix of the design members at the estimated gain (cubic spline between the
+   addressing matrix of the design members at the estimated gain (linear between the
    matrices at the reference gains);
 2. rows: up to plan_members tracked members per family (evenly spaced quantiles of o_r), row
    i of family f with the rates D_i of the family's design member i mod n_f (the design's
@@ -26,7 +26,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ..addressing.fraction import plan_fraction
 from ..addressing.verify import Segment, merge
@@ -57,8 +56,10 @@ class Setup:
         return [(w.params["dbdt"], w.params["clip"]) if w.schedulable else None for w in self.lib]
 
     def rates_at(self, g: float) -> np.ndarray:
-        """(N, W) design members' rates at gain g."""
-        return CubicSpline(self.gains, self.rates, axis=0)(g)
+        """(N, W) design members' rates at gain g (linear between the reference gains)."""
+        i = int(np.clip(np.searchsorted(self.gains, g) - 1, 0, self.gains.size - 2))
+        w = float(np.clip((g - self.gains[i]) / (self.gains[i + 1] - self.gains[i]), 0.0, 1.0))
+        return (1 - w) * self.rates[i] + w * self.rates[i + 1]
 
     def rows(self, offsets: np.ndarray, family: np.ndarray, g: float):
         """(D, T, b, labels, row family) of the re-plan (module docstring, step 2)."""
@@ -110,12 +111,14 @@ class Controller:
         self.h = 0.0  # the field's last turning point (rest: 0)
         self.round = 0
         self.start_x: dict = {}
+        self.history: list[dict] = []  # every observation's positions, the start first
         self.playing: list[Segment] = []
         self.pending: list = []  # fields commanded since the last observation: (turning points, dbdt, clip)
         self.log: list[dict] = []
 
     def start(self, positions: dict) -> dict:
         self.start_x = {i: (f, x) for i, (f, x) in positions.items()}
+        self.history = [positions]
         return self._next({"decision": "open-loop plan", "plan": [s.to_json() for s in self.plan]})
 
     def displacement(self, positions: dict) -> tuple[np.ndarray, np.ndarray]:
@@ -135,8 +138,12 @@ class Controller:
         s = self.s
         self.posterior.advance(self.pending)
         self.pending = []
+        self.history.append(positions)
         d, fam = self.displacement(positions)
-        est = self.posterior.update(d, fam) if "gain" in s.control.unknowns else self.posterior.current
+        ids = list(self.start_x)
+        X = np.array([[h[i][1] if i in h else np.nan for h in self.history] for i in ids], float).reshape(len(ids), -1)
+        fam_all = np.array([self.start_x[i][0] for i in ids], int)
+        est = self.posterior.update(X, fam_all) if "gain" in s.control.unknowns else self.posterior.current
         info = {"estimate": {"gain": est.to_json()}, "tracked": {n: int(np.sum(fam == f)) for f, n in enumerate(s.names)}}
         if not self.plan:
             return self._done(info)

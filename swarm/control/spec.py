@@ -27,7 +27,7 @@ class ControlSpec:
     round_periods: int = 5
     tracking_error_um: float = 0.1
     unknowns: tuple = ("gain",)
-    grid: int = 7  # reference gains: prior mean +- 3 prior sd
+    grid: int = 13  # reference gains: prior mean +- 3 prior sd
     reference_members: int = 50  # per family: the design members simulated at every reference gain
     plan_members: int = 64  # per family: the tracked members the re-plan's MILP holds (quantiles)
     members: int = 1000  # --simulate: simulated members per family and truth
@@ -54,7 +54,7 @@ def parse_control(data) -> ControlSpec:
         round_periods=t.count("round_periods", 5),
         tracking_error_um=t.number("tracking_error", 0.1, nonneg=True),
         unknowns=tuple(dict.fromkeys(unknowns)),
-        grid=t.count("grid", 7, least=3, most=41, why="reference gains"),
+        grid=t.count("grid", 13, least=3, most=41, why="reference gains"),
         reference_members=t.count("reference_members", 50, most=1000, why="members simulated per reference gain"),
         plan_members=t.count("plan_members", 64, least=2, most=2000, why="rows per family of the re-plan"),
         members=t.count("members", 1000, most=10**6, why="simulated members per family"),

@@ -1,0 +1,276 @@
+"""swarm control: the closed-loop controller, its line protocol and the simulated loop.
+
+Small and fast: two families of identical members (no spread), K = 2 waveforms of
+design-robust-2, rounds of 6 periods, no thermal noise unless a test says otherwise."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import swarm.scenario as S
+from swarm.control.loop import Truth, run_loop
+from swarm.control.protocol import ProtocolError, parse
+from swarm.control.rounds import commanded, play
+from swarm.control.setup import build_setup
+from swarm.errors import ScenarioError
+from swarm.fields import Schedule
+
+SCENARIO = """
+[scenario]
+name = "control-test"
+
+[solver]
+tol = 1e-06
+order = 6
+device = "cpu"
+
+[[swimmers]]
+name = "S1"
+l1 = 13.396478965878487
+l2 = 17.776268124580383
+c1 = 7.74735027551651
+c2 = 7.087171912193298
+count = 2
+
+[[swimmers]]
+name = "S2"
+l1 = 13.276729732751846
+l2 = 18.167803585529327
+c1 = 3.5654712170362473
+c2 = 3.678315743803978
+count = 2
+
+[design]
+waveforms = [
+    { kind = "triangle", hi = 1.0365919589996337, lo = 0.3953994810581207, dbdt = 0.59 },
+    { kind = "triangle", hi = 0.8580429911613463, lo = 0.2169647067785263, dbdt = 0.59 },
+]
+targets = { S1 = 10.0, S2 = 20.0 }
+tolerance = 0.03
+criterion = "fraction"
+fraction = 0.95
+validate = false
+bound = false
+
+[uncertainty]
+field = { amplitude = 0.03 }
+
+[control]
+round_periods = 6
+tracking_error = 0.0
+missing = 0.0
+members = 2
+"""
+
+
+@pytest.fixture(scope="module")
+def scenario(tmp_path_factory):
+    path = tmp_path_factory.mktemp("control") / "control-test.toml"
+    path.write_text(SCENARIO)
+    return path
+
+
+@pytest.fixture(scope="module")
+def setup(scenario):
+    sc = S.load(scenario)
+    return sc, build_setup(sc)
+
+
+def _loop(setup, gain, closed):
+    sc, st = setup
+    truth = Truth("t", "", sc.population, st.member_family, gain=gain)
+    return run_loop(st, truth, closed, track_sd=0.0, missing=0.0, seed=1)
+
+
+def _fields(run):
+    return [(m["turning_points"], m["dbdt"], m["clip"]) for m in run.messages if m["type"] == "play"]
+
+
+def test_without_any_error_the_closed_loop_plays_the_open_loop_schedule_exactly(setup):
+    """No noise, no spread, exact tracking, the true gain nominal: every round holds, and the
+    fields sent are the open loop's to the last turning point."""
+    open_, closed = _loop(setup, 1.0, False), _loop(setup, 1.0, True)
+    assert _fields(closed) == _fields(open_)
+    assert len(_fields(closed)) >= 5
+    decisions = [m.get("decision") for m in closed.messages[1:] if m["type"] == "play"]
+    assert decisions and set(decisions) == {"hold"}
+    np.testing.assert_array_equal(closed.displacement, open_.displacement)
+
+
+def test_a_known_gain_error_is_learned_within_its_interval_and_the_closed_loop_beats_the_open_loop(setup):
+    """True gain 1.037 (between two reference gains), noise-free tracking: from the first
+    round on, every 95 % interval holds the true gain, the last one within +-0.005; the open
+    loop misses S2's band, the closed loop holds both families."""
+    sc, st = setup
+    truth = 1.037
+    closed, open_ = _loop(setup, truth, True), _loop(setup, truth, False)
+    intervals = [m["estimate"]["gain"]["ci95"] for m in closed.messages if "estimate" in m]
+    assert len(intervals) >= 5
+    assert all(lo <= truth <= hi for lo, hi in intervals), intervals
+    lo, hi = intervals[-1]
+    assert hi - lo < 0.01
+    assert abs(closed.messages[-1]["estimate"]["gain"]["value"] - truth) < 0.005
+    o, c = open_.shares(st, st.member_family), closed.shares(st, st.member_family)
+    assert min(s["share"] for s in o) < st.fraction
+    assert all(s["share"] >= st.fraction for s in c)
+    assert any(m.get("decision") == "re-plan" for m in closed.messages)
+
+
+def _tracker(cmd, sc, gain, script):
+    """A tracker script: it plays every command on simulated swimmers (true gain `gain`) and
+    sends their positions; `script(round, line)` may replace the observation sent."""
+    pop, fam = sc.population, np.repeat([0, 1], 2)
+    names = ["S1", "S2"]
+    x = pop.rest_positions()
+    p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    got = []
+
+    def obs(rnd):
+        c = x.mean(axis=1)
+        return json.dumps({"type": "observe", "round": rnd, "units": "um",
+                           "tracks": [{"id": f"m{i}", "family": names[fam[i]], "x": float(c[i])} for i in range(4)]})
+
+    def send(line):
+        if line is not None:
+            p.stdin.write(line + "\n")
+            p.stdin.flush()
+
+    while True:
+        msg = json.loads(p.stdout.readline())
+        got.append(msg)
+        if msg["type"] == "hello":
+            send(script(0, obs(0)))
+        elif msg["type"] == "play":
+            x = play(pop, commanded(msg, gain), x)[0]
+            send(script(msg["round"], obs(msg["round"])))
+        elif msg["type"] == "error":
+            send(script(-1, obs(got[-2]["round"] if "round" in got[-2] else 0)))
+        else:
+            break
+    p.stdin.close()
+    err = p.stderr.read()
+    return got, p.wait(timeout=60), err
+
+
+def _safe(msg):
+    """The step an error message asks for keeps the field within the safety limits."""
+    nxt = msg["next"]
+    if nxt["type"] == "hold":
+        return 0 <= nxt["h"] <= 1
+    pts = nxt["turning_points"]
+    return pts[-1] == 0 and (len(pts) < 2 or not Schedule(pts, nxt["dbdt"], None, periodic=False).violations())
+
+
+def test_a_scripted_tracker_drives_swarm_control_through_a_whole_experiment(scenario, tmp_path):
+    """The real command over pipes: a malformed line and a late observation get an error
+    and a safe next step, and the experiment still ends with `done` and a written report."""
+    sc = S.load(scenario)
+    bad = {1: "this is not JSON", 2: json.dumps({"type": "observe", "round": 1, "tracks": []})}
+    sent = set()
+
+    def script(rnd, line):
+        if rnd in bad and rnd not in sent:
+            sent.add(rnd)
+            return bad[rnd]
+        return line
+
+    cmd = [sys.executable, "-m", "swarm", "control", str(scenario), "--out", str(tmp_path)]
+    got, code, err = _tracker(cmd, sc, 1.0, script)
+    assert code == 0, err
+    types = [m["type"] for m in got]
+    assert types[0] == "hello" and types[-1] == "done"
+    errors = [m for m in got if m["type"] == "error"]
+    assert len(errors) == 2
+    assert "not JSON" in errors[0]["error"] and "late observation of round 1" in errors[1]["error"]
+    assert all(_safe(m) for m in errors)
+    plays = [m for m in got if m["type"] == "play"]
+    for m in plays:
+        assert not Schedule(m["turning_points"], m["dbdt"], m["clip"], periodic=False).violations()
+        assert m["duration_s"] == pytest.approx(m["duration"] * sc.units.time_s(1.0))
+    report = json.loads((tmp_path / "control-test-control.json").read_text())
+    assert report["outcome"] == "done"
+    assert sum("in" in r for r in report["messages"]) == len(plays) + 1 + 2
+    assert "field gain" in err
+
+
+def test_a_missing_observation_gets_the_safe_step_and_the_end_of_input_stops(scenario, tmp_path):
+    """No observation within control.timeout_s: the field is ramped to 0 at the slew rate;
+    then the input ends: the safe step again, exit code 4."""
+    cmd = [sys.executable, "-m", "swarm", "control", str(scenario), "--out", str(tmp_path),
+           "--set", "control.timeout_s=0.5"]
+    p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert json.loads(p.stdout.readline())["type"] == "hello"
+    p.stdin.write(json.dumps({"type": "observe", "round": 0, "tracks": [{"id": 1, "family": "S1", "x": 0.0}]}) + "\n")
+    p.stdin.flush()
+    first = json.loads(p.stdout.readline())
+    assert first["type"] == "play" and first["round"] == 1
+    late = json.loads(p.stdout.readline())  # nothing sent: the timeout's message
+    assert late["type"] == "error" and "no observation of round 1" in late["error"]
+    assert late["next"]["type"] == "safe" and late["next"]["turning_points"] == [first["turning_points"][-1], 0.0]
+    assert _safe(late)
+    p.stdin.close()
+    end = json.loads(p.stdout.readline())
+    assert end["type"] == "error" and "input ended" in end["error"] and _safe(end)
+    assert p.wait(timeout=60) == 4
+
+
+@pytest.mark.parametrize("line, why", [
+    ("[1, 2]", "expected an object"),
+    ('{"type": "observe", "round": 3, "tracks": []}', "round 3, but round 2"),
+    ('{"type": "observe", "round": 2, "tracks": [{"id": 1, "family": "S3", "x": 1}]}', "'S3' is no family"),
+    ('{"type": "observe", "round": 2, "tracks": [{"id": 1, "family": "S1", "x": NaN}]}', "finite number"),
+    ('{"type": "observe", "round": 2, "tracks": [{"id": 1, "family": "S1", "x": 1}, '
+     '{"id": 1, "family": "S2", "x": 2}]}', "tracked twice"),
+    ('{"type": "observe", "round": 2, "units": "mm", "tracks": []}', "units"),
+])
+def test_malformed_observations_are_refused_with_a_clear_message(line, why):
+    with pytest.raises(ProtocolError, match=why):
+        parse(line, 2, ["S1", "S2"])
+
+
+def test_observations_convert_micrometres_and_skip_untargeted_groups():
+    line = json.dumps({"type": "observe", "round": 0, "tracks": [{"id": "a", "family": "S2", "x": 3.0},
+                                                                 {"id": "b", "family": "free", "x": 1.0}]})
+    assert parse(line, 0, ["S1", "S2"], others=["free"], um_per_a=1.5) == {"a": (1, 2.0)}
+
+
+@pytest.mark.parametrize("override, why", [
+    ('control.unknowns=["height"]', r"control.unknowns\[0\]: must be one of 'gain'"),
+    ("control.round_periods=0", "control.round_periods: must be >= 1"),
+    ("control.missing=1.0", r"control.missing: must lie in \[0, 1\)"),
+    ("control.rounds=3", "control.rounds: unknown key"),
+])
+def test_control_section_errors_name_the_key(override, why):
+    with pytest.raises(ScenarioError, match=why):
+        S.loads(SCENARIO, [override])
+
+
+def test_the_controller_needs_a_design_section():
+    text = SCENARIO.split("[design]")[0] + "[field]\nkind = \"triangle\"\nhi = 1.0\nlo = 0.5\ndbdt = 0.59\n" \
+        + "\n[control]\n"
+    with pytest.raises(ScenarioError, match="design: missing"):
+        build_setup(S.loads(text))
+
+
+def test_the_simulated_loop_compares_open_and_closed_on_the_same_truths(scenario):
+    """swarm control --simulate on two truths of the stress set: the report holds both loops'
+    shares with intervals per family, and where the open loop fails (the field +4 %) the
+    closed loop holds the requested share."""
+    from swarm.workflows.control import run_simulated
+
+    sc = S.load(scenario, ["control.members=3", "uncertainty.field.amplitude=0.04",
+                           'control.cases=["as designed", "field +4 %"]'])
+    r = run_simulated(sc, write=False)
+    rows = {c["name"]: c for c in r.cases}
+    assert set(rows) == {"as designed", "field +4 %"}
+    for c in rows.values():
+        for loop in ("open", "closed"):
+            assert [s["family"] for s in c[loop]] == ["S1", "S2"]
+            assert all(0 <= s["ci95"][0] <= s["share"] <= s["ci95"][1] <= 1 for s in c[loop])
+    assert rows["as designed"]["schedule"]["open"] == rows["as designed"]["schedule"]["closed"]
+    assert r.failed_open(rows["field +4 %"]) and r.held_closed(rows["field +4 %"])
+    assert r.to_json()["closed_loop_holds_where_open_fails"]
+    assert "field +4 %" in r.text()
