@@ -228,7 +228,7 @@ def scenario_keys() -> str:
 
 # the order of the reference; every key of each has its meaning in docs/scenario-keys.toml
 SECTIONS = ["scenario", "solver", "swimmers", "field", "run", "output", "environment", "units", "uncertainty", "design",
-            "optimize", "analysis", "cluster"]
+            "control", "optimize", "analysis", "cluster"]
 
 
 def _rank(path: str) -> int:

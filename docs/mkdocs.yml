@@ -57,6 +57,7 @@ nav:
       - Design a schedule: how-to/design.md
       - Robust addressing: how-to/robust-addressing.md
       - Robust design against real variation: how-to/robust-design.md
+      - Closed-loop addressing: how-to/closed-loop.md
       - Optimize a design: how-to/optimize.md
       - Analyses: how-to/analyses.md
       - Speed against frequency: how-to/frequency-sweep.md

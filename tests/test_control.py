@@ -194,6 +194,12 @@ def test_a_scripted_tracker_drives_swarm_control_through_a_whole_experiment(scen
     assert report["outcome"] == "done"
     assert sum("in" in r for r in report["messages"]) == len(plays) + 1 + 2
     assert "field gain" in err
+    from swarm.outputs.recording.reader import read_recording
+
+    rec = read_recording(tmp_path / "control-test-control.rrd")
+    assert rec.complete
+    gains = rec.column("/experiment/gain", "Scalars:scalars").stacked().ravel()
+    assert gains.size == len(plays) and gains[-1] == pytest.approx(got[-1]["estimate"]["gain"]["value"])
 
 
 def test_a_missing_observation_gets_the_safe_step_and_the_end_of_input_stops(scenario, tmp_path):

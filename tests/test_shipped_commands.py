@@ -27,14 +27,18 @@ SHORTER = {
                "--set", "design.envelope_members=4"],
     "optimize": ["--generations", "2", "--population", "6"],
     "analysis": ["--resolution", "6"],
+    # two members per family and two stress cases (the shipped loop plays 1,000 in every case)
+    "control": ["--simulate", "--set", "control.members=2", "--set", 'control.cases=["as designed", "field +5 %"]'],
 }
 #: exit codes a command may end with and still have written its outputs (design: 3 = a target
 #: share cannot be reached, reported with its bound, which the paper's pair does honestly)
-EXPECTED_EXIT = {"run": {0}, "design": {0, 1, 3}, "optimize": {0}, "analysis": {0}}
+EXPECTED_EXIT = {"run": {0}, "design": {0, 1, 3}, "optimize": {0}, "analysis": {0}, "control": {0, 1}}
 
 
 def command_of(path) -> tuple[str, list[str]]:
     sections = load(path).sections
+    if "control" in sections:
+        return "control", ["control", str(path), *SHORTER["control"]]
     if "design" in sections:
         return "design", ["design", str(path), *SHORTER["design"]]
     if "optimize" in sections:
@@ -46,7 +50,7 @@ def command_of(path) -> tuple[str, list[str]]:
 
 def test_every_shipped_scenario_has_a_command():
     kinds = {command_of(p)[0] for p in SHIPPED}
-    assert kinds == {"run", "design", "optimize", "analysis"}
+    assert kinds == {"run", "design", "optimize", "analysis", "control"}
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
@@ -72,7 +76,7 @@ def test_shipped_scenario_runs_with_its_command(path, tmp_path):
         assert wanted and wanted == suffixes, written
     else:
         assert {"design": {".rrd", ".csv", ".png", ".json", ".toml"}, "optimize": {".rrd", ".csv", ".toml"},
-                "analysis": {".rrd", ".csv", ".png"}}[kind] <= suffixes, written
+                "analysis": {".rrd", ".csv", ".png"}, "control": {".json"}}[kind] <= suffixes, written
     assert not [f for f in out.rglob(".*") if f.is_file()]  # no temporaries left behind
     if importlib.util.find_spec("rerun_cli") is not None:
         for rrd in (f for f in written if f.suffix == ".rrd"):

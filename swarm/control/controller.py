@@ -136,14 +136,16 @@ class Controller:
 
     def _observe(self, positions: dict) -> dict:
         s = self.s
-        self.posterior.advance(self.pending)
+        if self.closed:  # the open loop learns nothing: it plays its plan whatever it sees
+            self.posterior.advance(self.pending)
         self.pending = []
         self.history.append(positions)
         d, fam = self.displacement(positions)
         ids = list(self.start_x)
         X = np.array([[h[i][1] if i in h else np.nan for h in self.history] for i in ids], float).reshape(len(ids), -1)
         fam_all = np.array([self.start_x[i][0] for i in ids], int)
-        est = self.posterior.update(X, fam_all) if "gain" in s.control.unknowns else self.posterior.current
+        learn = self.closed and "gain" in s.control.unknowns
+        est = self.posterior.update(X, fam_all) if learn else self.posterior.current
         info = {"estimate": {"gain": est.to_json()}, "tracked": {n: int(np.sum(fam == f)) for f, n in enumerate(s.names)}}
         if not self.plan:
             return self._done(info)

@@ -28,7 +28,7 @@ class ControlSpec:
     tracking_error_um: float = 0.1
     unknowns: tuple = ("gain",)
     grid: int = 13  # reference gains: prior mean +- 3 prior sd
-    reference_members: int = 50  # per family: the design members simulated at every reference gain
+    reference_members: int = 24  # per family: the design members simulated at every reference gain
     plan_members: int = 64  # per family: the tracked members the re-plan's MILP holds (quantiles)
     members: int = 1000  # --simulate: simulated members per family and truth
     missing: float = 0.05  # --simulate: the share of tracks lost per observation
@@ -55,7 +55,7 @@ def parse_control(data) -> ControlSpec:
         tracking_error_um=t.number("tracking_error", 0.1, nonneg=True),
         unknowns=tuple(dict.fromkeys(unknowns)),
         grid=t.count("grid", 13, least=3, most=41, why="reference gains"),
-        reference_members=t.count("reference_members", 50, most=1000, why="members simulated per reference gain"),
+        reference_members=t.count("reference_members", 24, most=1000, why="members simulated per reference gain"),
         plan_members=t.count("plan_members", 64, least=2, most=2000, why="rows per family of the re-plan"),
         members=t.count("members", 1000, most=10**6, why="simulated members per family"),
         missing=t.take("missing", "number", 0.05, check=lambda x: 0 <= x < 1, why="must lie in [0, 1)"),

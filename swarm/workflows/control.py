@@ -15,15 +15,26 @@ from ..control.controller import Setup
 from ..control.loop import run_loop, truths
 from ..control.protocol import serve
 from ..control.setup import build_setup
-from ..outputs.io import write_json
+from ..outputs.io import Outputs, write_json
 from ..scenario import Scenario
 
 
-def report_path(sc: Scenario, out_dir: str | None, what: str) -> Path:
+def output_paths(sc: Scenario, out_dir: str | None, what: str) -> dict:
+    """{"report": JSON, "recording": .rrd}: control.report (the recording beside it) unless --out,
+    else NAME-WHAT.json and NAME-WHAT.rrd in out_dir (default: the current folder)."""
     spec = sc.sections["control"]
-    if out_dir is None and spec.report:
-        return Path(spec.report)
-    return Path(out_dir or ".") / f"{sc.name}-{what}.json"
+    report = Path(spec.report) if out_dir is None and spec.report else Path(out_dir or ".") / f"{sc.name}-{what}.json"
+    return {"report": report, "recording": report.with_suffix(".rrd")}
+
+
+def write_outputs(sc: Scenario, paths: dict, report: dict, experiments: dict, summary: str) -> dict:
+    """The JSON report and the recording (swarm.outputs.recording.control), each atomically."""
+    from ..outputs.recording.control import write_control_recording
+
+    with Outputs(paths):  # both files or neither
+        write_json(paths["report"], {**report, "written": {k: str(v) for k, v in paths.items()}})
+        write_control_recording(paths["recording"], sc.name, experiments, summary, sc.text)
+    return {k: str(v) for k, v in paths.items()}
 
 
 @dataclass
@@ -57,9 +68,9 @@ class ControlRun:
         return line
 
     def write(self, out_dir: str | None = None) -> dict:
-        path = report_path(self.scenario, out_dir, "control")
-        self.written = {"report": str(path)}
-        write_json(path, self.to_json())
+        msgs = [r["out"] for r in self.record if "out" in r]
+        self.written = write_outputs(self.scenario, output_paths(self.scenario, out_dir, "control"), self.to_json(),
+                                     {"experiment": msgs}, self.text())
         return self.written
 
 
@@ -70,6 +81,8 @@ def run_control(sc: Scenario, instream=None, outstream=None, device: str | None 
 
     t0 = time.perf_counter()
     setup = build_setup(sc, device)
+    if write:
+        Outputs(output_paths(sc, out_dir, "control"))  # every path checked before the experiment
     spec = sc.sections["control"]
     others = [g.name for g in sc.groups if g.name not in setup.names]
     um = float(sc.units.length_um(1.0))
@@ -134,9 +147,8 @@ class SimulatedControl:
         return "\n".join(out)
 
     def write(self, out_dir: str | None = None) -> dict:
-        path = report_path(self.scenario, out_dir, "control-simulated")
-        self.written = {"report": str(path)}
-        write_json(path, self.to_json())
+        self.written = write_outputs(self.scenario, output_paths(self.scenario, out_dir, "control-simulated"),
+                                     self.to_json(), {c["name"]: c["messages"] for c in self.cases}, self.text())
         return self.written
 
 
@@ -145,6 +157,8 @@ def run_simulated(sc: Scenario, device: str | None = None, out_dir: str | None =
     """Play the loop against simulated swimmers in every truth, open and closed (swarm.control.loop)."""
     t0 = time.perf_counter()
     setup = build_setup(sc, device)
+    if write:
+        Outputs(output_paths(sc, out_dir, "control-simulated"))  # every path checked before the work
     spec = sc.sections["control"]
     kw = dict(track_sd=spec.tracking_error_um / float(sc.units.length_um(1.0)), missing=spec.missing, seed=spec.seed,
               noise_seed=sc.environment.seed, settings=setup.posterior.settings,
@@ -163,8 +177,7 @@ def run_simulated(sc: Scenario, device: str | None = None, out_dir: str | None =
                      "estimate": msgs[-1]["estimate"]["gain"], "rounds": sum(m["type"] == "play" for m in msgs),
                      "replans": sum(m.get("decision") == "re-plan" for m in msgs),
                      "schedule": {k: [m["segments"] for m in r.messages if m["type"] == "play"] for k, r in runs.items()},
-                     "decisions": [m.get("decision") for m in msgs],
-                     "estimates": [m["estimate"]["gain"] for m in msgs if "estimate" in m],
+                     "messages": msgs,
                      "decide_s_max": max(decide) if decide else 0.0,
                      "round_s_min": min(m["duration"] * tau for m in msgs if m["type"] == "play"),
                      "elapsed_s": {k: r.elapsed_s for k, r in runs.items()}})
