@@ -14,7 +14,9 @@ periods per waveform, in play order); the field's last turning point. Decision a
 3. hold: the plan left is kept when its predicted share (every family: |o_r + D_i n - T_f| <=
    b_f) reaches the requested share; otherwise the fraction MILP (swarm.addressing.fraction)
    plans the rest from where the members are, and its plan is taken when it predicts a larger
-   smallest share than holding (or stopping now); the waveform in play stays first.
+   smallest share than holding (or stopping now); the waveform in play stays first. A plan
+   played to its end is extended the same way (holding it is stopping), up to
+   Setup.max_rounds rounds in all.
 
 With no error anywhere the open-loop plan meets its prediction, every round holds and the
 closed loop plays the open-loop schedule exactly. Every decision is a JSON-ready dict."""
@@ -87,6 +89,13 @@ class Setup:
         p = plan_fraction(*rows[:3], labels=rows[3], fraction=self.fraction, **self.opts())
         return merge([Segment(int(j), int(p.counts[j])) for j in np.flatnonzero(p.counts)])
 
+    @property
+    def max_rounds(self) -> int:
+        """The closed loop's limit: twice the open-loop plan's rounds (a plan played to its end
+        may be extended while that helps, not for ever)."""
+        periods = sum(x.periods for x in self.plan0)
+        return 2 * -(-periods // self.control.round_periods)
+
     def opts(self) -> dict:
         """The planner's options: the [design] section's."""
         d = self.design
@@ -147,10 +156,10 @@ class Controller:
         learn = self.closed and "gain" in s.control.unknowns
         est = self.posterior.update(X, fam_all) if learn else self.posterior.current
         info = {"estimate": {"gain": est.to_json()}, "tracked": {n: int(np.sum(fam == f)) for f, n in enumerate(s.names)}}
-        if not self.plan:
-            return self._done(info)
         if not self.closed:
             return self._next({**info, "decision": "open loop"})
+        if not self.plan and self.round >= s.max_rounds:
+            return self._done({**info, "decision": f"stop: {s.max_rounds} rounds played"})
         rows = s.rows(d, fam, est.value)
         if rows is None:
             return self._next({**info, "decision": "hold (no family tracked)"})
@@ -160,7 +169,7 @@ class Controller:
         hold = shares(D @ n_hold, T, b, rf, k)
         info["predicted"] = {"hold": dict(zip(s.names, hold))}
         if min(hold) >= s.fraction:
-            return self._next({**info, "decision": "hold"})
+            return self._next({**info, "decision": "hold" if self.plan else "done"})
         stop = shares(np.zeros(T.size), T, b, rf, k)
         p = plan_fraction(D, T, b, labels=labels, fraction=s.fraction, **s.opts())
         new = shares(D @ p.counts, T, b, rf, k)
@@ -169,7 +178,7 @@ class Controller:
             self.plan = []
             return self._done({**info, "decision": "stop"})
         if min(new) <= min(hold):
-            return self._next({**info, "decision": "hold (no better plan)"})
+            return self._next({**info, "decision": "hold (no better plan)" if self.plan else "done (no better plan)"})
         now = self.playing[-1].waveform if self.playing else None
         order = sorted(np.flatnonzero(p.counts), key=lambda j: (j != now, j))
         self.plan = merge([Segment(int(j), int(p.counts[j])) for j in order])
