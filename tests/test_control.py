@@ -103,7 +103,8 @@ def test_without_any_error_the_closed_loop_plays_the_open_loop_schedule_exactly(
 def test_a_known_gain_error_is_learned_within_its_interval_and_the_closed_loop_beats_the_open_loop(setup):
     """True gain 1.037 (between two reference gains), noise-free tracking: from the first
     round on, every 95 % interval holds the true gain, the last one within +-0.005; the open
-    loop misses S2's band, the closed loop holds both families."""
+    loop misses S2's band; the closed loop, commanding the field weaker by the learned gain once
+    its interval lies above 1, holds both families."""
     sc, st = setup
     truth = 1.037
     closed, open_ = _loop(setup, truth, True), _loop(setup, truth, False)
@@ -116,7 +117,10 @@ def test_a_known_gain_error_is_learned_within_its_interval_and_the_closed_loop_b
     o, c = open_.shares(st, st.member_family), closed.shares(st, st.member_family)
     assert min(s["share"] for s in o) < st.fraction
     assert all(s["share"] >= st.fraction for s in c)
-    assert any(m.get("decision") == "re-plan" for m in closed.messages)
+    last = [m for m in closed.messages if "scale" in m][-1]
+    assert last["scale"] == pytest.approx(1 / last["estimate"]["gain"]["value"])
+    played = [m for m in closed.messages if m["type"] == "play" and m.get("scale", 1.0) < 1]
+    assert played and all(max(m["turning_points"]) < 1 and m["dbdt"] < 0.59 for m in played)
 
 
 def _tracker(cmd, sc, gain, script):

@@ -5,9 +5,12 @@ State between rounds: every tracked member's centre position, its start position
 observation before the first round) and so its displacement so far o_r; the plan left (whole
 periods per waveform, in play order); the field's last turning point. Decision after a round:
 
-1. the gain posterior takes the round (swarm.control.estimate); the planning matrix is the
-   addressing matrix of the design members at the estimated gain (linear between the
-   matrices at the reference gains);
+1. the gain posterior takes the round (swarm.control.estimate). Once its 95 % interval lies
+   above 1, every later field is commanded weaker by 1 / the estimate (h, dh/dt and clip, so
+   the swimmers hear the designed field; never stronger, so every command stays inside the
+   safety limits of the design's waveforms); the planning matrix is the addressing matrix of
+   the design members at the estimated gain times that factor (linear between the matrices
+   at the reference gains);
 2. rows: up to plan_members tracked members per family (evenly spaced quantiles of o_r), row
    i of family f with the rates D_i of the family's design member i mod n_f (the design's
    uncertainty envelope) and the remaining target T_f - o_r;
@@ -117,7 +120,8 @@ class Controller:
         self.s, self.closed = setup, closed
         self.posterior = copy.deepcopy(setup.posterior).reset()
         self.plan = list(setup.plan0)
-        self.h = 0.0  # the field's last turning point (rest: 0)
+        self.h = 0.0  # the field's last turning point as commanded (rest: 0)
+        self.scale = 1.0  # the factor on every commanded h and dh/dt (1 / the learned gain once it is above 1)
         self.round = 0
         self.start_x: dict = {}
         self.history: list[dict] = []  # every observation's positions, the start first
@@ -160,7 +164,10 @@ class Controller:
             return self._next({**info, "decision": "open loop"})
         if not self.plan and self.round >= s.max_rounds:
             return self._done({**info, "decision": f"stop: {s.max_rounds} rounds played"})
-        rows = s.rows(d, fam, est.value)
+        if est.ci95[0] > 1.0:  # the coils play too strong a field: command it weaker (never stronger: safe)
+            self.scale = 1.0 / est.value
+        info["scale"] = self.scale
+        rows = s.rows(d, fam, est.value * self.scale)
         if rows is None:
             return self._next({**info, "decision": "hold (no family tracked)"})
         D, T, b, labels, rf = rows
@@ -189,12 +196,14 @@ class Controller:
             return self._done(info)
         self.round += 1
         self.playing, self.plan = split(self.plan, self.s.control.round_periods)
-        pts = turning_points(self.s.lib, self.playing, self.h)
+        c = self.scale
+        pts = [self.h] + [c * x for x in turning_points(self.s.lib, self.playing, self.h)[1:]]
         self.h = pts[-1]
         w = self.s.lib[self.playing[0].waveform].params
-        self.pending.append((pts, w["dbdt"], w["clip"]))
-        field = Schedule(pts, w["dbdt"], w["clip"], periodic=False)
-        out = {"type": "play", "round": self.round, "turning_points": pts, "dbdt": w["dbdt"], "clip": w["clip"],
+        dbdt, clip = c * w["dbdt"], c * w["clip"]
+        self.pending.append((pts, dbdt, clip))
+        field = Schedule(pts, dbdt, clip, periodic=False)
+        out = {"type": "play", "round": self.round, "turning_points": pts, "dbdt": dbdt, "clip": clip,
                "duration": float(field.duration), "segments": [x.to_json() for x in self.playing],
                "left": [x.to_json() for x in self.plan], **info}
         self.log.append(out)
@@ -203,7 +212,7 @@ class Controller:
     def safe(self, why: str) -> dict:
         """The safe step after a missing observation: the field ramped to 0 at the slew rate
         (the swimmers then rest; the next round ramps up from 0)."""
-        dbdt = float(self.s.lib[0].params["dbdt"])
+        dbdt = float(self.s.lib[0].params["dbdt"]) * self.scale
         pts = [self.h, 0.0] if self.h != 0 else [0.0]
         if self.h != 0:
             self.pending.append((pts, dbdt, None))
