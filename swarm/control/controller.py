@@ -132,7 +132,7 @@ class Controller:
     def start(self, positions: dict) -> dict:
         self.start_x = {i: (f, x) for i, (f, x) in positions.items()}
         self.history = [positions]
-        return self._next({"decision": "open-loop plan", "plan": [s.to_json() for s in self.plan]})
+        return self._next({"decision": "open-loop plan", "plan": [s.to_json() for s in self.plan], "scale": 1.0})
 
     def displacement(self, positions: dict) -> tuple[np.ndarray, np.ndarray]:
         """(cumulative displacement, family) of the members seen now and at the start."""
@@ -159,14 +159,14 @@ class Controller:
         fam_all = np.array([self.start_x[i][0] for i in ids], int)
         learn = self.closed and "gain" in s.control.unknowns
         est = self.posterior.update(X, fam_all) if learn else self.posterior.current
-        info = {"estimate": {"gain": est.to_json()}, "tracked": {n: int(np.sum(fam == f)) for f, n in enumerate(s.names)}}
+        info = {"estimate": {"gain": est.to_json()}, "tracked": {n: int(np.sum(fam == f)) for f, n in enumerate(s.names)},
+                "scale": self.scale}
         if not self.closed:
             return self._next({**info, "decision": "open loop"})
         if not self.plan and self.round >= s.max_rounds:
             return self._done({**info, "decision": f"stop: {s.max_rounds} rounds played"})
         if est.ci95[0] > 1.0:  # the coils play too strong a field: command it weaker (never stronger: safe)
-            self.scale = 1.0 / est.value
-        info["scale"] = self.scale
+            self.scale = info["scale"] = 1.0 / est.value
         rows = s.rows(d, fam, est.value * self.scale)
         if rows is None:
             return self._next({**info, "decision": "hold (no family tracked)"})
