@@ -137,8 +137,10 @@ class SimulatedControl:
                        + f"   gain {c['gain']:.4g}: est {g['value']:.4f} [{g['ci95'][0]:.4f}, {g['ci95'][1]:.4f}], "
                        f"{c['replans']} re-plan(s), {c['rounds']} rounds")
         worst = max(c["decide_s_max"] for c in self.cases) if self.cases else 0.0
-        rnd = min(c["round_s_min"] for c in self.cases) if self.cases else 0.0
-        out.append(f"  slowest decision {worst:.2f} s; shortest round {rnd:.2f} s in the laboratory")
+        med = float(np.median([d for c in self.cases for d in c["decide_s"]])) if self.cases else 0.0
+        full = max(c["round_s"] for c in self.cases) if self.cases else 0.0
+        out.append(f"  decisions after a round: median {med:.2f} s, slowest {worst:.2f} s; a full round "
+                   f"({self.setup.control.round_periods} periods) lasts {full:.2f} s in the laboratory")
         bad = [c["name"] for c in self.cases if self.failed_open(c) and not self.held_closed(c)]
         fails = [c["name"] for c in self.cases if self.failed_open(c)]
         out.append("  open loop below the requested share in: " + (", ".join(fails) or "no case")
@@ -178,8 +180,8 @@ def run_simulated(sc: Scenario, device: str | None = None, out_dir: str | None =
                      "replans": sum(m.get("decision") == "re-plan" for m in msgs),
                      "schedule": {k: [m["segments"] for m in r.messages if m["type"] == "play"] for k, r in runs.items()},
                      "messages": msgs,
-                     "decide_s_max": max(decide) if decide else 0.0,
-                     "round_s_min": min(m["duration"] * tau for m in msgs if m["type"] == "play"),
+                     "decide_s_max": max(decide) if decide else 0.0, "decide_s": decide,
+                     "round_s": max(m["duration"] * tau for m in msgs if m["type"] == "play"),
                      "elapsed_s": {k: r.elapsed_s for k, r in runs.items()}})
     out = SimulatedControl(sc, setup, rows, time.perf_counter() - t0)
     if write:
