@@ -34,7 +34,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..addressing.library import Library
 from ..engine import simulate
 from ..fields import Schedule
 from ..population import Population
@@ -63,9 +62,11 @@ class Estimate:
 class GainPosterior:
     """The reference members at every reference gain, carried through the rounds played."""
 
-    def __init__(self, ref: Population, family: np.ndarray, k: int, lib: Library, sd: float, count: int,
-                 settings=None, tracking_error: float = 0.0):
-        self.ref, self.family, self.k, self.lib, self.sd = ref, np.asarray(family), k, lib, float(sd)
+    def __init__(self, ref: Population, family: np.ndarray, k: int, sd: float, count: int, settings=None,
+                 tracking_error: float = 0.0):
+        """ref: the reference members, family: their family indices (k families), sd: the prior
+        sd, count: the reference gains, tracking_error: the tracker's sd in units of a."""
+        self.ref, self.family, self.k, self.sd = ref, np.asarray(family), k, float(sd)
         self.gains = reference_gains(sd, count)
         self.settings, self.track = settings, float(tracking_error)
         self.fine = np.linspace(self.gains[0], self.gains[-1], FINE)

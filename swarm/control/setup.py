@@ -48,7 +48,7 @@ def build_setup(sc, device: str | None = None) -> Setup:
                             "needs every design member's rate")
     pick = np.concatenate([np.flatnonzero(family == f)[:control.reference_members] for f in range(len(groups))])
     track_a = control.tracking_error_um / float(sc.units.length_um(1.0))
-    post = GainPosterior(members[pick], family[pick], len(groups), design.library, sd, control.grid, settings, track_a)
+    post = GainPosterior(members[pick], family[pick], len(groups), sd, control.grid, settings, track_a)
     setup = Setup(design.library, [g.name for g in groups], np.array([design.targets[g.name] for g in groups]),
                   np.array([design.band(g.name) for g in groups]), design.fraction, design, control, gains, rates,
                   family, post)
