@@ -73,6 +73,21 @@ population = 4
 generations = 1
 seed = 0
 """,
+    "control": SWIMMERS + """
+[design]
+waveforms = [ {kind = "triangle", hi = 1.02, lo = 0.55, dbdt = 0.59},
+              {kind = "triangle", hi = 0.9,  lo = 0.45, dbdt = 0.59} ]
+targets = { A = 5.0, B = 10.0 }
+criterion = "fraction"
+validate = false
+bound = false
+
+[control]
+round_periods = 10
+members = 2
+grid = 3
+cases = ["as designed"]
+""",
     "phase-diagram": FIELD + "\n[analysis]\nresolution = 2\nc_ratio = [0.7, 0.9]\nl_ratio = [0.7, 0.8]\nl2 = 17.0\n",
     "curvature": SWIMMERS + FIELD + "\n[analysis]\npoints = 8\n",
 }
@@ -81,6 +96,7 @@ COMMANDS = {
     "run": ["run"],
     "design": ["design"],
     "optimize": ["optimize", "--no-recording"],
+    "control": ["control", "--simulate"],
     "phase-diagram": ["analyze", "phase-diagram"],
     "curvature": ["analyze", "curvature"],
 }

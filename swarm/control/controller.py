@@ -118,7 +118,7 @@ class Controller:
 
     def __init__(self, setup: Setup, closed: bool = True):
         self.s, self.closed = setup, closed
-        self.posterior = copy.deepcopy(setup.posterior).reset()
+        self.posterior = copy.copy(setup.posterior).reset()  # reset() gives the copy its own state
         self.plan = list(setup.plan0)
         self.h = 0.0  # the field's last turning point as commanded (rest: 0)
         self.scale = 1.0  # the factor on every commanded h and dh/dt (1 / the learned gain once it is above 1)
