@@ -376,6 +376,10 @@ class Quote:
 PHASE = ("analyze", "phase-diagram")
 INFEASIBLE = ("design", "scenarios/design-paper-pair.toml", "--set", "design.targets={A=-5.0,B=10.0}", "--set",
               "design.waveforms=[{hi=0.9,lo=0.45,dbdt=0.59}]")
+FLOOR_BULK = ("design", "design-robust-2", "--set", "environment.temperature=295.0", "--set", "environment.wall.height=1.5",
+              "--set", "swimmers[0].count=50", "--set", "swimmers[1].count=50", "--set", "design.validation_count=250",
+              "--set", "design.envelope_members=25", "--set", "design.targets.S1=20.0", "--set", "design.targets.S2=40.0")
+FLOOR = ("design", "design-floor-2")
 QUOTES = [
     Quote("docs/pages/how-to/analyses.md",
           r"all (?P<n>\d+) swimmers periodic\): maximum (?P<max>[\d.]+) a per cycle at c1/c2 = (?P<max_c>[\d.]+), "
@@ -397,6 +401,10 @@ QUOTES = [
           ("design", "scenarios/design-paper-spread.toml"), r"feasibility bound \((?P<grid>\d+) allowed waveforms", slow=True),
     Quote("docs/pages/how-to/robust-design.md", r"misses both means by (?P<miss>\d+) % \(A (?P<a>[\d.]+), B (?P<b>[\d.]+) "
           r"after three rounds\)", ("design", "scenarios/design-paper-spread.toml"), slow=True),
+    *[Quote("docs/pages/how-to/floor-design.md", rf"{start}.*?\| {case} \| (?P<s1>[\d.]+) % \[[^|]*\| "
+            r"(?P<s2>[\d.]+) % \[", argv, rf"\n  {case}\s+(?P<s1>[\d.]+)%.\[[^\]]*\]\s+(?P<s2>[\d.]+)%", slow=True)
+      for start, argv in (("# 2. The bulk design on the floor", FLOOR_BULK), ("# 4. Plan and certify it", FLOOR))
+      for case in ("as designed", "wall -0.2 a")],
 ]
 
 
