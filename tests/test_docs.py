@@ -405,6 +405,11 @@ QUOTES = [
             r"(?P<s2>[\d.]+) % \[", argv, rf"\n  {case}\s+(?P<s1>[\d.]+)%.\[[^\]]*\]\s+(?P<s2>[\d.]+)%", slow=True)
       for start, argv in (("# 2. The bulk design on the floor", FLOOR_BULK), ("# 4. Plan and certify it", FLOOR))
       for case in ("as designed", "wall -0.2 a")],
+    Quote("docs/pages/how-to/closed-loop.md", r"\| as designed \| (?P<o1>\d+) % \[[^|]*\| (?P<c1>\d+) % \[[^|]*\| "
+          r"(?P<o2>\d+) % \[[^|]*\| (?P<c2>\d+) % \[",
+          ("control", "scenarios/control-floor-2.toml", "--simulate", "--set", "control.members=100"),
+          r"\n  as designed\s+S1\s+(?P<o1>[\d.]+)% \[[^\]]*\] ->\s+(?P<c1>[\d.]+)% \[[^\]]*\]!?\s+S2\s+"
+          r"(?P<o2>[\d.]+)% \[[^\]]*\] ->\s+(?P<c2>[\d.]+)%", slow=True),
 ]
 
 
@@ -431,7 +436,7 @@ def _run_once(argv: tuple):
     import tempfile
 
     extra = ["--no-progress"] + (["--out", tempfile.mkdtemp(prefix="swarm-docs-")]
-                                 if argv[0] in ("run", "design", "optimize", "analyze") else [])
+                                 if argv[0] in ("run", "design", "optimize", "analyze", "control") else [])
     rc, out, err = run_swarm([*argv, *extra], ROOT)
     return rc, out + "\n" + err
 
