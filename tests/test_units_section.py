@@ -8,6 +8,7 @@ import math
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from swarm.errors import ScenarioError
@@ -195,7 +196,8 @@ def test_a_sweep_speaks_the_scenario_units_and_sweeps_them():
 # benchmarks (no scenario). Everything that prints for a scenario takes scenario.units.
 API_DEFAULTS = {"units.py", "__init__.py", "engine/batch.py", "engine/noise.py", "analysis/phase.py",
                 "outputs/recording/analysis.py", "fields/registry.py", "scenario/__init__.py",
-                "scenario/units_section.py", "addressing/spec.py", "bench/laboratory.py"}
+                "scenario/units_section.py", "addressing/spec.py", "bench/laboratory.py",
+                "addressing/matrix.py", "fields/waveforms.py"}  # the Python API's defaults (no scenario)
 
 
 def test_nothing_that_prints_for_a_scenario_falls_back_to_the_default_units():
@@ -231,3 +233,13 @@ def test_the_validation_table_speaks_the_design_units():
     assert "A -> +10 +/- 1: 75.0%" in plain[1] and "units of a" in plain[0]
     assert "A -> +20 um (+10 a) +/- 2 um: 75.0%" in um[1] and "q95, um)" in um[0]
     assert f"{2 * np.quantile(d, 0.05):+.3f}" in um[1]
+
+
+def test_a_designs_matrix_carries_the_scenario_units():
+    from swarm.workflows.design import run_design
+
+    d = run_design(load(ROOT / "scenarios" / "design-paper-pair.toml", ["units.bead_radius=2"]), write=False,
+                   progress=False)
+    assert d.matrix.units == d.scenario.units and d.matrix.units.a == 2e-6
+    cols = d.matrix.columns()
+    assert np.allclose(cols["displacement_um"], 2.0 * cols["displacement"])

@@ -344,13 +344,13 @@ def run_design(sc: Scenario, device: str | None = None, out_dir: str | None = No
     members, mgroups, own, coils = sc.population, groups, np.arange(sc.population.size), None
     if spec.criterion == "fraction" and spec.envelope_members:
         members, mgroups, own, coils = envelope_members(sc, cases, spec.envelope_members)
-    matrix = addressing_matrix(members, mgroups, spec.library, progress=progress, coils=coils, **common)
+    matrix = addressing_matrix(members, mgroups, spec.library, progress=progress, coils=coils, units=sc.units, **common)
     nominal = None
     if any(g.count > 1 for g in sc.groups):  # spread: the same library for each group's mean design
         pop = sc.population
         centers = Population(*[[float(getattr(pop, k)[g.slice].mean()) for g in sc.groups] for k in PARAMS])
         nominal = addressing_matrix(centers, [(g.name, slice(i, i + 1)) for i, g in enumerate(sc.groups)],
-                                    spec.library, progress=False, **common)
+                                    spec.library, progress=False, units=sc.units, **common)
     say = (lambda m: None) if progress is False else _say
     bound = None
     if spec.criterion == "fraction" and spec.bound:
