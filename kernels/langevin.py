@@ -29,8 +29,7 @@ import warp as wp
 from .field import FieldTable, field_value
 from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, NONFINITE, NOT_POSITIVE, OK, Controls
 from .runs import CUDA_REGISTERS
-from .model import (MOBILITY_SCALE, Model, bead_positions, in_domain, mobility, mobility_divergence, rate_jacobian,
-                    start_state)
+from .model import MOBILITY_SCALE, Model, bead_positions, in_domain, rate_jacobian, rate_jacobian_mobility, start_state
 from .structs import Designs, LangevinOut, LangevinRun, load_model
 
 # one thread per swimmer, within the run kernels' register cap (kernels/runs.py; SWARM_CUDA_MAX_REGISTERS overrides it)
@@ -138,16 +137,17 @@ def substep(y: wp.vec3d, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int,
             ctl: Controls):
     """One drift-implicit trapezoidal Euler-Maruyama step of size dt ending at t1, with the Wiener
     increments dW (bead axis): (new state, status)."""
-    M = mobility(y[0], y[1], d, ctl.order)
-    B = cholesky(M)
-    if not (wp.isfinite(B[0, 0]) and wp.isfinite(B[1, 1]) and wp.isfinite(B[2, 2])):
-        return y, NOT_POSITIVE
-    thermal = (dt * MOBILITY_SCALE * run.kT * run.drift) * mobility_divergence(y[0], y[1], d, ctl.order)
-    c = to_shape(thermal + wp.sqrt(f64(2.0) * run.kT * MOBILITY_SCALE) * (B * dW))
     h = field_value(f, fi, t1)
     h2 = h * h
     h0 = field_value(f, fi, t1 - dt)
-    r, J, g = rate_jacobian(y[0], y[1], h2, d, ctl.order)  # at the start: also Newton's first iterate
+    # at the start, from one evaluation of the mobility: the rates (also Newton's first iterate), the mobility for
+    # the noise and its divergence for the thermal drift
+    r, J, g, M, div = rate_jacobian_mobility(y[0], y[1], h2, d, ctl.order)
+    B = cholesky(M)
+    if not (wp.isfinite(B[0, 0]) and wp.isfinite(B[1, 1]) and wp.isfinite(B[2, 2])):
+        return y, NOT_POSITIVE
+    thermal = (dt * MOBILITY_SCALE * run.kT * run.drift) * div
+    c = to_shape(thermal + wp.sqrt(f64(2.0) * run.kT * MOBILITY_SCALE) * (B * dW))
     r0 = r + (h0 * h0 - h2) * g  # the start's rates at its own field (the rates are affine in h^2)
     c = c + (dt * (f64(1.0) - THETA)) * r0
     a = dt * THETA

@@ -143,6 +143,12 @@ def pair_entry(x: f64, a: f64, b: f64, c: f64, sgn: f64, d: Model, order: int) -
 
 
 @wp.func
+def symmetric(M11: f64, M22: f64, M33: f64, M12: f64, M23: f64, M13: f64) -> wp.mat33d:
+    """The symmetric 3x3 matrix of its diagonal and upper entries."""
+    return wp.mat33d(M11, M12, M13, M12, M22, M23, M13, M23, M33)
+
+
+@wp.func
 def mobility(x12: f64, x23: f64, d: Model, order: int) -> wp.mat33d:
     """The symmetric 3x3 mobility matrix M(x12, x23) of SPEC section 1, with the wall's terms."""
     x13 = x12 + x23
@@ -155,11 +161,16 @@ def mobility(x12: f64, x23: f64, d: Model, order: int) -> wp.mat33d:
     M12 = pair_entry(x12, p, r, q, f64(1.0), d, order)[0]
     M23 = pair_entry(x23, q, p, r, f64(1.0), d, order)[0]
     M13 = pair_entry(x13, r, p, q, f64(-1.0), d, order)[0]
-    return wp.mat33d(M11, M12, M13, M12, M22, M23, M13, M23, M33)
+    return symmetric(M11, M22, M33, M12, M23, M13)
 
 
 # the four products of mobility_columns, one per row: M F, dM/dx12 F + M dF12, dM/dx23 F + M dF23, M G
 Products = wp.types.matrix(shape=(4, 3), dtype=wp.float64)
+
+# the bead-coordinate directions of x12 = x2 - x1 and x23 = x3 - x2: d/dx1 = -d/dx12, d/dx2 = d/dx12 - d/dx23,
+# d/dx3 = d/dx23, so div M = dM/dx12 E12 + dM/dx23 E23 (mobility_divergence)
+E12 = wp.constant(wp.vec3d(-1.0, 1.0, 0.0))
+E23 = wp.constant(wp.vec3d(0.0, -1.0, 1.0))
 
 
 @wp.func
@@ -169,14 +180,16 @@ def column_products(m: wp.vec3d, a: wp.vec3d, b: wp.vec3d, j: int, F: wp.vec3d, 
     return wp.matrix_from_rows(m * F[j], a * F[j] + m * dF12[j], b * F[j] + m * dF23[j], m * G[j])
 
 
-@wp.func
-def mobility_columns(x12: f64, x23: f64, d: Model, order: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d,
-                     G: wp.vec3d) -> Products:
-    """The products of the mobility M(x12, x23) and of dM/dx12, dM/dx23 with bead-force
-    vectors (the rows of Products), summed column by column so that no more than one column
-    of the three matrices is held at a time, in the order of a matrix-vector product (column
-    0 times the vector's first entry, then columns 1 and 2). Derivatives by the chain rule
-    dp/dx12 = -p^2, dr/dx12 = dr/dx23 = -r^2."""
+@wp.func(**INLINE)
+def mobility_terms(x12: f64, x23: f64, d: Model, order: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d,
+                   G: wp.vec3d):
+    """From one evaluation of the mobility's entries and their derivatives: the products of the
+    mobility M(x12, x23) and of dM/dx12, dM/dx23 with bead-force vectors (the rows of Products),
+    the matrix M itself and its divergence in the bead coordinates, dM/dx12 E12 + dM/dx23 E23
+    (each summed on its own, column by column). The products are summed column by column so that
+    no more than one column of the three matrices is held at a time, in the order of a
+    matrix-vector product (column 0 times the vector's first entry, then columns 1 and 2).
+    Derivatives by the chain rule dp/dx12 = -p^2, dr/dx12 = dr/dx23 = -r^2. (Products, M, div M)."""
     x13 = x12 + x23
     p = f64(1.0) / x12
     q = f64(1.0) / x23
@@ -192,19 +205,37 @@ def mobility_columns(x12: f64, x23: f64, d: Model, order: int, F: wp.vec3d, dF12
     a13 = o13[1] * rr + o13[2] * pp
     b12 = o12[2] * rr + o12[3] * qq
     b13 = o13[1] * rr + o13[3] * qq
-    P = column_products(wp.vec3d(s11[0], o12[0], o13[0]), wp.vec3d(s11[1] * pp + s11[2] * rr, a12, a13),
-                        wp.vec3d(s11[2] * rr, b12, b13), 0, F, dF12, dF23, G)
+    a = wp.vec3d(s11[1] * pp + s11[2] * rr, a12, a13)
+    b = wp.vec3d(s11[2] * rr, b12, b13)
+    P = column_products(wp.vec3d(s11[0], o12[0], o13[0]), a, b, 0, F, dF12, dF23, G)
+    D12 = a * E12[0]
+    D23 = b * E23[0]
     # column 1: M12, M22, M23
     s22 = self_entry(p, q, d, order)
     o23 = pair_entry(x23, q, p, r, f64(1.0), d, order)
     a23 = o23[2] * pp + o23[3] * rr
     b23 = o23[1] * qq + o23[3] * rr
-    P = P + column_products(wp.vec3d(o12[0], s22[0], o23[0]), wp.vec3d(a12, s22[1] * pp, a23),
-                            wp.vec3d(b12, s22[2] * qq, b23), 1, F, dF12, dF23, G)
+    a = wp.vec3d(a12, s22[1] * pp, a23)
+    b = wp.vec3d(b12, s22[2] * qq, b23)
+    P = P + column_products(wp.vec3d(o12[0], s22[0], o23[0]), a, b, 1, F, dF12, dF23, G)
+    D12 = D12 + a * E12[1]
+    D23 = D23 + b * E23[1]
     # column 2: M13, M23, M33
     s33 = self_entry(r, q, d, order)
-    P = P + column_products(wp.vec3d(o13[0], o23[0], s33[0]), wp.vec3d(a13, a23, s33[1] * rr),
-                            wp.vec3d(b13, b23, s33[1] * rr + s33[2] * qq), 2, F, dF12, dF23, G)
+    a = wp.vec3d(a13, a23, s33[1] * rr)
+    b = wp.vec3d(b13, b23, s33[1] * rr + s33[2] * qq)
+    P = P + column_products(wp.vec3d(o13[0], o23[0], s33[0]), a, b, 2, F, dF12, dF23, G)
+    D12 = D12 + a * E12[2]
+    D23 = D23 + b * E23[2]
+    return P, symmetric(s11[0], s22[0], s33[0], o12[0], o23[0], o13[0]), D12 + D23
+
+
+@wp.func
+def mobility_columns(x12: f64, x23: f64, d: Model, order: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d,
+                     G: wp.vec3d) -> Products:
+    """The products of the mobility M(x12, x23) and of dM/dx12, dM/dx23 with bead-force
+    vectors (mobility_terms' first part)."""
+    P, M, div = mobility_terms(x12, x23, d, order, F, dF12, dF23, G)
     return P
 
 
@@ -225,10 +256,11 @@ def shape_rate(x12: f64, x23: f64, h2: f64, d: Model, order: int) -> wp.vec3d:
 
 
 @wp.func(**INLINE)
-def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Model, order: int):
+def rate_jacobian_mobility(x12: f64, x23: f64, h2: f64, d: Model, order: int):
     """Rates (dx12/dt, dx23/dt, dx2/dt), their 3x3 Jacobian in (x12, x23, x2) (the last
-    column is zero: nothing depends on x2) and their derivative in h^2 (the rates are affine
-    in h^2 through the dipole forces)."""
+    column is zero: nothing depends on x2), their derivative in h^2 (the rates are affine
+    in h^2 through the dipole forces), and from the same evaluation of the mobility the matrix M
+    and its divergence div M (mobility_divergence), which the thermal noise needs."""
     F = bead_forces(x12, x23, h2, d)
     m = magnetic(d)
     s12 = dipole_force(x12, h2, m[0])[1] + fene_force(x12, d.l1, d.k1, d.lmax1)[1]
@@ -239,7 +271,7 @@ def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Model, order: int):
     D12 = dipole_force(x12, f64(1.0), m[0])[0]
     D23 = dipole_force(x23, f64(1.0), m[1])[0]
     D13 = dipole_force(x12 + x23, f64(1.0), m[2])[0]
-    P = mobility_columns(x12, x23, d, order, F, dF12, dF23, wp.vec3d(D12 + D13, D23 - D12, -D23 - D13))
+    P, M, div = mobility_terms(x12, x23, d, order, F, dF12, dF23, wp.vec3d(D12 + D13, D23 - D12, -D23 - D13))
     v = MOBILITY_SCALE * P[0]
     w12 = MOBILITY_SCALE * P[1]
     w23 = MOBILITY_SCALE * P[2]
@@ -247,7 +279,14 @@ def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Model, order: int):
     z = f64(0.0)
     J = wp.mat33d(w12[1] - w12[0], w23[1] - w23[0], z, w12[2] - w12[1], w23[2] - w23[1], z, w12[1], w23[1], z)
     g = MOBILITY_SCALE * P[3]
-    return rate, J, wp.vec3d(g[1] - g[0], g[2] - g[1], g[1])
+    return rate, J, wp.vec3d(g[1] - g[0], g[2] - g[1], g[1]), M, div
+
+
+@wp.func(**INLINE)
+def rate_jacobian(x12: f64, x23: f64, h2: f64, d: Model, order: int):
+    """Rates, their Jacobian and their derivative in h^2 (rate_jacobian_mobility's first three)."""
+    rate, J, g, M, div = rate_jacobian_mobility(x12, x23, h2, d, order)
+    return rate, J, g
 
 
 @wp.func
@@ -289,6 +328,5 @@ def mobility_divergence(x12: f64, x23: f64, d: Model, order: int) -> wp.vec3d:
     kT div M (the mobility depends on x12 = x2 - x1 and x23 = x3 - x2, so d/dx1 = -d/dx12,
     d/dx2 = d/dx12 - d/dx23, d/dx3 = d/dx23): dM/dx12 (-1, 1, 0) + dM/dx23 (0, -1, 1)."""
     z = wp.vec3d()
-    P12 = mobility_columns(x12, x23, d, order, wp.vec3d(f64(-1.0), f64(1.0), f64(0.0)), z, z, z)
-    P23 = mobility_columns(x12, x23, d, order, wp.vec3d(f64(0.0), f64(-1.0), f64(1.0)), z, z, z)
-    return P12[1] + P23[2]
+    P, M, div = mobility_terms(x12, x23, d, order, z, z, z, z)
+    return div
