@@ -12,16 +12,21 @@ the deterministic rates averaged over the step's start and end (THETA = 1/2; the
 (x12, x23) with the model's Jacobian, as the engine's implicit methods), the thermal drift and the
 noise at its start (Ito). Weak order 1 in dt, the deterministic part of second order (without
 noise the step converges as dt^2, where implicit Euler's error near the collapses' saddle-node
-bifurcations shrank erratically, docs/pages/explanation/noise.md). A step that leaves the FENE
-domain or whose Newton iteration fails is taken again as 2, 4, ... substeps whose Wiener increments
+bifurcations shrank erratically, docs/pages/explanation/laboratory.md). One evaluation of the
+model per Newton iterate: a step starts from the previous step's last evaluation (its last Newton
+iterate's), the rates moved along the last correction (exact to the correction's square), the
+Jacobian, mobility and divergence taken there (off by the last correction, at most about 1e-7 of
+the state). A step that leaves the FENE domain or whose Newton iteration fails is taken again as
+2, 4, ... substeps whose Wiener increments
 are those of the same Brownian path, refined by its Brownian bridge (Levy's construction), so the
 path never depends on how finely it was resolved.
 
 Random numbers are counter-based: each normal is a hash of (seed, the swimmer's stream, step,
-bead, bridge node) (SplitMix64's finaliser) turned into a float64 normal by Box-Muller, so a
-swimmer's path never depends on threads, chunks or cluster workers. The stream is the swimmer's
-index in the run unless the host gives others (the same stream for the copies of one member under
-several candidate fields: common random numbers).
+bead, bridge node) (SplitMix64's finaliser) turned into a float64 normal by Marsaglia's polar
+method (exact, without a trigonometric function), so a swimmer's path never depends on threads,
+chunks or cluster workers. The stream is the swimmer's index in the run unless the host gives
+others (the same stream for the copies of one member under several candidate fields: common
+random numbers).
 """
 
 import warp as wp
@@ -29,7 +34,7 @@ import warp as wp
 from .field import FieldTable, field_value
 from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, NONFINITE, NOT_POSITIVE, OK, Controls
 from .runs import CUDA_REGISTERS
-from .model import MOBILITY_SCALE, Model, bead_positions, in_domain, rate_jacobian, rate_jacobian_mobility, start_state
+from .model import MOBILITY_SCALE, Model, bead_positions, in_domain, rate_jacobian_mobility, start_state
 from .structs import Designs, LangevinOut, LangevinRun, load_model
 
 # one thread per swimmer, within the run kernels' register cap (kernels/runs.py; SWARM_CUDA_MAX_REGISTERS overrides it)
@@ -60,10 +65,22 @@ def uniform(key: u64, counter: u64) -> f64:
 
 @wp.func
 def normal(key: u64, counter: u64) -> f64:
-    """A standard normal number (Box-Muller on two uniforms of consecutive counters)."""
-    u1 = uniform(key, counter * u64(2))
-    u2 = uniform(key, counter * u64(2) + u64(1))
-    return wp.sqrt(f64(-2.0) * wp.log(u1)) * wp.cos(f64(6.283185307179586) * u2)
+    """A standard normal number by Marsaglia's polar method: a point (u, v) uniform on the square
+    (-1, 1)^2 from the counters 2 counter and 2 counter + 1, drawn again with the key of the next
+    attempt (a hash of the key and the attempt) until it lies inside the unit disc (probability
+    pi / 4 each time), then u sqrt(-2 ln s / s), s = u^2 + v^2. Every attempt of every counter reads
+    its own numbers."""
+    k = key
+    attempt = u64(0)
+    while True:
+        u = f64(2.0) * uniform(k, counter * u64(2)) - f64(1.0)
+        v = f64(2.0) * uniform(k, counter * u64(2) + u64(1)) - f64(1.0)
+        s = u * u + v * v
+        if s < f64(1.0) and s > f64(0.0):
+            return u * wp.sqrt(f64(-2.0) * wp.log(s) / s)
+        attempt = attempt + u64(1)
+        k = mix(key ^ (attempt * u64(0xD6E8FEB86659FD93)))
+    return f64(0.0)
 
 
 @wp.func
@@ -132,30 +149,66 @@ def to_shape(v: wp.vec3d) -> wp.vec3d:
     return wp.vec3d(v[1] - v[0], v[2] - v[1], v[1])
 
 
+@wp.struct
+class Start:
+    """What a step needs at its start y, from one evaluation of the model: the rates r at the field
+    h2 (= h^2), their derivative g in h^2 (the rates are affine in h^2), their Jacobian J (Newton's
+    first iterate), the mobility M (the noise) and its divergence (the thermal drift)."""
+
+    r: wp.vec3d
+    g: wp.vec3d
+    J: wp.mat33d
+    M: wp.mat33d
+    div: wp.vec3d
+    h2: f64
+
+
 @wp.func
-def substep(y: wp.vec3d, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int, d: Model, run: LangevinRun,
-            ctl: Controls):
-    """One drift-implicit trapezoidal Euler-Maruyama step of size dt ending at t1, with the Wiener
-    increments dW (bead axis): (new state, status)."""
+def start(r: wp.vec3d, g: wp.vec3d, J: wp.mat33d, M: wp.mat33d, div: wp.vec3d, h2: f64) -> Start:
+    e = Start()
+    e.r = r
+    e.g = g
+    e.J = J
+    e.M = M
+    e.div = div
+    e.h2 = h2
+    return e
+
+
+@wp.func
+def evaluate(y: wp.vec3d, h2: f64, d: Model, order: int) -> Start:
+    r, J, g, M, div = rate_jacobian_mobility(y[0], y[1], h2, d, order)
+    return start(r, g, J, M, div, h2)
+
+
+@wp.func
+def substep(y: wp.vec3d, e: Start, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int, d: Model,
+            run: LangevinRun, ctl: Controls):
+    """One drift-implicit trapezoidal Euler-Maruyama step of size dt ending at t1 from y (its Start e),
+    with the Wiener increments dW (bead axis): (new state, its Start, status). The new state's Start
+    is the last Newton iterate's evaluation moved along the last correction (its rates exact to the
+    correction's square; its mobility, divergence and Jacobian off by the correction, far below 1e-9)."""
+    B = cholesky(e.M)
+    if not (wp.isfinite(B[0, 0]) and wp.isfinite(B[1, 1]) and wp.isfinite(B[2, 2])):
+        return y, e, NOT_POSITIVE
+    thermal = (dt * MOBILITY_SCALE * run.kT * run.drift) * e.div
+    c = to_shape(thermal + wp.sqrt(f64(2.0) * run.kT * MOBILITY_SCALE) * (B * dW))
     h = field_value(f, fi, t1)
     h2 = h * h
-    h0 = field_value(f, fi, t1 - dt)
-    # at the start, from one evaluation of the mobility: the rates (also Newton's first iterate), the mobility for
-    # the noise and its divergence for the thermal drift
-    r, J, g, M, div = rate_jacobian_mobility(y[0], y[1], h2, d, ctl.order)
-    B = cholesky(M)
-    if not (wp.isfinite(B[0, 0]) and wp.isfinite(B[1, 1]) and wp.isfinite(B[2, 2])):
-        return y, NOT_POSITIVE
-    thermal = (dt * MOBILITY_SCALE * run.kT * run.drift) * div
-    c = to_shape(thermal + wp.sqrt(f64(2.0) * run.kT * MOBILITY_SCALE) * (B * dW))
-    r0 = r + (h0 * h0 - h2) * g  # the start's rates at its own field (the rates are affine in h^2)
-    c = c + (dt * (f64(1.0) - THETA)) * r0
+    c = c + (dt * (f64(1.0) - THETA)) * e.r  # the start's rates (at its own field)
     a = dt * THETA
+    # Newton's first iterate from the start: its rates at the end's field, its Jacobian (at e.h2: the first
+    # correction's error is then of order dt |h2 - e.h2| |dJ/dh2|, which the next iterates remove)
+    r = e.r + (h2 - e.h2) * e.g
+    J = e.J
+    g = e.g
+    M = e.M
+    div = e.div
     z = y  # inside the FENE domain; the step's solution is too (the springs' tension diverges at its edge)
     prev = f64(0.0)
     for it in range(wp.max(ctl.max_newton, MIN_NEWTON)):
         if it > 0:
-            r, J, g = rate_jacobian(z[0], z[1], h2, d, ctl.order)
+            r, J, g, M, div = rate_jacobian_mobility(z[0], z[1], h2, d, ctl.order)
         G = wp.vec2d(z[0] - y[0] - a * r[0] - c[0], z[1] - y[1] - a * r[1] - c[1])
         A = wp.mat22d(f64(1.0) - a * J[0, 0], -a * J[0, 1], -a * J[1, 0], f64(1.0) - a * J[1, 1])
         dz = wp.inverse(A) * G
@@ -163,26 +216,28 @@ def substep(y: wp.vec3d, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int,
         while not in_domain(z[0] - lam * dz[0], z[1] - lam * dz[1], d) and lam > f64(1e-3):
             lam = lam * f64(0.5)
         if not in_domain(z[0] - lam * dz[0], z[1] - lam * dz[1], d):
-            return y, LEFT_DOMAIN
+            return y, e, LEFT_DOMAIN
         z = wp.vec3d(z[0] - lam * dz[0], z[1] - lam * dz[1], z[2])
         norm = wp.max(wp.abs(dz[0]), wp.abs(dz[1])) / (f64(1.0) + wp.max(wp.abs(z[0]), wp.abs(z[1])))
         if not wp.isfinite(norm):
-            return y, NEWTON_FAILURE
+            return y, e, NEWTON_FAILURE
         eta = norm  # the remaining correction: the last one, or estimated from the contraction
         if it > 0 and norm < f64(0.5) * prev:
             eta = norm / (prev - norm) * norm  # theta / (1 - theta) * norm, theta = norm / prev
         if lam == f64(1.0) and eta <= run.tol:
-            # dx2/dt at the solution: the last rates moved along the last correction (exact to its square)
-            r2 = r[2] - J[2, 0] * dz[0] - J[2, 1] * dz[1]
-            return wp.vec3d(z[0], z[1], y[2] + a * r2 + c[2]), OK
+            # the rates at the solution: the last rates moved along the last correction (exact to its square)
+            rz = r - wp.vec3d(J[0, 0] * dz[0] + J[0, 1] * dz[1], J[1, 0] * dz[0] + J[1, 1] * dz[1],
+                              J[2, 0] * dz[0] + J[2, 1] * dz[1])
+            return wp.vec3d(z[0], z[1], y[2] + a * rz[2] + c[2]), start(rz, g, J, M, div, h2), OK
         prev = norm
-    return y, NEWTON_FAILURE
+    return y, e, NEWTON_FAILURE
 
 
 @wp.func
-def step(y: wp.vec3d, t: f64, n: int, key: u64, f: FieldTable, fi: int, d: Model, run: LangevinRun, ctl: Controls):
-    """Step n from t to t + run.dt: in one piece, or refined into 2^depth substeps of the same
-    Brownian path until every substep succeeds. (new state, status, substeps taken)."""
+def step(y: wp.vec3d, e: Start, t: f64, n: int, key: u64, f: FieldTable, fi: int, d: Model, run: LangevinRun,
+         ctl: Controls):
+    """Step n from t to t + run.dt from y (its Start e): in one piece, or refined into 2^depth substeps of the
+    same Brownian path until every substep succeeds. (new state, its Start, status, substeps taken)."""
     depth = int(0)
     taken = int(0)
     code = OK
@@ -191,19 +246,20 @@ def step(y: wp.vec3d, t: f64, n: int, key: u64, f: FieldTable, fi: int, d: Model
         h = run.dt / f64(m)
         sd = wp.sqrt(run.dt)
         x = y
+        ex = e
         code = OK
         k = int(0)
         while k < m and code == OK:
             dW = wp.vec3d()
             for b in range(3):
                 dW[b] = sd * (wiener(key, n, b, depth, k + 1) - wiener(key, n, b, depth, k))
-            x, code = substep(x, t + h * f64(k + 1), h, dW, f, fi, d, run, ctl)
+            x, ex, code = substep(x, ex, t + h * f64(k + 1), h, dW, f, fi, d, run, ctl)
             taken = taken + 1
             k = k + 1
         if code == OK:
-            return x, OK, taken
+            return x, ex, OK, taken
         depth = depth + 1
-    return y, code, taken
+    return y, e, code, taken
 
 
 @wp.kernel
@@ -216,6 +272,10 @@ def langevin_kernel(designs: Designs, field: FieldTable, ctl: Controls, run: Lan
     status = OK
     if not in_domain(y[0], y[1], d):
         status = LEFT_DOMAIN
+    e = Start()
+    if status == OK:
+        h = field_value(field, fi, run.t0)
+        e = evaluate(y, h * h, d, ctl.order)
     taken = int(0)
     sample = int(0)
     n = int(0)
@@ -227,7 +287,7 @@ def langevin_kernel(designs: Designs, field: FieldTable, ctl: Controls, run: Lan
             sample = sample + 1
         if sample >= out.x.shape[0] or status != OK:
             break
-        y, status, sub = step(y, run.t0 + run.dt * f64(n), n, key, field, fi, d, run, ctl)
+        y, e, status, sub = step(y, e, run.t0 + run.dt * f64(n), n, key, field, fi, d, run, ctl)
         taken = taken + sub
         n = n + 1
     while sample < out.x.shape[0]:  # after a failed step: no positions

@@ -112,3 +112,31 @@ def test_a_noisy_steady_state_reports_mean_velocity_error_and_diffusion():
     assert abs(np.mean(r.velocity) - det) < 0.02 * det
     # a lone bead diffuses at kT mu0; three beads' centre, coupled, at about a third of it
     assert 0.2 * DEFAULT_UNITS.diffusion(300) < np.mean(r.diffusion) < 0.8 * DEFAULT_UNITS.diffusion(300)
+
+
+def test_the_normal_numbers_are_standard_normal_and_independent():
+    """The kernels' counter-based normals (Marsaglia's polar method, a fresh key per rejected
+    attempt): a Kolmogorov-Smirnov test against N(0, 1), unit variance, no correlation between
+    neighbouring counters (whose rejected attempts must not reuse each other's numbers) nor
+    between two swimmers' keys."""
+    import warp as wp
+    from scipy import stats
+
+    from swarm.kernels import langevin
+
+    @wp.kernel
+    def draw(key0: wp.uint64, key1: wp.uint64, out: wp.array2d(dtype=wp.float64)):
+        i = wp.tid()
+        out[0, i] = langevin.normal(langevin.swimmer_key(key0, wp.uint64(0)), wp.uint64(i))
+        out[1, i] = langevin.normal(langevin.swimmer_key(key1, wp.uint64(1)), wp.uint64(i))
+
+    n = 200_000
+    out = wp.zeros((2, n), dtype=wp.float64, device="cpu")
+    wp.launch(draw, dim=n, inputs=[wp.uint64(7), wp.uint64(7)], outputs=[out], device="cpu")
+    z = out.numpy()
+    se = 1 / np.sqrt(n)
+    for row in z:
+        assert stats.kstest(row, "norm").pvalue > 1e-3
+        assert abs(row.mean()) < 4 * se and abs(row.var() - 1) < 4 * np.sqrt(2) * se
+        assert abs(np.corrcoef(row[:-1], row[1:])[0, 1]) < 4 * se
+    assert abs(np.corrcoef(z[0], z[1])[0, 1]) < 4 * se
