@@ -1,16 +1,18 @@
 """The closed-loop controller: plays a designed schedule in rounds and, after each round,
-re-plans the rest from the tracked positions with the field gain it has learned.
+re-plans the rest from the tracked positions with the unknowns it has learned (the field gain,
+the wall height, the families' magnetic factors: swarm.control.estimate).
 
 State between rounds: every tracked member's centre position, its start position (the
 observation before the first round) and so its displacement so far o_r; the plan left (whole
 periods per waveform, in play order); the field's last turning point. Decision after a round:
 
-1. the gain posterior takes the round (swarm.control.estimate). Once its 95 % interval lies
-   above 1, every later field is commanded weaker by 1 / the estimate (h, dh/dt and clip, so
-   the swimmers hear the designed field; never stronger, so every command stays inside the
-   safety limits of the design's waveforms); the planning matrix is the addressing matrix of
-   the design members at the estimated gain times that factor (linear between the matrices
-   at the reference gains);
+1. the posterior takes the round (swarm.control.estimate). Once the shared gain's 95 %
+   interval lies above 1, every later field is commanded weaker by 1 / its estimate (h, dh/dt
+   and clip, so the swimmers hear the designed field; never stronger, so every command stays
+   inside the safety limits of the design's waveforms); the planning matrix is the addressing
+   matrix of the design members at their family's estimated effective gain (g s_f) times that
+   factor and at the estimated height offset (bilinear between the matrices at the reference
+   points);
 2. rows: up to plan_members tracked members per family (evenly spaced quantiles of o_r), row
    i of family f with the rates D_i of the family's design member i mod n_f (the design's
    uncertainty envelope) and the remaining target T_f - o_r;
@@ -34,7 +36,7 @@ import numpy as np
 
 from ..addressing.fraction import plan_fraction
 from ..addressing.verify import Segment, merge
-from .estimate import GainPosterior
+from .estimate import Axes, Estimates, Posterior
 from ..fields import Schedule
 from .rounds import split, turning_points
 
@@ -50,25 +52,25 @@ class Setup:
     fraction: float
     design: object  # swarm.addressing.DesignSpec
     control: object  # swarm.control.ControlSpec
-    gains: np.ndarray  # (G,) reference gains
-    rates: np.ndarray  # (G, N, W) displacement per cycle of the design members at each gain
+    axes: Axes  # the reference points: effective gains x height offsets
+    rates: np.ndarray  # (G, D, N, W) displacement per cycle of the design members at each reference point
     member_family: np.ndarray  # (N,) family index of each design member
-    posterior: GainPosterior  # the prior and the reference members (each Controller plays a copy)
+    posterior: Posterior  # the priors and the reference members (each Controller plays a copy)
     plan0: list = field(default_factory=list)  # the open-loop plan (segments)
 
     @property
     def keys(self) -> list:
         return [(w.params["dbdt"], w.params["clip"]) if w.schedulable else None for w in self.lib]
 
-    def rates_at(self, g: float) -> np.ndarray:
-        """(N, W) design members' rates at gain g (linear between the reference gains)."""
-        i = int(np.clip(np.searchsorted(self.gains, g) - 1, 0, self.gains.size - 2))
-        w = float(np.clip((g - self.gains[i]) / (self.gains[i + 1] - self.gains[i]), 0.0, 1.0))
-        return (1 - w) * self.rates[i] + w * self.rates[i + 1]
+    def rates_at(self, gains, height: float = 0.0) -> np.ndarray:
+        """(N, W) design members' rates, each at its family's effective gain (gains: (K,), or
+        one for every family) and the height offset (bilinear between the reference points)."""
+        e = np.broadcast_to(np.asarray(gains, float), (len(self.names),))
+        return self.axes.at(self.rates, e, height)[self.member_family, np.arange(self.member_family.size)]
 
-    def rows(self, offsets: np.ndarray, family: np.ndarray, g: float):
+    def rows(self, offsets: np.ndarray, family: np.ndarray, gains, height: float = 0.0):
         """(D, T, b, labels, row family) of the re-plan (module docstring, step 2)."""
-        D_all = self.rates_at(g)
+        D_all = self.rates_at(gains, height)
         Ds, Ts, bs, labels, fams = [], [], [], [], []
         for f, name in enumerate(self.names):
             o = np.sort(offsets[(family == f) & np.isfinite(offsets)])
@@ -149,7 +151,7 @@ class Controller:
 
     def _observe(self, positions: dict) -> dict:
         s = self.s
-        if self.closed:  # the open loop learns nothing: it plays its plan whatever it sees
+        if self.closed and s.control.unknowns:  # the open loop learns nothing: it plays its plan whatever it sees
             self.posterior.advance(self.pending)
         self.pending = []
         self.history.append(positions)
@@ -157,17 +159,19 @@ class Controller:
         ids = list(self.start_x)
         X = np.array([[h[i][1] if i in h else np.nan for h in self.history] for i in ids], float).reshape(len(ids), -1)
         fam_all = np.array([self.start_x[i][0] for i in ids], int)
-        learn = self.closed and "gain" in s.control.unknowns
-        est = self.posterior.update(X, fam_all) if learn else self.posterior.current
-        info = {"estimate": {"gain": est.to_json()}, "tracked": {n: int(np.sum(fam == f)) for f, n in enumerate(s.names)},
+        learn = self.closed and bool(s.control.unknowns)
+        est: Estimates = self.posterior.update(X, fam_all) if learn else self.posterior.current
+        info = {"estimate": est.to_json(), "tracked": {n: int(np.sum(fam == f)) for f, n in enumerate(s.names)},
                 "scale": self.scale}
         if not self.closed:
             return self._next({**info, "decision": "open loop"})
         if not self.plan and self.round >= s.max_rounds:
             return self._done({**info, "decision": f"stop: {s.max_rounds} rounds played"})
-        if est.ci95[0] > 1.0:  # the coils play too strong a field: command it weaker (never stronger: safe)
-            self.scale = info["scale"] = 1.0 / est.value
-        rows = s.rows(d, fam, est.value * self.scale)
+        if est.gain.ci95[0] > 1.0:  # the coils play too strong a field: command it weaker (never stronger: safe)
+            self.scale = info["scale"] = 1.0 / est.gain.value
+        info["planned_at"] = {"gain": dict(zip(s.names, map(float, est.effective * self.scale))),
+                              "height": est.height}
+        rows = s.rows(d, fam, est.effective * self.scale, est.height)
         if rows is None:
             return self._next({**info, "decision": "hold (no family tracked)"})
         D, T, b, labels, rf = rows

@@ -5,7 +5,7 @@ re-plans it from tracked positions. Every error names its key path (`control.rou
     [control]
     round_periods = 5          # field periods per round (one observation after each)
     tracking_error = 0.1       # um: the tracker's position error (sd), used by the likelihood
-    unknowns = ["gain"]        # what the controller learns (the field gain, prior from [uncertainty])
+    unknowns = ["gain"]        # what the controller learns: "gain", "height", "magnetic" (priors from [uncertainty])
 
 The waveforms, targets, bands and requested share are the [design] section's."""
 
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from ..errors import ScenarioError
 from ..scenario.schema import Table
 
-UNKNOWNS = ("gain",)  # the systematic parameters the controller can learn (swarm.control.estimate)
+UNKNOWNS = ("gain", "height", "magnetic")  # the systematic parameters the controller can learn (swarm.control.estimate)
 DEFAULT_GAIN_SD = 0.02  # the gain's prior sd when [uncertainty] names no field amplitude error
 
 
@@ -27,7 +27,7 @@ class ControlSpec:
     round_periods: int = 5
     tracking_error_um: float = 0.1
     unknowns: tuple = ("gain",)
-    grid: int = 13  # reference gains: prior mean +- 3 prior sd
+    grid: int | None = None  # reference values per reference axis (None: estimate.reference_count)
     reference_members: int = 24  # per family: the design members simulated at every reference gain
     plan_members: int = 64  # per family: the tracked members the re-plan's MILP holds (quantiles)
     members: int = 1000  # --simulate: simulated members per family and truth
@@ -45,7 +45,7 @@ def parse_control(data) -> ControlSpec:
     for i, u in enumerate(unknowns):
         if u not in UNKNOWNS:
             raise ScenarioError(f"control.unknowns[{i}]: must be one of {', '.join(map(repr, UNKNOWNS))}, got {u!r} "
-                                "(the wall height and the magnetic factors are not learned yet)")
+                                "(the field gain, the wall height, every targeted family's magnetic factor)")
     cases = t.take("cases", "array", [])
     for i, c in enumerate(cases):
         if not isinstance(c, str):
@@ -54,7 +54,7 @@ def parse_control(data) -> ControlSpec:
         round_periods=t.count("round_periods", 5),
         tracking_error_um=t.number("tracking_error", 0.1, nonneg=True),
         unknowns=tuple(dict.fromkeys(unknowns)),
-        grid=t.count("grid", 13, least=3, most=41, why="reference gains"),
+        grid=t.count("grid", None, least=3, most=41, why="reference values per unknown"),
         reference_members=t.count("reference_members", 24, most=1000, why="members simulated per reference gain"),
         plan_members=t.count("plan_members", 64, least=2, most=2000, why="rows per family of the re-plan"),
         members=t.count("members", 1000, most=10**6, why="simulated members per family"),

@@ -9,6 +9,7 @@ a scenario, or `uncertainty = {...}` inside a [[swimmers]] group (the group's ow
     correlation = { l1-c1 = 0.5 }                # or correlation coefficients of pairs
     field = { amplitude = 0.02, slew = 0.01 }    # relative error of h (calibration) and of dh/dt
     environment = { temperature = 5, height = 0.2 }  # the chamber's temperature (K) and wall height (a) errors
+    batch = { m = 0.05 }                         # sd of one family's common magnetic factor (a batch effect)
     scale = [1.0, 1.5]                           # the spread envelope a design is made for
 
 Parameters: l1, l2 (rest lengths), c1, c2 (stiffness), the bead gaps g1, g2 with
@@ -33,7 +34,10 @@ The field error is one value per experiment, shared by every swimmer (a coil cal
 it is not drawn per member; a design's stress certificate plays the schedule at
 h (1 +- amplitude) and dh/dt (1 +- slew). So are the environment's errors: the certificate
 plays it with every member's height +- the height error (swimmers on a wall) and at the
-[environment] temperature + its error (under thermal noise). `scale` multiplies every spread: members are drawn
+[environment] temperature + its error (under thermal noise). `batch.m` is the relative sd of a
+family's common magnetic factor: every bead of every member of one family scaled by one draw
+(a fabrication batch), one draw per family; `swarm control` learns it with this prior
+(control.unknowns "magnetic"). `scale` multiplies every spread: members are drawn
 at its first value, the design is certified at every value of the envelope.
 """
 
@@ -56,7 +60,7 @@ SPREAD_STREAM = 721  # second seed word of the spread's random stream (independe
 MAX_SPREAD = 0.5
 MAX_HEIGHT_SPREAD = 10.0  # a: beyond any floor a swimmer could sit on
 GROUP_KEYS = ("spread", "kind", "dof", "shared", "correlation")
-TOP_KEYS = (*GROUP_KEYS, "field", "environment", "scale")
+TOP_KEYS = (*GROUP_KEYS, "field", "environment", "batch", "scale")
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,7 @@ class Uncertainty:
     slew: float = 0.0  # relative error of dh/dt, one per experiment
     temperature_error: float = 0.0  # K: the chamber's temperature error, one per experiment
     height_error: float = 0.0  # a: the wall height's error, one per experiment
+    batch_magnetic: float = 0.0  # relative sd of a family's common magnetic factor, one draw per family
     scale: tuple = (1.0,)  # the envelope; members are drawn at scale[0]
     path: str = field(default="uncertainty", compare=False)  # the key it was written at, for messages
 
@@ -163,7 +168,7 @@ class Uncertainty:
                 "correlation": [list(c) for c in self.correlation], "field": {"amplitude": self.amplitude,
                                                                              "slew": self.slew},
                 "environment": {"temperature": self.temperature_error, "height": self.height_error},
-                "scale": list(self.scale)}
+                "batch": {"m": self.batch_magnetic}, "scale": list(self.scale)}
 
 
 def perturb(name: str, nominal, factor):
@@ -299,7 +304,7 @@ def parse_uncertainty(data, path: str = "uncertainty", top: bool = True) -> Unce
     if kind != "t" and dof is not None:
         raise ScenarioError(f"{path}.dof: only for kind = 't' (kind is {kind!r})")
     corr = _correlation(t, path)
-    amp, slew, scale, terr, herr = 0.0, 0.0, (1.0,), 0.0, 0.0
+    amp, slew, scale, terr, herr, batch = 0.0, 0.0, (1.0,), 0.0, 0.0, 0.0
     if top:
         if t.has("field"):
             ft = Table(t.take("field", "table"), f"{path}.field")
@@ -315,6 +320,11 @@ def parse_uncertainty(data, path: str = "uncertainty", top: bool = True) -> Unce
             herr = et.take("height", "number", 0.0, check=lambda x: 0 <= x < MAX_HEIGHT_SPREAD,
                            why=f"must be the wall height's error in a, in [0, {MAX_HEIGHT_SPREAD:g})")
             et.done()
+        if t.has("batch"):
+            bt = Table(t.take("batch", "table"), f"{path}.batch")
+            batch = bt.take("m", "number", 0.0, check=lambda x: 0 <= x < MAX_SPREAD,
+                            why=f"must be the relative sd of a family's common magnetic factor, in [0, {MAX_SPREAD})")
+            bt.done()
         if t.has("scale"):
             raw = t.raw("scale")
             vals = raw if isinstance(raw, list) else [raw]
@@ -323,4 +333,5 @@ def parse_uncertainty(data, path: str = "uncertainty", top: bool = True) -> Unce
                 raise ScenarioError(f"{path}.scale: a number or a list of numbers in (0, 10), got {shown(raw)}")
             scale = tuple(float(v) for v in vals)
     t.done(TOP_KEYS if top else GROUP_KEYS)
-    return Uncertainty(spread, kind, dof, corr, float(amp), float(slew), float(terr), float(herr), scale, path)
+    return Uncertainty(spread, kind, dof, corr, float(amp), float(slew), float(terr), float(herr), float(batch),
+                       scale, path)

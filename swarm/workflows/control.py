@@ -37,6 +37,25 @@ def write_outputs(sc: Scenario, paths: dict, report: dict, experiments: dict, su
     return {k: str(v) for k, v in paths.items()}
 
 
+def estimates_text(est: dict, truth: dict | None = None) -> str:
+    """Every estimate of a message's `estimate` ({"gain": ..., "height": ..., "magnetic": {family:
+    ...}}) as `name [truth: ]est [95 % lo, hi]`, joined by "; " (the hidden truths with --simulate)."""
+    truth = truth or {}
+
+    def one(label, e, t, fmt):
+        head = f"{label} {fmt(t)}: est" if t is not None else label
+        return f"{head} {fmt(e['value'])} [95 % {fmt(e['ci95'][0])}, {fmt(e['ci95'][1])}]"
+
+    parts = []
+    if "gain" in est:
+        parts.append(one("field gain", est["gain"], truth.get("gain"), lambda x: f"{x:.4f}"))
+    if "height" in est:
+        parts.append(one("height offset", est["height"], truth.get("height"), lambda x: f"{x:+.3f} a"))
+    for fam, e in est.get("magnetic", {}).items():
+        parts.append(one(f"{fam} magnetic", e, truth.get("magnetic", {}).get(fam), lambda x: f"{x:.4f}"))
+    return "; ".join(parts)
+
+
 @dataclass
 class ControlRun:
     """One experiment over the line protocol: every message in and out, in order."""
@@ -61,10 +80,10 @@ class ControlRun:
         outs = [r["out"] for r in self.record if "out" in r]
         plays = [m for m in outs if m["type"] == "play"]
         errors = [m for m in outs if m["type"] == "error"]
-        est = next((m["estimate"]["gain"] for m in reversed(outs) if "estimate" in m), None)
+        est = next((m["estimate"] for m in reversed(outs) if "estimate" in m), None)
         line = f"swarm control {self.scenario.name}: {self.outcome} after {len(plays)} round(s), {len(errors)} error(s)"
         if est:
-            line += f"; field gain {est['value']:.4f} [95 % {est['ci95'][0]:.4f}, {est['ci95'][1]:.4f}]"
+            line += "; " + estimates_text(est)
         return line
 
     def write(self, out_dir: str | None = None) -> dict:
@@ -105,7 +124,7 @@ class SimulatedControl:
 
     scenario: Scenario
     setup: Setup
-    cases: list  # per truth: {"name", "what", "gain", "open": shares, "closed": shares, ...}
+    cases: list  # per truth: {"name", "what", "gain", "truth", "estimate", "open": shares, "closed": shares, ...}
     elapsed_s: float
     written: dict = field(default_factory=dict)
 
@@ -132,10 +151,8 @@ class SimulatedControl:
                 cells.append(f"{o['family']} {100 * o['share']:5.1f}% [{100 * o['ci95'][0]:.1f}, {100 * o['ci95'][1]:.1f}]"
                              f" -> {100 * k['share']:5.1f}% [{100 * k['ci95'][0]:.1f}, {100 * k['ci95'][1]:.1f}]"
                              + ("" if k["share"] >= f else "!"))
-            g = c["estimate"]
-            out.append(f"  {c['name']:<22} " + "   ".join(cells)
-                       + f"   gain {c['gain']:.4g}: est {g['value']:.4f} [{g['ci95'][0]:.4f}, {g['ci95'][1]:.4f}], "
-                       f"{c['replans']} re-plan(s), {c['rounds']} rounds")
+            out.append(f"  {c['name']:<22} " + "   ".join(cells) + "   " + estimates_text(c["estimate"], c["truth"])
+                       + f", {c['replans']} re-plan(s), {c['rounds']} rounds")
         worst = max(c["decide_s_max"] for c in self.cases) if self.cases else 0.0
         med = float(np.median([d for c in self.cases for d in c["decide_s"]])) if self.cases else 0.0
         full = max(c["round_s"] for c in self.cases) if self.cases else 0.0
@@ -174,9 +191,10 @@ def run_simulated(sc: Scenario, device: str | None = None, out_dir: str | None =
         msgs = runs["closed"].messages
         decide = [m["decide_s"] for m in msgs if "decide_s" in m]
         rows.append({"name": truth.name, "what": truth.what, "gain": truth.gain,
+                     "truth": truth.truth(spec.unknowns),
                      "open": runs["open"].shares(setup, truth.family),
                      "closed": runs["closed"].shares(setup, truth.family),
-                     "estimate": msgs[-1]["estimate"]["gain"], "rounds": sum(m["type"] == "play" for m in msgs),
+                     "estimate": msgs[-1]["estimate"], "rounds": sum(m["type"] == "play" for m in msgs),
                      "replans": sum(m.get("decision") == "re-plan" for m in msgs),
                      "schedule": {k: [m["segments"] for m in r.messages if m["type"] == "play"] for k, r in runs.items()},
                      "messages": msgs,

@@ -3,6 +3,8 @@ timeline `round`, so the estimate and its interval can be read beside every deci
 
 Recording layout (timeline `round`; EXP: `experiment`, or the stress case's name with --simulate):
   /EXP/gain, /EXP/gain/ci95_lo, /EXP/gain/ci95_hi      the gain estimate and its 95 % interval (Scalars)
+  /EXP/height, .../ci95_lo, .../ci95_hi                 the height offset's estimate (a), where learned
+  /EXP/magnetic/<family>, .../ci95_lo, .../ci95_hi      a family's magnetic factor, where learned
   /EXP/tracked/<family>                                members tracked per family (Scalars)
   /EXP/decisions                                       the decision after every round (TextLog)
   /EXP/messages                                        every message as one JSON line (TextLog)
@@ -23,6 +25,18 @@ from .compat import time_panel
 from .stream import markdown, open_stream, scenario_document, title
 
 
+TITLES = {"gain": "field gain", "height": "height offset (a)", "magnetic": "magnetic factors"}
+
+
+def _estimates(est: dict):
+    """(entity path below the experiment, estimate) of every estimate of one message."""
+    for k, v in est.items():
+        if k == "magnetic":
+            yield from ((f"magnetic{_path(fam)}", e) for fam, e in v.items())
+        else:
+            yield k, v
+
+
 def _path(name: str) -> str:
     return "/" + "".join(c if c.isalnum() or c in "-_" else "_" for c in name)
 
@@ -30,10 +44,13 @@ def _path(name: str) -> str:
 def write_control_recording(path, scenario_name: str, experiments: dict, summary: str, scenario_text: str = ""):
     """Write `experiments` ({name: [messages]}) atomically as the layout above."""
     views = []
-    for name in experiments:
+    for name, messages in experiments.items():
         p = _path(name)
-        views.append(rrb.Vertical(rrb.TimeSeriesView(origin=f"{p}/gain", name=f"{name}: field gain", axis_x=whole_run()),
-                                  rrb.TextLogView(origin=f"{p}/decisions", name=f"{name}: decisions"), name=name))
+        learned = {k for m in messages for k in m.get("estimate", {})}
+        plots = [rrb.TimeSeriesView(origin=f"{p}/{k}", name=f"{name}: {TITLES[k]}", axis_x=whole_run())
+                 for k in TITLES if k in learned or k == "gain"]
+        views.append(rrb.Vertical(*plots, rrb.TextLogView(origin=f"{p}/decisions", name=f"{name}: decisions"),
+                                  name=name))
     blueprint = rrb.Blueprint(rrb.Horizontal(rrb.Tabs(*views), rrb.Tabs(
         rrb.TextDocumentView(origin="/control", name="Summary"), rrb.TextDocumentView(origin="/scenario", name="Scenario"))),
         time_panel("round"), collapse_panels=True)
@@ -44,11 +61,10 @@ def write_control_recording(path, scenario_name: str, experiments: dict, summary
             for m in messages:
                 rnd = int(m.get("round", rnd + (m.get("type") == "done")))
                 rec.set_time("round", sequence=rnd)
-                g = m.get("estimate", {}).get("gain")
-                if g is not None:
-                    rec.log(f"{p}/gain", rr.Scalars(g["value"]))
-                    rec.log(f"{p}/gain/ci95_lo", rr.Scalars(g["ci95"][0]))
-                    rec.log(f"{p}/gain/ci95_hi", rr.Scalars(g["ci95"][1]))
+                for where, e in _estimates(m.get("estimate", {})):
+                    rec.log(f"{p}/{where}", rr.Scalars(e["value"]))
+                    rec.log(f"{p}/{where}/ci95_lo", rr.Scalars(e["ci95"][0]))
+                    rec.log(f"{p}/{where}/ci95_hi", rr.Scalars(e["ci95"][1]))
                 for fam, n in m.get("tracked", {}).items():
                     rec.log(f"{p}/tracked/{fam}", rr.Scalars(float(n)))
                 if m.get("decision") or m.get("type") in ("error", "done"):
