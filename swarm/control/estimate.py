@@ -256,9 +256,10 @@ class Posterior:
         for lo in range(0, self.e.size, rows):
             sl = slice(lo, lo + rows)
             R = np.tensordot(we[sl], rcov_d, axes=(1, 0))  # (e, Dfine, k, k)
-            E = data_cov + R / m + np.einsum("xyi,ij->xyij", gap2[sl] + (MODEL_FLOOR * y) ** 2 + 1e-12, np.eye(k))
+            E0 = data_cov + R / m + np.einsum("i,ij->ij", (MODEL_FLOOR * y) ** 2 + 1e-12, np.eye(k))
+            E = E0 + np.einsum("xyi,ij->xyij", gap2[sl], np.eye(k))
             r = y - mu[sl]
-            _, logdet = np.linalg.slogdet(E)
+            _, logdet = np.linalg.slogdet(E0)
             out[sl] = -0.5 * np.einsum("xyi,xyi->xy", r, np.linalg.solve(E, r[..., None])[..., 0]) - 0.5 * logdet
         return out
 
