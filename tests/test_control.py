@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 import swarm.scenario as S
-from swarm.control.loop import Truth, run_loop
+from swarm.addressing.stress import Case
+from swarm.control.loop import Truth, run_loop, scaled_magnetic
 from swarm.control.protocol import ProtocolError, parse
-from swarm.control.rounds import commanded, play
+from swarm.control.rounds import commanded, play, turning_points
 from swarm.control.setup import build_setup
 from swarm.errors import ScenarioError
 from swarm.fields import Schedule
@@ -66,6 +67,17 @@ members = 2
 """
 
 
+# the same pair 2 a above a no-slip floor, the floor's height known to +-0.2 a, each family's
+# magnetic factor (a fabrication batch) to +-3 %
+WALL = SCENARIO.replace("[uncertainty]\nfield = { amplitude = 0.03 }", """[uncertainty]
+field = { amplitude = 0.03 }
+environment = { height = 0.2 }
+batch = { m = 0.03 }
+
+[environment]
+wall = { height = 2.0 }""")
+
+
 @pytest.fixture(scope="module")
 def scenario(tmp_path_factory):
     path = tmp_path_factory.mktemp("control") / "control-test.toml"
@@ -79,25 +91,98 @@ def setup(scenario):
     return sc, build_setup(sc)
 
 
-def _loop(setup, gain, closed):
+def _loop(setup, gain, closed, pop=None):
     sc, st = setup
-    truth = Truth("t", "", sc.population, st.member_family, gain=gain)
+    truth = Truth("t", "", sc.population if pop is None else pop, st.member_family, gain=gain)
     return run_loop(st, truth, closed, track_sd=0.0, missing=0.0, seed=1)
+
+
+def _setup(text, unknowns):
+    sc = S.loads(text, [f"control.unknowns={json.dumps(unknowns)}"])
+    return sc, build_setup(sc)
 
 
 def _fields(run):
     return [(m["turning_points"], m["dbdt"], m["clip"]) for m in run.messages if m["type"] == "play"]
 
 
-def test_without_any_error_the_closed_loop_plays_the_open_loop_schedule_exactly(setup):
-    """No noise, no spread, exact tracking, the true gain nominal: every round holds, and the
-    fields sent are the open loop's to the last turning point."""
+@pytest.mark.parametrize("unknowns", [None, ["gain", "height", "magnetic"]])
+def test_without_any_error_the_closed_loop_plays_the_open_loop_schedule_exactly(setup, unknowns):
+    """No noise, no spread, exact tracking, every unknown at its nominal value: every round
+    holds, and the fields sent are the open loop's to the last turning point; with the gain,
+    the floor's height and the families' magnetic factors all learned (on the floor) too, each
+    estimate's interval holding its nominal value."""
+    setup = setup if unknowns is None else _setup(WALL, unknowns)
     open_, closed = _loop(setup, 1.0, False), _loop(setup, 1.0, True)
     assert _fields(closed) == _fields(open_)
     assert len(_fields(closed)) >= 5
     decisions = [m.get("decision") for m in closed.messages[1:] if m["type"] == "play"]
     assert decisions and set(decisions) == {"hold"}
     np.testing.assert_array_equal(closed.displacement, open_.displacement)
+    last = closed.messages[-1]["estimate"]
+    assert set(last) == {"gain", *(unknowns or [])}
+    for e, nominal in [(last["gain"], 1.0)] + ([(last["height"], 0.0)] + [(e, 1.0) for e in last["magnetic"].values()]
+                                               if unknowns else []):
+        assert e["ci95"][0] <= nominal <= e["ci95"][1], (e, nominal)
+
+
+def test_a_family_magnetic_factor_is_the_field_gain_played_on_that_family(setup):
+    """The dipole forces go as h^2 m_i m_j: every bead of S1 scaled by s under gain 1 moves S1
+    as gain s moves S1 as designed (the premise of learning a family's factor as its effective
+    gain), and leaves S2 alone."""
+    sc, st = setup
+    pop, fam = sc.population, st.member_family
+    pts = turning_points(st.lib, st.plan0, 0.0)[:31]
+    w = st.lib[0].params
+    s = 1.037
+    x0 = pop.rest_positions()
+    scaled = play(scaled_magnetic(pop, fam, 0, s), Schedule(pts, w["dbdt"], w["clip"], periodic=False), x0)[0]
+    gained = play(pop, Schedule(pts, w["dbdt"], w["clip"], periodic=False, gain=s), x0)[0]
+    nominal = play(pop, Schedule(pts, w["dbdt"], w["clip"], periodic=False), x0)[0]
+    np.testing.assert_allclose(scaled[fam == 0], gained[fam == 0], atol=1e-5)
+    np.testing.assert_array_equal(scaled[fam == 1], nominal[fam == 1])
+    assert np.abs(gained[fam == 0] - nominal[fam == 0]).max() > 1e-2  # the factor matters
+
+
+def test_a_known_floor_height_offset_is_learned_within_its_interval():
+    """The floor 0.13 a lower than the nominal 2 a under every member (between two reference
+    heights), noise-free tracking, only the height learned: every 95 % interval holds the
+    offset, the last one within +-0.005 a after the 8 rounds; the open loop misses both bands,
+    the closed loop, planning at the learned height, holds both."""
+    setup = _setup(WALL, ["height"])
+    sc, st = setup
+    dh = 0.13
+    pop = Case("t", height=dh).placed(sc.population)
+    closed, open_ = _loop(setup, 1.0, True, pop), _loop(setup, 1.0, False, pop)
+    est = [m["estimate"]["height"] for m in closed.messages[1:] if "estimate" in m]
+    assert len(est) >= 8
+    assert all(e["ci95"][0] <= dh <= e["ci95"][1] for e in est), est
+    assert est[-1]["ci95"][1] - est[-1]["ci95"][0] < 0.01 and abs(est[-1]["value"] - dh) < 0.003
+    assert est[-1]["value_um"] == pytest.approx(est[-1]["value"] * sc.units.length_um(1.0))
+    assert all(s["share"] < st.fraction for s in open_.shares(st, st.member_family))
+    assert all(s["share"] >= st.fraction for s in closed.shares(st, st.member_family))
+
+
+def test_a_known_family_magnetic_factor_is_learned_within_its_interval(setup):
+    """S2's beads 2.2 % stronger (between two reference gains), S1's as designed, noise-free
+    tracking, the factors learned (prior sd 3 %): every 95 % interval holds each family's
+    factor, S2's last one within +-0.01 after the 6 rounds; the closed loop plans S2 at its
+    learned effective gain."""
+    text = SCENARIO.replace("field = { amplitude = 0.03 }", "field = { amplitude = 0.03 }\nbatch = { m = 0.03 }")
+    setup = _setup(text, ["magnetic"])
+    sc, st = setup
+    truth = {"S1": 1.0, "S2": 1.022}
+    closed = _loop(setup, 1.0, True, scaled_magnetic(sc.population, st.member_family, 1, truth["S2"]))
+    est = [m["estimate"]["magnetic"] for m in closed.messages[1:] if "estimate" in m]
+    assert len(est) >= 6
+    for e in est:
+        assert all(e[f]["ci95"][0] <= truth[f] <= e[f]["ci95"][1] for f in truth), e
+    lo, hi = est[-1]["S2"]["ci95"]
+    assert hi - lo < 0.02 and abs(est[-1]["S2"]["value"] - truth["S2"]) < 0.003
+    planned = closed.messages[-1]["planned_at"]["gain"]["S2"]
+    assert planned == pytest.approx(truth["S2"], abs=0.003)
+    assert closed.messages[-1]["estimate"]["gain"] == {"value": 1.0, "ci95": [1.0, 1.0],
+                                                        "prior": {"mean": 1.0, "sd": 0.0}, "members": 0}
 
 
 def test_a_known_gain_error_is_learned_within_its_interval_and_the_closed_loop_beats_the_open_loop(setup):
@@ -248,7 +333,10 @@ def test_observations_convert_micrometres_and_skip_untargeted_groups():
 
 
 @pytest.mark.parametrize("override, why", [
-    ('control.unknowns=["height"]', r"control.unknowns\[0\]: must be one of 'gain'"),
+    ('control.unknowns=["wall"]', r"control.unknowns\[0\]: must be one of 'gain', 'height', 'magnetic', got 'wall'"),
+    ("uncertainty.batch.m=0.5", r"uncertainty.batch.m: must be the relative sd of a family's common magnetic factor"),
+    ("uncertainty.batch.m=-0.1", r"uncertainty.batch.m: must be"),
+    ("uncertainty.batch.l=0.1", r"uncertainty.batch.l: unknown key"),
     ("control.round_periods=0", "control.round_periods: must be >= 1"),
     ("control.missing=1.0", r"control.missing: must lie in \[0, 1\)"),
     ("control.rounds=3", "control.rounds: unknown key"),
@@ -256,6 +344,16 @@ def test_observations_convert_micrometres_and_skip_untargeted_groups():
 def test_control_section_errors_name_the_key(override, why):
     with pytest.raises(ScenarioError, match=why):
         S.loads(SCENARIO, [override])
+
+
+@pytest.mark.parametrize("text, unknowns, why", [
+    (SCENARIO, ["height"], r"control.unknowns: 'height' is the wall height, and S1 swims without a wall"),
+    (SCENARIO, ["gain", "magnetic"], r"uncertainty.batch.m: missing; control.unknowns 'magnetic' needs the prior sd"),
+    (WALL.replace("height = 2.0", "height = 1.25"), ["height"], r"control.unknowns: 'height' on a floor at 1.25 a"),
+])
+def test_an_unknown_that_cannot_be_learned_is_refused_naming_the_key(text, unknowns, why):
+    with pytest.raises(ScenarioError, match=why):
+        _setup(text, unknowns)
 
 
 def test_the_controller_needs_a_design_section():

@@ -17,8 +17,9 @@ Reference: the reference members (the first reference_members design members of 
 are simulated without noise through every field actually commanded on a product grid of
 reference axes (`Axes`): effective gains e_1..e_G = 1 + sd_e (-3 .. 3) (sd_e the gain's sd,
 the batch sd, or sqrt of the sum of their squares with both) and height offsets delta_1..delta_D
-= sd_h (-3 .. 3), those that keep every member's centre MIN_HEIGHT above the floor (an axis of
-one point, e = 1 or delta = 0, where nothing on it is unknown). Per family f and observation
+= sd_h (-3 .. 3), those that keep every member's centre MIN_HEIGHT above the floor (the prior
+truncated there; refused unless they reach one sd below the nominal floor), an axis of one
+point (e = 1 or delta = 0) where nothing on it is unknown. Per family f and observation
 interval k (from one observation to the next) they give the mean increment mu_fk(e, delta) of the
 centre and the covariance R_f(e, delta) of the increments over the reference members,
 interpolated bilinearly between the reference points.
@@ -58,6 +59,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..engine import simulate
+from ..errors import ScenarioError
 from ..fields import Schedule
 from ..population import Population
 
@@ -121,7 +123,13 @@ def build_axes(unknowns, priors: dict, count: int, heights: np.ndarray) -> Axes:
     offsets = np.zeros(1)
     if "height" in unknowns:
         offsets = priors["height"].grid(count)
-        offsets = offsets[float(np.min(heights)) + offsets >= MIN_HEIGHT - 1e-12]
+        low = float(np.min(heights))
+        offsets = offsets[low + offsets >= MIN_HEIGHT - 1e-12]
+        if offsets.size < 3 or offsets[0] > -priors["height"].sd + 1e-12:
+            raise ScenarioError(f"control.unknowns: 'height' on a floor at {low:g} a: the reference heights must reach "
+                                f"one prior sd (uncertainty.environment.height, {priors['height'].sd:g} a) below it "
+                                f"and keep every centre {MIN_HEIGHT:g} a above the floor; raise the floor or lower "
+                                "its error")
     return Axes(gains, offsets)
 
 
