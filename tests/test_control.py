@@ -382,3 +382,29 @@ def test_the_simulated_loop_compares_open_and_closed_on_the_same_truths(scenario
     assert r.failed_open(rows["field +4 %"]) and r.held_closed(rows["field +4 %"])
     assert r.to_json()["closed_loop_holds_where_open_fails"]
     assert "field +4 %" in r.text()
+
+
+def test_the_simulated_loop_plays_a_hidden_family_factor_and_reports_every_estimate_beside_its_truth(tmp_path):
+    """--simulate with the families' factors declared unknown: one more truth per family (its
+    beads 1 + the batch sd), the report and the summary give per unknown the truth, the
+    estimate and its interval, and the recording plots each estimate with its interval."""
+    from swarm.outputs.recording.reader import read_recording
+    from swarm.workflows.control import run_simulated
+
+    text = SCENARIO.replace("field = { amplitude = 0.03 }", "field = { amplitude = 0.03 }\nbatch = { m = 0.03 }")
+    sc = S.loads(text, ['control.unknowns=["gain", "magnetic"]', 'control.cases=["S2 magnetic +3 %"]'])
+    r = run_simulated(sc, out_dir=str(tmp_path))
+    (row,) = r.cases
+    assert row["truth"] == {"gain": 1.0, "magnetic": {"S1": 1.0, "S2": 1.03}}
+    est = row["estimate"]
+    assert set(est) == {"gain", "magnetic"} and set(est["magnetic"]) == {"S1", "S2"}
+    assert "S2 magnetic 1.0300: est" in r.text() and "field gain 1.0000: est" in r.text()
+    planned = row["messages"][-1]["planned_at"]["gain"]
+    assert planned["S2"] > planned["S1"]  # the data tell the effective gains apart, g s_f
+    rec = read_recording(tmp_path / "control-test-control-simulated.rrd")
+    for entity in ("gain", "magnetic/S1", "magnetic/S2/ci95_hi"):
+        col = rec.column(f"/S2_magnetic__3__/{entity}", "Scalars:scalars").stacked().ravel()
+        assert col.size == sum("estimate" in m for m in row["messages"])
+    last = est["magnetic"]["S2"]
+    assert rec.column("/S2_magnetic__3__/magnetic/S2", "Scalars:scalars").stacked().ravel()[-1] == \
+        pytest.approx(last["value"])
