@@ -152,6 +152,7 @@ dof = 3
 shared = [['c1', 'c2']]
 correlation = { l1-l2 = 0.5 }
 field = { amplitude = 0.02, slew = 0.01 }
+batch = { m = 0.02 }
 scale = [1.0, 1.5]
 [design]
 waveforms = [{ kind = 'triangle', hi = 1.02, lo = 0.55, dbdt = 0.59 }]
