@@ -134,7 +134,8 @@ def truths(sc, setup: Setup, members: int, seed: int, names=()) -> list[Truth]:
         family = np.concatenate([np.full(sl.stop - sl.start, setup.names.index(n)) for n, sl in groups])
         t = sc.environment.temperature + c.temperature
         out.append(Truth(c.name, c.describe(), c.placed(pop), family, *c.coils,
-                         kT=sc.units.kT(t) if t > 0 else 0.0, height=c.height))
+                         kT=sc.units.kT(t) if t > 0 else 0.0, height=c.height,
+                         magnetic=dict.fromkeys(setup.names, 1.0)))
     t = sc.environment.temperature
     for name, (fam, factor) in magnetic.items():
         if names and name not in names:
