@@ -116,8 +116,10 @@ class Axes:
         return np.einsum("na,b,ab...->n...", we, wd, values)
 
 
-def build_axes(unknowns, priors: dict, count: int, heights: np.ndarray) -> Axes:
-    """The reference axes (module docstring); heights: every member's centre height (a)."""
+def build_axes(unknowns, priors: dict, grid: int | None, heights: np.ndarray) -> Axes:
+    """The reference axes (module docstring), reference_count(axes, grid) values on each;
+    heights: every member's centre height (a)."""
+    count = reference_count(int("height" in unknowns) + int(bool({"gain", "magnetic"} & set(unknowns))), grid)
     sd = [priors[u].sd for u in ("gain", "magnetic") if u in unknowns]
     gains = reference_gains(float(np.hypot(*sd)) if len(sd) == 2 else sd[0], count) if sd else np.ones(1)
     offsets = np.zeros(1)

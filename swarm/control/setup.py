@@ -12,7 +12,7 @@ from ..addressing.stress import DEFAULT_HEIGHT_ERROR
 from ..errors import ScenarioError
 from ..population import Population
 from .controller import Setup
-from .estimate import Posterior, Prior, build_axes, reference_count
+from .estimate import Posterior, Prior, build_axes
 from .spec import DEFAULT_GAIN_SD, ControlSpec
 
 
@@ -59,8 +59,7 @@ def build_setup(sc, device: str | None = None) -> Setup:
     family = np.concatenate([np.full(g.stop - g.start, i) for i, g in enumerate(groups)])
     unknowns = control.unknowns
     prior = priors(sc, unknowns, members, [names[f] for f in family])
-    n_axes = int("height" in unknowns) + int(bool({"gain", "magnetic"} & set(unknowns)))
-    axes = build_axes(unknowns, prior, reference_count(n_axes, control.grid), members.height)
+    axes = build_axes(unknowns, prior, control.grid, members.height)
     n, w = members.size, len(design.library)
     ne, nd = axes.shape
     keys = [(float(g), 1.0) for g in axes.gains]
