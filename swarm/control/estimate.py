@@ -29,8 +29,9 @@ of their increments, S_f the sample covariance of the increments (the members' s
 thermal noise and the tracking error in it). Likelihood of one family (a normal in its k
 increments), the families independent given the unknowns:
 
-    log L_f(e, delta) = -1/2 (y_f - mu_f)' E_f^-1 (y_f - mu_f) - 1/2 log det E_f
-    E_f(e, delta) = S_f / n_f + R_f / n_ref + C / n_f + diag(d_fk^2 + (1e-3 y_fk)^2)
+    log L_f(e, delta) = -1/2 (y_f - mu_f)' E_f^-1 (y_f - mu_f) - 1/2 log det E0_f
+    E0_f(e, delta) = S_f / n_f + R_f / n_ref + C / n_f + diag((1e-3 y_fk)^2)
+    E_f(e, delta) = E0_f + diag(d_fk^2)
     posterior(g, delta, s_1..s_K) ~ prior(g) prior(delta) prod_f prior(s_f) L_f(g s_f, delta)
 
 C is the tracking error's covariance of increments (2 sigma_track^2 on the diagonal,
@@ -42,7 +43,10 @@ or a step), so d_fk is, per reference axis, on the interval between two referenc
 the largest second difference of mu_fk along that axis around it (the larger of the two
 neighbouring lines of the other axis), the two axes' errors added in quadrature (for a smooth mu
 about 4 x the linear interpolation's error mu'' de^2 / 8; for a step J inside the interval about
-J, which the interpolation may miss by J / 2).
+J, which the interpolation may miss by J / 2). d widens the fit but stays out of the
+determinant: it bounds a deterministic error of the reference, and there it would pull the
+estimate toward wherever the reference happens to be smooth (a floor offset of +0.3 a read for
+a true 0 with gain, height and magnetic declared and no error at all).
 
 The posterior is evaluated on a product grid of FINE[number of unknowns] points per unknown
 over the reference range (g, s_f: mean +- 3 sd; delta: the reference offsets' range; the
