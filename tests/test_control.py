@@ -3,6 +3,7 @@
 Small and fast: two families of identical members (no spread), K = 2 waveforms of
 design-robust-2, rounds of 6 periods, no thermal noise unless a test says otherwise."""
 
+import copy
 import json
 import subprocess
 import sys
@@ -12,6 +13,7 @@ import pytest
 
 import swarm.scenario as S
 from swarm.addressing.stress import Case
+from swarm.control.controller import Controller
 from swarm.control.loop import Truth, run_loop, scaled_magnetic
 from swarm.control.protocol import ProtocolError, parse
 from swarm.control.rounds import commanded, play, turning_points
@@ -183,6 +185,28 @@ def test_a_known_family_magnetic_factor_is_learned_within_its_interval(setup):
     assert planned == pytest.approx(truth["S2"], abs=0.003)
     assert closed.messages[-1]["estimate"]["gain"] == {"value": 1.0, "ci95": [1.0, 1.0],
                                                         "prior": {"mean": 1.0, "sd": 0.0}, "members": 0}
+
+
+def test_the_reference_members_play_a_round_while_the_laboratory_does(setup):
+    """A command starts the reference members' run through its field at once (on the controller's
+    reference thread), before any observation comes back; the decision after the round then
+    only waits for what is left of it, and learns exactly what the same runs played after the
+    observation would have given."""
+    sc, st = setup
+    ctl = Controller(st, closed=True)
+    x = sc.population.rest_positions()
+    seen = {i: (int(f), float(c)) for i, (f, c) in enumerate(zip(st.member_family, x.mean(axis=1)))}
+    first = ctl.start(seen)
+    assert first["type"] == "play" and len(ctl.ahead) == 1
+    ctl.ahead[0].result()  # done with no observation made: it ran while the round would play
+    assert ctl.posterior.open is not None and ctl.posterior.steps == []
+    late = copy.copy(st.posterior).reset()  # the same field played only after the observation
+    late.play(first["turning_points"], first["dbdt"], first["clip"])
+    second = ctl.observe(seen)
+    late.close()
+    np.testing.assert_array_equal(ctl.posterior.steps[0], late.steps[0])
+    assert second["type"] == "play" and len(ctl.ahead) == 1  # the next round's run already under way
+    ctl.close()
 
 
 def test_a_known_gain_error_is_learned_within_its_interval_and_the_closed_loop_beats_the_open_loop(setup):

@@ -28,8 +28,10 @@ closed loop plays the open-loop schedule exactly. Every decision is a JSON-ready
 
 from __future__ import annotations
 
+import contextvars
 import copy
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -128,7 +130,8 @@ class Controller:
         self.start_x: dict = {}
         self.history: list[dict] = []  # every observation's positions, the start first
         self.playing: list[Segment] = []
-        self.pending: list = []  # fields commanded since the last observation: (turning points, dbdt, clip)
+        self.ahead: list = []  # the reference members' runs through the fields commanded since the last observation
+        self.pool: ThreadPoolExecutor | None = None  # where they run, one after the other, while the laboratory plays
         self.log: list[dict] = []
 
     def start(self, positions: dict) -> dict:
@@ -151,15 +154,14 @@ class Controller:
 
     def _observe(self, positions: dict) -> dict:
         s = self.s
-        if self.closed and s.control.unknowns:  # the open loop learns nothing: it plays its plan whatever it sees
-            self.posterior.advance(self.pending)
-        self.pending = []
+        if self.learns:  # the open loop learns nothing: it plays its plan whatever it sees
+            self.caught_up()
         self.history.append(positions)
         d, fam = self.displacement(positions)
         ids = list(self.start_x)
         X = np.array([[h[i][1] if i in h else np.nan for h in self.history] for i in ids], float).reshape(len(ids), -1)
         fam_all = np.array([self.start_x[i][0] for i in ids], int)
-        learn = self.closed and bool(s.control.unknowns)
+        learn = self.learns
         est: Estimates = self.posterior.update(X, fam_all) if learn else self.posterior.current
         info = {"estimate": est.to_json(), "tracked": {n: int(np.sum(fam == f)) for f, n in enumerate(s.names)},
                 "scale": self.scale}
@@ -205,7 +207,7 @@ class Controller:
         self.h = pts[-1]
         w = self.s.lib[self.playing[0].waveform].params
         dbdt, clip = c * w["dbdt"], c * w["clip"]
-        self.pending.append((pts, dbdt, clip))
+        self.command(pts, dbdt, clip)
         field = Schedule(pts, dbdt, clip, periodic=False)
         out = {"type": "play", "round": self.round, "turning_points": pts, "dbdt": dbdt, "clip": clip,
                "duration": float(field.duration), "segments": [x.to_json() for x in self.playing],
@@ -219,14 +221,45 @@ class Controller:
         dbdt = float(self.s.lib[0].params["dbdt"]) * self.scale
         pts = [self.h, 0.0] if self.h != 0 else [0.0]
         if self.h != 0:
-            self.pending.append((pts, dbdt, None))
+            self.command(pts, dbdt, None)
         out = {"type": "safe", "turning_points": pts, "dbdt": dbdt, "clip": None, "duration": abs(self.h) / dbdt,
                "why": why}
         self.h = 0.0
         self.log.append(out)
         return out
 
+    def command(self, pts: list, dbdt: float, clip) -> None:
+        """A field is commanded: the reference members start playing it now, on a thread of their
+        own (the engine releases the GIL), while the laboratory plays it; the fields in the order
+        commanded. The decision after the round then waits only for what is left of them."""
+        if not self.learns:
+            return
+        if self.pool is None:
+            self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="swarm-control-reference")
+        run = contextvars.copy_context().run  # the engine's executor (a cluster) goes with them
+        self.ahead.append(self.pool.submit(run, self.posterior.play, pts, dbdt, clip))
+
+    @property
+    def learns(self) -> bool:
+        """Whether this loop learns the chamber (closed, with unknowns declared)."""
+        return self.closed and bool(self.s.control.unknowns)
+
+    def caught_up(self) -> None:
+        """Wait for the reference members' runs through every field commanded since the last
+        observation (their errors raised here) and close the observation interval."""
+        ahead, self.ahead = self.ahead, []
+        for run in ahead:
+            run.result()
+        self.posterior.close()
+
+    def close(self) -> None:
+        """No more fields: the reference thread ends once its runs are done."""
+        if self.pool is not None:
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool = None
+
     def _done(self, info: dict) -> dict:
         out = {"type": "done", "rounds": self.round, **info}
         self.log.append(out)
+        self.close()
         return out

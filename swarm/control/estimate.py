@@ -208,24 +208,30 @@ class Posterior:
         """Back to the prior, the reference members at rest (a new experiment)."""
         self.x = self.pop.rest_positions()  # (P nref, 3)
         self.steps: list[np.ndarray] = []  # per observation interval: (P, nref) increments
+        self.open = None  # the increment of the interval still open (fields played since the last observation)
         self.current = self._estimates(np.zeros((self.k, self.e.size, self.d.size)), 0)
         return self
 
-    def advance(self, played: list) -> None:
-        """Play the fields commanded since the last observation (each (turning points, dbdt,
-        clip): a round, or a safe ramp) on the reference members at every reference point, one
-        engine call per field; their sum is the next observation interval's increment."""
+    def play(self, pts, dbdt: float, clip) -> None:
+        """Play one commanded field (turning points, dbdt, clip: a round, or a safe ramp) on the
+        reference members at every reference point, one engine call; its increment adds to the
+        observation interval still open (close() ends it)."""
         ne, nd = self.axes.shape
-        step = np.zeros((ne * nd, self.ref.size))
-        for pts, dbdt, clip in played:
-            fields = [Schedule(pts, dbdt, clip, periodic=False, gain=float(e)) for e in self.axes.gains]
-            idx = np.repeat(np.arange(ne), nd * self.ref.size).astype(np.int32)
-            t1 = float(fields[0].duration)  # the gain scales h and dh/dt alike: every ramp lasts as commanded
-            tr = simulate(self.pop, fields, 0.0, t1, samples=np.array([0.0, t1]), x0=self.x, field_index=idx,
-                          settings=self.settings, progress=False, allow_unsafe=True)
-            self.x = np.asarray(tr.final_x)
-            step += (self.x.mean(axis=1) - tr.x[0].mean(axis=1)).reshape(step.shape)
-        self.steps.append(step)
+        fields = [Schedule(pts, dbdt, clip, periodic=False, gain=float(e)) for e in self.axes.gains]
+        idx = np.repeat(np.arange(ne), nd * self.ref.size).astype(np.int32)
+        t1 = float(fields[0].duration)  # the gain scales h and dh/dt alike: every ramp lasts as commanded
+        tr = simulate(self.pop, fields, 0.0, t1, samples=np.array([0.0, t1]), x0=self.x, field_index=idx,
+                      settings=self.settings, progress=False, allow_unsafe=True)
+        self.x = np.asarray(tr.final_x)
+        step = (self.x.mean(axis=1) - tr.x[0].mean(axis=1)).reshape(ne * nd, self.ref.size)
+        self.open = step if self.open is None else self.open + step
+
+    def close(self) -> None:
+        """End the observation interval: its increment (the fields played since the last
+        observation; none: zero) is the next of the likelihood's."""
+        self.steps.append(np.zeros((self.axes.shape[0] * self.axes.shape[1], self.ref.size))
+                          if self.open is None else self.open)
+        self.open = None
 
     def update(self, positions: np.ndarray, family: np.ndarray) -> Estimates:
         """The posterior given every tracked member's centre at every observation so far
