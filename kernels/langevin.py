@@ -187,7 +187,8 @@ def substep(y: wp.vec3d, e: Start, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable
     """One drift-implicit trapezoidal Euler-Maruyama step of size dt ending at t1 from y (its Start e),
     with the Wiener increments dW (bead axis): (new state, its Start, status). The new state's Start
     is the last Newton iterate's evaluation moved along the last correction (its rates exact to the
-    correction's square; its mobility, divergence and Jacobian off by the correction, far below 1e-9)."""
+    correction's square; its mobility, divergence and Jacobian off by the correction, at most about
+    1e-7 of the state)."""
     B = cholesky(e.M)
     if not (wp.isfinite(B[0, 0]) and wp.isfinite(B[1, 1]) and wp.isfinite(B[2, 2])):
         return y, e, NOT_POSITIVE
@@ -197,8 +198,8 @@ def substep(y: wp.vec3d, e: Start, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable
     h2 = h * h
     c = c + (dt * (f64(1.0) - THETA)) * e.r  # the start's rates (at its own field)
     a = dt * THETA
-    # Newton's first iterate from the start: its rates at the end's field, its Jacobian (at e.h2: the first
-    # correction's error is then of order dt |h2 - e.h2| |dJ/dh2|, which the next iterates remove)
+    # Newton's first iterate from the start: its rates at the end's field, its Jacobian at the start's own (the
+    # first correction is then off by about dt |h2 - e.h2| |dJ/dh2|, which the next iterates remove)
     r = e.r + (h2 - e.h2) * e.g
     J = e.J
     g = e.g
