@@ -21,12 +21,12 @@ the state). A step that leaves the FENE domain or whose Newton iteration fails i
 are those of the same Brownian path, refined by its Brownian bridge (Levy's construction), so the
 path never depends on how finely it was resolved.
 
-Random numbers are counter-based: each normal is a hash of (seed, the swimmer's stream, step,
-bead, bridge node) (SplitMix64's finaliser) turned into a float64 normal by Marsaglia's polar
-method (exact, without a trigonometric function), so a swimmer's path never depends on threads,
-chunks or cluster workers. The stream is the swimmer's index in the run unless the host gives
-others (the same stream for the copies of one member under several candidate fields: common
-random numbers).
+Random numbers are counter-based: each pair of normals is a hash of (seed, the swimmer's stream,
+step, pair of beads, bridge node) (SplitMix64's finaliser) turned into two float64 normals by
+Marsaglia's polar method (exact, without a trigonometric function; beads 0 and 1 share a pair, bead
+2 has its own), so a swimmer's path never depends on threads, chunks or cluster workers. The stream
+is the swimmer's index in the run unless the host gives others (the same stream for the copies of
+one member under several candidate fields: common random numbers).
 """
 
 import warp as wp
@@ -64,12 +64,12 @@ def uniform(key: u64, counter: u64) -> f64:
 
 
 @wp.func
-def normal(key: u64, counter: u64) -> f64:
-    """A standard normal number by Marsaglia's polar method: a point (u, v) uniform on the square
-    (-1, 1)^2 from the counters 2 counter and 2 counter + 1, drawn again with the key of the next
-    attempt (a hash of the key and the attempt) until it lies inside the unit disc (probability
-    pi / 4 each time), then u sqrt(-2 ln s / s), s = u^2 + v^2. Every attempt of every counter reads
-    its own numbers."""
+def normal_pair(key: u64, counter: u64) -> wp.vec2d:
+    """Two independent standard normal numbers by Marsaglia's polar method: a point (u, v) uniform
+    on the square (-1, 1)^2 from the counters 2 counter and 2 counter + 1, drawn again with the key
+    of the next attempt (a hash of the key and the attempt) until it lies inside the unit disc
+    (probability pi / 4 each time), then (u, v) sqrt(-2 ln s / s), s = u^2 + v^2. Every attempt of
+    every counter reads its own numbers."""
     k = key
     attempt = u64(0)
     while True:
@@ -77,10 +77,10 @@ def normal(key: u64, counter: u64) -> f64:
         v = f64(2.0) * uniform(k, counter * u64(2) + u64(1)) - f64(1.0)
         s = u * u + v * v
         if s < f64(1.0) and s > f64(0.0):
-            return u * wp.sqrt(f64(-2.0) * wp.log(s) / s)
+            return wp.vec2d(u, v) * wp.sqrt(f64(-2.0) * wp.log(s) / s)
         attempt = attempt + u64(1)
         k = mix(key ^ (attempt * u64(0xD6E8FEB86659FD93)))
-    return f64(0.0)
+    return wp.vec2d()
 
 
 @wp.func
@@ -89,12 +89,25 @@ def swimmer_key(seed: u64, swimmer: u64) -> u64:
 
 
 @wp.func
+def pair_counter(step: int, pair: int, level: int, node: int) -> u64:
+    """The counter of one pair of normals: beads 0 and 1 share pair 0, bead 2 has pair 1."""
+    return ((u64(step) * u64(2) + u64(pair)) * u64(MAX_DEPTH + 1) + u64(level)) * u64(1 << 13) + u64(node)
+
+
+@wp.func
 def node_normal(key: u64, step: int, bead: int, level: int, node: int) -> f64:
     """The normal of one node of one bead's Brownian path in one step: level 0 is the step's
     whole increment, level l >= 1 node k the bridge displacement at the midpoint of the k-th
-    interval of 2^(l-1)."""
-    c = ((u64(step) * u64(4) + u64(bead)) * u64(MAX_DEPTH + 1) + u64(level)) * u64(1 << 13) + u64(node)
-    return normal(key, c)
+    interval of 2^(l-1) (beads 0 and 1 the two numbers of one pair, bead 2 the first of its own)."""
+    return normal_pair(key, pair_counter(step, bead / 2, level, node))[bead % 2]
+
+
+@wp.func
+def increments(key: u64, step: int) -> wp.vec3d:
+    """The three beads' whole-step normals (node_normal at level 0) from two pairs."""
+    p = normal_pair(key, pair_counter(step, 0, 0, 0))
+    q = normal_pair(key, pair_counter(step, 1, 0, 0))
+    return wp.vec3d(p[0], p[1], q[0])
 
 
 @wp.func
@@ -252,8 +265,11 @@ def step(y: wp.vec3d, e: Start, t: f64, n: int, key: u64, f: FieldTable, fi: int
         k = int(0)
         while k < m and code == OK:
             dW = wp.vec3d()
-            for b in range(3):
-                dW[b] = sd * (wiener(key, n, b, depth, k + 1) - wiener(key, n, b, depth, k))
+            if depth == 0:  # the whole step: its increments
+                dW = sd * increments(key, n)
+            else:
+                for b in range(3):
+                    dW[b] = sd * (wiener(key, n, b, depth, k + 1) - wiener(key, n, b, depth, k))
             x, ex, code = substep(x, ex, t + h * f64(k + 1), h, dW, f, fi, d, run, ctl)
             taken = taken + 1
             k = k + 1

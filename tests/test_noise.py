@@ -115,28 +115,39 @@ def test_a_noisy_steady_state_reports_mean_velocity_error_and_diffusion():
 
 
 def test_the_normal_numbers_are_standard_normal_and_independent():
-    """The kernels' counter-based normals (Marsaglia's polar method, a fresh key per rejected
-    attempt): a Kolmogorov-Smirnov test against N(0, 1), unit variance, no correlation between
-    neighbouring counters (whose rejected attempts must not reuse each other's numbers) nor
-    between two swimmers' keys."""
+    """The kernels' counter-based normals (pairs by Marsaglia's polar method, a fresh key per
+    rejected attempt): each number of a pair passes a Kolmogorov-Smirnov test against N(0, 1) and
+    has unit variance; no correlation between the two numbers of a pair, between neighbouring
+    counters (whose rejected attempts must not reuse each other's numbers), nor between two
+    swimmers' keys; the three beads' whole-step increments are the pairs' numbers."""
     import warp as wp
     from scipy import stats
 
     from swarm.kernels import langevin
 
     @wp.kernel
-    def draw(key0: wp.uint64, key1: wp.uint64, out: wp.array2d(dtype=wp.float64)):
+    def draw(key0: wp.uint64, out: wp.array2d(dtype=wp.float64), steps: wp.array2d(dtype=wp.float64)):
         i = wp.tid()
-        out[0, i] = langevin.normal(langevin.swimmer_key(key0, wp.uint64(0)), wp.uint64(i))
-        out[1, i] = langevin.normal(langevin.swimmer_key(key1, wp.uint64(1)), wp.uint64(i))
+        p = langevin.normal_pair(langevin.swimmer_key(key0, wp.uint64(0)), wp.uint64(i))
+        q = langevin.normal_pair(langevin.swimmer_key(key0, wp.uint64(1)), wp.uint64(i))
+        out[0, i] = p[0]
+        out[1, i] = p[1]
+        out[2, i] = q[0]
+        k = langevin.swimmer_key(key0, wp.uint64(2))
+        w = langevin.increments(k, i)
+        for b in range(3):
+            steps[b, i] = w[b] - langevin.node_normal(k, i, b, 0, 0)
 
     n = 200_000
-    out = wp.zeros((2, n), dtype=wp.float64, device="cpu")
-    wp.launch(draw, dim=n, inputs=[wp.uint64(7), wp.uint64(7)], outputs=[out], device="cpu")
+    out = wp.zeros((3, n), dtype=wp.float64, device="cpu")
+    steps = wp.zeros((3, n), dtype=wp.float64, device="cpu")
+    wp.launch(draw, dim=n, inputs=[wp.uint64(7)], outputs=[out, steps], device="cpu")
     z = out.numpy()
     se = 1 / np.sqrt(n)
     for row in z:
         assert stats.kstest(row, "norm").pvalue > 1e-3
         assert abs(row.mean()) < 4 * se and abs(row.var() - 1) < 4 * np.sqrt(2) * se
         assert abs(np.corrcoef(row[:-1], row[1:])[0, 1]) < 4 * se
-    assert abs(np.corrcoef(z[0], z[1])[0, 1]) < 4 * se
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        assert abs(np.corrcoef(z[a], z[b])[0, 1]) < 4 * se
+    assert np.all(steps.numpy() == 0.0)

@@ -30,7 +30,7 @@ from ..units import DEFAULT_UNITS, Units
 
 #: the default number of noisy steps per field period (docs: explanation/noise.md, the weak convergence study)
 STEPS_PER_PERIOD = 800
-NEWTON_TOL = 1e-10  # the remaining Newton correction, relative to (x12, x23) (far below the scheme's error)
+NEWTON_TOL = 1e-8  # the Newton correction still to come at the default step, relative to (x12, x23) (newton_tol)
 
 
 @dataclass(frozen=True)
@@ -173,6 +173,14 @@ def noise_step(fields, span: float, steps_per_period: int = STEPS_PER_PERIOD) ->
     return whole / max(1, math.ceil(whole / base - 1e-9))
 
 
+def newton_tol(fields, span: float, dt: float) -> float:
+    """Newton's tolerance on the correction still to come (relative to (x12, x23)) at the step dt:
+    NEWTON_TOL at the default step (noise_step at STEPS_PER_PERIOD), where it is about a tenth of the
+    trapezoidal step's own local error (docs/pages/explanation/laboratory.md), and shrinking as that
+    error does, as dt^3, at smaller steps (never larger than NEWTON_TOL at larger ones)."""
+    return NEWTON_TOL * min(1.0, dt / noise_step(fields, span, STEPS_PER_PERIOD)) ** 3
+
+
 def _launch(population, fields, fidx, settings, t0, dt, sample_steps, kT, seed, x0, streams, progress, executor, desc,
             drift=True):
     nsamples = sample_steps.size
@@ -187,7 +195,8 @@ def _launch(population, fields, fidx, settings, t0, dt, sample_steps, kT, seed, 
     x0 = np.zeros((population.size, 3)) if collapsed else check_start(population, x0)
     streams = np.arange(population.size, dtype=np.int64) if streams is None else _check_streams(streams, population.size)
     device = resolve_device(settings.device)
-    params = {"t0": float(t0), "dt": float(dt), "kT": float(kT), "drift": float(bool(drift)), "tol": NEWTON_TOL,
+    tol = newton_tol([fields[i] for i in np.unique(fidx)], max(float(sample_steps[-1]), 1.0) * dt, dt)
+    params = {"t0": float(t0), "dt": float(dt), "kT": float(kT), "drift": float(bool(drift)), "tol": tol,
               "seed": int(seed), "collapsed": int(collapsed), "sample_t": np.zeros(nsamples),
               "sample_steps": np.asarray(sample_steps, np.int32)}
     return engine.launch_sharded("langevin", population, fields, settings, params,
