@@ -209,6 +209,30 @@ def test_the_reference_members_play_a_round_while_the_laboratory_does(setup):
     ctl.close()
 
 
+def test_under_thermal_noise_the_reference_members_play_under_it_too(setup):
+    """At 295 K the reference members play each commanded field under thermal noise (their
+    increments are not the noise-free ones), with noise of their own that every controller of the
+    setup draws alike (an experiment is repeatable), keyed apart from the swimmers' noise."""
+    sc, st = setup
+    hot = S.loads(SCENARIO + "\n[environment]\ntemperature = 295.0\n")
+    hst = build_setup(hot)
+    assert hst.posterior.noise.kT == pytest.approx(hot.units.kT(295.0))
+    assert hst.posterior.noise.seed != hot.environment.seed  # not the swimmers' (the environment's seed + round)
+    x = sc.population.rest_positions()
+    seen = {i: (int(f), float(c)) for i, (f, c) in enumerate(zip(st.member_family, x.mean(axis=1)))}
+    runs = []
+    for s_ in (st, hst, hst):
+        ctl = Controller(s_, closed=True)
+        ctl.start(seen)
+        ctl.caught_up()
+        runs.append(ctl.posterior.steps[0])
+        ctl.close()
+    cold, warm, again = runs
+    np.testing.assert_array_equal(warm, again)
+    assert not np.allclose(warm, cold, atol=1e-6)
+    assert np.max(np.abs(warm - cold)) < 1.0  # noise on top of the same stroke, not another motion
+
+
 def test_a_known_gain_error_is_learned_within_its_interval_and_the_closed_loop_beats_the_open_loop(setup):
     """True gain 1.037 (between two reference gains), noise-free tracking: from the first
     round on, every 95 % interval holds the true gain, the last one within +-0.005; the open

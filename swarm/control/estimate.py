@@ -63,9 +63,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..engine import simulate
+from ..engine.noise import Noise, noisy_simulate
 from ..errors import ScenarioError
 from ..fields import Schedule
 from ..population import Population
+from ..scenario.schema import offset_seed
 
 SPAN = 3.0  # the reference values span the prior mean +- SPAN prior sd
 FINE = {1: 1201, 2: 121, 3: 61}  # points per unknown of the posterior grid, by the number of unknowns
@@ -184,10 +186,12 @@ class Posterior:
     """The reference members at every reference point, carried through the rounds played."""
 
     def __init__(self, ref: Population, family: np.ndarray, names: list, unknowns, priors: dict, axes: Axes,
-                 settings=None, tracking_error: float = 0.0, um_per_a: float = 1.0):
+                 settings=None, tracking_error: float = 0.0, um_per_a: float = 1.0, noise: Noise | None = None):
         """ref: the reference members, family: their family indices (into names), unknowns:
         the declared ones (UNKNOWNS), priors: {unknown: Prior}, axes: the reference points,
-        tracking_error: the tracker's sd in units of a."""
+        tracking_error: the tracker's sd in units of a, noise: the chamber's thermal noise, which
+        the reference members play under (None: without)."""
+        self.noise = noise
         self.ref, self.family, self.names = ref, np.asarray(family), list(names)
         self.k = len(self.names)
         self.unknowns = tuple(unknowns)
@@ -209,6 +213,7 @@ class Posterior:
         self.x = self.pop.rest_positions()  # (P nref, 3)
         self.steps: list[np.ndarray] = []  # per observation interval: (P, nref) increments
         self.open = None  # the increment of the interval still open (fields played since the last observation)
+        self.played = 0  # fields played so far (each one's noise seeded by its count)
         self.current = self._estimates(np.zeros((self.k, self.e.size, self.d.size)), 0)
         return self
 
@@ -220,8 +225,17 @@ class Posterior:
         fields = [Schedule(pts, dbdt, clip, periodic=False, gain=float(e)) for e in self.axes.gains]
         idx = np.repeat(np.arange(ne), nd * self.ref.size).astype(np.int32)
         t1 = float(fields[0].duration)  # the gain scales h and dh/dt alike: every ramp lasts as commanded
-        tr = simulate(self.pop, fields, 0.0, t1, samples=np.array([0.0, t1]), x0=self.x, field_index=idx,
-                      settings=self.settings, progress=False, allow_unsafe=True)
+        samples = np.array([0.0, t1])
+        if self.noise is None:
+            tr = simulate(self.pop, fields, 0.0, t1, samples=samples, x0=self.x, field_index=idx,
+                          settings=self.settings, progress=False, allow_unsafe=True)
+        else:  # one stream per reference member, the same at every reference point (common random numbers)
+            nz = self.noise
+            tr = noisy_simulate(self.pop, fields, 0.0, t1, nz.kT, seed=offset_seed(nz.seed, self.played),
+                                samples=samples, x0=self.x, field_index=idx, settings=self.settings,
+                                streams=np.tile(np.arange(self.ref.size), ne * nd), steps_per_period=nz.steps_per_period,
+                                progress=False, allow_unsafe=True)
+        self.played += 1
         self.x = np.asarray(tr.final_x)
         step = (self.x.mean(axis=1) - tr.x[0].mean(axis=1)).reshape(ne * nd, self.ref.size)
         self.open = step if self.open is None else self.open + step

@@ -5,15 +5,21 @@ reference members of the posterior and the open-loop plan."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ..addressing.matrix import addressing_matrix
 from ..addressing.stress import DEFAULT_HEIGHT_ERROR
 from ..errors import ScenarioError
 from ..population import Population
+from ..scenario.schema import offset_seed
 from .controller import Setup
 from .estimate import Posterior, Prior, build_axes
 from .spec import DEFAULT_GAIN_SD, ControlSpec
+
+
+REFERENCE_NOISE = 2**62  # the reference members' noise seeds: the environment's seed + this + the field's count
 
 
 def gain_sd(sc) -> float:
@@ -74,8 +80,11 @@ def build_setup(sc, device: str | None = None) -> Setup:
                             "member's rate")
     pick = np.concatenate([np.flatnonzero(family == f)[:control.reference_members] for f in range(len(groups))])
     um = float(sc.units.length_um(1.0))
+    noise = sc.environment.noise(sc.units)
+    if noise is not None:  # the reference's own noise: seeds far from every round's of the swimmers (seed + round)
+        noise = dataclasses.replace(noise, seed=offset_seed(noise.seed, REFERENCE_NOISE))
     post = Posterior(members[pick], family[pick], names, unknowns, prior, axes, settings,
-                     control.tracking_error_um / um, um)
+                     control.tracking_error_um / um, um, noise)
     setup = Setup(design.library, names, np.array([design.targets[g.name] for g in groups]),
                   np.array([design.band(g.name) for g in groups]), design.fraction, design, control, axes, rates,
                   family, post)
