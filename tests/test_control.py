@@ -456,3 +456,19 @@ def test_the_simulated_loop_plays_a_hidden_family_factor_and_reports_every_estim
     last = est["magnetic"]["S2"]
     assert rec.column("/S2_magnetic__3__/magnetic/S2", "Scalars:scalars").stacked().ravel()[-1] == \
         pytest.approx(last["value"])
+
+
+def test_the_laboratory_wait_counts_only_what_the_round_does_not_cover():
+    """After a round the laboratory waits for what is left of the reference's runs (they start as
+    the round is sent, so a round's duration covers them) plus the decision's own work after the
+    observation; a safe step's observation is not a round's."""
+    from swarm.workflows.control import laboratory_wait
+
+    msgs = [{"type": "play", "duration": 10.0},  # 0.5 s in the laboratory at tau = 0.05 s
+            {"type": "play", "duration": 10.0, "decide_s": 0.9, "wait_s": 0.6, "reference_s": 0.8},
+            {"type": "safe", "duration": 2.0},
+            {"type": "play", "duration": 10.0, "decide_s": 0.2, "wait_s": 0.0, "reference_s": 0.1}]
+    w = laboratory_wait(msgs, 0.05)
+    assert w["reference_s"] == [0.8] and w["plan_s"] == [pytest.approx(0.3)]
+    assert w["lab_wait_s"] == [pytest.approx(0.3 + 0.3)]
+    assert laboratory_wait([{"type": "play", "duration": 1.0}], 0.05) == {}

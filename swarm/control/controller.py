@@ -132,6 +132,7 @@ class Controller:
         self.playing: list[Segment] = []
         self.ahead: list = []  # the reference members' runs through the fields commanded since the last observation
         self.pool: ThreadPoolExecutor | None = None  # where they run, one after the other, while the laboratory plays
+        self.reference_s = self.wait_s = 0.0  # of the last decision: the reference's run time, the time waited for it
         self.log: list[dict] = []
 
     def start(self, positions: dict) -> dict:
@@ -148,8 +149,11 @@ class Controller:
     def observe(self, positions: dict) -> dict:
         """The decision after a round (module docstring), with the seconds it took (`decide_s`)."""
         t0 = time.perf_counter()
+        self.wait_s = self.reference_s = 0.0
         out = self._observe(positions)
         out["decide_s"] = time.perf_counter() - t0
+        if self.learns:
+            out["reference_s"], out["wait_s"] = self.reference_s, self.wait_s
         return out
 
     def _observe(self, positions: dict) -> dict:
@@ -237,7 +241,12 @@ class Controller:
         if self.pool is None:
             self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="swarm-control-reference")
         run = contextvars.copy_context().run  # the engine's executor (a cluster) goes with them
-        self.ahead.append(self.pool.submit(run, self.posterior.play, pts, dbdt, clip))
+        self.ahead.append(self.pool.submit(run, self._play, pts, dbdt, clip))
+
+    def _play(self, pts: list, dbdt: float, clip) -> float:
+        t0 = time.perf_counter()
+        self.posterior.play(pts, dbdt, clip)
+        return time.perf_counter() - t0
 
     @property
     def learns(self) -> bool:
@@ -246,10 +255,12 @@ class Controller:
 
     def caught_up(self) -> None:
         """Wait for the reference members' runs through every field commanded since the last
-        observation (their errors raised here) and close the observation interval."""
+        observation (their errors raised here) and close the observation interval; reference_s:
+        the seconds those runs took, wait_s: how long this waited for them."""
+        t0 = time.perf_counter()
         ahead, self.ahead = self.ahead, []
-        for run in ahead:
-            run.result()
+        self.reference_s = sum(run.result() for run in ahead)  # the seconds their runs took, on their thread
+        self.wait_s = time.perf_counter() - t0  # of which the decision waited for
         self.posterior.close()
 
     def close(self) -> None:

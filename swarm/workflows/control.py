@@ -158,6 +158,14 @@ class SimulatedControl:
         full = max(c["round_s"] for c in self.cases) if self.cases else 0.0
         out.append(f"  decisions after a round: median {med:.2f} s, slowest {worst:.2f} s; a full round "
                    f"({self.setup.control.round_periods} periods) lasts {full:.2f} s in the laboratory")
+        lab = [d for c in self.cases for d in c.get("lab_wait_s", [])]
+        if lab:
+            ref = float(np.median([d for c in self.cases for d in c["reference_s"]]))
+            plan = float(np.median([d for c in self.cases for d in c["plan_s"]]))
+            out.append(f"  in the laboratory (the reference running while a round plays) the field would wait "
+                       f"after a round: median {np.median(lab):.2f} s, slowest {max(lab):.2f} s (the reference's "
+                       f"runs through a round: median {ref:.2f} s; the estimate and the plan after the observation: "
+                       f"median {plan:.2f} s)")
         bad = [c["name"] for c in self.cases if self.failed_open(c) and not self.held_closed(c)]
         fails = [c["name"] for c in self.cases if self.failed_open(c)]
         out.append("  open loop below the requested share in: " + (", ".join(fails) or "no case")
@@ -169,6 +177,20 @@ class SimulatedControl:
         self.written = write_outputs(self.scenario, output_paths(self.scenario, out_dir, "control-simulated"),
                                      self.to_json(), {c["name"]: c["messages"] for c in self.cases}, self.text())
         return self.written
+
+
+def laboratory_wait(msgs: list, tau: float) -> dict:
+    """What a laboratory would wait for the command after each round, where the reference's runs
+    start as the round is sent and the round lasts its duration: max(0, reference_s - the round's
+    duration) + the decision's own time after the observation (decide_s - wait_s). In --simulate
+    the simulated swimmers' runs stand for the round and may last longer or shorter than it."""
+    ref, plan, lab = [], [], []
+    for prev, m in zip(msgs, msgs[1:]):
+        if "reference_s" in m and prev["type"] == "play":
+            ref.append(m["reference_s"])
+            plan.append(max(0.0, m["decide_s"] - m["wait_s"]))
+            lab.append(max(0.0, m["reference_s"] - prev["duration"] * tau) + plan[-1])
+    return {"reference_s": ref, "plan_s": plan, "lab_wait_s": lab} if lab else {}
 
 
 def run_simulated(sc: Scenario, device: str | None = None, out_dir: str | None = None, write: bool = True,
@@ -198,7 +220,7 @@ def run_simulated(sc: Scenario, device: str | None = None, out_dir: str | None =
                      "replans": sum(m.get("decision") == "re-plan" for m in msgs),
                      "schedule": {k: [m["segments"] for m in r.messages if m["type"] == "play"] for k, r in runs.items()},
                      "messages": msgs,
-                     "decide_s_max": max(decide) if decide else 0.0, "decide_s": decide,
+                     "decide_s_max": max(decide) if decide else 0.0, "decide_s": decide, **laboratory_wait(msgs, tau),
                      "round_s": max(m["duration"] * tau for m in msgs if m["type"] == "play"),
                      "elapsed_s": {k: r.elapsed_s for k, r in runs.items()}})
     out = SimulatedControl(sc, setup, rows, time.perf_counter() - t0)
