@@ -472,3 +472,19 @@ def test_the_laboratory_wait_counts_only_what_the_round_does_not_cover():
     assert w["reference_s"] == [0.8] and w["plan_s"] == [pytest.approx(0.3)]
     assert w["lab_wait_s"] == [pytest.approx(0.3 + 0.3)]
     assert laboratory_wait([{"type": "play", "duration": 1.0}], 0.05) == {}
+
+
+def test_an_experiment_stops_after_its_rounds_however_the_plans_go(setup):
+    """Members that never move (a tracker reporting the start over and over) keep every plan
+    short of its targets, so every round re-plans; the experiment still ends, after the
+    setup's max_rounds rounds, with the decision saying so."""
+    sc, st = setup
+    ctl = Controller(st, closed=True)
+    x = sc.population.rest_positions()
+    seen = {i: (int(f), float(c)) for i, (f, c) in enumerate(zip(st.member_family, x.mean(axis=1)))}
+    msgs = [ctl.start(seen)]
+    while msgs[-1]["type"] == "play" and len(msgs) < 10 * st.max_rounds:
+        msgs.append(ctl.observe(seen))
+    assert msgs[-1]["type"] == "done" and msgs[-1]["rounds"] == st.max_rounds
+    assert msgs[-1]["decision"] == f"stop: {st.max_rounds} rounds played"
+    assert sum(m.get("decision") == "re-plan" for m in msgs) >= 1

@@ -20,8 +20,8 @@ periods per waveform, in play order); the field's last turning point. Decision a
    b_f) reaches the requested share; otherwise the fraction MILP (swarm.addressing.fraction)
    plans the rest from where the members are, and its plan is taken when it predicts a larger
    smallest share than holding (or stopping now); the waveform in play stays first. A plan
-   played to its end is extended the same way (holding it is stopping), up to
-   Setup.max_rounds rounds in all.
+   played to its end is extended the same way (holding it is stopping); after
+   Setup.max_rounds rounds in all the experiment stops, whatever is left of its plan.
 
 With no error anywhere the open-loop plan meets its prediction, every round holds and the
 closed loop plays the open-loop schedule exactly. Every decision is a JSON-ready dict."""
@@ -98,8 +98,9 @@ class Setup:
 
     @property
     def max_rounds(self) -> int:
-        """The closed loop's limit: twice the open-loop plan's rounds (a plan played to its end
-        may be extended while that helps, not for ever)."""
+        """The closed loop's limit: twice the open-loop plan's rounds, every round counted (a plan
+        may be re-planned or extended while that helps, not for ever: the experiment stops there
+        whatever is left of its plan)."""
         periods = sum(x.periods for x in self.plan0)
         return 2 * -(-periods // self.control.round_periods)
 
@@ -171,7 +172,8 @@ class Controller:
                 "scale": self.scale}
         if not self.closed:
             return self._next({**info, "decision": "open loop"})
-        if not self.plan and self.round >= s.max_rounds:
+        if self.round >= s.max_rounds:  # however the plans went: an experiment ends
+            self.plan = []
             return self._done({**info, "decision": f"stop: {s.max_rounds} rounds played"})
         if est.gain.ci95[0] > 1.0:  # the coils play too strong a field: command it weaker (never stronger: safe)
             self.scale = info["scale"] = 1.0 / est.gain.value
