@@ -164,11 +164,11 @@ def mobility(x12: f64, x23: f64, d: Model, order: int) -> wp.mat33d:
     return symmetric(M11, M22, M33, M12, M23, M13)
 
 
-# the four products of mobility_columns, one per row: M F, dM/dx12 F + M dF12, dM/dx23 F + M dF23, M G
+# the four products of mobility_terms, one per row: M F, dM/dx12 F + M dF12, dM/dx23 F + M dF23, M G
 Products = wp.types.matrix(shape=(4, 3), dtype=wp.float64)
 
 # the bead-coordinate directions of x12 = x2 - x1 and x23 = x3 - x2: d/dx1 = -d/dx12, d/dx2 = d/dx12 - d/dx23,
-# d/dx3 = d/dx23, so div M = dM/dx12 E12 + dM/dx23 E23 (mobility_divergence)
+# d/dx3 = d/dx23, so div M = dM/dx12 E12 + dM/dx23 E23 (the Ito drift's thermal term kT div M)
 E12 = wp.constant(wp.vec3d(-1.0, 1.0, 0.0))
 E23 = wp.constant(wp.vec3d(0.0, -1.0, 1.0))
 
@@ -230,15 +230,6 @@ def mobility_terms(x12: f64, x23: f64, d: Model, order: int, F: wp.vec3d, dF12: 
     return P, symmetric(s11[0], s22[0], s33[0], o12[0], o23[0], o13[0]), D12 + D23
 
 
-@wp.func
-def mobility_columns(x12: f64, x23: f64, d: Model, order: int, F: wp.vec3d, dF12: wp.vec3d, dF23: wp.vec3d,
-                     G: wp.vec3d) -> Products:
-    """The products of the mobility M(x12, x23) and of dM/dx12, dM/dx23 with bead-force
-    vectors (mobility_terms' first part)."""
-    P, M, div = mobility_terms(x12, x23, d, order, F, dF12, dF23, G)
-    return P
-
-
 # --- equations of motion -----------------------------------------------------------
 
 
@@ -260,7 +251,7 @@ def rate_jacobian_mobility(x12: f64, x23: f64, h2: f64, d: Model, order: int):
     """Rates (dx12/dt, dx23/dt, dx2/dt), their 3x3 Jacobian in (x12, x23, x2) (the last
     column is zero: nothing depends on x2), their derivative in h^2 (the rates are affine
     in h^2 through the dipole forces), and from the same evaluation of the mobility the matrix M
-    and its divergence div M (mobility_divergence), which the thermal noise needs."""
+    and its divergence div M, which the thermal noise needs (its drift kT div M)."""
     F = bead_forces(x12, x23, h2, d)
     m = magnetic(d)
     s12 = dipole_force(x12, h2, m[0])[1] + fene_force(x12, d.l1, d.k1, d.lmax1)[1]
@@ -318,15 +309,3 @@ def collapsed_state(h: f64, d: Model) -> wp.vec3d:
     s = collapsed_shape(h * h, d.l1, d.l2, d.k1, d.k2, d.lmax1, d.lmax2, m[0], m[1], m[2])
     return wp.vec3d(s[0], s[1], f64(0.0))
 
-
-# --- what the thermal noise needs (kernels/langevin.py) ----------------------------
-
-
-@wp.func
-def mobility_divergence(x12: f64, x23: f64, d: Model, order: int) -> wp.vec3d:
-    """(div M)_i = sum_j dM_ij/dx_j in the bead coordinates: the Ito drift's thermal term
-    kT div M (the mobility depends on x12 = x2 - x1 and x23 = x3 - x2, so d/dx1 = -d/dx12,
-    d/dx2 = d/dx12 - d/dx23, d/dx3 = d/dx23): dM/dx12 (-1, 1, 0) + dM/dx23 (0, -1, 1)."""
-    z = wp.vec3d()
-    P, M, div = mobility_terms(x12, x23, d, order, z, z, z, z)
-    return div

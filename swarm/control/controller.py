@@ -150,7 +150,6 @@ class Controller:
     def observe(self, positions: dict) -> dict:
         """The decision after a round (module docstring), with the seconds it took (`decide_s`)."""
         t0 = time.perf_counter()
-        self.wait_s = self.reference_s = 0.0
         out = self._observe(positions)
         out["decide_s"] = time.perf_counter() - t0
         if self.learns:
