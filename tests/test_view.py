@@ -82,3 +82,18 @@ def test_port_in_use_is_one_line(rrd, capsys):
         assert main(["view", str(rrd), "--web", "--port", str(port), "--stop-after", "5"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("swarm view: error: recording:") and "Traceback" not in err
+
+
+def test_ctrl_c_right_after_the_address_still_ends_serving_cleanly(rrd):
+    """Ctrl-C may come as soon as the address is printed (a user, or a script, reading the first
+    line): serving ends with exit 0 from that line on, never as an interrupted command."""
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    for _ in range(3):
+        proc = subprocess.Popen([sys.executable, "-m", "swarm", "view", str(rrd), "--web", "--port", "0",
+                                 "--stop-after", "300"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env=env)
+        line = proc.stdout.readline()
+        proc.send_signal(signal.SIGINT)
+        rest, err = proc.communicate(timeout=60)
+        assert line.startswith("serving ") and proc.returncode == 0, err
+        assert f"stopped serving {rrd}" in rest

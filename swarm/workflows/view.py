@@ -48,13 +48,13 @@ def view_recording(path, web: bool = False, bind: str = "127.0.0.1", port: int =
         if not web:
             return ViewResult(str(p), None, open_native(p))
         with WebViewer(p, bind=bind, port=port) as viewer:
-            announce(f"serving {p} at {viewer.url}")
-            announce("open it in a browser on this machine, or from another one through "
-                     f"`ssh -L {viewer.port}:127.0.0.1:{viewer.port} -L {viewer.grpc_port}:127.0.0.1:"
-                     f"{viewer.grpc_port} HOST`; Ctrl-C stops")
-            try:
+            try:  # from the first line that gives the address on, Ctrl-C is how serving ends
+                announce(f"serving {p} at {viewer.url}")
+                announce("open it in a browser on this machine, or from another one through "
+                         f"`ssh -L {viewer.port}:127.0.0.1:{viewer.port} -L {viewer.grpc_port}:127.0.0.1:"
+                         f"{viewer.grpc_port} HOST`; Ctrl-C stops")
                 code = viewer.wait(stop_after)
-            except KeyboardInterrupt:  # Ctrl-C is how serving ends
+            except KeyboardInterrupt:
                 code = 0
             return ViewResult(str(p), viewer.url, code)
     except (ViewerError, OSError) as e:
