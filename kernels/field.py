@@ -68,23 +68,48 @@ def seamless(f: FieldTable, fi: int) -> bool:
 
 
 @wp.func
-def find_piece(f: FieldTable, fi: int, t: f64) -> Piece:
-    """The piece of field fi that holds [t, t + dt) for small dt > 0 (a knot at t belongs
-    to the piece on its right); p.end is the next kink (BIG for a seamless field)."""
-    lt = local_time(f, fi, t)
-    u = lt[0]
-    origin = lt[1]
-    j0 = f.first[fi]
-    last = j0 + wp.max(f.n[fi], 1) - 1
+def last_start(f: FieldTable, j0: int, last: int, u: f64, hint: int) -> int:
+    """The largest j in [j0, last] with start[j] <= u (j0 where there is none): the piece `hint`
+    or the one after it where it is one of them (a run moving forward in time finds its piece at
+    once), else by halving [j0, last]. The result is the same whatever the hint."""
+    if hint >= j0 and hint <= last:
+        if f.start[hint] <= u:
+            if hint == last:
+                return hint
+            if f.start[hint + 1] > u:
+                return hint
+            if hint + 1 == last:
+                return last
+            if f.start[hint + 2] > u:
+                return hint + 1
     lo = j0
     hi = last
-    while lo < hi:  # largest j with start[j] <= u (halves [lo, hi] each pass)
+    while lo < hi:  # halves [lo, hi] each pass
         mid = (lo + hi + 1) // 2
         if f.start[mid] <= u:
             lo = mid
         else:
             hi = mid - 1
-    j = lo
+    return lo
+
+
+@wp.func
+def find_piece(f: FieldTable, fi: int, t: f64) -> Piece:
+    """The piece of field fi that holds [t, t + dt) for small dt > 0 (a knot at t belongs
+    to the piece on its right); p.end is the next kink (BIG for a seamless field)."""
+    return find_piece_near(f, fi, t, -1)
+
+
+@wp.func
+def find_piece_near(f: FieldTable, fi: int, t: f64, hint: int) -> Piece:
+    """find_piece, looked for first at the piece `hint` (a global piece index, typically the
+    piece of an earlier time; any hint gives the same piece) and the one after it."""
+    lt = local_time(f, fi, t)
+    u = lt[0]
+    origin = lt[1]
+    j0 = f.first[fi]
+    last = j0 + wp.max(f.n[fi], 1) - 1
+    j = last_start(f, j0, last, u, hint)
     tol = f64(1.0e-12) * (f64(1.0) + wp.abs(t))
     for _ in range(f.n[fi] + 1):  # step past a knot that t sits on up to rounding
         eps = wp.min(tol, f64(0.25) * (f.stop[j] - f.start[j]))  # never more than a piece

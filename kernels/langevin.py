@@ -31,7 +31,7 @@ one member under several candidate fields: common random numbers).
 
 import warp as wp
 
-from .field import FieldTable, field_value
+from .field import FieldTable, field_value, find_piece, find_piece_near, piece_value
 from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, NONFINITE, NOT_POSITIVE, OK, Controls
 from .runs import CUDA_REGISTERS
 from .model import MOBILITY_SCALE, Model, bead_positions, in_domain, rate_jacobian_mobility, start_state
@@ -166,7 +166,8 @@ def to_shape(v: wp.vec3d) -> wp.vec3d:
 class Start:
     """What a step needs at its start y, from one evaluation of the model: the rates r at the field
     h2 (= h^2), their derivative g in h^2 (the rates are affine in h^2), their Jacobian J (Newton's
-    first iterate), the mobility M (the noise) and its divergence (the thermal drift)."""
+    first iterate), the mobility M (the noise) and its divergence (the thermal drift); the field's
+    piece at the start's time (where the next step's field is looked for first)."""
 
     r: wp.vec3d
     g: wp.vec3d
@@ -174,10 +175,11 @@ class Start:
     M: wp.mat33d
     div: wp.vec3d
     h2: f64
+    piece: int
 
 
 @wp.func
-def start(r: wp.vec3d, g: wp.vec3d, J: wp.mat33d, M: wp.mat33d, div: wp.vec3d, h2: f64) -> Start:
+def start(r: wp.vec3d, g: wp.vec3d, J: wp.mat33d, M: wp.mat33d, div: wp.vec3d, h2: f64, piece: int) -> Start:
     e = Start()
     e.r = r
     e.g = g
@@ -185,13 +187,14 @@ def start(r: wp.vec3d, g: wp.vec3d, J: wp.mat33d, M: wp.mat33d, div: wp.vec3d, h
     e.M = M
     e.div = div
     e.h2 = h2
+    e.piece = piece
     return e
 
 
 @wp.func
-def evaluate(y: wp.vec3d, h2: f64, d: Model, order: int) -> Start:
+def evaluate(y: wp.vec3d, h2: f64, piece: int, d: Model, order: int) -> Start:
     r, J, g, M, div = rate_jacobian_mobility(y[0], y[1], h2, d, order)
-    return start(r, g, J, M, div, h2)
+    return start(r, g, J, M, div, h2, piece)
 
 
 @wp.func
@@ -207,7 +210,8 @@ def substep(y: wp.vec3d, e: Start, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable
         return y, e, NOT_POSITIVE
     thermal = (dt * MOBILITY_SCALE * run.kT * run.drift) * e.div
     c = to_shape(thermal + wp.sqrt(f64(2.0) * run.kT * MOBILITY_SCALE) * (B * dW))
-    h = field_value(f, fi, t1)
+    p = find_piece_near(f, fi, t1, e.piece)
+    h = piece_value(f, p, t1)
     h2 = h * h
     c = c + (dt * (f64(1.0) - THETA)) * e.r  # the start's rates (at its own field)
     a = dt * THETA
@@ -242,7 +246,7 @@ def substep(y: wp.vec3d, e: Start, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable
             # the rates at the solution: the last rates moved along the last correction (exact to its square)
             rz = r - wp.vec3d(J[0, 0] * dz[0] + J[0, 1] * dz[1], J[1, 0] * dz[0] + J[1, 1] * dz[1],
                               J[2, 0] * dz[0] + J[2, 1] * dz[1])
-            return wp.vec3d(z[0], z[1], y[2] + a * rz[2] + c[2]), start(rz, g, J, M, div, h2), OK
+            return wp.vec3d(z[0], z[1], y[2] + a * rz[2] + c[2]), start(rz, g, J, M, div, h2, p.j), OK
         prev = norm
     return y, e, NEWTON_FAILURE
 
@@ -291,8 +295,9 @@ def langevin_kernel(designs: Designs, field: FieldTable, ctl: Controls, run: Lan
         status = LEFT_DOMAIN
     e = Start()
     if status == OK:
-        h = field_value(field, fi, run.t0)
-        e = evaluate(y, h * h, d, ctl.order)
+        p = find_piece(field, fi, run.t0)
+        h = piece_value(field, p, run.t0)
+        e = evaluate(y, h * h, p.j, d, ctl.order)
     taken = int(0)
     sample = int(0)
     n = int(0)

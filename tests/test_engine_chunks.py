@@ -96,3 +96,68 @@ def test_results_finished_out_of_order_are_placed_in_swimmer_order(batch):
     r = swarm.simulate(pop, fields, 0.0, 3.0, samples=7, field_index=fidx, executor=Reversed(), progress=seen.append)
     assert_same(r, ref, SIM)
     assert seen[0] == pop.size % 4 and sum(seen) == pop.size
+
+
+def test_batches_run_at_once_share_one_pool_and_give_what_each_gives_alone():
+    """engine.concurrently: noisy batches run at once give, bit for bit, what each gives alone, and
+    every chunk of every batch runs on the one pool of `threads` threads they share (batches one after
+    the other each leave a core idle for their last chunk)."""
+    import threading
+
+    from swarm.engine.executors import LocalExecutor, concurrently
+    from swarm.engine.noise import noisy_simulate
+
+    pop = swarm.Population(l1=[13.2, 13.0, 12.8] * 3, l2=17.0, c1=8.1, c2=[9.8, 9.6, 9.4] * 3)
+    field = swarm.fields.Triangle(1.02, 0.55, 0.59, phi0=0.3)
+    runs = [dict(kT=kT, seed=seed) for kT, seed in ((1e-9, 1), (2e-9, 2), (1e-9, 3))]
+
+    def play(r):
+        return noisy_simulate(pop, field, 0.0, 2.0, r["kT"], seed=r["seed"], samples=5,
+                              progress=False, threads=2)
+
+    alone = [play(r) for r in runs]
+    names = set()
+    from swarm.engine import launch
+
+    run_chunk = launch.run_chunk
+
+    def recorded(chunk):
+        names.add(threading.current_thread().name)
+        return run_chunk(chunk)
+
+    launch.run_chunk = recorded
+    try:
+        together = concurrently([lambda r=r: play(r) for r in runs], threads=2)
+    finally:
+        launch.run_chunk = run_chunk
+    for a, b in zip(alone, together):
+        assert_same(a, b, SIM)
+    assert len(names) <= 2 and all(n.startswith("swarm-chunk") for n in names), names
+
+    pool = LocalExecutor(2)
+    with pool.opened():
+        seen = set()
+        list(pool.map(lambda i: seen.add(threading.current_thread().name), range(8)))
+        assert seen and all(n.startswith("swarm-chunk") for n in seen)
+
+
+def test_the_first_batch_that_fails_ends_batches_run_at_once_without_waiting_for_the_others():
+    import threading
+
+    from swarm.engine.executors import concurrently
+
+    release, finished = threading.Event(), threading.Event()
+
+    def slow():
+        release.wait(60)
+        finished.set()
+
+    def failing():
+        raise ValueError("the second batch's input")
+
+    try:
+        with pytest.raises(ValueError, match="second batch"):
+            concurrently([slow, failing], threads=2)
+        assert not finished.is_set()  # raised while the first was still running
+    finally:
+        release.set()

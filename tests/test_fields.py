@@ -7,6 +7,7 @@ import warp as wp
 import swarm
 from swarm import engine
 from swarm.fields import Cosine, FieldError, Samples, Schedule, Triangle, UnsafeFieldError
+from swarm.kernels.field import FieldTable, find_piece, find_piece_near
 
 
 def device_values(field, t):
@@ -130,3 +131,44 @@ def test_aperiodic_samples_hold_end_values():
     np.testing.assert_allclose(s([-5.0, 1.5, 9.0]), [0.2, 0.5, 0.8])
     with pytest.raises(ValueError, match="periodic"):
         swarm.steady_state(swarm.Population(13.2, 17.0, 8.1, 9.8), s)
+
+
+@wp.kernel
+def _piece_near_kernel(field: FieldTable, t: wp.array(dtype=wp.float64), hint: wp.array(dtype=wp.int32),
+                       out: wp.array2d(dtype=wp.float64)):
+    i = wp.tid()
+    p = find_piece(field, 0, t[i])
+    q = find_piece_near(field, 0, t[i], hint[i])
+    out[i, 0] = wp.float64(p.j)
+    out[i, 1] = wp.float64(q.j)
+    out[i, 2] = p.origin - q.origin
+    out[i, 3] = p.end - q.end
+
+
+@pytest.mark.parametrize("field", [
+    Triangle(1.02, 0.55, 0.59, phi0=0.3), Schedule.from_segments([(1.02, 0.55, 3), (0.9, 0.45, 2)], 0.59),
+    Samples([0.0, 1.0, 2.5, 4.0], [0.2, 0.9, 0.4, 0.6]), Samples([1.0, 2.0, 3.0], [0.3, 0.8, 0.3], periodic=True)])
+def test_a_piece_looked_for_from_a_hint_is_the_piece_found_without_one(field):
+    """The noise kernel looks for the field's piece from the last step's (find_piece_near): whatever
+    the hint (the right piece, its neighbours, any other, none, outside the table), the piece, its
+    origin and its end are find_piece's, at knots and between them."""
+    engine.init()
+    fs = engine.field_struct([field], "cpu")
+    n_pieces = int(field.table.n)
+    t = np.concatenate([np.linspace(-4, 12, 1201), field.kinks(-4, 12), field.kinks(-4, 12) + 1e-13])
+    t = np.repeat(t, 7)
+    rng = np.random.default_rng(0)
+    out = wp.zeros((t.size, 4), dtype=wp.float64)
+    right = None
+    for attempt in range(2):  # first the hints off the right piece, then around it (known after the first pass)
+        if right is None:
+            hint = rng.integers(-2, n_pieces + 2, t.size)
+        else:
+            hint = right + np.tile([-2, -1, 0, 0, 1, 2, 5], t.size // 7)
+        wp.launch(_piece_near_kernel, dim=t.size, inputs=[fs, wp.array(t, dtype=wp.float64),
+                                                         wp.array(hint.astype(np.int32), dtype=wp.int32), out],
+                  device="cpu")
+        r = out.numpy()
+        np.testing.assert_array_equal(r[:, 1], r[:, 0])
+        np.testing.assert_array_equal(r[:, 2:], 0.0)
+        right = r[:, 0].astype(np.int64)

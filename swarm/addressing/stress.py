@@ -5,17 +5,21 @@ all from the design's start. Per case and family: the share inside the band with
 
 Every case draws its members with the validation seeds (group i: validation_seed + i), so a
 case is replayed by `swarm run` of the written scenario with those seeds and the case's
-changes (`Case.replay`). All cases run in as few engine calls as there are play counts: the
-members of every case, each under its own field (a field bank), in one batch."""
+changes (`Case.replay`). Without noise all cases run in as few engine calls as there are play
+counts: the members of every case, each under its own field (a field bank), in one batch; under
+noise one call per case (as its replay runs). The calls run at once on one pool of threads
+(engine.concurrently), so no core waits for one call's last chunk."""
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..engine import simulate
+from ..engine.executors import concurrently
 from ..errors import ScenarioError
 from ..population import Population
 from ..scenario.schema import Table, offset_seed, shown
@@ -355,7 +359,6 @@ def certify(groups: list, lib: Library, segments: list[Segment],
             fields[c.coils] = build_schedule(lib, segments, start, *c.coils)
         pop, u["groups"] = fresh_members(groups, count, seed, c.adjust)
         u["pop"], u["T"] = c.placed(pop), t_env + c.temperature
-    calls = 0
 
     def read(u, tr, times, cols):
         d = fields[u["case"].coils].duration
@@ -363,6 +366,7 @@ def certify(groups: list, lib: Library, segments: list[Segment],
         u["plays_d"] = [x[p + 1] - x[p] for p in range(u["plays"])]
         u["status"] = tr.status[cols]
 
+    calls, reads = [], []  # the engine calls (run at once, engine.concurrently) and what each fills in
     quiet = [u for u in units_.values() if u["T"] <= 0]
     for plays in sorted({u["plays"] for u in quiet}):  # deterministic: one engine call per play count
         batch = [u for u in quiet if u["plays"] == plays]
@@ -372,22 +376,22 @@ def certify(groups: list, lib: Library, segments: list[Segment],
         times = np.unique(np.concatenate([fields[k].duration * np.arange(plays + 1) for k in fkeys]))
         x0 = pop.rest_positions() if start == "rest" else None
         unsafe = run.get("allow_unsafe", False) or any(k != NOMINAL for k in fkeys)
-        tr = simulate(pop, [fields[k] for k in fkeys], 0.0, float(times[-1]), samples=times, x0=x0,
-                      field_index=fidx, **{**run, "allow_unsafe": unsafe})
-        calls += 1
-        at = 0
-        for u in batch:
-            read(u, tr, times, slice(at, at + u["pop"].size))
-            at += u["pop"].size
+        calls.append(functools.partial(simulate, pop, [fields[k] for k in fkeys], 0.0, float(times[-1]), samples=times,
+                                       x0=x0, field_index=fidx, **{**run, "allow_unsafe": unsafe}))
+        spans = np.cumsum([0] + [u["pop"].size for u in batch])
+        reads.append([(u, times, slice(int(lo), int(hi))) for u, lo, hi in zip(batch, spans[:-1], spans[1:])])
     for u in (u for u in units_.values() if u["T"] > 0):  # noisy: one call per unit, as its replay runs
         c, f, pop = u["case"], fields[u["case"].coils], u["pop"]
         times = f.duration * np.arange(u["plays"] + 1)
         unsafe = run.get("allow_unsafe", False) or c.coils != NOMINAL
-        tr = noisy_simulate(pop, f, 0.0, float(times[-1]), units.kT(u["T"]), seed=seed, samples=times,
-                            x0=pop.rest_positions() if start == "rest" else None, steps_per_period=steps, units=units,
-                            **{**run, "allow_unsafe": unsafe})
-        calls += 1
-        read(u, tr, times, slice(0, pop.size))
+        calls.append(functools.partial(noisy_simulate, pop, f, 0.0, float(times[-1]), units.kT(u["T"]), seed=seed,
+                                       samples=times, x0=pop.rest_positions() if start == "rest" else None,
+                                       steps_per_period=steps, units=units, **{**run, "allow_unsafe": unsafe}))
+        reads.append([(u, times, slice(0, pop.size))])
+    threads = run.get("threads", getattr(run.get("settings"), "threads", None))
+    for tr, read_call in zip(concurrently(calls, threads), reads):
+        for u, times, cols in read_call:
+            read(u, tr, times, cols)
     results = []
     for c in cases:
         u = units_[c.unit_key]
@@ -399,7 +403,7 @@ def certify(groups: list, lib: Library, segments: list[Segment],
         v.elapsed_s = elapsed
     noisy = any(u["T"] > 0 for u in units_.values())
     h = units_[cases[0].unit_key]["pop"].height
-    return Certificate(list(cases), results, float(fraction), start, elapsed, calls,
+    return Certificate(list(cases), results, float(fraction), start, elapsed, len(calls),
                        extra={"temperature": t_env, "noise_seed": int(seed) if noisy else None,
                               "model": model_text(t_env, int(seed) if noisy else None, h)})
 

@@ -7,6 +7,7 @@ its chunks elsewhere (each swimmer is independent, so the result is the same).""
 
 from __future__ import annotations
 
+import threading
 import uuid
 
 from ..errors import ClusterError
@@ -40,6 +41,7 @@ class DaskExecutor:
         self.retries = int(retries)
         self.connection = connection
         self.submitted = 0  # chunks sent to workers by this executor (not counting reused parts)
+        self._count = threading.Lock()  # batches run at once (engine.concurrently) count from their own threads
 
     def chunk_size(self, n: int) -> int:
         """Swimmers per chunk for a batch of n: `chunk`, smaller for a small batch so that it
@@ -67,7 +69,8 @@ class DaskExecutor:
                 reused.append((i, r))
                 continue
             pending[self.client.submit(fn, c, key=f"swarm-chunk-{token}-{i}", pure=False, retries=self.retries)] = i
-        self.submitted += len(pending)
+        with self._count:
+            self.submitted += len(pending)
         try:
             yield from reused
             done, total = len(reused), len(chunks)

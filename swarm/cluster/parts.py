@@ -18,6 +18,7 @@ import hashlib
 import json
 import os
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -124,6 +125,7 @@ class PartStore:
         self.reused = 0
         self.written = 0
         self.damaged = 0
+        self._count = threading.Lock()  # batches run at once put and get parts from their own threads
 
     def path(self, key: str) -> Path:
         return self.folder / f"{key[:32]}.parquet"
@@ -148,16 +150,19 @@ class PartStore:
         try:
             out = read_part(p, key)
         except Exception:  # noqa: BLE001 - unreadable, damaged, or another key at this name: recompute it
-            self.damaged += 1
+            with self._count:
+                self.damaged += 1
             return None
-        self.reused += 1
+        with self._count:
+            self.reused += 1
         return out
 
     def put(self, key: str, result: dict, index: int | None = None) -> Path:
         self.folder.mkdir(parents=True, exist_ok=True)
         p = self.path(key)
         write_part(p, key, result, index)
-        self.written += 1
+        with self._count:
+            self.written += 1
         return p
 
     def __repr__(self):
