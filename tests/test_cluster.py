@@ -91,6 +91,27 @@ def test_every_batch_of_a_workflow_runs_on_the_cluster(dask2):
     assert dask2.submitted > before  # the batches did go to the workers
 
 
+def test_noisy_batches_run_at_once_on_the_cluster_give_the_local_results(dask2):
+    """engine.concurrently inside an executing block: every call's chunks go to the cluster at once
+    (from their own threads) and each result is the local one, bit for bit."""
+    from swarm.engine import executing
+    from swarm.engine.executors import concurrently
+    from swarm.engine.noise import noisy_simulate
+
+    dask2.chunk = 2
+    pop = swarm.Population([13.2, 13.0, 12.8, 13.1, 12.9], 17.0, 8.1, [9.8, 9.6, 9.4, 9.7, 9.5])
+    f = Triangle(1.02, 0.55, 0.59, phi0=0.3)
+    calls = [lambda s=s: noisy_simulate(pop, f, 0.0, 2.0, 1e-9 * s, seed=s, samples=4, progress=False)
+             for s in (1, 2, 3)]
+    local = [c() for c in calls]
+    before = dask2.submitted
+    with executing(dask2):
+        remote = concurrently(calls)
+    for a, b in zip(local, remote):
+        same(a, b, ("x", "status", "final_x", "steps"))
+    assert dask2.submitted - before == 3 * -(-pop.size // dask2.chunk_size(pop.size))  # every chunk on the workers
+
+
 def test_the_check_of_the_orbit_from_rest_runs_on_the_cluster(dask2):
     """swarm run's check (swarm.orbits) launches its stages through the run's executor: the same
     verdicts and velocities from rest as in this process."""
