@@ -14,10 +14,11 @@ The executor interface (what `steady_state(..., executor=...)` and
 block (how a workflow sends all of its batches to one cluster); an explicit `executor=`
 wins.
 
-`concurrent.futures` executors satisfy it as they are. The default, LocalExecutor, runs
-the chunks on a pool of `settings.threads` threads (one Warp CPU launch runs on one core
-and releases the GIL, so chunks in parallel use every core); a CUDA device gets the whole
-population as one chunk.
+An executor may be given the maps of several batches at once, from several threads
+(`concurrently`); `concurrent.futures` executors satisfy the interface as they are. The
+default, LocalExecutor, runs the chunks on a pool of `settings.threads` threads (one Warp CPU
+launch runs on one core and releases the GIL, so chunks in parallel use every core); a CUDA
+device gets the whole population as one chunk.
 """
 
 from __future__ import annotations
