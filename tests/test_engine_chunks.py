@@ -161,3 +161,41 @@ def test_the_first_batch_that_fails_ends_batches_run_at_once_without_waiting_for
         assert not finished.is_set()  # raised while the first was still running
     finally:
         release.set()
+
+
+def test_an_interrupt_ends_batches_run_at_once_without_running_their_other_chunks():
+    """Ctrl-C while batches run at once (a stress certificate under noise): the waiting thread
+    gets the interrupt at once, and the chunks not yet started are dropped, not run."""
+    import signal
+    import threading
+
+    from swarm.engine import launch
+    from swarm.engine.executors import concurrently
+    from swarm.engine.noise import noisy_simulate
+
+    pop = swarm.Population(l1=[13.2, 13.0, 12.8, 13.1] * 2, l2=17.0, c1=8.1, c2=9.8)
+    field = swarm.fields.Triangle(1.02, 0.55, 0.59, phi0=0.3)
+    started, done = threading.Event(), []
+    run_chunk = launch.run_chunk
+
+    def recorded(chunk):
+        started.set()
+        out = run_chunk(chunk)
+        done.append(1)
+        return out
+
+    def interrupt():  # Ctrl-C as a terminal gives it: to the process, which hands it to its main thread
+        started.wait(60)
+        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+
+    calls = [lambda s=s: noisy_simulate(pop, field, 0.0, 400.0, 1e-9, seed=s, samples=2, progress=False, threads=2)
+             for s in range(3)]  # 8 chunks of one swimmer each, 24 in all
+    launch.run_chunk = recorded
+    threading.Thread(target=interrupt, daemon=True).start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            concurrently(calls, threads=2)
+        finished = len(done)
+    finally:
+        launch.run_chunk = run_chunk
+    assert finished < 24
