@@ -191,6 +191,7 @@ def test_an_interrupt_ends_batches_run_at_once_without_running_their_other_chunk
     calls = [lambda s=s: noisy_simulate(pop, field, 0.0, 400.0, 1e-9, seed=s, samples=2, progress=False, threads=2)
              for s in range(3)]  # 8 chunks of one swimmer each, 24 in all
     launch.run_chunk = recorded
+    handler = signal.signal(signal.SIGINT, signal.default_int_handler)  # as `swarm` installs it (a shell may ignore it)
     threading.Thread(target=interrupt, daemon=True).start()
     try:
         with pytest.raises(KeyboardInterrupt):
@@ -198,4 +199,5 @@ def test_an_interrupt_ends_batches_run_at_once_without_running_their_other_chunk
         finished = len(done)
     finally:
         launch.run_chunk = run_chunk
+        signal.signal(signal.SIGINT, handler)
     assert finished < 24
