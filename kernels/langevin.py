@@ -31,7 +31,7 @@ one member under several candidate fields: common random numbers).
 
 import warp as wp
 
-from .field import FieldTable, field_value, find_piece, find_piece_near, piece_value
+from .field import FieldTable, find_piece, find_piece_near, piece_value
 from .integrator import LEFT_DOMAIN, NEWTON_FAILURE, NONFINITE, NOT_POSITIVE, OK, Controls
 from .runs import CUDA_REGISTERS
 from .model import MOBILITY_SCALE, Model, bead_positions, in_domain, rate_jacobian_mobility, start_state
@@ -288,15 +288,15 @@ def langevin_kernel(designs: Designs, field: FieldTable, ctl: Controls, run: Lan
     i = wp.tid()
     d = load_model(designs, i)
     fi = run.field_index[i]
-    y = start_state(run.x0, i, run.collapsed, field_value(field, fi, run.t0), d)
+    p = find_piece(field, fi, run.t0)
+    h = piece_value(field, p, run.t0)
+    y = start_state(run.x0, i, run.collapsed, h, d)
     key = swimmer_key(run.seed, u64(run.stream[i]))
     status = OK
     if not in_domain(y[0], y[1], d):
         status = LEFT_DOMAIN
     e = Start()
     if status == OK:
-        p = find_piece(field, fi, run.t0)
-        h = piece_value(field, p, run.t0)
         e = evaluate(y, h * h, p.j, d, ctl.order)
     taken = int(0)
     sample = int(0)
