@@ -17,9 +17,11 @@ model per Newton iterate: a step starts from the previous step's last evaluation
 iterate's), the rates moved along the last correction (exact to the correction's square), the
 Jacobian, mobility and divergence taken there (off by the last correction, at most about 1e-7 of
 the state). A step that leaves the FENE domain or whose Newton iteration fails is taken again as
-2, 4, ... substeps whose Wiener increments
-are those of the same Brownian path, refined by its Brownian bridge (Levy's construction), so the
-path never depends on how finely it was resolved.
+2, 4, ... substeps whose Wiener increments are those of the same Brownian path, refined by its
+Brownian bridge (Levy's construction), so the path never depends on how finely it was resolved;
+so is a step whose deterministic motion would exceed run.motion of the shape (when above 0: steps
+refined where the swimmer moves fast, at its collapses; Gaines and Lyons 1997 for step control on
+the Brownian tree), taken at once at the depth its start's motion asks for.
 
 Random numbers are counter-based: each pair of normals is a hash of (seed, the swimmer's stream,
 step, pair of beads, bridge node) (SplitMix64's finaliser) turned into two float64 normals by
@@ -46,6 +48,7 @@ u64 = wp.uint64
 THETA = wp.constant(f64(0.5))  # the implicit share of the deterministic rates (1/2: the trapezoidal rule)
 MAX_DEPTH = wp.constant(12)  # a step refined at most into 2^12 substeps
 MIN_NEWTON = wp.constant(20)  # full Newton iterations a step may take at least (damped ones near the FENE edge)
+TOO_FAST = wp.constant(-1)  # a substep not taken: it would move the shape more than run.motion (never a status)
 
 
 @wp.func
@@ -111,24 +114,29 @@ def increments(key: u64, step: int) -> wp.vec3d:
 
 
 @wp.func
-def wiener(key: u64, step: int, bead: int, depth: int, k: int) -> f64:
-    """W at the point k / 2^depth of the step (W(0) = 0, W(1) = the step's increment, unit
-    variance per unit of the step), by descending the bridge from the whole step."""
-    if k == 0:
-        return f64(0.0)
-    left = f64(0.0)
-    right = node_normal(key, step, bead, 0, 0)
-    lo = int(0)
+def wiener3(key: u64, step: int, depth: int, k: int) -> wp.vec3d:
+    """The three beads' W at the point k / 2^depth of the step (W(0) = 0, W(1) = the step's
+    increments, unit variance per unit of the step), by descending the bridge from the whole step:
+    at each level the midpoint of the interval holding k, from the node's pair of normals (beads 0
+    and 1 its two numbers, bead 2 the first of its own pair)."""
     n = int(1) << depth
-    span = n
+    if k == 0:
+        return wp.vec3d()
+    right = increments(key, step)
     if k == n:
         return right
+    left = wp.vec3d()
+    lo = int(0)
+    span = n
     level = int(1)
     node = int(0)
     while span > 1:
         half = span / 2
         sd = wp.sqrt(f64(span) / (f64(4.0) * f64(n)))  # the bridge's spread at the interval's midpoint
-        mid = f64(0.5) * (left + right) + sd * node_normal(key, step, bead, level, node)
+        p = normal_pair(key, pair_counter(step, 0, level, node))
+        q = normal_pair(key, pair_counter(step, 1, level, node))
+        mid = wp.vec3d(f64(0.5) * (left[0] + right[0]) + sd * p[0], f64(0.5) * (left[1] + right[1]) + sd * p[1],
+                       f64(0.5) * (left[2] + right[2]) + sd * q[0])
         if k == lo + half:
             return mid
         if k < lo + half:
@@ -198,13 +206,22 @@ def evaluate(y: wp.vec3d, h2: f64, piece: int, d: Model, order: int) -> Start:
 
 
 @wp.func
+def motion(y: wp.vec3d, e: Start, dt: f64) -> f64:
+    """The deterministic motion of the shape over a step of dt from y, relative to it (Newton's scale)."""
+    return dt * wp.max(wp.abs(e.r[0]), wp.abs(e.r[1])) / (f64(1.0) + wp.max(wp.abs(y[0]), wp.abs(y[1])))
+
+
+@wp.func
 def substep(y: wp.vec3d, e: Start, t1: f64, dt: f64, dW: wp.vec3d, f: FieldTable, fi: int, d: Model,
-            run: LangevinRun, ctl: Controls):
+            run: LangevinRun, ctl: Controls, refine: bool):
     """One drift-implicit trapezoidal Euler-Maruyama step of size dt ending at t1 from y (its Start e),
     with the Wiener increments dW (bead axis): (new state, its Start, status). The new state's Start
     is the last Newton iterate's evaluation moved along the last correction (its rates exact to the
     correction's square; its mobility, divergence and Jacobian off by the correction, at most about
-    1e-7 of the state)."""
+    1e-7 of the state). refine: a finer substep is still possible, so one whose deterministic motion
+    exceeds run.motion (when above 0) is not taken (TOO_FAST)."""
+    if refine and run.motion > f64(0.0) and motion(y, e, dt) > run.motion:
+        return y, e, TOO_FAST
     B = cholesky(e.M)
     if not (wp.isfinite(B[0, 0]) and wp.isfinite(B[1, 1]) and wp.isfinite(B[2, 2])):
         return y, e, NOT_POSITIVE
@@ -257,6 +274,11 @@ def step(y: wp.vec3d, e: Start, t: f64, n: int, key: u64, f: FieldTable, fi: int
     """Step n from t to t + run.dt from y (its Start e): in one piece, or refined into 2^depth substeps of the
     same Brownian path until every substep succeeds. (new state, its Start, status, substeps taken)."""
     depth = int(0)
+    if run.motion > f64(0.0):  # as many halvings as the start's motion asks for
+        u = motion(y, e, run.dt)
+        while depth < MAX_DEPTH and u > run.motion:
+            u = u * f64(0.5)
+            depth = depth + 1
     taken = int(0)
     code = OK
     while depth <= MAX_DEPTH:
@@ -267,14 +289,16 @@ def step(y: wp.vec3d, e: Start, t: f64, n: int, key: u64, f: FieldTable, fi: int
         ex = e
         code = OK
         k = int(0)
+        w0 = wp.vec3d()  # W at the substep's start
         while k < m and code == OK:
             dW = wp.vec3d()
             if depth == 0:  # the whole step: its increments
                 dW = sd * increments(key, n)
             else:
-                for b in range(3):
-                    dW[b] = sd * (wiener(key, n, b, depth, k + 1) - wiener(key, n, b, depth, k))
-            x, ex, code = substep(x, ex, t + h * f64(k + 1), h, dW, f, fi, d, run, ctl)
+                w1 = wiener3(key, n, depth, k + 1)
+                dW = sd * (w1 - w0)
+                w0 = w1
+            x, ex, code = substep(x, ex, t + h * f64(k + 1), h, dW, f, fi, d, run, ctl, depth < MAX_DEPTH)
             taken = taken + 1
             k = k + 1
         if code == OK:

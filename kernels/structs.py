@@ -155,6 +155,7 @@ class LangevinRun:
     kT: wp.float64  # thermal energy in the energy unit
     drift: wp.float64  # 1: the thermal drift kT div M in; 0: out (only for the check that it is needed)
     tol: wp.float64  # Newton's relative tolerance on (x12, x23)
+    motion: wp.float64  # the largest deterministic motion of a substep relative to the shape (0: fixed steps)
     seed: wp.uint64
     collapsed: wp.int32  # 1: start collapsed at t0; 0: at x0
     field_index: wp.array(dtype=wp.int32)

@@ -4,6 +4,7 @@ numbers (one member meets the same noise under every candidate and in every case
 by `swarm run`, the noise's advice, robust_share on the floor and under noise."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -30,7 +31,8 @@ POP = Population([13.2, 13.0], [17.0, 17.0], [6.48, 2.4], [7.84, 2.76], height=2
 KT = DEFAULT_UNITS.kT(295.0)
 FLOOR = (PAIR.replace("count=24", "count=6").replace("count = 24", "count = 6")
          .replace("validation_count = 60", "validation_count = 12").replace("bound_members = 6", "bound = false")
-         + "envelope_members = 4\n\n[environment]\ntemperature = 295.0\nwall = { height = 2.0 }\nseed = 3\n")
+         + "envelope_members = 4\n\n[environment]\ntemperature = 295.0\nwall = { height = 2.0 }\nseed = 3\n"
+         + "max_motion = 0.03\n")  # noisy steps refined at the collapses: every run of the design must take them
 
 
 def test_a_schedule_strokes_at_its_shortest_waveform_and_the_noisy_step_follows():
@@ -116,6 +118,7 @@ def test_a_floor_design_under_noise_reproduces_and_certifies_every_laboratory_ca
     assert rep["reproduced_max_diff"] == 0.0  # the written scenario (its [environment] kept) replays the design
     designed_text = (out / "robust-pair-designed.toml").read_text()
     assert "[environment]" in designed_text and "temperature = 295.0" in designed_text
+    assert "max_motion = 0.03" in designed_text
     names = [c.name for c in d.certificate.cases]
     assert {"wall +0.2 a", "wall -0.2 a", "temperature +5 K"} <= set(names)
     assert "thermal noise at 295 K (noise seed 500" in d.certificate.text()[0] and "2 a above the floor" in \
@@ -195,3 +198,12 @@ def test_a_floor_co_design_writes_its_floor_and_noise_into_every_scenario(tmp_pa
     for path in tmp_path.glob("*.toml"):
         d = loads(path.read_text())
         assert d.environment.temperature == 295.0 and d.environment.wall_height == 2.0, path.name
+
+
+@pytest.mark.parametrize("value, msg", [(1.5, "environment.max_motion: must be 0 (fixed steps) or a share of the "
+                                              "shape in (0, 1), got 1.5"),
+                                        (-0.1, "environment.max_motion"), ("0.1", "a quoted number")])
+def test_a_bad_max_motion_is_refused_naming_the_key(value, msg):
+    with pytest.raises(ScenarioError, match=re.escape(msg)):
+        parse_environment({"temperature": 295.0, "max_motion": value})
+    assert parse_environment({"temperature": 295.0, "max_motion": 0.02}).noise(DEFAULT_UNITS).max_motion == 0.02

@@ -5,12 +5,14 @@ and the engine's invariants (results independent of threads and chunks, the dete
 limit)."""
 
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
 
 import swarm
-from swarm.engine.noise import noisy_simulate, noisy_steady_state
+from swarm.engine.noise import (NEWTON_FLOOR, NEWTON_TOL, STEPS_PER_PERIOD, newton_tol, noise_step, noisy_simulate,
+                                noisy_steady_state)
 from swarm.fields import ConstantFieldWarning
 from swarm.units import DEFAULT_UNITS
 
@@ -74,17 +76,34 @@ def test_short_time_diffusion_of_a_rigid_rod_is_kirkwoods():
     assert abs(D - 1 / 3) > 0.2 / 3  # without the hydrodynamic coupling it would be 1/3
 
 
-def test_results_do_not_depend_on_threads_or_chunks():
+class FiveAChunk:
+    """An executor of chunks of five swimmers on a thread pool."""
+
+    chunk_size = 5
+
+    def __init__(self, pool):
+        self.pool = pool
+
+    def map(self, fn, chunks):
+        return self.pool.map(fn, chunks)
+
+
+@pytest.mark.parametrize("max_motion", [0.0, 0.005])  # fixed steps; steps refined at the collapses
+def test_results_do_not_depend_on_threads_or_chunks(max_motion):
     rng = np.random.default_rng(2)
     n = 24
     pop = swarm.Population(l1=rng.uniform(10, 18, n), l2=rng.uniform(12, 20, n), c1=rng.uniform(4, 12, n),
                            c2=rng.uniform(4, 12, n))
     f = swarm.Triangle(hi=1.02, lo=0.55, dbdt=0.59, phi0=0.3)
     kT = DEFAULT_UNITS.kT(310)
-    a = noisy_simulate(pop, f, 0.0, 2 * f.period, kT=kT, seed=5, samples=5, progress=False, threads=1)
-    b = noisy_simulate(pop, f, 0.0, 2 * f.period, kT=kT, seed=5, samples=5, progress=False, threads=2)
-    c = noisy_simulate(pop[7:12], f, 0.0, 2 * f.period, kT=kT, seed=5, samples=5, progress=False)
+    run = dict(kT=kT, seed=5, samples=5, progress=False, max_motion=max_motion)
+    a = noisy_simulate(pop, f, 0.0, 2 * f.period, threads=1, **run)
+    with ThreadPoolExecutor(3) as pool:
+        b = noisy_simulate(pop, f, 0.0, 2 * f.period, executor=FiveAChunk(pool), **run)
+    c = noisy_simulate(pop[7:12], f, 0.0, 2 * f.period, **run)
     np.testing.assert_array_equal(a.x, b.x)
+    steps = 2 * 800  # per swimmer: refined steps count their substeps
+    assert (a.steps > steps).mean() > 0.5 if max_motion else (a.steps < steps * 1.01).all()
     assert not np.array_equal(a.x[:, 7:12], c.x)  # a swimmer's noise is keyed by its index in the batch
     other = noisy_simulate(pop, f, 0.0, 2 * f.period, kT=kT, seed=6, samples=5, progress=False)
     assert not np.array_equal(a.x, other.x)
@@ -151,3 +170,13 @@ def test_the_normal_numbers_are_standard_normal_and_independent():
     for a, b in ((0, 1), (0, 2), (1, 2)):
         assert abs(np.corrcoef(z[a], z[b])[0, 1]) < 4 * se
     assert np.all(steps.numpy() == 0.0)
+
+
+def test_newtons_tolerance_shrinks_with_the_step_as_its_error_down_to_float64s_rounding():
+    f = swarm.Triangle(hi=1.02, lo=0.55, dbdt=0.59)
+    d0 = noise_step([f], f.period, STEPS_PER_PERIOD)
+    assert newton_tol([f], f.period, d0) == NEWTON_TOL
+    assert newton_tol([f], f.period, 4 * d0) == NEWTON_TOL
+    assert newton_tol([f], f.period, d0 / 10) == pytest.approx(NEWTON_TOL / 1000)
+    # at 10^6 times finer steps dt^3 would ask for 1e-26 of the state, far below what float64 resolves
+    assert newton_tol([f], f.period, d0 / 1e6) == NEWTON_FLOOR > 40 * np.finfo(float).eps

@@ -5,7 +5,8 @@ import json
 
 import pytest
 
-from swarm.bench.step_error import main, step_error
+from swarm.bench.step_error import main, step_error, text
+from swarm.units import DEFAULT_UNITS
 from swarm.scenario import loads
 
 # two floor swimmers (design-floor-2's pair, three members each) under S2's waveform, from rest
@@ -70,3 +71,26 @@ def test_the_step_error_command_prints_each_step_and_refuses_a_bad_step(capsys, 
         with pytest.raises(SystemExit):
             main([str(path), "--steps", bad])
         assert "--steps" in capsys.readouterr().err
+
+
+def test_the_step_error_command_names_a_bad_scenario_and_counts_failed_swimmers(capsys, tmp_path):
+    assert main([str(tmp_path / "nowhere.toml")]) == 2
+    assert "nowhere.toml: no such scenario file" in capsys.readouterr().err
+    assert main(["paper-triangle-optimum", "--set", "solver.tool=3"]) == 2
+    assert "solver.tool: unknown key; did you mean 'tol'?" in capsys.readouterr().err
+    r = {"scenario": "s", "t0": 0.0, "t1": 1.0, "swimmers": 4, "displacement": {"A": 2.0, "B": None}, "max_motion": 0.0,
+         "rows": [{"steps_per_period": 800, "dt": 0.01, "substeps": 1.0, "time_s": 0.5,
+                   "groups": {"A": {"mean": 0.01, "max": 0.02, "failed": 1}, "B": {"mean": None, "max": None, "failed": 2}}}]}
+    out = text(r, DEFAULT_UNITS)
+    assert "+0.0100 (max 0.0200; +0.50 %, 1 failed)" in out and "no swimmer finished ok (2 failed)" in out
+    assert "nan" not in out
+
+
+def test_steps_refined_at_the_collapses_are_more_accurate_at_fewer_substeps():
+    fixed = step_error(loads(SCENARIO), steps=(800,))["rows"][0]
+    refined = step_error(loads(SCENARIO + "max_motion = 0.03\n"), steps=(400,))["rows"][0]
+    assert refined["substeps"] > 1.05  # some steps were refined...
+    assert refined["substeps"] * 400 < 0.75 * 800  # ...and still far fewer substeps than the fixed steps take
+    worst = lambda row: max(g["max"] for g in row["groups"].values())  # noqa: E731
+    assert worst(refined) < worst(fixed) / 4
+    assert fixed["substeps"] == 1.0

@@ -347,6 +347,7 @@ def certify(groups: list, lib: Library, segments: list[Segment],
     run = {**run, "progress": False}
     t_env = environment.temperature if environment is not None else 0.0
     steps = environment.steps_per_period if environment is not None else None
+    motion = environment.max_motion if environment is not None else 0.0
     # one run unit per distinct (members, field, temperature); a second play reads the unit of its first play
     units_: dict[tuple, dict] = {}
     for c in cases:
@@ -386,7 +387,8 @@ def certify(groups: list, lib: Library, segments: list[Segment],
         unsafe = run.get("allow_unsafe", False) or c.coils != NOMINAL
         calls.append(functools.partial(noisy_simulate, pop, f, 0.0, float(times[-1]), units.kT(u["T"]), seed=seed,
                                        samples=times, x0=pop.rest_positions() if start == "rest" else None,
-                                       steps_per_period=steps, units=units, **{**run, "allow_unsafe": unsafe}))
+                                       steps_per_period=steps, max_motion=motion, units=units,
+                                       **{**run, "allow_unsafe": unsafe}))
         reads.append([(u, times, slice(0, pop.size))])
     threads = run.get("threads", getattr(run.get("settings"), "threads", None))
     for tr, read_call in zip(concurrently(calls, threads), reads):

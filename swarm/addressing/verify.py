@@ -204,7 +204,8 @@ def _noisy(population, scheds, ends, times, plays, play, start, noise, streams, 
             ts = np.unique(np.concatenate([[0.0], ends[j][q], s.duration * np.arange(1, plays + 1)]))
             tr = noisy_simulate(pop, s, 0.0, plays * s.duration, noise.kT, seed=noise.seed, samples=ts,
                                 x0=pop.rest_positions() if start == "rest" else None, streams=streams[who],
-                                steps_per_period=noise.steps_per_period, allow_unsafe=unsafe, **run)
+                                steps_per_period=noise.steps_per_period, max_motion=noise.max_motion, allow_unsafe=unsafe,
+                                **run)
             cols = j * n + who
             xm[np.ix_(np.searchsorted(times, ts), cols)] = tr.x.mean(axis=2)
             status[cols] = tr.status

@@ -234,7 +234,7 @@ class Posterior:
             tr = noisy_simulate(self.pop, fields, 0.0, t1, nz.kT, seed=offset_seed(nz.seed, self.played),
                                 samples=samples, x0=self.x, field_index=idx, settings=self.settings,
                                 streams=np.tile(np.arange(self.ref.size), ne * nd), steps_per_period=nz.steps_per_period,
-                                progress=False, allow_unsafe=True)
+                                max_motion=nz.max_motion, progress=False, allow_unsafe=True)
         self.played += 1
         self.x = np.asarray(tr.final_x)
         step = (self.x.mean(axis=1) - tr.x[0].mean(axis=1)).reshape(ne * nd, self.ref.size)

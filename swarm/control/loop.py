@@ -80,7 +80,8 @@ def observe(x: np.ndarray, family: np.ndarray, sd: float, missing: float, seed: 
 
 
 def run_loop(setup: Setup, truth: Truth, closed: bool, *, track_sd: float, missing: float, seed: int,
-             noise_seed: int = 0, settings=None, steps_per_period=None, units=None) -> LoopRun:
+             noise_seed: int = 0, settings=None, steps_per_period=None, max_motion: float = 0.0,
+             units=None) -> LoopRun:
     """Play one experiment (module docstring); track_sd in units of a."""
     t0 = time.perf_counter()
     ctl = Controller(setup, closed)
@@ -93,7 +94,7 @@ def run_loop(setup: Setup, truth: Truth, closed: bool, *, track_sd: float, missi
         rnd += 1
         field = commanded(msgs[-1], truth.gain, truth.slew)
         x, _, st = play(truth.pop, field, x, kT=truth.kT, seed=offset_seed(noise_seed, rnd), settings=settings,
-                        steps_per_period=steps_per_period, units=units)
+                        steps_per_period=steps_per_period, max_motion=max_motion, units=units)
         status = np.maximum(status, st)
         msgs.append(ctl.observe(observe(x, truth.family, track_sd, missing, seed, rnd)))
     return LoopRun(x.mean(axis=1) - start, status, msgs, time.perf_counter() - t0)

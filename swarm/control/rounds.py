@@ -47,7 +47,8 @@ def commanded(message: dict, gain: float = 1.0, slew: float = 1.0) -> Schedule |
 
 
 def play(pop, field, x0: np.ndarray, *, kT: float = 0.0, seed: int = 0, streams=None, settings=None,
-         steps_per_period: int | None = None, units=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+         steps_per_period: int | None = None, max_motion: float = 0.0,
+         units=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every swimmer of `pop` from bead positions x0 (N, 3) through one round's field:
     (final positions (N, 3), centre displacement (N,), status), with thermal noise at kT
     (keyed by `seed` and `streams`) or without."""
@@ -58,7 +59,7 @@ def play(pop, field, x0: np.ndarray, *, kT: float = 0.0, seed: int = 0, streams=
         kw = {} if units is None else {"units": units}
         tr = noisy_simulate(pop, field, 0.0, t1, kT, seed=seed, samples=np.array([0.0, t1]), x0=x0, streams=streams,
                             settings=settings, steps_per_period=steps_per_period or STEPS_PER_PERIOD,
-                            progress=False, allow_unsafe=True, **kw)
+                            max_motion=max_motion, progress=False, allow_unsafe=True, **kw)
     else:
         tr = simulate(pop, field, 0.0, t1, samples=np.array([0.0, t1]), x0=x0, settings=settings, progress=False,
                       allow_unsafe=True)

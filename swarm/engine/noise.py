@@ -31,16 +31,19 @@ from ..units import DEFAULT_UNITS, Units
 #: the default number of noisy steps per field period (docs: explanation/noise.md, the weak convergence study)
 STEPS_PER_PERIOD = 800
 NEWTON_TOL = 1e-8  # the Newton correction still to come at the default step, relative to (x12, x23) (newton_tol)
+NEWTON_FLOOR = 1e-14  # newton_tol's least: above float64's rounding of the state (2.2e-16 of it), which no iterate removes
 
 
 @dataclass(frozen=True)
 class Noise:
     """Thermal noise as a run plays it: the thermal energy kT (energy unit), the seed of the
-    swimmers' noise streams and the noisy steps per field period (noise_step)."""
+    swimmers' noise streams, the noisy steps per field period (noise_step) and the largest
+    deterministic motion of a substep relative to the shape (max_motion; 0: fixed steps)."""
 
     kT: float
     seed: int = 0
     steps_per_period: int = STEPS_PER_PERIOD
+    max_motion: float = 0.0
 
 
 @dataclass(repr=False, kw_only=True)
@@ -150,6 +153,14 @@ class NoisySteadyState:
         return self.units.diffusion_um2_s(self.diffusion)
 
 
+def check_motion(max_motion) -> float:
+    """max_motion as a float: 0 (fixed steps) or a share of the shape in (0, 1)."""
+    if isinstance(max_motion, bool) or not isinstance(max_motion, (int, float, np.integer, np.floating)) \
+            or not (max_motion == 0 or 0 < max_motion < 1):
+        raise ValueError(f"max_motion: must be 0 (fixed steps) or a share of the shape in (0, 1), got {max_motion!r}")
+    return float(max_motion)
+
+
 def _check_noise(kT, seed, dt):
     if isinstance(kT, bool) or not isinstance(kT, (int, float, np.integer, np.floating)) or not np.isfinite(kT) \
             or kT < 0:
@@ -177,12 +188,13 @@ def newton_tol(fields, span: float, dt: float) -> float:
     """Newton's tolerance on the correction still to come (relative to (x12, x23)) at the step dt:
     NEWTON_TOL at the default step (noise_step at STEPS_PER_PERIOD), where it is about a tenth of the
     trapezoidal step's own local error (docs/pages/explanation/laboratory.md), and shrinking as that
-    error does, as dt^3, at smaller steps (never larger than NEWTON_TOL at larger ones)."""
-    return NEWTON_TOL * min(1.0, dt / noise_step(fields, span, STEPS_PER_PERIOD)) ** 3
+    error does, as dt^3, at smaller steps (never larger than NEWTON_TOL at larger ones, never smaller
+    than NEWTON_FLOOR, where the corrections are rounding: below it Newton would never stop)."""
+    return max(NEWTON_TOL * min(1.0, dt / noise_step(fields, span, STEPS_PER_PERIOD)) ** 3, NEWTON_FLOOR)
 
 
 def _launch(population, fields, fidx, settings, t0, dt, sample_steps, kT, seed, x0, streams, progress, executor, desc,
-            drift=True):
+            drift=True, max_motion=0.0):
     nsamples = sample_steps.size
     if nsamples > INT32_MAX:
         raise ValueError(f"samples: at most {INT32_MAX} per run, got {nsamples}")
@@ -197,6 +209,7 @@ def _launch(population, fields, fidx, settings, t0, dt, sample_steps, kT, seed, 
     device = resolve_device(settings.device)
     tol = newton_tol([fields[i] for i in np.unique(fidx)], max(float(sample_steps[-1]), 1.0) * dt, dt)
     params = {"t0": float(t0), "dt": float(dt), "kT": float(kT), "drift": float(bool(drift)), "tol": tol,
+              "motion": check_motion(max_motion),
               "seed": int(seed), "collapsed": int(collapsed), "sample_t": np.zeros(nsamples),
               "sample_steps": np.asarray(sample_steps, np.int32)}
     return engine.launch_sharded("langevin", population, fields, settings, params,
@@ -231,7 +244,7 @@ def _sample_times(samples, t0: float, t1: float) -> np.ndarray:
 def noisy_simulate(population: Population, field, t0: float, t1: float, kT: float, seed: int = 0, dt: float | None = None,
                    samples=201, x0=None, settings: Settings | None = None, *, field_index=None, streams=None,
                    steps_per_period: int = STEPS_PER_PERIOD, progress: bool | None = None, allow_unsafe: bool = False,
-                   units: Units = DEFAULT_UNITS, executor=None, thermal_drift: bool = True,
+                   units: Units = DEFAULT_UNITS, executor=None, thermal_drift: bool = True, max_motion: float = 0.0,
                    **overrides) -> NoisyTrajectory:
     """Noisy trajectories from t0 to t1 at thermal energy kT (units.kT(temperature)). samples: a
     count of evenly spaced times, or an array of times; each is taken at the step nearest to it
@@ -240,7 +253,9 @@ def noisy_simulate(population: Population, field, t0: float, t1: float, kT: floa
     for simulate (None: collapsed at t0). streams: the index each swimmer's noise is keyed by
     (default: its index in the run; give one member's copies one stream for common random numbers).
     thermal_drift=False leaves out the drift kT div M, which no physical run may (the check that
-    the Boltzmann distribution needs it)."""
+    the Boltzmann distribution needs it). max_motion: above 0, a step whose deterministic motion
+    would exceed that share of the shape is taken as 2, 4, ... substeps of the same Brownian path
+    (refined where the swimmer moves fast: its collapses); 0, the default, fixed steps."""
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
     t0, t1 = float(t0), float(t1)
@@ -258,7 +273,7 @@ def noisy_simulate(population: Population, field, t0: float, t1: float, kT: floa
                          "span or take fewer steps per period")
     steps = steps.astype(np.int64)
     r = _launch(population, fields, fidx, settings, t0, dt, steps, kT, seed, x0, streams, progress,
-                executor, "noisy simulate", thermal_drift)
+                executor, "noisy simulate", thermal_drift, max_motion)
     warn_failed(r["status"], "samples after the failure are")
     return NoisyTrajectory(t=t0 + dt * steps, x=r["x"], status=r["status"],
                            final_x=r["final_x"], steps=r["steps"], kT=float(kT), dt=float(dt), units=units,
@@ -268,10 +283,12 @@ def noisy_simulate(population: Population, field, t0: float, t1: float, kT: floa
 def noisy_steady_state(population: Population, field, kT: float, cycles: int = 40, seed: int = 0,
                        steps_per_period: int = STEPS_PER_PERIOD, headstart: int = 3, settings: Settings | None = None,
                        *, field_index=None, progress: bool | None = None, allow_unsafe: bool = False,
-                       units: Units = DEFAULT_UNITS, executor=None, **overrides) -> NoisySteadyState:
+                       units: Units = DEFAULT_UNITS, executor=None, max_motion: float = 0.0,
+                       **overrides) -> NoisySteadyState:
     """The mean velocity of each noisy swimmer over `cycles` field periods after `headstart`
     whole periods from the collapsed start at t = -headstart P, with its standard error and the
-    effective diffusion coefficient (module docstring). One periodic field for all swimmers."""
+    effective diffusion coefficient (module docstring). One periodic field for all swimmers;
+    max_motion as for noisy_simulate."""
     settings = resolve_settings(settings, overrides)
     fields, fidx = _check_inputs(population, field, field_index, allow_unsafe)
     periods = {float(fields[i].period) for i in np.unique(fidx)}
@@ -285,7 +302,7 @@ def noisy_steady_state(population: Population, field, kT: float, cycles: int = 4
     _check_noise(kT, seed, dt)
     r = _launch(population, fields, fidx, settings, -headstart * P, dt,
                 steps_per_period * np.arange(headstart + cycles + 1, dtype=np.int64), kT, seed, None, None, progress,
-                executor, "noisy steady state")
+                executor, "noisy steady state", max_motion=max_motion)
     centre = r["x"][headstart:].mean(axis=2)  # (cycles + 1, N), at the periods' starts
     disp = np.diff(centre, axis=0)
     ok = r["status"] == int(Status.OK)

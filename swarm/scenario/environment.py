@@ -6,6 +6,7 @@ physics).
     wall = { height = 2.0 }  # the beads' centre height above a no-slip floor, units of a
     seed = 0                 # of the thermal noise
     steps_per_period = 800   # noisy steps per field period
+    max_motion = 0.0         # above 0: a noisy step moving the shape more than this share of it is refined
     cycles = 40              # steady under noise: the periods the mean velocity is taken over
 
 A group's own `height` key overrides the wall's height for its swimmers. The thermal energy
@@ -18,7 +19,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..engine.noise import STEPS_PER_PERIOD, Noise
+from ..engine.noise import STEPS_PER_PERIOD, Noise, check_motion
 from ..errors import ScenarioError
 from ..limits import INT32_MAX
 from ..units import Units
@@ -34,6 +35,7 @@ class Environment:
     seed: int = 0
     steps_per_period: int = STEPS_PER_PERIOD
     cycles: int = 40
+    max_motion: float = 0.0  # 0: fixed noisy steps
 
     @property
     def noisy(self) -> bool:
@@ -46,7 +48,7 @@ class Environment:
 
     def noise(self, units: Units) -> Noise | None:
         """The thermal noise a run plays (swarm.engine.noise.Noise), None at 0 K."""
-        return Noise(self.kT(units), self.seed, self.steps_per_period) if self.noisy else None
+        return Noise(self.kT(units), self.seed, self.steps_per_period, self.max_motion) if self.noisy else None
 
 
 def parse_environment(data) -> Environment:
@@ -65,5 +67,10 @@ def parse_environment(data) -> Environment:
     seed = t.take("seed", "int", 0, check=lambda n: 0 <= n < 2**64, why="must be a whole number in [0, 2^64)")
     steps = t.count("steps_per_period", STEPS_PER_PERIOD, least=10, most=INT32_MAX // 4)
     cycles = t.count("cycles", 40, least=2, most=10**6)
+    motion = t.number("max_motion", 0.0, nonneg=True)
+    try:
+        motion = check_motion(motion)
+    except ValueError as e:
+        raise ScenarioError(f"environment.{e}") from None
     t.done()
-    return Environment(float(temperature), height, int(seed), int(steps), int(cycles))
+    return Environment(float(temperature), height, int(seed), int(steps), int(cycles), motion)

@@ -203,7 +203,7 @@ def run_simulated(sc: Scenario, device: str | None = None, out_dir: str | None =
     spec = sc.sections["control"]
     kw = dict(track_sd=spec.tracking_error_um / float(sc.units.length_um(1.0)), missing=spec.missing, seed=spec.seed,
               noise_seed=sc.environment.seed, settings=setup.posterior.settings,
-              steps_per_period=sc.environment.steps_per_period, units=sc.units)
+              steps_per_period=sc.environment.steps_per_period, max_motion=sc.environment.max_motion, units=sc.units)
     tau = float(sc.units.time_s(1.0))
     rows = []
     for truth in truths(sc, setup, spec.members, spec.seed, spec.cases):

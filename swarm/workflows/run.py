@@ -102,7 +102,8 @@ class RunResult:
         if env.noisy or env.wall_height is not None:
             out["environment"] = {"temperature": env.temperature, "wall_height": env.wall_height}
             if env.noisy:
-                out["environment"].update(kT=env.kT(sc.units), seed=env.seed, steps_per_period=env.steps_per_period)
+                out["environment"].update(kT=env.kT(sc.units), seed=env.seed, steps_per_period=env.steps_per_period,
+                                          max_motion=env.max_motion)
                 if self.noise is not None:
                     out["environment"]["cycles"] = self.noise.cycles
         if self.orbits is not None:
@@ -208,7 +209,7 @@ def record_last_cycle(result: RunResult, settings: Settings, limit: int):
         if env.noisy:
             result.trajectory = noisy_simulate(sc.population[recorded], sc.field, 0.0, P, env.kT(sc.units),
                                                seed=env.seed, steps_per_period=env.steps_per_period,
-                                               samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded],
+                                               max_motion=env.max_motion, samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded],
                                                settings=settings, progress=False,
                                                allow_unsafe=sc.allow_unsafe, units=sc.units).as_trajectory()
         else:
@@ -296,7 +297,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
     if env.noisy and run.mode == "steady":
         noise = noisy_steady_state(pop, fld, env.kT(sc.units), cycles=env.cycles, seed=env.seed,
                                    steps_per_period=env.steps_per_period, headstart=max(1, math.ceil(run.headstart)),
-                                   **common)
+                                   max_motion=env.max_motion, **common)
         steady = noise.as_steady()
     elif run.mode == "steady" or run.start == "steady":
         steady = steady_state(pop, fld, **common)
@@ -313,7 +314,7 @@ def run_scenario(sc: Scenario, device: str | None = None, out_dir: str | None = 
         if env.noisy:
             traj = noisy_simulate(pop, fld, t0, t1, env.kT(sc.units), seed=env.seed,
                                   samples=run.sample_count(fld.period), steps_per_period=env.steps_per_period, x0=x0,
-                                  **common).as_trajectory()
+                                  max_motion=env.max_motion, **common).as_trajectory()
         else:
             traj = simulate(pop, fld, t0, t1, samples=run.sample_count(fld.period), x0=x0, **common)
         steady = None
