@@ -180,3 +180,48 @@ def test_newtons_tolerance_shrinks_with_the_step_as_its_error_down_to_float64s_r
     assert newton_tol([f], f.period, d0 / 10) == pytest.approx(NEWTON_TOL / 1000)
     # at 10^6 times finer steps dt^3 would ask for 1e-26 of the state, far below what float64 resolves
     assert newton_tol([f], f.period, d0 / 1e6) == NEWTON_FLOOR > 40 * np.finfo(float).eps
+
+
+def test_the_brownian_bridge_is_one_path_at_every_depth_with_brownian_covariance():
+    """wiener3 (the refined substeps' Wiener values): W at k / 2^3 is W at 2k / 2^4 exactly (one path
+    however finely a step is cut), W(1) is the whole step's increments, and over many keys
+    Cov(W(s), W(t)) = min(s, t) and the beads' paths are independent."""
+    import warp as wp
+
+    from swarm.kernels import langevin
+
+    @wp.kernel
+    def paths(key0: wp.uint64, coarse: wp.array3d(dtype=wp.float64), fine: wp.array3d(dtype=wp.float64)):
+        i = wp.tid()
+        key = langevin.swimmer_key(key0, wp.uint64(i))
+        for k in range(9):
+            w = langevin.wiener3(key, 5, 3, k)
+            for b in range(3):
+                coarse[i, k, b] = w[b]
+        for k in range(17):
+            w = langevin.wiener3(key, 5, 4, k)
+            for b in range(3):
+                fine[i, k, b] = w[b]
+        whole = langevin.increments(key, 5)
+        for b in range(3):
+            fine[i, 16, b] = fine[i, 16, b] - whole[b]
+
+    n = 40_000
+    coarse = wp.zeros((n, 9, 3), dtype=wp.float64, device="cpu")
+    fine = wp.zeros((n, 17, 3), dtype=wp.float64, device="cpu")
+    wp.launch(paths, dim=n, inputs=[wp.uint64(11)], outputs=[coarse, fine], device="cpu")
+    c, f = coarse.numpy(), fine.numpy()
+    assert np.all(f[:, 16] == 0.0)  # W(1): the step's own increments
+    np.testing.assert_array_equal(c[:, :8], f[:, 0:16:2])
+    assert np.all(c[:, 0] == 0.0)
+    t = np.arange(1, 9) / 8
+    se = 4 * np.sqrt(2 / n)
+    for b in range(3):
+        cov = c[:, 1:, b].T @ c[:, 1:, b] / n
+        assert np.abs(cov - np.minimum.outer(t, t)).max() < se
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        assert abs(np.mean(c[:, 4, a] * c[:, 4, b])) < se  # bead paths independent
+    # the increments over the eighths are independent with variance 1/8 (what a substep adds)
+    dw = np.diff(c[:, :, 0], axis=1)
+    assert np.abs(dw.var(axis=0) * 8 - 1).max() < 4 * np.sqrt(2 / n) * 8 / 8 * 1.5
+    assert np.abs(np.corrcoef(dw.T) - np.eye(8)).max() < 4 / np.sqrt(n) * 1.5
