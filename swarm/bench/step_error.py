@@ -140,6 +140,9 @@ def main(argv=None) -> int:
     except InputError + (ValueError,) as e:
         print(f"{p.prog}: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # nothing written: nothing to roll back
+        print(f"{p.prog}: interrupted", file=sys.stderr)
+        return 130
     print(json.dumps(r, indent=1) if a.json else text(r, sc.units))
     return 0
 

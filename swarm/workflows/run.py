@@ -209,7 +209,8 @@ def record_last_cycle(result: RunResult, settings: Settings, limit: int):
         if env.noisy:
             result.trajectory = noisy_simulate(sc.population[recorded], sc.field, 0.0, P, env.kT(sc.units),
                                                seed=env.seed, steps_per_period=env.steps_per_period,
-                                               max_motion=env.max_motion, samples=sc.run.samples_per_period + 1, x0=steady.final_x[recorded],
+                                               max_motion=env.max_motion, samples=sc.run.samples_per_period + 1,
+                                               x0=steady.final_x[recorded],
                                                settings=settings, progress=False,
                                                allow_unsafe=sc.allow_unsafe, units=sc.units).as_trajectory()
         else:
