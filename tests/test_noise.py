@@ -98,8 +98,10 @@ def test_results_do_not_depend_on_threads_or_chunks(max_motion):
     kT = DEFAULT_UNITS.kT(310)
     run = dict(kT=kT, seed=5, samples=5, progress=False, max_motion=max_motion)
     a = noisy_simulate(pop, f, 0.0, 2 * f.period, threads=1, **run)
+    two = noisy_simulate(pop, f, 0.0, 2 * f.period, threads=2, **run)
     with ThreadPoolExecutor(3) as pool:
         b = noisy_simulate(pop, f, 0.0, 2 * f.period, executor=FiveAChunk(pool), **run)
+    np.testing.assert_array_equal(a.x, two.x)
     c = noisy_simulate(pop[7:12], f, 0.0, 2 * f.period, **run)
     np.testing.assert_array_equal(a.x, b.x)
     steps = 2 * 800  # per swimmer: refined steps count their substeps
